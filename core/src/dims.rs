@@ -1,0 +1,183 @@
+//! Dimensions of a window QP and the size of its workspace.
+//!
+//! A window holds up to `max_frames` frames. Every frame has the same shape:
+//! `n` variables, `m` equality rows, `p` general inequality rows and `q`
+//! coupling rows. Variables `coupled_start .. coupled_start + coupled_len`
+//! are the frame's *coupled* (state) variables: the only ones that coupling
+//! rows touch (the muscle activations). The others are *uncoupled* (the joint
+//! reactions); the solver eliminates them exactly through the equalities, so
+//! the equality columns of the uncoupled variables must have full column rank
+//! (`n - coupled_len <= m`).
+
+use crate::error::Error;
+
+/// Shape of every frame of a window, and the window capacity.
+///
+/// All sizes are counts. Build with [`Dims::new`], which checks the invariants
+/// stated in the module documentation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Dims {
+    n: usize,
+    m: usize,
+    p: usize,
+    q: usize,
+    coupled_start: usize,
+    coupled_len: usize,
+    max_frames: usize,
+}
+
+impl Dims {
+    /// Checks and builds the dimensions.
+    ///
+    /// * `n` variables per frame, `m` equality rows, `p` general inequality rows;
+    /// * `coupled_start`, `coupled_len`: the coupled variable range;
+    /// * `q` coupling rows per frame; row `j` acts on coupled variable
+    ///   `coupled_start + j % coupled_len`;
+    /// * `max_frames >= 1`: the window capacity.
+    ///
+    /// # Errors
+    /// [`Error::InvalidDims`] when the range leaves `0..n`, when coupling rows
+    /// exist without coupled variables, when there are more uncoupled
+    /// variables than equalities, or when `max_frames` is zero.
+    ///
+    /// ```
+    /// # use wmido_core::Dims;
+    /// let dims = Dims::new(95, 30, 6, 148, 21, 74, 10).unwrap();
+    /// assert_eq!(dims.uncoupled_len(), 21);
+    /// ```
+    pub const fn new(
+        n: usize,
+        m: usize,
+        p: usize,
+        q: usize,
+        coupled_start: usize,
+        coupled_len: usize,
+        max_frames: usize,
+    ) -> Result<Dims, Error> {
+        if coupled_start > n
+            || coupled_len > n - coupled_start
+            || (q > 0 && coupled_len == 0)
+            || n - coupled_len > m
+            || max_frames == 0
+        {
+            return Err(Error::InvalidDims);
+        }
+        Ok(Dims {
+            n,
+            m,
+            p,
+            q,
+            coupled_start,
+            coupled_len,
+            max_frames,
+        })
+    }
+
+    /// Variables per frame.
+    pub const fn n(&self) -> usize {
+        self.n
+    }
+    /// Equality rows per frame.
+    pub const fn m(&self) -> usize {
+        self.m
+    }
+    /// General inequality rows per frame.
+    pub const fn p(&self) -> usize {
+        self.p
+    }
+    /// Coupling rows per frame.
+    pub const fn q(&self) -> usize {
+        self.q
+    }
+    /// First coupled variable.
+    pub const fn coupled_start(&self) -> usize {
+        self.coupled_start
+    }
+    /// Number of coupled variables.
+    pub const fn coupled_len(&self) -> usize {
+        self.coupled_len
+    }
+    /// Window capacity in frames.
+    pub const fn max_frames(&self) -> usize {
+        self.max_frames
+    }
+    /// Number of uncoupled variables, `n - coupled_len`.
+    pub const fn uncoupled_len(&self) -> usize {
+        self.n - self.coupled_len
+    }
+    /// Equality rows left after the uncoupled variables are eliminated.
+    pub const fn reduced_m(&self) -> usize {
+        self.m - self.uncoupled_len()
+    }
+    /// Inequality rows per frame in the reduced problem:
+    /// `p` general, `2 (n - coupled_len)` uncoupled bounds, `2 coupled_len`
+    /// coupled bounds and `q` coupling rows.
+    pub const fn rows(&self) -> usize {
+        self.p + 2 * self.n + self.q
+    }
+    /// Original variable index of uncoupled variable `i`.
+    pub(crate) const fn uncoupled_index(&self, i: usize) -> usize {
+        if i < self.coupled_start {
+            i
+        } else {
+            i + self.coupled_len
+        }
+    }
+
+    /// Length of the storage of one frame. Must match `Solver::carve`.
+    pub(crate) const fn frame_len(&self) -> usize {
+        let nc = self.coupled_len;
+        let nu = self.uncoupled_len();
+        let mr = self.reduced_m();
+        let r = self.rows();
+        // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, rhs, mask, cpl e and d, omega, const
+        let data = nu * nc + 3 * nu + mr * nc + mr + self.p * nc + 3 * nc + 2 * r + 2 * self.q + 1;
+        // x/y, dx/dy, rd/rp, kx/ky, ex/ey, atz (nc): six frame vectors
+        let vecs = 5 * (nc + mr) + nc;
+        // s, z, ds, dz, dsa, dza, ri, rc, qv, cv: ten row vectors
+        let rows = 10 * r;
+        // factor: L, Y, LM
+        let fact = nc * nc + nc * mr + mr * mr;
+        // outputs in original coordinates: x, y, z_ineq, z_lower, z_upper, z_cpl
+        let out = 3 * self.n + self.m + self.p + self.q;
+        data + vecs + rows + fact + out
+    }
+
+    /// Length of the window-independent scratch storage. Must match `Solver::carve`.
+    pub(crate) const fn scratch_len(&self) -> usize {
+        let nc = self.coupled_len;
+        let nu = self.uncoupled_len();
+        let mr = self.reduced_m();
+        // P, J, V, U, QR of A_u, its v0, Q^T A_c, Q^T b, frame vector
+        2 * nc * nc + 2 * mr * nc + self.m * nu + nu + self.m * nc + self.m + nc + mr
+    }
+
+    /// Number of `f64` a solver workspace for these dimensions needs.
+    ///
+    /// A firmware can size a `static` array with it; a host can allocate a
+    /// `Vec` of this length once.
+    ///
+    /// ```
+    /// # use wmido_core::Dims;
+    /// let dims = Dims::new(4, 3, 1, 2, 2, 2, 5).unwrap();
+    /// let mut ws = vec![0.0; dims.workspace_len()];
+    /// assert!(ws.len() > 0);
+    /// ```
+    pub const fn workspace_len(&self) -> usize {
+        self.max_frames * self.frame_len() + self.scratch_len()
+    }
+
+    /// The same shape with another window capacity.
+    pub const fn with_max_frames(self, max_frames: usize) -> Result<Dims, Error> {
+        Dims::new(
+            self.n,
+            self.m,
+            self.p,
+            self.q,
+            self.coupled_start,
+            self.coupled_len,
+            max_frames,
+        )
+    }
+}

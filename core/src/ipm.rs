@@ -1,0 +1,518 @@
+//! The primal–dual interior-point method (Mehrotra predictor–corrector) on the
+//! reduced window QP
+//!
+//! ```text
+//! min ½ xᵀH̃x + g̃ᵀx   s.t.  E x = e,  C x + s = h,  s >= 0
+//! ```
+//!
+//! Each iteration: residuals → termination and certificates → factor the
+//! Newton system → affine (predictor) step → centering `σ = (μ_aff/μ)³` →
+//! combined (corrector) step with the same factorization → step to the
+//! boundary, damped by `max_step_fraction`.
+
+use crate::error::{Error, SolveStatus};
+use crate::linalg::{axpy, dot, norm_inf};
+use crate::math::sqrt;
+use crate::problem::WindowQp;
+use crate::rows::rows_of;
+use crate::workspace::{Info, Solver};
+
+/// Scalars measured at one iterate.
+#[derive(Clone, Copy, Debug)]
+struct Measure {
+    r_prim: f64,
+    r_dual: f64,
+    gap_abs: f64,
+    gap_rel: f64,
+    pobj: f64,
+    mu: f64,
+    /// `eᵀy + hᵀz`: negative with a small `‖Eᵀy + Cᵀz‖` certifies infeasibility.
+    farkas_obj: f64,
+    farkas_res: f64,
+}
+
+/// Which complementarity right-hand side a Newton step uses.
+#[derive(Clone, Copy)]
+enum Step {
+    /// Predictor: `r_c = s∘z`.
+    Affine,
+    /// Corrector: `r_c = s∘z + Δs_a∘Δz_a − σμ`.
+    Combined { sigma_mu: f64 },
+}
+
+impl Solver<'_> {
+    /// Solves a window QP. Structural problems are errors; everything that
+    /// can go wrong with the numbers is the returned [`Info::status`].
+    /// Nothing allocates; the time is bounded by `max_iter` iterations of
+    /// fixed work each.
+    ///
+    /// On `InvalidInput` the solution accessors return NaN.
+    ///
+    /// # Errors
+    /// [`Error::WindowTooLarge`] or [`Error::DataLength`] from
+    /// [`WindowQp::check`].
+    pub fn solve(&mut self, qp: &WindowQp<'_>) -> Result<Info, Error> {
+        qp.check(&self.dims)?;
+        self.frames = qp.frames;
+        let valid = qp.values_ok() && self.reduce(qp).is_ok();
+        if !valid {
+            self.info = Info::empty(SolveStatus::InvalidInput);
+            for out in [
+                &mut self.xo,
+                &mut self.yo,
+                &mut self.zgo,
+                &mut self.zlo,
+                &mut self.zhi,
+                &mut self.zco,
+            ] {
+                out.window_mut(qp.frames).fill(f64::NAN);
+            }
+            return Ok(self.info);
+        }
+        let status = self.iterate();
+        self.info.status = status;
+        self.info.objective = self.recover(qp);
+        Ok(self.info)
+    }
+
+    fn iterate(&mut self) -> SolveStatus {
+        if self.initial_point().is_err() {
+            return SolveStatus::NumericalError;
+        }
+        let set = self.settings;
+        let mut have_step = false;
+        for iter in 0..=set.max_iter {
+            self.info.iterations = iter;
+            let m = self.measure();
+            self.info.r_prim = m.r_prim;
+            self.info.r_dual = m.r_dual;
+            self.info.gap = m.gap_abs;
+            self.info.objective = m.pobj;
+            if !(m.r_prim.is_finite() && m.r_dual.is_finite() && m.gap_abs.is_finite()) {
+                return SolveStatus::NumericalError;
+            }
+            if m.r_prim <= set.tol_feas
+                && m.r_dual <= set.tol_feas
+                && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel)
+            {
+                return SolveStatus::Solved;
+            }
+            if m.r_prim > set.tol_feas
+                && m.farkas_obj < 0.0
+                && m.farkas_res <= set.tol_infeas * -m.farkas_obj
+            {
+                return SolveStatus::PrimalInfeasible;
+            }
+            if have_step && m.r_dual > set.tol_feas && self.step_is_unbounded_ray() {
+                return SolveStatus::DualInfeasible;
+            }
+            if iter == set.max_iter {
+                return SolveStatus::MaxIterations;
+            }
+
+            self.update_weights();
+            if self.factor().is_err() {
+                return SolveStatus::NumericalError;
+            }
+            // predictor
+            self.newton(Step::Affine);
+            let alpha_aff = self.step_to_boundary().min(1.0);
+            let k = self.frames;
+            self.dsa.window_mut(k).copy_from_slice(self.ds.window(k));
+            self.dza.window_mut(k).copy_from_slice(self.dz.window(k));
+            let (sigma, mu) = match self.active_rows() {
+                0 => (0.0, 0.0),
+                count => {
+                    let mu_aff = self.complementarity_after(alpha_aff) / count as f64;
+                    let ratio = (mu_aff / m.mu).clamp(0.0, 1.0);
+                    (ratio * ratio * ratio, m.mu)
+                }
+            };
+            // corrector
+            self.newton(Step::Combined { sigma_mu: sigma * mu });
+            let alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+            if !(alpha > 1e-12) {
+                return SolveStatus::NumericalError;
+            }
+            axpy(alpha, self.dx.window(k), self.x.window_mut(k));
+            axpy(alpha, self.dy.window(k), self.y.window_mut(k));
+            axpy(alpha, self.ds.window(k), self.s.window_mut(k));
+            axpy(alpha, self.dz.window(k), self.z.window_mut(k));
+            have_step = true;
+        }
+        SolveStatus::MaxIterations
+    }
+
+    /// Number of active inequality rows in the window.
+    fn active_rows(&self) -> usize {
+        self.mask.window(self.frames).iter().filter(|m| **m != 0.0).count()
+    }
+
+    /// The starting point of CVXOPT's `coneqp`: the least-squares point of
+    /// `min ½xᵀH̃x + g̃ᵀx + ½‖s‖²` s.t. `Ex = e`, `Cx + s = h`, with `s` and
+    /// `z = −s` shifted into the positive orthant.
+    fn initial_point(&mut self) -> Result<(), crate::kkt::KktError> {
+        let k = self.frames;
+        let mask = self.mask.window(k);
+        for (i, (s, z)) in self.s.window_mut(k).iter_mut().zip(self.z.window_mut(k).iter_mut()).enumerate() {
+            *s = 1.0;
+            *z = mask[i];
+        }
+        self.update_weights();
+        self.factor()?;
+        // kx = −g̃ + Cᵀ h, ky = e
+        let kx = self.kx.window_mut(k);
+        for (v, g) in kx.iter_mut().zip(self.gc.window(k)) {
+            *v = -*g;
+        }
+        {
+            let rows = rows_of!(self);
+            rows.apply_t(k, self.rhs.window(k), self.kx.window_mut(k));
+        }
+        self.ky.window_mut(k).copy_from_slice(self.erhs.window(k));
+        self.kkt_solve();
+        self.x.window_mut(k).copy_from_slice(self.dx.window(k));
+        self.y.window_mut(k).copy_from_slice(self.dy.window(k));
+        {
+            let rows = rows_of!(self);
+            for t in 0..k {
+                rows.apply(t, self.x.window(k), self.cv.at_mut(t));
+            }
+        }
+        let mask = self.mask.window(k);
+        let (rhs, cv) = (self.rhs.window(k), self.cv.window(k));
+        let (mut smin, mut smax) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                smin = smin.min(rhs[i] - cv[i]);
+                smax = smax.max(rhs[i] - cv[i]);
+            }
+        }
+        // s = s̃ + shift_s > 0 and z = −s̃ + shift_z > 0
+        let shift_s = if smin <= 0.0 { 1.0 - smin } else { 0.0 };
+        let shift_z = if smax >= 0.0 { 1.0 + smax } else { 0.0 };
+        let s = self.s.window_mut(k);
+        let z = self.z.window_mut(k);
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                let st = rhs[i] - cv[i];
+                s[i] = st + shift_s;
+                z[i] = -st + shift_z;
+            } else {
+                s[i] = 1.0;
+                z[i] = 0.0;
+            }
+        }
+        Ok(())
+    }
+
+    /// Residuals `rd`, `rp`, `ri`, and the scalars of [`Measure`].
+    fn measure(&mut self) -> Measure {
+        let d = self.dims;
+        let k = self.frames;
+        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        // atz = Eᵀy + Cᵀz
+        self.atz.window_mut(k).fill(0.0);
+        {
+            let rows = rows_of!(self);
+            rows.apply_t(k, self.z.window(k), self.atz.window_mut(k));
+            for t in 0..k {
+                rows.apply(t, self.x.window(k), self.cv.at_mut(t));
+            }
+        }
+        let mut x_hx = 0.0;
+        let mut gx = 0.0;
+        let mut ey = 0.0;
+        let mut konst = 0.0;
+        for t in 0..k {
+            let (x, y) = (self.x.at(t), self.y.at(t));
+            let atz = self.atz.at_mut(t);
+            let em = self.emat.at(t);
+            let rp = self.rp.at_mut(t);
+            let er = self.erhs.at(t);
+            for r in 0..mr {
+                let row = &em[r * nc..(r + 1) * nc];
+                if y[r] != 0.0 {
+                    axpy(y[r], row, atz);
+                }
+                rp[r] = dot(row, x) - er[r];
+                ey += er[r] * y[r];
+            }
+            let rd = self.rd.at_mut(t);
+            let (hc, gc) = (self.hc.at(t), self.gc.at(t));
+            for j in 0..nc {
+                let hx = hc[j] * x[j];
+                rd[j] = atz[j] + gc[j] + hx;
+                x_hx += x[j] * hx;
+                gx += gc[j] * x[j];
+            }
+            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
+            for i in 0..nu {
+                if hu[i] != 0.0 {
+                    let ti = &tm[i * nc..(i + 1) * nc];
+                    let tx = dot(ti, x);
+                    axpy(hu[i] * tx, ti, rd);
+                    x_hx += hu[i] * tx * tx;
+                }
+            }
+            konst += self.konst.at(t)[0];
+        }
+        let (mask, rhs, cv) = (self.mask.window(k), self.rhs.window(k), self.cv.window(k));
+        let (s, z) = (self.s.window(k), self.z.window(k));
+        let ri = self.ri.window_mut(k);
+        let mut hz = 0.0;
+        let mut sz = 0.0;
+        let mut count = 0usize;
+        let (mut ri_n, mut rhs_n, mut s_n, mut z_n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                ri[i] = cv[i] + s[i] - rhs[i];
+                hz += rhs[i] * z[i];
+                sz += s[i] * z[i];
+                count += 1;
+                ri_n = ri_n.max(ri[i].abs());
+                rhs_n = rhs_n.max(rhs[i].abs());
+                s_n = s_n.max(s[i].abs());
+                z_n = z_n.max(z[i].abs());
+            } else {
+                ri[i] = 0.0;
+            }
+        }
+        let x_n = norm_inf(self.x.window(k));
+        let y_n = norm_inf(self.y.window(k));
+        let prim = norm_inf(self.rp.window(k)).max(ri_n);
+        let prim_scale = (norm_inf(self.erhs.window(k)).max(rhs_n) + x_n + s_n).max(1.0);
+        let dual = norm_inf(self.rd.window(k));
+        let dual_scale = (norm_inf(self.gc.window(k)) + x_n + y_n.max(z_n)).max(1.0);
+        let pobj = 0.5 * x_hx + gx + konst;
+        // The duality gap `pobj − dobj` equals `sᵀz` up to the residuals; `sᵀz`
+        // is free of the cancellation that `eᵀy + hᵀz` suffers near the end.
+        let gap_abs = sz;
+        Measure {
+            r_prim: prim / prim_scale,
+            r_dual: dual / dual_scale,
+            gap_abs,
+            gap_rel: gap_abs / pobj.abs().max(1.0),
+            pobj,
+            mu: if count > 0 { sz / count as f64 } else { 0.0 },
+            farkas_obj: ey + hz,
+            farkas_res: norm_inf(self.atz.window(k)),
+        }
+    }
+
+    /// Computes the Newton step `(dx, dy, ds, dz)` for the current residuals.
+    fn newton(&mut self, step: Step) {
+        let k = self.frames;
+        {
+            let mask = self.mask.window(k);
+            let (s, z, ri) = (self.s.window(k), self.z.window(k), self.ri.window(k));
+            let (dsa, dza) = (self.dsa.window(k), self.dza.window(k));
+            let qv = self.qv.window_mut(k);
+            for i in 0..mask.len() {
+                qv[i] = if mask[i] != 0.0 {
+                    let rc = match step {
+                        Step::Affine => s[i] * z[i],
+                        Step::Combined { sigma_mu } => s[i] * z[i] + dsa[i] * dza[i] - sigma_mu,
+                    };
+                    (z[i] * ri[i] - rc) / s[i]
+                } else {
+                    0.0
+                };
+            }
+        }
+        // kx = −rd − Cᵀq, ky = −rp
+        for (v, r) in self.kx.window_mut(k).iter_mut().zip(self.rd.window(k)) {
+            *v = -*r;
+        }
+        for v in self.qv.window_mut(k).iter_mut() {
+            *v = -*v;
+        }
+        {
+            let rows = rows_of!(self);
+            rows.apply_t(k, self.qv.window(k), self.kx.window_mut(k));
+        }
+        for v in self.qv.window_mut(k).iter_mut() {
+            *v = -*v;
+        }
+        for (v, r) in self.ky.window_mut(k).iter_mut().zip(self.rp.window(k)) {
+            *v = -*r;
+        }
+        self.kkt_solve();
+        {
+            let rows = rows_of!(self);
+            for t in 0..k {
+                rows.apply(t, self.dx.window(k), self.cv.at_mut(t));
+            }
+        }
+        let mask = self.mask.window(k);
+        let (ri, cv, w, qv) = (self.ri.window(k), self.cv.window(k), self.w.window(k), self.qv.window(k));
+        let (ds, dz) = (self.ds.window_mut(k), self.dz.window_mut(k));
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                ds[i] = -ri[i] - cv[i];
+                dz[i] = w[i] * cv[i] + qv[i];
+            } else {
+                ds[i] = 0.0;
+                dz[i] = 0.0;
+            }
+        }
+        self.bound_duals_from_stationarity();
+    }
+
+    /// Recomputes `dz` of the dominant bound row of each coupled variable
+    /// from its stationarity row, `(H̃dx + Eᵀdy + Cᵀdz)_j = −rd_j`.
+    ///
+    /// `dz = w·(C dx) + q` cancels badly when `w = z/s` is huge (an active
+    /// bound near the end): two large terms of opposite sign. The
+    /// stationarity row gives the same `dz` in exact arithmetic without that
+    /// cancellation, and makes the next dual residual as small as rounding
+    /// allows.
+    fn bound_duals_from_stationarity(&mut self) {
+        let d = self.dims;
+        let k = self.frames;
+        let (p, nc, nu, mr) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let r = d.rows();
+        let o = p + 2 * nu;
+        // choose the row (0 = none, else index within the frame) and zero its dz
+        for t in 0..k {
+            let (mask, w) = (self.mask.at(t), self.w.at(t));
+            let dz = self.dz.at_mut(t);
+            for j in 0..nc {
+                let (lo, hi) = (o + j, o + nc + j);
+                let pick = match (mask[lo] != 0.0, mask[hi] != 0.0) {
+                    (false, false) => continue,
+                    (true, false) => lo,
+                    (false, true) => hi,
+                    (true, true) => {
+                        if w[lo] >= w[hi] {
+                            lo
+                        } else {
+                            hi
+                        }
+                    }
+                };
+                dz[pick] = 0.0;
+            }
+        }
+        // ex = rd + H̃dx + Eᵀdy + Cᵀdz (with the chosen rows' dz = 0)
+        self.ex.window_mut(k).copy_from_slice(self.rd.window(k));
+        {
+            let rows = rows_of!(self);
+            rows.apply_t(k, self.dz.window(k), self.ex.window_mut(k));
+        }
+        for t in 0..k {
+            let (dx, dy) = (self.dx.at(t), self.dy.at(t));
+            let ex = self.ex.at_mut(t);
+            let hc = self.hc.at(t);
+            for j in 0..nc {
+                ex[j] += hc[j] * dx[j];
+            }
+            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
+            for i in 0..nu {
+                if hu[i] != 0.0 {
+                    let ti = &tm[i * nc..(i + 1) * nc];
+                    axpy(hu[i] * dot(ti, dx), ti, ex);
+                }
+            }
+            let em = self.emat.at(t);
+            for rr in 0..mr {
+                if dy[rr] != 0.0 {
+                    axpy(dy[rr], &em[rr * nc..(rr + 1) * nc], ex);
+                }
+            }
+            let (mask, w) = (self.mask.at(t), self.w.at(t));
+            let dz = &mut self.dz.data[t * r..(t + 1) * r];
+            for j in 0..nc {
+                let (lo, hi) = (o + j, o + nc + j);
+                let (alo, ahi) = (mask[lo] != 0.0, mask[hi] != 0.0);
+                if alo && (!ahi || w[lo] >= w[hi]) {
+                    // row −x_j <= −lo: coefficient −1
+                    dz[lo] = ex[j];
+                } else if ahi {
+                    dz[hi] = -ex[j];
+                }
+            }
+        }
+    }
+
+    /// Largest `α` with `s + α ds >= 0` and `z + α dz >= 0` (may exceed 1).
+    fn step_to_boundary(&self) -> f64 {
+        let k = self.frames;
+        let mask = self.mask.window(k);
+        let (s, z, ds, dz) = (self.s.window(k), self.z.window(k), self.ds.window(k), self.dz.window(k));
+        let mut alpha = f64::INFINITY;
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                if ds[i] < 0.0 {
+                    alpha = alpha.min(-s[i] / ds[i]);
+                }
+                if dz[i] < 0.0 {
+                    alpha = alpha.min(-z[i] / dz[i]);
+                }
+            }
+        }
+        alpha
+    }
+
+    /// `Σ (s + α ds)(z + α dz)` over the active rows, for the current step.
+    fn complementarity_after(&self, alpha: f64) -> f64 {
+        let k = self.frames;
+        let mask = self.mask.window(k);
+        let (s, z, ds, dz) = (self.s.window(k), self.z.window(k), self.ds.window(k), self.dz.window(k));
+        let mut sum = 0.0;
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                sum += (s[i] + alpha * ds[i]) * (z[i] + alpha * dz[i]);
+            }
+        }
+        sum
+    }
+
+    /// True when the last step `dx` is (to `tol_infeas`) a ray of unbounded
+    /// descent: `H̃ d ≈ 0`, `E d ≈ 0`, `C d <= 0` and `g̃ᵀd < 0`.
+    fn step_is_unbounded_ray(&mut self) -> bool {
+        let d = self.dims;
+        let k = self.frames;
+        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let nd = norm_inf(self.dx.window(k));
+        if !(nd > 0.0 && nd.is_finite()) {
+            return false;
+        }
+        let mut descent = 0.0;
+        let mut worst = 0.0f64;
+        for t in 0..k {
+            let dx = self.dx.at(t);
+            descent -= dot(self.gc.at(t), dx) / nd;
+            let hc = self.hc.at(t);
+            let ex = self.ex.at_mut(t);
+            for j in 0..nc {
+                ex[j] = hc[j] * dx[j] / nd;
+            }
+            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
+            for i in 0..nu {
+                if hu[i] != 0.0 {
+                    let ti = &tm[i * nc..(i + 1) * nc];
+                    axpy(hu[i] * dot(ti, dx) / nd, ti, ex);
+                }
+            }
+            worst = worst.max(norm_inf(ex));
+            let em = self.emat.at(t);
+            for r in 0..mr {
+                worst = worst.max((dot(&em[r * nc..(r + 1) * nc], dx) / nd).abs());
+            }
+        }
+        {
+            let rows = rows_of!(self);
+            for t in 0..k {
+                rows.apply(t, self.dx.window(k), self.cv.at_mut(t));
+            }
+        }
+        let mask = self.mask.window(k);
+        for (c, m) in self.cv.window(k).iter().zip(mask) {
+            if *m != 0.0 {
+                worst = worst.max(*c / nd);
+            }
+        }
+        descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
+    }
+}

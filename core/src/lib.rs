@@ -1,0 +1,47 @@
+//! # wmido-core
+//!
+//! A `no_std`, allocation-free, deterministic interior-point solver for the
+//! window QPs of WMIDO (Quental, Folgado & Ambrósio 2016) and its reference
+//! methods SO and EID.
+//!
+//! A window holds `k` frames; every frame has the same shape ([`Dims`]):
+//!
+//! ```text
+//! min  Σ_t ½ x_tᵀ H_t x_t + c_tᵀ x_t        H_t diagonal, >= 0
+//! s.t. A_t x_t = b_t,  G_t x_t <= h_t,  lo_t <= x_t <= hi_t
+//!      E_t x_{t−1} + D_t x_t <= f_t          (diagonal, coupled variables only)
+//! ```
+//!
+//! The data are borrowed as a [`WindowQp`]; all other memory is one
+//! caller-provided `f64` slice of [`Dims::workspace_len`] values, so a
+//! firmware can keep it in a `static` and a host in a `Vec`. After
+//! [`Solver::new`] nothing allocates, prints or panics on numeric data:
+//! NaN in gives [`SolveStatus::InvalidInput`] out.
+//!
+//! How: the uncoupled variables (joint reactions) are eliminated exactly by a
+//! QR of their equality columns ([`reduce`](crate) module docs); a Mehrotra
+//! predictor–corrector iterates on the reduced QP, whose Newton systems are
+//! block tridiagonal with diagonal coupling and are factored frame by frame
+//! (cost linear in `k`). The same source gives the same bits on every target
+//! (no FMA, fixed reduction order, `libm::sqrt`).
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+mod dims;
+mod error;
+mod ipm;
+mod kkt;
+mod linalg;
+mod math;
+mod problem;
+mod reduce;
+mod rows;
+mod settings;
+mod workspace;
+
+pub use dims::Dims;
+pub use error::{Error, SolveStatus};
+pub use problem::WindowQp;
+pub use settings::Settings;
+pub use workspace::{Info, Solver};

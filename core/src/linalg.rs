@@ -1,0 +1,198 @@
+//! Dense kernels on caller slices. Matrices are column-major `n × n` with the
+//! lower triangle used, unless a function says otherwise.
+//!
+//! Determinism: every reduction runs in one fixed order (four interleaved
+//! partial sums combined as `(s0 + s1) + (s2 + s3)`), with no fused
+//! multiply-add, so the bits are the same on every target.
+
+use crate::math::sqrt;
+
+/// `Σ a_i b_i` in a fixed, target-independent order.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let mut s = [0.0f64; 4];
+    let chunks = a.len() / 4;
+    for c in 0..chunks {
+        let i = 4 * c;
+        s[0] += a[i] * b[i];
+        s[1] += a[i + 1] * b[i + 1];
+        s[2] += a[i + 2] * b[i + 2];
+        s[3] += a[i + 3] * b[i + 3];
+    }
+    for i in 4 * chunks..a.len() {
+        s[0] += a[i] * b[i];
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// `y += alpha · x`.
+#[inline]
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    debug_assert_eq!(x.len(), y.len());
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * *xi;
+    }
+}
+
+/// ∞-norm of a slice.
+#[inline]
+pub(crate) fn norm_inf(a: &[f64]) -> f64 {
+    a.iter().fold(0.0f64, |m, v| {
+        let v = v.abs();
+        if v > m {
+            v
+        } else {
+            m
+        }
+    })
+}
+
+/// In-place Cholesky `A = L Lᵀ` of the lower triangle of column-major `a`
+/// (`n × n`). The strict upper triangle is not read.
+///
+/// # Errors
+/// The index of the first pivot that is not positive and finite.
+pub(crate) fn cholesky(a: &mut [f64], n: usize) -> Result<(), usize> {
+    debug_assert_eq!(a.len(), n * n);
+    for j in 0..n {
+        let (left, right) = a.split_at_mut((j + 1) * n);
+        let col = &mut left[j * n..];
+        let d = col[j];
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(j);
+        }
+        let d = sqrt(d);
+        col[j] = d;
+        let inv = 1.0 / d;
+        for v in &mut col[j + 1..] {
+            *v *= inv;
+        }
+        // right-looking update of the trailing columns, one axpy per column
+        for kk in (j + 1)..n {
+            let l = col[kk];
+            if l != 0.0 {
+                let ck = &mut right[(kk - j - 1) * n..(kk - j) * n];
+                axpy(-l, &col[kk..], &mut ck[kk..]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves `L w = w` in place (forward substitution), `L` from [`cholesky`].
+pub(crate) fn solve_lower(l: &[f64], n: usize, w: &mut [f64]) {
+    for j in 0..n {
+        let col = &l[j * n..(j + 1) * n];
+        let v = w[j] / col[j];
+        w[j] = v;
+        if v != 0.0 {
+            axpy(-v, &col[j + 1..], &mut w[j + 1..n]);
+        }
+    }
+}
+
+/// Solves `Lᵀ w = w` in place (backward substitution).
+pub(crate) fn solve_lower_t(l: &[f64], n: usize, w: &mut [f64]) {
+    for j in (0..n).rev() {
+        let col = &l[j * n..(j + 1) * n];
+        let s = dot(&col[j + 1..], &w[j + 1..n]);
+        w[j] = (w[j] - s) / col[j];
+    }
+}
+
+/// `J = L⁻¹` (lower triangular, column-major) into `j`, with column `c`
+/// scaled by `scale[c]` afterwards: `J = L⁻¹ diag(scale)`.
+pub(crate) fn lower_inverse_scaled(l: &[f64], n: usize, scale: &[f64], j: &mut [f64]) {
+    for c in 0..n {
+        let col = &mut j[c * n..(c + 1) * n];
+        for v in col[..c].iter_mut() {
+            *v = 0.0;
+        }
+        col[c] = scale[c];
+        for v in col[c + 1..].iter_mut() {
+            *v = 0.0;
+        }
+        if scale[c] == 0.0 {
+            continue;
+        }
+        for i in c..n {
+            let li = &l[i * n..(i + 1) * n];
+            let v = col[i] / li[i];
+            col[i] = v;
+            if v != 0.0 {
+                axpy(-v, &li[i + 1..], &mut col[i + 1..]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spd(n: usize) -> [f64; 16] {
+        let mut a = [0.0; 16];
+        for i in 0..n {
+            for j in 0..n {
+                a[j * n + i] = 1.0 / (1.0 + i as f64 + j as f64) + if i == j { 2.0 } else { 0.0 };
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn cholesky_reproduces_matrix_and_solves() {
+        let n = 4;
+        let a = spd(n);
+        let mut l = a;
+        cholesky(&mut l, n).unwrap();
+        for i in 0..n {
+            for j in 0..=i {
+                let mut s = 0.0;
+                for k in 0..=j {
+                    s += l[k * n + i] * l[k * n + j];
+                }
+                assert!((s - a[j * n + i]).abs() < 1e-14);
+            }
+        }
+        let b = [1.0, -2.0, 0.5, 3.0];
+        let mut x = b;
+        solve_lower(&l, n, &mut x);
+        solve_lower_t(&l, n, &mut x);
+        for i in 0..n {
+            let mut s = 0.0;
+            for j in 0..n {
+                s += a[j * n + i] * x[j];
+            }
+            assert!((s - b[i]).abs() < 1e-13);
+        }
+        let mut jinv = [0.0; 16];
+        lower_inverse_scaled(&l, n, &[1.0; 4], &mut jinv);
+        for i in 0..n {
+            for c in 0..n {
+                let mut s = 0.0;
+                for k in 0..=i {
+                    s += l[k * n + i] * jinv[c * n + k];
+                }
+                let want = if i == c { 1.0 } else { 0.0 };
+                assert!((s - want).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite_and_nan() {
+        let mut a = [1.0, 2.0, 2.0, 1.0];
+        assert_eq!(cholesky(&mut a, 2), Err(1));
+        let mut b = [f64::NAN, 0.0, 0.0, 1.0];
+        assert_eq!(cholesky(&mut b, 2), Err(0));
+    }
+
+    #[test]
+    fn dot_handles_tails() {
+        let a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        assert_eq!(dot(&a, &a), 91.0);
+        assert_eq!(norm_inf(&[-3.0, 2.0]), 3.0);
+    }
+}

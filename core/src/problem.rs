@@ -1,0 +1,117 @@
+//! The window QP data, borrowed from the caller.
+//!
+//! For frames `t = 0 .. k` of a window (`k <= max_frames`):
+//!
+//! ```text
+//! min  Σ_t ½ x_tᵀ diag(hess_t) x_t + lin_tᵀ x_t
+//! s.t. A_t x_t = b_t                         (m rows, `eq_mat`, `eq_rhs`)
+//!      G_t x_t <= h_t                        (p rows, `ineq_mat`, `ineq_rhs`)
+//!      lower_t <= x_t <= upper_t             (bounds, may be ±∞)
+//!      e_tj x_{t-1,i} + d_tj x_{t,i} <= f_tj (q rows, i = coupled_start + j % coupled_len)
+//! ```
+//!
+//! Layout: frame-major. Per-frame vectors of length `n` are stored at
+//! `t*n .. (t+1)*n`; matrices are row-major per frame, so entry `(r, j)` of
+//! frame `t`'s `A` is `eq_mat[(t*m + r)*n + j]`.
+//!
+//! An inequality or coupling row whose right-hand side is `+∞` is absent.
+//! The coupling rows of frame 0 use `x_prev` (the coupled variables of the
+//! frame before the window) as a constant; without `x_prev` they are absent.
+
+use crate::dims::Dims;
+use crate::error::Error;
+
+/// Borrowed data of one window QP. Shapes are in the module documentation.
+#[derive(Clone, Copy, Debug)]
+pub struct WindowQp<'a> {
+    /// Frames in this window, `1 ..= max_frames`.
+    pub frames: usize,
+    /// Hessian diagonal, `frames·n`, every entry `>= 0`.
+    pub hess: &'a [f64],
+    /// Linear cost, `frames·n`.
+    pub lin: &'a [f64],
+    /// Equality matrices, `frames·m·n`, row-major per frame.
+    pub eq_mat: &'a [f64],
+    /// Equality right-hand sides, `frames·m`.
+    pub eq_rhs: &'a [f64],
+    /// Inequality matrices, `frames·p·n`, row-major per frame.
+    pub ineq_mat: &'a [f64],
+    /// Inequality right-hand sides, `frames·p`; `+∞` marks an absent row.
+    pub ineq_rhs: &'a [f64],
+    /// Lower bounds, `frames·n`; `-∞` for none.
+    pub lower: &'a [f64],
+    /// Upper bounds, `frames·n`; `+∞` for none.
+    pub upper: &'a [f64],
+    /// Coupling coefficients on the previous frame, `frames·q`.
+    pub cpl_prev: &'a [f64],
+    /// Coupling coefficients on the current frame, `frames·q`.
+    pub cpl_cur: &'a [f64],
+    /// Coupling right-hand sides, `frames·q`; `+∞` marks an absent row.
+    pub cpl_rhs: &'a [f64],
+    /// Coupled variables of the frame before the window, `coupled_len`.
+    pub x_prev: Option<&'a [f64]>,
+}
+
+impl WindowQp<'_> {
+    /// Checks every slice length against `dims`.
+    ///
+    /// # Errors
+    /// [`Error::WindowTooLarge`] for `frames` outside `1 ..= max_frames`;
+    /// [`Error::DataLength`] naming the first slice of the wrong length.
+    pub fn check(&self, dims: &Dims) -> Result<(), Error> {
+        let k = self.frames;
+        if k == 0 || k > dims.max_frames() {
+            return Err(Error::WindowTooLarge {
+                frames: k,
+                capacity: dims.max_frames(),
+            });
+        }
+        let (n, m, p, q) = (dims.n(), dims.m(), dims.p(), dims.q());
+        let fields: [(&'static str, usize, usize); 11] = [
+            ("hess", self.hess.len(), k * n),
+            ("lin", self.lin.len(), k * n),
+            ("eq_mat", self.eq_mat.len(), k * m * n),
+            ("eq_rhs", self.eq_rhs.len(), k * m),
+            ("ineq_mat", self.ineq_mat.len(), k * p * n),
+            ("ineq_rhs", self.ineq_rhs.len(), k * p),
+            ("lower", self.lower.len(), k * n),
+            ("upper", self.upper.len(), k * n),
+            ("cpl_prev", self.cpl_prev.len(), k * q),
+            ("cpl_cur", self.cpl_cur.len(), k * q),
+            ("cpl_rhs", self.cpl_rhs.len(), k * q),
+        ];
+        for (field, got, want) in fields {
+            if got != want {
+                return Err(Error::DataLength { field });
+            }
+        }
+        if let Some(xp) = self.x_prev {
+            if xp.len() != dims.coupled_len() {
+                return Err(Error::DataLength { field: "x_prev" });
+            }
+        }
+        Ok(())
+    }
+
+    /// True when every number is allowed: finite, except bounds (`-∞` below,
+    /// `+∞` above) and right-hand sides of absent rows (`+∞`); Hessian
+    /// entries `>= 0`; `lower <= upper`.
+    pub(crate) fn values_ok(&self) -> bool {
+        let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
+        let no_nan_or_neg_inf = |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
+        finite(self.hess)
+            && self.hess.iter().all(|h| *h >= 0.0)
+            && finite(self.lin)
+            && finite(self.eq_mat)
+            && finite(self.eq_rhs)
+            && finite(self.ineq_mat)
+            && no_nan_or_neg_inf(self.ineq_rhs)
+            && self.lower.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
+            && self.upper.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
+            && self.lower.iter().zip(self.upper).all(|(l, u)| l <= u)
+            && finite(self.cpl_prev)
+            && finite(self.cpl_cur)
+            && no_nan_or_neg_inf(self.cpl_rhs)
+            && self.x_prev.is_none_or(finite)
+    }
+}

@@ -1,0 +1,311 @@
+//! Exact elimination of the uncoupled variables, once per window, before the
+//! iterations.
+//!
+//! Per frame, with `u` the uncoupled and `c` the coupled variables and
+//! `A = [A_u A_c]`, a Householder QR `A_u = Q [R; 0]` (`R` is `nu × nu`,
+//! nonsingular by the structural precondition) turns the equalities into
+//!
+//! ```text
+//! u = ū − T c,   ū = R⁻¹ Q₁ᵀ b,  T = R⁻¹ Q₁ᵀ A_c      (nu rows, solved)
+//! E c = e,       E = Q₂ᵀ A_c,    e = Q₂ᵀ b            (m − nu rows, kept)
+//! ```
+//!
+//! Substituting `u` gives a QP in `c` alone with Hessian
+//! `H_c + Tᵀ H_u T`, linear term `g_c − Tᵀ(H_u ū + g_u)`, rows
+//! `G̃ = G_c − G_u T` and the bounds of `u` as rows `±T`. The coupling rows
+//! touch `c` only, so they keep their diagonal structure. After the solve,
+//! `u` and the multipliers of the original equalities are recovered.
+
+use crate::error::SolveStatus;
+use crate::linalg::{axpy, dot, norm_inf};
+use crate::math::sqrt;
+use crate::problem::WindowQp;
+use crate::workspace::Solver;
+
+/// Householder QR of the column-major `m × nu` matrix in `qr`, in place:
+/// on return the upper triangle holds `R`, the strict lower part of column
+/// `j` holds `v_j[1..]` and `v0[j]` holds `v_j[0]`, with
+/// `H_j = I − 2 v vᵀ / (vᵀv)`. Each reflector is also applied to the
+/// columns of `other` (column-major, `m` rows) as it is made.
+///
+/// Returns false when a column is (numerically) dependent on the ones
+/// before it.
+fn householder_qr(qr: &mut [f64], v0: &mut [f64], m: usize, nu: usize, other: &mut [f64]) -> bool {
+    let mut scale = 0.0f64;
+    for j in 0..nu {
+        let c = &qr[j * m..(j + 1) * m];
+        scale = scale.max(sqrt(dot(c, c)));
+    }
+    if nu > 0 && !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for j in 0..nu {
+        let (left, right) = qr.split_at_mut((j + 1) * m);
+        let col = &mut left[j * m..];
+        let x = &mut col[j..m];
+        let alpha = sqrt(dot(x, x));
+        if !(alpha > 1e-13 * scale) {
+            return false;
+        }
+        let beta = if x[0] > 0.0 { -alpha } else { alpha };
+        x[0] -= beta;
+        let vtv = dot(x, x);
+        let v: &[f64] = x;
+        let reflect = |y: &mut [f64]| {
+            let f = 2.0 * dot(v, y) / vtv;
+            if f != 0.0 {
+                axpy(-f, v, y);
+            }
+        };
+        for cc in right.chunks_exact_mut(m) {
+            reflect(&mut cc[j..]);
+        }
+        for cc in other.chunks_exact_mut(m) {
+            reflect(&mut cc[j..]);
+        }
+        v0[j] = x[0];
+        col[j] = beta;
+    }
+    true
+}
+
+/// Solves `R w = w` in place, `R` the upper triangle of column-major `qr`
+/// (`m` rows).
+fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
+    for i in (0..nu).rev() {
+        let mut s = w[i];
+        for l in (i + 1)..nu {
+            s -= qr[l * m + i] * w[l];
+        }
+        w[i] = s / qr[i * m + i];
+    }
+}
+
+impl Solver<'_> {
+    /// Builds the reduced problem of every frame of `qp` and the row data.
+    /// Returns `InvalidInput` when the uncoupled equality columns of a frame
+    /// are rank deficient or the reduction overflows.
+    pub(crate) fn reduce(&mut self, qp: &WindowQp<'_>) -> Result<(), SolveStatus> {
+        let d = self.dims;
+        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
+        let (c0, nc, nu, mr) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        for t in 0..qp.frames {
+            let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
+            for i in 0..nu {
+                let col = d.uncoupled_index(i);
+                for r in 0..m {
+                    self.qr[i * m + r] = a[r * n + col];
+                }
+            }
+            for j in 0..nc {
+                for r in 0..m {
+                    self.qac[j * m + r] = a[r * n + c0 + j];
+                }
+            }
+            self.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
+            if !householder_qr(self.qr, self.qr_v0, m, nu, self.qac) {
+                return Err(SolveStatus::InvalidInput);
+            }
+            householder_qr_apply(self.qr, self.qr_v0, m, nu, self.qb);
+            // T = R⁻¹ Q₁ᵀ A_c (row-major nu × nc), E = Q₂ᵀ A_c, ū, e
+            let tm = self.tmat.at_mut(t);
+            for j in 0..nc {
+                let col = &mut self.qac[j * m..(j + 1) * m];
+                solve_upper(self.qr, m, nu, &mut col[..nu]);
+                for i in 0..nu {
+                    tm[i * nc + j] = col[i];
+                }
+            }
+            let em = self.emat.at_mut(t);
+            for r in 0..mr {
+                for j in 0..nc {
+                    em[r * nc + j] = self.qac[j * m + nu + r];
+                }
+            }
+            solve_upper(self.qr, m, nu, &mut self.qb[..nu]);
+            self.ubar.at_mut(t).copy_from_slice(&self.qb[..nu]);
+            self.erhs.at_mut(t).copy_from_slice(&self.qb[nu..]);
+
+            // costs
+            let h = &qp.hess[t * n..(t + 1) * n];
+            let g = &qp.lin[t * n..(t + 1) * n];
+            let ub = self.ubar.at(t);
+            let (hu, gu) = (self.hu.at_mut(t), self.gu.at_mut(t));
+            let mut konst = 0.0;
+            for i in 0..nu {
+                let col = d.uncoupled_index(i);
+                hu[i] = h[col];
+                gu[i] = g[col];
+                konst += 0.5 * h[col] * ub[i] * ub[i] + g[col] * ub[i];
+            }
+            self.konst.at_mut(t)[0] = konst;
+            self.hc.at_mut(t).copy_from_slice(&h[c0..c0 + nc]);
+            let gc = self.gc.at_mut(t);
+            gc.copy_from_slice(&g[c0..c0 + nc]);
+            let tm = self.tmat.at(t);
+            for i in 0..nu {
+                let w = hu[i] * ub[i] + gu[i];
+                if w != 0.0 {
+                    axpy(-w, &tm[i * nc..(i + 1) * nc], gc);
+                }
+            }
+
+            // rows
+            let r0 = d.rows();
+            let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+            let gm = self.gmat.at_mut(t);
+            let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+            for r in 0..p {
+                let grow = &gi[r * n..(r + 1) * n];
+                let out = &mut gm[r * nc..(r + 1) * nc];
+                out.copy_from_slice(&grow[c0..c0 + nc]);
+                let mut hr = qp.ineq_rhs[t * p + r];
+                for i in 0..nu {
+                    let gv = grow[d.uncoupled_index(i)];
+                    if gv != 0.0 {
+                        axpy(-gv, &tm[i * nc..(i + 1) * nc], out);
+                        hr -= gv * ub[i];
+                    }
+                }
+                let active = qp.ineq_rhs[t * p + r].is_finite();
+                mask[r] = if active { 1.0 } else { 0.0 };
+                rhs[r] = if active { hr } else { 0.0 };
+            }
+            let lo = &qp.lower[t * n..(t + 1) * n];
+            let hi = &qp.upper[t * n..(t + 1) * n];
+            for i in 0..nu {
+                let col = d.uncoupled_index(i);
+                let (l, u) = (lo[col], hi[col]);
+                mask[p + i] = if l.is_finite() { 1.0 } else { 0.0 };
+                rhs[p + i] = if l.is_finite() { ub[i] - l } else { 0.0 };
+                mask[p + nu + i] = if u.is_finite() { 1.0 } else { 0.0 };
+                rhs[p + nu + i] = if u.is_finite() { u - ub[i] } else { 0.0 };
+            }
+            let o = p + 2 * nu;
+            for j in 0..nc {
+                let (l, u) = (lo[c0 + j], hi[c0 + j]);
+                mask[o + j] = if l.is_finite() { 1.0 } else { 0.0 };
+                rhs[o + j] = if l.is_finite() { -l } else { 0.0 };
+                mask[o + nc + j] = if u.is_finite() { 1.0 } else { 0.0 };
+                rhs[o + nc + j] = if u.is_finite() { u } else { 0.0 };
+            }
+            let o = p + 2 * n;
+            self.cpe.at_mut(t).copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
+            self.cpd.at_mut(t).copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+            for l in 0..q {
+                let f = qp.cpl_rhs[t * q + l];
+                let (active, val) = if !f.is_finite() {
+                    (false, 0.0)
+                } else if t > 0 {
+                    (true, f)
+                } else if let Some(xp) = qp.x_prev {
+                    (true, f - qp.cpl_prev[l] * xp[l % nc])
+                } else {
+                    (false, 0.0)
+                };
+                mask[o + l] = if active { 1.0 } else { 0.0 };
+                rhs[o + l] = val;
+            }
+            debug_assert_eq!(o + q, r0);
+            let all_finite = norm_inf(self.tmat.at(t)).is_finite()
+                && norm_inf(self.ubar.at(t)).is_finite()
+                && norm_inf(self.gc.at(t)).is_finite()
+                && norm_inf(self.gmat.at(t)).is_finite()
+                && norm_inf(self.rhs.at(t)).is_finite()
+                && norm_inf(self.emat.at(t)).is_finite()
+                && norm_inf(self.erhs.at(t)).is_finite();
+            if !all_finite {
+                return Err(SolveStatus::InvalidInput);
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the solution in original coordinates: `x`, and the
+    /// multipliers `y`, `z_G`, `z_lower`, `z_upper`, `z_coupling`.
+    /// Returns the original objective.
+    pub(crate) fn recover(&mut self, qp: &WindowQp<'_>) -> f64 {
+        let d = self.dims;
+        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
+        let (c0, nc, nu, mr) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let mut objective = 0.0;
+        for t in 0..qp.frames {
+            let xc = self.x.at(t);
+            let z = self.z.at(t);
+            let tm = self.tmat.at(t);
+            let ub = self.ubar.at(t);
+            let xo = self.xo.at_mut(t);
+            xo[c0..c0 + nc].copy_from_slice(xc);
+            for i in 0..nu {
+                xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
+            }
+            let h = &qp.hess[t * n..(t + 1) * n];
+            let g = &qp.lin[t * n..(t + 1) * n];
+            for j in 0..n {
+                objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
+            }
+            self.zgo.at_mut(t).copy_from_slice(&z[..p]);
+            let (zlo, zhi) = (self.zlo.at_mut(t), self.zhi.at_mut(t));
+            for i in 0..nu {
+                zlo[d.uncoupled_index(i)] = z[p + i];
+                zhi[d.uncoupled_index(i)] = z[p + nu + i];
+            }
+            let o = p + 2 * nu;
+            zlo[c0..c0 + nc].copy_from_slice(&z[o..o + nc]);
+            zhi[c0..c0 + nc].copy_from_slice(&z[o + nc..o + 2 * nc]);
+            self.zco.at_mut(t).copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
+
+            // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
+            let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
+            for i in 0..nu {
+                let col = d.uncoupled_index(i);
+                for r in 0..m {
+                    self.qr[i * m + r] = a[r * n + col];
+                }
+            }
+            // the QR of this frame succeeded in `reduce`, so it succeeds again
+            let _ = householder_qr(self.qr, self.qr_v0, m, nu, &mut []);
+            let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+            let yt = self.yo.at_mut(t);
+            for i in 0..nu {
+                let col = d.uncoupled_index(i);
+                let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
+                for r in 0..p {
+                    v += gi[r * n + col] * z[r];
+                }
+                yt[i] = -v;
+            }
+            // forward substitution with Rᵀ
+            for i in 0..nu {
+                let mut s = yt[i];
+                for l in 0..i {
+                    s -= self.qr[i * m + l] * yt[l];
+                }
+                yt[i] = s / self.qr[i * m + i];
+            }
+            yt[nu..nu + mr].copy_from_slice(self.y.at(t));
+            for j in (0..nu).rev() {
+                let col = &self.qr[j * m..(j + 1) * m];
+                let v0 = self.qr_v0[j];
+                let vtv = v0 * v0 + dot(&col[j + 1..], &col[j + 1..]);
+                let s = v0 * yt[j] + dot(&col[j + 1..], &yt[j + 1..]);
+                let f = 2.0 * s / vtv;
+                yt[j] -= f * v0;
+                axpy(-f, &col[j + 1..], &mut yt[j + 1..]);
+            }
+        }
+        objective
+    }
+}
+
+/// Applies the reflectors stored by [`householder_qr`] to one vector: `b = Qᵀ b`.
+fn householder_qr_apply(qr: &[f64], v0: &[f64], m: usize, nu: usize, b: &mut [f64]) {
+    for j in 0..nu {
+        let col = &qr[j * m..(j + 1) * m];
+        let vtv = v0[j] * v0[j] + dot(&col[j + 1..], &col[j + 1..]);
+        let s = v0[j] * b[j] + dot(&col[j + 1..], &b[j + 1..]);
+        let f = 2.0 * s / vtv;
+        b[j] -= f * v0[j];
+        axpy(-f, &col[j + 1..], &mut b[j + 1..]);
+    }
+}

@@ -1,0 +1,135 @@
+//! The inequality rows of the reduced problem and their operators `C v` and
+//! `Cᵀ w`.
+//!
+//! Per frame the rows are, in order (`R = p + 2n + q`):
+//!
+//! | rows | coefficients on the coupled variables `x_t` |
+//! |---|---|
+//! | `0 .. p` | `G̃ = G_c − G_u T` |
+//! | `p .. p+nu` | `T_i` (lower bound of uncoupled `u_i = ū_i − T_i x_t`) |
+//! | `p+nu .. p+2nu` | `−T_i` (its upper bound) |
+//! | `p+2nu .. p+2nu+nc` | `−e_j` (lower bound of `x_j`) |
+//! | `.. p+2n` | `+e_j` (upper bound) |
+//! | `p+2n .. R` | `d_l` on `x_t`, `e_l` on `x_{t−1}` (coupling) |
+//!
+//! Absent rows (`mask = 0`) give 0 and take no multiplier.
+
+use crate::dims::Dims;
+use crate::linalg::{axpy, dot};
+use crate::workspace::PerFrame;
+
+/// Borrowed view of the row data of a window.
+pub(crate) struct Rows<'a> {
+    pub(crate) dims: &'a Dims,
+    pub(crate) tmat: &'a PerFrame<'a>,
+    pub(crate) gmat: &'a PerFrame<'a>,
+    pub(crate) mask: &'a PerFrame<'a>,
+    pub(crate) cpe: &'a PerFrame<'a>,
+    pub(crate) cpd: &'a PerFrame<'a>,
+}
+
+/// Builds a [`Rows`] view from a solver's fields (disjoint field borrows).
+macro_rules! rows_of {
+    ($s:expr) => {
+        $crate::rows::Rows {
+            dims: &$s.dims,
+            tmat: &$s.tmat,
+            gmat: &$s.gmat,
+            mask: &$s.mask,
+            cpe: &$s.cpe,
+            cpd: &$s.cpd,
+        }
+    };
+}
+pub(crate) use rows_of;
+
+impl Rows<'_> {
+    /// `out = (C v)_t` for frame `t`; `v` is the window's coupled-variable
+    /// vector (`frames · nc`), `out` has `R` entries.
+    pub(crate) fn apply(&self, t: usize, v: &[f64], out: &mut [f64]) {
+        let d = self.dims;
+        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
+        let vt = &v[t * nc..(t + 1) * nc];
+        let mask = self.mask.at(t);
+        let g = self.gmat.at(t);
+        for r in 0..p {
+            out[r] = if mask[r] != 0.0 {
+                dot(&g[r * nc..(r + 1) * nc], vt)
+            } else {
+                0.0
+            };
+        }
+        let tm = self.tmat.at(t);
+        for i in 0..nu {
+            let need = mask[p + i] != 0.0 || mask[p + nu + i] != 0.0;
+            let tv = if need {
+                dot(&tm[i * nc..(i + 1) * nc], vt)
+            } else {
+                0.0
+            };
+            out[p + i] = if mask[p + i] != 0.0 { tv } else { 0.0 };
+            out[p + nu + i] = if mask[p + nu + i] != 0.0 { -tv } else { 0.0 };
+        }
+        let o = p + 2 * nu;
+        for j in 0..nc {
+            out[o + j] = if mask[o + j] != 0.0 { -vt[j] } else { 0.0 };
+            out[o + nc + j] = if mask[o + nc + j] != 0.0 { vt[j] } else { 0.0 };
+        }
+        let o = p + 2 * d.n();
+        let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
+        for l in 0..d.q() {
+            let j = l % nc;
+            out[o + l] = if mask[o + l] != 0.0 {
+                let mut val = cd[l] * vt[j];
+                if t > 0 {
+                    val += ce[l] * v[(t - 1) * nc + j];
+                }
+                val
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// `out += Cᵀ w` over the whole window; `w` has `frames · R` entries,
+    /// `out` has `frames · nc`.
+    pub(crate) fn apply_t(&self, frames: usize, w: &[f64], out: &mut [f64]) {
+        let d = self.dims;
+        let (p, nc, nu, r) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows());
+        for t in 0..frames {
+            let wt = &w[t * r..(t + 1) * r];
+            let mask = self.mask.at(t);
+            let (before, cur) = out.split_at_mut(t * nc);
+            let ot = &mut cur[..nc];
+            let g = self.gmat.at(t);
+            for row in 0..p {
+                if mask[row] != 0.0 && wt[row] != 0.0 {
+                    axpy(wt[row], &g[row * nc..(row + 1) * nc], ot);
+                }
+            }
+            let tm = self.tmat.at(t);
+            for i in 0..nu {
+                let c = mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i];
+                if c != 0.0 {
+                    axpy(c, &tm[i * nc..(i + 1) * nc], ot);
+                }
+            }
+            let o = p + 2 * nu;
+            for j in 0..nc {
+                ot[j] += mask[o + nc + j] * wt[o + nc + j] - mask[o + j] * wt[o + j];
+            }
+            let o = p + 2 * d.n();
+            let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
+            for l in 0..d.q() {
+                if mask[o + l] == 0.0 {
+                    continue;
+                }
+                let j = l % nc;
+                ot[j] += cd[l] * wt[o + l];
+                if t > 0 {
+                    before[(t - 1) * nc + j] += ce[l] * wt[o + l];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,82 @@
+//! Solver settings: plain data with documented defaults.
+
+use crate::error::Error;
+
+/// Interior-point settings. Tolerances are relative, as in clarabel 0.11,
+/// measured in the ∞-norm (see [`crate::Info`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Settings {
+    /// Iteration limit; bounds the worst-case time. Default 50.
+    pub max_iter: usize,
+    /// Relative primal and dual residual tolerance. Default 1e-8.
+    pub tol_feas: f64,
+    /// Absolute duality-gap tolerance. Default 1e-8.
+    pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance. Default 1e-8.
+    pub tol_gap_rel: f64,
+    /// Infeasibility certificate tolerance. Default 1e-8.
+    pub tol_infeas: f64,
+    /// Fraction of the way to the boundary a step may go, in (0, 1). Default 0.99.
+    pub max_step_fraction: f64,
+    /// Static primal regularization: each reduced-Hessian pivot `φ` becomes
+    /// `φ + static_reg·(φ + 1)`; iterative refinement removes its effect.
+    /// Default 1e-12.
+    pub static_reg: f64,
+    /// Iterative-refinement steps on each KKT solve. Default 2.
+    pub refine_steps: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_iter: 50,
+            tol_feas: 1e-8,
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_infeas: 1e-8,
+            max_step_fraction: 0.99,
+            static_reg: 1e-12,
+            refine_steps: 2,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every field against its documented range.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSettings`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), Error> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.max_iter == 0 {
+            return Err(Error::InvalidSettings { field: "max_iter" });
+        }
+        if !pos(self.tol_feas) {
+            return Err(Error::InvalidSettings { field: "tol_feas" });
+        }
+        if !pos(self.tol_gap_abs) {
+            return Err(Error::InvalidSettings { field: "tol_gap_abs" });
+        }
+        if !pos(self.tol_gap_rel) {
+            return Err(Error::InvalidSettings { field: "tol_gap_rel" });
+        }
+        if !pos(self.tol_infeas) {
+            return Err(Error::InvalidSettings { field: "tol_infeas" });
+        }
+        if !(self.max_step_fraction > 0.0 && self.max_step_fraction < 1.0) {
+            return Err(Error::InvalidSettings {
+                field: "max_step_fraction",
+            });
+        }
+        if !(self.static_reg.is_finite() && self.static_reg >= 0.0 && self.static_reg < 1e-2) {
+            return Err(Error::InvalidSettings { field: "static_reg" });
+        }
+        if self.refine_steps > 10 {
+            return Err(Error::InvalidSettings {
+                field: "refine_steps",
+            });
+        }
+        Ok(())
+    }
+}

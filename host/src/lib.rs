@@ -1,0 +1,9 @@
+//! # wmido (host)
+//!
+//! The std side of wmido: the clarabel reference solver for the window QPs
+//! of `wmido-core`, and (as the project grows) model and motion files,
+//! preprocessing into per-frame equations, the command line, outputs and plots.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod reference;

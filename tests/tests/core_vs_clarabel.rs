@@ -1,0 +1,77 @@
+//! The core against clarabel on seeded random feasible windows (issue #2):
+//! objective to 1e-7 relative, `x` to 1e-6·(1 + |x|), and the core's own KKT
+//! residuals on the original problem <= 1e-8.
+
+use wmido::reference::solve_reference;
+use clarabel::solver::SolverStatus;
+use wmido_core::{Settings, SolveStatus, Solver};
+use wmido_tests::{kkt_of, random_window, Shape};
+
+fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool) {
+    let dims = shape.dims(frames);
+    let win = random_window(seed, shape, frames, coupled, with_prev);
+    let qp = win.qp();
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let info = solver.solve(&qp).unwrap();
+    // the yardstick runs tighter than the core (1e-8), so that the
+    // comparison measures the core's error, not clarabel's
+    let reference = solve_reference(&dims, &qp, 1e-10).unwrap();
+    let tag = format!("seed {seed} shape {shape:?} k {frames} coupled {coupled} prev {with_prev}");
+    assert_eq!(info.status, SolveStatus::Solved, "{tag}: {info:?}");
+    assert!(
+        matches!(reference.status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+        "{tag}: clarabel {:?}",
+        reference.status
+    );
+    let rel = (info.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
+    assert!(rel <= 1e-7, "{tag}: objective {} vs clarabel {} (rel {rel:e})", info.objective, reference.objective);
+    let n = dims.n();
+    let mut worst = 0.0f64;
+    let mut active = 0usize;
+    for t in 0..frames {
+        for (j, v) in solver.x(t).iter().enumerate() {
+            let r = reference.x[t * n + j];
+            worst = worst.max((v - r).abs() / (1.0 + r.abs()));
+        }
+        let multipliers = solver.z_lower(t).iter().chain(solver.z_upper(t)).chain(solver.z_coupling(t));
+        active += multipliers.filter(|z| **z > 1e-6).count();
+    }
+    assert!(worst <= 1e-6, "{tag}: x differs from clarabel by {worst:e}·(1+|x|)");
+    let kkt = kkt_of(&dims, &qp, &solver);
+    assert!(kkt.primal <= 1e-8, "{tag}: primal KKT residual {kkt:?}");
+    assert!(kkt.dual <= 1e-8, "{tag}: dual KKT residual {kkt:?}");
+    assert!(kkt.complementarity <= 1e-8, "{tag}: complementarity {kkt:?}");
+    // the generated problems are meant to have many active bounds or rate rows
+    assert!(active * 5 >= frames * shape.nc, "{tag}: only {active} active bounds");
+}
+
+const SMALL: Shape = Shape { nu: 3, nc: 8, m: 5, p: 2 };
+const MID: Shape = Shape { nu: 10, nc: 40, m: 16, p: 4 };
+
+#[test]
+fn small_windows_match_clarabel() {
+    for k in [1, 2, 5, 10, 20] {
+        for coupled in [false, true] {
+            for seed in 0..4 {
+                check(seed, SMALL, k, coupled, seed % 2 == 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn mid_windows_match_clarabel() {
+    for k in [1, 2, 5, 10] {
+        for coupled in [false, true] {
+            check(100 + k as u64, MID, k, coupled, true);
+        }
+    }
+}
+
+#[test]
+fn paper_size_windows_match_clarabel() {
+    for (k, coupled) in [(1, false), (2, true), (5, false), (5, true), (10, true), (20, false)] {
+        check(1000 + k as u64, Shape::PAPER, k, coupled, true);
+    }
+}
