@@ -125,32 +125,44 @@ impl Dims {
         }
     }
 
-    /// Length of the storage of one frame. Must match `Solver::carve`.
+    /// Largest number of *complicating rows* of a frame: the reduced
+    /// equalities, the dense inequality rows (general rows and the bounds of
+    /// the uncoupled variables) and at most one coupling row per coupled
+    /// variable, which the KKT factorization keeps in range-space form.
+    pub const fn complicating_rows(&self) -> usize {
+        self.reduced_m()
+            + self.p
+            + 2 * self.uncoupled_len()
+            + if self.q > 0 { self.coupled_len } else { 0 }
+    }
+
+    /// Length of the storage of one frame. Must match `Solver::new`.
     pub(crate) const fn frame_len(&self) -> usize {
         let nc = self.coupled_len;
         let nu = self.uncoupled_len();
         let mr = self.reduced_m();
+        let na = self.complicating_rows();
         let r = self.rows();
-        // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, rhs, mask, cpl e and d, omega, const
+        // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, omega, rhs, mask, cpl e and d, const
         let data = nu * nc + 3 * nu + mr * nc + mr + self.p * nc + 3 * nc + 2 * r + 2 * self.q + 1;
-        // x/y, dx/dy, rd/rp, kx/ky, ex/ey, atz (nc): six frame vectors
-        let vecs = 5 * (nc + mr) + nc;
-        // s, z, ds, dz, dsa, dza, ri, rc, qv, cv: ten row vectors
-        let rows = 10 * r;
+        // x, y, rp (mr); dx, rd, kx, ex, atz (nc); dy, ky, ey (na)
+        let vecs = nc + 2 * mr + 5 * nc + 3 * na;
+        // s, z, ds, dz, dsa, dza, ri, w, qv, cv, aug: eleven row vectors
+        let rows = 11 * r;
         // factor: L, Y, LM
-        let fact = nc * nc + nc * mr + mr * mr;
+        let fact = nc * nc + nc * na + na * na;
         // outputs in original coordinates: x, y, z_ineq, z_lower, z_upper, z_cpl
         let out = 3 * self.n + self.m + self.p + self.q;
         data + vecs + rows + fact + out
     }
 
-    /// Length of the window-independent scratch storage. Must match `Solver::carve`.
+    /// Length of the window-independent scratch storage. Must match `Solver::new`.
     pub(crate) const fn scratch_len(&self) -> usize {
         let nc = self.coupled_len;
         let nu = self.uncoupled_len();
-        let mr = self.reduced_m();
+        let na = self.complicating_rows();
         // P, J, V, U, QR of A_u, its v0, Q^T A_c, Q^T b, frame vector
-        2 * nc * nc + 2 * mr * nc + self.m * nu + nu + self.m * nc + self.m + nc + mr
+        2 * nc * nc + 2 * na * nc + self.m * nu + nu + self.m * nc + self.m + nc + na
     }
 
     /// Number of `f64` a solver workspace for these dimensions needs.

@@ -46,7 +46,10 @@ impl fmt::Display for Error {
                 write!(f, "workspace too small: {given} f64 given, {needed} needed")
             }
             Error::WindowTooLarge { frames, capacity } => {
-                write!(f, "window of {frames} frames does not fit capacity {capacity}")
+                write!(
+                    f,
+                    "window of {frames} frames does not fit capacity {capacity}"
+                )
             }
             Error::DataLength { field } => write!(f, "window data `{field}` has the wrong length"),
             Error::InvalidSettings { field } => write!(f, "setting `{field}` is out of range"),

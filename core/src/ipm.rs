@@ -31,6 +31,13 @@ struct Measure {
     farkas_res: f64,
 }
 
+/// Which vector [`Solver::is_unbounded_ray`] examines.
+#[derive(Clone, Copy)]
+enum Ray {
+    Iterate,
+    Step,
+}
+
 /// Which complementarity right-hand side a Newton step uses.
 #[derive(Clone, Copy)]
 enum Step {
@@ -91,6 +98,9 @@ impl Solver<'_> {
             if !(m.r_prim.is_finite() && m.r_dual.is_finite() && m.gap_abs.is_finite()) {
                 return SolveStatus::NumericalError;
             }
+            if self.is_unbounded_ray(Ray::Iterate) {
+                return SolveStatus::DualInfeasible;
+            }
             if m.r_prim <= set.tol_feas
                 && m.r_dual <= set.tol_feas
                 && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel)
@@ -103,7 +113,7 @@ impl Solver<'_> {
             {
                 return SolveStatus::PrimalInfeasible;
             }
-            if have_step && m.r_dual > set.tol_feas && self.step_is_unbounded_ray() {
+            if have_step && m.r_dual > set.tol_feas && self.is_unbounded_ray(Ray::Step) {
                 return SolveStatus::DualInfeasible;
             }
             if iter == set.max_iter {
@@ -129,13 +139,18 @@ impl Solver<'_> {
                 }
             };
             // corrector
-            self.newton(Step::Combined { sigma_mu: sigma * mu });
+            self.newton(Step::Combined {
+                sigma_mu: sigma * mu,
+            });
             let alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
             if !(alpha > 1e-12) {
                 return SolveStatus::NumericalError;
             }
             axpy(alpha, self.dx.window(k), self.x.window_mut(k));
-            axpy(alpha, self.dy.window(k), self.y.window_mut(k));
+            let mr = self.dims.reduced_m();
+            for t in 0..k {
+                axpy(alpha, &self.dy.at(t)[..mr], self.y.at_mut(t));
+            }
             axpy(alpha, self.ds.window(k), self.s.window_mut(k));
             axpy(alpha, self.dz.window(k), self.z.window_mut(k));
             have_step = true;
@@ -145,7 +160,11 @@ impl Solver<'_> {
 
     /// Number of active inequality rows in the window.
     fn active_rows(&self) -> usize {
-        self.mask.window(self.frames).iter().filter(|m| **m != 0.0).count()
+        self.mask
+            .window(self.frames)
+            .iter()
+            .filter(|m| **m != 0.0)
+            .count()
     }
 
     /// The starting point of CVXOPT's `coneqp`: the least-squares point of
@@ -154,25 +173,47 @@ impl Solver<'_> {
     fn initial_point(&mut self) -> Result<(), crate::kkt::KktError> {
         let k = self.frames;
         let mask = self.mask.window(k);
-        for (i, (s, z)) in self.s.window_mut(k).iter_mut().zip(self.z.window_mut(k).iter_mut()).enumerate() {
+        for (i, (s, z)) in self
+            .s
+            .window_mut(k)
+            .iter_mut()
+            .zip(self.z.window_mut(k).iter_mut())
+            .enumerate()
+        {
             *s = 1.0;
             *z = mask[i];
         }
         self.update_weights();
         self.factor()?;
-        // kx = −g̃ + Cᵀ h, ky = e
+        // kx = −g̃ + Σ_diag-rows c h, ky = [e; h of the dense rows]
         let kx = self.kx.window_mut(k);
         for (v, g) in kx.iter_mut().zip(self.gc.window(k)) {
             *v = -*g;
         }
+        let aug = self.aug.window(k);
+        for (i, v) in self.qv.window_mut(k).iter_mut().enumerate() {
+            *v = if aug[i] == 0.0 { self.rhs.data[i] } else { 0.0 };
+        }
         {
             let rows = rows_of!(self);
-            rows.apply_t(k, self.rhs.window(k), self.kx.window_mut(k));
+            rows.apply_t(k, self.qv.window(k), self.kx.window_mut(k));
         }
-        self.ky.window_mut(k).copy_from_slice(self.erhs.window(k));
+        let mr = self.dims.reduced_m();
+        for t in 0..k {
+            let rows = rows_of!(self);
+            let ky = self.ky.at_mut(t);
+            ky.fill(0.0);
+            ky[..mr].copy_from_slice(self.erhs.at(t));
+            let rhs = self.rhs.at(t);
+            for (a, row) in rows.complicating(t).enumerate() {
+                ky[mr + a] = rhs[row];
+            }
+        }
         self.kkt_solve();
         self.x.window_mut(k).copy_from_slice(self.dx.window(k));
-        self.y.window_mut(k).copy_from_slice(self.dy.window(k));
+        for t in 0..k {
+            self.y.at_mut(t).copy_from_slice(&self.dy.at(t)[..mr]);
+        }
         {
             let rows = rows_of!(self);
             for t in 0..k {
@@ -301,26 +342,32 @@ impl Solver<'_> {
     }
 
     /// Computes the Newton step `(dx, dy, ds, dz)` for the current residuals.
+    ///
+    /// Diagonal rows are eliminated (`dz = w·C dx + q`,
+    /// `q = (z∘r_i − r_c)/s`); complicating rows keep `dz` as an unknown,
+    /// with the row equation `c·dx − (s/z) dz = −r_i + r_c/z`.
     fn newton(&mut self, step: Step) {
         let k = self.frames;
+        let d = self.dims;
+        let mr = d.reduced_m();
+        let rc_of = |i: usize, s: &[f64], z: &[f64], dsa: &[f64], dza: &[f64]| match step {
+            Step::Affine => s[i] * z[i],
+            Step::Combined { sigma_mu } => s[i] * z[i] + dsa[i] * dza[i] - sigma_mu,
+        };
         {
-            let mask = self.mask.window(k);
+            let (mask, aug) = (self.mask.window(k), self.aug.window(k));
             let (s, z, ri) = (self.s.window(k), self.z.window(k), self.ri.window(k));
             let (dsa, dza) = (self.dsa.window(k), self.dza.window(k));
             let qv = self.qv.window_mut(k);
             for i in 0..mask.len() {
-                qv[i] = if mask[i] != 0.0 {
-                    let rc = match step {
-                        Step::Affine => s[i] * z[i],
-                        Step::Combined { sigma_mu } => s[i] * z[i] + dsa[i] * dza[i] - sigma_mu,
-                    };
-                    (z[i] * ri[i] - rc) / s[i]
+                qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
+                    (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
                 } else {
                     0.0
                 };
             }
         }
-        // kx = −rd − Cᵀq, ky = −rp
+        // kx = −rd − Cᵀq, ky = [−rp; −r_i + r_c/z of the dense rows]
         for (v, r) in self.kx.window_mut(k).iter_mut().zip(self.rd.window(k)) {
             *v = -*r;
         }
@@ -334,8 +381,18 @@ impl Solver<'_> {
         for v in self.qv.window_mut(k).iter_mut() {
             *v = -*v;
         }
-        for (v, r) in self.ky.window_mut(k).iter_mut().zip(self.rp.window(k)) {
-            *v = -*r;
+        for t in 0..k {
+            let rows = rows_of!(self);
+            let ky = self.ky.at_mut(t);
+            ky.fill(0.0);
+            for (v, rp) in ky[..mr].iter_mut().zip(self.rp.at(t)) {
+                *v = -*rp;
+            }
+            let (s, z, ri) = (self.s.at(t), self.z.at(t), self.ri.at(t));
+            let (dsa, dza) = (self.dsa.at(t), self.dza.at(t));
+            for (a, row) in rows.complicating(t).enumerate() {
+                ky[mr + a] = -ri[row] + rc_of(row, s, z, dsa, dza) / z[row];
+            }
         }
         self.kkt_solve();
         {
@@ -345,7 +402,12 @@ impl Solver<'_> {
             }
         }
         let mask = self.mask.window(k);
-        let (ri, cv, w, qv) = (self.ri.window(k), self.cv.window(k), self.w.window(k), self.qv.window(k));
+        let (ri, cv, w, qv) = (
+            self.ri.window(k),
+            self.cv.window(k),
+            self.w.window(k),
+            self.qv.window(k),
+        );
         let (ds, dz) = (self.ds.window_mut(k), self.dz.window_mut(k));
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
@@ -354,6 +416,14 @@ impl Solver<'_> {
             } else {
                 ds[i] = 0.0;
                 dz[i] = 0.0;
+            }
+        }
+        for t in 0..k {
+            let rows = rows_of!(self);
+            let dy = self.dy.at(t);
+            let dz = self.dz.at_mut(t);
+            for (a, row) in rows.complicating(t).enumerate() {
+                dz[row] = dy[mr + a];
             }
         }
         self.bound_duals_from_stationarity();
@@ -373,25 +443,20 @@ impl Solver<'_> {
         let (p, nc, nu, mr) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
         let r = d.rows();
         let o = p + 2 * nu;
-        // choose the row (0 = none, else index within the frame) and zero its dz
+        // choose the rows (marked in `cv`, free at this point) and zero their dz
+        let marks = core::mem::take(&mut self.cv.data);
+        marks[..k * r].fill(0.0);
         for t in 0..k {
-            let (mask, w) = (self.mask.at(t), self.w.at(t));
-            let dz = self.dz.at_mut(t);
             for j in 0..nc {
-                let (lo, hi) = (o + j, o + nc + j);
-                let pick = match (mask[lo] != 0.0, mask[hi] != 0.0) {
-                    (false, false) => continue,
-                    (true, false) => lo,
-                    (false, true) => hi,
-                    (true, true) => {
-                        if w[lo] >= w[hi] {
-                            lo
-                        } else {
-                            hi
-                        }
-                    }
-                };
-                dz[pick] = 0.0;
+                if let Some(pick) = dominant_bound(self, t, j) {
+                    marks[t * r + pick] = 1.0;
+                }
+            }
+        }
+        self.cv.data = marks;
+        for (dz, m) in self.dz.window_mut(k).iter_mut().zip(self.cv.window(k)) {
+            if *m != 0.0 {
+                *dz = 0.0;
             }
         }
         // ex = rd + H̃dx + Eᵀdy + Cᵀdz (with the chosen rows' dz = 0)
@@ -420,16 +485,13 @@ impl Solver<'_> {
                     axpy(dy[rr], &em[rr * nc..(rr + 1) * nc], ex);
                 }
             }
-            let (mask, w) = (self.mask.at(t), self.w.at(t));
-            let dz = &mut self.dz.data[t * r..(t + 1) * r];
+            let (marks, dz) = (self.cv.at(t), self.dz.at_mut(t));
             for j in 0..nc {
-                let (lo, hi) = (o + j, o + nc + j);
-                let (alo, ahi) = (mask[lo] != 0.0, mask[hi] != 0.0);
-                if alo && (!ahi || w[lo] >= w[hi]) {
-                    // row −x_j <= −lo: coefficient −1
-                    dz[lo] = ex[j];
-                } else if ahi {
-                    dz[hi] = -ex[j];
+                // row −x_j <= −lo has coefficient −1, x_j <= hi has +1
+                if marks[o + j] != 0.0 {
+                    dz[o + j] = ex[j];
+                } else if marks[o + nc + j] != 0.0 {
+                    dz[o + nc + j] = -ex[j];
                 }
             }
         }
@@ -439,7 +501,12 @@ impl Solver<'_> {
     fn step_to_boundary(&self) -> f64 {
         let k = self.frames;
         let mask = self.mask.window(k);
-        let (s, z, ds, dz) = (self.s.window(k), self.z.window(k), self.ds.window(k), self.dz.window(k));
+        let (s, z, ds, dz) = (
+            self.s.window(k),
+            self.z.window(k),
+            self.ds.window(k),
+            self.dz.window(k),
+        );
         let mut alpha = f64::INFINITY;
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
@@ -458,7 +525,12 @@ impl Solver<'_> {
     fn complementarity_after(&self, alpha: f64) -> f64 {
         let k = self.frames;
         let mask = self.mask.window(k);
-        let (s, z, ds, dz) = (self.s.window(k), self.z.window(k), self.ds.window(k), self.dz.window(k));
+        let (s, z, ds, dz) = (
+            self.s.window(k),
+            self.z.window(k),
+            self.ds.window(k),
+            self.dz.window(k),
+        );
         let mut sum = 0.0;
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
@@ -468,20 +540,36 @@ impl Solver<'_> {
         sum
     }
 
-    /// True when the last step `dx` is (to `tol_infeas`) a ray of unbounded
-    /// descent: `H̃ d ≈ 0`, `E d ≈ 0`, `C d <= 0` and `g̃ᵀd < 0`.
-    fn step_is_unbounded_ray(&mut self) -> bool {
+    /// True when the iterate `x` or the last step `dx` is (to
+    /// `√tol_infeas`, relative) a ray of unbounded descent: `H̃ d ≈ 0`,
+    /// `E d ≈ 0`, `C d <= 0` and `g̃ᵀd < 0`, with `d` normalized. For `x`
+    /// this needs `‖x‖` far beyond the data's scale (`E d = e / ‖x‖`).
+    fn is_unbounded_ray(&mut self, ray: Ray) -> bool {
         let d = self.dims;
         let k = self.frames;
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
-        let nd = norm_inf(self.dx.window(k));
+        let v = match ray {
+            Ray::Iterate => core::mem::take(&mut self.x.data),
+            Ray::Step => core::mem::take(&mut self.dx.data),
+        };
+        let found = self.is_ray(&v[..k * nc], nc, nu, mr);
+        match ray {
+            Ray::Iterate => self.x.data = v,
+            Ray::Step => self.dx.data = v,
+        }
+        found
+    }
+
+    fn is_ray(&mut self, v: &[f64], nc: usize, nu: usize, mr: usize) -> bool {
+        let k = self.frames;
+        let nd = norm_inf(v);
         if !(nd > 0.0 && nd.is_finite()) {
             return false;
         }
         let mut descent = 0.0;
         let mut worst = 0.0f64;
         for t in 0..k {
-            let dx = self.dx.at(t);
+            let dx = &v[t * nc..(t + 1) * nc];
             descent -= dot(self.gc.at(t), dx) / nd;
             let hc = self.hc.at(t);
             let ex = self.ex.at_mut(t);
@@ -504,7 +592,7 @@ impl Solver<'_> {
         {
             let rows = rows_of!(self);
             for t in 0..k {
-                rows.apply(t, self.dx.window(k), self.cv.at_mut(t));
+                rows.apply(t, v, self.cv.at_mut(t));
             }
         }
         let mask = self.mask.window(k);
@@ -514,5 +602,40 @@ impl Solver<'_> {
             }
         }
         descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
+    }
+}
+
+/// The bound row of coupled variable `j` of frame `t` whose weight `w = z/s`
+/// dominates the variable's diagonal of `Φ` (so that `w·C dx + q` would
+/// cancel), or `None`.
+fn dominant_bound(sv: &Solver<'_>, t: usize, j: usize) -> Option<usize> {
+    let d = sv.dims;
+    let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());
+    let o = p + 2 * nu;
+    let (lo, hi) = (o + j, o + nc + j);
+    let (mask, w) = (sv.mask.at(t), sv.w.at(t));
+    let (pick, other) = match (mask[lo] != 0.0, mask[hi] != 0.0) {
+        (false, false) => return None,
+        (true, false) => (lo, 0.0),
+        (false, true) => (hi, 0.0),
+        (true, true) if w[lo] >= w[hi] => (lo, w[hi]),
+        (true, true) => (hi, w[lo]),
+    };
+    let mut rest = sv.hc.at(t)[j] + other;
+    let oc = p + 2 * d.n();
+    let cd = sv.cpd.at(t);
+    for l in (j..q).step_by(nc.max(1)) {
+        rest += cd[l] * cd[l] * w[oc + l];
+    }
+    if t + 1 < sv.frames {
+        let (wn, ce) = (sv.w.at(t + 1), sv.cpe.at(t + 1));
+        for l in (j..q).step_by(nc.max(1)) {
+            rest += ce[l] * ce[l] * wn[oc + l];
+        }
+    }
+    if w[pick] > rest {
+        Some(pick)
+    } else {
+        None
     }
 }

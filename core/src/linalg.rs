@@ -101,21 +101,12 @@ pub(crate) fn solve_lower_t(l: &[f64], n: usize, w: &mut [f64]) {
     }
 }
 
-/// `J = L⁻¹` (lower triangular, column-major) into `j`, with column `c`
-/// scaled by `scale[c]` afterwards: `J = L⁻¹ diag(scale)`.
-pub(crate) fn lower_inverse_scaled(l: &[f64], n: usize, scale: &[f64], j: &mut [f64]) {
+/// `J = L⁻¹` (lower triangular, column-major) into `j`.
+pub(crate) fn lower_inverse(l: &[f64], n: usize, j: &mut [f64]) {
     for c in 0..n {
         let col = &mut j[c * n..(c + 1) * n];
-        for v in col[..c].iter_mut() {
-            *v = 0.0;
-        }
-        col[c] = scale[c];
-        for v in col[c + 1..].iter_mut() {
-            *v = 0.0;
-        }
-        if scale[c] == 0.0 {
-            continue;
-        }
+        col.fill(0.0);
+        col[c] = 1.0;
         for i in c..n {
             let li = &l[i * n..(i + 1) * n];
             let v = col[i] / li[i];
@@ -168,7 +159,7 @@ mod tests {
             assert!((s - b[i]).abs() < 1e-13);
         }
         let mut jinv = [0.0; 16];
-        lower_inverse_scaled(&l, n, &[1.0; 4], &mut jinv);
+        lower_inverse(&l, n, &mut jinv);
         for i in 0..n {
             for c in 0..n {
                 let mut s = 0.0;

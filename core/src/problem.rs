@@ -98,7 +98,8 @@ impl WindowQp<'_> {
     /// entries `>= 0`; `lower <= upper`.
     pub(crate) fn values_ok(&self) -> bool {
         let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
-        let no_nan_or_neg_inf = |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
+        let no_nan_or_neg_inf =
+            |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
         finite(self.hess)
             && self.hess.iter().all(|h| *h >= 0.0)
             && finite(self.lin)
@@ -106,8 +107,14 @@ impl WindowQp<'_> {
             && finite(self.eq_rhs)
             && finite(self.ineq_mat)
             && no_nan_or_neg_inf(self.ineq_rhs)
-            && self.lower.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
-            && self.upper.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
+            && self
+                .lower
+                .iter()
+                .all(|v| !v.is_nan() && *v != f64::INFINITY)
+            && self
+                .upper
+                .iter()
+                .all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
             && self.lower.iter().zip(self.upper).all(|(l, u)| l <= u)
             && finite(self.cpl_prev)
             && finite(self.cpl_cur)

@@ -88,7 +88,12 @@ impl Solver<'_> {
     pub(crate) fn reduce(&mut self, qp: &WindowQp<'_>) -> Result<(), SolveStatus> {
         let d = self.dims;
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
-        let (c0, nc, nu, mr) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let (c0, nc, nu, mr) = (
+            d.coupled_start(),
+            d.coupled_len(),
+            d.uncoupled_len(),
+            d.reduced_m(),
+        );
         for t in 0..qp.frames {
             let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
             for i in 0..nu {
@@ -190,8 +195,12 @@ impl Solver<'_> {
                 rhs[o + nc + j] = if u.is_finite() { u } else { 0.0 };
             }
             let o = p + 2 * n;
-            self.cpe.at_mut(t).copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
-            self.cpd.at_mut(t).copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+            self.cpe
+                .at_mut(t)
+                .copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
+            self.cpd
+                .at_mut(t)
+                .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
             for l in 0..q {
                 let f = qp.cpl_rhs[t * q + l];
                 let (active, val) = if !f.is_finite() {
@@ -227,7 +236,12 @@ impl Solver<'_> {
     pub(crate) fn recover(&mut self, qp: &WindowQp<'_>) -> f64 {
         let d = self.dims;
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
-        let (c0, nc, nu, mr) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let (c0, nc, nu, mr) = (
+            d.coupled_start(),
+            d.coupled_len(),
+            d.uncoupled_len(),
+            d.reduced_m(),
+        );
         let mut objective = 0.0;
         for t in 0..qp.frames {
             let xc = self.x.at(t);
@@ -253,7 +267,9 @@ impl Solver<'_> {
             let o = p + 2 * nu;
             zlo[c0..c0 + nc].copy_from_slice(&z[o..o + nc]);
             zhi[c0..c0 + nc].copy_from_slice(&z[o + nc..o + 2 * nc]);
-            self.zco.at_mut(t).copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
+            self.zco
+                .at_mut(t)
+                .copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
 
             // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
             let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];

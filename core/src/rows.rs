@@ -26,6 +26,15 @@ pub(crate) struct Rows<'a> {
     pub(crate) mask: &'a PerFrame<'a>,
     pub(crate) cpe: &'a PerFrame<'a>,
     pub(crate) cpd: &'a PerFrame<'a>,
+    pub(crate) aug: &'a PerFrame<'a>,
+}
+
+/// Coefficients of one row on the window's coupled variables.
+pub(crate) enum Coef<'a> {
+    /// `sign · vec · x_t`.
+    Dense(&'a [f64], f64),
+    /// `e x_{t−1,j} + d x_{t,j}` (`e` ignored for frame 0).
+    Coupling { j: usize, e: f64, d: f64 },
 }
 
 /// Builds a [`Rows`] view from a solver's fields (disjoint field borrows).
@@ -38,12 +47,47 @@ macro_rules! rows_of {
             mask: &$s.mask,
             cpe: &$s.cpe,
             cpd: &$s.cpd,
+            aug: &$s.aug,
         }
     };
 }
 pub(crate) use rows_of;
 
-impl Rows<'_> {
+impl<'a> Rows<'a> {
+    /// The inequality rows of frame `t` kept in range-space form (complicating
+    /// rows) this iteration, in increasing order: the dense rows that exist,
+    /// then the selected coupling rows.
+    pub(crate) fn complicating(&self, t: usize) -> impl Iterator<Item = usize> + 'a {
+        let aug = self.aug.at(t);
+        (0..aug.len()).filter(move |r| aug[*r] != 0.0)
+    }
+
+    /// Coefficients of row `row` of frame `t`.
+    pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
+        let d = self.dims;
+        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
+        let oc = p + 2 * d.n();
+        if row < p {
+            Coef::Dense(&self.gmat.at(t)[row * nc..(row + 1) * nc], 1.0)
+        } else if row < p + 2 * nu {
+            let i = (row - p) % nu;
+            let sign = if row < p + nu { 1.0 } else { -1.0 };
+            Coef::Dense(&self.tmat.at(t)[i * nc..(i + 1) * nc], sign)
+        } else if row >= oc {
+            let l = row - oc;
+            Coef::Coupling {
+                j: l % nc,
+                e: self.cpe.at(t)[l],
+                d: self.cpd.at(t)[l],
+            }
+        } else {
+            // coupled-variable bounds: never complicating
+            let j = (row - p - 2 * nu) % nc;
+            let d = if row < p + 2 * nu + nc { -1.0 } else { 1.0 };
+            Coef::Coupling { j, e: 0.0, d }
+        }
+    }
+
     /// `out = (C v)_t` for frame `t`; `v` is the window's coupled-variable
     /// vector (`frames · nc`), `out` has `R` entries.
     pub(crate) fn apply(&self, t: usize, v: &[f64], out: &mut [f64]) {

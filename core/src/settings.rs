@@ -56,13 +56,19 @@ impl Settings {
             return Err(Error::InvalidSettings { field: "tol_feas" });
         }
         if !pos(self.tol_gap_abs) {
-            return Err(Error::InvalidSettings { field: "tol_gap_abs" });
+            return Err(Error::InvalidSettings {
+                field: "tol_gap_abs",
+            });
         }
         if !pos(self.tol_gap_rel) {
-            return Err(Error::InvalidSettings { field: "tol_gap_rel" });
+            return Err(Error::InvalidSettings {
+                field: "tol_gap_rel",
+            });
         }
         if !pos(self.tol_infeas) {
-            return Err(Error::InvalidSettings { field: "tol_infeas" });
+            return Err(Error::InvalidSettings {
+                field: "tol_infeas",
+            });
         }
         if !(self.max_step_fraction > 0.0 && self.max_step_fraction < 1.0) {
             return Err(Error::InvalidSettings {
@@ -70,7 +76,9 @@ impl Settings {
             });
         }
         if !(self.static_reg.is_finite() && self.static_reg >= 0.0 && self.static_reg < 1e-2) {
-            return Err(Error::InvalidSettings { field: "static_reg" });
+            return Err(Error::InvalidSettings {
+                field: "static_reg",
+            });
         }
         if self.refine_steps > 10 {
             return Err(Error::InvalidSettings {

@@ -145,6 +145,8 @@ pub struct Solver<'w> {
     pub(crate) w: PerFrame<'w>,
     pub(crate) qv: PerFrame<'w>,
     pub(crate) cv: PerFrame<'w>,
+    /// 1 on the rows kept in range-space form this iteration.
+    pub(crate) aug: PerFrame<'w>,
     // factor
     pub(crate) lfac: PerFrame<'w>,
     pub(crate) yfac: PerFrame<'w>,
@@ -196,6 +198,7 @@ impl<'w> Solver<'w> {
         let nc = dims.coupled_len();
         let nu = dims.uncoupled_len();
         let mr = dims.reduced_m();
+        let na = dims.complicating_rows();
         let r = dims.rows();
         let rest = &mut rest;
         let solver = Solver {
@@ -220,13 +223,13 @@ impl<'w> Solver<'w> {
             x: frames(rest, k, nc),
             y: frames(rest, k, mr),
             dx: frames(rest, k, nc),
-            dy: frames(rest, k, mr),
+            dy: frames(rest, k, na),
             rd: frames(rest, k, nc),
             rp: frames(rest, k, mr),
             kx: frames(rest, k, nc),
-            ky: frames(rest, k, mr),
+            ky: frames(rest, k, na),
             ex: frames(rest, k, nc),
-            ey: frames(rest, k, mr),
+            ey: frames(rest, k, na),
             atz: frames(rest, k, nc),
             s: frames(rest, k, r),
             z: frames(rest, k, r),
@@ -238,9 +241,10 @@ impl<'w> Solver<'w> {
             w: frames(rest, k, r),
             qv: frames(rest, k, r),
             cv: frames(rest, k, r),
+            aug: frames(rest, k, r),
             lfac: frames(rest, k, nc * nc),
-            yfac: frames(rest, k, nc * mr),
-            mfac: frames(rest, k, mr * mr),
+            yfac: frames(rest, k, nc * na),
+            mfac: frames(rest, k, na * na),
             xo: frames(rest, k, n),
             yo: frames(rest, k, m),
             zgo: frames(rest, k, p),
@@ -249,13 +253,13 @@ impl<'w> Solver<'w> {
             zco: frames(rest, k, q),
             pmat: take(rest, nc * nc),
             jmat: take(rest, nc * nc),
-            vmat: take(rest, mr * nc),
-            umat: take(rest, mr * nc),
+            vmat: take(rest, na * nc),
+            umat: take(rest, na * nc),
             qr: take(rest, m * nu),
             qr_v0: take(rest, nu),
             qac: take(rest, m * nc),
             qb: take(rest, m),
-            tvec: take(rest, nc + mr),
+            tvec: take(rest, nc + na),
             info: Info::empty(SolveStatus::InvalidInput),
         };
         debug_assert!(rest.is_empty());

@@ -6,4 +6,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod reference;
+pub mod synthetic;
+pub mod verify;

@@ -45,7 +45,13 @@ fn assemble(dims: &Dims, qp: &WindowQp<'_>) -> Assembled {
     let (c0, nc) = (dims.coupled_start(), dims.coupled_len());
     let k = qp.frames;
     let nv = k * n;
-    let pm = CscMatrix::new_from_triplets(nv, nv, (0..nv).collect(), (0..nv).collect(), qp.hess.to_vec());
+    let pm = CscMatrix::new_from_triplets(
+        nv,
+        nv,
+        (0..nv).collect(),
+        (0..nv).collect(),
+        qp.hess.to_vec(),
+    );
     let (mut ri, mut cj, mut vv, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut row = 0usize;
     for t in 0..k {
@@ -169,7 +175,11 @@ fn solution(dims: &Dims, frames: usize, solver: &DefaultSolver<f64>) -> Referenc
 ///
 /// # Errors
 /// clarabel's setup error, as text.
-pub fn solve_reference(dims: &Dims, qp: &WindowQp<'_>, tol: f64) -> Result<ReferenceSolution, String> {
+pub fn solve_reference(
+    dims: &Dims,
+    qp: &WindowQp<'_>,
+    tol: f64,
+) -> Result<ReferenceSolution, String> {
     let mut s = ReferenceSolver::new(dims, qp, reference_settings(true, tol))?;
     Ok(s.solve(dims, qp.frames))
 }
@@ -186,7 +196,11 @@ impl ReferenceSolver {
     ///
     /// # Errors
     /// clarabel's setup error, as text.
-    pub fn new(dims: &Dims, qp: &WindowQp<'_>, settings: DefaultSettings<f64>) -> Result<Self, String> {
+    pub fn new(
+        dims: &Dims,
+        qp: &WindowQp<'_>,
+        settings: DefaultSettings<f64>,
+    ) -> Result<Self, String> {
         let asm = assemble(dims, qp);
         let solver = DefaultSolver::new(&asm.p, &asm.q, &asm.a, &asm.b, &asm.cones, settings)
             .map_err(|e| format!("clarabel setup: {e:?}"))?;

@@ -1,11 +1,26 @@
 //! The core against clarabel on seeded random feasible windows (issue #2):
 //! objective to 1e-7 relative, `x` to 1e-6·(1 + |x|), and the core's own KKT
 //! residuals on the original problem <= 1e-8.
+//!
+//! Tolerances: a relative gap of 1e-8 (the default of both solvers) fixes
+//! the objective to ~1e-8 but `x` only to ~sqrt(gap / curvature), about
+//! 1e-5 on these problems, for clarabel as for the core. So the `x`
+//! comparison runs the core at 1e-11 and clarabel at 1e-12; the objective and KKT checks run the
+//! core at its defaults.
 
-use wmido::reference::solve_reference;
 use clarabel::solver::SolverStatus;
+use wmido::reference::solve_reference;
 use wmido_core::{Settings, SolveStatus, Solver};
 use wmido_tests::{kkt_of, random_window, Shape};
+
+fn tight() -> Settings {
+    Settings {
+        tol_feas: 1e-11,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        ..Settings::default()
+    }
+}
 
 fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool) {
     let dims = shape.dims(frames);
@@ -16,16 +31,35 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
     let info = solver.solve(&qp).unwrap();
     // the yardstick runs tighter than the core (1e-8), so that the
     // comparison measures the core's error, not clarabel's
-    let reference = solve_reference(&dims, &qp, 1e-10).unwrap();
+    let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
     let tag = format!("seed {seed} shape {shape:?} k {frames} coupled {coupled} prev {with_prev}");
     assert_eq!(info.status, SolveStatus::Solved, "{tag}: {info:?}");
     assert!(
-        matches!(reference.status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+        matches!(
+            reference.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ),
         "{tag}: clarabel {:?}",
         reference.status
     );
     let rel = (info.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
-    assert!(rel <= 1e-7, "{tag}: objective {} vs clarabel {} (rel {rel:e})", info.objective, reference.objective);
+    assert!(
+        rel <= 1e-7,
+        "{tag}: objective {} vs clarabel {} (rel {rel:e})",
+        info.objective,
+        reference.objective
+    );
+    let kkt = kkt_of(&dims, &qp, &solver);
+    assert!(kkt.primal <= 1e-8, "{tag}: primal KKT residual {kkt:?}");
+    assert!(kkt.dual <= 1e-8, "{tag}: dual KKT residual {kkt:?}");
+    assert!(
+        kkt.complementarity <= 1e-8,
+        "{tag}: complementarity {kkt:?}"
+    );
+
+    solver.set_settings(tight()).unwrap();
+    let info = solver.solve(&qp).unwrap();
+    assert_eq!(info.status, SolveStatus::Solved, "{tag} at 1e-11: {info:?}");
     let n = dims.n();
     let mut worst = 0.0f64;
     let mut active = 0usize;
@@ -34,20 +68,36 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
             let r = reference.x[t * n + j];
             worst = worst.max((v - r).abs() / (1.0 + r.abs()));
         }
-        let multipliers = solver.z_lower(t).iter().chain(solver.z_upper(t)).chain(solver.z_coupling(t));
+        let multipliers = solver
+            .z_lower(t)
+            .iter()
+            .chain(solver.z_upper(t))
+            .chain(solver.z_coupling(t));
         active += multipliers.filter(|z| **z > 1e-6).count();
     }
-    assert!(worst <= 1e-6, "{tag}: x differs from clarabel by {worst:e}·(1+|x|)");
-    let kkt = kkt_of(&dims, &qp, &solver);
-    assert!(kkt.primal <= 1e-8, "{tag}: primal KKT residual {kkt:?}");
-    assert!(kkt.dual <= 1e-8, "{tag}: dual KKT residual {kkt:?}");
-    assert!(kkt.complementarity <= 1e-8, "{tag}: complementarity {kkt:?}");
+    assert!(
+        worst <= 1e-6,
+        "{tag}: x differs from clarabel by {worst:e}·(1+|x|)"
+    );
     // the generated problems are meant to have many active bounds or rate rows
-    assert!(active * 5 >= frames * shape.nc, "{tag}: only {active} active bounds");
+    assert!(
+        active * 5 >= frames * shape.nc,
+        "{tag}: only {active} active bounds"
+    );
 }
 
-const SMALL: Shape = Shape { nu: 3, nc: 8, m: 5, p: 2 };
-const MID: Shape = Shape { nu: 10, nc: 40, m: 16, p: 4 };
+const SMALL: Shape = Shape {
+    nu: 3,
+    nc: 8,
+    m: 5,
+    p: 2,
+};
+const MID: Shape = Shape {
+    nu: 10,
+    nc: 40,
+    m: 16,
+    p: 4,
+};
 
 #[test]
 fn small_windows_match_clarabel() {
@@ -71,7 +121,14 @@ fn mid_windows_match_clarabel() {
 
 #[test]
 fn paper_size_windows_match_clarabel() {
-    for (k, coupled) in [(1, false), (2, true), (5, false), (5, true), (10, true), (20, false)] {
+    for (k, coupled) in [
+        (1, false),
+        (2, true),
+        (5, false),
+        (5, true),
+        (10, true),
+        (20, false),
+    ] {
         check(1000 + k as u64, Shape::PAPER, k, coupled, true);
     }
 }

@@ -1,0 +1,95 @@
+//! `wmido verify`: the core against clarabel on seeded synthetic windows of
+//! paper size, side by side in one run.
+
+use std::time::Instant;
+
+use wmido_core::{Settings, SolveStatus, Solver};
+
+use crate::reference::{reference_settings, ReferenceSolver};
+use crate::synthetic::{random_window, Shape};
+
+/// One line of the comparison.
+#[derive(Clone, Debug)]
+pub struct VerifyRow {
+    /// Frames in the window.
+    pub frames: usize,
+    /// Activation-dynamics coupling rows on.
+    pub coupled: bool,
+    /// Core status.
+    pub status: SolveStatus,
+    /// Core iterations.
+    pub iterations: usize,
+    /// clarabel iterations.
+    pub reference_iterations: u32,
+    /// `|f_core − f_ref| / max(1, |f_ref|)`.
+    pub objective_rel: f64,
+    /// `max |x_core − x_ref| / (1 + |x_ref|)`.
+    pub x_diff: f64,
+    /// Core solve time, best of the repeats, s.
+    pub core_s: f64,
+    /// clarabel setup + solve time, best of the repeats, s.
+    pub reference_s: f64,
+}
+
+impl VerifyRow {
+    /// True when the core solved and agrees with clarabel's objective to 1e-7.
+    pub fn agrees(&self) -> bool {
+        self.status == SolveStatus::Solved && self.objective_rel <= 1e-7
+    }
+}
+
+/// Solves paper-size synthetic windows (`k` frames, coupling on or off)
+/// with the core and with clarabel built fresh, both at tolerance 1e-8,
+/// timing the best of `repeats` runs.
+pub fn verify_windows(seed: u64, cases: &[(usize, bool)], repeats: usize) -> Vec<VerifyRow> {
+    let shape = Shape::PAPER;
+    let mut out = Vec::new();
+    for (i, &(k, coupled)) in cases.iter().enumerate() {
+        let dims = shape.dims(k);
+        let w = random_window(seed + i as u64, shape, k, coupled, true);
+        let qp = w.qp();
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws).expect("valid settings");
+        let mut core_s = f64::INFINITY;
+        let mut info = None;
+        for _ in 0..repeats.max(1) {
+            let t0 = Instant::now();
+            let r = solver.solve(&qp).expect("window fits");
+            core_s = core_s.min(t0.elapsed().as_secs_f64());
+            info = Some(r);
+        }
+        let info = info.expect("at least one run");
+        let mut reference_s = f64::INFINITY;
+        let mut reference = None;
+        for _ in 0..repeats.max(1) {
+            let t0 = Instant::now();
+            let mut rs = ReferenceSolver::new(&dims, &qp, reference_settings(true, 1e-8))
+                .expect("clarabel setup");
+            let r = rs.solve(&dims, k);
+            reference_s = reference_s.min(t0.elapsed().as_secs_f64());
+            reference = Some(r);
+        }
+        let reference = reference.expect("at least one run");
+        let n = dims.n();
+        let mut x_diff = 0.0f64;
+        for t in 0..k {
+            for (j, v) in solver.x(t).iter().enumerate() {
+                let r = reference.x[t * n + j];
+                x_diff = x_diff.max((v - r).abs() / (1.0 + r.abs()));
+            }
+        }
+        out.push(VerifyRow {
+            frames: k,
+            coupled,
+            status: info.status,
+            iterations: info.iterations,
+            reference_iterations: reference.iterations,
+            objective_rel: (info.objective - reference.objective).abs()
+                / reference.objective.abs().max(1.0),
+            x_diff,
+            core_s,
+            reference_s,
+        });
+    }
+    out
+}
