@@ -136,6 +136,12 @@ impl Dims {
             + if self.q > 0 { self.coupled_len } else { 0 }
     }
 
+    /// Multiplier slots of a frame in the Newton step: the reduced
+    /// equalities, the dense rows and the coupling rows.
+    pub(crate) const fn slots(&self) -> usize {
+        self.reduced_m() + self.p + 2 * self.uncoupled_len() + self.q
+    }
+
     /// Length of the storage of one frame. Must match `Solver::new`.
     pub(crate) const fn frame_len(&self) -> usize {
         let nc = self.coupled_len;
@@ -145,8 +151,9 @@ impl Dims {
         let r = self.rows();
         // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, omega, rhs, mask, cpl e and d, const
         let data = nu * nc + 3 * nu + mr * nc + mr + self.p * nc + 3 * nc + 2 * r + 2 * self.q + 1;
-        // x, y, rp (mr); dx, rd, kx, ex, atz (nc); dy, ky, ey (na)
-        let vecs = nc + 2 * mr + 5 * nc + 3 * na;
+        // x, y, rp (mr); dx, rd, kx, ex, atz, tri_d, tri_p, beta, xtmp (nc);
+        // packed (na); dy, ky, ey, gbuf (slots)
+        let vecs = nc + 2 * mr + 9 * nc + na + 4 * self.slots();
         // s, z, ds, dz, dsa, dza, ri, w, qv, cv, aug: eleven row vectors
         let rows = 11 * r;
         // factor: L, Y, LM
@@ -161,8 +168,18 @@ impl Dims {
         let nc = self.coupled_len;
         let nu = self.uncoupled_len();
         let na = self.complicating_rows();
-        // P, J, V, U, QR of A_u, its v0, Q^T A_c, Q^T b, frame vector
-        2 * nc * nc + 2 * na * nc + self.m * nu + nu + self.m * nc + self.m + nc + na
+        // P, J, V, U, QR of A_u, its v0, Q^T A_c, Q^T b, frame vector,
+        // coupling slots (q), b0 (2 nc)
+        2 * nc * nc
+            + 2 * na * nc
+            + self.m * nu
+            + nu
+            + self.m * nc
+            + self.m
+            + nc
+            + na
+            + self.q
+            + 2 * nc
     }
 
     /// Number of `f64` a solver workspace for these dimensions needs.

@@ -11,6 +11,7 @@
 //! boundary, damped by `max_step_fraction`.
 
 use crate::error::{Error, SolveStatus};
+use crate::kkt::Path;
 use crate::linalg::{axpy, dot, norm_inf};
 use crate::math::sqrt;
 use crate::problem::WindowQp;
@@ -83,6 +84,11 @@ impl Solver<'_> {
     }
 
     fn iterate(&mut self) -> SolveStatus {
+        self.path = Path::Riccati;
+        if self.schur_fits() {
+            self.path = Path::Schur;
+        }
+        self.info.path = self.path;
         if self.initial_point().is_err() {
             return SolveStatus::NumericalError;
         }
@@ -426,30 +432,30 @@ impl Solver<'_> {
                 dz[row] = dy[mr + a];
             }
         }
-        self.bound_duals_from_stationarity();
+        self.duals_from_stationarity();
     }
 
-    /// Recomputes `dz` of the dominant bound row of each coupled variable
-    /// from its stationarity row, `(H̃dx + Eᵀdy + Cᵀdz)_j = −rd_j`.
+    /// Recomputes `dz` of the dominant diagonal row of each coupled
+    /// variable and frame from its stationarity row,
+    /// `(H̃dx + Eᵀdy + Cᵀdz)_{t,j} = −rd_{t,j}`.
     ///
-    /// `dz = w·(C dx) + q` cancels badly when `w = z/s` is huge (an active
-    /// bound near the end): two large terms of opposite sign. The
+    /// `dz = w·C dx + q` loses `1/s` times the error of `C dx` when
+    /// `w = z/s` is huge (an active bound or rate row near the end). The
     /// stationarity row gives the same `dz` in exact arithmetic without that
-    /// cancellation, and makes the next dual residual as small as rounding
-    /// allows.
-    fn bound_duals_from_stationarity(&mut self) {
+    /// amplification, and makes the next dual residual as small as rounding
+    /// allows. Frames go backward, so that frame `t + 1`'s rate rows (which
+    /// appear in frame `t`'s equations) are final when frame `t` is done.
+    fn duals_from_stationarity(&mut self) {
         let d = self.dims;
         let k = self.frames;
-        let (p, nc, nu, mr) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.reduced_m());
-        let r = d.rows();
-        let o = p + 2 * nu;
+        let (nc, nu, mr, r) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m(), d.rows());
         // choose the rows (marked in `cv`, free at this point) and zero their dz
         let marks = core::mem::take(&mut self.cv.data);
         marks[..k * r].fill(0.0);
         for t in 0..k {
             for j in 0..nc {
-                if let Some(pick) = dominant_bound(self, t, j) {
-                    marks[t * r + pick] = 1.0;
+                if let Some((row, _)) = dominant_row(self, t, j) {
+                    marks[t * r + row] = 1.0;
                 }
             }
         }
@@ -459,13 +465,13 @@ impl Solver<'_> {
                 *dz = 0.0;
             }
         }
-        // ex = rd + H̃dx + Eᵀdy + Cᵀdz (with the chosen rows' dz = 0)
-        self.ex.window_mut(k).copy_from_slice(self.rd.window(k));
-        {
-            let rows = rows_of!(self);
-            rows.apply_t(k, self.dz.window(k), self.ex.window_mut(k));
-        }
-        for t in 0..k {
+        for t in (0..k).rev() {
+            let ex = self.ex.at_mut(t);
+            ex.copy_from_slice(self.rd.at(t));
+            {
+                let rows = rows_of!(self);
+                rows.apply_t_frame(t, k, self.dz.window(k), self.ex.at_mut(t));
+            }
             let (dx, dy) = (self.dx.at(t), self.dy.at(t));
             let ex = self.ex.at_mut(t);
             let hc = self.hc.at(t);
@@ -485,13 +491,11 @@ impl Solver<'_> {
                     axpy(dy[rr], &em[rr * nc..(rr + 1) * nc], ex);
                 }
             }
-            let (marks, dz) = (self.cv.at(t), self.dz.at_mut(t));
             for j in 0..nc {
-                // row −x_j <= −lo has coefficient −1, x_j <= hi has +1
-                if marks[o + j] != 0.0 {
-                    dz[o + j] = ex[j];
-                } else if marks[o + nc + j] != 0.0 {
-                    dz[o + nc + j] = -ex[j];
+                if let Some((row, coef)) = dominant_row(self, t, j) {
+                    if self.cv.at(t)[row] != 0.0 {
+                        self.dz.data[t * r + row] = -self.ex.at(t)[j] / coef;
+                    }
                 }
             }
         }
@@ -605,37 +609,41 @@ impl Solver<'_> {
     }
 }
 
-/// The bound row of coupled variable `j` of frame `t` whose weight `w = z/s`
-/// dominates the variable's diagonal of `Φ` (so that `w·C dx + q` would
-/// cancel), or `None`.
-fn dominant_bound(sv: &Solver<'_>, t: usize, j: usize) -> Option<usize> {
+/// The diagonal row (a bound of `x_{t,j}` or a rate row of frame `t` on
+/// `j` that is not a complicating row) whose `w c²` dominates the diagonal of
+/// `Φ` at `(t, j)`, with its coefficient `c` on `x_{t,j}`; or `None`.
+fn dominant_row(sv: &Solver<'_>, t: usize, j: usize) -> Option<(usize, f64)> {
     let d = sv.dims;
     let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());
     let o = p + 2 * nu;
-    let (lo, hi) = (o + j, o + nc + j);
-    let (mask, w) = (sv.mask.at(t), sv.w.at(t));
-    let (pick, other) = match (mask[lo] != 0.0, mask[hi] != 0.0) {
-        (false, false) => return None,
-        (true, false) => (lo, 0.0),
-        (false, true) => (hi, 0.0),
-        (true, true) if w[lo] >= w[hi] => (lo, w[hi]),
-        (true, true) => (hi, w[lo]),
-    };
-    let mut rest = sv.hc.at(t)[j] + other;
     let oc = p + 2 * d.n();
+    let (mask, w, aug) = (sv.mask.at(t), sv.w.at(t), sv.aug.at(t));
+    let mut total = sv.hc.at(t)[j];
+    let mut best: Option<(usize, f64, f64)> = None;
+    let mut consider = |row: usize, c: f64| {
+        if mask[row] == 0.0 || aug[row] != 0.0 {
+            return;
+        }
+        let v = w[row] * c * c;
+        total += v;
+        if best.is_none_or(|(_, _, b)| v > b) {
+            best = Some((row, c, v));
+        }
+    };
+    consider(o + j, -1.0);
+    consider(o + nc + j, 1.0);
     let cd = sv.cpd.at(t);
     for l in (j..q).step_by(nc.max(1)) {
-        rest += cd[l] * cd[l] * w[oc + l];
+        consider(oc + l, cd[l]);
     }
     if t + 1 < sv.frames {
         let (wn, ce) = (sv.w.at(t + 1), sv.cpe.at(t + 1));
         for l in (j..q).step_by(nc.max(1)) {
-            rest += ce[l] * ce[l] * wn[oc + l];
+            total += ce[l] * ce[l] * wn[oc + l];
         }
     }
-    if w[pick] > rest {
-        Some(pick)
-    } else {
-        None
+    match best {
+        Some((row, c, v)) if v > total - v => Some((row, c)),
+        _ => None,
     }
 }

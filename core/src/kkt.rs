@@ -40,6 +40,18 @@ use crate::linalg::{axpy, cholesky, dot, lower_inverse, norm_inf, solve_lower, s
 use crate::rows::{rows_of, Coef};
 use crate::workspace::Solver;
 
+/// Which factorization of the Newton system a solve used (chosen once per
+/// window, deterministically from the structure of its data).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Path {
+    /// Frame-by-frame forward sweep (this module): any window length.
+    Riccati,
+    /// Dual Schur complement over the complicating rows ([`crate::schur`]):
+    /// short windows with a diagonal reduced Hessian.
+    Schur,
+}
+
 /// A factorization failed: the reduced KKT matrix is not quasi-definite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct KktError;
@@ -151,6 +163,20 @@ impl Solver<'_> {
         if q == 0 {
             return;
         }
+        if self.path == Path::Schur {
+            // every coupling row keeps its multiplier (banded elimination)
+            for t in 0..k {
+                let mask = self.mask.at(t);
+                let (aug, w) = (self.aug.at_mut(t), self.w.at_mut(t));
+                for i in oc..oc + q {
+                    if mask[i] != 0.0 {
+                        aug[i] = 1.0;
+                        w[i] = 0.0;
+                    }
+                }
+            }
+            return;
+        }
         let o = p + 2 * nu;
         for t in 0..k {
             for j in 0..nc {
@@ -185,6 +211,13 @@ impl Solver<'_> {
 
     /// Factors the Newton system for the current iterate.
     pub(crate) fn factor(&mut self) -> Result<(), KktError> {
+        match self.path {
+            Path::Riccati => self.factor_riccati(),
+            Path::Schur => self.factor_schur(),
+        }
+    }
+
+    fn factor_riccati(&mut self) -> Result<(), KktError> {
         let d = self.dims;
         let k = self.frames;
         let (p, q, n) = (d.p(), d.q(), d.n());
@@ -413,6 +446,20 @@ impl Solver<'_> {
             ),
         };
         let (sx, sy) = (self.dx.stride, self.dy.stride);
+        if self.path == Path::Schur {
+            self.solve_schur(bx, by, sy);
+            match which {
+                Buffers::Step => {
+                    self.dx.data = bx;
+                    self.dy.data = by;
+                }
+                Buffers::Correction => {
+                    self.ex.data = bx;
+                    self.ey.data = by;
+                }
+            }
+            return;
+        }
         for t in 0..k {
             if t > 0 && self.couples(t) {
                 let (prev, cur) = bx.split_at_mut(t * sx);
@@ -442,7 +489,7 @@ impl Solver<'_> {
             );
             self.factor_of(t).solve(tx, ty);
             axpy(-1.0, tx, &mut bx[t * sx..(t + 1) * sx]);
-            axpy(-1.0, ty, &mut by[t * sy..(t + 1) * sy]);
+            axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
         }
         self.tvec = tvec;
         match which {
@@ -553,7 +600,8 @@ impl Solver<'_> {
         for step in 0..=self.settings.refine_steps {
             self.kkt_residual();
             res = norm_inf(self.ex.window(k)).max(norm_inf(self.ey.window(k)));
-            if step == self.settings.refine_steps || !(res > 1e-15 * scale) {
+            // refine only what needs it: the Schur path rarely does
+            if step == self.settings.refine_steps || !(res > 1e-13 * scale) {
                 break;
             }
             self.tri_solve(Buffers::Correction);

@@ -37,11 +37,13 @@ mod math;
 mod problem;
 mod reduce;
 mod rows;
+mod schur;
 mod settings;
 mod workspace;
 
 pub use dims::Dims;
 pub use error::{Error, SolveStatus};
+pub use kkt::Path;
 pub use problem::WindowQp;
 pub use settings::Settings;
 pub use workspace::{Info, Solver};

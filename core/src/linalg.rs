@@ -48,34 +48,82 @@ pub(crate) fn norm_inf(a: &[f64]) -> f64 {
     })
 }
 
+/// `y += f[0]·x[0] + f[1]·x[1] + …`, one term after the other per element:
+/// the same bits as that many [`axpy`] calls, with one pass over `y`.
+#[inline]
+pub(crate) fn axpy4(f: [f64; 4], x: [&[f64]; 4], y: &mut [f64]) {
+    let n = y.len();
+    let (x0, x1, x2, x3) = (&x[0][..n], &x[1][..n], &x[2][..n], &x[3][..n]);
+    for i in 0..n {
+        let mut v = y[i];
+        v += f[0] * x0[i];
+        v += f[1] * x1[i];
+        v += f[2] * x2[i];
+        v += f[3] * x3[i];
+        y[i] = v;
+    }
+}
+
 /// In-place Cholesky `A = L Lᵀ` of the lower triangle of column-major `a`
 /// (`n × n`). The strict upper triangle is not read.
+///
+/// Right-looking, in panels of four columns whose update of the trailing
+/// columns is fused into one pass ([`axpy4`]); every element sees the same
+/// operations in the same order as the unblocked algorithm.
 ///
 /// # Errors
 /// The index of the first pivot that is not positive and finite.
 pub(crate) fn cholesky(a: &mut [f64], n: usize) -> Result<(), usize> {
     debug_assert_eq!(a.len(), n * n);
-    for j in 0..n {
-        let (left, right) = a.split_at_mut((j + 1) * n);
-        let col = &mut left[j * n..];
-        let d = col[j];
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(j);
-        }
-        let d = sqrt(d);
-        col[j] = d;
-        let inv = 1.0 / d;
-        for v in &mut col[j + 1..] {
-            *v *= inv;
-        }
-        // right-looking update of the trailing columns, one axpy per column
-        for kk in (j + 1)..n {
-            let l = col[kk];
-            if l != 0.0 {
-                let ck = &mut right[(kk - j - 1) * n..(kk - j) * n];
-                axpy(-l, &col[kk..], &mut ck[kk..]);
+    let mut j0 = 0;
+    while j0 < n {
+        let jb = (n - j0).min(4);
+        // the panel, unblocked
+        for j in j0..j0 + jb {
+            let (left, right) = a.split_at_mut((j + 1) * n);
+            let col = &mut left[j * n..];
+            let d = col[j];
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(j);
+            }
+            let d = sqrt(d);
+            col[j] = d;
+            let inv = 1.0 / d;
+            for v in &mut col[j + 1..] {
+                *v *= inv;
+            }
+            for kk in (j + 1)..(j0 + jb) {
+                let l = col[kk];
+                if l != 0.0 {
+                    let ck = &mut right[(kk - j - 1) * n..(kk - j) * n];
+                    axpy(-l, &col[kk..], &mut ck[kk..]);
+                }
             }
         }
+        // the trailing columns, four pivots per pass
+        let (panel, rest) = a.split_at_mut((j0 + jb) * n);
+        let cols = |c: usize| &panel[(j0 + c.min(jb - 1)) * n..(j0 + c.min(jb - 1) + 1) * n];
+        for kk in (j0 + jb)..n {
+            let ck = &mut rest[(kk - j0 - jb) * n..(kk - j0 - jb + 1) * n];
+            let mut f = [0.0f64; 4];
+            for c in 0..jb {
+                f[c] = -cols(c)[kk];
+            }
+            if f.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            axpy4(
+                f,
+                [
+                    &cols(0)[kk..],
+                    &cols(1)[kk..],
+                    &cols(2)[kk..],
+                    &cols(3)[kk..],
+                ],
+                &mut ck[kk..],
+            );
+        }
+        j0 += jb;
     }
     Ok(())
 }

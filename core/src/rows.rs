@@ -138,40 +138,49 @@ impl<'a> Rows<'a> {
     /// `out += Cᵀ w` over the whole window; `w` has `frames · R` entries,
     /// `out` has `frames · nc`.
     pub(crate) fn apply_t(&self, frames: usize, w: &[f64], out: &mut [f64]) {
-        let d = self.dims;
-        let (p, nc, nu, r) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows());
+        let nc = self.dims.coupled_len();
         for t in 0..frames {
-            let wt = &w[t * r..(t + 1) * r];
-            let mask = self.mask.at(t);
-            let (before, cur) = out.split_at_mut(t * nc);
-            let ot = &mut cur[..nc];
-            let g = self.gmat.at(t);
-            for row in 0..p {
-                if mask[row] != 0.0 && wt[row] != 0.0 {
-                    axpy(wt[row], &g[row * nc..(row + 1) * nc], ot);
-                }
+            self.apply_t_frame(t, frames, w, &mut out[t * nc..(t + 1) * nc]);
+        }
+    }
+
+    /// `out += (Cᵀ w)_t`, the part of `Cᵀ w` on frame `t`'s variables: its
+    /// own rows, and the `e` terms of frame `t + 1`'s coupling rows.
+    pub(crate) fn apply_t_frame(&self, t: usize, frames: usize, w: &[f64], out: &mut [f64]) {
+        let d = self.dims;
+        let (p, nc, nu, r, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
+        let wt = &w[t * r..(t + 1) * r];
+        let mask = self.mask.at(t);
+        let g = self.gmat.at(t);
+        for row in 0..p {
+            if mask[row] != 0.0 && wt[row] != 0.0 {
+                axpy(wt[row], &g[row * nc..(row + 1) * nc], out);
             }
-            let tm = self.tmat.at(t);
-            for i in 0..nu {
-                let c = mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i];
-                if c != 0.0 {
-                    axpy(c, &tm[i * nc..(i + 1) * nc], ot);
-                }
+        }
+        let tm = self.tmat.at(t);
+        for i in 0..nu {
+            let c = mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i];
+            if c != 0.0 {
+                axpy(c, &tm[i * nc..(i + 1) * nc], out);
             }
-            let o = p + 2 * nu;
-            for j in 0..nc {
-                ot[j] += mask[o + nc + j] * wt[o + nc + j] - mask[o + j] * wt[o + j];
+        }
+        let o = p + 2 * nu;
+        for j in 0..nc {
+            out[j] += mask[o + nc + j] * wt[o + nc + j] - mask[o + j] * wt[o + j];
+        }
+        let o = p + 2 * d.n();
+        let cd = self.cpd.at(t);
+        for l in 0..q {
+            if mask[o + l] != 0.0 {
+                out[l % nc] += cd[l] * wt[o + l];
             }
-            let o = p + 2 * d.n();
-            let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
-            for l in 0..d.q() {
-                if mask[o + l] == 0.0 {
-                    continue;
-                }
-                let j = l % nc;
-                ot[j] += cd[l] * wt[o + l];
-                if t > 0 {
-                    before[(t - 1) * nc + j] += ce[l] * wt[o + l];
+        }
+        if t + 1 < frames {
+            let (mn, ce) = (self.mask.at(t + 1), self.cpe.at(t + 1));
+            let wn = &w[(t + 1) * r..(t + 2) * r];
+            for l in 0..q {
+                if mn[o + l] != 0.0 {
+                    out[l % nc] += ce[l] * wn[o + l];
                 }
             }
         }

@@ -67,6 +67,8 @@ pub struct Info {
     /// refinement (`‖rhs − K d‖ / ‖rhs‖`), a diagnostic of linear-algebra
     /// accuracy.
     pub kkt_error: f64,
+    /// The factorization used.
+    pub path: crate::kkt::Path,
 }
 
 impl Info {
@@ -79,6 +81,7 @@ impl Info {
             gap: f64::INFINITY,
             objective: f64::NAN,
             kkt_error: 0.0,
+            path: crate::kkt::Path::Riccati,
         }
     }
 }
@@ -147,6 +150,24 @@ pub struct Solver<'w> {
     pub(crate) cv: PerFrame<'w>,
     /// 1 on the rows kept in range-space form this iteration.
     pub(crate) aug: PerFrame<'w>,
+    /// Schur path: pivots of the per-variable tridiagonals.
+    pub(crate) tri_d: PerFrame<'w>,
+    /// Schur path: the final pivots `π̄` of the per-variable eliminations.
+    pub(crate) tri_p: PerFrame<'w>,
+    /// Schur path: the transformed right-hand sides of the banded solve.
+    pub(crate) beta: PerFrame<'w>,
+    /// Schur path: multiplier slots of a correction.
+    pub(crate) gbuf: PerFrame<'w>,
+    /// Schur path: slot of each coupling row of one frame (small integers).
+    pub(crate) cslot: &'w mut [f64],
+    /// Schur path: frame 0's right-hand sides and `Σ_{R_1} e ν` per variable.
+    pub(crate) b0: &'w mut [f64],
+    /// Schur path: the window's `ν` packed contiguously.
+    pub(crate) packed: PerFrame<'w>,
+    /// Schur path: a window vector of coupled variables.
+    pub(crate) xtmp: PerFrame<'w>,
+    /// Which factorization the current solve uses.
+    pub(crate) path: crate::kkt::Path,
     // factor
     pub(crate) lfac: PerFrame<'w>,
     pub(crate) yfac: PerFrame<'w>,
@@ -223,13 +244,13 @@ impl<'w> Solver<'w> {
             x: frames(rest, k, nc),
             y: frames(rest, k, mr),
             dx: frames(rest, k, nc),
-            dy: frames(rest, k, na),
+            dy: frames(rest, k, dims.slots()),
             rd: frames(rest, k, nc),
             rp: frames(rest, k, mr),
             kx: frames(rest, k, nc),
-            ky: frames(rest, k, na),
+            ky: frames(rest, k, dims.slots()),
             ex: frames(rest, k, nc),
-            ey: frames(rest, k, na),
+            ey: frames(rest, k, dims.slots()),
             atz: frames(rest, k, nc),
             s: frames(rest, k, r),
             z: frames(rest, k, r),
@@ -242,6 +263,13 @@ impl<'w> Solver<'w> {
             qv: frames(rest, k, r),
             cv: frames(rest, k, r),
             aug: frames(rest, k, r),
+            tri_d: frames(rest, k, nc),
+            tri_p: frames(rest, k, nc),
+            beta: frames(rest, k, nc),
+            gbuf: frames(rest, k, dims.slots()),
+            packed: frames(rest, k, na),
+            xtmp: frames(rest, k, nc),
+            path: crate::kkt::Path::Riccati,
             lfac: frames(rest, k, nc * nc),
             yfac: frames(rest, k, nc * na),
             mfac: frames(rest, k, na * na),
@@ -260,6 +288,8 @@ impl<'w> Solver<'w> {
             qac: take(rest, m * nc),
             qb: take(rest, m),
             tvec: take(rest, nc + na),
+            cslot: take(rest, q),
+            b0: take(rest, 2 * nc),
             info: Info::empty(SolveStatus::InvalidInput),
         };
         debug_assert!(rest.is_empty());

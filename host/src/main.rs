@@ -43,13 +43,14 @@ fn main() -> ExitCode {
                 (20, true),
             ];
             let rows = verify_windows(seed, &cases, repeats);
-            println!("window   coupling  core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
+            println!("window   coupling  path     core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
             let mut ok = true;
             for r in &rows {
                 println!(
-                    "k = {:<4} {:<9} {:>7}  {:>11}  {:>9.1e}  {:>17.1e}  {:>7.2}  {:>11.2}  {:>5.1}x",
+                    "k = {:<4} {:<9} {:<8} {:>7}  {:>11}  {:>9.1e}  {:>17.1e}  {:>7.2}  {:>11.2}  {:>5.1}x",
                     r.frames,
                     if r.coupled { "on" } else { "off" },
+                    format!("{:?}", r.path),
                     r.iterations,
                     r.reference_iterations,
                     r.objective_rel,

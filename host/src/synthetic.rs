@@ -49,6 +49,9 @@ pub struct Shape {
     pub m: usize,
     /// General inequalities per frame.
     pub p: usize,
+    /// Give every seventh uncoupled variable a small quadratic cost (the
+    /// muscle problem has none; this exercises the general path).
+    pub reaction_cost: bool,
 }
 
 impl Shape {
@@ -59,6 +62,7 @@ impl Shape {
         nc: 74,
         m: 30,
         p: 6,
+        reaction_cost: false,
     };
 
     /// Dimensions for windows of up to `max_frames` frames.
@@ -151,7 +155,13 @@ pub fn random_window(
     with_prev: bool,
 ) -> OwnedWindow {
     let mut rng = Rng::new(seed);
-    let Shape { nu, nc, m, p } = shape;
+    let Shape {
+        nu,
+        nc,
+        m,
+        p,
+        reaction_cost,
+    } = shape;
     let n = nu + nc;
     let q = 2 * nc;
     let mut w = OwnedWindow {
@@ -197,11 +207,10 @@ pub fn random_window(
         }
         for j in 0..n {
             if j < nu {
-                w.hess.push(if j % 7 == 3 {
-                    rng.range(1e-4, 1e-3)
-                } else {
-                    0.0
-                });
+                // drawn either way, so both variants share the rest of the data
+                let h = rng.range(1e-4, 1e-3);
+                w.hess
+                    .push(if reaction_cost && j % 7 == 3 { h } else { 0.0 });
                 w.lin.push(0.0);
                 w.lower.push(f64::NEG_INFINITY);
                 w.upper.push(if j == 0 { 2000.0 } else { f64::INFINITY });

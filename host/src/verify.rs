@@ -19,6 +19,8 @@ pub struct VerifyRow {
     pub status: SolveStatus,
     /// Core iterations.
     pub iterations: usize,
+    /// Core factorization.
+    pub path: wmido_core::Path,
     /// clarabel iterations.
     pub reference_iterations: u32,
     /// `|f_core − f_ref| / max(1, |f_ref|)`.
@@ -83,6 +85,7 @@ pub fn verify_windows(seed: u64, cases: &[(usize, bool)], repeats: usize) -> Vec
             coupled,
             status: info.status,
             iterations: info.iterations,
+            path: info.path,
             reference_iterations: reference.iterations,
             objective_rel: (info.objective - reference.objective).abs()
                 / reference.objective.abs().max(1.0),

@@ -9,6 +9,7 @@ const SMALL: Shape = Shape {
     nc: 8,
     m: 5,
     p: 2,
+    reaction_cost: true,
 };
 
 fn solve(dims: Dims, w: &OwnedWindow) -> (SolveStatus, usize) {

@@ -16,30 +16,35 @@ fn seeded_sweep_of_shapes() {
             nc: 8,
             m: 5,
             p: 2,
+            reaction_cost: true,
         },
         Shape {
             nu: 10,
             nc: 40,
             m: 16,
             p: 4,
+            reaction_cost: false,
         },
         Shape {
             nu: 0,
             nc: 6,
             m: 2,
             p: 0,
+            reaction_cost: true,
         },
         Shape {
             nu: 5,
             nc: 5,
             m: 5,
             p: 3,
+            reaction_cost: false,
         },
         Shape {
             nu: 2,
             nc: 12,
             m: 2,
             p: 1,
+            reaction_cost: true,
         },
     ];
     let (mut total, mut reference_failed, mut max_iter) = (0, 0, 0);

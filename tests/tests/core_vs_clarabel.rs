@@ -75,9 +75,15 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
             .chain(solver.z_coupling(t));
         active += multipliers.filter(|z| **z > 1e-6).count();
     }
+    // 1e-6, or what double precision can resolve when the objective is
+    // large: a point whose objective is within rounding (1e-14·|f|) of the
+    // optimum is within sqrt(2·1e-14·|f| / h_min) of it (h_min = 0.5 in the
+    // generator); at |f| ~ 500 (k = 10 at paper size) that is ~5e-6.
+    let resolvable = (2.0 * 1e-14 * reference.objective.abs().max(1.0) / 0.5).sqrt();
+    let x_tol = 1e-6f64.max(resolvable);
     assert!(
-        worst <= 1e-6,
-        "{tag}: x differs from clarabel by {worst:e}·(1+|x|)"
+        worst <= x_tol,
+        "{tag}: x differs from clarabel by {worst:e}·(1+|x|) > {x_tol:e}"
     );
     // the generated problems are meant to have many active bounds or rate rows
     assert!(
@@ -91,12 +97,14 @@ const SMALL: Shape = Shape {
     nc: 8,
     m: 5,
     p: 2,
+    reaction_cost: true,
 };
 const MID: Shape = Shape {
     nu: 10,
     nc: 40,
     m: 16,
     p: 4,
+    reaction_cost: false,
 };
 
 #[test]
@@ -129,6 +137,13 @@ fn paper_size_windows_match_clarabel() {
         (10, true),
         (20, false),
     ] {
+        // without reaction costs (the muscle problem; short windows take the
+        // Schur path) and with them (always the Riccati path)
         check(1000 + k as u64, Shape::PAPER, k, coupled, true);
+        let costly = Shape {
+            reaction_cost: true,
+            ..Shape::PAPER
+        };
+        check(2000 + k as u64, costly, k, coupled, true);
     }
 }

@@ -1,0 +1,66 @@
+//! Per-window solve time: the core against clarabel (built fresh per window,
+//! and reused through its data-update calls with presolve off), on
+//! identical paper-size synthetic windows (21 reactions + 74 activations,
+//! 30 equations, 6 inequalities per frame), `k` = 4, 10, 20, activation
+//! dynamics off and on, all at tolerance 1e-8. The results are checked
+//! equal (objective to 1e-7 relative) before anything is timed.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+use std::time::Duration;
+use wmido::reference::{reference_settings, ReferenceSolver};
+use wmido::synthetic::{random_window, Shape};
+use wmido_core::{Settings, SolveStatus, Solver};
+
+fn windows(c: &mut Criterion) {
+    let shape = Shape::PAPER;
+    let mut group = c.benchmark_group("window");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    for k in [4usize, 10, 20] {
+        for coupled in [false, true] {
+            let label = format!("k{k}_{}", if coupled { "coupled" } else { "uncoupled" });
+            let dims = shape.dims(k);
+            let w = random_window(42 + k as u64, shape, k, coupled, true);
+            let qp = w.qp();
+            let mut ws = vec![0.0; dims.workspace_len()];
+            let mut core = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+            let info = core.solve(&qp).unwrap();
+            assert_eq!(info.status, SolveStatus::Solved);
+            let mut reused =
+                ReferenceSolver::new(&dims, &qp, reference_settings(false, 1e-8)).unwrap();
+            let r = reused.solve(&dims, k);
+            let rel = (info.objective - r.objective).abs() / r.objective.abs().max(1.0);
+            assert!(
+                rel <= 1e-7,
+                "{label}: core {} vs clarabel {}",
+                info.objective,
+                r.objective
+            );
+
+            group.bench_function(BenchmarkId::new("core", &label), |b| {
+                b.iter(|| black_box(core.solve(black_box(&qp)).unwrap()))
+            });
+            group.bench_function(BenchmarkId::new("clarabel_fresh", &label), |b| {
+                b.iter(|| {
+                    let mut s =
+                        ReferenceSolver::new(&dims, black_box(&qp), reference_settings(true, 1e-8))
+                            .unwrap();
+                    black_box(s.solve(&dims, k).objective)
+                })
+            });
+            group.bench_function(BenchmarkId::new("clarabel_reused", &label), |b| {
+                b.iter(|| {
+                    reused.update(&dims, black_box(&qp)).unwrap();
+                    black_box(reused.solve(&dims, k).objective)
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, windows);
+criterion_main!(benches);

@@ -1,0 +1,551 @@
+//! The dual Schur-complement factorization of the Newton system, for short
+//! windows whose reduced Hessian is diagonal (no cost on the uncoupled
+//! variables, as in the muscle problem).
+//!
+//! Per coupled variable `j` the frames form a small banded system: the
+//! variable's cost and bound weights on the diagonal, and its coupling rows
+//! with their multipliers kept explicit (`c·dx − (s/z) ν = g`). Eliminating
+//! `x_0, ν_{R_1}, x_1, ν_{R_2}, …` in that order only ever factors
+//! `π̄ > 0` and `Q = diag(s/z)_R + e_R e_Rᵀ/π̄` (a few rows): no `z/s` of an
+//! active rate row, whose elimination into the Hessian would cancel
+//! catastrophically, and the multipliers come out directly. The result is
+//! the per-variable tridiagonal `Φ_j = L D Lᵀ` and its inverse `G_j`.
+//!
+//! The complicating rows `J` (reduced equalities and dense inequality rows,
+//! ~16 per frame at paper size) are then handled by
+//!
+//! ```text
+//! M = J Φ⁻¹ Jᵀ + D,   ν_J = M⁻¹ (J u − r_J),   u = Φ_aug⁻¹ [r_x; g],
+//! [dx; ν_c] = [u; ν_c(u)] − Φ_aug⁻¹ [Jᵀ ν_J; 0]
+//! ```
+//!
+//! with `M` dense of size `Σ_t na_t`. Cost per iteration
+//! `≈ k² na² nc + (k na)³/3`, far below the Riccati sweep's `k nc³` for short
+//! windows; a window without coupling rows factors frame by frame.
+
+use crate::kkt::KktError;
+use crate::linalg::{axpy, axpy4, cholesky, dot, solve_lower, solve_lower_t};
+use crate::rows::{rows_of, Coef};
+use crate::workspace::Solver;
+
+/// Most coupling rows per variable and frame the banded elimination takes.
+pub(crate) const MAX_ROWS_PER_VAR: usize = 4;
+
+/// The coupling rows of one variable in one frame: `e` (0 in frame 0), `d`,
+/// `σ = s/z`, and their slots in the frame's multiplier vector.
+#[derive(Clone, Copy)]
+struct VarRows {
+    n: usize,
+    e: [f64; MAX_ROWS_PER_VAR],
+    d: [f64; MAX_ROWS_PER_VAR],
+    sig: [f64; MAX_ROWS_PER_VAR],
+    slot: [usize; MAX_ROWS_PER_VAR],
+}
+
+impl VarRows {
+    /// Cholesky factor of `Q = diag(σ) + e eᵀ / π̄` (lower, `n × n`).
+    fn q_factor(&self, pbar: f64) -> Result<[f64; MAX_ROWS_PER_VAR * MAX_ROWS_PER_VAR], KktError> {
+        let n = self.n;
+        let mut q = [0.0f64; MAX_ROWS_PER_VAR * MAX_ROWS_PER_VAR];
+        for c in 0..n {
+            for r in c..n {
+                q[c * n + r] =
+                    self.e[r] * self.e[c] / pbar + if r == c { self.sig[r] } else { 0.0 };
+            }
+        }
+        cholesky(&mut q[..n * n], n).map_err(|_| KktError)?;
+        Ok(q)
+    }
+}
+
+impl Solver<'_> {
+    /// True when the Schur path takes the current window: no Hessian on the
+    /// uncoupled variables, at most [`MAX_ROWS_PER_VAR`] coupling rows per
+    /// variable, `M` and the tridiagonal inverses fit the storage the Riccati
+    /// factors would use, and a flop estimate says it is cheaper.
+    pub(crate) fn schur_fits(&self) -> bool {
+        let d = self.dims;
+        let k = self.frames;
+        let nc = d.coupled_len();
+        if nc == 0 || self.hu.window(k).iter().any(|h| *h != 0.0) {
+            return false;
+        }
+        if d.q() > MAX_ROWS_PER_VAR * nc {
+            return false;
+        }
+        let n_tot = self.schur_size();
+        let separable = !self.window_couples();
+        let m_need = if separable { 0 } else { n_tot * n_tot };
+        if m_need > self.mfac.data.len() || k * k * nc > self.lfac.data.len() {
+            return false;
+        }
+        let na = (n_tot as f64) / (k as f64);
+        let (kf, ncf, nt) = (k as f64, nc as f64, n_tot as f64);
+        let schur = if separable {
+            kf * (na * na * ncf + na * na * na / 3.0)
+        } else {
+            kf * kf * na * na * ncf + nt * nt * nt / 3.0
+        };
+        let strong = if separable { 0.0 } else { ncf / 4.0 };
+        let sweep = if separable {
+            0.0
+        } else {
+            kf * (2.0 * ncf * ncf * ncf / 3.0 + 2.0 * (na + strong) * ncf * ncf)
+        };
+        let riccati = kf * (ncf * ncf * ncf / 3.0 + (na + strong) * ncf * ncf) + sweep;
+        schur <= riccati
+    }
+
+    /// Number of rows of `J` in frame `t`: reduced equalities and the dense
+    /// rows that exist. They are the first slots of the frame's multipliers.
+    fn j_count(&self, t: usize) -> usize {
+        let d = self.dims;
+        let dense = d.p() + 2 * d.uncoupled_len();
+        d.reduced_m()
+            + self.mask.at(t)[..dense]
+                .iter()
+                .filter(|m| **m != 0.0)
+                .count()
+    }
+
+    /// `Σ_t` [`Self::j_count`]: the order of `M`.
+    fn schur_size(&self) -> usize {
+        (0..self.frames).map(|t| self.j_count(t)).sum()
+    }
+
+    /// True when some coupling row of the window exists.
+    fn window_couples(&self) -> bool {
+        let d = self.dims;
+        let oc = d.p() + 2 * d.n();
+        (0..self.frames).any(|t| self.mask.at(t)[oc..].iter().any(|m| *m != 0.0))
+    }
+
+    /// The own diagonal of `x_{t,j}`: cost, bound weights, regularization.
+    fn own_diag(&self, t: usize, j: usize) -> f64 {
+        let d = self.dims;
+        let (nc, o) = (d.coupled_len(), d.p() + 2 * d.uncoupled_len());
+        let w = self.w.at(t);
+        let a = self.hc.at(t)[j] + w[o + j] + w[o + nc + j];
+        a + self.settings.static_reg * (a + 1.0)
+    }
+
+    /// Fills `cslot` with the multiplier slot of every coupling row of frame
+    /// `t` that exists (they follow the `J` rows in slot order).
+    fn coupling_slots(&mut self, t: usize) {
+        let d = self.dims;
+        let oc = d.p() + 2 * d.n();
+        let mut slot = self.j_count(t);
+        let mask = self.mask.at(t);
+        for l in 0..d.q() {
+            if mask[oc + l] != 0.0 {
+                // a small integer, exact in an f64 (the workspace holds f64 only)
+                self.cslot[l] = slot as f64;
+                slot += 1;
+            }
+        }
+    }
+
+    /// The coupling rows of variable `j` in frame `t` (after
+    /// [`Self::coupling_slots`] for `t`).
+    fn var_rows(&self, t: usize, j: usize) -> VarRows {
+        let d = self.dims;
+        let (nc, q) = (d.coupled_len(), d.q());
+        let oc = d.p() + 2 * d.n();
+        let (mask, s, z) = (self.mask.at(t), self.s.at(t), self.z.at(t));
+        let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
+        let mut v = VarRows {
+            n: 0,
+            e: [0.0; MAX_ROWS_PER_VAR],
+            d: [0.0; MAX_ROWS_PER_VAR],
+            sig: [0.0; MAX_ROWS_PER_VAR],
+            slot: [0; MAX_ROWS_PER_VAR],
+        };
+        for l in (j..q).step_by(nc) {
+            if mask[oc + l] != 0.0 {
+                let i = v.n;
+                v.e[i] = if t > 0 { ce[l] } else { 0.0 };
+                v.d[i] = cd[l];
+                v.sig[i] = s[oc + l] / z[oc + l];
+                v.slot[i] = self.cslot[l] as usize;
+                v.n += 1;
+            }
+        }
+        v
+    }
+
+    /// Factors the Newton system on the Schur path.
+    pub(crate) fn factor_schur(&mut self) -> Result<(), KktError> {
+        let d = self.dims;
+        let k = self.frames;
+        let (nc, mr) = (d.coupled_len(), d.reduced_m());
+
+        // 1. per variable: pivots π̄ (`tri_p`), full pivots D (`tri_d`) and
+        //    multipliers ℓ (`omega`) of the tridiagonal Φ_j = L D Lᵀ
+        for t in 0..k {
+            self.coupling_slots(t);
+            for j in 0..nc {
+                let rows = self.var_rows(t, j);
+                let own = self.own_diag(t, j);
+                let (delta, ell, full_prev) = if t == 0 || rows.n == 0 {
+                    let mut s = 0.0;
+                    for r in 0..rows.n {
+                        s += rows.d[r] * rows.d[r] / rows.sig[r];
+                    }
+                    let full_prev = if t > 0 { self.tri_p.at(t - 1)[j] } else { 0.0 };
+                    (s, 0.0, full_prev)
+                } else {
+                    let pbar = self.tri_p.at(t - 1)[j];
+                    let qf = rows.q_factor(pbar)?;
+                    let mut v = rows.d;
+                    solve_lower(&qf[..rows.n * rows.n], rows.n, &mut v[..rows.n]);
+                    let delta = dot(&v[..rows.n], &v[..rows.n]);
+                    let (mut num, mut den) = (0.0, pbar);
+                    for r in 0..rows.n {
+                        num += rows.e[r] * rows.d[r] / rows.sig[r];
+                        den += rows.e[r] * rows.e[r] / rows.sig[r];
+                    }
+                    (delta, num / den, den)
+                };
+                if t > 0 {
+                    self.tri_d.at_mut(t - 1)[j] = full_prev;
+                }
+                self.omega.at_mut(t)[j] = ell;
+                let pbar = own + delta;
+                if !(pbar > 0.0 && pbar.is_finite()) {
+                    return Err(KktError);
+                }
+                self.tri_p.at_mut(t)[j] = pbar;
+            }
+        }
+        for j in 0..nc {
+            let p = self.tri_p.at(k - 1)[j];
+            self.tri_d.at_mut(k - 1)[j] = p;
+        }
+
+        // 2. J per frame, variable-major: J[j·na + a] is the coefficient of
+        //    x_{t,j} in row a (so products vectorize over rows)
+        for t in 0..k {
+            let na = self.j_count(t);
+            let rows = rows_of!(self);
+            let em = self.emat.at(t);
+            let jf = self.yfac.at_mut(t);
+            for r in 0..mr {
+                for j in 0..nc {
+                    jf[j * na + r] = em[r * nc + j];
+                }
+            }
+            for (a, row) in rows.complicating(t).enumerate() {
+                if let Coef::Dense(v, sign) = rows.coef(t, row) {
+                    for j in 0..nc {
+                        jf[j * na + mr + a] = sign * v[j];
+                    }
+                }
+            }
+        }
+
+        // 3. M = J Φ⁻¹ Jᵀ + D, one rank-1 update per variable and pair of
+        //    frames (column-major lower triangle, columns contiguous)
+        if !self.window_couples() {
+            for t in 0..k {
+                let na = self.j_count(t);
+                let dd = self.tri_d.at(t);
+                let jf = self.yfac.at(t);
+                let mf = &mut self.mfac.at_mut(t)[..na * na];
+                mf.fill(0.0);
+                for j in 0..nc {
+                    let jj = &jf[j * na..(j + 1) * na];
+                    let inv = 1.0 / dd[j];
+                    for b in 0..na {
+                        let f = jj[b] * inv;
+                        if f != 0.0 {
+                            axpy(f, &jj[b..], &mut mf[b * na + b..(b + 1) * na]);
+                        }
+                    }
+                }
+                self.finish_m_block(t, 0, na, true);
+                cholesky(&mut self.mfac.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
+            }
+            return Ok(());
+        }
+        // G_j = Φ_j⁻¹, all k × k entries, stored [t][s][j] (t >= s) in `lfac`
+        let g = &mut self.lfac.data[..k * k * nc];
+        {
+            let dd = |t: usize| &self.tri_d.data[t * nc..(t + 1) * nc];
+            let ell = |t: usize| &self.omega.data[t * nc..(t + 1) * nc];
+            for t in (0..k).rev() {
+                let (dt, gt) = (dd(t), t * k * nc + t * nc);
+                for j in 0..nc {
+                    let mut v = 1.0 / dt[j];
+                    if t + 1 < k {
+                        let l1 = ell(t + 1)[j];
+                        v += l1 * l1 * g[(t + 1) * k * nc + (t + 1) * nc + j];
+                    }
+                    g[gt + j] = v;
+                }
+                // G_{s,t} = −ℓ_{s+1} G_{s+1,t} for s < t, stored at [t][s]
+                for s in (0..t).rev() {
+                    let l1 = ell(s + 1);
+                    for j in 0..nc {
+                        let next = g[t * k * nc + (s + 1) * nc + j];
+                        g[t * k * nc + s * nc + j] = -l1[j] * next;
+                    }
+                }
+            }
+        }
+        let n_tot = self.schur_size();
+        self.mfac.data[..n_tot * n_tot].fill(0.0);
+        let mut off_t = 0;
+        for t in 0..k {
+            let na_t = self.j_count(t);
+            let mut off_s = 0;
+            for s in 0..=t {
+                let na_s = self.j_count(s);
+                let gts = &self.lfac.data[t * k * nc + s * nc..t * k * nc + (s + 1) * nc];
+                let (jt, js) = (self.yfac.at(t), self.yfac.at(s));
+                let mf = &mut self.mfac.data[..n_tot * n_tot];
+                // column (s, b), rows (t, a): lower triangle since t >= s;
+                // four variables per pass, in order
+                let mut j0 = 0;
+                while j0 < nc {
+                    let jb = (nc - j0).min(4);
+                    let jj = |c: usize| j0 + c.min(jb - 1);
+                    for b in 0..na_s {
+                        let mut f = [0.0f64; 4];
+                        for c in 0..jb {
+                            f[c] = js[jj(c) * na_s + b] * gts[jj(c)];
+                        }
+                        if f.iter().all(|v| *v == 0.0) {
+                            continue;
+                        }
+                        let col = (off_s + b) * n_tot + off_t;
+                        let a0 = if s == t { b } else { 0 };
+                        let x = |c: usize| &jt[jj(c) * na_t + a0..(jj(c) + 1) * na_t];
+                        axpy4(f, [x(0), x(1), x(2), x(3)], &mut mf[col + a0..col + na_t]);
+                    }
+                    j0 += jb;
+                }
+                off_s += na_s;
+            }
+            off_t += na_t;
+        }
+        let mut off = 0;
+        for t in 0..k {
+            self.finish_m_block(t, off, n_tot, false);
+            off += self.j_count(t);
+        }
+        cholesky(&mut self.mfac.data[..n_tot * n_tot], n_tot).map_err(|_| KktError)
+    }
+
+    /// Adds `D` (`s/z` of the dense rows, and a tiny dual regularization of
+    /// the equality rows) to frame `t`'s diagonal block of `M`, which starts
+    /// at slot `off` of an `n × n` matrix (`own`: the frame's own block in
+    /// `mfac.at(t)`, `off = 0`).
+    fn finish_m_block(&mut self, t: usize, off: usize, n: usize, own: bool) {
+        let d = self.dims;
+        let mr = d.reduced_m();
+        let dense = d.p() + 2 * d.uncoupled_len();
+        let na = self.j_count(t);
+        let (s, z, mask) = (self.s.at(t), self.z.at(t), self.mask.at(t));
+        let n = if own { na } else { n };
+        let mf = if own {
+            &mut self.mfac.at_mut(t)[..na * na]
+        } else {
+            &mut self.mfac.data[..n * n]
+        };
+        let mut mmax = 0.0f64;
+        for a in 0..na {
+            mmax = mmax.max(mf[(off + a) * n + off + a]);
+        }
+        for a in 0..mr {
+            mf[(off + a) * n + off + a] += 1e-13 * mmax;
+        }
+        let mut c = off + mr;
+        for row in 0..dense {
+            if mask[row] != 0.0 {
+                mf[c * n + c] += s[row] / z[row];
+                c += 1;
+            }
+        }
+    }
+
+    /// Solves the per-variable banded systems in place: on entry `x` holds
+    /// the right-hand sides of the coupled variables' equations (window) and
+    /// the coupling slots of `y` (frame `t` at `t · sy`) those of the
+    /// coupling rows; on return `x` and the coupling multipliers.
+    fn banded_solve(&mut self, x: &mut [f64], y: &mut [f64], sy: usize) -> Result<(), KktError> {
+        let k = self.frames;
+        let nc = self.dims.coupled_len();
+        // forward: β_t (in `beta`) with π̄_t x_t + Σ_{R_{t+1}} e ν = β_t
+        for t in 0..k {
+            self.coupling_slots(t);
+            for j in 0..nc {
+                let rows = self.var_rows(t, j);
+                let b = x[t * nc + j];
+                if t == 0 {
+                    self.b0[j] = b;
+                    self.b0[nc + j] = 0.0;
+                }
+                let gt = &y[t * sy..(t + 1) * sy];
+                let beta = if t == 0 || rows.n == 0 {
+                    let mut s = b;
+                    for r in 0..rows.n {
+                        s += rows.d[r] * gt[rows.slot[r]] / rows.sig[r];
+                    }
+                    s
+                } else {
+                    let pbar = self.tri_p.at(t - 1)[j];
+                    let bprev = self.beta.at(t - 1)[j];
+                    let qf = rows.q_factor(pbar)?;
+                    let n = rows.n;
+                    let mut v = [0.0f64; MAX_ROWS_PER_VAR];
+                    for r in 0..n {
+                        v[r] = gt[rows.slot[r]] - rows.e[r] * bprev / pbar;
+                    }
+                    solve_lower(&qf[..n * n], n, &mut v[..n]);
+                    solve_lower_t(&qf[..n * n], n, &mut v[..n]);
+                    b + dot(&rows.d[..n], &v[..n])
+                };
+                self.beta.at_mut(t)[j] = beta;
+            }
+        }
+        // backward: x_t, then ν_{R_t} and x_{t−1}
+        for j in 0..nc {
+            x[(k - 1) * nc + j] = self.beta.at(k - 1)[j] / self.tri_p.at(k - 1)[j];
+        }
+        for t in (0..k).rev() {
+            self.coupling_slots(t);
+            for j in 0..nc {
+                let rows = self.var_rows(t, j);
+                if rows.n == 0 {
+                    if t > 0 {
+                        x[(t - 1) * nc + j] = self.beta.at(t - 1)[j] / self.tri_p.at(t - 1)[j];
+                    }
+                    continue;
+                }
+                let n = rows.n;
+                let xt = x[t * nc + j];
+                let gt = &mut y[t * sy..(t + 1) * sy];
+                if t == 0 {
+                    // ν = (d x_0 − g)/σ, but the dominant row from x_0's own
+                    // equation a x_0 + Σ d ν + Σ_{R_1} e ν = b, which has no
+                    // 1/σ amplification of the error in x_0
+                    let mut s = 0;
+                    let mut total = self.own_diag(0, j);
+                    for r in 0..n {
+                        gt[rows.slot[r]] = (rows.d[r] * xt - gt[rows.slot[r]]) / rows.sig[r];
+                        let wr = rows.d[r] * rows.d[r] / rows.sig[r];
+                        total += wr;
+                        if wr > rows.d[s] * rows.d[s] / rows.sig[s] {
+                            s = r;
+                        }
+                    }
+                    let ws = rows.d[s] * rows.d[s] / rows.sig[s];
+                    if ws > total - ws {
+                        let mut rest = self.own_diag(0, j) * xt + self.b0[nc + j];
+                        for r in 0..n {
+                            if r != s {
+                                rest += rows.d[r] * gt[rows.slot[r]];
+                            }
+                        }
+                        gt[rows.slot[s]] = (self.b0[j] - rest) / rows.d[s];
+                    }
+                } else {
+                    let pbar = self.tri_p.at(t - 1)[j];
+                    let bprev = self.beta.at(t - 1)[j];
+                    let qf = rows.q_factor(pbar)?;
+                    let mut v = [0.0f64; MAX_ROWS_PER_VAR];
+                    for r in 0..n {
+                        v[r] = rows.d[r] * xt - gt[rows.slot[r]] + rows.e[r] * bprev / pbar;
+                    }
+                    solve_lower(&qf[..n * n], n, &mut v[..n]);
+                    solve_lower_t(&qf[..n * n], n, &mut v[..n]);
+                    let mut ev = 0.0;
+                    for r in 0..n {
+                        gt[rows.slot[r]] = v[r];
+                        ev += rows.e[r] * v[r];
+                    }
+                    if t == 1 {
+                        self.b0[nc + j] = ev;
+                    }
+                    x[(t - 1) * nc + j] = (bprev - ev) / pbar;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `[Φ_aug Jᵀ; J −D] [x; ν] = [bx; by]` in place on the Schur
+    /// path; `by` holds frame `t`'s slots (`J` rows, then coupling rows) at
+    /// `t · sy`.
+    pub(crate) fn solve_schur(&mut self, bx: &mut [f64], by: &mut [f64], sy: usize) {
+        let k = self.frames;
+        let nc = self.dims.coupled_len();
+        let bx = &mut bx[..k * nc];
+        // (u, ν_c) = Φ_aug⁻¹ [bx; g]; the J right-hand side becomes J u − bJ
+        if self.banded_solve(bx, by, sy).is_err() {
+            return;
+        }
+        let separable = !self.window_couples();
+        let n_tot = self.schur_size();
+        let mut off = 0;
+        for t in 0..k {
+            let na = self.j_count(t);
+            let jf = self.yfac.at(t);
+            let u = &bx[t * nc..(t + 1) * nc];
+            let yt = &mut by[t * sy..t * sy + na];
+            for v in yt.iter_mut() {
+                *v = -*v;
+            }
+            for j in 0..nc {
+                if u[j] != 0.0 {
+                    axpy(u[j], &jf[j * na..(j + 1) * na], yt);
+                }
+            }
+            if separable {
+                let mf = &self.mfac.at(t)[..na * na];
+                solve_lower(mf, na, yt);
+                solve_lower_t(mf, na, yt);
+            } else {
+                self.packed.data[off..off + na].copy_from_slice(yt);
+            }
+            off += na;
+        }
+        if !separable {
+            let mf = &self.mfac.data[..n_tot * n_tot];
+            let nu = &mut self.packed.data[..n_tot];
+            solve_lower(mf, n_tot, nu);
+            solve_lower_t(mf, n_tot, nu);
+            let mut off = 0;
+            for t in 0..k {
+                let na = self.j_count(t);
+                by[t * sy..t * sy + na].copy_from_slice(&self.packed.data[off..off + na]);
+                off += na;
+            }
+        }
+        // [x; ν_c] −= Φ_aug⁻¹ [Jᵀ ν_J; 0]
+        let corr = core::mem::take(&mut self.xtmp.data);
+        let cy = core::mem::take(&mut self.gbuf.data);
+        cy[..k * sy].fill(0.0);
+        for t in 0..k {
+            let na = self.j_count(t);
+            let jf = self.yfac.at(t);
+            let c = &mut corr[t * nc..(t + 1) * nc];
+            let nu_t = &by[t * sy..t * sy + na];
+            for j in 0..nc {
+                c[j] = dot(&jf[j * na..(j + 1) * na], nu_t);
+            }
+        }
+        let ok = self.banded_solve(&mut corr[..k * nc], cy, sy).is_ok();
+        if ok {
+            axpy(-1.0, &corr[..k * nc], bx);
+            for t in 0..k {
+                let na = self.j_count(t);
+                for i in t * sy + na..(t + 1) * sy {
+                    by[i] -= cy[i];
+                }
+            }
+        }
+        self.xtmp.data = corr;
+        self.gbuf.data = cy;
+    }
+}
