@@ -2,15 +2,17 @@
 //! and reused through its data-update calls with presolve off), on
 //! identical paper-size synthetic windows (21 reactions + 74 activations,
 //! 30 equations, 6 inequalities per frame), `k` = 4, 10, 20, activation
-//! dynamics off and on, all at tolerance 1e-8. The results are checked
-//! equal (objective to 1e-7 relative) before anything is timed.
+//! dynamics off and on, all at tolerance 1e-8. The core runs with its
+//! default factorization choice and forced onto the Riccati sweep. The
+//! results are checked equal (objective to 1e-7 relative) before anything
+//! is timed.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
 use wmido::reference::{reference_settings, ReferenceSolver};
 use wmido::synthetic::{random_window, Shape};
-use wmido_core::{Settings, SolveStatus, Solver};
+use wmido_core::{Factorization, Settings, SolveStatus, Solver};
 
 fn windows(c: &mut Criterion) {
     let shape = Shape::PAPER;
@@ -42,6 +44,17 @@ fn windows(c: &mut Criterion) {
 
             group.bench_function(BenchmarkId::new("core", &label), |b| {
                 b.iter(|| black_box(core.solve(black_box(&qp)).unwrap()))
+            });
+            // the same core forced onto the frame-by-frame Riccati sweep
+            let mut ws_r = vec![0.0; dims.workspace_len()];
+            let riccati = Settings {
+                factorization: Factorization::Riccati,
+                ..Settings::default()
+            };
+            let mut core_r = Solver::new(dims, riccati, &mut ws_r).unwrap();
+            assert_eq!(core_r.solve(&qp).unwrap().status, SolveStatus::Solved);
+            group.bench_function(BenchmarkId::new("core_riccati", &label), |b| {
+                b.iter(|| black_box(core_r.solve(black_box(&qp)).unwrap()))
             });
             group.bench_function(BenchmarkId::new("clarabel_fresh", &label), |b| {
                 b.iter(|| {

@@ -151,9 +151,9 @@ impl Dims {
         let r = self.rows();
         // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, omega, rhs, mask, cpl e and d, const
         let data = nu * nc + 3 * nu + mr * nc + mr + self.p * nc + 3 * nc + 2 * r + 2 * self.q + 1;
-        // x, y, rp (mr); dx, rd, kx, ex, atz, tri_d, tri_p, beta, xtmp (nc);
-        // packed (na); dy, ky, ey, gbuf (slots)
-        let vecs = nc + 2 * mr + 9 * nc + na + 4 * self.slots();
+        // x, y, rp (mr); dx, rd, kx, ex, atz, pick, tri_d, tri_p, beta, xtmp
+        // (nc); packed (na); dy, ky, ey, gbuf (slots)
+        let vecs = nc + 2 * mr + 10 * nc + na + 4 * self.slots();
         // s, z, ds, dz, dsa, dza, ri, w, qv, cv, aug: eleven row vectors
         let rows = 11 * r;
         // factor: L, Y, LM

@@ -11,7 +11,6 @@
 //! boundary, damped by `max_step_fraction`.
 
 use crate::error::{Error, SolveStatus};
-use crate::kkt::Path;
 use crate::linalg::{axpy, dot, norm_inf};
 use crate::math::sqrt;
 use crate::problem::WindowQp;
@@ -84,10 +83,8 @@ impl Solver<'_> {
     }
 
     fn iterate(&mut self) -> SolveStatus {
-        self.path = Path::Riccati;
-        if self.schur_fits() {
-            self.path = Path::Schur;
-        }
+        let (applies, cheaper) = self.schur_fits();
+        self.path = self.settings.factorization.choose(applies, cheaper);
         self.info.path = self.path;
         if self.initial_point().is_err() {
             return SolveStatus::NumericalError;
@@ -449,20 +446,13 @@ impl Solver<'_> {
         let d = self.dims;
         let k = self.frames;
         let (nc, nu, mr, r) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m(), d.rows());
-        // choose the rows (marked in `cv`, free at this point) and zero their dz
-        let marks = core::mem::take(&mut self.cv.data);
-        marks[..k * r].fill(0.0);
+        // zero the dz of the chosen rows (`pick`, set with the weights)
         for t in 0..k {
+            let (pick, dz) = (self.pick.at(t), &mut self.dz.data[t * r..(t + 1) * r]);
             for j in 0..nc {
-                if let Some((row, _)) = dominant_row(self, t, j) {
-                    marks[t * r + row] = 1.0;
+                if pick[j] >= 0.0 {
+                    dz[pick[j] as usize] = 0.0;
                 }
-            }
-        }
-        self.cv.data = marks;
-        for (dz, m) in self.dz.window_mut(k).iter_mut().zip(self.cv.window(k)) {
-            if *m != 0.0 {
-                *dz = 0.0;
             }
         }
         for t in (0..k).rev() {
@@ -491,11 +481,12 @@ impl Solver<'_> {
                     axpy(dy[rr], &em[rr * nc..(rr + 1) * nc], ex);
                 }
             }
+            let pick = self.pick.at(t);
             for j in 0..nc {
-                if let Some((row, coef)) = dominant_row(self, t, j) {
-                    if self.cv.at(t)[row] != 0.0 {
-                        self.dz.data[t * r + row] = -self.ex.at(t)[j] / coef;
-                    }
+                if pick[j] >= 0.0 {
+                    let row = pick[j] as usize;
+                    let coef = row_coef(self, t, row);
+                    self.dz.data[t * r + row] = -self.ex.at(t)[j] / coef;
                 }
             }
         }
@@ -607,6 +598,38 @@ impl Solver<'_> {
         }
         descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
     }
+}
+
+/// Coefficient on `x_{t,j}` of a diagonal row chosen by [`dominant_row`].
+fn row_coef(sv: &Solver<'_>, t: usize, row: usize) -> f64 {
+    let d = sv.dims;
+    let o = d.p() + 2 * d.uncoupled_len();
+    let oc = d.p() + 2 * d.n();
+    if row >= oc {
+        sv.cpd.at(t)[row - oc]
+    } else if row < o + d.coupled_len() {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// Chooses, with the current weights, the row whose `dz` each
+/// `(t, j)` takes from its stationarity row; stored in `pick` as the row
+/// index (a small integer, exact in an f64) or −1.
+pub(crate) fn choose_picks(sv: &mut Solver<'_>) {
+    let k = sv.frames;
+    let nc = sv.dims.coupled_len();
+    let pick = core::mem::take(&mut sv.pick.data);
+    for t in 0..k {
+        for j in 0..nc {
+            pick[t * nc + j] = match dominant_row(sv, t, j) {
+                Some((row, _)) => row as f64,
+                None => -1.0,
+            };
+        }
+    }
+    sv.pick.data = pick;
 }
 
 /// The diagonal row (a bound of `x_{t,j}` or a rate row of frame `t` on

@@ -141,6 +141,11 @@ impl Solver<'_> {
     /// diagonal (cost and bounds) of the variable it touches in either frame;
     /// of the rows on one variable only the one with the largest weight.
     pub(crate) fn update_weights(&mut self) {
+        self.select_rows();
+        crate::ipm::choose_picks(self);
+    }
+
+    fn select_rows(&mut self) {
         let k = self.frames;
         let d = self.dims;
         let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());

@@ -45,5 +45,5 @@ pub use dims::Dims;
 pub use error::{Error, SolveStatus};
 pub use kkt::Path;
 pub use problem::WindowQp;
-pub use settings::Settings;
+pub use settings::{Factorization, Settings};
 pub use workspace::{Info, Solver};

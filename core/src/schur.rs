@@ -59,25 +59,23 @@ impl VarRows {
 }
 
 impl Solver<'_> {
-    /// True when the Schur path takes the current window: no Hessian on the
-    /// uncoupled variables, at most [`MAX_ROWS_PER_VAR`] coupling rows per
-    /// variable, `M` and the tridiagonal inverses fit the storage the Riccati
-    /// factors would use, and a flop estimate says it is cheaper.
-    pub(crate) fn schur_fits(&self) -> bool {
+    /// `(applies, cheaper)`: whether the Schur path can take the current
+    /// window (no Hessian on the uncoupled variables, at most
+    /// [`MAX_ROWS_PER_VAR`] coupling rows per variable, `M` and the
+    /// tridiagonal inverses fit the storage the Riccati factors would use),
+    /// and whether a flop estimate says it is cheaper.
+    pub(crate) fn schur_fits(&self) -> (bool, bool) {
         let d = self.dims;
         let k = self.frames;
         let nc = d.coupled_len();
-        if nc == 0 || self.hu.window(k).iter().any(|h| *h != 0.0) {
-            return false;
-        }
-        if d.q() > MAX_ROWS_PER_VAR * nc {
-            return false;
+        if nc == 0 || self.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc {
+            return (false, false);
         }
         let n_tot = self.schur_size();
         let separable = !self.window_couples();
         let m_need = if separable { 0 } else { n_tot * n_tot };
         if m_need > self.mfac.data.len() || k * k * nc > self.lfac.data.len() {
-            return false;
+            return (false, false);
         }
         let na = (n_tot as f64) / (k as f64);
         let (kf, ncf, nt) = (k as f64, nc as f64, n_tot as f64);
@@ -93,7 +91,7 @@ impl Solver<'_> {
             kf * (2.0 * ncf * ncf * ncf / 3.0 + 2.0 * (na + strong) * ncf * ncf)
         };
         let riccati = kf * (ncf * ncf * ncf / 3.0 + (na + strong) * ncf * ncf) + sweep;
-        schur <= riccati
+        (true, schur <= riccati)
     }
 
     /// Number of rows of `J` in frame `t`: reduced equalities and the dense
@@ -181,7 +179,20 @@ impl Solver<'_> {
 
         // 1. per variable: pivots π̄ (`tri_p`), full pivots D (`tri_d`) and
         //    multipliers ℓ (`omega`) of the tridiagonal Φ_j = L D Lᵀ
+        let couples = self.window_couples();
         for t in 0..k {
+            if !couples {
+                for j in 0..nc {
+                    let p = self.own_diag(t, j);
+                    if !(p > 0.0 && p.is_finite()) {
+                        return Err(KktError);
+                    }
+                    self.tri_d.at_mut(t)[j] = p;
+                    self.tri_p.at_mut(t)[j] = p;
+                    self.omega.at_mut(t)[j] = 0.0;
+                }
+                continue;
+            }
             self.coupling_slots(t);
             for j in 0..nc {
                 let rows = self.var_rows(t, j);
@@ -375,6 +386,16 @@ impl Solver<'_> {
     fn banded_solve(&mut self, x: &mut [f64], y: &mut [f64], sy: usize) -> Result<(), KktError> {
         let k = self.frames;
         let nc = self.dims.coupled_len();
+        if !self.window_couples() {
+            // no rate rows: Φ is diagonal
+            for t in 0..k {
+                let dd = self.tri_d.at(t);
+                for (v, dv) in x[t * nc..(t + 1) * nc].iter_mut().zip(dd) {
+                    *v /= *dv;
+                }
+            }
+            return Ok(());
+        }
         // forward: β_t (in `beta`) with π̄_t x_t + Σ_{R_{t+1}} e ν = β_t
         for t in 0..k {
             self.coupling_slots(t);

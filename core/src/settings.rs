@@ -1,6 +1,34 @@
 //! Solver settings: plain data with documented defaults.
 
 use crate::error::Error;
+use crate::kkt::Path;
+
+/// Which factorization of the Newton system to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Factorization {
+    /// The cheaper of the two by a flop estimate, where the Schur path
+    /// applies (the default).
+    Auto,
+    /// Always the frame-by-frame Riccati sweep.
+    Riccati,
+    /// The dual Schur complement wherever it applies (no cost on the
+    /// uncoupled variables, `M` fits the workspace), else Riccati.
+    Schur,
+}
+
+impl Factorization {
+    /// The path for a window where the Schur path `applies` and is
+    /// `cheaper` or not.
+    pub(crate) fn choose(self, applies: bool, cheaper: bool) -> Path {
+        match self {
+            Factorization::Riccati => Path::Riccati,
+            Factorization::Schur if applies => Path::Schur,
+            Factorization::Auto if applies && cheaper => Path::Schur,
+            _ => Path::Riccati,
+        }
+    }
+}
 
 /// Interior-point settings. Tolerances are relative, as in clarabel 0.11,
 /// measured in the ∞-norm (see [`crate::Info`]).
@@ -23,8 +51,11 @@ pub struct Settings {
     /// `φ + static_reg·(φ + 1)`; iterative refinement removes its effect.
     /// Default 1e-12.
     pub static_reg: f64,
-    /// Iterative-refinement steps on each KKT solve. Default 2.
+    /// Iterative-refinement steps on each KKT solve, taken only while the
+    /// relative residual exceeds 1e-13. Default 2.
     pub refine_steps: usize,
+    /// Which factorization of the Newton system. Default [`Factorization::Auto`].
+    pub factorization: Factorization,
 }
 
 impl Default for Settings {
@@ -38,6 +69,7 @@ impl Default for Settings {
             max_step_fraction: 0.99,
             static_reg: 1e-12,
             refine_steps: 2,
+            factorization: Factorization::Auto,
         }
     }
 }

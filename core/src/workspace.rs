@@ -150,6 +150,8 @@ pub struct Solver<'w> {
     pub(crate) cv: PerFrame<'w>,
     /// 1 on the rows kept in range-space form this iteration.
     pub(crate) aug: PerFrame<'w>,
+    /// Per `(t, j)`: the diagonal row whose `dz` comes from stationarity, or −1.
+    pub(crate) pick: PerFrame<'w>,
     /// Schur path: pivots of the per-variable tridiagonals.
     pub(crate) tri_d: PerFrame<'w>,
     /// Schur path: the final pivots `π̄` of the per-variable eliminations.
@@ -263,6 +265,7 @@ impl<'w> Solver<'w> {
             qv: frames(rest, k, r),
             cv: frames(rest, k, r),
             aug: frames(rest, k, r),
+            pick: frames(rest, k, nc),
             tri_d: frames(rest, k, nc),
             tri_p: frames(rest, k, nc),
             beta: frames(rest, k, nc),

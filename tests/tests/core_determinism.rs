@@ -19,7 +19,14 @@ fn bits(s: &Solver<'_>, frames: usize) -> Vec<u64> {
 
 #[test]
 fn same_data_same_bits() {
-    let shape = Shape::PAPER;
+    same_bits(Shape::PAPER);
+    same_bits(Shape {
+        reaction_cost: true,
+        ..Shape::PAPER
+    });
+}
+
+fn same_bits(shape: Shape) {
     let dims = shape.dims(10);
     let a = random_window(11, shape, 10, true, true);
     let b = random_window(12, shape, 7, false, false);

@@ -41,10 +41,19 @@ fn allocations() -> usize {
 
 #[test]
 fn solve_makes_no_heap_allocation() {
+    // without reaction costs short windows take the Schur path; with them
+    // the Riccati path: both must stay off the heap
     let shape = Shape::PAPER;
+    let costly = Shape {
+        reaction_cost: true,
+        ..Shape::PAPER
+    };
     let dims = shape.dims(10);
-    let windows: Vec<_> = (0..4)
-        .map(|s| random_window(s, shape, if s == 3 { 4 } else { 10 }, s % 2 == 0, true))
+    let windows: Vec<_> = (0..8)
+        .map(|s| {
+            let sh = if s < 4 { shape } else { costly };
+            random_window(s, sh, if s % 4 == 3 { 4 } else { 10 }, s % 2 == 0, true)
+        })
         .collect();
     let mut ws = vec![0.0; dims.workspace_len()];
     let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
@@ -52,11 +61,13 @@ fn solve_makes_no_heap_allocation() {
     let before = allocations();
     drop(std::hint::black_box(vec![1u8; 16]));
     assert_eq!(allocations(), before + 1);
+    let mut paths = std::collections::BTreeSet::new();
     for w in &windows {
         let qp = w.qp();
         let before = allocations();
         let info = solver.solve(&qp).unwrap();
         let after = allocations();
+        paths.insert(format!("{:?}", info.path));
         assert_eq!(info.status, SolveStatus::Solved);
         assert!(info.iterations > 5);
         assert_eq!(
@@ -66,4 +77,5 @@ fn solve_makes_no_heap_allocation() {
             after - before
         );
     }
+    assert_eq!(paths.len(), 2, "both factorizations exercised: {paths:?}");
 }

@@ -147,3 +147,46 @@ fn paper_size_windows_match_clarabel() {
         check(2000 + k as u64, costly, k, coupled, true);
     }
 }
+
+/// The two factorizations solve the same problem: on windows where both
+/// apply they agree with each other (and so with clarabel, checked above).
+#[test]
+fn riccati_and_schur_agree() {
+    use wmido_core::{Factorization, Path};
+    for (seed, k, coupled) in [(1, 1, false), (2, 4, true), (3, 10, true), (4, 6, false)] {
+        let shape = Shape::PAPER;
+        let dims = shape.dims(k);
+        let w = random_window(seed, shape, k, coupled, true);
+        let mut sols = Vec::new();
+        for f in [Factorization::Riccati, Factorization::Schur] {
+            let mut ws = vec![0.0; dims.workspace_len()];
+            let st = Settings {
+                factorization: f,
+                ..tight()
+            };
+            let mut s = Solver::new(dims, st, &mut ws).unwrap();
+            let info = s.solve(&w.qp()).unwrap();
+            assert_eq!(info.status, SolveStatus::Solved, "{f:?} k {k}");
+            let want = if f == Factorization::Schur {
+                Path::Schur
+            } else {
+                Path::Riccati
+            };
+            assert_eq!(info.path, want);
+            let x: Vec<f64> = (0..k).flat_map(|t| s.x(t).to_vec()).collect();
+            sols.push((info.objective, x));
+        }
+        let (f0, x0) = &sols[0];
+        let (f1, x1) = &sols[1];
+        assert!(
+            (f0 - f1).abs() <= 1e-10 * f0.abs().max(1.0),
+            "k {k}: {f0} vs {f1}"
+        );
+        let worst = x0
+            .iter()
+            .zip(x1)
+            .map(|(a, b)| (a - b).abs() / (1.0 + b.abs()))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-6, "k {k}: x differs by {worst:e}");
+    }
+}
