@@ -36,6 +36,23 @@ pub enum Error {
         /// Which setting.
         field: &'static str,
     },
+    /// A model constant is out of range (non-positive volume, index out of
+    /// bounds, …).
+    InvalidModel {
+        /// Which field.
+        field: &'static str,
+    },
+    /// The method's window and step break `1 <= step <= window`, or the
+    /// window exceeds the capacity the marcher was made for.
+    InvalidMethod {
+        /// What is wrong.
+        field: &'static str,
+    },
+    /// A frame's time stamp is not after the previous one's (or not finite).
+    TimeNotIncreasing {
+        /// Index of the offending frame in the recording.
+        frame: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -53,6 +70,14 @@ impl fmt::Display for Error {
             }
             Error::DataLength { field } => write!(f, "window data `{field}` has the wrong length"),
             Error::InvalidSettings { field } => write!(f, "setting `{field}` is out of range"),
+            Error::InvalidModel { field } => write!(f, "model field `{field}` is out of range"),
+            Error::InvalidMethod { field } => write!(f, "invalid method: {field}"),
+            Error::TimeNotIncreasing { frame } => {
+                write!(
+                    f,
+                    "frame {frame}: time stamp not after the previous frame's"
+                )
+            }
         }
     }
 }

@@ -45,6 +45,8 @@ enum Step {
     Affine,
     /// Corrector: `r_c = s∘z + Δs_a∘Δz_a − σμ`.
     Combined { sigma_mu: f64 },
+    /// Centring without the second-order term: `r_c = s∘z − σμ`.
+    Centred { sigma_mu: f64 },
 }
 
 impl Solver<'_> {
@@ -133,20 +135,40 @@ impl Solver<'_> {
             let k = self.frames;
             self.dsa.window_mut(k).copy_from_slice(self.ds.window(k));
             self.dza.window_mut(k).copy_from_slice(self.dz.window(k));
-            let (sigma, mu) = match self.active_rows() {
-                0 => (0.0, 0.0),
+            let (sigma, mu, mu_aff) = match self.active_rows() {
+                0 => (0.0, 0.0, 0.0),
                 count => {
                     let mu_aff = self.complementarity_after(alpha_aff) / count as f64;
                     let ratio = (mu_aff / m.mu).clamp(0.0, 1.0);
-                    (ratio * ratio * ratio, m.mu)
+                    (ratio * ratio * ratio, m.mu, mu_aff)
                 }
             };
             // corrector
             self.newton(Step::Combined {
                 sigma_mu: sigma * mu,
             });
-            let alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+            let mut alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+            // conditional correction (as HPIPM): when the second-order term
+            // spoils the step (short, or worse than the predictor promised),
+            // take the centred step without it
+            let count = self.active_rows();
+            if count > 0 {
+                let mu_new = self.complementarity_after(alpha) / count as f64;
+                if alpha < 0.1 || mu_new > 2.0 * mu_aff.max(sigma * mu) {
+                    self.newton(Step::Centred {
+                        sigma_mu: sigma.max(0.1) * mu,
+                    });
+                    alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+                }
+            }
             if !(alpha > 1e-12) {
+                // no progress: an infeasible problem often ends here, with a
+                // certificate that is not yet at full accuracy
+                let m = self.measure();
+                let loose = sqrt(set.tol_infeas);
+                if m.farkas_obj < 0.0 && m.farkas_res <= loose * -m.farkas_obj {
+                    return SolveStatus::PrimalInfeasible;
+                }
                 return SolveStatus::NumericalError;
             }
             axpy(alpha, self.dx.window(k), self.x.window_mut(k));
@@ -356,6 +378,7 @@ impl Solver<'_> {
         let rc_of = |i: usize, s: &[f64], z: &[f64], dsa: &[f64], dza: &[f64]| match step {
             Step::Affine => s[i] * z[i],
             Step::Combined { sigma_mu } => s[i] * z[i] + dsa[i] * dza[i] - sigma_mu,
+            Step::Centred { sigma_mu } => s[i] * z[i] - sigma_mu,
         };
         {
             let (mask, aug) = (self.mask.window(k), self.aug.window(k));

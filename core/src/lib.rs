@@ -28,11 +28,16 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+mod activation;
+mod criterion;
 mod dims;
 mod error;
+mod frame;
+mod glenoid;
 mod ipm;
 mod kkt;
 mod linalg;
+mod march;
 mod math;
 mod problem;
 mod reduce;
@@ -41,9 +46,14 @@ mod schur;
 mod settings;
 mod workspace;
 
+pub use activation::ActivationDynamics;
+pub use criterion::Criterion;
 pub use dims::Dims;
 pub use error::{Error, SolveStatus};
+pub use frame::{Frame, GhModel, Glenoid, Model, MuscleDims};
+pub use glenoid::GhForce;
 pub use kkt::Path;
+pub use march::{window_dims, FrameResult, MarchStats, Marcher, Method};
 pub use problem::WindowQp;
 pub use settings::{Factorization, Settings};
 pub use workspace::{Info, Solver};

@@ -1,0 +1,627 @@
+//! Window marching: SO, MSO, EID and WMIDO on one streaming engine.
+//!
+//! WMIDO (Quental, Folgado & Ambrósio 2016) solves a window of `k` frames,
+//! keeps the first `l <= k`, slides `l` frames and repeats; the last window
+//! shrinks to the frames that remain and keeps them all. The activations of
+//! the last kept frame feed the first rate rows of the next window. SO is
+//! `k = l = 1` without activation dynamics, the "modified SO" (MSO)
+//! `k = l = 1` with them, EID `k = l = n`.
+//!
+//! Frames go in one at a time ([`Marcher::push`]); solved frames come out in
+//! order, through a callback, as soon as their window is done. Memory is
+//! fixed by `k` (a ring of `k + 1` frames: one frame of look-ahead gives the
+//! trapezoid weight of J2 at a window's end), whatever the recording's
+//! length. EID is the same code with a workspace sized for `n` frames.
+
+use crate::activation::ActivationDynamics;
+use crate::criterion::{trapezoid_weight, Criterion};
+use crate::dims::Dims;
+use crate::error::{Error, SolveStatus};
+use crate::frame::{Frame, Glenoid, Model, MuscleDims};
+use crate::glenoid::{gh_rows, GhForce, GH_ROWS};
+use crate::problem::WindowQp;
+use crate::settings::Settings;
+use crate::workspace::Solver;
+
+/// How frames are grouped into windows, and whether activation dynamics
+/// couple them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Method {
+    /// Window length `k >= 1`, frames.
+    pub window: usize,
+    /// Frames kept per window `l`, `1 <= l <= k`.
+    pub step: usize,
+    /// Activation dynamics (rate rows between consecutive frames), or none.
+    pub activation_dynamics: Option<ActivationDynamics>,
+}
+
+impl Method {
+    /// Static optimization: frame by frame, no coupling.
+    pub const fn so() -> Method {
+        Method {
+            window: 1,
+            step: 1,
+            activation_dynamics: None,
+        }
+    }
+    /// Modified SO: frame by frame with activation dynamics.
+    pub const fn mso(ad: ActivationDynamics) -> Method {
+        Method {
+            window: 1,
+            step: 1,
+            activation_dynamics: Some(ad),
+        }
+    }
+    /// WMIDO with window `k` and step `l`.
+    pub const fn wmido(k: usize, l: usize, ad: Option<ActivationDynamics>) -> Method {
+        Method {
+            window: k,
+            step: l,
+            activation_dynamics: ad,
+        }
+    }
+    /// EID over a recording of `n` frames: one window.
+    pub const fn eid(n: usize, ad: Option<ActivationDynamics>) -> Method {
+        Method {
+            window: n,
+            step: n,
+            activation_dynamics: ad,
+        }
+    }
+
+    /// Checks `1 <= step <= window <= capacity` and the time constants.
+    ///
+    /// # Errors
+    /// [`Error::InvalidMethod`] naming the problem.
+    pub fn check(&self, capacity: usize) -> Result<(), Error> {
+        if self.window == 0 {
+            return Err(Error::InvalidMethod {
+                field: "window must be >= 1",
+            });
+        }
+        if self.step == 0 {
+            return Err(Error::InvalidMethod {
+                field: "step must be >= 1",
+            });
+        }
+        if self.step > self.window {
+            return Err(Error::InvalidMethod {
+                field: "step must not exceed the window",
+            });
+        }
+        if self.window > capacity {
+            return Err(Error::InvalidMethod {
+                field: "window exceeds the marcher's capacity",
+            });
+        }
+        if self.activation_dynamics.is_some_and(|ad| !ad.is_valid()) {
+            return Err(Error::InvalidMethod {
+                field: "time constants must satisfy 0 < tau_act <= tau_deact",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The results of one saved frame, valid during the callback.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameResult<'a> {
+    /// Index of the frame in the recording.
+    pub index: usize,
+    /// Time stamp, s.
+    pub time: f64,
+    /// Index of the window that saved it.
+    pub window: usize,
+    /// Status of that window's solve.
+    pub status: SolveStatus,
+    /// Its interior-point iterations.
+    pub iterations: usize,
+    /// Activations `a`, `na`.
+    pub activations: &'a [f64],
+    /// Excitations `u` from Eq. 5 with the backward-difference `ȧ` (with the
+    /// method's time constants, or the defaults without activation
+    /// dynamics), `na`.
+    pub excitations: &'a [f64],
+    /// Muscle forces `F_a·a + F_passive`, N, `na`.
+    pub muscle_forces: &'a [f64],
+    /// Joint reactions `λ`, `nr`.
+    pub reactions: &'a [f64],
+    /// The GH reaction in the glenoid frame, when the model has one.
+    pub gh: Option<GhForce>,
+    /// The criterion's value for this frame.
+    pub cost: f64,
+}
+
+/// Totals over the frames saved so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MarchStats {
+    /// Frames pushed.
+    pub pushed: usize,
+    /// Frames saved (emitted).
+    pub frames: usize,
+    /// Windows solved.
+    pub windows: usize,
+    /// Largest iteration count of a window.
+    pub max_iterations: usize,
+    /// Frames whose window did not end `Solved`.
+    pub failed_frames: usize,
+    /// Sum of the saved frames' criterion values.
+    pub cost: f64,
+}
+
+/// Per-slot sizes of the ring of frames: time, A, b, F_a, F_passive, glenoid (15).
+const fn slot_len(d: &MuscleDims) -> usize {
+    1 + d.equations * d.n() + d.equations + 2 * d.bundles + 15
+}
+
+/// The window-QP dimensions of a muscle problem.
+pub const fn window_dims(d: &MuscleDims, gh: bool, max_window: usize) -> Result<Dims, Error> {
+    Dims::new(
+        d.n(),
+        d.equations,
+        if gh { GH_ROWS } else { 0 },
+        2 * d.bundles,
+        d.reactions,
+        d.bundles,
+        max_window,
+    )
+}
+
+/// Storage of the marcher besides the solver's: ring, window QP, scratch.
+const fn own_len(d: &MuscleDims, gh: bool, k: usize) -> usize {
+    let (n, m, na) = (d.n(), d.equations, d.bundles);
+    let p = if gh { GH_ROWS } else { 0 };
+    let q = 2 * na;
+    let ring = (k + 1) * slot_len(d);
+    let window = k * (4 * n + m * n + m + p * n + p + 3 * q) + k; // + dt weights
+    let scratch = 4 * na; // x_prev, prev_a, excitations, forces
+    ring + window + scratch
+}
+
+/// A streaming WMIDO solver over one recording, in a caller-provided
+/// workspace (see [`Marcher::workspace_len`]).
+pub struct Marcher<'m, 'w> {
+    model: Model<'m>,
+    criterion: Criterion,
+    method: Method,
+    capacity: usize,
+    solver: Solver<'w>,
+    ring: &'w mut [f64],
+    head: usize,
+    len: usize,
+    last_time: f64,
+    // the window QP
+    hess: &'w mut [f64],
+    lin: &'w mut [f64],
+    eq_mat: &'w mut [f64],
+    eq_rhs: &'w mut [f64],
+    ineq_mat: &'w mut [f64],
+    ineq_rhs: &'w mut [f64],
+    lower: &'w mut [f64],
+    upper: &'w mut [f64],
+    cpl_prev: &'w mut [f64],
+    cpl_cur: &'w mut [f64],
+    cpl_rhs: &'w mut [f64],
+    dt_weight: &'w mut [f64],
+    // state carried between windows
+    x_prev: &'w mut [f64],
+    prev_a: &'w mut [f64],
+    prev_time: Option<f64>,
+    prev_valid: bool,
+    excitations: &'w mut [f64],
+    forces: &'w mut [f64],
+    last_frames: usize,
+    last_had_prev: bool,
+    obj_scale: Option<f64>,
+    stats: MarchStats,
+}
+
+fn take<'w>(rest: &mut &'w mut [f64], len: usize) -> &'w mut [f64] {
+    let (head, tail) = core::mem::take(rest).split_at_mut(len);
+    *rest = tail;
+    head
+}
+
+impl<'m, 'w> Marcher<'m, 'w> {
+    /// `f64` a marcher for windows of up to `max_window` frames needs.
+    pub const fn workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
+        match window_dims(dims, gh, max_window) {
+            Ok(wd) => wd.workspace_len() + own_len(dims, gh, max_window),
+            Err(_) => 0,
+        }
+    }
+
+    /// Makes a marcher. `capacity` is the largest window it will solve
+    /// (`method.window` for WMIDO, the recording's length for EID).
+    ///
+    /// # Errors
+    /// Invalid model, criterion, method or settings, or a workspace shorter
+    /// than [`Marcher::workspace_len`].
+    pub fn new(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        settings: Settings,
+        capacity: usize,
+        workspace: &'w mut [f64],
+    ) -> Result<Self, Error> {
+        model.check()?;
+        if !criterion.is_valid() {
+            return Err(Error::InvalidModel {
+                field: "criterion weights",
+            });
+        }
+        method.check(capacity)?;
+        let d = model.dims;
+        let gh = model.gh.is_some();
+        let wd = window_dims(&d, gh, capacity)?;
+        let needed = Self::workspace_len(&d, gh, capacity);
+        if workspace.len() < needed {
+            return Err(Error::WorkspaceTooSmall {
+                needed,
+                given: workspace.len(),
+            });
+        }
+        let (solver_ws, own) = workspace[..needed].split_at_mut(wd.workspace_len());
+        let solver = Solver::new(wd, settings, solver_ws)?;
+        for v in own.iter_mut() {
+            *v = 0.0;
+        }
+        let mut rest: &'w mut [f64] = own;
+        let rest = &mut rest;
+        let (n, m, na, k) = (d.n(), d.equations, d.bundles, capacity);
+        let p = wd.p();
+        let q = wd.q();
+        Ok(Marcher {
+            model,
+            criterion,
+            method,
+            capacity,
+            solver,
+            ring: take(rest, (k + 1) * slot_len(&d)),
+            head: 0,
+            len: 0,
+            last_time: f64::NEG_INFINITY,
+            hess: take(rest, k * n),
+            lin: take(rest, k * n),
+            eq_mat: take(rest, k * m * n),
+            eq_rhs: take(rest, k * m),
+            ineq_mat: take(rest, k * p * n),
+            ineq_rhs: take(rest, k * p),
+            lower: take(rest, k * n),
+            upper: take(rest, k * n),
+            cpl_prev: take(rest, k * q),
+            cpl_cur: take(rest, k * q),
+            cpl_rhs: take(rest, k * q),
+            dt_weight: take(rest, k),
+            x_prev: take(rest, na),
+            prev_a: take(rest, na),
+            prev_time: None,
+            prev_valid: false,
+            excitations: take(rest, na),
+            forces: take(rest, na),
+            last_frames: 0,
+            last_had_prev: false,
+            obj_scale: None,
+            stats: MarchStats::default(),
+        })
+    }
+
+    /// Totals so far.
+    pub fn stats(&self) -> &MarchStats {
+        &self.stats
+    }
+
+    /// The method in use.
+    pub fn method(&self) -> &Method {
+        &self.method
+    }
+
+    /// The window capacity.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// The window QP of the last window solved, as the solver saw it: for
+    /// checking the core against a reference solver on the same problem.
+    pub fn last_window(&self) -> (Dims, WindowQp<'_>) {
+        let d = self.model.dims;
+        let (m, n) = (d.equations, d.n());
+        let dims = *self.solver.dims();
+        let (p, q, k) = (dims.p(), dims.q(), self.last_frames);
+        let qp = WindowQp {
+            frames: k,
+            hess: &self.hess[..k * n],
+            lin: &self.lin[..k * n],
+            eq_mat: &self.eq_mat[..k * m * n],
+            eq_rhs: &self.eq_rhs[..k * m],
+            ineq_mat: &self.ineq_mat[..k * p * n],
+            ineq_rhs: &self.ineq_rhs[..k * p],
+            lower: &self.lower[..k * n],
+            upper: &self.upper[..k * n],
+            cpl_prev: &self.cpl_prev[..k * q],
+            cpl_cur: &self.cpl_cur[..k * q],
+            cpl_rhs: &self.cpl_rhs[..k * q],
+            x_prev: if self.last_had_prev {
+                Some(&self.x_prev[..])
+            } else {
+                None
+            },
+        };
+        (dims, qp)
+    }
+
+    fn slot(&self, i: usize) -> &[f64] {
+        ring_slot(
+            self.ring,
+            slot_len(&self.model.dims),
+            self.capacity,
+            self.head,
+            i,
+        )
+    }
+
+    /// Adds the next frame of the recording; solves a window (and calls
+    /// `sink` for each frame it saves) once `k + 1` frames are waiting.
+    ///
+    /// # Errors
+    /// Wrong slice lengths, or a time stamp not after the previous one. The
+    /// frame is not added; the marcher stays usable.
+    pub fn push(
+        &mut self,
+        frame: &Frame<'_>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) -> Result<(), Error> {
+        let d = self.model.dims;
+        frame.check(&d)?;
+        if !(frame.time.is_finite() && frame.time > self.last_time) {
+            return Err(Error::TimeNotIncreasing {
+                frame: self.stats.pushed,
+            });
+        }
+        self.last_time = frame.time;
+        let s = slot_len(&d);
+        let at = (self.head + self.len) % (self.capacity + 1);
+        let slot = &mut self.ring[at * s..(at + 1) * s];
+        let (m, n, na) = (d.equations, d.n(), d.bundles);
+        slot[0] = frame.time;
+        let mut o = 1;
+        slot[o..o + m * n].copy_from_slice(frame.eom_mat);
+        o += m * n;
+        slot[o..o + m].copy_from_slice(frame.eom_rhs);
+        o += m;
+        slot[o..o + na].copy_from_slice(frame.active_force);
+        o += na;
+        slot[o..o + na].copy_from_slice(frame.passive_force);
+        o += na;
+        slot[o..o + 3].copy_from_slice(&frame.glenoid.normal);
+        for dd in 0..4 {
+            slot[o + 3 + 3 * dd..o + 6 + 3 * dd].copy_from_slice(&frame.glenoid.directions[dd]);
+        }
+        self.len += 1;
+        self.stats.pushed += 1;
+        if self.len > self.method.window {
+            let next = self.slot(self.method.window)[0];
+            self.solve_window(self.method.window, self.method.step, Some(next), sink);
+        }
+        Ok(())
+    }
+
+    /// Solves what remains (the last window keeps all its frames). The
+    /// marcher can then start a new recording.
+    pub fn finish(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
+        while self.len > self.method.window {
+            let next = self.slot(self.method.window)[0];
+            self.solve_window(self.method.window, self.method.step, Some(next), sink);
+        }
+        if self.len > 0 {
+            self.solve_window(self.len, self.len, None, sink);
+        }
+        self.prev_time = None;
+        self.prev_valid = false;
+        self.last_time = f64::NEG_INFINITY;
+        self.obj_scale = None;
+    }
+
+    /// Assembles and solves the window of the first `kw` waiting frames,
+    /// saves the first `save` of them.
+    fn solve_window(
+        &mut self,
+        kw: usize,
+        save: usize,
+        next_time: Option<f64>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) {
+        let d = self.model.dims;
+        let (m, n, nr, na) = (d.equations, d.n(), d.reactions, d.bundles);
+        let gh = self.model.gh;
+        let p = if gh.is_some() { GH_ROWS } else { 0 };
+        let q = 2 * na;
+        let ad = self.method.activation_dynamics;
+        let use_prev = ad.is_some() && self.prev_valid && self.prev_time.is_some();
+        let (sl, cap, head) = (slot_len(&d), self.capacity, self.head);
+        for i in 0..kw {
+            let slot = ring_slot(self.ring, sl, cap, head, i);
+            let time = slot[0];
+            let prev = if i == 0 {
+                self.prev_time
+            } else {
+                Some(ring_slot(self.ring, sl, cap, head, i - 1)[0])
+            };
+            let next = if i + 1 < kw {
+                Some(ring_slot(self.ring, sl, cap, head, i + 1)[0])
+            } else {
+                next_time
+            };
+            let a_mat = &slot[1..1 + m * n];
+            let b_vec = &slot[1 + m * n..1 + m * n + m];
+            let fa = &slot[1 + m * n + m..1 + m * n + m + na];
+            let g = glenoid_of(&slot[1 + m * n + m + 2 * na..]);
+            let w = trapezoid_weight(prev, time, next);
+            self.dt_weight[i] = w;
+            let (h, l) = (
+                &mut self.hess[i * n..(i + 1) * n],
+                &mut self.lin[i * n..(i + 1) * n],
+            );
+            h[..nr].fill(0.0);
+            l[..nr].fill(0.0);
+            self.criterion
+                .frame_terms(&self.model, fa, w, &mut h[nr..], &mut l[nr..]);
+            // The objective is scaled so that the recording's first frame has
+            // terms of size ~1: the solver's gap tolerance is absolute below
+            // 1, and J2 (m³·s) is ~1e-7 per frame in SI units. The same
+            // scale for the whole recording; costs are reported unscaled.
+            let scale = *self.obj_scale.get_or_insert_with(|| {
+                let size: f64 = h[nr..]
+                    .iter()
+                    .zip(&l[nr..])
+                    .map(|(a, b)| 0.5 * a.abs() + b.abs())
+                    .sum();
+                if size > 0.0 && size.is_finite() {
+                    1.0 / size
+                } else {
+                    1.0
+                }
+            });
+            for v in h[nr..].iter_mut().chain(l[nr..].iter_mut()) {
+                *v *= scale;
+            }
+            self.eq_mat[i * m * n..(i + 1) * m * n].copy_from_slice(a_mat);
+            self.eq_rhs[i * m..(i + 1) * m].copy_from_slice(b_vec);
+            if let Some(gh) = gh {
+                let rows = &mut self.ineq_mat[i * p * n..(i + 1) * p * n];
+                rows.fill(0.0);
+                gh_rows(&gh, &g, n, rows, &mut self.ineq_rhs[i * p..(i + 1) * p]);
+            }
+            let (lo, hi) = (
+                &mut self.lower[i * n..(i + 1) * n],
+                &mut self.upper[i * n..(i + 1) * n],
+            );
+            lo[..nr].fill(f64::NEG_INFINITY);
+            hi[..nr].fill(f64::INFINITY);
+            for &j in self.model.nonnegative {
+                lo[j] = 0.0;
+            }
+            lo[nr..].fill(0.0);
+            hi[nr..].fill(1.0);
+            let (ce, cd, cf) = (
+                &mut self.cpl_prev[i * q..(i + 1) * q],
+                &mut self.cpl_cur[i * q..(i + 1) * q],
+                &mut self.cpl_rhs[i * q..(i + 1) * q],
+            );
+            match (ad, prev) {
+                (Some(ad), Some(pt)) if i > 0 || use_prev => {
+                    let [up, down] = ad.rate_rows(time - pt);
+                    for b in 0..na {
+                        (ce[b], cd[b], cf[b]) = up;
+                        (ce[na + b], cd[na + b], cf[na + b]) = down;
+                    }
+                }
+                _ => {
+                    ce.fill(0.0);
+                    cd.fill(0.0);
+                    cf.fill(f64::INFINITY);
+                }
+            }
+        }
+        if use_prev {
+            self.x_prev.copy_from_slice(self.prev_a);
+        }
+        let qp = WindowQp {
+            frames: kw,
+            hess: &self.hess[..kw * n],
+            lin: &self.lin[..kw * n],
+            eq_mat: &self.eq_mat[..kw * m * n],
+            eq_rhs: &self.eq_rhs[..kw * m],
+            ineq_mat: &self.ineq_mat[..kw * p * n],
+            ineq_rhs: &self.ineq_rhs[..kw * p],
+            lower: &self.lower[..kw * n],
+            upper: &self.upper[..kw * n],
+            cpl_prev: &self.cpl_prev[..kw * q],
+            cpl_cur: &self.cpl_cur[..kw * q],
+            cpl_rhs: &self.cpl_rhs[..kw * q],
+            x_prev: if use_prev {
+                Some(&self.x_prev[..])
+            } else {
+                None
+            },
+        };
+        // sizes are ours and kw <= capacity, so this cannot fail
+        let info = match self.solver.solve(&qp) {
+            Ok(info) => info,
+            Err(_) => crate::workspace::Info::empty(SolveStatus::InvalidInput),
+        };
+        self.last_frames = kw;
+        self.last_had_prev = use_prev;
+        let window = self.stats.windows;
+        self.stats.windows += 1;
+        self.stats.max_iterations = self.stats.max_iterations.max(info.iterations);
+        let solved = info.status == SolveStatus::Solved;
+        let tc = ad.unwrap_or_default();
+        for i in 0..save {
+            let slot = ring_slot(self.ring, sl, cap, head, i);
+            let time = slot[0];
+            let fa = &slot[1 + m * n + m..1 + m * n + m + na];
+            let fp = &slot[1 + m * n + m + na..1 + m * n + m + 2 * na];
+            let g = glenoid_of(&slot[1 + m * n + m + 2 * na..]);
+            let x = self.solver.x(i);
+            let (lam, a) = x.split_at(nr);
+            let dt = self.prev_time.map(|pt| time - pt);
+            for b in 0..na {
+                let adot = match dt {
+                    Some(dt) if self.prev_valid => (a[b] - self.prev_a[b]) / dt,
+                    _ => 0.0,
+                };
+                self.excitations[b] = tc.excitation(a[b], adot);
+                self.forces[b] = fa[b] * a[b] + fp[b];
+            }
+            let cost = self
+                .criterion
+                .frame_cost(&self.model, fa, self.dt_weight[i], a);
+            let ghf = gh
+                .map(|gm| GhForce::new([lam[gm.index[0]], lam[gm.index[1]], lam[gm.index[2]]], &g));
+            let result = FrameResult {
+                index: self.stats.frames,
+                time,
+                window,
+                status: info.status,
+                iterations: info.iterations,
+                activations: a,
+                excitations: self.excitations,
+                muscle_forces: self.forces,
+                reactions: lam,
+                gh: ghf,
+                cost,
+            };
+            sink(&result);
+            self.stats.frames += 1;
+            if solved {
+                self.stats.cost += cost;
+            } else {
+                self.stats.failed_frames += 1;
+            }
+            self.prev_a.copy_from_slice(a);
+            self.prev_time = Some(time);
+            // a failed window's activations do not seed the next one
+            self.prev_valid = solved;
+        }
+        self.head = (self.head + save) % (self.capacity + 1);
+        self.len -= save;
+    }
+}
+
+/// Slot `i` (counted from `head`) of a ring of `cap + 1` slots of `len` values.
+fn ring_slot(ring: &[f64], len: usize, cap: usize, head: usize, i: usize) -> &[f64] {
+    let at = (head + i) % (cap + 1);
+    &ring[at * len..(at + 1) * len]
+}
+
+fn glenoid_of(s: &[f64]) -> Glenoid {
+    let v = |i: usize| [s[i], s[i + 1], s[i + 2]];
+    Glenoid {
+        normal: v(0),
+        directions: [v(3), v(6), v(9), v(12)],
+    }
+}

@@ -1,0 +1,455 @@
+//! The muscle problem and window marching (issue #3), on the planar test
+//! arm of `wmido_tests::arm` over a 3 s abduction at 100 Hz (301 frames).
+
+use wmido::reference::solve_reference;
+use wmido_core::{
+    ActivationDynamics, Criterion, Error, Marcher, Method, Model, Settings, SolveStatus,
+};
+use wmido_tests::arm::{recording, ArmFrame, ArmModel, DIMS, GH_THRESHOLD};
+
+/// What a run gives back, per saved frame.
+#[derive(Clone, Debug, Default)]
+struct Run {
+    index: Vec<usize>,
+    window: Vec<usize>,
+    status: Vec<SolveStatus>,
+    a: Vec<Vec<f64>>,
+    u: Vec<Vec<f64>>,
+    gh_ratios: Vec<[f64; 4]>,
+    gh_normal: Vec<f64>,
+    cost: f64,
+    windows: usize,
+}
+
+const J1: Criterion = Criterion::J1 {
+    c1: 1e-3,
+    c2: 100.0,
+    c3: 1000.0,
+};
+
+fn run(model: Model<'_>, criterion: Criterion, method: Method, frames: &[ArmFrame]) -> Run {
+    run_with(model, criterion, method, frames, Settings::default())
+}
+
+/// Tolerance 1e-11: for comparisons of `x` between problems that are the
+/// same (at 1e-8 the activations are only fixed to ~1e-5).
+fn tight() -> Settings {
+    Settings {
+        tol_feas: 1e-11,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        ..Settings::default()
+    }
+}
+
+fn run_with(
+    model: Model<'_>,
+    criterion: Criterion,
+    method: Method,
+    frames: &[ArmFrame],
+    settings: Settings,
+) -> Run {
+    let capacity = method.window;
+    let gh = model.gh.is_some();
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, gh, capacity)];
+    let mut m = Marcher::new(model, criterion, method, settings, capacity, &mut ws).unwrap();
+    let mut out = Run::default();
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        out.index.push(r.index);
+        out.window.push(r.window);
+        out.status.push(r.status);
+        out.a.push(r.activations.to_vec());
+        out.u.push(r.excitations.to_vec());
+        if let Some(g) = r.gh {
+            out.gh_ratios.push(g.ratios);
+            out.gh_normal.push(g.normal);
+        }
+    };
+    for f in frames {
+        m.push(&f.frame(), &mut sink).unwrap();
+    }
+    m.finish(&mut sink);
+    out.cost = m.stats().cost;
+    out.windows = m.stats().windows;
+    assert_eq!(m.stats().failed_frames, 0, "{method:?}: failed frames");
+    out
+}
+
+fn max_diff(a: &Run, b: &Run) -> f64 {
+    a.a.iter()
+        .zip(&b.a)
+        .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+        .fold(0.0, f64::max)
+}
+
+fn ad() -> Option<ActivationDynamics> {
+    Some(ActivationDynamics::default())
+}
+
+#[test]
+fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    for criterion in [J1, Criterion::J2] {
+        let so = run(arm.model(), criterion, Method::so(), &frames);
+        let eid = run(
+            arm.model(),
+            criterion,
+            Method::eid(frames.len(), None),
+            &frames,
+        );
+        let wm = run(arm.model(), criterion, Method::wmido(10, 5, None), &frames);
+        assert!(so.status.iter().all(|s| *s == SolveStatus::Solved));
+        // at the default tolerance (1e-8 on each solve) the totals agree to
+        // the sum of the solves' tolerances
+        for (name, other) in [("EID_c", &eid), ("WMIDO_c", &wm)] {
+            let rel = (other.cost - so.cost).abs() / so.cost.abs();
+            assert!(
+                rel <= 1e-7,
+                "{criterion:?} {name}: cost {} vs SO {} (rel {rel:e})",
+                other.cost,
+                so.cost
+            );
+        }
+        // at 1e-11 the costs agree to 1e-8 and the activations to 1e-6
+        let so_t = run_with(arm.model(), criterion, Method::so(), &frames, tight());
+        for method in [Method::eid(frames.len(), None), Method::wmido(10, 5, None)] {
+            let other = run_with(arm.model(), criterion, method, &frames, tight());
+            let rel = (other.cost - so_t.cost).abs() / so_t.cost.abs();
+            assert!(rel <= 1e-8, "{criterion:?} {method:?}: cost rel {rel:e}");
+            let d = max_diff(&so_t, &other);
+            assert!(
+                d <= 1e-6,
+                "{criterion:?} {method:?}: activations differ by {d:e}"
+            );
+        }
+        assert!(so.cost > 0.0);
+        assert_eq!(so.windows, 301);
+        assert_eq!(eid.windows, 1);
+        assert_eq!(wm.windows, 60, "windows of 5 frames, the last of 6");
+    }
+}
+
+#[test]
+fn eid_matches_clarabel_on_the_whole_recording() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    for method in [Method::eid(301, None), Method::eid(301, ad())] {
+        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 301)];
+        let mut m = Marcher::new(arm.model(), J1, method, tight(), 301, &mut ws).unwrap();
+        let mut objective_core = 0.0;
+        let mut a_core = Vec::new();
+        let mut sink = |r: &wmido_core::FrameResult<'_>| {
+            objective_core += r.cost;
+            a_core.extend_from_slice(r.activations);
+        };
+        for f in &frames {
+            m.push(&f.frame(), &mut sink).unwrap();
+        }
+        m.finish(&mut sink);
+        let (dims, qp) = m.last_window();
+        let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+        // the window QP carries the marcher's objective scale; compare the
+        // criterion itself at clarabel's activations
+        let mut objective_ref = 0.0;
+        for (t, f) in frames.iter().enumerate() {
+            let a = &reference.x[t * dims.n() + DIMS.reactions..(t + 1) * dims.n()];
+            objective_ref += J1.frame_cost(&arm.model(), &f.active_force, 0.0, a);
+        }
+        let rel = (objective_core - objective_ref).abs() / objective_ref.abs();
+        assert!(
+            rel <= 1e-7,
+            "{method:?}: objective {objective_core} vs clarabel {objective_ref}"
+        );
+        let n = dims.n();
+        let mut worst = 0.0f64;
+        for t in 0..301 {
+            for b in 0..DIMS.bundles {
+                worst = worst.max(
+                    (a_core[t * DIMS.bundles + b] - reference.x[t * n + DIMS.reactions + b]).abs(),
+                );
+            }
+        }
+        assert!(
+            worst <= 1e-6,
+            "{method:?}: activations differ from clarabel by {worst:e}"
+        );
+    }
+}
+
+#[test]
+fn activation_dynamics_keep_excitations_in_range_at_near_eid_cost() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    let eid = run(arm.model(), J1, Method::eid(301, ad()), &frames);
+    let wm = run(arm.model(), J1, Method::wmido(10, 5, ad()), &frames);
+    for r in [&eid, &wm] {
+        for (t, u) in r.u.iter().enumerate() {
+            for v in u {
+                assert!(*v >= -1e-9 && *v <= 1.0 + 1e-9, "frame {t}: excitation {v}");
+            }
+        }
+    }
+    assert!(
+        wm.cost >= eid.cost * (1.0 - 1e-8),
+        "WMIDO {} below EID {}",
+        wm.cost,
+        eid.cost
+    );
+    assert!(
+        wm.cost <= eid.cost * 1.01,
+        "WMIDO {} more than 1 % above EID {}",
+        wm.cost,
+        eid.cost
+    );
+    // without the rate rows, SO violates 0 <= u <= 1 somewhere on this motion
+    let so = run(arm.model(), J1, Method::so(), &frames);
+    let worst =
+        so.u.iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(-v).max(v - 1.0));
+    assert!(
+        worst > 1e-3,
+        "SO excitations stay in range ({worst}): the test would not show anything"
+    );
+    // k = l = n is EID; k = l = 1 is MSO
+    let whole = run(arm.model(), J1, Method::wmido(301, 301, ad()), &frames);
+    assert_eq!(whole.a, eid.a);
+    let one = run(arm.model(), J1, Method::wmido(1, 1, ad()), &frames);
+    let mso = run(
+        arm.model(),
+        J1,
+        Method::mso(ActivationDynamics::default()),
+        &frames,
+    );
+    assert_eq!(one.a, mso.a);
+    assert!(mso.cost >= eid.cost * (1.0 - 1e-8));
+}
+
+#[test]
+fn the_papers_sweeps_run() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    let eid = run(arm.model(), J1, Method::eid(301, ad()), &frames);
+    for (k, l) in [(4, 2), (10, 5), (20, 10), (10, 1), (10, 10)] {
+        let r = run(arm.model(), J1, Method::wmido(k, l, ad()), &frames);
+        assert_eq!(r.index, (0..301).collect::<Vec<_>>());
+        let rel = (r.cost - eid.cost) / eid.cost;
+        assert!(
+            (-1e-8..=0.01).contains(&rel),
+            "k {k} l {l}: cost {rel:e} relative to EID"
+        );
+    }
+}
+
+#[test]
+fn bad_methods_are_rejected() {
+    let arm = ArmModel::new(None);
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
+    for (method, what) in [
+        (Method::wmido(5, 6, None), "step must not exceed the window"),
+        (Method::wmido(5, 0, None), "step must be >= 1"),
+        (Method::wmido(0, 0, None), "window must be >= 1"),
+        (
+            Method::wmido(11, 5, None),
+            "window exceeds the marcher's capacity",
+        ),
+    ] {
+        let err = Marcher::new(arm.model(), J1, method, Settings::default(), 10, &mut ws).err();
+        assert_eq!(
+            err,
+            Some(Error::InvalidMethod { field: what }),
+            "{method:?}"
+        );
+    }
+    let bad_tau = ActivationDynamics {
+        tau_act: 0.05,
+        tau_deact: 0.01,
+    };
+    assert!(Marcher::new(
+        arm.model(),
+        J1,
+        Method::mso(bad_tau),
+        Settings::default(),
+        10,
+        &mut ws
+    )
+    .is_err());
+}
+
+#[test]
+fn every_frame_is_saved_once_and_in_order() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    for n in [1usize, 2, 7, 10, 11, 23, 24] {
+        let frames = recording(n, 0.01, 0.5);
+        for method in [
+            Method::wmido(10, 5, ad()),
+            Method::wmido(4, 3, None),
+            Method::so(),
+        ] {
+            let r = run(arm.model(), J1, method, &frames);
+            assert_eq!(r.index, (0..n).collect::<Vec<_>>(), "n {n} {method:?}");
+            // windows are numbered in order, each saves contiguous frames
+            assert!(r
+                .window
+                .windows(2)
+                .all(|w| w[1] == w[0] || w[1] == w[0] + 1));
+        }
+    }
+}
+
+#[test]
+fn time_must_increase() {
+    let arm = ArmModel::new(None);
+    let frames = recording(3, 0.01, 0.0);
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
+    let mut m = Marcher::new(
+        arm.model(),
+        J1,
+        Method::wmido(10, 5, ad()),
+        Settings::default(),
+        10,
+        &mut ws,
+    )
+    .unwrap();
+    let mut sink = |_: &wmido_core::FrameResult<'_>| {};
+    m.push(&frames[1].frame(), &mut sink).unwrap();
+    assert_eq!(
+        m.push(&frames[0].frame(), &mut sink),
+        Err(Error::TimeNotIncreasing { frame: 1 })
+    );
+    assert_eq!(
+        m.push(&frames[1].frame(), &mut sink),
+        Err(Error::TimeNotIncreasing { frame: 1 })
+    );
+    m.push(&frames[2].frame(), &mut sink).unwrap();
+}
+
+#[test]
+fn gh_limits_hold_and_infinite_limits_change_nothing() {
+    let frames = recording(301, 0.01, 0.0);
+    let limited = ArmModel::new(Some(GH_THRESHOLD));
+    let r = run(limited.model(), J1, Method::wmido(10, 5, ad()), &frames);
+    for (t, (ratios, normal)) in r.gh_ratios.iter().zip(&r.gh_normal).enumerate() {
+        assert!(*normal > 0.0, "frame {t}: no compression");
+        for d in 0..4 {
+            assert!(
+                ratios[d] <= GH_THRESHOLD[d] + 1e-7,
+                "frame {t} direction {d}: {}",
+                ratios[d]
+            );
+        }
+    }
+    // the limits are active somewhere, or this test shows nothing
+    let worst = r
+        .gh_ratios
+        .iter()
+        .map(|x| x[3] / GH_THRESHOLD[3])
+        .fold(0.0, f64::max);
+    assert!(
+        worst > 0.999,
+        "inferior shear never reaches its limit ({worst})"
+    );
+
+    let free = ArmModel::new(None);
+    let open = ArmModel::new(Some([f64::INFINITY; 4]));
+    let a = run_with(
+        free.model(),
+        J1,
+        Method::wmido(10, 5, ad()),
+        &frames,
+        tight(),
+    );
+    let b = run_with(
+        open.model(),
+        J1,
+        Method::wmido(10, 5, ad()),
+        &frames,
+        tight(),
+    );
+    let d = max_diff(&a, &b);
+    assert!(
+        d <= 1e-6,
+        "infinite thresholds differ from no GH rows by {d:e}"
+    );
+    assert!((a.cost - b.cost).abs() <= 1e-8 * a.cost);
+    assert!(
+        b.gh_normal.iter().all(|n| *n > 0.0),
+        "compression holds by itself"
+    );
+}
+
+#[test]
+fn j2_follows_the_frames_own_time_stamps() {
+    // the same motion sampled evenly at 100 Hz and unevenly (every other
+    // frame dropped in the first half): the trapezoid integral agrees to the
+    // rule's accuracy, while a per-frame sum would be off by ~25 %
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let even = recording(301, 0.01, 0.0);
+    let uneven: Vec<ArmFrame> = even
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i >= 150 || i % 2 == 0)
+        .map(|(_, f)| f.clone())
+        .collect();
+    assert_eq!(uneven.len(), 226);
+    let a = run(arm.model(), Criterion::J2, Method::so(), &even);
+    let b = run(arm.model(), Criterion::J2, Method::so(), &uneven);
+    let rel = (a.cost - b.cost).abs() / a.cost;
+    assert!(
+        rel < 5e-3,
+        "J2 even {} vs uneven {} (rel {rel:e})",
+        a.cost,
+        b.cost
+    );
+    // the sum of squares with unit weights is OpenSim's Σ a²
+    let ones = run(arm.model(), Criterion::SumSquares, Method::so(), &even);
+    let total: f64 = ones
+        .a
+        .iter()
+        .map(|a| a.iter().map(|v| v * v).sum::<f64>())
+        .sum();
+    assert!(
+        (ones.cost - total).abs() <= 1e-12 * total,
+        "Σ a² with unit weights"
+    );
+}
+
+#[test]
+fn weights_scale_the_criterion_not_the_solution() {
+    let frames = recording(60, 0.01, 0.0);
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let mut heavy = ArmModel::new(Some(GH_THRESHOLD));
+    heavy.weight = vec![3.0; 8];
+    let a = run_with(
+        arm.model(),
+        Criterion::SumSquares,
+        Method::so(),
+        &frames,
+        tight(),
+    );
+    let b = run_with(
+        heavy.model(),
+        Criterion::SumSquares,
+        Method::so(),
+        &frames,
+        tight(),
+    );
+    assert!(max_diff(&a, &b) <= 1e-7);
+    assert!((b.cost - 3.0 * a.cost).abs() <= 1e-9 * b.cost);
+    // unequal weights move the load
+    let mut skewed = ArmModel::new(Some(GH_THRESHOLD));
+    skewed.weight[4] = 10.0;
+    let c = run_with(
+        skewed.model(),
+        Criterion::SumSquares,
+        Method::so(),
+        &frames,
+        tight(),
+    );
+    let sum4 = |r: &Run| r.a.iter().map(|a| a[4]).sum::<f64>();
+    assert!(
+        sum4(&c) < 0.9 * sum4(&a),
+        "a heavier weight lowers that bundle's activation"
+    );
+}
