@@ -47,7 +47,7 @@ use crate::workspace::Solver;
 pub enum Path {
     /// Frame-by-frame forward sweep (this module): any window length.
     Riccati,
-    /// Dual Schur complement over the complicating rows ([`crate::schur`]):
+    /// Dual Schur complement over the complicating rows:
     /// short windows with a diagonal reduced Hessian.
     Schur,
 }

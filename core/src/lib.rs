@@ -19,11 +19,20 @@
 //! NaN in gives [`SolveStatus::InvalidInput`] out.
 //!
 //! How: the uncoupled variables (joint reactions) are eliminated exactly by a
-//! QR of their equality columns ([`reduce`](crate) module docs); a Mehrotra
-//! predictor–corrector iterates on the reduced QP, whose Newton systems are
-//! block tridiagonal with diagonal coupling and are factored frame by frame
-//! (cost linear in `k`). The same source gives the same bits on every target
-//! (no FMA, fixed reduction order, `libm::sqrt`).
+//! QR of their equality columns; a Mehrotra predictor–corrector iterates on
+//! the reduced QP, whose Newton systems are factored either by a
+//! frame-by-frame Riccati sweep (cost linear in `k`) or, for short windows
+//! with a diagonal reduced Hessian, by a dual Schur complement over the
+//! few complicating rows per frame. The same source gives the same bits on
+//! every target (no FMA, fixed reduction order, `libm::sqrt`).
+//!
+//! On top of the solver sits the muscle problem of the paper: a [`Model`]
+//! (volumes, PCSA, GH stability, non-negative contact forces), per-frame
+//! [`Frame`]s (equations of motion over `[λ; a]`, force factors, glenoid
+//! axes), a [`Criterion`] (J1, J2, `Σ a²`) and a [`Method`] (SO, MSO, EID,
+//! WMIDO with window `k` and step `l`, activation dynamics on or off). A
+//! [`Marcher`] streams frames through windows in fixed memory and hands
+//! back one [`FrameResult`] per frame, in order.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
