@@ -85,6 +85,7 @@ impl Solver<'_> {
     }
 
     fn iterate(&mut self) -> SolveStatus {
+        self.scan_coupling();
         let (applies, cheaper) = self.schur_fits();
         self.path = self.settings.factorization.choose(applies, cheaper);
         self.info.path = self.path;

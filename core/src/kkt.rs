@@ -111,8 +111,8 @@ impl Factor<'_> {
 impl Solver<'_> {
     /// Number of complicating rows of frame `t` this iteration.
     pub(crate) fn complicating_count(&self, t: usize) -> usize {
-        let rows = rows_of!(self);
-        self.dims.reduced_m() + rows.complicating(t).count()
+        // cached by `update_weights` (a small integer, exact in an f64)
+        self.counts.at(t)[0] as usize
     }
 
     /// True when frame `t` (`t >= 1`) couples to frame `t − 1` this iteration.
@@ -142,6 +142,16 @@ impl Solver<'_> {
     /// of the rows on one variable only the one with the largest weight.
     pub(crate) fn update_weights(&mut self) {
         self.select_rows();
+        let mr = self.dims.reduced_m();
+        for t in 0..self.frames {
+            let dense = self.dims.p() + 2 * self.dims.uncoupled_len();
+            let (aug, mask) = (self.aug.at(t), self.mask.at(t));
+            let na = aug.iter().filter(|a| **a != 0.0).count();
+            let nj = mask[..dense].iter().filter(|m| **m != 0.0).count();
+            let c = self.counts.at_mut(t);
+            c[0] = (mr + na) as f64;
+            c[1] = (mr + nj) as f64;
+        }
         crate::ipm::choose_picks(self);
     }
 

@@ -71,7 +71,7 @@ impl Solver<'_> {
         if nc == 0 || self.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc {
             return (false, false);
         }
-        let n_tot = self.schur_size();
+        let n_tot = self.schur_size_from_masks();
         let separable = !self.window_couples();
         let m_need = if separable { 0 } else { n_tot * n_tot };
         if m_need > self.mfac.data.len() || k * k * nc > self.lfac.data.len() {
@@ -97,13 +97,8 @@ impl Solver<'_> {
     /// Number of rows of `J` in frame `t`: reduced equalities and the dense
     /// rows that exist. They are the first slots of the frame's multipliers.
     fn j_count(&self, t: usize) -> usize {
-        let d = self.dims;
-        let dense = d.p() + 2 * d.uncoupled_len();
-        d.reduced_m()
-            + self.mask.at(t)[..dense]
-                .iter()
-                .filter(|m| **m != 0.0)
-                .count()
+        // cached by `update_weights` (a small integer, exact in an f64)
+        self.counts.at(t)[1] as usize
     }
 
     /// `Σ_t` [`Self::j_count`]: the order of `M`.
@@ -111,11 +106,32 @@ impl Solver<'_> {
         (0..self.frames).map(|t| self.j_count(t)).sum()
     }
 
-    /// True when some coupling row of the window exists.
+    /// [`Self::schur_size`] from the masks, before the counts are cached.
+    fn schur_size_from_masks(&self) -> usize {
+        let d = self.dims;
+        let dense = d.p() + 2 * d.uncoupled_len();
+        (0..self.frames)
+            .map(|t| {
+                d.reduced_m()
+                    + self.mask.at(t)[..dense]
+                        .iter()
+                        .filter(|m| **m != 0.0)
+                        .count()
+            })
+            .sum()
+    }
+
+    /// True when some coupling row of the window exists (cached per solve).
     fn window_couples(&self) -> bool {
+        self.couples_any
+    }
+
+    /// Computes what [`Self::window_couples`] returns, once per solve.
+    pub(crate) fn scan_coupling(&mut self) {
         let d = self.dims;
         let oc = d.p() + 2 * d.n();
-        (0..self.frames).any(|t| self.mask.at(t)[oc..].iter().any(|m| *m != 0.0))
+        self.couples_any =
+            (0..self.frames).any(|t| self.mask.at(t)[oc..].iter().any(|m| *m != 0.0));
     }
 
     /// The own diagonal of `x_{t,j}`: cost, bound weights, regularization.

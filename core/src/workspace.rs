@@ -150,6 +150,8 @@ pub struct Solver<'w> {
     pub(crate) cv: PerFrame<'w>,
     /// 1 on the rows kept in range-space form this iteration.
     pub(crate) aug: PerFrame<'w>,
+    /// Per frame: complicating rows and `J` rows this iteration (small integers).
+    pub(crate) counts: PerFrame<'w>,
     /// Per `(t, j)`: the diagonal row whose `dz` comes from stationarity, or −1.
     pub(crate) pick: PerFrame<'w>,
     /// Schur path: pivots of the per-variable tridiagonals.
@@ -168,6 +170,8 @@ pub struct Solver<'w> {
     pub(crate) packed: PerFrame<'w>,
     /// Schur path: a window vector of coupled variables.
     pub(crate) xtmp: PerFrame<'w>,
+    /// Whether the current window has any coupling row.
+    pub(crate) couples_any: bool,
     /// Which factorization the current solve uses.
     pub(crate) path: crate::kkt::Path,
     // factor
@@ -265,6 +269,7 @@ impl<'w> Solver<'w> {
             qv: frames(rest, k, r),
             cv: frames(rest, k, r),
             aug: frames(rest, k, r),
+            counts: frames(rest, k, 2),
             pick: frames(rest, k, nc),
             tri_d: frames(rest, k, nc),
             tri_p: frames(rest, k, nc),
@@ -272,6 +277,7 @@ impl<'w> Solver<'w> {
             gbuf: frames(rest, k, dims.slots()),
             packed: frames(rest, k, na),
             xtmp: frames(rest, k, nc),
+            couples_any: false,
             path: crate::kkt::Path::Riccati,
             lfac: frames(rest, k, nc * nc),
             yfac: frames(rest, k, nc * na),
