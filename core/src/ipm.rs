@@ -14,6 +14,7 @@ use crate::error::{Error, SolveStatus};
 use crate::linalg::{axpy, dot, norm_inf};
 use crate::math::sqrt;
 use crate::problem::WindowQp;
+use crate::reduce::add_reduced_hessian;
 use crate::rows::rows_of;
 use crate::workspace::{Info, Solver};
 
@@ -469,7 +470,7 @@ impl Solver<'_> {
     fn duals_from_stationarity(&mut self) {
         let d = self.dims;
         let k = self.frames;
-        let (nc, nu, mr, r) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m(), d.rows());
+        let (nc, mr, r) = (d.coupled_len(), d.reduced_m(), d.rows());
         // zero the dz of the chosen rows (`pick`, set with the weights)
         for t in 0..k {
             let (pick, dz) = (self.pick.at(t), &mut self.dz.data[t * r..(t + 1) * r]);
@@ -488,17 +489,7 @@ impl Solver<'_> {
             }
             let (dx, dy) = (self.dx.at(t), self.dy.at(t));
             let ex = self.ex.at_mut(t);
-            let hc = self.hc.at(t);
-            for j in 0..nc {
-                ex[j] += hc[j] * dx[j];
-            }
-            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
-            for i in 0..nu {
-                if hu[i] != 0.0 {
-                    let ti = &tm[i * nc..(i + 1) * nc];
-                    axpy(hu[i] * dot(ti, dx), ti, ex);
-                }
-            }
+            add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), dx, ex);
             let em = self.emat.at(t);
             for rr in 0..mr {
                 if dy[rr] != 0.0 {
@@ -566,12 +557,12 @@ impl Solver<'_> {
     fn is_unbounded_ray(&mut self, ray: Ray) -> bool {
         let d = self.dims;
         let k = self.frames;
-        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let v = match ray {
             Ray::Iterate => core::mem::take(&mut self.x.data),
             Ray::Step => core::mem::take(&mut self.dx.data),
         };
-        let found = self.is_ray(&v[..k * nc], nc, nu, mr);
+        let found = self.is_ray(&v[..k * nc], nc, mr);
         match ray {
             Ray::Iterate => self.x.data = v,
             Ray::Step => self.dx.data = v,
@@ -579,7 +570,7 @@ impl Solver<'_> {
         found
     }
 
-    fn is_ray(&mut self, v: &[f64], nc: usize, nu: usize, mr: usize) -> bool {
+    fn is_ray(&mut self, v: &[f64], nc: usize, mr: usize) -> bool {
         let k = self.frames;
         let nd = norm_inf(v);
         if !(nd > 0.0 && nd.is_finite()) {
@@ -590,17 +581,11 @@ impl Solver<'_> {
         for t in 0..k {
             let dx = &v[t * nc..(t + 1) * nc];
             descent -= dot(self.gc.at(t), dx) / nd;
-            let hc = self.hc.at(t);
             let ex = self.ex.at_mut(t);
-            for j in 0..nc {
-                ex[j] = hc[j] * dx[j] / nd;
-            }
-            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
-            for i in 0..nu {
-                if hu[i] != 0.0 {
-                    let ti = &tm[i * nc..(i + 1) * nc];
-                    axpy(hu[i] * dot(ti, dx) / nd, ti, ex);
-                }
+            ex.fill(0.0);
+            add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), dx, ex);
+            for e in ex.iter_mut() {
+                *e /= nd;
             }
             worst = worst.max(norm_inf(ex));
             let em = self.emat.at(t);

@@ -37,6 +37,7 @@
 //! the unregularized operator removes its effect.
 
 use crate::linalg::{axpy, cholesky, dot, lower_inverse, norm_inf, solve_lower, solve_lower_t};
+use crate::reduce::add_reduced_hessian;
 use crate::rows::{rows_of, Coef};
 use crate::workspace::Solver;
 
@@ -523,7 +524,7 @@ impl Solver<'_> {
     fn kkt_residual(&mut self) {
         let d = self.dims;
         let k = self.frames;
-        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let (nc, mr) = (d.coupled_len(), d.reduced_m());
         {
             let rows = rows_of!(self);
             for t in 0..k {
@@ -545,17 +546,7 @@ impl Solver<'_> {
             let (v, nu_t) = (self.dx.at(t), self.dy.at(t));
             let (before, cur) = ex_all.split_at_mut(t * nc);
             let ex = &mut cur[..nc];
-            let hc = self.hc.at(t);
-            for j in 0..nc {
-                ex[j] += hc[j] * v[j];
-            }
-            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
-            for i in 0..nu {
-                if hu[i] != 0.0 {
-                    let ti = &tm[i * nc..(i + 1) * nc];
-                    axpy(hu[i] * dot(ti, v), ti, ex);
-                }
-            }
+            add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), v, ex);
             let em = self.emat.at(t);
             let ey = self.ey.at_mut(t);
             for rr in 0..mr {

@@ -21,7 +21,7 @@ use crate::frame::{Frame, Glenoid, Model, MuscleDims};
 use crate::glenoid::{gh_rows, GhForce, GH_ROWS};
 use crate::problem::WindowQp;
 use crate::settings::Settings;
-use crate::workspace::Solver;
+use crate::workspace::{take, Solver};
 
 /// How frames are grouped into windows, and whether activation dynamics
 /// couple them.
@@ -216,12 +216,6 @@ pub struct Marcher<'m, 'w> {
     last_had_prev: bool,
     obj_scale: Option<f64>,
     stats: MarchStats,
-}
-
-fn take<'w>(rest: &mut &'w mut [f64], len: usize) -> &'w mut [f64] {
-    let (head, tail) = core::mem::take(rest).split_at_mut(len);
-    *rest = tail;
-    head
 }
 
 impl<'m, 'w> Marcher<'m, 'w> {

@@ -22,6 +22,39 @@ use crate::math::sqrt;
 use crate::problem::WindowQp;
 use crate::workspace::Solver;
 
+/// `out += H̃ v` for one frame, `H̃ = diag(hc) + Tᵀ diag(hu) T` (`T` row-major
+/// `nu × nc`).
+pub(crate) fn add_reduced_hessian(
+    hc: &[f64],
+    hu: &[f64],
+    tmat: &[f64],
+    v: &[f64],
+    out: &mut [f64],
+) {
+    let nc = hc.len();
+    for j in 0..nc {
+        out[j] += hc[j] * v[j];
+    }
+    for (i, h) in hu.iter().enumerate() {
+        if *h != 0.0 {
+            let ti = &tmat[i * nc..(i + 1) * nc];
+            axpy(*h * dot(ti, v), ti, out);
+        }
+    }
+}
+
+/// Copies the equality columns of the uncoupled variables of one frame
+/// (`a`: `m × n` row-major) into column-major `qr` (`m × nu`).
+fn gather_uncoupled(d: &crate::dims::Dims, a: &[f64], qr: &mut [f64]) {
+    let (m, n) = (d.m(), d.n());
+    for i in 0..d.uncoupled_len() {
+        let col = d.uncoupled_index(i);
+        for r in 0..m {
+            qr[i * m + r] = a[r * n + col];
+        }
+    }
+}
+
 /// Householder QR of the column-major `m × nu` matrix in `qr`, in place:
 /// on return the upper triangle holds `R`, the strict lower part of column
 /// `j` holds `v_j[1..]` and `v0[j]` holds `v_j[0]`, with
@@ -96,12 +129,7 @@ impl Solver<'_> {
         );
         for t in 0..qp.frames {
             let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
-            for i in 0..nu {
-                let col = d.uncoupled_index(i);
-                for r in 0..m {
-                    self.qr[i * m + r] = a[r * n + col];
-                }
-            }
+            gather_uncoupled(&d, a, self.qr);
             for j in 0..nc {
                 for r in 0..m {
                     self.qac[j * m + r] = a[r * n + c0 + j];
@@ -272,13 +300,7 @@ impl Solver<'_> {
                 .copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
 
             // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
-            let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
-            for i in 0..nu {
-                let col = d.uncoupled_index(i);
-                for r in 0..m {
-                    self.qr[i * m + r] = a[r * n + col];
-                }
-            }
+            gather_uncoupled(&d, &qp.eq_mat[t * m * n..(t + 1) * m * n], self.qr);
             // the QR of this frame succeeded in `reduce`, so it succeeds again
             let _ = householder_qr(self.qr, self.qr_v0, m, nu, &mut []);
             let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];

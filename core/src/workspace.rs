@@ -31,7 +31,8 @@ impl PerFrame<'_> {
     }
 }
 
-fn take<'w>(rest: &mut &'w mut [f64], len: usize) -> &'w mut [f64] {
+/// Splits the first `len` values off `rest`.
+pub(crate) fn take<'w>(rest: &mut &'w mut [f64], len: usize) -> &'w mut [f64] {
     let (head, tail) = core::mem::take(rest).split_at_mut(len);
     *rest = tail;
     head

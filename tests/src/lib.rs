@@ -5,3 +5,34 @@ pub mod arm;
 
 pub use wmido::check::{kkt_of, Kkt};
 pub use wmido::synthetic::{random_window, OwnedWindow, Rng, Shape, DT, TAU_ACT, TAU_DEACT};
+
+/// A global allocator that counts allocations per thread, for the tests
+/// that prove a loop stays off the heap. A test binary installs it with
+/// `#[global_allocator] static GLOBAL: Counting = Counting;` and reads
+/// [`allocations`]; `thread_local!` with a const initializer needs no heap.
+pub struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Allocations (and reallocations) made by this thread so far.
+pub fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+// SAFETY: forwards every call to the system allocator unchanged; only
+// counts on the side.
+unsafe impl std::alloc::GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}

@@ -2,35 +2,11 @@
 //! dynamics on) make no heap allocation in the loop (issue #3). Its own
 //! test binary, so the counting allocator sees only this thread.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use wmido_core::{
     ActivationDynamics, Criterion, Frame, FrameResult, Marcher, Method, Settings, SolveStatus,
 };
 use wmido_tests::arm::{recording, ArmModel, DIMS, GH_THRESHOLD, GLENOID};
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards every call to the system allocator unchanged; only
-// counts on the side.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use wmido_tests::{allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -64,7 +40,7 @@ fn streaming_100k_frames_allocates_nothing() {
         bad += usize::from(r.status != SolveStatus::Solved);
         last_index = r.index;
     };
-    let before = ALLOCATIONS.with(|c| c.get());
+    let before = allocations();
     for i in 0..100_000usize {
         let f = &cycle[i % 300];
         let frame = Frame {
@@ -78,7 +54,7 @@ fn streaming_100k_frames_allocates_nothing() {
         m.push(&frame, &mut sink).unwrap();
     }
     m.finish(&mut sink);
-    let after = ALLOCATIONS.with(|c| c.get());
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
