@@ -182,6 +182,36 @@ const fn own_len(d: &MuscleDims, gh: bool, k: usize) -> usize {
 
 /// A streaming WMIDO solver over one recording, in a caller-provided
 /// workspace (see [`Marcher::workspace_len`]).
+///
+/// ```
+/// use wmido_core::*;
+/// // one joint, no reactions, two muscles with moment arms × F0 of 10 and
+/// // 20 N·m per unit activation; the joint needs 6 N·m at every frame
+/// let dims = MuscleDims { reactions: 0, bundles: 2, equations: 1 };
+/// let model = Model {
+///     dims, volume: &[1e-4, 2e-4], pcsa: &[1e-3, 2e-3], weight: &[1.0, 1.0],
+///     nonnegative: &[], gh: None,
+/// };
+/// let method = Method::wmido(2, 1, Some(ActivationDynamics::default()));
+/// let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 2)];
+/// let mut m = Marcher::new(model, Criterion::SumSquares, method, Settings::default(), 2, &mut ws).unwrap();
+/// let glenoid = Glenoid { normal: [1.0, 0.0, 0.0], directions: [[0.0; 3]; 4] };
+/// let mut saved = Vec::new();
+/// let mut sink = |r: &FrameResult<'_>| saved.push((r.index, r.activations.to_vec()));
+/// for i in 0..3 {
+///     let frame = Frame {
+///         time: 0.01 * i as f64, eom_mat: &[10.0, 20.0], eom_rhs: &[6.0],
+///         active_force: &[100.0, 200.0], passive_force: &[0.0, 0.0], glenoid,
+///     };
+///     m.push(&frame, &mut sink).unwrap();
+/// }
+/// m.finish(&mut sink);
+/// assert_eq!(saved.len(), 3);
+/// for (_, a) in &saved {
+///     // min a1² + a2² s.t. 10 a1 + 20 a2 = 6: a = (0.12, 0.24)
+///     assert!((a[0] - 0.12).abs() < 1e-7 && (a[1] - 0.24).abs() < 1e-7);
+/// }
+/// ```
 pub struct Marcher<'m, 'w> {
     model: Model<'m>,
     criterion: Criterion,
