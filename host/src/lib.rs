@@ -7,6 +7,11 @@
 #![warn(missing_docs)]
 
 pub mod check;
+pub mod file_error;
+pub mod model;
+pub mod motion;
+pub mod path;
 pub mod reference;
+pub mod smoothing;
 pub mod synthetic;
 pub mod verify;

@@ -1,0 +1,852 @@
+//! The model file: a human-editable TOML description of a musculoskeletal
+//! model in which every number can carry its source.
+//!
+//! Units are SI throughout (m, kg, kg·m², N, s, m³, m²); angles in model
+//! files are in degrees and say so in their field names (`_deg`). A number is
+//! written either plainly (`mass = 2.0`) or with its source
+//! (`mass = { value = 2.0, source = "de Leva 1996, Table 4" }`); a table may
+//! also carry a `source` that applies to all its plain numbers. What is our
+//! own choice says so in its source (`"our choice"`).
+//!
+//! ```toml
+//! [model]
+//! name = "arm2d"
+//! gravity = { value = [0.0, -9.81, 0.0], source = "standard gravity" }
+//!
+//! [[body]]
+//! name = "humerus"
+//! mass = 2.0
+//! com = [0.0, -0.15, 0.0]            # m, body frame
+//! inertia = [0.015, 0.002, 0.015]    # kg·m², principal, about the COM
+//! source = "our choice (round adult figures)"
+//!
+//! [[joint]]
+//! name = "shoulder"
+//! kind = "hinge"                      # spherical | hinge | weld
+//! parent = "ground"
+//! child = "humerus"
+//! parent_location = [0.0, 0.0, 0.0]  # m, parent frame
+//! child_location = [0.0, 0.0, 0.0]   # m, child frame
+//! axis = [0.0, 0.0, 1.0]             # hinge only
+//! coordinates = ["shoulder_elevation"]
+//!
+//! [[obstacle]]
+//! name = "humeral_head"
+//! kind = "sphere"                     # sphere | cylinder
+//! body = "humerus"
+//! centre = [0.0, 0.0, 0.0]
+//! radius = 0.025
+//!
+//! [[muscle]]
+//! name = "deltoid"
+//! [[muscle.bundle]]
+//! name = "deltoid_middle"
+//! f0 = 900.0                          # N
+//! optimal_fibre_length = 0.10         # m
+//! tendon_slack_length = 0.05          # m
+//! pennation_deg = 15.0
+//! volume = 3.0e-4                     # m³
+//! pcsa = 3.0e-3                       # m²
+//! points = [
+//!   { body = "ground", position = [0.03, 0.06, 0.0] },
+//!   { body = "humerus", position = [0.02, -0.12, 0.0] },
+//! ]
+//! wrap = [{ obstacle = "humeral_head", segment = 0 }]
+//! ```
+//!
+//! Errors name the file, the line and the field, and say what was expected.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::Path;
+
+use serde::Deserialize;
+
+pub use crate::file_error::FileError;
+use toml::Spanned;
+
+/// A number, or a number with its source.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Num<T> {
+    /// A plain value (its source is the enclosing table's `source`).
+    Plain(T),
+    /// A value with its source.
+    Sourced {
+        /// The value.
+        value: T,
+        /// Where it comes from (paper, dataset), or "our choice".
+        source: String,
+    },
+}
+
+impl<T: Copy> Num<T> {
+    /// The value.
+    pub fn value(&self) -> T {
+        match self {
+            Num::Plain(v) | Num::Sourced { value: v, .. } => *v,
+        }
+    }
+    /// The number's own source, if it has one.
+    pub fn source(&self) -> Option<&str> {
+        match self {
+            Num::Plain(_) => None,
+            Num::Sourced { source, .. } => Some(source),
+        }
+    }
+}
+
+/// `[model]`: name and global constants.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelHeader {
+    /// Model name.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Gravity in the ground frame, m/s².
+    pub gravity: Num<[f64; 3]>,
+    /// The model's default motion, relative to the model file.
+    #[serde(default)]
+    pub default_motion: Option<String>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// `[[body]]`: a rigid segment.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    /// Unique name (`ground` is reserved for the fixed frame).
+    pub name: Spanned<String>,
+    /// kg, > 0.
+    pub mass: Spanned<Num<f64>>,
+    /// Centre of mass in the body frame, m.
+    pub com: Num<[f64; 3]>,
+    /// Principal moments of inertia about the COM, body axes, kg·m², > 0.
+    pub inertia: Spanned<Num<[f64; 3]>>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// The kind of a joint.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Three rotations, three reaction forces.
+    Spherical,
+    /// One rotation about `axis`, three forces and two moments.
+    Hinge,
+    /// No motion.
+    Weld,
+}
+
+/// `[[joint]]`: connects a child body to its parent.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Joint {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Spherical, hinge or weld.
+    pub kind: JointKind,
+    /// Parent body (or `ground`).
+    pub parent: Spanned<String>,
+    /// Child body.
+    pub child: Spanned<String>,
+    /// Joint centre in the parent frame, m.
+    pub parent_location: Num<[f64; 3]>,
+    /// Joint centre in the child frame, m.
+    pub child_location: Num<[f64; 3]>,
+    /// Rotation axis in the parent frame (hinge), unit after normalization.
+    #[serde(default)]
+    pub axis: Option<Spanned<[f64; 3]>>,
+    /// Names of its generalized coordinates: 1 for a hinge, 3 for a
+    /// spherical joint (rotations about the parent's axes in `sequence`).
+    #[serde(default = "no_coordinates")]
+    pub coordinates: Spanned<Vec<String>>,
+    /// Axis order of a spherical joint's rotations, e.g. `"zxy"`.
+    #[serde(default)]
+    pub sequence: Option<Spanned<String>>,
+}
+
+/// The kind of a wrapping obstacle.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleKind {
+    /// A sphere.
+    Sphere,
+    /// An infinite cylinder along `axis`.
+    Cylinder,
+}
+
+/// `[[obstacle]]`: a wrapping surface fixed to a body.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Sphere or cylinder.
+    pub kind: ObstacleKind,
+    /// The body it is fixed to.
+    pub body: Spanned<String>,
+    /// Centre in the body frame, m.
+    pub centre: Num<[f64; 3]>,
+    /// Radius, m, > 0.
+    pub radius: Spanned<Num<f64>>,
+    /// Cylinder axis in the body frame.
+    #[serde(default)]
+    pub axis: Option<Spanned<[f64; 3]>>,
+    /// Cylinder: the side (a direction in the body frame, ⊥ axis) the path
+    /// passes on.
+    #[serde(default)]
+    pub side: Option<[f64; 3]>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// A path point of a bundle.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathPointSpec {
+    /// The body it is fixed to.
+    pub body: Spanned<String>,
+    /// Position in the body frame, m.
+    pub position: [f64; 3],
+}
+
+/// A wrapping assignment: obstacle `obstacle` on the segment from path point
+/// `segment` to `segment + 1`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrapSpec {
+    /// Obstacle name.
+    pub obstacle: Spanned<String>,
+    /// Segment index.
+    pub segment: Spanned<usize>,
+}
+
+/// `[[muscle.bundle]]`: one line of action with its Hill parameters.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bundle {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Maximal isometric force, N, > 0.
+    pub f0: Spanned<Num<f64>>,
+    /// Optimal fibre length, m, > 0.
+    pub optimal_fibre_length: Spanned<Num<f64>>,
+    /// Tendon slack length, m, >= 0.
+    pub tendon_slack_length: Spanned<Num<f64>>,
+    /// Pennation at optimal fibre length, degrees, in [0, 90).
+    #[serde(default = "zero_angle")]
+    pub pennation_deg: Spanned<Num<f64>>,
+    /// Muscle volume, m³, > 0.
+    pub volume: Spanned<Num<f64>>,
+    /// Physiological cross-sectional area, m², > 0.
+    pub pcsa: Spanned<Num<f64>>,
+    /// Origin, via points, insertion (at least two).
+    pub points: Spanned<Vec<PathPointSpec>>,
+    /// Wrapping obstacles.
+    #[serde(default)]
+    pub wrap: Vec<WrapSpec>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+fn no_coordinates() -> Spanned<Vec<String>> {
+    Spanned::new(0..0, Vec::new())
+}
+
+fn zero_angle() -> Spanned<Num<f64>> {
+    Spanned::new(0..0, Num::Plain(0.0))
+}
+
+/// `[[muscle]]`: a named group of bundles.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Muscle {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Its bundles.
+    pub bundle: Vec<Bundle>,
+    /// Source of the plain numbers of its bundles.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// A whole model file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// `[model]`.
+    pub model: ModelHeader,
+    /// `[[body]]`.
+    #[serde(default)]
+    pub body: Vec<Body>,
+    /// `[[joint]]`.
+    #[serde(default)]
+    pub joint: Vec<Joint>,
+    /// `[[obstacle]]`.
+    #[serde(default)]
+    pub obstacle: Vec<Obstacle>,
+    /// `[[muscle]]`.
+    #[serde(default)]
+    pub muscle: Vec<Muscle>,
+}
+
+/// A model file that could not be read: where and why (see [`FileError`]).
+pub type ModelError = FileError;
+
+/// The `key` of a `key = value` line holding byte offset `at`.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_start_matches(['{', '[', ' ']);
+    (!key.is_empty()).then(|| key.to_string())
+}
+
+/// 1-based line of byte offset `at` in `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    text.as_bytes()[..at.min(text.len())]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
+}
+
+struct Checker<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(
+        &self,
+        span: Range<usize>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ModelError {
+        ModelError {
+            file: self.file.to_string(),
+            line: if span.end > 0 {
+                line_of(self.text, span.start)
+            } else {
+                0
+            },
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, v: &Spanned<Num<f64>>, field: String) -> Result<(), ModelError> {
+        let x = v.get_ref().value();
+        if x.is_finite() && x > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(
+                v.span(),
+                field,
+                format!("expected a positive finite number, got {x}"),
+            ))
+        }
+    }
+}
+
+/// Parses a model from text; `file` names it in errors.
+///
+/// # Errors
+/// A [`ModelError`] naming the file, line and field: TOML syntax, missing
+/// or unknown fields, wrong types, references to unknown bodies, joints or
+/// obstacles, duplicate names, non-positive masses, inertias, forces,
+/// lengths, volumes or areas, angles out of range, paths with fewer than two
+/// points, joints with the wrong number of coordinates.
+pub fn parse_model(text: &str, file: &str) -> Result<ModelFile, ModelError> {
+    let ck = Checker { file, text };
+    let model: ModelFile = toml::from_str(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        let mut msg = e.message().to_string();
+        if msg.contains("untagged enum Num") {
+            msg = "expected a number (or { value = <number>, source = \"…\" })".to_string();
+        }
+        // serde names a missing or unknown field in its message; otherwise
+        // the key is the one written at the error's position
+        let names_field = msg.starts_with("missing field") || msg.starts_with("unknown field");
+        let field = msg
+            .split('`')
+            .nth(1)
+            .filter(|_| names_field)
+            .map(str::to_string)
+            .or_else(|| key_at(text, span.start))
+            .unwrap_or_else(|| "toml".to_string());
+        ck.err(span, field, msg)
+    })?;
+    validate(&ck, &model)?;
+    Ok(model)
+}
+
+/// Reads and parses a model file.
+///
+/// # Errors
+/// As [`parse_model`], or the file cannot be read.
+pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+        file: file.clone(),
+        line: 0,
+        field: "file".into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    parse_model(&text, &file)
+}
+
+fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
+    let g = m.model.gravity.value();
+    if !g.iter().all(|v| v.is_finite()) {
+        return Err(ck.err(0..0, "model.gravity", "expected three finite numbers"));
+    }
+    // names
+    let mut bodies: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, b) in m.body.iter().enumerate() {
+        let name = b.name.get_ref().as_str();
+        if name == "ground" {
+            return Err(ck.err(
+                b.name.span(),
+                format!("body[{i}].name"),
+                "`ground` is the fixed frame, not a body",
+            ));
+        }
+        if bodies.insert(name, i).is_some() {
+            return Err(ck.err(
+                b.name.span(),
+                format!("body[{i}].name"),
+                format!("duplicate body `{name}`"),
+            ));
+        }
+        ck.positive(&b.mass, format!("body[{i}].mass"))?;
+        let inertia = b.inertia.get_ref().value();
+        if !inertia.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err(ck.err(
+                b.inertia.span(),
+                format!("body[{i}].inertia"),
+                "expected three positive principal moments",
+            ));
+        }
+        if !b.com.value().iter().all(|v| v.is_finite()) {
+            return Err(ck.err(
+                b.name.span(),
+                format!("body[{i}].com"),
+                "expected three finite numbers",
+            ));
+        }
+    }
+    let body_ref = |s: &Spanned<String>, field: String| -> Result<(), ModelError> {
+        let n = s.get_ref().as_str();
+        if n == "ground" || bodies.contains_key(n) {
+            Ok(())
+        } else {
+            Err(ck.err(s.span(), field, format!("unknown body `{n}`")))
+        }
+    };
+    let mut joints: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut children: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut coords: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, j) in m.joint.iter().enumerate() {
+        let name = j.name.get_ref().as_str();
+        if joints.insert(name, i).is_some() {
+            return Err(ck.err(
+                j.name.span(),
+                format!("joint[{i}].name"),
+                format!("duplicate joint `{name}`"),
+            ));
+        }
+        body_ref(&j.parent, format!("joint[{i}].parent"))?;
+        body_ref(&j.child, format!("joint[{i}].child"))?;
+        let child = j.child.get_ref().as_str();
+        if child == "ground" {
+            return Err(ck.err(
+                j.child.span(),
+                format!("joint[{i}].child"),
+                "the ground cannot be a child",
+            ));
+        }
+        if children.insert(child, i).is_some() {
+            return Err(ck.err(
+                j.child.span(),
+                format!("joint[{i}].child"),
+                format!("body `{child}` has two parent joints"),
+            ));
+        }
+        let want = match j.kind {
+            JointKind::Spherical => 3,
+            JointKind::Hinge => 1,
+            JointKind::Weld => 0,
+        };
+        let got = j.coordinates.get_ref().len();
+        if got != want {
+            return Err(ck.err(
+                j.coordinates.span(),
+                format!("joint[{i}].coordinates"),
+                format!("a {:?} joint has {want} coordinates, got {got}", j.kind),
+            ));
+        }
+        for c in j.coordinates.get_ref() {
+            if coords.insert(c.as_str(), i).is_some() {
+                return Err(ck.err(
+                    j.coordinates.span(),
+                    format!("joint[{i}].coordinates"),
+                    format!("duplicate coordinate `{c}`"),
+                ));
+            }
+        }
+        if j.kind == JointKind::Hinge {
+            match &j.axis {
+                Some(a)
+                    if a.get_ref().iter().all(|v| v.is_finite())
+                        && a.get_ref().iter().any(|v| *v != 0.0) => {}
+                Some(a) => {
+                    return Err(ck.err(
+                        a.span(),
+                        format!("joint[{i}].axis"),
+                        "expected a non-zero finite vector",
+                    ))
+                }
+                None => {
+                    return Err(ck.err(
+                        j.name.span(),
+                        format!("joint[{i}].axis"),
+                        "a hinge needs an axis",
+                    ))
+                }
+            }
+        }
+        if j.kind == JointKind::Spherical {
+            match &j.sequence {
+                Some(s) => {
+                    let seq = s.get_ref();
+                    let ok = seq.len() == 3 && seq.chars().all(|c| "xyz".contains(c)) && {
+                        let b = seq.as_bytes();
+                        b[0] != b[1] && b[1] != b[2] && b[0] != b[2]
+                    };
+                    if !ok {
+                        return Err(ck.err(
+                            s.span(),
+                            format!("joint[{i}].sequence"),
+                            format!("expected a permutation of \"xyz\", got \"{seq}\""),
+                        ));
+                    }
+                }
+                None => {
+                    return Err(ck.err(
+                        j.name.span(),
+                        format!("joint[{i}].sequence"),
+                        "a spherical joint needs a rotation sequence",
+                    ))
+                }
+            }
+        }
+    }
+    for (name, _) in bodies.iter() {
+        if !children.contains_key(name) {
+            let i = bodies[name];
+            return Err(ck.err(
+                m.body[i].name.span(),
+                format!("body[{i}].name"),
+                format!("body `{name}` has no joint to a parent"),
+            ));
+        }
+    }
+    let mut obstacles: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, o) in m.obstacle.iter().enumerate() {
+        let name = o.name.get_ref().as_str();
+        if obstacles.insert(name, i).is_some() {
+            return Err(ck.err(
+                o.name.span(),
+                format!("obstacle[{i}].name"),
+                format!("duplicate obstacle `{name}`"),
+            ));
+        }
+        body_ref(&o.body, format!("obstacle[{i}].body"))?;
+        ck.positive(&o.radius, format!("obstacle[{i}].radius"))?;
+        if o.kind == ObstacleKind::Cylinder && o.axis.is_none() {
+            return Err(ck.err(
+                o.name.span(),
+                format!("obstacle[{i}].axis"),
+                "a cylinder needs an axis",
+            ));
+        }
+    }
+    let mut bundle_names: BTreeMap<&str, ()> = BTreeMap::new();
+    let mut muscle_names: BTreeMap<&str, ()> = BTreeMap::new();
+    for (mi, mu) in m.muscle.iter().enumerate() {
+        let mname = mu.name.get_ref().as_str();
+        if muscle_names.insert(mname, ()).is_some() {
+            return Err(ck.err(
+                mu.name.span(),
+                format!("muscle[{mi}].name"),
+                format!("duplicate muscle `{mname}`"),
+            ));
+        }
+        if mu.bundle.is_empty() {
+            return Err(ck.err(
+                mu.name.span(),
+                format!("muscle[{mi}].bundle"),
+                "a muscle needs at least one bundle",
+            ));
+        }
+        for (bi, b) in mu.bundle.iter().enumerate() {
+            let at = |f: &str| format!("muscle[{mi}].bundle[{bi}].{f}");
+            let bname = b.name.get_ref().as_str();
+            if bundle_names.insert(bname, ()).is_some() {
+                return Err(ck.err(
+                    b.name.span(),
+                    at("name"),
+                    format!("duplicate bundle `{bname}`"),
+                ));
+            }
+            ck.positive(&b.f0, at("f0"))?;
+            ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
+            ck.positive(&b.volume, at("volume"))?;
+            ck.positive(&b.pcsa, at("pcsa"))?;
+            let slack = b.tendon_slack_length.get_ref().value();
+            if !(slack.is_finite() && slack >= 0.0) {
+                return Err(ck.err(
+                    b.tendon_slack_length.span(),
+                    at("tendon_slack_length"),
+                    format!("expected a finite number >= 0, got {slack}"),
+                ));
+            }
+            let pen = b.pennation_deg.get_ref().value();
+            if !(pen.is_finite() && (0.0..90.0).contains(&pen)) {
+                return Err(ck.err(
+                    b.pennation_deg.span(),
+                    at("pennation_deg"),
+                    format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
+                ));
+            }
+            let pts = b.points.get_ref();
+            if pts.len() < 2 {
+                return Err(ck.err(
+                    b.points.span(),
+                    at("points"),
+                    format!("a path needs at least two points, got {}", pts.len()),
+                ));
+            }
+            for (pi, p) in pts.iter().enumerate() {
+                body_ref(&p.body, at(&format!("points[{pi}].body")))?;
+                if !p.position.iter().all(|v| v.is_finite()) {
+                    return Err(ck.err(
+                        p.body.span(),
+                        at(&format!("points[{pi}].position")),
+                        "expected three finite numbers",
+                    ));
+                }
+            }
+            for (wi, w) in b.wrap.iter().enumerate() {
+                let o = w.obstacle.get_ref().as_str();
+                if !obstacles.contains_key(o) {
+                    return Err(ck.err(
+                        w.obstacle.span(),
+                        at(&format!("wrap[{wi}].obstacle")),
+                        format!("unknown obstacle `{o}`"),
+                    ));
+                }
+                let s = *w.segment.get_ref();
+                if s + 1 >= pts.len() {
+                    return Err(ck.err(
+                        w.segment.span(),
+                        at(&format!("wrap[{wi}].segment")),
+                        format!(
+                            "segment {s} does not exist: the path has {} segments",
+                            pts.len() - 1
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+[model]
+name = "test"
+gravity = { value = [0.0, -9.81, 0.0], source = "standard gravity" }
+
+[[body]]
+name = "humerus"
+mass = { value = 2.0, source = "our choice" }
+com = [0.0, -0.15, 0.0]
+inertia = [0.015, 0.002, 0.015]
+
+[[joint]]
+name = "shoulder"
+kind = "hinge"
+parent = "ground"
+child = "humerus"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["shoulder_elevation"]
+
+[[obstacle]]
+name = "head"
+kind = "sphere"
+body = "humerus"
+centre = [0.0, 0.0, 0.0]
+radius = 0.025
+
+[[muscle]]
+name = "deltoid"
+[[muscle.bundle]]
+name = "deltoid_middle"
+f0 = 900.0
+optimal_fibre_length = 0.10
+tendon_slack_length = 0.05
+pennation_deg = 15.0
+volume = 3.0e-4
+pcsa = 3.0e-3
+points = [
+  { body = "ground", position = [0.03, 0.06, 0.0] },
+  { body = "humerus", position = [0.02, -0.12, 0.0] },
+]
+wrap = [{ obstacle = "head", segment = 0 }]
+"#;
+
+    fn error_of(edit: &str, with: &str) -> ModelError {
+        assert!(GOOD.contains(edit), "test edit `{edit}` not in the model");
+        let text = GOOD.replacen(edit, with, 1);
+        parse_model(&text, "m.toml").expect_err("the edited model must be rejected")
+    }
+
+    fn line_with(text: &str, needle: &str) -> usize {
+        text.lines().position(|l| l.contains(needle)).unwrap() + 1
+    }
+
+    #[test]
+    fn the_good_model_parses_with_its_sources() {
+        let m = parse_model(GOOD, "m.toml").unwrap();
+        assert_eq!(m.body[0].mass.get_ref().value(), 2.0);
+        assert_eq!(m.body[0].mass.get_ref().source(), Some("our choice"));
+        assert_eq!(m.model.gravity.source(), Some("standard gravity"));
+        assert_eq!(m.muscle[0].bundle[0].f0.get_ref().value(), 900.0);
+        assert_eq!(m.muscle[0].bundle[0].points.get_ref().len(), 2);
+    }
+
+    #[test]
+    fn every_error_names_file_line_and_field() {
+        let cases: [(&str, &str, &str, &str); 14] = [
+            ("f0 = 900.0", "f0 = -900.0", "f0", "positive"),
+            ("volume = 3.0e-4", "volume = 0.0", "volume", "positive"),
+            (
+                "optimal_fibre_length = 0.10",
+                "optimal_fibre_length = \"x\"",
+                "optimal_fibre_length",
+                "",
+            ),
+            (
+                "pennation_deg = 15.0",
+                "pennation_deg = 120.0",
+                "pennation_deg",
+                "degrees",
+            ),
+            (
+                "mass = { value = 2.0, source = \"our choice\" }",
+                "mass = 0.0",
+                "mass",
+                "positive",
+            ),
+            (
+                "child = \"humerus\"",
+                "child = \"femur\"",
+                "child",
+                "unknown body",
+            ),
+            (
+                "{ body = \"humerus\", position",
+                "{ body = \"ulna\", position",
+                "points[1].body",
+                "unknown body",
+            ),
+            (
+                "obstacle = \"head\"",
+                "obstacle = \"tail\"",
+                "obstacle",
+                "unknown obstacle",
+            ),
+            ("segment = 0", "segment = 1", "segment", "does not exist"),
+            (
+                "coordinates = [\"shoulder_elevation\"]",
+                "coordinates = [\"a\", \"b\"]",
+                "coordinates",
+                "1 coordinates",
+            ),
+            ("radius = 0.025", "radius = -1.0", "radius", "positive"),
+            ("kind = \"hinge\"", "kind = \"ball\"", "kind", "variant"),
+            (
+                "name = \"deltoid_middle\"",
+                "name = \"deltoid_middle\"\nbogus = 3",
+                "bogus",
+                "unknown field",
+            ),
+            ("pcsa = 3.0e-3\n", "", "pcsa", "missing"),
+        ];
+        for (edit, with, field, msg) in cases {
+            let e = error_of(edit, with);
+            assert_eq!(e.file, "m.toml");
+            assert!(
+                e.field.contains(field),
+                "`{with}`: field `{}` should name `{field}` ({e})",
+                e.field
+            );
+            assert!(
+                e.message.contains(msg),
+                "`{with}`: message `{}` should say `{msg}`",
+                e.message
+            );
+            assert!(e.line > 0, "`{with}`: no line ({e})");
+            // the line points at the edit, or (missing fields) at its table
+            let text = GOOD.replacen(edit, with, 1);
+            if !with.is_empty() {
+                let want = line_with(&text, with.lines().last().unwrap().trim());
+                assert!(
+                    e.line == want || e.line + 1 == want || e.line == want + 1,
+                    "`{with}`: line {} but the edit is on line {want}",
+                    e.line
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn structure_errors() {
+        let dup = GOOD.replacen("[[obstacle]]", "[[body]]\nname = \"humerus\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [1.0, 1.0, 1.0]\n\n[[obstacle]]", 1);
+        let e = parse_model(&dup, "m.toml").unwrap_err();
+        assert!(e.message.contains("duplicate body"), "{e}");
+        let orphan = GOOD.replacen("[[obstacle]]", "[[body]]\nname = \"scapula\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [1.0, 1.0, 1.0]\n\n[[obstacle]]", 1);
+        let e = parse_model(&orphan, "m.toml").unwrap_err();
+        assert!(e.message.contains("no joint"), "{e}");
+        let e = parse_model("[model\nname = 1", "bad.toml").unwrap_err();
+        assert_eq!(e.line, 1, "{e}");
+        let e = parse_model("", "empty.toml").unwrap_err();
+        assert!(e.message.contains("model"), "{e}");
+        for garbage in [
+            "\u{0}",
+            "[[muscle]]\nname = \"x\"",
+            "model = 3",
+            "[model]\nname = \"a\"\ngravity = [1, 2]",
+        ] {
+            assert!(parse_model(garbage, "g.toml").is_err());
+        }
+    }
+}

@@ -1,0 +1,779 @@
+//! Motions: generalized coordinates (or any per-frame quantities) over time,
+//! read from OpenSim `.mot`/`.sto` files or from CSV.
+//!
+//! # Formats
+//!
+//! **OpenSim storage** (`.mot`, `.sto`): a header of lines ending with a line
+//! `endheader`, then one line of column labels (tab separated, or whitespace
+//! separated when the line has no tab) whose first label is `time`, then one
+//! line of numbers per frame (separated by tabs or spaces). Header lines of
+//! the form `key=value` are read; the keys understood (case-insensitively)
+//! are `nRows` (number of data rows), `nColumns` (number of columns
+//! *including* `time`) and `inDegrees` (`yes` or `no`); the older SIMM
+//! spellings `datarows N` and `datacolumns N` mean `nRows` and `nColumns`.
+//! Other keys (`version=1`, `DataType=double`, …) and free-text lines (the
+//! name on the first line, `Units are S.I. units …`) are ignored. When
+//! `inDegrees` is absent the values are taken as given (`in_degrees =
+//! false`).
+//!
+//! **CSV**: comma separated; the first line that is neither empty nor a `#`
+//! comment holds the column labels, the first of which must be `time`; every
+//! later non-empty, non-comment line is a frame. A comment line
+//! `# inDegrees=yes` (or `no`) *before* the labels sets the units; without
+//! it a CSV motion is in **radians** (and metres). Labels may be wrapped in
+//! double quotes, which are removed.
+//!
+//! In both formats times must increase strictly, every value must be a
+//! finite number, every row must have one value per label, and labels must
+//! be unique. Every problem is reported as a [`MotionError`] naming the file,
+//! the 1-based line, the field and what is wrong; no input makes the reader
+//! panic.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+pub use crate::file_error::FileError;
+
+/// A motion: `frames()` samples of `names.len()` columns over time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    /// The column labels, without `time` (`names[c]` labels `values[c]`).
+    pub names: Vec<String>,
+    /// The sample times in seconds, strictly increasing.
+    pub time: Vec<f64>,
+    /// One vector per column: `values[c][i]` is column `c` at `time[i]`.
+    pub values: Vec<Vec<f64>>,
+    /// Whether the angles are in degrees (as the file said); see
+    /// [`Motion::to_radians`].
+    pub in_degrees: bool,
+}
+
+impl Motion {
+    /// The values of the column labelled `name` (`"time"` gives the
+    /// times), or `None` if there is no such column.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        if name == "time" {
+            return Some(&self.time);
+        }
+        let c = self.names.iter().position(|n| n == name)?;
+        self.values.get(c).map(|v| v.as_slice())
+    }
+
+    /// The number of frames (rows).
+    pub fn frames(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Converts every non-time column from degrees to radians if the motion
+    /// is in degrees, and clears `in_degrees`; does nothing otherwise.
+    ///
+    /// **Limitation:** every coordinate column is treated as an angle, as
+    /// the files carry no per-column units. A motion with translational
+    /// coordinates (metres) must therefore not be given in degrees: write it
+    /// as a CSV without `# inDegrees=yes` (or an OpenSim file with
+    /// `inDegrees=no`) with the angles in radians.
+    pub fn to_radians(&mut self) {
+        if !self.in_degrees {
+            return;
+        }
+        let k = std::f64::consts::PI / 180.0;
+        for col in &mut self.values {
+            for v in col.iter_mut() {
+                *v *= k;
+            }
+        }
+        self.in_degrees = false;
+    }
+}
+
+/// A motion file that could not be read: where and why (see [`FileError`]).
+pub type MotionError = FileError;
+
+fn err(file: &str, line: usize, field: &str, message: impl Into<String>) -> MotionError {
+    MotionError {
+        file: file.to_string(),
+        line,
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Reads a motion file, choosing the format by the extension (`.csv`:
+/// CSV; `.mot`, `.sto`: OpenSim storage; case-insensitive) and otherwise by
+/// the content as [`parse_motion`] does.
+pub fn read_motion(path: &Path) -> Result<Motion, MotionError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| err(&name, 0, "file", format!("cannot read: {e}")))?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("csv") => parse_csv(&text, &name),
+        Some("mot") | Some("sto") => parse_opensim(&text, &name),
+        _ => parse_motion(&text, &name),
+    }
+}
+
+/// Parses a motion from text, choosing the format by the content: OpenSim
+/// storage if a line `endheader` is present, CSV if the first line that is
+/// neither empty nor a `#` comment contains a comma, OpenSim storage
+/// otherwise (which then reports the missing `endheader`). `file` is only
+/// used in error messages.
+pub fn parse_motion(text: &str, file: &str) -> Result<Motion, MotionError> {
+    let text = strip_bom(text);
+    if text.trim().is_empty() {
+        return Err(err(file, 0, "file", "the file is empty"));
+    }
+    if text.lines().any(is_endheader) {
+        return parse_opensim(text, file);
+    }
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'));
+    match first {
+        Some(l) if l.contains(',') => parse_csv(text, file),
+        _ => parse_opensim(text, file),
+    }
+}
+
+fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+fn is_endheader(line: &str) -> bool {
+    line.trim().eq_ignore_ascii_case("endheader")
+}
+
+/// A header count (`nRows`/`nColumns`) and the line it was given on.
+#[derive(Clone, Copy)]
+struct Declared {
+    value: usize,
+    line: usize,
+}
+
+fn parse_count(file: &str, line: usize, key: &str, value: &str) -> Result<Declared, MotionError> {
+    value
+        .trim()
+        .parse::<usize>()
+        .map(|value| Declared { value, line })
+        .map_err(|_| {
+            err(
+                file,
+                line,
+                key,
+                format!("`{}` is not a non-negative whole number", value.trim()),
+            )
+        })
+}
+
+fn parse_in_degrees(file: &str, line: usize, value: &str) -> Result<bool, MotionError> {
+    let v = value.trim();
+    if v.eq_ignore_ascii_case("yes") {
+        Ok(true)
+    } else if v.eq_ignore_ascii_case("no") {
+        Ok(false)
+    } else {
+        Err(err(
+            file,
+            line,
+            "inDegrees",
+            format!("`{v}` is neither `yes` nor `no`"),
+        ))
+    }
+}
+
+/// Splits `key=value` if the key is a single word; `None` for free text.
+fn key_value(line: &str) -> Option<(&str, &str)> {
+    let (k, v) = line.split_once('=')?;
+    let k = k.trim();
+    if k.is_empty() || k.chars().any(char::is_whitespace) {
+        return None;
+    }
+    Some((k, v.trim()))
+}
+
+/// Parses an OpenSim storage file (`.mot`/`.sto`, see the [module
+/// docs](self)). `file` is only used in error messages.
+pub fn parse_opensim(text: &str, file: &str) -> Result<Motion, MotionError> {
+    let text = strip_bom(text);
+    if text.trim().is_empty() {
+        return Err(err(file, 0, "file", "the file is empty"));
+    }
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    let mut n_rows: Option<Declared> = None;
+    let mut n_cols: Option<Declared> = None;
+    let mut in_degrees = false;
+    let mut ended = false;
+    for (no, raw) in lines.by_ref() {
+        let line = raw.trim();
+        if line.eq_ignore_ascii_case("endheader") {
+            ended = true;
+            break;
+        }
+        if let Some((k, v)) = key_value(line) {
+            if k.eq_ignore_ascii_case("nRows") {
+                n_rows = Some(parse_count(file, no, "nRows", v)?);
+            } else if k.eq_ignore_ascii_case("nColumns") {
+                n_cols = Some(parse_count(file, no, "nColumns", v)?);
+            } else if k.eq_ignore_ascii_case("inDegrees") {
+                in_degrees = parse_in_degrees(file, no, v)?;
+            }
+            continue;
+        }
+        // the SIMM spellings `datarows N` / `datacolumns N`
+        let mut words = line.split_whitespace();
+        if let (Some(k), Some(v), None) = (words.next(), words.next(), words.next()) {
+            if k.eq_ignore_ascii_case("datarows") {
+                n_rows = Some(parse_count(file, no, "nRows", v)?);
+            } else if k.eq_ignore_ascii_case("datacolumns") {
+                n_cols = Some(parse_count(file, no, "nColumns", v)?);
+            }
+        }
+    }
+    if !ended {
+        return Err(err(
+            file,
+            0,
+            "endheader",
+            "no `endheader` line: the header is not terminated (truncated file, or not an OpenSim storage file?)",
+        ));
+    }
+    let Some((label_line, labels)) = lines.by_ref().find(|(_, l)| !l.trim().is_empty()) else {
+        return Err(err(
+            file,
+            0,
+            "labels",
+            "no line of column labels after `endheader` (truncated file?)",
+        ));
+    };
+    let labels = labels.trim();
+    let labels: Vec<String> = if labels.contains('\t') {
+        labels.split('\t').map(|s| s.trim().to_string()).collect()
+    } else {
+        labels.split_whitespace().map(str::to_string).collect()
+    };
+    check_labels(file, label_line, &labels)?;
+    if let Some(d) = n_cols {
+        if d.value != labels.len() {
+            return Err(err(
+                file,
+                d.line,
+                "nColumns",
+                format!(
+                    "the header says {} columns (including time), the labels on line {} give {}",
+                    d.value,
+                    label_line,
+                    labels.len()
+                ),
+            ));
+        }
+    }
+    let rows = lines
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(no, l)| (no, l.split_whitespace().collect::<Vec<_>>()));
+    let motion = build(file, &labels, rows, in_degrees)?;
+    if let Some(d) = n_rows {
+        if d.value != motion.frames() {
+            return Err(err(
+                file,
+                d.line,
+                "nRows",
+                format!(
+                    "the header says {} rows, the data has {}",
+                    d.value,
+                    motion.frames()
+                ),
+            ));
+        }
+    }
+    Ok(motion)
+}
+
+fn unquote(s: &str) -> &str {
+    let s = s.trim();
+    s.strip_prefix('"')
+        .and_then(|s| s.strip_suffix('"'))
+        .unwrap_or(s)
+        .trim()
+}
+
+/// Parses a CSV motion (see the [module docs](self); radians unless a
+/// `# inDegrees=yes` comment precedes the labels). `file` is only used in
+/// error messages.
+pub fn parse_csv(text: &str, file: &str) -> Result<Motion, MotionError> {
+    let text = strip_bom(text);
+    if text.trim().is_empty() {
+        return Err(err(file, 0, "file", "the file is empty"));
+    }
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    let mut in_degrees = false;
+    let mut header = None;
+    for (no, raw) in lines.by_ref() {
+        let line = raw.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(comment) = line.strip_prefix('#') {
+            if let Some((k, v)) = key_value(comment) {
+                if k.eq_ignore_ascii_case("inDegrees") {
+                    in_degrees = parse_in_degrees(file, no, v)?;
+                }
+            }
+            continue;
+        }
+        header = Some((no, line));
+        break;
+    }
+    let Some((label_line, labels)) = header else {
+        return Err(err(
+            file,
+            0,
+            "labels",
+            "no header line of column labels (only comments)",
+        ));
+    };
+    let labels: Vec<String> = labels.split(',').map(|s| unquote(s).to_string()).collect();
+    check_labels(file, label_line, &labels)?;
+    let rows = lines
+        .filter(|(_, l)| {
+            let l = l.trim();
+            !l.is_empty() && !l.starts_with('#')
+        })
+        .map(|(no, l)| (no, l.split(',').map(str::trim).collect::<Vec<_>>()));
+    build(file, &labels, rows, in_degrees)
+}
+
+fn check_labels(file: &str, line: usize, labels: &[String]) -> Result<(), MotionError> {
+    match labels.first() {
+        Some(first) if first.eq_ignore_ascii_case("time") => {}
+        other => {
+            let found = other.map(String::as_str).unwrap_or("");
+            let also = if labels.iter().any(|l| l.eq_ignore_ascii_case("time")) {
+                " (`time` must be the first column)"
+            } else {
+                ""
+            };
+            return Err(err(
+                file,
+                line,
+                "time",
+                format!("no `time` column: the first column label is `{found}`{also}"),
+            ));
+        }
+    }
+    let mut seen: HashMap<&str, usize> = HashMap::new();
+    for (c, label) in labels.iter().enumerate() {
+        if label.is_empty() {
+            return Err(err(
+                file,
+                line,
+                "labels",
+                format!("column {} has an empty label", c + 1),
+            ));
+        }
+        let key = if c == 0 { "time" } else { label.as_str() };
+        if let Some(prev) = seen.insert(key, c) {
+            return Err(err(
+                file,
+                line,
+                label,
+                format!(
+                    "duplicate column label (columns {} and {})",
+                    prev + 1,
+                    c + 1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Builds the motion from the labels (checked, `labels[0]` is `time`) and
+/// the rows (line number, fields), checking counts, numbers and times.
+fn build<'a>(
+    file: &str,
+    labels: &[String],
+    rows: impl Iterator<Item = (usize, Vec<&'a str>)>,
+    in_degrees: bool,
+) -> Result<Motion, MotionError> {
+    let ncols = labels.len();
+    let mut time: Vec<f64> = Vec::new();
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); ncols.saturating_sub(1)];
+    let mut prev: Option<(f64, usize)> = None;
+    for (no, fields) in rows {
+        if fields.len() != ncols {
+            return Err(err(
+                file,
+                no,
+                "row",
+                format!(
+                    "expected {} values (one per column label), got {}",
+                    ncols,
+                    fields.len()
+                ),
+            ));
+        }
+        for (c, (text, label)) in fields.iter().zip(labels).enumerate() {
+            let v: f64 = text
+                .parse()
+                .map_err(|_| err(file, no, label, format!("`{text}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(err(
+                    file,
+                    no,
+                    label,
+                    format!("`{text}` is not a finite number (NaN or infinity)"),
+                ));
+            }
+            if c == 0 {
+                if let Some((t0, l0)) = prev {
+                    if !(v > t0) {
+                        return Err(err(
+                            file,
+                            no,
+                            "time",
+                            format!(
+                                "time {v} is not after the previous time {t0} (line {l0}); times must increase strictly"
+                            ),
+                        ));
+                    }
+                }
+                prev = Some((v, no));
+                time.push(v);
+            } else if let Some(col) = values.get_mut(c - 1) {
+                col.push(v);
+            }
+        }
+    }
+    if time.is_empty() {
+        return Err(err(
+            file,
+            0,
+            "data",
+            "no data rows after the column labels (truncated file?)",
+        ));
+    }
+    Ok(Motion {
+        names: labels.iter().skip(1).cloned().collect(),
+        time,
+        values,
+        in_degrees,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    /// The shared OpenSim example folder, or `None` (with a note) if it is
+    /// missing; missing data fails the test when `CI=true`.
+    fn opensim_dir() -> Option<PathBuf> {
+        let dir = match std::env::var_os("WMIDO_OPENSIM_DATA") {
+            Some(d) => PathBuf::from(d),
+            None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"),
+        };
+        if dir.is_dir() {
+            return Some(dir);
+        }
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!(
+                "OpenSim example data not found at {} (set WMIDO_OPENSIM_DATA)",
+                dir.display()
+            );
+        }
+        eprintln!(
+            "note: skipping, OpenSim example data not found at {} (set WMIDO_OPENSIM_DATA)",
+            dir.display()
+        );
+        None
+    }
+
+    fn parse_err(text: &str) -> MotionError {
+        match parse_motion(text, "t.mot") {
+            Ok(m) => panic!("expected an error, got {m:?}"),
+            Err(e) => e,
+        }
+    }
+
+    const MOT: &str = "Coordinates\nversion=1\nnRows=3\nnColumns=3\ninDegrees=yes\n\
+        Units are S.I. units\nendheader\ntime\ta\tb\n\
+        0.0\t1.0\t2.0\n0.5\t3.0\t4.0\n1.0\t5.0\t6.0\n";
+
+    #[test]
+    fn reads_arm26_inverse_kinematics() {
+        let Some(dir) = opensim_dir() else { return };
+        let mut m = read_motion(&dir.join("arm26/arm26_InverseKinematics.mot")).unwrap();
+        assert_eq!(m.names, ["r_shoulder_elev", "r_elbow_flex"]);
+        assert_eq!(m.frames(), 121);
+        assert!(m.in_degrees);
+        assert_eq!(m.time[0], 0.0);
+        assert_eq!(m.time[120], 1.0);
+        assert_eq!(m.time[1], 0.00833333);
+        assert_eq!(m.column("r_shoulder_elev").unwrap()[0], -0.03394423);
+        assert_eq!(m.column("r_elbow_flex").unwrap()[120], 90.17066638);
+        assert!(m.column("nope").is_none());
+        m.to_radians();
+        assert!(!m.in_degrees);
+        let e = m.column("r_elbow_flex").unwrap()[120];
+        assert!((e - 90.17066638f64.to_radians()).abs() < 1e-15);
+        assert_eq!(m.time[120], 1.0, "time is not converted");
+    }
+
+    #[test]
+    fn reads_arm26_storage_results() {
+        let Some(dir) = opensim_dir() else { return };
+        let id = read_motion(&dir.join("arm26/id_filtered/arm26_InverseDynamics.sto")).unwrap();
+        assert_eq!(id.names, ["r_shoulder_elev_moment", "r_elbow_flex_moment"]);
+        assert_eq!(id.frames(), 121);
+        assert!(!id.in_degrees);
+        assert_eq!(id.time[0], -0.0000002);
+        assert_eq!(id.column("r_shoulder_elev_moment").unwrap()[1], 0.28479618);
+        let muscles = ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"];
+        for f in [
+            "arm26_StaticOptimization_activation.sto",
+            "arm26_StaticOptimization_force.sto",
+        ] {
+            let m = read_motion(&dir.join("arm26/so_physiological").join(f)).unwrap();
+            assert_eq!(m.names, muscles, "{f}");
+            assert_eq!(m.frames(), 121, "{f}");
+            assert_eq!(m.values.len(), 6);
+            assert!(m.values.iter().all(|c| c.len() == 121));
+            assert!(!m.in_degrees);
+        }
+        let a = read_motion(
+            &dir.join("arm26/so_physiological/arm26_StaticOptimization_activation.sto"),
+        )
+        .unwrap();
+        assert_eq!(a.column("BRA").unwrap()[0], 0.00296587);
+    }
+
+    #[test]
+    fn parses_small_mot_and_simm_header() {
+        let m = parse_motion(MOT, "t.mot").unwrap();
+        assert_eq!(m.names, ["a", "b"]);
+        assert_eq!(m.time, [0.0, 0.5, 1.0]);
+        assert_eq!(m.values, vec![vec![1.0, 3.0, 5.0], vec![2.0, 4.0, 6.0]]);
+        assert!(m.in_degrees);
+        // whitespace-separated labels, CRLF, SIMM counts, no inDegrees
+        let simm = "walk\r\ndatacolumns 2\r\ndatarows 2\r\nrange 0 1\r\nendheader\r\n\
+                    time  q\r\n0 1\r\n1 2\r\n\r\n";
+        let m = parse_motion(simm, "s.mot").unwrap();
+        assert_eq!(m.names, ["q"]);
+        assert_eq!(m.column("q").unwrap(), [1.0, 2.0]);
+        assert!(!m.in_degrees);
+        let e = parse_err("datarows 3\nendheader\ntime q\n0 1\n1 2\n");
+        assert_eq!((e.line, e.field.as_str()), (1, "nRows"));
+    }
+
+    #[test]
+    fn parses_csv_radians_by_default() {
+        let csv = "# a generated motion\n\ntime, a ,\"b\"\n0,1,2\n# mid comment\n0.01,3,4\n";
+        let m = parse_motion(csv, "m.csv").unwrap();
+        assert_eq!(m.names, ["a", "b"]);
+        assert_eq!(m.time, [0.0, 0.01]);
+        assert_eq!(m.column("b").unwrap(), [2.0, 4.0]);
+        assert!(!m.in_degrees);
+        let m = parse_csv("# inDegrees=yes\ntime,a\n0,180\n", "m.csv").unwrap();
+        assert!(m.in_degrees);
+        let mut m2 = m.clone();
+        m2.to_radians();
+        assert!((m2.values[0][0] - std::f64::consts::PI).abs() < 1e-15);
+        m2.to_radians(); // idempotent once in radians
+        assert!((m2.values[0][0] - std::f64::consts::PI).abs() < 1e-15);
+    }
+
+    #[test]
+    fn read_motion_by_extension_and_missing_file() {
+        let dir = std::env::temp_dir();
+        let p = dir.join(format!("wmido-motion-{}.csv", std::process::id()));
+        std::fs::write(&p, "time,x\n0,1\n1,2\n").unwrap();
+        let m = read_motion(&p).unwrap();
+        std::fs::remove_file(&p).ok();
+        assert_eq!(m.column("x").unwrap(), [1.0, 2.0]);
+        // a .mot without endheader is read as OpenSim and says so
+        let p = dir.join(format!("wmido-motion-{}.mot", std::process::id()));
+        std::fs::write(&p, "time,x\n0,1\n").unwrap();
+        let e = read_motion(&p).unwrap_err();
+        std::fs::remove_file(&p).ok();
+        assert_eq!(e.field, "endheader");
+        let e = read_motion(Path::new("/nonexistent/wmido/x.mot")).unwrap_err();
+        assert_eq!((e.line, e.field.as_str()), (0, "file"));
+    }
+
+    #[test]
+    fn display_format() {
+        let e = err("a.mot", 12, "time", "bad");
+        assert_eq!(e.to_string(), "a.mot:12: time: bad");
+        let _: &dyn std::error::Error = &e;
+    }
+
+    #[test]
+    fn error_empty_or_truncated() {
+        let e = parse_err("");
+        assert_eq!((e.line, e.field.as_str()), (0, "file"));
+        let e = parse_err("  \n\n");
+        assert_eq!(e.field, "file");
+        // header not terminated
+        let e = parse_err("Coordinates\nversion=1\nnRows=3\n");
+        assert_eq!((e.line, e.field.as_str()), (0, "endheader"));
+        assert!(e.message.contains("endheader"));
+        // no labels
+        let e = parse_err("version=1\nendheader\n\n");
+        assert_eq!((e.line, e.field.as_str()), (0, "labels"));
+        // no data rows
+        let e = parse_err("version=1\nendheader\ntime\ta\n");
+        assert_eq!((e.line, e.field.as_str()), (0, "data"));
+        let e = parse_err("# only\ntime,a\n\n");
+        assert_eq!(e.field, "data");
+        let e = parse_csv("# only a comment\n", "x.csv").unwrap_err();
+        assert_eq!(e.field, "labels");
+    }
+
+    #[test]
+    fn error_wrong_column_count() {
+        let e = parse_err("endheader\ntime\ta\tb\n0 1 2\n1 2\n");
+        assert_eq!((e.line, e.field.as_str()), (4, "row"));
+        assert!(e.message.contains("expected 3"), "{e}");
+        assert!(e.message.contains("got 2"), "{e}");
+        let e = parse_err("time,a\n0,1\n1,2,3\n");
+        assert_eq!((e.line, e.field.as_str()), (3, "row"));
+        assert!(e.message.contains("expected 2") && e.message.contains("got 3"));
+    }
+
+    #[test]
+    fn error_non_numeric() {
+        let e = parse_err("endheader\ntime\tknee\n0\t1\n1\tabc\n");
+        assert_eq!((e.line, e.field.as_str()), (4, "knee"));
+        assert!(e.message.contains("`abc` is not a number"), "{e}");
+        let e = parse_err("time,knee\n0,\n");
+        assert_eq!((e.line, e.field.as_str()), (2, "knee"));
+        let e = parse_err("time,knee\nx,1\n");
+        assert_eq!((e.line, e.field.as_str()), (2, "time"));
+    }
+
+    #[test]
+    fn error_nan_or_infinity() {
+        for bad in ["NaN", "inf", "-infinity", "1e400"] {
+            let e = parse_err(&format!("endheader\ntime\thip\n0\t1\n1\t{bad}\n"));
+            assert_eq!((e.line, e.field.as_str()), (4, "hip"), "{bad}");
+            assert!(e.message.contains("not a finite number"), "{e}");
+        }
+    }
+
+    #[test]
+    fn error_time_not_increasing() {
+        let e = parse_err("endheader\ntime\ta\n0\t1\n0.5\t1\n0.5\t2\n");
+        assert_eq!((e.line, e.field.as_str()), (5, "time"));
+        assert!(e
+            .message
+            .contains("0.5 is not after the previous time 0.5 (line 4)"));
+        let e = parse_err("time,a\n1,0\n0.25,0\n");
+        assert_eq!(e.line, 3);
+        assert!(e.message.contains("time 0.25") && e.message.contains("time 1"));
+    }
+
+    #[test]
+    fn error_missing_time() {
+        let e = parse_err("endheader\nt\ta\n0\t1\n");
+        assert_eq!((e.line, e.field.as_str()), (2, "time"));
+        assert!(e.message.contains("first column label is `t`"));
+        let e = parse_err("a,time\n0,1\n");
+        assert_eq!((e.line, e.field.as_str()), (1, "time"));
+        assert!(e.message.contains("must be the first"));
+    }
+
+    #[test]
+    fn error_duplicate_names() {
+        let e = parse_err("endheader\ntime\tknee\thip\tknee\n0\t1\t2\t3\n");
+        assert_eq!((e.line, e.field.as_str()), (2, "knee"));
+        assert!(e.message.contains("columns 2 and 4"), "{e}");
+        let e = parse_err("time,x,time\n0,1,2\n");
+        assert_eq!(e.field, "time");
+        let e = parse_err("time,,x\n0,1,2\n");
+        assert_eq!(e.field, "labels");
+    }
+
+    #[test]
+    fn error_header_counts_disagree() {
+        let e = parse_err(&MOT.replace("nRows=3", "nRows=4"));
+        assert_eq!((e.line, e.field.as_str()), (3, "nRows"));
+        assert!(e.message.contains("says 4 rows") && e.message.contains("has 3"));
+        let e = parse_err(&MOT.replace("nColumns=3", "nColumns=2"));
+        assert_eq!((e.line, e.field.as_str()), (4, "nColumns"));
+        assert!(e.message.contains("says 2 columns") && e.message.contains("give 3"));
+        let e = parse_err(&MOT.replace("nRows=3", "nRows=three"));
+        assert_eq!((e.line, e.field.as_str()), (3, "nRows"));
+        let e = parse_err(&MOT.replace("nRows=3", "nRows=99999999999999999999999"));
+        assert_eq!(e.field, "nRows");
+    }
+
+    #[test]
+    fn error_in_degrees_not_yes_no() {
+        let e = parse_err(&MOT.replace("inDegrees=yes", "inDegrees=maybe"));
+        assert_eq!((e.line, e.field.as_str()), (5, "inDegrees"));
+        assert!(e.message.contains("`maybe`"));
+        let e = parse_err("# inDegrees=1\ntime,a\n0,1\n");
+        assert_eq!((e.line, e.field.as_str()), (1, "inDegrees"));
+        let m = parse_motion(&MOT.replace("inDegrees=yes", "inDegrees=No"), "t").unwrap();
+        assert!(!m.in_degrees);
+    }
+
+    #[test]
+    fn never_panics_on_garbage() {
+        let garbage = [
+            "",
+            "\u{feff}",
+            "endheader",
+            "endheader\n",
+            "time",
+            "time\n",
+            "time\n1\n",
+            "=\n=\nendheader\n=\n",
+            "nRows=\nendheader\ntime\n0\n",
+            "nColumns=-1\nendheader\n",
+            "inDegrees=\nendheader\n",
+            ",,,\n,,,\n",
+            "#\n#\n#inDegrees=yes\n",
+            "time,\n",
+            "\t\t\n\t\t\nendheader\n\t\t\n",
+            "endheader\ntime\ta\n0\t1\t\n",
+            "\0\0\0\u{1}\u{7f}ä€𝄞\n",
+            "time,a\n1e308,1\n1e309,2\n",
+            "time,a\n-0,1\n0,2\n",
+            "endheaderendheader\nendheader\nendheader\n",
+        ];
+        for g in garbage {
+            let _ = parse_motion(g, "g");
+            let _ = parse_opensim(g, "g");
+            let _ = parse_csv(g, "g");
+        }
+        // every truncation and some seeded corruptions of a valid file
+        let mut seed = 12345u64;
+        for text in [MOT, "# inDegrees=yes\ntime,a,b\n0,1,2\n1,3,4\n"] {
+            for (i, _) in text.char_indices() {
+                let _ = parse_motion(&text[..i], "g");
+            }
+            let chars: Vec<char> = text.chars().collect();
+            let alphabet = [
+                '\n', '\t', ',', '=', '#', ' ', '-', 'e', '.', '0', 'x', '\r',
+            ];
+            for _ in 0..500 {
+                let mut c = chars.clone();
+                for _ in 0..3 {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let pos = (seed >> 33) as usize % c.len();
+                    let ch = alphabet[(seed >> 20) as usize % alphabet.len()];
+                    c[pos] = ch;
+                }
+                let s: String = c.into_iter().collect();
+                let _ = parse_motion(&s, "g");
+            }
+        }
+    }
+}

@@ -1,0 +1,610 @@
+//! Smoothing and differentiation of sampled coordinates: a 3rd-order
+//! Butterworth low-pass applied forward and backward (zero phase, as
+//! OpenSim's and scipy's `filtfilt`), and first and second derivatives by
+//! three-point finite differences valid on uneven sampling.
+
+use std::fmt;
+
+/// Coefficients of a 3rd-order IIR filter
+/// `H(z) = (b0 + b1 z⁻¹ + b2 z⁻² + b3 z⁻³) / (a0 + a1 z⁻¹ + a2 z⁻² + a3 z⁻³)`
+/// with `a[0] = 1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coeffs {
+    /// Numerator (feed-forward) coefficients `b0..b3`.
+    pub b: [f64; 4],
+    /// Denominator (feedback) coefficients `a0..a3`, `a0 = 1`.
+    pub a: [f64; 4],
+}
+
+impl Coeffs {
+    /// The magnitude response `|H(e^{jω})|` at the normalized angular
+    /// frequency `omega = 2π f / f_s` (radians per sample).
+    pub fn magnitude(&self, omega: f64) -> f64 {
+        let eval = |c: &[f64; 4]| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (k, ck) in c.iter().enumerate() {
+                let w = omega * k as f64;
+                re += ck * w.cos();
+                im -= ck * w.sin();
+            }
+            re.hypot(im)
+        };
+        eval(&self.b) / eval(&self.a)
+    }
+}
+
+/// The 3rd-order digital Butterworth low-pass with cut-off `cutoff_hz` at
+/// sampling rate `sample_hz`, by the bilinear transform with frequency
+/// pre-warping (the same filter as `scipy.signal.butter(3, fc / (fs/2))`).
+///
+/// With the pre-warped cut-off `K = tan(π f_c / f_s)`, the analog prototype
+/// `1 / (s³ + 2s² + 2s + 1)` under `s = (1/K)(1 − z⁻¹)/(1 + z⁻¹)` becomes
+///
+/// ```text
+/// b = K³ [1, 3, 3, 1] / d0
+/// a = [d0, d1, d2, d3] / d0,   d0 =  1 + 2K + 2K² +  K³
+///                              d1 = -3 - 2K + 2K² + 3K³
+///                              d2 =  3 - 2K - 2K² + 3K³
+///                              d3 = -1 + 2K - 2K² +  K³
+/// ```
+///
+/// so that the gain is exactly 1 at DC and `1/√2` at `f_c`.
+///
+/// # Panics
+///
+/// If the cut-off is not in `(0, sample_hz / 2)` (or either is not finite).
+pub fn butterworth3_lowpass(cutoff_hz: f64, sample_hz: f64) -> Coeffs {
+    assert!(
+        cutoff_hz.is_finite()
+            && sample_hz.is_finite()
+            && cutoff_hz > 0.0
+            && cutoff_hz < 0.5 * sample_hz,
+        "cut-off {cutoff_hz} Hz must lie strictly between 0 and the Nyquist frequency {} Hz",
+        0.5 * sample_hz
+    );
+    let k = (std::f64::consts::PI * cutoff_hz / sample_hz).tan();
+    let (k2, k3) = (k * k, k * k * k);
+    let d0 = 1.0 + 2.0 * k + 2.0 * k2 + k3;
+    let d1 = -3.0 - 2.0 * k + 2.0 * k2 + 3.0 * k3;
+    let d2 = 3.0 - 2.0 * k - 2.0 * k2 + 3.0 * k3;
+    let d3 = -1.0 + 2.0 * k - 2.0 * k2 + k3;
+    let g = k3 / d0;
+    Coeffs {
+        b: [g, 3.0 * g, 3.0 * g, g],
+        a: [1.0, d1 / d0, d2 / d0, d3 / d0],
+    }
+}
+
+/// The steady-state initial conditions of the transposed direct form II for
+/// a unit step (scipy's `lfilter_zi`): with the DC gain `G = Σb / Σa`,
+/// `z2 = b3 − a3 G`, `z1 = b2 − a2 G + z2`, `z0 = b1 − a1 G + z1`.
+fn lfilter_zi(c: &Coeffs) -> [f64; 3] {
+    let (b, a) = (&c.b, &c.a);
+    let g = b.iter().sum::<f64>() / a.iter().sum::<f64>();
+    let z2 = b[3] - a[3] * g;
+    let z1 = b[2] - a[2] * g + z2;
+    let z0 = b[1] - a[1] * g + z1;
+    [z0, z1, z2]
+}
+
+/// Filters `x` (transposed direct form II, as scipy's `lfilter`) from the
+/// state `z`.
+fn lfilter(c: &Coeffs, x: impl Iterator<Item = f64>, mut z: [f64; 3]) -> Vec<f64> {
+    let (b, a) = (&c.b, &c.a);
+    x.map(|xn| {
+        let y = b[0] * xn + z[0];
+        z[0] = b[1] * xn - a[1] * y + z[1];
+        z[1] = b[2] * xn - a[2] * y + z[2];
+        z[2] = b[3] * xn - a[3] * y;
+        y
+    })
+    .collect()
+}
+
+/// Zero-phase filtering: `x` filtered forward, then the result filtered
+/// backward, so the phase cancels and the magnitude response is `|H|²`
+/// (for the Butterworth: −6 dB at the cut-off). The same as
+/// `scipy.signal.filtfilt(b, a, x, padtype='odd', padlen=p)`:
+///
+/// * the signal is extended at both ends by `p = min(3·(order+1), n−1) =
+///   min(12, n−1)` samples of odd reflection, `2·x[0] − x[p−i]` before
+///   (`i = 0..p`) and `2·x[n−1] − x[n−2−i]` after, which keeps the value
+///   and the slope continuous at the ends;
+/// * each pass starts from the filter's steady state for a constant input
+///   equal to the first sample of what it filters (`lfilter_zi` times that
+///   sample), so there is no start-up transient and a constant signal comes
+///   out constant (to rounding);
+/// * the extension is cut off again, so the result has `n` samples.
+///
+/// An empty signal gives an empty result.
+pub fn filtfilt(x: &[f64], c: &Coeffs) -> Vec<f64> {
+    filtfilt_padded(x, c, 3 * 4)
+}
+
+/// [`filtfilt`] with `pad` samples of odd extension at each end (at most
+/// `n − 1`; `scipy.signal.filtfilt(…, padtype='odd', padlen=pad)`).
+pub fn filtfilt_padded(x: &[f64], c: &Coeffs, pad: usize) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let pad = pad.min(n - 1);
+    let (first, last) = (x[0], x[n - 1]);
+    let mut ext = Vec::with_capacity(n + 2 * pad);
+    ext.extend((0..pad).map(|i| 2.0 * first - x[pad - i]));
+    ext.extend_from_slice(x);
+    ext.extend((0..pad).map(|i| 2.0 * last - x[n - 2 - i]));
+    let zi = lfilter_zi(c);
+    let scaled = |v: f64| [zi[0] * v, zi[1] * v, zi[2] * v];
+    let fwd = lfilter(c, ext.iter().copied(), scaled(ext[0]));
+    let y0 = fwd[fwd.len() - 1];
+    let mut back = lfilter(c, fwd.iter().rev().copied(), scaled(y0));
+    back.reverse();
+    back.drain(pad..pad + n).collect()
+}
+
+/// Weights of the derivatives of orders 0, 1, 2 at `z` of the polynomial
+/// interpolating on `nodes` (Fornberg 1988); `w[k][j]` weighs node `j` for
+/// derivative `k`. Up to four nodes.
+fn fd_weights(z: f64, nodes: &[f64]) -> [[f64; 4]; 3] {
+    let mut c = [[0.0f64; 4]; 3];
+    let n = nodes.len().min(4);
+    if n == 0 {
+        return c;
+    }
+    c[0][0] = 1.0;
+    let mut c1 = 1.0;
+    let mut c4 = nodes[0] - z;
+    for i in 1..n {
+        let mn = i.min(2);
+        let mut c2 = 1.0;
+        let c5 = c4;
+        c4 = nodes[i] - z;
+        for j in 0..i {
+            let c3 = nodes[i] - nodes[j];
+            c2 *= c3;
+            if j == i - 1 {
+                for k in (1..=mn).rev() {
+                    c[k][i] = c1 * (k as f64 * c[k - 1][i - 1] - c5 * c[k][i - 1]) / c2;
+                }
+                c[0][i] = -c1 * c5 * c[0][i - 1] / c2;
+            }
+            for k in (1..=mn).rev() {
+                c[k][j] = (c4 * c[k][j] - k as f64 * c[k - 1][j]) / c3;
+            }
+            c[0][j] = c4 * c[0][j] / c3;
+        }
+        c1 = c2;
+    }
+    c
+}
+
+/// Applies derivative `order` weights on the stencil starting at `start`.
+fn apply(time: &[f64], x: &[f64], at: usize, start: usize, len: usize, order: usize) -> f64 {
+    let w = fd_weights(time[at], &time[start..start + len]);
+    (0..len).map(|j| w[order][j] * x[start + j]).sum()
+}
+
+/// First and second derivatives of `x(time)` by finite differences that are
+/// valid for uneven spacing.
+///
+/// Inside, with `h1 = t[i] − t[i−1]` and `h2 = t[i+1] − t[i]`, the
+/// three-point formulas (exact for quadratics, second order accurate for
+/// the first derivative, and for the second when the spacing is even):
+///
+/// ```text
+/// x'  = −h2/(h1(h1+h2)) x[i−1] + (h2−h1)/(h1 h2) x[i] + h1/(h2(h1+h2)) x[i+1]
+/// x'' = 2 ( x[i−1]/(h1(h1+h2)) − x[i]/(h1 h2) + x[i+1]/(h2(h1+h2)) )
+/// ```
+///
+/// At each end, one-sided second-order formulas: the first derivative from
+/// the three end samples, the second from the four end samples (three if
+/// there are only three). The weights are computed by Fornberg's algorithm,
+/// which gives exactly these formulas. Two samples give the slope and a
+/// zero second derivative; one sample gives zeros.
+///
+/// `time` must be strictly increasing.
+///
+/// # Panics
+///
+/// If `time` and `x` differ in length.
+pub fn derivatives(time: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    assert_eq!(time.len(), x.len(), "time and values differ in length");
+    let n = x.len();
+    match n {
+        0 => return (Vec::new(), Vec::new()),
+        1 => return (vec![0.0], vec![0.0]),
+        2 => {
+            let s = (x[1] - x[0]) / (time[1] - time[0]);
+            return (vec![s; 2], vec![0.0; 2]);
+        }
+        _ => {}
+    }
+    let end2 = n.min(4);
+    let mut vel = vec![0.0; n];
+    let mut acc = vec![0.0; n];
+    vel[0] = apply(time, x, 0, 0, 3, 1);
+    acc[0] = apply(time, x, 0, 0, end2, 2);
+    for i in 1..n - 1 {
+        let w = fd_weights(time[i], &time[i - 1..i + 2]);
+        vel[i] = (0..3).map(|j| w[1][j] * x[i - 1 + j]).sum();
+        acc[i] = (0..3).map(|j| w[2][j] * x[i - 1 + j]).sum();
+    }
+    vel[n - 1] = apply(time, x, n - 1, n - 3, 3, 1);
+    acc[n - 1] = apply(time, x, n - 1, n - end2, end2, 2);
+    (vel, acc)
+}
+
+/// Why [`smooth_and_differentiate`] refused its input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SmoothingError {
+    /// `time` and the values differ in length.
+    LengthMismatch {
+        /// Number of times.
+        time: usize,
+        /// Number of values.
+        values: usize,
+    },
+    /// Fewer than three samples (the three-point formulas need three).
+    TooFewSamples {
+        /// Number of samples given.
+        samples: usize,
+    },
+    /// A time or value is NaN or infinite.
+    NonFinite {
+        /// Index of the first such sample.
+        index: usize,
+    },
+    /// `time[index + 1]` is not after `time[index]`.
+    TimeNotIncreasing {
+        /// Index of the earlier sample.
+        index: usize,
+    },
+    /// Filtering needs nearly uniform sampling: a step differs from the
+    /// mean step by more than 1 %.
+    UnevenSampling {
+        /// Index of the first step (from `time[index]` to
+        /// `time[index + 1]`) that does.
+        index: usize,
+        /// That step, in seconds.
+        step: f64,
+        /// The mean step, in seconds.
+        mean_step: f64,
+    },
+    /// The cut-off is not strictly between 0 and the Nyquist frequency.
+    InvalidCutoff {
+        /// The cut-off asked for, Hz.
+        cutoff_hz: f64,
+        /// Half the (mean) sampling rate, Hz.
+        nyquist_hz: f64,
+    },
+}
+
+impl fmt::Display for SmoothingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::LengthMismatch { time, values } => {
+                write!(f, "{time} times but {values} values")
+            }
+            Self::TooFewSamples { samples } => {
+                write!(f, "{samples} samples, at least 3 are needed")
+            }
+            Self::NonFinite { index } => write!(f, "sample {index} is NaN or infinite"),
+            Self::TimeNotIncreasing { index } => write!(
+                f,
+                "time does not increase from sample {index} to sample {}",
+                index + 1
+            ),
+            Self::UnevenSampling {
+                index,
+                step,
+                mean_step,
+            } => write!(
+                f,
+                "filtering needs uniform sampling: step {index} is {step} s, \
+                 the mean step {mean_step} s (more than 1 % apart)"
+            ),
+            Self::InvalidCutoff {
+                cutoff_hz,
+                nyquist_hz,
+            } => write!(
+                f,
+                "cut-off {cutoff_hz} Hz must lie strictly between 0 and the Nyquist frequency {nyquist_hz} Hz"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SmoothingError {}
+
+/// Position, velocity and acceleration, sample by sample, as returned by
+/// [`smooth_and_differentiate`].
+pub type Smoothed = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// Position, velocity and acceleration of a sampled coordinate: `x`
+/// low-pass filtered forward and backward with [`butterworth3_lowpass`] at
+/// `cutoff_hz` (if given), then differentiated by [`derivatives`].
+///
+/// Filtering needs nearly uniform sampling: every step must be within 1 %
+/// of the mean step `(t[n−1] − t[0])/(n−1)`, whose inverse is taken as the
+/// sampling rate; without a cut-off any strictly increasing times are
+/// accepted.
+///
+/// The filter pass is [`filtfilt_padded`] with `max(12, n/2)` samples of
+/// odd extension at each end (at most `n − 1`), as OpenSim's tools do
+/// (`Storage::pad(getSize()/2)` before `lowpassIIR`): scipy's default of 12
+/// samples (plain [`filtfilt`]) leaves a start-up transient that is still
+/// visible 0.2 s into the signal (on the test below it triples the velocity
+/// error there, 2.2e-3, and makes the acceleration error 7.3e-3).
+///
+/// Accuracy (test `analytic_motion_derivatives`, measured): for `x =
+/// sin(2π·0.5 t) + 0.5 sin(2π·1.3 t)` sampled at 100 Hz for 5 s and
+/// filtered at 6 Hz, away from the first and last 0.2 s, the largest
+/// errors relative to the amplitude of each analytic signal are 3.2e-5 in
+/// position, 7.5e-4 in velocity and 5.2e-4 in acceleration. Both
+/// derivative errors are mostly the central differences' own truncation
+/// error (`h²ω²/6` and `h²ω²/12`: 6.9e-4 and 4.5e-4 without filtering),
+/// the rest the filter's attenuation of the 1.3 Hz component (`|H|² ≈ 1 −
+/// 1e-4` there). With a
+/// phase (`sin(2π·1.3 t + 0.3)`) the signal is curved at its ends, which
+/// the odd extension cannot follow (it flips the curvature), and the
+/// acceleration error at 0.2 s grows to 4.1e-3 (position 8.5e-5, velocity
+/// still 7.5e-4); from 0.5 s on it is back to 5.2e-4.
+pub fn smooth_and_differentiate(
+    time: &[f64],
+    x: &[f64],
+    cutoff_hz: Option<f64>,
+) -> Result<Smoothed, SmoothingError> {
+    let n = time.len();
+    if x.len() != n {
+        return Err(SmoothingError::LengthMismatch {
+            time: n,
+            values: x.len(),
+        });
+    }
+    if n < 3 {
+        return Err(SmoothingError::TooFewSamples { samples: n });
+    }
+    if let Some(index) = (0..n).find(|&i| !time[i].is_finite() || !x[i].is_finite()) {
+        return Err(SmoothingError::NonFinite { index });
+    }
+    if let Some(index) = (0..n - 1).find(|&i| !(time[i + 1] > time[i])) {
+        return Err(SmoothingError::TimeNotIncreasing { index });
+    }
+    let pos = match cutoff_hz {
+        None => x.to_vec(),
+        Some(fc) => {
+            let mean_step = (time[n - 1] - time[0]) / (n - 1) as f64;
+            if let Some(index) =
+                (0..n - 1).find(|&i| (time[i + 1] - time[i] - mean_step).abs() > 0.01 * mean_step)
+            {
+                return Err(SmoothingError::UnevenSampling {
+                    index,
+                    step: time[index + 1] - time[index],
+                    mean_step,
+                });
+            }
+            let fs = 1.0 / mean_step;
+            if !(fc > 0.0 && fc < 0.5 * fs && fc.is_finite()) {
+                return Err(SmoothingError::InvalidCutoff {
+                    cutoff_hz: fc,
+                    nyquist_hz: 0.5 * fs,
+                });
+            }
+            filtfilt_padded(x, &butterworth3_lowpass(fc, fs), (n / 2).max(12))
+        }
+    };
+    let (vel, acc) = derivatives(time, &pos);
+    Ok((pos, vel, acc))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn butterworth_gain_at_dc_and_cutoff() {
+        // (very low fc/fs, e.g. 1/1000, cannot be checked to 1e-9 this way:
+        // evaluating A(e^{jω}) near DC cancels to ~K³ ≈ 3e-8)
+        for (fc, fs) in [(6.0, 100.0), (6.0, 120.0), (10.0, 200.0), (20.0, 50.0)] {
+            let c = butterworth3_lowpass(fc, fs);
+            assert_eq!(c.a[0], 1.0);
+            assert!((c.magnitude(0.0) - 1.0).abs() < 1e-12, "{fc}/{fs}");
+            let at = c.magnitude(2.0 * PI * fc / fs);
+            assert!((at - 0.5f64.sqrt()).abs() < 1e-9, "{fc}/{fs}: {at}");
+            // monotone decay, nothing passes at Nyquist
+            assert!(c.magnitude(PI * fc / fs + 0.5 * PI) < at); // half-way to Nyquist
+            assert!(c.magnitude(PI) < 1e-12);
+        }
+        // scipy.signal.butter(3, 6/50): b ≈ 0.00475052, a ≈ [1, -2.25008508, 1.75640138, -0.46831211]
+        let c = butterworth3_lowpass(6.0, 100.0);
+        assert!((c.b[0] - 0.00475052).abs() < 1e-8);
+        assert!((c.a[1] + 2.25008508).abs() < 1e-8);
+        assert!((c.a[2] - 1.75640138).abs() < 1e-8);
+        assert!((c.a[3] + 0.46831211).abs() < 1e-8);
+    }
+
+    #[test]
+    #[should_panic(expected = "Nyquist")]
+    fn butterworth_rejects_cutoff_above_nyquist() {
+        butterworth3_lowpass(60.0, 100.0);
+    }
+
+    #[test]
+    fn constant_stays_constant() {
+        let c = butterworth3_lowpass(6.0, 100.0);
+        for n in [1usize, 2, 5, 13, 14, 300] {
+            let x = vec![3.7; n];
+            let y = filtfilt(&x, &c);
+            assert_eq!(y.len(), n);
+            for v in y {
+                assert!((v - 3.7).abs() < 1e-12, "n = {n}: {v}");
+            }
+        }
+        assert!(filtfilt(&[], &c).is_empty());
+        for v in filtfilt_padded(&[3.7; 40], &c, 1000) {
+            assert!((v - 3.7).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn filtfilt_matches_scipy() {
+        // python3 -c "import numpy as np, scipy.signal as s; b,a=s.butter(3,6/(100/2)); \
+        //   i=np.arange(201); x=np.sin(0.1*i)+0.5*np.sin(1.7*i); \
+        //   y=s.filtfilt(b,a,x,padtype='odd',padlen=12); print([repr(float(y[k])) for k in (0,1,100,199,200)])"
+        // (scipy 1.17.1)
+        let expected = [
+            (0usize, 0.009737602775270793),
+            (1, 0.10462103410660939),
+            (100, -0.543840041724745),
+            (199, 1.1145936204584785),
+            (200, 1.2624981463058065),
+        ];
+        let x: Vec<f64> = (0..=200)
+            .map(|i| {
+                let i = i as f64;
+                (0.1 * i).sin() + 0.5 * (1.7 * i).sin()
+            })
+            .collect();
+        let y = filtfilt(&x, &butterworth3_lowpass(6.0, 100.0));
+        assert_eq!(y.len(), 201);
+        for (k, want) in expected {
+            assert!(
+                (y[k] - want).abs() < 1e-9,
+                "y[{k}] = {} vs scipy {want}",
+                y[k]
+            );
+        }
+    }
+
+    /// Largest absolute value.
+    fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
+        v.fold(0.0, |m, x| m.max(x.abs()))
+    }
+
+    #[test]
+    fn analytic_motion_derivatives() {
+        // (phase, measured error bounds for position, velocity, acceleration)
+        for (phi, tol) in [(0.0, [4e-5, 8e-4, 6e-4]), (0.3, [1e-4, 8e-4, 4.5e-3])] {
+            let (w1, w2) = (2.0 * PI * 0.5, 2.0 * PI * 1.3);
+            let time: Vec<f64> = (0..=500).map(|i| i as f64 / 100.0).collect();
+            let f = |t: f64| (w1 * t).sin() + 0.5 * (w2 * t + phi).sin();
+            let df = |t: f64| w1 * (w1 * t).cos() + 0.5 * w2 * (w2 * t + phi).cos();
+            let ddf = |t: f64| -w1 * w1 * (w1 * t).sin() - 0.5 * w2 * w2 * (w2 * t + phi).sin();
+            let x: Vec<f64> = time.iter().map(|&t| f(t)).collect();
+            let (pos, vel, acc) = smooth_and_differentiate(&time, &x, Some(6.0)).unwrap();
+            let inner: Vec<usize> = (0..time.len())
+                .filter(|&i| time[i] >= 0.2 - 1e-9 && time[i] <= 4.8 + 1e-9)
+                .collect();
+            let rel = |est: &[f64], g: &dyn Fn(f64) -> f64| {
+                let amp = max_abs(time.iter().map(|&t| g(t)));
+                max_abs(inner.iter().map(|&i| est[i] - g(time[i]))) / amp
+            };
+            let err = [rel(&pos, &f), rel(&vel, &df), rel(&acc, &ddf)];
+            println!(
+                "phase {phi}: relative errors position {:.2e}, velocity {:.2e}, acceleration {:.2e}",
+                err[0], err[1], err[2]
+            );
+            for k in 0..3 {
+                assert!(err[k] < tol[k], "phase {phi}, derivative {k}: {:e}", err[k]);
+            }
+        }
+    }
+
+    /// A tiny LCG in [0, 1).
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn uneven_differences_exact_on_quadratic() {
+        let dt = 0.01;
+        let mut seed = 2016u64;
+        let time: Vec<f64> = (0..200)
+            .map(|i| i as f64 * dt + 0.2 * dt * (2.0 * lcg(&mut seed) - 1.0))
+            .collect();
+        let (p0, p1, p2) = (0.7, -1.3, 2.9);
+        let x: Vec<f64> = time.iter().map(|t| p0 + p1 * t + p2 * t * t).collect();
+        let (pos, vel, acc) = smooth_and_differentiate(&time, &x, None).unwrap();
+        assert_eq!(pos, x);
+        let (mut ev, mut ea) = (0.0f64, 0.0f64);
+        for i in 0..time.len() {
+            ev = ev.max((vel[i] - (p1 + 2.0 * p2 * time[i])).abs());
+            ea = ea.max((acc[i] - 2.0 * p2).abs());
+        }
+        println!("quadratic on uneven grid: velocity error {ev:.1e}, acceleration {ea:.1e}");
+        assert!(ev < 1e-9, "velocity {ev:e}");
+        assert!(ea < 1e-6, "acceleration {ea:e}");
+        // a cubic: the four-point end formula gets the second derivative
+        // exactly at the ends as well
+        let x: Vec<f64> = time.iter().map(|t| t * t * t).collect();
+        let (_, acc) = derivatives(&time, &x);
+        for i in [0, time.len() - 1] {
+            assert!((acc[i] - 6.0 * time[i]).abs() < 1e-6, "{i}");
+        }
+    }
+
+    #[test]
+    fn short_signals() {
+        let (v, a) = derivatives(&[0.0, 2.0], &[1.0, 5.0]);
+        assert_eq!((v, a), (vec![2.0, 2.0], vec![0.0, 0.0]));
+        let (v, a) = derivatives(&[1.0], &[1.0]);
+        assert_eq!((v, a), (vec![0.0], vec![0.0]));
+        let t = [0.0, 0.1, 0.3];
+        let x: Vec<f64> = t.iter().map(|t| 1.0 + t + t * t).collect();
+        let (v, a) = derivatives(&t, &x);
+        for i in 0..3 {
+            assert!((v[i] - (1.0 + 2.0 * t[i])).abs() < 1e-12);
+            assert!((a[i] - 2.0).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn smoothing_errors() {
+        let t: Vec<f64> = (0..50).map(|i| i as f64 * 0.01).collect();
+        let x = vec![0.0; 50];
+        let e = smooth_and_differentiate(&t, &x[..49], None).unwrap_err();
+        assert_eq!(
+            e,
+            SmoothingError::LengthMismatch {
+                time: 50,
+                values: 49
+            }
+        );
+        let e = smooth_and_differentiate(&t[..2], &x[..2], None).unwrap_err();
+        assert_eq!(e, SmoothingError::TooFewSamples { samples: 2 });
+        let mut bad = t.clone();
+        bad[10] = bad[9];
+        let e = smooth_and_differentiate(&bad, &x, None).unwrap_err();
+        assert_eq!(e, SmoothingError::TimeNotIncreasing { index: 9 });
+        let mut nan = x.clone();
+        nan[3] = f64::NAN;
+        let e = smooth_and_differentiate(&t, &nan, None).unwrap_err();
+        assert_eq!(e, SmoothingError::NonFinite { index: 3 });
+        // 2 % jitter on one step: fine without filtering, refused with
+        let mut jit = t.clone();
+        jit[20] += 0.0002;
+        assert!(smooth_and_differentiate(&jit, &x, None).is_ok());
+        match smooth_and_differentiate(&jit, &x, Some(6.0)) {
+            Err(SmoothingError::UnevenSampling { index: 19, .. }) => {}
+            other => panic!("{other:?}"),
+        }
+        // 0.5 % is accepted
+        let mut ok = t.clone();
+        ok[20] += 0.00005;
+        assert!(smooth_and_differentiate(&ok, &x, Some(6.0)).is_ok());
+        for fc in [0.0, -1.0, 50.0, 80.0, f64::NAN, f64::INFINITY] {
+            match smooth_and_differentiate(&t, &x, Some(fc)) {
+                Err(SmoothingError::InvalidCutoff { .. }) => {}
+                other => panic!("{fc}: {other:?}"),
+            }
+        }
+        assert!(!SmoothingError::TooFewSamples { samples: 1 }
+            .to_string()
+            .is_empty());
+    }
+}
