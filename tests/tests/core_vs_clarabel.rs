@@ -75,11 +75,13 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
             .chain(solver.z_coupling(t));
         active += multipliers.filter(|z| **z > 1e-6).count();
     }
-    // 1e-6, or what double precision can resolve when the objective is
-    // large: a point whose objective is within rounding (1e-14·|f|) of the
-    // optimum is within sqrt(2·1e-14·|f| / h_min) of it (h_min = 0.5 in the
-    // generator); at |f| ~ 500 (k = 10 at paper size) that is ~5e-6.
-    let resolvable = (2.0 * 1e-14 * reference.objective.abs().max(1.0) / 0.5).sqrt();
+    // 1e-6, or what the two solves pin down: with the Hessian's smallest
+    // entry h_min = 0.5 (generator) and a feasible x, |x − x*|² <= 2 (f(x) − f*)/h_min
+    // and f(x) − f* <= the gap sᵀz, for the core (its own gap) and for
+    // clarabel (its 1e-12 relative tolerance). At |f| ~ 500 (k = 10 at paper
+    // size) this can reach ~1e-4; for most windows it stays at 1e-6.
+    let bound = |gap: f64| (2.0 * gap / 0.5).sqrt();
+    let resolvable = bound(info.gap) + bound(1e-12 * reference.objective.abs().max(1.0));
     let x_tol = 1e-6f64.max(resolvable);
     assert!(
         worst <= x_tol,
