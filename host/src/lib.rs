@@ -8,6 +8,8 @@
 
 pub mod check;
 pub mod file_error;
+pub mod hill;
+pub mod kinematics;
 pub mod model;
 pub mod motion;
 pub mod path;

@@ -163,8 +163,10 @@ pub struct Joint {
     /// Rotation axis in the parent frame (hinge), unit after normalization.
     #[serde(default)]
     pub axis: Option<Spanned<[f64; 3]>>,
-    /// Names of its generalized coordinates: 1 for a hinge, 3 for a
-    /// spherical joint (rotations about the parent's axes in `sequence`).
+    /// Names of its generalized coordinates (radians): 1 for a hinge, 3 for
+    /// a spherical joint: body-fixed (intrinsic) rotations in `sequence`
+    /// order, `R = R_a(q0) R_b(q1) R_c(q2)` for `sequence = "abc"`
+    /// (see `wmido::kinematics`).
     #[serde(default = "no_coordinates")]
     pub coordinates: Spanned<Vec<String>>,
     /// Axis order of a spherical joint's rotations, e.g. `"zxy"`.

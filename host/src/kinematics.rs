@@ -1,0 +1,1407 @@
+//! Forward kinematics of the model's tree of rigid bodies (design §6):
+//! poses, angular and linear velocities and accelerations of every body from
+//! the generalized coordinates and their first two time derivatives.
+//!
+//! # Frames and conventions
+//!
+//! * Every frame is right-handed; vectors are column vectors.
+//! * A body's **rotation** `R` maps body coordinates to ground coordinates:
+//!   `x_ground = R · x_body + p`, where `p` is the ground position of the
+//!   body frame's origin. Column `j` of `R` is body axis `j` written in
+//!   ground coordinates. `rotation[i][j]` is row `i`, column `j`.
+//! * The **ground** is the fixed root frame (`R = I`, `p = 0`). It is not a
+//!   body and has no index: wherever a body index is expected, `None` means
+//!   the ground.
+//! * Angular velocities `ω` and accelerations `α`, linear velocities and
+//!   accelerations are all written in **ground** coordinates (rad/s, rad/s²,
+//!   m/s, m/s²), and are derivatives with respect to the ground frame.
+//! * Units: lengths m, angles rad, time s, mass kg, inertia kg·m².
+//!
+//! # Joints
+//!
+//! Each body has exactly one joint to its parent (another body or the
+//! ground). The joint centre is the point `parent_location` of the parent
+//! frame and, coinciding with it, the point `child_location` of the child
+//! frame. The child's rotation is `R_child = R_parent · R_joint(q)`, so
+//!
+//! ```text
+//! p_child = p_parent + R_parent · parent_location − R_child · child_location
+//! ```
+//!
+//! * **hinge**: `R_joint(q) = Rot(axis, q)`, a right-handed rotation by `q`
+//!   (rad) about the unit `axis` written in the parent frame (the model file
+//!   gives any non-zero vector; it is normalized here). Since
+//!   `Rot(axis, q) · axis = axis`, the axis has the same coordinates in the
+//!   child frame.
+//! * **spherical** with sequence `"abc"` (a permutation of `xyz`) and
+//!   coordinates `(q0, q1, q2)`:
+//!   `R_joint = R_a(q0) · R_b(q1) · R_c(q2)`, where `R_x`, `R_y`, `R_z` are
+//!   the elementary right-handed rotations about the coordinate axes. These
+//!   are **body-fixed (intrinsic)** successive rotations: first by `q0`
+//!   about the parent's axis `a`, then by `q1` about the once-rotated
+//!   (intermediate) frame's axis `b`, then by `q2` about the twice-rotated
+//!   (child) frame's axis `c`. (Read right to left, the same matrix is the
+//!   extrinsic sequence `c, b, a` about the fixed parent axes.) At `q = 0`
+//!   the child frame is aligned with the parent frame.
+//! * **weld**: `R_joint = I`; the child moves rigidly with its parent.
+//!
+//! # Velocities and accelerations (the Newton–Euler forward pass)
+//!
+//! With `w` the child's angular velocity relative to the parent, in parent
+//! coordinates (`[w]× = Ṙ_joint · R_jointᵀ`), and `ẇ` its time derivative
+//! (in the parent frame):
+//!
+//! ```text
+//! ω_c = ω_p + R_p w
+//! α_c = α_p + R_p ẇ + ω_p × (R_p w)
+//! ```
+//!
+//! * hinge: `w = e q̇`, `ẇ = e q̈` (`e` the unit axis).
+//! * spherical `"abc"`: with `u0 = e_a`, `u1 = R_a(q0) e_b`,
+//!   `u2 = R_a(q0) R_b(q1) e_c` and `w01 = u0 q̇0 + u1 q̇1` (the angular
+//!   velocity of the intermediate frame),
+//!
+//!   ```text
+//!   w = u0 q̇0 + u1 q̇1 + u2 q̇2
+//!   ẇ = u0 q̈0 + u1 q̈1 + u2 q̈2 + q̇0 q̇1 (u0 × u1) + q̇2 (w01 × u2)
+//!   ```
+//!
+//!   (the last two terms come from the rotating axes: `u̇1 = (u0 q̇0) × u1`
+//!   and `u̇2 = w01 × u2`).
+//!
+//! The joint centre is a material point of both bodies; its velocity and
+//! acceleration follow from the parent, and every point `x` of a body from
+//! a reference point `o` of the same body by the rigid-body formulas
+//! `v = v_o + ω × r`, `a = a_o + α × r + ω × (ω × r)` with `r = x − o`.
+//!
+//! # Coordinates
+//!
+//! The generalized coordinates are numbered `0..n_q` in the order the
+//! joints appear in the model file, each joint's coordinates in the order
+//! it lists them ([`Skeleton::coordinate_names`]), so a motion file's
+//! columns can be mapped by name. Bodies are stored (and their states
+//! returned) in a topological order, parents before children; this order is
+//! the model file's where that is already topological.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+
+use crate::model::{JointKind, ModelFile};
+
+type V3 = [f64; 3];
+type M3 = [[f64; 3]; 3];
+
+const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn scale(s: f64, a: V3) -> V3 {
+    [s * a[0], s * a[1], s * a[2]]
+}
+
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn mat_vec(m: &M3, v: V3) -> V3 {
+    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
+}
+
+fn mat_mul(a: &M3, b: &M3) -> M3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    c
+}
+
+fn unit_vector(k: usize) -> V3 {
+    let mut e = [0.0; 3];
+    e[k] = 1.0;
+    e
+}
+
+/// The elementary right-handed rotation by `q` about coordinate axis `k`.
+fn elementary(k: usize, q: f64) -> M3 {
+    let (s, c) = q.sin_cos();
+    match k {
+        0 => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
+        1 => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
+        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+    }
+}
+
+/// Rodrigues: the right-handed rotation by `q` about the unit vector `e`.
+fn axis_angle(e: V3, q: f64) -> M3 {
+    let (s, c) = q.sin_cos();
+    let t = 1.0 - c;
+    [
+        [
+            c + t * e[0] * e[0],
+            t * e[0] * e[1] - s * e[2],
+            t * e[0] * e[2] + s * e[1],
+        ],
+        [
+            t * e[1] * e[0] + s * e[2],
+            c + t * e[1] * e[1],
+            t * e[1] * e[2] - s * e[0],
+        ],
+        [
+            t * e[2] * e[0] - s * e[1],
+            t * e[2] * e[1] + s * e[0],
+            c + t * e[2] * e[2],
+        ],
+    ]
+}
+
+fn finite3(v: &V3) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Why a skeleton could not be built or a state computed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum KinematicsError {
+    /// A joint names a body that does not exist (`ground` may only be a
+    /// parent).
+    UnknownBody {
+        /// The joint.
+        joint: String,
+        /// The name it uses.
+        body: String,
+    },
+    /// Two bodies share a name, or a body is called `ground`.
+    DuplicateBody {
+        /// The name.
+        body: String,
+    },
+    /// A body has no joint to a parent.
+    NoParentJoint {
+        /// The body.
+        body: String,
+    },
+    /// A body is the child of more than one joint.
+    TwoParentJoints {
+        /// The body.
+        body: String,
+    },
+    /// Some bodies are not connected to the ground: their parent chain loops.
+    Cycle {
+        /// The bodies on or hanging from the loop, in model-file order.
+        bodies: Vec<String>,
+    },
+    /// A joint lists the wrong number of coordinates for its kind.
+    CoordinateCount {
+        /// The joint.
+        joint: String,
+        /// 3 (spherical), 1 (hinge) or 0 (weld).
+        expected: usize,
+        /// What it lists.
+        got: usize,
+    },
+    /// Two coordinates share a name.
+    DuplicateCoordinate {
+        /// The name.
+        coordinate: String,
+    },
+    /// A hinge has no axis, or a zero or non-finite one.
+    BadAxis {
+        /// The joint.
+        joint: String,
+    },
+    /// A spherical joint has no sequence, or one that is not a permutation
+    /// of `xyz`.
+    BadSequence {
+        /// The joint.
+        joint: String,
+        /// What it gives (empty when missing).
+        sequence: String,
+    },
+    /// A location, COM, mass or inertia of the model is not finite.
+    NonFiniteModel {
+        /// Which field (e.g. `joint elbow parent_location`).
+        field: String,
+    },
+    /// An input slice has the wrong length.
+    Length {
+        /// `q`, `qd` or `qdd`.
+        what: &'static str,
+        /// The number of coordinates.
+        expected: usize,
+        /// Its length.
+        got: usize,
+    },
+    /// An input value is NaN or infinite.
+    NonFinite {
+        /// `q`, `qd` or `qdd`.
+        what: &'static str,
+        /// The coordinate index.
+        index: usize,
+    },
+}
+
+impl fmt::Display for KinematicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::UnknownBody { joint, body } => {
+                write!(f, "joint `{joint}` names unknown body `{body}`")
+            }
+            Self::DuplicateBody { body } => write!(f, "duplicate or reserved body name `{body}`"),
+            Self::NoParentJoint { body } => write!(f, "body `{body}` has no joint to a parent"),
+            Self::TwoParentJoints { body } => {
+                write!(f, "body `{body}` is the child of two joints")
+            }
+            Self::Cycle { bodies } => write!(
+                f,
+                "bodies not connected to the ground (their joints form a loop): {}",
+                bodies.join(", ")
+            ),
+            Self::CoordinateCount {
+                joint,
+                expected,
+                got,
+            } => write!(
+                f,
+                "joint `{joint}` needs {expected} coordinates, lists {got}"
+            ),
+            Self::DuplicateCoordinate { coordinate } => {
+                write!(f, "duplicate coordinate `{coordinate}`")
+            }
+            Self::BadAxis { joint } => {
+                write!(f, "hinge `{joint}` needs a non-zero finite axis")
+            }
+            Self::BadSequence { joint, sequence } => write!(
+                f,
+                "spherical joint `{joint}` needs a permutation of \"xyz\" as sequence, got \"{sequence}\""
+            ),
+            Self::NonFiniteModel { field } => write!(f, "{field} is not finite"),
+            Self::Length {
+                what,
+                expected,
+                got,
+            } => write!(f, "{what} has {got} values, the skeleton has {expected} coordinates"),
+            Self::NonFinite { what, index } => {
+                write!(f, "{what}[{index}] is not a finite number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for KinematicsError {}
+
+/// How a joint lets its child move relative to its parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointMotion {
+    /// Three rotations `R_a(q0) · R_b(q1) · R_c(q2)` (body-fixed, see the
+    /// module docs).
+    Spherical {
+        /// The axes `a, b, c` as indices (0 = x, 1 = y, 2 = z).
+        sequence: [usize; 3],
+    },
+    /// One rotation by `q` about `axis`.
+    Hinge {
+        /// Unit rotation axis, parent frame (equal in the child frame).
+        axis: [f64; 3],
+    },
+    /// No relative motion.
+    Weld,
+}
+
+impl JointMotion {
+    /// The model-file kind.
+    pub fn kind(&self) -> JointKind {
+        match self {
+            Self::Spherical { .. } => JointKind::Spherical,
+            Self::Hinge { .. } => JointKind::Hinge,
+            Self::Weld => JointKind::Weld,
+        }
+    }
+
+    /// The number of generalized coordinates: 3, 1 or 0.
+    pub fn n_coordinates(&self) -> usize {
+        match self {
+            Self::Spherical { .. } => 3,
+            Self::Hinge { .. } => 1,
+            Self::Weld => 0,
+        }
+    }
+
+    /// `(R_joint, w, ẇ)` for the joint's coordinates and their derivatives:
+    /// the relative rotation (child to parent coordinates), the relative
+    /// angular velocity and its derivative, in parent coordinates.
+    fn relative(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> (M3, V3, V3) {
+        match *self {
+            Self::Weld => (IDENTITY, [0.0; 3], [0.0; 3]),
+            Self::Hinge { axis } => (
+                axis_angle(axis, q[0]),
+                scale(qd[0], axis),
+                scale(qdd[0], axis),
+            ),
+            Self::Spherical {
+                sequence: [a, b, c],
+            } => {
+                let ra = elementary(a, q[0]);
+                let rab = mat_mul(&ra, &elementary(b, q[1]));
+                let r = mat_mul(&rab, &elementary(c, q[2]));
+                let u0 = unit_vector(a);
+                let u1 = mat_vec(&ra, unit_vector(b));
+                let u2 = mat_vec(&rab, unit_vector(c));
+                let w01 = add(scale(qd[0], u0), scale(qd[1], u1));
+                let w = add(w01, scale(qd[2], u2));
+                let mut wd = add(add(scale(qdd[0], u0), scale(qdd[1], u1)), scale(qdd[2], u2));
+                wd = add(wd, scale(qd[0] * qd[1], cross(u0, u1)));
+                wd = add(wd, scale(qd[2], cross(w01, u2)));
+                (r, w, wd)
+            }
+        }
+    }
+}
+
+/// A body's joint to its parent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkeletonJoint {
+    /// The joint's name in the model file.
+    pub name: String,
+    /// Its kind and parameters.
+    pub motion: JointMotion,
+    /// The parent's index in [`Skeleton::bodies`]; `None` is the ground.
+    /// Always smaller than the child's index.
+    pub parent: Option<usize>,
+    /// Joint centre in the parent frame, m.
+    pub parent_location: [f64; 3],
+    /// Joint centre in the child frame, m.
+    pub child_location: [f64; 3],
+    /// Its generalized coordinates' indices (contiguous; empty for a weld).
+    pub coordinates: Range<usize>,
+}
+
+/// A rigid body of the skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkeletonBody {
+    /// The body's name.
+    pub name: String,
+    /// Its index in the model file's `[[body]]` list.
+    pub model_index: usize,
+    /// Its joint to its parent.
+    pub joint: SkeletonJoint,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, body frame, m.
+    pub com: [f64; 3],
+    /// Principal moments of inertia about the COM along the body axes
+    /// (the inertia tensor in the body frame is `diag(inertia)`), kg·m².
+    pub inertia: [f64; 3],
+}
+
+/// The model's bodies as a tree rooted at the ground, ready for forward
+/// kinematics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skeleton {
+    bodies: Vec<SkeletonBody>,
+    coordinates: Vec<String>,
+    by_name: BTreeMap<String, usize>,
+}
+
+/// The kinematic state of one body at one instant. All vectors are in
+/// ground coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    /// Body-to-ground rotation: `x_ground = rotation · x_body + origin`.
+    pub rotation: [[f64; 3]; 3],
+    /// Ground position of the body frame's origin, m.
+    pub origin: [f64; 3],
+    /// Velocity of the body point at the origin, m/s.
+    pub origin_vel: [f64; 3],
+    /// Acceleration of the body point at the origin, m/s².
+    pub origin_acc: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub omega: [f64; 3],
+    /// Angular acceleration, rad/s².
+    pub alpha: [f64; 3],
+    /// Ground position of the centre of mass, m.
+    pub com: [f64; 3],
+    /// Velocity of the centre of mass, m/s.
+    pub com_vel: [f64; 3],
+    /// Acceleration of the centre of mass, m/s².
+    pub com_acc: [f64; 3],
+}
+
+impl BodyState {
+    /// The ground frame: identity rotation, everything else zero.
+    pub const GROUND: BodyState = BodyState {
+        rotation: IDENTITY,
+        origin: [0.0; 3],
+        origin_vel: [0.0; 3],
+        origin_acc: [0.0; 3],
+        omega: [0.0; 3],
+        alpha: [0.0; 3],
+        com: [0.0; 3],
+        com_vel: [0.0; 3],
+        com_acc: [0.0; 3],
+    };
+
+    /// Ground position (m) of the point with body-frame coordinates
+    /// `local` (m).
+    pub fn to_ground(&self, local: [f64; 3]) -> [f64; 3] {
+        add(mat_vec(&self.rotation, local), self.origin)
+    }
+
+    /// A body-frame direction (e.g. a unit vector) in ground coordinates.
+    pub fn direction_to_ground(&self, local: [f64; 3]) -> [f64; 3] {
+        mat_vec(&self.rotation, local)
+    }
+
+    /// Velocity (m/s, ground frame) of the material point of this body that
+    /// is at ground position `point` (m): `v_o + ω × (point − origin)`.
+    pub fn velocity_of(&self, point: [f64; 3]) -> [f64; 3] {
+        add(self.origin_vel, cross(self.omega, sub(point, self.origin)))
+    }
+
+    /// Acceleration (m/s², ground frame) of the material point of this body
+    /// that is at ground position `point` (m):
+    /// `a_o + α × r + ω × (ω × r)` with `r = point − origin`.
+    pub fn acceleration_of(&self, point: [f64; 3]) -> [f64; 3] {
+        let r = sub(point, self.origin);
+        add(
+            add(self.origin_acc, cross(self.alpha, r)),
+            cross(self.omega, cross(self.omega, r)),
+        )
+    }
+}
+
+fn axis_index(c: char) -> Option<usize> {
+    match c {
+        'x' => Some(0),
+        'y' => Some(1),
+        'z' => Some(2),
+        _ => None,
+    }
+}
+
+fn parse_sequence(s: &str) -> Option<[usize; 3]> {
+    let v: Vec<usize> = s.chars().map(axis_index).collect::<Option<_>>()?;
+    match v.as_slice() {
+        [a, b, c] if a != b && b != c && a != c => Some([*a, *b, *c]),
+        _ => None,
+    }
+}
+
+impl Skeleton {
+    /// Builds the skeleton of a parsed model.
+    ///
+    /// # Errors
+    /// A [`KinematicsError`] for unknown or duplicate names, bodies without
+    /// or with two parent joints, loops, wrong coordinate counts, a zero or
+    /// non-finite hinge axis, a bad spherical sequence, or non-finite
+    /// numbers. (The model parser already rejects most of these; this does
+    /// not rely on it and never panics.)
+    pub fn new(model: &ModelFile) -> Result<Skeleton, KinematicsError> {
+        // bodies by name
+        let mut model_body: BTreeMap<&str, usize> = BTreeMap::new();
+        for (i, b) in model.body.iter().enumerate() {
+            let name = b.name.get_ref().as_str();
+            if name == "ground" || model_body.insert(name, i).is_some() {
+                return Err(KinematicsError::DuplicateBody { body: name.into() });
+            }
+            let mass = b.mass.get_ref().value();
+            let inertia = b.inertia.get_ref().value();
+            if !mass.is_finite() || !finite3(&inertia) || !finite3(&b.com.value()) {
+                return Err(KinematicsError::NonFiniteModel {
+                    field: format!("body `{name}` mass, com or inertia"),
+                });
+            }
+        }
+        // joints: parent of each body, coordinates in joint order
+        let mut parent_joint: Vec<Option<usize>> = vec![None; model.body.len()];
+        let mut coordinates: Vec<String> = Vec::new();
+        let mut coord_seen: BTreeMap<&str, ()> = BTreeMap::new();
+        let mut joint_info: Vec<(JointMotion, Option<usize>, usize, Range<usize>)> = Vec::new();
+        for j in &model.joint {
+            let name = j.name.get_ref().as_str();
+            let unknown = |body: &str| KinematicsError::UnknownBody {
+                joint: name.into(),
+                body: body.into(),
+            };
+            let parent_name = j.parent.get_ref().as_str();
+            let parent = if parent_name == "ground" {
+                None
+            } else {
+                Some(
+                    *model_body
+                        .get(parent_name)
+                        .ok_or_else(|| unknown(parent_name))?,
+                )
+            };
+            let child_name = j.child.get_ref().as_str();
+            let child = *model_body
+                .get(child_name)
+                .ok_or_else(|| unknown(child_name))?;
+            if parent_joint[child].is_some() {
+                return Err(KinematicsError::TwoParentJoints {
+                    body: child_name.into(),
+                });
+            }
+            parent_joint[child] = Some(joint_info.len());
+            let motion = match j.kind {
+                JointKind::Weld => JointMotion::Weld,
+                JointKind::Hinge => {
+                    let a = j
+                        .axis
+                        .as_ref()
+                        .map(|a| *a.get_ref())
+                        .ok_or_else(|| KinematicsError::BadAxis { joint: name.into() })?;
+                    let n = dot(a, a).sqrt();
+                    if !(finite3(&a) && n.is_finite() && n > 0.0) {
+                        return Err(KinematicsError::BadAxis { joint: name.into() });
+                    }
+                    JointMotion::Hinge {
+                        axis: scale(1.0 / n, a),
+                    }
+                }
+                JointKind::Spherical => {
+                    let s = j.sequence.as_ref().map_or("", |s| s.get_ref().as_str());
+                    let sequence =
+                        parse_sequence(s).ok_or_else(|| KinematicsError::BadSequence {
+                            joint: name.into(),
+                            sequence: s.into(),
+                        })?;
+                    JointMotion::Spherical { sequence }
+                }
+            };
+            let names = j.coordinates.get_ref();
+            if names.len() != motion.n_coordinates() {
+                return Err(KinematicsError::CoordinateCount {
+                    joint: name.into(),
+                    expected: motion.n_coordinates(),
+                    got: names.len(),
+                });
+            }
+            for c in names {
+                if coord_seen.insert(c.as_str(), ()).is_some() {
+                    return Err(KinematicsError::DuplicateCoordinate {
+                        coordinate: c.clone(),
+                    });
+                }
+            }
+            let range = coordinates.len()..coordinates.len() + names.len();
+            coordinates.extend(names.iter().cloned());
+            for (field, v) in [
+                ("parent_location", j.parent_location.value()),
+                ("child_location", j.child_location.value()),
+            ] {
+                if !finite3(&v) {
+                    return Err(KinematicsError::NonFiniteModel {
+                        field: format!("joint `{name}` {field}"),
+                    });
+                }
+            }
+            joint_info.push((motion, parent, child, range));
+        }
+        if let Some(i) = parent_joint.iter().position(Option::is_none) {
+            return Err(KinematicsError::NoParentJoint {
+                body: model.body[i].name.get_ref().clone(),
+            });
+        }
+        // topological order: sweep the joints in file order, placing every
+        // child whose parent is placed, until nothing changes
+        let mut placed: Vec<Option<usize>> = vec![None; model.body.len()];
+        let mut order: Vec<usize> = Vec::with_capacity(joint_info.len());
+        loop {
+            let before = order.len();
+            for (ji, (_, parent, child, _)) in joint_info.iter().enumerate() {
+                let ready = parent.is_none_or(|p| placed[p].is_some());
+                if ready && placed[*child].is_none() {
+                    placed[*child] = Some(order.len());
+                    order.push(ji);
+                }
+            }
+            if order.len() == before {
+                break;
+            }
+        }
+        if order.len() < model.body.len() {
+            let bodies = (0..model.body.len())
+                .filter(|&i| placed[i].is_none())
+                .map(|i| model.body[i].name.get_ref().clone())
+                .collect();
+            return Err(KinematicsError::Cycle { bodies });
+        }
+        let mut bodies = Vec::with_capacity(order.len());
+        let mut by_name = BTreeMap::new();
+        for ji in order {
+            let (motion, parent, child, range) = joint_info[ji].clone();
+            let j = &model.joint[ji];
+            let b = &model.body[child];
+            let name = b.name.get_ref().clone();
+            by_name.insert(name.clone(), bodies.len());
+            bodies.push(SkeletonBody {
+                name,
+                model_index: child,
+                joint: SkeletonJoint {
+                    name: j.name.get_ref().clone(),
+                    motion,
+                    parent: parent.map(|p| placed[p].unwrap_or(0)),
+                    parent_location: j.parent_location.value(),
+                    child_location: j.child_location.value(),
+                    coordinates: range,
+                },
+                mass: b.mass.get_ref().value(),
+                com: b.com.value(),
+                inertia: b.inertia.get_ref().value(),
+            });
+        }
+        Ok(Skeleton {
+            bodies,
+            coordinates,
+            by_name,
+        })
+    }
+
+    /// The bodies, parents before children; states from [`Skeleton::state`]
+    /// use the same indices.
+    pub fn bodies(&self) -> &[SkeletonBody] {
+        &self.bodies
+    }
+
+    /// The number of bodies (the ground not counted).
+    pub fn n_bodies(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// The number of generalized coordinates.
+    pub fn n_q(&self) -> usize {
+        self.coordinates.len()
+    }
+
+    /// The coordinates' names, by index (the order the joints list them).
+    pub fn coordinate_names(&self) -> &[String] {
+        &self.coordinates
+    }
+
+    /// The index of a coordinate, or `None` if no joint has it.
+    pub fn coordinate_index(&self, name: &str) -> Option<usize> {
+        self.coordinates.iter().position(|c| c == name)
+    }
+
+    /// The index of body `name`; `None` for `"ground"` **and** for unknown
+    /// names (use [`Skeleton::resolve_body`] to tell them apart).
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.by_name.get(name).copied()
+    }
+
+    /// `Ok(None)` for `"ground"`, `Ok(Some(index))` for a body.
+    ///
+    /// # Errors
+    /// [`KinematicsError::UnknownBody`] (with an empty joint name) for any
+    /// other name.
+    pub fn resolve_body(&self, name: &str) -> Result<Option<usize>, KinematicsError> {
+        if name == "ground" {
+            return Ok(None);
+        }
+        self.body_index(name)
+            .map(Some)
+            .ok_or_else(|| KinematicsError::UnknownBody {
+                joint: String::new(),
+                body: name.into(),
+            })
+    }
+
+    /// Forward kinematics: the state of every body (indexed as
+    /// [`Skeleton::bodies`]) for coordinates `q` (rad), their rates `qd`
+    /// (rad/s) and accelerations `qdd` (rad/s²), each of length
+    /// [`Skeleton::n_q`].
+    ///
+    /// # Errors
+    /// [`KinematicsError::Length`] or [`KinematicsError::NonFinite`].
+    pub fn state(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<Vec<BodyState>, KinematicsError> {
+        for (what, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+            if v.len() != self.n_q() {
+                return Err(KinematicsError::Length {
+                    what,
+                    expected: self.n_q(),
+                    got: v.len(),
+                });
+            }
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(KinematicsError::NonFinite { what, index });
+            }
+        }
+        let mut states: Vec<BodyState> = Vec::with_capacity(self.bodies.len());
+        for b in &self.bodies {
+            let j = &b.joint;
+            let p = match j.parent {
+                Some(i) => states[i],
+                None => BodyState::GROUND,
+            };
+            let r = j.coordinates.clone();
+            let (r_rel, w, wd) = j.motion.relative(&q[r.clone()], &qd[r.clone()], &qdd[r]);
+            let rotation = mat_mul(&p.rotation, &r_rel);
+            let w_g = mat_vec(&p.rotation, w);
+            let omega = add(p.omega, w_g);
+            let alpha = add(add(p.alpha, mat_vec(&p.rotation, wd)), cross(p.omega, w_g));
+            // joint centre, a point of the parent
+            let centre = p.to_ground(j.parent_location);
+            let v_centre = p.velocity_of(centre);
+            let a_centre = p.acceleration_of(centre);
+            // from the joint centre to the child's origin, a point of the child
+            let r_o = scale(-1.0, mat_vec(&rotation, j.child_location));
+            let mut s = BodyState {
+                rotation,
+                origin: add(centre, r_o),
+                origin_vel: add(v_centre, cross(omega, r_o)),
+                origin_acc: add(
+                    add(a_centre, cross(alpha, r_o)),
+                    cross(omega, cross(omega, r_o)),
+                ),
+                omega,
+                alpha,
+                com: [0.0; 3],
+                com_vel: [0.0; 3],
+                com_acc: [0.0; 3],
+            };
+            s.com = s.to_ground(b.com);
+            s.com_vel = s.velocity_of(s.com);
+            s.com_acc = s.acceleration_of(s.com);
+            states.push(s);
+        }
+        Ok(states)
+    }
+
+    /// Ground position (m) of the point `local` (m) fixed to `body`
+    /// (`None` = ground, where `local` is already a ground position), at
+    /// the `states` from [`Skeleton::state`].
+    ///
+    /// # Panics
+    /// If `body` is not an index into `states`.
+    pub fn point_to_ground(
+        &self,
+        states: &[BodyState],
+        body: Option<usize>,
+        local: [f64; 3],
+    ) -> [f64; 3] {
+        match body {
+            None => local,
+            Some(i) => states[i].to_ground(local),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Body, Joint, ModelHeader, Num};
+    use toml::Spanned;
+
+    fn sp<T>(v: T) -> Spanned<T> {
+        Spanned::new(0..0, v)
+    }
+
+    fn body(name: &str, com: V3) -> Body {
+        Body {
+            name: sp(name.into()),
+            mass: sp(Num::Plain(1.5)),
+            com: Num::Plain(com),
+            inertia: sp(Num::Plain([0.01, 0.02, 0.03])),
+            source: None,
+        }
+    }
+
+    fn joint(name: &str, kind: JointKind, parent: &str, child: &str, pl: V3, cl: V3) -> Joint {
+        let n = match kind {
+            JointKind::Spherical => 3,
+            JointKind::Hinge => 1,
+            JointKind::Weld => 0,
+        };
+        Joint {
+            name: sp(name.into()),
+            kind,
+            parent: sp(parent.into()),
+            child: sp(child.into()),
+            parent_location: Num::Plain(pl),
+            child_location: Num::Plain(cl),
+            axis: (kind == JointKind::Hinge).then(|| sp([0.0, 0.0, 1.0])),
+            coordinates: sp((0..n).map(|k| format!("{name}_{k}")).collect()),
+            sequence: (kind == JointKind::Spherical).then(|| sp("zxy".into())),
+        }
+    }
+
+    fn model(body: Vec<Body>, joint: Vec<Joint>) -> ModelFile {
+        ModelFile {
+            model: ModelHeader {
+                name: "test".into(),
+                description: String::new(),
+                gravity: Num::Plain([0.0, -9.81, 0.0]),
+                default_motion: None,
+                source: None,
+            },
+            body,
+            joint,
+            obstacle: Vec::new(),
+            muscle: Vec::new(),
+        }
+    }
+
+    fn close(a: V3, b: V3, tol: f64) -> bool {
+        (0..3).all(|k| (a[k] - b[k]).abs() <= tol)
+    }
+
+    fn norm_inf(a: V3) -> f64 {
+        a.iter().fold(0.0, |m, x| m.max(x.abs()))
+    }
+
+    /// Relative error |a − b|∞ / (|a|∞ + 1).
+    fn rel(a: V3, b: V3) -> f64 {
+        norm_inf(sub(a, b)) / (norm_inf(a) + 1.0)
+    }
+
+    fn orthonormality_error(r: &M3) -> f64 {
+        let mut e: f64 = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                let d = (0..3).map(|k| r[k][i] * r[k][j]).sum::<f64>();
+                e = e.max((d - if i == j { 1.0 } else { 0.0 }).abs());
+            }
+        }
+        let det = dot(
+            [r[0][0], r[1][0], r[2][0]],
+            cross([r[0][1], r[1][1], r[2][1]], [r[0][2], r[1][2], r[2][2]]),
+        );
+        e.max((det - 1.0).abs())
+    }
+
+    struct Lcg(u64);
+    impl Lcg {
+        /// Uniform in [lo, hi).
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+        fn vec(&mut self, s: f64) -> V3 {
+            [
+                self.uniform(-s, s),
+                self.uniform(-s, s),
+                self.uniform(-s, s),
+            ]
+        }
+    }
+
+    #[test]
+    fn single_pendulum_matches_the_analytic_formulas() {
+        let l = 0.7;
+        let pivot = [0.1, 0.2, -0.3];
+        let m = model(
+            vec![body("rod", [0.0, -l / 2.0, 0.0])],
+            vec![joint(
+                "pin",
+                JointKind::Hinge,
+                "ground",
+                "rod",
+                pivot,
+                [0.0; 3],
+            )],
+        );
+        let sk = Skeleton::new(&m).unwrap();
+        assert_eq!(sk.coordinate_names(), ["pin_0"]);
+        for (th, thd, thdd) in [(0.0, 0.0, 0.0), (0.4, 1.3, -2.1), (-2.5, -3.0, 0.7)] {
+            let s = sk.state(&[th], &[thd], &[thdd]).unwrap();
+            let rh = [f64::sin(th), -f64::cos(th), 0.0];
+            let th_hat = [f64::cos(th), f64::sin(th), 0.0];
+            let c = add(pivot, scale(l / 2.0, rh));
+            let v = scale(l / 2.0 * thd, th_hat);
+            let a = add(
+                scale(l / 2.0 * thdd, th_hat),
+                scale(-l / 2.0 * thd * thd, rh),
+            );
+            assert!(close(s[0].com, c, 1e-12), "{:?} vs {c:?}", s[0].com);
+            assert!(close(s[0].com_vel, v, 1e-12), "{:?} vs {v:?}", s[0].com_vel);
+            assert!(close(s[0].com_acc, a, 1e-12), "{:?} vs {a:?}", s[0].com_acc);
+            assert!(close(s[0].omega, [0.0, 0.0, thd], 1e-15));
+            assert!(close(s[0].alpha, [0.0, 0.0, thdd], 1e-15));
+            assert!(close(s[0].origin_vel, [0.0; 3], 1e-15));
+        }
+    }
+
+    #[test]
+    fn two_link_arm_matches_the_planar_formula() {
+        let (l1, c1, c2, d) = (0.32, 0.15, 0.12, 0.03);
+        // the second link's frame origin is `d` beyond the elbow (towards the
+        // shoulder), so its joint is at y = d in its own frame
+        let mut elbow = joint(
+            "elbow",
+            JointKind::Hinge,
+            "upper",
+            "fore",
+            [0.0, -l1, 0.0],
+            [0.0, d, 0.0],
+        );
+        elbow.axis = Some(sp([0.0, 0.0, 2.5])); // normalized by the skeleton
+        let m = model(
+            vec![
+                body("upper", [0.0, -c1, 0.0]),
+                body("fore", [0.0, d - c2, 0.0]),
+            ],
+            vec![
+                joint(
+                    "shoulder",
+                    JointKind::Hinge,
+                    "ground",
+                    "upper",
+                    [0.0; 3],
+                    [0.0; 3],
+                ),
+                elbow,
+            ],
+        );
+        let sk = Skeleton::new(&m).unwrap();
+        let r_hat = |t: f64| [t.sin(), -t.cos(), 0.0];
+        let t_hat = |t: f64| [t.cos(), t.sin(), 0.0];
+        for (q, qd, qdd) in [
+            ([0.3, 0.9], [1.1, -2.0], [0.5, 3.0]),
+            ([-1.2, 2.4], [-0.4, 2.2], [-1.5, 0.25]),
+            ([0.0, 0.0], [0.0, 0.0], [0.0, 0.0]),
+        ] {
+            let s = sk.state(&q, &qd, &qdd).unwrap();
+            let (t1, t12) = (q[0], q[0] + q[1]);
+            let (w1, w12) = (qd[0], qd[0] + qd[1]);
+            let (a1, a12) = (qdd[0], qdd[0] + qdd[1]);
+            let pos = add(scale(l1, r_hat(t1)), scale(c2, r_hat(t12)));
+            let acc = add(
+                add(scale(l1 * a1, t_hat(t1)), scale(-l1 * w1 * w1, r_hat(t1))),
+                add(
+                    scale(c2 * a12, t_hat(t12)),
+                    scale(-c2 * w12 * w12, r_hat(t12)),
+                ),
+            );
+            assert!(close(s[1].com, pos, 1e-12), "{:?} vs {pos:?}", s[1].com);
+            assert!(
+                close(s[1].com_acc, acc, 1e-12),
+                "{:?} vs {acc:?}",
+                s[1].com_acc
+            );
+            assert!(close(s[1].omega, [0.0, 0.0, w12], 1e-14));
+            assert!(close(s[1].alpha, [0.0, 0.0, a12], 1e-14));
+        }
+    }
+
+    /// ground → spherical "zxy" → hinge (tilted axis) → spherical "xyz" →
+    /// weld, random locations; the joints listed in a shuffled order.
+    fn random_chain(rng: &mut Lcg) -> ModelFile {
+        let names = ["a", "b", "c", "w"];
+        let bodies = names.iter().map(|n| body(n, rng.vec(0.3))).collect();
+        let mut j1 = joint(
+            "j1",
+            JointKind::Spherical,
+            "ground",
+            "a",
+            rng.vec(0.3),
+            rng.vec(0.3),
+        );
+        j1.sequence = Some(sp("zxy".into()));
+        let mut j2 = joint("j2", JointKind::Hinge, "a", "b", rng.vec(0.3), rng.vec(0.3));
+        let mut axis = rng.vec(1.0);
+        while norm_inf(axis) < 0.2 {
+            axis = rng.vec(1.0);
+        }
+        j2.axis = Some(sp(axis));
+        let mut j3 = joint(
+            "j3",
+            JointKind::Spherical,
+            "b",
+            "c",
+            rng.vec(0.3),
+            rng.vec(0.3),
+        );
+        j3.sequence = Some(sp("xyz".into()));
+        let j4 = joint("j4", JointKind::Weld, "c", "w", rng.vec(0.3), rng.vec(0.3));
+        let mut joints = vec![j1, j2, j3, j4];
+        // a seeded rotation of the list (the skeleton must sort it)
+        let k = (rng.uniform(0.0, 4.0) as usize).min(3);
+        joints.rotate_left(k);
+        model(bodies, joints)
+    }
+
+    #[test]
+    fn random_chains_agree_with_finite_differences() {
+        let mut rng = Lcg(0x5eed_2016);
+        let h = 1e-5; // first differences
+        let hh = 1e-4; // second differences of positions
+        let mut worst = [0.0f64; 6];
+        let mut worst_orth: f64 = 0.0;
+        for _ in 0..60 {
+            let m = random_chain(&mut rng);
+            let sk = Skeleton::new(&m).unwrap();
+            assert_eq!(sk.n_q(), 7);
+            let n = sk.n_q();
+            let c: Vec<[f64; 4]> = (0..n)
+                .map(|_| {
+                    [
+                        rng.uniform(-1.5, 1.5),
+                        rng.uniform(-1.5, 1.5),
+                        rng.uniform(-1.0, 1.0),
+                        rng.uniform(-1.0, 1.0),
+                    ]
+                })
+                .collect();
+            let t0 = rng.uniform(-1.0, 1.0);
+            let at = |t: f64| {
+                let q: Vec<f64> = c
+                    .iter()
+                    .map(|k| k[0] + k[1] * t + k[2] * t * t + k[3] * t.sin())
+                    .collect();
+                let qd: Vec<f64> = c
+                    .iter()
+                    .map(|k| k[1] + 2.0 * k[2] * t + k[3] * t.cos())
+                    .collect();
+                let qdd: Vec<f64> = c.iter().map(|k| 2.0 * k[2] - k[3] * t.sin()).collect();
+                sk.state(&q, &qd, &qdd).unwrap()
+            };
+            let s0 = at(t0);
+            let (sp1, sm1) = (at(t0 + h), at(t0 - h));
+            let (sp2, sm2) = (at(t0 + hh), at(t0 - hh));
+            // a material point of each body, fixed in the body frame
+            let locals: Vec<V3> = (0..sk.n_bodies()).map(|_| rng.vec(0.4)).collect();
+            for (i, b) in sk.bodies().iter().enumerate() {
+                worst_orth = worst_orth.max(orthonormality_error(&s0[i].rotation));
+                // ω from Ṙ Rᵀ
+                let r = &s0[i].rotation;
+                let mut rd = [[0.0; 3]; 3];
+                for p in 0..3 {
+                    for q in 0..3 {
+                        rd[p][q] = (sp1[i].rotation[p][q] - sm1[i].rotation[p][q]) / (2.0 * h);
+                    }
+                }
+                let rt = [
+                    [r[0][0], r[1][0], r[2][0]],
+                    [r[0][1], r[1][1], r[2][1]],
+                    [r[0][2], r[1][2], r[2][2]],
+                ];
+                let w = mat_mul(&rd, &rt);
+                let omega_fd = [
+                    0.5 * (w[2][1] - w[1][2]),
+                    0.5 * (w[0][2] - w[2][0]),
+                    0.5 * (w[1][0] - w[0][1]),
+                ];
+                let e = rel(s0[i].omega, omega_fd);
+                assert!(e < 1e-7, "ω of {}: {e:e}", b.name);
+                worst[0] = worst[0].max(e);
+                let alpha_fd = scale(1.0 / (2.0 * h), sub(sp1[i].omega, sm1[i].omega));
+                let e = rel(s0[i].alpha, alpha_fd);
+                assert!(e < 1e-6, "α of {}: {e:e}", b.name);
+                worst[1] = worst[1].max(e);
+                for local in [[0.0; 3], b.com, locals[i]] {
+                    let x = |s: &[BodyState]| sk.point_to_ground(s, Some(i), local);
+                    let x0 = x(&s0);
+                    let v = s0[i].velocity_of(x0);
+                    let a = s0[i].acceleration_of(x0);
+                    let v_fd = scale(1.0 / (2.0 * h), sub(x(&sp1), x(&sm1)));
+                    let e = rel(v, v_fd);
+                    assert!(e < 1e-7, "v of {}: {e:e}", b.name);
+                    worst[2] = worst[2].max(e);
+                    let a_fd = scale(1.0 / (hh * hh), add(sub(x(&sp2), x0), sub(x(&sm2), x0)));
+                    let e = rel(a, a_fd);
+                    assert!(e < 1e-5, "a of {}: {e:e}", b.name);
+                    worst[3] = worst[3].max(e);
+                    // the acceleration also against the difference of velocities
+                    let v_at = |s: &[BodyState]| s[i].velocity_of(x(s));
+                    let a_fd1 = scale(1.0 / (2.0 * h), sub(v_at(&sp1), v_at(&sm1)));
+                    let e = rel(a, a_fd1);
+                    assert!(e < 1e-6, "a (from v) of {}: {e:e}", b.name);
+                    worst[4] = worst[4].max(e);
+                }
+                // the stored COM state is the COM point's
+                assert!(close(s0[i].com, s0[i].to_ground(b.com), 1e-15));
+                let e = rel(s0[i].com_acc, s0[i].acceleration_of(s0[i].com));
+                worst[5] = worst[5].max(e);
+                // the joint centre is one point of parent and child
+                let j = &b.joint;
+                let centre_c = s0[i].to_ground(j.child_location);
+                let centre_p = sk.point_to_ground(&s0, j.parent, j.parent_location);
+                assert!(close(centre_c, centre_p, 1e-14));
+                if let Some(p) = j.parent {
+                    let e = rel(s0[i].velocity_of(centre_c), s0[p].velocity_of(centre_p));
+                    assert!(e < 1e-14, "joint centre velocity {e:e}");
+                    let e = rel(
+                        s0[i].acceleration_of(centre_c),
+                        s0[p].acceleration_of(centre_p),
+                    );
+                    assert!(e < 1e-13, "joint centre acceleration {e:e}");
+                }
+            }
+        }
+        assert!(worst_orth < 1e-13, "orthonormality {worst_orth:e}");
+        println!(
+            "worst relative errors over 60 chains: ω {:.1e}, α {:.1e}, v {:.1e}, \
+             a (2nd diff of x, h = 1e-4) {:.1e}, a (diff of v) {:.1e}; \
+             orthonormality {:.1e}",
+            worst[0], worst[1], worst[2], worst[3], worst[4], worst_orth
+        );
+    }
+
+    #[test]
+    fn rotations_stay_orthonormal_and_welds_are_rigid() {
+        let mut rng = Lcg(42);
+        for _ in 0..50 {
+            let m = random_chain(&mut rng);
+            let sk = Skeleton::new(&m).unwrap();
+            let n = sk.n_q();
+            let q: Vec<f64> = (0..n).map(|_| rng.uniform(-7.0, 7.0)).collect();
+            let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-5.0, 5.0)).collect();
+            let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-20.0, 20.0)).collect();
+            let s = sk.state(&q, &qd, &qdd).unwrap();
+            for st in &s {
+                let e = orthonormality_error(&st.rotation);
+                assert!(e < 1e-13, "orthonormality {e:e}");
+            }
+            let wi = sk.body_index("w").unwrap();
+            let ci = sk.body_index("c").unwrap();
+            let j = &sk.bodies()[wi].joint;
+            assert_eq!(j.parent, Some(ci));
+            assert_eq!(j.motion.kind(), JointKind::Weld);
+            assert!(j.coordinates.is_empty());
+            // same orientation and rates as the parent
+            for r in 0..3 {
+                assert!(close(s[wi].rotation[r], s[ci].rotation[r], 0.0));
+            }
+            assert!(close(s[wi].omega, s[ci].omega, 0.0));
+            assert!(close(s[wi].alpha, s[ci].alpha, 0.0));
+            // its origin is a fixed point of the parent, and every point moves
+            // as the parent's
+            let o_in_c = sub(j.parent_location, j.child_location);
+            assert!(close(s[wi].origin, s[ci].to_ground(o_in_c), 1e-14));
+            let x = s[wi].to_ground(rng.vec(0.5));
+            assert!(rel(s[wi].velocity_of(x), s[ci].velocity_of(x)) < 1e-14);
+            assert!(rel(s[wi].acceleration_of(x), s[ci].acceleration_of(x)) < 1e-13);
+            assert!(rel(s[wi].com_acc, s[ci].acceleration_of(s[wi].com)) < 1e-13);
+        }
+    }
+
+    #[test]
+    fn bodies_are_sorted_and_coordinates_follow_the_joint_list() {
+        let mut rng = Lcg(7);
+        let m = random_chain(&mut rng);
+        let sk = Skeleton::new(&m).unwrap();
+        for (i, b) in sk.bodies().iter().enumerate() {
+            assert!(
+                b.joint.parent.is_none_or(|p| p < i),
+                "{} before its parent",
+                b.name
+            );
+            assert_eq!(sk.body_index(&b.name), Some(i));
+            assert_eq!(m.body[b.model_index].name.get_ref(), &b.name);
+            for (k, c) in b.joint.coordinates.clone().enumerate() {
+                assert_eq!(sk.coordinate_names()[c], format!("{}_{k}", b.joint.name));
+            }
+        }
+        let listed: Vec<String> = m
+            .joint
+            .iter()
+            .flat_map(|j| j.coordinates.get_ref().clone())
+            .collect();
+        assert_eq!(sk.coordinate_names(), listed.as_slice());
+        assert_eq!(
+            sk.coordinate_index("j3_2"),
+            listed.iter().position(|c| c == "j3_2")
+        );
+        assert_eq!(sk.body_index("ground"), None);
+        assert_eq!(sk.resolve_body("ground"), Ok(None));
+        assert!(sk.resolve_body("femur").is_err());
+        assert_eq!(
+            sk.point_to_ground(&[], None, [1.0, 2.0, 3.0]),
+            [1.0, 2.0, 3.0]
+        );
+        // the body order follows the tree: a, b, c, w
+        let order: Vec<&str> = sk.bodies().iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(order, ["a", "b", "c", "w"]);
+    }
+
+    #[test]
+    fn spherical_sequence_is_intrinsic() {
+        // "zxy" with (q0, q1, q2) = R_z(q0) R_x(q1) R_y(q2): a rotation about
+        // z alone turns the body x axis towards y; then x is about the new x
+        let mut j = joint("s", JointKind::Spherical, "ground", "a", [0.0; 3], [0.0; 3]);
+        j.sequence = Some(sp("zxy".into()));
+        let sk = Skeleton::new(&model(vec![body("a", [0.0; 3])], vec![j])).unwrap();
+        let h = std::f64::consts::FRAC_PI_2;
+        let s = sk.state(&[h, h, 0.0], &[0.0; 3], &[0.0; 3]).unwrap();
+        // R_z(90°) R_x(90°): body x → ground y, body y → ground z, body z → ground x
+        let r = &s[0].rotation;
+        assert!(close([r[0][0], r[1][0], r[2][0]], [0.0, 1.0, 0.0], 1e-15));
+        assert!(close([r[0][1], r[1][1], r[2][1]], [0.0, 0.0, 1.0], 1e-15));
+        assert!(close([r[0][2], r[1][2], r[2][2]], [1.0, 0.0, 0.0], 1e-15));
+        // the second rate turns about the once-rotated x axis (ground y)
+        let s = sk
+            .state(&[h, 0.0, 0.0], &[0.0, 2.0, 0.0], &[0.0; 3])
+            .unwrap();
+        assert!(close(s[0].omega, [0.0, 2.0, 0.0], 1e-15));
+    }
+
+    #[test]
+    fn the_documented_model_file_builds() {
+        let text = r#"
+[model]
+name = "arm2d"
+gravity = [0.0, -9.81, 0.0]
+[[body]]
+name = "humerus"
+mass = 2.0
+com = [0.0, -0.15, 0.0]
+inertia = [0.015, 0.002, 0.015]
+[[joint]]
+name = "shoulder"
+kind = "hinge"
+parent = "ground"
+child = "humerus"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["shoulder_elevation"]
+"#;
+        let m = crate::model::parse_model(text, "m.toml").unwrap();
+        let sk = Skeleton::new(&m).unwrap();
+        assert_eq!(sk.coordinate_names(), ["shoulder_elevation"]);
+        let b = &sk.bodies()[0];
+        assert_eq!(
+            (b.mass, b.com, b.inertia),
+            (2.0, [0.0, -0.15, 0.0], [0.015, 0.002, 0.015])
+        );
+        assert_eq!(
+            b.joint.motion,
+            JointMotion::Hinge {
+                axis: [0.0, 0.0, 1.0]
+            }
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let mut rng = Lcg(1);
+        let sk = Skeleton::new(&random_chain(&mut rng)).unwrap();
+        let ok = vec![0.1; 7];
+        let short = vec![0.1; 6];
+        assert!(matches!(
+            sk.state(&short, &ok, &ok),
+            Err(KinematicsError::Length {
+                what: "q",
+                expected: 7,
+                got: 6
+            })
+        ));
+        assert!(matches!(
+            sk.state(&ok, &[], &ok),
+            Err(KinematicsError::Length { what: "qd", .. })
+        ));
+        assert!(matches!(
+            sk.state(&ok, &ok, &[0.0; 8]),
+            Err(KinematicsError::Length { what: "qdd", .. })
+        ));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut v = ok.clone();
+            v[3] = bad;
+            assert_eq!(
+                sk.state(&v, &ok, &ok),
+                Err(KinematicsError::NonFinite {
+                    what: "q",
+                    index: 3
+                })
+            );
+            assert!(matches!(
+                sk.state(&ok, &v, &ok),
+                Err(KinematicsError::NonFinite { what: "qd", .. })
+            ));
+            assert!(matches!(
+                sk.state(&ok, &ok, &v),
+                Err(KinematicsError::NonFinite { what: "qdd", .. })
+            ));
+        }
+        assert!(sk.state(&ok, &ok, &ok).is_ok());
+    }
+
+    #[test]
+    fn bad_models_are_errors() {
+        let two = || {
+            model(
+                vec![body("a", [0.0; 3]), body("b", [0.0; 3])],
+                vec![
+                    joint("ja", JointKind::Hinge, "ground", "a", [0.0; 3], [0.0; 3]),
+                    joint("jb", JointKind::Spherical, "a", "b", [0.0; 3], [0.0; 3]),
+                ],
+            )
+        };
+        assert!(Skeleton::new(&two()).is_ok());
+        let check = |m: ModelFile, want: &str| {
+            let e = Skeleton::new(&m).expect_err(want);
+            assert!(e.to_string().contains(want), "`{e}` should say `{want}`");
+        };
+        // a loop: a ↔ b, neither reaches the ground
+        let mut m = two();
+        m.joint[0].parent = sp("b".into());
+        check(m, "loop");
+        let mut m = two();
+        m.joint[1].child = sp("a".into());
+        m.joint[1].parent = sp("a".into());
+        check(m, "two joints");
+        let mut m = two();
+        m.joint[1].parent = sp("femur".into());
+        check(m, "unknown body `femur`");
+        let mut m = two();
+        m.joint[0].child = sp("ground".into());
+        check(m, "unknown body `ground`");
+        let mut m = two();
+        m.joint.pop();
+        check(m, "no joint");
+        let mut m = two();
+        m.body[1].name = sp("a".into());
+        check(m, "duplicate");
+        for axis in [Some(sp([0.0; 3])), Some(sp([f64::NAN, 1.0, 0.0])), None] {
+            let mut m = two();
+            m.joint[0].axis = axis;
+            check(m, "axis");
+        }
+        for seq in [
+            Some(sp("xxz".to_string())),
+            Some(sp("xy".into())),
+            Some(sp("xyw".into())),
+            None,
+        ] {
+            let mut m = two();
+            m.joint[1].sequence = seq;
+            check(m, "sequence");
+        }
+        let mut m = two();
+        m.joint[1].coordinates = sp(vec!["u".into()]);
+        check(m, "needs 3 coordinates");
+        let mut m = two();
+        m.joint[1].coordinates = sp(vec!["ja_0".into(), "x".into(), "y".into()]);
+        check(m, "duplicate coordinate");
+        let mut m = two();
+        m.joint[1].parent_location = Num::Plain([0.0, f64::INFINITY, 0.0]);
+        check(m, "parent_location");
+        let mut m = two();
+        m.body[0].com = Num::Plain([f64::NAN, 0.0, 0.0]);
+        check(m, "not finite");
+    }
+}
