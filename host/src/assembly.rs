@@ -1,0 +1,447 @@
+//! Newton–Euler assembly: from a model and one instant of motion to the
+//! equations of motion `A [λ; a] = b` the core solves (design §2, §6).
+//!
+//! Rows: six per moving body, in the skeleton's order: the force balance in
+//! ground axes, then the moment balance about the body's centre of mass in
+//! ground axes:
+//!
+//! ```text
+//! Σ F = m (a_com − g)          Σ M_com = I α + ω × (I ω),  I = R diag(I_body) Rᵀ
+//! ```
+//!
+//! Unknowns: the joint reactions `λ` (per joint, in the skeleton's order: a
+//! spherical joint has 3 force components along the ground axes; a hinge
+//! adds 2 moments about ground-frame directions perpendicular to its axis;
+//! a weld adds 3 moments about the ground axes; each acts positively on the
+//! child at the joint centre and negatively on the parent), then one
+//! activation per bundle, in model order. A bundle's column is the wrench
+//! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
+//! times the unit directions from [`crate::path`]); its passive force is
+//! known and moves to the right-hand side.
+
+use std::fmt;
+
+use crate::hill::{factors, rigid_tendon_state, Curves, HillError, MuscleParams};
+use crate::kinematics::{BodyState, KinematicsError, Skeleton};
+use crate::model::{JointKind, ModelFile, ObstacleKind};
+use crate::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
+
+/// Something that stops a frame from being assembled.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AssemblyError {
+    /// From the kinematics (bad coordinates, …).
+    Kinematics(KinematicsError),
+    /// A muscle path could not be built (a point inside an obstacle, …).
+    Path {
+        /// The bundle.
+        bundle: String,
+        /// Why.
+        error: PathError,
+    },
+    /// The Hill model rejected a state (fibre shorter than possible, …).
+    Hill {
+        /// The bundle.
+        bundle: String,
+        /// Why.
+        error: HillError,
+    },
+}
+
+impl fmt::Display for AssemblyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AssemblyError::Kinematics(e) => write!(f, "kinematics: {e}"),
+            AssemblyError::Path { bundle, error } => {
+                write!(f, "bundle `{bundle}`: path: {error:?}")
+            }
+            AssemblyError::Hill { bundle, error } => {
+                write!(f, "bundle `{bundle}`: muscle model: {error}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for AssemblyError {}
+
+struct BundleSpec {
+    name: String,
+    params: MuscleParams,
+    volume: f64,
+    pcsa: f64,
+    /// `(body index or None for ground, local position)`.
+    points: Vec<(Option<usize>, [f64; 3])>,
+    /// `(segment, obstacle index)`.
+    wraps: Vec<(usize, usize)>,
+}
+
+struct ObstacleSpec {
+    kind: ObstacleKind,
+    body: Option<usize>,
+    centre: [f64; 3],
+    radius: f64,
+    axis: [f64; 3],
+    side: Option<[f64; 3]>,
+}
+
+/// One assembled instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AssembledFrame {
+    /// `m × (nr + na)` row-major.
+    pub eom_mat: Vec<f64>,
+    /// `m`.
+    pub eom_rhs: Vec<f64>,
+    /// `F0·f_L·f_V·cos α` per bundle, N per unit activation.
+    pub active_force: Vec<f64>,
+    /// `F0·f_PE·cos α` per bundle, N (already on the right-hand side).
+    pub passive_force: Vec<f64>,
+    /// Muscle–tendon lengths, m.
+    pub lengths: Vec<f64>,
+    /// Lengthening speeds, m/s.
+    pub speeds: Vec<f64>,
+}
+
+/// A model ready to turn coordinates into equations of motion.
+pub struct Assembler {
+    skeleton: Skeleton,
+    gravity: [f64; 3],
+    curves: Curves,
+    bundles: Vec<BundleSpec>,
+    obstacles: Vec<ObstacleSpec>,
+    /// Reaction layout: first component of each joint, and the total.
+    reaction_start: Vec<usize>,
+    reactions: usize,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn scale(s: f64, a: [f64; 3]) -> [f64; 3] {
+    [s * a[0], s * a[1], s * a[2]]
+}
+fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
+}
+fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
+        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
+        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
+    ]
+}
+fn unit(v: [f64; 3]) -> [f64; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    scale(1.0 / n, v)
+}
+
+/// Two unit vectors perpendicular to `a` (unit) and to each other.
+fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
+    let helper = if a[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let u = unit(cross(a, helper));
+    [u, cross(a, u)]
+}
+
+impl Assembler {
+    /// Prepares a parsed model (see [`crate::model::parse_model`]).
+    ///
+    /// # Errors
+    /// From [`Skeleton::new`].
+    pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
+        let skeleton = Skeleton::new(model)?;
+        let body = |name: &str| skeleton.resolve_body(name);
+        let mut obstacles = Vec::new();
+        let mut obstacle_index = std::collections::BTreeMap::new();
+        for (i, o) in model.obstacle.iter().enumerate() {
+            obstacle_index.insert(o.name.get_ref().clone(), i);
+            obstacles.push(ObstacleSpec {
+                kind: o.kind,
+                body: body(o.body.get_ref())?,
+                centre: o.centre.value(),
+                radius: o.radius.get_ref().value(),
+                axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
+                side: o.side,
+            });
+        }
+        let mut bundles = Vec::new();
+        for m in &model.muscle {
+            for b in &m.bundle {
+                let mut points = Vec::new();
+                for p in b.points.get_ref() {
+                    points.push((body(p.body.get_ref())?, p.position));
+                }
+                let wraps = b
+                    .wrap
+                    .iter()
+                    .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
+                    .collect();
+                bundles.push(BundleSpec {
+                    name: b.name.get_ref().clone(),
+                    params: MuscleParams::new(
+                        b.f0.get_ref().value(),
+                        b.optimal_fibre_length.get_ref().value(),
+                        b.tendon_slack_length.get_ref().value(),
+                        b.pennation_deg.get_ref().value().to_radians(),
+                    ),
+                    volume: b.volume.get_ref().value(),
+                    pcsa: b.pcsa.get_ref().value(),
+                    points,
+                    wraps,
+                });
+            }
+        }
+        let mut reaction_start = Vec::new();
+        let mut reactions = 0;
+        for sb in skeleton.bodies() {
+            reaction_start.push(reactions);
+            reactions += match sb.joint.motion.kind() {
+                JointKind::Spherical => 3,
+                JointKind::Hinge => 5,
+                JointKind::Weld => 6,
+            };
+        }
+        Ok(Assembler {
+            skeleton,
+            gravity: model.model.gravity.value(),
+            curves,
+            bundles,
+            obstacles,
+            reaction_start,
+            reactions,
+        })
+    }
+
+    /// The skeleton (coordinate names and order).
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// Problem sizes for the core.
+    pub fn dims(&self) -> wmido_core::MuscleDims {
+        wmido_core::MuscleDims {
+            reactions: self.reactions,
+            bundles: self.bundles.len(),
+            equations: 6 * self.skeleton.n_bodies(),
+        }
+    }
+
+    /// Bundle names, volumes (m³) and PCSAs (m²), in column order.
+    pub fn bundles(&self) -> Vec<(String, f64, f64)> {
+        self.bundles
+            .iter()
+            .map(|b| (b.name.clone(), b.volume, b.pcsa))
+            .collect()
+    }
+
+    /// First reaction component of the joint of skeleton body `i`.
+    pub fn reaction_start(&self, i: usize) -> usize {
+        self.reaction_start[i]
+    }
+
+    /// The bundle's path at one instant (ground frame), for checks.
+    ///
+    /// # Errors
+    /// As [`crate::path::bundle_path`].
+    pub fn bundle_path(
+        &self,
+        states: &[BodyState],
+        b: usize,
+    ) -> Result<crate::path::BundlePath, PathError> {
+        let spec = &self.bundles[b];
+        let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
+        let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
+        let points: Vec<PathPoint> = spec
+            .points
+            .iter()
+            .map(|&(body, local)| {
+                let s = state(body);
+                let x = s.to_ground(local);
+                PathPoint {
+                    body: id(body),
+                    position: x,
+                    velocity: s.velocity_of(x),
+                }
+            })
+            .collect();
+        let obstacles: Vec<Obstacle> = spec
+            .wraps
+            .iter()
+            .map(|&(segment, oi)| {
+                let o = &self.obstacles[oi];
+                let s = state(o.body);
+                let centre = s.to_ground(o.centre);
+                let surface = match o.kind {
+                    ObstacleKind::Sphere => Surface::Sphere {
+                        body: id(o.body),
+                        centre,
+                        radius: o.radius,
+                    },
+                    ObstacleKind::Cylinder => Surface::Cylinder {
+                        body: id(o.body),
+                        centre,
+                        axis: s.direction_to_ground(o.axis),
+                        radius: o.radius,
+                        side: o.side.map_or(WrapSide::Positive, |v| {
+                            WrapSide::Toward(s.direction_to_ground(v))
+                        }),
+                    },
+                };
+                Obstacle {
+                    segment,
+                    surface,
+                    motion: RigidMotion {
+                        linear: s.velocity_of(centre),
+                        angular: s.omega,
+                    },
+                }
+            })
+            .collect();
+        bundle_path(&points, &obstacles)
+    }
+
+    /// Assembles the equations at coordinates `q` (rad), rates `qd` and
+    /// accelerations `qdd`.
+    ///
+    /// # Errors
+    /// [`AssemblyError`] naming the stage and, for muscles, the bundle.
+    pub fn frame(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<AssembledFrame, AssemblyError> {
+        let states = self
+            .skeleton
+            .state(q, qd, qdd)
+            .map_err(AssemblyError::Kinematics)?;
+        let dims = self.dims();
+        let (m, nr, na) = (dims.equations, dims.reactions, dims.bundles);
+        let n = nr + na;
+        let mut a = vec![0.0; m * n];
+        let mut b = vec![0.0; m];
+        let bodies = self.skeleton.bodies();
+        // adds force `f` at ground point `p` on body `i` to column `col`
+        let add_force = |a: &mut [f64], i: usize, col: usize, p: [f64; 3], f: [f64; 3]| {
+            let r = sub(p, states[i].com);
+            let mo = cross(r, f);
+            for k in 0..3 {
+                a[(6 * i + k) * n + col] += f[k];
+                a[(6 * i + 3 + k) * n + col] += mo[k];
+            }
+        };
+        for (i, sb) in bodies.iter().enumerate() {
+            let st = &states[i];
+            // right-hand side
+            let acc = sub(st.com_acc, self.gravity);
+            let inertia_w = |v: [f64; 3]| {
+                // I v with I = R diag(I_body) Rᵀ
+                let local = mat_t_vec(&st.rotation, v);
+                mat_vec(
+                    &st.rotation,
+                    [
+                        sb.inertia[0] * local[0],
+                        sb.inertia[1] * local[1],
+                        sb.inertia[2] * local[2],
+                    ],
+                )
+            };
+            let ia = inertia_w(st.alpha);
+            let iw = inertia_w(st.omega);
+            let gyro = cross(st.omega, iw);
+            for k in 0..3 {
+                b[6 * i + k] = sb.mass * acc[k];
+                b[6 * i + 3 + k] = ia[k] + gyro[k];
+            }
+            // reactions of this body's joint
+            let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
+            let centre = parent_state.to_ground(sb.joint.parent_location);
+            let c0 = self.reaction_start[i];
+            let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            for (k, e) in axes.iter().enumerate() {
+                add_force(&mut a, i, c0 + k, centre, *e);
+                if let Some(p) = sb.joint.parent {
+                    add_force(&mut a, p, c0 + k, centre, scale(-1.0, *e));
+                }
+            }
+            let moments: Vec<[f64; 3]> = match sb.joint.motion.kind() {
+                JointKind::Spherical => Vec::new(),
+                JointKind::Hinge => {
+                    let axis = match sb.joint.motion {
+                        crate::kinematics::JointMotion::Hinge { axis } => axis,
+                        _ => [0.0, 0.0, 1.0],
+                    };
+                    perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
+                }
+                JointKind::Weld => axes.to_vec(),
+            };
+            for (k, u) in moments.iter().enumerate() {
+                let col = c0 + 3 + k;
+                for r in 0..3 {
+                    a[(6 * i + 3 + r) * n + col] += u[r];
+                    if let Some(p) = sb.joint.parent {
+                        a[(6 * p + 3 + r) * n + col] -= u[r];
+                    }
+                }
+            }
+        }
+        let mut active_force = Vec::with_capacity(na);
+        let mut passive_force = Vec::with_capacity(na);
+        let mut lengths = Vec::with_capacity(na);
+        let mut speeds = Vec::with_capacity(na);
+        for (bi, spec) in self.bundles.iter().enumerate() {
+            let path = self
+                .bundle_path(&states, bi)
+                .map_err(|error| AssemblyError::Path {
+                    bundle: spec.name.clone(),
+                    error,
+                })?;
+            let hill_err = |error| AssemblyError::Hill {
+                bundle: spec.name.clone(),
+                error,
+            };
+            let fibre =
+                rigid_tendon_state(&spec.params, path.length, path.speed).map_err(hill_err)?;
+            let hf = factors(self.curves, &spec.params, &fibre, 1.0).map_err(hill_err)?;
+            let col = nr + bi;
+            for pf in &path.forces {
+                if pf.body == 0 {
+                    continue;
+                }
+                let i = pf.body - 1;
+                add_force(&mut a, i, col, pf.point, scale(hf.active, pf.direction));
+                // the passive force is known: subtract its wrench from b
+                let f = scale(hf.passive, pf.direction);
+                let mo = cross(sub(pf.point, states[i].com), f);
+                for k in 0..3 {
+                    b[6 * i + k] -= f[k];
+                    b[6 * i + 3 + k] -= mo[k];
+                }
+            }
+            active_force.push(hf.active);
+            passive_force.push(hf.passive);
+            lengths.push(path.length);
+            speeds.push(path.speed);
+        }
+        Ok(AssembledFrame {
+            eom_mat: a,
+            eom_rhs: b,
+            active_force,
+            passive_force,
+            lengths,
+            speeds,
+        })
+    }
+}

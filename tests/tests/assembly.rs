@@ -1,0 +1,254 @@
+//! Newton–Euler assembly (issue #4): the assembled equations against
+//! analytic mechanics and against the path geometry, and the core's
+//! solutions against the assembled equations, on `models/arm2d`.
+
+use std::path::PathBuf;
+
+use wmido::assembly::Assembler;
+use wmido::hill::Curves;
+use wmido::model::{parse_model, read_model};
+use wmido::motion::read_motion;
+use wmido::smoothing::smooth_and_differentiate;
+use wmido_core::{
+    Criterion, Frame, FrameResult, Glenoid, Marcher, Method, Model, Settings, SolveStatus,
+};
+use wmido_tests::Rng;
+
+fn arm2d() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d")
+}
+
+/// A single pendulum on a hinge about z with two antagonist bundles.
+const PENDULUM: &str = r#"
+[model]
+name = "pendulum"
+gravity = [0.0, -9.81, 0.0]
+[[body]]
+name = "rod"
+mass = 2.0
+com = [0.0, -0.25, 0.0]
+inertia = [0.04, 0.001, 0.04]
+[[joint]]
+name = "pivot"
+kind = "hinge"
+parent = "ground"
+child = "rod"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["theta"]
+[[muscle]]
+name = "left"
+[[muscle.bundle]]
+name = "left"
+f0 = 2000.0
+optimal_fibre_length = 0.15
+tendon_slack_length = 0.1
+volume = 1e-4
+pcsa = 1e-3
+points = [{ body = "ground", position = [-0.1, 0.05, 0.0] }, { body = "rod", position = [0.0, -0.2, 0.0] }]
+[[muscle]]
+name = "right"
+[[muscle.bundle]]
+name = "right"
+f0 = 2000.0
+optimal_fibre_length = 0.15
+tendon_slack_length = 0.1
+volume = 1e-4
+pcsa = 1e-3
+points = [{ body = "ground", position = [0.1, 0.05, 0.0] }, { body = "rod", position = [0.0, -0.2, 0.0] }]
+"#;
+
+fn cross_z(r: [f64; 3], f: [f64; 3]) -> f64 {
+    r[0] * f[1] - r[1] * f[0]
+}
+
+#[test]
+fn pendulum_joint_torque_and_reaction_are_the_analytic_ones() {
+    let model = parse_model(PENDULUM, "pendulum.toml").unwrap();
+    let asm = Assembler::new(&model, Curves::DeGroote2016).unwrap();
+    let dims = asm.dims();
+    assert_eq!((dims.reactions, dims.bundles, dims.equations), (5, 2, 6));
+    let (m, l, izz) = (2.0, 0.25, 0.04);
+    for (theta, w, al) in [(0.3, 1.0, -2.0), (-0.7, -0.5, 4.0), (1.2, 2.0, 0.5)] {
+        let f = asm.frame(&[theta], &[w], &[al]).unwrap();
+        let n = dims.reactions + dims.bundles;
+        // torque about the pivot of each column: moment about the COM plus
+        // r_com × force; the pivot reactions have none
+        let com = [l * f64::sin(theta), -l * f64::cos(theta), 0.0];
+        let torque_of = |col: usize| {
+            f.eom_mat[5 * n + col] + cross_z(com, [f.eom_mat[col], f.eom_mat[n + col], 0.0])
+        };
+        for col in 0..5 {
+            assert!(
+                torque_of(col).abs() < 1e-12,
+                "reaction {col} has a torque about the pivot"
+            );
+        }
+        // required torque: I_O θ̈ + m g l sin θ (analytic pendulum), of which
+        // the passive fibre forces (known, on the right-hand side) give some
+        let required = (izz + m * l * l) * al + m * 9.81 * l * theta.sin();
+        let passive: f64 = (0..2)
+            .map(|b| f.passive_force[b] * torque_of(5 + b) / f.active_force[b])
+            .sum();
+        let rhs_torque = f.eom_rhs[5] + cross_z(com, [f.eom_rhs[0], f.eom_rhs[1], 0.0]);
+        assert!(
+            (rhs_torque - (required - passive)).abs() < 1e-12,
+            "b: {rhs_torque} vs {required} − {passive}"
+        );
+        // and the reaction force is m (a_com − g) minus the muscle forces
+        let a_com = [
+            l * (al * theta.cos() - w * w * theta.sin()),
+            l * (al * theta.sin() + w * w * theta.cos()),
+        ];
+        let passive_f = |k: usize| {
+            (0..2)
+                .map(|b| f.passive_force[b] * f.eom_mat[k * n + 5 + b] / f.active_force[b])
+                .sum::<f64>()
+        };
+        assert!((f.eom_rhs[0] + passive_f(0) - m * a_com[0]).abs() < 1e-12);
+        assert!((f.eom_rhs[1] + passive_f(1) - m * (a_com[1] + 9.81)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bundle_wrenches_do_the_virtual_work_of_their_length() {
+    // Q_i = Σ_bodies F·∂p_com/∂q_i + M·∂θ/∂q_i equals −∂L/∂q_i per unit tension
+    let model = read_model(&arm2d().join("model.toml")).unwrap();
+    let asm = Assembler::new(&model, Curves::DeGroote2016).unwrap();
+    let dims = asm.dims();
+    let n = dims.reactions + dims.bundles;
+    let nq = asm.skeleton().n_q();
+    let mut rng = Rng::new(5);
+    let mut worst = 0.0f64;
+    for _ in 0..30 {
+        let q: Vec<f64> = (0..nq)
+            .map(|i| {
+                if i == 0 {
+                    rng.range(0.0, 1.2)
+                } else {
+                    rng.range(0.1, 1.2)
+                }
+            })
+            .collect();
+        let f = asm.frame(&q, &vec![0.0; nq], &vec![0.0; nq]).unwrap();
+        for i in 0..nq {
+            let mut e = vec![0.0; nq];
+            e[i] = 1.0;
+            let jac = asm.skeleton().state(&q, &e, &vec![0.0; nq]).unwrap();
+            let h = 1e-6;
+            let mut qp = q.clone();
+            let mut qm = q.clone();
+            qp[i] += h;
+            qm[i] -= h;
+            let (fp, fm) = (
+                asm.frame(&qp, &vec![0.0; nq], &vec![0.0; nq]).unwrap(),
+                asm.frame(&qm, &vec![0.0; nq], &vec![0.0; nq]).unwrap(),
+            );
+            for b in 0..dims.bundles {
+                let col = dims.reactions + b;
+                let mut power = 0.0;
+                for (bi, st) in jac.iter().enumerate() {
+                    for k in 0..3 {
+                        power += f.eom_mat[(6 * bi + k) * n + col] * st.com_vel[k];
+                        power += f.eom_mat[(6 * bi + 3 + k) * n + col] * st.omega[k];
+                    }
+                }
+                let per_tension = power / f.active_force[b];
+                let dl = (fp.lengths[b] - fm.lengths[b]) / (2.0 * h);
+                let err = (per_tension + dl).abs() / dl.abs().max(1e-3);
+                worst = worst.max(err);
+            }
+        }
+    }
+    assert!(
+        worst < 1e-6,
+        "virtual work differs from −dL/dq by {worst:e} (relative)"
+    );
+}
+
+#[test]
+fn arm2d_solutions_satisfy_the_assembled_equations() {
+    let model = read_model(&arm2d().join("model.toml")).unwrap();
+    let motion = read_motion(&arm2d().join("abduction.csv")).unwrap();
+    let asm = Assembler::new(&model, Curves::DeGroote2016).unwrap();
+    let dims = asm.dims();
+    let nq = asm.skeleton().n_q();
+    let k = motion.frames();
+    assert_eq!(k, 301);
+    // coordinates by name, smoothed at 6 Hz
+    let mut cols = Vec::new();
+    for name in asm.skeleton().coordinate_names() {
+        let x = motion
+            .column(name)
+            .expect("the motion has every coordinate");
+        cols.push(smooth_and_differentiate(&motion.time, x, Some(6.0)).unwrap());
+    }
+    let frames: Vec<_> = (0..k)
+        .map(|t| {
+            let q: Vec<f64> = (0..nq).map(|i| cols[i].0[t]).collect();
+            let qd: Vec<f64> = (0..nq).map(|i| cols[i].1[t]).collect();
+            let qdd: Vec<f64> = (0..nq).map(|i| cols[i].2[t]).collect();
+            asm.frame(&q, &qd, &qdd).unwrap()
+        })
+        .collect();
+    let bundles = asm.bundles();
+    let volume: Vec<f64> = bundles.iter().map(|b| b.1).collect();
+    let pcsa: Vec<f64> = bundles.iter().map(|b| b.2).collect();
+    let weight = vec![1.0; dims.bundles];
+    let core_model = Model {
+        dims,
+        volume: &volume,
+        pcsa: &pcsa,
+        weight: &weight,
+        nonnegative: &[],
+        gh: None,
+    };
+    let glenoid = Glenoid {
+        normal: [1.0, 0.0, 0.0],
+        directions: [[0.0; 3]; 4],
+    };
+    let n = dims.reactions + dims.bundles;
+    for method in [Method::so(), Method::wmido(10, 5, Some(Default::default()))] {
+        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, method.window)];
+        let mut m = Marcher::new(
+            core_model,
+            Criterion::SumSquares,
+            method,
+            Settings::default(),
+            method.window,
+            &mut ws,
+        )
+        .unwrap();
+        let mut worst = 0.0f64;
+        let mut solved = 0;
+        let mut sink = |r: &FrameResult<'_>| {
+            assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
+            solved += 1;
+            let f = &frames[r.index];
+            let x: Vec<f64> = r.reactions.iter().chain(r.activations).copied().collect();
+            let scale = f.eom_rhs.iter().fold(1.0f64, |s, v| s.max(v.abs()));
+            for row in 0..dims.equations {
+                let ax: f64 = (0..n).map(|j| f.eom_mat[row * n + j] * x[j]).sum();
+                worst = worst.max((ax - f.eom_rhs[row]).abs() / scale);
+            }
+        };
+        for (t, f) in frames.iter().enumerate() {
+            let frame = Frame {
+                time: motion.time[t],
+                eom_mat: &f.eom_mat,
+                eom_rhs: &f.eom_rhs,
+                active_force: &f.active_force,
+                passive_force: &f.passive_force,
+                glenoid,
+            };
+            m.push(&frame, &mut sink).unwrap();
+        }
+        m.finish(&mut sink);
+        assert_eq!(solved, 301);
+        assert!(
+            worst <= 1e-8,
+            "{method:?}: equations of motion residual {worst:e}"
+        );
+    }
+}
