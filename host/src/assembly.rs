@@ -74,6 +74,23 @@ struct BundleSpec {
     wraps: Vec<(usize, usize)>,
 }
 
+struct ContactSpec {
+    body: usize,
+    ellipsoid_body: Option<usize>,
+    centre: [f64; 3],
+    radii: [f64; 3],
+    points: Vec<[f64; 3]>,
+}
+
+struct GlenoidFrameSpec {
+    joint_body: usize,
+    parent: Option<usize>,
+    normal: [f64; 3],
+    superior: [f64; 3],
+    anterior: [f64; 3],
+    thresholds: [f64; 4],
+}
+
 struct ObstacleSpec {
     kind: ObstacleKind,
     body: Option<usize>,
@@ -98,6 +115,8 @@ pub struct AssembledFrame {
     pub lengths: Vec<f64>,
     /// Lengthening speeds, m/s.
     pub speeds: Vec<f64>,
+    /// The glenoid axes in ground coordinates, when the model has them.
+    pub glenoid: Option<wmido_core::Glenoid>,
 }
 
 /// A model ready to turn coordinates into equations of motion.
@@ -107,8 +126,12 @@ pub struct Assembler {
     curves: Curves,
     bundles: Vec<BundleSpec>,
     obstacles: Vec<ObstacleSpec>,
-    /// Reaction layout: first component of each joint, and the total.
+    contacts: Vec<ContactSpec>,
+    glenoid: Option<GlenoidFrameSpec>,
+    /// Reaction layout: first component of each joint, then the contact
+    /// forces; and the total.
     reaction_start: Vec<usize>,
+    contact_start: usize,
     reactions: usize,
 }
 
@@ -213,13 +236,60 @@ impl Assembler {
                 JointKind::Weld => 6,
             };
         }
+        let contact_start = reactions;
+        let mut contacts = Vec::new();
+        for c in &model.contact {
+            let moving = body(c.body.get_ref())?.ok_or_else(|| KinematicsError::UnknownBody {
+                joint: c.name.get_ref().clone(),
+                body: "ground (a contact's body must move)".into(),
+            })?;
+            reactions += c.points.get_ref().len();
+            contacts.push(ContactSpec {
+                body: moving,
+                ellipsoid_body: body(c.ellipsoid_body.get_ref())?,
+                centre: c.centre.value(),
+                radii: c.radii.get_ref().value(),
+                points: c.points.get_ref().clone(),
+            });
+        }
+        let glenoid = match &model.glenoid {
+            None => None,
+            Some(g) => {
+                let jn = g.joint.get_ref();
+                let joint_body = skeleton
+                    .bodies()
+                    .iter()
+                    .position(|b| &b.joint.name == jn)
+                    .ok_or_else(|| KinematicsError::UnknownBody {
+                        joint: jn.clone(),
+                        body: "(the glenoid's joint)".into(),
+                    })?;
+                let t = &g.thresholds;
+                Some(GlenoidFrameSpec {
+                    joint_body,
+                    parent: skeleton.bodies()[joint_body].joint.parent,
+                    normal: *g.normal.get_ref(),
+                    superior: *g.superior.get_ref(),
+                    anterior: *g.anterior.get_ref(),
+                    thresholds: [
+                        t.anterior.value(),
+                        t.posterior.value(),
+                        t.superior.value(),
+                        t.inferior.value(),
+                    ],
+                })
+            }
+        };
         Ok(Assembler {
             skeleton,
             gravity: model.model.gravity.value(),
             curves,
             bundles,
             obstacles,
+            contacts,
+            glenoid,
             reaction_start,
+            contact_start,
             reactions,
         })
     }
@@ -249,6 +319,22 @@ impl Assembler {
     /// First reaction component of the joint of skeleton body `i`.
     pub fn reaction_start(&self, i: usize) -> usize {
         self.reaction_start[i]
+    }
+
+    /// Indices in `λ` of the contact normal forces (must be `>= 0`).
+    pub fn nonnegative(&self) -> Vec<usize> {
+        (self.contact_start..self.reactions).collect()
+    }
+
+    /// The GH stability model for the core, when the model has a glenoid.
+    pub fn gh_model(&self) -> Option<wmido_core::GhModel> {
+        self.glenoid.as_ref().map(|g| {
+            let s = self.reaction_start[g.joint_body];
+            wmido_core::GhModel {
+                index: [s, s + 1, s + 2],
+                threshold: g.thresholds,
+            }
+        })
     }
 
     /// The bundle's path at one instant (ground frame), for checks.
@@ -397,6 +483,44 @@ impl Assembler {
                 }
             }
         }
+        // contact normal forces: on the body at the point, along the
+        // ellipsoid's outward normal; the opposite on the ellipsoid's body
+        let mut col = self.contact_start;
+        for c in &self.contacts {
+            let eb = c.ellipsoid_body.map_or(BodyState::GROUND, |i| states[i]);
+            for pt in &c.points {
+                let p = states[c.body].to_ground(*pt);
+                let local = sub(mat_t_vec(&eb.rotation, sub(p, eb.origin)), c.centre);
+                let grad = [
+                    local[0] / (c.radii[0] * c.radii[0]),
+                    local[1] / (c.radii[1] * c.radii[1]),
+                    local[2] / (c.radii[2] * c.radii[2]),
+                ];
+                let nrm = unit(mat_vec(&eb.rotation, grad));
+                add_force(&mut a, c.body, col, p, nrm);
+                if let Some(e) = c.ellipsoid_body {
+                    add_force(&mut a, e, col, p, scale(-1.0, nrm));
+                }
+                col += 1;
+            }
+        }
+        let glenoid = self.glenoid.as_ref().map(|g| {
+            let ps = g.parent.map_or(BodyState::GROUND, |i| states[i]);
+            let n = unit(ps.direction_to_ground(g.normal));
+            let s0 = ps.direction_to_ground(g.superior);
+            let s = unit(sub(
+                s0,
+                scale(n[0] * s0[0] + n[1] * s0[1] + n[2] * s0[2], n),
+            ));
+            let a0 = ps.direction_to_ground(g.anterior);
+            let dn = n[0] * a0[0] + n[1] * a0[1] + n[2] * a0[2];
+            let ds = s[0] * a0[0] + s[1] * a0[1] + s[2] * a0[2];
+            let an = unit(sub(sub(a0, scale(dn, n)), scale(ds, s)));
+            wmido_core::Glenoid {
+                normal: n,
+                directions: [an, scale(-1.0, an), s, scale(-1.0, s)],
+            }
+        });
         let mut active_force = Vec::with_capacity(na);
         let mut passive_force = Vec::with_capacity(na);
         let mut lengths = Vec::with_capacity(na);
@@ -442,6 +566,7 @@ impl Assembler {
             passive_force,
             lengths,
             speeds,
+            glenoid,
         })
     }
 }

@@ -859,6 +859,9 @@ mod tests {
             joint,
             obstacle: Vec::new(),
             muscle: Vec::new(),
+            contact: Vec::new(),
+            glenoid: None,
+            criterion: None,
         }
     }
 

@@ -14,6 +14,7 @@ pub mod kinematics;
 pub mod model;
 pub mod motion;
 pub mod path;
+pub mod prepare;
 pub mod reference;
 pub mod smoothing;
 pub mod synthetic;

@@ -281,6 +281,96 @@ pub struct Muscle {
     pub source: Option<String>,
 }
 
+/// `[[contact]]`: points of a body that press on an ellipsoid fixed to
+/// another body (the scapulothoracic contact). Each point gets one unknown
+/// normal force, `>= 0`, along the ellipsoid's outward normal.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// The body whose points press (e.g. the scapula).
+    pub body: Spanned<String>,
+    /// The body the ellipsoid is fixed to (e.g. `ground` for a fixed thorax).
+    pub ellipsoid_body: Spanned<String>,
+    /// Ellipsoid centre in its body's frame, m.
+    pub centre: Num<[f64; 3]>,
+    /// Semi-axes along its body's axes, m, > 0.
+    pub radii: Spanned<Num<[f64; 3]>>,
+    /// The contact points in `body`'s frame, m (one or more).
+    pub points: Spanned<Vec<[f64; 3]>>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// GH stability limits: largest shear/compression ratio towards each rim.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GhThresholds {
+    /// Anterior.
+    pub anterior: Num<f64>,
+    /// Posterior.
+    pub posterior: Num<f64>,
+    /// Superior.
+    pub superior: Num<f64>,
+    /// Inferior.
+    pub inferior: Num<f64>,
+}
+
+/// `[glenoid]`: the glenoid frame and the GH stability model (design §2).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GlenoidSpec {
+    /// The joint whose reaction (its first three components, the force on
+    /// the child) is the GH force; its parent carries the glenoid.
+    pub joint: Spanned<String>,
+    /// Compression axis in the parent body's frame: from the glenoid centre
+    /// towards the humeral-head centre.
+    pub normal: Spanned<[f64; 3]>,
+    /// Towards the superior rim, parent frame (made ⊥ `normal`).
+    pub superior: Spanned<[f64; 3]>,
+    /// Towards the anterior rim, parent frame (made ⊥ both).
+    pub anterior: Spanned<[f64; 3]>,
+    /// The four limits (`inf` for none).
+    pub thresholds: GhThresholds,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// `[criterion]`: the default criterion of the model.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriterionSpec {
+    /// `j1`, `j2` or `sumsq`.
+    pub kind: CriterionKind,
+    /// J1 weights (required for `j1`).
+    #[serde(default)]
+    pub c1: Option<Num<f64>>,
+    /// J1 weight of the activation term.
+    #[serde(default)]
+    pub c2: Option<Num<f64>>,
+    /// J1 weight of the activation-squared term.
+    #[serde(default)]
+    pub c3: Option<Num<f64>>,
+    /// Source of the weights.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// The criterion kinds.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CriterionKind {
+    /// Praagman-type energy.
+    J1,
+    /// Integral effort.
+    J2,
+    /// Sum of squared activations.
+    Sumsq,
+}
+
 /// A whole model file.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -299,6 +389,15 @@ pub struct ModelFile {
     /// `[[muscle]]`.
     #[serde(default)]
     pub muscle: Vec<Muscle>,
+    /// `[[contact]]`.
+    #[serde(default)]
+    pub contact: Vec<Contact>,
+    /// `[glenoid]`.
+    #[serde(default)]
+    pub glenoid: Option<GlenoidSpec>,
+    /// `[criterion]`.
+    #[serde(default)]
+    pub criterion: Option<CriterionSpec>,
 }
 
 /// A model file that could not be read: where and why (see [`FileError`]).
@@ -673,14 +772,89 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
+    for (i, c) in m.contact.iter().enumerate() {
+        body_ref(&c.body, format!("contact[{i}].body"))?;
+        body_ref(&c.ellipsoid_body, format!("contact[{i}].ellipsoid_body"))?;
+        if !c
+            .radii
+            .get_ref()
+            .value()
+            .iter()
+            .all(|r| r.is_finite() && *r > 0.0)
+        {
+            return Err(ck.err(
+                c.radii.span(),
+                format!("contact[{i}].radii"),
+                "expected three positive semi-axes",
+            ));
+        }
+        if c.points.get_ref().is_empty() {
+            return Err(ck.err(
+                c.points.span(),
+                format!("contact[{i}].points"),
+                "expected at least one point",
+            ));
+        }
+    }
+    if let Some(g) = &m.glenoid {
+        let jn = g.joint.get_ref().as_str();
+        if !joints.contains_key(jn) {
+            return Err(ck.err(
+                g.joint.span(),
+                "glenoid.joint",
+                format!("unknown joint `{jn}`"),
+            ));
+        }
+        if m.joint[joints[jn]].kind == JointKind::Weld {
+            return Err(ck.err(
+                g.joint.span(),
+                "glenoid.joint",
+                "a weld has no GH force to limit",
+            ));
+        }
+        for (name, v) in [
+            ("normal", &g.normal),
+            ("superior", &g.superior),
+            ("anterior", &g.anterior),
+        ] {
+            let x = v.get_ref();
+            if !(x.iter().all(|c| c.is_finite()) && x.iter().any(|c| *c != 0.0)) {
+                return Err(ck.err(
+                    v.span(),
+                    format!("glenoid.{name}"),
+                    "expected a non-zero finite vector",
+                ));
+            }
+        }
+        let t = &g.thresholds;
+        for (name, v) in [
+            ("anterior", &t.anterior),
+            ("posterior", &t.posterior),
+            ("superior", &t.superior),
+            ("inferior", &t.inferior),
+        ] {
+            let x = v.value();
+            if x.is_nan() || x < 0.0 {
+                return Err(ck.err(
+                    g.joint.span(),
+                    format!("glenoid.thresholds.{name}"),
+                    format!("expected a ratio >= 0 (or inf), got {x}"),
+                ));
+            }
+        }
+    }
+    if let Some(c) = &m.criterion {
+        if c.kind == CriterionKind::J1 && (c.c1.is_none() || c.c2.is_none() || c.c3.is_none()) {
+            return Err(ck.err(0..0, "criterion", "j1 needs c1, c2 and c3"));
+        }
+    }
     Ok(())
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const GOOD: &str = r#"
+mod tests_support {
+    /// A valid model for the parser tests.
+    pub const GOOD: &str = r#"
 [model]
 name = "test"
 gravity = { value = [0.0, -9.81, 0.0], source = "standard gravity" }
@@ -724,6 +898,13 @@ points = [
 ]
 wrap = [{ obstacle = "head", segment = 0 }]
 "#;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use super::tests_support::GOOD;
 
     fn error_of(edit: &str, with: &str) -> ModelError {
         assert!(GOOD.contains(edit), "test edit `{edit}` not in the model");
@@ -850,5 +1031,65 @@ wrap = [{ obstacle = "head", segment = 0 }]
         ] {
             assert!(parse_model(garbage, "g.toml").is_err());
         }
+    }
+}
+
+#[cfg(test)]
+mod section_tests {
+    use super::tests_support::GOOD;
+    use super::*;
+
+    fn glenoid(body: &str) -> String {
+        format!("{GOOD}\n[glenoid]\n{body}\n")
+    }
+    const AXES: &str =
+        "normal = [1.0, 0.0, 0.0]\nsuperior = [0.0, 1.0, 0.0]\nanterior = [0.0, 0.0, 1.0]";
+    const TH: &str =
+        "thresholds = { anterior = 0.3, posterior = 0.3, superior = 0.55, inferior = 0.55 }";
+
+    #[test]
+    fn glenoid_criterion_and_contact_sections_are_checked() {
+        assert!(parse_model(
+            &glenoid(&format!("joint = \"shoulder\"\n{AXES}\n{TH}")),
+            "m.toml"
+        )
+        .is_ok());
+        let e = parse_model(
+            &glenoid(&format!("joint = \"hip\"\n{AXES}\n{TH}")),
+            "m.toml",
+        )
+        .unwrap_err();
+        assert!(
+            e.field == "glenoid.joint" && e.message.contains("unknown joint") && e.line > 0,
+            "{e}"
+        );
+        let bad_th =
+            "thresholds = { anterior = -1.0, posterior = 0.3, superior = 0.5, inferior = 0.5 }";
+        let e = parse_model(
+            &glenoid(&format!("joint = \"shoulder\"\n{AXES}\n{bad_th}")),
+            "m.toml",
+        )
+        .unwrap_err();
+        assert!(e.field.contains("thresholds.anterior"), "{e}");
+        let zero =
+            "normal = [0.0, 0.0, 0.0]\nsuperior = [0.0, 1.0, 0.0]\nanterior = [0.0, 0.0, 1.0]";
+        let e = parse_model(
+            &glenoid(&format!("joint = \"shoulder\"\n{zero}\n{TH}")),
+            "m.toml",
+        )
+        .unwrap_err();
+        assert!(e.field == "glenoid.normal" && e.line > 0, "{e}");
+        let e = parse_model(
+            &format!("{GOOD}\n[criterion]\nkind = \"j1\"\nc1 = 1.0\n"),
+            "m.toml",
+        )
+        .unwrap_err();
+        assert!(e.message.contains("c1, c2 and c3"), "{e}");
+        let contact = |radii: &str| {
+            format!("{GOOD}\n[[contact]]\nname = \"st\"\nbody = \"humerus\"\nellipsoid_body = \"ground\"\ncentre = [0.0, 0.0, 0.0]\nradii = {radii}\npoints = [[0.0, 0.0, 0.0]]\n")
+        };
+        let e = parse_model(&contact("[0.1, 0.0, 0.1]"), "m.toml").unwrap_err();
+        assert!(e.field == "contact[0].radii" && e.line > 0, "{e}");
+        assert!(parse_model(&contact("[0.1, 0.2, 0.1]"), "m.toml").is_ok());
     }
 }

@@ -121,6 +121,7 @@ fn bundle_wrenches_do_the_virtual_work_of_their_length() {
     let nq = asm.skeleton().n_q();
     let mut rng = Rng::new(5);
     let mut worst = 0.0f64;
+    let mut wrapped = 0;
     for _ in 0..30 {
         let q: Vec<f64> = (0..nq)
             .map(|i| {
@@ -132,6 +133,14 @@ fn bundle_wrenches_do_the_virtual_work_of_their_length() {
             })
             .collect();
         let f = asm.frame(&q, &vec![0.0; nq], &vec![0.0; nq]).unwrap();
+        let states = asm
+            .skeleton()
+            .state(&q, &vec![0.0; nq], &vec![0.0; nq])
+            .unwrap();
+        for b in 0..dims.bundles {
+            let path = asm.bundle_path(&states, b).unwrap();
+            wrapped += path.segments.iter().filter(|s| s.contact.is_some()).count();
+        }
         for i in 0..nq {
             let mut e = vec![0.0; nq];
             e[i] = 1.0;
@@ -164,6 +173,10 @@ fn bundle_wrenches_do_the_virtual_work_of_their_length() {
     assert!(
         worst < 1e-6,
         "virtual work differs from −dL/dq by {worst:e} (relative)"
+    );
+    assert!(
+        wrapped > 10,
+        "the elbow cylinder wrapped the triceps only {wrapped} times"
     );
 }
 
@@ -250,5 +263,232 @@ fn arm2d_solutions_satisfy_the_assembled_equations() {
             worst <= 1e-8,
             "{method:?}: equations of motion residual {worst:e}"
         );
+    }
+}
+
+/// Two planar links on hinges about z, no muscles.
+const TWO_LINK: &str = r#"
+[model]
+name = "two-link"
+gravity = [0.0, -9.81, 0.0]
+[[body]]
+name = "upper"
+mass = 2.0
+com = [0.0, -0.15, 0.0]
+inertia = [0.015, 0.002, 0.015]
+[[body]]
+name = "lower"
+mass = 1.5
+com = [0.0, -0.175, 0.0]
+inertia = [0.0153125, 0.0015, 0.0153125]
+[[joint]]
+name = "shoulder"
+kind = "hinge"
+parent = "ground"
+child = "upper"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["q1"]
+[[joint]]
+name = "elbow"
+kind = "hinge"
+parent = "upper"
+child = "lower"
+parent_location = [0.0, -0.30, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["q2"]
+"#;
+
+/// Solves the square system `m x = r` (Gaussian elimination, partial pivoting).
+fn solve_square(mut m: Vec<Vec<f64>>, mut r: Vec<f64>) -> Vec<f64> {
+    let n = r.len();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|a, b| m[*a][c].abs().total_cmp(&m[*b][c].abs()))
+            .unwrap();
+        m.swap(c, p);
+        r.swap(c, p);
+        for i in c + 1..n {
+            let f = m[i][c] / m[c][c];
+            for j in c..n {
+                m[i][j] -= f * m[c][j];
+            }
+            r[i] -= f * r[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| m[i][j] * x[j]).sum();
+        x[i] = (r[i] - s) / m[i][i];
+    }
+    x
+}
+
+#[test]
+fn two_link_reactions_and_joint_torques_are_the_analytic_ones() {
+    let model = parse_model(TWO_LINK, "two-link.toml").unwrap();
+    let asm = Assembler::new(&model, Curves::DeGroote2016).unwrap();
+    let dims = asm.dims();
+    assert_eq!((dims.reactions, dims.bundles, dims.equations), (10, 0, 12));
+    let (m1, m2, l1, c1, c2, i1, i2, g) = (2.0, 1.5, 0.30, 0.15, 0.175, 0.015, 0.0153125, 9.81);
+    for (q, qd, qdd) in [
+        ([0.4, 0.7], [1.0, -0.5], [2.0, 3.0]),
+        ([1.3, 0.2], [-0.3, 2.0], [-1.0, 0.5]),
+    ] {
+        let f = asm.frame(&q, &qd, &qdd).unwrap();
+        // unknowns: the 10 reactions and two ideal joint torques (+z on the
+        // child, −z on the parent), solved from the 12 rows
+        let n = dims.reactions;
+        let mut mat = vec![vec![0.0; 12]; 12];
+        for r in 0..12 {
+            for c in 0..n {
+                mat[r][c] = f.eom_mat[r * n + c];
+            }
+        }
+        mat[5][10] = 1.0; // shoulder torque on the upper link
+        mat[11][11] = 1.0; // elbow torque on the lower link
+        mat[5][11] = -1.0; // and its reaction on the upper link
+        let x = solve_square(mat, f.eom_rhs.clone());
+        // analytic planar two-link inverse dynamics (angles from −y)
+        let (a1, a2) = (q[0], q[0] + q[1]);
+        let (w1, w2) = (qd[0], qd[0] + qd[1]);
+        let (al1, al2) = (qdd[0], qdd[0] + qdd[1]);
+        let pos = |a: f64, r: f64| [r * a.sin(), -r * a.cos()];
+        let acc = |a: f64, w: f64, al: f64, r: f64| {
+            [
+                r * (al * a.cos() - w * w * a.sin()),
+                r * (al * a.sin() + w * w * a.cos()),
+            ]
+        };
+        let e = pos(a1, l1);
+        let ae = acc(a1, w1, al1, l1);
+        let ac1 = acc(a1, w1, al1, c1);
+        let rel = acc(a2, w2, al2, c2);
+        let ac2 = [ae[0] + rel[0], ae[1] + rel[1]];
+        let c2p = [e[0] + pos(a2, c2)[0], e[1] + pos(a2, c2)[1]];
+        // elbow force on the lower link, shoulder force on the upper link
+        let fe = [m2 * ac2[0], m2 * (ac2[1] + g)];
+        let fs = [m1 * ac1[0] + fe[0], m1 * (ac1[1] + g) + fe[1]];
+        // torques: elbow about E, shoulder about O
+        let cz = |r: [f64; 2], f: [f64; 2]| r[0] * f[1] - r[1] * f[0];
+        let tau2 = i2 * al2
+            + cz(
+                [c2p[0] - e[0], c2p[1] - e[1]],
+                [m2 * ac2[0], m2 * (ac2[1] + g)],
+            );
+        let c1p = pos(a1, c1);
+        let tau1 = i1 * al1 + cz(c1p, [m1 * ac1[0], m1 * (ac1[1] + g)]) + cz(e, fe) + tau2;
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() < 1e-10 * (1.0 + b.abs()),
+                "{what}: {a} vs {b}"
+            )
+        };
+        close(x[0], fs[0], "shoulder Fx");
+        close(x[1], fs[1], "shoulder Fy");
+        close(x[5], fe[0], "elbow Fx");
+        close(x[6], fe[1], "elbow Fy");
+        for k in [2, 3, 4, 7, 8, 9] {
+            close(x[k], 0.0, "out-of-plane reaction");
+        }
+        close(x[10], tau1, "shoulder torque");
+        close(x[11], tau2, "elbow torque");
+    }
+}
+
+#[test]
+fn contact_forces_push_along_the_ellipsoid_normal() {
+    // a plate on a hinge with a point on a fixed ellipsoid (a scapula on the
+    // thorax, in miniature)
+    let text = TWO_LINK.to_string()
+        + r#"
+[[contact]]
+name = "st"
+body = "upper"
+ellipsoid_body = "ground"
+centre = [0.1, -0.2, 0.0]
+radii = [0.12, 0.2, 0.1]
+points = [[0.02, -0.1, 0.0], [0.0, -0.2, 0.0]]
+"#;
+    let model = parse_model(&text, "contact.toml").unwrap();
+    let asm = Assembler::new(&model, Curves::DeGroote2016).unwrap();
+    assert_eq!(asm.dims().reactions, 12);
+    assert_eq!(asm.nonnegative(), vec![10, 11]);
+    let q = [0.5, 0.3];
+    let f = asm.frame(&q, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
+    let n = 12;
+    let states = asm.skeleton().state(&q, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
+    for (k, pt) in [[0.02, -0.1, 0.0], [0.0, -0.2, 0.0]].iter().enumerate() {
+        let p = states[0].to_ground(*pt);
+        let grad = [(p[0] - 0.1) / 0.0144, (p[1] + 0.2) / 0.04, p[2] / 0.01];
+        let norm = (grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]).sqrt();
+        let col = 10 + k;
+        for r in 0..3 {
+            let want = grad[r] / norm;
+            assert!(
+                (f.eom_mat[r * n + col] - want).abs() < 1e-12,
+                "point {k} axis {r}"
+            );
+        }
+        // its moment about the upper link's COM is r × n
+        let r = [p[0] - states[0].com[0], p[1] - states[0].com[1]];
+        let mz = r[0] * grad[1] / norm - r[1] * grad[0] / norm;
+        assert!((f.eom_mat[5 * n + col] - mz).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn arm2d_prepares_and_solves_with_gh_limits() {
+    use wmido::prepare::{prepare, PrepareOptions};
+    let model = read_model(&arm2d().join("model.toml")).unwrap();
+    let motion = read_motion(&arm2d().join("abduction.csv")).unwrap();
+    let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();
+    assert!(p.gh.is_some());
+    assert!(matches!(p.criterion, Criterion::J1 { .. }));
+    let method = Method::wmido(10, 5, Some(Default::default()));
+    let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, true, 10)];
+    let mut m = Marcher::new(
+        p.model(),
+        p.criterion,
+        method,
+        Settings::default(),
+        10,
+        &mut ws,
+    )
+    .unwrap();
+    let limits = p.gh.unwrap().threshold;
+    let mut frames = 0;
+    let mut sink = |r: &FrameResult<'_>| {
+        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
+        let g = r.gh.unwrap();
+        assert!(g.normal > 0.0);
+        for d in 0..4 {
+            assert!(
+                g.ratios[d] <= limits[d] + 1e-7,
+                "frame {}: ratio {d} = {}",
+                r.index,
+                g.ratios[d]
+            );
+        }
+        frames += 1;
+    };
+    for i in 0..p.frames.len() {
+        m.push(&p.frame(i), &mut sink).unwrap();
+    }
+    m.finish(&mut sink);
+    assert_eq!(frames, 301);
+}
+
+#[test]
+fn a_missing_coordinate_is_named() {
+    use wmido::motion::parse_motion;
+    use wmido::prepare::{prepare, PrepareError, PrepareOptions};
+    let model = read_model(&arm2d().join("model.toml")).unwrap();
+    let motion = parse_motion("time,shoulder_elevation\n0,0\n0.01,0\n0.02,0\n", "m.csv").unwrap();
+    match prepare(&model, &motion, &PrepareOptions::default()) {
+        Err(PrepareError::MissingCoordinate { name }) => assert_eq!(name, "elbow_flexion"),
+        other => panic!("{:?}", other.err()),
     }
 }

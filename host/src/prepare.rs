@@ -1,0 +1,206 @@
+//! Preprocessing: a model file and a motion become the per-frame equations
+//! the core solves (design §6): coordinates by name → smoothing and
+//! derivatives → kinematics → paths → Hill factors → Newton–Euler rows.
+
+use std::fmt;
+
+use wmido_core::{Criterion, Frame, GhModel, Glenoid, Model, MuscleDims};
+
+use crate::assembly::{AssembledFrame, Assembler, AssemblyError};
+use crate::hill::Curves;
+use crate::kinematics::KinematicsError;
+use crate::model::{CriterionKind, ModelFile};
+use crate::motion::Motion;
+use crate::smoothing::{smooth_and_differentiate, SmoothingError};
+
+/// How to preprocess.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrepareOptions {
+    /// Low-pass cut-off of the coordinates before differentiation, Hz
+    /// (`None`: differentiate the raw coordinates). Default 6 Hz, as in
+    /// OpenSim's arm26 setup.
+    pub cutoff_hz: Option<f64>,
+    /// Hill curves. Default De Groote 2016.
+    pub curves: Curves,
+}
+
+impl Default for PrepareOptions {
+    fn default() -> Self {
+        PrepareOptions {
+            cutoff_hz: Some(6.0),
+            curves: Curves::DeGroote2016,
+        }
+    }
+}
+
+/// Why a recording could not be prepared.
+#[derive(Debug)]
+pub enum PrepareError {
+    /// The model's joint tree.
+    Kinematics(KinematicsError),
+    /// A coordinate of the model is not a column of the motion.
+    MissingCoordinate {
+        /// Its name.
+        name: String,
+    },
+    /// Smoothing or differentiation of a coordinate.
+    Smoothing {
+        /// The coordinate.
+        name: String,
+        /// Why.
+        error: SmoothingError,
+    },
+    /// Assembling a frame.
+    Assembly {
+        /// The frame's index.
+        frame: usize,
+        /// Its time, s.
+        time: f64,
+        /// Why.
+        error: AssemblyError,
+    },
+}
+
+impl fmt::Display for PrepareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PrepareError::Kinematics(e) => write!(f, "model: {e}"),
+            PrepareError::MissingCoordinate { name } => {
+                write!(f, "motion: no column for coordinate `{name}`")
+            }
+            PrepareError::Smoothing { name, error } => {
+                write!(f, "motion: coordinate `{name}`: {error:?}")
+            }
+            PrepareError::Assembly { frame, time, error } => {
+                write!(f, "frame {frame} (t = {time} s): {error}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PrepareError {}
+
+/// A prepared recording: the core model's constants and every frame.
+pub struct Prepared {
+    /// Problem sizes.
+    pub dims: MuscleDims,
+    /// Bundle names in column order.
+    pub bundle_names: Vec<String>,
+    /// m³.
+    pub volume: Vec<f64>,
+    /// m².
+    pub pcsa: Vec<f64>,
+    /// Σ a² weights (1).
+    pub weight: Vec<f64>,
+    /// Contact forces that must be `>= 0`.
+    pub nonnegative: Vec<usize>,
+    /// GH stability, when the model has a glenoid.
+    pub gh: Option<GhModel>,
+    /// The model's default criterion (Σ a² when it names none).
+    pub criterion: Criterion,
+    /// Frame times, s.
+    pub time: Vec<f64>,
+    /// The assembled frames.
+    pub frames: Vec<AssembledFrame>,
+}
+
+impl Prepared {
+    /// The core's view of the model constants.
+    pub fn model(&self) -> Model<'_> {
+        Model {
+            dims: self.dims,
+            volume: &self.volume,
+            pcsa: &self.pcsa,
+            weight: &self.weight,
+            nonnegative: &self.nonnegative,
+            gh: self.gh,
+        }
+    }
+
+    /// The core's view of frame `i`.
+    pub fn frame(&self, i: usize) -> Frame<'_> {
+        let f = &self.frames[i];
+        Frame {
+            time: self.time[i],
+            eom_mat: &f.eom_mat,
+            eom_rhs: &f.eom_rhs,
+            active_force: &f.active_force,
+            passive_force: &f.passive_force,
+            glenoid: f.glenoid.unwrap_or(Glenoid {
+                normal: [1.0, 0.0, 0.0],
+                directions: [[0.0; 3]; 4],
+            }),
+        }
+    }
+}
+
+/// Prepares every frame of `motion` for `model`.
+///
+/// # Errors
+/// [`PrepareError`] naming the coordinate, or the frame and what failed.
+pub fn prepare(
+    model: &ModelFile,
+    motion: &Motion,
+    options: &PrepareOptions,
+) -> Result<Prepared, PrepareError> {
+    let asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
+    let mut motion = motion.clone();
+    motion.to_radians();
+    let names = asm.skeleton().coordinate_names().to_vec();
+    let mut smoothed = Vec::with_capacity(names.len());
+    for name in &names {
+        let x = motion
+            .column(name)
+            .ok_or_else(|| PrepareError::MissingCoordinate { name: name.clone() })?;
+        let s = smooth_and_differentiate(&motion.time, x, options.cutoff_hz).map_err(|error| {
+            PrepareError::Smoothing {
+                name: name.clone(),
+                error,
+            }
+        })?;
+        smoothed.push(s);
+    }
+    let nq = names.len();
+    let mut frames = Vec::with_capacity(motion.frames());
+    let (mut q, mut qd, mut qdd) = (vec![0.0; nq], vec![0.0; nq], vec![0.0; nq]);
+    for t in 0..motion.frames() {
+        for i in 0..nq {
+            q[i] = smoothed[i].0[t];
+            qd[i] = smoothed[i].1[t];
+            qdd[i] = smoothed[i].2[t];
+        }
+        let f = asm
+            .frame(&q, &qd, &qdd)
+            .map_err(|error| PrepareError::Assembly {
+                frame: t,
+                time: motion.time[t],
+                error,
+            })?;
+        frames.push(f);
+    }
+    let bundles = asm.bundles();
+    let criterion = match &model.criterion {
+        None => Criterion::SumSquares,
+        Some(c) => match c.kind {
+            CriterionKind::J1 => Criterion::J1 {
+                c1: c.c1.as_ref().map_or(0.0, |v| v.value()),
+                c2: c.c2.as_ref().map_or(0.0, |v| v.value()),
+                c3: c.c3.as_ref().map_or(0.0, |v| v.value()),
+            },
+            CriterionKind::J2 => Criterion::J2,
+            CriterionKind::Sumsq => Criterion::SumSquares,
+        },
+    };
+    Ok(Prepared {
+        dims: asm.dims(),
+        bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
+        volume: bundles.iter().map(|b| b.1).collect(),
+        pcsa: bundles.iter().map(|b| b.2).collect(),
+        weight: vec![1.0; bundles.len()],
+        nonnegative: asm.nonnegative(),
+        gh: asm.gh_model(),
+        criterion,
+        time: motion.time.clone(),
+        frames,
+    })
+}
