@@ -204,7 +204,7 @@ impl Assembler {
             for b in &m.bundle {
                 let mut points = Vec::new();
                 for p in b.points.get_ref() {
-                    points.push((body(p.body.get_ref())?, p.position));
+                    points.push((body(p.body.get_ref())?, p.position.value()));
                 }
                 let wraps = b
                     .wrap
@@ -249,7 +249,7 @@ impl Assembler {
                 ellipsoid_body: body(c.ellipsoid_body.get_ref())?,
                 centre: c.centre.value(),
                 radii: c.radii.get_ref().value(),
-                points: c.points.get_ref().clone(),
+                points: c.points.get_ref().iter().map(|p| p.value()).collect(),
             });
         }
         let glenoid = match &model.glenoid {

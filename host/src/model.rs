@@ -217,7 +217,7 @@ pub struct PathPointSpec {
     /// The body it is fixed to.
     pub body: Spanned<String>,
     /// Position in the body frame, m.
-    pub position: [f64; 3],
+    pub position: Num<[f64; 3]>,
 }
 
 /// A wrapping assignment: obstacle `obstacle` on the segment from path point
@@ -298,7 +298,7 @@ pub struct Contact {
     /// Semi-axes along its body's axes, m, > 0.
     pub radii: Spanned<Num<[f64; 3]>>,
     /// The contact points in `body`'s frame, m (one or more).
-    pub points: Spanned<Vec<[f64; 3]>>,
+    pub points: Spanned<Vec<Num<[f64; 3]>>>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
@@ -741,7 +741,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
             for (pi, p) in pts.iter().enumerate() {
                 body_ref(&p.body, at(&format!("points[{pi}].body")))?;
-                if !p.position.iter().all(|v| v.is_finite()) {
+                if !p.position.value().iter().all(|v| v.is_finite()) {
                     return Err(ck.err(
                         p.body.span(),
                         at(&format!("points[{pi}].position")),
