@@ -2,8 +2,12 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use wmido::solve::{run, MethodKind, SolveOptions};
 use wmido::verify::verify_windows;
+use wmido_core::Criterion;
 
 /// Muscle and joint reaction forces from recorded motion: WMIDO, SO and EID
 /// on one allocation-free interior-point core.
@@ -14,8 +18,71 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Static optimization, frame by frame.
+    So,
+    /// Modified SO: frame by frame with activation dynamics.
+    Mso,
+    /// Extended inverse dynamics: the whole recording at once.
+    Eid,
+    /// Window moving inverse dynamics optimization.
+    Wmido,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CriterionArg {
+    /// Praagman-type energy with the model's weights.
+    J1,
+    /// Integral effort Σ V ∫ a² dt.
+    J2,
+    /// Σ a² (OpenSim's static optimization).
+    Sumsq,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OnOff {
+    /// On.
+    On,
+    /// Off.
+    Off,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Solve a recording: activations, excitations, muscle forces and joint
+    /// reactions into --out (.sto and .csv) with summary.json.
+    Solve {
+        /// Model file, or a folder holding one model and its default motion
+        /// (e.g. models/arm2d). The embedded default upper-limb model comes
+        /// with issue #5; until then --model is required.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
+        #[arg(long)]
+        motion: Option<PathBuf>,
+        /// Method.
+        #[arg(long, value_enum, default_value = "wmido")]
+        method: MethodArg,
+        /// WMIDO window length k, frames.
+        #[arg(long, default_value_t = 10)]
+        window: usize,
+        /// WMIDO step l, frames kept per window (1 <= l <= k).
+        #[arg(long, default_value_t = 5)]
+        step: usize,
+        /// Criterion [default: the model's].
+        #[arg(long, value_enum)]
+        criterion: Option<CriterionArg>,
+        /// Activation dynamics between frames.
+        #[arg(long, value_enum, default_value = "on")]
+        activation_dynamics: OnOff,
+        /// Output folder.
+        #[arg(long, default_value = "wmido-out")]
+        out: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Solve seeded synthetic windows of paper size (21 reactions + 74
     /// activations, 30 equations, 6 inequalities per frame) with the core and
     /// with clarabel, and print the agreement and the time ratio. Exits with
@@ -33,6 +100,76 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Solve {
+            model,
+            motion,
+            method,
+            window,
+            step,
+            criterion,
+            activation_dynamics,
+            out,
+            quiet,
+        } => {
+            let Some(model) = model else {
+                eprintln!("wmido solve: --model is required (the embedded default model comes with issue #5)");
+                return ExitCode::from(2);
+            };
+            if step == 0 || window == 0 || step > window {
+                eprintln!(
+                    "wmido solve: need 1 <= --step <= --window (got step {step}, window {window})"
+                );
+                return ExitCode::from(2);
+            }
+            let opts = SolveOptions {
+                model,
+                motion,
+                method: match method {
+                    MethodArg::So => MethodKind::So,
+                    MethodArg::Mso => MethodKind::Mso,
+                    MethodArg::Eid => MethodKind::Eid,
+                    MethodArg::Wmido => MethodKind::Wmido,
+                },
+                window,
+                step,
+                criterion: criterion.and_then(|c| match c {
+                    CriterionArg::J1 => None,
+                    CriterionArg::J2 => Some(Criterion::J2),
+                    CriterionArg::Sumsq => Some(Criterion::SumSquares),
+                }),
+                want_j1: matches!(criterion, Some(CriterionArg::J1)),
+                activation_dynamics: matches!(activation_dynamics, OnOff::On),
+                out,
+            };
+            match run(&opts) {
+                Ok(s) => {
+                    if !quiet {
+                        println!(
+                            "{} ({}, k = {}, l = {}, activation dynamics {}): {} frames in {} windows, total cost {:.6e}, max iterations {}, infeasible frames {}, {:.2} s wall, {:.1}x real time{}",
+                            s.method,
+                            s.criterion,
+                            s.window,
+                            s.step,
+                            if s.activation_dynamics { "on" } else { "off" },
+                            s.frames,
+                            s.windows,
+                            s.total_cost,
+                            s.max_iterations,
+                            s.infeasible_frames,
+                            s.wall_seconds,
+                            s.realtime_factor,
+                            if s.peak_gh_force_n > 0.0 { format!(", peak GH force {:.1} N", s.peak_gh_force_n) } else { String::new() }
+                        );
+                        println!("wrote {}", opts.out.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("wmido solve: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Verify { seed, repeats } => {
             let cases = [
                 (1, false),

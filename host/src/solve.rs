@@ -1,0 +1,297 @@
+//! `wmido solve`: a model and a motion in, activations, excitations, muscle
+//! forces, joint reactions and a summary out.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use wmido_core::{
+    ActivationDynamics, Criterion, FrameResult, Marcher, Method, Settings, SolveStatus,
+};
+
+use crate::model::read_model;
+use crate::motion::read_motion;
+use crate::output::{write_atomic, Table};
+use crate::prepare::{prepare, PrepareOptions};
+
+/// Which method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodKind {
+    /// Static optimization.
+    So,
+    /// Modified SO (frame by frame with activation dynamics).
+    Mso,
+    /// Extended inverse dynamics (the whole recording as one window).
+    Eid,
+    /// Window moving inverse dynamics optimization.
+    Wmido,
+}
+
+/// What to solve and where to write it.
+#[derive(Clone, Debug)]
+pub struct SolveOptions {
+    /// Model file, or a folder holding exactly one `.toml` model.
+    pub model: PathBuf,
+    /// Motion file (default: the model's `default_motion`).
+    pub motion: Option<PathBuf>,
+    /// Method.
+    pub method: MethodKind,
+    /// WMIDO window `k`.
+    pub window: usize,
+    /// WMIDO step `l`.
+    pub step: usize,
+    /// Criterion (default: the model's).
+    pub criterion: Option<Criterion>,
+    /// J1 asked for explicitly: the model must give its weights.
+    pub want_j1: bool,
+    /// Activation dynamics on (SO ignores it, MSO forces it).
+    pub activation_dynamics: bool,
+    /// Output folder.
+    pub out: PathBuf,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Method name.
+    pub method: String,
+    /// Criterion name.
+    pub criterion: String,
+    /// Rate rows on.
+    pub activation_dynamics: bool,
+    /// Window and step used.
+    pub window: usize,
+    /// Step.
+    pub step: usize,
+    /// Frames solved.
+    pub frames: usize,
+    /// Windows solved.
+    pub windows: usize,
+    /// Sum of the saved frames' criterion values.
+    pub total_cost: f64,
+    /// Largest iteration count of a window.
+    pub max_iterations: usize,
+    /// Frames whose window did not end solved.
+    pub infeasible_frames: usize,
+    /// Wall time of the solve (after reading and preprocessing), s.
+    pub wall_seconds: f64,
+    /// Recording duration / wall time.
+    pub realtime_factor: f64,
+    /// Largest GH reaction magnitude, N (0 without a glenoid).
+    pub peak_gh_force_n: f64,
+}
+
+fn model_file(path: &Path) -> Result<PathBuf, String> {
+    if path.is_dir() {
+        let mut tomls: Vec<PathBuf> = std::fs::read_dir(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        tomls.sort();
+        match tomls.len() {
+            1 => Ok(tomls.remove(0)),
+            0 => Err(format!("{}: no .toml model in the folder", path.display())),
+            _ => Err(format!(
+                "{}: more than one .toml model in the folder",
+                path.display()
+            )),
+        }
+    } else if path.exists() {
+        Ok(path.to_path_buf())
+    } else {
+        Err(format!("{}: no such model file or folder", path.display()))
+    }
+}
+
+/// Runs the whole pipeline and writes every output file.
+///
+/// # Errors
+/// A one-line message naming the file or frame and the problem.
+pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
+    let model_path = model_file(&opts.model)?;
+    let model = read_model(&model_path).map_err(|e| e.to_string())?;
+    let motion_path = match (&opts.motion, &model.model.default_motion) {
+        (Some(p), _) => p.clone(),
+        (None, Some(d)) => model_path.parent().unwrap_or(Path::new(".")).join(d),
+        (None, None) => {
+            return Err(format!(
+                "{}: no --motion and no default_motion in the model",
+                model_path.display()
+            ))
+        }
+    };
+    let motion = read_motion(&motion_path).map_err(|e| e.to_string())?;
+    let prepared = prepare(&model, &motion, &PrepareOptions::default())
+        .map_err(|e| format!("{}: {e}", motion_path.display()))?;
+    let n = prepared.frames.len();
+    let ad = ActivationDynamics::default();
+    let (method, name) = match opts.method {
+        MethodKind::So => (Method::so(), "so"),
+        MethodKind::Mso => (Method::mso(ad), "mso"),
+        MethodKind::Eid => (
+            Method::eid(n, opts.activation_dynamics.then_some(ad)),
+            "eid",
+        ),
+        MethodKind::Wmido => (
+            Method::wmido(
+                opts.window,
+                opts.step,
+                opts.activation_dynamics.then_some(ad),
+            ),
+            "wmido",
+        ),
+    };
+    let criterion = opts.criterion.unwrap_or(prepared.criterion);
+    if opts.want_j1 && !matches!(criterion, Criterion::J1 { .. }) {
+        return Err(format!(
+            "{}: --criterion j1 needs J1 weights in the model's [criterion]",
+            model_path.display()
+        ));
+    }
+    let crit_name = match criterion {
+        Criterion::J1 { .. } => "j1",
+        Criterion::J2 => "j2",
+        Criterion::SumSquares => "sumsq",
+    };
+    let dims = prepared.dims;
+    let gh = prepared.gh.is_some();
+    let capacity = method.window;
+    let mut ws = vec![0.0; Marcher::workspace_len(&dims, gh, capacity)];
+    let mut marcher = Marcher::new(
+        prepared.model(),
+        criterion,
+        method,
+        Settings::default(),
+        capacity,
+        &mut ws,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut tables = [
+        Table {
+            name: "activations".into(),
+            labels: prepared.bundle_names.clone(),
+            ..Default::default()
+        },
+        Table {
+            name: "excitations".into(),
+            labels: prepared.bundle_names.clone(),
+            ..Default::default()
+        },
+        Table {
+            name: "muscle_forces".into(),
+            labels: prepared.bundle_names.clone(),
+            ..Default::default()
+        },
+        Table {
+            name: "reactions".into(),
+            labels: (0..dims.reactions)
+                .map(|i| format!("lambda_{i}"))
+                .chain(if gh {
+                    vec![
+                        "gh_magnitude",
+                        "gh_normal",
+                        "gh_anterior",
+                        "gh_posterior",
+                        "gh_superior",
+                        "gh_inferior",
+                        "gh_ratio_anterior",
+                        "gh_ratio_posterior",
+                        "gh_ratio_superior",
+                        "gh_ratio_inferior",
+                    ]
+                    .into_iter()
+                    .map(String::from)
+                    .collect()
+                } else {
+                    Vec::new()
+                })
+                .chain([
+                    "status".to_string(),
+                    "iterations".to_string(),
+                    "window".to_string(),
+                ])
+                .collect(),
+            ..Default::default()
+        },
+    ];
+    let mut peak_gh = 0.0f64;
+    let mut sink = |r: &FrameResult<'_>| {
+        for t in tables.iter_mut() {
+            t.time.push(r.time);
+        }
+        tables[0].rows.push(r.activations.to_vec());
+        tables[1].rows.push(r.excitations.to_vec());
+        tables[2].rows.push(r.muscle_forces.to_vec());
+        let mut row = r.reactions.to_vec();
+        if let Some(g) = r.gh {
+            peak_gh = peak_gh.max(g.magnitude);
+            row.extend([g.magnitude, g.normal]);
+            row.extend(g.shear);
+            row.extend(g.ratios);
+        }
+        let status = if r.status == SolveStatus::Solved {
+            0.0
+        } else {
+            1.0
+        };
+        row.extend([status, r.iterations as f64, r.window as f64]);
+        tables[3].rows.push(row);
+    };
+    let t0 = Instant::now();
+    for i in 0..n {
+        marcher
+            .push(&prepared.frame(i), &mut sink)
+            .map_err(|e| format!("{}: frame {i}: {e}", motion_path.display()))?;
+    }
+    marcher.finish(&mut sink);
+    let wall = t0.elapsed().as_secs_f64();
+    let stats = *marcher.stats();
+    let duration = prepared.time.last().copied().unwrap_or(0.0)
+        - prepared.time.first().copied().unwrap_or(0.0);
+    let summary = Summary {
+        method: name.into(),
+        criterion: crit_name.into(),
+        activation_dynamics: method.activation_dynamics.is_some(),
+        window: method.window,
+        step: method.step,
+        frames: stats.frames,
+        windows: stats.windows,
+        total_cost: stats.cost,
+        max_iterations: stats.max_iterations,
+        infeasible_frames: stats.failed_frames,
+        wall_seconds: wall,
+        realtime_factor: if wall > 0.0 {
+            duration / wall
+        } else {
+            f64::INFINITY
+        },
+        peak_gh_force_n: peak_gh,
+    };
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    for t in &tables {
+        write_atomic(&opts.out.join(format!("{}.sto", t.name)), &t.to_sto())?;
+        write_atomic(&opts.out.join(format!("{}.csv", t.name)), &t.to_csv())?;
+    }
+    let json = serde_json::json!({
+        "method": summary.method,
+        "criterion": summary.criterion,
+        "activation_dynamics": summary.activation_dynamics,
+        "window": summary.window,
+        "step": summary.step,
+        "frames": summary.frames,
+        "windows": summary.windows,
+        "total_cost": summary.total_cost,
+        "max_iterations": summary.max_iterations,
+        "infeasible_frames": summary.infeasible_frames,
+        "wall_seconds": summary.wall_seconds,
+        "realtime_factor": summary.realtime_factor,
+        "peak_gh_force_n": summary.peak_gh_force_n,
+        "model": model_path.display().to_string(),
+        "motion": motion_path.display().to_string(),
+    });
+    write_atomic(
+        &opts.out.join("summary.json"),
+        &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
+    )?;
+    Ok(summary)
+}

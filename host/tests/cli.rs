@@ -1,0 +1,119 @@
+//! The `wmido` binary: `solve` on models/arm2d writes complete results; bad
+//! arguments exit with status 2 and a one-line message (issue #6, part).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use wmido::motion::read_motion;
+
+fn wmido() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wmido"))
+}
+
+fn arm2d() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d")
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wmido-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn solve_arm2d_writes_every_file() {
+    let out = out_dir("solve");
+    let o = wmido()
+        .args(["solve", "--model"])
+        .arg(arm2d())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("301 frames in 60 windows"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["frames"], 301);
+    assert_eq!(summary["infeasible_frames"], 0);
+    assert_eq!(summary["method"], "wmido");
+    assert_eq!(summary["window"], 10);
+    assert_eq!(summary["step"], 5);
+    assert!(summary["total_cost"].as_f64().unwrap() > 0.0);
+    assert!(summary["peak_gh_force_n"].as_f64().unwrap() > 0.0);
+    for key in [
+        "criterion",
+        "activation_dynamics",
+        "windows",
+        "max_iterations",
+        "wall_seconds",
+        "realtime_factor",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    // the .sto files read back with our own reader, with the right columns
+    let names = [
+        "deltoid",
+        "supraspinatus",
+        "pectoralis",
+        "biceps",
+        "brachialis",
+        "triceps_lateral",
+        "triceps_long",
+        "teres",
+    ];
+    for table in ["activations", "excitations", "muscle_forces"] {
+        let m = read_motion(&out.join(format!("{table}.sto"))).unwrap();
+        assert_eq!(m.frames(), 301, "{table}");
+        assert_eq!(m.names, names, "{table}");
+        let c = read_motion(&out.join(format!("{table}.csv"))).unwrap();
+        assert_eq!(c.names, m.names);
+        assert_eq!(c.frames(), 301);
+    }
+    let a = read_motion(&out.join("activations.sto")).unwrap();
+    assert!(a
+        .values
+        .iter()
+        .flatten()
+        .all(|v| (-1e-9..=1.0 + 1e-9).contains(v)));
+    let r = read_motion(&out.join("reactions.sto")).unwrap();
+    assert!(r.names.iter().any(|n| n == "gh_ratio_inferior"));
+    // no temporary file left behind
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp")));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn bad_arguments_exit_2_with_one_line() {
+    let out = out_dir("bad");
+    let cases: [(&[&str], &str); 5] = [
+        (&["solve", "--step", "0"], "--step"),
+        (&["solve", "--window", "4", "--step", "5"], "--step"),
+        (&["solve", "--method", "simplex"], "simplex"),
+        (
+            &["solve", "--model", "/nonexistent/model.toml"],
+            "/nonexistent/model.toml",
+        ),
+        (&["solve"], "--model"),
+    ];
+    for (args, needle) in cases {
+        let mut cmd = wmido();
+        cmd.args(args).arg("--out").arg(&out);
+        if args.contains(&"--step") && !args.contains(&"--model") {
+            cmd.arg("--model").arg(arm2d());
+        }
+        let o = cmd.output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        if !args.contains(&"simplex") {
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        }
+    }
+    assert!(!out.exists(), "a failed run wrote output");
+}
