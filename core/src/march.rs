@@ -348,6 +348,16 @@ impl<'m, 'w> Marcher<'m, 'w> {
         self.capacity
     }
 
+    /// The solver's summary of the last window solved.
+    pub fn last_info(&self) -> crate::workspace::Info {
+        *self.solver.info()
+    }
+
+    /// The solution of frame `t` of the last window solved (`[λ; a]`).
+    pub fn last_x(&self, t: usize) -> &[f64] {
+        self.solver.x(t)
+    }
+
     /// The window QP of the last window solved, as the solver saw it: for
     /// checking the core against a reference solver on the same problem.
     pub fn last_window(&self) -> (Dims, WindowQp<'_>) {

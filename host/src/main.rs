@@ -88,6 +88,11 @@ enum Command {
     /// with clarabel, and print the agreement and the time ratio. Exits with
     /// status 1 if they disagree.
     Verify {
+        /// A model file or folder: compare the core with clarabel on every
+        /// window of a WMIDO run (k = 10, l = 5, activation dynamics on) of
+        /// its default motion, instead of on synthetic windows.
+        #[arg(long)]
+        model: Option<PathBuf>,
         /// Seed of the synthetic windows.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -170,7 +175,44 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Verify { seed, repeats } => {
+        Command::Verify {
+            model: Some(model), ..
+        } => match wmido::solve::prepare_default(&model) {
+            Err(e) => {
+                eprintln!("wmido verify: {e}");
+                ExitCode::from(2)
+            }
+            Ok(prepared) => {
+                let method = wmido_core::Method::wmido(10, 5, Some(Default::default()));
+                match wmido::verify::compare_run(&prepared, prepared.criterion, method) {
+                    Err(e) => {
+                        eprintln!("wmido verify: {e}");
+                        ExitCode::from(2)
+                    }
+                    Ok(c) => {
+                        println!(
+                            "{} windows: max |Δf|/|f| {:.1e}, max |Δa| {:.1e}, not solved: core {}, clarabel {}; core {:.1} ms, clarabel {:.1} ms ({:.1}x)",
+                            c.windows,
+                            c.max_objective_rel,
+                            c.max_activation_diff,
+                            c.unsolved,
+                            c.reference_unsolved,
+                            c.core_s * 1e3,
+                            c.reference_s * 1e3,
+                            c.reference_s / c.core_s
+                        );
+                        if c.unsolved == 0 && c.max_objective_rel <= 1e-6 {
+                            println!("core and clarabel agree on every window (objective to 1e-6)");
+                            ExitCode::SUCCESS
+                        } else {
+                            eprintln!("wmido verify: core and clarabel disagree");
+                            ExitCode::from(1)
+                        }
+                    }
+                }
+            }
+        },
+        Command::Verify { seed, repeats, .. } => {
             let cases = [
                 (1, false),
                 (4, false),

@@ -103,6 +103,27 @@ fn model_file(path: &Path) -> Result<PathBuf, String> {
     }
 }
 
+/// Reads a model (file or folder) and its default motion and prepares them.
+///
+/// # Errors
+/// A one-line message naming the file and the problem.
+pub fn prepare_default(model: &Path) -> Result<crate::prepare::Prepared, String> {
+    let model_path = model_file(model)?;
+    let m = read_model(&model_path).map_err(|e| e.to_string())?;
+    let motion_path = match &m.model.default_motion {
+        Some(d) => model_path.parent().unwrap_or(Path::new(".")).join(d),
+        None => {
+            return Err(format!(
+                "{}: the model names no default_motion",
+                model_path.display()
+            ))
+        }
+    };
+    let motion = read_motion(&motion_path).map_err(|e| e.to_string())?;
+    prepare(&m, &motion, &PrepareOptions::default())
+        .map_err(|e| format!("{}: {e}", motion_path.display()))
+}
+
 /// Runs the whole pipeline and writes every output file.
 ///
 /// # Errors

@@ -96,3 +96,110 @@ pub fn verify_windows(seed: u64, cases: &[(usize, bool)], repeats: usize) -> Vec
     }
     out
 }
+
+/// The comparison over every window of a model run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunComparison {
+    /// Windows compared.
+    pub windows: usize,
+    /// Largest `|f_core − f_ref| / max(1, |f_ref|)` over the windows (the
+    /// window QP's own, scaled objective).
+    pub max_objective_rel: f64,
+    /// Largest activation difference.
+    pub max_activation_diff: f64,
+    /// Total core time, s.
+    pub core_s: f64,
+    /// Total clarabel time (setup + solve), s.
+    pub reference_s: f64,
+    /// Windows the core did not solve.
+    pub unsolved: usize,
+    /// Windows clarabel did not report `Solved` (`AlmostSolved` included).
+    pub reference_unsolved: usize,
+}
+
+/// Runs `method` on a prepared recording with the core and solves every
+/// window again with clarabel (built fresh, tolerance 1e-8).
+///
+/// # Errors
+/// A message from the marcher or clarabel.
+pub fn compare_run(
+    prepared: &crate::prepare::Prepared,
+    criterion: wmido_core::Criterion,
+    method: wmido_core::Method,
+) -> Result<RunComparison, String> {
+    use crate::reference::{reference_settings, ReferenceSolver};
+    use wmido_core::{FrameResult, Marcher};
+    let dims = prepared.dims;
+    let capacity = method.window;
+    let mut ws = vec![0.0; Marcher::workspace_len(&dims, prepared.gh.is_some(), capacity)];
+    let mut m = Marcher::new(
+        prepared.model(),
+        criterion,
+        method,
+        Settings::default(),
+        capacity,
+        &mut ws,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut cmp = RunComparison::default();
+    let mut seen = 0;
+    let nr = dims.reactions;
+    let check = |m: &Marcher<'_, '_>, cmp: &mut RunComparison, core_s: f64| -> Result<(), String> {
+        let (wd, qp) = m.last_window();
+        let t0 = Instant::now();
+        let mut rs = ReferenceSolver::new(&wd, &qp, reference_settings(true, 1e-8))?;
+        let r = rs.solve(&wd, qp.frames);
+        cmp.reference_s += t0.elapsed().as_secs_f64();
+        cmp.core_s += core_s;
+        cmp.windows += 1;
+        // the core's window objective, from its solution
+        let n = wd.n();
+        let mut f_ref = 0.0;
+        let mut worst = 0.0f64;
+        for t in 0..qp.frames {
+            for j in 0..n {
+                let (h, g) = (qp.hess[t * n + j], qp.lin[t * n + j]);
+                let xr = r.x[t * n + j];
+                f_ref += 0.5 * h * xr * xr + g * xr;
+            }
+        }
+        let info = m.last_info();
+        let f_core = info.objective;
+        if info.status != SolveStatus::Solved {
+            cmp.unsolved += 1;
+        }
+        if !matches!(r.status, clarabel::solver::SolverStatus::Solved) {
+            cmp.reference_unsolved += 1;
+        }
+        for t in 0..qp.frames {
+            let xc = m.last_x(t);
+            for j in nr..n {
+                worst = worst.max((xc[j] - r.x[t * n + j]).abs());
+            }
+        }
+        cmp.max_activation_diff = cmp.max_activation_diff.max(worst);
+        cmp.max_objective_rel = cmp
+            .max_objective_rel
+            .max((f_core - f_ref).abs() / f_ref.abs().max(1.0));
+        Ok(())
+    };
+    let mut sink = |_: &FrameResult<'_>| {};
+    for i in 0..prepared.frames.len() {
+        let t0 = Instant::now();
+        m.push(&prepared.frame(i), &mut sink)
+            .map_err(|e| e.to_string())?;
+        let dt = t0.elapsed().as_secs_f64();
+        if m.stats().windows > seen {
+            seen = m.stats().windows;
+            check(&m, &mut cmp, dt)?;
+        }
+    }
+    // after the pushes at most `k` frames wait: `finish` solves one window
+    let t0 = Instant::now();
+    m.finish(&mut sink);
+    let dt = t0.elapsed().as_secs_f64();
+    if m.stats().windows > seen {
+        check(&m, &mut cmp, dt)?;
+    }
+    Ok(cmp)
+}

@@ -117,3 +117,20 @@ fn bad_arguments_exit_2_with_one_line() {
     }
     assert!(!out.exists(), "a failed run wrote output");
 }
+
+#[test]
+fn verify_compares_every_window_of_a_model_run_with_clarabel() {
+    let o = wmido()
+        .args(["verify", "--model"])
+        .arg(arm2d())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.starts_with("60 windows:"), "{stdout}");
+    assert!(stdout.contains("not solved: core 0"), "{stdout}");
+}
