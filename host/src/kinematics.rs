@@ -33,7 +33,8 @@
 //!   gives any non-zero vector; it is normalized here). Since
 //!   `Rot(axis, q) · axis = axis`, the axis has the same coordinates in the
 //!   child frame.
-//! * **spherical** with sequence `"abc"` (a permutation of `xyz`) and
+//! * **spherical** with sequence `"abc"` (consecutive axes different: a
+//!   permutation of `xyz`, or a proper Euler sequence such as ISB's `yzy`) and
 //!   coordinates `(q0, q1, q2)`:
 //!   `R_joint = R_a(q0) · R_b(q1) · R_c(q2)`, where `R_x`, `R_y`, `R_z` are
 //!   the elementary right-handed rotations about the coordinate axes. These
@@ -288,7 +289,7 @@ impl fmt::Display for KinematicsError {
             }
             Self::BadSequence { joint, sequence } => write!(
                 f,
-                "spherical joint `{joint}` needs a permutation of \"xyz\" as sequence, got \"{sequence}\""
+                "spherical joint `{joint}` needs a rotation sequence of three axes of x, y, z with consecutive ones different, got \"{sequence}\""
             ),
             Self::NonFiniteModel { field } => write!(f, "{field} is not finite"),
             Self::Length {
@@ -497,7 +498,9 @@ fn axis_index(c: char) -> Option<usize> {
 fn parse_sequence(s: &str) -> Option<[usize; 3]> {
     let v: Vec<usize> = s.chars().map(axis_index).collect::<Option<_>>()?;
     match v.as_slice() {
-        [a, b, c] if a != b && b != c && a != c => Some([*a, *b, *c]),
+        // Tait–Bryan (a permutation, e.g. "yzx") or proper Euler ("yzy"):
+        // consecutive axes must differ
+        [a, b, c] if a != b && b != c => Some([*a, *b, *c]),
         _ => None,
     }
 }
@@ -1038,7 +1041,8 @@ mod tests {
             rng.vec(0.3),
             rng.vec(0.3),
         );
-        j3.sequence = Some(sp("xyz".into()));
+        // a proper Euler sequence (ISB's GH "yzy") on some chains
+        j3.sequence = Some(sp(if rng.vec(1.0)[0] > 0.0 { "yzy" } else { "xyz" }.into()));
         let j4 = joint("j4", JointKind::Weld, "c", "w", rng.vec(0.3), rng.vec(0.3));
         let mut joints = vec![j1, j2, j3, j4];
         // a seeded rotation of the list (the skeleton must sort it)

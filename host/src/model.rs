@@ -633,13 +633,13 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                     let seq = s.get_ref();
                     let ok = seq.len() == 3 && seq.chars().all(|c| "xyz".contains(c)) && {
                         let b = seq.as_bytes();
-                        b[0] != b[1] && b[1] != b[2] && b[0] != b[2]
+                        b[0] != b[1] && b[1] != b[2]
                     };
                     if !ok {
                         return Err(ck.err(
                             s.span(),
                             format!("joint[{i}].sequence"),
-                            format!("expected a permutation of \"xyz\", got \"{seq}\""),
+                            format!("expected three axes of x, y, z with consecutive ones different (e.g. \"yzx\" or \"yzy\"), got \"{seq}\""),
                         ));
                     }
                 }
