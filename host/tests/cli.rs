@@ -134,3 +134,31 @@ fn verify_compares_every_window_of_a_model_run_with_clarabel() {
     assert!(stdout.starts_with("60 windows:"), "{stdout}");
     assert!(stdout.contains("not solved: core 0"), "{stdout}");
 }
+
+#[test]
+fn two_runs_write_identical_tables() {
+    let (a, b) = (out_dir("det-a"), out_dir("det-b"));
+    for out in [&a, &b] {
+        let o = wmido()
+            .args(["solve", "--quiet", "--model"])
+            .arg(arm2d())
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        assert!(o.stdout.is_empty(), "--quiet prints nothing");
+    }
+    for table in ["activations", "excitations", "muscle_forces", "reactions"] {
+        for ext in ["sto", "csv"] {
+            let name = format!("{table}.{ext}");
+            let (x, y) = (
+                std::fs::read(a.join(&name)).unwrap(),
+                std::fs::read(b.join(&name)).unwrap(),
+            );
+            assert!(x == y, "{name} differs between two runs");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}

@@ -453,3 +453,68 @@ fn weights_scale_the_criterion_not_the_solution() {
         "a heavier weight lowers that bundle's activation"
     );
 }
+
+#[test]
+fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
+    // muscles 50 times too weak between 1.0 s and 1.2 s: those frames cannot
+    // meet the equations of motion; the rest of the recording still solves
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let mut frames = recording(301, 0.01, 0.0);
+    for f in frames.iter_mut().skip(100).take(21) {
+        let n = DIMS.n();
+        for r in 0..DIMS.equations {
+            for b in 0..DIMS.bundles {
+                f.eom_mat[r * n + DIMS.reactions + b] *= 0.02;
+            }
+        }
+        for v in f.active_force.iter_mut() {
+            *v *= 0.02;
+        }
+    }
+    for method in [Method::so(), Method::wmido(10, 5, ad())] {
+        let capacity = method.window;
+        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, capacity)];
+        let mut m = Marcher::new(
+            arm.model(),
+            J1,
+            method,
+            Settings::default(),
+            capacity,
+            &mut ws,
+        )
+        .unwrap();
+        let mut status = Vec::new();
+        let mut sink = |r: &wmido_core::FrameResult<'_>| status.push(r.status);
+        for f in &frames {
+            m.push(&f.frame(), &mut sink).unwrap();
+        }
+        m.finish(&mut sink);
+        assert_eq!(status.len(), 301);
+        let bad: Vec<usize> = (0..301)
+            .filter(|i| status[*i] != SolveStatus::Solved)
+            .collect();
+        assert!(!bad.is_empty(), "{method:?}: the weak frames must fail");
+        assert!(
+            bad.iter().all(|i| (90..=130).contains(i)),
+            "{method:?}: failures outside the weak span: {bad:?}"
+        );
+        // frame by frame the certificate is found; a coupled window mixing
+        // weak and normal frames sometimes runs out of iterations first
+        // (issue #10 will sharpen the detection): either way not `Solved`
+        let want: &[SolveStatus] = if method.window == 1 {
+            &[SolveStatus::PrimalInfeasible]
+        } else {
+            &[SolveStatus::PrimalInfeasible, SolveStatus::MaxIterations]
+        };
+        assert!(
+            bad.iter().all(|i| want.contains(&status[*i])),
+            "{method:?}: {:?}",
+            bad.iter().map(|i| status[*i]).collect::<Vec<_>>()
+        );
+        assert!(
+            status[140..].iter().all(|s| *s == SolveStatus::Solved),
+            "{method:?}: later windows spoiled"
+        );
+        assert_eq!(m.stats().failed_frames, bad.len());
+    }
+}
