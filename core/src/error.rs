@@ -95,7 +95,9 @@ pub enum SolveStatus {
     /// last iterate is returned.
     MaxIterations,
     /// A certificate `(y, z >= 0)` with `Aᵀy + Cᵀz ≈ 0`, `bᵀy + hᵀz < 0` was
-    /// found: no point satisfies the constraints.
+    /// found: no point satisfies the constraints. (To `tol_infeas`, or to
+    /// `√tol_infeas` when the iterations ran out or stalled while still
+    /// primal infeasible.)
     PrimalInfeasible,
     /// A direction `d` with `H d ≈ 0`, `A d ≈ 0`, `C d <= 0`, `cᵀd < 0` was
     /// found: the objective is unbounded below.

@@ -124,6 +124,14 @@ impl Solver<'_> {
                 return SolveStatus::DualInfeasible;
             }
             if iter == set.max_iter {
+                // out of iterations while primal infeasible with a certificate
+                // that holds to √tol_infeas: infeasible, not merely slow
+                if m.r_prim > set.tol_feas
+                    && m.farkas_obj < 0.0
+                    && m.farkas_res <= sqrt(set.tol_infeas) * -m.farkas_obj
+                {
+                    return SolveStatus::PrimalInfeasible;
+                }
                 return SolveStatus::MaxIterations;
             }
 

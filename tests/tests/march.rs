@@ -498,14 +498,10 @@ fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
             bad.iter().all(|i| (90..=130).contains(i)),
             "{method:?}: failures outside the weak span: {bad:?}"
         );
-        // frame by frame the certificate is found; a coupled window mixing
-        // weak and normal frames sometimes runs out of iterations first
-        // (issue #10 will sharpen the detection): either way not `Solved`
-        let want: &[SolveStatus] = if method.window == 1 {
-            &[SolveStatus::PrimalInfeasible]
-        } else {
-            &[SolveStatus::PrimalInfeasible, SolveStatus::MaxIterations]
-        };
+        // a coupled window mixing weak and normal frames converges to its
+        // certificate slowly; at the iteration limit a certificate good to
+        // √tol_infeas still says infeasible
+        let want: &[SolveStatus] = &[SolveStatus::PrimalInfeasible];
         assert!(
             bad.iter().all(|i| want.contains(&status[*i])),
             "{method:?}: {:?}",
