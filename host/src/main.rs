@@ -145,6 +145,7 @@ fn main() -> ExitCode {
                 want_j1: matches!(criterion, Some(CriterionArg::J1)),
                 activation_dynamics: matches!(activation_dynamics, OnOff::On),
                 out,
+                quiet,
             };
             match run(&opts) {
                 Ok(s) => {

@@ -47,6 +47,8 @@ pub struct SolveOptions {
     pub activation_dynamics: bool,
     /// Output folder.
     pub out: PathBuf,
+    /// No progress bar.
+    pub quiet: bool,
 }
 
 /// What a run did.
@@ -258,13 +260,33 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         row.extend([status, r.iterations as f64, r.window as f64]);
         tables[3].rows.push(row);
     };
+    // progress on stderr: drawn only on a terminal, and only once the run
+    // has taken a second
+    let bar = if opts.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(n as u64),
+            indicatif::ProgressDrawTarget::stderr_with_hz(4),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} {wide_bar} {pos}/{len} frames, {per_sec}, {eta} left",
+        ) {
+            b.set_style(style);
+        }
+        b
+    };
     let t0 = Instant::now();
     for i in 0..n {
         marcher
             .push(&prepared.frame(i), &mut sink)
             .map_err(|e| format!("{}: frame {i}: {e}", motion_path.display()))?;
+        if t0.elapsed().as_secs_f64() > 1.0 {
+            bar.set_position(i as u64 + 1);
+        }
     }
     marcher.finish(&mut sink);
+    bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let stats = *marcher.stats();
     let duration = prepared.time.last().copied().unwrap_or(0.0)
