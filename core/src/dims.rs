@@ -150,9 +150,20 @@ impl Dims {
         let na = self.complicating_rows();
         let r = self.rows();
         // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, omega, rhs, mask, cpl e and d, const;
-        // counts (2)
-        let data =
-            nu * nc + 3 * nu + mr * nc + mr + self.p * nc + 3 * nc + 2 * r + 2 * self.q + 1 + 2;
+        // counts (2); row scales (nu + p + mr)
+        let data = nu * nc
+            + 3 * nu
+            + mr * nc
+            + mr
+            + self.p * nc
+            + 3 * nc
+            + 2 * r
+            + 2 * self.q
+            + 1
+            + 2
+            + nu
+            + self.p
+            + mr;
         // x, y, rp (mr); dx, rd, kx, ex, atz, pick, tri_d, tri_p, beta, xtmp
         // (nc); packed (na); dy, ky, ey, gbuf (slots)
         let vecs = nc + 2 * mr + 10 * nc + na + 4 * self.slots();

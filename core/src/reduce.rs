@@ -158,6 +158,26 @@ impl Solver<'_> {
             solve_upper(self.qr, m, nu, &mut self.qb[..nu]);
             self.ubar.at_mut(t).copy_from_slice(&self.qb[..nu]);
             self.erhs.at_mut(t).copy_from_slice(&self.qb[nu..]);
+            // equilibration: every reduced equality to unit ∞-norm (the
+            // equations of motion mix N and N·m; clarabel equilibrates too)
+            {
+                let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
+                let gs = self.gscale.at_mut(t);
+                for r in 0..mr {
+                    let row = &mut em[r * nc..(r + 1) * nc];
+                    let mx = norm_inf(row);
+                    let sc = if mx > 0.0 && mx.is_finite() {
+                        1.0 / mx
+                    } else {
+                        1.0
+                    };
+                    for v in row.iter_mut() {
+                        *v *= sc;
+                    }
+                    er[r] *= sc;
+                    gs[p + r] = sc;
+                }
+            }
 
             // costs
             let h = &qp.hess[t * n..(t + 1) * n];
@@ -201,18 +221,37 @@ impl Solver<'_> {
                     }
                 }
                 let active = qp.ineq_rhs[t * p + r].is_finite();
+                // equilibration of the general row
+                let mx = norm_inf(out);
+                let sc = if mx > 0.0 && mx.is_finite() {
+                    1.0 / mx
+                } else {
+                    1.0
+                };
+                for v in out.iter_mut() {
+                    *v *= sc;
+                }
+                self.gscale.at_mut(t)[r] = sc;
                 mask[r] = if active { 1.0 } else { 0.0 };
-                rhs[r] = if active { hr } else { 0.0 };
+                rhs[r] = if active { hr * sc } else { 0.0 };
             }
             let lo = &qp.lower[t * n..(t + 1) * n];
             let hi = &qp.upper[t * n..(t + 1) * n];
+            let ts = self.tscale.at_mut(t);
             for i in 0..nu {
                 let col = d.uncoupled_index(i);
                 let (l, u) = (lo[col], hi[col]);
+                let mx = norm_inf(&tm[i * nc..(i + 1) * nc]);
+                let sc = if mx > 0.0 && mx.is_finite() {
+                    1.0 / mx
+                } else {
+                    1.0
+                };
+                ts[i] = sc;
                 mask[p + i] = if l.is_finite() { 1.0 } else { 0.0 };
-                rhs[p + i] = if l.is_finite() { ub[i] - l } else { 0.0 };
+                rhs[p + i] = if l.is_finite() { (ub[i] - l) * sc } else { 0.0 };
                 mask[p + nu + i] = if u.is_finite() { 1.0 } else { 0.0 };
-                rhs[p + nu + i] = if u.is_finite() { u - ub[i] } else { 0.0 };
+                rhs[p + nu + i] = if u.is_finite() { (u - ub[i]) * sc } else { 0.0 };
             }
             let o = p + 2 * nu;
             for j in 0..nc {
@@ -264,12 +303,7 @@ impl Solver<'_> {
     pub(crate) fn recover(&mut self, qp: &WindowQp<'_>) -> f64 {
         let d = self.dims;
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
-        let (c0, nc, nu, mr) = (
-            d.coupled_start(),
-            d.coupled_len(),
-            d.uncoupled_len(),
-            d.reduced_m(),
-        );
+        let (c0, nc, nu) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
             let xc = self.x.at(t);
@@ -286,11 +320,16 @@ impl Solver<'_> {
             for j in 0..n {
                 objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
             }
-            self.zgo.at_mut(t).copy_from_slice(&z[..p]);
+            // multipliers of scaled rows: z_original = σ z_scaled
+            let (gs, ts) = (self.gscale.at(t), self.tscale.at(t));
+            let zg = self.zgo.at_mut(t);
+            for r in 0..p {
+                zg[r] = gs[r] * z[r];
+            }
             let (zlo, zhi) = (self.zlo.at_mut(t), self.zhi.at_mut(t));
             for i in 0..nu {
-                zlo[d.uncoupled_index(i)] = z[p + i];
-                zhi[d.uncoupled_index(i)] = z[p + nu + i];
+                zlo[d.uncoupled_index(i)] = ts[i] * z[p + i];
+                zhi[d.uncoupled_index(i)] = ts[i] * z[p + nu + i];
             }
             let o = p + 2 * nu;
             zlo[c0..c0 + nc].copy_from_slice(&z[o..o + nc]);
@@ -305,11 +344,12 @@ impl Solver<'_> {
             let _ = householder_qr(self.qr, self.qr_v0, m, nu, &mut []);
             let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
             let yt = self.yo.at_mut(t);
+            let zg = self.zgo.at(t);
             for i in 0..nu {
                 let col = d.uncoupled_index(i);
                 let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
                 for r in 0..p {
-                    v += gi[r * n + col] * z[r];
+                    v += gi[r * n + col] * zg[r];
                 }
                 yt[i] = -v;
             }
@@ -321,7 +361,10 @@ impl Solver<'_> {
                 }
                 yt[i] = s / self.qr[i * m + i];
             }
-            yt[nu..nu + mr].copy_from_slice(self.y.at(t));
+            let gs = self.gscale.at(t);
+            for (r, v) in self.y.at(t).iter().enumerate() {
+                yt[nu + r] = gs[p + r] * v;
+            }
             for j in (0..nu).rev() {
                 let col = &self.qr[j * m..(j + 1) * m];
                 let v0 = self.qr_v0[j];

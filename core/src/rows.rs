@@ -6,8 +6,8 @@
 //! | rows | coefficients on the coupled variables `x_t` |
 //! |---|---|
 //! | `0 .. p` | `G̃ = G_c − G_u T` |
-//! | `p .. p+nu` | `T_i` (lower bound of uncoupled `u_i = ū_i − T_i x_t`) |
-//! | `p+nu .. p+2nu` | `−T_i` (its upper bound) |
+//! | `p .. p+nu` | `σ_i T_i` (lower bound of uncoupled `u_i = ū_i − T_i x_t`) |
+//! | `p+nu .. p+2nu` | `−σ_i T_i` (its upper bound) |
 //! | `p+2nu .. p+2nu+nc` | `−e_j` (lower bound of `x_j`) |
 //! | `.. p+2n` | `+e_j` (upper bound) |
 //! | `p+2n .. R` | `d_l` on `x_t`, `e_l` on `x_{t−1}` (coupling) |
@@ -27,6 +27,9 @@ pub(crate) struct Rows<'a> {
     pub(crate) cpe: &'a PerFrame<'a>,
     pub(crate) cpd: &'a PerFrame<'a>,
     pub(crate) aug: &'a PerFrame<'a>,
+    /// Per frame: the scale of each uncoupled-bound row pair (`nu`), see
+    /// `Solver::reduce`.
+    pub(crate) tscale: &'a PerFrame<'a>,
 }
 
 /// Coefficients of one row on the window's coupled variables.
@@ -48,6 +51,7 @@ macro_rules! rows_of {
             cpe: &$s.cpe,
             cpd: &$s.cpd,
             aug: &$s.aug,
+            tscale: &$s.tscale,
         }
     };
 }
@@ -72,7 +76,10 @@ impl<'a> Rows<'a> {
         } else if row < p + 2 * nu {
             let i = (row - p) % nu;
             let sign = if row < p + nu { 1.0 } else { -1.0 };
-            Coef::Dense(&self.tmat.at(t)[i * nc..(i + 1) * nc], sign)
+            Coef::Dense(
+                &self.tmat.at(t)[i * nc..(i + 1) * nc],
+                sign * self.tscale.at(t)[i],
+            )
         } else if row >= oc {
             let l = row - oc;
             Coef::Coupling {
@@ -103,11 +110,11 @@ impl<'a> Rows<'a> {
                 0.0
             };
         }
-        let tm = self.tmat.at(t);
+        let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
             let need = mask[p + i] != 0.0 || mask[p + nu + i] != 0.0;
             let tv = if need {
-                dot(&tm[i * nc..(i + 1) * nc], vt)
+                ts[i] * dot(&tm[i * nc..(i + 1) * nc], vt)
             } else {
                 0.0
             };
@@ -157,9 +164,9 @@ impl<'a> Rows<'a> {
                 axpy(wt[row], &g[row * nc..(row + 1) * nc], out);
             }
         }
-        let tm = self.tmat.at(t);
+        let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
-            let c = mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i];
+            let c = ts[i] * (mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i]);
             if c != 0.0 {
                 axpy(c, &tm[i * nc..(i + 1) * nc], out);
             }

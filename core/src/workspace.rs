@@ -149,6 +149,10 @@ pub struct Solver<'w> {
     pub(crate) w: PerFrame<'w>,
     pub(crate) qv: PerFrame<'w>,
     pub(crate) cv: PerFrame<'w>,
+    /// Row scales (equilibration): `nu` uncoupled-bound pairs.
+    pub(crate) tscale: PerFrame<'w>,
+    /// Row scales: `p` general rows, then `mr` reduced equalities.
+    pub(crate) gscale: PerFrame<'w>,
     /// 1 on the rows kept in range-space form this iteration.
     pub(crate) aug: PerFrame<'w>,
     /// Per frame: complicating rows and `J` rows this iteration (small integers).
@@ -270,6 +274,8 @@ impl<'w> Solver<'w> {
             qv: frames(rest, k, r),
             cv: frames(rest, k, r),
             aug: frames(rest, k, r),
+            tscale: frames(rest, k, nu),
+            gscale: frames(rest, k, p + mr),
             counts: frames(rest, k, 2),
             pick: frames(rest, k, nc),
             tri_d: frames(rest, k, nc),

@@ -87,6 +87,18 @@ enum Command {
     /// activations, 30 equations, 6 inequalities per frame) with the core and
     /// with clarabel, and print the agreement and the time ratio. Exits with
     /// status 1 if they disagree.
+    /// The paper's comparisons on a model's default motion: Fig. 4 (SO, EID,
+    /// WMIDO without and with activation dynamics, J1 and J2, cost and time
+    /// relative to EID) and Fig. 7 (window and step sweeps), printed and
+    /// written as fig4.csv and fig7.csv.
+    Compare {
+        /// Model file or folder (with its default motion).
+        #[arg(long)]
+        model: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "wmido-out")]
+        out: PathBuf,
+    },
     Verify {
         /// A model file or folder: compare the core with clarabel on every
         /// window of a WMIDO run (k = 10, l = 5, activation dynamics on) of
@@ -173,6 +185,70 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("wmido solve: {e}");
                     ExitCode::from(2)
+                }
+            }
+        }
+        Command::Compare { model, out } => {
+            let result = wmido::solve::prepare_default(&model).and_then(|p| {
+                let (fig4, fig7) = wmido::compare::compare(&p)?;
+                std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+                wmido::output::write_atomic(
+                    &out.join("fig4.csv"),
+                    &wmido::compare::to_csv(&fig4, "EID"),
+                )?;
+                wmido::output::write_atomic(
+                    &out.join("fig7.csv"),
+                    &wmido::compare::to_csv(&fig7, "WMIDO_ac (10, 5)"),
+                )?;
+                Ok((fig4, fig7))
+            });
+            match result {
+                Err(e) => {
+                    eprintln!("wmido compare: {e}");
+                    ExitCode::from(2)
+                }
+                Ok((fig4, fig7)) => {
+                    println!("Fig. 4: cost and time relative to EID (without activation dynamics) of the same criterion");
+                    println!(
+                        "{:<10} {:<6} {:>14} {:>10} {:>10} {:>9} {:>7}",
+                        "method", "crit", "cost", "cost/EID", "time/EID", "time ms", "failed"
+                    );
+                    for r in &fig4 {
+                        let base = fig4
+                            .iter()
+                            .find(|b| b.label == "EID" && b.criterion == r.criterion)
+                            .unwrap_or(r);
+                        println!(
+                            "{:<10} {:<6} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} {:>7}",
+                            r.label,
+                            r.criterion,
+                            r.cost,
+                            r.cost / base.cost,
+                            r.seconds / base.seconds,
+                            r.seconds * 1e3,
+                            r.failed
+                        );
+                    }
+                    println!(
+                        "Fig. 7: WMIDO with activation dynamics, J1, relative to (k, l) = (10, 5)"
+                    );
+                    let base = fig7
+                        .iter()
+                        .find(|r| r.window == 10 && r.step == 5)
+                        .unwrap_or(&fig7[0]);
+                    for r in &fig7 {
+                        println!(
+                            "{:<20} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} max Δa {:.4}",
+                            r.label,
+                            r.cost,
+                            r.cost / base.cost,
+                            r.seconds / base.seconds,
+                            r.seconds * 1e3,
+                            r.max_activation_step
+                        );
+                    }
+                    println!("wrote {}", out.display());
+                    ExitCode::SUCCESS
                 }
             }
         }

@@ -492,3 +492,44 @@ fn a_missing_coordinate_is_named() {
         other => panic!("{:?}", other.err()),
     }
 }
+
+#[test]
+fn every_method_solves_every_arm2d_frame() {
+    // regression: before the reduced rows were equilibrated, EID without
+    // activation dynamics stalled on these windows (rows in N, N·m and 1)
+    use wmido::prepare::{prepare, PrepareOptions};
+    let model = read_model(&arm2d().join("model.toml")).unwrap();
+    let motion = read_motion(&arm2d().join("abduction.csv")).unwrap();
+    let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();
+    let ad = Some(Default::default());
+    for method in [
+        Method::eid(301, None),
+        Method::eid(301, ad),
+        Method::wmido(10, 5, None),
+        Method::wmido(3, 3, None),
+        Method::so(),
+    ] {
+        let cap = method.window;
+        let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, true, cap)];
+        let mut m = Marcher::new(
+            p.model(),
+            p.criterion,
+            method,
+            Settings::default(),
+            cap,
+            &mut ws,
+        )
+        .unwrap();
+        let mut sink = |_: &FrameResult<'_>| {};
+        for i in 0..p.frames.len() {
+            m.push(&p.frame(i), &mut sink).unwrap();
+        }
+        m.finish(&mut sink);
+        assert_eq!(m.stats().failed_frames, 0, "{method:?}");
+        assert!(
+            m.stats().max_iterations <= 35,
+            "{method:?}: {} iterations",
+            m.stats().max_iterations
+        );
+    }
+}

@@ -1,0 +1,159 @@
+//! `wmido compare`: the paper's Fig. 4 (SO, EID, WMIDO without and with
+//! activation dynamics, for J1 and J2: cost and time relative to EID) and
+//! Fig. 7 sweeps (window and step) on one prepared recording.
+
+use std::time::Instant;
+
+use wmido_core::{
+    ActivationDynamics, Criterion, FrameResult, Marcher, Method, Settings, SolveStatus,
+};
+
+use crate::prepare::Prepared;
+
+/// One method's run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Label, e.g. `WMIDO_ac (10, 5)`.
+    pub label: String,
+    /// Criterion name.
+    pub criterion: String,
+    /// Window and step.
+    pub window: usize,
+    /// Step.
+    pub step: usize,
+    /// Activation dynamics on.
+    pub activation_dynamics: bool,
+    /// Total cost of the saved frames.
+    pub cost: f64,
+    /// Solve time (preprocessing excluded), s.
+    pub seconds: f64,
+    /// Frames not solved.
+    pub failed: usize,
+    /// Largest frame-to-frame change of any activation.
+    pub max_activation_step: f64,
+}
+
+/// Runs one method over every frame.
+///
+/// # Errors
+/// The marcher's error as text.
+pub fn run_method(
+    p: &Prepared,
+    criterion: Criterion,
+    method: Method,
+    label: &str,
+) -> Result<Row, String> {
+    let cap = method.window;
+    let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, p.gh.is_some(), cap)];
+    let mut m = Marcher::new(
+        p.model(),
+        criterion,
+        method,
+        Settings::default(),
+        cap,
+        &mut ws,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut prev: Option<Vec<f64>> = None;
+    let mut max_step = 0.0f64;
+    let mut failed = 0;
+    let mut sink = |r: &FrameResult<'_>| {
+        if r.status != SolveStatus::Solved {
+            failed += 1;
+        }
+        if let Some(pa) = &prev {
+            for (a, b) in r.activations.iter().zip(pa) {
+                max_step = max_step.max((a - b).abs());
+            }
+        }
+        prev = Some(r.activations.to_vec());
+    };
+    let t0 = Instant::now();
+    for i in 0..p.frames.len() {
+        m.push(&p.frame(i), &mut sink).map_err(|e| e.to_string())?;
+    }
+    m.finish(&mut sink);
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(Row {
+        label: label.to_string(),
+        criterion: match criterion {
+            Criterion::J1 { .. } => "j1",
+            Criterion::J2 => "j2",
+            Criterion::SumSquares => "sumsq",
+        }
+        .into(),
+        window: method.window,
+        step: method.step,
+        activation_dynamics: method.activation_dynamics.is_some(),
+        cost: m.stats().cost,
+        seconds,
+        failed,
+        max_activation_step: max_step,
+    })
+}
+
+/// Fig. 4: SO, EID, WMIDO_c and WMIDO_ac (`k = 10, l = 5`) for J1 (the
+/// model's weights) and J2; then Fig. 7: `k` in {4, 10, 20} with `l = k/2`,
+/// and `l` in {1, 5, 10} with `k = 10`, activation dynamics on, J1.
+///
+/// # Errors
+/// The first run that fails to start.
+pub fn compare(p: &Prepared) -> Result<(Vec<Row>, Vec<Row>), String> {
+    let n = p.frames.len();
+    let ad = Some(ActivationDynamics::default());
+    let j1 = match p.criterion {
+        c @ Criterion::J1 { .. } => c,
+        _ => return Err("the model has no J1 weights ([criterion] kind = \"j1\")".into()),
+    };
+    let mut fig4 = Vec::new();
+    for criterion in [j1, Criterion::J2] {
+        for (method, label) in [
+            (Method::eid(n, None), "EID"),
+            (Method::so(), "SO"),
+            (Method::wmido(10, 5, None), "WMIDO_c"),
+            (Method::wmido(10, 5, ad), "WMIDO_ac"),
+            (Method::eid(n, ad), "EID_ac"),
+        ] {
+            fig4.push(run_method(p, criterion, method, label)?);
+        }
+    }
+    let mut fig7 = Vec::new();
+    for (k, l) in [(4, 2), (10, 5), (20, 10), (10, 1), (10, 10)] {
+        fig7.push(run_method(
+            p,
+            j1,
+            Method::wmido(k, l, ad),
+            &format!("WMIDO_ac ({k}, {l})"),
+        )?);
+    }
+    Ok((fig4, fig7))
+}
+
+/// The rows as CSV, cost and time also relative to the `reference` row of
+/// the same criterion.
+pub fn to_csv(rows: &[Row], reference: &str) -> String {
+    let mut s = String::from("label,criterion,window,step,activation_dynamics,cost,seconds,cost_rel,time_rel,failed_frames,max_activation_step\n");
+    for r in rows {
+        let base = rows
+            .iter()
+            .find(|b| b.label == reference && b.criterion == r.criterion);
+        let (cr, tr) = base.map_or((f64::NAN, f64::NAN), |b| {
+            (r.cost / b.cost, r.seconds / b.seconds)
+        });
+        s.push_str(&format!(
+            "{},{},{},{},{},{:.10e},{:.6},{:.8},{:.4},{},{:.6}\n",
+            r.label,
+            r.criterion,
+            r.window,
+            r.step,
+            r.activation_dynamics,
+            r.cost,
+            r.seconds,
+            cr,
+            tr,
+            r.failed,
+            r.max_activation_step
+        ));
+    }
+    s
+}
