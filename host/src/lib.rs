@@ -8,6 +8,7 @@
 
 pub mod assembly;
 pub mod check;
+pub mod compare;
 pub mod file_error;
 pub mod hill;
 pub mod kinematics;
@@ -17,6 +18,7 @@ pub mod output;
 pub mod path;
 pub mod prepare;
 pub mod reference;
+pub mod rhythm;
 pub mod smoothing;
 pub mod solve;
 pub mod synthetic;
