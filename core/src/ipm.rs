@@ -56,7 +56,9 @@ impl Solver<'_> {
     /// Nothing allocates; the time is bounded by `max_iter` iterations of
     /// fixed work each.
     ///
-    /// On `InvalidInput` the solution accessors return NaN.
+    /// On `InvalidInput`, and on a `PrimalInfeasible` found before the
+    /// iterations (an equation with no coefficients and a non-zero right-hand
+    /// side), the solution accessors return NaN.
     ///
     /// # Errors
     /// [`Error::WindowTooLarge`] or [`Error::DataLength`] from
@@ -64,9 +66,13 @@ impl Solver<'_> {
     pub fn solve(&mut self, qp: &WindowQp<'_>) -> Result<Info, Error> {
         qp.check(&self.dims)?;
         self.frames = qp.frames;
-        let valid = qp.values_ok() && self.reduce(qp).is_ok();
-        if !valid {
-            self.info = Info::empty(SolveStatus::InvalidInput);
+        let early = if !qp.values_ok() {
+            Some(SolveStatus::InvalidInput)
+        } else {
+            self.reduce(qp).err()
+        };
+        if let Some(status) = early {
+            self.info = Info::empty(status);
             for out in [
                 &mut self.xo,
                 &mut self.yo,

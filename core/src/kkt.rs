@@ -360,6 +360,11 @@ impl Solver<'_> {
             }
             for c in 0..mr {
                 mf[c * na + c] += 1e-13 * mmax;
+                // an equation with no coefficients (0 = b): its multiplier
+                // decouples; a non-zero b then shows up as infeasibility
+                if mf[c * na + c] <= 0.0 {
+                    mf[c * na + c] = 1.0;
+                }
             }
             cholesky(mf, na).map_err(|_| KktError)?;
 

@@ -117,7 +117,8 @@ fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
 impl Solver<'_> {
     /// Builds the reduced problem of every frame of `qp` and the row data.
     /// Returns `InvalidInput` when the uncoupled equality columns of a frame
-    /// are rank deficient or the reduction overflows.
+    /// are rank deficient or the reduction overflows, `PrimalInfeasible` for
+    /// a reduced equation with no coefficients and a non-zero right-hand side.
     pub(crate) fn reduce(&mut self, qp: &WindowQp<'_>) -> Result<(), SolveStatus> {
         let d = self.dims;
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
@@ -163,9 +164,14 @@ impl Solver<'_> {
             {
                 let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
                 let gs = self.gscale.at_mut(t);
+                let b_scale = norm_inf(&qp.eq_rhs[t * m..(t + 1) * m]).max(1.0);
                 for r in 0..mr {
                     let row = &mut em[r * nc..(r + 1) * nc];
                     let mx = norm_inf(row);
+                    // 0 = b with b well above rounding: no point is feasible
+                    if !(mx > 0.0) && er[r].abs() > 1e-9 * b_scale {
+                        return Err(SolveStatus::PrimalInfeasible);
+                    }
                     let sc = if mx > 0.0 && mx.is_finite() {
                         1.0 / mx
                     } else {

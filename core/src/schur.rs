@@ -385,6 +385,11 @@ impl Solver<'_> {
         }
         for a in 0..mr {
             mf[(off + a) * n + off + a] += 1e-13 * mmax;
+            // an equation with no coefficients (0 = b): its multiplier
+            // decouples; a non-zero b then shows up as infeasibility
+            if mf[(off + a) * n + off + a] <= 0.0 {
+                mf[(off + a) * n + off + a] = 1.0;
+            }
         }
         let mut c = off + mr;
         for row in 0..dense {

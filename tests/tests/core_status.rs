@@ -250,3 +250,21 @@ fn iteration_limit_is_reported() {
     assert_eq!(info.status, SolveStatus::MaxIterations);
     assert_eq!(info.iterations, 3);
 }
+
+#[test]
+fn an_equation_without_coefficients() {
+    // found by the property tests: 0·x = 0 is harmless, 0·x = 1 infeasible
+    let s = Shape {
+        nu: 0,
+        nc: 3,
+        m: 1,
+        p: 0,
+        reaction_cost: false,
+    };
+    let mut w = random_window(711_966, s, 1, false, false);
+    w.eq_mat.fill(0.0);
+    w.eq_rhs[0] = 0.0;
+    assert_eq!(solve(s.dims(1), &w).0, SolveStatus::Solved);
+    w.eq_rhs[0] = 1.0;
+    assert_eq!(solve(s.dims(1), &w).0, SolveStatus::PrimalInfeasible);
+}

@@ -1,0 +1,116 @@
+//! Property tests of the core (issue #10, part): random feasible windows
+//! have small KKT residuals; scaling the objective leaves `x` unchanged;
+//! permuting the frames of a separable window permutes the solution.
+
+use proptest::prelude::*;
+use wmido_core::{Settings, SolveStatus, Solver};
+use wmido_tests::{kkt_of, random_window, OwnedWindow, Shape};
+
+fn tight() -> Settings {
+    Settings {
+        tol_feas: 1e-11,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        ..Settings::default()
+    }
+}
+
+fn shape(nu: usize, nc: usize, extra_m: usize, p: usize, cost: bool) -> Shape {
+    Shape {
+        nu,
+        nc,
+        m: nu + extra_m,
+        p,
+        reaction_cost: cost,
+    }
+}
+
+fn solve(s: Shape, w: &OwnedWindow, settings: Settings) -> (SolveStatus, Vec<Vec<f64>>, f64) {
+    let dims = s.dims(w.frames);
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut solver = Solver::new(dims, settings, &mut ws).unwrap();
+    let info = solver.solve(&w.qp()).unwrap();
+    let x = (0..w.frames).map(|t| solver.x(t).to_vec()).collect();
+    (info.status, x, info.objective)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, .. ProptestConfig::default() })]
+
+    #[test]
+    fn random_feasible_windows_meet_the_kkt_conditions(
+        seed in 0u64..1_000_000, nu in 0usize..6, nc in 2usize..14, extra in 1usize..4,
+        p in 0usize..4, k in 1usize..7, coupled: bool, prev: bool, cost: bool,
+    ) {
+        let s = shape(nu, nc, extra.min(nc - 1), p, cost);
+        let w = random_window(seed, s, k, coupled, prev);
+        let dims = s.dims(k);
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+        let info = solver.solve(&w.qp()).unwrap();
+        prop_assert_eq!(info.status, SolveStatus::Solved);
+        let kkt = kkt_of(&dims, &w.qp(), &solver);
+        prop_assert!(kkt.primal <= 1e-8 && kkt.dual <= 1e-8 && kkt.complementarity <= 1e-8, "{:?}", kkt);
+    }
+
+    #[test]
+    fn scaling_the_objective_leaves_x_unchanged(
+        seed in 0u64..1_000_000, k in 1usize..5, coupled: bool, exp in -3i32..4,
+    ) {
+        let s = shape(3, 8, 2, 2, false);
+        let w = random_window(seed, s, k, coupled, true);
+        let mut scaled = w.clone();
+        let c = 10f64.powi(exp);
+        for v in scaled.hess.iter_mut().chain(scaled.lin.iter_mut()) {
+            *v *= c;
+        }
+        let (s0, x0, f0) = solve(s, &w, tight());
+        let (s1, x1, f1) = solve(s, &scaled, tight());
+        prop_assert_eq!(s0, SolveStatus::Solved);
+        prop_assert_eq!(s1, SolveStatus::Solved);
+        prop_assert!((f1 - c * f0).abs() <= 1e-8 * (c * f0).abs().max(c));
+        for (a, b) in x0.iter().flatten().zip(x1.iter().flatten()) {
+            prop_assert!((a - b).abs() <= 1e-5 * (1.0 + a.abs()), "{} vs {}", a, b);
+        }
+    }
+
+    #[test]
+    fn permuting_a_separable_window_permutes_the_solution(
+        seed in 0u64..1_000_000, k in 2usize..7, rot in 1usize..6,
+    ) {
+        let s = shape(3, 8, 2, 2, true);
+        let w = random_window(seed, s, k, false, false);
+        // rotate the frames by `rot`
+        let r = rot % k;
+        let n = s.nu + s.nc;
+        let per = |v: &Vec<f64>, len: usize| -> Vec<f64> {
+            (0..k).flat_map(|t| v[((t + r) % k) * len..((t + r) % k + 1) * len].to_vec()).collect()
+        };
+        let q = 2 * s.nc;
+        let permuted = OwnedWindow {
+            frames: k,
+            hess: per(&w.hess, n),
+            lin: per(&w.lin, n),
+            eq_mat: per(&w.eq_mat, s.m * n),
+            eq_rhs: per(&w.eq_rhs, s.m),
+            ineq_mat: per(&w.ineq_mat, s.p * n),
+            ineq_rhs: per(&w.ineq_rhs, s.p),
+            lower: per(&w.lower, n),
+            upper: per(&w.upper, n),
+            cpl_prev: per(&w.cpl_prev, q),
+            cpl_cur: per(&w.cpl_cur, q),
+            cpl_rhs: per(&w.cpl_rhs, q),
+            x_prev: None,
+        };
+        let (s0, x0, f0) = solve(s, &w, tight());
+        let (s1, x1, f1) = solve(s, &permuted, tight());
+        prop_assert_eq!(s0, SolveStatus::Solved);
+        prop_assert_eq!(s1, SolveStatus::Solved);
+        prop_assert!((f0 - f1).abs() <= 1e-9 * f0.abs().max(1.0));
+        for t in 0..k {
+            for (a, b) in x1[t].iter().zip(&x0[(t + r) % k]) {
+                prop_assert!((a - b).abs() <= 1e-6 * (1.0 + b.abs()), "frame {}: {} vs {}", t, a, b);
+            }
+        }
+    }
+}
