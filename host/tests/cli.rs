@@ -111,9 +111,7 @@ fn bad_arguments_exit_2_with_one_line() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
-        if !args.contains(&"simplex") {
-            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-        }
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
     assert!(!out.exists(), "a failed run wrote output");
 }
