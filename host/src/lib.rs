@@ -9,6 +9,7 @@
 pub mod assembly;
 pub mod check;
 pub mod compare;
+pub mod export;
 pub mod file_error;
 pub mod hill;
 pub mod kinematics;

@@ -99,6 +99,22 @@ enum Command {
         #[arg(long, default_value = "wmido-out")]
         out: PathBuf,
     },
+    /// Write frames of a model's default motion as Rust source for the
+    /// firmware (tests/firmware/src/frames.rs).
+    ExportFrames {
+        /// Model file or folder (with its default motion).
+        #[arg(long)]
+        model: PathBuf,
+        /// First frame.
+        #[arg(long, default_value_t = 0)]
+        first: usize,
+        /// Number of frames.
+        #[arg(long, default_value_t = 60)]
+        count: usize,
+        /// Output Rust file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     Verify {
         /// A model file or folder: compare the core with clarabel on every
         /// window of a WMIDO run (k = 10, l = 5, activation dynamics on) of
@@ -271,6 +287,33 @@ fn main() -> ExitCode {
                     }
                     println!("wrote {}", out.display());
                     ExitCode::SUCCESS
+                }
+            }
+        }
+        Command::ExportFrames {
+            model,
+            first,
+            count,
+            out,
+        } => {
+            let r = wmido::solve::prepare_default(&model).and_then(|p| {
+                let n = p.frames.len();
+                if count == 0 || first.saturating_add(count) > n {
+                    return Err(format!(
+                        "frames {first}..{} are not within 0..{n}",
+                        first.saturating_add(count)
+                    ));
+                }
+                wmido::output::write_atomic(
+                    &out,
+                    &wmido::export::export_frames_rust(&p, first, count),
+                )
+            });
+            match r {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("wmido export-frames: {e}");
+                    ExitCode::from(2)
                 }
             }
         }

@@ -1,0 +1,120 @@
+#!/usr/bin/env bash
+# Runs wmido-core on Cortex-M4F and Cortex-M7 under QEMU and checks that its
+# results are bit-identical to the host's (issue #9).
+#
+# The firmware (this folder) marches the 60 arm2d frames of src/frames.rs
+# with WMIDO (k = 10, l = 5, activation dynamics on) and prints an FNV-1a 64
+# hash of the bits of every saved frame's activations and reactions; the
+# host test host/tests/firmware_bits.rs checks that src/frames.rs is up to
+# date and prints the same hash of the same run natively. Two ELFs:
+#   generic  thumbv7em-none-eabihf as is (fpv4-sp-d16: every f64 operation
+#            in soft float), run on mps2-an386 (Cortex-M4F) and on
+#            mps2-an500 (Cortex-M7);
+#   m7       -C target-cpu=cortex-m7 (fp-armv8-d16: f64 in hardware), run on
+#            mps2-an500.
+# QEMU runs with -icount shift=0 (one instruction = 1 ns of virtual time),
+# so the SysTick count the firmware prints (core clock 25 MHz) gives the
+# instruction count: clocks × 40.
+#
+# Installs missing Debian packages (one `apt-get update`, only then).
+# Exits non-zero if a build or run fails, a window is not Solved, or a hash
+# differs from the host's.
+set -euo pipefail
+
+target=thumbv7em-none-eabihf
+packages=(rustc-web cargo-web rust-web-src lld-22 qemu-system-arm)
+run_timeout=600 # s per QEMU run (a run takes ~10 s on a 2-core x86_64)
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+
+trap 'rc=$?; [ "$rc" -eq 0 ] || echo "firmware: FAILED (exit $rc)" >&2' EXIT
+
+missing=()
+for pkg in "${packages[@]}"; do
+    if [ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null)" != "install ok installed" ]; then
+        missing+=("$pkg")
+    fi
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+    sudo=()
+    [ "$(id -u)" -eq 0 ] || sudo=(sudo)
+    echo "firmware: installing ${missing[*]}"
+    "${sudo[@]}" apt-get update -qq
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive \
+        apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Debian's cargo and rustc only (the rustup toolchain has no thumb targets);
+# no inherited flags, wrappers or target dir that would change the build.
+dcargo() {
+    (cd "$here" && env \
+        -u RUSTFLAGS -u CARGO_ENCODED_RUSTFLAGS -u CARGO_BUILD_RUSTFLAGS \
+        -u RUSTC_WRAPPER -u CARGO_BUILD_RUSTC_WRAPPER -u CARGO_TARGET_DIR \
+        -u CARGO_BUILD_TARGET -u RUSTUP_TOOLCHAIN \
+        PATH=/usr/bin:/bin RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
+        /usr/bin/cargo "$@")
+}
+echo "firmware: $(/usr/bin/rustc --version), $(qemu-system-arm --version | head -n 1)"
+
+# The host's hash (and the frames.rs freshness check) first: it needs no
+# Debian toolchain, and a stale frames.rs fails here with its fix.
+host_log="$(cd "$root" && cargo test -q -p wmido --test firmware_bits -- --nocapture 2>&1)" || {
+    echo "$host_log" >&2
+    echo "firmware: host test firmware_bits failed" >&2
+    exit 1
+}
+host_hash="$(sed -n 's/^host hash \(0x[0-9a-f]\{16\}\)$/\1/p' <<<"$host_log")"
+if [ -z "$host_hash" ]; then
+    echo "$host_log" >&2
+    echo "firmware: no 'host hash' line from the host test" >&2
+    exit 1
+fi
+echo "firmware: host (x86_64, std): hash $host_hash"
+
+build=(build --release -Zbuild-std=core --target "$target")
+dcargo "${build[@]}" --target-dir target
+# Appended to the rustflags of .cargo/config.toml (config arrays are joined).
+dcargo "${build[@]}" --target-dir target/m7 \
+    --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
+generic="$here/target/$target/release/wmido-firmware"
+m7="$here/target/m7/$target/release/wmido-firmware"
+
+if command -v size >/dev/null; then
+    for elf in "$generic" "$m7"; do
+        echo "firmware: size ${elf#"$here"/}: $(size "$elf" | awk 'NR == 2 { printf "text %d, data %d, bss %d bytes", $1, $2, $3 }')"
+    done
+fi
+
+status=0
+# run MACHINE CPU LABEL ELF
+run() {
+    local machine=$1 cpu=$2 label=$3 elf=$4 log rc=0
+    log="$(timeout "$run_timeout" qemu-system-arm -cpu "$cpu" -machine "$machine" \
+        -nographic -monitor none -serial none -icount shift=0 \
+        -semihosting-config enable=on,target=native -kernel "$elf" 2>&1)" || rc=$?
+    local hash windows clocks workspace stack
+    hash="$(sed -n 's/^firmware hash \(0x[0-9a-f]\{16\}\)$/\1/p' <<<"$log")"
+    windows="$(grep -c '^window [0-9]* Solved ' <<<"$log" || true)"
+    clocks="$(sed -n 's/^firmware: core clocks \([0-9]*\)$/\1/p' <<<"$log")"
+    stack="$(sed -n 's/^firmware: stack below main \([0-9]*\) bytes$/\1/p' <<<"$log")"
+    workspace="$(sed -n 's/.*; workspace \([0-9]* f64 = [0-9]* bytes\)$/\1/p' <<<"$log")"
+    if [ "$rc" -ne 0 ] || [ -z "$hash" ]; then
+        echo "$log" >&2
+        echo "firmware: $machine ($label): FAILED (QEMU exit $rc)" >&2
+        status=1
+        return
+    fi
+    local verdict="matches host"
+    if [ "$hash" != "$host_hash" ]; then
+        verdict="DIFFERS from host $host_hash"
+        status=1
+    fi
+    echo "firmware: $machine ($label): $windows windows solved, hash $hash, $verdict;" \
+        "$((clocks * 40)) instructions (icount), workspace $workspace," \
+        "stack below main $stack bytes"
+}
+run mps2-an386 cortex-m4 "Cortex-M4F, soft f64" "$generic"
+run mps2-an500 cortex-m7 "Cortex-M7, soft f64" "$generic"
+run mps2-an500 cortex-m7 "Cortex-M7, target-cpu=cortex-m7, hardware f64" "$m7"
+exit "$status"
