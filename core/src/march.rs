@@ -590,6 +590,15 @@ impl<'m, 'w> Marcher<'m, 'w> {
         self.last_frames = kw;
         self.last_had_prev = use_prev;
         let window = self.stats.windows;
+        #[cfg(feature = "defmt")]
+        defmt::debug!(
+            "wmido window {=usize}: {} frames, {}, {=usize} iterations, kkt error {=f64}",
+            window,
+            kw,
+            info.status,
+            info.iterations,
+            info.kkt_error
+        );
         self.stats.windows += 1;
         self.stats.max_iterations = self.stats.max_iterations.max(info.iterations);
         let solved = info.status == SolveStatus::Solved;

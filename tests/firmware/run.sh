@@ -11,7 +11,10 @@
 #            in soft float), run on mps2-an386 (Cortex-M4F) and on
 #            mps2-an500 (Cortex-M7);
 #   m7       -C target-cpu=cortex-m7 (fp-armv8-d16: f64 in hardware), run on
-#            mps2-an500.
+#            mps2-an500;
+#   defmt    generic with `--features defmt` (the core's per-window defmt
+#            log, DEFMT_LOG=debug, frames to semihosting through
+#            defmt-semihosting; not decoded here), run on mps2-an386.
 # QEMU runs with -icount shift=0 (one instruction = 1 ns of virtual time),
 # so the SysTick count the firmware prints (core clock 25 MHz) gives the
 # instruction count: clocks × 40.
@@ -77,11 +80,18 @@ dcargo "${build[@]}" --target-dir target
 # Appended to the rustflags of .cargo/config.toml (config arrays are joined).
 dcargo "${build[@]}" --target-dir target/m7 \
     --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
+# The core's defmt feature with its per-window log compiled in (DEFMT_LOG).
+DEFMT_LOG=debug dcargo "${build[@]}" --target-dir target/defmt --features defmt
 generic="$here/target/$target/release/wmido-firmware"
 m7="$here/target/m7/$target/release/wmido-firmware"
+with_defmt="$here/target/defmt/$target/release/wmido-firmware"
+if ! grep -aq '"wmido window {=usize}' "$with_defmt"; then
+    echo "firmware: the defmt build has no per-window log string" >&2
+    exit 1
+fi
 
 if command -v size >/dev/null; then
-    for elf in "$generic" "$m7"; do
+    for elf in "$generic" "$m7" "$with_defmt"; do
         echo "firmware: size ${elf#"$here"/}: $(size "$elf" | awk 'NR == 2 { printf "text %d, data %d, bss %d bytes", $1, $2, $3 }')"
     done
 fi
@@ -92,10 +102,11 @@ run() {
     local machine=$1 cpu=$2 label=$3 elf=$4 log rc=0
     log="$(timeout "$run_timeout" qemu-system-arm -cpu "$cpu" -machine "$machine" \
         -nographic -monitor none -serial none -icount shift=0 \
-        -semihosting-config enable=on,target=native -kernel "$elf" 2>&1)" || rc=$?
+        -semihosting-config enable=on,target=native -kernel "$elf" 2>&1 | tr -d '\000')" || rc=$?
     local hash windows clocks workspace stack
     hash="$(sed -n 's/^firmware hash \(0x[0-9a-f]\{16\}\)$/\1/p' <<<"$log")"
-    windows="$(grep -c '^window [0-9]* Solved ' <<<"$log" || true)"
+    # (binary defmt frames may precede a line: not anchored)
+    windows="$(grep -ac 'window [0-9]* Solved ' <<<"$log" || true)"
     clocks="$(sed -n 's/^firmware: core clocks \([0-9]*\)$/\1/p' <<<"$log")"
     stack="$(sed -n 's/^firmware: stack below main \([0-9]*\) bytes$/\1/p' <<<"$log")"
     workspace="$(sed -n 's/.*; workspace \([0-9]* f64 = [0-9]* bytes\)$/\1/p' <<<"$log")"
@@ -117,4 +128,5 @@ run() {
 run mps2-an386 cortex-m4 "Cortex-M4F, soft f64" "$generic"
 run mps2-an500 cortex-m7 "Cortex-M7, soft f64" "$generic"
 run mps2-an500 cortex-m7 "Cortex-M7, target-cpu=cortex-m7, hardware f64" "$m7"
+run mps2-an386 cortex-m4 "Cortex-M4F, defmt log on" "$with_defmt"
 exit "$status"

@@ -243,3 +243,8 @@ fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
         cortex_m::asm::bkpt();
     }
 }
+
+// The defmt build links the global logger (defmt frames go to semihosting
+// stdout) and defmt's linker script (build.rs).
+#[cfg(feature = "defmt")]
+use defmt_semihosting as _;
