@@ -160,3 +160,23 @@ fn two_runs_write_identical_tables() {
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
 }
+
+#[test]
+fn export_frames_out_of_range_is_one_line_and_writes_nothing() {
+    let out = out_dir("export").join("frames.rs");
+    let o = wmido()
+        .args(["export-frames", "--model"])
+        .arg(arm2d())
+        .args(["--first", "290", "--count", "20", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("frames 290..310 are not within 0..301"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
