@@ -23,38 +23,16 @@ check="$root/tests/nostd-check"
 
 trap 'rc=$?; [ "$rc" -eq 0 ] || echo "nostd: FAILED: wmido-core for $target (exit $rc)" >&2' EXIT
 
-missing=()
-for pkg in "${packages[@]}"; do
-    if [ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null)" != "install ok installed" ]; then
-        missing+=("$pkg")
-    fi
-done
-if [ "${#missing[@]}" -gt 0 ]; then
-    sudo=()
-    [ "$(id -u)" -eq 0 ] || sudo=(sudo)
-    echo "nostd: installing ${missing[*]}"
-    "${sudo[@]}" apt-get update -qq
-    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive \
-        apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
-
-# Debian's cargo and rustc only (the rustup toolchain has no thumb targets);
-# no inherited flags, wrappers or target dir that would change the build.
-dcargo() {
-    (cd "$check" && env \
-        -u RUSTFLAGS -u CARGO_ENCODED_RUSTFLAGS -u CARGO_BUILD_RUSTFLAGS \
-        -u RUSTC_WRAPPER -u CARGO_BUILD_RUSTC_WRAPPER -u CARGO_TARGET_DIR \
-        -u CARGO_BUILD_TARGET -u RUSTUP_TOOLCHAIN \
-        PATH=/usr/bin:/bin RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
-        /usr/bin/cargo "$@")
-}
+# shellcheck source=debian-rust.sh
+source "$root/.ci/debian-rust.sh"
+install_missing nostd "${packages[@]}"
 echo "nostd: $(/usr/bin/rustc --version), $(/usr/bin/cargo --version)"
 
 # No crate compiled for the target (proc-macros run on the host) may have a
 # `std` feature on. A crate that needs std would also fail the build below,
 # since only `core` is built for the target.
 for features in "" defmt; do
-    tree="$(dcargo tree --target "$target" -e normal,no-proc-macro --prefix none \
+    tree="$(dcargo "$check" tree --target "$target" -e normal,no-proc-macro --prefix none \
         -f '{p} [{f}]' ${features:+--features "$features"})"
     if grep -E '[[,]std[],]' <<<"$tree"; then
         echo "nostd: a target dependency enables std (features: ${features:-none})" >&2
@@ -64,7 +42,7 @@ done
 
 build=(build --release -Zbuild-std=core --target "$target" --target-dir target
     --config "target.$target.linker=\"$linker\"")
-dcargo "${build[@]}" --lib --bins
-dcargo "${build[@]}" --lib --features defmt
+dcargo "$check" "${build[@]}" --lib --bins
+dcargo "$check" "${build[@]}" --lib --features defmt
 
 echo "nostd: wmido-core builds for $target (no features, defmt)"

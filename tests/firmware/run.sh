@@ -33,31 +33,9 @@ root="$(cd "$here/../.." && pwd)"
 
 trap 'rc=$?; [ "$rc" -eq 0 ] || echo "firmware: FAILED (exit $rc)" >&2' EXIT
 
-missing=()
-for pkg in "${packages[@]}"; do
-    if [ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null)" != "install ok installed" ]; then
-        missing+=("$pkg")
-    fi
-done
-if [ "${#missing[@]}" -gt 0 ]; then
-    sudo=()
-    [ "$(id -u)" -eq 0 ] || sudo=(sudo)
-    echo "firmware: installing ${missing[*]}"
-    "${sudo[@]}" apt-get update -qq
-    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive \
-        apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
-
-# Debian's cargo and rustc only (the rustup toolchain has no thumb targets);
-# no inherited flags, wrappers or target dir that would change the build.
-dcargo() {
-    (cd "$here" && env \
-        -u RUSTFLAGS -u CARGO_ENCODED_RUSTFLAGS -u CARGO_BUILD_RUSTFLAGS \
-        -u RUSTC_WRAPPER -u CARGO_BUILD_RUSTC_WRAPPER -u CARGO_TARGET_DIR \
-        -u CARGO_BUILD_TARGET -u RUSTUP_TOOLCHAIN \
-        PATH=/usr/bin:/bin RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 \
-        /usr/bin/cargo "$@")
-}
+# shellcheck source=../../.ci/debian-rust.sh
+source "$root/.ci/debian-rust.sh"
+install_missing firmware "${packages[@]}"
 echo "firmware: $(/usr/bin/rustc --version), $(qemu-system-arm --version | head -n 1)"
 
 # The host's hash (and the frames.rs freshness check) first: it needs no
@@ -76,12 +54,12 @@ fi
 echo "firmware: host (x86_64, std): hash $host_hash"
 
 build=(build --release -Zbuild-std=core --target "$target")
-dcargo "${build[@]}" --target-dir target
+dcargo "$here" "${build[@]}" --target-dir target
 # Appended to the rustflags of .cargo/config.toml (config arrays are joined).
-dcargo "${build[@]}" --target-dir target/m7 \
+dcargo "$here" "${build[@]}" --target-dir target/m7 \
     --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
 # The core's defmt feature with its per-window log compiled in (DEFMT_LOG).
-DEFMT_LOG=debug dcargo "${build[@]}" --target-dir target/defmt --features defmt
+DEFMT_LOG=debug dcargo "$here" "${build[@]}" --target-dir target/defmt --features defmt
 generic="$here/target/$target/release/wmido-firmware"
 m7="$here/target/m7/$target/release/wmido-firmware"
 with_defmt="$here/target/defmt/$target/release/wmido-firmware"
