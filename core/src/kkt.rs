@@ -451,11 +451,9 @@ impl Solver<'_> {
         }
     }
 
-    /// Solves the factored block-tridiagonal system in place on one pair of
-    /// buffers.
+    /// Solves the factored system (the path's factorization) in place on
+    /// one pair of buffers.
     fn tri_solve(&mut self, which: Buffers) {
-        let k = self.frames;
-        let nc = self.dims.coupled_len();
         let (bx, by) = match which {
             Buffers::Step => (
                 core::mem::take(&mut self.dx.data),
@@ -469,18 +467,26 @@ impl Solver<'_> {
         let (sx, sy) = (self.dx.stride, self.dy.stride);
         if self.path == Path::Schur {
             self.solve_schur(bx, by, sy);
-            match which {
-                Buffers::Step => {
-                    self.dx.data = bx;
-                    self.dy.data = by;
-                }
-                Buffers::Correction => {
-                    self.ex.data = bx;
-                    self.ey.data = by;
-                }
-            }
-            return;
+        } else {
+            self.riccati_solve(bx, by, sx, sy);
         }
+        match which {
+            Buffers::Step => {
+                self.dx.data = bx;
+                self.dy.data = by;
+            }
+            Buffers::Correction => {
+                self.ex.data = bx;
+                self.ey.data = by;
+            }
+        }
+    }
+
+    /// The Riccati path's forward and backward sweeps over the frames, in
+    /// place on `bx` (frame stride `sx`) and `by` (stride `sy`).
+    fn riccati_solve(&mut self, bx: &mut [f64], by: &mut [f64], sx: usize, sy: usize) {
+        let k = self.frames;
+        let nc = self.dims.coupled_len();
         for t in 0..k {
             if t > 0 && self.couples(t) {
                 let (prev, cur) = bx.split_at_mut(t * sx);
@@ -513,16 +519,6 @@ impl Solver<'_> {
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
         }
         self.tvec = tvec;
-        match which {
-            Buffers::Step => {
-                self.dx.data = bx;
-                self.dy.data = by;
-            }
-            Buffers::Correction => {
-                self.ex.data = bx;
-                self.ey.data = by;
-            }
-        }
     }
 
     /// `(ex, ey) = (kx, ky) − K (dx, dy)` with the unregularized operator.

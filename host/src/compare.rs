@@ -4,9 +4,7 @@
 
 use std::time::Instant;
 
-use wmido_core::{
-    ActivationDynamics, Criterion, FrameResult, Marcher, Method, Settings, SolveStatus,
-};
+use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
 use crate::prepare::Prepared;
 
@@ -43,17 +41,8 @@ pub fn run_method(
     method: Method,
     label: &str,
 ) -> Result<Row, String> {
-    let cap = method.window;
-    let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, p.gh.is_some(), cap)];
-    let mut m = Marcher::new(
-        p.model(),
-        criterion,
-        method,
-        Settings::default(),
-        cap,
-        &mut ws,
-    )
-    .map_err(|e| e.to_string())?;
+    let mut ws = p.workspace(&method);
+    let mut m = p.marcher(criterion, method, &mut ws)?;
     let mut prev: Option<Vec<f64>> = None;
     let mut max_step = 0.0f64;
     let mut failed = 0;
@@ -108,7 +97,7 @@ pub fn compare(p: &Prepared) -> Result<(Vec<Row>, Vec<Row>), String> {
     let mut fig4 = Vec::new();
     for criterion in [j1, Criterion::J2] {
         for (method, label) in [
-            (Method::eid(n, None), "EID"),
+            (Method::eid(n, None), FIG4_REFERENCE),
             (Method::so(), "SO"),
             (Method::wmido(10, 5, None), "WMIDO_c"),
             (Method::wmido(10, 5, ad), "WMIDO_ac"),
@@ -129,17 +118,27 @@ pub fn compare(p: &Prepared) -> Result<(Vec<Row>, Vec<Row>), String> {
     Ok((fig4, fig7))
 }
 
+/// The label of the row Fig. 4 is relative to (per criterion).
+pub const FIG4_REFERENCE: &str = "EID";
+/// The label of the row Fig. 7 is relative to.
+pub const FIG7_REFERENCE: &str = "WMIDO_ac (10, 5)";
+
+/// `r`'s cost and time relative to the `reference` row of the same
+/// criterion in `rows` (NaN when there is none).
+pub fn relative(rows: &[Row], r: &Row, reference: &str) -> (f64, f64) {
+    rows.iter()
+        .find(|b| b.label == reference && b.criterion == r.criterion)
+        .map_or((f64::NAN, f64::NAN), |b| {
+            (r.cost / b.cost, r.seconds / b.seconds)
+        })
+}
+
 /// The rows as CSV, cost and time also relative to the `reference` row of
 /// the same criterion.
 pub fn to_csv(rows: &[Row], reference: &str) -> String {
     let mut s = String::from("label,criterion,window,step,activation_dynamics,cost,seconds,cost_rel,time_rel,failed_frames,max_activation_step\n");
     for r in rows {
-        let base = rows
-            .iter()
-            .find(|b| b.label == reference && b.criterion == r.criterion);
-        let (cr, tr) = base.map_or((f64::NAN, f64::NAN), |b| {
-            (r.cost / b.cost, r.seconds / b.seconds)
-        });
+        let (cr, tr) = relative(rows, r, reference);
         s.push_str(&format!(
             "{},{},{},{},{},{:.10e},{:.6},{:.8},{:.4},{},{:.6}\n",
             r.label,
@@ -152,6 +151,50 @@ pub fn to_csv(rows: &[Row], reference: &str) -> String {
             cr,
             tr,
             r.failed,
+            r.max_activation_step
+        ));
+    }
+    s
+}
+
+/// Fig. 4 as the text table `wmido compare` prints.
+pub fn fig4_table(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "Fig. 4: cost and time relative to EID (without activation dynamics) of the same criterion\n",
+    );
+    s.push_str(&format!(
+        "{:<10} {:<6} {:>14} {:>10} {:>10} {:>9} {:>7}\n",
+        "method", "crit", "cost", "cost/EID", "time/EID", "time ms", "failed"
+    ));
+    for r in rows {
+        let (cr, tr) = relative(rows, r, FIG4_REFERENCE);
+        s.push_str(&format!(
+            "{:<10} {:<6} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} {:>7}\n",
+            r.label,
+            r.criterion,
+            r.cost,
+            cr,
+            tr,
+            r.seconds * 1e3,
+            r.failed
+        ));
+    }
+    s
+}
+
+/// Fig. 7 as the text table `wmido compare` prints.
+pub fn fig7_table(rows: &[Row]) -> String {
+    let mut s =
+        String::from("Fig. 7: WMIDO with activation dynamics, J1, relative to (k, l) = (10, 5)\n");
+    for r in rows {
+        let (cr, tr) = relative(rows, r, FIG7_REFERENCE);
+        s.push_str(&format!(
+            "{:<20} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} max Δa {:.4}\n",
+            r.label,
+            r.cost,
+            cr,
+            tr,
+            r.seconds * 1e3,
             r.max_activation_step
         ));
     }

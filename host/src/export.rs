@@ -10,9 +10,7 @@
 
 use std::fmt::Write as _;
 
-use wmido_core::{
-    ActivationDynamics, Criterion, FrameResult, Marcher, Method, Settings, SolveStatus,
-};
+use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
 use crate::prepare::Prepared;
 
@@ -83,18 +81,8 @@ impl MarchBits {
 /// frame (the message says which).
 pub fn march_bits(prepared: &Prepared, first: usize, count: usize) -> Result<MarchBits, String> {
     check_range(prepared, first, count)?;
-    let dims = prepared.dims;
-    let gh = prepared.gh.is_some();
-    let mut ws = vec![0.0; Marcher::workspace_len(&dims, gh, WINDOW)];
-    let mut marcher = Marcher::new(
-        prepared.model(),
-        prepared.criterion,
-        method(),
-        Settings::default(),
-        WINDOW,
-        &mut ws,
-    )
-    .map_err(|e| e.to_string())?;
+    let mut ws = prepared.workspace(&method());
+    let mut marcher = prepared.marcher(prepared.criterion, method(), &mut ws)?;
     let mut out = MarchBits {
         windows: Vec::new(),
         frames: 0,

@@ -232,11 +232,11 @@ fn main() -> ExitCode {
                 std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
                 wmido::output::write_atomic(
                     &out.join("fig4.csv"),
-                    &wmido::compare::to_csv(&fig4, "EID"),
+                    &wmido::compare::to_csv(&fig4, wmido::compare::FIG4_REFERENCE),
                 )?;
                 wmido::output::write_atomic(
                     &out.join("fig7.csv"),
-                    &wmido::compare::to_csv(&fig7, "WMIDO_ac (10, 5)"),
+                    &wmido::compare::to_csv(&fig7, wmido::compare::FIG7_REFERENCE),
                 )?;
                 Ok((fig4, fig7))
             });
@@ -246,45 +246,8 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
                 Ok((fig4, fig7)) => {
-                    println!("Fig. 4: cost and time relative to EID (without activation dynamics) of the same criterion");
-                    println!(
-                        "{:<10} {:<6} {:>14} {:>10} {:>10} {:>9} {:>7}",
-                        "method", "crit", "cost", "cost/EID", "time/EID", "time ms", "failed"
-                    );
-                    for r in &fig4 {
-                        let base = fig4
-                            .iter()
-                            .find(|b| b.label == "EID" && b.criterion == r.criterion)
-                            .unwrap_or(r);
-                        println!(
-                            "{:<10} {:<6} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} {:>7}",
-                            r.label,
-                            r.criterion,
-                            r.cost,
-                            r.cost / base.cost,
-                            r.seconds / base.seconds,
-                            r.seconds * 1e3,
-                            r.failed
-                        );
-                    }
-                    println!(
-                        "Fig. 7: WMIDO with activation dynamics, J1, relative to (k, l) = (10, 5)"
-                    );
-                    let base = fig7
-                        .iter()
-                        .find(|r| r.window == 10 && r.step == 5)
-                        .unwrap_or(&fig7[0]);
-                    for r in &fig7 {
-                        println!(
-                            "{:<20} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} max Δa {:.4}",
-                            r.label,
-                            r.cost,
-                            r.cost / base.cost,
-                            r.seconds / base.seconds,
-                            r.seconds * 1e3,
-                            r.max_activation_step
-                        );
-                    }
+                    print!("{}", wmido::compare::fig4_table(&fig4));
+                    print!("{}", wmido::compare::fig7_table(&fig7));
                     println!("wrote {}", out.display());
                     ExitCode::SUCCESS
                 }

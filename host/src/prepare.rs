@@ -4,7 +4,9 @@
 
 use std::fmt;
 
-use wmido_core::{Criterion, Frame, GhModel, Glenoid, Model, MuscleDims};
+use wmido_core::{
+    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings,
+};
 
 use crate::assembly::{AssembledFrame, Assembler, AssemblyError};
 use crate::hill::Curves;
@@ -115,6 +117,35 @@ impl Prepared {
             nonnegative: &self.nonnegative,
             gh: self.gh,
         }
+    }
+
+    /// A zeroed workspace for a marcher of this recording's shape with
+    /// window capacity `method.window` (`Marcher::workspace_len` f64s).
+    pub fn workspace(&self, method: &Method) -> Vec<f64> {
+        vec![0.0; Marcher::workspace_len(&self.dims, self.gh.is_some(), method.window)]
+    }
+
+    /// A marcher over this recording (default settings, capacity
+    /// `method.window`) in `ws`, from [`Prepared::workspace`].
+    ///
+    /// # Errors
+    /// The core's message when it rejects the model, criterion, method or
+    /// workspace.
+    pub fn marcher<'m, 'w>(
+        &'m self,
+        criterion: Criterion,
+        method: Method,
+        ws: &'w mut [f64],
+    ) -> Result<Marcher<'m, 'w>, String> {
+        Marcher::new(
+            self.model(),
+            criterion,
+            method,
+            Settings::default(),
+            method.window,
+            ws,
+        )
+        .map_err(|e| e.to_string())
     }
 
     /// The core's view of frame `i`.

@@ -461,21 +461,13 @@ mod tests {
     #[test]
     fn abduction_is_feasible_with_so() {
         use crate::prepare::{prepare, PrepareOptions};
-        use wmido_core::{Marcher, Method, Settings, SolveStatus};
+        use wmido_core::{Method, SolveStatus};
         let model = read_model(&model_dir().join("model.toml")).unwrap();
         let motion = crate::motion::read_motion(&model_dir().join("abduction.mot")).unwrap();
         let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();
         let limits = p.gh.unwrap().threshold;
-        let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, true, 1)];
-        let mut m = Marcher::new(
-            p.model(),
-            p.criterion,
-            Method::so(),
-            Settings::default(),
-            1,
-            &mut ws,
-        )
-        .unwrap();
+        let mut ws = p.workspace(&Method::so());
+        let mut m = p.marcher(p.criterion, Method::so(), &mut ws).unwrap();
         let (nr, n) = (p.dims.reactions, p.bundle_names.len());
         let elevation = |t: f64| 150.0 * 0.5 * (1.0 - (2.0 * std::f64::consts::PI * t / 7.0).cos());
         let mut bad = Vec::new();

@@ -4,9 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use wmido_core::{
-    ActivationDynamics, Criterion, FrameResult, Marcher, Method, Settings, SolveStatus,
-};
+use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
 use crate::model::read_model;
 use crate::motion::read_motion;
@@ -178,17 +176,8 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     };
     let dims = prepared.dims;
     let gh = prepared.gh.is_some();
-    let capacity = method.window;
-    let mut ws = vec![0.0; Marcher::workspace_len(&dims, gh, capacity)];
-    let mut marcher = Marcher::new(
-        prepared.model(),
-        criterion,
-        method,
-        Settings::default(),
-        capacity,
-        &mut ws,
-    )
-    .map_err(|e| e.to_string())?;
+    let mut ws = prepared.workspace(&method);
+    let mut marcher = prepared.marcher(criterion, method, &mut ws)?;
     let mut tables = [
         Table {
             name: "activations".into(),

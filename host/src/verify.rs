@@ -130,17 +130,8 @@ pub fn compare_run(
     use crate::reference::{reference_settings, ReferenceSolver};
     use wmido_core::{FrameResult, Marcher};
     let dims = prepared.dims;
-    let capacity = method.window;
-    let mut ws = vec![0.0; Marcher::workspace_len(&dims, prepared.gh.is_some(), capacity)];
-    let mut m = Marcher::new(
-        prepared.model(),
-        criterion,
-        method,
-        Settings::default(),
-        capacity,
-        &mut ws,
-    )
-    .map_err(|e| e.to_string())?;
+    let mut ws = prepared.workspace(&method);
+    let mut m = prepared.marcher(criterion, method, &mut ws)?;
     let mut cmp = RunComparison::default();
     let mut seen = 0;
     let nr = dims.reactions;

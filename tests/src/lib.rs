@@ -6,6 +6,28 @@ pub mod arm;
 pub use wmido::check::{kkt_of, Kkt};
 pub use wmido::synthetic::{random_window, OwnedWindow, Rng, Shape, DT, TAU_ACT, TAU_DEACT};
 
+/// Solver settings at tolerance 1e-11: for comparisons of `x` between
+/// problems that are the same (at the default 1e-8 the activations are only
+/// fixed to ~1e-5, for the core as for clarabel).
+pub fn tight() -> wmido_core::Settings {
+    wmido_core::Settings {
+        tol_feas: 1e-11,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        ..wmido_core::Settings::default()
+    }
+}
+
+/// A small window shape (3 uncoupled + 8 coupled variables, 5 equalities,
+/// 2 inequalities, reaction costs on) for status and property tests.
+pub const SMALL: Shape = Shape {
+    nu: 3,
+    nc: 8,
+    m: 5,
+    p: 2,
+    reaction_cost: true,
+};
+
 /// A global allocator that counts allocations per thread, for the tests
 /// that prove a loop stays off the heap. A test binary installs it with
 /// `#[global_allocator] static GLOBAL: Counting = Counting;` and reads

@@ -448,16 +448,8 @@ fn arm2d_prepares_and_solves_with_gh_limits() {
     assert!(p.gh.is_some());
     assert!(matches!(p.criterion, Criterion::J1 { .. }));
     let method = Method::wmido(10, 5, Some(Default::default()));
-    let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, true, 10)];
-    let mut m = Marcher::new(
-        p.model(),
-        p.criterion,
-        method,
-        Settings::default(),
-        10,
-        &mut ws,
-    )
-    .unwrap();
+    let mut ws = p.workspace(&method);
+    let mut m = p.marcher(p.criterion, method, &mut ws).unwrap();
     let limits = p.gh.unwrap().threshold;
     let mut frames = 0;
     let mut sink = |r: &FrameResult<'_>| {
@@ -509,17 +501,8 @@ fn every_method_solves_every_arm2d_frame() {
         Method::wmido(3, 3, None),
         Method::so(),
     ] {
-        let cap = method.window;
-        let mut ws = vec![0.0; Marcher::workspace_len(&p.dims, true, cap)];
-        let mut m = Marcher::new(
-            p.model(),
-            p.criterion,
-            method,
-            Settings::default(),
-            cap,
-            &mut ws,
-        )
-        .unwrap();
+        let mut ws = p.workspace(&method);
+        let mut m = p.marcher(p.criterion, method, &mut ws).unwrap();
         let mut sink = |_: &FrameResult<'_>| {};
         for i in 0..p.frames.len() {
             m.push(&p.frame(i), &mut sink).unwrap();

@@ -4,16 +4,7 @@
 
 use proptest::prelude::*;
 use wmido_core::{Settings, SolveStatus, Solver};
-use wmido_tests::{kkt_of, random_window, OwnedWindow, Shape};
-
-fn tight() -> Settings {
-    Settings {
-        tol_feas: 1e-11,
-        tol_gap_abs: 1e-11,
-        tol_gap_rel: 1e-11,
-        ..Settings::default()
-    }
-}
+use wmido_tests::{kkt_of, random_window, tight, OwnedWindow, Shape};
 
 fn shape(nu: usize, nc: usize, extra_m: usize, p: usize, cost: bool) -> Shape {
     Shape {

@@ -2,15 +2,7 @@
 //! and length errors, settings validation (issue #2).
 
 use wmido_core::{Dims, Error, Settings, SolveStatus, Solver, WindowQp};
-use wmido_tests::{random_window, OwnedWindow, Shape};
-
-const SMALL: Shape = Shape {
-    nu: 3,
-    nc: 8,
-    m: 5,
-    p: 2,
-    reaction_cost: true,
-};
+use wmido_tests::{random_window, OwnedWindow, Shape, SMALL};
 
 fn solve(dims: Dims, w: &OwnedWindow) -> (SolveStatus, usize) {
     let mut ws = vec![0.0; dims.workspace_len()];

@@ -11,16 +11,7 @@
 use clarabel::solver::SolverStatus;
 use wmido::reference::solve_reference;
 use wmido_core::{Settings, SolveStatus, Solver};
-use wmido_tests::{kkt_of, random_window, Shape};
-
-fn tight() -> Settings {
-    Settings {
-        tol_feas: 1e-11,
-        tol_gap_abs: 1e-11,
-        tol_gap_rel: 1e-11,
-        ..Settings::default()
-    }
-}
+use wmido_tests::{kkt_of, random_window, tight, Shape, SMALL};
 
 fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool) {
     let dims = shape.dims(frames);
@@ -94,13 +85,6 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
     );
 }
 
-const SMALL: Shape = Shape {
-    nu: 3,
-    nc: 8,
-    m: 5,
-    p: 2,
-    reaction_cost: true,
-};
 const MID: Shape = Shape {
     nu: 10,
     nc: 40,

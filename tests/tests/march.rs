@@ -6,6 +6,7 @@ use wmido_core::{
     ActivationDynamics, Criterion, Error, Marcher, Method, Model, Settings, SolveStatus,
 };
 use wmido_tests::arm::{recording, ArmFrame, ArmModel, DIMS, GH_THRESHOLD};
+use wmido_tests::tight;
 
 /// What a run gives back, per saved frame.
 #[derive(Clone, Debug, Default)]
@@ -29,17 +30,6 @@ const J1: Criterion = Criterion::J1 {
 
 fn run(model: Model<'_>, criterion: Criterion, method: Method, frames: &[ArmFrame]) -> Run {
     run_with(model, criterion, method, frames, Settings::default())
-}
-
-/// Tolerance 1e-11: for comparisons of `x` between problems that are the
-/// same (at 1e-8 the activations are only fixed to ~1e-5).
-fn tight() -> Settings {
-    Settings {
-        tol_feas: 1e-11,
-        tol_gap_abs: 1e-11,
-        tol_gap_rel: 1e-11,
-        ..Settings::default()
-    }
 }
 
 fn run_with(
