@@ -180,6 +180,34 @@ const fn own_len(d: &MuscleDims, gh: bool, k: usize) -> usize {
     ring + window + scratch
 }
 
+/// The [`WindowQp`] view of a marcher's first `k` window frames
+/// (`(m, n, p, q)`: equations, variables, inequalities and coupling rows per
+/// frame), from disjoint field borrows so the solver stays free to borrow.
+macro_rules! window_qp {
+    ($s:expr, $k:expr, ($m:expr, $n:expr, $p:expr, $q:expr), $with_prev:expr) => {{
+        let (k, m, n, p, q) = ($k, $m, $n, $p, $q);
+        WindowQp {
+            frames: k,
+            hess: &$s.hess[..k * n],
+            lin: &$s.lin[..k * n],
+            eq_mat: &$s.eq_mat[..k * m * n],
+            eq_rhs: &$s.eq_rhs[..k * m],
+            ineq_mat: &$s.ineq_mat[..k * p * n],
+            ineq_rhs: &$s.ineq_rhs[..k * p],
+            lower: &$s.lower[..k * n],
+            upper: &$s.upper[..k * n],
+            cpl_prev: &$s.cpl_prev[..k * q],
+            cpl_cur: &$s.cpl_cur[..k * q],
+            cpl_rhs: &$s.cpl_rhs[..k * q],
+            x_prev: if $with_prev {
+                Some(&$s.x_prev[..])
+            } else {
+                None
+            },
+        }
+    }};
+}
+
 /// A streaming WMIDO solver over one recording, in a caller-provided
 /// workspace (see [`Marcher::workspace_len`]).
 ///
@@ -365,25 +393,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         let (m, n) = (d.equations, d.n());
         let dims = *self.solver.dims();
         let (p, q, k) = (dims.p(), dims.q(), self.last_frames);
-        let qp = WindowQp {
-            frames: k,
-            hess: &self.hess[..k * n],
-            lin: &self.lin[..k * n],
-            eq_mat: &self.eq_mat[..k * m * n],
-            eq_rhs: &self.eq_rhs[..k * m],
-            ineq_mat: &self.ineq_mat[..k * p * n],
-            ineq_rhs: &self.ineq_rhs[..k * p],
-            lower: &self.lower[..k * n],
-            upper: &self.upper[..k * n],
-            cpl_prev: &self.cpl_prev[..k * q],
-            cpl_cur: &self.cpl_cur[..k * q],
-            cpl_rhs: &self.cpl_rhs[..k * q],
-            x_prev: if self.last_had_prev {
-                Some(&self.x_prev[..])
-            } else {
-                None
-            },
-        };
+        let qp = window_qp!(self, k, (m, n, p, q), self.last_had_prev);
         (dims, qp)
     }
 
@@ -563,25 +573,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         if use_prev {
             self.x_prev.copy_from_slice(self.prev_a);
         }
-        let qp = WindowQp {
-            frames: kw,
-            hess: &self.hess[..kw * n],
-            lin: &self.lin[..kw * n],
-            eq_mat: &self.eq_mat[..kw * m * n],
-            eq_rhs: &self.eq_rhs[..kw * m],
-            ineq_mat: &self.ineq_mat[..kw * p * n],
-            ineq_rhs: &self.ineq_rhs[..kw * p],
-            lower: &self.lower[..kw * n],
-            upper: &self.upper[..kw * n],
-            cpl_prev: &self.cpl_prev[..kw * q],
-            cpl_cur: &self.cpl_cur[..kw * q],
-            cpl_rhs: &self.cpl_rhs[..kw * q],
-            x_prev: if use_prev {
-                Some(&self.x_prev[..])
-            } else {
-                None
-            },
-        };
+        let qp = window_qp!(self, kw, (m, n, p, q), use_prev);
         // sizes are ours and kw <= capacity, so this cannot fail
         let info = match self.solver.solve(&qp) {
             Ok(info) => info,
