@@ -118,8 +118,11 @@ proptest! {
 /// path): the core reports `Solved` with its own residuals below 1e-8, but
 /// its `x` misses the original equations by 2.7e-4 (2.4e-7 of max |b| =
 /// 1115, |x| up to 468) and its objective is −2.264 where clarabel's is
-/// −2.082 with residual 7e-13. Open defect of the core (issue #2): the
-/// internal residual does not see the error of the recovered solution.
+/// −2.082 with residual 7e-13. The core's own measure is relative to
+/// max(1, ‖rhs‖ + ‖x‖ + ‖s‖) (clarabel's form), so 4.6e-9 there still
+/// allows this absolute residual; asked for 1e-9 the core ends
+/// `NumericalError` at the same residual: its accuracy has a floor on this
+/// window that clarabel's has not. Open defect of the core (issue #2).
 #[test]
 #[ignore = "known defect: Solved with a wrong x on this coupled window (see doc comment)"]
 fn known_defect_coupled_window_386089() {
