@@ -594,7 +594,13 @@ impl Solver<'_> {
     }
 
     /// Solves `K (dx, ν) = (kx, ky)` with the current factorization and
-    /// `refine_steps` steps of iterative refinement.
+    /// iterative refinement: at most `refine_steps` steps, taken while the
+    /// residual exceeds `1e-13·‖(kx, ky)‖` and each step reduces it.
+    ///
+    /// Near a degenerate vertex (more active rows on a frame than it has
+    /// variables) the regularized factorization is a poor inverse and one
+    /// or two steps leave the equality rows visibly off; the step count is
+    /// a ceiling, not a fixed cost (well-conditioned solves stop at zero).
     pub(crate) fn kkt_solve(&mut self) {
         let k = self.frames;
         self.dx.window_mut(k).copy_from_slice(self.kx.window(k));
@@ -603,12 +609,13 @@ impl Solver<'_> {
         let scale = norm_inf(self.kx.window(k))
             .max(norm_inf(self.ky.window(k)))
             .max(f64::MIN_POSITIVE);
-        let mut res = 0.0;
+        let mut res = f64::INFINITY;
         for step in 0..=self.settings.refine_steps {
             self.kkt_residual();
-            res = norm_inf(self.ex.window(k)).max(norm_inf(self.ey.window(k)));
-            // refine only what needs it: the Schur path rarely does
-            if step == self.settings.refine_steps || !(res > 1e-13 * scale) {
+            let new = norm_inf(self.ex.window(k)).max(norm_inf(self.ey.window(k)));
+            let stalled = !(new < res);
+            res = new;
+            if step == self.settings.refine_steps || !(res > 1e-13 * scale) || stalled {
                 break;
             }
             self.tri_solve(Buffers::Correction);

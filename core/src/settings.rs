@@ -51,8 +51,9 @@ pub struct Settings {
     /// `φ + static_reg·(φ + 1)`; iterative refinement removes its effect.
     /// Default 1e-12.
     pub static_reg: f64,
-    /// Iterative-refinement steps on each KKT solve, taken only while the
-    /// relative residual exceeds 1e-13. Default 2.
+    /// Most iterative-refinement steps on one KKT solve, taken only while
+    /// the relative residual exceeds 1e-13 and each step reduces it. At most 50. Default 10 (a well-conditioned solve takes none;
+    /// near a degenerate vertex two were not enough for 1e-8 accuracy).
     pub refine_steps: usize,
     /// Which factorization of the Newton system. Default [`Factorization::Auto`].
     pub factorization: Factorization,
@@ -68,7 +69,7 @@ impl Default for Settings {
             tol_infeas: 1e-8,
             max_step_fraction: 0.99,
             static_reg: 1e-12,
-            refine_steps: 2,
+            refine_steps: 10,
             factorization: Factorization::Auto,
         }
     }
@@ -112,7 +113,7 @@ impl Settings {
                 field: "static_reg",
             });
         }
-        if self.refine_steps > 10 {
+        if self.refine_steps > 50 {
             return Err(Error::InvalidSettings {
                 field: "refine_steps",
             });

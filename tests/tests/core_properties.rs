@@ -27,7 +27,7 @@ fn solve(s: Shape, w: &OwnedWindow, settings: Settings) -> (SolveStatus, Vec<Vec
 
 proptest! {
     // A fixed RNG seed: the same commit always tests the same cases (a
-    // random seed found the window of `known_defect_coupled_window_386089`
+    // random seed found the window of `degenerate_coupled_window_386089`
     // in one CI run and passed in the others).
     #![proptest_config(ProptestConfig {
         cases: 32,
@@ -115,17 +115,13 @@ proptest! {
 
 /// Found by `random_feasible_windows_meet_the_kkt_conditions` (seed 386089,
 /// nu = 2, nc = 3, m = 4, p = 1, k = 6, coupled, no previous frame; Riccati
-/// path): the core reports `Solved` with its own residuals below 1e-8, but
-/// its `x` misses the original equations by 2.7e-4 (2.4e-7 of max |b| =
-/// 1115, |x| up to 468) and its objective is −2.264 where clarabel's is
-/// −2.082 with residual 7e-13. The core's own measure is relative to
-/// max(1, ‖rhs‖ + ‖x‖ + ‖s‖) (clarabel's form), so 4.6e-9 there still
-/// allows this absolute residual; asked for 1e-9 the core ends
-/// `NumericalError` at the same residual: its accuracy has a floor on this
-/// window that clarabel's has not. Open defect of the core (issue #2).
+/// path). The last frame ends at a degenerate vertex: two rate rows and two
+/// reduced equalities on three coupled variables. With the former fixed two
+/// refinement steps per KKT solve the equality rows drifted to 2.4e-7 of
+/// max |b| = 1115 while the core reported `Solved` (objective −2.264 against
+/// clarabel's −2.082); refinement now continues while it helps.
 #[test]
-#[ignore = "known defect: Solved with a wrong x on this coupled window (see doc comment)"]
-fn known_defect_coupled_window_386089() {
+fn degenerate_coupled_window_386089() {
     let s = shape(2, 3, 2, 1, false);
     let w = random_window(386_089, s, 6, true, false);
     let dims = s.dims(6);

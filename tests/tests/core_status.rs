@@ -209,7 +209,7 @@ fn settings_are_validated() {
             ..Settings::default()
         },
         Settings {
-            refine_steps: 11,
+            refine_steps: 51,
             ..Settings::default()
         },
     ];

@@ -176,3 +176,81 @@ fn riccati_and_schur_agree() {
         assert!(worst <= 1e-6, "k {k}: x differs by {worst:e}");
     }
 }
+
+/// Random shapes drawn from a seeded generator, `cases` windows: the core
+/// must meet its KKT conditions on every one, and match clarabel's
+/// objective to 1e-7 wherever clarabel (at 1e-10) reports `Solved` (on
+/// the larger coupled windows clarabel often ends `NumericalError` there).
+fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize) {
+    let mut rng = wmido_tests::Rng::new(seed);
+    let mut draw = |hi: usize| (rng.uniform() * hi as f64) as usize;
+    let mut failures = Vec::new();
+    for case in 0..cases {
+        let window_seed = draw(1_000_000) as u64;
+        let nu = draw(max.nu + 1);
+        let nc = 2 + draw(max.nc - 1);
+        let extra = (1 + draw(max.m - max.nu)).min(nc - 1);
+        let p = draw(max.p + 1);
+        let k = 1 + draw(max_frames);
+        let (coupled, prev, cost) = (draw(10) < 6, draw(2) == 1, draw(2) == 1);
+        let shape = Shape {
+            nu,
+            nc,
+            m: nu + extra,
+            p,
+            reaction_cost: cost,
+        };
+        let w = random_window(window_seed, shape, k, coupled, prev);
+        let (dims, qp) = (shape.dims(k), w.qp());
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+        let info = solver.solve(&qp).unwrap();
+        let kkt = kkt_of(&dims, &qp, &solver);
+        let r = solve_reference(&dims, &qp, 1e-10).unwrap();
+        let rel = (info.objective - r.objective).abs() / r.objective.abs().max(1.0);
+        let agrees = r.status != SolverStatus::Solved || rel <= 1e-7;
+        if info.status != SolveStatus::Solved
+            || kkt.primal > 1e-8
+            || kkt.dual > 1e-8
+            || kkt.complementarity > 1e-8
+            || !agrees
+        {
+            failures.push(format!(
+                "case {case}: seed {window_seed} {shape:?} k {k} coupled {coupled} prev {prev}: \
+                 {:?} {kkt:?}, objective rel {rel:e}, clarabel {:?}",
+                info.status, r.status
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// 3,000 small random windows. On demand (`cargo test --release -p
+/// wmido-tests --test core_vs_clarabel -- --ignored`, about 4 s).
+#[test]
+#[ignore = "stress run, on demand"]
+fn stress_small_random_windows() {
+    let max = Shape {
+        nu: 5,
+        nc: 13,
+        m: 8,
+        p: 3,
+        reaction_cost: true,
+    };
+    stress(20_261_213, 3000, max, 8);
+}
+
+/// 1,200 random windows up to 110 variables, 40 equations and 20 frames.
+/// On demand (about 50 s in release).
+#[test]
+#[ignore = "stress run, on demand"]
+fn stress_large_random_windows() {
+    let max = Shape {
+        nu: 29,
+        nc: 81,
+        m: 39,
+        p: 6,
+        reaction_cost: true,
+    };
+    stress(20_261_214, 1200, max, 20);
+}
