@@ -9,6 +9,7 @@
 pub mod assembly;
 pub mod check;
 pub mod compare;
+pub mod default_model;
 pub mod export;
 pub mod file_error;
 pub mod hill;

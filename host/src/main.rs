@@ -54,8 +54,8 @@ enum Command {
     /// reactions into --out (.sto and .csv) with summary.json.
     Solve {
         /// Model file, or a folder holding one model and its default motion
-        /// (e.g. models/arm2d). The embedded default upper-limb model comes
-        /// with issue #5; until then --model is required.
+        /// (e.g. models/arm2d) [default: the embedded upper-limb model and
+        /// its 701-frame abduction].
         #[arg(long)]
         model: Option<PathBuf>,
         /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
@@ -92,9 +92,10 @@ enum Command {
     /// relative to EID) and Fig. 7 (window and step sweeps), printed and
     /// written as fig4.csv and fig7.csv.
     Compare {
-        /// Model file or folder (with its default motion).
+        /// Model file or folder (with its default motion) [default: the
+        /// embedded upper-limb model].
         #[arg(long)]
-        model: PathBuf,
+        model: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "wmido-out")]
         out: PathBuf,
@@ -102,9 +103,10 @@ enum Command {
     /// Write frames of a model's default motion as Rust source for the
     /// firmware (tests/firmware/src/frames.rs).
     ExportFrames {
-        /// Model file or folder (with its default motion).
+        /// Model file or folder (with its default motion) [default: the
+        /// embedded upper-limb model].
         #[arg(long)]
-        model: PathBuf,
+        model: Option<PathBuf>,
         /// First frame.
         #[arg(long, default_value_t = 0)]
         first: usize,
@@ -166,10 +168,6 @@ fn main() -> ExitCode {
             out,
             quiet,
         } => {
-            let Some(model) = model else {
-                eprintln!("wmido solve: --model is required (the embedded default model comes with issue #5)");
-                return ExitCode::from(2);
-            };
             if step == 0 || window == 0 || step > window {
                 eprintln!(
                     "wmido solve: need 1 <= --step <= --window (got step {step}, window {window})"
@@ -227,7 +225,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Compare { model, out } => {
-            let result = wmido::solve::prepare_default(&model).and_then(|p| {
+            let result = wmido::solve::prepare_default(model.as_deref()).and_then(|p| {
                 let (fig4, fig7) = wmido::compare::compare(&p)?;
                 std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
                 wmido::output::write_atomic(
@@ -259,7 +257,7 @@ fn main() -> ExitCode {
             count,
             out,
         } => {
-            let r = wmido::solve::prepare_default(&model).and_then(|p| {
+            let r = wmido::solve::prepare_default(model.as_deref()).and_then(|p| {
                 let n = p.frames.len();
                 if count == 0 || first.saturating_add(count) > n {
                     return Err(format!(
@@ -282,7 +280,7 @@ fn main() -> ExitCode {
         }
         Command::Verify {
             model: Some(model), ..
-        } => match wmido::solve::prepare_default(&model) {
+        } => match wmido::solve::prepare_default(Some(&model)) {
             Err(e) => {
                 eprintln!("wmido verify: {e}");
                 ExitCode::from(2)

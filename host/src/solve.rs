@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::model::read_model;
-use crate::motion::read_motion;
+use crate::model::{read_model, ModelFile};
+use crate::motion::{read_motion, Motion};
 use crate::output::{write_atomic, Table};
 use crate::prepare::{prepare, PrepareOptions};
 
@@ -27,8 +27,9 @@ pub enum MethodKind {
 /// What to solve and where to write it.
 #[derive(Clone, Debug)]
 pub struct SolveOptions {
-    /// Model file, or a folder holding exactly one `.toml` model.
-    pub model: PathBuf,
+    /// Model file, or a folder holding exactly one `.toml` model; `None`:
+    /// the embedded default (models/upper-limb).
+    pub model: Option<PathBuf>,
     /// Motion file (default: the model's `default_motion`).
     pub motion: Option<PathBuf>,
     /// Method.
@@ -103,36 +104,45 @@ fn model_file(path: &Path) -> Result<PathBuf, String> {
     }
 }
 
-/// Reads a model (file or folder) and its default motion and prepares them.
+/// A model and a motion, read.
+pub struct Input {
+    /// The model.
+    pub model: ModelFile,
+    /// The motion.
+    pub motion: Motion,
+    /// The model's file, for messages and the summary.
+    pub model_name: String,
+    /// The motion's file, for messages and the summary.
+    pub motion_name: String,
+}
+
+/// Reads a model (a file or folder; `None`: the embedded default) and a
+/// motion (`None`: the model's `default_motion`, next to the model file).
 ///
 /// # Errors
 /// A one-line message naming the file and the problem.
-pub fn prepare_default(model: &Path) -> Result<crate::prepare::Prepared, String> {
+pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
+    let read = |p: &Path| read_motion(p).map_err(|e| e.to_string());
+    let Some(model) = model else {
+        let (m, default_motion) = crate::default_model::load()?;
+        let (motion, motion_name) = match motion {
+            Some(p) => (read(p)?, p.display().to_string()),
+            None => (
+                default_motion,
+                crate::default_model::MOTION_NAME.to_string(),
+            ),
+        };
+        return Ok(Input {
+            model: m,
+            motion,
+            model_name: crate::default_model::MODEL_NAME.to_string(),
+            motion_name,
+        });
+    };
     let model_path = model_file(model)?;
     let m = read_model(&model_path).map_err(|e| e.to_string())?;
-    let motion_path = match &m.model.default_motion {
-        Some(d) => model_path.parent().unwrap_or(Path::new(".")).join(d),
-        None => {
-            return Err(format!(
-                "{}: the model names no default_motion",
-                model_path.display()
-            ))
-        }
-    };
-    let motion = read_motion(&motion_path).map_err(|e| e.to_string())?;
-    prepare(&m, &motion, &PrepareOptions::default())
-        .map_err(|e| format!("{}: {e}", motion_path.display()))
-}
-
-/// Runs the whole pipeline and writes every output file.
-///
-/// # Errors
-/// A one-line message naming the file or frame and the problem.
-pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let model_path = model_file(&opts.model)?;
-    let model = read_model(&model_path).map_err(|e| e.to_string())?;
-    let motion_path = match (&opts.motion, &model.model.default_motion) {
-        (Some(p), _) => p.clone(),
+    let motion_path = match (motion, &m.model.default_motion) {
+        (Some(p), _) => p.to_path_buf(),
         (None, Some(d)) => model_path.parent().unwrap_or(Path::new(".")).join(d),
         (None, None) => {
             return Err(format!(
@@ -141,9 +151,34 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             ))
         }
     };
-    let motion = read_motion(&motion_path).map_err(|e| e.to_string())?;
-    let prepared = prepare(&model, &motion, &PrepareOptions::default())
-        .map_err(|e| format!("{}: {e}", motion_path.display()))?;
+    Ok(Input {
+        model: m,
+        motion: read(&motion_path)?,
+        model_name: model_path.display().to_string(),
+        motion_name: motion_path.display().to_string(),
+    })
+}
+
+/// Reads a model (`None`: the embedded default) and its default motion and
+/// prepares them.
+///
+/// # Errors
+/// A one-line message naming the file and the problem.
+pub fn prepare_default(model: Option<&Path>) -> Result<crate::prepare::Prepared, String> {
+    let input = load(model, None)?;
+    prepare(&input.model, &input.motion, &PrepareOptions::default())
+        .map_err(|e| format!("{}: {e}", input.motion_name))
+}
+
+/// Runs the whole pipeline and writes every output file.
+///
+/// # Errors
+/// A one-line message naming the file or frame and the problem.
+pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
+    let input = load(opts.model.as_deref(), opts.motion.as_deref())?;
+    let model = &input.model;
+    let prepared = prepare(model, &input.motion, &PrepareOptions::default())
+        .map_err(|e| format!("{}: {e}", input.motion_name))?;
     let n = prepared.frames.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
@@ -166,7 +201,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     if opts.want_j1 && !matches!(criterion, Criterion::J1 { .. }) {
         return Err(format!(
             "{}: --criterion j1 needs J1 weights in the model's [criterion]",
-            model_path.display()
+            input.model_name
         ));
     }
     let crit_name = match criterion {
@@ -269,7 +304,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     for i in 0..n {
         marcher
             .push(&prepared.frame(i), &mut sink)
-            .map_err(|e| format!("{}: frame {i}: {e}", motion_path.display()))?;
+            .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
         if t0.elapsed().as_secs_f64() > 1.0 {
             bar.set_position(i as u64 + 1);
         }
@@ -318,8 +353,8 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "wall_seconds": summary.wall_seconds,
         "realtime_factor": summary.realtime_factor,
         "peak_gh_force_n": summary.peak_gh_force_n,
-        "model": model_path.display().to_string(),
-        "motion": motion_path.display().to_string(),
+        "model": input.model_name,
+        "motion": input.motion_name,
     });
     write_atomic(
         &opts.out.join("summary.json"),

@@ -88,10 +88,46 @@ fn solve_arm2d_writes_every_file() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `wmido solve` with no model runs the embedded default from a directory
+/// that holds nothing of the repository.
+#[test]
+fn solve_with_no_arguments_runs_the_embedded_default() {
+    let cwd = out_dir("default");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let o = wmido()
+        .args(["solve", "--quiet"])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = cwd.join("wmido-out");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["frames"], 701);
+    assert_eq!(summary["infeasible_frames"], 0);
+    assert_eq!(summary["windows"], 140);
+    assert_eq!(summary["activation_dynamics"], true);
+    let gh = summary["peak_gh_force_n"].as_f64().unwrap();
+    assert!((0.6 * 735.75..=735.75).contains(&gh), "peak GH {gh} N");
+    for table in ["activations", "excitations", "muscle_forces", "reactions"] {
+        for ext in ["sto", "csv"] {
+            let m = read_motion(&out.join(format!("{table}.{ext}"))).unwrap();
+            assert_eq!(m.frames(), 701, "{table}.{ext}");
+        }
+    }
+    let a = read_motion(&out.join("activations.sto")).unwrap();
+    assert_eq!(a.names.len(), 74);
+    let _ = std::fs::remove_dir_all(&cwd);
+}
+
 #[test]
 fn bad_arguments_exit_2_with_one_line() {
     let out = out_dir("bad");
     let cases: [(&[&str], &str); 5] = [
+        (
+            &["solve", "--motion", "/nonexistent/walk.mot"],
+            "/nonexistent/walk.mot",
+        ),
         (&["solve", "--step", "0"], "--step"),
         (&["solve", "--window", "4", "--step", "5"], "--step"),
         (&["solve", "--method", "simplex"], "simplex"),
@@ -99,7 +135,6 @@ fn bad_arguments_exit_2_with_one_line() {
             &["solve", "--model", "/nonexistent/model.toml"],
             "/nonexistent/model.toml",
         ),
-        (&["solve"], "--model"),
     ];
     for (args, needle) in cases {
         let mut cmd = wmido();

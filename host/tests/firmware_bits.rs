@@ -20,7 +20,7 @@ fn root() -> PathBuf {
 }
 
 fn arm2d() -> Prepared {
-    prepare_default(&root().join("models/arm2d")).expect("arm2d prepares")
+    prepare_default(Some(&root().join("models/arm2d"))).expect("arm2d prepares")
 }
 
 #[test]
