@@ -14,15 +14,19 @@ use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus
 
 use crate::prepare::Prepared;
 
-/// WMIDO window of the exported run, frames.
+/// Default WMIDO window of an exported run, frames (the paper's).
 pub const WINDOW: usize = 10;
-/// WMIDO step of the exported run, frames.
+/// WMIDO step of an exported run, frames.
 pub const STEP: usize = 5;
 
-/// The method of the exported run: WMIDO `k = 10`, `l = 5`, activation
-/// dynamics on with the default time constants.
-pub fn method() -> Method {
-    Method::wmido(WINDOW, STEP, Some(ActivationDynamics::default()))
+/// The method of an exported run: WMIDO with window `k` (1 <= k),
+/// `l = min(5, k)`, activation dynamics on with the default time constants.
+pub fn method(window: usize) -> Method {
+    Method::wmido(
+        window,
+        STEP.min(window),
+        Some(ActivationDynamics::default()),
+    )
 }
 
 /// FNV-1a 64-bit offset basis.
@@ -72,17 +76,22 @@ impl MarchBits {
     }
 }
 
-/// Marches frames `first..first + count` of `prepared` with [`method`], the
-/// model's criterion and default settings, as the firmware does, and hashes
-/// the results.
+/// Marches frames `first..first + count` of `prepared` with
+/// [`method`]`(window)`, the model's criterion and default settings, as the
+/// firmware does, and hashes the results.
 ///
 /// # Errors
 /// The frame range is out of bounds, or the marcher rejects the model or a
 /// frame (the message says which).
-pub fn march_bits(prepared: &Prepared, first: usize, count: usize) -> Result<MarchBits, String> {
-    check_range(prepared, first, count)?;
-    let mut ws = prepared.workspace(&method());
-    let mut marcher = prepared.marcher(prepared.criterion, method(), &mut ws)?;
+pub fn march_bits(
+    prepared: &Prepared,
+    first: usize,
+    count: usize,
+    window: usize,
+) -> Result<MarchBits, String> {
+    check_range(prepared, first, count, window)?;
+    let mut ws = prepared.workspace(&method(window));
+    let mut marcher = prepared.marcher(prepared.criterion, method(window), &mut ws)?;
     let mut out = MarchBits {
         windows: Vec::new(),
         frames: 0,
@@ -109,11 +118,16 @@ pub fn march_bits(prepared: &Prepared, first: usize, count: usize) -> Result<Mar
     Ok(out)
 }
 
-fn check_range(prepared: &Prepared, first: usize, count: usize) -> Result<(), String> {
+fn check_range(
+    prepared: &Prepared,
+    first: usize,
+    count: usize,
+    window: usize,
+) -> Result<(), String> {
     let n = prepared.frames.len();
-    if count == 0 || first.checked_add(count).is_none_or(|end| end > n) {
+    if count == 0 || first.checked_add(count).is_none_or(|end| end > n) || window == 0 {
         return Err(format!(
-            "frames {first}..{} out of the recording's 0..{n}",
+            "frames {first}..{} out of the recording's 0..{n}, or window 0",
             first.saturating_add(count)
         ));
     }
@@ -179,15 +193,20 @@ fn per_frame(
 
 /// Writes frames `first..first + count` of `prepared` (at most the
 /// recording's length) as a Rust module for `tests/firmware/src/frames.rs`:
-/// the muscle dims, the model constants, the criterion, the method (WMIDO
-/// `k = 10`, `l = 5`, activation dynamics on) and per frame its time, `A`,
+/// the muscle dims, the model constants, the criterion, the method
+/// ([`method`]`(window)`) and per frame its time, `A`,
 /// `b`, active and passive forces and glenoid axes. The frame data are
 /// `static`s (one copy in flash) of fixed-size arrays.
 ///
 /// # Panics
 /// When the frame range is empty or out of bounds.
-pub fn export_frames_rust(prepared: &Prepared, first: usize, count: usize) -> String {
-    if let Err(e) = check_range(prepared, first, count) {
+pub fn export_frames_rust(
+    prepared: &Prepared,
+    first: usize,
+    count: usize,
+    window: usize,
+) -> String {
+    if let Err(e) = check_range(prepared, first, count, window) {
         panic!("export_frames_rust: {e}");
     }
     let d = prepared.dims;
@@ -274,7 +293,7 @@ pub fn export_frames_rust(prepared: &Prepared, first: usize, count: usize) -> St
         o,
         "/// The model's criterion.\npub const CRITERION: Criterion = {crit};"
     );
-    let meth = method();
+    let meth = method(window);
     let ad = match meth.activation_dynamics {
         None => "None".to_string(),
         Some(ad) => format!(

@@ -113,6 +113,9 @@ enum Command {
         /// Number of frames.
         #[arg(long, default_value_t = 60)]
         count: usize,
+        /// WMIDO window k of the exported run (l = min(5, k)).
+        #[arg(long, default_value_t = 10)]
+        window: usize,
         /// Output Rust file.
         #[arg(long)]
         out: PathBuf,
@@ -255,10 +258,14 @@ fn main() -> ExitCode {
             model,
             first,
             count,
+            window,
             out,
         } => {
             let r = wmido::solve::prepare_default(model.as_deref()).and_then(|p| {
                 let n = p.frames.len();
+                if window == 0 {
+                    return Err("--window must be at least 1".to_string());
+                }
                 if count == 0 || first.saturating_add(count) > n {
                     return Err(format!(
                         "frames {first}..{} are not within 0..{n}",
@@ -267,7 +274,7 @@ fn main() -> ExitCode {
                 }
                 wmido::output::write_atomic(
                     &out,
-                    &wmido::export::export_frames_rust(&p, first, count),
+                    &wmido::export::export_frames_rust(&p, first, count, window),
                 )
             });
             match r {

@@ -1,9 +1,12 @@
 //! The firmware's frames and the host side of its bit-identity check
-//! (issue #9): `tests/firmware/src/frames.rs` is what
-//! `wmido::export::export_frames_rust` writes for models/arm2d, byte for
-//! byte (`WMIDO_REGENERATE=1` rewrites it), and the native WMIDO run of the
-//! same frames gives one stable hash, printed as `host hash 0x…` for
-//! `tests/firmware/run.sh` to compare with the firmware's on QEMU.
+//! (issue #9): `tests/firmware/src/frames.rs` (models/arm2d, 60 frames,
+//! k = 10) and `tests/firmware/src/frames_upper_limb.rs` (the default
+//! upper-limb model, 15 frames, k = 9: the largest window whose workspace
+//! fits the boards' 4 MiB of RAM) are what
+//! `wmido::export::export_frames_rust` writes, byte for byte
+//! (`WMIDO_REGENERATE=1` rewrites them), and the native WMIDO run of the
+//! same frames gives one stable hash each, printed as `host hash <set>
+//! 0x…` for `tests/firmware/run.sh` to compare with the firmware's on QEMU.
 
 use std::path::PathBuf;
 
@@ -11,33 +14,65 @@ use wmido::export::{export_frames_rust, fnv1a_f64, march_bits, FNV_OFFSET};
 use wmido::prepare::Prepared;
 use wmido::solve::prepare_default;
 
-/// The frames the firmware runs: the first 60 of arm2d's default motion.
-const FIRST: usize = 0;
-const COUNT: usize = 60;
+/// A frame set the firmware runs.
+struct Set {
+    /// Name in `run.sh`'s `host hash <name>` line.
+    name: &'static str,
+    /// Model folder (`None`: the embedded default).
+    model: Option<&'static str>,
+    /// The generated file under tests/firmware/src.
+    file: &'static str,
+    first: usize,
+    count: usize,
+    window: usize,
+}
+
+const SETS: [Set; 2] = [
+    Set {
+        name: "arm2d",
+        model: Some("models/arm2d"),
+        file: "frames.rs",
+        first: 0,
+        count: 60,
+        window: 10,
+    },
+    // 190 frames in: the arm at about 85° of elevation, GH stability active
+    Set {
+        name: "upper-limb",
+        model: None,
+        file: "frames_upper_limb.rs",
+        first: 190,
+        count: 15,
+        window: 9,
+    },
+];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn arm2d() -> Prepared {
-    prepare_default(Some(&root().join("models/arm2d"))).expect("arm2d prepares")
+fn prepared(set: &Set) -> Prepared {
+    let dir = set.model.map(|m| root().join(m));
+    prepare_default(dir.as_deref()).expect("the model prepares")
 }
 
 #[test]
-fn frames_rs_is_up_to_date() {
-    let text = export_frames_rust(&arm2d(), FIRST, COUNT);
-    let path = root().join("tests/firmware/src/frames.rs");
-    if std::env::var_os("WMIDO_REGENERATE").is_some_and(|v| v == "1") {
-        std::fs::write(&path, &text).expect("write frames.rs");
-        println!("wrote {}", path.display());
-        return;
+fn frames_files_are_up_to_date() {
+    for set in &SETS {
+        let text = export_frames_rust(&prepared(set), set.first, set.count, set.window);
+        let path = root().join("tests/firmware/src").join(set.file);
+        if std::env::var_os("WMIDO_REGENERATE").is_some_and(|v| v == "1") {
+            std::fs::write(&path, &text).expect("write the frames file");
+            println!("wrote {}", path.display());
+            continue;
+        }
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            on_disk == text,
+            "{} is stale: regenerate with `WMIDO_REGENERATE=1 cargo test -p wmido --test firmware_bits`",
+            path.display()
+        );
     }
-    let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        on_disk == text,
-        "{} is stale: regenerate with `WMIDO_REGENERATE=1 cargo test -p wmido --test firmware_bits`",
-        path.display()
-    );
 }
 
 #[test]
@@ -64,23 +99,31 @@ fn fnv1a_matches_reference_values() {
 }
 
 #[test]
-fn host_hash_is_stable() {
-    let prepared = arm2d();
-    let a = march_bits(&prepared, FIRST, COUNT).expect("march");
-    let b = march_bits(&prepared, FIRST, COUNT).expect("march");
-    assert_eq!(a, b, "two native runs differ");
-    assert_eq!(a.frames, COUNT);
-    assert!(a.all_solved(), "a window did not solve: {:?}", a.windows);
-    for w in &a.windows {
-        println!(
-            "host window {} {:?} {} iterations",
-            w.index, w.status, w.iterations
+fn host_hashes_are_stable() {
+    for set in &SETS {
+        let p = prepared(set);
+        let a = march_bits(&p, set.first, set.count, set.window).expect("march");
+        let b = march_bits(&p, set.first, set.count, set.window).expect("march");
+        assert_eq!(a, b, "{}: two native runs differ", set.name);
+        assert_eq!(a.frames, set.count);
+        assert!(
+            a.all_solved(),
+            "{}: a window did not solve: {:?}",
+            set.name,
+            a.windows
         );
+        for w in &a.windows {
+            println!(
+                "host {} window {} {:?} {} iterations",
+                set.name, w.index, w.status, w.iterations
+            );
+        }
+        println!(
+            "host {}: {} windows solved, {} frames",
+            set.name,
+            a.windows.len(),
+            a.frames
+        );
+        println!("host hash {} 0x{:016x}", set.name, a.hash);
     }
-    println!(
-        "host: {} windows solved, {} frames",
-        a.windows.len(),
-        a.frames
-    );
-    println!("host hash 0x{:016x}", a.hash);
 }

@@ -3,10 +3,13 @@
 # results are bit-identical to the host's (issue #9).
 #
 # The firmware (this folder) marches the 60 arm2d frames of src/frames.rs
-# with WMIDO (k = 10, l = 5, activation dynamics on) and prints an FNV-1a 64
-# hash of the bits of every saved frame's activations and reactions; the
-# host test host/tests/firmware_bits.rs checks that src/frames.rs is up to
-# date and prints the same hash of the same run natively. Two ELFs:
+# with WMIDO (k = 10, l = 5, activation dynamics on), or with
+# `--features upper-limb` 15 frames of the default upper-limb model
+# (src/frames_upper_limb.rs, k = 9, l = 5: the largest window that fits the
+# 4 MiB of RAM), and prints an FNV-1a 64 hash of the bits of every saved
+# frame's activations and reactions; the host test
+# host/tests/firmware_bits.rs checks that both frame files are up to date
+# and prints the same hashes of the same runs natively. ELFs:
 #   generic  thumbv7em-none-eabihf as is (fpv4-sp-d16: every f64 operation
 #            in soft float), run on mps2-an386 (Cortex-M4F) and on
 #            mps2-an500 (Cortex-M7);
@@ -14,7 +17,9 @@
 #            mps2-an500;
 #   defmt    generic with `--features defmt` (the core's per-window defmt
 #            log, DEFMT_LOG=debug, frames to semihosting through
-#            defmt-semihosting; not decoded here), run on mps2-an386.
+#            defmt-semihosting; not decoded here), run on mps2-an386;
+#   ul, ul-m7  generic and m7 with `--features upper-limb`, run on
+#            mps2-an386 and mps2-an500.
 # QEMU runs with -icount shift=0 (one instruction = 1 ns of virtual time),
 # so the SysTick count the firmware prints (core clock 25 MHz) gives the
 # instruction count: clocks × 40.
@@ -45,13 +50,19 @@ host_log="$(cd "$root" && cargo test -q -p wmido --test firmware_bits -- --nocap
     echo "firmware: host test firmware_bits failed" >&2
     exit 1
 }
-host_hash="$(sed -n 's/^host hash \(0x[0-9a-f]\{16\}\)$/\1/p' <<<"$host_log")"
-if [ -z "$host_hash" ]; then
-    echo "$host_log" >&2
-    echo "firmware: no 'host hash' line from the host test" >&2
-    exit 1
-fi
-echo "firmware: host (x86_64, std): hash $host_hash"
+host_hash() {
+    local h
+    h="$(sed -n "s/^host hash $1 \(0x[0-9a-f]\{16\}\)\$/\1/p" <<<"$host_log")"
+    if [ -z "$h" ]; then
+        echo "$host_log" >&2
+        echo "firmware: no 'host hash $1' line from the host test" >&2
+        exit 1
+    fi
+    echo "$h"
+}
+arm2d_hash="$(host_hash arm2d)"
+ul_hash="$(host_hash upper-limb)"
+echo "firmware: host (x86_64, std): arm2d hash $arm2d_hash, upper-limb hash $ul_hash"
 
 build=(build --release -Zbuild-std=core --target "$target")
 dcargo "$here" "${build[@]}" --target-dir target
@@ -60,24 +71,29 @@ dcargo "$here" "${build[@]}" --target-dir target/m7 \
     --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
 # The core's defmt feature with its per-window log compiled in (DEFMT_LOG).
 DEFMT_LOG=debug dcargo "$here" "${build[@]}" --target-dir target/defmt --features defmt
+dcargo "$here" "${build[@]}" --target-dir target/ul --features upper-limb
+dcargo "$here" "${build[@]}" --target-dir target/ul-m7 --features upper-limb \
+    --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
 generic="$here/target/$target/release/wmido-firmware"
 m7="$here/target/m7/$target/release/wmido-firmware"
 with_defmt="$here/target/defmt/$target/release/wmido-firmware"
+ul="$here/target/ul/$target/release/wmido-firmware"
+ul_m7="$here/target/ul-m7/$target/release/wmido-firmware"
 if ! grep -aq '"wmido window {=usize}' "$with_defmt"; then
     echo "firmware: the defmt build has no per-window log string" >&2
     exit 1
 fi
 
 if command -v size >/dev/null; then
-    for elf in "$generic" "$m7" "$with_defmt"; do
+    for elf in "$generic" "$m7" "$with_defmt" "$ul" "$ul_m7"; do
         echo "firmware: size ${elf#"$here"/}: $(size "$elf" | awk 'NR == 2 { printf "text %d, data %d, bss %d bytes", $1, $2, $3 }')"
     done
 fi
 
 status=0
-# run MACHINE CPU LABEL ELF
+# run MACHINE CPU LABEL ELF HOST_HASH
 run() {
-    local machine=$1 cpu=$2 label=$3 elf=$4 log rc=0
+    local machine=$1 cpu=$2 label=$3 elf=$4 host_hash=$5 log rc=0
     log="$(timeout "$run_timeout" qemu-system-arm -cpu "$cpu" -machine "$machine" \
         -nographic -monitor none -serial none -icount shift=0 \
         -semihosting-config enable=on,target=native -kernel "$elf" 2>&1 | tr -d '\000')" || rc=$?
@@ -103,8 +119,10 @@ run() {
         "$((clocks * 40)) instructions (icount), workspace $workspace," \
         "stack below main $stack bytes"
 }
-run mps2-an386 cortex-m4 "Cortex-M4F, soft f64" "$generic"
-run mps2-an500 cortex-m7 "Cortex-M7, soft f64" "$generic"
-run mps2-an500 cortex-m7 "Cortex-M7, target-cpu=cortex-m7, hardware f64" "$m7"
-run mps2-an386 cortex-m4 "Cortex-M4F, defmt log on" "$with_defmt"
+run mps2-an386 cortex-m4 "arm2d, Cortex-M4F, soft f64" "$generic" "$arm2d_hash"
+run mps2-an500 cortex-m7 "arm2d, Cortex-M7, soft f64" "$generic" "$arm2d_hash"
+run mps2-an500 cortex-m7 "arm2d, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$m7" "$arm2d_hash"
+run mps2-an386 cortex-m4 "arm2d, Cortex-M4F, defmt log on" "$with_defmt" "$arm2d_hash"
+run mps2-an386 cortex-m4 "upper-limb k = 9, Cortex-M4F, soft f64" "$ul" "$ul_hash"
+run mps2-an500 cortex-m7 "upper-limb k = 9, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_m7" "$ul_hash"
 exit "$status"

@@ -1,6 +1,9 @@
 //! wmido-core on a Cortex-M4F / Cortex-M7 (QEMU mps2-an386 / mps2-an500):
-//! WMIDO (k = 10, l = 5, activation dynamics on) over the 60 arm2d frames in
-//! `frames.rs`, one semihosting line per window, then an FNV-1a 64 hash of
+//! WMIDO (activation dynamics on) over the frames of `frames.rs` (60 arm2d
+//! frames, k = 10, l = 5) or, with `--features upper-limb`, of
+//! `frames_upper_limb.rs` (15 frames of the default upper-limb model,
+//! k = 9, l = 5: the largest window whose workspace fits the 4 MiB of
+//! RAM), one semihosting line per window, then an FNV-1a 64 hash of
 //! the bits of every saved frame's activations and reactions, which
 //! `run.sh` compares with the host's (`host/tests/firmware_bits.rs`).
 //! Exits through semihosting: success only when every window is `Solved`.
@@ -11,8 +14,13 @@
 #![no_std]
 #![no_main]
 
-// Generated (host/tests/firmware_bits.rs checks it byte for byte): not formatted.
+// Generated (host/tests/firmware_bits.rs checks them byte for byte): not formatted.
+#[cfg(not(feature = "upper-limb"))]
 #[rustfmt::skip]
+mod frames;
+#[cfg(feature = "upper-limb")]
+#[rustfmt::skip]
+#[path = "frames_upper_limb.rs"]
 mod frames;
 
 use core::cell::UnsafeCell;
@@ -100,8 +108,8 @@ fn fail(what: &str) -> ! {
 }
 
 /// Bytes below `main`'s stack pointer painted with [`PAINT`] before the run
-/// (the RAM has 4 MiB; .bss takes ~0.3 MiB at its bottom, the stack starts
-/// at its top).
+/// (the RAM has 4 MiB; .bss takes ~0.3 MiB for arm2d, ~3.7 MiB for the
+/// upper-limb model, at its bottom; the stack starts at its top).
 const PAINTED: usize = 128 * 1024;
 /// Bytes just below the stack pointer left alone while painting (the
 /// frame of `paint_stack` itself).
