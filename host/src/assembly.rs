@@ -85,6 +85,9 @@ struct ContactSpec {
 struct GlenoidFrameSpec {
     joint_body: usize,
     parent: Option<usize>,
+    /// The first body jointed to the glenoid joint's child (the forearm):
+    /// its joint centre and the GH centre give the humeral long axis.
+    distal: Option<usize>,
     normal: [f64; 3],
     superior: [f64; 3],
     anterior: [f64; 3],
@@ -117,6 +120,11 @@ pub struct AssembledFrame {
     pub speeds: Vec<f64>,
     /// The glenoid axes in ground coordinates, when the model has them.
     pub glenoid: Option<wmido_core::Glenoid>,
+    /// Humeral elevation, degrees: the angle between gravity and the line
+    /// from the GH centre to the next joint's centre (the elbow); 0 with the
+    /// arm hanging. When the model has a glenoid, a body distal to it and
+    /// non-zero gravity.
+    pub elevation_deg: Option<f64>,
 }
 
 /// A model ready to turn coordinates into equations of motion.
@@ -161,6 +169,12 @@ fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
         m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
         m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
     ]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
 }
 fn unit(v: [f64; 3]) -> [f64; 3] {
     let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -268,6 +282,10 @@ impl Assembler {
                 Some(GlenoidFrameSpec {
                     joint_body,
                     parent: skeleton.bodies()[joint_body].joint.parent,
+                    distal: skeleton
+                        .bodies()
+                        .iter()
+                        .position(|b| b.joint.parent == Some(joint_body)),
                     normal: *g.normal.get_ref(),
                     superior: *g.superior.get_ref(),
                     anterior: *g.anterior.get_ref(),
@@ -521,6 +539,16 @@ impl Assembler {
                 directions: [an, scale(-1.0, an), s, scale(-1.0, s)],
             }
         });
+        let elevation_deg = self.glenoid.as_ref().and_then(|g| {
+            let d = g.distal?;
+            let gn = norm(self.gravity);
+            let (hb, db) = (&bodies[g.joint_body], &bodies[d]);
+            let gh = states[g.joint_body].to_ground(hb.joint.child_location);
+            let elbow = states[g.joint_body].to_ground(db.joint.parent_location);
+            let v = sub(elbow, gh);
+            let c = dot(v, self.gravity) / (norm(v) * gn);
+            (gn > 0.0 && c.is_finite()).then(|| c.clamp(-1.0, 1.0).acos().to_degrees())
+        });
         let mut active_force = Vec::with_capacity(na);
         let mut passive_force = Vec::with_capacity(na);
         let mut lengths = Vec::with_capacity(na);
@@ -567,6 +595,7 @@ impl Assembler {
             lengths,
             speeds,
             glenoid,
+            elevation_deg,
         })
     }
 }

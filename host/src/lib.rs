@@ -18,6 +18,7 @@ pub mod model;
 pub mod motion;
 pub mod output;
 pub mod path;
+pub mod plot;
 pub mod prepare;
 pub mod reference;
 pub mod rhythm;

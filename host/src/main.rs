@@ -79,6 +79,11 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "wmido-out")]
         out: PathBuf,
+        /// Plots (SVG and PNG): GH force against humeral elevation, the most
+        /// loaded bundles' forces with and without activation dynamics, an
+        /// activation heat map.
+        #[arg(long, value_enum, default_value = "on")]
+        plots: OnOff,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
@@ -169,6 +174,7 @@ fn main() -> ExitCode {
             criterion,
             activation_dynamics,
             out,
+            plots,
             quiet,
         } => {
             if step == 0 || window == 0 || step > window {
@@ -197,6 +203,7 @@ fn main() -> ExitCode {
                 activation_dynamics: matches!(activation_dynamics, OnOff::On),
                 out,
                 quiet,
+                plots: matches!(plots, OnOff::On),
             };
             match run(&opts) {
                 Ok(s) => {

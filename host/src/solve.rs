@@ -48,6 +48,8 @@ pub struct SolveOptions {
     pub out: PathBuf,
     /// No progress bar.
     pub quiet: bool,
+    /// Write the plots (SVG and PNG).
+    pub plots: bool,
 }
 
 /// What a run did.
@@ -356,9 +358,125 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "model": input.model_name,
         "motion": input.motion_name,
     });
+    if opts.plots {
+        // without activation dynamics the frames separate and SO is the
+        // same optimum, so SO is the cheap "without" run of the comparison
+        let without = match method.activation_dynamics {
+            Some(_) => Some(so_forces(&prepared, criterion)?),
+            None => None,
+        };
+        write_plots(&opts.out, &prepared, &tables, without.as_deref())?;
+    }
     write_atomic(
         &opts.out.join("summary.json"),
         &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
     )?;
     Ok(summary)
+}
+
+/// Muscle forces of an SO run, frame by frame (N, `frames × bundles`).
+fn so_forces(
+    prepared: &crate::prepare::Prepared,
+    criterion: Criterion,
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut ws = prepared.workspace(&Method::so());
+    let mut m = prepared.marcher(criterion, Method::so(), &mut ws)?;
+    let mut out = Vec::with_capacity(prepared.frames.len());
+    let mut sink = |r: &FrameResult<'_>| out.push(r.muscle_forces.to_vec());
+    for i in 0..prepared.frames.len() {
+        m.push(&prepared.frame(i), &mut sink)
+            .map_err(|e| format!("frame {i}: {e}"))?;
+    }
+    m.finish(&mut sink);
+    Ok(out)
+}
+
+/// The bundles drawn in `bundle_forces`: the four with the largest peak
+/// force.
+const PLOTTED_BUNDLES: usize = 4;
+
+/// `gh_elevation` (GH force against humeral elevation, the paper's Fig. 5;
+/// when the model has a glenoid), `bundle_forces` (the most loaded
+/// bundles against time, dashed without activation dynamics: Fig. 6) and
+/// `activations` (heat map, bundles × time), each `.svg` and `.png`.
+fn write_plots(
+    dir: &Path,
+    prepared: &crate::prepare::Prepared,
+    tables: &[Table; 4],
+    without: Option<&[Vec<f64>]>,
+) -> Result<(), String> {
+    use crate::plot::{heatmap, lines, Line};
+    let [activations, _, forces, reactions] = tables;
+    let elevation: Option<Vec<f64>> = prepared.frames.iter().map(|f| f.elevation_deg).collect();
+    let gh_col = reactions.labels.iter().position(|l| l == "gh_magnitude");
+    if let (Some(el), Some(c)) = (elevation, gh_col) {
+        let top = el
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(i, _)| i);
+        let point = |i: usize| (el[i], reactions.rows[i][c]);
+        let plot = lines(
+            "Glenohumeral reaction force",
+            "humeral elevation (deg)",
+            "GH force (N)",
+            &[
+                Line {
+                    name: "raising".into(),
+                    points: (0..=top).map(point).collect(),
+                    colour: 0,
+                    dashed: false,
+                },
+                Line {
+                    name: "lowering".into(),
+                    points: (top..el.len()).map(point).collect(),
+                    colour: 1,
+                    dashed: true,
+                },
+            ],
+        )?;
+        plot.write(dir, "gh_elevation")?;
+    }
+    let peak = |b: usize| forces.rows.iter().map(|r| r[b]).fold(0.0f64, f64::max);
+    let mut order: Vec<usize> = (0..forces.labels.len()).collect();
+    order.sort_by(|a, b| peak(*b).total_cmp(&peak(*a)));
+    let mut drawn = Vec::new();
+    for (k, &b) in order.iter().take(PLOTTED_BUNDLES).enumerate() {
+        let series = |rows: &[Vec<f64>]| -> Vec<(f64, f64)> {
+            forces
+                .time
+                .iter()
+                .zip(rows)
+                .map(|(t, r)| (*t, r[b]))
+                .collect()
+        };
+        let name = &forces.labels[b];
+        drawn.push(Line {
+            name: if without.is_some() {
+                format!("{name}, with activation dynamics")
+            } else {
+                name.clone()
+            },
+            points: series(&forces.rows),
+            colour: k,
+            dashed: false,
+        });
+        if let Some(w) = without {
+            drawn.push(Line {
+                name: format!("{name}, without (SO)"),
+                points: series(w),
+                colour: k,
+                dashed: true,
+            });
+        }
+    }
+    lines("Muscle forces", "time (s)", "force (N)", &drawn)?.write(dir, "bundle_forces")?;
+    heatmap(
+        "Activations",
+        &activations.labels,
+        &activations.time,
+        &activations.rows,
+        240,
+    )?
+    .write(dir, "activations")
 }

@@ -24,7 +24,7 @@ fn out_dir(tag: &str) -> PathBuf {
 fn solve_arm2d_writes_every_file() {
     let out = out_dir("solve");
     let o = wmido()
-        .args(["solve", "--model"])
+        .args(["solve", "--plots", "off", "--model"])
         .arg(arm2d())
         .arg("--out")
         .arg(&out)
@@ -79,6 +79,8 @@ fn solve_arm2d_writes_every_file() {
         .all(|v| (-1e-9..=1.0 + 1e-9).contains(v)));
     let r = read_motion(&out.join("reactions.sto")).unwrap();
     assert!(r.names.iter().any(|n| n == "gh_ratio_inferior"));
+    // --plots off: no plot files
+    assert!(!out.join("activations.svg").exists());
     // no temporary file left behind
     assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
         .unwrap()
@@ -117,6 +119,16 @@ fn solve_with_no_arguments_runs_the_embedded_default() {
     }
     let a = read_motion(&out.join("activations.sto")).unwrap();
     assert_eq!(a.names.len(), 74);
+    for (stem, title) in [
+        ("gh_elevation", "Glenohumeral reaction force"),
+        ("bundle_forces", "without (SO)"),
+        ("activations", "Activations"),
+    ] {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains(title), "{stem}.svg");
+        let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{stem}.png");
+    }
     let _ = std::fs::remove_dir_all(&cwd);
 }
 

@@ -301,3 +301,19 @@ fn full_variant_has_every_element_and_solves() {
     m.finish(&mut sink);
     assert_eq!(solved, 701);
 }
+
+/// The humeral elevation the assembly reports (GH centre to elbow against
+/// gravity) is the generated motion's, up to the 2.7° by which the DAS
+/// elbow centre, (−12.3, −290.4, −6.1) mm in the humerus frame, lies off
+/// the frame's long axis the generator elevates.
+#[test]
+fn assembled_elevation_is_the_motions() {
+    let (_, p) = model();
+    let worst = p
+        .frames
+        .iter()
+        .zip(&p.time)
+        .map(|(f, t)| (f.elevation_deg.unwrap() - elevation(*t)).abs())
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 3.0, "elevation off by {worst}°");
+}
