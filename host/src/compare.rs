@@ -157,6 +157,46 @@ pub fn to_csv(rows: &[Row], reference: &str) -> String {
     s
 }
 
+/// The rows as a grouped bar chart: one group per label, for each
+/// criterion a bar of cost and one of time relative to `reference`.
+///
+/// # Errors
+/// A message when drawing fails.
+pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::plot::Plot, String> {
+    let mut labels: Vec<String> = Vec::new();
+    let mut criteria: Vec<String> = Vec::new();
+    for r in rows {
+        if !labels.contains(&r.label) {
+            labels.push(r.label.clone());
+        }
+        if !criteria.contains(&r.criterion) {
+            criteria.push(r.criterion.clone());
+        }
+    }
+    let mut series = Vec::new();
+    for c in &criteria {
+        for (what, pick) in [("cost", 0), ("time", 1)] {
+            let values = labels
+                .iter()
+                .map(|l| {
+                    rows.iter()
+                        .find(|r| &r.label == l && &r.criterion == c)
+                        .map_or(0.0, |r| {
+                            let rel = relative(rows, r, reference);
+                            if pick == 0 {
+                                rel.0
+                            } else {
+                                rel.1
+                            }
+                        })
+                })
+                .collect();
+            series.push((format!("{what}, {c}"), values));
+        }
+    }
+    crate::plot::bars(title, &format!("relative to {reference}"), &labels, &series)
+}
+
 /// Fig. 4 as the text table `wmido compare` prints.
 pub fn fig4_table(rows: &[Row]) -> String {
     let mut s = String::from(
@@ -199,4 +239,47 @@ pub fn fig7_table(rows: &[Row]) -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(label: &str, criterion: &str, cost: f64, seconds: f64) -> Row {
+        Row {
+            label: label.into(),
+            criterion: criterion.into(),
+            window: 1,
+            step: 1,
+            activation_dynamics: false,
+            cost,
+            seconds,
+            failed: 0,
+            max_activation_step: 0.0,
+        }
+    }
+
+    #[test]
+    fn relative_is_per_criterion_and_the_chart_names_every_bar() {
+        let rows = [
+            row("EID", "j1", 2.0, 4.0),
+            row("SO", "j1", 2.0, 1.0),
+            row("EID", "j2", 5.0, 2.0),
+            row("SO", "j2", 6.0, 1.0),
+        ];
+        assert_eq!(relative(&rows, &rows[1], "EID"), (1.0, 0.25));
+        assert_eq!(relative(&rows, &rows[3], "EID"), (1.2, 0.5));
+        assert!(relative(&rows, &rows[1], "none").0.is_nan());
+        let svg = chart(&rows, "EID", "Fig. 4").unwrap().svg;
+        for text in [
+            "Fig. 4",
+            "EID",
+            "SO",
+            "cost, j1",
+            "time, j2",
+            "relative to EID",
+        ] {
+            assert!(svg.contains(text), "{text}");
+        }
+    }
 }

@@ -95,7 +95,8 @@ enum Command {
     /// The paper's comparisons on a model's default motion: Fig. 4 (SO, EID,
     /// WMIDO without and with activation dynamics, J1 and J2, cost and time
     /// relative to EID) and Fig. 7 (window and step sweeps), printed and
-    /// written as fig4.csv and fig7.csv.
+    /// written as fig4.csv and fig7.csv and as bar charts fig4/fig7 (.svg,
+    /// .png).
     Compare {
         /// Model file or folder (with its default motion) [default: the
         /// embedded upper-limb model].
@@ -246,6 +247,9 @@ fn main() -> ExitCode {
                     &out.join("fig7.csv"),
                     &wmido::compare::to_csv(&fig7, wmido::compare::FIG7_REFERENCE),
                 )?;
+                use wmido::compare::{chart, FIG4_REFERENCE, FIG7_REFERENCE};
+                chart(&fig4, FIG4_REFERENCE, "Fig. 4: cost and solve time")?.write(&out, "fig4")?;
+                chart(&fig7, FIG7_REFERENCE, "Fig. 7: window and step")?.write(&out, "fig7")?;
                 Ok((fig4, fig7))
             });
             match result {
