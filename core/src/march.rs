@@ -21,7 +21,7 @@ use crate::frame::{Frame, Glenoid, Model, MuscleDims};
 use crate::glenoid::{gh_rows, GhForce, GH_ROWS};
 use crate::problem::WindowQp;
 use crate::settings::Settings;
-use crate::workspace::{take, Solver};
+use crate::workspace::{take, Info, Solver};
 
 /// How frames are grouped into windows, and whether activation dynamics
 /// couple them.
@@ -184,21 +184,21 @@ const fn own_len(d: &MuscleDims, gh: bool, k: usize) -> usize {
 /// (`(m, n, p, q)`: equations, variables, inequalities and coupling rows per
 /// frame), from disjoint field borrows so the solver stays free to borrow.
 macro_rules! window_qp {
-    ($s:expr, $k:expr, ($m:expr, $n:expr, $p:expr, $q:expr), $with_prev:expr) => {{
-        let (k, m, n, p, q) = ($k, $m, $n, $p, $q);
+    ($s:expr, $start:expr, $k:expr, ($m:expr, $n:expr, $p:expr, $q:expr), $with_prev:expr) => {{
+        let (i, k, m, n, p, q) = ($start, $k, $m, $n, $p, $q);
         WindowQp {
             frames: k,
-            hess: &$s.hess[..k * n],
-            lin: &$s.lin[..k * n],
-            eq_mat: &$s.eq_mat[..k * m * n],
-            eq_rhs: &$s.eq_rhs[..k * m],
-            ineq_mat: &$s.ineq_mat[..k * p * n],
-            ineq_rhs: &$s.ineq_rhs[..k * p],
-            lower: &$s.lower[..k * n],
-            upper: &$s.upper[..k * n],
-            cpl_prev: &$s.cpl_prev[..k * q],
-            cpl_cur: &$s.cpl_cur[..k * q],
-            cpl_rhs: &$s.cpl_rhs[..k * q],
+            hess: &$s.hess[i * n..(i + k) * n],
+            lin: &$s.lin[i * n..(i + k) * n],
+            eq_mat: &$s.eq_mat[i * m * n..(i + k) * m * n],
+            eq_rhs: &$s.eq_rhs[i * m..(i + k) * m],
+            ineq_mat: &$s.ineq_mat[i * p * n..(i + k) * p * n],
+            ineq_rhs: &$s.ineq_rhs[i * p..(i + k) * p],
+            lower: &$s.lower[i * n..(i + k) * n],
+            upper: &$s.upper[i * n..(i + k) * n],
+            cpl_prev: &$s.cpl_prev[i * q..(i + k) * q],
+            cpl_cur: &$s.cpl_cur[i * q..(i + k) * q],
+            cpl_rhs: &$s.cpl_rhs[i * q..(i + k) * q],
             x_prev: if $with_prev {
                 Some(&$s.x_prev[..])
             } else {
@@ -270,6 +270,7 @@ pub struct Marcher<'m, 'w> {
     prev_valid: bool,
     excitations: &'w mut [f64],
     forces: &'w mut [f64],
+    last_start: usize,
     last_frames: usize,
     last_had_prev: bool,
     obj_scale: Option<f64>,
@@ -354,6 +355,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
             prev_valid: false,
             excitations: take(rest, na),
             forces: take(rest, na),
+            last_start: 0,
             last_frames: 0,
             last_had_prev: false,
             obj_scale: None,
@@ -377,7 +379,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
     }
 
     /// The solver's summary of the last window solved.
-    pub fn last_info(&self) -> crate::workspace::Info {
+    pub fn last_info(&self) -> Info {
         *self.solver.info()
     }
 
@@ -393,7 +395,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         let (m, n) = (d.equations, d.n());
         let dims = *self.solver.dims();
         let (p, q, k) = (dims.p(), dims.q(), self.last_frames);
-        let qp = window_qp!(self, k, (m, n, p, q), self.last_had_prev);
+        let qp = window_qp!(self, self.last_start, k, (m, n, p, q), self.last_had_prev);
         (dims, qp)
     }
 
@@ -573,77 +575,117 @@ impl<'m, 'w> Marcher<'m, 'w> {
         if use_prev {
             self.x_prev.copy_from_slice(self.prev_a);
         }
-        let qp = window_qp!(self, kw, (m, n, p, q), use_prev);
-        // sizes are ours and kw <= capacity, so this cannot fail
+        let window = self.stats.windows;
+        self.stats.windows += 1;
+        if ad.is_none() {
+            // Without rate rows the window separates by frame: each saved
+            // frame alone is the same optimum, reached in that frame's own
+            // iteration count, and the frames after `save` are not needed.
+            for i in 0..save {
+                let info = self.solve_range(i, 1, false, window);
+                self.emit(i, 0, &info, window, sink);
+            }
+        } else {
+            let info = self.solve_range(0, kw, use_prev, window);
+            for i in 0..save {
+                self.emit(i, i, &info, window, sink);
+            }
+        }
+        self.head = (self.head + save) % (self.capacity + 1);
+        self.len -= save;
+    }
+
+    /// Solves frames `start..start + k` of the window buffers.
+    fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
+        let d = self.model.dims;
+        let (m, n) = (d.equations, d.n());
+        let p = if self.model.gh.is_some() { GH_ROWS } else { 0 };
+        let q = 2 * d.bundles;
+        let qp = window_qp!(self, start, k, (m, n, p, q), use_prev);
+        // sizes are ours and k <= capacity, so this cannot fail
         let info = match self.solver.solve(&qp) {
             Ok(info) => info,
-            Err(_) => crate::workspace::Info::empty(SolveStatus::InvalidInput),
+            Err(_) => Info::empty(SolveStatus::InvalidInput),
         };
-        self.last_frames = kw;
+        self.last_start = start;
+        self.last_frames = k;
         self.last_had_prev = use_prev;
-        let window = self.stats.windows;
         #[cfg(feature = "defmt")]
         defmt::debug!(
             "wmido window {=usize}: {} frames, {}, {=usize} iterations, kkt error {=f64}",
             window,
-            kw,
+            k,
             info.status,
             info.iterations,
             info.kkt_error
         );
-        self.stats.windows += 1;
+        #[cfg(not(feature = "defmt"))]
+        let _ = window;
         self.stats.max_iterations = self.stats.max_iterations.max(info.iterations);
+        info
+    }
+
+    /// Emits window slot `i` with the solver's frame `t` as its solution.
+    fn emit(
+        &mut self,
+        i: usize,
+        t: usize,
+        info: &Info,
+        window: usize,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) {
+        let d = self.model.dims;
+        let (m, n, nr, na) = (d.equations, d.n(), d.reactions, d.bundles);
+        let (sl, cap, head) = (slot_len(&d), self.capacity, self.head);
         let solved = info.status == SolveStatus::Solved;
-        let tc = ad.unwrap_or_default();
-        for i in 0..save {
-            let slot = ring_slot(self.ring, sl, cap, head, i);
-            let time = slot[0];
-            let fa = &slot[1 + m * n + m..1 + m * n + m + na];
-            let fp = &slot[1 + m * n + m + na..1 + m * n + m + 2 * na];
-            let g = glenoid_of(&slot[1 + m * n + m + 2 * na..]);
-            let x = self.solver.x(i);
-            let (lam, a) = x.split_at(nr);
-            let dt = self.prev_time.map(|pt| time - pt);
-            for b in 0..na {
-                let adot = match dt {
-                    Some(dt) if self.prev_valid => (a[b] - self.prev_a[b]) / dt,
-                    _ => 0.0,
-                };
-                self.excitations[b] = tc.excitation(a[b], adot);
-                self.forces[b] = fa[b] * a[b] + fp[b];
-            }
-            let cost = self
-                .criterion
-                .frame_cost(&self.model, fa, self.dt_weight[i], a);
-            let ghf = gh
-                .map(|gm| GhForce::new([lam[gm.index[0]], lam[gm.index[1]], lam[gm.index[2]]], &g));
-            let result = FrameResult {
-                index: self.stats.frames,
-                time,
-                window,
-                status: info.status,
-                iterations: info.iterations,
-                activations: a,
-                excitations: self.excitations,
-                muscle_forces: self.forces,
-                reactions: lam,
-                gh: ghf,
-                cost,
+        let tc = self.method.activation_dynamics.unwrap_or_default();
+        let slot = ring_slot(self.ring, sl, cap, head, i);
+        let time = slot[0];
+        let fa = &slot[1 + m * n + m..1 + m * n + m + na];
+        let fp = &slot[1 + m * n + m + na..1 + m * n + m + 2 * na];
+        let g = glenoid_of(&slot[1 + m * n + m + 2 * na..]);
+        let x = self.solver.x(t);
+        let (lam, a) = x.split_at(nr);
+        let dt = self.prev_time.map(|pt| time - pt);
+        for b in 0..na {
+            let adot = match dt {
+                Some(dt) if self.prev_valid => (a[b] - self.prev_a[b]) / dt,
+                _ => 0.0,
             };
-            sink(&result);
-            self.stats.frames += 1;
-            if solved {
-                self.stats.cost += cost;
-            } else {
-                self.stats.failed_frames += 1;
-            }
-            self.prev_a.copy_from_slice(a);
-            self.prev_time = Some(time);
-            // a failed window's activations do not seed the next one
-            self.prev_valid = solved;
+            self.excitations[b] = tc.excitation(a[b], adot);
+            self.forces[b] = fa[b] * a[b] + fp[b];
         }
-        self.head = (self.head + save) % (self.capacity + 1);
-        self.len -= save;
+        let cost = self
+            .criterion
+            .frame_cost(&self.model, fa, self.dt_weight[i], a);
+        let ghf = self
+            .model
+            .gh
+            .map(|gm| GhForce::new([lam[gm.index[0]], lam[gm.index[1]], lam[gm.index[2]]], &g));
+        let result = FrameResult {
+            index: self.stats.frames,
+            time,
+            window,
+            status: info.status,
+            iterations: info.iterations,
+            activations: a,
+            excitations: self.excitations,
+            muscle_forces: self.forces,
+            reactions: lam,
+            gh: ghf,
+            cost,
+        };
+        sink(&result);
+        self.stats.frames += 1;
+        if solved {
+            self.stats.cost += cost;
+        } else {
+            self.stats.failed_frames += 1;
+        }
+        self.prev_a.copy_from_slice(a);
+        self.prev_time = Some(time);
+        // a failed window's activations do not seed the next one
+        self.prev_valid = solved;
     }
 }
 

@@ -11,6 +11,16 @@ use wmido_core::Criterion;
 
 /// Muscle and joint reaction forces from recorded motion: WMIDO, SO and EID
 /// on one allocation-free interior-point core.
+
+/// `println!` that ignores a closed stdout (`wmido solve | head -1` must not
+/// panic): the results are in the files, the line is a courtesy.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
@@ -209,7 +219,7 @@ fn main() -> ExitCode {
             match run(&opts) {
                 Ok(s) => {
                     if !quiet {
-                        println!(
+                        out!(
                             "{} ({}, k = {}, l = {}, activation dynamics {}): {} frames in {} windows, total cost {:.6e}, max iterations {}, infeasible frames {}, {:.2} s wall, {:.1}x real time{}",
                             s.method,
                             s.criterion,
@@ -225,7 +235,7 @@ fn main() -> ExitCode {
                             s.realtime_factor,
                             if s.peak_gh_force_n > 0.0 { format!(", peak GH force {:.1} N", s.peak_gh_force_n) } else { String::new() }
                         );
-                        println!("wrote {}", opts.out.display());
+                        out!("wrote {}", opts.out.display());
                     }
                     ExitCode::SUCCESS
                 }
@@ -258,9 +268,9 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
                 Ok((fig4, fig7)) => {
-                    print!("{}", wmido::compare::fig4_table(&fig4));
-                    print!("{}", wmido::compare::fig7_table(&fig7));
-                    println!("wrote {}", out.display());
+                    out!("{}", wmido::compare::fig4_table(&fig4).trim_end());
+                    out!("{}", wmido::compare::fig7_table(&fig7).trim_end());
+                    out!("wrote {}", out.display());
                     ExitCode::SUCCESS
                 }
             }
@@ -311,7 +321,7 @@ fn main() -> ExitCode {
                         ExitCode::from(2)
                     }
                     Ok(c) => {
-                        println!(
+                        out!(
                             "{} windows: max |Δf|/|f| {:.1e}, max |Δa| {:.1e}, not solved: core {}, clarabel {}; core {:.1} ms, clarabel {:.1} ms ({:.1}x)",
                             c.windows,
                             c.max_objective_rel,
@@ -323,7 +333,7 @@ fn main() -> ExitCode {
                             c.reference_s / c.core_s
                         );
                         if c.unsolved == 0 && c.max_objective_rel <= 1e-6 {
-                            println!("core and clarabel agree on every window (objective to 1e-6)");
+                            out!("core and clarabel agree on every window (objective to 1e-6)");
                             ExitCode::SUCCESS
                         } else {
                             eprintln!("wmido verify: core and clarabel disagree");
@@ -343,10 +353,10 @@ fn main() -> ExitCode {
                 (20, true),
             ];
             let rows = verify_windows(seed, &cases, repeats);
-            println!("window   coupling  path     core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
+            out!("window   coupling  path     core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
             let mut ok = true;
             for r in &rows {
-                println!(
+                out!(
                     "k = {:<4} {:<9} {:<8} {:>7}  {:>11}  {:>9.1e}  {:>17.1e}  {:>7.2}  {:>11.2}  {:>5.1}x",
                     r.frames,
                     if r.coupled { "on" } else { "off" },
@@ -362,7 +372,7 @@ fn main() -> ExitCode {
                 ok &= r.agrees();
             }
             if ok {
-                println!("core and clarabel agree on every window (objective to 1e-7)");
+                out!("core and clarabel agree on every window (objective to 1e-7)");
                 ExitCode::SUCCESS
             } else {
                 eprintln!("wmido verify: core and clarabel disagree (see the table)");

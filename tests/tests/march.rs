@@ -76,6 +76,9 @@ fn ad() -> Option<ActivationDynamics> {
     Some(ActivationDynamics::default())
 }
 
+/// Without activation dynamics the frames separate: the marcher solves EID
+/// and WMIDO windows frame by frame (and skips the frames a WMIDO window
+/// would discard), so all three give SO's solves bit for bit.
 #[test]
 fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
@@ -90,28 +93,14 @@ fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
         );
         let wm = run(arm.model(), criterion, Method::wmido(10, 5, None), &frames);
         assert!(so.status.iter().all(|s| *s == SolveStatus::Solved));
-        // at the default tolerance (1e-8 on each solve) the totals agree to
-        // the sum of the solves' tolerances
         for (name, other) in [("EID_c", &eid), ("WMIDO_c", &wm)] {
-            let rel = (other.cost - so.cost).abs() / so.cost.abs();
-            assert!(
-                rel <= 1e-7,
-                "{criterion:?} {name}: cost {} vs SO {} (rel {rel:e})",
-                other.cost,
-                so.cost
+            assert_eq!(
+                other.cost.to_bits(),
+                so.cost.to_bits(),
+                "{criterion:?} {name}"
             );
-        }
-        // at 1e-11 the costs agree to 1e-8 and the activations to 1e-6
-        let so_t = run_with(arm.model(), criterion, Method::so(), &frames, tight());
-        for method in [Method::eid(frames.len(), None), Method::wmido(10, 5, None)] {
-            let other = run_with(arm.model(), criterion, method, &frames, tight());
-            let rel = (other.cost - so_t.cost).abs() / so_t.cost.abs();
-            assert!(rel <= 1e-8, "{criterion:?} {method:?}: cost rel {rel:e}");
-            let d = max_diff(&so_t, &other);
-            assert!(
-                d <= 1e-6,
-                "{criterion:?} {method:?}: activations differ by {d:e}"
-            );
+            assert_eq!(max_diff(&so, other), 0.0, "{criterion:?} {name}");
+            assert_eq!(other.status, so.status);
         }
         assert!(so.cost > 0.0);
         assert_eq!(so.windows, 301);
@@ -120,11 +109,14 @@ fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
     }
 }
 
+/// EID with activation dynamics is one 301-frame window QP; clarabel solves
+/// the same QP. (Without activation dynamics the window separates and the
+/// marcher solves it frame by frame, as SO: `separable_window_is_so`.)
 #[test]
 fn eid_matches_clarabel_on_the_whole_recording() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
     let frames = recording(301, 0.01, 0.0);
-    for method in [Method::eid(301, None), Method::eid(301, ad())] {
+    for method in [Method::eid(301, ad())] {
         let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 301)];
         let mut m = Marcher::new(arm.model(), J1, method, tight(), 301, &mut ws).unwrap();
         let mut objective_core = 0.0;
