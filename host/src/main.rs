@@ -9,9 +9,6 @@ use wmido::solve::{run, MethodKind, SolveOptions};
 use wmido::verify::verify_windows;
 use wmido_core::Criterion;
 
-/// Muscle and joint reaction forces from recorded motion: WMIDO, SO and EID
-/// on one allocation-free interior-point core.
-
 /// `println!` that ignores a closed stdout (`wmido solve | head -1` must not
 /// panic): the results are in the files, the line is a courtesy.
 macro_rules! out {
@@ -21,6 +18,8 @@ macro_rules! out {
     }};
 }
 
+/// Muscle and joint reaction forces from recorded motion: WMIDO, SO and EID
+/// on one allocation-free interior-point core.
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
