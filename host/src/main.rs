@@ -215,6 +215,15 @@ fn main() -> ExitCode {
                 quiet,
                 plots: matches!(plots, OnOff::On),
             };
+            // Ctrl-C stops the march between windows; what was solved is
+            // then written completely (a second Ctrl-C changes nothing)
+            if let Err(e) = ctrlc::set_handler(|| {
+                wmido::solve::INTERRUPT.store(true, std::sync::atomic::Ordering::Relaxed)
+            }) {
+                eprintln!(
+                    "wmido solve: cannot handle Ctrl-C ({e}); an interrupt will lose the run"
+                );
+            }
             match run(&opts) {
                 Ok(s) => {
                     if !quiet {
@@ -236,11 +245,23 @@ fn main() -> ExitCode {
                         );
                         out!("wrote {}", opts.out.display());
                     }
-                    ExitCode::SUCCESS
+                    if s.interrupted {
+                        eprintln!(
+                            "wmido solve: interrupted: wrote the {} frames solved",
+                            s.frames
+                        );
+                        ExitCode::from(130)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
                 }
                 Err(e) => {
                     eprintln!("wmido solve: {e}");
-                    ExitCode::from(2)
+                    if wmido::solve::INTERRUPT.load(std::sync::atomic::Ordering::Relaxed) {
+                        ExitCode::from(130)
+                    } else {
+                        ExitCode::from(2)
+                    }
                 }
             }
         }

@@ -52,6 +52,11 @@ pub struct SolveOptions {
     pub plots: bool,
 }
 
+/// Set (by the binary's Ctrl-C handler) to stop a run between windows:
+/// the frames saved so far are then written, completely, and
+/// [`Summary::interrupted`] says so.
+pub static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// What a run did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
@@ -81,6 +86,9 @@ pub struct Summary {
     pub realtime_factor: f64,
     /// Largest GH reaction magnitude, N (0 without a glenoid).
     pub peak_gh_force_n: f64,
+    /// Stopped by [`INTERRUPT`] before the end of the recording: `frames`
+    /// is the number solved and written.
+    pub interrupted: bool,
 }
 
 fn model_file(path: &Path) -> Result<PathBuf, String> {
@@ -303,7 +311,12 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         b
     };
     let t0 = Instant::now();
+    let mut interrupted = false;
     for i in 0..n {
+        if INTERRUPT.load(std::sync::atomic::Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
         marcher
             .push(&prepared.frame(i), &mut sink)
             .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
@@ -311,12 +324,17 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             bar.set_position(i as u64 + 1);
         }
     }
-    marcher.finish(&mut sink);
+    if !interrupted {
+        marcher.finish(&mut sink);
+    }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     let stats = *marcher.stats();
-    let duration = prepared.time.last().copied().unwrap_or(0.0)
-        - prepared.time.first().copied().unwrap_or(0.0);
+    if stats.frames == 0 {
+        return Err("interrupted before the first window was solved; nothing written".into());
+    }
+    let duration = tables[0].time.last().copied().unwrap_or(0.0)
+        - tables[0].time.first().copied().unwrap_or(0.0);
     let summary = Summary {
         method: name.into(),
         criterion: crit_name.into(),
@@ -335,6 +353,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             f64::INFINITY
         },
         peak_gh_force_n: peak_gh,
+        interrupted,
     };
     std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
     for t in &tables {
@@ -355,10 +374,12 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "wall_seconds": summary.wall_seconds,
         "realtime_factor": summary.realtime_factor,
         "peak_gh_force_n": summary.peak_gh_force_n,
+        "interrupted": summary.interrupted,
         "model": input.model_name,
         "motion": input.motion_name,
     });
-    if opts.plots {
+    // an interrupted run writes its tables, not plots of part of a motion
+    if opts.plots && !interrupted {
         // without activation dynamics the frames separate and SO is the
         // same optimum, so SO is the cheap "without" run of the comparison
         let without = match method.activation_dynamics {

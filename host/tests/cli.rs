@@ -227,3 +227,86 @@ fn export_frames_out_of_range_is_one_line_and_writes_nothing() {
     );
     assert!(!out.exists());
 }
+
+/// Ctrl-C (SIGINT) during a long solve: the march stops between windows,
+/// every table holds exactly the frames solved so far (complete files,
+/// `summary.json` says `interrupted`), no temporary file is left, and the
+/// exit status is 130.
+#[test]
+fn sigint_writes_the_frames_done_completely() {
+    let out = out_dir("sigint");
+    let mut child = wmido()
+        .args([
+            "solve", "--quiet", "--plots", "off", "--window", "20", "--step", "5", "--out",
+        ])
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    // the default model takes ~0.3 s to prepare and several seconds to solve
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["interrupted"], true);
+    let frames = summary["frames"].as_u64().unwrap() as usize;
+    assert!(frames > 0 && frames < 701, "{frames} frames");
+    assert_eq!(frames % 5, 0, "whole windows of 5 saved frames");
+    for table in ["activations", "excitations", "muscle_forces", "reactions"] {
+        for ext in ["sto", "csv"] {
+            let m = read_motion(&out.join(format!("{table}.{ext}"))).unwrap();
+            assert_eq!(m.frames(), frames, "{table}.{ext}");
+        }
+    }
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp")));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The same input gives bit-identical output files (plots included); only
+/// the wall-clock fields of summary.json differ.
+#[test]
+fn two_runs_write_identical_files() {
+    let dirs = [out_dir("det-a"), out_dir("det-b")];
+    for d in &dirs {
+        let o = wmido()
+            .args(["solve", "--quiet", "--model"])
+            .arg(arm2d())
+            .arg("--out")
+            .arg(d)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let mut names: Vec<_> = std::fs::read_dir(&dirs[0])
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 15, "{names:?}");
+    for name in names {
+        let [a, b] = [&dirs[0], &dirs[1]].map(|d| std::fs::read(d.join(&name)).unwrap());
+        if name == "summary.json" {
+            let strip = |v: &[u8]| {
+                let mut j: serde_json::Value = serde_json::from_slice(v).unwrap();
+                j["wall_seconds"] = serde_json::Value::Null;
+                j["realtime_factor"] = serde_json::Value::Null;
+                j
+            };
+            assert_eq!(strip(&a), strip(&b));
+        } else {
+            assert!(a == b, "{name:?} differs between two runs");
+        }
+    }
+    for d in &dirs {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
