@@ -62,7 +62,7 @@ pub use error::{Error, SolveStatus};
 pub use frame::{Frame, GhModel, Glenoid, Model, MuscleDims};
 pub use glenoid::GhForce;
 pub use kkt::Path;
-pub use march::{window_dims, FrameResult, MarchStats, Marcher, Method};
+pub use march::{window_dims, FrameResult, MarchStats, Marcher, Method, WindowSolver};
 pub use problem::WindowQp;
 pub use settings::{Factorization, Settings};
 pub use workspace::{Info, Solver};

@@ -208,6 +208,17 @@ macro_rules! window_qp {
     }};
 }
 
+/// A solver of the marcher's window QPs in place of its own core solver
+/// (for example a reference solver on the host), for
+/// [`Marcher::push_with`] and [`Marcher::finish_with`].
+pub trait WindowSolver {
+    /// Solves `qp` (of dimensions `dims`); its status, iterations and
+    /// objective in the returned [`Info`].
+    fn solve(&mut self, dims: &Dims, qp: &WindowQp<'_>) -> Info;
+    /// Frame `t` of the last solve's `x` (`dims.n()` values: `[λ; a]`).
+    fn x(&self, t: usize) -> &[f64];
+}
+
 /// A streaming WMIDO solver over one recording, in a caller-provided
 /// workspace (see [`Marcher::workspace_len`]).
 ///
@@ -420,6 +431,30 @@ impl<'m, 'w> Marcher<'m, 'w> {
         frame: &Frame<'_>,
         sink: &mut impl FnMut(&FrameResult<'_>),
     ) -> Result<(), Error> {
+        self.push_inner(frame, sink, None)
+    }
+
+    /// [`Marcher::push`] with `solver` solving the windows instead of the
+    /// core (a reference solver on the host); the marcher does everything
+    /// else (windows, rate rows, saved frames) the same way.
+    ///
+    /// # Errors
+    /// As [`Marcher::push`].
+    pub fn push_with(
+        &mut self,
+        frame: &Frame<'_>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+        solver: &mut dyn WindowSolver,
+    ) -> Result<(), Error> {
+        self.push_inner(frame, sink, Some(solver))
+    }
+
+    fn push_inner<'e>(
+        &mut self,
+        frame: &Frame<'_>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+        mut ext: Option<&mut (dyn WindowSolver + 'e)>,
+    ) -> Result<(), Error> {
         let d = self.model.dims;
         frame.check(&d)?;
         if !(frame.time.is_finite() && frame.time > self.last_time) {
@@ -450,7 +485,8 @@ impl<'m, 'w> Marcher<'m, 'w> {
         self.stats.pushed += 1;
         if self.len > self.method.window {
             let next = self.slot(self.method.window)[0];
-            self.solve_window(self.method.window, self.method.step, Some(next), sink);
+            let (k, l) = (self.method.window, self.method.step);
+            self.solve_window(k, l, Some(next), sink, ext.as_deref_mut());
         }
         Ok(())
     }
@@ -458,12 +494,31 @@ impl<'m, 'w> Marcher<'m, 'w> {
     /// Solves what remains (the last window keeps all its frames). The
     /// marcher can then start a new recording.
     pub fn finish(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
+        self.finish_inner(sink, None);
+    }
+
+    /// [`Marcher::finish`] with `solver` solving the windows (see
+    /// [`Marcher::push_with`]).
+    pub fn finish_with(
+        &mut self,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+        solver: &mut dyn WindowSolver,
+    ) {
+        self.finish_inner(sink, Some(solver));
+    }
+
+    fn finish_inner<'e>(
+        &mut self,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+        mut ext: Option<&mut (dyn WindowSolver + 'e)>,
+    ) {
         while self.len > self.method.window {
             let next = self.slot(self.method.window)[0];
-            self.solve_window(self.method.window, self.method.step, Some(next), sink);
+            let (k, l) = (self.method.window, self.method.step);
+            self.solve_window(k, l, Some(next), sink, ext.as_deref_mut());
         }
         if self.len > 0 {
-            self.solve_window(self.len, self.len, None, sink);
+            self.solve_window(self.len, self.len, None, sink, ext);
         }
         self.prev_time = None;
         self.prev_valid = false;
@@ -473,12 +528,13 @@ impl<'m, 'w> Marcher<'m, 'w> {
 
     /// Assembles and solves the window of the first `kw` waiting frames,
     /// saves the first `save` of them.
-    fn solve_window(
+    fn solve_window<'e>(
         &mut self,
         kw: usize,
         save: usize,
         next_time: Option<f64>,
         sink: &mut impl FnMut(&FrameResult<'_>),
+        mut ext: Option<&mut (dyn WindowSolver + 'e)>,
     ) {
         let d = self.model.dims;
         let (m, n, nr, na) = (d.equations, d.n(), d.reactions, d.bundles);
@@ -582,30 +638,41 @@ impl<'m, 'w> Marcher<'m, 'w> {
             // frame alone is the same optimum, reached in that frame's own
             // iteration count, and the frames after `save` are not needed.
             for i in 0..save {
-                let info = self.solve_range(i, 1, false, window);
-                self.emit(i, 0, &info, window, sink);
+                let info = self.solve_range(i, 1, false, window, ext.as_deref_mut());
+                self.emit(i, 0, &info, window, sink, ext.as_deref());
             }
         } else {
-            let info = self.solve_range(0, kw, use_prev, window);
+            let info = self.solve_range(0, kw, use_prev, window, ext.as_deref_mut());
             for i in 0..save {
-                self.emit(i, i, &info, window, sink);
+                self.emit(i, i, &info, window, sink, ext.as_deref());
             }
         }
         self.head = (self.head + save) % (self.capacity + 1);
         self.len -= save;
     }
 
-    /// Solves frames `start..start + k` of the window buffers.
-    fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
+    /// Solves frames `start..start + k` of the window buffers (with `ext`
+    /// when given).
+    fn solve_range<'e>(
+        &mut self,
+        start: usize,
+        k: usize,
+        use_prev: bool,
+        window: usize,
+        ext: Option<&mut (dyn WindowSolver + 'e)>,
+    ) -> Info {
         let d = self.model.dims;
         let (m, n) = (d.equations, d.n());
         let p = if self.model.gh.is_some() { GH_ROWS } else { 0 };
         let q = 2 * d.bundles;
         let qp = window_qp!(self, start, k, (m, n, p, q), use_prev);
-        // sizes are ours and k <= capacity, so this cannot fail
-        let info = match self.solver.solve(&qp) {
-            Ok(info) => info,
-            Err(_) => Info::empty(SolveStatus::InvalidInput),
+        let info = match ext {
+            Some(e) => e.solve(self.solver.dims(), &qp),
+            // sizes are ours and k <= capacity, so this cannot fail
+            None => match self.solver.solve(&qp) {
+                Ok(info) => info,
+                Err(_) => Info::empty(SolveStatus::InvalidInput),
+            },
         };
         self.last_start = start;
         self.last_frames = k;
@@ -625,7 +692,8 @@ impl<'m, 'w> Marcher<'m, 'w> {
         info
     }
 
-    /// Emits window slot `i` with the solver's frame `t` as its solution.
+    /// Emits window slot `i` with the solver's (or `ext`'s) frame `t` as
+    /// its solution.
     fn emit(
         &mut self,
         i: usize,
@@ -633,6 +701,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         info: &Info,
         window: usize,
         sink: &mut impl FnMut(&FrameResult<'_>),
+        ext: Option<&(dyn WindowSolver + '_)>,
     ) {
         let d = self.model.dims;
         let (m, n, nr, na) = (d.equations, d.n(), d.reactions, d.bundles);
@@ -644,7 +713,10 @@ impl<'m, 'w> Marcher<'m, 'w> {
         let fa = &slot[1 + m * n + m..1 + m * n + m + na];
         let fp = &slot[1 + m * n + m + na..1 + m * n + m + 2 * na];
         let g = glenoid_of(&slot[1 + m * n + m + 2 * na..]);
-        let x = self.solver.x(t);
+        let x = match ext {
+            Some(e) => e.x(t),
+            None => self.solver.x(t),
+        };
         let (lam, a) = x.split_at(nr);
         let dt = self.prev_time.map(|pt| time - pt);
         for b in 0..na {

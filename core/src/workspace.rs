@@ -73,7 +73,10 @@ pub struct Info {
 }
 
 impl Info {
-    pub(crate) const fn empty(status: SolveStatus) -> Info {
+    /// An `Info` with `status`, no iterations, infinite residuals and a NaN
+    /// objective (for a solve that did not run, or a [`crate::WindowSolver`]
+    /// that fills in what it knows).
+    pub const fn empty(status: SolveStatus) -> Info {
         Info {
             status,
             iterations: 0,

@@ -57,6 +57,14 @@ enum OnOff {
     Off,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    /// wmido's structured interior-point core.
+    Core,
+    /// clarabel 0.11, each window built fresh.
+    Clarabel,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Solve a recording: activations, excitations, muscle forces and joint
@@ -93,6 +101,10 @@ enum Command {
         /// activation heat map.
         #[arg(long, value_enum, default_value = "on")]
         plots: OnOff,
+        /// Window solver: the core, or clarabel 0.11 (the reference, for
+        /// checking; the same pipeline otherwise).
+        #[arg(long, value_enum, default_value = "core")]
+        solver: SolverArg,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
@@ -185,6 +197,7 @@ fn main() -> ExitCode {
             activation_dynamics,
             out,
             plots,
+            solver,
             quiet,
         } => {
             if step == 0 || window == 0 || step > window {
@@ -214,6 +227,7 @@ fn main() -> ExitCode {
                 out,
                 quiet,
                 plots: matches!(plots, OnOff::On),
+                clarabel: matches!(solver, SolverArg::Clarabel),
             };
             // Ctrl-C stops the march between windows; what was solved is
             // then written completely (a second Ctrl-C changes nothing)

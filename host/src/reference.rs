@@ -159,6 +159,19 @@ pub fn reference_settings(presolve: bool, tol: f64) -> DefaultSettings<f64> {
         .expect("constant clarabel settings are valid")
 }
 
+/// [`reference_settings`] (presolve on) for the windows of a real model's
+/// run, with clarabel's static regularization raised to 1e-7 (default
+/// 1e-8): with the default it ends `NumericalError` at its second iteration
+/// on the coupled windows of the upper-limb model (k = 10, activation
+/// dynamics), where 1e-7 solves them to the core's objective (8 digits).
+/// Not for the 1e-12 equivalence tests: there the larger regularization
+/// costs clarabel digits of `x`.
+pub fn model_run_settings(tol: f64) -> DefaultSettings<f64> {
+    let mut s = reference_settings(true, tol);
+    s.static_regularization_constant = 1e-7;
+    s
+}
+
 fn solution(dims: &Dims, frames: usize, solver: &DefaultSolver<f64>) -> ReferenceSolution {
     let n_eq = frames * dims.m();
     let sol = &solver.solution;
@@ -230,5 +243,66 @@ impl ReferenceSolver {
     pub fn solve(&mut self, dims: &Dims, frames: usize) -> ReferenceSolution {
         self.solver.solve();
         solution(dims, frames, &self.solver)
+    }
+}
+
+/// clarabel as the marcher's window solver (`wmido solve --solver
+/// clarabel`): each window built fresh with [`model_run_settings`].
+///
+/// Status mapping: `Solved` → `Solved`; `PrimalInfeasible`,
+/// `DualInfeasible`, `MaxIterations` → the same; anything else (including
+/// `AlmostSolved`, reduced accuracy) → `NumericalError`, so that the run's
+/// summary counts it. A setup error is `InvalidInput`.
+pub struct ClarabelWindows {
+    tol: f64,
+    n: usize,
+    x: Vec<f64>,
+}
+
+impl ClarabelWindows {
+    /// A window solver at tolerance `tol` (the core's default is 1e-8).
+    pub fn new(tol: f64) -> Self {
+        ClarabelWindows {
+            tol,
+            n: 0,
+            x: Vec::new(),
+        }
+    }
+}
+
+impl wmido_core::WindowSolver for ClarabelWindows {
+    fn solve(&mut self, dims: &Dims, qp: &WindowQp<'_>) -> wmido_core::Info {
+        use wmido_core::{Info, SolveStatus};
+        self.n = dims.n();
+        let r = match ReferenceSolver::new(dims, qp, model_run_settings(self.tol))
+            .map(|mut s| s.solve(dims, qp.frames))
+        {
+            Ok(r) => r,
+            Err(_) => {
+                self.x = vec![f64::NAN; qp.frames * self.n];
+                return Info::empty(SolveStatus::InvalidInput);
+            }
+        };
+        let status = match r.status {
+            SolverStatus::Solved => SolveStatus::Solved,
+            SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+            SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
+            SolverStatus::MaxIterations => SolveStatus::MaxIterations,
+            _ => SolveStatus::NumericalError,
+        };
+        let objective = (0..qp.frames * self.n)
+            .map(|i| 0.5 * qp.hess[i] * r.x[i] * r.x[i] + qp.lin[i] * r.x[i])
+            .sum();
+        self.x = r.x;
+        Info {
+            status,
+            iterations: r.iterations as usize,
+            objective,
+            ..Info::empty(status)
+        }
+    }
+
+    fn x(&self, t: usize) -> &[f64] {
+        &self.x[t * self.n..(t + 1) * self.n]
     }
 }

@@ -50,6 +50,8 @@ pub struct SolveOptions {
     pub quiet: bool,
     /// Write the plots (SVG and PNG).
     pub plots: bool,
+    /// Solve the windows with clarabel (the reference) instead of the core.
+    pub clarabel: bool,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -310,6 +312,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         }
         b
     };
+    let mut reference = opts
+        .clarabel
+        .then(|| crate::reference::ClarabelWindows::new(1e-8));
     let t0 = Instant::now();
     let mut interrupted = false;
     for i in 0..n {
@@ -317,15 +322,21 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             interrupted = true;
             break;
         }
-        marcher
-            .push(&prepared.frame(i), &mut sink)
-            .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
+        let frame = prepared.frame(i);
+        match reference.as_mut() {
+            Some(r) => marcher.push_with(&frame, &mut sink, r),
+            None => marcher.push(&frame, &mut sink),
+        }
+        .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
         if t0.elapsed().as_secs_f64() > 1.0 {
             bar.set_position(i as u64 + 1);
         }
     }
     if !interrupted {
-        marcher.finish(&mut sink);
+        match reference.as_mut() {
+            Some(r) => marcher.finish_with(&mut sink, r),
+            None => marcher.finish(&mut sink),
+        }
     }
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
@@ -375,6 +386,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "realtime_factor": summary.realtime_factor,
         "peak_gh_force_n": summary.peak_gh_force_n,
         "interrupted": summary.interrupted,
+        "solver": if opts.clarabel { "clarabel" } else { "core" },
         "model": input.model_name,
         "motion": input.motion_name,
     });

@@ -118,7 +118,8 @@ pub struct RunComparison {
 }
 
 /// Runs `method` on a prepared recording with the core and solves every
-/// window again with clarabel (built fresh, tolerance 1e-8).
+/// window again with clarabel (built fresh, [`crate::reference::model_run_settings`]
+/// at 1e-8).
 ///
 /// # Errors
 /// A message from the marcher or clarabel.
@@ -127,7 +128,7 @@ pub fn compare_run(
     criterion: wmido_core::Criterion,
     method: wmido_core::Method,
 ) -> Result<RunComparison, String> {
-    use crate::reference::{reference_settings, ReferenceSolver};
+    use crate::reference::{model_run_settings, ReferenceSolver};
     use wmido_core::{FrameResult, Marcher};
     let dims = prepared.dims;
     let mut ws = prepared.workspace(&method);
@@ -138,7 +139,7 @@ pub fn compare_run(
     let check = |m: &Marcher<'_, '_>, cmp: &mut RunComparison, core_s: f64| -> Result<(), String> {
         let (wd, qp) = m.last_window();
         let t0 = Instant::now();
-        let mut rs = ReferenceSolver::new(&wd, &qp, reference_settings(true, 1e-8))?;
+        let mut rs = ReferenceSolver::new(&wd, &qp, model_run_settings(1e-8))?;
         let r = rs.solve(&wd, qp.frames);
         cmp.reference_s += t0.elapsed().as_secs_f64();
         cmp.core_s += core_s;

@@ -310,3 +310,53 @@ fn two_runs_write_identical_files() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// `--solver clarabel` runs the same pipeline on the reference solver: the
+/// same frames, the same total cost to 1e-6 and activations to 1e-4 (both
+/// solvers stop at a relative gap of 1e-8, which fixes `a` to ~1e-5).
+#[test]
+fn clarabel_solver_gives_the_cores_results() {
+    let dirs = [out_dir("core"), out_dir("clarabel")];
+    for (d, solver) in dirs.iter().zip(["core", "clarabel"]) {
+        let o = wmido()
+            .args([
+                "solve", "--quiet", "--plots", "off", "--solver", solver, "--model",
+            ])
+            .arg(arm2d())
+            .arg("--out")
+            .arg(d)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let summary = |d: &PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (summary(&dirs[0]), summary(&dirs[1]));
+    assert_eq!(
+        (a["solver"].as_str(), b["solver"].as_str()),
+        (Some("core"), Some("clarabel"))
+    );
+    assert_eq!(b["infeasible_frames"], 0);
+    let (ca, cb) = (
+        a["total_cost"].as_f64().unwrap(),
+        b["total_cost"].as_f64().unwrap(),
+    );
+    assert!(
+        (ca - cb).abs() <= 1e-6 * ca,
+        "total cost core {ca}, clarabel {cb}"
+    );
+    let [ma, mb] = [&dirs[0], &dirs[1]].map(|d| read_motion(&d.join("activations.sto")).unwrap());
+    assert_eq!(ma.frames(), mb.frames());
+    let worst = ma
+        .values
+        .iter()
+        .flatten()
+        .zip(mb.values.iter().flatten())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 1e-4, "activations differ by {worst:e}");
+    for d in &dirs {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
