@@ -453,7 +453,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         &mut self,
         frame: &Frame<'_>,
         sink: &mut impl FnMut(&FrameResult<'_>),
-        mut ext: Option<&mut (dyn WindowSolver + 'e)>,
+        ext: Option<&mut (dyn WindowSolver + 'e)>,
     ) -> Result<(), Error> {
         let d = self.model.dims;
         frame.check(&d)?;
@@ -486,7 +486,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
         if self.len > self.method.window {
             let next = self.slot(self.method.window)[0];
             let (k, l) = (self.method.window, self.method.step);
-            self.solve_window(k, l, Some(next), sink, ext.as_deref_mut());
+            self.solve_window(k, l, Some(next), sink, ext);
         }
         Ok(())
     }
