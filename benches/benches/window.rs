@@ -75,5 +75,11 @@ fn windows(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, windows);
+// criterion's HTML plots off: the host enables plotters' ab_glyph text,
+// which needs a registered font that criterion's plot code does not register
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = windows
+}
 criterion_main!(benches);

@@ -112,6 +112,37 @@ pub struct OwnedWindow {
 }
 
 impl OwnedWindow {
+    /// An owned copy of `qp`.
+    pub fn from_qp(qp: &WindowQp<'_>) -> Self {
+        OwnedWindow {
+            frames: qp.frames,
+            hess: qp.hess.to_vec(),
+            lin: qp.lin.to_vec(),
+            eq_mat: qp.eq_mat.to_vec(),
+            eq_rhs: qp.eq_rhs.to_vec(),
+            ineq_mat: qp.ineq_mat.to_vec(),
+            ineq_rhs: qp.ineq_rhs.to_vec(),
+            lower: qp.lower.to_vec(),
+            upper: qp.upper.to_vec(),
+            cpl_prev: qp.cpl_prev.to_vec(),
+            cpl_cur: qp.cpl_cur.to_vec(),
+            cpl_rhs: qp.cpl_rhs.to_vec(),
+            x_prev: qp.x_prev.map(<[f64]>::to_vec),
+        }
+    }
+
+    /// The same window without its coupling rows (as the marcher builds it
+    /// without activation dynamics): a separable window.
+    pub fn without_coupling(&self) -> Self {
+        OwnedWindow {
+            cpl_prev: vec![0.0; self.cpl_prev.len()],
+            cpl_cur: vec![0.0; self.cpl_cur.len()],
+            cpl_rhs: vec![f64::INFINITY; self.cpl_rhs.len()],
+            x_prev: None,
+            ..self.clone()
+        }
+    }
+
     /// Borrowed view.
     pub fn qp(&self) -> WindowQp<'_> {
         WindowQp {

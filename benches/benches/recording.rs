@@ -1,0 +1,135 @@
+//! Issue #8 on the default model and its 701-frame abduction.
+//!
+//! `recording_window`: the window QPs the marcher builds from the default
+//! recording (the first window starting at or after frame 190, the arm near
+//! 90° of elevation, GH stability active), `k` = 4, 10, 20, with the rate
+//! rows of activation dynamics and without them, solved by the core, by
+//! clarabel built fresh and by clarabel reused through its data-update
+//! calls (presolve off), all at tolerance 1e-8 (clarabel with the static
+//! regularization `model_run_settings` uses on real windows), results
+//! checked equal before timing.
+//!
+//! `recording`: whole-recording runs (preprocessing excluded) of SO, EID_c,
+//! EID_ac, WMIDO_c and WMIDO_ac (k = 10, l = 5) for J1 and J2 (the paper's
+//! Fig. 4) and the Fig. 7 sweeps of WMIDO_ac.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+use std::time::Duration;
+use wmido::reference::{model_run_settings, ReferenceSolver};
+use wmido_benches::{default_recording, recording_window};
+use wmido_core::{ActivationDynamics, Criterion as Crit, Method, Settings, SolveStatus, Solver};
+
+fn windows(c: &mut Criterion) {
+    let p = default_recording();
+    let mut group = c.benchmark_group("recording_window");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    for k in [4usize, 10, 20] {
+        let (dims, coupled) = recording_window(&p, k, 190);
+        for (tag, w) in [
+            ("coupled", coupled.clone()),
+            ("uncoupled", coupled.without_coupling()),
+        ] {
+            let label = format!("k{k}_{tag}");
+            let qp = w.qp();
+            let mut ws = vec![0.0; dims.workspace_len()];
+            let mut core = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+            let info = core.solve(&qp).unwrap();
+            assert_eq!(info.status, SolveStatus::Solved, "{label}");
+            let mut nopre = model_run_settings(1e-8);
+            nopre.presolve_enable = false;
+            let mut reused = ReferenceSolver::new(&dims, &qp, nopre).unwrap();
+            let r = reused.solve(&dims, k);
+            assert!(
+                matches!(r.status, clarabel::solver::SolverStatus::Solved),
+                "{label}: clarabel {:?}",
+                r.status
+            );
+            let rel = (info.objective - r.objective).abs() / r.objective.abs().max(1e-12);
+            assert!(
+                rel <= 1e-6,
+                "{label}: core {} vs clarabel {}",
+                info.objective,
+                r.objective
+            );
+            group.bench_function(BenchmarkId::new("core", &label), |b| {
+                b.iter(|| black_box(core.solve(black_box(&qp)).unwrap()))
+            });
+            group.bench_function(BenchmarkId::new("clarabel_fresh", &label), |b| {
+                b.iter(|| {
+                    let mut s =
+                        ReferenceSolver::new(&dims, black_box(&qp), model_run_settings(1e-8))
+                            .unwrap();
+                    black_box(s.solve(&dims, k).objective)
+                })
+            });
+            group.bench_function(BenchmarkId::new("clarabel_reused", &label), |b| {
+                b.iter(|| {
+                    reused.update(&dims, black_box(&qp)).unwrap();
+                    black_box(reused.solve(&dims, k).objective)
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// Marches the whole recording; returns the total cost.
+fn march(p: &wmido::prepare::Prepared, criterion: Crit, method: Method, ws: &mut [f64]) -> f64 {
+    let mut m = p.marcher(criterion, method, ws).unwrap();
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        debug_assert_eq!(r.status, SolveStatus::Solved);
+    };
+    for i in 0..p.frames.len() {
+        m.push(&p.frame(i), &mut sink).unwrap();
+    }
+    m.finish(&mut sink);
+    assert_eq!(m.stats().failed_frames, 0);
+    m.stats().cost
+}
+
+fn recordings(c: &mut Criterion) {
+    let p = default_recording();
+    let n = p.frames.len();
+    let ad = Some(ActivationDynamics::default());
+    let mut group = c.benchmark_group("recording");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_secs(5));
+    let fig4 = [
+        ("SO", Method::so()),
+        ("EID_c", Method::eid(n, None)),
+        ("WMIDO_c", Method::wmido(10, 5, None)),
+        ("WMIDO_ac", Method::wmido(10, 5, ad)),
+        ("EID_ac", Method::eid(n, ad)),
+    ];
+    for (crit_name, criterion) in [("J1", p.criterion), ("J2", Crit::J2)] {
+        for (name, method) in fig4 {
+            let mut ws = p.workspace(&method);
+            group.bench_function(BenchmarkId::new(name, crit_name), |b| {
+                b.iter(|| black_box(march(&p, criterion, method, &mut ws)))
+            });
+        }
+    }
+    for (k, l) in [(4, 2), (20, 10), (10, 1), (10, 10)] {
+        let method = Method::wmido(k, l, ad);
+        let mut ws = p.workspace(&method);
+        group.bench_function(BenchmarkId::new("WMIDO_ac", format!("J1_k{k}_l{l}")), |b| {
+            b.iter(|| black_box(march(&p, p.criterion, method, &mut ws)))
+        });
+    }
+    group.finish();
+}
+
+// criterion's HTML plots off: the host enables plotters' ab_glyph text,
+// which needs a registered font that criterion's plot code does not register
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = windows, recordings
+}
+criterion_main!(benches);
