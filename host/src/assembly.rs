@@ -22,7 +22,7 @@
 use std::fmt;
 
 use crate::hill::{factors, rigid_tendon_state, Curves, HillError, MuscleParams};
-use crate::kinematics::{BodyState, KinematicsError, Skeleton};
+use crate::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
 use crate::model::{JointKind, ModelFile, ObstacleKind};
 use crate::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
 
@@ -73,6 +73,25 @@ struct BundleSpec {
     /// `(segment, obstacle index)`.
     wraps: Vec<(usize, usize)>,
 }
+
+/// A reserve actuator: a couple about `axis` (unit, in the parent body's
+/// frame, or ground's) between skeleton body `body` and its parent, of
+/// `strength` N·m per unit activation, in two columns (positive, negative).
+struct ReserveSpec {
+    name: String,
+    body: usize,
+    parent: Option<usize>,
+    axis: [f64; 3],
+    strength: f64,
+}
+
+/// Volume (m³) that a reserve actuator's column carries into the criterion:
+/// about 10⁴ times a muscle's, so that reserves cost far more than any
+/// muscle and are used only where the muscles cannot do the work (our
+/// choice, in the spirit of OpenSim's reserve actuators).
+pub const RESERVE_VOLUME: f64 = 1.0;
+/// Sum-of-squares weight of a reserve column (our choice, as above).
+pub const RESERVE_WEIGHT: f64 = 1e4;
 
 struct ContactSpec {
     body: usize,
@@ -136,6 +155,7 @@ pub struct Assembler {
     obstacles: Vec<ObstacleSpec>,
     contacts: Vec<ContactSpec>,
     glenoid: Option<GlenoidFrameSpec>,
+    reserves: Vec<ReserveSpec>,
     /// Reaction layout: first component of each joint, then the contact
     /// forces; and the total.
     reaction_start: Vec<usize>,
@@ -306,10 +326,42 @@ impl Assembler {
             obstacles,
             contacts,
             glenoid,
+            reserves: Vec::new(),
             reaction_start,
             contact_start,
             reactions,
         })
+    }
+
+    /// Adds reserve actuators, one per rotational degree of freedom of each
+    /// joint (three about the parent frame's axes for a spherical joint,
+    /// one about the axis of a hinge), each `strength` N·m at full
+    /// activation in either direction: two columns after the muscles,
+    /// named `reserve_<joint>_<x|y|z|axis>_pos` / `_neg`, with
+    /// [`RESERVE_VOLUME`] and [`RESERVE_WEIGHT`] in the criterion.
+    pub fn with_reserves(mut self, strength: f64) -> Self {
+        self.reserves.clear();
+        for (i, b) in self.skeleton.bodies().iter().enumerate() {
+            let axes: Vec<(&str, [f64; 3])> = match &b.joint.motion {
+                JointMotion::Spherical { .. } => vec![
+                    ("x", [1.0, 0.0, 0.0]),
+                    ("y", [0.0, 1.0, 0.0]),
+                    ("z", [0.0, 0.0, 1.0]),
+                ],
+                JointMotion::Hinge { axis } => vec![("axis", *axis)],
+                JointMotion::Weld => Vec::new(),
+            };
+            for (tag, axis) in axes {
+                self.reserves.push(ReserveSpec {
+                    name: format!("reserve_{}_{tag}", b.joint.name),
+                    body: i,
+                    parent: b.joint.parent,
+                    axis,
+                    strength,
+                });
+            }
+        }
+        self
     }
 
     /// The skeleton (coordinate names and order).
@@ -321,17 +373,27 @@ impl Assembler {
     pub fn dims(&self) -> wmido_core::MuscleDims {
         wmido_core::MuscleDims {
             reactions: self.reactions,
-            bundles: self.bundles.len(),
+            bundles: self.bundles.len() + 2 * self.reserves.len(),
             equations: 6 * self.skeleton.n_bodies(),
         }
     }
 
-    /// Bundle names, volumes (m³) and PCSAs (m²), in column order.
+    /// Bundle names, volumes (m³) and PCSAs (m²), in column order (the
+    /// reserve actuators' columns last, with PCSA 1).
     pub fn bundles(&self) -> Vec<(String, f64, f64)> {
+        let reserves = self.reserves.iter().flat_map(|r| {
+            ["pos", "neg"].map(|sign| (format!("{}_{sign}", r.name), RESERVE_VOLUME, 1.0))
+        });
         self.bundles
             .iter()
             .map(|b| (b.name.clone(), b.volume, b.pcsa))
+            .chain(reserves)
             .collect()
+    }
+
+    /// Number of reserve-actuator columns (the last columns of the bundles).
+    pub fn reserve_columns(&self) -> usize {
+        2 * self.reserves.len()
     }
 
     /// First reaction component of the joint of skeleton body `i`.
@@ -586,6 +648,25 @@ impl Assembler {
             passive_force.push(hf.passive);
             lengths.push(path.length);
             speeds.push(path.speed);
+        }
+        for (ri, r) in self.reserves.iter().enumerate() {
+            let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
+            let u = frame_rot.direction_to_ground(r.axis);
+            for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+                let col = nr + self.bundles.len() + 2 * ri + side;
+                // per unit activation: a couple of `strength` N·m
+                let t = scale(sign * r.strength, u);
+                for k in 0..3 {
+                    a[(6 * r.body + 3 + k) * n + col] += t[k];
+                    if let Some(p) = r.parent {
+                        a[(6 * p + 3 + k) * n + col] -= t[k];
+                    }
+                }
+                active_force.push(r.strength);
+                passive_force.push(0.0);
+                lengths.push(0.0);
+                speeds.push(0.0);
+            }
         }
         Ok(AssembledFrame {
             eom_mat: a,

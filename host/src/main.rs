@@ -105,6 +105,12 @@ enum Command {
         /// checking; the same pipeline otherwise).
         #[arg(long, value_enum, default_value = "core")]
         solver: SolverArg,
+        /// Reserve actuators, one per rotational degree of freedom of each
+        /// joint, of this strength (N·m at full activation) and a cost far
+        /// above any muscle's, so that every frame is feasible; reported as
+        /// `reserve_*` columns and in summary.json [default: none].
+        #[arg(long, value_name = "NM")]
+        reserves: Option<f64>,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
@@ -198,6 +204,7 @@ fn main() -> ExitCode {
             out,
             plots,
             solver,
+            reserves,
             quiet,
         } => {
             if step == 0 || window == 0 || step > window {
@@ -228,6 +235,7 @@ fn main() -> ExitCode {
                 quiet,
                 plots: matches!(plots, OnOff::On),
                 clarabel: matches!(solver, SolverArg::Clarabel),
+                reserves,
             };
             // Ctrl-C stops the march between windows; what was solved is
             // then written completely (a second Ctrl-C changes nothing)

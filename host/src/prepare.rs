@@ -24,6 +24,10 @@ pub struct PrepareOptions {
     pub cutoff_hz: Option<f64>,
     /// Hill curves. Default De Groote 2016.
     pub curves: Curves,
+    /// Reserve actuators of this strength (N·m at full activation), one
+    /// per rotational degree of freedom of each joint (see
+    /// [`Assembler::with_reserves`]). Default none.
+    pub reserves: Option<f64>,
 }
 
 impl Default for PrepareOptions {
@@ -31,6 +35,7 @@ impl Default for PrepareOptions {
         PrepareOptions {
             cutoff_hz: Some(6.0),
             curves: Curves::DeGroote2016,
+            reserves: None,
         }
     }
 }
@@ -104,6 +109,8 @@ pub struct Prepared {
     pub time: Vec<f64>,
     /// The assembled frames.
     pub frames: Vec<AssembledFrame>,
+    /// The last bundle columns that are reserve actuators (0 without).
+    pub reserve_columns: usize,
 }
 
 impl Prepared {
@@ -174,7 +181,10 @@ pub fn prepare(
     motion: &Motion,
     options: &PrepareOptions,
 ) -> Result<Prepared, PrepareError> {
-    let asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
+    let mut asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
+    if let Some(strength) = options.reserves {
+        asm = asm.with_reserves(strength);
+    }
     let mut motion = motion.clone();
     motion.to_radians();
     let names = asm.skeleton().coordinate_names().to_vec();
@@ -227,11 +237,20 @@ pub fn prepare(
         bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
         volume: bundles.iter().map(|b| b.1).collect(),
         pcsa: bundles.iter().map(|b| b.2).collect(),
-        weight: vec![1.0; bundles.len()],
+        weight: (0..bundles.len())
+            .map(|b| {
+                if b + asm.reserve_columns() >= bundles.len() {
+                    crate::assembly::RESERVE_WEIGHT
+                } else {
+                    1.0
+                }
+            })
+            .collect(),
         nonnegative: asm.nonnegative(),
         gh: asm.gh_model(),
         criterion,
         time: motion.time.clone(),
         frames,
+        reserve_columns: asm.reserve_columns(),
     })
 }

@@ -52,6 +52,9 @@ pub struct SolveOptions {
     pub plots: bool,
     /// Solve the windows with clarabel (the reference) instead of the core.
     pub clarabel: bool,
+    /// Reserve actuators of this strength (N·m at full activation), one
+    /// per rotational degree of freedom; `None`: none.
+    pub reserves: Option<f64>,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -91,6 +94,10 @@ pub struct Summary {
     /// Stopped by [`INTERRUPT`] before the end of the recording: `frames`
     /// is the number solved and written.
     pub interrupted: bool,
+    /// Frames in which a reserve actuator's activation exceeds 1e-3.
+    pub frames_using_reserves: usize,
+    /// Largest reserve torque over the recording, N·m (0 without reserves).
+    pub peak_reserve_torque_nm: f64,
 }
 
 fn model_file(path: &Path) -> Result<PathBuf, String> {
@@ -189,8 +196,20 @@ pub fn prepare_default(model: Option<&Path>) -> Result<crate::prepare::Prepared,
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     let input = load(opts.model.as_deref(), opts.motion.as_deref())?;
     let model = &input.model;
-    let prepared = prepare(model, &input.motion, &PrepareOptions::default())
+    let options = PrepareOptions {
+        reserves: opts.reserves,
+        ..PrepareOptions::default()
+    };
+    if let Some(r) = opts.reserves {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(format!(
+                "--reserves must be a positive torque in N·m, got {r}"
+            ));
+        }
+    }
+    let prepared = prepare(model, &input.motion, &options)
         .map_err(|e| format!("{}: {e}", input.motion_name))?;
+    let reserve_columns = prepared.reserve_columns;
     let n = prepared.frames.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
@@ -274,7 +293,15 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         },
     ];
     let mut peak_gh = 0.0f64;
+    let (mut frames_using_reserves, mut peak_reserve) = (0usize, 0.0f64);
     let mut sink = |r: &FrameResult<'_>| {
+        let first = r.activations.len() - reserve_columns;
+        if r.activations[first..].iter().any(|a| *a > 1e-3) {
+            frames_using_reserves += 1;
+        }
+        for f in &r.muscle_forces[first..] {
+            peak_reserve = peak_reserve.max(f.abs());
+        }
         for t in tables.iter_mut() {
             t.time.push(r.time);
         }
@@ -365,6 +392,8 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         },
         peak_gh_force_n: peak_gh,
         interrupted,
+        frames_using_reserves,
+        peak_reserve_torque_nm: peak_reserve,
     };
     std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
     for t in &tables {
@@ -387,6 +416,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "peak_gh_force_n": summary.peak_gh_force_n,
         "interrupted": summary.interrupted,
         "solver": if opts.clarabel { "clarabel" } else { "core" },
+        "reserves_nm": opts.reserves,
+        "frames_using_reserves": summary.frames_using_reserves,
+        "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,
         "motion": input.motion_name,
     });

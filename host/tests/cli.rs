@@ -135,7 +135,8 @@ fn solve_with_no_arguments_runs_the_embedded_default() {
 #[test]
 fn bad_arguments_exit_2_with_one_line() {
     let out = out_dir("bad");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
+        (&["solve", "--reserves", "0", "--step", "5"], "--reserves"),
         (
             &["solve", "--motion", "/nonexistent/walk.mot"],
             "/nonexistent/walk.mot",
