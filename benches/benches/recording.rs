@@ -17,7 +17,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
 use wmido::reference::{model_run_settings, ReferenceSolver};
-use wmido_benches::{default_recording, recording_window};
+use wmido_benches::{bench_solvers, default_recording, recording_window};
 use wmido_core::{ActivationDynamics, Criterion as Crit, Method, Settings, SolveStatus, Solver};
 
 fn windows(c: &mut Criterion) {
@@ -55,23 +55,15 @@ fn windows(c: &mut Criterion) {
                 info.objective,
                 r.objective
             );
-            group.bench_function(BenchmarkId::new("core", &label), |b| {
-                b.iter(|| black_box(core.solve(black_box(&qp)).unwrap()))
-            });
-            group.bench_function(BenchmarkId::new("clarabel_fresh", &label), |b| {
-                b.iter(|| {
-                    let mut s =
-                        ReferenceSolver::new(&dims, black_box(&qp), model_run_settings(1e-8))
-                            .unwrap();
-                    black_box(s.solve(&dims, k).objective)
-                })
-            });
-            group.bench_function(BenchmarkId::new("clarabel_reused", &label), |b| {
-                b.iter(|| {
-                    reused.update(&dims, black_box(&qp)).unwrap();
-                    black_box(reused.solve(&dims, k).objective)
-                })
-            });
+            bench_solvers(
+                &mut group,
+                &label,
+                &dims,
+                &qp,
+                &mut core,
+                || model_run_settings(1e-8),
+                &mut reused,
+            );
         }
     }
     group.finish();

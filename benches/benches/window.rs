@@ -12,6 +12,7 @@ use std::hint::black_box;
 use std::time::Duration;
 use wmido::reference::{reference_settings, ReferenceSolver};
 use wmido::synthetic::{random_window, Shape};
+use wmido_benches::bench_solvers;
 use wmido_core::{Factorization, Settings, SolveStatus, Solver};
 
 fn windows(c: &mut Criterion) {
@@ -42,9 +43,6 @@ fn windows(c: &mut Criterion) {
                 r.objective
             );
 
-            group.bench_function(BenchmarkId::new("core", &label), |b| {
-                b.iter(|| black_box(core.solve(black_box(&qp)).unwrap()))
-            });
             // the same core forced onto the frame-by-frame Riccati sweep
             let mut ws_r = vec![0.0; dims.workspace_len()];
             let riccati = Settings {
@@ -56,20 +54,15 @@ fn windows(c: &mut Criterion) {
             group.bench_function(BenchmarkId::new("core_riccati", &label), |b| {
                 b.iter(|| black_box(core_r.solve(black_box(&qp)).unwrap()))
             });
-            group.bench_function(BenchmarkId::new("clarabel_fresh", &label), |b| {
-                b.iter(|| {
-                    let mut s =
-                        ReferenceSolver::new(&dims, black_box(&qp), reference_settings(true, 1e-8))
-                            .unwrap();
-                    black_box(s.solve(&dims, k).objective)
-                })
-            });
-            group.bench_function(BenchmarkId::new("clarabel_reused", &label), |b| {
-                b.iter(|| {
-                    reused.update(&dims, black_box(&qp)).unwrap();
-                    black_box(reused.solve(&dims, k).objective)
-                })
-            });
+            bench_solvers(
+                &mut group,
+                &label,
+                &dims,
+                &qp,
+                &mut core,
+                || reference_settings(true, 1e-8),
+                &mut reused,
+            );
         }
     }
     group.finish();

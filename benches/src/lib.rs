@@ -1,8 +1,46 @@
-//! Bench helpers: window QPs of the default recording.
+//! Bench helpers: window QPs of the default recording, and the timing of
+//! one window by the core and by clarabel.
 
+use std::hint::black_box;
+
+use clarabel::solver::DefaultSettings;
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, BenchmarkId};
 use wmido::prepare::Prepared;
+use wmido::reference::ReferenceSolver;
 use wmido::synthetic::OwnedWindow;
-use wmido_core::{ActivationDynamics, Dims, Method};
+use wmido_core::{ActivationDynamics, Dims, Method, Solver, WindowQp};
+
+/// Times one window `qp` under `label`: `core` (the core as given),
+/// `clarabel_fresh` (built per solve with `fresh()`) and `clarabel_reused`
+/// (`reused`, updated through clarabel's data-update calls). The caller has
+/// checked the solvers agree.
+pub fn bench_solvers(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    label: &str,
+    dims: &Dims,
+    qp: &WindowQp<'_>,
+    core: &mut Solver<'_>,
+    fresh: impl Fn() -> DefaultSettings<f64>,
+    reused: &mut ReferenceSolver,
+) {
+    let k = qp.frames;
+    group.bench_function(BenchmarkId::new("core", label), |b| {
+        b.iter(|| black_box(core.solve(black_box(qp)).unwrap()))
+    });
+    group.bench_function(BenchmarkId::new("clarabel_fresh", label), |b| {
+        b.iter(|| {
+            let mut s = ReferenceSolver::new(dims, black_box(qp), fresh()).unwrap();
+            black_box(s.solve(dims, k).objective)
+        })
+    });
+    group.bench_function(BenchmarkId::new("clarabel_reused", label), |b| {
+        b.iter(|| {
+            reused.update(dims, black_box(qp)).unwrap();
+            black_box(reused.solve(dims, k).objective)
+        })
+    });
+}
 
 /// The default model prepared on its 701-frame abduction.
 pub fn default_recording() -> Prepared {

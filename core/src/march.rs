@@ -544,7 +544,10 @@ impl<'m, 'w> Marcher<'m, 'w> {
         let ad = self.method.activation_dynamics;
         let use_prev = ad.is_some() && self.prev_valid && self.prev_time.is_some();
         let (sl, cap, head) = (slot_len(&d), self.capacity, self.head);
-        for i in 0..kw {
+        // without rate rows only the saved frames are solved (below), so
+        // only they are built
+        let built = if ad.is_some() { kw } else { save };
+        for i in 0..built {
             let slot = ring_slot(self.ring, sl, cap, head, i);
             let time = slot[0];
             let prev = if i == 0 {

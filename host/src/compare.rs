@@ -175,19 +175,15 @@ pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::plot::
     }
     let mut series = Vec::new();
     for c in &criteria {
-        for (what, pick) in [("cost", 0), ("time", 1)] {
+        for (i, what) in ["cost", "time"].into_iter().enumerate() {
             let values = labels
                 .iter()
                 .map(|l| {
                     rows.iter()
                         .find(|r| &r.label == l && &r.criterion == c)
                         .map_or(0.0, |r| {
-                            let rel = relative(rows, r, reference);
-                            if pick == 0 {
-                                rel.0
-                            } else {
-                                rel.1
-                            }
+                            let (cost, time) = relative(rows, r, reference);
+                            [cost, time][i]
                         })
                 })
                 .collect();

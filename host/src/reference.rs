@@ -290,14 +290,11 @@ impl wmido_core::WindowSolver for ClarabelWindows {
             SolverStatus::MaxIterations => SolveStatus::MaxIterations,
             _ => SolveStatus::NumericalError,
         };
-        let objective = (0..qp.frames * self.n)
-            .map(|i| 0.5 * qp.hess[i] * r.x[i] * r.x[i] + qp.lin[i] * r.x[i])
-            .sum();
         self.x = r.x;
         Info {
             status,
             iterations: r.iterations as usize,
-            objective,
+            objective: r.objective,
             ..Info::empty(status)
         }
     }

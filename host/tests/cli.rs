@@ -1,7 +1,7 @@
 //! The `wmido` binary: `solve` on models/arm2d writes complete results; bad
 //! arguments exit with status 2 and a one-line message (issue #6, part).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wmido::motion::read_motion;
@@ -12,6 +12,22 @@ fn wmido() -> Command {
 
 fn arm2d() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d")
+}
+
+/// The run's summary.json.
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// No temporary file (`.name.tmp-pid`) is left in `dir`.
+fn assert_no_temporary(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().file_name();
+        assert!(
+            !name.to_string_lossy().contains(".tmp"),
+            "{name:?} left behind"
+        );
+    }
 }
 
 fn out_dir(tag: &str) -> PathBuf {
@@ -33,8 +49,7 @@ fn solve_arm2d_writes_every_file() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("301 frames in 60 windows"), "{stdout}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&out);
     assert_eq!(summary["frames"], 301);
     assert_eq!(summary["infeasible_frames"], 0);
     assert_eq!(summary["method"], "wmido");
@@ -82,11 +97,7 @@ fn solve_arm2d_writes_every_file() {
     // --plots off: no plot files
     assert!(!out.join("activations.svg").exists());
     // no temporary file left behind
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .contains(".tmp")));
+    assert_no_temporary(&out);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -103,8 +114,7 @@ fn solve_with_no_arguments_runs_the_embedded_default() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = cwd.join("wmido-out");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&out);
     assert_eq!(summary["frames"], 701);
     assert_eq!(summary["infeasible_frames"], 0);
     assert_eq!(summary["windows"], 140);
@@ -252,8 +262,7 @@ fn sigint_writes_the_frames_done_completely() {
     assert!(kill.success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "{status:?}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&out);
     assert_eq!(summary["interrupted"], true);
     let frames = summary["frames"].as_u64().unwrap() as usize;
     assert!(frames > 0 && frames < 701, "{frames} frames");
@@ -264,11 +273,7 @@ fn sigint_writes_the_frames_done_completely() {
             assert_eq!(m.frames(), frames, "{table}.{ext}");
         }
     }
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .contains(".tmp")));
+    assert_no_temporary(&out);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -330,9 +335,6 @@ fn clarabel_solver_gives_the_cores_results() {
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let summary = |d: &PathBuf| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
-    };
     let (a, b) = (summary(&dirs[0]), summary(&dirs[1]));
     assert_eq!(
         (a["solver"].as_str(), b["solver"].as_str()),
