@@ -21,10 +21,14 @@
 
 use std::fmt;
 
-use crate::hill::{factors, rigid_tendon_state, Curves, HillError, MuscleParams};
+use crate::hill::{
+    factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
+    HillError, HillFactors, MuscleParams,
+};
 use crate::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
-use crate::model::{JointKind, ModelFile, ObstacleKind};
+use crate::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
 use crate::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
+use crate::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,6 +76,38 @@ struct BundleSpec {
     points: Vec<(Option<usize>, [f64; 3])>,
     /// `(segment, obstacle index)`.
     wraps: Vec<(usize, usize)>,
+    /// OpenSim-style wraps: `(wrap object index, first, last)`.
+    path_wraps: Vec<PathWrap>,
+    /// Thelen curve shape (OpenSim import).
+    thelen: Option<ThelenShape>,
+}
+
+/// A `[[wrap_object]]` in its body's frame.
+struct WrapObjectSpec {
+    body: Option<usize>,
+    translation: [f64; 3],
+    /// Object-to-body rotation.
+    rotation: [[f64; 3]; 3],
+    shape: Shape,
+    quadrant: Option<Quadrant>,
+}
+
+/// How a bundle's force along its path follows from its activation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ForceModel {
+    /// `F = a F0 f_L f_V cos α + F0 f_PE cos α` with the chosen [`Curves`],
+    /// rigid tendon; the passive part moves to the right-hand side. The
+    /// default.
+    #[default]
+    Hill,
+    /// OpenSim's ideal force generator: `F = a F0`, no passive force
+    /// (OpenSim static optimization with `use_muscle_physiology` false).
+    Ideal,
+    /// OpenSim static optimization with `use_muscle_physiology` true:
+    /// `F = a F0 f_L f_V cos α` with Thelen 2003's curves and each bundle's
+    /// shape (`thelen`, Thelen's defaults without; `f_V` at full
+    /// activation), rigid tendon, passive fibre force left out.
+    Physiological,
 }
 
 /// A reserve actuator: a couple about `axis` (unit, in the parent body's
@@ -156,11 +192,34 @@ pub struct Assembler {
     contacts: Vec<ContactSpec>,
     glenoid: Option<GlenoidFrameSpec>,
     reserves: Vec<ReserveSpec>,
+    wrap_objects: Vec<WrapObjectSpec>,
+    force_model: ForceModel,
     /// Reaction layout: first component of each joint, then the contact
     /// forces; and the total.
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
+}
+
+/// OpenSim's body-fixed x-y-z rotation `R_x(a) R_y(b) R_z(c)` (rad).
+fn xyz_body_rotation(r: [f64; 3]) -> [[f64; 3]; 3] {
+    let (s0, c0) = r[0].sin_cos();
+    let (s1, c1) = r[1].sin_cos();
+    let (s2, c2) = r[2].sin_cos();
+    let rx = [[1.0, 0.0, 0.0], [0.0, c0, -s0], [0.0, s0, c0]];
+    let ry = [[c1, 0.0, s1], [0.0, 1.0, 0.0], [-s1, 0.0, c1]];
+    let rz = [[c2, -s2, 0.0], [s2, c2, 0.0], [0.0, 0.0, 1.0]];
+    mat_mul(&mat_mul(&rx, &ry), &rz)
+}
+
+fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut c = [[0.0; 3]; 3];
+    for (i, row) in c.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -233,6 +292,37 @@ impl Assembler {
                 side: o.side,
             });
         }
+        let mut wrap_objects = Vec::new();
+        let mut wrap_object_index = std::collections::BTreeMap::new();
+        for (i, w) in model.wrap_object.iter().enumerate() {
+            wrap_object_index.insert(w.name.get_ref().clone(), i);
+            let size = |v: &Option<toml::Spanned<crate::model::Num<f64>>>| {
+                v.as_ref().map_or(0.0, |x| x.get_ref().value())
+            };
+            let shape = match w.kind {
+                WrapObjectKind::Cylinder => Shape::Cylinder {
+                    radius: size(&w.radius),
+                    length: size(&w.length),
+                },
+                WrapObjectKind::Sphere => Shape::Ellipsoid {
+                    radii: [size(&w.radius); 3],
+                },
+                WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
+                    radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
+                },
+            };
+            wrap_objects.push(WrapObjectSpec {
+                body: body(w.body.get_ref())?,
+                translation: w.translation.value(),
+                rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
+                shape,
+                quadrant: w
+                    .quadrant
+                    .as_ref()
+                    .and_then(|q| Quadrant::parse(q.get_ref()))
+                    .flatten(),
+            });
+        }
         let mut bundles = Vec::new();
         for m in &model.muscle {
             for b in &m.bundle {
@@ -245,14 +335,30 @@ impl Assembler {
                     .iter()
                     .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
                     .collect();
+                let n_points = points.len();
+                let path_wraps = b
+                    .path_wrap
+                    .iter()
+                    .map(|w| PathWrap {
+                        object: wrap_object_index[w.object.get_ref()],
+                        first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
+                        last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
+                    })
+                    .collect();
+                let mut params = MuscleParams::new(
+                    b.f0.get_ref().value(),
+                    b.optimal_fibre_length.get_ref().value(),
+                    b.tendon_slack_length.get_ref().value(),
+                    b.pennation_deg.get_ref().value().to_radians(),
+                );
+                if let Some(t) = &b.thelen {
+                    params.v_max_factor = t.max_contraction_velocity;
+                }
                 bundles.push(BundleSpec {
                     name: b.name.get_ref().clone(),
-                    params: MuscleParams::new(
-                        b.f0.get_ref().value(),
-                        b.optimal_fibre_length.get_ref().value(),
-                        b.tendon_slack_length.get_ref().value(),
-                        b.pennation_deg.get_ref().value().to_radians(),
-                    ),
+                    params,
+                    path_wraps,
+                    thelen: b.thelen,
                     volume: b.volume.get_ref().value(),
                     pcsa: b.pcsa.get_ref().value(),
                     points,
@@ -327,10 +433,18 @@ impl Assembler {
             contacts,
             glenoid,
             reserves: Vec::new(),
+            wrap_objects,
+            force_model: ForceModel::Hill,
             reaction_start,
             contact_start,
             reactions,
         })
+    }
+
+    /// Uses `model` for the bundles' forces (default [`ForceModel::Hill`]).
+    pub fn with_force_model(mut self, model: ForceModel) -> Self {
+        self.force_model = model;
+        self
     }
 
     /// Adds reserve actuators, one per rotational degree of freedom of each
@@ -442,6 +556,28 @@ impl Assembler {
                 }
             })
             .collect();
+        if !spec.path_wraps.is_empty() {
+            let objects: Vec<WrapObject> = self
+                .wrap_objects
+                .iter()
+                .map(|o| {
+                    let s = state(o.body);
+                    let origin = s.to_ground(o.translation);
+                    WrapObject {
+                        body: id(o.body),
+                        origin,
+                        rotation: mat_mul(&s.rotation, &o.rotation),
+                        shape: o.shape,
+                        quadrant: o.quadrant,
+                        motion: RigidMotion {
+                            linear: s.velocity_of(origin),
+                            angular: s.omega,
+                        },
+                    }
+                })
+                .collect();
+            return wrapped_path(&points, &objects, &spec.path_wraps);
+        }
         let obstacles: Vec<Obstacle> = spec
             .wraps
             .iter()
@@ -628,7 +764,29 @@ impl Assembler {
             };
             let fibre =
                 rigid_tendon_state(&spec.params, path.length, path.speed).map_err(hill_err)?;
-            let hf = factors(self.curves, &spec.params, &fibre, 1.0).map_err(hill_err)?;
+            let hf = match self.force_model {
+                ForceModel::Hill => {
+                    factors(self.curves, &spec.params, &fibre, 1.0).map_err(hill_err)?
+                }
+                ForceModel::Ideal => HillFactors {
+                    active: spec.params.f0,
+                    passive: 0.0,
+                },
+                ForceModel::Physiological => {
+                    let t = spec.thelen.unwrap_or(ThelenShape {
+                        kshape_active: crate::hill::THELEN_GAMMA,
+                        af: crate::hill::THELEN_AF,
+                        flen: crate::hill::THELEN_FLEN,
+                        max_contraction_velocity: spec.params.v_max_factor,
+                    });
+                    let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);
+                    let f_v = thelen_force_velocity_shaped(fibre.v_norm, 1.0, t.af, t.flen);
+                    HillFactors {
+                        active: spec.params.f0 * f_l * f_v * fibre.cos_alpha,
+                        passive: 0.0,
+                    }
+                }
+            };
             let col = nr + bi;
             for pf in &path.forces {
                 if pf.body == 0 {

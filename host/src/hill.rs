@@ -123,10 +123,7 @@ impl Curves {
                     b1 * (-0.5 * z * z).exp()
                 })
                 .sum(),
-            Curves::Thelen2003 => {
-                let d = l_norm - 1.0;
-                (-d * d / THELEN_GAMMA).exp()
-            }
+            Curves::Thelen2003 => thelen_force_length(l_norm, THELEN_GAMMA),
         }
     }
 
@@ -246,6 +243,20 @@ fn clamp_nonnegative(x: f64) -> f64 {
 /// `v_max` (any `v_max`, e.g. `MuscleParams::v_max_factor · l_opt`). Outside
 /// `activation ∈ [0, 1]` or for a NaN argument the result is NaN.
 pub fn thelen_force_velocity_normalized(v_norm: f64, activation: f64) -> f64 {
+    thelen_force_velocity_shaped(v_norm, activation, THELEN_AF, THELEN_FLEN)
+}
+
+/// Thelen 2003's active force–length factor `exp(−(l̃ − 1)²/γ)` with the
+/// shape `gamma` (OpenSim `KshapeActive`, dimensionless, > 0) at the
+/// normalized fibre length `l_norm`.
+pub fn thelen_force_length(l_norm: f64, gamma: f64) -> f64 {
+    let d = l_norm - 1.0;
+    (-d * d / gamma).exp()
+}
+
+/// [`thelen_force_velocity_normalized`] with the shape factors `af`
+/// (OpenSim `Af`, > 0) and `flen` (OpenSim `Flen`, > 1) of one muscle.
+pub fn thelen_force_velocity_shaped(v_norm: f64, activation: f64, af: f64, flen: f64) -> f64 {
     if !(0.0..=1.0).contains(&activation) || v_norm.is_nan() {
         return f64::NAN;
     }
@@ -256,11 +267,12 @@ pub fn thelen_force_velocity_normalized(v_norm: f64, activation: f64) -> f64 {
         // the formula's value is ≤ 0 there; a fibre cannot push.
         0.0
     } else if x <= 0.0 {
-        (1.0 + x) / (1.0 - x / THELEN_AF)
+        (1.0 + x) / (1.0 - x / af)
     } else {
         // (k + c Flen v)/(k + c v) = Flen − (Flen − 1)/(1 + c v/k): the same
         // value, and finite (→ Flen) for infinite v.
-        THELEN_FLEN - (THELEN_FLEN - 1.0) / (1.0 + thelen_c() * x)
+        let c = (2.0 + 2.0 / af) / (flen - 1.0);
+        flen - (flen - 1.0) / (1.0 + c * x)
     }
 }
 

@@ -861,6 +861,7 @@ mod tests {
             body,
             joint,
             obstacle: Vec::new(),
+            wrap_object: Vec::new(),
             muscle: Vec::new(),
             contact: Vec::new(),
             glenoid: None,

@@ -5,6 +5,8 @@ use std::process::ExitCode;
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use wmido::assembly::ForceModel;
+use wmido::smoothing::Derivatives;
 use wmido::solve::{run, MethodKind, SolveOptions};
 use wmido::verify::verify_windows;
 use wmido_core::Criterion;
@@ -65,6 +67,50 @@ enum SolverArg {
     Clarabel,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum MuscleModelArg {
+    /// Hill: a·F0·f_L·f_V·cos α plus the passive force (De Groote curves).
+    Hill,
+    /// OpenSim's ideal force generators: a·F0, no passive force.
+    Ideal,
+    /// OpenSim static optimization with muscle physiology: a·F0·f_L·f_V·cos α
+    /// with each muscle's Thelen 2003 curves, rigid tendon, no passive force.
+    Physiological,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DerivativesArg {
+    /// Three-point finite differences.
+    Differences,
+    /// The interpolating natural quintic spline's derivatives (OpenSim's).
+    Spline,
+}
+
+impl From<DerivativesArg> for Derivatives {
+    fn from(d: DerivativesArg) -> Self {
+        match d {
+            DerivativesArg::Differences => Derivatives::Differences,
+            DerivativesArg::Spline => Derivatives::QuinticSpline,
+        }
+    }
+}
+
+/// `--cutoff-hz`: a positive frequency, or `off` (`None`).
+#[derive(Clone, Copy)]
+struct Cutoff(Option<f64>);
+
+fn parse_cutoff(s: &str) -> Result<Cutoff, String> {
+    if s.eq_ignore_ascii_case("off") {
+        return Ok(Cutoff(None));
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(Cutoff(Some(v))),
+        _ => Err(format!(
+            "expected a positive frequency in Hz or `off`, got `{s}`"
+        )),
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Solve a recording: activations, excitations, muscle forces and joint
@@ -111,9 +157,42 @@ enum Command {
         /// `reserve_*` columns and in summary.json [default: none].
         #[arg(long, value_name = "NM")]
         reserves: Option<f64>,
+        /// Muscle force model (ideal and physiological reproduce OpenSim's
+        /// static optimization; use them with --criterion sumsq).
+        #[arg(long, value_enum, default_value = "hill")]
+        muscle_model: MuscleModelArg,
+        /// Low-pass cut-off of the coordinates (3rd-order Butterworth,
+        /// forward and backward after odd padding), Hz, or `off`.
+        #[arg(long, value_parser = parse_cutoff, default_value = "6")]
+        cutoff_hz: Cutoff,
+        /// How speeds and accelerations are taken from the coordinates.
+        #[arg(long, value_enum, default_value = "differences")]
+        derivatives: DerivativesArg,
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Inverse dynamics: the generalized force of every hinge coordinate
+    /// (N·m) along a motion, written as inverse_dynamics.sto and .csv
+    /// (columns `<coordinate>_moment`, as OpenSim's).
+    InverseDynamics {
+        /// Model file (.toml, a folder, or an OpenSim .osim) [default: the
+        /// embedded upper-limb model, whose spherical joints are refused].
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
+        #[arg(long)]
+        motion: Option<PathBuf>,
+        /// Low-pass cut-off of the coordinates, Hz, or `off`.
+        #[arg(long, value_parser = parse_cutoff, default_value = "6")]
+        cutoff_hz: Cutoff,
+        /// How speeds and accelerations are taken (`spline` reproduces
+        /// OpenSim's InverseDynamicsTool).
+        #[arg(long, value_enum, default_value = "differences")]
+        derivatives: DerivativesArg,
+        /// Output folder.
+        #[arg(long, default_value = "wmido-out")]
+        out: PathBuf,
     },
     /// Solve seeded synthetic windows of paper size (21 reactions + 74
     /// activations, 30 equations, 6 inequalities per frame) with the core and
@@ -205,6 +284,9 @@ fn main() -> ExitCode {
             plots,
             solver,
             reserves,
+            muscle_model,
+            cutoff_hz,
+            derivatives,
             quiet,
         } => {
             if step == 0 || window == 0 || step > window {
@@ -236,6 +318,13 @@ fn main() -> ExitCode {
                 plots: matches!(plots, OnOff::On),
                 clarabel: matches!(solver, SolverArg::Clarabel),
                 reserves,
+                force_model: match muscle_model {
+                    MuscleModelArg::Hill => ForceModel::Hill,
+                    MuscleModelArg::Ideal => ForceModel::Ideal,
+                    MuscleModelArg::Physiological => ForceModel::Physiological,
+                },
+                cutoff_hz: cutoff_hz.0,
+                derivatives: derivatives.into(),
             };
             // Ctrl-C stops the march between windows; what was solved is
             // then written completely (a second Ctrl-C changes nothing)
@@ -284,6 +373,42 @@ fn main() -> ExitCode {
                     } else {
                         ExitCode::from(2)
                     }
+                }
+            }
+        }
+        Command::InverseDynamics {
+            model,
+            motion,
+            cutoff_hz,
+            derivatives,
+            out,
+        } => {
+            let pre = wmido::prepare::PrepareOptions {
+                cutoff_hz: cutoff_hz.0,
+                derivatives: derivatives.into(),
+                ..Default::default()
+            };
+            match wmido::inverse_dynamics::run(model.as_deref(), motion.as_deref(), &pre, &out) {
+                Err(e) => {
+                    eprintln!("wmido inverse-dynamics: {e}");
+                    ExitCode::from(2)
+                }
+                Ok(id) => {
+                    for (j, c) in id.coordinates.iter().enumerate() {
+                        let (lo, hi) = id
+                            .moments
+                            .iter()
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), m| {
+                                (lo.min(m[j]), hi.max(m[j]))
+                            });
+                        out!("{c}: {lo:.4} to {hi:.4} N·m");
+                    }
+                    out!(
+                        "{} frames; wrote {}",
+                        id.time.len(),
+                        out.join("inverse_dynamics.sto").display()
+                    );
+                    ExitCode::SUCCESS
                 }
             }
         }

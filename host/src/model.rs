@@ -231,6 +231,84 @@ pub struct WrapSpec {
     pub segment: Spanned<usize>,
 }
 
+/// The shape of a `[[wrap_object]]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WrapObjectKind {
+    /// A cylinder along the object's z axis (`radius`, `length`).
+    Cylinder,
+    /// An ellipsoid with semi-axes `radii` along the object's axes.
+    Ellipsoid,
+    /// A sphere (`radius`).
+    Sphere,
+}
+
+/// `[[wrap_object]]`: a wrapping surface with OpenSim's rules (see
+/// `wmido::path_wrap`): it acts on whichever segment of a bundle's path
+/// (within the `path_wrap` range) the straight path crosses, and a
+/// `quadrant` restricts the side the path may pass on.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrapObject {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Cylinder, ellipsoid or sphere.
+    pub kind: WrapObjectKind,
+    /// The body it is fixed to (or `ground`).
+    pub body: Spanned<String>,
+    /// Origin of the object's frame in the body frame, m.
+    pub translation: Num<[f64; 3]>,
+    /// Body-fixed x-y-z rotation of the object's frame in the body, degrees.
+    #[serde(default = "zero_rotation")]
+    pub xyz_body_rotation_deg: Num<[f64; 3]>,
+    /// Cylinder or sphere radius, m, > 0.
+    #[serde(default)]
+    pub radius: Option<Spanned<Num<f64>>>,
+    /// Cylinder length along its axis, m, > 0.
+    #[serde(default)]
+    pub length: Option<Spanned<Num<f64>>>,
+    /// Ellipsoid semi-axes, m, > 0.
+    #[serde(default)]
+    pub radii: Option<Spanned<Num<[f64; 3]>>>,
+    /// `all` (default) or the side the path must pass on: `+x`, `-x`, `+y`,
+    /// `-y`, `+z`, `-z` (in the object's frame; `x` means `+x`).
+    #[serde(default)]
+    pub quadrant: Option<Spanned<String>>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// A bundle's use of a `[[wrap_object]]`: the object may wrap any segment
+/// between path points `first` and `last` (0-based, default the whole path).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathWrapSpec {
+    /// The wrap object's name.
+    pub object: Spanned<String>,
+    /// First path point of the range.
+    #[serde(default)]
+    pub first: Option<Spanned<usize>>,
+    /// Last path point of the range.
+    #[serde(default)]
+    pub last: Option<Spanned<usize>>,
+}
+
+/// Thelen 2003 curve shape of one bundle (OpenSim `Thelen2003Muscle`
+/// properties), used by the OpenSim-style physiological force model.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ThelenShape {
+    /// `KshapeActive`: variance of the active force–length Gaussian.
+    pub kshape_active: f64,
+    /// `Af`: force–velocity shape factor.
+    pub af: f64,
+    /// `Flen`: largest normalized lengthening force.
+    pub flen: f64,
+    /// Maximal contraction speed, optimal fibre lengths per second.
+    pub max_contraction_velocity: f64,
+}
+
 /// `[[muscle.bundle]]`: one line of action with its Hill parameters.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -255,6 +333,13 @@ pub struct Bundle {
     /// Wrapping obstacles.
     #[serde(default)]
     pub wrap: Vec<WrapSpec>,
+    /// OpenSim-style wrap objects (`[[wrap_object]]`), applied in order;
+    /// not together with `wrap`.
+    #[serde(default)]
+    pub path_wrap: Vec<PathWrapSpec>,
+    /// Thelen curve shape (OpenSim import); Thelen's defaults without.
+    #[serde(default)]
+    pub thelen: Option<ThelenShape>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
@@ -262,6 +347,10 @@ pub struct Bundle {
 
 fn no_coordinates() -> Spanned<Vec<String>> {
     Spanned::new(0..0, Vec::new())
+}
+
+fn zero_rotation() -> Num<[f64; 3]> {
+    Num::Plain([0.0; 3])
 }
 
 fn zero_angle() -> Spanned<Num<f64>> {
@@ -386,6 +475,9 @@ pub struct ModelFile {
     /// `[[obstacle]]`.
     #[serde(default)]
     pub obstacle: Vec<Obstacle>,
+    /// `[[wrap_object]]`.
+    #[serde(default)]
+    pub wrap_object: Vec<WrapObject>,
     /// `[[muscle]]`.
     #[serde(default)]
     pub muscle: Vec<Muscle>,
@@ -505,6 +597,15 @@ pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
         message: format!("cannot read: {e}"),
     })?;
     parse_model(&text, &file)
+}
+
+/// Checks a model built in memory (an import) with the rules of
+/// [`parse_model`]; errors name `file` and the field, line 0.
+///
+/// # Errors
+/// As [`parse_model`].
+pub fn validate_model(m: &ModelFile, file: &str) -> Result<(), ModelError> {
+    validate(&Checker { file, text: "" }, m)
 }
 
 fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
@@ -683,6 +784,73 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    let mut wrap_objects: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, w) in m.wrap_object.iter().enumerate() {
+        let name = w.name.get_ref().as_str();
+        let at = |f: &str| format!("wrap_object[{i}].{f}");
+        if obstacles.contains_key(name) || wrap_objects.insert(name, i).is_some() {
+            return Err(ck.err(
+                w.name.span(),
+                at("name"),
+                format!("duplicate obstacle or wrap object `{name}`"),
+            ));
+        }
+        body_ref(&w.body, at("body"))?;
+        let finite3 = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
+        if !finite3(w.translation.value()) || !finite3(w.xyz_body_rotation_deg.value()) {
+            return Err(ck.err(
+                w.name.span(),
+                at("translation"),
+                "expected three finite numbers (translation, xyz_body_rotation_deg)",
+            ));
+        }
+        let need = |v: &Option<Spanned<Num<f64>>>, f: &str| -> Result<(), ModelError> {
+            match v {
+                Some(x) => ck.positive(x, at(f)),
+                None => Err(ck.err(
+                    w.name.span(),
+                    at(f),
+                    format!("a {:?} wrap object needs `{f}`", w.kind),
+                )),
+            }
+        };
+        match w.kind {
+            WrapObjectKind::Cylinder => {
+                need(&w.radius, "radius")?;
+                need(&w.length, "length")?;
+            }
+            WrapObjectKind::Sphere => need(&w.radius, "radius")?,
+            WrapObjectKind::Ellipsoid => match &w.radii {
+                Some(r)
+                    if r.get_ref()
+                        .value()
+                        .iter()
+                        .all(|x| x.is_finite() && *x > 0.0) => {}
+                Some(r) => {
+                    return Err(ck.err(r.span(), at("radii"), "expected three positive semi-axes"))
+                }
+                None => {
+                    return Err(ck.err(
+                        w.name.span(),
+                        at("radii"),
+                        "an ellipsoid wrap object needs `radii`",
+                    ))
+                }
+            },
+        }
+        if let Some(q) = &w.quadrant {
+            if crate::path_wrap::Quadrant::parse(q.get_ref()).is_none() {
+                return Err(ck.err(
+                    q.span(),
+                    at("quadrant"),
+                    format!(
+                        "expected all, x, y, z, +x, -x, +y, -y, +z or -z, got \"{}\"",
+                        q.get_ref()
+                    ),
+                ));
+            }
+        }
+    }
     let mut bundle_names: BTreeMap<&str, ()> = BTreeMap::new();
     let mut muscle_names: BTreeMap<&str, ()> = BTreeMap::new();
     for (mi, mu) in m.muscle.iter().enumerate() {
@@ -767,6 +935,49 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                             "segment {s} does not exist: the path has {} segments",
                             pts.len() - 1
                         ),
+                    ));
+                }
+            }
+            if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
+                return Err(ck.err(
+                    b.name.span(),
+                    at("path_wrap"),
+                    "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
+                ));
+            }
+            for (wi, w) in b.path_wrap.iter().enumerate() {
+                let o = w.object.get_ref().as_str();
+                if !wrap_objects.contains_key(o) {
+                    return Err(ck.err(
+                        w.object.span(),
+                        at(&format!("path_wrap[{wi}].object")),
+                        format!("unknown wrap object `{o}`"),
+                    ));
+                }
+                let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
+                let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
+                if !(first < last && last < pts.len()) {
+                    return Err(ck.err(
+                        w.object.span(),
+                        at(&format!("path_wrap[{wi}].first")),
+                        format!(
+                            "range {first}..={last} is not within the {} path points (first < last)",
+                            pts.len()
+                        ),
+                    ));
+                }
+            }
+            if let Some(t) = &b.thelen {
+                let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
+                    .iter()
+                    .all(|x| x.is_finite() && *x > 0.0)
+                    && t.flen.is_finite()
+                    && t.flen > 1.0;
+                if !ok {
+                    return Err(ck.err(
+                        b.name.span(),
+                        at("thelen"),
+                        "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
                     ));
                 }
             }

@@ -8,12 +8,12 @@ use wmido_core::{
     Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings,
 };
 
-use crate::assembly::{AssembledFrame, Assembler, AssemblyError};
+use crate::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
 use crate::hill::Curves;
 use crate::kinematics::KinematicsError;
 use crate::model::{CriterionKind, ModelFile};
 use crate::motion::Motion;
-use crate::smoothing::{smooth_and_differentiate, SmoothingError};
+use crate::smoothing::{smooth_and_differentiate_with, Derivatives, SmoothingError};
 
 /// How to preprocess.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +28,12 @@ pub struct PrepareOptions {
     /// per rotational degree of freedom of each joint (see
     /// [`Assembler::with_reserves`]). Default none.
     pub reserves: Option<f64>,
+    /// How bundle forces follow from activations (default Hill with the
+    /// passive force; OpenSim's ideal or physiological SO models).
+    pub force_model: ForceModel,
+    /// How speeds and accelerations are taken (default finite differences;
+    /// OpenSim's quintic splines).
+    pub derivatives: Derivatives,
 }
 
 impl Default for PrepareOptions {
@@ -36,6 +42,8 @@ impl Default for PrepareOptions {
             cutoff_hz: Some(6.0),
             curves: Curves::DeGroote2016,
             reserves: None,
+            force_model: ForceModel::Hill,
+            derivatives: Derivatives::Differences,
         }
     }
 }
@@ -181,7 +189,9 @@ pub fn prepare(
     motion: &Motion,
     options: &PrepareOptions,
 ) -> Result<Prepared, PrepareError> {
-    let mut asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
+    let mut asm = Assembler::new(model, options.curves)
+        .map_err(PrepareError::Kinematics)?
+        .with_force_model(options.force_model);
     if let Some(strength) = options.reserves {
         asm = asm.with_reserves(strength);
     }
@@ -193,12 +203,12 @@ pub fn prepare(
         let x = motion
             .column(name)
             .ok_or_else(|| PrepareError::MissingCoordinate { name: name.clone() })?;
-        let s = smooth_and_differentiate(&motion.time, x, options.cutoff_hz).map_err(|error| {
-            PrepareError::Smoothing {
-                name: name.clone(),
-                error,
-            }
-        })?;
+        let s =
+            smooth_and_differentiate_with(&motion.time, x, options.cutoff_hz, options.derivatives)
+                .map_err(|error| PrepareError::Smoothing {
+                    name: name.clone(),
+                    error,
+                })?;
         smoothed.push(s);
     }
     let nq = names.len();

@@ -129,6 +129,14 @@ pub fn filtfilt_padded(x: &[f64], c: &Coeffs, pad: usize) -> Vec<f64> {
         return Vec::new();
     }
     let pad = pad.min(n - 1);
+    filtfilt_extended(x, c, pad).drain(pad..pad + n).collect()
+}
+
+/// [`filtfilt_padded`] returning the whole filtered extension: `pad`
+/// filtered padding samples, the `n` filtered samples, `pad` more
+/// (`pad <= n − 1`, `n >= 1`).
+fn filtfilt_extended(x: &[f64], c: &Coeffs, pad: usize) -> Vec<f64> {
+    let n = x.len();
     let (first, last) = (x[0], x[n - 1]);
     let mut ext = Vec::with_capacity(n + 2 * pad);
     ext.extend((0..pad).map(|i| 2.0 * first - x[pad - i]));
@@ -140,7 +148,7 @@ pub fn filtfilt_padded(x: &[f64], c: &Coeffs, pad: usize) -> Vec<f64> {
     let y0 = fwd[fwd.len() - 1];
     let mut back = lfilter(c, fwd.iter().rev().copied(), scaled(y0));
     back.reverse();
-    back.drain(pad..pad + n).collect()
+    back
 }
 
 /// Weights of the derivatives of orders 0, 1, 2 at `z` of the polynomial
@@ -233,6 +241,119 @@ pub fn derivatives(time: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     vel[n - 1] = apply(time, x, n - 1, n - 3, 3, 1);
     acc[n - 1] = apply(time, x, n - 1, n - end2, end2, 2);
     (vel, acc)
+}
+
+/// How [`smooth_and_differentiate_with`] takes the derivatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Derivatives {
+    /// Three-point finite differences ([`derivatives`]). The default.
+    #[default]
+    Differences,
+    /// Derivatives of the interpolating natural quintic spline through the
+    /// samples ([`quintic_spline_derivatives`]), as OpenSim's tools take
+    /// them (`GCVSplineSet(5, …)` with zero error variance); after
+    /// filtering, the spline runs over the filtered series including its
+    /// padding, as OpenSim's runs over its padded storage.
+    QuinticSpline,
+}
+
+/// First and second derivatives at the knots of the natural quintic spline
+/// that interpolates `(time[i], x[i])`: piecewise quintic, `C⁴`, with the
+/// third and fourth derivatives zero at both ends (the minimizer of the
+/// integral of the squared third derivative, which is what Woltring's
+/// GCVSPL gives for zero smoothing). The unknowns are the first and second
+/// derivatives at every knot; continuity of the third and fourth
+/// derivatives at the interior knots and the end conditions give a
+/// block-tridiagonal system with 2 × 2 blocks, solved by block elimination
+/// in time scaled by the mean step. Cost `O(n)`.
+///
+/// `time` must be strictly increasing; with fewer than three samples (or a
+/// singular block) [`derivatives`] is returned.
+pub fn quintic_spline_derivatives(time: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    use nalgebra::{Matrix2, Vector2};
+    let n = x.len();
+    if n < 3 || time.len() != n {
+        return derivatives(time, x);
+    }
+    let hbar = (time[n - 1] - time[0]) / (n - 1) as f64;
+    // On interval i (scaled step h), with d = h x', s = h² x'' at its ends,
+    // A = Δy − d0 − s0/2, B = d1 − d0 − s0, C = s1 − s0, the quintic's
+    // third derivative is (60A − 24B + 3C)/h³ at its start and
+    // (60A − 36B + 9C)/h³ at its end, its fourth (−360A + 168B − 24C)/h⁴ and
+    // (360A − 192B + 36C)/h⁴. `combo` gives αA + βB + γC over h^p as
+    // (coefficients of (x'_i, x''_i), of (x'_{i+1}, x''_{i+1}), constant).
+    let combo = |i: usize, al: f64, be: f64, ga: f64, p: i32| {
+        let h = (time[i + 1] - time[i]) / hbar;
+        let dy = x[i + 1] - x[i];
+        let a = [-h, -0.5 * h * h, 0.0, 0.0];
+        let b = [-h, -h * h, h, 0.0];
+        let c = [0.0, -h * h, 0.0, h * h];
+        let s = h.powi(-p);
+        let k: [f64; 4] = core::array::from_fn(|j| s * (al * a[j] + be * b[j] + ga * c[j]));
+        ([k[0], k[1]], [k[2], k[3]], s * al * dy)
+    };
+    const START3: (f64, f64, f64, i32) = (60.0, -24.0, 3.0, 3);
+    const START4: (f64, f64, f64, i32) = (-360.0, 168.0, -24.0, 4);
+    const END3: (f64, f64, f64, i32) = (60.0, -36.0, 9.0, 3);
+    const END4: (f64, f64, f64, i32) = (360.0, -192.0, 36.0, 4);
+    // block row i: L u_{i-1} + D u_i + U u_{i+1} = r, u = (x', x'')
+    let mut lo = vec![Matrix2::<f64>::zeros(); n];
+    let mut di = vec![Matrix2::<f64>::zeros(); n];
+    let mut up = vec![Matrix2::<f64>::zeros(); n];
+    let mut rhs = vec![Vector2::<f64>::zeros(); n];
+    let add = |m: &mut Matrix2<f64>, row: usize, k: [f64; 2], sign: f64| {
+        m[(row, 0)] += sign * k[0];
+        m[(row, 1)] += sign * k[1];
+    };
+    for (row, (al, be, ga, p)) in [START3, START4].into_iter().enumerate() {
+        // third and fourth derivatives zero at the first knot
+        let (ka, kb, k) = combo(0, al, be, ga, p);
+        add(&mut di[0], row, ka, 1.0);
+        add(&mut up[0], row, kb, 1.0);
+        rhs[0][row] = -k;
+    }
+    for i in 1..n - 1 {
+        // third and fourth derivatives continuous at knot i
+        for (row, (l, r)) in [(END3, START3), (END4, START4)].into_iter().enumerate() {
+            let (la, lb, kl) = combo(i - 1, l.0, l.1, l.2, l.3);
+            let (ra, rb, kr) = combo(i, r.0, r.1, r.2, r.3);
+            add(&mut lo[i], row, la, 1.0);
+            add(&mut di[i], row, lb, 1.0);
+            add(&mut di[i], row, ra, -1.0);
+            add(&mut up[i], row, rb, -1.0);
+            rhs[i][row] = kr - kl;
+        }
+    }
+    for (row, (al, be, ga, p)) in [END3, END4].into_iter().enumerate() {
+        // and zero at the last knot
+        let (ka, kb, k) = combo(n - 2, al, be, ga, p);
+        add(&mut lo[n - 1], row, ka, 1.0);
+        add(&mut di[n - 1], row, kb, 1.0);
+        rhs[n - 1][row] = -k;
+    }
+    let mut cp = vec![Matrix2::<f64>::zeros(); n];
+    let mut dp = vec![Vector2::<f64>::zeros(); n];
+    for i in 0..n {
+        let (m, r) = if i == 0 {
+            (di[0], rhs[0])
+        } else {
+            (di[i] - lo[i] * cp[i - 1], rhs[i] - lo[i] * dp[i - 1])
+        };
+        let Some(inv) = m.try_inverse() else {
+            return derivatives(time, x);
+        };
+        cp[i] = inv * up[i];
+        dp[i] = inv * r;
+    }
+    let mut u = vec![Vector2::<f64>::zeros(); n];
+    u[n - 1] = dp[n - 1];
+    for i in (0..n - 1).rev() {
+        u[i] = dp[i] - cp[i] * u[i + 1];
+    }
+    (
+        u.iter().map(|v| v[0] / hbar).collect(),
+        u.iter().map(|v| v[1] / (hbar * hbar)).collect(),
+    )
 }
 
 /// Why [`smooth_and_differentiate`] refused its input.
@@ -355,6 +476,19 @@ pub fn smooth_and_differentiate(
     x: &[f64],
     cutoff_hz: Option<f64>,
 ) -> Result<Smoothed, SmoothingError> {
+    smooth_and_differentiate_with(time, x, cutoff_hz, Derivatives::Differences)
+}
+
+/// [`smooth_and_differentiate`] with the derivatives taken as `how` says.
+///
+/// # Errors
+/// As [`smooth_and_differentiate`].
+pub fn smooth_and_differentiate_with(
+    time: &[f64],
+    x: &[f64],
+    cutoff_hz: Option<f64>,
+    how: Derivatives,
+) -> Result<Smoothed, SmoothingError> {
     let n = time.len();
     if x.len() != n {
         return Err(SmoothingError::LengthMismatch {
@@ -371,6 +505,7 @@ pub fn smooth_and_differentiate(
     if let Some(index) = (0..n - 1).find(|&i| !(time[i + 1] > time[i])) {
         return Err(SmoothingError::TimeNotIncreasing { index });
     }
+    let mut padded = None;
     let pos = match cutoff_hz {
         None => x.to_vec(),
         Some(fc) => {
@@ -391,10 +526,24 @@ pub fn smooth_and_differentiate(
                     nyquist_hz: 0.5 * fs,
                 });
             }
-            filtfilt_padded(x, &butterworth3_lowpass(fc, fs), (n / 2).max(12))
+            let pad = (n / 2).max(12).min(n - 1);
+            let ext = filtfilt_extended(x, &butterworth3_lowpass(fc, fs), pad);
+            let pos = ext[pad..pad + n].to_vec();
+            padded = Some((pad, mean_step, ext));
+            pos
         }
     };
-    let (vel, acc) = derivatives(time, &pos);
+    let (vel, acc) = match (how, padded) {
+        (Derivatives::Differences, _) => derivatives(time, &pos),
+        (Derivatives::QuinticSpline, None) => quintic_spline_derivatives(time, &pos),
+        (Derivatives::QuinticSpline, Some((pad, step, ext))) => {
+            let t: Vec<f64> = (0..ext.len())
+                .map(|i| time[0] + (i as f64 - pad as f64) * step)
+                .collect();
+            let (v, a) = quintic_spline_derivatives(&t, &ext);
+            (v[pad..pad + n].to_vec(), a[pad..pad + n].to_vec())
+        }
+    };
     Ok((pos, vel, acc))
 }
 

@@ -55,6 +55,12 @@ pub struct SolveOptions {
     /// Reserve actuators of this strength (N·m at full activation), one
     /// per rotational degree of freedom; `None`: none.
     pub reserves: Option<f64>,
+    /// How bundle forces follow from activations.
+    pub force_model: crate::assembly::ForceModel,
+    /// Low-pass cut-off of the coordinates, Hz (`None`: unfiltered).
+    pub cutoff_hz: Option<f64>,
+    /// How speeds and accelerations are taken.
+    pub derivatives: crate::smoothing::Derivatives,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -158,8 +164,24 @@ pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String
             motion_name,
         });
     };
-    let model_path = model_file(model)?;
-    let m = read_model(&model_path).map_err(|e| e.to_string())?;
+    let osim = model
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
+    let model_path = if osim {
+        model.to_path_buf()
+    } else {
+        model_file(model)?
+    };
+    let m = if osim {
+        let file = model_path.display().to_string();
+        let o = crate::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
+        for note in &o.ignored {
+            eprintln!("{file}: ignored (no effect on inverse methods): {note}");
+        }
+        crate::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
+    } else {
+        read_model(&model_path).map_err(|e| e.to_string())?
+    };
     let motion_path = match (motion, &m.model.default_motion) {
         (Some(p), _) => p.to_path_buf(),
         (None, Some(d)) => model_path.parent().unwrap_or(Path::new(".")).join(d),
@@ -198,6 +220,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     let model = &input.model;
     let options = PrepareOptions {
         reserves: opts.reserves,
+        force_model: opts.force_model,
+        cutoff_hz: opts.cutoff_hz,
+        derivatives: opts.derivatives,
         ..PrepareOptions::default()
     };
     if let Some(r) = opts.reserves {
@@ -417,6 +442,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "interrupted": summary.interrupted,
         "solver": if opts.clarabel { "clarabel" } else { "core" },
         "reserves_nm": opts.reserves,
+        "muscle_model": format!("{:?}", opts.force_model).to_lowercase(),
+        "cutoff_hz": opts.cutoff_hz,
+        "derivatives": format!("{:?}", opts.derivatives).to_lowercase(),
         "frames_using_reserves": summary.frames_using_reserves,
         "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,

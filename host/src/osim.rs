@@ -1,0 +1,1135 @@
+//! OpenSim model import: the parts of an OpenSim 4.0 `.osim` file
+//! (`<OpenSimDocument Version="40000">` and later) that inverse dynamics and
+//! static optimization need, read into [`OsimModel`] and converted to a
+//! [`ModelFile`] ([`to_model_file`]).
+//!
+//! Read: `Ground`; `Body` (mass, mass centre, inertia, `WrapObjectSet` with
+//! `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`); `WeldJoint`, `PinJoint`
+//! and `CustomJoint` with their `PhysicalOffsetFrame`s and
+//! `SpatialTransform` (`LinearFunction` and `Constant` functions);
+//! `Thelen2003Muscle` with its `GeometryPath` (`PathPoint`s, `PathWrap`s with
+//! method and range) and Hill parameters.
+//!
+//! Anything else that could change the mechanics (another joint, force,
+//! path-point or function type, a constraint, a locked or prescribed
+//! coordinate, an offset frame with an orientation) is an error naming the
+//! element, its name and line: nothing is dropped silently. Parts without
+//! mechanical effect on inverse methods (display geometry, markers,
+//! controllers, probes) are listed in [`OsimModel::ignored`].
+//!
+//! Units are OpenSim's: SI, angles in radians.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use roxmltree::{Document, Node};
+
+use crate::file_error::FileError;
+
+/// A quadrant constraint of a wrap object: the path must pass on the side
+/// where coordinate `axis` of the wrap object's frame has sign `sign`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Quadrant {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// +1 or −1.
+    pub sign: i8,
+}
+
+/// The shape of a wrap object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WrapShape {
+    /// A cylinder along the object's z axis, centred on its origin.
+    Cylinder {
+        /// m.
+        radius: f64,
+        /// m.
+        length: f64,
+    },
+    /// An ellipsoid with semi-axes along the object's axes.
+    Ellipsoid {
+        /// m.
+        radii: [f64; 3],
+    },
+    /// A sphere.
+    Sphere {
+        /// m.
+        radius: f64,
+    },
+}
+
+/// A wrap object fixed to a body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimWrapObject {
+    /// Its name.
+    pub name: String,
+    /// The body it is fixed to (a body name or `ground`).
+    pub body: String,
+    /// Shape and size.
+    pub shape: WrapShape,
+    /// Body-fixed x-y-z rotation of its frame in the body, rad.
+    pub xyz_body_rotation: [f64; 3],
+    /// Origin of its frame in the body frame, m.
+    pub translation: [f64; 3],
+    /// Side constraint, `None` for `all`.
+    pub quadrant: Option<Quadrant>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A rigid body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimBody {
+    /// Its name.
+    pub name: String,
+    /// kg.
+    pub mass: f64,
+    /// Mass centre in the body frame, m.
+    pub mass_center: [f64; 3],
+    /// `[Ixx Iyy Izz Ixy Ixz Iyz]` about the mass centre, body axes, kg·m².
+    pub inertia: [f64; 6],
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A fixed frame on a body: `x_body = translation + R(orientation) x_frame`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OffsetFrame {
+    /// The body (or `ground`).
+    pub body: String,
+    /// m, body frame.
+    pub translation: [f64; 3],
+    /// Body-fixed x-y-z rotation, rad.
+    pub orientation: [f64; 3],
+}
+
+/// A rotation or translation of a `CustomJoint`'s spatial transform:
+/// `value = slope · q + intercept` (a `LinearFunction` of coordinate `q`),
+/// or a constant (`coordinate` is `None`, `slope` 0).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransformAxis {
+    /// The axis in the joint's parent frame (unit after normalization).
+    pub axis: [f64; 3],
+    /// The driving coordinate.
+    pub coordinate: Option<String>,
+    /// rad per rad (or m per unit).
+    pub slope: f64,
+    /// rad (or m).
+    pub intercept: f64,
+}
+
+/// How a joint moves.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OsimJointKind {
+    /// No motion.
+    Weld,
+    /// One rotation about the parent frame's z axis.
+    Pin,
+    /// Three rotations then three translations.
+    Custom {
+        /// `rotation1..3`.
+        rotations: Box<[TransformAxis; 3]>,
+        /// `translation1..3`.
+        translations: Box<[TransformAxis; 3]>,
+    },
+}
+
+/// A joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimJoint {
+    /// Its name.
+    pub name: String,
+    /// Its kind.
+    pub kind: OsimJointKind,
+    /// The parent frame.
+    pub parent: OffsetFrame,
+    /// The child frame.
+    pub child: OffsetFrame,
+    /// Its coordinates, in order.
+    pub coordinates: Vec<String>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A `PathWrap` of a muscle's path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimPathWrap {
+    /// The wrap object's name.
+    pub object: String,
+    /// `hybrid`, `midpoint` or `axial`.
+    pub method: String,
+    /// 1-based first and last path point considered (`-1`: the ends).
+    pub range: [i64; 2],
+}
+
+/// A `Thelen2003Muscle`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimMuscle {
+    /// Its name.
+    pub name: String,
+    /// N.
+    pub max_isometric_force: f64,
+    /// m.
+    pub optimal_fiber_length: f64,
+    /// m.
+    pub tendon_slack_length: f64,
+    /// rad.
+    pub pennation_angle_at_optimal: f64,
+    /// Optimal fibre lengths per second.
+    pub max_contraction_velocity: f64,
+    /// Thelen's passive strain at one F0 (`FmaxMuscleStrain`).
+    pub fmax_muscle_strain: f64,
+    /// Thelen's passive shape factor (`KshapePassive`).
+    pub kshape_passive: f64,
+    /// Thelen's active force–length shape factor (`KshapeActive`).
+    pub kshape_active: f64,
+    /// Force–velocity shape factor (`Af`).
+    pub af: f64,
+    /// Largest normalized eccentric force (`Flen`).
+    pub flen: f64,
+    /// Path points: body and location in its frame, m.
+    pub points: Vec<(String, [f64; 3])>,
+    /// Path wraps in order.
+    pub wraps: Vec<OsimPathWrap>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// An OpenSim model, as read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimModel {
+    /// The model's name.
+    pub name: String,
+    /// m/s², ground frame.
+    pub gravity: [f64; 3],
+    /// Bodies in file order.
+    pub bodies: Vec<OsimBody>,
+    /// Joints in file order.
+    pub joints: Vec<OsimJoint>,
+    /// Wrap objects of all bodies.
+    pub wrap_objects: Vec<OsimWrapObject>,
+    /// Muscles in file order.
+    pub muscles: Vec<OsimMuscle>,
+    /// What was read but has no effect on inverse dynamics or static
+    /// optimization (`"MarkerSet (4 markers)"`, …).
+    pub ignored: Vec<String>,
+}
+
+struct Reader<'a> {
+    file: &'a str,
+    doc: &'a Document<'a>,
+}
+
+impl<'a> Reader<'a> {
+    fn line(&self, n: Node) -> usize {
+        self.doc.text_pos_at(n.range().start).row as usize
+    }
+    fn err(&self, n: Node, field: impl Into<String>, message: impl Into<String>) -> FileError {
+        FileError {
+            file: self.file.to_string(),
+            line: self.line(n),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+    /// `Type \`name\``, for messages.
+    fn what(n: Node) -> String {
+        match n.attribute("name") {
+            Some(name) => format!("{} `{name}`", n.tag_name().name()),
+            None => n.tag_name().name().to_string(),
+        }
+    }
+    fn child<'b>(&self, n: Node<'b, 'b>, tag: &str) -> Option<Node<'b, 'b>> {
+        n.children()
+            .find(|c| c.is_element() && c.tag_name().name() == tag)
+    }
+    fn need<'b>(&self, n: Node<'b, 'b>, tag: &str) -> Result<Node<'b, 'b>, FileError> {
+        self.child(n, tag).ok_or_else(|| {
+            self.err(
+                n,
+                format!("{}/{tag}", Self::what(n)),
+                "missing element".to_string(),
+            )
+        })
+    }
+    fn text<'b>(n: Node<'b, 'b>) -> &'b str {
+        n.text().unwrap_or("").trim()
+    }
+    fn numbers(&self, n: Node, parent: Node) -> Result<Vec<f64>, FileError> {
+        let field = format!("{}/{}", Self::what(parent), n.tag_name().name());
+        Self::text(n)
+            .split_whitespace()
+            .map(|t| {
+                let v: f64 = t
+                    .parse()
+                    .map_err(|_| self.err(n, &field, format!("`{t}` is not a number")))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(self.err(n, &field, format!("`{t}` is not a finite number")))
+                }
+            })
+            .collect()
+    }
+    fn fixed<const N: usize>(&self, parent: Node, tag: &str) -> Result<[f64; N], FileError> {
+        let n = self.need(parent, tag)?;
+        let v = self.numbers(n, parent)?;
+        v.as_slice().try_into().map_err(|_| {
+            self.err(
+                n,
+                format!("{}/{tag}", Self::what(parent)),
+                format!("expected {N} numbers, got {}", v.len()),
+            )
+        })
+    }
+    fn scalar(&self, parent: Node, tag: &str) -> Result<f64, FileError> {
+        Ok(self.fixed::<1>(parent, tag)?[0])
+    }
+    fn scalar_or(&self, parent: Node, tag: &str, default: f64) -> Result<f64, FileError> {
+        match self.child(parent, tag) {
+            Some(_) => self.scalar(parent, tag),
+            None => Ok(default),
+        }
+    }
+    fn objects<'b>(&self, set: Node<'b, 'b>) -> Vec<Node<'b, 'b>> {
+        match self.child(set, "objects") {
+            Some(o) => o.children().filter(|c| c.is_element()).collect(),
+            None => Vec::new(),
+        }
+    }
+    fn name(&self, n: Node) -> Result<String, FileError> {
+        match n.attribute("name") {
+            Some(s) if !s.trim().is_empty() => Ok(s.trim().to_string()),
+            _ => Err(self.err(n, n.tag_name().name(), "missing `name` attribute")),
+        }
+    }
+    fn unsupported(&self, n: Node, context: &str) -> FileError {
+        self.err(
+            n,
+            Self::what(n),
+            format!("unsupported {context} `{}`", n.tag_name().name()),
+        )
+    }
+}
+
+/// Strips `/bodyset/` or `/` from a socket path: `/bodyset/r_humerus` →
+/// `r_humerus`, `/ground` → `ground`, `r_humerus_offset` unchanged.
+fn socket_name(path: &str) -> &str {
+    let p = path.trim();
+    p.strip_prefix("/bodyset/")
+        .or_else(|| p.strip_prefix("/"))
+        .unwrap_or(p)
+}
+
+/// Parses the text of an `.osim` file; `file` names it in errors.
+///
+/// # Errors
+/// A [`FileError`] naming the file, line and element: malformed XML, a
+/// version before 4.0, a missing or non-numeric property, an unsupported
+/// element.
+pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
+    let doc = Document::parse(text).map_err(|e| FileError {
+        file: file.to_string(),
+        line: e.pos().row as usize,
+        field: "XML".into(),
+        message: e.to_string(),
+    })?;
+    let r = Reader { file, doc: &doc };
+    let root = doc.root_element();
+    if root.tag_name().name() != "OpenSimDocument" {
+        return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
+    }
+    let version: i64 = root
+        .attribute("Version")
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0);
+    if version < 40000 {
+        return Err(r.err(
+            root,
+            "OpenSimDocument/Version",
+            format!("OpenSim 4.0 XML (Version >= 40000) expected, got {version}"),
+        ));
+    }
+    let model = r.need(root, "Model")?;
+    let name = r.name(model)?;
+    let gravity = r.fixed::<3>(model, "gravity")?;
+    let mut out = OsimModel {
+        name,
+        gravity,
+        bodies: Vec::new(),
+        joints: Vec::new(),
+        wrap_objects: Vec::new(),
+        muscles: Vec::new(),
+        ignored: Vec::new(),
+    };
+    for part in model.children().filter(|c| c.is_element()) {
+        match part.tag_name().name() {
+            "BodySet" => {
+                for b in r.objects(part) {
+                    if b.tag_name().name() != "Body" {
+                        return Err(r.unsupported(b, "body type"));
+                    }
+                    read_body(&r, b, &mut out)?;
+                }
+            }
+            "JointSet" => {
+                for j in r.objects(part) {
+                    out.joints.push(read_joint(&r, j)?);
+                }
+            }
+            "ForceSet" => {
+                for f in r.objects(part) {
+                    if f.tag_name().name() != "Thelen2003Muscle" {
+                        return Err(r.unsupported(f, "force"));
+                    }
+                    let applies = r
+                        .child(f, "appliesForce")
+                        .is_none_or(|n| Reader::text(n) != "false");
+                    if !applies {
+                        out.ignored
+                            .push(format!("{} (appliesForce false)", Reader::what(f)));
+                        continue;
+                    }
+                    out.muscles.push(read_muscle(&r, f)?);
+                }
+            }
+            "ConstraintSet" | "ContactGeometrySet" => {
+                if let Some(c) = r.objects(part).first() {
+                    return Err(r.unsupported(*c, "element"));
+                }
+            }
+            "MarkerSet" | "ControllerSet" | "ProbeSet" | "ComponentSet" => {
+                let n = r.objects(part).len();
+                if n > 0 {
+                    out.ignored
+                        .push(format!("{} ({n} objects)", part.tag_name().name()));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// Reads an `.osim` file.
+///
+/// # Errors
+/// As [`parse_osim`], or the file cannot be read.
+pub fn read_osim(path: &Path) -> Result<OsimModel, FileError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| FileError {
+        file: file.clone(),
+        line: 0,
+        field: "file".into(),
+        message: e.to_string(),
+    })?;
+    parse_osim(&text, &file)
+}
+
+fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> {
+    let name = r.name(b)?;
+    out.bodies.push(OsimBody {
+        name: name.clone(),
+        mass: r.scalar(b, "mass")?,
+        mass_center: r.fixed::<3>(b, "mass_center")?,
+        inertia: r.fixed::<6>(b, "inertia")?,
+        line: r.line(b),
+    });
+    if let Some(set) = r.child(b, "WrapObjectSet") {
+        for w in r.objects(set) {
+            let active = r
+                .child(w, "active")
+                .is_none_or(|n| Reader::text(n) != "false");
+            if !active {
+                out.ignored.push(format!("{} (inactive)", Reader::what(w)));
+                continue;
+            }
+            let shape = match w.tag_name().name() {
+                "WrapCylinder" => WrapShape::Cylinder {
+                    radius: r.scalar(w, "radius")?,
+                    length: r.scalar(w, "length")?,
+                },
+                "WrapEllipsoid" => WrapShape::Ellipsoid {
+                    radii: r.fixed::<3>(w, "dimensions")?,
+                },
+                "WrapSphere" => WrapShape::Sphere {
+                    radius: r.scalar(w, "radius")?,
+                },
+                _ => return Err(r.unsupported(w, "wrap object")),
+            };
+            let positive = match shape {
+                WrapShape::Cylinder { radius, length } => radius > 0.0 && length > 0.0,
+                WrapShape::Ellipsoid { radii } => radii.iter().all(|&a| a > 0.0),
+                WrapShape::Sphere { radius } => radius > 0.0,
+            };
+            if !positive {
+                return Err(r.err(w, Reader::what(w), "dimensions must be positive"));
+            }
+            let quadrant = match r.child(w, "quadrant") {
+                None => None,
+                Some(q) => parse_quadrant(Reader::text(q)).ok_or_else(|| {
+                    r.err(
+                        q,
+                        format!("{}/quadrant", Reader::what(w)),
+                        "expected all, x, y, z, +x, -x, +y, -y, +z or -z",
+                    )
+                })?,
+            };
+            out.wrap_objects.push(OsimWrapObject {
+                name: r.name(w)?,
+                body: name.clone(),
+                shape,
+                xyz_body_rotation: if r.child(w, "xyz_body_rotation").is_some() {
+                    r.fixed::<3>(w, "xyz_body_rotation")?
+                } else {
+                    [0.0; 3]
+                },
+                translation: if r.child(w, "translation").is_some() {
+                    r.fixed::<3>(w, "translation")?
+                } else {
+                    [0.0; 3]
+                },
+                quadrant,
+                line: r.line(w),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `all` → `Some(None)`; `x`/`+x` → +x; `-y` → −y; else `None`.
+fn parse_quadrant(s: &str) -> Option<Option<Quadrant>> {
+    let s = s.trim().to_ascii_lowercase();
+    if s == "all" {
+        return Some(None);
+    }
+    let (sign, rest) = match s.as_bytes().first()? {
+        b'-' => (-1, &s[1..]),
+        b'+' => (1, &s[1..]),
+        _ => (1, &s[..]),
+    };
+    let axis = match rest {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        _ => return None,
+    };
+    Some(Some(Quadrant { axis, sign }))
+}
+
+fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
+    if !matches!(
+        j.tag_name().name(),
+        "WeldJoint" | "PinJoint" | "CustomJoint"
+    ) {
+        return Err(r.unsupported(j, "joint"));
+    }
+    let name = r.name(j)?;
+    let what = Reader::what(j);
+    // offset frames owned by the joint
+    let mut frames: BTreeMap<String, OffsetFrame> = BTreeMap::new();
+    if let Some(fs) = r.child(j, "frames") {
+        for f in fs.children().filter(|c| c.is_element()) {
+            if f.tag_name().name() != "PhysicalOffsetFrame" {
+                return Err(r.unsupported(f, "frame"));
+            }
+            let parent = r.need(f, "socket_parent")?;
+            frames.insert(
+                r.name(f)?,
+                OffsetFrame {
+                    body: socket_name(Reader::text(parent)).to_string(),
+                    translation: r.fixed::<3>(f, "translation")?,
+                    orientation: r.fixed::<3>(f, "orientation")?,
+                },
+            );
+        }
+    }
+    let frame = |tag: &str| -> Result<OffsetFrame, FileError> {
+        let n = r.need(j, tag)?;
+        let s = socket_name(Reader::text(n));
+        Ok(frames.get(s).cloned().unwrap_or(OffsetFrame {
+            body: s.to_string(),
+            translation: [0.0; 3],
+            orientation: [0.0; 3],
+        }))
+    };
+    let parent = frame("socket_parent_frame")?;
+    let child = frame("socket_child_frame")?;
+    let mut coordinates = Vec::new();
+    if let Some(cs) = r.child(j, "coordinates") {
+        for c in cs.children().filter(|c| c.is_element()) {
+            let cname = r.name(c)?;
+            for flag in ["locked", "clamped"] {
+                if flag == "locked" && r.child(c, flag).is_some_and(|n| Reader::text(n) == "true") {
+                    return Err(r.err(
+                        c,
+                        format!("{}/{flag}", Reader::what(c)),
+                        "locked coordinates are not supported",
+                    ));
+                }
+            }
+            if let Some(p) = r.child(c, "prescribed_function") {
+                if p.children().any(|n| n.is_element()) {
+                    return Err(r.err(
+                        p,
+                        format!("{}/prescribed_function", Reader::what(c)),
+                        "prescribed coordinates are not supported",
+                    ));
+                }
+            }
+            coordinates.push(cname);
+        }
+    }
+    let kind = match j.tag_name().name() {
+        "WeldJoint" => OsimJointKind::Weld,
+        "PinJoint" => OsimJointKind::Pin,
+        "CustomJoint" => {
+            let st = r.need(j, "SpatialTransform")?;
+            let mut axes = Vec::new();
+            for name in [
+                "rotation1",
+                "rotation2",
+                "rotation3",
+                "translation1",
+                "translation2",
+                "translation3",
+            ] {
+                let ta = st
+                    .children()
+                    .find(|c| c.is_element() && c.attribute("name") == Some(name))
+                    .ok_or_else(|| {
+                        r.err(
+                            st,
+                            format!("{what}/SpatialTransform"),
+                            format!("no `{name}`"),
+                        )
+                    })?;
+                axes.push(read_transform_axis(r, ta, &what)?);
+            }
+            let t: [TransformAxis; 6] = axes.try_into().expect("six axes");
+            let [r1, r2, r3, t1, t2, t3] = t;
+            OsimJointKind::Custom {
+                rotations: Box::new([r1, r2, r3]),
+                translations: Box::new([t1, t2, t3]),
+            }
+        }
+        _ => return Err(r.unsupported(j, "joint")),
+    };
+    Ok(OsimJoint {
+        name,
+        kind,
+        parent,
+        child,
+        coordinates,
+        line: r.line(j),
+    })
+}
+
+fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxis, FileError> {
+    let axis = r.fixed::<3>(ta, "axis")?;
+    let field = format!("{joint}/{}", Reader::what(ta));
+    let coords: Vec<String> = r
+        .child(ta, "coordinates")
+        .map(|n| {
+            Reader::text(n)
+                .split_whitespace()
+                .map(str::to_string)
+                .collect()
+        })
+        .unwrap_or_default();
+    if coords.len() > 1 {
+        return Err(r.err(
+            ta,
+            &field,
+            "more than one coordinate per axis is not supported",
+        ));
+    }
+    let func = ta
+        .children()
+        .find(|c| c.is_element() && !matches!(c.tag_name().name(), "axis" | "coordinates"))
+        .ok_or_else(|| r.err(ta, &field, "no function"))?;
+    let (slope, intercept) = match func.tag_name().name() {
+        "LinearFunction" => {
+            let c = r.fixed::<2>(func, "coefficients")?;
+            (c[0], c[1])
+        }
+        "Constant" => (0.0, r.scalar(func, "value")?),
+        _ => return Err(r.unsupported(func, "function")),
+    };
+    if coords.is_empty() && slope != 0.0 {
+        return Err(r.err(ta, &field, "a LinearFunction needs a coordinate"));
+    }
+    let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    if norm < 1e-12 {
+        return Err(r.err(ta, format!("{field}/axis"), "zero axis"));
+    }
+    Ok(TransformAxis {
+        axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
+        coordinate: if slope != 0.0 {
+            coords.into_iter().next()
+        } else {
+            None
+        },
+        slope,
+        intercept,
+    })
+}
+
+fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
+    let name = r.name(m)?;
+    let what = Reader::what(m);
+    let path = r.need(m, "GeometryPath")?;
+    let mut points = Vec::new();
+    if let Some(set) = r.child(path, "PathPointSet") {
+        for p in r.objects(set) {
+            if p.tag_name().name() != "PathPoint" {
+                return Err(r.unsupported(p, "path point"));
+            }
+            let frame = r.need(p, "socket_parent_frame")?;
+            points.push((
+                socket_name(Reader::text(frame)).to_string(),
+                r.fixed::<3>(p, "location")?,
+            ));
+        }
+    }
+    if points.len() < 2 {
+        return Err(r.err(
+            path,
+            format!("{what}/PathPointSet"),
+            "a path needs 2 or more points",
+        ));
+    }
+    let mut wraps = Vec::new();
+    if let Some(set) = r.child(path, "PathWrapSet") {
+        for w in r.objects(set) {
+            if w.tag_name().name() != "PathWrap" {
+                return Err(r.unsupported(w, "path wrap"));
+            }
+            let object = Reader::text(r.need(w, "wrap_object")?).to_string();
+            let method = r
+                .child(w, "method")
+                .map_or("hybrid".to_string(), |n| Reader::text(n).to_string());
+            let range = match r.child(w, "range") {
+                Some(n) => {
+                    let v = r.numbers(n, w)?;
+                    if v.len() != 2 || v.iter().any(|x| x.fract() != 0.0) {
+                        return Err(r.err(n, format!("{what}/range"), "expected two integers"));
+                    }
+                    [v[0] as i64, v[1] as i64]
+                }
+                None => [-1, -1],
+            };
+            wraps.push(OsimPathWrap {
+                object,
+                method,
+                range,
+            });
+        }
+    }
+    let get = |tag: &str| r.scalar(m, tag);
+    let muscle = OsimMuscle {
+        name,
+        max_isometric_force: get("max_isometric_force")?,
+        optimal_fiber_length: get("optimal_fiber_length")?,
+        tendon_slack_length: get("tendon_slack_length")?,
+        pennation_angle_at_optimal: r.scalar_or(m, "pennation_angle_at_optimal", 0.0)?,
+        max_contraction_velocity: r.scalar_or(m, "max_contraction_velocity", 10.0)?,
+        fmax_muscle_strain: r.scalar_or(m, "FmaxMuscleStrain", 0.6)?,
+        kshape_passive: r.scalar_or(m, "KshapePassive", 4.0)?,
+        kshape_active: r.scalar_or(m, "KshapeActive", 0.45)?,
+        af: r.scalar_or(m, "Af", 0.25)?,
+        flen: r.scalar_or(m, "Flen", 1.4)?,
+        points,
+        wraps,
+        line: r.line(m),
+    };
+    for (v, tag) in [
+        (muscle.max_isometric_force, "max_isometric_force"),
+        (muscle.optimal_fiber_length, "optimal_fiber_length"),
+        (muscle.max_contraction_velocity, "max_contraction_velocity"),
+    ] {
+        if !(v > 0.0) {
+            return Err(r.err(m, format!("{what}/{tag}"), "must be positive"));
+        }
+    }
+    if !(muscle.tendon_slack_length >= 0.0) {
+        return Err(r.err(m, format!("{what}/tendon_slack_length"), "must be >= 0"));
+    }
+    if !(0.0..std::f64::consts::FRAC_PI_2).contains(&muscle.pennation_angle_at_optimal) {
+        return Err(r.err(
+            m,
+            format!("{what}/pennation_angle_at_optimal"),
+            "must be in [0, π/2)",
+        ));
+    }
+    Ok(muscle)
+}
+
+/// Specific tension used to give imported muscles a PCSA (`F0 / σ`) and a
+/// volume (`PCSA · l_opt`) for the energy criteria: 0.25 MPa (our choice;
+/// OpenSim models carry neither, and Σ a², OpenSim's criterion, needs
+/// neither).
+pub const SPECIFIC_TENSION_PA: f64 = 0.25e6;
+
+fn sp<T>(v: T) -> toml::Spanned<T> {
+    toml::Spanned::new(0..0, v)
+}
+
+/// Where a body of the OpenSim model ends up: the ground or a kept body,
+/// and the body's origin there (rotations are identity: offset frames with
+/// an orientation are rejected).
+#[derive(Clone, Debug)]
+struct Placement {
+    target: String,
+    offset: [f64; 3],
+}
+
+/// Converts an imported model to a wmido model: bodies welded to the
+/// ground (and massless bodies welded to another body) are merged into
+/// their parent; `CustomJoint`s with one coordinate-driven rotation and
+/// `PinJoint`s become hinges, other `WeldJoint`s welds; each
+/// `Thelen2003Muscle` becomes a muscle of one bundle whose wrap objects use
+/// OpenSim's rules (`path_wrap`); the criterion is Σ a² (OpenSim's static
+/// optimization). Every number carries `file` and the element as its source.
+///
+/// # Errors
+/// A [`FileError`] naming the element for what the wmido model cannot
+/// represent: offset frames with an orientation, products of inertia,
+/// custom joints with more than one rotation, a scaled or offset
+/// coordinate, constant non-zero rotations or translations, a massive body
+/// welded to a moving body's frame elsewhere than at its origin, a joint
+/// tree that is not a tree; then the model rules of
+/// [`crate::model::validate_model`].
+pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::ModelFile, FileError> {
+    use crate::model::{
+        Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
+        PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+    };
+    let err = |line: usize, field: String, message: String| FileError {
+        file: file.to_string(),
+        line,
+        field,
+        message,
+    };
+    let src = |what: &str| Some(format!("OpenSim model {file}: {what}"));
+    let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
+    let bodies: BTreeMap<&str, &OsimBody> =
+        osim.bodies.iter().map(|b| (b.name.as_str(), b)).collect();
+    for j in &osim.joints {
+        for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
+            if !zero(&f.orientation) {
+                return Err(err(
+                    j.line,
+                    format!("{} `{}`/{which} frame", "Joint", j.name),
+                    "offset frames with an orientation are not supported".into(),
+                ));
+            }
+            if f.body != "ground" && !bodies.contains_key(f.body.as_str()) {
+                return Err(err(
+                    j.line,
+                    format!("Joint `{}`/{which} frame", j.name),
+                    format!("unknown body or frame `{}`", f.body),
+                ));
+            }
+        }
+    }
+    // placements: walk the tree from the ground
+    let mut place: BTreeMap<String, Placement> = BTreeMap::new();
+    place.insert(
+        "ground".into(),
+        Placement {
+            target: "ground".into(),
+            offset: [0.0; 3],
+        },
+    );
+    let mut kept_joints: Vec<&OsimJoint> = Vec::new();
+    let mut pending: Vec<&OsimJoint> = osim.joints.iter().collect();
+    while !pending.is_empty() {
+        let before = pending.len();
+        let mut rest = Vec::new();
+        for j in pending {
+            let Some(parent) = place.get(&j.parent.body).cloned() else {
+                rest.push(j);
+                continue;
+            };
+            if place.contains_key(&j.child.body) {
+                return Err(err(
+                    j.line,
+                    format!("Joint `{}`", j.name),
+                    format!("body `{}` has two parent joints", j.child.body),
+                ));
+            }
+            let child = bodies[j.child.body.as_str()];
+            let merge = matches!(j.kind, OsimJointKind::Weld)
+                && (parent.target == "ground" || child.mass == 0.0);
+            if merge {
+                // x_target = parent.offset + Tp − Tc + x_child
+                let o = [0, 1, 2]
+                    .map(|k| parent.offset[k] + j.parent.translation[k] - j.child.translation[k]);
+                place.insert(
+                    child.name.clone(),
+                    Placement {
+                        target: parent.target.clone(),
+                        offset: o,
+                    },
+                );
+            } else {
+                place.insert(
+                    child.name.clone(),
+                    Placement {
+                        target: child.name.clone(),
+                        offset: [0.0; 3],
+                    },
+                );
+                kept_joints.push(j);
+            }
+        }
+        if rest.len() == before {
+            let j = rest[0];
+            return Err(err(
+                j.line,
+                format!("Joint `{}`", j.name),
+                format!("parent `{}` is not connected to the ground", j.parent.body),
+            ));
+        }
+        pending = rest;
+    }
+    let placed = |body: &str,
+                  x: [f64; 3],
+                  line: usize,
+                  what: &str|
+     -> Result<(String, [f64; 3]), FileError> {
+        let p = place.get(body).ok_or_else(|| {
+            err(
+                line,
+                what.to_string(),
+                format!("body `{body}` has no joint to the ground"),
+            )
+        })?;
+        Ok((p.target.clone(), [0, 1, 2].map(|k| p.offset[k] + x[k])))
+    };
+    let mut model_bodies = Vec::new();
+    let mut model_joints = Vec::new();
+    for j in &kept_joints {
+        let b = bodies[j.child.body.as_str()];
+        let what = format!("Body `{}`", b.name);
+        if b.inertia[3..].iter().any(|v| *v != 0.0) {
+            return Err(err(
+                b.line,
+                format!("{what}/inertia"),
+                "products of inertia are not supported (principal axes along the body axes expected)".into(),
+            ));
+        }
+        model_bodies.push(Body {
+            name: sp(b.name.clone()),
+            mass: sp(Num::Plain(b.mass)),
+            com: Num::Plain(b.mass_center),
+            inertia: sp(Num::Plain([b.inertia[0], b.inertia[1], b.inertia[2]])),
+            source: src(&what),
+        });
+        let jwhat = format!("Joint `{}`", j.name);
+        let (parent, parent_location) =
+            placed(&j.parent.body, j.parent.translation, j.line, &jwhat)?;
+        let (kind, axis, coordinates) = match &j.kind {
+            OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
+            OsimJointKind::Pin => (
+                JointKind::Hinge,
+                Some([0.0, 0.0, 1.0]),
+                j.coordinates.clone(),
+            ),
+            OsimJointKind::Custom {
+                rotations,
+                translations,
+            } => {
+                let driven: Vec<&TransformAxis> = rotations
+                    .iter()
+                    .filter(|t| t.coordinate.is_some())
+                    .collect();
+                let fixed_ok = rotations
+                    .iter()
+                    .chain(translations.iter())
+                    .all(|t| t.coordinate.is_some() || t.intercept == 0.0);
+                if translations.iter().any(|t| t.coordinate.is_some()) || !fixed_ok {
+                    return Err(err(
+                        j.line,
+                        format!("{jwhat}/SpatialTransform"),
+                        "only rotations driven by a coordinate are supported (translations and constant rotations must be 0)".into(),
+                    ));
+                }
+                match driven.as_slice() {
+                    [] => (JointKind::Weld, None, Vec::new()),
+                    [t] => {
+                        if t.slope != 1.0 || t.intercept != 0.0 {
+                            return Err(err(
+                                j.line,
+                                format!("{jwhat}/SpatialTransform"),
+                                format!(
+                                    "a rotation must equal its coordinate (LinearFunction 1 0), got {} {}",
+                                    t.slope, t.intercept
+                                ),
+                            ));
+                        }
+                        (
+                            JointKind::Hinge,
+                            Some(t.axis),
+                            vec![t.coordinate.clone().expect("driven")],
+                        )
+                    }
+                    _ => {
+                        return Err(err(
+                            j.line,
+                            format!("{jwhat}/SpatialTransform"),
+                            "more than one coordinate-driven rotation is not supported".into(),
+                        ))
+                    }
+                }
+            }
+        };
+        if kind == JointKind::Hinge && coordinates.len() != 1 {
+            return Err(err(
+                j.line,
+                format!("{jwhat}/coordinates"),
+                format!("a hinge needs one coordinate, got {}", coordinates.len()),
+            ));
+        }
+        model_joints.push(Joint {
+            name: sp(j.name.clone()),
+            kind,
+            parent: sp(parent),
+            child: sp(b.name.clone()),
+            parent_location: Num::Plain(parent_location),
+            child_location: Num::Plain(j.child.translation),
+            axis: axis.map(sp),
+            coordinates: sp(coordinates),
+            sequence: None,
+        });
+    }
+    let mut wrap_objects = Vec::new();
+    for w in &osim.wrap_objects {
+        let what = format!("{} `{}`", "WrapObject", w.name);
+        let (body, translation) = placed(&w.body, w.translation, w.line, &what)?;
+        let (kind, radius, length, radii) = match w.shape {
+            WrapShape::Cylinder { radius, length } => {
+                (WrapObjectKind::Cylinder, Some(radius), Some(length), None)
+            }
+            WrapShape::Ellipsoid { radii } => (WrapObjectKind::Ellipsoid, None, None, Some(radii)),
+            WrapShape::Sphere { radius } => (WrapObjectKind::Sphere, Some(radius), None, None),
+        };
+        let quadrant = w.quadrant.map(|q| {
+            format!(
+                "{}{}",
+                if q.sign < 0 { "-" } else { "+" },
+                ["x", "y", "z"][q.axis]
+            )
+        });
+        wrap_objects.push(WrapObject {
+            name: sp(w.name.clone()),
+            kind,
+            body: sp(body),
+            translation: Num::Plain(translation),
+            xyz_body_rotation_deg: Num::Plain(w.xyz_body_rotation.map(f64::to_degrees)),
+            radius: radius.map(|r| sp(Num::Plain(r))),
+            length: length.map(|l| sp(Num::Plain(l))),
+            radii: radii.map(|r| sp(Num::Plain(r))),
+            quadrant: quadrant.map(sp),
+            source: src(&what),
+        });
+    }
+    let mut muscles = Vec::new();
+    for m in &osim.muscles {
+        let what = format!("Thelen2003Muscle `{}`", m.name);
+        let mut points = Vec::new();
+        for (body, x) in &m.points {
+            let (b, p) = placed(body, *x, m.line, &what)?;
+            points.push(PathPointSpec {
+                body: sp(b),
+                position: Num::Plain(p),
+            });
+        }
+        let n = points.len();
+        let mut path_wrap = Vec::new();
+        for w in &m.wraps {
+            if !osim.wrap_objects.iter().any(|o| o.name == w.object) {
+                return Err(err(
+                    m.line,
+                    format!("{what}/PathWrap"),
+                    format!("unknown wrap object `{}`", w.object),
+                ));
+            }
+            let first = if w.range[0] < 1 {
+                0
+            } else {
+                (w.range[0] - 1) as usize
+            };
+            let last = if w.range[1] < 1 {
+                n - 1
+            } else {
+                (w.range[1] - 1) as usize
+            };
+            path_wrap.push(PathWrapSpec {
+                object: sp(w.object.clone()),
+                first: Some(sp(first)),
+                last: Some(sp(last)),
+            });
+        }
+        let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
+        let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
+        muscles.push(Muscle {
+            name: sp(m.name.clone()),
+            bundle: vec![crate::model::Bundle {
+                name: sp(m.name.clone()),
+                f0: sp(Num::Plain(m.max_isometric_force)),
+                optimal_fibre_length: sp(Num::Plain(m.optimal_fiber_length)),
+                tendon_slack_length: sp(Num::Plain(m.tendon_slack_length)),
+                pennation_deg: sp(Num::Plain(m.pennation_angle_at_optimal.to_degrees())),
+                volume: sp(Num::Sourced {
+                    value: pcsa * m.optimal_fiber_length,
+                    source: ours.clone(),
+                }),
+                pcsa: sp(Num::Sourced {
+                    value: pcsa,
+                    source: ours,
+                }),
+                points: sp(points),
+                wrap: Vec::new(),
+                path_wrap,
+                thelen: Some(ThelenShape {
+                    kshape_active: m.kshape_active,
+                    af: m.af,
+                    flen: m.flen,
+                    max_contraction_velocity: m.max_contraction_velocity,
+                }),
+                source: src(&what),
+            }],
+            source: None,
+        });
+    }
+    let model = ModelFile {
+        model: ModelHeader {
+            name: osim.name.clone(),
+            description: format!("imported from the OpenSim model {file}"),
+            gravity: Num::Sourced {
+                value: osim.gravity,
+                source: format!("OpenSim model {file}: gravity"),
+            },
+            default_motion: None,
+            source: None,
+        },
+        body: model_bodies,
+        joint: model_joints,
+        obstacle: Vec::new(),
+        wrap_object: wrap_objects,
+        muscle: muscles,
+        contact: Vec::new(),
+        glenoid: None,
+        criterion: Some(CriterionSpec {
+            kind: CriterionKind::Sumsq,
+            c1: None,
+            c2: None,
+            c3: None,
+            source: Some("OpenSim static optimization: Σ a², activation exponent 2".into()),
+        }),
+    };
+    crate::model::validate_model(&model, file)?;
+    Ok(model)
+}

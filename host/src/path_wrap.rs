@@ -1,0 +1,753 @@
+//! Muscle paths with OpenSim's wrapping rules (`GeometryPath` with
+//! `PathWrap`s over `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`), for
+//! models imported from OpenSim (`[[wrap_object]]` and a bundle's
+//! `path_wrap` in the model file).
+//!
+//! Unlike [`crate::path`], where each obstacle belongs to one fixed segment,
+//! a wrap object here may act on any segment within its range, and the
+//! wrap objects of a path see each other's tangent points:
+//!
+//! * **Path loop** (as `GeometryPath::applyWrapObjects`): the wraps are
+//!   applied in order; each first removes its own tangent points, then tries
+//!   every segment of the current path (path points and the other wraps'
+//!   tangent points) between its range's first and last path point. A
+//!   *mandatory* wrap (the straight segment crosses the object) is taken at
+//!   once; otherwise, of the segments that wrap, the one whose length grows
+//!   least. With two or more wraps the loop is repeated, up to 8 times, until
+//!   the path length changes by less than 0.5 mm (OpenSim's rule); if after
+//!   the first pass the first wrap did not wrap and the second had a point
+//!   inside its object, their order is swapped.
+//! * **Cylinder** (axis = the object's z, finite `length`): a point closer
+//!   to the axis than the radius means no wrap. Without a quadrant the path
+//!   wraps when the straight segment crosses the cylinder (the short way
+//!   round). With a quadrant (`+x`: the path must pass where the object's
+//!   `x > 0`) it also wraps when the segment misses the cylinder but passes
+//!   on the wrong side, or when both ends lie on the wrong side — OpenSim's
+//!   `WrapCylinder::wrapLine` conditions; the path then goes round the side
+//!   of the quadrant. The wrapped path is the exact geodesic (a helix with
+//!   straight tangent lines; OpenSim iterates a spiral to within 1° of
+//!   tangency). No wrap if both tangent points lie beyond the ends.
+//! * **Ellipsoid** and **sphere**: the path wraps only when the straight
+//!   segment enters the surface (`WrapEllipsoid::wrapLine`). The wrapped
+//!   path lies in the plane through both ends and a point `c1` of the
+//!   surface: the point nearest to the middle of the chord the straight
+//!   segment cuts (OpenSim's `midpoint` method), moved to the quadrant's
+//!   side by flipping its coordinate when the quadrant asks. In that plane
+//!   the surface is an ellipse; the tangent points and the elliptic arc
+//!   through the side of `c1` are exact. OpenSim's default `hybrid` method
+//!   chooses `c1` by blending Frans' axis technique with a fan of chord
+//!   points; we use the midpoint choice for every method (ours: the planes
+//!   differ only by a rotation about the segment, which changes a wrapped
+//!   length at second order).
+//!
+//! Lengthening speed and force directions follow [`crate::path`]: straight
+//! parts between consecutive polyline points, tangent points as material
+//! points of the wrap object's body.
+
+use std::f64::consts::PI;
+
+use crate::path::{
+    BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
+};
+
+/// A side constraint: the path must pass where coordinate `axis` of the
+/// object's frame has the sign `sign`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quadrant {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// +1 or −1.
+    pub sign: f64,
+}
+
+impl Quadrant {
+    /// `"all"` → `Some(None)`; `"x"`, `"+x"` → +x; `"-y"` → −y; anything
+    /// else `None`.
+    pub fn parse(s: &str) -> Option<Option<Quadrant>> {
+        let s = s.trim().to_ascii_lowercase();
+        if s == "all" {
+            return Some(None);
+        }
+        let (sign, rest) = match s.as_bytes().first()? {
+            b'-' => (-1.0, &s[1..]),
+            b'+' => (1.0, &s[1..]),
+            _ => (1.0, &s[..]),
+        };
+        let axis = match rest {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return None,
+        };
+        Some(Some(Quadrant { axis, sign }))
+    }
+
+    fn holds(&self, v: [f64; 3]) -> bool {
+        dsign(v[self.axis]) == self.sign
+    }
+}
+
+/// OpenSim's `DSIGN`: −1 for negative numbers, +1 otherwise.
+fn dsign(x: f64) -> f64 {
+    if x < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// The shape of a wrap object, in its own frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// Along z, centred on the origin: radius and length (m).
+    Cylinder {
+        /// m, > 0.
+        radius: f64,
+        /// m, > 0.
+        length: f64,
+    },
+    /// Semi-axes along x, y, z (m, > 0).
+    Ellipsoid {
+        /// m.
+        radii: [f64; 3],
+    },
+}
+
+/// A wrap object at one instant, in ground coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrapObject {
+    /// Id of the body it is fixed to (as [`PathPoint::body`]).
+    pub body: usize,
+    /// Ground position of the object's frame origin (m).
+    pub origin: [f64; 3],
+    /// Object-to-ground rotation (`x_ground = origin + R x_object`).
+    pub rotation: [[f64; 3]; 3],
+    /// Shape and size.
+    pub shape: Shape,
+    /// Side constraint (`None`: any side).
+    pub quadrant: Option<Quadrant>,
+    /// Velocity field of its body about `origin`.
+    pub motion: RigidMotion,
+}
+
+/// A path's use of wrap object `object` between path points `first` and
+/// `last` (0-based, `first < last`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathWrap {
+    /// Index into the objects slice.
+    pub object: usize,
+    /// First path point of the range.
+    pub first: usize,
+    /// Last path point of the range.
+    pub last: usize,
+}
+
+/// Result of one wrap object on one straight segment (object frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Outcome {
+    NoWrap,
+    Inside,
+    Wrapped {
+        t1: [f64; 3],
+        t2: [f64; 3],
+        arc: f64,
+        mandatory: bool,
+    },
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Point(usize),
+    Tangent { wrap: usize },
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    kind: Kind,
+    /// Ground position.
+    x: [f64; 3],
+    /// For the second tangent point: the arc length from the first (m).
+    arc: f64,
+}
+
+impl Node {
+    fn wrap(&self) -> Option<usize> {
+        match self.kind {
+            Kind::Tangent { wrap, .. } => Some(wrap),
+            Kind::Point(_) => None,
+        }
+    }
+}
+
+/// OpenSim's convergence tolerance of the path loop (m).
+const LOOP_TOLERANCE: f64 = 0.0005;
+
+/// A bundle's path at one pose with OpenSim's wrapping rules (module docs):
+/// length, lengthening speed, forces per unit tension and, per path
+/// segment, the first contact on it.
+///
+/// # Errors
+/// [`PathError`] for fewer than two points, non-finite input, coincident
+/// consecutive points, a wrap naming a missing object or a bad range, a
+/// non-positive size, or an overflow.
+pub fn wrapped_path(
+    points: &[PathPoint],
+    objects: &[WrapObject],
+    wraps: &[PathWrap],
+) -> Result<BundlePath, PathError> {
+    if points.len() < 2 {
+        return Err(PathError::TooFewPoints {
+            count: points.len(),
+        });
+    }
+    for (i, p) in points.iter().enumerate() {
+        if !(finite(p.position) && finite(p.velocity)) {
+            return Err(PathError::NonFinitePoint { point: i });
+        }
+    }
+    for k in 0..points.len() - 1 {
+        if norm(sub(points[k + 1].position, points[k].position)) <= MIN_LENGTH {
+            return Err(PathError::CoincidentPoints { segment: k });
+        }
+    }
+    for (j, w) in wraps.iter().enumerate() {
+        let Some(o) = objects.get(w.object) else {
+            return Err(PathError::NonFiniteObstacle { obstacle: j });
+        };
+        if !(w.first < w.last && w.last < points.len()) {
+            return Err(PathError::SegmentOutOfRange {
+                obstacle: j,
+                segment: w.first,
+            });
+        }
+        let sizes_ok = match o.shape {
+            Shape::Cylinder { radius, length } => radius > 0.0 && length > 0.0,
+            Shape::Ellipsoid { radii } => radii.iter().all(|&a| a > 0.0 && a.is_finite()),
+        };
+        if !sizes_ok {
+            return Err(PathError::InvalidRadius { obstacle: j });
+        }
+        let rot_ok = o.rotation.iter().all(|r| finite(*r));
+        if !(finite(o.origin) && rot_ok && finite(o.motion.linear) && finite(o.motion.angular)) {
+            return Err(PathError::NonFiniteObstacle { obstacle: j });
+        }
+    }
+
+    let mut path: Vec<Node> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Node {
+            kind: Kind::Point(i),
+            x: p.position,
+            arc: 0.0,
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..wraps.len()).collect();
+    let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
+    let mut last_length = f64::INFINITY;
+    let mut result = vec![Outcome::NoWrap; wraps.len()];
+    for kk in 0..max_iterations {
+        for slot in 0..order.len() {
+            let wi = order[slot];
+            let w = &wraps[wi];
+            let o = &objects[w.object];
+            path.retain(|n| n.wrap() != Some(wi));
+            let pos = |i: usize| {
+                path.iter()
+                    .position(|n| matches!(n.kind, Kind::Point(p) if p == i))
+                    .expect("path points stay in the path")
+            };
+            let (start, end) = (pos(w.first), pos(w.last));
+            let mut best: Option<(usize, [f64; 3], [f64; 3], f64)> = None;
+            let mut min_change = f64::INFINITY;
+            result[slot] = Outcome::NoWrap;
+            for pt1 in start..end {
+                let (a, b) = (&path[pt1], &path[pt1 + 1]);
+                if a.wrap().is_some() && a.wrap() == b.wrap() {
+                    continue;
+                }
+                let p1 = to_object(o, a.x);
+                let p2 = to_object(o, b.x);
+                let outcome = wrap_line(o, p1, p2);
+                result[slot] = outcome;
+                if let Outcome::Wrapped {
+                    t1,
+                    t2,
+                    arc,
+                    mandatory,
+                } = outcome
+                {
+                    let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
+                    if mandatory {
+                        best = Some((pt1, t1, t2, arc));
+                        break;
+                    }
+                    if change < min_change {
+                        min_change = change;
+                        best = Some((pt1, t1, t2, arc));
+                    }
+                }
+            }
+            if let Some((pt1, t1, t2, arc)) = best {
+                let g1 = to_ground(o, t1);
+                let g2 = to_ground(o, t2);
+                path.insert(
+                    pt1 + 1,
+                    Node {
+                        kind: Kind::Tangent { wrap: wi },
+                        x: g1,
+                        arc: 0.0,
+                    },
+                );
+                path.insert(
+                    pt1 + 2,
+                    Node {
+                        kind: Kind::Tangent { wrap: wi },
+                        x: g2,
+                        arc,
+                    },
+                );
+            }
+        }
+        let length = polyline_length(&path);
+        if (length - last_length).abs() < LOOP_TOLERANCE {
+            break;
+        }
+        last_length = length;
+        if kk == 0
+            && wraps.len() > 1
+            && result[0] == Outcome::NoWrap
+            && result[1] == Outcome::Inside
+        {
+            order.swap(0, 1);
+            let first = order[1];
+            path.retain(|n| n.wrap() != Some(first));
+        }
+    }
+    assemble(points, objects, wraps, &path)
+}
+
+fn polyline_length(path: &[Node]) -> f64 {
+    path.windows(2)
+        .map(|w| {
+            if w[0].wrap().is_some() && w[0].wrap() == w[1].wrap() {
+                w[1].arc
+            } else {
+                norm(sub(w[1].x, w[0].x))
+            }
+        })
+        .sum()
+}
+
+/// Length, speed, forces and segments of the final polyline.
+fn assemble(
+    points: &[PathPoint],
+    objects: &[WrapObject],
+    wraps: &[PathWrap],
+    path: &[Node],
+) -> Result<BundlePath, PathError> {
+    let body_of = |n: &Node| match n.kind {
+        Kind::Point(i) => points[i].body,
+        Kind::Tangent { wrap, .. } => objects[wraps[wrap].object].body,
+    };
+    let velocity_of = |n: &Node| match n.kind {
+        Kind::Point(i) => points[i].velocity,
+        Kind::Tangent { wrap, .. } => {
+            let o = &objects[wraps[wrap].object];
+            o.motion.velocity_at(o.origin, n.x)
+        }
+    };
+    let mut forces: Vec<PointForce> = path
+        .iter()
+        .map(|n| PointForce {
+            body: body_of(n),
+            point: n.x,
+            direction: [0.0; 3],
+        })
+        .collect();
+    let mut segments: Vec<SegmentPath> = (0..points.len() - 1)
+        .map(|_| SegmentPath {
+            length: 0.0,
+            speed: 0.0,
+            contact: None,
+        })
+        .collect();
+    let (mut length, mut speed) = (0.0, 0.0);
+    let mut seg = 0;
+    for k in 0..path.len() - 1 {
+        let (a, b) = (&path[k], &path[k + 1]);
+        if let Kind::Point(i) = a.kind {
+            seg = i;
+        }
+        let s = &mut segments[seg.min(points.len() - 2)];
+        if a.wrap().is_some() && a.wrap() == b.wrap() {
+            let wi = a.wrap().expect("tangent");
+            s.length += b.arc;
+            length += b.arc;
+            if s.contact.is_none() {
+                s.contact = Some(Contact {
+                    obstacle: wraps[wi].object,
+                    first: a.x,
+                    last: b.x,
+                    arc_length: b.arc,
+                });
+            }
+            continue;
+        }
+        let d = sub(b.x, a.x);
+        let len = norm(d);
+        if len <= MIN_LENGTH {
+            continue;
+        }
+        let u = scale(d, 1.0 / len);
+        let sp = dot(sub(velocity_of(b), velocity_of(a)), u);
+        s.length += len;
+        s.speed += sp;
+        length += len;
+        speed += sp;
+        forces[k].direction = add(forces[k].direction, u);
+        forces[k + 1].direction = sub(forces[k + 1].direction, u);
+    }
+    let ok = length.is_finite()
+        && speed.is_finite()
+        && forces
+            .iter()
+            .all(|f| finite(f.point) && finite(f.direction));
+    if !ok {
+        return Err(PathError::NonFiniteResult);
+    }
+    Ok(BundlePath {
+        length,
+        speed,
+        forces,
+        segments,
+    })
+}
+
+fn to_object(o: &WrapObject, x: [f64; 3]) -> [f64; 3] {
+    let d = sub(x, o.origin);
+    let r = &o.rotation;
+    [
+        r[0][0] * d[0] + r[1][0] * d[1] + r[2][0] * d[2],
+        r[0][1] * d[0] + r[1][1] * d[1] + r[2][1] * d[2],
+        r[0][2] * d[0] + r[1][2] * d[1] + r[2][2] * d[2],
+    ]
+}
+
+fn to_ground(o: &WrapObject, x: [f64; 3]) -> [f64; 3] {
+    let r = &o.rotation;
+    add(
+        o.origin,
+        [
+            r[0][0] * x[0] + r[0][1] * x[1] + r[0][2] * x[2],
+            r[1][0] * x[0] + r[1][1] * x[1] + r[1][2] * x[2],
+            r[2][0] * x[0] + r[2][1] * x[1] + r[2][2] * x[2],
+        ],
+    )
+}
+
+fn wrap_line(o: &WrapObject, p1: [f64; 3], p2: [f64; 3]) -> Outcome {
+    match o.shape {
+        Shape::Cylinder { radius, length } => cylinder(p1, p2, radius, length, o.quadrant),
+        Shape::Ellipsoid { radii } => ellipsoid(p1, p2, radii, o.quadrant),
+    }
+}
+
+/// Tangent points and arc of a path from `p` to `s` (2D, outside the unit
+/// circle... of radius `r`) round a circle centred at the origin, turning
+/// positively (`ccw`) or negatively: `(angle of T1, angle of T2, arc angle
+/// in [0, 2π))`.
+fn circle_wrap(p: [f64; 2], s: [f64; 2], r: f64, ccw: bool) -> (f64, f64, f64) {
+    let (rho_p, rho_s) = (p[0].hypot(p[1]), s[0].hypot(s[1]));
+    let (phi_p, phi_s) = (p[1].atan2(p[0]), s[1].atan2(s[0]));
+    let (bp, bs) = ((r / rho_p).acos(), (r / rho_s).acos());
+    if ccw {
+        let (a1, a2) = (phi_p + bp, phi_s - bs);
+        (a1, a2, (a2 - a1).rem_euclid(2.0 * PI))
+    } else {
+        let (a1, a2) = (phi_p - bp, phi_s + bs);
+        (a1, a2, (a1 - a2).rem_euclid(2.0 * PI))
+    }
+}
+
+fn cylinder(
+    p1: [f64; 3],
+    p2: [f64; 3],
+    r: f64,
+    length: f64,
+    quadrant: Option<Quadrant>,
+) -> Outcome {
+    let (rho1, rho2) = (p1[0].hypot(p1[1]), p2[0].hypot(p2[1]));
+    if rho1 < r || rho2 < r {
+        return Outcome::Inside;
+    }
+    // closest approach of the segment's line to the axis (in the projection)
+    let d = sub(p2, p1);
+    let dxy = d[0] * d[0] + d[1] * d[1];
+    let t = if dxy > 0.0 {
+        -(p1[0] * d[0] + p1[1] * d[1]) / dxy
+    } else {
+        0.0
+    };
+    let near = add(p1, scale(d, t));
+    let crosses = near[0].hypot(near[1]) < r && t > 0.0 && t < 1.0;
+    let mandatory = match quadrant {
+        None => {
+            if !crosses {
+                return Outcome::NoWrap;
+            }
+            true
+        }
+        Some(q) => {
+            if q.holds(p1) || q.holds(p2) {
+                if crosses {
+                    true
+                } else if dsign(p1[q.axis]) != dsign(p2[q.axis]) && !q.holds(near) {
+                    false
+                } else {
+                    return Outcome::NoWrap;
+                }
+            } else {
+                false
+            }
+        }
+    };
+    let (a, b) = ([p1[0], p1[1]], [p2[0], p2[1]]);
+    let senses = [circle_wrap(a, b, r, true), circle_wrap(a, b, r, false)];
+    let mid = |k: usize| {
+        let (a1, _, th) = senses[k];
+        let m = if k == 0 { a1 + 0.5 * th } else { a1 - 0.5 * th };
+        [r * m.cos(), r * m.sin(), 0.0]
+    };
+    let shorter = if senses[0].2 <= senses[1].2 { 0 } else { 1 };
+    let k = match quadrant {
+        Some(q) if q.axis < 2 => {
+            let ok = [q.holds(mid(0)), q.holds(mid(1))];
+            if ok[0] == ok[1] {
+                shorter
+            } else if ok[0] {
+                0
+            } else {
+                1
+            }
+        }
+        _ => shorter,
+    };
+    let (a1, a2, th) = senses[k];
+    let (l1, l2) = ((rho1 * rho1 - r * r).sqrt(), (rho2 * rho2 - r * r).sqrt());
+    let planar = l1 + r * th + l2;
+    let dz = p2[2] - p1[2];
+    let z1 = p1[2] + dz * l1 / planar;
+    let z2 = p1[2] + dz * (l1 + r * th) / planar;
+    let half = 0.5 * length;
+    if z1.abs() > half && z2.abs() > half {
+        return Outcome::NoWrap;
+    }
+    let arc_planar = r * th;
+    Outcome::Wrapped {
+        t1: [r * a1.cos(), r * a1.sin(), z1],
+        t2: [r * a2.cos(), r * a2.sin(), z2],
+        arc: arc_planar.hypot(dz * arc_planar / planar),
+        mandatory,
+    }
+}
+
+/// The point of the ellipsoid `Σ (x_i/a_i)² = 1` nearest to `x` (inside or
+/// outside): Newton's method on the Lagrange multiplier.
+fn closest_on_ellipsoid(a: [f64; 3], x: [f64; 3]) -> [f64; 3] {
+    // y_i = x_i a_i² / (a_i² + t), with Σ (y_i/a_i)² = 1; t > −min a_i².
+    let f = |t: f64| -> (f64, f64) {
+        let mut v = -1.0;
+        let mut dv = 0.0;
+        for i in 0..3 {
+            let a2 = a[i] * a[i];
+            let q = a[i] * x[i] / (a2 + t);
+            v += q * q;
+            dv -= 2.0 * q * q / (a2 + t);
+        }
+        (v, dv)
+    };
+    let amin2 = a.iter().fold(f64::INFINITY, |m, &v| m.min(v * v));
+    // bracket the root on (−amin², ∞): f decreases from +∞ to −1
+    let mut lo = -amin2;
+    let mut hi = 1.0_f64.max(norm(x) * a.iter().fold(0.0_f64, |m, &v| m.max(v)));
+    while f(hi).0 > 0.0 {
+        hi *= 2.0;
+    }
+    let mut t = if f(0.0).0 > 0.0 {
+        0.5 * hi
+    } else {
+        0.5 * (lo + 0.0)
+    };
+    for _ in 0..200 {
+        let (v, dv) = f(t);
+        if v > 0.0 {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let mut next = t - v / dv;
+        if !(next > lo && next < hi && next.is_finite()) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - t).abs() <= 1e-15 * (1.0 + t.abs()) {
+            t = next;
+            break;
+        }
+        t = next;
+    }
+    [
+        x[0] * a[0] * a[0] / (a[0] * a[0] + t),
+        x[1] * a[1] * a[1] / (a[1] * a[1] + t),
+        x[2] * a[2] * a[2] / (a[2] * a[2] + t),
+    ]
+}
+
+fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>) -> Outcome {
+    let level = |p: [f64; 3]| (0..3).map(|i| (p[i] / a[i]).powi(2)).sum::<f64>() - 1.0;
+    if level(p1) < -0.0001 || level(p2) < -0.0001 {
+        return Outcome::Inside;
+    }
+    let (u1, u2) = (unit(p1), unit(p2));
+    if (dot(u1, u2) - 1.0).abs() < 0.0001 {
+        return Outcome::NoWrap;
+    }
+    // p(λ) = p2 + λ (p1 − p2) on the surface
+    let d = sub(p1, p2);
+    let f1 = [d[0] / a[0], d[1] / a[1], d[2] / a[2]];
+    let f2 = [p2[0] / a[0], p2[1] / a[1], p2[2] / a[2]];
+    let (qa, qb, qc) = (dot(f1, f1), 2.0 * dot(f1, f2), dot(f2, f2) - 1.0);
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return Outcome::NoWrap;
+    }
+    let l1 = (-qb + disc.sqrt()) / (2.0 * qa);
+    let l2 = (-qb - disc.sqrt()) / (2.0 * qa);
+    if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) {
+        return Outcome::NoWrap;
+    }
+    let sv = add(p2, scale(d, 0.5 * (l1 + l2)));
+    let mut c1 = closest_on_ellipsoid(a, sv);
+    if let Some(q) = quadrant {
+        if !q.holds(c1) {
+            c1[q.axis] = -c1[q.axis];
+        }
+    }
+    // the wrapping plane through p1, p2 and c1
+    let normal = cross(d, sub(p1, c1));
+    let nn = norm(normal);
+    if !(nn > 0.0) {
+        return Outcome::NoWrap;
+    }
+    let n = scale(normal, 1.0 / nn);
+    let e1 = unit(d);
+    let e2 = cross(n, e1);
+    let o = scale(n, dot(n, p1));
+    // ellipse in the plane: wᵀ Q w + 2 bᵀ w + c = 0 with x = o + w0 e1 + w1 e2
+    let dg = [
+        1.0 / (a[0] * a[0]),
+        1.0 / (a[1] * a[1]),
+        1.0 / (a[2] * a[2]),
+    ];
+    let qf = |u: [f64; 3], v: [f64; 3]| (0..3).map(|i| u[i] * dg[i] * v[i]).sum::<f64>();
+    let q = [[qf(e1, e1), qf(e1, e2)], [qf(e1, e2), qf(e2, e2)]];
+    let b = [qf(e1, o), qf(e2, o)];
+    let c = qf(o, o) - 1.0;
+    let det = q[0][0] * q[1][1] - q[0][1] * q[0][1];
+    let w0 = [
+        -(q[1][1] * b[0] - q[0][1] * b[1]) / det,
+        -(-q[0][1] * b[0] + q[0][0] * b[1]) / det,
+    ];
+    let k = -(c + b[0] * w0[0] + b[1] * w0[1]);
+    if !(k > 0.0) {
+        return Outcome::NoWrap;
+    }
+    // principal axes of Q
+    let tr = q[0][0] + q[1][1];
+    let gap = ((q[0][0] - q[1][1]).powi(2) + 4.0 * q[0][1] * q[0][1]).sqrt();
+    let (lam1, lam2) = (0.5 * (tr + gap), 0.5 * (tr - gap));
+    let ang = 0.5 * (2.0 * q[0][1]).atan2(q[0][0] - q[1][1]);
+    let (ca, sa) = (ang.cos(), ang.sin());
+    let (ax, bx) = ((k / lam1).sqrt(), (k / lam2).sqrt());
+    // plane point → unit-circle coordinates and back
+    let to_circle = |x: [f64; 3]| {
+        let w = [dot(sub(x, o), e1) - w0[0], dot(sub(x, o), e2) - w0[1]];
+        let r = [ca * w[0] + sa * w[1], -sa * w[0] + ca * w[1]];
+        [r[0] / ax, r[1] / bx]
+    };
+    let from_angle = |phi: f64| {
+        let r = [ax * phi.cos(), bx * phi.sin()];
+        let w = [ca * r[0] - sa * r[1] + w0[0], sa * r[0] + ca * r[1] + w0[1]];
+        add(o, add(scale(e1, w[0]), scale(e2, w[1])))
+    };
+    let (cp1, cp2, cc) = (to_circle(p1), to_circle(p2), to_circle(c1));
+    if cp1[0].hypot(cp1[1]) <= 1.0 || cp2[0].hypot(cp2[1]) <= 1.0 {
+        return Outcome::Inside;
+    }
+    let phi_c = cc[1].atan2(cc[0]);
+    let contains = |a1: f64, th: f64, ccw: bool| {
+        let off = if ccw { phi_c - a1 } else { a1 - phi_c };
+        off.rem_euclid(2.0 * PI) <= th
+    };
+    let ccw = circle_wrap(cp1, cp2, 1.0, true);
+    let cw = circle_wrap(cp1, cp2, 1.0, false);
+    let (a1, th, sense) = if contains(ccw.0, ccw.2, true) {
+        (ccw.0, ccw.2, 1.0)
+    } else if contains(cw.0, cw.2, false) {
+        (cw.0, cw.2, -1.0)
+    } else if ccw.2 <= cw.2 {
+        (ccw.0, ccw.2, 1.0)
+    } else {
+        (cw.0, cw.2, -1.0)
+    };
+    // arc length ∫ sqrt(A² sin²φ + B² cos²φ) dφ (composite Simpson)
+    let steps = 128;
+    let h = th / steps as f64;
+    let speed = |phi: f64| (ax * phi.sin()).hypot(bx * phi.cos());
+    let mut arc = speed(a1) + speed(a1 + sense * th);
+    for i in 1..steps {
+        let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+        arc += w * speed(a1 + sense * h * i as f64);
+    }
+    arc *= h / 3.0;
+    Outcome::Wrapped {
+        t1: from_angle(a1),
+        t2: from_angle(a1 + sense * th),
+        arc,
+        mandatory: true,
+    }
+}
+
+fn finite(v: [f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let n = norm(a);
+    if n > 0.0 {
+        scale(a, 1.0 / n)
+    } else {
+        a
+    }
+}

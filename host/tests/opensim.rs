@@ -1,0 +1,360 @@
+//! wmido against OpenSim's own results for its arm26 model (issue #7): the
+//! `.osim` import, inverse dynamics, static optimization with ideal and
+//! physiological muscles, path geometry by virtual work, and the CLI.
+//!
+//! The data stay outside the repository: `$WMIDO_OPENSIM_DATA`, default
+//! `../shared/opensim` beside the checkout (see its SOURCES.md). Without
+//! them a test prints why and passes, except under `CI=true`, where a
+//! missing folder fails.
+
+use std::path::{Path, PathBuf};
+
+use wmido::assembly::{Assembler, ForceModel};
+use wmido::inverse_dynamics::joint_moments;
+use wmido::motion::{read_motion, Motion};
+use wmido::osim::{parse_osim, read_osim, to_model_file};
+use wmido::prepare::{prepare, PrepareOptions};
+use wmido::smoothing::Derivatives;
+use wmido_core::{Criterion, Method};
+
+fn data() -> Option<PathBuf> {
+    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
+    let arm = dir.join("arm26");
+    if arm.join("arm26.osim").is_file() {
+        return Some(arm);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
+            arm.display()
+        );
+    }
+    eprintln!("skipped: no OpenSim data at {}", arm.display());
+    None
+}
+
+fn arm26(dir: &Path) -> wmido::model::ModelFile {
+    let path = dir.join("arm26.osim");
+    let o = read_osim(&path).expect("arm26 reads");
+    to_model_file(&o, &path.display().to_string()).expect("arm26 converts")
+}
+
+/// OpenSim's tools' preprocessing: 3rd-order Butterworth at `cutoff_hz`
+/// forward and backward after odd padding, quintic-spline derivatives.
+fn opensim_preprocessing(cutoff_hz: Option<f64>) -> PrepareOptions {
+    PrepareOptions {
+        cutoff_hz,
+        derivatives: Derivatives::QuinticSpline,
+        ..PrepareOptions::default()
+    }
+}
+
+fn motion(dir: &Path) -> Motion {
+    read_motion(&dir.join("arm26_InverseKinematics.mot")).expect("motion reads")
+}
+
+/// Linear interpolation of `column` of `reference` at `t` (`None` outside
+/// its time range).
+fn at(reference: &Motion, column: &str, t: f64) -> Option<f64> {
+    let x = reference.column(column)?;
+    let ts = &reference.time;
+    let k = ts.windows(2).position(|w| w[0] <= t && t <= w[1])?;
+    let w = (t - ts[k]) / (ts[k + 1] - ts[k]);
+    Some(x[k] * (1.0 - w) + x[k + 1] * w)
+}
+
+/// RMS of `ours[t] − reference(time[t])` over the common time range, and
+/// the number of frames in it.
+fn rms(reference: &Motion, column: &str, time: &[f64], ours: &[f64]) -> (f64, usize) {
+    let mut se = 0.0;
+    let mut n = 0;
+    for (t, v) in time.iter().zip(ours) {
+        if let Some(r) = at(reference, column, *t) {
+            se += (v - r) * (v - r);
+            n += 1;
+        }
+    }
+    assert!(n > 0, "{column}: no common time");
+    ((se / n as f64).sqrt(), n)
+}
+
+#[test]
+fn import_reads_arm26_and_merges_the_welded_base() {
+    let Some(dir) = data() else { return };
+    let o = read_osim(&dir.join("arm26.osim")).unwrap();
+    assert_eq!(o.bodies.len(), 3);
+    assert_eq!(o.joints.len(), 3);
+    assert_eq!(o.muscles.len(), 6);
+    assert_eq!(o.wrap_objects.len(), 4);
+    assert_eq!(o.gravity, [0.0, -9.8066, 0.0]);
+    assert_eq!(o.ignored, vec!["MarkerSet (3 objects)".to_string()]);
+    let tri = &o.muscles[0];
+    assert_eq!(tri.name, "TRIlong");
+    assert_eq!(tri.max_isometric_force, 798.52);
+    assert_eq!(tri.points.len(), 5);
+    assert_eq!(tri.wraps.len(), 3);
+    let m = arm26(&dir);
+    // the massless base welded to the ground is part of the ground now
+    let names: Vec<&str> = m.body.iter().map(|b| b.name.get_ref().as_str()).collect();
+    assert_eq!(names, ["r_humerus", "r_ulna_radius_hand"]);
+    assert_eq!(m.joint[0].parent.get_ref(), "ground");
+    // shoulder centre: ground offset (0, 0.8, 0) + base offset
+    let c = m.joint[0].parent_location.value();
+    assert!((c[0] + 0.017545).abs() < 1e-15 && (c[1] - 0.793).abs() < 1e-15);
+    assert_eq!(m.muscle.len(), 6);
+    assert_eq!(m.wrap_object.len(), 4);
+}
+
+#[test]
+fn inverse_dynamics_matches_opensim() {
+    let Some(dir) = data() else { return };
+    let id = joint_moments(
+        &arm26(&dir),
+        &motion(&dir),
+        &opensim_preprocessing(Some(6.0)),
+    )
+    .unwrap();
+    let reference = read_motion(&dir.join("id_filtered/arm26_InverseDynamics.sto")).unwrap();
+    assert_eq!(id.coordinates, ["r_shoulder_elev", "r_elbow_flex"]);
+    for (j, c) in id.coordinates.iter().enumerate() {
+        let ours: Vec<f64> = id.moments.iter().map(|m| m[j]).collect();
+        let (e, n) = rms(&reference, &format!("{c}_moment"), &id.time, &ours);
+        eprintln!("{c}: RMS {e:.2e} N·m over {n} frames");
+        assert!(n >= 119, "{c}: {n} common frames");
+        assert!(e < 1e-2, "{c}: RMS {e} N·m");
+    }
+}
+
+/// Bundle names, times, activations and forces per frame.
+type SoRun = (Vec<String>, Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+fn so(dir: &Path, force_model: ForceModel) -> SoRun {
+    let options = PrepareOptions {
+        force_model,
+        ..opensim_preprocessing(Some(6.0))
+    };
+    let p = prepare(&arm26(dir), &motion(dir), &options).unwrap();
+    let method = Method::so();
+    let mut ws = p.workspace(&method);
+    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
+    let mut act = Vec::new();
+    let mut force = Vec::new();
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        assert_eq!(
+            r.status,
+            wmido_core::SolveStatus::Solved,
+            "frame {}",
+            r.index
+        );
+        act.push(r.activations.to_vec());
+        force.push(r.muscle_forces.to_vec());
+    };
+    for t in 0..p.frames.len() {
+        marcher.push(&p.frame(t), &mut sink).unwrap();
+    }
+    marcher.finish(&mut sink);
+    assert_eq!(act.len(), p.frames.len());
+    (p.bundle_names.clone(), p.time.clone(), act, force)
+}
+
+fn check_so(folder: &str, force_model: ForceModel) -> Vec<(String, f64, f64)> {
+    let Some(dir) = data() else { return Vec::new() };
+    let (names, time, act, force) = so(&dir, force_model);
+    let ra = read_motion(
+        &dir.join(folder)
+            .join("arm26_StaticOptimization_activation.sto"),
+    )
+    .unwrap();
+    let rf = read_motion(&dir.join(folder).join("arm26_StaticOptimization_force.sto")).unwrap();
+    let mut out = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let a: Vec<f64> = act.iter().map(|r| r[i]).collect();
+        let f: Vec<f64> = force.iter().map(|r| r[i]).collect();
+        let (ea, n) = rms(&ra, name, &time, &a);
+        let (ef, _) = rms(&rf, name, &time, &f);
+        eprintln!("{folder} {name}: RMS activation {ea:.4}, force {ef:.2} N over {n} frames");
+        assert!(n >= 119);
+        assert!(ea <= 0.025, "{name}: activation RMS {ea}");
+        assert!(ef <= 4.0, "{name}: force RMS {ef} N");
+        out.push((name.clone(), ea, ef));
+    }
+    assert_eq!(out.len(), 6);
+    out
+}
+
+#[test]
+fn static_optimization_ideal_matches_opensim() {
+    check_so("so_nonphysiological", ForceModel::Ideal);
+}
+
+#[test]
+fn static_optimization_physiological_matches_opensim() {
+    check_so("so_physiological", ForceModel::Physiological);
+}
+
+/// At poses across the motion's range, each bundle's generalized forces
+/// from its path (Σ f·∂x/∂q over the force points, what the equations of
+/// motion use, as OpenSim's) equal −∂l/∂q by central differences of the
+/// path length: exactly (1e-6 relative) for straight and cylinder-wrapped
+/// paths, whose tangent points make the length stationary; within 1 % for
+/// wrapped paths of the bundles that also have an ellipsoid (TRIlong,
+/// BIClong): an ellipsoid wrap lies in a chosen plane rather than on a
+/// geodesic, and several wrap objects on one path are iterated only to
+/// OpenSim's 0.5 mm — both OpenSim's constructions, so the same holds
+/// there.
+#[test]
+fn moment_arms_are_consistent_with_the_wrapped_lengths() {
+    let Some(dir) = data() else { return };
+    let model = arm26(&dir);
+    let asm = Assembler::new(&model, Default::default()).unwrap();
+    let sk = asm.skeleton();
+    let n_bundles = model.muscle.len();
+    let ellipsoid: Vec<bool> = model
+        .wrap_object
+        .iter()
+        .map(|w| w.kind == wmido::model::WrapObjectKind::Ellipsoid)
+        .collect();
+    let (mut cylinder_wraps, mut ellipsoid_wraps, mut worst_ellipsoid, mut worst_exact) =
+        (0, 0, 0.0f64, 0.0f64);
+    let h = 1e-6;
+    for (shoulder, elbow) in [
+        (0.0, 0.05),
+        (0.3, 0.6),
+        (0.7, 1.2),
+        (1.2, 1.55),
+        (0.05, 2.0),
+    ] {
+        let q = [shoulder, elbow];
+        let st = sk.state(&q, &[0.0; 2], &[0.0; 2]).unwrap();
+        for b in 0..n_bundles {
+            let path = asm.bundle_path(&st, b).unwrap();
+            let contacts = path.segments.iter().filter(|s| s.contact.is_some()).count();
+            // a bundle that may wrap an ellipsoid, wrapping something here
+            let on_ellipsoid = contacts > 0
+                && model.muscle[b].bundle[0].path_wrap.iter().any(|w| {
+                    ellipsoid[model
+                        .wrap_object
+                        .iter()
+                        .position(|o| o.name.get_ref() == w.object.get_ref())
+                        .unwrap()]
+                });
+            if on_ellipsoid {
+                ellipsoid_wraps += 1;
+            } else {
+                cylinder_wraps += contacts;
+            }
+            for j in 0..2 {
+                let len = |d: f64| {
+                    let mut qq = q;
+                    qq[j] += d;
+                    let s = sk.state(&qq, &[0.0; 2], &[0.0; 2]).unwrap();
+                    asm.bundle_path(&s, b).unwrap().length
+                };
+                let dl = (len(h) - len(-h)) / (2.0 * h);
+                // generalized force of a unit tension: velocity of each force
+                // point for q̇_j = 1 dotted with its direction
+                let mut qd = [0.0; 2];
+                qd[j] = 1.0;
+                let sv = sk.state(&q, &qd, &[0.0; 2]).unwrap();
+                let gen: f64 = path
+                    .forces
+                    .iter()
+                    .map(|f| {
+                        let v = if f.body == 0 {
+                            [0.0; 3]
+                        } else {
+                            sv[f.body - 1].velocity_of(f.point)
+                        };
+                        v[0] * f.direction[0] + v[1] * f.direction[1] + v[2] * f.direction[2]
+                    })
+                    .sum();
+                let err = (gen + dl).abs();
+                if on_ellipsoid {
+                    worst_ellipsoid = worst_ellipsoid.max(err / dl.abs().max(1e-3));
+                    assert!(
+                        err < 1e-2 * dl.abs().max(1e-3),
+                        "bundle {b} q {q:?} coordinate {j}: generalized force {gen} vs −dl/dq {}",
+                        -dl
+                    );
+                } else {
+                    worst_exact = worst_exact.max(err / (1.0 + dl.abs()));
+                    assert!(
+                        err < 1e-6 * (1.0 + dl.abs()),
+                        "bundle {b} q {q:?} coordinate {j}: generalized force {gen} vs −dl/dq {}",
+                        -dl
+                    );
+                }
+            }
+        }
+    }
+    eprintln!(
+        "cylinder contacts {cylinder_wraps}, paths of ellipsoid bundles wrapped {ellipsoid_wraps}; worst mismatch {worst_exact:.1e} (exact), {worst_ellipsoid:.1e} (ellipsoid bundles)"
+    );
+    // both kinds of wrap are exercised
+    assert!(
+        cylinder_wraps >= 5 && ellipsoid_wraps >= 1,
+        "{cylinder_wraps} {ellipsoid_wraps}"
+    );
+}
+
+#[test]
+fn unsupported_elements_are_named() {
+    let doc = |body: &str| {
+        format!(
+            "<?xml version=\"1.0\"?>\n<OpenSimDocument Version=\"40000\">\n<Model name=\"m\">\n<gravity>0 -9.81 0</gravity>\n{body}\n</Model>\n</OpenSimDocument>\n"
+        )
+    };
+    let e = parse_osim(
+        &doc("<ForceSet><objects>\n<CoordinateActuator name=\"r\"/></objects></ForceSet>"),
+        "m.osim",
+    )
+    .unwrap_err();
+    assert_eq!((e.file.as_str(), e.line), ("m.osim", 6));
+    assert!(e.field.contains("CoordinateActuator `r`"), "{e}");
+    assert!(e.message.contains("unsupported force"), "{e}");
+    let e = parse_osim(
+        &doc("<JointSet><objects>\n<BallJoint name=\"b\"/></objects></JointSet>"),
+        "m.osim",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("m.osim:6: BallJoint `b`: unsupported joint"),
+        "{e}"
+    );
+    let e = parse_osim(
+        &doc("<BodySet><objects>\n<Body name=\"b\">\n<mass>x</mass></Body></objects></BodySet>"),
+        "m.osim",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("m.osim:7: Body `b`/mass: `x` is not a number"),
+        "{e}"
+    );
+    let e = parse_osim(
+        "<OpenSimDocument Version=\"30000\"><Model name=\"m\"/></OpenSimDocument>",
+        "old.osim",
+    )
+    .unwrap_err();
+    assert!(e.message.contains("4.0"), "{e}");
+    let e = parse_osim("<OpenSimDocument", "bad.osim").unwrap_err();
+    assert_eq!(e.field, "XML");
+}
+
+#[test]
+fn inverse_dynamics_unfiltered_matches_opensim() {
+    let Some(dir) = data() else { return };
+    let id = joint_moments(&arm26(&dir), &motion(&dir), &opensim_preprocessing(None)).unwrap();
+    let reference = read_motion(&dir.join("id_unfiltered/arm26_InverseDynamics.sto")).unwrap();
+    for (j, c) in id.coordinates.iter().enumerate() {
+        let ours: Vec<f64> = id.moments.iter().map(|m| m[j]).collect();
+        let (e, n) = rms(&reference, &format!("{c}_moment"), &id.time, &ours);
+        eprintln!("unfiltered {c}: RMS {e:.2e} N·m over {n} frames");
+        // the same equations and the same spline: equal to OpenSim's
+        // 8-digit output
+        assert!(n == 121 && e < 1e-6, "{c}: RMS {e} N·m over {n} frames");
+    }
+}
