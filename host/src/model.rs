@@ -54,6 +54,25 @@
 //! wrap = [{ obstacle = "humeral_head", segment = 0 }]
 //! ```
 //!
+//! Models imported from OpenSim ([`crate::osim`]) use wrap objects with
+//! OpenSim's rules ([`crate::path_wrap`]) instead of obstacles:
+//!
+//! ```toml
+//! [[wrap_object]]
+//! name = "TRI"
+//! kind = "cylinder"                   # cylinder | ellipsoid | sphere
+//! body = "r_humerus"
+//! translation = [0.0028, -0.2919, -0.0069]
+//! xyz_body_rotation_deg = [-8.03, -0.36, 8.88]
+//! radius = 0.016
+//! length = 0.05
+//! quadrant = "all"                    # or "+x", "-y", …
+//!
+//! # in a bundle: the object may wrap any segment from point 0 to point 4
+//! path_wrap = [{ object = "TRI", first = 0, last = 4 }]
+//! thelen = { kshape_active = 0.5, af = 0.3, flen = 1.8, max_contraction_velocity = 10.0 }
+//! ```
+//!
 //! Errors name the file, the line and the field, and say what was expected.
 
 use std::collections::BTreeMap;
@@ -1302,5 +1321,64 @@ mod section_tests {
         let e = parse_model(&contact("[0.1, 0.0, 0.1]"), "m.toml").unwrap_err();
         assert!(e.field == "contact[0].radii" && e.line > 0, "{e}");
         assert!(parse_model(&contact("[0.1, 0.2, 0.1]"), "m.toml").is_ok());
+    }
+
+    /// `[[wrap_object]]` and `path_wrap` parse, and their mistakes are
+    /// named with line and field.
+    #[test]
+    fn wrap_objects_parse_and_are_checked() {
+        let with = |object: &str, bundle: &str| {
+            GOOD.replace(
+                "[[muscle]]",
+                &format!("[[wrap_object]]\n{object}\n\n[[muscle]]"),
+            )
+            .replace("wrap = [{ obstacle = \"head\", segment = 0 }]", bundle)
+        };
+        let ok = with(
+            "name = \"cyl\"\nkind = \"cylinder\"\nbody = \"humerus\"\ntranslation = [0.0, -0.1, 0.0]\nradius = 0.01\nlength = 0.05\nquadrant = \"-y\"",
+            "path_wrap = [{ object = \"cyl\" }]\nthelen = { kshape_active = 0.5, af = 0.3, flen = 1.8, max_contraction_velocity = 10.0 }",
+        );
+        let m = parse_model(&ok, "m.toml").unwrap();
+        assert_eq!(m.wrap_object.len(), 1);
+        assert_eq!(m.muscle[0].bundle[0].path_wrap.len(), 1);
+        assert_eq!(m.muscle[0].bundle[0].thelen.unwrap().flen, 1.8);
+        let bad = |object: &str, bundle: &str, field: &str, says: &str| {
+            let text = with(object, bundle);
+            let e = parse_model(&text, "m.toml").unwrap_err();
+            assert_eq!(e.field, field, "{e}");
+            assert!(e.message.contains(says), "{e}");
+            assert!(e.line > 0, "{e}");
+        };
+        let cyl = "name = \"cyl\"\nkind = \"cylinder\"\nbody = \"humerus\"\ntranslation = [0.0, 0.0, 0.0]\nradius = 0.01\nlength = 0.05";
+        bad(
+            &format!("{cyl}\nquadrant = \"up\""),
+            "path_wrap = [{ object = \"cyl\" }]",
+            "wrap_object[0].quadrant",
+            "expected all",
+        );
+        bad(
+            cyl,
+            "path_wrap = [{ object = \"nope\" }]",
+            "muscle[0].bundle[0].path_wrap[0].object",
+            "unknown wrap object",
+        );
+        bad(
+            cyl,
+            "path_wrap = [{ object = \"cyl\", first = 1, last = 1 }]",
+            "muscle[0].bundle[0].path_wrap[0].first",
+            "range 1..=1",
+        );
+        bad(
+            "name = \"e\"\nkind = \"ellipsoid\"\nbody = \"humerus\"\ntranslation = [0.0, 0.0, 0.0]\nradii = [0.01, 0.0, 0.01]",
+            "path_wrap = [{ object = \"e\" }]",
+            "wrap_object[0].radii",
+            "positive semi-axes",
+        );
+        bad(
+            cyl,
+            "path_wrap = [{ object = \"cyl\" }]\nwrap = [{ obstacle = \"head\", segment = 0 }]",
+            "muscle[0].bundle[0].path_wrap",
+            "not both",
+        );
     }
 }

@@ -751,3 +751,245 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
         a
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{bundle_path, Obstacle, Surface, WrapSide};
+
+    const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+    fn point(x: [f64; 3]) -> PathPoint {
+        PathPoint {
+            body: 0,
+            position: x,
+            velocity: [0.0; 3],
+        }
+    }
+
+    fn object(shape: Shape, quadrant: Option<&str>) -> WrapObject {
+        WrapObject {
+            body: 0,
+            origin: [0.0; 3],
+            rotation: I3,
+            shape,
+            quadrant: quadrant.and_then(|q| Quadrant::parse(q).unwrap()),
+            motion: RigidMotion::STATIC,
+        }
+    }
+
+    fn length(points: &[[f64; 3]], o: WrapObject) -> f64 {
+        let pts: Vec<PathPoint> = points.iter().map(|&x| point(x)).collect();
+        let w = PathWrap {
+            object: 0,
+            first: 0,
+            last: pts.len() - 1,
+        };
+        wrapped_path(&pts, &[o], &[w]).unwrap().length
+    }
+
+    #[test]
+    fn quadrants_parse_as_opensim_writes_them() {
+        assert_eq!(Quadrant::parse("all"), Some(None));
+        assert_eq!(
+            Quadrant::parse("x"),
+            Some(Some(Quadrant { axis: 0, sign: 1.0 }))
+        );
+        assert_eq!(
+            Quadrant::parse("-y"),
+            Some(Some(Quadrant {
+                axis: 1,
+                sign: -1.0
+            }))
+        );
+        assert_eq!(
+            Quadrant::parse("+z"),
+            Some(Some(Quadrant { axis: 2, sign: 1.0 }))
+        );
+        assert_eq!(Quadrant::parse("w"), None);
+        assert_eq!(Quadrant::parse(""), None);
+    }
+
+    /// A segment crossing an unconstrained cylinder wraps the short way;
+    /// the length equals the exact geodesic of `crate::path` on that side.
+    #[test]
+    fn crossing_cylinder_is_the_geodesic() {
+        let (p, s) = ([-0.1, 0.01, -0.02], [0.08, 0.005, 0.03]);
+        let cyl = Shape::Cylinder {
+            radius: 0.02,
+            length: 1.0,
+        };
+        let ours = length(&[p, s], object(cyl, None));
+        let reference = bundle_path(
+            &[point(p), point(s)],
+            &[Obstacle {
+                segment: 0,
+                surface: Surface::Cylinder {
+                    body: 0,
+                    centre: [0.0; 3],
+                    axis: [0.0, 0.0, 1.0],
+                    radius: 0.02,
+                    side: WrapSide::Toward([0.0, 1.0, 0.0]),
+                },
+                motion: RigidMotion::STATIC,
+            }],
+        )
+        .unwrap()
+        .length;
+        let straight = norm(sub(s, p));
+        assert!(ours > straight + 1e-4, "{ours} vs straight {straight}");
+        assert!((ours - reference).abs() < 1e-12, "{ours} vs {reference}");
+    }
+
+    /// OpenSim's quadrant rules: a segment that misses the cylinder on the
+    /// allowed side stays straight; one that misses it on the other side,
+    /// its ends on both sides, is forced round the allowed side; without a
+    /// quadrant both stay straight. Both ends on the wrong side wrap too.
+    #[test]
+    fn quadrant_forces_the_far_side() {
+        let cyl = Shape::Cylinder {
+            radius: 0.02,
+            length: 1.0,
+        };
+        let above = [[-0.1, 0.03, 0.0], [0.1, 0.03, 0.0]];
+        let straight = norm(sub(above[1], above[0]));
+        assert!((length(&above, object(cyl, Some("+y"))) - straight).abs() < 1e-15);
+        assert!((length(&above, object(cyl, None)) - straight).abs() < 1e-15);
+        // ends on both sides of y = 0 … the line passes above: not allowed
+        let slanted = [[-0.1, -0.01, 0.0], [0.1, 0.05, 0.0]];
+        let forced = length(&slanted, object(cyl, Some("-y")));
+        let st = norm(sub(slanted[1], slanted[0]));
+        assert!(forced > st + 0.01, "{forced} vs {st}");
+        // both ends on the wrong side: wrapped round the allowed side
+        let wrong = length(&above, object(cyl, Some("-y")));
+        assert!(wrong > straight + 0.02, "{wrong} vs {straight}");
+        // beyond the cylinder's length: straight
+        let short = Shape::Cylinder {
+            radius: 0.02,
+            length: 0.01,
+        };
+        let far = [[-0.1, 0.01, 0.2], [0.1, 0.0, 0.3]];
+        let st = norm(sub(far[1], far[0]));
+        assert!((length(&far, object(short, None)) - st).abs() < 1e-15);
+    }
+
+    /// On a sphere (an ellipsoid with equal semi-axes) the planar wrap is a
+    /// great circle: the length equals `crate::path`'s sphere geodesic,
+    /// and the tangent lines are tangent (⊥ the radius).
+    #[test]
+    fn sphere_wrap_is_the_great_circle() {
+        let (p, s) = ([-0.1, 0.004, 0.01], [0.09, -0.002, -0.015]);
+        let r = 0.025;
+        let pts = [point(p), point(s)];
+        let w = PathWrap {
+            object: 0,
+            first: 0,
+            last: 1,
+        };
+        let path = wrapped_path(
+            &pts,
+            &[object(Shape::Ellipsoid { radii: [r; 3] }, None)],
+            &[w],
+        )
+        .unwrap();
+        let reference = bundle_path(
+            &pts,
+            &[Obstacle {
+                segment: 0,
+                surface: Surface::Sphere {
+                    body: 0,
+                    centre: [0.0; 3],
+                    radius: r,
+                },
+                motion: RigidMotion::STATIC,
+            }],
+        )
+        .unwrap()
+        .length;
+        assert!(
+            (path.length - reference).abs() < 1e-9,
+            "{} vs {reference}",
+            path.length
+        );
+        let c = path.segments[0].contact.unwrap();
+        for (t, end) in [(c.first, p), (c.last, s)] {
+            assert!((norm(t) - r).abs() < 1e-12);
+            assert!(dot(t, sub(end, t)).abs() < 1e-12 * norm(sub(end, t)));
+        }
+    }
+
+    /// An ellipsoid wraps only a segment that enters it; the tangent points
+    /// lie on it and the tangent lines touch it (⊥ its normal there).
+    #[test]
+    fn ellipsoid_wraps_only_an_entering_segment() {
+        let a = [0.035, 0.02, 0.02];
+        let e = Shape::Ellipsoid { radii: a };
+        let miss = [[-0.1, 0.03, 0.0], [0.1, 0.025, 0.0]];
+        let st = norm(sub(miss[1], miss[0]));
+        assert!((length(&miss, object(e, Some("-y"))) - st).abs() < 1e-15);
+        let (p, s) = ([-0.1, 0.01, 0.004], [0.08, 0.004, -0.01]);
+        let pts = [point(p), point(s)];
+        let w = PathWrap {
+            object: 0,
+            first: 0,
+            last: 1,
+        };
+        for q in [None, Some("+y"), Some("-y")] {
+            let path = wrapped_path(&pts, &[object(e, q)], &[w]).unwrap();
+            assert!(path.length > norm(sub(s, p)));
+            let c = path.segments[0].contact.expect("wraps");
+            for (t, end) in [(c.first, p), (c.last, s)] {
+                let level: f64 = (0..3).map(|i| (t[i] / a[i]).powi(2)).sum();
+                assert!((level - 1.0).abs() < 1e-12, "{level}");
+                let n = [
+                    t[0] / (a[0] * a[0]),
+                    t[1] / (a[1] * a[1]),
+                    t[2] / (a[2] * a[2]),
+                ];
+                let d = sub(end, t);
+                assert!(dot(n, d).abs() < 1e-9 * norm(n) * norm(d), "{q:?}");
+            }
+            if let Some(q) = q {
+                // the arc passes on the quadrant's side
+                let mid = scale(add(c.first, c.last), 0.5);
+                assert_eq!(
+                    dsign(mid[1]),
+                    Quadrant::parse(q).unwrap().unwrap().sign,
+                    "{q}"
+                );
+            }
+        }
+    }
+
+    /// Two objects on one path: the loop settles (OpenSim's 0.5 mm) and
+    /// each object's tangent points bracket its arc in path order.
+    #[test]
+    fn two_objects_share_a_path() {
+        let cyl = Shape::Cylinder {
+            radius: 0.01,
+            length: 1.0,
+        };
+        let mut far = object(cyl, None);
+        far.origin = [0.1, 0.0, 0.0];
+        let near = object(cyl, None);
+        let pts: Vec<PathPoint> = [[-0.1, 0.005, 0.0], [0.2, 0.005, 0.0]].map(point).to_vec();
+        let wraps = [
+            PathWrap {
+                object: 0,
+                first: 0,
+                last: 1,
+            },
+            PathWrap {
+                object: 1,
+                first: 0,
+                last: 1,
+            },
+        ];
+        let path = wrapped_path(&pts, &[near, far], &wraps).unwrap();
+        // two point ends and two tangent pairs
+        assert_eq!(path.forces.len(), 6);
+        let xs: Vec<f64> = path.forces.iter().map(|f| f.point[0]).collect();
+        assert!(xs.windows(2).all(|w| w[0] <= w[1]), "{xs:?}");
+        assert!(path.length > 0.3);
+    }
+}

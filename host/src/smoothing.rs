@@ -756,4 +756,43 @@ mod tests {
             .to_string()
             .is_empty());
     }
+
+    /// The natural quintic spline reproduces a quadratic exactly (its third
+    /// and fourth derivatives vanish, as the end conditions ask), on even
+    /// and uneven knots; on a sampled sine its interior derivatives are
+    /// accurate far beyond the three-point differences.
+    #[test]
+    fn quintic_spline_derivatives_are_exact_for_quadratics() {
+        let even: Vec<f64> = (0..50).map(|i| i as f64 / 120.0).collect();
+        let uneven: Vec<f64> = (0..50)
+            .map(|i| i as f64 / 120.0 + 0.002 * ((i * 7 % 5) as f64 - 2.0) / 120.0)
+            .collect();
+        for t in [even, uneven] {
+            let x: Vec<f64> = t.iter().map(|&t| 0.3 - 1.5 * t + 4.0 * t * t).collect();
+            let (v, a) = quintic_spline_derivatives(&t, &x);
+            for i in 0..t.len() {
+                assert!(
+                    (v[i] - (-1.5 + 8.0 * t[i])).abs() < 1e-9,
+                    "v[{i}] = {}",
+                    v[i]
+                );
+                assert!((a[i] - 8.0).abs() < 1e-6, "a[{i}] = {}", a[i]);
+            }
+        }
+        let t: Vec<f64> = (0..241).map(|i| i as f64 / 120.0).collect();
+        let w = 2.0 * PI * 1.5;
+        let x: Vec<f64> = t.iter().map(|&t| (w * t).sin()).collect();
+        let (v, a) = quintic_spline_derivatives(&t, &x);
+        let (vd, ad) = derivatives(&t, &x);
+        let (mut ev, mut ea, mut edv, mut eda) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 60..181 {
+            ev = ev.max((v[i] - w * (w * t[i]).cos()).abs() / w);
+            ea = ea.max((a[i] + w * w * (w * t[i]).sin()).abs() / (w * w));
+            edv = edv.max((vd[i] - w * (w * t[i]).cos()).abs() / w);
+            eda = eda.max((ad[i] + w * w * (w * t[i]).sin()).abs() / (w * w));
+        }
+        // measured: 4.7e-11 and 5.3e-8 against 1.0e-3 and 5.1e-4
+        assert!(ev < 1e-9 && ea < 1e-6, "spline {ev:e} {ea:e}");
+        assert!(edv > 1e-4 && eda > 1e-4, "differences {edv:e} {eda:e}");
+    }
 }

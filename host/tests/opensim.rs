@@ -358,3 +358,144 @@ fn inverse_dynamics_unfiltered_matches_opensim() {
         assert!(n == 121 && e < 1e-6, "{c}: RMS {e} N·m over {n} frames");
     }
 }
+
+/// `wmido solve --model arm26.osim --motion …` with every method (WMIDO
+/// and EID with activation dynamics) and OpenSim's physiological muscles:
+/// every frame solved, and `wmido inverse-dynamics --derivatives spline`
+/// writes OpenSim's moments.
+#[test]
+fn cli_solves_arm26_with_every_method() {
+    let Some(dir) = data() else { return };
+    let exe = env!("CARGO_BIN_EXE_wmido");
+    let tmp = std::env::temp_dir().join(format!("wmido-arm26-{}", std::process::id()));
+    let osim = dir.join("arm26.osim");
+    let mot = dir.join("arm26_InverseKinematics.mot");
+    let mut costs = Vec::new();
+    for method in ["so", "mso", "eid", "wmido"] {
+        let out = tmp.join(method);
+        let run = std::process::Command::new(exe)
+            .args(["solve", "--method", method, "--criterion", "sumsq"])
+            .args(["--muscle-model", "physiological", "--derivatives", "spline"])
+            .arg("--model")
+            .arg(&osim)
+            .arg("--motion")
+            .arg(&mot)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{method}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["frames"], 121, "{method}");
+        assert_eq!(s["infeasible_frames"], 0, "{method}");
+        assert_eq!(s["muscle_model"], "physiological");
+        let csv = std::fs::read_to_string(out.join("activations.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 122, "{method}");
+        assert_eq!(
+            csv.lines().next().unwrap(),
+            "time,TRIlong,TRIlat,TRImed,BIClong,BICshort,BRA"
+        );
+        costs.push(s["total_cost"].as_f64().unwrap());
+    }
+    // SO is the least Σ a² (no rate limits); MSO, EID and WMIDO with
+    // activation dynamics pay a little for them
+    for (m, c) in ["mso", "eid", "wmido"].iter().zip(&costs[1..]) {
+        assert!(
+            *c >= costs[0] * (1.0 - 1e-9) && *c < costs[0] * 1.05,
+            "{m}: {c} vs SO {}",
+            costs[0]
+        );
+    }
+    let out = tmp.join("id");
+    let run = std::process::Command::new(exe)
+        .args([
+            "inverse-dynamics",
+            "--derivatives",
+            "spline",
+            "--cutoff-hz",
+            "off",
+        ])
+        .arg("--model")
+        .arg(&osim)
+        .arg("--motion")
+        .arg(&mot)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let ours = read_motion(&out.join("inverse_dynamics.sto")).unwrap();
+    let reference = read_motion(&dir.join("id_unfiltered/arm26_InverseDynamics.sto")).unwrap();
+    for c in ["r_shoulder_elev_moment", "r_elbow_flex_moment"] {
+        let (e, n) = rms(&reference, c, &ours.time, ours.column(c).unwrap());
+        assert!(n == 121 && e < 1e-6, "{c}: {e} over {n}");
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+}
+
+/// What the wmido model cannot represent is refused by name, not dropped.
+#[test]
+fn conversion_refuses_what_it_cannot_represent() {
+    let Some(dir) = data() else { return };
+    let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
+    let convert = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        let o = parse_osim(&text.replacen(from, to, 1), "arm26.osim").unwrap();
+        to_model_file(&o, "arm26.osim").unwrap_err().to_string()
+    };
+    let e = convert(
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
+    );
+    assert!(
+        e.contains("Body `r_humerus`/inertia") && e.contains("products of inertia"),
+        "{e}"
+    );
+    let e = convert(
+        "<coefficients> 1 0</coefficients>",
+        "<coefficients> 2 0</coefficients>",
+    );
+    assert!(
+        e.contains("Joint `r_shoulder`") && e.contains("LinearFunction 1 0"),
+        "{e}"
+    );
+    let e = convert(
+        "<orientation>0 0 0</orientation>",
+        "<orientation>0 0.1 0</orientation>",
+    );
+    assert!(
+        e.contains("Joint `offset`") && e.contains("orientation"),
+        "{e}"
+    );
+    // a mechanical element the reader does not know stops the import
+    let e = parse_osim(
+        &text
+            .replacen(
+                "<PathPoint name=\"TRIlong-P2\">",
+                "<MovingPathPoint name=\"TRIlong-P2\">",
+                1,
+            )
+            .replacen(
+                "</PathPoint>\n\t\t\t\t\t\t\t\t<PathPoint name=\"TRIlong-P3\">",
+                "</MovingPathPoint>\n\t\t\t\t\t\t\t\t<PathPoint name=\"TRIlong-P3\">",
+                1,
+            ),
+        "arm26.osim",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("MovingPathPoint `TRIlong-P2`: unsupported path point"),
+        "{e}"
+    );
+}
