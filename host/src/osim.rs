@@ -25,16 +25,7 @@ use std::path::Path;
 use roxmltree::{Document, Node};
 
 use crate::file_error::FileError;
-
-/// A quadrant constraint of a wrap object: the path must pass on the side
-/// where coordinate `axis` of the wrap object's frame has sign `sign`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Quadrant {
-    /// 0 = x, 1 = y, 2 = z.
-    pub axis: usize,
-    /// +1 or −1.
-    pub sign: i8,
-}
+pub use crate::path_wrap::Quadrant;
 
 /// The shape of a wrap object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -467,7 +458,7 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
             }
             let quadrant = match r.child(w, "quadrant") {
                 None => None,
-                Some(q) => parse_quadrant(Reader::text(q)).ok_or_else(|| {
+                Some(q) => Quadrant::parse(Reader::text(q)).ok_or_else(|| {
                     r.err(
                         q,
                         format!("{}/quadrant", Reader::what(w)),
@@ -495,26 +486,6 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
         }
     }
     Ok(())
-}
-
-/// `all` → `Some(None)`; `x`/`+x` → +x; `-y` → −y; else `None`.
-fn parse_quadrant(s: &str) -> Option<Option<Quadrant>> {
-    let s = s.trim().to_ascii_lowercase();
-    if s == "all" {
-        return Some(None);
-    }
-    let (sign, rest) = match s.as_bytes().first()? {
-        b'-' => (-1, &s[1..]),
-        b'+' => (1, &s[1..]),
-        _ => (1, &s[..]),
-    };
-    let axis = match rest {
-        "x" => 0,
-        "y" => 1,
-        "z" => 2,
-        _ => return None,
-    };
-    Some(Some(Quadrant { axis, sign }))
 }
 
 fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
@@ -1018,7 +989,7 @@ pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::Model
         let quadrant = w.quadrant.map(|q| {
             format!(
                 "{}{}",
-                if q.sign < 0 { "-" } else { "+" },
+                if q.sign < 0.0 { "-" } else { "+" },
                 ["x", "y", "z"][q.axis]
             )
         });

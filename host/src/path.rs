@@ -359,16 +359,7 @@ impl std::error::Error for PathError {}
 /// `points` are the path points in order (origin first); each obstacle acts
 /// on the segment it names, at most one per segment.
 pub fn bundle_path(points: &[PathPoint], obstacles: &[Obstacle]) -> Result<BundlePath, PathError> {
-    if points.len() < 2 {
-        return Err(PathError::TooFewPoints {
-            count: points.len(),
-        });
-    }
-    for (i, p) in points.iter().enumerate() {
-        if !(finite(p.position) && finite(p.velocity)) {
-            return Err(PathError::NonFinitePoint { point: i });
-        }
-    }
+    check_points(points)?;
     let nseg = points.len() - 1;
     let mut on_segment: Vec<Option<usize>> = vec![None; nseg];
     for (j, o) in obstacles.iter().enumerate() {
@@ -457,20 +448,48 @@ pub fn bundle_path(points: &[PathPoint], obstacles: &[Obstacle]) -> Result<Bundl
             direction: n.f,
         })
         .collect();
-    let all_finite = length.is_finite()
-        && speed.is_finite()
-        && forces
-            .iter()
-            .all(|f| finite(f.direction) && finite(f.point));
-    if !all_finite {
-        return Err(PathError::NonFiniteResult);
+    BundlePath::checked(length, speed, forces, segments)
+}
+
+/// At least two points, each with a finite position and velocity.
+pub(crate) fn check_points(points: &[PathPoint]) -> Result<(), PathError> {
+    if points.len() < 2 {
+        return Err(PathError::TooFewPoints {
+            count: points.len(),
+        });
     }
-    Ok(BundlePath {
-        length,
-        speed,
-        forces,
-        segments,
-    })
+    for (i, p) in points.iter().enumerate() {
+        if !(finite(p.position) && finite(p.velocity)) {
+            return Err(PathError::NonFinitePoint { point: i });
+        }
+    }
+    Ok(())
+}
+
+impl BundlePath {
+    /// The path from its parts, or [`PathError::NonFiniteResult`] if a
+    /// length, speed, point or direction is not finite.
+    pub(crate) fn checked(
+        length: f64,
+        speed: f64,
+        forces: Vec<PointForce>,
+        segments: Vec<SegmentPath>,
+    ) -> Result<BundlePath, PathError> {
+        let all_finite = length.is_finite()
+            && speed.is_finite()
+            && forces
+                .iter()
+                .all(|f| finite(f.direction) && finite(f.point));
+        if !all_finite {
+            return Err(PathError::NonFiniteResult);
+        }
+        Ok(BundlePath {
+            length,
+            speed,
+            forces,
+            segments,
+        })
+    }
 }
 
 /// A point of the polyline: body, position, velocity, accumulated force.
@@ -686,27 +705,27 @@ fn wrap_cylinder(
     }))
 }
 
-fn finite(x: [f64; 3]) -> bool {
+pub(crate) fn finite(x: [f64; 3]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
-fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
+pub(crate) fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
     [a[0] * k, a[1] * k, a[2] * k]
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -714,7 +733,7 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn norm(a: [f64; 3]) -> f64 {
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 

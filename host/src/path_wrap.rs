@@ -47,7 +47,8 @@
 use std::f64::consts::PI;
 
 use crate::path::{
-    BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
+    add, check_points, cross, dot, finite, norm, scale, sub, BundlePath, Contact, PathError,
+    PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
 };
 
 /// A side constraint: the path must pass where coordinate `axis` of the
@@ -195,16 +196,7 @@ pub fn wrapped_path(
     objects: &[WrapObject],
     wraps: &[PathWrap],
 ) -> Result<BundlePath, PathError> {
-    if points.len() < 2 {
-        return Err(PathError::TooFewPoints {
-            count: points.len(),
-        });
-    }
-    for (i, p) in points.iter().enumerate() {
-        if !(finite(p.position) && finite(p.velocity)) {
-            return Err(PathError::NonFinitePoint { point: i });
-        }
-    }
+    check_points(points)?;
     for k in 0..points.len() - 1 {
         if norm(sub(points[k + 1].position, points[k].position)) <= MIN_LENGTH {
             return Err(PathError::CoincidentPoints { segment: k });
@@ -408,20 +400,7 @@ fn assemble(
         forces[k].direction = add(forces[k].direction, u);
         forces[k + 1].direction = sub(forces[k + 1].direction, u);
     }
-    let ok = length.is_finite()
-        && speed.is_finite()
-        && forces
-            .iter()
-            .all(|f| finite(f.point) && finite(f.direction));
-    if !ok {
-        return Err(PathError::NonFiniteResult);
-    }
-    Ok(BundlePath {
-        length,
-        speed,
-        forces,
-        segments,
-    })
+    BundlePath::checked(length, speed, forces, segments)
 }
 
 fn to_object(o: &WrapObject, x: [f64; 3]) -> [f64; 3] {
@@ -718,31 +697,6 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     }
 }
 
-fn finite(v: [f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let n = norm(a);
     if n > 0.0 {

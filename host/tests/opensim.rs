@@ -366,28 +366,41 @@ fn inverse_dynamics_unfiltered_matches_opensim() {
 #[test]
 fn cli_solves_arm26_with_every_method() {
     let Some(dir) = data() else { return };
-    let exe = env!("CARGO_BIN_EXE_wmido");
     let tmp = std::env::temp_dir().join(format!("wmido-arm26-{}", std::process::id()));
-    let osim = dir.join("arm26.osim");
-    let mot = dir.join("arm26_InverseKinematics.mot");
-    let mut costs = Vec::new();
-    for method in ["so", "mso", "eid", "wmido"] {
-        let out = tmp.join(method);
-        let run = std::process::Command::new(exe)
-            .args(["solve", "--method", method, "--criterion", "sumsq"])
-            .args(["--muscle-model", "physiological", "--derivatives", "spline"])
+    // runs `wmido <args> --model arm26.osim --motion … --out <out>`
+    let wmido = |args: &[&str], out: &Path| {
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+            .args(args)
             .arg("--model")
-            .arg(&osim)
+            .arg(dir.join("arm26.osim"))
             .arg("--motion")
-            .arg(&mot)
+            .arg(dir.join("arm26_InverseKinematics.mot"))
             .arg("--out")
-            .arg(&out)
+            .arg(out)
             .output()
             .unwrap();
         assert!(
             run.status.success(),
-            "{method}: {}",
+            "{args:?}: {}",
             String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    let mut costs = Vec::new();
+    for method in ["so", "mso", "eid", "wmido"] {
+        let out = tmp.join(method);
+        wmido(
+            &[
+                "solve",
+                "--method",
+                method,
+                "--criterion",
+                "sumsq",
+                "--muscle-model",
+                "physiological",
+                "--derivatives",
+                "spline",
+            ],
+            &out,
         );
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
@@ -413,26 +426,15 @@ fn cli_solves_arm26_with_every_method() {
         );
     }
     let out = tmp.join("id");
-    let run = std::process::Command::new(exe)
-        .args([
+    wmido(
+        &[
             "inverse-dynamics",
             "--derivatives",
             "spline",
             "--cutoff-hz",
             "off",
-        ])
-        .arg("--model")
-        .arg(&osim)
-        .arg("--motion")
-        .arg(&mot)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+        ],
+        &out,
     );
     let ours = read_motion(&out.join("inverse_dynamics.sto")).unwrap();
     let reference = read_motion(&dir.join("id_unfiltered/arm26_InverseDynamics.sto")).unwrap();
@@ -453,30 +455,29 @@ fn conversion_refuses_what_it_cannot_represent() {
         let o = parse_osim(&text.replacen(from, to, 1), "arm26.osim").unwrap();
         to_model_file(&o, "arm26.osim").unwrap_err().to_string()
     };
-    let e = convert(
-        "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
-        "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
-    );
-    assert!(
-        e.contains("Body `r_humerus`/inertia") && e.contains("products of inertia"),
-        "{e}"
-    );
-    let e = convert(
-        "<coefficients> 1 0</coefficients>",
-        "<coefficients> 2 0</coefficients>",
-    );
-    assert!(
-        e.contains("Joint `r_shoulder`") && e.contains("LinearFunction 1 0"),
-        "{e}"
-    );
-    let e = convert(
-        "<orientation>0 0 0</orientation>",
-        "<orientation>0 0.1 0</orientation>",
-    );
-    assert!(
-        e.contains("Joint `offset`") && e.contains("orientation"),
-        "{e}"
-    );
+    for (from, to, names, says) in [
+        (
+            "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
+            "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
+            "Body `r_humerus`/inertia",
+            "products of inertia",
+        ),
+        (
+            "<coefficients> 1 0</coefficients>",
+            "<coefficients> 2 0</coefficients>",
+            "Joint `r_shoulder`",
+            "LinearFunction 1 0",
+        ),
+        (
+            "<orientation>0 0 0</orientation>",
+            "<orientation>0 0.1 0</orientation>",
+            "Joint `offset`",
+            "orientation",
+        ),
+    ] {
+        let e = convert(from, to);
+        assert!(e.contains(names) && e.contains(says), "{e}");
+    }
     // a mechanical element the reader does not know stops the import
     let e = parse_osim(
         &text
