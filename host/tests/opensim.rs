@@ -500,3 +500,47 @@ fn conversion_refuses_what_it_cannot_represent() {
         "{e}"
     );
 }
+
+/// A truncated or corrupted `.osim` gives an error naming the file and a
+/// line, never a panic; NaN or an overflowing number is named.
+#[test]
+fn broken_osim_files_are_errors() {
+    let Some(dir) = data() else { return };
+    let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
+    let mut cut = 0;
+    let mut checked = 0;
+    while cut < text.len() {
+        if text.is_char_boundary(cut) {
+            let r =
+                parse_osim(&text[..cut], "cut.osim").and_then(|o| to_model_file(&o, "cut.osim"));
+            let e = r.expect_err("a truncated model is an error");
+            assert_eq!(e.file, "cut.osim");
+            checked += 1;
+        }
+        cut += 613;
+    }
+    assert!(checked > 100, "{checked}");
+    for bad in ["nan", "1e999", "-inf", "0x12"] {
+        let t = text.replacen(
+            "<mass>1.8645719999999999</mass>",
+            &format!("<mass>{bad}</mass>"),
+            1,
+        );
+        let e = parse_osim(&t, "m.osim").unwrap_err();
+        assert!(
+            e.field.contains("Body `r_humerus`/mass") && e.line == 226,
+            "{bad}: {e}"
+        );
+    }
+    let t = text.replacen(
+        "<max_isometric_force>798.51999999999998</max_isometric_force>",
+        "<max_isometric_force>-1</max_isometric_force>",
+        1,
+    );
+    let e = parse_osim(&t, "m.osim").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("Thelen2003Muscle `TRIlong`/max_isometric_force: must be positive"),
+        "{e}"
+    );
+}
