@@ -24,5 +24,6 @@ pub mod reference;
 pub mod rhythm;
 pub mod smoothing;
 pub mod solve;
+pub mod spool;
 pub mod synthetic;
 pub mod verify;
