@@ -4,6 +4,9 @@
 //! three-point finite differences valid on uneven sampling.
 
 use std::fmt;
+use std::io;
+
+use crate::spool::{Cursor, Direction, Spool, Storage};
 
 /// Coefficients of a 3rd-order IIR filter
 /// `H(z) = (b0 + b1 z⁻¹ + b2 z⁻² + b3 z⁻³) / (a0 + a1 z⁻¹ + a2 z⁻² + a3 z⁻³)`
@@ -87,18 +90,39 @@ fn lfilter_zi(c: &Coeffs) -> [f64; 3] {
     [z0, z1, z2]
 }
 
-/// Filters `x` (transposed direct form II, as scipy's `lfilter`) from the
-/// state `z`.
-fn lfilter(c: &Coeffs, x: impl Iterator<Item = f64>, mut z: [f64; 3]) -> Vec<f64> {
-    let (b, a) = (&c.b, &c.a);
-    x.map(|xn| {
+/// One channel of the filter in transposed direct form II (as scipy's
+/// `lfilter`): its coefficients and its three delays.
+#[derive(Clone, Copy, Debug)]
+struct Iir3 {
+    c: Coeffs,
+    z: [f64; 3],
+}
+
+impl Iir3 {
+    /// At rest for a constant input `v` (the state `lfilter_zi · v`).
+    fn at_rest(c: &Coeffs, v: f64) -> Iir3 {
+        let zi = lfilter_zi(c);
+        Iir3 {
+            c: *c,
+            z: [zi[0] * v, zi[1] * v, zi[2] * v],
+        }
+    }
+
+    /// Filters one sample.
+    fn step(&mut self, xn: f64) -> f64 {
+        let (b, a, z) = (&self.c.b, &self.c.a, &mut self.z);
         let y = b[0] * xn + z[0];
         z[0] = b[1] * xn - a[1] * y + z[1];
         z[1] = b[2] * xn - a[2] * y + z[2];
         z[2] = b[3] * xn - a[3] * y;
         y
-    })
-    .collect()
+    }
+}
+
+/// Filters `x` from rest at the constant input `v` (see [`Iir3::at_rest`]).
+fn lfilter(c: &Coeffs, x: impl Iterator<Item = f64>, v: f64) -> Vec<f64> {
+    let mut f = Iir3::at_rest(c, v);
+    x.map(|xn| f.step(xn)).collect()
 }
 
 /// Zero-phase filtering: `x` filtered forward, then the result filtered
@@ -134,13 +158,159 @@ pub fn filtfilt_padded(x: &[f64], c: &Coeffs, pad: usize) -> Vec<f64> {
     ext.extend((0..pad).map(|i| 2.0 * first - x[pad - i]));
     ext.extend_from_slice(x);
     ext.extend((0..pad).map(|i| 2.0 * last - x[n - 2 - i]));
-    let zi = lfilter_zi(c);
-    let scaled = |v: f64| [zi[0] * v, zi[1] * v, zi[2] * v];
-    let fwd = lfilter(c, ext.iter().copied(), scaled(ext[0]));
+    let fwd = lfilter(c, ext.iter().copied(), ext[0]);
     let y0 = fwd[fwd.len() - 1];
-    let mut back = lfilter(c, fwd.iter().rev().copied(), scaled(y0));
+    let mut back = lfilter(c, fwd.iter().rev().copied(), y0);
     back.reverse();
     back.drain(pad..pad + n).collect()
+}
+
+/// [`filtfilt_padded`] of every column `skip..` of the records of `raw`
+/// (one record per sample, in order), on spools instead of in memory, and
+/// bit for bit the same result: the same operations on the same values in
+/// the same order, only the storage differs. With `n` samples and `p =
+/// min(pad, n − 1)`:
+///
+/// 1. *forward*: each column's filter starts at rest at the first value of
+///    the odd extension and runs over the start extension `2·x[0] − x[j]`
+///    (`j = p, …, 1`: records read backwards), the samples, and the end
+///    extension `2·x[n−1] − x[j]` (`j = n−2, …, n−1−p`, backwards); the
+///    `n + p` outputs from the first sample on go to a spool (those of the
+///    start extension only feed the filter's state: the backward pass
+///    would reach them after the samples, and they are cut off);
+/// 2. *backward*: from rest at the last forward output, over that spool
+///    backwards; the outputs of the `n` samples go to the spool returned.
+///
+/// The result is therefore in **reverse order**: its record `r` is sample
+/// `n − 1 − r` (read it with a [`Direction::Backward`] cursor). Memory: one
+/// block per cursor whatever `n`; storage: `2n + p` records of `width −
+/// skip` values besides `raw`.
+///
+/// # Errors
+/// Reading or writing a spool failed.
+pub fn filtfilt_spool(
+    raw: &mut Spool,
+    skip: usize,
+    c: &Coeffs,
+    pad: usize,
+    storage: Storage,
+) -> io::Result<Spool> {
+    let w = raw.width() - skip;
+    let n = raw.len();
+    let mut out = Spool::new(w, storage)?;
+    if n == 0 {
+        return Ok(out);
+    }
+    let pad = pad.min(n - 1);
+    let record = |raw: &mut Spool, i: usize| -> io::Result<Vec<f64>> {
+        let mut cur = raw.cursor(i..i + 1, Direction::Forward);
+        let r = cur.next(raw)?.map(|r| r[skip..].to_vec());
+        r.ok_or_else(|| io::Error::other("spool shorter than its length"))
+    };
+    let (first, last) = (record(raw, 0)?, record(raw, n - 1)?);
+    let start = if pad > 0 {
+        let xp = record(raw, pad)?;
+        (0..w).map(|j| 2.0 * first[j] - xp[j]).collect()
+    } else {
+        first.clone()
+    };
+    let mut f: Vec<Iir3> = start.iter().map(|&v| Iir3::at_rest(c, v)).collect();
+    let mut fwd = Spool::new(w, storage)?;
+    let mut y = vec![0.0; w];
+    // the start extension: samples pad, …, 1
+    let mut cur = raw.cursor(1..pad + 1, Direction::Backward);
+    while let Some(r) = cur.next(raw)? {
+        for j in 0..w {
+            f[j].step(2.0 * first[j] - r[skip + j]);
+        }
+    }
+    // the samples
+    let mut cur = raw.cursor(0..n, Direction::Forward);
+    while let Some(r) = cur.next(raw)? {
+        for j in 0..w {
+            y[j] = f[j].step(r[skip + j]);
+        }
+        fwd.push(&y)?;
+    }
+    // the end extension: samples n − 2, …, n − 1 − pad
+    let mut cur = raw.cursor(n - 1 - pad..n - 1, Direction::Backward);
+    while let Some(r) = cur.next(raw)? {
+        for j in 0..w {
+            y[j] = f[j].step(2.0 * last[j] - r[skip + j]);
+        }
+        fwd.push(&y)?;
+    }
+    // backwards from the last forward output; y holds it
+    let mut b: Vec<Iir3> = y.iter().map(|&v| Iir3::at_rest(c, v)).collect();
+    let total = fwd.len();
+    let mut cur = fwd.cursor(0..total, Direction::Backward);
+    let mut e = total;
+    while let Some(r) = cur.next(&mut fwd)? {
+        e -= 1;
+        for j in 0..w {
+            y[j] = b[j].step(r[j]);
+        }
+        if e < n {
+            out.push(&y)?;
+        }
+    }
+    Ok(out)
+}
+
+/// The odd extension [`smooth_and_differentiate`] gives a series of `n`
+/// samples at each end: `max(12, n/2)`, at most `n − 1`.
+pub fn smoothing_pad(n: usize) -> usize {
+    (n / 2).max(12).min(n.saturating_sub(1))
+}
+
+/// The sampling checks of [`smooth_and_differentiate`] when it filters,
+/// for a series known by its first and last times and its length: every
+/// step must be within 1 % of the mean step, whose inverse is the
+/// sampling rate, and the cut-off below its Nyquist frequency.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UniformSampling {
+    /// `(t[n−1] − t[0]) / (n − 1)`, s.
+    pub mean_step: f64,
+}
+
+impl UniformSampling {
+    /// For `n >= 2` samples from `first` to `last` (s).
+    pub fn new(first: f64, last: f64, n: usize) -> UniformSampling {
+        UniformSampling {
+            mean_step: (last - first) / (n - 1) as f64,
+        }
+    }
+
+    /// Checks the step from `time[index]` to `time[index + 1]` (s).
+    ///
+    /// # Errors
+    /// [`SmoothingError::UnevenSampling`] if it is more than 1 % off the
+    /// mean.
+    pub fn check_step(&self, index: usize, step: f64) -> Result<(), SmoothingError> {
+        if (step - self.mean_step).abs() > 0.01 * self.mean_step {
+            return Err(SmoothingError::UnevenSampling {
+                index,
+                step,
+                mean_step: self.mean_step,
+            });
+        }
+        Ok(())
+    }
+
+    /// The filter for `cutoff_hz` at the mean sampling rate.
+    ///
+    /// # Errors
+    /// [`SmoothingError::InvalidCutoff`] unless `0 < cutoff_hz < f_s/2`.
+    pub fn lowpass(&self, cutoff_hz: f64) -> Result<Coeffs, SmoothingError> {
+        let fs = 1.0 / self.mean_step;
+        if !(cutoff_hz > 0.0 && cutoff_hz < 0.5 * fs && cutoff_hz.is_finite()) {
+            return Err(SmoothingError::InvalidCutoff {
+                cutoff_hz,
+                nyquist_hz: 0.5 * fs,
+            });
+        }
+        Ok(butterworth3_lowpass(cutoff_hz, fs))
+    }
 }
 
 /// Weights of the derivatives of orders 0, 1, 2 at `z` of the polynomial
@@ -220,19 +390,223 @@ pub fn derivatives(time: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
         }
         _ => {}
     }
+    (0..n).map(|i| derivatives_at(time, x, 0, n, i)).unzip()
+}
+
+/// The samples `lo..hi` that [`derivatives`] uses at sample `i` of `n`
+/// (`n >= 3`): `i − 1..i + 2` inside, the first three or four at the start
+/// and the last three or four at the end.
+fn stencil(n: usize, i: usize) -> (usize, usize) {
     let end2 = n.min(4);
-    let mut vel = vec![0.0; n];
-    let mut acc = vec![0.0; n];
-    vel[0] = apply(time, x, 0, 0, 3, 1);
-    acc[0] = apply(time, x, 0, 0, end2, 2);
-    for i in 1..n - 1 {
-        let w = fd_weights(time[i], &time[i - 1..i + 2]);
-        vel[i] = (0..3).map(|j| w[1][j] * x[i - 1 + j]).sum();
-        acc[i] = (0..3).map(|j| w[2][j] * x[i - 1 + j]).sum();
+    if i == 0 {
+        (0, end2)
+    } else if i == n - 1 {
+        (n - end2, n)
+    } else {
+        (i - 1, i + 2)
     }
-    vel[n - 1] = apply(time, x, n - 1, n - 3, 3, 1);
-    acc[n - 1] = apply(time, x, n - 1, n - end2, end2, 2);
-    (vel, acc)
+}
+
+/// Velocity and acceleration at sample `i` of a series of `n` samples, as
+/// [`derivatives`] gives them, from a window of it: `time[j]` and `x[j]`
+/// are sample `offset + j`, and the window must hold the samples the
+/// formula at `i` uses (all of them for `n < 3`, else [`stencil`]).
+fn derivatives_at(time: &[f64], x: &[f64], offset: usize, n: usize, i: usize) -> (f64, f64) {
+    match n {
+        0 | 1 => return (0.0, 0.0),
+        2 => return ((x[1] - x[0]) / (time[1] - time[0]), 0.0),
+        _ => {}
+    }
+    let at = i - offset;
+    if i == 0 || i == n - 1 {
+        let end2 = n.min(4);
+        let (v0, a0) = if i == 0 { (0, 0) } else { (n - 3, n - end2) };
+        (
+            apply(time, x, at, v0 - offset, 3, 1),
+            apply(time, x, at, a0 - offset, end2, 2),
+        )
+    } else {
+        let w = fd_weights(time[at], &time[at - 1..at + 2]);
+        (
+            (0..3).map(|j| w[1][j] * x[at - 1 + j]).sum(),
+            (0..3).map(|j| w[2][j] * x[at - 1 + j]).sum(),
+        )
+    }
+}
+
+/// Samples that must be seen around one being differentiated: the widest
+/// [`stencil`] is four samples, plus the newest.
+const WINDOW: usize = 5;
+
+/// [`derivatives`] of several columns sample by sample, from samples given
+/// in order, bit for bit the same values, holding at most five samples:
+/// give samples with [`Differentiator::give`] until
+/// [`Differentiator::wanted`] are in, then [`Differentiator::take`] the
+/// next sample's position, velocity and acceleration.
+pub struct Differentiator {
+    n: usize,
+    /// Recording index of the window's first sample.
+    offset: usize,
+    time: Vec<f64>,
+    /// Per column, the window's values.
+    cols: Vec<Vec<f64>>,
+    /// The next sample to differentiate.
+    next: usize,
+}
+
+impl Differentiator {
+    /// For a series of `n` samples of `width` columns.
+    pub fn new(n: usize, width: usize) -> Differentiator {
+        Differentiator {
+            n,
+            offset: 0,
+            time: Vec::with_capacity(WINDOW),
+            cols: vec![Vec::with_capacity(WINDOW); width],
+            next: 0,
+        }
+    }
+
+    /// Samples given so far.
+    pub fn given(&self) -> usize {
+        self.offset + self.time.len()
+    }
+
+    /// How many samples must have been given before the next one can be
+    /// taken; `None` once all `n` have been taken.
+    pub fn wanted(&self) -> Option<usize> {
+        match (self.next, self.n) {
+            (i, n) if i >= n => None,
+            (_, n) if n < 3 => Some(n),
+            (i, n) => Some(stencil(n, i).1),
+        }
+    }
+
+    /// Gives the next sample: its time (s) and one value per column.
+    pub fn give(&mut self, time: f64, x: &[f64]) {
+        debug_assert_eq!(x.len(), self.cols.len());
+        if self.time.len() == WINDOW && self.n >= 3 {
+            self.time.remove(0);
+            for c in &mut self.cols {
+                c.remove(0);
+            }
+            self.offset += 1;
+        }
+        self.time.push(time);
+        for (c, v) in self.cols.iter_mut().zip(x) {
+            c.push(*v);
+        }
+    }
+
+    /// The next sample's time (s), with its values, velocities and
+    /// accelerations written to `q`, `qd`, `qdd` (one per column); `None`
+    /// if [`Differentiator::wanted`] samples are not in yet, or all have
+    /// been taken.
+    pub fn take(&mut self, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) -> Option<f64> {
+        let i = self.next;
+        if self.given() < self.wanted()? {
+            return None;
+        }
+        let at = i - self.offset;
+        for (c, x) in self.cols.iter().enumerate() {
+            q[c] = x[at];
+            (qd[c], qdd[c]) = derivatives_at(&self.time, x, self.offset, self.n, i);
+        }
+        self.next += 1;
+        Some(self.time[at])
+    }
+}
+
+/// The positions, velocities and accelerations of a recording's columns,
+/// sample by sample, from a spool of its raw samples: what
+/// [`smooth_and_differentiate`] gives each column (bit for bit), in
+/// memory that does not grow with the recording (the filtered series is
+/// spooled, see [`filtfilt_spool`]; the derivatives need five samples, see
+/// [`Differentiator`]). The sampling checks are the caller's (see
+/// [`UniformSampling`]).
+pub struct SmoothedStream {
+    raw: Spool,
+    /// The filtered positions, last sample first; `None`: unfiltered.
+    filtered: Option<Spool>,
+    times: Cursor,
+    positions: Cursor,
+    diff: Differentiator,
+    x: Vec<f64>,
+}
+
+impl SmoothedStream {
+    /// `raw` holds one record per sample, `[t, x_0, …, x_{w−1}]` (s, then
+    /// the columns' values), in order; `filter` is the low-pass and the odd
+    /// extension at each end (see [`filtfilt_padded`]), or `None` to
+    /// differentiate the raw values.
+    ///
+    /// # Errors
+    /// Reading or writing a spool failed.
+    pub fn new(
+        mut raw: Spool,
+        filter: Option<(&Coeffs, usize)>,
+        storage: Storage,
+    ) -> io::Result<SmoothedStream> {
+        let n = raw.len();
+        let w = raw.width().saturating_sub(1);
+        let filtered = match filter {
+            Some((c, pad)) => Some(filtfilt_spool(&mut raw, 1, c, pad, storage)?),
+            None => None,
+        };
+        let positions = match &filtered {
+            Some(f) => f.cursor(0..n, Direction::Backward),
+            None => raw.cursor(0..n, Direction::Forward),
+        };
+        Ok(SmoothedStream {
+            times: raw.cursor(0..n, Direction::Forward),
+            raw,
+            filtered,
+            positions,
+            diff: Differentiator::new(n, w),
+            x: vec![0.0; w],
+        })
+    }
+
+    /// Samples in the recording.
+    pub fn len(&self) -> usize {
+        self.raw.len()
+    }
+
+    /// No samples.
+    pub fn is_empty(&self) -> bool {
+        self.raw.is_empty()
+    }
+
+    /// The next sample's time (s), with each column's position, velocity
+    /// and acceleration in `q`, `qd`, `qdd`; `None` after the last.
+    ///
+    /// # Errors
+    /// Reading a spool failed.
+    pub fn next(
+        &mut self,
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) -> io::Result<Option<f64>> {
+        let Some(wanted) = self.diff.wanted() else {
+            return Ok(None);
+        };
+        while self.diff.given() < wanted {
+            let missing = || io::Error::other("spool shorter than its length");
+            let t = self.times.next(&mut self.raw)?.ok_or_else(missing)?[0];
+            match &mut self.filtered {
+                Some(f) => {
+                    let p = self.positions.next(f)?.ok_or_else(missing)?;
+                    self.x.copy_from_slice(p);
+                }
+                None => {
+                    let p = self.positions.next(&mut self.raw)?.ok_or_else(missing)?;
+                    self.x.copy_from_slice(&p[1..]);
+                }
+            }
+            self.diff.give(t, &self.x);
+        }
+        Ok(self.diff.take(q, qd, qdd))
+    }
 }
 
 /// Why [`smooth_and_differentiate`] refused its input.
@@ -374,24 +748,11 @@ pub fn smooth_and_differentiate(
     let pos = match cutoff_hz {
         None => x.to_vec(),
         Some(fc) => {
-            let mean_step = (time[n - 1] - time[0]) / (n - 1) as f64;
-            if let Some(index) =
-                (0..n - 1).find(|&i| (time[i + 1] - time[i] - mean_step).abs() > 0.01 * mean_step)
-            {
-                return Err(SmoothingError::UnevenSampling {
-                    index,
-                    step: time[index + 1] - time[index],
-                    mean_step,
-                });
+            let sampling = UniformSampling::new(time[0], time[n - 1], n);
+            for i in 0..n - 1 {
+                sampling.check_step(i, time[i + 1] - time[i])?;
             }
-            let fs = 1.0 / mean_step;
-            if !(fc > 0.0 && fc < 0.5 * fs && fc.is_finite()) {
-                return Err(SmoothingError::InvalidCutoff {
-                    cutoff_hz: fc,
-                    nyquist_hz: 0.5 * fs,
-                });
-            }
-            filtfilt_padded(x, &butterworth3_lowpass(fc, fs), (n / 2).max(12))
+            filtfilt_padded(x, &sampling.lowpass(fc)?, smoothing_pad(n))
         }
     };
     let (vel, acc) = derivatives(time, &pos);
@@ -606,5 +967,70 @@ mod tests {
         assert!(!SmoothingError::TooFewSamples { samples: 1 }
             .to_string()
             .is_empty());
+    }
+
+    /// The streamed smoothing ([`SmoothedStream`]: spooled two-pass
+    /// filtfilt, five-sample derivatives) gives every sample of every
+    /// column bit for bit what [`smooth_and_differentiate`] gives over the
+    /// whole series: tolerance 0, as the same operations run on the same
+    /// values in the same order. Checked at every sample, so at both ends
+    /// (where the odd extension and the one-sided formulas act) and across
+    /// block boundaries (blocks of 7 records against series of up to 2,503
+    /// samples with 1,251 samples of extension: hundreds of boundaries, in
+    /// both directions), for memory and file spools, short series (n = 3,
+    /// 4, 5 and around the 12-sample minimum extension) and without a
+    /// filter.
+    #[test]
+    fn streamed_smoothing_equals_whole_series() {
+        let mut seed = 8u64;
+        for n in [3usize, 4, 5, 12, 13, 24, 25, 26, 1001, 2503] {
+            let time: Vec<f64> = (0..n)
+                .map(|i| i as f64 * 0.01 + 1e-5 * lcg(&mut seed))
+                .collect();
+            let cols: Vec<Vec<f64>> = vec![
+                time.iter()
+                    .map(|t| (3.1 * t).sin() + 0.3 * (17.0 * t).cos())
+                    .collect(),
+                (0..n).map(|_| 2.0 * lcg(&mut seed) - 1.0).collect(),
+                vec![-0.7; n],
+            ];
+            for cutoff in [Some(6.0), None] {
+                let want: Vec<Smoothed> = cols
+                    .iter()
+                    .map(|x| smooth_and_differentiate(&time, x, cutoff).unwrap())
+                    .collect();
+                for storage in [
+                    Storage::Memory { block: 7 },
+                    Storage::TempFile { block: 7 },
+                    Storage::TEMP_FILE,
+                ] {
+                    let mut raw = Spool::new(1 + cols.len(), storage).unwrap();
+                    for i in 0..n {
+                        raw.push(&[time[i], cols[0][i], cols[1][i], cols[2][i]])
+                            .unwrap();
+                    }
+                    let sampling = UniformSampling::new(time[0], time[n - 1], n);
+                    let c = cutoff.map(|fc| sampling.lowpass(fc).unwrap());
+                    let filter = c.as_ref().map(|c| (c, smoothing_pad(n)));
+                    let mut st = SmoothedStream::new(raw, filter, storage).unwrap();
+                    assert_eq!(st.len(), n);
+                    let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+                    let mut i = 0;
+                    while let Some(t) = st.next(&mut q, &mut qd, &mut qdd).unwrap() {
+                        assert_eq!(t.to_bits(), time[i].to_bits());
+                        for c in 0..3 {
+                            let (p, v, a) = (&want[c].0, &want[c].1, &want[c].2);
+                            let ctx =
+                                format!("n {n}, {cutoff:?}, {storage:?}, column {c}, sample {i}");
+                            assert_eq!(q[c].to_bits(), p[i].to_bits(), "position, {ctx}");
+                            assert_eq!(qd[c].to_bits(), v[i].to_bits(), "velocity, {ctx}");
+                            assert_eq!(qdd[c].to_bits(), a[i].to_bits(), "acceleration, {ctx}");
+                        }
+                        i += 1;
+                    }
+                    assert_eq!(i, n, "samples streamed");
+                }
+            }
+        }
     }
 }
