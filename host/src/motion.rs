@@ -28,8 +28,15 @@
 //! be unique. Every problem is reported as a [`MotionError`] naming the file,
 //! the 1-based line, the field and what is wrong; no input makes the reader
 //! panic.
+//!
+//! Files are read line by line ([`MotionReader`], from [`open_motion`]): a
+//! recording of any length is checked and passed on row by row without
+//! being held whole in memory; [`read_motion`] collects the rows into a
+//! [`Motion`].
 
 use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 pub use crate::file_error::FileError;
@@ -98,22 +105,64 @@ fn err(file: &str, line: usize, field: &str, message: impl Into<String>) -> Moti
     }
 }
 
+/// The two formats (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MotionFormat {
+    /// OpenSim storage (`.mot`, `.sto`).
+    OpenSim,
+    /// Comma-separated values.
+    Csv,
+}
+
 /// Reads a motion file, choosing the format by the extension (`.csv`:
 /// CSV; `.mot`, `.sto`: OpenSim storage; case-insensitive) and otherwise by
-/// the content as [`parse_motion`] does.
+/// the content as [`parse_motion`] does. The whole motion is held in
+/// memory; [`open_motion`] reads it row by row instead.
 pub fn read_motion(path: &Path) -> Result<Motion, MotionError> {
+    open_motion(path)?.into_motion()
+}
+
+/// Opens a motion file to read it row by row (see [`MotionReader`]),
+/// choosing the format as [`read_motion`] does: by the extension, else by
+/// the content (a first pass over the file, holding one line at a time).
+/// The header and the column labels are read and checked here.
+///
+/// # Errors
+/// The file cannot be opened or read, or its header or labels are wrong.
+pub fn open_motion(path: &Path) -> Result<MotionReader<BufReader<File>>, MotionError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| err(&name, 0, "file", format!("cannot read: {e}")))?;
+    let open = || {
+        File::open(path)
+            .map(BufReader::new)
+            .map_err(|e| err(&name, 0, "file", format!("cannot read: {e}")))
+    };
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("csv") => parse_csv(&text, &name),
-        Some("mot") | Some("sto") => parse_opensim(&text, &name),
-        _ => parse_motion(&text, &name),
-    }
+    let format = match ext.as_deref() {
+        Some("csv") => MotionFormat::Csv,
+        Some("mot") | Some("sto") => MotionFormat::OpenSim,
+        _ => {
+            let mut lines = Lines::new(open()?);
+            let (mut endheader, mut first) = (false, None);
+            while let Some((_, l)) = lines.next(&name)? {
+                if is_endheader(l) {
+                    endheader = true;
+                    break;
+                }
+                let l = l.trim();
+                if first.is_none() && !l.is_empty() && !l.starts_with('#') {
+                    first = Some(l.contains(','));
+                }
+            }
+            match (endheader, first) {
+                (false, Some(true)) => MotionFormat::Csv,
+                _ => MotionFormat::OpenSim,
+            }
+        }
+    };
+    MotionReader::new(open()?, &name, format)
 }
 
 /// Parses a motion from text, choosing the format by the content: OpenSim
@@ -122,21 +171,7 @@ pub fn read_motion(path: &Path) -> Result<Motion, MotionError> {
 /// otherwise (which then reports the missing `endheader`). `file` is only
 /// used in error messages.
 pub fn parse_motion(text: &str, file: &str) -> Result<Motion, MotionError> {
-    let text = strip_bom(text);
-    if text.trim().is_empty() {
-        return Err(err(file, 0, "file", "the file is empty"));
-    }
-    if text.lines().any(is_endheader) {
-        return parse_opensim(text, file);
-    }
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'));
-    match first {
-        Some(l) if l.contains(',') => parse_csv(text, file),
-        _ => parse_opensim(text, file),
-    }
+    MotionReader::from_text(text, file)?.into_motion()
 }
 
 fn strip_bom(text: &str) -> &str {
@@ -145,6 +180,51 @@ fn strip_bom(text: &str) -> &str {
 
 fn is_endheader(line: &str) -> bool {
     line.trim().eq_ignore_ascii_case("endheader")
+}
+
+/// The lines of a text source one at a time, numbered from 1, without
+/// their line ending (as `str::lines` splits them), the first without a
+/// byte-order mark.
+struct Lines<R> {
+    src: R,
+    buf: String,
+    /// The number of the last line read.
+    no: usize,
+    /// Some line had more than white space.
+    content: bool,
+}
+
+impl<R: BufRead> Lines<R> {
+    fn new(src: R) -> Self {
+        Lines {
+            src,
+            buf: String::new(),
+            no: 0,
+            content: false,
+        }
+    }
+
+    /// The next line; `file` names the source in errors.
+    fn next(&mut self, file: &str) -> Result<Option<(usize, &str)>, MotionError> {
+        self.buf.clear();
+        let read = self
+            .src
+            .read_line(&mut self.buf)
+            .map_err(|e| err(file, self.no + 1, "file", format!("cannot read: {e}")))?;
+        if read == 0 {
+            return Ok(None);
+        }
+        self.no += 1;
+        let mut line = self.buf.as_str();
+        if self.no == 1 {
+            line = strip_bom(line);
+        }
+        if let Some(l) = line.strip_suffix('\n') {
+            line = l.strip_suffix('\r').unwrap_or(l);
+        }
+        self.content |= !line.trim().is_empty();
+        Ok(Some((self.no, line)))
+    }
 }
 
 /// A header count (`nRows`/`nColumns`) and the line it was given on.
@@ -198,98 +278,24 @@ fn key_value(line: &str) -> Option<(&str, &str)> {
 /// Parses an OpenSim storage file (`.mot`/`.sto`, see the [module
 /// docs](self)). `file` is only used in error messages.
 pub fn parse_opensim(text: &str, file: &str) -> Result<Motion, MotionError> {
-    let text = strip_bom(text);
-    if text.trim().is_empty() {
-        return Err(err(file, 0, "file", "the file is empty"));
-    }
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    let mut n_rows: Option<Declared> = None;
-    let mut n_cols: Option<Declared> = None;
-    let mut in_degrees = false;
-    let mut ended = false;
-    for (no, raw) in lines.by_ref() {
-        let line = raw.trim();
-        if line.eq_ignore_ascii_case("endheader") {
-            ended = true;
-            break;
-        }
-        if let Some((k, v)) = key_value(line) {
-            if k.eq_ignore_ascii_case("nRows") {
-                n_rows = Some(parse_count(file, no, "nRows", v)?);
-            } else if k.eq_ignore_ascii_case("nColumns") {
-                n_cols = Some(parse_count(file, no, "nColumns", v)?);
-            } else if k.eq_ignore_ascii_case("inDegrees") {
-                in_degrees = parse_in_degrees(file, no, v)?;
-            }
-            continue;
-        }
-        // the SIMM spellings `datarows N` / `datacolumns N`
-        let mut words = line.split_whitespace();
-        if let (Some(k), Some(v), None) = (words.next(), words.next(), words.next()) {
-            if k.eq_ignore_ascii_case("datarows") {
-                n_rows = Some(parse_count(file, no, "nRows", v)?);
-            } else if k.eq_ignore_ascii_case("datacolumns") {
-                n_cols = Some(parse_count(file, no, "nColumns", v)?);
-            }
-        }
-    }
-    if !ended {
-        return Err(err(
-            file,
-            0,
-            "endheader",
-            "no `endheader` line: the header is not terminated (truncated file, or not an OpenSim storage file?)",
-        ));
-    }
-    let Some((label_line, labels)) = lines.by_ref().find(|(_, l)| !l.trim().is_empty()) else {
-        return Err(err(
-            file,
-            0,
-            "labels",
-            "no line of column labels after `endheader` (truncated file?)",
-        ));
+    MotionReader::new(text.as_bytes(), file, MotionFormat::OpenSim)?.into_motion()
+}
+
+/// Parses a CSV motion (see the [module docs](self); radians unless a
+/// `# inDegrees=yes` comment precedes the labels). `file` is only used in
+/// error messages.
+pub fn parse_csv(text: &str, file: &str) -> Result<Motion, MotionError> {
+    MotionReader::new(text.as_bytes(), file, MotionFormat::Csv)?.into_motion()
+}
+
+/// The fields of a data line: white-space separated (OpenSim) or comma
+/// separated and trimmed (CSV).
+fn fields(format: MotionFormat, line: &str) -> impl Iterator<Item = &str> {
+    let (ws, csv) = match format {
+        MotionFormat::OpenSim => (Some(line.split_whitespace()), None),
+        MotionFormat::Csv => (None, Some(line.split(',').map(str::trim))),
     };
-    let labels = labels.trim();
-    let labels: Vec<String> = if labels.contains('\t') {
-        labels.split('\t').map(|s| s.trim().to_string()).collect()
-    } else {
-        labels.split_whitespace().map(str::to_string).collect()
-    };
-    check_labels(file, label_line, &labels)?;
-    if let Some(d) = n_cols {
-        if d.value != labels.len() {
-            return Err(err(
-                file,
-                d.line,
-                "nColumns",
-                format!(
-                    "the header says {} columns (including time), the labels on line {} give {}",
-                    d.value,
-                    label_line,
-                    labels.len()
-                ),
-            ));
-        }
-    }
-    let rows = lines
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(no, l)| (no, l.split_whitespace().collect::<Vec<_>>()));
-    let motion = build(file, &labels, rows, in_degrees)?;
-    if let Some(d) = n_rows {
-        if d.value != motion.frames() {
-            return Err(err(
-                file,
-                d.line,
-                "nRows",
-                format!(
-                    "the header says {} rows, the data has {}",
-                    d.value,
-                    motion.frames()
-                ),
-            ));
-        }
-    }
-    Ok(motion)
+    ws.into_iter().flatten().chain(csv.into_iter().flatten())
 }
 
 fn unquote(s: &str) -> &str {
@@ -300,50 +306,334 @@ fn unquote(s: &str) -> &str {
         .trim()
 }
 
-/// Parses a CSV motion (see the [module docs](self); radians unless a
-/// `# inDegrees=yes` comment precedes the labels). `file` is only used in
-/// error messages.
-pub fn parse_csv(text: &str, file: &str) -> Result<Motion, MotionError> {
-    let text = strip_bom(text);
-    if text.trim().is_empty() {
-        return Err(err(file, 0, "file", "the file is empty"));
-    }
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    let mut in_degrees = false;
-    let mut header = None;
-    for (no, raw) in lines.by_ref() {
-        let line = raw.trim();
-        if line.is_empty() {
-            continue;
-        }
-        if let Some(comment) = line.strip_prefix('#') {
-            if let Some((k, v)) = key_value(comment) {
-                if k.eq_ignore_ascii_case("inDegrees") {
-                    in_degrees = parse_in_degrees(file, no, v)?;
-                }
+/// A motion read row by row, holding one line and one row at a time: the
+/// reader of every motion file (what [`read_motion`] and the `parse_*`
+/// functions collect into a [`Motion`]). The header and labels are read
+/// and checked when it is made; each [`MotionReader::next_row`] reads and
+/// checks one row (one value per label, every value a finite number, times
+/// strictly increasing); the end of the file checks that there was a row
+/// and, for OpenSim storage, that `nRows` agrees. Every problem is a
+/// [`MotionError`] naming the file, the line and the field, as soon as the
+/// line is read.
+pub struct MotionReader<R> {
+    lines: Lines<R>,
+    file: String,
+    format: MotionFormat,
+    /// The labels, `time` first.
+    labels: Vec<String>,
+    in_degrees: bool,
+    n_rows: Option<Declared>,
+    /// The last time and its line.
+    prev: Option<(f64, usize)>,
+    rows: usize,
+    row: Vec<f64>,
+    done: bool,
+}
+
+impl<'a> MotionReader<&'a [u8]> {
+    /// A reader of `text`, its format chosen by the content as
+    /// [`parse_motion`] does.
+    ///
+    /// # Errors
+    /// As [`MotionReader::new`].
+    pub fn from_text(text: &'a str, file: &str) -> Result<Self, MotionError> {
+        let body = strip_bom(text);
+        let format = if body.lines().any(is_endheader) {
+            MotionFormat::OpenSim
+        } else {
+            match body
+                .lines()
+                .map(str::trim)
+                .find(|l| !l.is_empty() && !l.starts_with('#'))
+            {
+                Some(l) if l.contains(',') => MotionFormat::Csv,
+                _ => MotionFormat::OpenSim,
             }
-            continue;
-        }
-        header = Some((no, line));
-        break;
+        };
+        MotionReader::new(body.as_bytes(), file, format)
     }
-    let Some((label_line, labels)) = header else {
-        return Err(err(
-            file,
-            0,
-            "labels",
-            "no header line of column labels (only comments)",
-        ));
-    };
-    let labels: Vec<String> = labels.split(',').map(|s| unquote(s).to_string()).collect();
-    check_labels(file, label_line, &labels)?;
-    let rows = lines
-        .filter(|(_, l)| {
-            let l = l.trim();
-            !l.is_empty() && !l.starts_with('#')
+}
+
+impl<R: BufRead> MotionReader<R> {
+    /// Reads the header and labels of `src` in `format`; `file` names it in
+    /// errors.
+    ///
+    /// # Errors
+    /// An empty file, a bad header (OpenSim: no `endheader`, a bad
+    /// `nRows`/`nColumns`/`inDegrees`; CSV: a bad `# inDegrees`), missing,
+    /// empty or duplicate labels, no `time` first, or `nColumns` against the
+    /// labels.
+    pub fn new(src: R, file: &str, format: MotionFormat) -> Result<Self, MotionError> {
+        let mut lines = Lines::new(src);
+        let (mut n_rows, mut in_degrees) = (None, false);
+        let labels = match format {
+            MotionFormat::OpenSim => {
+                let mut n_cols: Option<Declared> = None;
+                let mut ended = false;
+                while let Some((no, raw)) = lines.next(file)? {
+                    let line = raw.trim();
+                    if line.eq_ignore_ascii_case("endheader") {
+                        ended = true;
+                        break;
+                    }
+                    if let Some((k, v)) = key_value(line) {
+                        if k.eq_ignore_ascii_case("nRows") {
+                            n_rows = Some(parse_count(file, no, "nRows", v)?);
+                        } else if k.eq_ignore_ascii_case("nColumns") {
+                            n_cols = Some(parse_count(file, no, "nColumns", v)?);
+                        } else if k.eq_ignore_ascii_case("inDegrees") {
+                            in_degrees = parse_in_degrees(file, no, v)?;
+                        }
+                        continue;
+                    }
+                    // the SIMM spellings `datarows N` / `datacolumns N`
+                    let mut words = line.split_whitespace();
+                    if let (Some(k), Some(v), None) = (words.next(), words.next(), words.next()) {
+                        if k.eq_ignore_ascii_case("datarows") {
+                            n_rows = Some(parse_count(file, no, "nRows", v)?);
+                        } else if k.eq_ignore_ascii_case("datacolumns") {
+                            n_cols = Some(parse_count(file, no, "nColumns", v)?);
+                        }
+                    }
+                }
+                if !ended {
+                    if !lines.content {
+                        return Err(err(file, 0, "file", "the file is empty"));
+                    }
+                    return Err(err(
+                        file,
+                        0,
+                        "endheader",
+                        "no `endheader` line: the header is not terminated (truncated file, or not an OpenSim storage file?)",
+                    ));
+                }
+                let mut found = None;
+                while let Some((no, l)) = lines.next(file)? {
+                    let l = l.trim();
+                    if !l.is_empty() {
+                        let labels: Vec<String> = if l.contains('\t') {
+                            l.split('\t').map(|s| s.trim().to_string()).collect()
+                        } else {
+                            l.split_whitespace().map(str::to_string).collect()
+                        };
+                        found = Some((no, labels));
+                        break;
+                    }
+                }
+                let Some((label_line, labels)) = found else {
+                    return Err(err(
+                        file,
+                        0,
+                        "labels",
+                        "no line of column labels after `endheader` (truncated file?)",
+                    ));
+                };
+                check_labels(file, label_line, &labels)?;
+                if let Some(d) = n_cols {
+                    if d.value != labels.len() {
+                        return Err(err(
+                            file,
+                            d.line,
+                            "nColumns",
+                            format!(
+                                "the header says {} columns (including time), the labels on line {} give {}",
+                                d.value,
+                                label_line,
+                                labels.len()
+                            ),
+                        ));
+                    }
+                }
+                labels
+            }
+            MotionFormat::Csv => {
+                let mut header = None;
+                while let Some((no, raw)) = lines.next(file)? {
+                    let line = raw.trim();
+                    if line.is_empty() {
+                        continue;
+                    }
+                    if let Some(comment) = line.strip_prefix('#') {
+                        if let Some((k, v)) = key_value(comment) {
+                            if k.eq_ignore_ascii_case("inDegrees") {
+                                in_degrees = parse_in_degrees(file, no, v)?;
+                            }
+                        }
+                        continue;
+                    }
+                    header = Some((
+                        no,
+                        line.split(',')
+                            .map(|s| unquote(s).to_string())
+                            .collect::<Vec<String>>(),
+                    ));
+                    break;
+                }
+                let Some((label_line, labels)) = header else {
+                    if !lines.content {
+                        return Err(err(file, 0, "file", "the file is empty"));
+                    }
+                    return Err(err(
+                        file,
+                        0,
+                        "labels",
+                        "no header line of column labels (only comments)",
+                    ));
+                };
+                check_labels(file, label_line, &labels)?;
+                labels
+            }
+        };
+        Ok(MotionReader {
+            lines,
+            file: file.to_string(),
+            format,
+            row: Vec::with_capacity(labels.len()),
+            labels,
+            in_degrees,
+            n_rows,
+            prev: None,
+            rows: 0,
+            done: false,
         })
-        .map(|(no, l)| (no, l.split(',').map(str::trim).collect::<Vec<_>>()));
-    build(file, &labels, rows, in_degrees)
+    }
+
+    /// The column labels without `time`, in file order.
+    pub fn names(&self) -> &[String] {
+        &self.labels[1..]
+    }
+
+    /// Whether the file says its angles are in degrees.
+    pub fn in_degrees(&self) -> bool {
+        self.in_degrees
+    }
+
+    /// The file's name, as given.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The next row, `[time, one value per name]` (s, then the values as
+    /// written), or `None` after the last.
+    ///
+    /// # Errors
+    /// The row's line names the problem: a wrong number of values, a value
+    /// that is not a finite number, a time not after the previous one; at
+    /// the end: no rows at all, or a row count against `nRows`; or the file
+    /// could not be read.
+    pub fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
+        if self.done {
+            return Ok(None);
+        }
+        let MotionReader {
+            lines,
+            file,
+            format,
+            labels,
+            n_rows,
+            prev,
+            rows,
+            row,
+            done,
+            ..
+        } = self;
+        let file = file.as_str();
+        loop {
+            let Some((no, line)) = lines.next(file)? else {
+                *done = true;
+                if *rows == 0 {
+                    return Err(err(
+                        file,
+                        0,
+                        "data",
+                        "no data rows after the column labels (truncated file?)",
+                    ));
+                }
+                if let Some(d) = n_rows {
+                    if d.value != *rows {
+                        return Err(err(
+                            file,
+                            d.line,
+                            "nRows",
+                            format!("the header says {} rows, the data has {}", d.value, rows),
+                        ));
+                    }
+                }
+                return Ok(None);
+            };
+            let l = line.trim();
+            if l.is_empty() || (*format == MotionFormat::Csv && l.starts_with('#')) {
+                continue;
+            }
+            let count = fields(*format, l).count();
+            if count != labels.len() {
+                *done = true;
+                return Err(err(
+                    file,
+                    no,
+                    "row",
+                    format!(
+                        "expected {} values (one per column label), got {}",
+                        labels.len(),
+                        count
+                    ),
+                ));
+            }
+            row.clear();
+            for (c, (text, label)) in fields(*format, l).zip(labels.iter()).enumerate() {
+                let v: f64 = text
+                    .parse()
+                    .map_err(|_| err(file, no, label, format!("`{text}` is not a number")))?;
+                if !v.is_finite() {
+                    return Err(err(
+                        file,
+                        no,
+                        label,
+                        format!("`{text}` is not a finite number (NaN or infinity)"),
+                    ));
+                }
+                if c == 0 {
+                    if let Some((t0, l0)) = *prev {
+                        if !(v > t0) {
+                            return Err(err(
+                                file,
+                                no,
+                                "time",
+                                format!(
+                                    "time {v} is not after the previous time {t0} (line {l0}); times must increase strictly"
+                                ),
+                            ));
+                        }
+                    }
+                    *prev = Some((v, no));
+                }
+                row.push(v);
+            }
+            *rows += 1;
+            return Ok(Some(&row[..]));
+        }
+    }
+
+    /// Reads the remaining rows into a [`Motion`].
+    ///
+    /// # Errors
+    /// As [`MotionReader::next_row`].
+    pub fn into_motion(mut self) -> Result<Motion, MotionError> {
+        let mut time = Vec::new();
+        let mut values: Vec<Vec<f64>> = vec![Vec::new(); self.labels.len() - 1];
+        while let Some(row) = self.next_row()? {
+            time.push(row[0]);
+            for (col, v) in values.iter_mut().zip(&row[1..]) {
+                col.push(*v);
+            }
+        }
+        Ok(Motion {
+            names: self.labels[1..].to_vec(),
+            time,
+            values,
+            in_degrees: self.in_degrees,
+        })
+    }
 }
 
 fn check_labels(file: &str, line: usize, labels: &[String]) -> Result<(), MotionError> {
@@ -389,79 +679,6 @@ fn check_labels(file: &str, line: usize, labels: &[String]) -> Result<(), Motion
         }
     }
     Ok(())
-}
-
-/// Builds the motion from the labels (checked, `labels[0]` is `time`) and
-/// the rows (line number, fields), checking counts, numbers and times.
-fn build<'a>(
-    file: &str,
-    labels: &[String],
-    rows: impl Iterator<Item = (usize, Vec<&'a str>)>,
-    in_degrees: bool,
-) -> Result<Motion, MotionError> {
-    let ncols = labels.len();
-    let mut time: Vec<f64> = Vec::new();
-    let mut values: Vec<Vec<f64>> = vec![Vec::new(); ncols.saturating_sub(1)];
-    let mut prev: Option<(f64, usize)> = None;
-    for (no, fields) in rows {
-        if fields.len() != ncols {
-            return Err(err(
-                file,
-                no,
-                "row",
-                format!(
-                    "expected {} values (one per column label), got {}",
-                    ncols,
-                    fields.len()
-                ),
-            ));
-        }
-        for (c, (text, label)) in fields.iter().zip(labels).enumerate() {
-            let v: f64 = text
-                .parse()
-                .map_err(|_| err(file, no, label, format!("`{text}` is not a number")))?;
-            if !v.is_finite() {
-                return Err(err(
-                    file,
-                    no,
-                    label,
-                    format!("`{text}` is not a finite number (NaN or infinity)"),
-                ));
-            }
-            if c == 0 {
-                if let Some((t0, l0)) = prev {
-                    if !(v > t0) {
-                        return Err(err(
-                            file,
-                            no,
-                            "time",
-                            format!(
-                                "time {v} is not after the previous time {t0} (line {l0}); times must increase strictly"
-                            ),
-                        ));
-                    }
-                }
-                prev = Some((v, no));
-                time.push(v);
-            } else if let Some(col) = values.get_mut(c - 1) {
-                col.push(v);
-            }
-        }
-    }
-    if time.is_empty() {
-        return Err(err(
-            file,
-            0,
-            "data",
-            "no data rows after the column labels (truncated file?)",
-        ));
-    }
-    Ok(Motion {
-        names: labels.iter().skip(1).cloned().collect(),
-        time,
-        values,
-        in_degrees,
-    })
 }
 
 #[cfg(test)]
@@ -775,5 +992,51 @@ mod tests {
                 let _ = parse_motion(&s, "g");
             }
         }
+    }
+
+    /// A long file read row by row: the rows before a bad line come out,
+    /// then the error names the file, the line and the column; a line that
+    /// is not UTF-8 is named too.
+    #[test]
+    fn reads_row_by_row_and_names_the_bad_line() {
+        let dir = std::env::temp_dir();
+        let p = dir.join(format!("wmido-motion-rows-{}.sto", std::process::id()));
+        let mut text = String::from("rows\nendheader\ntime\thip\tknee\n");
+        for i in 0..5000 {
+            let knee = if i == 2999 {
+                "NaN".to_string()
+            } else {
+                format!("{}", 0.5 * i as f64)
+            };
+            text.push_str(&format!("{}\t{}\t{knee}\n", 0.01 * i as f64, i));
+        }
+        std::fs::write(&p, &text).unwrap();
+        let mut r = open_motion(&p).unwrap();
+        assert_eq!(r.names(), ["hip", "knee"]);
+        assert!(!r.in_degrees());
+        let mut rows = 0;
+        let e = loop {
+            match r.next_row() {
+                Ok(Some(row)) => {
+                    assert_eq!(row, [0.01 * rows as f64, rows as f64, 0.5 * rows as f64]);
+                    rows += 1;
+                }
+                Ok(None) => panic!("the NaN was not reported"),
+                Err(e) => break e,
+            }
+        };
+        assert_eq!(rows, 2999);
+        // lines 1-3 are the header and labels: row i is line 4 + i
+        assert_eq!((e.line, e.field.as_str()), (3003, "knee"), "{e}");
+        assert!(e.message.contains("`NaN` is not a finite number"), "{e}");
+        assert!(e.file.ends_with(".sto"));
+        // invalid UTF-8 on line 5
+        let mut bytes = b"endheader\ntime\tx\n0\t1\n1\t2\n2\t\xff\n".to_vec();
+        bytes.extend_from_slice(b"3\t4\n");
+        std::fs::write(&p, &bytes).unwrap();
+        let e = read_motion(&p).unwrap_err();
+        std::fs::remove_file(&p).ok();
+        assert_eq!((e.line, e.field.as_str()), (5, "file"), "{e}");
+        assert!(e.message.starts_with("cannot read"), "{e}");
     }
 }
