@@ -3,7 +3,7 @@
 //! arguments works from any directory.
 
 use crate::model::{parse_model, ModelFile};
-use crate::motion::{parse_motion, Motion};
+use crate::motion::{parse_motion, Motion, MotionReader};
 
 /// The name errors give the embedded model file.
 pub const MODEL_NAME: &str = "<embedded> models/upper-limb/model.toml";
@@ -12,6 +12,14 @@ pub const MOTION_NAME: &str = "<embedded> models/upper-limb/abduction.mot";
 
 const MODEL_TOML: &str = include_str!("../../models/upper-limb/model.toml");
 const MOTION: &str = include_str!("../../models/upper-limb/abduction.mot");
+
+/// The embedded default motion, to be read row by row.
+///
+/// # Errors
+/// Only if the file compiled in is broken, which the tests rule out.
+pub fn motion_reader() -> Result<MotionReader<&'static [u8]>, String> {
+    MotionReader::from_text(MOTION, MOTION_NAME).map_err(|e| e.to_string())
+}
 
 /// The embedded model and its default motion, parsed.
 ///

@@ -93,6 +93,123 @@ impl Motion {
     }
 }
 
+/// The rows of a motion one at a time, `[time, one value per name]`: a
+/// [`MotionReader`] reading a file, or [`Motion::rows`] of a motion in
+/// memory.
+pub trait MotionRows {
+    /// The column labels without `time`.
+    fn names(&self) -> &[String];
+    /// Whether the angles are in degrees.
+    fn in_degrees(&self) -> bool;
+    /// The next row (s, then the values as given), `None` after the last.
+    ///
+    /// # Errors
+    /// The file's problem, naming its line and field.
+    fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError>;
+}
+
+/// The rows of a [`Motion`] in memory (see [`Motion::rows`]).
+pub struct Rows<'a> {
+    motion: &'a Motion,
+    next: usize,
+    row: Vec<f64>,
+}
+
+impl Motion {
+    /// Its rows one at a time, as a file's [`MotionReader`] gives them.
+    pub fn rows(&self) -> Rows<'_> {
+        Rows {
+            motion: self,
+            next: 0,
+            row: Vec::with_capacity(1 + self.names.len()),
+        }
+    }
+}
+
+impl MotionRows for Rows<'_> {
+    fn names(&self) -> &[String] {
+        &self.motion.names
+    }
+
+    fn in_degrees(&self) -> bool {
+        self.motion.in_degrees
+    }
+
+    fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
+        let (m, i) = (self.motion, self.next);
+        if i >= m.frames() {
+            return Ok(None);
+        }
+        self.row.clear();
+        self.row.push(m.time[i]);
+        self.row.extend(m.values.iter().map(|c| c[i]));
+        self.next += 1;
+        Ok(Some(&self.row))
+    }
+}
+
+impl<R: BufRead> MotionRows for MotionReader<R> {
+    fn names(&self) -> &[String] {
+        MotionReader::names(self)
+    }
+
+    fn in_degrees(&self) -> bool {
+        MotionReader::in_degrees(self)
+    }
+
+    fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
+        MotionReader::next_row(self)
+    }
+}
+
+/// Writes `frames` frames of `motion` repeated end to end, as OpenSim
+/// storage (the same columns and units): frame `i` holds the values of
+/// `motion`'s frame `i mod n` at the time `t₀ + i·Δt`, with `Δt` the
+/// motion's mean step, so the time runs on continuously (the last frame of
+/// a cycle and the first of the next are one step apart), written to 9
+/// decimals (1 ns). Values are written in the shortest form that reads
+/// back to the same `f64`, so every cycle holds `motion`'s values exactly. For long test recordings (issue #8:
+/// the default abduction repeated to one hour), written row by row.
+///
+/// # Errors
+/// Writing failed.
+pub fn write_repeated(
+    motion: &Motion,
+    frames: usize,
+    out: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    let n = motion.frames();
+    let t0 = motion.time.first().copied().unwrap_or(0.0);
+    let dt = if n > 1 {
+        (motion.time[n - 1] - t0) / (n - 1) as f64
+    } else {
+        1.0
+    };
+    writeln!(
+        out,
+        "repeated\nversion=1\nnRows={frames}\nnColumns={}",
+        motion.names.len() + 1
+    )?;
+    writeln!(
+        out,
+        "inDegrees={}\n# {frames} frames: a motion of {n} frames repeated, time continuous\nendheader",
+        if motion.in_degrees { "yes" } else { "no" }
+    )?;
+    write!(out, "time")?;
+    for name in &motion.names {
+        write!(out, "\t{name}")?;
+    }
+    writeln!(out)?;
+    for i in 0..frames {
+        write!(out, "{:.9}", t0 + i as f64 * dt)?;
+        for col in &motion.values {
+            write!(out, "\t{}", col[i % n])?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
 /// A motion file that could not be read: where and why (see [`FileError`]).
 pub type MotionError = FileError;
 
@@ -1038,5 +1155,26 @@ mod tests {
         std::fs::remove_file(&p).ok();
         assert_eq!((e.line, e.field.as_str()), (5, "file"), "{e}");
         assert!(e.message.starts_with("cannot read"), "{e}");
+    }
+
+    /// A repeated motion reads back with the right number of frames, the
+    /// values of every cycle bit for bit the original's and the time
+    /// continuous and uniform.
+    #[test]
+    fn repeated_motion_reads_back() {
+        let m = parse_motion(MOT, "t.mot").unwrap();
+        let mut text = Vec::new();
+        write_repeated(&m, 8, &mut text).unwrap();
+        let r = parse_motion(std::str::from_utf8(&text).unwrap(), "r.mot").unwrap();
+        assert_eq!(
+            (r.frames(), r.names.clone(), r.in_degrees),
+            (8, m.names.clone(), true)
+        );
+        for i in 0..8 {
+            assert_eq!(r.time[i], 0.5 * i as f64);
+            for c in 0..2 {
+                assert_eq!(r.values[c][i].to_bits(), m.values[c][i % 3].to_bits());
+            }
+        }
     }
 }

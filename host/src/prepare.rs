@@ -12,8 +12,9 @@ use crate::assembly::{AssembledFrame, Assembler, AssemblyError};
 use crate::hill::Curves;
 use crate::kinematics::KinematicsError;
 use crate::model::{CriterionKind, ModelFile};
-use crate::motion::Motion;
-use crate::smoothing::{smooth_and_differentiate, SmoothingError};
+use crate::motion::{Motion, MotionError, MotionRows};
+use crate::smoothing::{smoothing_pad, Coeffs, SmoothedStream, SmoothingError, UniformSampling};
+use crate::spool::{Direction, Spool, Storage};
 
 /// How to preprocess.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +58,10 @@ pub enum PrepareError {
         /// Why.
         error: SmoothingError,
     },
+    /// The motion file (its own error names the line and field).
+    Motion(MotionError),
+    /// A temporary spool could not be written or read back.
+    Spool(String),
     /// Assembling a frame.
     Assembly {
         /// The frame's index.
@@ -78,6 +83,8 @@ impl fmt::Display for PrepareError {
             PrepareError::Smoothing { name, error } => {
                 write!(f, "motion: coordinate `{name}`: {error:?}")
             }
+            PrepareError::Motion(e) => write!(f, "{e}"),
+            PrepareError::Spool(e) => write!(f, "temporary file: {e}"),
             PrepareError::Assembly { frame, time, error } => {
                 write!(f, "frame {frame} (t = {time} s): {error}")
             }
@@ -87,8 +94,9 @@ impl fmt::Display for PrepareError {
 
 impl std::error::Error for PrepareError {}
 
-/// A prepared recording: the core model's constants and every frame.
-pub struct Prepared {
+/// The model side of a recording: the sizes and constants the core needs
+/// (no frames).
+pub struct Problem {
     /// Problem sizes.
     pub dims: MuscleDims,
     /// Bundle names in column order.
@@ -105,15 +113,11 @@ pub struct Prepared {
     pub gh: Option<GhModel>,
     /// The model's default criterion (Σ a² when it names none).
     pub criterion: Criterion,
-    /// Frame times, s.
-    pub time: Vec<f64>,
-    /// The assembled frames.
-    pub frames: Vec<AssembledFrame>,
     /// The last bundle columns that are reserve actuators (0 without).
     pub reserve_columns: usize,
 }
 
-impl Prepared {
+impl Problem {
     /// The core's view of the model constants.
     pub fn model(&self) -> Model<'_> {
         Model {
@@ -133,7 +137,7 @@ impl Prepared {
     }
 
     /// A marcher over this recording (default settings, capacity
-    /// `method.window`) in `ws`, from [`Prepared::workspace`].
+    /// `method.window`) in `ws`, from [`Problem::workspace`].
     ///
     /// # Errors
     /// The core's message when it rejects the model, criterion, method or
@@ -155,16 +159,15 @@ impl Prepared {
         .map_err(|e| e.to_string())
     }
 
-    /// The core's view of frame `i`.
-    pub fn frame(&self, i: usize) -> Frame<'_> {
-        let f = &self.frames[i];
+    /// The core's view of `frame` at `time` (s).
+    pub fn frame<'f>(time: f64, frame: &'f AssembledFrame) -> Frame<'f> {
         Frame {
-            time: self.time[i],
-            eom_mat: &f.eom_mat,
-            eom_rhs: &f.eom_rhs,
-            active_force: &f.active_force,
-            passive_force: &f.passive_force,
-            glenoid: f.glenoid.unwrap_or(Glenoid {
+            time,
+            eom_mat: &frame.eom_mat,
+            eom_rhs: &frame.eom_rhs,
+            active_force: &frame.active_force,
+            passive_force: &frame.passive_force,
+            glenoid: frame.glenoid.unwrap_or(Glenoid {
                 normal: [1.0, 0.0, 0.0],
                 directions: [[0.0; 3]; 4],
             }),
@@ -172,7 +175,36 @@ impl Prepared {
     }
 }
 
-/// Prepares every frame of `motion` for `model`.
+/// A prepared recording in memory: its [`Problem`] (whose fields and
+/// methods a `Prepared` gives directly: `p.dims`, `p.marcher(…)`) and
+/// every frame. For recordings of any length, [`FrameStream`] gives the
+/// same frames one at a time instead.
+pub struct Prepared {
+    /// The model side.
+    pub problem: Problem,
+    /// Frame times, s.
+    pub time: Vec<f64>,
+    /// The assembled frames.
+    pub frames: Vec<AssembledFrame>,
+}
+
+impl std::ops::Deref for Prepared {
+    type Target = Problem;
+
+    fn deref(&self) -> &Problem {
+        &self.problem
+    }
+}
+
+impl Prepared {
+    /// The core's view of frame `i`.
+    pub fn frame(&self, i: usize) -> Frame<'_> {
+        Problem::frame(self.time[i], &self.frames[i])
+    }
+}
+
+/// Prepares every frame of `motion` for `model`, in memory (a
+/// [`FrameStream`] collected).
 ///
 /// # Errors
 /// [`PrepareError`] naming the coordinate, or the frame and what failed.
@@ -181,76 +213,236 @@ pub fn prepare(
     motion: &Motion,
     options: &PrepareOptions,
 ) -> Result<Prepared, PrepareError> {
-    let mut asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
-    if let Some(strength) = options.reserves {
-        asm = asm.with_reserves(strength);
-    }
-    let mut motion = motion.clone();
-    motion.to_radians();
-    let names = asm.skeleton().coordinate_names().to_vec();
-    let mut smoothed = Vec::with_capacity(names.len());
-    for name in &names {
-        let x = motion
-            .column(name)
-            .ok_or_else(|| PrepareError::MissingCoordinate { name: name.clone() })?;
-        let s = smooth_and_differentiate(&motion.time, x, options.cutoff_hz).map_err(|error| {
-            PrepareError::Smoothing {
-                name: name.clone(),
-                error,
-            }
-        })?;
-        smoothed.push(s);
-    }
-    let nq = names.len();
-    let mut frames = Vec::with_capacity(motion.frames());
-    let (mut q, mut qd, mut qdd) = (vec![0.0; nq], vec![0.0; nq], vec![0.0; nq]);
-    for t in 0..motion.frames() {
-        for i in 0..nq {
-            q[i] = smoothed[i].0[t];
-            qd[i] = smoothed[i].1[t];
-            qdd[i] = smoothed[i].2[t];
-        }
-        let f = asm
-            .frame(&q, &qd, &qdd)
-            .map_err(|error| PrepareError::Assembly {
-                frame: t,
-                time: motion.time[t],
-                error,
-            })?;
+    let (problem, mut stream) = FrameStream::new(model, motion.rows(), options, Storage::MEMORY)?;
+    let mut time = Vec::with_capacity(stream.len());
+    let mut frames = Vec::with_capacity(stream.len());
+    while let Some((t, f)) = stream.next_frame()? {
+        time.push(t);
         frames.push(f);
     }
-    let bundles = asm.bundles();
-    let criterion = match &model.criterion {
-        None => Criterion::SumSquares,
-        Some(c) => match c.kind {
-            CriterionKind::J1 => Criterion::J1 {
-                c1: c.c1.as_ref().map_or(0.0, |v| v.value()),
-                c2: c.c2.as_ref().map_or(0.0, |v| v.value()),
-                c3: c.c3.as_ref().map_or(0.0, |v| v.value()),
-            },
-            CriterionKind::J2 => Criterion::J2,
-            CriterionKind::Sumsq => Criterion::SumSquares,
-        },
-    };
     Ok(Prepared {
-        dims: asm.dims(),
-        bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
-        volume: bundles.iter().map(|b| b.1).collect(),
-        pcsa: bundles.iter().map(|b| b.2).collect(),
-        weight: (0..bundles.len())
-            .map(|b| {
-                if b + asm.reserve_columns() >= bundles.len() {
-                    crate::assembly::RESERVE_WEIGHT
+        problem,
+        time,
+        frames,
+    })
+}
+
+/// A recording prepared frame by frame, in memory that does not grow with
+/// its length (with [`Storage::TempFile`] spools): the motion's rows are
+/// read and checked once, to the end, when the stream is made (the
+/// model's coordinates, in radians, go to a spool); the coordinates are
+/// smoothed over the whole recording as [`smooth_and_differentiate`] does,
+/// bit for bit, on spools ([`SmoothedStream`]); each
+/// [`FrameStream::next_frame`] then assembles the next frame.
+///
+/// [`smooth_and_differentiate`]: crate::smoothing::smooth_and_differentiate
+pub struct FrameStream {
+    asm: Assembler,
+    coords: SmoothedStream,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    next: usize,
+}
+
+impl FrameStream {
+    /// Reads `rows` to the end and smooths the model's coordinates;
+    /// `storage` says where the spools live. Gives the model side
+    /// separately, so that a marcher can borrow it while the stream runs.
+    ///
+    /// # Errors
+    /// A [`PrepareError`]: the motion's own error (its line and field), a
+    /// missing coordinate, a smoothing check, the model's joint tree, or a
+    /// spool's I/O. The error checks come in the order [`prepare`] always
+    /// made them: the file's rows first, then per coordinate (in the
+    /// model's order) its column, then its samples.
+    pub fn new(
+        model: &ModelFile,
+        mut rows: impl MotionRows,
+        options: &PrepareOptions,
+        storage: Storage,
+    ) -> Result<(Problem, FrameStream), PrepareError> {
+        let mut asm = Assembler::new(model, options.curves).map_err(PrepareError::Kinematics)?;
+        if let Some(strength) = options.reserves {
+            asm = asm.with_reserves(strength);
+        }
+        let names = asm.skeleton().coordinate_names().to_vec();
+        let nq = names.len();
+        // each coordinate's column in the rows (0: time)
+        let cols: Vec<Option<usize>> = names
+            .iter()
+            .map(|name| {
+                if name == "time" {
+                    Some(0)
                 } else {
-                    1.0
+                    rows.names().iter().position(|n| n == name).map(|c| c + 1)
                 }
             })
-            .collect(),
-        nonnegative: asm.nonnegative(),
-        gh: asm.gh_model(),
-        criterion,
-        time: motion.time.clone(),
-        frames,
-        reserve_columns: asm.reserve_columns(),
-    })
+            .collect();
+        // as Motion::to_radians converts
+        let (degrees, to_rad) = (rows.in_degrees(), std::f64::consts::PI / 180.0);
+        let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
+        let mut raw = Spool::new(1 + nq, storage).map_err(spool)?;
+        let mut record = vec![0.0; 1 + nq];
+        let mut nonfinite: Vec<Option<usize>> = vec![None; nq];
+        let mut not_increasing = None;
+        let mut prev: Option<f64> = None;
+        let mut n = 0usize;
+        while let Some(row) = rows.next_row().map_err(PrepareError::Motion)? {
+            let t = row[0];
+            record[0] = t;
+            for (c, col) in cols.iter().enumerate() {
+                let v = match *col {
+                    Some(0) => t,
+                    Some(j) if degrees => row[j] * to_rad,
+                    Some(j) => row[j],
+                    None => 0.0,
+                };
+                record[1 + c] = v;
+                if nonfinite[c].is_none() && !(t.is_finite() && v.is_finite()) {
+                    nonfinite[c] = Some(n);
+                }
+            }
+            if let Some(p) = prev {
+                if not_increasing.is_none() && !(t > p) {
+                    not_increasing = Some(n - 1);
+                }
+            }
+            prev = Some(t);
+            raw.push(&record).map_err(spool)?;
+            n += 1;
+        }
+        // the checks smooth_and_differentiate makes, coordinate by
+        // coordinate; those on the time are the same for every one
+        let mut filter = None;
+        for (c, name) in names.iter().enumerate() {
+            if cols[c].is_none() {
+                return Err(PrepareError::MissingCoordinate { name: name.clone() });
+            }
+            let fail = |error| PrepareError::Smoothing {
+                name: name.clone(),
+                error,
+            };
+            if n < 3 {
+                return Err(fail(SmoothingError::TooFewSamples { samples: n }));
+            }
+            if let Some(index) = nonfinite[c] {
+                return Err(fail(SmoothingError::NonFinite { index }));
+            }
+            if let Some(index) = not_increasing {
+                return Err(fail(SmoothingError::TimeNotIncreasing { index }));
+            }
+            if let (Some(fc), None) = (options.cutoff_hz, &filter) {
+                filter = Some(lowpass(&mut raw, fc, name)?);
+            }
+        }
+        let coords =
+            SmoothedStream::new(raw, filter.as_ref().map(|c| (c, smoothing_pad(n))), storage)
+                .map_err(spool)?;
+        let bundles = asm.bundles();
+        let criterion = match &model.criterion {
+            None => Criterion::SumSquares,
+            Some(c) => match c.kind {
+                CriterionKind::J1 => Criterion::J1 {
+                    c1: c.c1.as_ref().map_or(0.0, |v| v.value()),
+                    c2: c.c2.as_ref().map_or(0.0, |v| v.value()),
+                    c3: c.c3.as_ref().map_or(0.0, |v| v.value()),
+                },
+                CriterionKind::J2 => Criterion::J2,
+                CriterionKind::Sumsq => Criterion::SumSquares,
+            },
+        };
+        let problem = Problem {
+            dims: asm.dims(),
+            bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
+            volume: bundles.iter().map(|b| b.1).collect(),
+            pcsa: bundles.iter().map(|b| b.2).collect(),
+            weight: (0..bundles.len())
+                .map(|b| {
+                    if b + asm.reserve_columns() >= bundles.len() {
+                        crate::assembly::RESERVE_WEIGHT
+                    } else {
+                        1.0
+                    }
+                })
+                .collect(),
+            nonnegative: asm.nonnegative(),
+            gh: asm.gh_model(),
+            criterion,
+            reserve_columns: asm.reserve_columns(),
+        };
+        let stream = FrameStream {
+            asm,
+            coords,
+            q: vec![0.0; nq],
+            qd: vec![0.0; nq],
+            qdd: vec![0.0; nq],
+            next: 0,
+        };
+        Ok((problem, stream))
+    }
+
+    /// Frames in the recording.
+    pub fn len(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// No frames.
+    pub fn is_empty(&self) -> bool {
+        self.coords.is_empty()
+    }
+
+    /// The next frame, with its time (s); `None` after the last.
+    ///
+    /// # Errors
+    /// [`PrepareError::Assembly`] naming the frame, or a spool's I/O.
+    pub fn next_frame(&mut self) -> Result<Option<(f64, AssembledFrame)>, PrepareError> {
+        let Some(time) = self
+            .coords
+            .next(&mut self.q, &mut self.qd, &mut self.qdd)
+            .map_err(|e| PrepareError::Spool(e.to_string()))?
+        else {
+            return Ok(None);
+        };
+        let frame = self
+            .asm
+            .frame(&self.q, &self.qd, &self.qdd)
+            .map_err(|error| PrepareError::Assembly {
+                frame: self.next,
+                time,
+                error,
+            })?;
+        self.next += 1;
+        Ok(Some((time, frame)))
+    }
+}
+
+/// The low-pass at `cutoff_hz` for the times of `raw` (column 0, `n >=
+/// 3` samples), after the sampling checks of [`smooth_and_differentiate`]
+/// (reported for coordinate `name`).
+///
+/// [`smooth_and_differentiate`]: crate::smoothing::smooth_and_differentiate
+fn lowpass(raw: &mut Spool, cutoff_hz: f64, name: &str) -> Result<Coeffs, PrepareError> {
+    let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
+    let fail = |error| PrepareError::Smoothing {
+        name: name.to_string(),
+        error,
+    };
+    let n = raw.len();
+    let mut ends = [0.0; 2];
+    for (e, i) in ends.iter_mut().zip([0, n - 1]) {
+        let mut c = raw.cursor(i..i + 1, Direction::Forward);
+        *e = c.next(raw).map_err(spool)?.map_or(f64::NAN, |r| r[0]);
+    }
+    let sampling = UniformSampling::new(ends[0], ends[1], n);
+    let mut cur = raw.cursor(0..n, Direction::Forward);
+    let (mut prev, mut i) = (None, 0);
+    while let Some(r) = cur.next(raw).map_err(spool)? {
+        if let Some(p) = prev {
+            sampling.check_step(i - 1, r[0] - p).map_err(fail)?;
+        }
+        prev = Some(r[0]);
+        i += 1;
+    }
+    sampling.lowpass(cutoff_hz).map_err(fail)
 }
