@@ -100,17 +100,40 @@ fn padded(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// A named envelope: its upper and lower edges, drawn as two solid lines
+/// of one colour at `opacity` (0 to 1; one legend entry).
+pub struct Band {
+    /// Legend entry.
+    pub name: String,
+    /// Upper edge, `(x, y)` in drawing order.
+    pub upper: Vec<(f64, f64)>,
+    /// Lower edge, in the same order.
+    pub lower: Vec<(f64, f64)>,
+    /// Palette index.
+    pub colour: usize,
+    /// Opacity, 0 to 1.
+    pub opacity: f64,
+}
+
 struct Lines<'a> {
     title: &'a str,
     x_label: &'a str,
     y_label: &'a str,
     lines: &'a [Line],
+    bands: &'a [Band],
 }
 
 impl Chart for Lines<'_> {
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
-        let xr = padded(self.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)));
-        let yr = padded(self.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)));
+        let points = || {
+            let bands = self
+                .bands
+                .iter()
+                .flat_map(|b| b.upper.iter().chain(&b.lower));
+            self.lines.iter().flat_map(|l| l.points.iter()).chain(bands)
+        };
+        let xr = padded(points().map(|p| p.0));
+        let yr = padded(points().map(|p| p.1));
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(self.title, ("sans-serif", 24))
@@ -139,6 +162,20 @@ impl Chart for Lines<'_> {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
         }
+        for b in self.bands {
+            let colour = Palette99::pick(b.colour).mix(b.opacity);
+            let style = colour.stroke_width(2);
+            chart
+                .draw_series(LineSeries::new(b.upper.iter().copied(), style))
+                .map_err(err)?
+                .label(b.name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            chart
+                .draw_series(LineSeries::new(b.lower.iter().copied(), style))
+                .map_err(err)?;
+        }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -155,11 +192,26 @@ impl Chart for Lines<'_> {
 /// # Errors
 /// A message when drawing or encoding fails.
 pub fn lines(title: &str, x_label: &str, y_label: &str, lines: &[Line]) -> Result<Plot, String> {
+    lines_and_bands(title, x_label, y_label, lines, &[])
+}
+
+/// A line chart with envelopes (drawn after the lines).
+///
+/// # Errors
+/// A message when drawing or encoding fails.
+pub fn lines_and_bands(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
+    bands: &[Band],
+) -> Result<Plot, String> {
     render(&Lines {
         title,
         x_label,
         y_label,
         lines,
+        bands,
     })
 }
 
@@ -228,10 +280,92 @@ impl Chart for Heatmap<'_> {
     }
 }
 
-/// A heat map of `values[t][row] >= 0` (white to dark red at the map's
-/// largest value, given in the title), rows
-/// labelled by `rows`, columns at `time[t]`; at most `max_columns` columns
-/// (frames averaged in groups).
+/// A heat map of values `>= 0` per row and frame (white to dark red at the
+/// map's largest value, given in the title), built frame by frame
+/// ([`HeatmapBins::push`]): at most `max_columns` columns, the frames
+/// averaged in groups of `ceil(frames / max_columns)` consecutive ones, so
+/// it holds `max_columns × rows` values whatever the recording's length.
+pub struct HeatmapBins {
+    rows: usize,
+    frames: usize,
+    group: usize,
+    /// `(first time, last time, mean value per row)` per finished column.
+    cols: Vec<(f64, f64, Vec<f64>)>,
+    /// The column being filled: its first time and its sums.
+    open: Option<(f64, Vec<f64>)>,
+    pushed: usize,
+    first: f64,
+    last: f64,
+}
+
+impl HeatmapBins {
+    /// For `frames` frames (the groups' sizes come from it) of `rows`
+    /// values each.
+    pub fn new(rows: usize, frames: usize, max_columns: usize) -> HeatmapBins {
+        HeatmapBins {
+            rows,
+            frames,
+            group: frames.div_ceil(max_columns.max(1)).max(1),
+            cols: Vec::new(),
+            open: None,
+            pushed: 0,
+            first: 0.0,
+            last: 1.0,
+        }
+    }
+
+    /// Adds the next frame at time `t` (s).
+    pub fn push(&mut self, t: f64, values: &[f64]) {
+        let i = self.pushed;
+        let (g, start) = (self.group, i - i % self.group);
+        // the column's size: a group, or what the recording leaves
+        let len = g.min(self.frames.saturating_sub(start)).max(1);
+        let (_, mean) = self.open.get_or_insert_with(|| (t, vec![0.0; self.rows]));
+        for (m, x) in mean.iter_mut().zip(values) {
+            *m += x / len as f64;
+        }
+        if i == 0 {
+            self.first = t;
+        }
+        self.last = t;
+        self.pushed += 1;
+        if self.pushed - start == len {
+            self.close();
+        }
+    }
+
+    fn close(&mut self) {
+        if let Some((a, mean)) = self.open.take() {
+            self.cols.push((a, self.last, mean));
+        }
+    }
+
+    /// The plot, rows labelled by `rows`.
+    ///
+    /// # Errors
+    /// A message when drawing or encoding fails.
+    pub fn plot(mut self, title: &str, rows: &[String]) -> Result<Plot, String> {
+        self.close();
+        let (t0, t1) = (self.first, self.last);
+        let dt = if self.pushed > 1 {
+            (t1 - t0) / (self.pushed - 1) as f64
+        } else {
+            1.0
+        };
+        render(&Heatmap {
+            title,
+            rows,
+            cols: self.cols,
+            t0,
+            t1,
+            dt,
+        })
+    }
+}
+
+/// A heat map of `values[t][row] >= 0` at `time[t]`, rows labelled by
+/// `rows`, at most `max_columns` columns: [`HeatmapBins`] given every
+/// frame.
 ///
 /// # Errors
 /// A message when drawing or encoding fails.
@@ -242,37 +376,98 @@ pub fn heatmap(
     values: &[Vec<f64>],
     max_columns: usize,
 ) -> Result<Plot, String> {
-    let group = time.len().div_ceil(max_columns.max(1)).max(1);
-    let cols = time
-        .chunks(group)
-        .zip(values.chunks(group))
-        .map(|(t, v)| {
-            let mut mean = vec![0.0; rows.len()];
-            for frame in v {
-                for (m, x) in mean.iter_mut().zip(frame) {
-                    *m += x / v.len() as f64;
-                }
+    let mut bins = HeatmapBins::new(rows.len(), time.len(), max_columns);
+    for (t, v) in time.iter().zip(values) {
+        bins.push(*t, v);
+    }
+    bins.plot(title, rows)
+}
+
+/// What an [`Envelope`] draws.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trace {
+    /// Every point, `(t, y)`.
+    Line(Vec<(f64, f64)>),
+    /// The envelope of a long line: each bucket's highest and lowest point.
+    Band {
+        /// The highest points.
+        upper: Vec<(f64, f64)>,
+        /// The lowest points.
+        lower: Vec<(f64, f64)>,
+    },
+}
+
+/// A line `y(t)` given point by point and kept for drawing in memory
+/// bounded by `2 × buckets` points, whatever its length: while the line
+/// has at most `buckets` points (its announced length) every point is
+/// kept and drawn; a longer line is cut into buckets of `ceil(points /
+/// buckets)` consecutive points and drawn as its envelope, two lines
+/// through each bucket's highest and lowest point, so the chart keeps
+/// every extreme the full line reaches (and stays small: a line
+/// oscillating hundreds of times across the chart would be drawn as
+/// hundreds of strokes, a dashed one as tens of thousands of dashes).
+pub struct Envelope {
+    bucket: usize,
+    /// Every point (one bucket per point), or the buckets' highest.
+    high: Vec<(f64, f64)>,
+    /// The buckets' lowest (when a bucket has several points).
+    low: Vec<(f64, f64)>,
+    /// The open bucket's highest and lowest.
+    open: Option<((f64, f64), (f64, f64))>,
+    pushed: usize,
+}
+
+impl Envelope {
+    /// For a line of `points` points (the bucket size comes from it),
+    /// drawn from at most `2 × buckets`.
+    pub fn new(points: usize, buckets: usize) -> Envelope {
+        Envelope {
+            bucket: points.div_ceil(buckets.max(1)).max(1),
+            high: Vec::new(),
+            low: Vec::new(),
+            open: None,
+            pushed: 0,
+        }
+    }
+
+    /// Adds the next point.
+    pub fn push(&mut self, t: f64, y: f64) {
+        self.pushed += 1;
+        if self.bucket == 1 {
+            self.high.push((t, y));
+            return;
+        }
+        let (hi, lo) = self.open.get_or_insert(((t, y), (t, y)));
+        if y > hi.1 {
+            *hi = (t, y);
+        }
+        if y < lo.1 {
+            *lo = (t, y);
+        }
+        if self.pushed % self.bucket == 0 {
+            self.close();
+        }
+    }
+
+    fn close(&mut self) {
+        if let Some((hi, lo)) = self.open.take() {
+            self.high.push(hi);
+            self.low.push(lo);
+        }
+    }
+
+    /// What to draw: every point, or the envelope.
+    pub fn finish(mut self) -> Trace {
+        self.close();
+        if self.bucket == 1 {
+            Trace::Line(self.high)
+        } else {
+            Trace::Band {
+                upper: self.high,
+                lower: self.low,
             }
-            (t[0], t[t.len() - 1], mean)
-        })
-        .collect();
-    let (t0, t1) = (
-        time.first().copied().unwrap_or(0.0),
-        time.last().copied().unwrap_or(1.0),
-    );
-    let dt = if time.len() > 1 {
-        (t1 - t0) / (time.len() - 1) as f64
-    } else {
-        1.0
-    };
-    render(&Heatmap {
-        title,
-        rows,
-        cols,
-        t0,
-        t1,
-        dt,
-    })
+        }
+    }
 }
 
 struct Bars<'a> {
@@ -429,5 +624,97 @@ mod tests {
         for text in ["Fig. 4", "cost", "time", "SO", "WMIDO"] {
             assert!(p.svg.contains(text), "{text}");
         }
+    }
+
+    /// The frame-by-frame heat map averages exactly as the whole-series one
+    /// did (the same sums in the same order): the columns' means are
+    /// checked bit for bit against `x / group` summed chunk by chunk,
+    /// including a short last column.
+    #[test]
+    fn heatmap_bins_average_like_chunks() {
+        let n = 701;
+        let values: Vec<Vec<f64>> = (0..n)
+            .map(|i| vec![(i as f64 * 0.37).sin().abs(), 1.0 / (1.0 + i as f64)])
+            .collect();
+        let mut bins = HeatmapBins::new(2, n, 240);
+        for (i, v) in values.iter().enumerate() {
+            bins.push(0.01 * i as f64, v);
+        }
+        bins.close();
+        let group = n.div_ceil(240);
+        assert_eq!(bins.cols.len(), n.div_ceil(group));
+        for (j, chunk) in values.chunks(group).enumerate() {
+            let mut mean = [0.0; 2];
+            for frame in chunk {
+                for (m, x) in mean.iter_mut().zip(frame) {
+                    *m += x / chunk.len() as f64;
+                }
+            }
+            let (a, b, got) = &bins.cols[j];
+            assert_eq!(*a, 0.01 * (j * group) as f64);
+            assert_eq!(*b, 0.01 * (j * group + chunk.len() - 1) as f64);
+            assert!(got
+                .iter()
+                .zip(&mean)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+
+    /// Short lines are kept whole; long ones become an envelope of
+    /// `buckets` points a side, through every bucket's highest and lowest
+    /// point, so the global maximum and minimum survive; a band draws.
+    #[test]
+    fn envelope_keeps_short_lines_and_the_extremes_of_long_ones() {
+        let mut e = Envelope::new(500, 1000);
+        for i in 0..500 {
+            e.push(i as f64, (i as f64).sqrt());
+        }
+        let Trace::Line(line) = e.finish() else {
+            panic!("a short line is drawn whole")
+        };
+        assert_eq!(line.len(), 500);
+        assert!(line
+            .iter()
+            .enumerate()
+            .all(|(i, p)| *p == (i as f64, (i as f64).sqrt())));
+        let n = 360_000;
+        let y = |i: usize| (i as f64 * 0.009).sin() + if i == 123_457 { 5.0 } else { 0.0 };
+        let mut e = Envelope::new(n, 1000);
+        for i in 0..n {
+            e.push(i as f64, y(i));
+        }
+        let Trace::Band {
+            upper: high,
+            lower: low,
+        } = e.finish()
+        else {
+            panic!("a long line is drawn as its envelope")
+        };
+        assert_eq!((high.len(), low.len()), (1000, 1000));
+        // every bucket of 360 points: its highest and lowest, at their times
+        for b in 0..1000 {
+            let chunk = b * 360..(b + 1) * 360;
+            let hi = chunk
+                .clone()
+                .max_by(|i, j| y(*i).total_cmp(&y(*j)))
+                .unwrap();
+            let lo = chunk.min_by(|i, j| y(*i).total_cmp(&y(*j))).unwrap();
+            assert_eq!(high[b].1, y(hi), "bucket {b}");
+            assert_eq!(low[b].1, y(lo), "bucket {b}");
+        }
+        assert!(high.iter().any(|p| *p == (123_457.0, y(123_457))));
+        let band = Band {
+            name: "envelope".into(),
+            upper: high,
+            lower: low,
+            colour: 0,
+            opacity: 0.4,
+        };
+        let p = lines_and_bands("long", "time (s)", "y", &[], &[band]).unwrap();
+        assert!(
+            p.svg.contains("envelope") && p.svg.len() < 200_000,
+            "{} bytes",
+            p.svg.len()
+        );
     }
 }
