@@ -1,15 +1,30 @@
 //! `wmido solve`: a model and a motion in, activations, excitations, muscle
 //! forces, joint reactions and a summary out.
+//!
+//! The run streams, for every method: the motion file is read and checked
+//! row by row to its end (the model's coordinates go to a temporary spool;
+//! a bad value anywhere stops the run before anything is written), the
+//! coordinates are smoothed over the whole recording on spools (bit for bit
+//! the in-memory result, see [`crate::smoothing::SmoothedStream`]), each
+//! frame is assembled when the marcher takes it, and each solved frame's
+//! rows go to the output files at once. Memory therefore does not grow
+//! with the recording for the methods whose window is bounded (SO, MSO,
+//! WMIDO). EID's window is the whole recording: it runs the same way, but
+//! the core's workspace and the marcher's ring of frames are sized for
+//! every frame, so its memory grows with the recording all the same.
 
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
 use crate::model::{read_model, ModelFile};
-use crate::motion::{read_motion, Motion};
-use crate::output::{write_atomic, Table};
-use crate::prepare::{prepare, PrepareOptions};
+use crate::motion::{open_motion, read_motion, Motion};
+use crate::output::{write_atomic, TableWriter};
+use crate::plot::{Envelope, HeatmapBins, Trace};
+use crate::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
+use crate::spool::Storage;
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,7 +100,9 @@ pub struct Summary {
     pub max_iterations: usize,
     /// Frames whose window did not end solved.
     pub infeasible_frames: usize,
-    /// Wall time of the solve (after reading and preprocessing), s.
+    /// Wall time of the march, s: the windows' solves and the rows written
+    /// as frames come out, without reading, smoothing and assembling the
+    /// frames (or the SO run of the plots).
     pub wall_seconds: f64,
     /// Recording duration / wall time.
     pub realtime_factor: f64,
@@ -135,27 +152,26 @@ pub struct Input {
     pub motion_name: String,
 }
 
-/// Reads a model (a file or folder; `None`: the embedded default) and a
-/// motion (`None`: the model's `default_motion`, next to the model file).
-///
-/// # Errors
-/// A one-line message naming the file and the problem.
-pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
-    let read = |p: &Path| read_motion(p).map_err(|e| e.to_string());
+/// A model read, and where its motion is: a file, or (`None`) the
+/// embedded default.
+struct Located {
+    model: ModelFile,
+    motion: Option<PathBuf>,
+    model_name: String,
+    motion_name: String,
+}
+
+fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String> {
     let Some(model) = model else {
-        let (m, default_motion) = crate::default_model::load()?;
-        let (motion, motion_name) = match motion {
-            Some(p) => (read(p)?, p.display().to_string()),
-            None => (
-                default_motion,
-                crate::default_model::MOTION_NAME.to_string(),
-            ),
-        };
-        return Ok(Input {
+        let (m, _) = crate::default_model::load()?;
+        return Ok(Located {
             model: m,
-            motion,
+            motion: motion.map(Path::to_path_buf),
             model_name: crate::default_model::MODEL_NAME.to_string(),
-            motion_name,
+            motion_name: match motion {
+                Some(p) => p.display().to_string(),
+                None => crate::default_model::MOTION_NAME.to_string(),
+            },
         });
     };
     let model_path = model_file(model)?;
@@ -170,11 +186,31 @@ pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String
             ))
         }
     };
-    Ok(Input {
+    Ok(Located {
         model: m,
-        motion: read(&motion_path)?,
-        model_name: model_path.display().to_string(),
         motion_name: motion_path.display().to_string(),
+        motion: Some(motion_path),
+        model_name: model_path.display().to_string(),
+    })
+}
+
+/// Reads a model (a file or folder; `None`: the embedded default) and a
+/// motion (`None`: the model's `default_motion`, next to the model file),
+/// the whole motion in memory.
+///
+/// # Errors
+/// A one-line message naming the file and the problem.
+pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
+    let l = locate(model, motion)?;
+    let motion = match &l.motion {
+        Some(p) => read_motion(p).map_err(|e| e.to_string())?,
+        None => crate::default_model::load()?.1,
+    };
+    Ok(Input {
+        model: l.model,
+        motion,
+        model_name: l.model_name,
+        motion_name: l.motion_name,
     })
 }
 
@@ -189,13 +225,17 @@ pub fn prepare_default(model: Option<&Path>) -> Result<crate::prepare::Prepared,
         .map_err(|e| format!("{}: {e}", input.motion_name))
 }
 
-/// Runs the whole pipeline and writes every output file.
+/// Runs the whole pipeline, streaming (see the [module docs](self)), and
+/// writes every output file: each table under a temporary name as its
+/// rows come, renamed over its final name at the end; on an error nothing
+/// new is left under a final name (and an output folder the run created is
+/// removed again); interrupted ([`INTERRUPT`]), the frames solved are
+/// written completely.
 ///
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let input = load(opts.model.as_deref(), opts.motion.as_deref())?;
-    let model = &input.model;
+    let input = locate(opts.model.as_deref(), opts.motion.as_deref())?;
     let options = PrepareOptions {
         reserves: opts.reserves,
         ..PrepareOptions::default()
@@ -207,10 +247,21 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             ));
         }
     }
-    let prepared = prepare(model, &input.motion, &options)
-        .map_err(|e| format!("{}: {e}", input.motion_name))?;
-    let reserve_columns = prepared.reserve_columns;
-    let n = prepared.frames.len();
+    let prepare_error = |e| prepare_message(e, &input.motion_name);
+    let (problem, stream) = match &input.motion {
+        Some(p) => {
+            let rows = open_motion(p).map_err(|e| e.to_string())?;
+            FrameStream::new(&input.model, rows, &options, Storage::TEMP_FILE)
+        }
+        None => FrameStream::new(
+            &input.model,
+            crate::default_model::motion_reader()?,
+            &options,
+            Storage::TEMP_FILE,
+        ),
+    }
+    .map_err(prepare_error)?;
+    let n = stream.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
         MethodKind::So => (Method::so(), "so"),
@@ -228,100 +279,396 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             "wmido",
         ),
     };
-    let criterion = opts.criterion.unwrap_or(prepared.criterion);
+    let criterion = opts.criterion.unwrap_or(problem.criterion);
     if opts.want_j1 && !matches!(criterion, Criterion::J1 { .. }) {
         return Err(format!(
             "{}: --criterion j1 needs J1 weights in the model's [criterion]",
             input.model_name
         ));
     }
-    let crit_name = match criterion {
-        Criterion::J1 { .. } => "j1",
-        Criterion::J2 => "j2",
-        Criterion::SumSquares => "sumsq",
-    };
-    let dims = prepared.dims;
-    let gh = prepared.gh.is_some();
-    let mut ws = prepared.workspace(&method);
-    let mut marcher = prepared.marcher(criterion, method, &mut ws)?;
-    let mut tables = [
-        Table {
-            name: "activations".into(),
-            labels: prepared.bundle_names.clone(),
-            ..Default::default()
-        },
-        Table {
-            name: "excitations".into(),
-            labels: prepared.bundle_names.clone(),
-            ..Default::default()
-        },
-        Table {
-            name: "muscle_forces".into(),
-            labels: prepared.bundle_names.clone(),
-            ..Default::default()
-        },
-        Table {
-            name: "reactions".into(),
-            labels: (0..dims.reactions)
-                .map(|i| format!("lambda_{i}"))
-                .chain(if gh {
-                    vec![
-                        "gh_magnitude",
-                        "gh_normal",
-                        "gh_anterior",
-                        "gh_posterior",
-                        "gh_superior",
-                        "gh_inferior",
-                        "gh_ratio_anterior",
-                        "gh_ratio_posterior",
-                        "gh_ratio_superior",
-                        "gh_ratio_inferior",
-                    ]
-                    .into_iter()
-                    .map(String::from)
-                    .collect()
-                } else {
-                    Vec::new()
-                })
-                .chain([
-                    "status".to_string(),
-                    "iterations".to_string(),
-                    "window".to_string(),
-                ])
-                .collect(),
-            ..Default::default()
-        },
-    ];
-    let mut peak_gh = 0.0f64;
-    let (mut frames_using_reserves, mut peak_reserve) = (0usize, 0.0f64);
-    let mut sink = |r: &FrameResult<'_>| {
-        let first = r.activations.len() - reserve_columns;
+    let created = !opts.out.exists();
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    let result = march(opts, &input, &problem, stream, criterion, (method, name));
+    if result.is_err() && created {
+        // only if empty: nothing of the run is left in it
+        let _ = std::fs::remove_dir(&opts.out);
+    }
+    result
+}
+
+/// A preprocessing error as one line: the motion file's own (file, line,
+/// field), or the motion's name and the problem.
+fn prepare_message(e: PrepareError, motion_name: &str) -> String {
+    match e {
+        PrepareError::Motion(e) => e.to_string(),
+        e => format!("{motion_name}: {e}"),
+    }
+}
+
+/// The output tables' labels: activations, excitations, muscle forces (a
+/// column per bundle), reactions.
+fn table_labels(problem: &Problem) -> [(&'static str, Vec<String>); 4] {
+    let reactions = (0..problem.dims.reactions)
+        .map(|i| format!("lambda_{i}"))
+        .chain(if problem.gh.is_some() {
+            vec![
+                "gh_magnitude",
+                "gh_normal",
+                "gh_anterior",
+                "gh_posterior",
+                "gh_superior",
+                "gh_inferior",
+                "gh_ratio_anterior",
+                "gh_ratio_posterior",
+                "gh_ratio_superior",
+                "gh_ratio_inferior",
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect()
+        } else {
+            Vec::new()
+        })
+        .chain([
+            "status".to_string(),
+            "iterations".to_string(),
+            "window".to_string(),
+        ])
+        .collect();
+    [
+        ("activations", problem.bundle_names.clone()),
+        ("excitations", problem.bundle_names.clone()),
+        ("muscle_forces", problem.bundle_names.clone()),
+        ("reactions", reactions),
+    ]
+}
+
+/// What the run keeps of its frames as they come out: the tables' writers,
+/// the summary's running totals and the plots' data.
+struct Sink {
+    tables: Vec<TableWriter>,
+    /// The first write error; the run stops at it.
+    error: Option<String>,
+    row: Vec<f64>,
+    reserve_columns: usize,
+    peak_gh: f64,
+    frames_using_reserves: usize,
+    peak_reserve: f64,
+    /// Time of the first and last frame written, s.
+    span: Option<(f64, f64)>,
+    /// The elevations of the frames pushed and not yet written (at most a
+    /// window and a frame of look-ahead).
+    elevations: VecDeque<Option<f64>>,
+    plots: Option<PlotData>,
+}
+
+impl Sink {
+    fn take(&mut self, r: &FrameResult<'_>) {
+        let first = r.activations.len() - self.reserve_columns;
         if r.activations[first..].iter().any(|a| *a > 1e-3) {
-            frames_using_reserves += 1;
+            self.frames_using_reserves += 1;
         }
         for f in &r.muscle_forces[first..] {
-            peak_reserve = peak_reserve.max(f.abs());
+            self.peak_reserve = self.peak_reserve.max(f.abs());
         }
-        for t in tables.iter_mut() {
-            t.time.push(r.time);
-        }
-        tables[0].rows.push(r.activations.to_vec());
-        tables[1].rows.push(r.excitations.to_vec());
-        tables[2].rows.push(r.muscle_forces.to_vec());
-        let mut row = r.reactions.to_vec();
+        self.row.clear();
+        self.row.extend_from_slice(r.reactions);
         if let Some(g) = r.gh {
-            peak_gh = peak_gh.max(g.magnitude);
-            row.extend([g.magnitude, g.normal]);
-            row.extend(g.shear);
-            row.extend(g.ratios);
+            self.peak_gh = self.peak_gh.max(g.magnitude);
+            self.row.extend([g.magnitude, g.normal]);
+            self.row.extend(g.shear);
+            self.row.extend(g.ratios);
         }
         let status = if r.status == SolveStatus::Solved {
             0.0
         } else {
             1.0
         };
-        row.extend([status, r.iterations as f64, r.window as f64]);
-        tables[3].rows.push(row);
+        self.row
+            .extend([status, r.iterations as f64, r.window as f64]);
+        let rows = [r.activations, r.excitations, r.muscle_forces, &self.row];
+        for (t, row) in self.tables.iter_mut().zip(rows) {
+            if let Err(e) = t.push(r.time, row) {
+                self.error.get_or_insert(e);
+            }
+        }
+        self.span = Some((self.span.map_or(r.time, |s| s.0), r.time));
+        let elevation = self.elevations.pop_front().flatten();
+        if let Some(p) = &mut self.plots {
+            p.take(r, elevation);
+        }
+    }
+}
+
+/// The bundles drawn in `bundle_forces`: the four with the largest peak
+/// force.
+const PLOTTED_BUNDLES: usize = 4;
+
+/// Recordings of up to this many frames are drawn from every frame (the
+/// default's 701 frames); longer ones from what the charts need, in memory
+/// that does not grow with the recording: the force lines as envelopes of
+/// this many buckets (see [`Envelope`]), the GH curve
+/// binned by elevation (see [`GhCurve`]). The charts are 960 pixels wide.
+const PLOT_BUCKETS: usize = 1000;
+
+/// Width of an elevation bin of the GH curve of a long recording, deg.
+const ELEVATION_BIN_DEG: f64 = 0.5;
+
+/// The GH force against humeral elevation, raising and lowering.
+enum GhCurve {
+    /// Every frame's `(elevation (deg), GH force (N))`: raising up to the
+    /// (last) highest elevation, lowering from it (recordings of at most
+    /// [`PLOT_BUCKETS`] frames).
+    Every(Vec<(f64, f64)>),
+    /// Longer recordings (many cycles): the mean GH force per
+    /// [`ELEVATION_BIN_DEG`] of elevation, separately for the frames whose
+    /// elevation rose and fell since the frame before (a frame of equal
+    /// elevation goes with the one before; the first frame rises): an
+    /// elevation bin's `(Σ force, frames)`, keyed by `floor(el / width)`.
+    Binned {
+        raising: BTreeMap<i64, (f64, usize)>,
+        lowering: BTreeMap<i64, (f64, usize)>,
+        last: Option<(f64, bool)>,
+    },
+}
+
+impl GhCurve {
+    fn push(&mut self, el: f64, force: f64) {
+        match self {
+            GhCurve::Every(points) => points.push((el, force)),
+            GhCurve::Binned {
+                raising,
+                lowering,
+                last,
+            } => {
+                let rising = match *last {
+                    Some((prev, r)) if el == prev => r,
+                    Some((prev, _)) => el > prev,
+                    None => true,
+                };
+                *last = Some((el, rising));
+                let bins = if rising { raising } else { lowering };
+                let bin = bins
+                    .entry((el / ELEVATION_BIN_DEG).floor() as i64)
+                    .or_insert((0.0, 0));
+                bin.0 += force;
+                bin.1 += 1;
+            }
+        }
+    }
+
+    /// The raising and the lowering line.
+    fn lines(self) -> [Vec<(f64, f64)>; 2] {
+        match self {
+            GhCurve::Every(el) => {
+                // max_by gives the last of equal maxima
+                let top = (0..el.len())
+                    .max_by(|a, b| el[*a].0.total_cmp(&el[*b].0))
+                    .unwrap_or(0);
+                let lowering = el.get(top..).unwrap_or_default().to_vec();
+                let mut raising = el;
+                raising.truncate(top + 1);
+                [raising, lowering]
+            }
+            GhCurve::Binned {
+                raising, lowering, ..
+            } => {
+                let mean = |(k, (sum, count)): (&i64, &(f64, usize))| {
+                    ((*k as f64 + 0.5) * ELEVATION_BIN_DEG, sum / *count as f64)
+                };
+                [
+                    raising.iter().map(mean).collect(),
+                    lowering.iter().rev().map(mean).collect(),
+                ]
+            }
+        }
+    }
+}
+
+/// What the plots need, gathered frame by frame in memory that does not
+/// grow with the recording: per-bundle peaks, the force lines (envelopes
+/// for long recordings), the GH curve and the heat map's columns.
+struct PlotData {
+    /// `None` without a glenoid, or once a frame has no elevation.
+    gh: Option<GhCurve>,
+    /// Per bundle: its largest force (N) and its force against time.
+    peaks: Vec<f64>,
+    forces: Vec<Envelope>,
+    /// Per bundle: the SO run's force against time, with activation
+    /// dynamics on.
+    without: Option<Vec<Envelope>>,
+    heat: HeatmapBins,
+}
+
+impl PlotData {
+    fn new(problem: &Problem, frames: usize, without: bool) -> PlotData {
+        let nb = problem.bundle_names.len();
+        let lines = || {
+            (0..nb)
+                .map(|_| Envelope::new(frames, PLOT_BUCKETS))
+                .collect()
+        };
+        PlotData {
+            gh: problem.gh.map(|_| {
+                if frames <= PLOT_BUCKETS {
+                    GhCurve::Every(Vec::with_capacity(frames))
+                } else {
+                    GhCurve::Binned {
+                        raising: BTreeMap::new(),
+                        lowering: BTreeMap::new(),
+                        last: None,
+                    }
+                }
+            }),
+            peaks: vec![0.0; nb],
+            forces: lines(),
+            without: without.then(lines),
+            heat: HeatmapBins::new(nb, frames, 240),
+        }
+    }
+
+    fn take(&mut self, r: &FrameResult<'_>, elevation: Option<f64>) {
+        match (elevation, r.gh, &mut self.gh) {
+            (Some(el), Some(g), Some(curve)) => curve.push(el, g.magnitude),
+            _ => self.gh = None,
+        }
+        for (b, f) in r.muscle_forces.iter().enumerate() {
+            self.peaks[b] = self.peaks[b].max(*f);
+            self.forces[b].push(r.time, *f);
+        }
+        self.heat.push(r.time, r.activations);
+    }
+
+    fn take_without(&mut self, r: &FrameResult<'_>) {
+        if let Some(w) = &mut self.without {
+            for (b, f) in r.muscle_forces.iter().enumerate() {
+                w[b].push(r.time, *f);
+            }
+        }
+    }
+
+    /// `gh_elevation` (GH force against humeral elevation, the paper's
+    /// Fig. 5; when the model has a glenoid), `bundle_forces` (the most
+    /// loaded bundles against time, dashed without activation dynamics:
+    /// Fig. 6) and `activations` (heat map, bundles × time), each `.svg`
+    /// and `.png`.
+    fn write(self, dir: &Path, names: &[String]) -> Result<(), String> {
+        use crate::plot::{lines, lines_and_bands, Band, Line};
+        if let Some(curve) = self.gh {
+            let [raising, lowering] = curve.lines();
+            let plot = lines(
+                "Glenohumeral reaction force",
+                "humeral elevation (deg)",
+                "GH force (N)",
+                &[
+                    Line {
+                        name: "raising".into(),
+                        points: raising,
+                        colour: 0,
+                        dashed: false,
+                    },
+                    Line {
+                        name: "lowering".into(),
+                        points: lowering,
+                        colour: 1,
+                        dashed: true,
+                    },
+                ],
+            )?;
+            plot.write(dir, "gh_elevation")?;
+        }
+        let peaks = &self.peaks;
+        let mut order: Vec<usize> = (0..peaks.len()).collect();
+        order.sort_by(|a, b| peaks[*b].total_cmp(&peaks[*a]));
+        order.truncate(PLOTTED_BUNDLES);
+        let mut forces: Vec<Option<Envelope>> = self.forces.into_iter().map(Some).collect();
+        let mut without: Option<Vec<Option<Envelope>>> =
+            self.without.map(|w| w.into_iter().map(Some).collect());
+        let (mut drawn, mut bands) = (Vec::new(), Vec::new());
+        let mut add = |name: String, line: Option<Envelope>, colour: usize, dashed: bool| {
+            match line.map(Envelope::finish) {
+                Some(Trace::Line(points)) => drawn.push(Line {
+                    name,
+                    points,
+                    colour,
+                    dashed,
+                }),
+                // long recordings: envelopes, solid, the SO one paler
+                Some(Trace::Band { upper, lower }) => bands.push(Band {
+                    name,
+                    upper,
+                    lower,
+                    colour,
+                    opacity: if dashed { 0.35 } else { 1.0 },
+                }),
+                None => {}
+            }
+        };
+        for (k, &b) in order.iter().enumerate() {
+            let name = &names[b];
+            let with = if without.is_some() {
+                format!("{name}, with activation dynamics")
+            } else {
+                name.clone()
+            };
+            add(with, forces[b].take(), k, false);
+            if let Some(w) = &mut without {
+                add(format!("{name}, without (SO)"), w[b].take(), k, true);
+            }
+        }
+        lines_and_bands("Muscle forces", "time (s)", "force (N)", &drawn, &bands)?
+            .write(dir, "bundle_forces")?;
+        self.heat
+            .plot("Activations", names)?
+            .write(dir, "activations")
+    }
+}
+
+/// The march of [`run`] into `opts.out` (which exists).
+fn march(
+    opts: &SolveOptions,
+    input: &Located,
+    problem: &Problem,
+    mut stream: FrameStream,
+    criterion: Criterion,
+    (method, name): (Method, &str),
+) -> Result<Summary, String> {
+    let n = stream.len();
+    let crit_name = match criterion {
+        Criterion::J1 { .. } => "j1",
+        Criterion::J2 => "j2",
+        Criterion::SumSquares => "sumsq",
+    };
+    let mut tables = Vec::new();
+    for (table, labels) in table_labels(problem) {
+        tables.push(TableWriter::create(&opts.out, table, labels, n)?);
+    }
+    let mut ws = problem.workspace(&method);
+    let mut marcher = problem.marcher(criterion, method, &mut ws)?;
+    // the plots compare with SO (the same optimum as any method without
+    // activation dynamics), solved alongside on the same frames
+    let without = opts.plots && method.activation_dynamics.is_some();
+    let mut so_ws = if without {
+        problem.workspace(&Method::so())
+    } else {
+        Vec::new()
+    };
+    let mut so = if without {
+        Some(problem.marcher(criterion, Method::so(), &mut so_ws)?)
+    } else {
+        None
+    };
+    let mut sink = Sink {
+        tables,
+        error: None,
+        row: Vec::new(),
+        reserve_columns: problem.reserve_columns,
+        peak_gh: 0.0,
+        frames_using_reserves: 0,
+        peak_reserve: 0.0,
+        span: None,
+        elevations: VecDeque::new(),
+        plots: opts.plots.then(|| PlotData::new(problem, n, without)),
     };
     // progress on stderr: drawn only on a terminal, and only once the run
     // has taken a second
@@ -342,37 +689,68 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
     let mut reference = opts
         .clarabel
         .then(|| crate::reference::ClarabelWindows::new(1e-8));
-    let t0 = Instant::now();
+    let started = Instant::now();
+    let mut solving = Duration::ZERO;
     let mut interrupted = false;
-    for i in 0..n {
+    let mut i = 0;
+    while let Some((time, assembled)) = stream
+        .next_frame()
+        .map_err(|e| prepare_message(e, &input.motion_name))?
+    {
         if INTERRUPT.load(std::sync::atomic::Ordering::Relaxed) {
             interrupted = true;
             break;
         }
-        let frame = prepared.frame(i);
+        let frame = Problem::frame(time, &assembled);
+        sink.elevations.push_back(assembled.elevation_deg);
+        let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.push_with(&frame, &mut sink, r),
-            None => marcher.push(&frame, &mut sink),
+            Some(r) => marcher.push_with(&frame, &mut |r| sink.take(r), r),
+            None => marcher.push(&frame, &mut |r| sink.take(r)),
         }
         .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
-        if t0.elapsed().as_secs_f64() > 1.0 {
-            bar.set_position(i as u64 + 1);
+        solving += t.elapsed();
+        if let Some(so) = so.as_mut() {
+            so.push(&frame, &mut |r| {
+                if let Some(p) = &mut sink.plots {
+                    p.take_without(r);
+                }
+            })
+            .map_err(|e| format!("frame {i}: {e}"))?;
+        }
+        if let Some(e) = sink.error.take() {
+            return Err(e);
+        }
+        i += 1;
+        if started.elapsed().as_secs_f64() > 1.0 {
+            bar.set_position(i as u64);
         }
     }
     if !interrupted {
+        let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.finish_with(&mut sink, r),
-            None => marcher.finish(&mut sink),
+            Some(r) => marcher.finish_with(&mut |r| sink.take(r), r),
+            None => marcher.finish(&mut |r| sink.take(r)),
+        }
+        solving += t.elapsed();
+        if let Some(so) = so.as_mut() {
+            so.finish(&mut |r| {
+                if let Some(p) = &mut sink.plots {
+                    p.take_without(r);
+                }
+            });
+        }
+        if let Some(e) = sink.error.take() {
+            return Err(e);
         }
     }
     bar.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
+    let wall = solving.as_secs_f64();
     let stats = *marcher.stats();
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }
-    let duration = tables[0].time.last().copied().unwrap_or(0.0)
-        - tables[0].time.first().copied().unwrap_or(0.0);
+    let duration = sink.span.map_or(0.0, |(a, b)| b - a);
     let summary = Summary {
         method: name.into(),
         criterion: crit_name.into(),
@@ -390,15 +768,13 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         } else {
             f64::INFINITY
         },
-        peak_gh_force_n: peak_gh,
+        peak_gh_force_n: sink.peak_gh,
         interrupted,
-        frames_using_reserves,
-        peak_reserve_torque_nm: peak_reserve,
+        frames_using_reserves: sink.frames_using_reserves,
+        peak_reserve_torque_nm: sink.peak_reserve,
     };
-    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
-    for t in &tables {
-        write_atomic(&opts.out.join(format!("{}.sto", t.name)), &t.to_sto())?;
-        write_atomic(&opts.out.join(format!("{}.csv", t.name)), &t.to_csv())?;
+    for t in sink.tables {
+        t.commit()?;
     }
     let json = serde_json::json!({
         "method": summary.method,
@@ -423,125 +799,12 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         "motion": input.motion_name,
     });
     // an interrupted run writes its tables, not plots of part of a motion
-    if opts.plots && !interrupted {
-        // without activation dynamics the frames separate and SO is the
-        // same optimum, so SO is the cheap "without" run of the comparison
-        let without = match method.activation_dynamics {
-            Some(_) => Some(so_forces(&prepared, criterion)?),
-            None => None,
-        };
-        write_plots(&opts.out, &prepared, &tables, without.as_deref())?;
+    if let (Some(plots), false) = (sink.plots, interrupted) {
+        plots.write(&opts.out, &problem.bundle_names)?;
     }
     write_atomic(
         &opts.out.join("summary.json"),
         &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
     )?;
     Ok(summary)
-}
-
-/// Muscle forces of an SO run, frame by frame (N, `frames × bundles`).
-fn so_forces(
-    prepared: &crate::prepare::Prepared,
-    criterion: Criterion,
-) -> Result<Vec<Vec<f64>>, String> {
-    let mut ws = prepared.workspace(&Method::so());
-    let mut m = prepared.marcher(criterion, Method::so(), &mut ws)?;
-    let mut out = Vec::with_capacity(prepared.frames.len());
-    let mut sink = |r: &FrameResult<'_>| out.push(r.muscle_forces.to_vec());
-    for i in 0..prepared.frames.len() {
-        m.push(&prepared.frame(i), &mut sink)
-            .map_err(|e| format!("frame {i}: {e}"))?;
-    }
-    m.finish(&mut sink);
-    Ok(out)
-}
-
-/// The bundles drawn in `bundle_forces`: the four with the largest peak
-/// force.
-const PLOTTED_BUNDLES: usize = 4;
-
-/// `gh_elevation` (GH force against humeral elevation, the paper's Fig. 5;
-/// when the model has a glenoid), `bundle_forces` (the most loaded
-/// bundles against time, dashed without activation dynamics: Fig. 6) and
-/// `activations` (heat map, bundles × time), each `.svg` and `.png`.
-fn write_plots(
-    dir: &Path,
-    prepared: &crate::prepare::Prepared,
-    tables: &[Table; 4],
-    without: Option<&[Vec<f64>]>,
-) -> Result<(), String> {
-    use crate::plot::{heatmap, lines, Line};
-    let [activations, _, forces, reactions] = tables;
-    let elevation: Option<Vec<f64>> = prepared.frames.iter().map(|f| f.elevation_deg).collect();
-    let gh_col = reactions.labels.iter().position(|l| l == "gh_magnitude");
-    if let (Some(el), Some(c)) = (elevation, gh_col) {
-        let top = el
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map_or(0, |(i, _)| i);
-        let point = |i: usize| (el[i], reactions.rows[i][c]);
-        let plot = lines(
-            "Glenohumeral reaction force",
-            "humeral elevation (deg)",
-            "GH force (N)",
-            &[
-                Line {
-                    name: "raising".into(),
-                    points: (0..=top).map(point).collect(),
-                    colour: 0,
-                    dashed: false,
-                },
-                Line {
-                    name: "lowering".into(),
-                    points: (top..el.len()).map(point).collect(),
-                    colour: 1,
-                    dashed: true,
-                },
-            ],
-        )?;
-        plot.write(dir, "gh_elevation")?;
-    }
-    let peak = |b: usize| forces.rows.iter().map(|r| r[b]).fold(0.0f64, f64::max);
-    let mut order: Vec<usize> = (0..forces.labels.len()).collect();
-    order.sort_by(|a, b| peak(*b).total_cmp(&peak(*a)));
-    let mut drawn = Vec::new();
-    for (k, &b) in order.iter().take(PLOTTED_BUNDLES).enumerate() {
-        let series = |rows: &[Vec<f64>]| -> Vec<(f64, f64)> {
-            forces
-                .time
-                .iter()
-                .zip(rows)
-                .map(|(t, r)| (*t, r[b]))
-                .collect()
-        };
-        let name = &forces.labels[b];
-        drawn.push(Line {
-            name: if without.is_some() {
-                format!("{name}, with activation dynamics")
-            } else {
-                name.clone()
-            },
-            points: series(&forces.rows),
-            colour: k,
-            dashed: false,
-        });
-        if let Some(w) = without {
-            drawn.push(Line {
-                name: format!("{name}, without (SO)"),
-                points: series(w),
-                colour: k,
-                dashed: true,
-            });
-        }
-    }
-    lines("Muscle forces", "time (s)", "force (N)", &drawn)?.write(dir, "bundle_forces")?;
-    heatmap(
-        "Activations",
-        &activations.labels,
-        &activations.time,
-        &activations.rows,
-        240,
-    )?
-    .write(dir, "activations")
 }
