@@ -100,8 +100,8 @@ fn padded(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
-/// A named envelope: its upper and lower edges, drawn as two solid lines
-/// of one colour at `opacity` (0 to 1; one legend entry).
+/// A named envelope: its upper and lower edges, drawn as two solid
+/// one-pixel lines of one colour at `opacity` (0 to 1; one legend entry).
 pub struct Band {
     /// Legend entry.
     pub name: String,
@@ -164,7 +164,9 @@ impl Chart for Lines<'_> {
         }
         for b in self.bands {
             let colour = Palette99::pick(b.colour).mix(b.opacity);
-            let style = colour.stroke_width(2);
+            // one pixel: the edges of a long recording zigzag at acute
+            // angles, where a wider stroke's joins spike off the chart
+            let style = colour.stroke_width(1);
             chart
                 .draw_series(LineSeries::new(b.upper.iter().copied(), style))
                 .map_err(err)?

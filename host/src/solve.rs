@@ -407,8 +407,8 @@ const PLOTTED_BUNDLES: usize = 4;
 /// Recordings of up to this many frames are drawn from every frame (the
 /// default's 701 frames); longer ones from what the charts need, in memory
 /// that does not grow with the recording: the force lines as envelopes of
-/// this many buckets (see [`Envelope`]), the GH curve
-/// binned by elevation (see [`GhCurve`]). The charts are 960 pixels wide.
+/// this many buckets (see [`Envelope`]), the GH curve binned by elevation
+/// (see [`GhCurve`]). The charts are 960 pixels wide.
 const PLOT_BUCKETS: usize = 1000;
 
 /// Width of an elevation bin of the GH curve of a long recording, deg.
