@@ -1,6 +1,9 @@
 //! Preprocessing: a model file and a motion become the per-frame equations
 //! the core solves (design §6): coordinates by name → smoothing and
 //! derivatives → kinematics → paths → Hill factors → Newton–Euler rows.
+//!
+//! [`FrameStream`] does it frame by frame for a recording of any length
+//! (what `wmido solve` uses); [`prepare`] collects its frames in memory.
 
 use std::fmt;
 

@@ -2,6 +2,12 @@
 //! Butterworth low-pass applied forward and backward (zero phase, as
 //! OpenSim's and scipy's `filtfilt`), and first and second derivatives by
 //! three-point finite differences valid on uneven sampling.
+//!
+//! Two forms of the same computation: over a series in memory
+//! ([`smooth_and_differentiate`], the reference, checked against scipy),
+//! and over a recording of any length on spools ([`SmoothedStream`]:
+//! [`filtfilt_spool`] and [`Differentiator`]), which gives the same values
+//! to the bit in memory that does not grow with the recording.
 
 use std::fmt;
 use std::io;
