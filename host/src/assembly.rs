@@ -557,10 +557,12 @@ impl Assembler {
             })
             .collect();
         if !spec.path_wraps.is_empty() {
-            let objects: Vec<WrapObject> = self
-                .wrap_objects
+            // pose only this bundle's objects; wrap j uses object j
+            let objects: Vec<WrapObject> = spec
+                .path_wraps
                 .iter()
-                .map(|o| {
+                .map(|w| {
+                    let o = &self.wrap_objects[w.object];
                     let s = state(o.body);
                     let origin = s.to_ground(o.translation);
                     WrapObject {
@@ -576,7 +578,13 @@ impl Assembler {
                     }
                 })
                 .collect();
-            return wrapped_path(&points, &objects, &spec.path_wraps);
+            let wraps: Vec<PathWrap> = spec
+                .path_wraps
+                .iter()
+                .enumerate()
+                .map(|(j, w)| PathWrap { object: j, ..*w })
+                .collect();
+            return wrapped_path(&points, &objects, &wraps);
         }
         let obstacles: Vec<Obstacle> = spec
             .wraps

@@ -212,7 +212,7 @@ impl Curves {
                 } else if f_v <= 1.0 {
                     (f_v - 1.0) / (1.0 + f_v / THELEN_AF)
                 } else {
-                    (f_v - 1.0) / (thelen_c() * (THELEN_FLEN - f_v))
+                    (f_v - 1.0) / (thelen_c(THELEN_AF, THELEN_FLEN) * (THELEN_FLEN - f_v))
                 }
             }
         }
@@ -221,8 +221,9 @@ impl Curves {
 
 /// `c = (2 + 2/Af)/(Flen − 1)` of the Thelen forward form (dimensionless),
 /// model-facts §4b.
-fn thelen_c() -> f64 {
-    (2.0 + 2.0 / THELEN_AF) / (THELEN_FLEN - 1.0)
+/// Thelen's lengthening-branch constant `(2 + 2/Af) / (Flen − 1)`.
+fn thelen_c(af: f64, flen: f64) -> f64 {
+    (2.0 + 2.0 / af) / (flen - 1.0)
 }
 
 /// `x` if it is not negative (NaN stays NaN, unlike `f64::max`), else 0.
@@ -271,8 +272,7 @@ pub fn thelen_force_velocity_shaped(v_norm: f64, activation: f64, af: f64, flen:
     } else {
         // (k + c Flen v)/(k + c v) = Flen − (Flen − 1)/(1 + c v/k): the same
         // value, and finite (→ Flen) for infinite v.
-        let c = (2.0 + 2.0 / af) / (flen - 1.0);
-        flen - (flen - 1.0) / (1.0 + c * x)
+        flen - (flen - 1.0) / (1.0 + thelen_c(af, flen) * x)
     }
 }
 

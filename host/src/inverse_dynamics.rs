@@ -48,12 +48,13 @@ pub fn joint_moments(
         force_model: ForceModel::Ideal,
         ..*preprocessing
     };
-    let asm = crate::assembly::Assembler::new(model, options.curves).map_err(|e| e.to_string())?;
+    let skeleton = crate::kinematics::Skeleton::new(model).map_err(|e| e.to_string())?;
     let mut coordinates = Vec::new();
-    for b in asm.skeleton().bodies() {
+    for b in skeleton.bodies() {
         match b.joint.motion {
-            JointMotion::Hinge { .. } => coordinates
-                .push(asm.skeleton().coordinate_names()[b.joint.coordinates.start].clone()),
+            JointMotion::Hinge { .. } => {
+                coordinates.push(skeleton.coordinate_names()[b.joint.coordinates.start].clone())
+            }
             JointMotion::Weld => {}
             JointMotion::Spherical { .. } => {
                 return Err(format!(

@@ -276,11 +276,19 @@ impl<'a> Reader<'a> {
     fn scalar(&self, parent: Node, tag: &str) -> Result<f64, FileError> {
         Ok(self.fixed::<1>(parent, tag)?[0])
     }
-    fn scalar_or(&self, parent: Node, tag: &str, default: f64) -> Result<f64, FileError> {
+    fn fixed_or<const N: usize>(
+        &self,
+        parent: Node,
+        tag: &str,
+        default: [f64; N],
+    ) -> Result<[f64; N], FileError> {
         match self.child(parent, tag) {
-            Some(_) => self.scalar(parent, tag),
+            Some(_) => self.fixed(parent, tag),
             None => Ok(default),
         }
+    }
+    fn scalar_or(&self, parent: Node, tag: &str, default: f64) -> Result<f64, FileError> {
+        Ok(self.fixed_or::<1>(parent, tag, [default])?[0])
     }
     fn objects<'b>(&self, set: Node<'b, 'b>) -> Vec<Node<'b, 'b>> {
         match self.child(set, "objects") {
@@ -470,16 +478,8 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
                 name: r.name(w)?,
                 body: name.clone(),
                 shape,
-                xyz_body_rotation: if r.child(w, "xyz_body_rotation").is_some() {
-                    r.fixed::<3>(w, "xyz_body_rotation")?
-                } else {
-                    [0.0; 3]
-                },
-                translation: if r.child(w, "translation").is_some() {
-                    r.fixed::<3>(w, "translation")?
-                } else {
-                    [0.0; 3]
-                },
+                xyz_body_rotation: r.fixed_or(w, "xyz_body_rotation", [0.0; 3])?,
+                translation: r.fixed_or(w, "translation", [0.0; 3])?,
                 quadrant,
                 line: r.line(w),
             });
@@ -489,68 +489,8 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
 }
 
 fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
-    if !matches!(
-        j.tag_name().name(),
-        "WeldJoint" | "PinJoint" | "CustomJoint"
-    ) {
-        return Err(r.unsupported(j, "joint"));
-    }
     let name = r.name(j)?;
     let what = Reader::what(j);
-    // offset frames owned by the joint
-    let mut frames: BTreeMap<String, OffsetFrame> = BTreeMap::new();
-    if let Some(fs) = r.child(j, "frames") {
-        for f in fs.children().filter(|c| c.is_element()) {
-            if f.tag_name().name() != "PhysicalOffsetFrame" {
-                return Err(r.unsupported(f, "frame"));
-            }
-            let parent = r.need(f, "socket_parent")?;
-            frames.insert(
-                r.name(f)?,
-                OffsetFrame {
-                    body: socket_name(Reader::text(parent)).to_string(),
-                    translation: r.fixed::<3>(f, "translation")?,
-                    orientation: r.fixed::<3>(f, "orientation")?,
-                },
-            );
-        }
-    }
-    let frame = |tag: &str| -> Result<OffsetFrame, FileError> {
-        let n = r.need(j, tag)?;
-        let s = socket_name(Reader::text(n));
-        Ok(frames.get(s).cloned().unwrap_or(OffsetFrame {
-            body: s.to_string(),
-            translation: [0.0; 3],
-            orientation: [0.0; 3],
-        }))
-    };
-    let parent = frame("socket_parent_frame")?;
-    let child = frame("socket_child_frame")?;
-    let mut coordinates = Vec::new();
-    if let Some(cs) = r.child(j, "coordinates") {
-        for c in cs.children().filter(|c| c.is_element()) {
-            let cname = r.name(c)?;
-            for flag in ["locked", "clamped"] {
-                if flag == "locked" && r.child(c, flag).is_some_and(|n| Reader::text(n) == "true") {
-                    return Err(r.err(
-                        c,
-                        format!("{}/{flag}", Reader::what(c)),
-                        "locked coordinates are not supported",
-                    ));
-                }
-            }
-            if let Some(p) = r.child(c, "prescribed_function") {
-                if p.children().any(|n| n.is_element()) {
-                    return Err(r.err(
-                        p,
-                        format!("{}/prescribed_function", Reader::what(c)),
-                        "prescribed coordinates are not supported",
-                    ));
-                }
-            }
-            coordinates.push(cname);
-        }
-    }
     let kind = match j.tag_name().name() {
         "WeldJoint" => OsimJointKind::Weld,
         "PinJoint" => OsimJointKind::Pin,
@@ -586,6 +526,60 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
         }
         _ => return Err(r.unsupported(j, "joint")),
     };
+    // offset frames owned by the joint
+    let mut frames: BTreeMap<String, OffsetFrame> = BTreeMap::new();
+    if let Some(fs) = r.child(j, "frames") {
+        for f in fs.children().filter(|c| c.is_element()) {
+            if f.tag_name().name() != "PhysicalOffsetFrame" {
+                return Err(r.unsupported(f, "frame"));
+            }
+            let parent = r.need(f, "socket_parent")?;
+            frames.insert(
+                r.name(f)?,
+                OffsetFrame {
+                    body: socket_name(Reader::text(parent)).to_string(),
+                    translation: r.fixed::<3>(f, "translation")?,
+                    orientation: r.fixed::<3>(f, "orientation")?,
+                },
+            );
+        }
+    }
+    let frame = |tag: &str| -> Result<OffsetFrame, FileError> {
+        let n = r.need(j, tag)?;
+        let s = socket_name(Reader::text(n));
+        Ok(frames.get(s).cloned().unwrap_or(OffsetFrame {
+            body: s.to_string(),
+            translation: [0.0; 3],
+            orientation: [0.0; 3],
+        }))
+    };
+    let parent = frame("socket_parent_frame")?;
+    let child = frame("socket_child_frame")?;
+    let mut coordinates = Vec::new();
+    if let Some(cs) = r.child(j, "coordinates") {
+        for c in cs.children().filter(|c| c.is_element()) {
+            let cname = r.name(c)?;
+            if r.child(c, "locked")
+                .is_some_and(|n| Reader::text(n) == "true")
+            {
+                return Err(r.err(
+                    c,
+                    format!("{}/locked", Reader::what(c)),
+                    "locked coordinates are not supported",
+                ));
+            }
+            if let Some(p) = r.child(c, "prescribed_function") {
+                if p.children().any(|n| n.is_element()) {
+                    return Err(r.err(
+                        p,
+                        format!("{}/prescribed_function", Reader::what(c)),
+                        "prescribed coordinates are not supported",
+                    ));
+                }
+            }
+            coordinates.push(cname);
+        }
+    }
     Ok(OsimJoint {
         name,
         kind,
@@ -791,7 +785,7 @@ pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::Model
             if !zero(&f.orientation) {
                 return Err(err(
                     j.line,
-                    format!("{} `{}`/{which} frame", "Joint", j.name),
+                    format!("Joint `{}`/{which} frame", j.name),
                     "offset frames with an orientation are not supported".into(),
                 ));
             }
@@ -977,7 +971,7 @@ pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::Model
     }
     let mut wrap_objects = Vec::new();
     for w in &osim.wrap_objects {
-        let what = format!("{} `{}`", "WrapObject", w.name);
+        let what = format!("WrapObject `{}`", w.name);
         let (body, translation) = placed(&w.body, w.translation, w.line, &what)?;
         let (kind, radius, length, radii) = match w.shape {
             WrapShape::Cylinder { radius, length } => {
