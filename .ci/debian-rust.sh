@@ -1,6 +1,6 @@
 # Sourced by .ci/nostd-build.sh and tests/firmware/run.sh: Debian packages
 # and Debian's cargo for the bare-metal builds (the rustup toolchain has no
-# thumb targets, design.md §8).
+# thumb targets).
 
 # install_missing LABEL PACKAGE...: installs the packages that are not
 # installed yet (one `apt-get update`, only then; sudo when not root).

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Proves that wmido-core builds on its own for a bare-metal target
-# (design.md §8): Debian's Rust toolchain, -Zbuild-std=core, target
+# Proves that wmido-core builds on its own for a bare-metal target:
+# Debian's Rust toolchain, -Zbuild-std=core, target
 # thumbv7em-none-eabihf, once without features and once with `defmt`.
 #
 # wmido-core is built through tests/nostd-check, a crate outside the main

@@ -1,7 +1,8 @@
 //! The default upper-limb model on its own 701-frame abduction (issue #5):
 //! SO and WMIDO with activation dynamics (k = 10, l = 5) solve every frame
 //! with no reserve actuators and satisfy the equations of motion; the GH
-//! reaction is in the band of research/model-facts.md §8 and inside its
+//! reaction is in the band 0.6-1.0 BW at 90° (Poppen & Walker 1978;
+//! Bergmann et al. 2011, J Biomech 44:1543-1552) and inside its
 //! stability limits; the deltoid and the supraspinatus carry the
 //! abduction; WMIDO_ac is smoother than SO at nearly the same cost; the
 //! fibre-length rule the model file states holds.
@@ -14,7 +15,7 @@ use wmido::motion::read_motion;
 use wmido::prepare::{prepare, PrepareOptions, Prepared};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
-/// Body weight of the model's subject, N (75 kg, research/model-facts.md §8).
+/// Body weight of the model's subject, N (75 kg, the de Leva 1996 subject).
 const BW: f64 = 75.0 * 9.81;
 
 fn model_dir() -> PathBuf {

@@ -56,7 +56,7 @@ pub struct ArmModel {
     /// 1 for every bundle.
     pub weight: Vec<f64>,
     /// Anterior, posterior, superior, inferior shear limits (our choice,
-    /// the defaults suggested in research/model-facts.md §2b).
+    /// the polynomial rim fit of Hasan et al. 2025, IEEE TNSRE, rounded).
     pub gh: Option<GhModel>,
 }
 
