@@ -16,7 +16,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use wmido::reference::{model_run_settings, ReferenceSolver};
+use wmido::reference::clarabel::{model_run_settings, ReferenceSolver};
 use wmido_benches::{bench_solvers, default_recording, recording_window};
 use wmido_core::{ActivationDynamics, Criterion as Crit, Method, Settings, SolveStatus, Solver};
 
@@ -70,7 +70,7 @@ fn windows(c: &mut Criterion) {
 }
 
 /// Marches the whole recording; returns the total cost.
-fn march(p: &wmido::prepare::Prepared, criterion: Crit, method: Method, ws: &mut [f64]) -> f64 {
+fn march(p: &wmido::pipeline::prepare::Prepared, criterion: Crit, method: Method, ws: &mut [f64]) -> f64 {
     let mut m = p.marcher(criterion, method, ws).unwrap();
     let mut sink = |r: &wmido_core::FrameResult<'_>| {
         debug_assert_eq!(r.status, SolveStatus::Solved);

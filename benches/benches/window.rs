@@ -10,8 +10,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use wmido::reference::{reference_settings, ReferenceSolver};
-use wmido::synthetic::{random_window, Shape};
+use wmido::reference::clarabel::{reference_settings, ReferenceSolver};
+use wmido::reference::synthetic::{random_window, Shape};
 use wmido_benches::bench_solvers;
 use wmido_core::{Factorization, Settings, SolveStatus, Solver};
 

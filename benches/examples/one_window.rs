@@ -13,8 +13,8 @@
 //! is built fresh inside, as `clarabel_fresh` in the criterion bench).
 
 use std::hint::black_box;
-use wmido::reference::{model_run_settings, ReferenceSolver};
-use wmido::synthetic::OwnedWindow;
+use wmido::reference::clarabel::{model_run_settings, ReferenceSolver};
+use wmido::reference::synthetic::OwnedWindow;
 use wmido_core::{Dims, Settings, Solver};
 
 #[inline(never)]

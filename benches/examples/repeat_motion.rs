@@ -22,14 +22,14 @@ fn main() -> Result<(), String> {
     };
     let motion = match (args.get(2).map(String::as_str), args.get(3)) {
         (Some("--motion"), Some(p)) => {
-            wmido::motion::read_motion(p.as_ref()).map_err(|e| e.to_string())?
+            wmido::formats::motion::read_motion(p.as_ref()).map_err(|e| e.to_string())?
         }
-        (None, _) => wmido::default_model::load()?.1,
+        (None, _) => wmido::formats::default_model::load()?.1,
         _ => return Err(usage.into()),
     };
     let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut w = BufWriter::new(file);
-    wmido::motion::write_repeated(&motion, frames, &mut w)
+    wmido::formats::motion::write_repeated(&motion, frames, &mut w)
         .and_then(|()| w.flush())
         .map_err(|e| format!("{}: {e}", out.display()))?;
     println!("wrote {frames} frames to {}", out.display());

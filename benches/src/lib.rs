@@ -6,9 +6,9 @@ use std::hint::black_box;
 use clarabel::solver::DefaultSettings;
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, BenchmarkId};
-use wmido::prepare::Prepared;
-use wmido::reference::ReferenceSolver;
-use wmido::synthetic::OwnedWindow;
+use wmido::pipeline::prepare::Prepared;
+use wmido::reference::clarabel::ReferenceSolver;
+use wmido::reference::synthetic::OwnedWindow;
 use wmido_core::{ActivationDynamics, Dims, Method, Solver, WindowQp};
 
 /// Times one window `qp` under `label`: `core` (the core as given),
@@ -44,7 +44,7 @@ pub fn bench_solvers(
 
 /// The default model prepared on its 701-frame abduction.
 pub fn default_recording() -> Prepared {
-    wmido::solve::prepare_default(None).expect("the embedded default prepares")
+    wmido::pipeline::solve::prepare_default(None).expect("the embedded default prepares")
 }
 
 /// The WMIDO window of `k` frames (activation dynamics on, `l = k / 2`)

@@ -1,32 +1,32 @@
 //! # wmido (host)
 //!
-//! The std side of wmido: the clarabel reference solver for the window QPs
-//! of `wmido-core`, and (as the project grows) model and motion files,
-//! preprocessing into per-frame equations, the command line, outputs and plots.
+//! The std side of wmido: model and motion files, the biomechanics that
+//! turns them into per-frame equations of motion, the pipeline that
+//! prepares a recording and marches the `wmido-core` solver over it, and the
+//! clarabel reference it is checked against. The `wmido` command line
+//! (`src/cli/`) is a thin layer on top.
+//!
+//! The layers, each a folder; a module uses only its own layer and the
+//! layers below it:
+//!
+//! ```text
+//! cli (binary)  ->  pipeline  ->  biomech  ->  formats
+//!                       |
+//!                       +------>  reference   (clarabel, synthetic windows, KKT check)
+//! ```
+//!
+//! - [`formats`]: the files: model TOML, OpenSim `.osim`, motions, result
+//!   tables and plots, spools, and the embedded default model.
+//! - [`biomech`]: kinematics, muscle paths and wrapping, the scapulohumeral
+//!   rhythm, Hill muscle curves and the Newton–Euler assembly.
+//! - [`pipeline`]: smoothing, preparation, and the runs behind each command
+//!   (solve, compare, inverse dynamics, frame export, verification).
+//! - [`reference`]: the window QP solved by clarabel, seeded synthetic
+//!   windows and an independent KKT check; it uses only `wmido-core`.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod assembly;
-pub mod check;
-pub mod compare;
-pub mod default_model;
-pub mod export;
-pub mod file_error;
-pub mod hill;
-pub mod inverse_dynamics;
-pub mod kinematics;
-pub mod model;
-pub mod motion;
-pub mod osim;
-pub mod output;
-pub mod path;
-pub mod path_wrap;
-pub mod plot;
-pub mod prepare;
+pub mod biomech;
+pub mod formats;
+pub mod pipeline;
 pub mod reference;
-pub mod rhythm;
-pub mod smoothing;
-pub mod solve;
-pub mod spool;
-pub mod synthetic;
-pub mod verify;

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wmido::motion::read_motion;
+use wmido::formats::motion::read_motion;
 
 fn wmido() -> Command {
     Command::new(env!("CARGO_BIN_EXE_wmido"))

@@ -3,16 +3,16 @@
 //! k = 10) and `tests/firmware/src/frames_upper_limb.rs` (the default
 //! upper-limb model, 15 frames, k = 9: the largest window whose workspace
 //! fits the boards' 4 MiB of RAM) are what
-//! `wmido::export::export_frames_rust` writes, byte for byte
+//! `wmido::pipeline::export::export_frames_rust` writes, byte for byte
 //! (`WMIDO_REGENERATE=1` rewrites them), and the native WMIDO run of the
 //! same frames gives one stable hash each, printed as `host hash <set>
 //! 0x…` for `tests/firmware/run.sh` to compare with the firmware's on QEMU.
 
 use std::path::PathBuf;
 
-use wmido::export::{export_frames_rust, fnv1a_f64, march_bits, FNV_OFFSET};
-use wmido::prepare::Prepared;
-use wmido::solve::prepare_default;
+use wmido::pipeline::export::{export_frames_rust, fnv1a_f64, march_bits, FNV_OFFSET};
+use wmido::pipeline::prepare::Prepared;
+use wmido::pipeline::solve::prepare_default;
 
 /// A frame set the firmware runs.
 struct Set {

@@ -7,8 +7,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use wmido::motion::{read_motion, write_repeated};
-use wmido::solve::{run, MethodKind, SolveOptions};
+use wmido::formats::motion::{read_motion, write_repeated};
+use wmido::pipeline::solve::{run, MethodKind, SolveOptions};
 
 /// Forwards to the system allocator and keeps the live and the peak byte
 /// counts.
@@ -119,10 +119,10 @@ fn long_recordings_take_no_more_heap() {
     assert!(plotted < 16 << 20, "with plots: {} KiB", plotted / 1024);
     // what holding every frame takes: the test would see it
     let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d");
-    let model = wmido::model::read_model(&models.join("model.toml")).unwrap();
+    let model = wmido::formats::model::read_model(&models.join("model.toml")).unwrap();
     let motion = read_motion(&dir.join(format!("m{long}.sto"))).unwrap();
     let whole = peak_of(|| {
-        let p = wmido::prepare::prepare(&model, &motion, &Default::default()).unwrap();
+        let p = wmido::pipeline::prepare::prepare(&model, &motion, &Default::default()).unwrap();
         assert_eq!(p.frames.len(), long);
     });
     println!(

@@ -9,12 +9,12 @@
 
 use std::path::{Path, PathBuf};
 
-use wmido::assembly::{Assembler, ForceModel};
-use wmido::inverse_dynamics::joint_moments;
-use wmido::motion::{read_motion, Motion};
-use wmido::osim::{parse_osim, read_osim, to_model_file};
-use wmido::prepare::{prepare, PrepareOptions};
-use wmido::smoothing::Derivatives;
+use wmido::biomech::assembly::{Assembler, ForceModel};
+use wmido::pipeline::inverse_dynamics::joint_moments;
+use wmido::formats::motion::{read_motion, Motion};
+use wmido::formats::osim::{parse_osim, read_osim, to_model_file};
+use wmido::pipeline::prepare::{prepare, PrepareOptions};
+use wmido::pipeline::smoothing::Derivatives;
 use wmido_core::{Criterion, Method};
 
 fn data() -> Option<PathBuf> {
@@ -35,7 +35,7 @@ fn data() -> Option<PathBuf> {
     None
 }
 
-fn arm26(dir: &Path) -> wmido::model::ModelFile {
+fn arm26(dir: &Path) -> wmido::formats::model::ModelFile {
     let path = dir.join("arm26.osim");
     let o = read_osim(&path).expect("arm26 reads");
     to_model_file(&o, &path.display().to_string()).expect("arm26 converts")
@@ -214,7 +214,7 @@ fn moment_arms_are_consistent_with_the_wrapped_lengths() {
     let ellipsoid: Vec<bool> = model
         .wrap_object
         .iter()
-        .map(|w| w.kind == wmido::model::WrapObjectKind::Ellipsoid)
+        .map(|w| w.kind == wmido::formats::model::WrapObjectKind::Ellipsoid)
         .collect();
     let (mut cylinder_wraps, mut ellipsoid_wraps, mut worst_ellipsoid, mut worst_exact) =
         (0, 0, 0.0f64, 0.0f64);

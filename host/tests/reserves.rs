@@ -8,9 +8,9 @@
 
 use std::path::PathBuf;
 
-use wmido::model::parse_model;
-use wmido::motion::read_motion;
-use wmido::prepare::{prepare, PrepareOptions, Prepared};
+use wmido::formats::model::parse_model;
+use wmido::formats::motion::read_motion;
+use wmido::pipeline::prepare::{prepare, PrepareOptions, Prepared};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 fn dir() -> PathBuf {

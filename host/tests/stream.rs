@@ -8,15 +8,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use wmido::assembly::Assembler;
-use wmido::hill::Curves;
-use wmido::model::read_model;
-use wmido::motion::{read_motion, write_repeated};
-use wmido::output::Table;
-use wmido::plot::{heatmap, lines, Line};
-use wmido::prepare::{prepare, PrepareOptions, Problem};
-use wmido::smoothing::smooth_and_differentiate;
-use wmido::solve::{run, MethodKind, SolveOptions};
+use wmido::biomech::assembly::Assembler;
+use wmido::biomech::hill::Curves;
+use wmido::formats::model::read_model;
+use wmido::formats::motion::{read_motion, write_repeated};
+use wmido::formats::output::Table;
+use wmido::formats::plot::{heatmap, lines, Line};
+use wmido::pipeline::prepare::{prepare, PrepareOptions, Problem};
+use wmido::pipeline::smoothing::smooth_and_differentiate;
+use wmido::pipeline::solve::{run, MethodKind, SolveOptions};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 fn models() -> PathBuf {

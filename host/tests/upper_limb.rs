@@ -9,9 +9,9 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use wmido::model::{read_model, ModelFile};
-use wmido::motion::read_motion;
-use wmido::prepare::{prepare, PrepareOptions, Prepared};
+use wmido::formats::model::{read_model, ModelFile};
+use wmido::formats::motion::read_motion;
+use wmido::pipeline::prepare::{prepare, PrepareOptions, Prepared};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 /// Body weight of the model's subject, N (75 kg, research/model-facts.md §8).
@@ -98,7 +98,7 @@ fn wmido_ac() -> &'static Run {
 }
 
 /// Humeral elevation of the generated motion at time `t`, degrees
-/// (`wmido::rhythm::abduction`: 0 → 150° → 0 over 7 s, raised-cosine).
+/// (`wmido::biomech::rhythm::abduction`: 0 → 150° → 0 over 7 s, raised-cosine).
 fn elevation(t: f64) -> f64 {
     150.0 * 0.5 * (1.0 - (2.0 * std::f64::consts::PI * t / 7.0).cos())
 }
@@ -274,7 +274,7 @@ fn full_variant_has_every_element_and_solves() {
     let bundles: usize = full.muscle.iter().map(|m| m.bundle.len()).sum();
     assert_eq!((full.muscle.len(), bundles), (23, 138));
     let f0 =
-        |m: &wmido::model::Muscle| -> f64 { m.bundle.iter().map(|b| b.f0.get_ref().value()).sum() };
+        |m: &wmido::formats::model::Muscle| -> f64 { m.bundle.iter().map(|b| b.f0.get_ref().value()).sum() };
     for mb in &base.muscle {
         let mf = full
             .muscle

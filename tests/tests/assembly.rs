@@ -4,11 +4,11 @@
 
 use std::path::PathBuf;
 
-use wmido::assembly::Assembler;
-use wmido::hill::Curves;
-use wmido::model::{parse_model, read_model};
-use wmido::motion::read_motion;
-use wmido::smoothing::smooth_and_differentiate;
+use wmido::biomech::assembly::Assembler;
+use wmido::biomech::hill::Curves;
+use wmido::formats::model::{parse_model, read_model};
+use wmido::formats::motion::read_motion;
+use wmido::pipeline::smoothing::smooth_and_differentiate;
 use wmido_core::{
     Criterion, Frame, FrameResult, Glenoid, Marcher, Method, Model, Settings, SolveStatus,
 };
@@ -441,7 +441,7 @@ points = [[0.02, -0.1, 0.0], [0.0, -0.2, 0.0]]
 
 #[test]
 fn arm2d_prepares_and_solves_with_gh_limits() {
-    use wmido::prepare::{prepare, PrepareOptions};
+    use wmido::pipeline::prepare::{prepare, PrepareOptions};
     let model = read_model(&arm2d().join("model.toml")).unwrap();
     let motion = read_motion(&arm2d().join("abduction.csv")).unwrap();
     let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();
@@ -475,8 +475,8 @@ fn arm2d_prepares_and_solves_with_gh_limits() {
 
 #[test]
 fn a_missing_coordinate_is_named() {
-    use wmido::motion::parse_motion;
-    use wmido::prepare::{prepare, PrepareError, PrepareOptions};
+    use wmido::formats::motion::parse_motion;
+    use wmido::pipeline::prepare::{prepare, PrepareError, PrepareOptions};
     let model = read_model(&arm2d().join("model.toml")).unwrap();
     let motion = parse_motion("time,shoulder_elevation\n0,0\n0.01,0\n0.02,0\n", "m.csv").unwrap();
     match prepare(&model, &motion, &PrepareOptions::default()) {
@@ -489,7 +489,7 @@ fn a_missing_coordinate_is_named() {
 fn every_method_solves_every_arm2d_frame() {
     // regression: before the reduced rows were equilibrated, EID without
     // activation dynamics stalled on these windows (rows in N, N·m and 1)
-    use wmido::prepare::{prepare, PrepareOptions};
+    use wmido::pipeline::prepare::{prepare, PrepareOptions};
     let model = read_model(&arm2d().join("model.toml")).unwrap();
     let motion = read_motion(&arm2d().join("abduction.csv")).unwrap();
     let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();

@@ -127,7 +127,7 @@ fn degenerate_coupled_window_386089() {
     let dims = s.dims(6);
     let (status, _, f) = solve(s, &w, Settings::default());
     assert_eq!(status, SolveStatus::Solved);
-    let r = wmido::reference::solve_reference(&dims, &w.qp(), 1e-10).unwrap();
+    let r = wmido::reference::clarabel::solve_reference(&dims, &w.qp(), 1e-10).unwrap();
     assert!(
         (f - r.objective).abs() <= 1e-7 * r.objective.abs().max(1.0),
         "core {f}, clarabel {}",

@@ -4,7 +4,7 @@
 //! are counted and must stay rare.
 
 use clarabel::solver::SolverStatus;
-use wmido::reference::solve_reference;
+use wmido::reference::clarabel::solve_reference;
 use wmido_core::{Settings, SolveStatus, Solver};
 use wmido_tests::{kkt_of, random_window, Shape};
 

@@ -9,7 +9,7 @@
 //! core at its defaults.
 
 use clarabel::solver::SolverStatus;
-use wmido::reference::solve_reference;
+use wmido::reference::clarabel::solve_reference;
 use wmido_core::{Settings, SolveStatus, Solver};
 use wmido_tests::{kkt_of, random_window, tight, Shape, SMALL};
 

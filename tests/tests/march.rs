@@ -1,7 +1,7 @@
 //! The muscle problem and window marching (issue #3), on the planar test
 //! arm of `wmido_tests::arm` over a 3 s abduction at 100 Hz (301 frames).
 
-use wmido::reference::solve_reference;
+use wmido::reference::clarabel::solve_reference;
 use wmido_core::{
     ActivationDynamics, Criterion, Error, Marcher, Method, Model, Settings, SolveStatus,
 };

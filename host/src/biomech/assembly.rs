@@ -16,19 +16,20 @@
 //! child at the joint centre and negatively on the parent), then one
 //! activation per bundle, in model order. A bundle's column is the wrench
 //! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
-//! times the unit directions from [`crate::path`]); its passive force is
+//! times the unit directions from [`crate::biomech::path`]); its passive force is
 //! known and moves to the right-hand side.
 
 use std::fmt;
 
-use crate::hill::{
+use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     HillError, HillFactors, MuscleParams,
 };
-use crate::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
-use crate::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
-use crate::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
-use crate::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
+use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
+use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
+use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
+use crate::biomech::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]
@@ -212,49 +213,6 @@ fn xyz_body_rotation(r: [f64; 3]) -> [[f64; 3]; 3] {
     mat_mul(&mat_mul(&rx, &ry), &rz)
 }
 
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut c = [[0.0; 3]; 3];
-    for (i, row) in c.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn scale(s: f64, a: [f64; 3]) -> [f64; 3] {
-    [s * a[0], s * a[1], s * a[2]]
-}
-fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 fn unit(v: [f64; 3]) -> [f64; 3] {
     let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     scale(1.0 / n, v)
@@ -272,7 +230,7 @@ fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
 }
 
 impl Assembler {
-    /// Prepares a parsed model (see [`crate::model::parse_model`]).
+    /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
     ///
     /// # Errors
     /// From [`Skeleton::new`].
@@ -296,7 +254,7 @@ impl Assembler {
         let mut wrap_object_index = std::collections::BTreeMap::new();
         for (i, w) in model.wrap_object.iter().enumerate() {
             wrap_object_index.insert(w.name.get_ref().clone(), i);
-            let size = |v: &Option<toml::Spanned<crate::model::Num<f64>>>| {
+            let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
                 v.as_ref().map_or(0.0, |x| x.get_ref().value())
             };
             let shape = match w.kind {
@@ -534,12 +492,12 @@ impl Assembler {
     /// The bundle's path at one instant (ground frame), for checks.
     ///
     /// # Errors
-    /// As [`crate::path::bundle_path`].
+    /// As [`crate::biomech::path::bundle_path`].
     pub fn bundle_path(
         &self,
         states: &[BodyState],
         b: usize,
-    ) -> Result<crate::path::BundlePath, PathError> {
+    ) -> Result<crate::biomech::path::BundlePath, PathError> {
         let spec = &self.bundles[b];
         let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
         let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
@@ -690,7 +648,7 @@ impl Assembler {
                 JointKind::Spherical => Vec::new(),
                 JointKind::Hinge => {
                     let axis = match sb.joint.motion {
-                        crate::kinematics::JointMotion::Hinge { axis } => axis,
+                        crate::biomech::kinematics::JointMotion::Hinge { axis } => axis,
                         _ => [0.0, 0.0, 1.0],
                     };
                     perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
@@ -782,9 +740,9 @@ impl Assembler {
                 },
                 ForceModel::Physiological => {
                     let t = spec.thelen.unwrap_or(ThelenShape {
-                        kshape_active: crate::hill::THELEN_GAMMA,
-                        af: crate::hill::THELEN_AF,
-                        flen: crate::hill::THELEN_FLEN,
+                        kshape_active: crate::biomech::hill::THELEN_GAMMA,
+                        af: crate::biomech::hill::THELEN_AF,
+                        flen: crate::biomech::hill::THELEN_FLEN,
                         max_contraction_velocity: spec.params.v_max_factor,
                     });
                     let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);

@@ -88,50 +88,9 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::ops::Range;
 
-use crate::model::{JointKind, ModelFile};
+use crate::formats::model::{JointKind, ModelFile};
 
-type V3 = [f64; 3];
-type M3 = [[f64; 3]; 3];
-
-const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn scale(s: f64, a: V3) -> V3 {
-    [s * a[0], s * a[1], s * a[2]]
-}
-
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn mat_vec(m: &M3, v: V3) -> V3 {
-    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
-}
-
-fn mat_mul(a: &M3, b: &M3) -> M3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
-}
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, M3, V3, IDENTITY};
 
 fn unit_vector(k: usize) -> V3 {
     let mut e = [0.0; 3];
@@ -813,7 +772,7 @@ impl Skeleton {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{Body, Joint, ModelHeader, Num};
+    use crate::formats::model::{Body, Joint, ModelHeader, Num};
     use toml::Spanned;
 
     fn sp<T>(v: T) -> Spanned<T> {
@@ -1288,7 +1247,7 @@ child_location = [0.0, 0.0, 0.0]
 axis = [0.0, 0.0, 1.0]
 coordinates = ["shoulder_elevation"]
 "#;
-        let m = crate::model::parse_model(text, "m.toml").unwrap();
+        let m = crate::formats::model::parse_model(text, "m.toml").unwrap();
         let sk = Skeleton::new(&m).unwrap();
         assert_eq!(sk.coordinate_names(), ["shoulder_elevation"]);
         let b = &sk.bodies()[0];

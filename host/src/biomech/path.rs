@@ -73,6 +73,8 @@
 use std::f64::consts::PI;
 use std::fmt;
 
+use crate::biomech::geometry::{add, cross, dot, finite, norm, scale, sub};
+
 /// Lengths (m) at or below this are treated as zero: consecutive points this
 /// close are coincident, and a point this close to an obstacle's surface
 /// (tangent length) counts as inside it.
@@ -426,7 +428,7 @@ pub fn bundle_path(points: &[PathPoint], obstacles: &[Obstacle]) -> Result<Bundl
             }
             let d = sub(nodes[b].x, nodes[a].x);
             let len = norm(d);
-            let u = scale(d, 1.0 / len);
+            let u = scale(1.0 / len, d);
             seg_len += len;
             seg_speed += dot(sub(nodes[b].v, nodes[a].v), u);
             nodes[a].f = add(nodes[a].f, u);
@@ -551,7 +553,7 @@ fn validate(j: usize, o: &Obstacle) -> Result<(), PathError> {
                 return Err(PathError::InvalidAxis { obstacle: j });
             }
             if let WrapSide::Toward(d) = side {
-                let a = scale(axis, 1.0 / n);
+                let a = scale(1.0 / n, axis);
                 if !(norm(reject(d, a)) > 1e-12 * norm(d)) {
                     return Err(PathError::InvalidSide { obstacle: j });
                 }
@@ -584,12 +586,12 @@ fn segment_distance(p: [f64; 3], s: [f64; 3]) -> f64 {
     } else {
         0.0
     };
-    norm(add(p, scale(d, t)))
+    norm(add(p, scale(t, d)))
 }
 
 /// `r (cos θ e1 + sin θ e2)`.
 fn on_circle(r: f64, theta: f64, e1: [f64; 3], e2: [f64; 3]) -> [f64; 3] {
-    add(scale(e1, r * theta.cos()), scale(e2, r * theta.sin()))
+    add(scale(r * theta.cos(), e1), scale(r * theta.sin(), e2))
 }
 
 /// Wraps segment `k` (from `p` to `s`) over obstacle `j`, or `None` when it
@@ -633,8 +635,8 @@ fn wrap_sphere(
     if !(nn > 1e-12 * dp * ds) {
         return Err(PathError::AmbiguousWrap { obstacle: j });
     }
-    let e1 = scale(p, 1.0 / dp);
-    let e2 = cross(scale(n, 1.0 / nn), e1);
+    let e1 = scale(1.0 / dp, p);
+    let e2 = cross(scale(1.0 / nn, n), e1);
     let gamma = nn.atan2(dot(p, s));
     let theta = (gamma - ap - as_).max(0.0);
     Ok(Some(Wrap {
@@ -655,7 +657,7 @@ fn wrap_cylinder(
     p: [f64; 3],
     s: [f64; 3],
 ) -> Result<Option<Wrap>, PathError> {
-    let a = scale(axis, 1.0 / norm(axis));
+    let a = scale(1.0 / norm(axis), axis);
     let (p, s) = (sub(p, c), sub(s, c));
     let (zp, zs) = (dot(p, a), dot(s, a));
     let (pp, sp) = (reject(p, a), reject(s, a));
@@ -665,7 +667,7 @@ fn wrap_cylinder(
     if !(segment_distance(pp, sp) < r) {
         return Ok(None);
     }
-    let e1 = scale(pp, 1.0 / dp);
+    let e1 = scale(1.0 / dp, pp);
     // Angle from pp to sp in sense σ, in [0, 2π).
     let sweep = |sigma: f64| {
         let mut phi = (sigma * dot(cross(pp, sp), a)).atan2(dot(pp, sp));
@@ -681,7 +683,7 @@ fn wrap_cylinder(
             let d = reject(d, a);
             let score = |sigma: f64| {
                 let mid = 0.5 * (ap + sweep(sigma) - as_);
-                dot(on_circle(1.0, mid, e1, scale(cross(a, e1), sigma)), d)
+                dot(on_circle(1.0, mid, e1, scale(sigma, cross(a, e1))), d)
             };
             if score(1.0) >= score(-1.0) {
                 1.0
@@ -690,7 +692,7 @@ fn wrap_cylinder(
             }
         }
     };
-    let e2 = scale(cross(a, e1), sigma);
+    let e2 = scale(sigma, cross(a, e1));
     let phi = sweep(sigma);
     let theta = (phi - ap - as_).max(0.0);
     let arc2d = r * theta;
@@ -699,47 +701,15 @@ fn wrap_cylinder(
     let z1 = zp + dz * (tp / l2d);
     let z2 = zp + dz * ((tp + arc2d) / l2d);
     Ok(Some(Wrap {
-        t1: add(c, add(scale(a, z1), on_circle(r, ap, e1, e2))),
-        t2: add(c, add(scale(a, z2), on_circle(r, phi - as_, e1, e2))),
+        t1: add(c, add(scale(z1, a), on_circle(r, ap, e1, e2))),
+        t2: add(c, add(scale(z2, a), on_circle(r, phi - as_, e1, e2))),
         arc: arc2d.hypot(dz * (arc2d / l2d)),
     }))
 }
 
-pub(crate) fn finite(x: [f64; 3]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
-
-pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
-    [a[0] * k, a[1] * k, a[2] * k]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-
 /// The part of `v` ⊥ the unit vector `a`.
 fn reject(v: [f64; 3], a: [f64; 3]) -> [f64; 3] {
-    sub(v, scale(a, dot(v, a)))
+    sub(v, scale(dot(v, a), a))
 }
 
 #[cfg(test)]
@@ -768,7 +738,7 @@ mod tests {
                 let v = self.vec(1.0);
                 let n = norm(v);
                 if n > 0.1 && n < 1.0 {
-                    return scale(v, 1.0 / n);
+                    return scale(1.0 / n, v);
                 }
             }
         }
@@ -790,13 +760,13 @@ mod tests {
     fn rot(k: [f64; 3], angle: f64, v: [f64; 3]) -> [f64; 3] {
         let (s, c) = angle.sin_cos();
         add(
-            add(scale(v, c), scale(cross(k, v), s)),
-            scale(k, dot(k, v) * (1.0 - c)),
+            add(scale(c, v), scale(s, cross(k, v))),
+            scale(dot(k, v) * (1.0 - c), k),
         )
     }
 
     fn normalize(v: [f64; 3]) -> [f64; 3] {
-        scale(v, 1.0 / norm(v))
+        scale(1.0 / norm(v), v)
     }
 
     fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -869,10 +839,10 @@ mod tests {
         assert!((path.length - l).abs() < 1e-12, "{}", path.length - l);
         assert!((path.speed - speed).abs() < 1e-12, "{}", path.speed - speed);
         assert_eq!(path.forces.len(), 2);
-        let u = scale(d, 1.0 / l);
+        let u = scale(1.0 / l, d);
         assert_eq!((path.forces[0].body, path.forces[1].body), (1, 2));
         assert!(dist(path.forces[0].direction, u) < 1e-15);
-        assert!(dist(path.forces[1].direction, scale(u, -1.0)) < 1e-15);
+        assert!(dist(path.forces[1].direction, scale(-1.0, u)) < 1e-15);
         let vel = |b: usize, _x: [f64; 3]| if b == 1 { vp } else { vs };
         assert!((power(&path, vel) + path.speed).abs() < 1e-15);
     }
@@ -897,7 +867,7 @@ mod tests {
         let moved = |t: f64| -> f64 {
             let q: Vec<PathPoint> = pts
                 .iter()
-                .map(|p| pt(p.body, add(p.position, scale(p.velocity, t)), p.velocity))
+                .map(|p| pt(p.body, add(p.position, scale(t, p.velocity)), p.velocity))
                 .collect();
             bundle_path(&q, &[]).unwrap().length
         };
@@ -1138,10 +1108,10 @@ mod tests {
         fn omega(&self, q: [f64; 2], qd: [f64; 2], body: usize) -> [f64; 3] {
             match body {
                 0 => [0.0; 3],
-                1 => scale(self.k1, qd[0]),
+                1 => scale(qd[0], self.k1),
                 _ => add(
-                    scale(self.k1, qd[0]),
-                    scale(rot(self.k1, q[0], self.k2), qd[1]),
+                    scale(qd[0], self.k1),
+                    scale(qd[1], rot(self.k1, q[0], self.k2)),
                 ),
             }
         }
@@ -1344,11 +1314,11 @@ mod tests {
             // Ends on opposite sides, 1.3 r to 3 r from the centre.
             let p = add(
                 c,
-                add(scale(dir, -rng.range(1.3, 3.0) * r), rng.vec(0.5 * r)),
+                add(scale(-rng.range(1.3, 3.0) * r, dir), rng.vec(0.5 * r)),
             );
             let s = add(
                 c,
-                add(scale(dir, rng.range(1.3, 3.0) * r), rng.vec(0.5 * r)),
+                add(scale(rng.range(1.3, 3.0) * r, dir), rng.vec(0.5 * r)),
             );
             let (vp, vs) = (rng.vec(1.0), rng.vec(1.0));
             let motion = RigidMotion {
@@ -1362,8 +1332,8 @@ mod tests {
             };
             let at = |t: f64| {
                 let w = norm(motion.angular);
-                let turn = |v: [f64; 3]| rot(scale(motion.angular, 1.0 / w), w * t, v);
-                let centre = add(c, scale(motion.linear, t));
+                let turn = |v: [f64; 3]| rot(scale(1.0 / w, motion.angular), w * t, v);
+                let centre = add(c, scale(t, motion.linear));
                 let surface = if cylinder_case {
                     Surface::Cylinder {
                         body: 5,
@@ -1380,8 +1350,8 @@ mod tests {
                     }
                 };
                 let pts = [
-                    pt(1, add(p, scale(vp, t)), vp),
-                    pt(2, add(s, scale(vs, t)), vs),
+                    pt(1, add(p, scale(t, vp)), vp),
+                    pt(2, add(s, scale(t, vs)), vs),
                 ];
                 bundle_path(
                     &pts,

@@ -3,7 +3,7 @@
 //! models imported from OpenSim (`[[wrap_object]]` and a bundle's
 //! `path_wrap` in the model file).
 //!
-//! Unlike [`crate::path`], where each obstacle belongs to one fixed segment,
+//! Unlike [`crate::biomech::path`], where each obstacle belongs to one fixed segment,
 //! a wrap object here may act on any segment within its range, and the
 //! wrap objects of a path see each other's tangent points:
 //!
@@ -40,14 +40,15 @@
 //!   differ only by a rotation about the segment, which changes a wrapped
 //!   length at second order).
 //!
-//! Lengthening speed and force directions follow [`crate::path`]: straight
+//! Lengthening speed and force directions follow [`crate::biomech::path`]: straight
 //! parts between consecutive polyline points, tangent points as material
 //! points of the wrap object's body.
 
 use std::f64::consts::PI;
 
-use crate::path::{
-    add, check_points, cross, dot, finite, norm, scale, sub, BundlePath, Contact, PathError,
+use crate::biomech::geometry::{add, cross, dot, finite, norm, scale, sub};
+use crate::biomech::path::{
+    check_points, BundlePath, Contact, PathError,
     PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
 };
 
@@ -391,7 +392,7 @@ fn assemble(
         if len <= MIN_LENGTH {
             continue;
         }
-        let u = scale(d, 1.0 / len);
+        let u = scale(1.0 / len, d);
         let sp = dot(sub(velocity_of(b), velocity_of(a)), u);
         s.length += len;
         s.speed += sp;
@@ -468,7 +469,7 @@ fn cylinder(
     } else {
         0.0
     };
-    let near = add(p1, scale(d, t));
+    let near = add(p1, scale(t, d));
     let crosses = near[0].hypot(near[1]) < r && t > 0.0 && t < 1.0;
     let mandatory = match quadrant {
         None => {
@@ -605,7 +606,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) {
         return Outcome::NoWrap;
     }
-    let sv = add(p2, scale(d, 0.5 * (l1 + l2)));
+    let sv = add(p2, scale(0.5 * (l1 + l2), d));
     let mut c1 = closest_on_ellipsoid(a, sv);
     if let Some(q) = quadrant {
         if !q.holds(c1) {
@@ -618,10 +619,10 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     if !(nn > 0.0) {
         return Outcome::NoWrap;
     }
-    let n = scale(normal, 1.0 / nn);
+    let n = scale(1.0 / nn, normal);
     let e1 = unit(d);
     let e2 = cross(n, e1);
-    let o = scale(n, dot(n, p1));
+    let o = scale(dot(n, p1), n);
     // ellipse in the plane: wᵀ Q w + 2 bᵀ w + c = 0 with x = o + w0 e1 + w1 e2
     let dg = [
         1.0 / (a[0] * a[0]),
@@ -657,7 +658,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     let from_angle = |phi: f64| {
         let r = [ax * phi.cos(), bx * phi.sin()];
         let w = [ca * r[0] - sa * r[1] + w0[0], sa * r[0] + ca * r[1] + w0[1]];
-        add(o, add(scale(e1, w[0]), scale(e2, w[1])))
+        add(o, add(scale(w[0], e1), scale(w[1], e2)))
     };
     let (cp1, cp2, cc) = (to_circle(p1), to_circle(p2), to_circle(c1));
     if cp1[0].hypot(cp1[1]) <= 1.0 || cp2[0].hypot(cp2[1]) <= 1.0 {
@@ -700,7 +701,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let n = norm(a);
     if n > 0.0 {
-        scale(a, 1.0 / n)
+        scale(1.0 / n, a)
     } else {
         a
     }
@@ -709,7 +710,7 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::path::{bundle_path, Obstacle, Surface, WrapSide};
+    use crate::biomech::path::{bundle_path, Obstacle, Surface, WrapSide};
 
     const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -765,7 +766,7 @@ mod tests {
     }
 
     /// A segment crossing an unconstrained cylinder wraps the short way;
-    /// the length equals the exact geodesic of `crate::path` on that side.
+    /// the length equals the exact geodesic of `crate::biomech::path` on that side.
     #[test]
     fn crossing_cylinder_is_the_geodesic() {
         let (p, s) = ([-0.1, 0.01, -0.02], [0.08, 0.005, 0.03]);
@@ -828,7 +829,7 @@ mod tests {
     }
 
     /// On a sphere (an ellipsoid with equal semi-axes) the planar wrap is a
-    /// great circle: the length equals `crate::path`'s sphere geodesic,
+    /// great circle: the length equals `crate::biomech::path`'s sphere geodesic,
     /// and the tangent lines are tangent (⊥ the radius).
     #[test]
     fn sphere_wrap_is_the_great_circle() {
@@ -905,7 +906,7 @@ mod tests {
             }
             if let Some(q) = q {
                 // the arc passes on the quadrant's side
-                let mid = scale(add(c.first, c.last), 0.5);
+                let mid = scale(0.5, add(c.first, c.last));
                 assert_eq!(
                     dsign(mid[1]),
                     Quadrant::parse(q).unwrap().unwrap().sign,

@@ -36,7 +36,7 @@
 //! # From thorax angles to the model's joint angles
 //!
 //! The model's joints are relative (body-fixed sequences,
-//! `R = R_a R_b R_c` for `"abc"`, see [`crate::kinematics`]):
+//! `R = R_a R_b R_c` for `"abc"`, see [`crate::biomech::kinematics`]):
 //!
 //! * SC (`"yzx"`, thorax → clavicle): the clavicle angles themselves
 //!   (with the limited retraction),
@@ -52,7 +52,7 @@
 //!   elevation passes through zero (near `Hz ≈ 12°`, where the humerus
 //!   crosses the scapula's Y axis): the plane of elevation would swing by up
 //!   to 180° within a few frames, which the 6 Hz smoothing of
-//!   [`crate::prepare`] cannot follow. **Approximation:** `gh_y` is the exact plane of
+//!   [`crate::pipeline::prepare`] cannot follow. **Approximation:** `gh_y` is the exact plane of
 //!   elevation of `R_GH` at elevations clearly above the singularity and is
 //!   held (with a smooth blend, [`gh_plane`]) at its value at 30° below
 //!   that, where the GH elevation is under 13° and the plane hardly matters;
@@ -76,7 +76,7 @@
 //! formatting, so `models/upper-limb/abduction.mot` is rebuilt bit for bit
 //! (`WMIDO_REGENERATE=1 cargo test -p wmido --lib rhythm`).
 
-use crate::motion::Motion;
+use crate::formats::motion::Motion;
 
 type M3 = [[f64; 3]; 3];
 
@@ -324,8 +324,8 @@ pub fn to_mot(m: &Motion) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::Skeleton;
-    use crate::model::read_model;
+    use crate::biomech::kinematics::Skeleton;
+    use crate::formats::model::read_model;
     use std::path::PathBuf;
 
     fn model_dir() -> PathBuf {
@@ -447,7 +447,7 @@ mod tests {
             file == text,
             "abduction.mot differs from a fresh generation"
         );
-        let parsed = crate::motion::parse_motion(&file, "abduction.mot").unwrap();
+        let parsed = crate::formats::motion::parse_motion(&file, "abduction.mot").unwrap();
         assert_eq!(parsed.frames(), 701);
     }
 }

@@ -2,16 +2,16 @@
 //! abduction, compiled into the binary so that `wmido solve` with no
 //! arguments works from any directory.
 
-use crate::model::{parse_model, ModelFile};
-use crate::motion::{parse_motion, Motion, MotionReader};
+use crate::formats::model::{parse_model, ModelFile};
+use crate::formats::motion::{parse_motion, Motion, MotionReader};
 
 /// The name errors give the embedded model file.
 pub const MODEL_NAME: &str = "<embedded> models/upper-limb/model.toml";
 /// The name errors give the embedded motion file.
 pub const MOTION_NAME: &str = "<embedded> models/upper-limb/abduction.mot";
 
-const MODEL_TOML: &str = include_str!("../../models/upper-limb/model.toml");
-const MOTION: &str = include_str!("../../models/upper-limb/abduction.mot");
+const MODEL_TOML: &str = include_str!("../../../models/upper-limb/model.toml");
+const MOTION: &str = include_str!("../../../models/upper-limb/abduction.mot");
 
 /// The embedded default motion, to be read row by row.
 ///

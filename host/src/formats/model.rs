@@ -54,8 +54,8 @@
 //! wrap = [{ obstacle = "humeral_head", segment = 0 }]
 //! ```
 //!
-//! Models imported from OpenSim ([`crate::osim`]) use wrap objects with
-//! OpenSim's rules ([`crate::path_wrap`]) instead of obstacles:
+//! Models imported from OpenSim ([`crate::formats::osim`]) use wrap objects with
+//! OpenSim's rules ([`crate::biomech::path_wrap`]) instead of obstacles:
 //!
 //! ```toml
 //! [[wrap_object]]
@@ -81,7 +81,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-pub use crate::file_error::FileError;
+pub use crate::formats::file_error::FileError;
 use toml::Spanned;
 
 /// A number, or a number with its source.
@@ -858,7 +858,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             },
         }
         if let Some(q) = &w.quadrant {
-            if crate::path_wrap::Quadrant::parse(q.get_ref()).is_none() {
+            if crate::biomech::path_wrap::Quadrant::parse(q.get_ref()).is_none() {
                 return Err(ck.err(
                     q.span(),
                     at("quadrant"),

@@ -39,7 +39,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-pub use crate::file_error::FileError;
+pub use crate::formats::file_error::FileError;
 
 /// A motion: `frames()` samples of `names.len()` columns over time.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,7 +1,7 @@
 //! OpenSim model import: the parts of an OpenSim 4.0 `.osim` file
 //! (`<OpenSimDocument Version="40000">` and later) that inverse dynamics and
 //! static optimization need, read into [`OsimModel`] and converted to a
-//! [`ModelFile`](crate::model::ModelFile) ([`to_model_file`]).
+//! [`ModelFile`](crate::formats::model::ModelFile) ([`to_model_file`]).
 //!
 //! Read: `Ground`; `Body` (mass, mass centre, inertia, `WrapObjectSet` with
 //! `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`); `WeldJoint`, `PinJoint`
@@ -24,8 +24,8 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::file_error::FileError;
-pub use crate::path_wrap::Quadrant;
+use crate::formats::file_error::FileError;
+pub use crate::biomech::path_wrap::Quadrant;
 
 /// The shape of a wrap object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -764,9 +764,9 @@ struct Placement {
 /// coordinate, constant non-zero rotations or translations, a massive body
 /// welded to a moving body's frame elsewhere than at its origin, a joint
 /// tree that is not a tree; then the model rules of
-/// [`crate::model::validate_model`].
-pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::ModelFile, FileError> {
-    use crate::model::{
+/// [`crate::formats::model::validate_model`].
+pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::formats::model::ModelFile, FileError> {
+    use crate::formats::model::{
         Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
         PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
     };
@@ -1041,7 +1041,7 @@ pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::Model
         let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
         muscles.push(Muscle {
             name: sp(m.name.clone()),
-            bundle: vec![crate::model::Bundle {
+            bundle: vec![crate::formats::model::Bundle {
                 name: sp(m.name.clone()),
                 f0: sp(Num::Plain(m.max_isometric_force)),
                 optimal_fibre_length: sp(Num::Plain(m.optimal_fiber_length)),
@@ -1095,6 +1095,6 @@ pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::model::Model
             source: Some("OpenSim static optimization: Σ a², activation exponent 2".into()),
         }),
     };
-    crate::model::validate_model(&model, file)?;
+    crate::formats::model::validate_model(&model, file)?;
     Ok(model)
 }

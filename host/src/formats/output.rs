@@ -327,7 +327,7 @@ mod tests {
                 t.to_csv()
             );
             assert_eq!(names(&d), ["activations.csv", "activations.sto"]);
-            let m = crate::motion::read_motion(&d.join("activations.sto")).unwrap();
+            let m = crate::formats::motion::read_motion(&d.join("activations.sto")).unwrap();
             assert_eq!(m.frames(), written);
         }
         let d2 = dir("dropped");

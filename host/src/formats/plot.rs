@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::output::{write_atomic, write_atomic_bytes};
+use crate::formats::output::{write_atomic, write_atomic_bytes};
 
 /// One rendered plot.
 pub struct Plot {
@@ -45,7 +45,7 @@ pub struct Line {
 }
 
 const SIZE: (u32, u32) = (960, 600);
-const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn font() -> Result<(), String> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();

@@ -1,6 +1,6 @@
 //! Spools: sequences of fixed-width `f64` records written once, in order,
 //! and read back in blocks, forwards or backwards: the storage that lets
-//! [`crate::prepare::FrameStream`] smooth a whole recording (a zero-phase
+//! [`crate::pipeline::prepare::FrameStream`] smooth a whole recording (a zero-phase
 //! filter reads its series in both directions) without holding it in
 //! memory.
 //!

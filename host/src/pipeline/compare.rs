@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::prepare::Prepared;
+use crate::pipeline::prepare::Prepared;
 
 /// One method's run.
 #[derive(Clone, Debug, PartialEq)]
@@ -162,7 +162,7 @@ pub fn to_csv(rows: &[Row], reference: &str) -> String {
 ///
 /// # Errors
 /// A message when drawing fails.
-pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::plot::Plot, String> {
+pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::formats::plot::Plot, String> {
     let mut labels: Vec<String> = Vec::new();
     let mut criteria: Vec<String> = Vec::new();
     for r in rows {
@@ -190,7 +190,7 @@ pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::plot::
             series.push((format!("{what}, {c}"), values));
         }
     }
-    crate::plot::bars(title, &format!("relative to {reference}"), &labels, &series)
+    crate::formats::plot::bars(title, &format!("relative to {reference}"), &labels, &series)
 }
 
 /// Fig. 4 as the text table `wmido compare` prints.

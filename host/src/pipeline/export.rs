@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::prepare::Prepared;
+use crate::pipeline::prepare::Prepared;
 
 /// Default WMIDO window of an exported run, frames (the paper's).
 pub const WINDOW: usize = 10;

@@ -2,9 +2,9 @@
 //! hinge's angle) that reproduces the motion without muscles, OpenSim's
 //! `InverseDynamicsTool` output.
 //!
-//! From the Newton–Euler rows of [`crate::assembly`] at each frame: with a
+//! From the Newton–Euler rows of [`crate::biomech::assembly`] at each frame: with a
 //! unit couple about each hinge axis (the reserve columns of
-//! [`crate::assembly::Assembler::with_reserves`] at 1 N·m) next to the
+//! [`crate::biomech::assembly::Assembler::with_reserves`] at 1 N·m) next to the
 //! reaction columns, `[A_λ  G] [λ; τ] = b` is square for a tree of hinges
 //! and welds (six rows per body; five reactions and one couple per hinge,
 //! six reactions per weld) and is solved by LU; `τ` is the moment the
@@ -13,11 +13,11 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::assembly::ForceModel;
-use crate::kinematics::JointMotion;
-use crate::model::ModelFile;
-use crate::motion::Motion;
-use crate::prepare::{prepare, PrepareOptions};
+use crate::biomech::assembly::ForceModel;
+use crate::biomech::kinematics::JointMotion;
+use crate::formats::model::ModelFile;
+use crate::formats::motion::Motion;
+use crate::pipeline::prepare::{prepare, PrepareOptions};
 
 /// Joint moments over a recording.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,7 +48,7 @@ pub fn joint_moments(
         force_model: ForceModel::Ideal,
         ..*preprocessing
     };
-    let skeleton = crate::kinematics::Skeleton::new(model).map_err(|e| e.to_string())?;
+    let skeleton = crate::biomech::kinematics::Skeleton::new(model).map_err(|e| e.to_string())?;
     let mut coordinates = Vec::new();
     for b in skeleton.bodies() {
         match b.joint.motion {
@@ -104,8 +104,8 @@ pub fn joint_moments(
 impl JointMoments {
     /// The moments as a table with OpenSim's column names
     /// (`<coordinate>_moment`).
-    pub fn table(&self) -> crate::output::Table {
-        crate::output::Table {
+    pub fn table(&self) -> crate::formats::output::Table {
+        crate::formats::output::Table {
             name: "Inverse Dynamics".into(),
             labels: self
                 .coordinates
@@ -119,7 +119,7 @@ impl JointMoments {
 }
 
 /// `wmido inverse-dynamics`: reads the model (`None`: the embedded default)
-/// and motion as [`crate::solve::load`] does, computes the joint moments
+/// and motion as [`crate::pipeline::solve::load`] does, computes the joint moments
 /// and writes `inverse_dynamics.sto` and `.csv` into `out` (each complete
 /// or not at all).
 ///
@@ -131,12 +131,12 @@ pub fn run(
     preprocessing: &PrepareOptions,
     out: &std::path::Path,
 ) -> Result<JointMoments, String> {
-    let input = crate::solve::load(model, motion)?;
+    let input = crate::pipeline::solve::load(model, motion)?;
     let id = joint_moments(&input.model, &input.motion, preprocessing)
         .map_err(|e| format!("{}: {e}", input.model_name))?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let table = id.table();
-    crate::output::write_atomic(&out.join("inverse_dynamics.sto"), &table.to_sto())?;
-    crate::output::write_atomic(&out.join("inverse_dynamics.csv"), &table.to_csv())?;
+    crate::formats::output::write_atomic(&out.join("inverse_dynamics.sto"), &table.to_sto())?;
+    crate::formats::output::write_atomic(&out.join("inverse_dynamics.csv"), &table.to_csv())?;
     Ok(id)
 }

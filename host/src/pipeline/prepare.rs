@@ -11,16 +11,16 @@ use wmido_core::{
     Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings,
 };
 
-use crate::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
-use crate::hill::Curves;
-use crate::kinematics::KinematicsError;
-use crate::model::{CriterionKind, ModelFile};
-use crate::motion::{Motion, MotionError, MotionRows};
-use crate::smoothing::{
+use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
+use crate::biomech::hill::Curves;
+use crate::biomech::kinematics::KinematicsError;
+use crate::formats::model::{CriterionKind, ModelFile};
+use crate::formats::motion::{Motion, MotionError, MotionRows};
+use crate::pipeline::smoothing::{
     smooth_and_differentiate_with, smoothing_pad, Coeffs, Derivatives, SmoothedStream,
     SmoothingError, UniformSampling,
 };
-use crate::spool::{Direction, Spool, Storage};
+use crate::formats::spool::{Direction, Spool, Storage};
 
 /// How to preprocess.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -250,7 +250,7 @@ enum Coords {
     /// positions, speeds and accelerations.
     Memory {
         time: Vec<f64>,
-        cols: Vec<crate::smoothing::Smoothed>,
+        cols: Vec<crate::pipeline::smoothing::Smoothed>,
         next: usize,
     },
 }
@@ -295,7 +295,7 @@ impl Coords {
 /// bit for bit, on spools ([`SmoothedStream`]); each
 /// [`FrameStream::next_frame`] then assembles the next frame.
 ///
-/// [`smooth_and_differentiate`]: crate::smoothing::smooth_and_differentiate
+/// [`smooth_and_differentiate`]: crate::pipeline::smoothing::smooth_and_differentiate
 pub struct FrameStream {
     asm: Assembler,
     coords: Coords,
@@ -456,7 +456,7 @@ impl FrameStream {
             weight: (0..bundles.len())
                 .map(|b| {
                     if b + asm.reserve_columns() >= bundles.len() {
-                        crate::assembly::RESERVE_WEIGHT
+                        crate::biomech::assembly::RESERVE_WEIGHT
                     } else {
                         1.0
                     }
@@ -517,7 +517,7 @@ impl FrameStream {
 /// 3` samples), after the sampling checks of [`smooth_and_differentiate`]
 /// (reported for coordinate `name`).
 ///
-/// [`smooth_and_differentiate`]: crate::smoothing::smooth_and_differentiate
+/// [`smooth_and_differentiate`]: crate::pipeline::smoothing::smooth_and_differentiate
 fn lowpass(raw: &mut Spool, cutoff_hz: f64, name: &str) -> Result<Coeffs, PrepareError> {
     let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
     let fail = |error| PrepareError::Smoothing {

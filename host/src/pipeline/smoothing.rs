@@ -15,7 +15,7 @@
 use std::fmt;
 use std::io;
 
-use crate::spool::{Cursor, Direction, Spool, Storage};
+use crate::formats::spool::{Cursor, Direction, Spool, Storage};
 
 /// Coefficients of a 3rd-order IIR filter
 /// `H(z) = (b0 + b1 z⁻¹ + b2 z⁻² + b3 z⁻³) / (a0 + a1 z⁻¹ + a2 z⁻² + a3 z⁻³)`

@@ -5,7 +5,7 @@
 //! row by row to its end (the model's coordinates go to a temporary spool;
 //! a bad value anywhere stops the run before anything is written), the
 //! coordinates are smoothed over the whole recording on spools (bit for bit
-//! the in-memory result, see [`crate::smoothing::SmoothedStream`]), each
+//! the in-memory result, see [`crate::pipeline::smoothing::SmoothedStream`]), each
 //! frame is assembled when the marcher takes it, and each solved frame's
 //! rows go to the output files at once. Memory therefore does not grow
 //! with the recording for the methods whose window is bounded (SO, MSO,
@@ -19,12 +19,12 @@ use std::time::{Duration, Instant};
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::model::{read_model, ModelFile};
-use crate::motion::{open_motion, read_motion, Motion};
-use crate::output::{write_atomic, TableWriter};
-use crate::plot::{Envelope, HeatmapBins, Trace};
-use crate::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
-use crate::spool::Storage;
+use crate::formats::model::{read_model, ModelFile};
+use crate::formats::motion::{open_motion, read_motion, Motion};
+use crate::formats::output::{write_atomic, TableWriter};
+use crate::formats::plot::{Envelope, HeatmapBins, Trace};
+use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
+use crate::formats::spool::Storage;
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,11 +71,11 @@ pub struct SolveOptions {
     /// per rotational degree of freedom; `None`: none.
     pub reserves: Option<f64>,
     /// How bundle forces follow from activations.
-    pub force_model: crate::assembly::ForceModel,
+    pub force_model: crate::biomech::assembly::ForceModel,
     /// Low-pass cut-off of the coordinates, Hz (`None`: unfiltered).
     pub cutoff_hz: Option<f64>,
     /// How speeds and accelerations are taken.
-    pub derivatives: crate::smoothing::Derivatives,
+    pub derivatives: crate::pipeline::smoothing::Derivatives,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -169,14 +169,14 @@ struct Located {
 
 fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String> {
     let Some(model) = model else {
-        let (m, _) = crate::default_model::load()?;
+        let (m, _) = crate::formats::default_model::load()?;
         return Ok(Located {
             model: m,
             motion: motion.map(Path::to_path_buf),
-            model_name: crate::default_model::MODEL_NAME.to_string(),
+            model_name: crate::formats::default_model::MODEL_NAME.to_string(),
             motion_name: match motion {
                 Some(p) => p.display().to_string(),
-                None => crate::default_model::MOTION_NAME.to_string(),
+                None => crate::formats::default_model::MOTION_NAME.to_string(),
             },
         });
     };
@@ -190,11 +190,11 @@ fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String
     };
     let m = if osim {
         let file = model_path.display().to_string();
-        let o = crate::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
+        let o = crate::formats::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
         for note in &o.ignored {
             eprintln!("{file}: ignored (no effect on inverse methods): {note}");
         }
-        crate::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
+        crate::formats::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
     } else {
         read_model(&model_path).map_err(|e| e.to_string())?
     };
@@ -226,7 +226,7 @@ pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String
     let l = locate(model, motion)?;
     let motion = match &l.motion {
         Some(p) => read_motion(p).map_err(|e| e.to_string())?,
-        None => crate::default_model::load()?.1,
+        None => crate::formats::default_model::load()?.1,
     };
     Ok(Input {
         model: l.model,
@@ -241,7 +241,7 @@ pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String
 ///
 /// # Errors
 /// A one-line message naming the file and the problem.
-pub fn prepare_default(model: Option<&Path>) -> Result<crate::prepare::Prepared, String> {
+pub fn prepare_default(model: Option<&Path>) -> Result<crate::pipeline::prepare::Prepared, String> {
     let input = load(model, None)?;
     prepare(&input.model, &input.motion, &PrepareOptions::default())
         .map_err(|e| format!("{}: {e}", input.motion_name))
@@ -280,7 +280,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         }
         None => FrameStream::new(
             &input.model,
-            crate::default_model::motion_reader()?,
+            crate::formats::default_model::motion_reader()?,
             &options,
             Storage::TEMP_FILE,
         ),
@@ -578,7 +578,7 @@ impl PlotData {
     /// Fig. 6) and `activations` (heat map, bundles × time), each `.svg`
     /// and `.png`.
     fn write(self, dir: &Path, names: &[String]) -> Result<(), String> {
-        use crate::plot::{lines, lines_and_bands, Band, Line};
+        use crate::formats::plot::{lines, lines_and_bands, Band, Line};
         if let Some(curve) = self.gh {
             let [raising, lowering] = curve.lines();
             let plot = lines(
@@ -713,7 +713,7 @@ fn march(
     };
     let mut reference = opts
         .clarabel
-        .then(|| crate::reference::ClarabelWindows::new(1e-8));
+        .then(|| crate::reference::clarabel::ClarabelWindows::new(1e-8));
     let started = Instant::now();
     let mut solving = Duration::ZERO;
     let mut interrupted = false;

@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use wmido_core::{Settings, SolveStatus, Solver};
 
-use crate::reference::{reference_settings, ReferenceSolver};
-use crate::synthetic::{random_window, Shape};
+use crate::reference::clarabel::{reference_settings, ReferenceSolver};
+use crate::reference::synthetic::{random_window, Shape};
 
 /// One line of the comparison.
 #[derive(Clone, Debug)]
@@ -118,17 +118,17 @@ pub struct RunComparison {
 }
 
 /// Runs `method` on a prepared recording with the core and solves every
-/// window again with clarabel (built fresh, [`crate::reference::model_run_settings`]
+/// window again with clarabel (built fresh, [`crate::reference::clarabel::model_run_settings`]
 /// at 1e-8).
 ///
 /// # Errors
 /// A message from the marcher or clarabel.
 pub fn compare_run(
-    prepared: &crate::prepare::Prepared,
+    prepared: &crate::pipeline::prepare::Prepared,
     criterion: wmido_core::Criterion,
     method: wmido_core::Method,
 ) -> Result<RunComparison, String> {
-    use crate::reference::{model_run_settings, ReferenceSolver};
+    use crate::reference::clarabel::{model_run_settings, ReferenceSolver};
     use wmido_core::{FrameResult, Marcher};
     let dims = prepared.dims;
     let mut ws = prepared.workspace(&method);

@@ -1,0 +1,249 @@
+//! `wmido solve`.
+
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+
+use clap::ValueEnum;
+use wmido::biomech::assembly::ForceModel;
+use wmido::pipeline::solve::{run as run_solve, MethodKind, SolveOptions, Summary, INTERRUPT};
+use wmido_core::Criterion;
+
+use crate::args::{parse_cutoff, Cutoff, DerivativesArg};
+use crate::{out, Error};
+
+/// WMIDO's window length k when `--window` is not given.
+const WINDOW: usize = 10;
+/// WMIDO's step l when `--step` is not given.
+const STEP: usize = 5;
+
+/// Solve a recording for muscle and joint reaction forces (WMIDO, SO, MSO or
+/// EID).
+///
+/// Writes activations, excitations, muscle forces and joint reactions into
+/// --out (.sto and .csv), with summary.json and plots.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model file, or a folder holding one model and its default motion
+    /// (e.g. models/arm2d), or an OpenSim .osim [default: the embedded
+    /// upper-limb model and its 701-frame abduction].
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
+    #[arg(long)]
+    motion: Option<PathBuf>,
+    /// Method.
+    #[arg(long, value_enum, default_value = "wmido")]
+    method: MethodArg,
+    /// WMIDO window length k, frames (--method wmido only; the others
+    /// ignore it) [default: 10].
+    #[arg(long)]
+    window: Option<usize>,
+    /// WMIDO step l, frames kept per window, 1 <= l <= k (--method wmido
+    /// only; the others ignore it) [default: 5].
+    #[arg(long)]
+    step: Option<usize>,
+    /// Criterion [default: the model's].
+    #[arg(long, value_enum)]
+    criterion: Option<CriterionArg>,
+    /// Activation dynamics between frames (eid and wmido; so has none, mso
+    /// always has it) [default: on].
+    #[arg(long, value_enum)]
+    activation_dynamics: Option<OnOff>,
+    /// Output folder.
+    #[arg(long, default_value = "wmido-out")]
+    out: PathBuf,
+    /// Plots (SVG and PNG): GH force against humeral elevation, the most
+    /// loaded bundles' forces with and without activation dynamics, an
+    /// activation heat map.
+    #[arg(long, value_enum, default_value = "on")]
+    plots: OnOff,
+    /// Window solver: the core, or clarabel 0.11 (the reference, for
+    /// checking; the same pipeline otherwise).
+    #[arg(long, value_enum, default_value = "core")]
+    solver: SolverArg,
+    /// Reserve actuators, one per rotational degree of freedom of each
+    /// joint, of this strength (N·m at full activation) and a cost far
+    /// above any muscle's, so that every frame is feasible; reported as
+    /// `reserve_*` columns and in summary.json [default: none].
+    #[arg(long, value_name = "NM")]
+    reserves: Option<f64>,
+    /// Muscle force model (ideal and physiological reproduce OpenSim's
+    /// static optimization; use them with --criterion sumsq).
+    #[arg(long, value_enum, default_value = "hill")]
+    muscle_model: MuscleModelArg,
+    /// Low-pass cut-off of the coordinates (3rd-order Butterworth,
+    /// forward and backward after odd padding), Hz, or `off`.
+    #[arg(long, value_parser = parse_cutoff, default_value = "6")]
+    cutoff_hz: Cutoff,
+    /// How speeds and accelerations are taken from the coordinates.
+    #[arg(long, value_enum, default_value = "differences")]
+    derivatives: DerivativesArg,
+    /// Print nothing but errors (no progress, no summary line, no notes).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MethodArg {
+    /// Static optimization, frame by frame.
+    So,
+    /// Modified SO: frame by frame with activation dynamics.
+    Mso,
+    /// Extended inverse dynamics: the whole recording at once.
+    Eid,
+    /// Window moving inverse dynamics optimization.
+    Wmido,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CriterionArg {
+    /// Praagman-type energy with the model's weights.
+    J1,
+    /// Integral effort Σ V ∫ a² dt.
+    J2,
+    /// Σ a² (OpenSim's static optimization).
+    Sumsq,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OnOff {
+    /// On.
+    On,
+    /// Off.
+    Off,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    /// wmido's structured interior-point core.
+    Core,
+    /// clarabel 0.11, each window built fresh.
+    Clarabel,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MuscleModelArg {
+    /// Hill: a·F0·f_L·f_V·cos α plus the passive force (De Groote curves).
+    Hill,
+    /// OpenSim's ideal force generators: a·F0, no passive force.
+    Ideal,
+    /// OpenSim static optimization with muscle physiology: a·F0·f_L·f_V·cos α
+    /// with each muscle's Thelen 2003 curves, rigid tendon, no passive force.
+    Physiological,
+}
+
+/// Runs `wmido solve`.
+pub fn run(a: Args) -> Result<(), Error> {
+    let quiet = a.quiet;
+    let opts = options(a)?;
+    // Ctrl-C stops the march between windows; what was solved is then
+    // written completely (a second Ctrl-C changes nothing)
+    if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::Relaxed)) {
+        eprintln!("wmido solve: cannot handle Ctrl-C ({e}); an interrupt will lose the run");
+    }
+    let s = run_solve(&opts).map_err(|e| {
+        if INTERRUPT.load(Ordering::Relaxed) {
+            Error::interrupted(e)
+        } else {
+            Error::usage(e)
+        }
+    })?;
+    if !quiet {
+        out!("{}", summary_line(&s));
+        out!("wrote {}", opts.out.display());
+    }
+    if s.interrupted {
+        return Err(Error::interrupted(format!(
+            "interrupted: wrote the {} frames solved",
+            s.frames
+        )));
+    }
+    Ok(())
+}
+
+/// The library's options from the arguments; options the method does not
+/// use are noted on stderr (unless `--quiet`) and ignored.
+fn options(a: Args) -> Result<SolveOptions, Error> {
+    let method = match a.method {
+        MethodArg::So => MethodKind::So,
+        MethodArg::Mso => MethodKind::Mso,
+        MethodArg::Eid => MethodKind::Eid,
+        MethodArg::Wmido => MethodKind::Wmido,
+    };
+    let (window, step) = (a.window.unwrap_or(WINDOW), a.step.unwrap_or(STEP));
+    let name = format!("{method:?}").to_lowercase();
+    let mut ignored = Vec::new();
+    if method == MethodKind::Wmido {
+        if step == 0 || window == 0 || step > window {
+            return Err(Error::usage(format!(
+                "need 1 <= --step <= --window (got step {step}, window {window})"
+            )));
+        }
+    } else {
+        if a.window.is_some() {
+            ignored.push("--window");
+        }
+        if a.step.is_some() {
+            ignored.push("--step");
+        }
+    }
+    if matches!(method, MethodKind::So | MethodKind::Mso) && a.activation_dynamics.is_some() {
+        ignored.push("--activation-dynamics");
+    }
+    if !ignored.is_empty() && !a.quiet {
+        eprintln!(
+            "wmido solve: note: {} ignored: --method {name} does not use it",
+            ignored.join(", ")
+        );
+    }
+    Ok(SolveOptions {
+        model: a.model,
+        motion: a.motion,
+        method,
+        window,
+        step,
+        criterion: a.criterion.and_then(|c| match c {
+            CriterionArg::J1 => None,
+            CriterionArg::J2 => Some(Criterion::J2),
+            CriterionArg::Sumsq => Some(Criterion::SumSquares),
+        }),
+        want_j1: matches!(a.criterion, Some(CriterionArg::J1)),
+        activation_dynamics: a.activation_dynamics != Some(OnOff::Off),
+        out: a.out,
+        quiet: a.quiet,
+        plots: a.plots == OnOff::On,
+        clarabel: matches!(a.solver, SolverArg::Clarabel),
+        reserves: a.reserves,
+        force_model: match a.muscle_model {
+            MuscleModelArg::Hill => ForceModel::Hill,
+            MuscleModelArg::Ideal => ForceModel::Ideal,
+            MuscleModelArg::Physiological => ForceModel::Physiological,
+        },
+        cutoff_hz: a.cutoff_hz.0,
+        derivatives: a.derivatives.into(),
+    })
+}
+
+/// The one line a run prints on stdout.
+fn summary_line(s: &Summary) -> String {
+    format!(
+        "{} ({}, k = {}, l = {}, activation dynamics {}): {} frames in {} windows, total cost {:.6e}, max iterations {}, infeasible frames {}, {:.2} s wall, {:.1}x real time{}",
+        s.method,
+        s.criterion,
+        s.window,
+        s.step,
+        if s.activation_dynamics { "on" } else { "off" },
+        s.frames,
+        s.windows,
+        s.total_cost,
+        s.max_iterations,
+        s.infeasible_frames,
+        s.wall_seconds,
+        s.realtime_factor,
+        if s.peak_gh_force_n > 0.0 {
+            format!(", peak GH force {:.1} N", s.peak_gh_force_n)
+        } else {
+            String::new()
+        }
+    )
+}

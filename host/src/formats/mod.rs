@@ -1,0 +1,11 @@
+//! File formats: what wmido reads and writes, and nothing of what the
+//! numbers mean beyond checking them.
+
+pub mod default_model;
+pub mod file_error;
+pub mod model;
+pub mod motion;
+pub mod osim;
+pub mod output;
+pub mod plot;
+pub mod spool;

@@ -1,0 +1,11 @@
+//! The pipeline: a recording smoothed and prepared into per-frame equations,
+//! and the runs over it that the command line offers (solve, compare,
+//! inverse dynamics, frame export, verification against clarabel).
+
+pub mod compare;
+pub mod export;
+pub mod inverse_dynamics;
+pub mod prepare;
+pub mod smoothing;
+pub mod solve;
+pub mod verify;
