@@ -10,9 +10,9 @@
 use std::path::{Path, PathBuf};
 
 use wmido::biomech::assembly::{Assembler, ForceModel};
-use wmido::pipeline::inverse_dynamics::joint_moments;
 use wmido::formats::motion::{read_motion, Motion};
 use wmido::formats::osim::{parse_osim, read_osim, to_model_file};
+use wmido::pipeline::inverse_dynamics::joint_moments;
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
 use wmido_core::{Criterion, Method};

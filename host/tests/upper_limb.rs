@@ -1,7 +1,8 @@
 //! The default upper-limb model on its own 701-frame abduction (issue #5):
 //! SO and WMIDO with activation dynamics (k = 10, l = 5) solve every frame
 //! with no reserve actuators and satisfy the equations of motion; the GH
-//! reaction is in the band of research/model-facts.md §8 and inside its
+//! reaction at 90° is 0.6–1.0 body weights (the sanity band of
+//! models/upper-limb/README.md) and inside its
 //! stability limits; the deltoid and the supraspinatus carry the
 //! abduction; WMIDO_ac is smoother than SO at nearly the same cost; the
 //! fibre-length rule the model file states holds.
@@ -14,7 +15,7 @@ use wmido::formats::motion::read_motion;
 use wmido::pipeline::prepare::{prepare, PrepareOptions, Prepared};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
-/// Body weight of the model's subject, N (75 kg, research/model-facts.md §8).
+/// Body weight of the model's subject, N (75 kg, models/upper-limb/README.md).
 const BW: f64 = 75.0 * 9.81;
 
 fn model_dir() -> PathBuf {
@@ -273,8 +274,9 @@ fn full_variant_has_every_element_and_solves() {
     let (base, _) = model();
     let bundles: usize = full.muscle.iter().map(|m| m.bundle.len()).sum();
     assert_eq!((full.muscle.len(), bundles), (23, 138));
-    let f0 =
-        |m: &wmido::formats::model::Muscle| -> f64 { m.bundle.iter().map(|b| b.f0.get_ref().value()).sum() };
+    let f0 = |m: &wmido::formats::model::Muscle| -> f64 {
+        m.bundle.iter().map(|b| b.f0.get_ref().value()).sum()
+    };
     for mb in &base.muscle {
         let mf = full
             .muscle

@@ -4,7 +4,9 @@
 pub mod arm;
 
 pub use wmido::reference::check::{kkt_of, Kkt};
-pub use wmido::reference::synthetic::{random_window, OwnedWindow, Rng, Shape, DT, TAU_ACT, TAU_DEACT};
+pub use wmido::reference::synthetic::{
+    random_window, OwnedWindow, Rng, Shape, DT, TAU_ACT, TAU_DEACT,
+};
 
 /// Solver settings at tolerance 1e-11: for comparisons of `x` between
 /// problems that are the same (at the default 1e-8 the activations are only

@@ -1,5 +1,5 @@
 //! Newton–Euler assembly: from a model and one instant of motion to the
-//! equations of motion `A [λ; a] = b` the core solves (design §2, §6).
+//! equations of motion `A [λ; a] = b` the core solves (README.md, "The method in a few lines").
 //!
 //! Rows: six per moving body, in the skeleton's order: the force balance in
 //! ground axes, then the moment balance about the body's centre of mass in
@@ -21,15 +21,17 @@
 
 use std::fmt;
 
+use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     HillError, HillFactors, MuscleParams,
 };
 use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
-use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
-use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
-use crate::biomech::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
+use crate::biomech::path::{
+    bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
+};
 use crate::biomech::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
+use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,22 +2,21 @@
 //! bundle's musculotendon length and lengthening speed into the force it
 //! exerts along its path per unit activation.
 //!
-//! Two sets of normalized curves are provided (research notes
-//! `model-facts.md` §4, "Hill-type curves for a rigid-tendon model"):
+//! Two sets of normalized curves for a rigid-tendon model are provided:
 //!
 //! - [`Curves::DeGroote2016`] (the default): De Groote, Kinney, Rao &
 //!   Fregly 2016, *Ann Biomed Eng* 44:2922, with the constants of SymPy's
-//!   `sympy/physics/biomechanics/curve.py` (model-facts §4a).
+//!   `sympy/physics/biomechanics/curve.py`.
 //! - [`Curves::Thelen2003`]: Thelen 2003, *J Biomech Eng* 125:70–77, with
-//!   the defaults of OpenSim's `Thelen2003Muscle.cpp` (model-facts §4b).
+//!   the defaults of OpenSim's `Thelen2003Muscle.cpp`.
 //!
-//! Normalization (model-facts §4): `l̃ = l_M / l_opt` (dimensionless fibre
+//! Normalization (both papers): `l̃ = l_M / l_opt` (dimensionless fibre
 //! length), `ṽ = v_M / v_max` with `v_max = 10 l_opt/s` by default
 //! (dimensionless fibre velocity, positive = lengthening), forces in units
 //! of the maximal isometric force `F0`.
 //!
-//! With a rigid tendon and constant-thickness pennation (model-facts §4,
-//! last paragraph) the fibre state follows from the musculotendon length
+//! With a rigid tendon and constant-thickness pennation (the fibre's
+//! thickness `l_M sin α` constant, as OpenSim's) the fibre state follows from the musculotendon length
 //! `l_MT` and speed `v_MT` alone:
 //!
 //! ```text
@@ -35,13 +34,13 @@
 use std::fmt;
 
 /// The default maximal fibre shortening speed in optimal fibre lengths per
-/// second (1/s): `v_max = 10 l_opt/s` (model-facts §4; both De Groote 2016
+/// second (1/s): `v_max = 10 l_opt/s` (both De Groote 2016
 /// and Thelen 2003).
 pub const DEFAULT_V_MAX_FACTOR: f64 = 10.0;
 
 /// De Groote 2016 active force–length constants `[b1j, b2j, b3j, b4j]` for
 /// `j = 1, 2, 3` (dimensionless), SymPy `curve.py` defaults as listed in
-/// model-facts §4a: `f_L(l̃) = Σ_j b1j exp(−½ ((l̃ − b2j)/(b3j + b4j l̃))²)`.
+/// De Groote et al. 2016: `f_L(l̃) = Σ_j b1j exp(−½ ((l̃ − b2j)/(b3j + b4j l̃))²)`.
 pub const DE_GROOTE_FL: [[f64; 4]; 3] = [
     [0.814, 1.06, 0.162, 0.0633],
     [0.433, 0.717, -0.0299, 0.200],
@@ -49,7 +48,7 @@ pub const DE_GROOTE_FL: [[f64; 4]; 3] = [
 ];
 
 /// De Groote 2016 force–velocity constants `[d1, d2, d3, d4]`
-/// (dimensionless), model-facts §4a:
+/// (dimensionless), De Groote et al. 2016:
 /// `f_V(ṽ) = d1 ln((d2 ṽ + d3) + sqrt((d2 ṽ + d3)² + 1)) + d4`.
 pub const DE_GROOTE_FV: [f64; 4] = [
     -0.318323436899127,
@@ -59,45 +58,45 @@ pub const DE_GROOTE_FV: [f64; 4] = [
 ];
 
 /// De Groote 2016 passive force–length shape factor `kPE` (dimensionless),
-/// model-facts §4a.
+/// De Groote et al. 2016.
 pub const DE_GROOTE_KPE: f64 = 4.0;
 
 /// De Groote 2016 passive fibre strain `e0` at which `f_PE = 1`
-/// (dimensionless, fraction of `l_opt`), model-facts §4a.
+/// (dimensionless, fraction of `l_opt`), De Groote et al. 2016.
 pub const DE_GROOTE_E0: f64 = 0.6;
 
 /// Thelen 2003 active force–length shape factor `γ` (OpenSim
 /// `KshapeActive`, dimensionless, used as a variance:
-/// `f_L = exp(−(l̃ − 1)²/γ)`), model-facts §4b.
+/// `f_L = exp(−(l̃ − 1)²/γ)`), Thelen 2003.
 pub const THELEN_GAMMA: f64 = 0.45;
 
 /// Thelen 2003 passive force–length shape factor `kPE` (OpenSim
-/// `KshapePassive`, dimensionless), model-facts §4b.
+/// `KshapePassive`, dimensionless), Thelen 2003.
 pub const THELEN_KPE: f64 = 5.0;
 
 /// Thelen 2003 passive fibre strain `ε0M` at which `f_PE = 1` (OpenSim
-/// `FmaxMuscleStrain`, dimensionless; 0.5 for older adults), model-facts §4b.
+/// `FmaxMuscleStrain`, dimensionless; 0.5 for older adults), Thelen 2003.
 pub const THELEN_E0: f64 = 0.6;
 
 /// Thelen 2003 force–velocity shape factor `Af` (dimensionless),
-/// model-facts §4b.
+/// Thelen 2003.
 pub const THELEN_AF: f64 = 0.25;
 
 /// Thelen 2003 maximal normalized fibre force while lengthening, `Flen`
 /// (dimensionless, in units of `a f_L`; OpenSim default, older OpenSim used
-/// 1.8), model-facts §4b.
+/// 1.8), Thelen 2003.
 pub const THELEN_FLEN: f64 = 1.4;
 
 /// Which set of normalized Hill curves to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Curves {
-    /// De Groote et al. 2016 (Ann Biomed Eng 44:2922), model-facts §4a:
+    /// De Groote et al. 2016 (Ann Biomed Eng 44:2922), De Groote et al. 2016:
     /// smooth curves, and a force–velocity factor independent of activation
     /// (fibre force linear in activation). The default.
     #[default]
     DeGroote2016,
     /// Thelen 2003 (J Biomech Eng 125:70–77) as in OpenSim's
-    /// `Thelen2003Muscle.cpp`, model-facts §4b. Its force–velocity factor
+    /// `Thelen2003Muscle.cpp`, Thelen 2003. Its force–velocity factor
     /// depends on activation; [`Curves::force_velocity`] evaluates it at
     /// full activation, [`thelen_force_velocity`] at any activation.
     Thelen2003,
@@ -108,7 +107,7 @@ impl Curves {
     /// optimum) at the normalized fibre length `l_norm = l_M / l_opt`
     /// (dimensionless).
     ///
-    /// - De Groote: the sum of three Gaussians of model-facts §4a With these
+    /// - De Groote: the sum of three Gaussians of De Groote et al. 2016 With these
     ///   three-digit constants the maximum is 0.9965 at `l̃ ≈ 1.020` and
     ///   `f_L(1) = 0.9941`.
     /// - Thelen: `exp(−(l̃ − 1)²/γ)`, `γ = 0.45` (exactly 1 at `l̃ = 1`).
@@ -130,7 +129,7 @@ impl Curves {
     /// The passive force–length factor `f_PE(l̃)` (dimensionless, in units
     /// of `F0`) at the normalized fibre length `l_norm = l_M / l_opt`
     /// (dimensionless): `(exp(kPE (l̃ − 1)/e0) − 1) / (exp(kPE) − 1)`, which
-    /// is 1 at `l̃ = 1 + e0` (model-facts §4a/§4b).
+    /// is 1 at `l̃ = 1 + e0` (De Groote et al. 2016; Thelen 2003).
     ///
     /// - De Groote (`kPE = 4`, `e0 = 0.6`): the formula is slightly negative
     ///   below `l̃ = 1` (down to `−1/(e⁴ − 1) ≈ −0.019`); it is clamped at 0
@@ -157,12 +156,12 @@ impl Curves {
     /// (dimensionless, positive = lengthening, `v_max = 10 l_opt/s` by
     /// default).
     ///
-    /// - De Groote (model-facts §4a):
+    /// - De Groote (De Groote et al. 2016):
     ///   `d1 asinh(d2 ṽ + d3) + d4` (the `ln(x + sqrt(x² + 1))` of the
     ///   source, evaluated without cancellation), `f_V(0) ≈ 1.002`,
     ///   `f_V(−1) ≈ 0.011`, 1.79 at `ṽ = 1` (growing logarithmically beyond),
     ///   and crossing 0 at `ṽ ≈ −1.03`.
-    /// - Thelen: the forward form of model-facts §4b **evaluated at full
+    /// - Thelen: the forward form of Thelen 2003 **evaluated at full
     ///   activation `a = 1`** (so `k = v_max`). This is the one to use where
     ///   the fibre force has to be linear in activation; the activation-
     ///   dependent factor is [`thelen_force_velocity`]. 1 at `ṽ = 0`, 0 at
@@ -185,11 +184,11 @@ impl Curves {
     /// velocity `ṽ = v_M / v_max` (dimensionless, positive = lengthening)
     /// at which the force–velocity factor equals `f_v` (dimensionless).
     ///
-    /// - De Groote (model-facts §4a, DERIVED):
+    /// - De Groote (De Groote et al. 2016, DERIVED):
     ///   `ṽ = (sinh((f_V − d4)/d1) − d3) / d2`, defined for every real `f_v`
     ///   (values of `f_v ≤ 0` give the velocities of the unclamped formula,
     ///   beyond the zero crossing at `ṽ ≈ −1.03`).
-    /// - Thelen at `a = 1` (Thelen's own inverse form, model-facts §4b, with
+    /// - Thelen at `a = 1` (Thelen's own inverse form, Thelen 2003, with
     ///   `a f_L = 1`): `ṽ = (f_V − 1)/b`, `b = 1 + f_V/Af` for `f_V ≤ 1` and
     ///   `b = (2 + 2/Af)(Flen − f_V)/(Flen − 1)` above. Returns `+∞` for
     ///   `f_v ≥ Flen` and `−∞` for `f_v ≤ −Af` (the unclamped curve's
@@ -220,7 +219,7 @@ impl Curves {
 }
 
 /// `c = (2 + 2/Af)/(Flen − 1)` of the Thelen forward form (dimensionless),
-/// model-facts §4b.
+/// Thelen 2003.
 /// Thelen's lengthening-branch constant `(2 + 2/Af) / (Flen − 1)`.
 fn thelen_c(af: f64, flen: f64) -> f64 {
     (2.0 + 2.0 / af) / (flen - 1.0)
@@ -261,7 +260,7 @@ pub fn thelen_force_velocity_shaped(v_norm: f64, activation: f64, af: f64, flen:
     if !(0.0..=1.0).contains(&activation) || v_norm.is_nan() {
         return f64::NAN;
     }
-    // x = v_M / k with k = (0.25 + 0.75 a) v_max (model-facts §4b).
+    // x = v_M / k with k = (0.25 + 0.75 a) v_max (Thelen 2003).
     let x = v_norm / (0.25 + 0.75 * activation);
     if x <= -1.0 {
         // Shortening at or beyond the (activation-scaled) maximal speed:
@@ -286,7 +285,7 @@ pub fn thelen_force_velocity_shaped(v_norm: f64, activation: f64, af: f64, flen:
 /// Thelen (and OpenSim's `Thelen2003Muscle.cpp`) give the relation in
 /// inverse form, `v_M = k (F̄ − a f_L)/b` with `k = (0.25 + 0.75 a) v_max`
 /// and two `b`'s for shortening and lengthening; this evaluates the DERIVED
-/// forward form of model-facts §4b (`c = (2 + 2/Af)/(Flen − 1)`):
+/// forward form of Thelen 2003 (`c = (2 + 2/Af)/(Flen − 1)`):
 ///
 /// ```text
 /// v_M ≤ 0:  F̄ = a f_L (1 + v_M/k) / (1 − v_M/(k Af))    (0 at v_M = −k)
@@ -387,7 +386,7 @@ impl MuscleParams {
 }
 
 /// The fibre's state under a rigid tendon with constant-thickness
-/// pennation (model-facts §4, last paragraph).
+/// pennation (the fibre's thickness `l_M sin α` constant).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FibreState {
     /// Fibre length `l_M` (m).
@@ -416,7 +415,7 @@ pub struct FibreState {
 /// v_M = dl_M/dt = (l_MT − l_ts) v_MT / l_M = cos α · v_MT
 /// ```
 ///
-/// (model-facts §4, last paragraph).
+/// (the fibre's thickness `l_M sin α` constant).
 ///
 /// # Errors
 ///
@@ -493,7 +492,7 @@ pub struct HillFactors {
 
 /// The active and passive force factors of a bundle in the fibre state
 /// `state` (from [`rigid_tendon_state`] with the same `p`), with the curves
-/// `curves` (model-facts §4: `F_MT = (a F0 f_L f_V + F0 f_PE) cos α`).
+/// `curves` (`F_MT = (a F0 f_L f_V + F0 f_PE) cos α`).
 ///
 /// With [`Curves::DeGroote2016`] `activation_for_thelen` is ignored and
 /// `active` is independent of activation (`F_MT` linear in `a`). With
@@ -736,7 +735,7 @@ mod tests {
         assert!(TH.passive_force_length(1.001) > 0.0);
     }
 
-    /// Thelen's inverse form (model-facts §4b): v_M from F̄.
+    /// Thelen's inverse form (Thelen 2003): v_M from F̄.
     fn thelen_inverse(f_bar: f64, a: f64, f_l: f64, v_max: f64) -> f64 {
         let afl = a * f_l;
         let k = (0.25 + 0.75 * a) * v_max;

@@ -1,4 +1,4 @@
-//! Forward kinematics of the model's tree of rigid bodies (design §6):
+//! Forward kinematics of the model's tree of rigid bodies:
 //! poses, angular and linear velocities and accelerations of every body from
 //! the generalized coordinates and their first two time derivatives.
 //!
@@ -90,7 +90,7 @@ use std::ops::Range;
 
 use crate::formats::model::{JointKind, ModelFile};
 
-use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, M3, V3, IDENTITY};
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, IDENTITY, M3, V3};
 
 fn unit_vector(k: usize) -> V3 {
     let mut e = [0.0; 3];

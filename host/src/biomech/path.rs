@@ -1,6 +1,6 @@
 //! Muscle paths in 3D for one pose: lengths, lengthening speeds and force
 //! directions of a bundle's path through via points, wrapping over spheres
-//! and cylinders (design §6).
+//! and cylinders.
 //!
 //! Everything is in the **ground frame** at one instant. The caller has
 //! already transformed every point to ground coordinates and knows its

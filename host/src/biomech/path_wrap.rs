@@ -48,8 +48,8 @@ use std::f64::consts::PI;
 
 use crate::biomech::geometry::{add, cross, dot, finite, norm, scale, sub};
 use crate::biomech::path::{
-    check_points, BundlePath, Contact, PathError,
-    PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
+    check_points, BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath,
+    MIN_LENGTH,
 };
 
 /// A side constraint: the path must pass where coordinate `axis` of the

@@ -9,7 +9,7 @@
 //! elevation `Hy` and elevation `Hz` (degrees, DSEM frames: X lateral,
 //! Y superior, Z posterior), with the subject's rest angles `C0`, `S0`
 //! (the coefficients as in the DAS3 file `estimate_shoulder_angles.m`,
-//! research/model-facts.md §7a):
+//! de Groot & Brand 2001 regression):
 //!
 //! ```text
 //! Cy = −4.983 + 0.120·Hy − 0.242·Hz + 0.851·C0_y
@@ -373,7 +373,7 @@ mod tests {
 
     #[test]
     fn rest_pose_matches_the_derived_joint_centres() {
-        // DAS rest angles (rad) of model-facts 5a, elbow and forearm at 0
+        // DAS3 rest angles (rad), elbow and forearm at 0
         let rest = [
             -0.5844, 0.0873, 0.5745, 0.7954, 0.0080, -0.2105, 0.7656, -0.0038, -0.6049,
         ];

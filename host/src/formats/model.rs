@@ -426,7 +426,8 @@ pub struct GhThresholds {
     pub inferior: Num<f64>,
 }
 
-/// `[glenoid]`: the glenoid frame and the GH stability model (design §2).
+/// `[glenoid]`: the glenoid frame and the GH stability model (the GH force
+/// inside a cone over the glenoid, Dickerson et al. 2007).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GlenoidSpec {

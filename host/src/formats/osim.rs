@@ -24,8 +24,8 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::formats::file_error::FileError;
 pub use crate::biomech::path_wrap::Quadrant;
+use crate::formats::file_error::FileError;
 
 /// The shape of a wrap object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -765,7 +765,10 @@ struct Placement {
 /// welded to a moving body's frame elsewhere than at its origin, a joint
 /// tree that is not a tree; then the model rules of
 /// [`crate::formats::model::validate_model`].
-pub fn to_model_file(osim: &OsimModel, file: &str) -> Result<crate::formats::model::ModelFile, FileError> {
+pub fn to_model_file(
+    osim: &OsimModel,
+    file: &str,
+) -> Result<crate::formats::model::ModelFile, FileError> {
     use crate::formats::model::{
         Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
         PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,

@@ -162,7 +162,11 @@ pub fn to_csv(rows: &[Row], reference: &str) -> String {
 ///
 /// # Errors
 /// A message when drawing fails.
-pub fn chart(rows: &[Row], reference: &str, title: &str) -> Result<crate::formats::plot::Plot, String> {
+pub fn chart(
+    rows: &[Row],
+    reference: &str,
+    title: &str,
+) -> Result<crate::formats::plot::Plot, String> {
     let mut labels: Vec<String> = Vec::new();
     let mut criteria: Vec<String> = Vec::new();
     for r in rows {

@@ -1,5 +1,5 @@
 //! Preprocessing: a model file and a motion become the per-frame equations
-//! the core solves (design §6): coordinates by name → smoothing and
+//! the core solves (README.md, "The method in a few lines"): coordinates by name → smoothing and
 //! derivatives → kinematics → paths → Hill factors → Newton–Euler rows.
 //!
 //! [`FrameStream`] does it frame by frame for a recording of any length
@@ -16,11 +16,11 @@ use crate::biomech::hill::Curves;
 use crate::biomech::kinematics::KinematicsError;
 use crate::formats::model::{CriterionKind, ModelFile};
 use crate::formats::motion::{Motion, MotionError, MotionRows};
+use crate::formats::spool::{Direction, Spool, Storage};
 use crate::pipeline::smoothing::{
     smooth_and_differentiate_with, smoothing_pad, Coeffs, Derivatives, SmoothedStream,
     SmoothingError, UniformSampling,
 };
-use crate::formats::spool::{Direction, Spool, Storage};
 
 /// How to preprocess.
 #[derive(Clone, Copy, Debug, PartialEq)]

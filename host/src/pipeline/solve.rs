@@ -23,8 +23,8 @@ use crate::formats::model::{read_model, ModelFile};
 use crate::formats::motion::{open_motion, read_motion, Motion};
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
-use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
 use crate::formats::spool::Storage;
+use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

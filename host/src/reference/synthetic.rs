@@ -164,7 +164,7 @@ impl OwnedWindow {
 }
 
 /// Activation-dynamics time constants and sampling of the generated
-/// coupling rows (design §2): `τ_act = 10 ms`, `τ_deact = 50 ms`, 100 Hz.
+/// coupling rows (Quental et al. 2016, Eq. 4–6): `τ_act = 10 ms`, `τ_deact = 50 ms`, 100 Hz.
 pub const TAU_ACT: f64 = 0.010;
 /// Deactivation time constant, s.
 pub const TAU_DEACT: f64 = 0.050;
@@ -252,7 +252,7 @@ pub fn random_window(
                 w.upper.push(1.0);
             }
         }
-        // activation dynamics rows (design §2), rows 0..nc upper rate, nc..2nc lower rate
+        // activation dynamics rows (Eq. 4–6), rows 0..nc upper rate, nc..2nc lower rate
         for _ in 0..nc {
             w.cpl_prev.push(-1.0 / DT);
             w.cpl_cur.push(1.0 / DT + 1.0 / TAU_ACT);
