@@ -30,7 +30,8 @@ use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skelet
 use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
-use crate::biomech::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
+use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
+use crate::formats::model::Quadrant;
 use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
 
 /// Something that stops a frame from being assembled.

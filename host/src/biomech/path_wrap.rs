@@ -51,39 +51,9 @@ use crate::biomech::path::{
     check_points, BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath,
     MIN_LENGTH,
 };
-
-/// A side constraint: the path must pass where coordinate `axis` of the
-/// object's frame has the sign `sign`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Quadrant {
-    /// 0 = x, 1 = y, 2 = z.
-    pub axis: usize,
-    /// +1 or −1.
-    pub sign: f64,
-}
+use crate::formats::model::Quadrant;
 
 impl Quadrant {
-    /// `"all"` → `Some(None)`; `"x"`, `"+x"` → +x; `"-y"` → −y; anything
-    /// else `None`.
-    pub fn parse(s: &str) -> Option<Option<Quadrant>> {
-        let s = s.trim().to_ascii_lowercase();
-        if s == "all" {
-            return Some(None);
-        }
-        let (sign, rest) = match s.as_bytes().first()? {
-            b'-' => (-1.0, &s[1..]),
-            b'+' => (1.0, &s[1..]),
-            _ => (1.0, &s[..]),
-        };
-        let axis = match rest {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            _ => return None,
-        };
-        Some(Some(Quadrant { axis, sign }))
-    }
-
     fn holds(&self, v: [f64; 3]) -> bool {
         dsign(v[self.axis]) == self.sign
     }

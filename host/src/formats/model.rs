@@ -426,6 +426,39 @@ pub struct GhThresholds {
     pub inferior: Num<f64>,
 }
 
+/// A side constraint: the path must pass where coordinate `axis` of the
+/// object's frame has the sign `sign`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quadrant {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// +1 or −1.
+    pub sign: f64,
+}
+
+impl Quadrant {
+    /// `"all"` → `Some(None)`; `"x"`, `"+x"` → +x; `"-y"` → −y; anything
+    /// else `None`.
+    pub fn parse(s: &str) -> Option<Option<Quadrant>> {
+        let s = s.trim().to_ascii_lowercase();
+        if s == "all" {
+            return Some(None);
+        }
+        let (sign, rest) = match s.as_bytes().first()? {
+            b'-' => (-1.0, &s[1..]),
+            b'+' => (1.0, &s[1..]),
+            _ => (1.0, &s[..]),
+        };
+        let axis = match rest {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return None,
+        };
+        Some(Some(Quadrant { axis, sign }))
+    }
+}
+
 /// `[glenoid]`: the glenoid frame and the GH stability model (the GH force
 /// inside a cone over the glenoid, Dickerson et al. 2007).
 #[derive(Clone, Debug, Deserialize)]
@@ -859,7 +892,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             },
         }
         if let Some(q) = &w.quadrant {
-            if crate::biomech::path_wrap::Quadrant::parse(q.get_ref()).is_none() {
+            if Quadrant::parse(q.get_ref()).is_none() {
                 return Err(ck.err(
                     q.span(),
                     at("quadrant"),

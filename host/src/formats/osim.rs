@@ -24,8 +24,8 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-pub use crate::biomech::path_wrap::Quadrant;
 use crate::formats::file_error::FileError;
+pub use crate::formats::model::Quadrant;
 
 /// The shape of a wrap object.
 #[derive(Clone, Copy, Debug, PartialEq)]
