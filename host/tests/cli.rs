@@ -363,3 +363,72 @@ fn clarabel_solver_gives_the_cores_results() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// `--window` and `--step` apply to WMIDO only: with `--method so` they are
+/// accepted, noted on stderr and ignored (SO solves one frame at a time).
+#[test]
+fn window_and_step_with_method_so_are_noted_and_ignored() {
+    let out = out_dir("so-window");
+    let o = wmido()
+        .args(["solve", "--method", "so", "--window", "3", "--step", "5"])
+        .args(["--plots", "off", "--model"])
+        .arg(arm2d())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("note: --window, --step ignored: --method so"),
+        "{stderr}"
+    );
+    let summary = summary(&out);
+    assert_eq!(summary["method"], "so");
+    assert_eq!(summary["window"], 1);
+    assert_eq!(summary["frames"], 301);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The help says what the tool does, and each subcommand's help is its own.
+#[test]
+fn help_texts_describe_the_tool_and_each_subcommand() {
+    let help = |args: &[&str]| {
+        let o = wmido().args(args).output().unwrap();
+        assert!(o.status.success(), "{args:?}");
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let top = help(&["--help"]);
+    assert!(top.starts_with("Muscle and joint reaction forces"), "{top}");
+    assert!(!top.contains("wmido host:"), "{top}");
+    for (sub, first) in [
+        ("solve", "Solve a recording"),
+        ("inverse-dynamics", "Joint moments along a motion"),
+        ("compare", "The paper's Fig. 4 and Fig. 7"),
+        ("export-frames", "Write frames of a model's default motion"),
+        ("verify", "Check the core against clarabel"),
+    ] {
+        let text = help(&[sub, "--help"]);
+        assert!(text.starts_with(first), "{sub}: {text}");
+    }
+    assert!(!help(&["compare", "--help"]).contains("synthetic"));
+    let solve = help(&["solve", "--help"]);
+    assert!(solve.contains("--method wmido only"), "{solve}");
+    assert!(solve.contains("[default: 10]") && solve.contains("[default: 5]"));
+}
+
+/// Arguments clap refuses exit with status 2 and one line `wmido: ...`.
+#[test]
+fn unknown_arguments_exit_2_with_one_line() {
+    for args in [
+        &["frobnicate"][..],
+        &["solve", "--no-such-flag"],
+        &["verify", "--seed", "x"],
+    ] {
+        let o = wmido().args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.starts_with("wmido: "), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+}

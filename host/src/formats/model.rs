@@ -661,12 +661,62 @@ pub fn validate_model(m: &ModelFile, file: &str) -> Result<(), ModelError> {
     validate(&Checker { file, text: "" }, m)
 }
 
+/// The names a model defines, each with its index, for the references
+/// between sections.
+struct Names<'m> {
+    bodies: BTreeMap<&'m str, usize>,
+    joints: BTreeMap<&'m str, usize>,
+    obstacles: BTreeMap<&'m str, usize>,
+    wrap_objects: BTreeMap<&'m str, usize>,
+}
+
+impl Names<'_> {
+    /// `s` names the ground or a body.
+    fn body_ref(
+        &self,
+        ck: &Checker<'_>,
+        s: &Spanned<String>,
+        field: String,
+    ) -> Result<(), ModelError> {
+        let n = s.get_ref().as_str();
+        if n == "ground" || self.bodies.contains_key(n) {
+            Ok(())
+        } else {
+            Err(ck.err(s.span(), field, format!("unknown body `{n}`")))
+        }
+    }
+}
+
+/// Every check of [`validate_model`], section by section in file order;
+/// the first violation is the error.
 fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     let g = m.model.gravity.value();
     if !g.iter().all(|v| v.is_finite()) {
         return Err(ck.err(0..0, "model.gravity", "expected three finite numbers"));
     }
-    // names
+    let mut names = Names {
+        bodies: bodies(ck, m)?,
+        joints: BTreeMap::new(),
+        obstacles: BTreeMap::new(),
+        wrap_objects: BTreeMap::new(),
+    };
+    names.joints = joints(ck, m, &names)?;
+    names.obstacles = obstacles(ck, m, &names)?;
+    names.wrap_objects = wrap_objects(ck, m, &names)?;
+    muscles(ck, m, &names)?;
+    contacts(ck, m, &names)?;
+    glenoid(ck, m, &names)?;
+    if let Some(c) = &m.criterion {
+        if c.kind == CriterionKind::J1 && (c.c1.is_none() || c.c2.is_none() || c.c3.is_none()) {
+            return Err(ck.err(0..0, "criterion", "j1 needs c1, c2 and c3"));
+        }
+    }
+    Ok(())
+}
+
+/// `[[body]]`: unique names other than `ground`, positive mass and
+/// principal moments, a finite centre of mass.
+fn bodies<'m>(ck: &Checker<'_>, m: &'m ModelFile) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut bodies: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, b) in m.body.iter().enumerate() {
         let name = b.name.get_ref().as_str();
@@ -701,14 +751,17 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
-    let body_ref = |s: &Spanned<String>, field: String| -> Result<(), ModelError> {
-        let n = s.get_ref().as_str();
-        if n == "ground" || bodies.contains_key(n) {
-            Ok(())
-        } else {
-            Err(ck.err(s.span(), field, format!("unknown body `{n}`")))
-        }
-    };
+    Ok(bodies)
+}
+
+/// `[[joint]]`: unique names, known parent and child, one parent joint per
+/// body, the coordinates and axis or rotation sequence the kind needs, and
+/// every body reached by a joint.
+fn joints<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut joints: BTreeMap<&str, usize> = BTreeMap::new();
     let mut children: BTreeMap<&str, usize> = BTreeMap::new();
     let mut coords: BTreeMap<&str, usize> = BTreeMap::new();
@@ -721,8 +774,8 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                 format!("duplicate joint `{name}`"),
             ));
         }
-        body_ref(&j.parent, format!("joint[{i}].parent"))?;
-        body_ref(&j.child, format!("joint[{i}].child"))?;
+        names.body_ref(ck, &j.parent, format!("joint[{i}].parent"))?;
+        names.body_ref(ck, &j.child, format!("joint[{i}].child"))?;
         let child = j.child.get_ref().as_str();
         if child == "ground" {
             return Err(ck.err(
@@ -807,9 +860,9 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
-    for (name, _) in bodies.iter() {
+    for (name, _) in names.bodies.iter() {
         if !children.contains_key(name) {
-            let i = bodies[name];
+            let i = names.bodies[name];
             return Err(ck.err(
                 m.body[i].name.span(),
                 format!("body[{i}].name"),
@@ -817,6 +870,16 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(joints)
+}
+
+/// `[[obstacle]]`: unique names, a known body, a positive radius, a
+/// cylinder's axis.
+fn obstacles<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut obstacles: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, o) in m.obstacle.iter().enumerate() {
         let name = o.name.get_ref().as_str();
@@ -827,7 +890,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                 format!("duplicate obstacle `{name}`"),
             ));
         }
-        body_ref(&o.body, format!("obstacle[{i}].body"))?;
+        names.body_ref(ck, &o.body, format!("obstacle[{i}].body"))?;
         ck.positive(&o.radius, format!("obstacle[{i}].radius"))?;
         if o.kind == ObstacleKind::Cylinder && o.axis.is_none() {
             return Err(ck.err(
@@ -837,18 +900,29 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(obstacles)
+}
+
+/// `[[wrap_object]]`: names unique among obstacles and wrap objects, a
+/// known body, a finite pose, the dimensions the shape needs, a valid
+/// quadrant.
+fn wrap_objects<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut wrap_objects: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, w) in m.wrap_object.iter().enumerate() {
         let name = w.name.get_ref().as_str();
         let at = |f: &str| format!("wrap_object[{i}].{f}");
-        if obstacles.contains_key(name) || wrap_objects.insert(name, i).is_some() {
+        if names.obstacles.contains_key(name) || wrap_objects.insert(name, i).is_some() {
             return Err(ck.err(
                 w.name.span(),
                 at("name"),
                 format!("duplicate obstacle or wrap object `{name}`"),
             ));
         }
-        body_ref(&w.body, at("body"))?;
+        names.body_ref(ck, &w.body, at("body"))?;
         let finite3 = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
         if !finite3(w.translation.value()) || !finite3(w.xyz_body_rotation_deg.value()) {
             return Err(ck.err(
@@ -904,6 +978,12 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
+    Ok(wrap_objects)
+}
+
+/// `[[muscle]]`: unique muscle and bundle names, at least one bundle each,
+/// and every bundle as [`check_bundle`] says.
+fn muscles(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     let mut bundle_names: BTreeMap<&str, ()> = BTreeMap::new();
     let mut muscle_names: BTreeMap<&str, ()> = BTreeMap::new();
     for (mi, mu) in m.muscle.iter().enumerate() {
@@ -932,113 +1012,135 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                     format!("duplicate bundle `{bname}`"),
                 ));
             }
-            ck.positive(&b.f0, at("f0"))?;
-            ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
-            ck.positive(&b.volume, at("volume"))?;
-            ck.positive(&b.pcsa, at("pcsa"))?;
-            let slack = b.tendon_slack_length.get_ref().value();
-            if !(slack.is_finite() && slack >= 0.0) {
-                return Err(ck.err(
-                    b.tendon_slack_length.span(),
-                    at("tendon_slack_length"),
-                    format!("expected a finite number >= 0, got {slack}"),
-                ));
-            }
-            let pen = b.pennation_deg.get_ref().value();
-            if !(pen.is_finite() && (0.0..90.0).contains(&pen)) {
-                return Err(ck.err(
-                    b.pennation_deg.span(),
-                    at("pennation_deg"),
-                    format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
-                ));
-            }
-            let pts = b.points.get_ref();
-            if pts.len() < 2 {
-                return Err(ck.err(
-                    b.points.span(),
-                    at("points"),
-                    format!("a path needs at least two points, got {}", pts.len()),
-                ));
-            }
-            for (pi, p) in pts.iter().enumerate() {
-                body_ref(&p.body, at(&format!("points[{pi}].body")))?;
-                if !p.position.value().iter().all(|v| v.is_finite()) {
-                    return Err(ck.err(
-                        p.body.span(),
-                        at(&format!("points[{pi}].position")),
-                        "expected three finite numbers",
-                    ));
-                }
-            }
-            for (wi, w) in b.wrap.iter().enumerate() {
-                let o = w.obstacle.get_ref().as_str();
-                if !obstacles.contains_key(o) {
-                    return Err(ck.err(
-                        w.obstacle.span(),
-                        at(&format!("wrap[{wi}].obstacle")),
-                        format!("unknown obstacle `{o}`"),
-                    ));
-                }
-                let s = *w.segment.get_ref();
-                if s + 1 >= pts.len() {
-                    return Err(ck.err(
-                        w.segment.span(),
-                        at(&format!("wrap[{wi}].segment")),
-                        format!(
-                            "segment {s} does not exist: the path has {} segments",
-                            pts.len() - 1
-                        ),
-                    ));
-                }
-            }
-            if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
-                return Err(ck.err(
-                    b.name.span(),
-                    at("path_wrap"),
-                    "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
-                ));
-            }
-            for (wi, w) in b.path_wrap.iter().enumerate() {
-                let o = w.object.get_ref().as_str();
-                if !wrap_objects.contains_key(o) {
-                    return Err(ck.err(
-                        w.object.span(),
-                        at(&format!("path_wrap[{wi}].object")),
-                        format!("unknown wrap object `{o}`"),
-                    ));
-                }
-                let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
-                let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
-                if !(first < last && last < pts.len()) {
-                    return Err(ck.err(
-                        w.object.span(),
-                        at(&format!("path_wrap[{wi}].first")),
-                        format!(
-                            "range {first}..={last} is not within the {} path points (first < last)",
-                            pts.len()
-                        ),
-                    ));
-                }
-            }
-            if let Some(t) = &b.thelen {
-                let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
-                    .iter()
-                    .all(|x| x.is_finite() && *x > 0.0)
-                    && t.flen.is_finite()
-                    && t.flen > 1.0;
-                if !ok {
-                    return Err(ck.err(
-                        b.name.span(),
-                        at("thelen"),
-                        "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
-                    ));
-                }
-            }
+            check_bundle(ck, names, b, &at)?;
         }
     }
+    Ok(())
+}
+
+/// One bundle: positive parameters, slack length and pennation in range, a
+/// path of at least two points on known bodies, wraps over known obstacles
+/// or wrap objects (not both) on existing segments, valid Thelen curves.
+fn check_bundle(
+    ck: &Checker<'_>,
+    names: &Names<'_>,
+    b: &Bundle,
+    at: &dyn Fn(&str) -> String,
+) -> Result<(), ModelError> {
+    ck.positive(&b.f0, at("f0"))?;
+    ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
+    ck.positive(&b.volume, at("volume"))?;
+    ck.positive(&b.pcsa, at("pcsa"))?;
+    let slack = b.tendon_slack_length.get_ref().value();
+    if !(slack.is_finite() && slack >= 0.0) {
+        return Err(ck.err(
+            b.tendon_slack_length.span(),
+            at("tendon_slack_length"),
+            format!("expected a finite number >= 0, got {slack}"),
+        ));
+    }
+    let pen = b.pennation_deg.get_ref().value();
+    if !(pen.is_finite() && (0.0..90.0).contains(&pen)) {
+        return Err(ck.err(
+            b.pennation_deg.span(),
+            at("pennation_deg"),
+            format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
+        ));
+    }
+    let pts = b.points.get_ref();
+    if pts.len() < 2 {
+        return Err(ck.err(
+            b.points.span(),
+            at("points"),
+            format!("a path needs at least two points, got {}", pts.len()),
+        ));
+    }
+    for (pi, p) in pts.iter().enumerate() {
+        names.body_ref(ck, &p.body, at(&format!("points[{pi}].body")))?;
+        if !p.position.value().iter().all(|v| v.is_finite()) {
+            return Err(ck.err(
+                p.body.span(),
+                at(&format!("points[{pi}].position")),
+                "expected three finite numbers",
+            ));
+        }
+    }
+    for (wi, w) in b.wrap.iter().enumerate() {
+        let o = w.obstacle.get_ref().as_str();
+        if !names.obstacles.contains_key(o) {
+            return Err(ck.err(
+                w.obstacle.span(),
+                at(&format!("wrap[{wi}].obstacle")),
+                format!("unknown obstacle `{o}`"),
+            ));
+        }
+        let s = *w.segment.get_ref();
+        if s + 1 >= pts.len() {
+            return Err(ck.err(
+                w.segment.span(),
+                at(&format!("wrap[{wi}].segment")),
+                format!(
+                    "segment {s} does not exist: the path has {} segments",
+                    pts.len() - 1
+                ),
+            ));
+        }
+    }
+    if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
+        return Err(ck.err(
+            b.name.span(),
+            at("path_wrap"),
+            "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
+        ));
+    }
+    for (wi, w) in b.path_wrap.iter().enumerate() {
+        let o = w.object.get_ref().as_str();
+        if !names.wrap_objects.contains_key(o) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].object")),
+                format!("unknown wrap object `{o}`"),
+            ));
+        }
+        let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
+        let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
+        if !(first < last && last < pts.len()) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].first")),
+                format!(
+                    "range {first}..={last} is not within the {} path points (first < last)",
+                    pts.len()
+                ),
+            ));
+        }
+    }
+    if let Some(t) = &b.thelen {
+        let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+            && t.flen.is_finite()
+            && t.flen > 1.0;
+        if !ok {
+            return Err(ck.err(
+                b.name.span(),
+                at("thelen"),
+                "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `[[contact]]`: known bodies, positive semi-axes, at least one point.
+fn contacts(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     for (i, c) in m.contact.iter().enumerate() {
-        body_ref(&c.body, format!("contact[{i}].body"))?;
-        body_ref(&c.ellipsoid_body, format!("contact[{i}].ellipsoid_body"))?;
+        names.body_ref(ck, &c.body, format!("contact[{i}].body"))?;
+        names.body_ref(
+            ck,
+            &c.ellipsoid_body,
+            format!("contact[{i}].ellipsoid_body"),
+        )?;
         if !c
             .radii
             .get_ref()
@@ -1060,16 +1162,22 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(())
+}
+
+/// `[glenoid]`: a known non-weld joint, non-zero finite directions,
+/// thresholds >= 0.
+fn glenoid(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     if let Some(g) = &m.glenoid {
         let jn = g.joint.get_ref().as_str();
-        if !joints.contains_key(jn) {
+        if !names.joints.contains_key(jn) {
             return Err(ck.err(
                 g.joint.span(),
                 "glenoid.joint",
                 format!("unknown joint `{jn}`"),
             ));
         }
-        if m.joint[joints[jn]].kind == JointKind::Weld {
+        if m.joint[names.joints[jn]].kind == JointKind::Weld {
             return Err(ck.err(
                 g.joint.span(),
                 "glenoid.joint",
@@ -1105,11 +1213,6 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                     format!("expected a ratio >= 0 (or inf), got {x}"),
                 ));
             }
-        }
-    }
-    if let Some(c) = &m.criterion {
-        if c.kind == CriterionKind::J1 && (c.c1.is_none() || c.c2.is_none() || c.c3.is_none()) {
-            return Err(ck.err(0..0, "criterion", "j1 needs c1, c2 and c3"));
         }
     }
     Ok(())

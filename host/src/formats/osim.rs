@@ -26,6 +26,10 @@ use roxmltree::{Document, Node};
 
 use crate::formats::file_error::FileError;
 pub use crate::formats::model::Quadrant;
+use crate::formats::model::{
+    Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
+    PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+};
 
 /// The shape of a wrap object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -769,309 +773,30 @@ pub fn to_model_file(
     osim: &OsimModel,
     file: &str,
 ) -> Result<crate::formats::model::ModelFile, FileError> {
-    use crate::formats::model::{
-        Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
-        PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+    let mut import = Import {
+        osim,
+        file,
+        bodies: osim.bodies.iter().map(|b| (b.name.as_str(), b)).collect(),
+        place: BTreeMap::new(),
     };
-    let err = |line: usize, field: String, message: String| FileError {
-        file: file.to_string(),
-        line,
-        field,
-        message,
-    };
-    let src = |what: &str| Some(format!("OpenSim model {file}: {what}"));
-    let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
-    let bodies: BTreeMap<&str, &OsimBody> =
-        osim.bodies.iter().map(|b| (b.name.as_str(), b)).collect();
-    for j in &osim.joints {
-        for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
-            if !zero(&f.orientation) {
-                return Err(err(
-                    j.line,
-                    format!("Joint `{}`/{which} frame", j.name),
-                    "offset frames with an orientation are not supported".into(),
-                ));
-            }
-            if f.body != "ground" && !bodies.contains_key(f.body.as_str()) {
-                return Err(err(
-                    j.line,
-                    format!("Joint `{}`/{which} frame", j.name),
-                    format!("unknown body or frame `{}`", f.body),
-                ));
-            }
-        }
-    }
-    // placements: walk the tree from the ground
-    let mut place: BTreeMap<String, Placement> = BTreeMap::new();
-    place.insert(
-        "ground".into(),
-        Placement {
-            target: "ground".into(),
-            offset: [0.0; 3],
-        },
-    );
-    let mut kept_joints: Vec<&OsimJoint> = Vec::new();
-    let mut pending: Vec<&OsimJoint> = osim.joints.iter().collect();
-    while !pending.is_empty() {
-        let before = pending.len();
-        let mut rest = Vec::new();
-        for j in pending {
-            let Some(parent) = place.get(&j.parent.body).cloned() else {
-                rest.push(j);
-                continue;
-            };
-            if place.contains_key(&j.child.body) {
-                return Err(err(
-                    j.line,
-                    format!("Joint `{}`", j.name),
-                    format!("body `{}` has two parent joints", j.child.body),
-                ));
-            }
-            let child = bodies[j.child.body.as_str()];
-            let merge = matches!(j.kind, OsimJointKind::Weld)
-                && (parent.target == "ground" || child.mass == 0.0);
-            if merge {
-                // x_target = parent.offset + Tp − Tc + x_child
-                let o = [0, 1, 2]
-                    .map(|k| parent.offset[k] + j.parent.translation[k] - j.child.translation[k]);
-                place.insert(
-                    child.name.clone(),
-                    Placement {
-                        target: parent.target.clone(),
-                        offset: o,
-                    },
-                );
-            } else {
-                place.insert(
-                    child.name.clone(),
-                    Placement {
-                        target: child.name.clone(),
-                        offset: [0.0; 3],
-                    },
-                );
-                kept_joints.push(j);
-            }
-        }
-        if rest.len() == before {
-            let j = rest[0];
-            return Err(err(
-                j.line,
-                format!("Joint `{}`", j.name),
-                format!("parent `{}` is not connected to the ground", j.parent.body),
-            ));
-        }
-        pending = rest;
-    }
-    let placed = |body: &str,
-                  x: [f64; 3],
-                  line: usize,
-                  what: &str|
-     -> Result<(String, [f64; 3]), FileError> {
-        let p = place.get(body).ok_or_else(|| {
-            err(
-                line,
-                what.to_string(),
-                format!("body `{body}` has no joint to the ground"),
-            )
-        })?;
-        Ok((p.target.clone(), [0, 1, 2].map(|k| p.offset[k] + x[k])))
-    };
+    import.check_frames()?;
+    let kept_joints = import.place_bodies()?;
     let mut model_bodies = Vec::new();
     let mut model_joints = Vec::new();
     for j in &kept_joints {
-        let b = bodies[j.child.body.as_str()];
-        let what = format!("Body `{}`", b.name);
-        if b.inertia[3..].iter().any(|v| *v != 0.0) {
-            return Err(err(
-                b.line,
-                format!("{what}/inertia"),
-                "products of inertia are not supported (principal axes along the body axes expected)".into(),
-            ));
-        }
-        model_bodies.push(Body {
-            name: sp(b.name.clone()),
-            mass: sp(Num::Plain(b.mass)),
-            com: Num::Plain(b.mass_center),
-            inertia: sp(Num::Plain([b.inertia[0], b.inertia[1], b.inertia[2]])),
-            source: src(&what),
-        });
-        let jwhat = format!("Joint `{}`", j.name);
-        let (parent, parent_location) =
-            placed(&j.parent.body, j.parent.translation, j.line, &jwhat)?;
-        let (kind, axis, coordinates) = match &j.kind {
-            OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
-            OsimJointKind::Pin => (
-                JointKind::Hinge,
-                Some([0.0, 0.0, 1.0]),
-                j.coordinates.clone(),
-            ),
-            OsimJointKind::Custom {
-                rotations,
-                translations,
-            } => {
-                let driven: Vec<&TransformAxis> = rotations
-                    .iter()
-                    .filter(|t| t.coordinate.is_some())
-                    .collect();
-                let fixed_ok = rotations
-                    .iter()
-                    .chain(translations.iter())
-                    .all(|t| t.coordinate.is_some() || t.intercept == 0.0);
-                if translations.iter().any(|t| t.coordinate.is_some()) || !fixed_ok {
-                    return Err(err(
-                        j.line,
-                        format!("{jwhat}/SpatialTransform"),
-                        "only rotations driven by a coordinate are supported (translations and constant rotations must be 0)".into(),
-                    ));
-                }
-                match driven.as_slice() {
-                    [] => (JointKind::Weld, None, Vec::new()),
-                    [t] => {
-                        if t.slope != 1.0 || t.intercept != 0.0 {
-                            return Err(err(
-                                j.line,
-                                format!("{jwhat}/SpatialTransform"),
-                                format!(
-                                    "a rotation must equal its coordinate (LinearFunction 1 0), got {} {}",
-                                    t.slope, t.intercept
-                                ),
-                            ));
-                        }
-                        (
-                            JointKind::Hinge,
-                            Some(t.axis),
-                            vec![t.coordinate.clone().expect("driven")],
-                        )
-                    }
-                    _ => {
-                        return Err(err(
-                            j.line,
-                            format!("{jwhat}/SpatialTransform"),
-                            "more than one coordinate-driven rotation is not supported".into(),
-                        ))
-                    }
-                }
-            }
-        };
-        if kind == JointKind::Hinge && coordinates.len() != 1 {
-            return Err(err(
-                j.line,
-                format!("{jwhat}/coordinates"),
-                format!("a hinge needs one coordinate, got {}", coordinates.len()),
-            ));
-        }
-        model_joints.push(Joint {
-            name: sp(j.name.clone()),
-            kind,
-            parent: sp(parent),
-            child: sp(b.name.clone()),
-            parent_location: Num::Plain(parent_location),
-            child_location: Num::Plain(j.child.translation),
-            axis: axis.map(sp),
-            coordinates: sp(coordinates),
-            sequence: None,
-        });
+        model_bodies.push(import.body(j)?);
+        model_joints.push(import.joint(j)?);
     }
-    let mut wrap_objects = Vec::new();
-    for w in &osim.wrap_objects {
-        let what = format!("WrapObject `{}`", w.name);
-        let (body, translation) = placed(&w.body, w.translation, w.line, &what)?;
-        let (kind, radius, length, radii) = match w.shape {
-            WrapShape::Cylinder { radius, length } => {
-                (WrapObjectKind::Cylinder, Some(radius), Some(length), None)
-            }
-            WrapShape::Ellipsoid { radii } => (WrapObjectKind::Ellipsoid, None, None, Some(radii)),
-            WrapShape::Sphere { radius } => (WrapObjectKind::Sphere, Some(radius), None, None),
-        };
-        let quadrant = w.quadrant.map(|q| {
-            format!(
-                "{}{}",
-                if q.sign < 0.0 { "-" } else { "+" },
-                ["x", "y", "z"][q.axis]
-            )
-        });
-        wrap_objects.push(WrapObject {
-            name: sp(w.name.clone()),
-            kind,
-            body: sp(body),
-            translation: Num::Plain(translation),
-            xyz_body_rotation_deg: Num::Plain(w.xyz_body_rotation.map(f64::to_degrees)),
-            radius: radius.map(|r| sp(Num::Plain(r))),
-            length: length.map(|l| sp(Num::Plain(l))),
-            radii: radii.map(|r| sp(Num::Plain(r))),
-            quadrant: quadrant.map(sp),
-            source: src(&what),
-        });
-    }
-    let mut muscles = Vec::new();
-    for m in &osim.muscles {
-        let what = format!("Thelen2003Muscle `{}`", m.name);
-        let mut points = Vec::new();
-        for (body, x) in &m.points {
-            let (b, p) = placed(body, *x, m.line, &what)?;
-            points.push(PathPointSpec {
-                body: sp(b),
-                position: Num::Plain(p),
-            });
-        }
-        let n = points.len();
-        let mut path_wrap = Vec::new();
-        for w in &m.wraps {
-            if !osim.wrap_objects.iter().any(|o| o.name == w.object) {
-                return Err(err(
-                    m.line,
-                    format!("{what}/PathWrap"),
-                    format!("unknown wrap object `{}`", w.object),
-                ));
-            }
-            let first = if w.range[0] < 1 {
-                0
-            } else {
-                (w.range[0] - 1) as usize
-            };
-            let last = if w.range[1] < 1 {
-                n - 1
-            } else {
-                (w.range[1] - 1) as usize
-            };
-            path_wrap.push(PathWrapSpec {
-                object: sp(w.object.clone()),
-                first: Some(sp(first)),
-                last: Some(sp(last)),
-            });
-        }
-        let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
-        let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
-        muscles.push(Muscle {
-            name: sp(m.name.clone()),
-            bundle: vec![crate::formats::model::Bundle {
-                name: sp(m.name.clone()),
-                f0: sp(Num::Plain(m.max_isometric_force)),
-                optimal_fibre_length: sp(Num::Plain(m.optimal_fiber_length)),
-                tendon_slack_length: sp(Num::Plain(m.tendon_slack_length)),
-                pennation_deg: sp(Num::Plain(m.pennation_angle_at_optimal.to_degrees())),
-                volume: sp(Num::Sourced {
-                    value: pcsa * m.optimal_fiber_length,
-                    source: ours.clone(),
-                }),
-                pcsa: sp(Num::Sourced {
-                    value: pcsa,
-                    source: ours,
-                }),
-                points: sp(points),
-                wrap: Vec::new(),
-                path_wrap,
-                thelen: Some(ThelenShape {
-                    kshape_active: m.kshape_active,
-                    af: m.af,
-                    flen: m.flen,
-                    max_contraction_velocity: m.max_contraction_velocity,
-                }),
-                source: src(&what),
-            }],
-            source: None,
-        });
-    }
+    let wrap_objects = osim
+        .wrap_objects
+        .iter()
+        .map(|w| import.wrap_object(w))
+        .collect::<Result<Vec<_>, _>>()?;
+    let muscles = osim
+        .muscles
+        .iter()
+        .map(|m| import.muscle(m))
+        .collect::<Result<Vec<_>, _>>()?;
     let model = ModelFile {
         model: ModelHeader {
             name: osim.name.clone(),
@@ -1100,4 +825,354 @@ pub fn to_model_file(
     };
     crate::formats::model::validate_model(&model, file)?;
     Ok(model)
+}
+
+/// The conversion of one imported model: the model, its file (for
+/// messages and sources), its bodies by name and where each body ends up.
+struct Import<'o> {
+    osim: &'o OsimModel,
+    file: &'o str,
+    bodies: BTreeMap<&'o str, &'o OsimBody>,
+    place: BTreeMap<String, Placement>,
+}
+
+impl<'o> Import<'o> {
+    fn err(&self, line: usize, field: String, message: String) -> FileError {
+        FileError {
+            file: self.file.to_string(),
+            line,
+            field,
+            message,
+        }
+    }
+
+    /// The source of a number taken from the element `what`.
+    fn src(&self, what: &str) -> Option<String> {
+        Some(format!("OpenSim model {}: {what}", self.file))
+    }
+
+    /// Every joint frame without orientation, on a known body.
+    fn check_frames(&self) -> Result<(), FileError> {
+        let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
+        for j in &self.osim.joints {
+            for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
+                if !zero(&f.orientation) {
+                    return Err(self.err(
+                        j.line,
+                        format!("Joint `{}`/{which} frame", j.name),
+                        "offset frames with an orientation are not supported".into(),
+                    ));
+                }
+                if f.body != "ground" && !self.bodies.contains_key(f.body.as_str()) {
+                    return Err(self.err(
+                        j.line,
+                        format!("Joint `{}`/{which} frame", j.name),
+                        format!("unknown body or frame `{}`", f.body),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Walks the joint tree from the ground and places every body: merged
+    /// into its parent (a weld to the ground, or a massless body welded to
+    /// another) or kept; returns the joints of the kept bodies.
+    fn place_bodies(&mut self) -> Result<Vec<&'o OsimJoint>, FileError> {
+        let osim = self.osim;
+        self.place.insert(
+            "ground".into(),
+            Placement {
+                target: "ground".into(),
+                offset: [0.0; 3],
+            },
+        );
+        let mut kept_joints: Vec<&OsimJoint> = Vec::new();
+        let mut pending: Vec<&OsimJoint> = osim.joints.iter().collect();
+        while !pending.is_empty() {
+            let before = pending.len();
+            let mut rest = Vec::new();
+            for j in pending {
+                let Some(parent) = self.place.get(&j.parent.body).cloned() else {
+                    rest.push(j);
+                    continue;
+                };
+                if self.place.contains_key(&j.child.body) {
+                    return Err(self.err(
+                        j.line,
+                        format!("Joint `{}`", j.name),
+                        format!("body `{}` has two parent joints", j.child.body),
+                    ));
+                }
+                let child = self.bodies[j.child.body.as_str()];
+                let merge = matches!(j.kind, OsimJointKind::Weld)
+                    && (parent.target == "ground" || child.mass == 0.0);
+                if merge {
+                    // x_target = parent.offset + Tp − Tc + x_child
+                    let o = [0, 1, 2].map(|k| {
+                        parent.offset[k] + j.parent.translation[k] - j.child.translation[k]
+                    });
+                    self.place.insert(
+                        child.name.clone(),
+                        Placement {
+                            target: parent.target.clone(),
+                            offset: o,
+                        },
+                    );
+                } else {
+                    self.place.insert(
+                        child.name.clone(),
+                        Placement {
+                            target: child.name.clone(),
+                            offset: [0.0; 3],
+                        },
+                    );
+                    kept_joints.push(j);
+                }
+            }
+            if rest.len() == before {
+                let j = rest[0];
+                return Err(self.err(
+                    j.line,
+                    format!("Joint `{}`", j.name),
+                    format!("parent `{}` is not connected to the ground", j.parent.body),
+                ));
+            }
+            pending = rest;
+        }
+        Ok(kept_joints)
+    }
+
+    /// Where the point `x` of `body` ends up: the kept body (or the
+    /// ground) and the point in its frame.
+    fn placed(
+        &self,
+        body: &str,
+        x: [f64; 3],
+        line: usize,
+        what: &str,
+    ) -> Result<(String, [f64; 3]), FileError> {
+        let p = self.place.get(body).ok_or_else(|| {
+            self.err(
+                line,
+                what.to_string(),
+                format!("body `{body}` has no joint to the ground"),
+            )
+        })?;
+        Ok((p.target.clone(), [0, 1, 2].map(|k| p.offset[k] + x[k])))
+    }
+
+    /// The kept child body of `j`, principal moments only.
+    fn body(&self, j: &OsimJoint) -> Result<Body, FileError> {
+        let b = self.bodies[j.child.body.as_str()];
+        let what = format!("Body `{}`", b.name);
+        if b.inertia[3..].iter().any(|v| *v != 0.0) {
+            return Err(self.err(
+                b.line,
+                format!("{what}/inertia"),
+                "products of inertia are not supported (principal axes along the body axes expected)".into(),
+            ));
+        }
+        Ok(Body {
+            name: sp(b.name.clone()),
+            mass: sp(Num::Plain(b.mass)),
+            com: Num::Plain(b.mass_center),
+            inertia: sp(Num::Plain([b.inertia[0], b.inertia[1], b.inertia[2]])),
+            source: self.src(&what),
+        })
+    }
+
+    /// The joint `j` to a kept body.
+    fn joint(&self, j: &OsimJoint) -> Result<Joint, FileError> {
+        let b = self.bodies[j.child.body.as_str()];
+        let jwhat = format!("Joint `{}`", j.name);
+        let (parent, parent_location) =
+            self.placed(&j.parent.body, j.parent.translation, j.line, &jwhat)?;
+        let (kind, axis, coordinates) = self.joint_kind(j, &jwhat)?;
+        if kind == JointKind::Hinge && coordinates.len() != 1 {
+            return Err(self.err(
+                j.line,
+                format!("{jwhat}/coordinates"),
+                format!("a hinge needs one coordinate, got {}", coordinates.len()),
+            ));
+        }
+        Ok(Joint {
+            name: sp(j.name.clone()),
+            kind,
+            parent: sp(parent),
+            child: sp(b.name.clone()),
+            parent_location: Num::Plain(parent_location),
+            child_location: Num::Plain(j.child.translation),
+            axis: axis.map(sp),
+            coordinates: sp(coordinates),
+            sequence: None,
+        })
+    }
+
+    /// A joint's kind, hinge axis and coordinates: a weld, a pin about z,
+    /// or a custom joint with at most one rotation, equal to its
+    /// coordinate.
+    fn joint_kind(
+        &self,
+        j: &OsimJoint,
+        jwhat: &str,
+    ) -> Result<(JointKind, Option<[f64; 3]>, Vec<String>), FileError> {
+        Ok(match &j.kind {
+            OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
+            OsimJointKind::Pin => (
+                JointKind::Hinge,
+                Some([0.0, 0.0, 1.0]),
+                j.coordinates.clone(),
+            ),
+            OsimJointKind::Custom {
+                rotations,
+                translations,
+            } => {
+                let driven: Vec<&TransformAxis> = rotations
+                    .iter()
+                    .filter(|t| t.coordinate.is_some())
+                    .collect();
+                let fixed_ok = rotations
+                    .iter()
+                    .chain(translations.iter())
+                    .all(|t| t.coordinate.is_some() || t.intercept == 0.0);
+                if translations.iter().any(|t| t.coordinate.is_some()) || !fixed_ok {
+                    return Err(self.err(
+                        j.line,
+                        format!("{jwhat}/SpatialTransform"),
+                        "only rotations driven by a coordinate are supported (translations and constant rotations must be 0)".into(),
+                    ));
+                }
+                match driven.as_slice() {
+                    [] => (JointKind::Weld, None, Vec::new()),
+                    [t] => {
+                        if t.slope != 1.0 || t.intercept != 0.0 {
+                            return Err(self.err(
+                                j.line,
+                                format!("{jwhat}/SpatialTransform"),
+                                format!(
+                                    "a rotation must equal its coordinate (LinearFunction 1 0), got {} {}",
+                                    t.slope, t.intercept
+                                ),
+                            ));
+                        }
+                        (
+                            JointKind::Hinge,
+                            Some(t.axis),
+                            vec![t.coordinate.clone().expect("driven")],
+                        )
+                    }
+                    _ => {
+                        return Err(self.err(
+                            j.line,
+                            format!("{jwhat}/SpatialTransform"),
+                            "more than one coordinate-driven rotation is not supported".into(),
+                        ))
+                    }
+                }
+            }
+        })
+    }
+
+    /// An OpenSim wrap object on its kept body.
+    fn wrap_object(&self, w: &OsimWrapObject) -> Result<WrapObject, FileError> {
+        let what = format!("WrapObject `{}`", w.name);
+        let (body, translation) = self.placed(&w.body, w.translation, w.line, &what)?;
+        let (kind, radius, length, radii) = match w.shape {
+            WrapShape::Cylinder { radius, length } => {
+                (WrapObjectKind::Cylinder, Some(radius), Some(length), None)
+            }
+            WrapShape::Ellipsoid { radii } => (WrapObjectKind::Ellipsoid, None, None, Some(radii)),
+            WrapShape::Sphere { radius } => (WrapObjectKind::Sphere, Some(radius), None, None),
+        };
+        let quadrant = w.quadrant.map(|q| {
+            format!(
+                "{}{}",
+                if q.sign < 0.0 { "-" } else { "+" },
+                ["x", "y", "z"][q.axis]
+            )
+        });
+        Ok(WrapObject {
+            name: sp(w.name.clone()),
+            kind,
+            body: sp(body),
+            translation: Num::Plain(translation),
+            xyz_body_rotation_deg: Num::Plain(w.xyz_body_rotation.map(f64::to_degrees)),
+            radius: radius.map(|r| sp(Num::Plain(r))),
+            length: length.map(|l| sp(Num::Plain(l))),
+            radii: radii.map(|r| sp(Num::Plain(r))),
+            quadrant: quadrant.map(sp),
+            source: self.src(&what),
+        })
+    }
+
+    /// A `Thelen2003Muscle` as a muscle of one bundle.
+    fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
+        let what = format!("Thelen2003Muscle `{}`", m.name);
+        let mut points = Vec::new();
+        for (body, x) in &m.points {
+            let (b, p) = self.placed(body, *x, m.line, &what)?;
+            points.push(PathPointSpec {
+                body: sp(b),
+                position: Num::Plain(p),
+            });
+        }
+        let n = points.len();
+        let mut path_wrap = Vec::new();
+        for w in &m.wraps {
+            if !self.osim.wrap_objects.iter().any(|o| o.name == w.object) {
+                return Err(self.err(
+                    m.line,
+                    format!("{what}/PathWrap"),
+                    format!("unknown wrap object `{}`", w.object),
+                ));
+            }
+            let first = if w.range[0] < 1 {
+                0
+            } else {
+                (w.range[0] - 1) as usize
+            };
+            let last = if w.range[1] < 1 {
+                n - 1
+            } else {
+                (w.range[1] - 1) as usize
+            };
+            path_wrap.push(PathWrapSpec {
+                object: sp(w.object.clone()),
+                first: Some(sp(first)),
+                last: Some(sp(last)),
+            });
+        }
+        let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
+        let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
+        Ok(Muscle {
+            name: sp(m.name.clone()),
+            bundle: vec![crate::formats::model::Bundle {
+                name: sp(m.name.clone()),
+                f0: sp(Num::Plain(m.max_isometric_force)),
+                optimal_fibre_length: sp(Num::Plain(m.optimal_fiber_length)),
+                tendon_slack_length: sp(Num::Plain(m.tendon_slack_length)),
+                pennation_deg: sp(Num::Plain(m.pennation_angle_at_optimal.to_degrees())),
+                volume: sp(Num::Sourced {
+                    value: pcsa * m.optimal_fiber_length,
+                    source: ours.clone(),
+                }),
+                pcsa: sp(Num::Sourced {
+                    value: pcsa,
+                    source: ours,
+                }),
+                points: sp(points),
+                wrap: Vec::new(),
+                path_wrap,
+                thelen: Some(ThelenShape {
+                    kshape_active: m.kshape_active,
+                    af: m.af,
+                    flen: m.flen,
+                    max_contraction_velocity: m.max_contraction_velocity,
+                }),
+                source: self.src(&what),
+            }],
+            source: None,
+        })
+    }
 }
