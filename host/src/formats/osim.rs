@@ -827,6 +827,9 @@ pub fn to_model_file(
     Ok(model)
 }
 
+/// A joint's kind, hinge axis (if any) and coordinates.
+type JointShape = (JointKind, Option<[f64; 3]>, Vec<String>);
+
 /// The conversion of one imported model: the model, its file (for
 /// messages and sources), its bodies by name and where each body ends up.
 struct Import<'o> {
@@ -1016,7 +1019,7 @@ impl<'o> Import<'o> {
         &self,
         j: &OsimJoint,
         jwhat: &str,
-    ) -> Result<(JointKind, Option<[f64; 3]>, Vec<String>), FileError> {
+    ) -> Result<JointShape, FileError> {
         Ok(match &j.kind {
             OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
             OsimJointKind::Pin => (
