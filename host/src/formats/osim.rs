@@ -1015,11 +1015,7 @@ impl<'o> Import<'o> {
     /// A joint's kind, hinge axis and coordinates: a weld, a pin about z,
     /// or a custom joint with at most one rotation, equal to its
     /// coordinate.
-    fn joint_kind(
-        &self,
-        j: &OsimJoint,
-        jwhat: &str,
-    ) -> Result<JointShape, FileError> {
+    fn joint_kind(&self, j: &OsimJoint, jwhat: &str) -> Result<JointShape, FileError> {
         Ok(match &j.kind {
             OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
             OsimJointKind::Pin => (

@@ -659,11 +659,6 @@ fn march(
     (method, name): (Method, &str),
 ) -> Result<Summary, String> {
     let n = stream.len();
-    let crit_name = match criterion {
-        Criterion::J1 { .. } => "j1",
-        Criterion::J2 => "j2",
-        Criterion::SumSquares => "sumsq",
-    };
     let mut tables = Vec::new();
     for (table, labels) in table_labels(problem) {
         tables.push(TableWriter::create(&opts.out, table, labels, n)?);
@@ -695,22 +690,7 @@ fn march(
         elevations: VecDeque::new(),
         plots: opts.plots.then(|| PlotData::new(problem, n, without)),
     };
-    // progress on stderr: drawn only on a terminal, and only once the run
-    // has taken a second
-    let bar = if opts.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::with_draw_target(
-            Some(n as u64),
-            indicatif::ProgressDrawTarget::stderr_with_hz(4),
-        );
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} {wide_bar} {pos}/{len} frames, {per_sec}, {eta} left",
-        ) {
-            b.set_style(style);
-        }
-        b
-    };
+    let bar = progress_bar(n, opts.quiet);
     let mut reference = opts
         .clarabel
         .then(|| crate::reference::clarabel::ClarabelWindows::new(1e-8));
@@ -778,7 +758,7 @@ fn march(
     let duration = sink.span.map_or(0.0, |(a, b)| b - a);
     let summary = Summary {
         method: name.into(),
-        criterion: crit_name.into(),
+        criterion: criterion_name(criterion).into(),
         activation_dynamics: method.activation_dynamics.is_some(),
         window: method.window,
         step: method.step,
@@ -801,7 +781,49 @@ fn march(
     for t in sink.tables {
         t.commit()?;
     }
-    let json = serde_json::json!({
+    let json = summary_json(opts, input, &summary);
+    // an interrupted run writes its tables, not plots of part of a motion
+    if let (Some(plots), false) = (sink.plots, interrupted) {
+        plots.write(&opts.out, &problem.bundle_names)?;
+    }
+    write_atomic(
+        &opts.out.join("summary.json"),
+        &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
+    )?;
+    Ok(summary)
+}
+
+/// The criterion's name in the summary.
+fn criterion_name(criterion: Criterion) -> &'static str {
+    match criterion {
+        Criterion::J1 { .. } => "j1",
+        Criterion::J2 => "j2",
+        Criterion::SumSquares => "sumsq",
+    }
+}
+
+/// Progress on stderr: drawn only on a terminal, and only once the run
+/// has taken a second (the march sets the position only then).
+fn progress_bar(frames: usize, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(frames as u64),
+            indicatif::ProgressDrawTarget::stderr_with_hz(4),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} {wide_bar} {pos}/{len} frames, {per_sec}, {eta} left",
+        ) {
+            b.set_style(style);
+        }
+        b
+    }
+}
+
+/// `summary.json`: the run's [`Summary`] and the options that shaped it.
+fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serde_json::Value {
+    serde_json::json!({
         "method": summary.method,
         "criterion": summary.criterion,
         "activation_dynamics": summary.activation_dynamics,
@@ -825,14 +847,5 @@ fn march(
         "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,
         "motion": input.motion_name,
-    });
-    // an interrupted run writes its tables, not plots of part of a motion
-    if let (Some(plots), false) = (sink.plots, interrupted) {
-        plots.write(&opts.out, &problem.bundle_names)?;
-    }
-    write_atomic(
-        &opts.out.join("summary.json"),
-        &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
-    )?;
-    Ok(summary)
+    })
 }
