@@ -1228,26 +1228,11 @@ mod tests {
 
     #[test]
     fn the_documented_model_file_builds() {
-        let text = r#"
-[model]
-name = "arm2d"
-gravity = [0.0, -9.81, 0.0]
-[[body]]
-name = "humerus"
-mass = 2.0
-com = [0.0, -0.15, 0.0]
-inertia = [0.015, 0.002, 0.015]
-[[joint]]
-name = "shoulder"
-kind = "hinge"
-parent = "ground"
-child = "humerus"
-parent_location = [0.0, 0.0, 0.0]
-child_location = [0.0, 0.0, 0.0]
-axis = [0.0, 0.0, 1.0]
-coordinates = ["shoulder_elevation"]
-"#;
-        let m = crate::formats::model::parse_model(text, "m.toml").unwrap();
+        let m = crate::formats::model::parse_model(
+            crate::formats::model::tests_support::GOOD,
+            "m.toml",
+        )
+        .unwrap();
         let sk = Skeleton::new(&m).unwrap();
         assert_eq!(sk.coordinate_names(), ["shoulder_elevation"]);
         let b = &sk.bodies()[0];

@@ -1,5 +1,7 @@
 //! Argument types shared by several subcommands.
 
+use std::path::PathBuf;
+
 use clap::ValueEnum;
 use wmido::pipeline::smoothing::Derivatives;
 
@@ -36,4 +38,17 @@ pub fn parse_cutoff(s: &str) -> Result<Cutoff, String> {
             "expected a positive frequency in Hz or `off`, got `{s}`"
         )),
     }
+}
+
+/// `--model` and `--motion`: what `solve` and `inverse-dynamics` read.
+#[derive(clap::Args)]
+pub struct Input {
+    /// Model file (.toml), a folder holding one model and its default
+    /// motion (e.g. models/arm2d), or an OpenSim .osim [default: the
+    /// embedded upper-limb model and its 701-frame abduction].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
+    #[arg(long)]
+    pub motion: Option<PathBuf>,
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use wmido::pipeline::prepare::PrepareOptions;
 
-use crate::args::{parse_cutoff, Cutoff, DerivativesArg};
+use crate::args::{parse_cutoff, Cutoff, DerivativesArg, Input};
 use crate::{out, Error};
 
 /// Joint moments along a motion, without muscles (OpenSim's inverse
@@ -12,16 +12,12 @@ use crate::{out, Error};
 ///
 /// The generalized force of every hinge coordinate (N·m), written as
 /// inverse_dynamics.sto and .csv (columns `<coordinate>_moment`, as
-/// OpenSim's).
+/// OpenSim's). Joints must be hinges or welds (the embedded default
+/// model's spherical joints are refused).
 #[derive(clap::Args)]
 pub struct Args {
-    /// Model file (.toml, a folder, or an OpenSim .osim) [default: the
-    /// embedded upper-limb model, whose spherical joints are refused].
-    #[arg(long)]
-    model: Option<PathBuf>,
-    /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
-    #[arg(long)]
-    motion: Option<PathBuf>,
+    #[command(flatten)]
+    input: Input,
     /// Low-pass cut-off of the coordinates (3rd-order Butterworth, forward
     /// and backward), Hz, or `off`.
     #[arg(long, value_parser = parse_cutoff, default_value = "6")]
@@ -43,8 +39,8 @@ pub fn run(a: Args) -> Result<(), Error> {
         ..Default::default()
     };
     let id = wmido::pipeline::inverse_dynamics::run(
-        a.model.as_deref(),
-        a.motion.as_deref(),
+        a.input.model.as_deref(),
+        a.input.motion.as_deref(),
         &pre,
         &a.out,
     )?;

@@ -8,7 +8,7 @@ use wmido::biomech::assembly::ForceModel;
 use wmido::pipeline::solve::{run as run_solve, MethodKind, SolveOptions, Summary, INTERRUPT};
 use wmido_core::Criterion;
 
-use crate::args::{parse_cutoff, Cutoff, DerivativesArg};
+use crate::args::{parse_cutoff, Cutoff, DerivativesArg, Input};
 use crate::{out, Error};
 
 /// WMIDO's window length k when `--window` is not given.
@@ -23,14 +23,8 @@ const STEP: usize = 5;
 /// --out (.sto and .csv), with summary.json and plots.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Model file, or a folder holding one model and its default motion
-    /// (e.g. models/arm2d), or an OpenSim .osim [default: the embedded
-    /// upper-limb model and its 701-frame abduction].
-    #[arg(long)]
-    model: Option<PathBuf>,
-    /// Motion file (.mot, .sto or .csv) [default: the model's own motion].
-    #[arg(long)]
-    motion: Option<PathBuf>,
+    #[command(flatten)]
+    input: Input,
     /// Method.
     #[arg(long, value_enum, default_value = "wmido")]
     method: MethodArg,
@@ -197,8 +191,8 @@ fn options(a: Args) -> Result<SolveOptions, Error> {
         );
     }
     Ok(SolveOptions {
-        model: a.model,
-        motion: a.motion,
+        model: a.input.model,
+        motion: a.input.motion,
         method,
         window,
         step,

@@ -2,6 +2,7 @@
 //! and what was expected.
 
 use std::fmt;
+use std::path::Path;
 
 /// A file that could not be read, and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -27,3 +28,25 @@ impl fmt::Display for FileError {
 }
 
 impl std::error::Error for FileError {}
+
+/// Reads `path` as text: its name as given (for messages) and its
+/// contents.
+///
+/// # Errors
+/// The file cannot be read: a [`FileError`] on line 0, field `file`, with
+/// `message` made of the I/O error.
+pub fn read_text(
+    path: &Path,
+    message: impl FnOnce(std::io::Error) -> String,
+) -> Result<(String, String), FileError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((file, text)),
+        Err(e) => Err(FileError {
+            file,
+            line: 0,
+            field: "file".into(),
+            message: message(e),
+        }),
+    }
+}

@@ -81,6 +81,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::formats::file_error::read_text;
 pub use crate::formats::file_error::FileError;
 use toml::Spanned;
 
@@ -642,13 +643,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<ModelFile, ModelError> {
 /// # Errors
 /// As [`parse_model`], or the file cannot be read.
 pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-        file: file.clone(),
-        line: 0,
-        field: "file".into(),
-        message: format!("cannot read: {e}"),
-    })?;
+    let (file, text) = read_text(path, |e| format!("cannot read: {e}"))?;
     parse_model(&text, &file)
 }
 
@@ -1219,8 +1214,9 @@ fn glenoid(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), Mod
 }
 
 #[cfg(test)]
-mod tests_support {
-    /// A valid model for the parser tests.
+pub(crate) mod tests_support {
+    /// A valid model (one hinge, one bundle wrapped over a sphere), the
+    /// fixture of every unit test that needs a small model file.
     pub const GOOD: &str = r#"
 [model]
 name = "test"

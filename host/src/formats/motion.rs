@@ -312,6 +312,16 @@ struct Lines<R> {
 }
 
 impl<R: BufRead> Lines<R> {
+    /// A header part that is missing: the file is empty, or (when it has
+    /// content) `field` and `message`.
+    fn missing(&self, file: &str, field: &str, message: &str) -> MotionError {
+        if self.content {
+            err(file, 0, field, message)
+        } else {
+            err(file, 0, "file", "the file is empty")
+        }
+    }
+
     fn new(src: R) -> Self {
         Lines {
             src,
@@ -342,6 +352,137 @@ impl<R: BufRead> Lines<R> {
         self.content |= !line.trim().is_empty();
         Ok(Some((self.no, line)))
     }
+}
+
+/// A motion file's header: the column labels (`time` first), the declared
+/// row count and whether angles are in degrees.
+struct Header {
+    labels: Vec<String>,
+    n_rows: Option<Declared>,
+    in_degrees: bool,
+}
+
+/// An OpenSim storage header: `key=value` lines (and the SIMM spellings)
+/// up to `endheader`, then the line of labels.
+fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, MotionError> {
+    let (mut n_rows, mut in_degrees) = (None, false);
+    let mut n_cols: Option<Declared> = None;
+    let mut ended = false;
+    while let Some((no, raw)) = lines.next(file)? {
+        let line = raw.trim();
+        if line.eq_ignore_ascii_case("endheader") {
+            ended = true;
+            break;
+        }
+        if let Some((k, v)) = key_value(line) {
+            if k.eq_ignore_ascii_case("nRows") {
+                n_rows = Some(parse_count(file, no, "nRows", v)?);
+            } else if k.eq_ignore_ascii_case("nColumns") {
+                n_cols = Some(parse_count(file, no, "nColumns", v)?);
+            } else if k.eq_ignore_ascii_case("inDegrees") {
+                in_degrees = parse_in_degrees(file, no, v)?;
+            }
+            continue;
+        }
+        // the SIMM spellings `datarows N` / `datacolumns N`
+        let mut words = line.split_whitespace();
+        if let (Some(k), Some(v), None) = (words.next(), words.next(), words.next()) {
+            if k.eq_ignore_ascii_case("datarows") {
+                n_rows = Some(parse_count(file, no, "nRows", v)?);
+            } else if k.eq_ignore_ascii_case("datacolumns") {
+                n_cols = Some(parse_count(file, no, "nColumns", v)?);
+            }
+        }
+    }
+    if !ended {
+        return Err(lines.missing(
+            file,
+            "endheader",
+            "no `endheader` line: the header is not terminated (truncated file, or not an OpenSim storage file?)",
+        ));
+    }
+    let mut found = None;
+    while let Some((no, l)) = lines.next(file)? {
+        let l = l.trim();
+        if !l.is_empty() {
+            let labels: Vec<String> = if l.contains('\t') {
+                l.split('\t').map(|s| s.trim().to_string()).collect()
+            } else {
+                l.split_whitespace().map(str::to_string).collect()
+            };
+            found = Some((no, labels));
+            break;
+        }
+    }
+    let Some((label_line, labels)) = found else {
+        return Err(err(
+            file,
+            0,
+            "labels",
+            "no line of column labels after `endheader` (truncated file?)",
+        ));
+    };
+    check_labels(file, label_line, &labels)?;
+    if let Some(d) = n_cols {
+        if d.value != labels.len() {
+            return Err(err(
+                file,
+                d.line,
+                "nColumns",
+                format!(
+                    "the header says {} columns (including time), the labels on line {} give {}",
+                    d.value,
+                    label_line,
+                    labels.len()
+                ),
+            ));
+        }
+    }
+    Ok(Header {
+        labels,
+        n_rows,
+        in_degrees,
+    })
+}
+
+/// A CSV header: `# inDegrees=...` comments, then the line of labels.
+fn csv_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, MotionError> {
+    let mut in_degrees = false;
+    let mut header = None;
+    while let Some((no, raw)) = lines.next(file)? {
+        let line = raw.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(comment) = line.strip_prefix('#') {
+            if let Some((k, v)) = key_value(comment) {
+                if k.eq_ignore_ascii_case("inDegrees") {
+                    in_degrees = parse_in_degrees(file, no, v)?;
+                }
+            }
+            continue;
+        }
+        header = Some((
+            no,
+            line.split(',')
+                .map(|s| unquote(s).to_string())
+                .collect::<Vec<String>>(),
+        ));
+        break;
+    }
+    let Some((label_line, labels)) = header else {
+        return Err(lines.missing(
+            file,
+            "labels",
+            "no header line of column labels (only comments)",
+        ));
+    };
+    check_labels(file, label_line, &labels)?;
+    Ok(Header {
+        labels,
+        n_rows: None,
+        in_degrees,
+    })
 }
 
 /// A header count (`nRows`/`nColumns`) and the line it was given on.
@@ -482,124 +623,13 @@ impl<R: BufRead> MotionReader<R> {
     /// labels.
     pub fn new(src: R, file: &str, format: MotionFormat) -> Result<Self, MotionError> {
         let mut lines = Lines::new(src);
-        let (mut n_rows, mut in_degrees) = (None, false);
-        let labels = match format {
-            MotionFormat::OpenSim => {
-                let mut n_cols: Option<Declared> = None;
-                let mut ended = false;
-                while let Some((no, raw)) = lines.next(file)? {
-                    let line = raw.trim();
-                    if line.eq_ignore_ascii_case("endheader") {
-                        ended = true;
-                        break;
-                    }
-                    if let Some((k, v)) = key_value(line) {
-                        if k.eq_ignore_ascii_case("nRows") {
-                            n_rows = Some(parse_count(file, no, "nRows", v)?);
-                        } else if k.eq_ignore_ascii_case("nColumns") {
-                            n_cols = Some(parse_count(file, no, "nColumns", v)?);
-                        } else if k.eq_ignore_ascii_case("inDegrees") {
-                            in_degrees = parse_in_degrees(file, no, v)?;
-                        }
-                        continue;
-                    }
-                    // the SIMM spellings `datarows N` / `datacolumns N`
-                    let mut words = line.split_whitespace();
-                    if let (Some(k), Some(v), None) = (words.next(), words.next(), words.next()) {
-                        if k.eq_ignore_ascii_case("datarows") {
-                            n_rows = Some(parse_count(file, no, "nRows", v)?);
-                        } else if k.eq_ignore_ascii_case("datacolumns") {
-                            n_cols = Some(parse_count(file, no, "nColumns", v)?);
-                        }
-                    }
-                }
-                if !ended {
-                    if !lines.content {
-                        return Err(err(file, 0, "file", "the file is empty"));
-                    }
-                    return Err(err(
-                        file,
-                        0,
-                        "endheader",
-                        "no `endheader` line: the header is not terminated (truncated file, or not an OpenSim storage file?)",
-                    ));
-                }
-                let mut found = None;
-                while let Some((no, l)) = lines.next(file)? {
-                    let l = l.trim();
-                    if !l.is_empty() {
-                        let labels: Vec<String> = if l.contains('\t') {
-                            l.split('\t').map(|s| s.trim().to_string()).collect()
-                        } else {
-                            l.split_whitespace().map(str::to_string).collect()
-                        };
-                        found = Some((no, labels));
-                        break;
-                    }
-                }
-                let Some((label_line, labels)) = found else {
-                    return Err(err(
-                        file,
-                        0,
-                        "labels",
-                        "no line of column labels after `endheader` (truncated file?)",
-                    ));
-                };
-                check_labels(file, label_line, &labels)?;
-                if let Some(d) = n_cols {
-                    if d.value != labels.len() {
-                        return Err(err(
-                            file,
-                            d.line,
-                            "nColumns",
-                            format!(
-                                "the header says {} columns (including time), the labels on line {} give {}",
-                                d.value,
-                                label_line,
-                                labels.len()
-                            ),
-                        ));
-                    }
-                }
-                labels
-            }
-            MotionFormat::Csv => {
-                let mut header = None;
-                while let Some((no, raw)) = lines.next(file)? {
-                    let line = raw.trim();
-                    if line.is_empty() {
-                        continue;
-                    }
-                    if let Some(comment) = line.strip_prefix('#') {
-                        if let Some((k, v)) = key_value(comment) {
-                            if k.eq_ignore_ascii_case("inDegrees") {
-                                in_degrees = parse_in_degrees(file, no, v)?;
-                            }
-                        }
-                        continue;
-                    }
-                    header = Some((
-                        no,
-                        line.split(',')
-                            .map(|s| unquote(s).to_string())
-                            .collect::<Vec<String>>(),
-                    ));
-                    break;
-                }
-                let Some((label_line, labels)) = header else {
-                    if !lines.content {
-                        return Err(err(file, 0, "file", "the file is empty"));
-                    }
-                    return Err(err(
-                        file,
-                        0,
-                        "labels",
-                        "no header line of column labels (only comments)",
-                    ));
-                };
-                check_labels(file, label_line, &labels)?;
-                labels
-            }
+        let Header {
+            labels,
+            n_rows,
+            in_degrees,
+        } = match format {
+            MotionFormat::OpenSim => opensim_header(&mut lines, file)?,
+            MotionFormat::Csv => csv_header(&mut lines, file)?,
         };
         Ok(MotionReader {
             lines,

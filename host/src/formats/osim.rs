@@ -24,7 +24,7 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::formats::file_error::FileError;
+use crate::formats::file_error::{read_text, FileError};
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
     Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
@@ -419,13 +419,7 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
 /// # Errors
 /// As [`parse_osim`], or the file cannot be read.
 pub fn read_osim(path: &Path) -> Result<OsimModel, FileError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| FileError {
-        file: file.clone(),
-        line: 0,
-        field: "file".into(),
-        message: e.to_string(),
-    })?;
+    let (file, text) = read_text(path, |e| e.to_string())?;
     parse_osim(&text, &file)
 }
 
