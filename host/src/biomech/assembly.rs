@@ -24,7 +24,7 @@ use std::fmt;
 use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
-    HillError, HillFactors, MuscleParams,
+    FibreState, HillError, HillFactors, MuscleParams,
 };
 use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
 use crate::biomech::path::{
@@ -160,6 +160,47 @@ struct ObstacleSpec {
     radius: f64,
     axis: [f64; 3],
     side: Option<[f64; 3]>,
+}
+
+/// The equations of motion being assembled: `A` (row-major, `n` columns)
+/// and `b`, six rows per body (force, then moment about the centre of
+/// mass), with the bodies' states.
+struct Equations<'s> {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    n: usize,
+    states: &'s [BodyState],
+}
+
+impl Equations<'_> {
+    /// Adds force `f` at ground point `p` on body `i` to column `col`.
+    fn add_force(&mut self, i: usize, col: usize, p: [f64; 3], f: [f64; 3]) {
+        let n = self.n;
+        let r = sub(p, self.states[i].com);
+        let mo = cross(r, f);
+        for k in 0..3 {
+            self.a[(6 * i + k) * n + col] += f[k];
+            self.a[(6 * i + 3 + k) * n + col] += mo[k];
+        }
+    }
+}
+
+/// Per activation column (bundles, then reserves): the active and passive
+/// force (N per unit activation, N), musculotendon length and speed.
+struct BundleColumns {
+    active_force: Vec<f64>,
+    passive_force: Vec<f64>,
+    lengths: Vec<f64>,
+    speeds: Vec<f64>,
+}
+
+impl BundleColumns {
+    fn push(&mut self, active: f64, passive: f64, length: f64, speed: f64) {
+        self.active_force.push(active);
+        self.passive_force.push(passive);
+        self.lengths.push(length);
+        self.speeds.push(speed);
+    }
 }
 
 /// One assembled instant.
@@ -600,19 +641,42 @@ impl Assembler {
             .map_err(AssemblyError::Kinematics)?;
         let dims = self.dims();
         let (m, nr, na) = (dims.equations, dims.reactions, dims.bundles);
-        let n = nr + na;
-        let mut a = vec![0.0; m * n];
-        let mut b = vec![0.0; m];
-        let bodies = self.skeleton.bodies();
-        // adds force `f` at ground point `p` on body `i` to column `col`
-        let add_force = |a: &mut [f64], i: usize, col: usize, p: [f64; 3], f: [f64; 3]| {
-            let r = sub(p, states[i].com);
-            let mo = cross(r, f);
-            for k in 0..3 {
-                a[(6 * i + k) * n + col] += f[k];
-                a[(6 * i + 3 + k) * n + col] += mo[k];
-            }
+        let mut eq = Equations {
+            a: vec![0.0; m * (nr + na)],
+            b: vec![0.0; m],
+            n: nr + na,
+            states: &states,
         };
+        self.body_rows(&mut eq);
+        self.contact_rows(&mut eq);
+        let mut columns = BundleColumns {
+            active_force: Vec::with_capacity(na),
+            passive_force: Vec::with_capacity(na),
+            lengths: Vec::with_capacity(na),
+            speeds: Vec::with_capacity(na),
+        };
+        self.bundle_rows(&mut eq, &mut columns)?;
+        self.reserve_rows(&mut eq, &mut columns);
+        Ok(AssembledFrame {
+            eom_mat: eq.a,
+            eom_rhs: eq.b,
+            active_force: columns.active_force,
+            passive_force: columns.passive_force,
+            lengths: columns.lengths,
+            speeds: columns.speeds,
+            glenoid: self.glenoid_axes(&states),
+            elevation_deg: self.elevation_deg(&states),
+        })
+    }
+
+    /// Each body's Newton–Euler right-hand side (`m (a_com − g)`, `I α + ω ×
+    /// I ω`) and its joint's reaction columns: three forces at the joint
+    /// centre, and the couples the joint transmits (none for a spherical
+    /// joint, two ⊥ a hinge's axis, three for a weld), equal and opposite
+    /// on the parent.
+    fn body_rows(&self, eq: &mut Equations<'_>) {
+        let (states, n) = (eq.states, eq.n);
+        let bodies = self.skeleton.bodies();
         for (i, sb) in bodies.iter().enumerate() {
             let st = &states[i];
             // right-hand side
@@ -633,8 +697,8 @@ impl Assembler {
             let iw = inertia_w(st.omega);
             let gyro = cross(st.omega, iw);
             for k in 0..3 {
-                b[6 * i + k] = sb.mass * acc[k];
-                b[6 * i + 3 + k] = ia[k] + gyro[k];
+                eq.b[6 * i + k] = sb.mass * acc[k];
+                eq.b[6 * i + 3 + k] = ia[k] + gyro[k];
             }
             // reactions of this body's joint
             let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
@@ -642,9 +706,9 @@ impl Assembler {
             let c0 = self.reaction_start[i];
             let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
             for (k, e) in axes.iter().enumerate() {
-                add_force(&mut a, i, c0 + k, centre, *e);
+                eq.add_force(i, c0 + k, centre, *e);
                 if let Some(p) = sb.joint.parent {
-                    add_force(&mut a, p, c0 + k, centre, scale(-1.0, *e));
+                    eq.add_force(p, c0 + k, centre, scale(-1.0, *e));
                 }
             }
             let moments: Vec<[f64; 3]> = match sb.joint.motion.kind() {
@@ -661,15 +725,19 @@ impl Assembler {
             for (k, u) in moments.iter().enumerate() {
                 let col = c0 + 3 + k;
                 for r in 0..3 {
-                    a[(6 * i + 3 + r) * n + col] += u[r];
+                    eq.a[(6 * i + 3 + r) * n + col] += u[r];
                     if let Some(p) = sb.joint.parent {
-                        a[(6 * p + 3 + r) * n + col] -= u[r];
+                        eq.a[(6 * p + 3 + r) * n + col] -= u[r];
                     }
                 }
             }
         }
-        // contact normal forces: on the body at the point, along the
-        // ellipsoid's outward normal; the opposite on the ellipsoid's body
+    }
+
+    /// Contact normal forces: on the body at the point, along the
+    /// ellipsoid's outward normal; the opposite on the ellipsoid's body.
+    fn contact_rows(&self, eq: &mut Equations<'_>) {
+        let states = eq.states;
         let mut col = self.contact_start;
         for c in &self.contacts {
             let eb = c.ellipsoid_body.map_or(BodyState::GROUND, |i| states[i]);
@@ -682,14 +750,18 @@ impl Assembler {
                     local[2] / (c.radii[2] * c.radii[2]),
                 ];
                 let nrm = unit(mat_vec(&eb.rotation, grad));
-                add_force(&mut a, c.body, col, p, nrm);
+                eq.add_force(c.body, col, p, nrm);
                 if let Some(e) = c.ellipsoid_body {
-                    add_force(&mut a, e, col, p, scale(-1.0, nrm));
+                    eq.add_force(e, col, p, scale(-1.0, nrm));
                 }
                 col += 1;
             }
         }
-        let glenoid = self.glenoid.as_ref().map(|g| {
+    }
+
+    /// The glenoid's normal and rim directions in the ground frame.
+    fn glenoid_axes(&self, states: &[BodyState]) -> Option<wmido_core::Glenoid> {
+        self.glenoid.as_ref().map(|g| {
             let ps = g.parent.map_or(BodyState::GROUND, |i| states[i]);
             let n = unit(ps.direction_to_ground(g.normal));
             let s0 = ps.direction_to_ground(g.superior);
@@ -705,8 +777,14 @@ impl Assembler {
                 normal: n,
                 directions: [an, scale(-1.0, an), s, scale(-1.0, s)],
             }
-        });
-        let elevation_deg = self.glenoid.as_ref().and_then(|g| {
+        })
+    }
+
+    /// Humeral elevation, deg: the angle between the humerus (GH centre to
+    /// elbow) and gravity, when the glenoid names a distal body.
+    fn elevation_deg(&self, states: &[BodyState]) -> Option<f64> {
+        let bodies = self.skeleton.bodies();
+        self.glenoid.as_ref().and_then(|g| {
             let d = g.distal?;
             let gn = norm(self.gravity);
             let (hb, db) = (&bodies[g.joint_body], &bodies[d]);
@@ -715,11 +793,17 @@ impl Assembler {
             let v = sub(elbow, gh);
             let c = dot(v, self.gravity) / (norm(v) * gn);
             (gn > 0.0 && c.is_finite()).then(|| c.clamp(-1.0, 1.0).acos().to_degrees())
-        });
-        let mut active_force = Vec::with_capacity(na);
-        let mut passive_force = Vec::with_capacity(na);
-        let mut lengths = Vec::with_capacity(na);
-        let mut speeds = Vec::with_capacity(na);
+        })
+    }
+
+    /// Each bundle's column, `F_active` along its path's point forces, and
+    /// its passive force's wrench subtracted from `b`.
+    fn bundle_rows(
+        &self,
+        eq: &mut Equations<'_>,
+        out: &mut BundleColumns,
+    ) -> Result<(), AssemblyError> {
+        let (states, nr) = (eq.states, self.reactions);
         for (bi, spec) in self.bundles.iter().enumerate() {
             let path = self
                 .bundle_path(&states, bi)
@@ -733,49 +817,61 @@ impl Assembler {
             };
             let fibre =
                 rigid_tendon_state(&spec.params, path.length, path.speed).map_err(hill_err)?;
-            let hf = match self.force_model {
-                ForceModel::Hill => {
-                    factors(self.curves, &spec.params, &fibre, 1.0).map_err(hill_err)?
-                }
-                ForceModel::Ideal => HillFactors {
-                    active: spec.params.f0,
-                    passive: 0.0,
-                },
-                ForceModel::Physiological => {
-                    let t = spec.thelen.unwrap_or(ThelenShape {
-                        kshape_active: crate::biomech::hill::THELEN_GAMMA,
-                        af: crate::biomech::hill::THELEN_AF,
-                        flen: crate::biomech::hill::THELEN_FLEN,
-                        max_contraction_velocity: spec.params.v_max_factor,
-                    });
-                    let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);
-                    let f_v = thelen_force_velocity_shaped(fibre.v_norm, 1.0, t.af, t.flen);
-                    HillFactors {
-                        active: spec.params.f0 * f_l * f_v * fibre.cos_alpha,
-                        passive: 0.0,
-                    }
-                }
-            };
+            let hf = self.hill_factors(spec, &fibre).map_err(hill_err)?;
             let col = nr + bi;
             for pf in &path.forces {
                 if pf.body == 0 {
                     continue;
                 }
                 let i = pf.body - 1;
-                add_force(&mut a, i, col, pf.point, scale(hf.active, pf.direction));
+                eq.add_force(i, col, pf.point, scale(hf.active, pf.direction));
                 // the passive force is known: subtract its wrench from b
                 let f = scale(hf.passive, pf.direction);
                 let mo = cross(sub(pf.point, states[i].com), f);
                 for k in 0..3 {
-                    b[6 * i + k] -= f[k];
-                    b[6 * i + 3 + k] -= mo[k];
+                    eq.b[6 * i + k] -= f[k];
+                    eq.b[6 * i + 3 + k] -= mo[k];
                 }
             }
-            active_force.push(hf.active);
-            passive_force.push(hf.passive);
-            lengths.push(path.length);
-            speeds.push(path.speed);
+            out.push(hf.active, hf.passive, path.length, path.speed);
         }
+        Ok(())
+    }
+
+    /// A bundle's active and passive force per unit activation under the
+    /// force model.
+    fn hill_factors(
+        &self,
+        spec: &BundleSpec,
+        fibre: &FibreState,
+    ) -> Result<HillFactors, HillError> {
+        Ok(match self.force_model {
+            ForceModel::Hill => factors(self.curves, &spec.params, &fibre, 1.0)?,
+            ForceModel::Ideal => HillFactors {
+                active: spec.params.f0,
+                passive: 0.0,
+            },
+            ForceModel::Physiological => {
+                let t = spec.thelen.unwrap_or(ThelenShape {
+                    kshape_active: crate::biomech::hill::THELEN_GAMMA,
+                    af: crate::biomech::hill::THELEN_AF,
+                    flen: crate::biomech::hill::THELEN_FLEN,
+                    max_contraction_velocity: spec.params.v_max_factor,
+                });
+                let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);
+                let f_v = thelen_force_velocity_shaped(fibre.v_norm, 1.0, t.af, t.flen);
+                HillFactors {
+                    active: spec.params.f0 * f_l * f_v * fibre.cos_alpha,
+                    passive: 0.0,
+                }
+            }
+        })
+    }
+
+    /// The reserve actuators' columns: per rotational degree of freedom,
+    /// a couple of `strength` N·m each way.
+    fn reserve_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
+        let (states, n, nr) = (eq.states, eq.n, self.reactions);
         for (ri, r) in self.reserves.iter().enumerate() {
             let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
             let u = frame_rot.direction_to_ground(r.axis);
@@ -784,26 +880,13 @@ impl Assembler {
                 // per unit activation: a couple of `strength` N·m
                 let t = scale(sign * r.strength, u);
                 for k in 0..3 {
-                    a[(6 * r.body + 3 + k) * n + col] += t[k];
+                    eq.a[(6 * r.body + 3 + k) * n + col] += t[k];
                     if let Some(p) = r.parent {
-                        a[(6 * p + 3 + k) * n + col] -= t[k];
+                        eq.a[(6 * p + 3 + k) * n + col] -= t[k];
                     }
                 }
-                active_force.push(r.strength);
-                passive_force.push(0.0);
-                lengths.push(0.0);
-                speeds.push(0.0);
+                out.push(r.strength, 0.0, 0.0, 0.0);
             }
         }
-        Ok(AssembledFrame {
-            eom_mat: a,
-            eom_rhs: b,
-            active_force,
-            passive_force,
-            lengths,
-            speeds,
-            glenoid,
-            elevation_deg,
-        })
     }
 }
