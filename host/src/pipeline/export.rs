@@ -239,6 +239,15 @@ pub fn export_frames_rust(
         o,
         "/// Index of the first exported frame in the recording.\npub const FIRST: usize = {first};\n/// Frames exported.\npub const FRAMES: usize = {count};\n"
     );
+    model_constants(&mut o, prepared);
+    method_constants(&mut o, window);
+    frame_statics(&mut o, prepared, first, count);
+    o
+}
+
+/// The model's constants: volumes, PCSAs, weights, the non-negative
+/// reactions, the GH model and the criterion.
+fn model_constants(o: &mut String, prepared: &Prepared) {
     let _ = writeln!(
         o,
         "/// Muscle volume, m³.\npub const VOLUME: [f64; NA] = [{}];",
@@ -293,6 +302,10 @@ pub fn export_frames_rust(
         o,
         "/// The model's criterion.\npub const CRITERION: Criterion = {crit};"
     );
+}
+
+/// The exported run's method, [`method`]`(window)`.
+fn method_constants(o: &mut String, window: usize) {
     let meth = method(window);
     let ad = match meth.activation_dynamics {
         None => "None".to_string(),
@@ -311,14 +324,22 @@ pub fn export_frames_rust(
         meth.step,
         if meth.activation_dynamics.is_some() { "on" } else { "off" }
     );
+}
+
+/// Per frame: its time, `A`, `b`, active and passive forces and glenoid
+/// axes.
+fn frame_statics(o: &mut String, prepared: &Prepared, first: usize, count: usize) {
+    let d = prepared.dims;
+    let (nr, na, m) = (d.reactions, d.bundles, d.equations);
+    let n = nr + na;
     let frames: Vec<_> = (first..first + count).map(|i| prepared.frame(i)).collect();
     let time: Vec<f64> = frames.iter().map(|f| f.time).collect();
-    static_vec(&mut o, "Time stamps, s.", "TIME", &time);
+    static_vec(o, "Time stamps, s.", "TIME", &time);
     let rows = |get: for<'f> fn(&wmido_core::Frame<'f>) -> &'f [f64]| -> Vec<Vec<f64>> {
         frames.iter().map(|f| get(f).to_vec()).collect()
     };
     per_frame(
-        &mut o,
+        o,
         first,
         "Equations of motion A, m × n row-major, per frame.",
         "EOM_MAT",
@@ -327,7 +348,7 @@ pub fn export_frames_rust(
         &rows(|f| f.eom_mat),
     );
     per_frame(
-        &mut o,
+        o,
         first,
         "Right-hand sides b, per frame.",
         "EOM_RHS",
@@ -336,7 +357,7 @@ pub fn export_frames_rust(
         &rows(|f| f.eom_rhs),
     );
     per_frame(
-        &mut o,
+        o,
         first,
         "Active force per unit activation, N, per frame.",
         "ACTIVE_FORCE",
@@ -345,7 +366,7 @@ pub fn export_frames_rust(
         &rows(|f| f.active_force),
     );
     per_frame(
-        &mut o,
+        o,
         first,
         "Passive fibre force, N, per frame.",
         "PASSIVE_FORCE",
@@ -369,5 +390,4 @@ pub fn export_frames_rust(
         );
     }
     o.push_str("];\n");
-    o
 }
