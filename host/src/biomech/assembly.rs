@@ -273,6 +273,202 @@ fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
     [u, cross(a, u)]
 }
 
+/// Names to indices, for the bundles' references.
+type Index = std::collections::BTreeMap<String, usize>;
+
+/// The model's obstacles, and their indices by name.
+fn obstacle_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<(Vec<ObstacleSpec>, Index), KinematicsError> {
+    let mut obstacles = Vec::new();
+    let mut obstacle_index = std::collections::BTreeMap::new();
+    for (i, o) in model.obstacle.iter().enumerate() {
+        obstacle_index.insert(o.name.get_ref().clone(), i);
+        obstacles.push(ObstacleSpec {
+            kind: o.kind,
+            body: skeleton.resolve_body(o.body.get_ref())?,
+            centre: o.centre.value(),
+            radius: o.radius.get_ref().value(),
+            axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
+            side: o.side,
+        });
+    }
+    Ok((obstacles, obstacle_index))
+}
+
+/// The model's OpenSim wrap objects, and their indices by name.
+fn wrap_object_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<(Vec<WrapObjectSpec>, Index), KinematicsError> {
+    let mut wrap_objects = Vec::new();
+    let mut wrap_object_index = std::collections::BTreeMap::new();
+    for (i, w) in model.wrap_object.iter().enumerate() {
+        wrap_object_index.insert(w.name.get_ref().clone(), i);
+        let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
+            v.as_ref().map_or(0.0, |x| x.get_ref().value())
+        };
+        let shape = match w.kind {
+            WrapObjectKind::Cylinder => Shape::Cylinder {
+                radius: size(&w.radius),
+                length: size(&w.length),
+            },
+            WrapObjectKind::Sphere => Shape::Ellipsoid {
+                radii: [size(&w.radius); 3],
+            },
+            WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
+                radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
+            },
+        };
+        wrap_objects.push(WrapObjectSpec {
+            body: skeleton.resolve_body(w.body.get_ref())?,
+            translation: w.translation.value(),
+            rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
+            shape,
+            quadrant: w
+                .quadrant
+                .as_ref()
+                .and_then(|q| Quadrant::parse(q.get_ref()))
+                .flatten(),
+        });
+    }
+    Ok((wrap_objects, wrap_object_index))
+}
+
+/// Every bundle of every muscle, in model order: its Hill parameters and
+/// its path (points on bodies, obstacle wraps, wrap-object ranges).
+fn bundle_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+    obstacle_index: &Index,
+    wrap_object_index: &Index,
+) -> Result<Vec<BundleSpec>, KinematicsError> {
+    let mut bundles = Vec::new();
+    for m in &model.muscle {
+        for b in &m.bundle {
+            let mut points = Vec::new();
+            for p in b.points.get_ref() {
+                points.push((skeleton.resolve_body(p.body.get_ref())?, p.position.value()));
+            }
+            let wraps = b
+                .wrap
+                .iter()
+                .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
+                .collect();
+            let n_points = points.len();
+            let path_wraps = b
+                .path_wrap
+                .iter()
+                .map(|w| PathWrap {
+                    object: wrap_object_index[w.object.get_ref()],
+                    first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
+                    last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
+                })
+                .collect();
+            let mut params = MuscleParams::new(
+                b.f0.get_ref().value(),
+                b.optimal_fibre_length.get_ref().value(),
+                b.tendon_slack_length.get_ref().value(),
+                b.pennation_deg.get_ref().value().to_radians(),
+            );
+            if let Some(t) = &b.thelen {
+                params.v_max_factor = t.max_contraction_velocity;
+            }
+            bundles.push(BundleSpec {
+                name: b.name.get_ref().clone(),
+                params,
+                path_wraps,
+                thelen: b.thelen,
+                volume: b.volume.get_ref().value(),
+                pcsa: b.pcsa.get_ref().value(),
+                points,
+                wraps,
+            });
+        }
+    }
+    Ok(bundles)
+}
+
+/// The first reaction column of each body's joint (a spherical joint has
+/// 3, a hinge 5, a weld 6), and the column after the last.
+fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
+    let mut reaction_start = Vec::new();
+    let mut reactions = 0;
+    for sb in skeleton.bodies() {
+        reaction_start.push(reactions);
+        reactions += match sb.joint.motion.kind() {
+            JointKind::Spherical => 3,
+            JointKind::Hinge => 5,
+            JointKind::Weld => 6,
+        };
+    }
+    (reaction_start, reactions)
+}
+
+/// The model's contacts (their bodies must move).
+fn contact_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<ContactSpec>, KinematicsError> {
+    let mut contacts = Vec::new();
+    for c in &model.contact {
+        let moving = skeleton.resolve_body(c.body.get_ref())?.ok_or_else(|| {
+            KinematicsError::UnknownBody {
+                joint: c.name.get_ref().clone(),
+                body: "ground (a contact's body must move)".into(),
+            }
+        })?;
+        contacts.push(ContactSpec {
+            body: moving,
+            ellipsoid_body: skeleton.resolve_body(c.ellipsoid_body.get_ref())?,
+            centre: c.centre.value(),
+            radii: c.radii.get_ref().value(),
+            points: c.points.get_ref().iter().map(|p| p.value()).collect(),
+        });
+    }
+    Ok(contacts)
+}
+
+/// The glenoid frame, on the body its joint moves.
+fn glenoid_spec(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Option<GlenoidFrameSpec>, KinematicsError> {
+    Ok(match &model.glenoid {
+        None => None,
+        Some(g) => {
+            let jn = g.joint.get_ref();
+            let joint_body = skeleton
+                .bodies()
+                .iter()
+                .position(|b| &b.joint.name == jn)
+                .ok_or_else(|| KinematicsError::UnknownBody {
+                    joint: jn.clone(),
+                    body: "(the glenoid's joint)".into(),
+                })?;
+            let t = &g.thresholds;
+            Some(GlenoidFrameSpec {
+                joint_body,
+                parent: skeleton.bodies()[joint_body].joint.parent,
+                distal: skeleton
+                    .bodies()
+                    .iter()
+                    .position(|b| b.joint.parent == Some(joint_body)),
+                normal: *g.normal.get_ref(),
+                superior: *g.superior.get_ref(),
+                anterior: *g.anterior.get_ref(),
+                thresholds: [
+                    t.anterior.value(),
+                    t.posterior.value(),
+                    t.superior.value(),
+                    t.inferior.value(),
+                ],
+            })
+        }
+    })
+}
+
 impl Assembler {
     /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
     ///
@@ -280,152 +476,13 @@ impl Assembler {
     /// From [`Skeleton::new`].
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
-        let body = |name: &str| skeleton.resolve_body(name);
-        let mut obstacles = Vec::new();
-        let mut obstacle_index = std::collections::BTreeMap::new();
-        for (i, o) in model.obstacle.iter().enumerate() {
-            obstacle_index.insert(o.name.get_ref().clone(), i);
-            obstacles.push(ObstacleSpec {
-                kind: o.kind,
-                body: body(o.body.get_ref())?,
-                centre: o.centre.value(),
-                radius: o.radius.get_ref().value(),
-                axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
-                side: o.side,
-            });
-        }
-        let mut wrap_objects = Vec::new();
-        let mut wrap_object_index = std::collections::BTreeMap::new();
-        for (i, w) in model.wrap_object.iter().enumerate() {
-            wrap_object_index.insert(w.name.get_ref().clone(), i);
-            let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
-                v.as_ref().map_or(0.0, |x| x.get_ref().value())
-            };
-            let shape = match w.kind {
-                WrapObjectKind::Cylinder => Shape::Cylinder {
-                    radius: size(&w.radius),
-                    length: size(&w.length),
-                },
-                WrapObjectKind::Sphere => Shape::Ellipsoid {
-                    radii: [size(&w.radius); 3],
-                },
-                WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
-                    radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
-                },
-            };
-            wrap_objects.push(WrapObjectSpec {
-                body: body(w.body.get_ref())?,
-                translation: w.translation.value(),
-                rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
-                shape,
-                quadrant: w
-                    .quadrant
-                    .as_ref()
-                    .and_then(|q| Quadrant::parse(q.get_ref()))
-                    .flatten(),
-            });
-        }
-        let mut bundles = Vec::new();
-        for m in &model.muscle {
-            for b in &m.bundle {
-                let mut points = Vec::new();
-                for p in b.points.get_ref() {
-                    points.push((body(p.body.get_ref())?, p.position.value()));
-                }
-                let wraps = b
-                    .wrap
-                    .iter()
-                    .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
-                    .collect();
-                let n_points = points.len();
-                let path_wraps = b
-                    .path_wrap
-                    .iter()
-                    .map(|w| PathWrap {
-                        object: wrap_object_index[w.object.get_ref()],
-                        first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
-                        last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
-                    })
-                    .collect();
-                let mut params = MuscleParams::new(
-                    b.f0.get_ref().value(),
-                    b.optimal_fibre_length.get_ref().value(),
-                    b.tendon_slack_length.get_ref().value(),
-                    b.pennation_deg.get_ref().value().to_radians(),
-                );
-                if let Some(t) = &b.thelen {
-                    params.v_max_factor = t.max_contraction_velocity;
-                }
-                bundles.push(BundleSpec {
-                    name: b.name.get_ref().clone(),
-                    params,
-                    path_wraps,
-                    thelen: b.thelen,
-                    volume: b.volume.get_ref().value(),
-                    pcsa: b.pcsa.get_ref().value(),
-                    points,
-                    wraps,
-                });
-            }
-        }
-        let mut reaction_start = Vec::new();
-        let mut reactions = 0;
-        for sb in skeleton.bodies() {
-            reaction_start.push(reactions);
-            reactions += match sb.joint.motion.kind() {
-                JointKind::Spherical => 3,
-                JointKind::Hinge => 5,
-                JointKind::Weld => 6,
-            };
-        }
-        let contact_start = reactions;
-        let mut contacts = Vec::new();
-        for c in &model.contact {
-            let moving = body(c.body.get_ref())?.ok_or_else(|| KinematicsError::UnknownBody {
-                joint: c.name.get_ref().clone(),
-                body: "ground (a contact's body must move)".into(),
-            })?;
-            reactions += c.points.get_ref().len();
-            contacts.push(ContactSpec {
-                body: moving,
-                ellipsoid_body: body(c.ellipsoid_body.get_ref())?,
-                centre: c.centre.value(),
-                radii: c.radii.get_ref().value(),
-                points: c.points.get_ref().iter().map(|p| p.value()).collect(),
-            });
-        }
-        let glenoid = match &model.glenoid {
-            None => None,
-            Some(g) => {
-                let jn = g.joint.get_ref();
-                let joint_body = skeleton
-                    .bodies()
-                    .iter()
-                    .position(|b| &b.joint.name == jn)
-                    .ok_or_else(|| KinematicsError::UnknownBody {
-                        joint: jn.clone(),
-                        body: "(the glenoid's joint)".into(),
-                    })?;
-                let t = &g.thresholds;
-                Some(GlenoidFrameSpec {
-                    joint_body,
-                    parent: skeleton.bodies()[joint_body].joint.parent,
-                    distal: skeleton
-                        .bodies()
-                        .iter()
-                        .position(|b| b.joint.parent == Some(joint_body)),
-                    normal: *g.normal.get_ref(),
-                    superior: *g.superior.get_ref(),
-                    anterior: *g.anterior.get_ref(),
-                    thresholds: [
-                        t.anterior.value(),
-                        t.posterior.value(),
-                        t.superior.value(),
-                        t.inferior.value(),
-                    ],
-                })
-            }
-        };
+        let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
+        let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
+        let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
+        let (reaction_start, contact_start) = reaction_starts(&skeleton);
+        let contacts = contact_specs(model, &skeleton)?;
+        let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
+        let glenoid = glenoid_spec(model, &skeleton)?;
         Ok(Assembler {
             skeleton,
             gravity: model.model.gravity.value(),
