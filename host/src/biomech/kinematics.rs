@@ -88,7 +88,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::ops::Range;
 
-use crate::formats::model::{JointKind, ModelFile};
+use crate::formats::model::{Joint, JointKind, ModelFile};
 
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, IDENTITY, M3, V3};
 
@@ -464,6 +464,169 @@ fn parse_sequence(s: &str) -> Option<[usize; 3]> {
     }
 }
 
+/// A joint as [`Skeleton::new`] reads it: its motion, the parent and child
+/// bodies (model indices; `None`: the ground) and its coordinates' range.
+type JointInfo = (JointMotion, Option<usize>, usize, Range<usize>);
+
+/// The model's bodies by name, each with finite mass, centre of mass and
+/// inertia.
+fn body_indices(model: &ModelFile) -> Result<BTreeMap<&str, usize>, KinematicsError> {
+    // bodies by name
+    let mut model_body: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, b) in model.body.iter().enumerate() {
+        let name = b.name.get_ref().as_str();
+        if name == "ground" || model_body.insert(name, i).is_some() {
+            return Err(KinematicsError::DuplicateBody { body: name.into() });
+        }
+        let mass = b.mass.get_ref().value();
+        let inertia = b.inertia.get_ref().value();
+        if !mass.is_finite() || !finite3(&inertia) || !finite3(&b.com.value()) {
+            return Err(KinematicsError::NonFiniteModel {
+                field: format!("body `{name}` mass, com or inertia"),
+            });
+        }
+    }
+    Ok(model_body)
+}
+
+/// Every joint in file order, with the coordinates in joint order; every
+/// body has exactly one parent joint.
+fn joint_infos(
+    model: &ModelFile,
+    model_body: &BTreeMap<&str, usize>,
+) -> Result<(Vec<JointInfo>, Vec<String>), KinematicsError> {
+    // joints: parent of each body, coordinates in joint order
+    let mut parent_joint: Vec<Option<usize>> = vec![None; model.body.len()];
+    let mut coordinates: Vec<String> = Vec::new();
+    let mut coord_seen: BTreeMap<&str, ()> = BTreeMap::new();
+    let mut joint_info: Vec<JointInfo> = Vec::new();
+    for j in &model.joint {
+        let name = j.name.get_ref().as_str();
+        let unknown = |body: &str| KinematicsError::UnknownBody {
+            joint: name.into(),
+            body: body.into(),
+        };
+        let parent_name = j.parent.get_ref().as_str();
+        let parent = if parent_name == "ground" {
+            None
+        } else {
+            Some(
+                *model_body
+                    .get(parent_name)
+                    .ok_or_else(|| unknown(parent_name))?,
+            )
+        };
+        let child_name = j.child.get_ref().as_str();
+        let child = *model_body
+            .get(child_name)
+            .ok_or_else(|| unknown(child_name))?;
+        if parent_joint[child].is_some() {
+            return Err(KinematicsError::TwoParentJoints {
+                body: child_name.into(),
+            });
+        }
+        parent_joint[child] = Some(joint_info.len());
+        let motion = joint_motion(j, name)?;
+        let names = j.coordinates.get_ref();
+        if names.len() != motion.n_coordinates() {
+            return Err(KinematicsError::CoordinateCount {
+                joint: name.into(),
+                expected: motion.n_coordinates(),
+                got: names.len(),
+            });
+        }
+        for c in names {
+            if coord_seen.insert(c.as_str(), ()).is_some() {
+                return Err(KinematicsError::DuplicateCoordinate {
+                    coordinate: c.clone(),
+                });
+            }
+        }
+        let range = coordinates.len()..coordinates.len() + names.len();
+        coordinates.extend(names.iter().cloned());
+        for (field, v) in [
+            ("parent_location", j.parent_location.value()),
+            ("child_location", j.child_location.value()),
+        ] {
+            if !finite3(&v) {
+                return Err(KinematicsError::NonFiniteModel {
+                    field: format!("joint `{name}` {field}"),
+                });
+            }
+        }
+        joint_info.push((motion, parent, child, range));
+    }
+    if let Some(i) = parent_joint.iter().position(Option::is_none) {
+        return Err(KinematicsError::NoParentJoint {
+            body: model.body[i].name.get_ref().clone(),
+        });
+    }
+    Ok((joint_info, coordinates))
+}
+
+/// A joint's motion: a weld, a hinge about its (normalized, finite,
+/// non-zero) axis, or a spherical joint with a valid rotation sequence.
+fn joint_motion(j: &Joint, name: &str) -> Result<JointMotion, KinematicsError> {
+    Ok(match j.kind {
+        JointKind::Weld => JointMotion::Weld,
+        JointKind::Hinge => {
+            let a = j
+                .axis
+                .as_ref()
+                .map(|a| *a.get_ref())
+                .ok_or_else(|| KinematicsError::BadAxis { joint: name.into() })?;
+            let n = dot(a, a).sqrt();
+            if !(finite3(&a) && n.is_finite() && n > 0.0) {
+                return Err(KinematicsError::BadAxis { joint: name.into() });
+            }
+            JointMotion::Hinge {
+                axis: scale(1.0 / n, a),
+            }
+        }
+        JointKind::Spherical => {
+            let s = j.sequence.as_ref().map_or("", |s| s.get_ref().as_str());
+            let sequence = parse_sequence(s).ok_or_else(|| KinematicsError::BadSequence {
+                joint: name.into(),
+                sequence: s.into(),
+            })?;
+            JointMotion::Spherical { sequence }
+        }
+    })
+}
+
+/// The joints in an order that places every parent before its children,
+/// and each model body's place in it.
+fn topological_order(
+    model: &ModelFile,
+    joint_info: &[JointInfo],
+) -> Result<(Vec<usize>, Vec<Option<usize>>), KinematicsError> {
+    // topological order: sweep the joints in file order, placing every
+    // child whose parent is placed, until nothing changes
+    let mut placed: Vec<Option<usize>> = vec![None; model.body.len()];
+    let mut order: Vec<usize> = Vec::with_capacity(joint_info.len());
+    loop {
+        let before = order.len();
+        for (ji, (_, parent, child, _)) in joint_info.iter().enumerate() {
+            let ready = parent.is_none_or(|p| placed[p].is_some());
+            if ready && placed[*child].is_none() {
+                placed[*child] = Some(order.len());
+                order.push(ji);
+            }
+        }
+        if order.len() == before {
+            break;
+        }
+    }
+    if order.len() < model.body.len() {
+        let bodies = (0..model.body.len())
+            .filter(|&i| placed[i].is_none())
+            .map(|i| model.body[i].name.get_ref().clone())
+            .collect();
+        return Err(KinematicsError::Cycle { bodies });
+    }
+    Ok((order, placed))
+}
+
 impl Skeleton {
     /// Builds the skeleton of a parsed model.
     ///
@@ -474,136 +637,9 @@ impl Skeleton {
     /// numbers. (The model parser already rejects most of these; this does
     /// not rely on it and never panics.)
     pub fn new(model: &ModelFile) -> Result<Skeleton, KinematicsError> {
-        // bodies by name
-        let mut model_body: BTreeMap<&str, usize> = BTreeMap::new();
-        for (i, b) in model.body.iter().enumerate() {
-            let name = b.name.get_ref().as_str();
-            if name == "ground" || model_body.insert(name, i).is_some() {
-                return Err(KinematicsError::DuplicateBody { body: name.into() });
-            }
-            let mass = b.mass.get_ref().value();
-            let inertia = b.inertia.get_ref().value();
-            if !mass.is_finite() || !finite3(&inertia) || !finite3(&b.com.value()) {
-                return Err(KinematicsError::NonFiniteModel {
-                    field: format!("body `{name}` mass, com or inertia"),
-                });
-            }
-        }
-        // joints: parent of each body, coordinates in joint order
-        let mut parent_joint: Vec<Option<usize>> = vec![None; model.body.len()];
-        let mut coordinates: Vec<String> = Vec::new();
-        let mut coord_seen: BTreeMap<&str, ()> = BTreeMap::new();
-        let mut joint_info: Vec<(JointMotion, Option<usize>, usize, Range<usize>)> = Vec::new();
-        for j in &model.joint {
-            let name = j.name.get_ref().as_str();
-            let unknown = |body: &str| KinematicsError::UnknownBody {
-                joint: name.into(),
-                body: body.into(),
-            };
-            let parent_name = j.parent.get_ref().as_str();
-            let parent = if parent_name == "ground" {
-                None
-            } else {
-                Some(
-                    *model_body
-                        .get(parent_name)
-                        .ok_or_else(|| unknown(parent_name))?,
-                )
-            };
-            let child_name = j.child.get_ref().as_str();
-            let child = *model_body
-                .get(child_name)
-                .ok_or_else(|| unknown(child_name))?;
-            if parent_joint[child].is_some() {
-                return Err(KinematicsError::TwoParentJoints {
-                    body: child_name.into(),
-                });
-            }
-            parent_joint[child] = Some(joint_info.len());
-            let motion = match j.kind {
-                JointKind::Weld => JointMotion::Weld,
-                JointKind::Hinge => {
-                    let a = j
-                        .axis
-                        .as_ref()
-                        .map(|a| *a.get_ref())
-                        .ok_or_else(|| KinematicsError::BadAxis { joint: name.into() })?;
-                    let n = dot(a, a).sqrt();
-                    if !(finite3(&a) && n.is_finite() && n > 0.0) {
-                        return Err(KinematicsError::BadAxis { joint: name.into() });
-                    }
-                    JointMotion::Hinge {
-                        axis: scale(1.0 / n, a),
-                    }
-                }
-                JointKind::Spherical => {
-                    let s = j.sequence.as_ref().map_or("", |s| s.get_ref().as_str());
-                    let sequence =
-                        parse_sequence(s).ok_or_else(|| KinematicsError::BadSequence {
-                            joint: name.into(),
-                            sequence: s.into(),
-                        })?;
-                    JointMotion::Spherical { sequence }
-                }
-            };
-            let names = j.coordinates.get_ref();
-            if names.len() != motion.n_coordinates() {
-                return Err(KinematicsError::CoordinateCount {
-                    joint: name.into(),
-                    expected: motion.n_coordinates(),
-                    got: names.len(),
-                });
-            }
-            for c in names {
-                if coord_seen.insert(c.as_str(), ()).is_some() {
-                    return Err(KinematicsError::DuplicateCoordinate {
-                        coordinate: c.clone(),
-                    });
-                }
-            }
-            let range = coordinates.len()..coordinates.len() + names.len();
-            coordinates.extend(names.iter().cloned());
-            for (field, v) in [
-                ("parent_location", j.parent_location.value()),
-                ("child_location", j.child_location.value()),
-            ] {
-                if !finite3(&v) {
-                    return Err(KinematicsError::NonFiniteModel {
-                        field: format!("joint `{name}` {field}"),
-                    });
-                }
-            }
-            joint_info.push((motion, parent, child, range));
-        }
-        if let Some(i) = parent_joint.iter().position(Option::is_none) {
-            return Err(KinematicsError::NoParentJoint {
-                body: model.body[i].name.get_ref().clone(),
-            });
-        }
-        // topological order: sweep the joints in file order, placing every
-        // child whose parent is placed, until nothing changes
-        let mut placed: Vec<Option<usize>> = vec![None; model.body.len()];
-        let mut order: Vec<usize> = Vec::with_capacity(joint_info.len());
-        loop {
-            let before = order.len();
-            for (ji, (_, parent, child, _)) in joint_info.iter().enumerate() {
-                let ready = parent.is_none_or(|p| placed[p].is_some());
-                if ready && placed[*child].is_none() {
-                    placed[*child] = Some(order.len());
-                    order.push(ji);
-                }
-            }
-            if order.len() == before {
-                break;
-            }
-        }
-        if order.len() < model.body.len() {
-            let bodies = (0..model.body.len())
-                .filter(|&i| placed[i].is_none())
-                .map(|i| model.body[i].name.get_ref().clone())
-                .collect();
-            return Err(KinematicsError::Cycle { bodies });
-        }
+        let model_body = body_indices(model)?;
+        let (joint_info, coordinates) = joint_infos(model, &model_body)?;
+        let (order, placed) = topological_order(model, &joint_info)?;
         let mut bodies = Vec::with_capacity(order.len());
         let mut by_name = BTreeMap::new();
         for ji in order {
