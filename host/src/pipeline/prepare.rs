@@ -341,132 +341,22 @@ impl FrameStream {
                 }
             })
             .collect();
-        // as Motion::to_radians converts
-        let (degrees, to_rad) = (rows.in_degrees(), std::f64::consts::PI / 180.0);
         let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
-        let mut raw = Spool::new(1 + nq, storage).map_err(spool)?;
-        let mut record = vec![0.0; 1 + nq];
-        let mut nonfinite: Vec<Option<usize>> = vec![None; nq];
-        let mut not_increasing = None;
-        let mut prev: Option<f64> = None;
-        let mut n = 0usize;
-        while let Some(row) = rows.next_row().map_err(PrepareError::Motion)? {
-            let t = row[0];
-            record[0] = t;
-            for (c, col) in cols.iter().enumerate() {
-                let v = match *col {
-                    Some(0) => t,
-                    Some(j) if degrees => row[j] * to_rad,
-                    Some(j) => row[j],
-                    None => 0.0,
-                };
-                record[1 + c] = v;
-                if nonfinite[c].is_none() && !(t.is_finite() && v.is_finite()) {
-                    nonfinite[c] = Some(n);
-                }
-            }
-            if let Some(p) = prev {
-                if not_increasing.is_none() && !(t > p) {
-                    not_increasing = Some(n - 1);
-                }
-            }
-            prev = Some(t);
-            raw.push(&record).map_err(spool)?;
-            n += 1;
-        }
-        // the checks smooth_and_differentiate makes, coordinate by
-        // coordinate; those on the time are the same for every one
-        let mut filter = None;
-        for (c, name) in names.iter().enumerate() {
-            if cols[c].is_none() {
-                return Err(PrepareError::MissingCoordinate { name: name.clone() });
-            }
-            let fail = |error| PrepareError::Smoothing {
-                name: name.clone(),
-                error,
-            };
-            if n < 3 {
-                return Err(fail(SmoothingError::TooFewSamples { samples: n }));
-            }
-            if let Some(index) = nonfinite[c] {
-                return Err(fail(SmoothingError::NonFinite { index }));
-            }
-            if let Some(index) = not_increasing {
-                return Err(fail(SmoothingError::TimeNotIncreasing { index }));
-            }
-            if let (Some(fc), None) = (options.cutoff_hz, &filter) {
-                filter = Some(lowpass(&mut raw, fc, name)?);
-            }
-        }
+        let mut read = read_rows(&mut rows, &cols, storage)?;
+        let filter = check_coordinates(&names, &cols, &mut read, options)?;
+        let n = read.frames;
         let coords = match options.derivatives {
             Derivatives::Differences => Coords::Stream(Box::new(
-                SmoothedStream::new(raw, filter.as_ref().map(|c| (c, smoothing_pad(n))), storage)
-                    .map_err(spool)?,
+                SmoothedStream::new(
+                    read.raw,
+                    filter.as_ref().map(|c| (c, smoothing_pad(n))),
+                    storage,
+                )
+                .map_err(spool)?,
             )),
-            Derivatives::QuinticSpline => {
-                // a global solve per coordinate: the series in memory
-                let mut time = Vec::with_capacity(n);
-                let mut x = vec![Vec::with_capacity(n); nq];
-                let mut cur = raw.cursor(0..n, Direction::Forward);
-                while let Some(r) = cur.next(&mut raw).map_err(spool)? {
-                    time.push(r[0]);
-                    for (c, col) in x.iter_mut().enumerate() {
-                        col.push(r[1 + c]);
-                    }
-                }
-                let mut cols = Vec::with_capacity(nq);
-                for (c, name) in names.iter().enumerate() {
-                    let s = smooth_and_differentiate_with(
-                        &time,
-                        &x[c],
-                        options.cutoff_hz,
-                        Derivatives::QuinticSpline,
-                    )
-                    .map_err(|error| PrepareError::Smoothing {
-                        name: name.clone(),
-                        error,
-                    })?;
-                    cols.push(s);
-                }
-                Coords::Memory {
-                    time,
-                    cols,
-                    next: 0,
-                }
-            }
+            Derivatives::QuinticSpline => spline_coords(read.raw, n, &names, options)?,
         };
-        let bundles = asm.bundles();
-        let criterion = match &model.criterion {
-            None => Criterion::SumSquares,
-            Some(c) => match c.kind {
-                CriterionKind::J1 => Criterion::J1 {
-                    c1: c.c1.as_ref().map_or(0.0, |v| v.value()),
-                    c2: c.c2.as_ref().map_or(0.0, |v| v.value()),
-                    c3: c.c3.as_ref().map_or(0.0, |v| v.value()),
-                },
-                CriterionKind::J2 => Criterion::J2,
-                CriterionKind::Sumsq => Criterion::SumSquares,
-            },
-        };
-        let problem = Problem {
-            dims: asm.dims(),
-            bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
-            volume: bundles.iter().map(|b| b.1).collect(),
-            pcsa: bundles.iter().map(|b| b.2).collect(),
-            weight: (0..bundles.len())
-                .map(|b| {
-                    if b + asm.reserve_columns() >= bundles.len() {
-                        crate::biomech::assembly::RESERVE_WEIGHT
-                    } else {
-                        1.0
-                    }
-                })
-                .collect(),
-            nonnegative: asm.nonnegative(),
-            gh: asm.gh_model(),
-            criterion,
-            reserve_columns: asm.reserve_columns(),
-        };
+        let problem = Problem::new(&asm, model_criterion(model));
         let stream = FrameStream {
             asm,
             coords,
@@ -510,6 +400,184 @@ impl FrameStream {
             })?;
         self.next += 1;
         Ok(Some((time, frame)))
+    }
+}
+
+/// The recording read into a spool of `(t, q…)` records, and what its
+/// checks need: per coordinate the first non-finite sample, the first
+/// frame whose successor's time does not increase.
+struct ReadRows {
+    raw: Spool,
+    frames: usize,
+    nonfinite: Vec<Option<usize>>,
+    not_increasing: Option<usize>,
+}
+
+/// Reads `rows` to the end into a spool: the time and each coordinate
+/// from its column `cols[c]` (0: the time; `None`: missing, 0), in
+/// radians.
+fn read_rows(
+    rows: &mut impl MotionRows,
+    cols: &[Option<usize>],
+    storage: Storage,
+) -> Result<ReadRows, PrepareError> {
+    let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
+    let nq = cols.len();
+    // as Motion::to_radians converts
+    let (degrees, to_rad) = (rows.in_degrees(), std::f64::consts::PI / 180.0);
+    let mut raw = Spool::new(1 + nq, storage).map_err(spool)?;
+    let mut record = vec![0.0; 1 + nq];
+    let mut nonfinite: Vec<Option<usize>> = vec![None; nq];
+    let mut not_increasing = None;
+    let mut prev: Option<f64> = None;
+    let mut n = 0usize;
+    while let Some(row) = rows.next_row().map_err(PrepareError::Motion)? {
+        let t = row[0];
+        record[0] = t;
+        for (c, col) in cols.iter().enumerate() {
+            let v = match *col {
+                Some(0) => t,
+                Some(j) if degrees => row[j] * to_rad,
+                Some(j) => row[j],
+                None => 0.0,
+            };
+            record[1 + c] = v;
+            if nonfinite[c].is_none() && !(t.is_finite() && v.is_finite()) {
+                nonfinite[c] = Some(n);
+            }
+        }
+        if let Some(p) = prev {
+            if not_increasing.is_none() && !(t > p) {
+                not_increasing = Some(n - 1);
+            }
+        }
+        prev = Some(t);
+        raw.push(&record).map_err(spool)?;
+        n += 1;
+    }
+    Ok(ReadRows {
+        raw,
+        frames: n,
+        nonfinite,
+        not_increasing,
+    })
+}
+
+/// The checks `smooth_and_differentiate` makes, coordinate by coordinate
+/// (those on the time are the same for every one), and the low-pass
+/// filter (`None`: unfiltered).
+fn check_coordinates(
+    names: &[String],
+    cols: &[Option<usize>],
+    read: &mut ReadRows,
+    options: &PrepareOptions,
+) -> Result<Option<Coeffs>, PrepareError> {
+    let (n, raw) = (read.frames, &mut read.raw);
+    let (nonfinite, not_increasing) = (&read.nonfinite, read.not_increasing);
+    let mut filter = None;
+    for (c, name) in names.iter().enumerate() {
+        if cols[c].is_none() {
+            return Err(PrepareError::MissingCoordinate { name: name.clone() });
+        }
+        let fail = |error| PrepareError::Smoothing {
+            name: name.clone(),
+            error,
+        };
+        if n < 3 {
+            return Err(fail(SmoothingError::TooFewSamples { samples: n }));
+        }
+        if let Some(index) = nonfinite[c] {
+            return Err(fail(SmoothingError::NonFinite { index }));
+        }
+        if let Some(index) = not_increasing {
+            return Err(fail(SmoothingError::TimeNotIncreasing { index }));
+        }
+        if let (Some(fc), None) = (options.cutoff_hz, &filter) {
+            filter = Some(lowpass(raw, fc, name)?);
+        }
+    }
+    Ok(filter)
+}
+
+/// The quintic spline's derivatives: a global solve per coordinate, so
+/// the series is read into memory.
+fn spline_coords(
+    mut raw: Spool,
+    n: usize,
+    names: &[String],
+    options: &PrepareOptions,
+) -> Result<Coords, PrepareError> {
+    let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
+    let nq = names.len();
+    let mut time = Vec::with_capacity(n);
+    let mut x = vec![Vec::with_capacity(n); nq];
+    let mut cur = raw.cursor(0..n, Direction::Forward);
+    while let Some(r) = cur.next(&mut raw).map_err(spool)? {
+        time.push(r[0]);
+        for (c, col) in x.iter_mut().enumerate() {
+            col.push(r[1 + c]);
+        }
+    }
+    let mut cols = Vec::with_capacity(nq);
+    for (c, name) in names.iter().enumerate() {
+        let s = smooth_and_differentiate_with(
+            &time,
+            &x[c],
+            options.cutoff_hz,
+            Derivatives::QuinticSpline,
+        )
+        .map_err(|error| PrepareError::Smoothing {
+            name: name.clone(),
+            error,
+        })?;
+        cols.push(s);
+    }
+    Ok(Coords::Memory {
+        time,
+        cols,
+        next: 0,
+    })
+}
+
+/// The model's criterion (Σ a² when it names none).
+fn model_criterion(model: &ModelFile) -> Criterion {
+    match &model.criterion {
+        None => Criterion::SumSquares,
+        Some(c) => match c.kind {
+            CriterionKind::J1 => Criterion::J1 {
+                c1: c.c1.as_ref().map_or(0.0, |v| v.value()),
+                c2: c.c2.as_ref().map_or(0.0, |v| v.value()),
+                c3: c.c3.as_ref().map_or(0.0, |v| v.value()),
+            },
+            CriterionKind::J2 => Criterion::J2,
+            CriterionKind::Sumsq => Criterion::SumSquares,
+        },
+    }
+}
+
+impl Problem {
+    /// The model side of `asm` with `criterion`.
+    fn new(asm: &Assembler, criterion: Criterion) -> Problem {
+        let bundles = asm.bundles();
+        Problem {
+            dims: asm.dims(),
+            bundle_names: bundles.iter().map(|b| b.0.clone()).collect(),
+            volume: bundles.iter().map(|b| b.1).collect(),
+            pcsa: bundles.iter().map(|b| b.2).collect(),
+            weight: (0..bundles.len())
+                .map(|b| {
+                    if b + asm.reserve_columns() >= bundles.len() {
+                        crate::biomech::assembly::RESERVE_WEIGHT
+                    } else {
+                        1.0
+                    }
+                })
+                .collect(),
+            nonnegative: asm.nonnegative(),
+            gh: asm.gh_model(),
+            criterion,
+            reserve_columns: asm.reserve_columns(),
+        }
     }
 }
 
