@@ -167,6 +167,53 @@ pub fn wrapped_path(
     objects: &[WrapObject],
     wraps: &[PathWrap],
 ) -> Result<BundlePath, PathError> {
+    check_wraps(points, objects, wraps)?;
+    let mut path: Vec<Node> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Node {
+            kind: Kind::Point(i),
+            x: p.position,
+            arc: 0.0,
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..wraps.len()).collect();
+    let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
+    let mut last_length = f64::INFINITY;
+    let mut result = vec![Outcome::NoWrap; wraps.len()];
+    for kk in 0..max_iterations {
+        for slot in 0..order.len() {
+            let wi = order[slot];
+            let w = &wraps[wi];
+            let o = &objects[w.object];
+            result[slot] = wrap_over(&mut path, o, w, wi);
+        }
+        let length = polyline_length(&path);
+        if (length - last_length).abs() < LOOP_TOLERANCE {
+            break;
+        }
+        last_length = length;
+        if kk == 0
+            && wraps.len() > 1
+            && result[0] == Outcome::NoWrap
+            && result[1] == Outcome::Inside
+        {
+            order.swap(0, 1);
+            let first = order[1];
+            path.retain(|n| n.wrap() != Some(first));
+        }
+    }
+    assemble(points, objects, wraps, &path)
+}
+
+/// Checks the points and the wraps: no coincident consecutive points, each
+/// wrap on an existing object with a valid range, positive sizes and a
+/// finite pose.
+fn check_wraps(
+    points: &[PathPoint],
+    objects: &[WrapObject],
+    wraps: &[PathWrap],
+) -> Result<(), PathError> {
     check_points(points)?;
     for k in 0..points.len() - 1 {
         if norm(sub(points[k + 1].position, points[k].position)) <= MIN_LENGTH {
@@ -195,99 +242,72 @@ pub fn wrapped_path(
             return Err(PathError::NonFiniteObstacle { obstacle: j });
         }
     }
+    Ok(())
+}
 
-    let mut path: Vec<Node> = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| Node {
-            kind: Kind::Point(i),
-            x: p.position,
-            arc: 0.0,
-        })
-        .collect();
-    let mut order: Vec<usize> = (0..wraps.len()).collect();
-    let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
-    let mut last_length = f64::INFINITY;
-    let mut result = vec![Outcome::NoWrap; wraps.len()];
-    for kk in 0..max_iterations {
-        for slot in 0..order.len() {
-            let wi = order[slot];
-            let w = &wraps[wi];
-            let o = &objects[w.object];
-            path.retain(|n| n.wrap() != Some(wi));
-            let pos = |i: usize| {
-                path.iter()
-                    .position(|n| matches!(n.kind, Kind::Point(p) if p == i))
-                    .expect("path points stay in the path")
-            };
-            let (start, end) = (pos(w.first), pos(w.last));
-            let mut best: Option<(usize, [f64; 3], [f64; 3], f64)> = None;
-            let mut min_change = f64::INFINITY;
-            result[slot] = Outcome::NoWrap;
-            for pt1 in start..end {
-                let (a, b) = (&path[pt1], &path[pt1 + 1]);
-                if a.wrap().is_some() && a.wrap() == b.wrap() {
-                    continue;
-                }
-                let p1 = to_object(o, a.x);
-                let p2 = to_object(o, b.x);
-                let outcome = wrap_line(o, p1, p2);
-                result[slot] = outcome;
-                if let Outcome::Wrapped {
-                    t1,
-                    t2,
-                    arc,
-                    mandatory,
-                } = outcome
-                {
-                    let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
-                    if mandatory {
-                        best = Some((pt1, t1, t2, arc));
-                        break;
-                    }
-                    if change < min_change {
-                        min_change = change;
-                        best = Some((pt1, t1, t2, arc));
-                    }
-                }
-            }
-            if let Some((pt1, t1, t2, arc)) = best {
-                let g1 = to_ground(o, t1);
-                let g2 = to_ground(o, t2);
-                path.insert(
-                    pt1 + 1,
-                    Node {
-                        kind: Kind::Tangent { wrap: wi },
-                        x: g1,
-                        arc: 0.0,
-                    },
-                );
-                path.insert(
-                    pt1 + 2,
-                    Node {
-                        kind: Kind::Tangent { wrap: wi },
-                        x: g2,
-                        arc,
-                    },
-                );
-            }
+/// One pass of wrap `wi` (on object `o`) over the current path: its
+/// tangent points removed, then inserted again on the segment of its range
+/// that it wraps (the first where wrapping is mandatory, else the one it
+/// lengthens least). Returns the outcome on the last segment tried.
+fn wrap_over(path: &mut Vec<Node>, o: &WrapObject, w: &PathWrap, wi: usize) -> Outcome {
+    path.retain(|n| n.wrap() != Some(wi));
+    let pos = |i: usize| {
+        path.iter()
+            .position(|n| matches!(n.kind, Kind::Point(p) if p == i))
+            .expect("path points stay in the path")
+    };
+    let (start, end) = (pos(w.first), pos(w.last));
+    let mut best: Option<(usize, [f64; 3], [f64; 3], f64)> = None;
+    let mut min_change = f64::INFINITY;
+    let mut last_outcome = Outcome::NoWrap;
+    for pt1 in start..end {
+        let (a, b) = (&path[pt1], &path[pt1 + 1]);
+        if a.wrap().is_some() && a.wrap() == b.wrap() {
+            continue;
         }
-        let length = polyline_length(&path);
-        if (length - last_length).abs() < LOOP_TOLERANCE {
-            break;
-        }
-        last_length = length;
-        if kk == 0
-            && wraps.len() > 1
-            && result[0] == Outcome::NoWrap
-            && result[1] == Outcome::Inside
+        let p1 = to_object(o, a.x);
+        let p2 = to_object(o, b.x);
+        let outcome = wrap_line(o, p1, p2);
+        last_outcome = outcome;
+        if let Outcome::Wrapped {
+            t1,
+            t2,
+            arc,
+            mandatory,
+        } = outcome
         {
-            order.swap(0, 1);
-            let first = order[1];
-            path.retain(|n| n.wrap() != Some(first));
+            let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
+            if mandatory {
+                best = Some((pt1, t1, t2, arc));
+                break;
+            }
+            if change < min_change {
+                min_change = change;
+                best = Some((pt1, t1, t2, arc));
+            }
         }
     }
-    assemble(points, objects, wraps, &path)
+    if let Some((pt1, t1, t2, arc)) = best {
+        let g1 = to_ground(o, t1);
+        let g2 = to_ground(o, t2);
+        path.insert(
+            pt1 + 1,
+            Node {
+                kind: Kind::Tangent { wrap: wi },
+                x: g1,
+                arc: 0.0,
+            },
+        );
+        path.insert(
+            pt1 + 2,
+            Node {
+                kind: Kind::Tangent { wrap: wi },
+                x: g2,
+                arc,
+            },
+        );
+    }
+    last_outcome
 }
 
 fn polyline_length(path: &[Node]) -> f64 {
