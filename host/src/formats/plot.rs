@@ -123,6 +123,20 @@ struct Lines<'a> {
     bands: &'a [Band],
 }
 
+/// A chart on `root` with `title` and room for the axes' labels.
+fn frame<'a, 'b, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(title, ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(72);
+    builder
+}
+
 /// The series' legend, in the upper right corner on a pale background.
 fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
@@ -148,11 +162,7 @@ impl Chart for Lines<'_> {
         let xr = padded(points().map(|p| p.0));
         let yr = padded(points().map(|p| p.1));
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(self.title, ("sans-serif", 24))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(72)
+        let mut chart = frame(&root, self.title)
             .build_cartesian_2d(xr, yr)
             .map_err(err)?;
         chart
@@ -247,13 +257,8 @@ impl Chart for Heatmap<'_> {
             .fold(0.0f64, f64::max);
         let scale = if top > 0.0 { 1.0 / top } else { 1.0 };
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{} (darkest = {top:.3})", self.title),
-                ("sans-serif", 24),
-            )
-            .margin(12)
-            .x_label_area_size(48)
+        let title = format!("{} (darkest = {top:.3})", self.title);
+        let mut chart = frame(&root, &title)
             .y_label_area_size(110)
             .build_cartesian_2d(self.t0..self.t1 + dt, 0..nrows)
             .map_err(err)?;
@@ -499,11 +504,7 @@ impl Chart for Bars<'_> {
         let ymax = if ymax > 0.0 { ymax } else { 1.0 };
         let ns = self.series.len().max(1);
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(self.title, ("sans-serif", 24))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(72)
+        let mut chart = frame(&root, self.title)
             .build_cartesian_2d(0.0..groups.len() as f64, 0.0..ymax)
             .map_err(err)?;
         chart
