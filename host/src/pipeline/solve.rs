@@ -388,6 +388,43 @@ struct Sink {
 }
 
 impl Sink {
+    fn new(tables: Vec<TableWriter>, problem: &Problem, plots: Option<PlotData>) -> Sink {
+        Sink {
+            tables,
+            error: None,
+            row: Vec::new(),
+            reserve_columns: problem.reserve_columns,
+            peak_gh: 0.0,
+            frames_using_reserves: 0,
+            peak_reserve: 0.0,
+            span: None,
+            elevations: VecDeque::new(),
+            plots,
+        }
+    }
+
+    /// Commits the tables, writes the plots (not for an interrupted run:
+    /// no plots of part of a motion) and `summary.json`.
+    fn write(
+        self,
+        opts: &SolveOptions,
+        input: &Located,
+        problem: &Problem,
+        summary: &Summary,
+    ) -> Result<(), String> {
+        for t in self.tables {
+            t.commit()?;
+        }
+        let json = summary_json(opts, input, summary);
+        if let (Some(plots), false) = (self.plots, summary.interrupted) {
+            plots.write(&opts.out, &problem.bundle_names)?;
+        }
+        write_atomic(
+            &opts.out.join("summary.json"),
+            &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
+        )
+    }
+
     fn take(&mut self, r: &FrameResult<'_>) {
         let first = r.activations.len() - self.reserve_columns;
         if r.activations[first..].iter().any(|a| *a > 1e-3) {
@@ -659,10 +696,10 @@ fn march(
     (method, name): (Method, &str),
 ) -> Result<Summary, String> {
     let n = stream.len();
-    let mut tables = Vec::new();
-    for (table, labels) in table_labels(problem) {
-        tables.push(TableWriter::create(&opts.out, table, labels, n)?);
-    }
+    let tables = table_labels(problem)
+        .into_iter()
+        .map(|(table, labels)| TableWriter::create(&opts.out, table, labels, n))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut ws = problem.workspace(&method);
     let mut marcher = problem.marcher(criterion, method, &mut ws)?;
     // the plots compare with SO (the same optimum as any method without
@@ -678,18 +715,11 @@ fn march(
     } else {
         None
     };
-    let mut sink = Sink {
+    let mut sink = Sink::new(
         tables,
-        error: None,
-        row: Vec::new(),
-        reserve_columns: problem.reserve_columns,
-        peak_gh: 0.0,
-        frames_using_reserves: 0,
-        peak_reserve: 0.0,
-        span: None,
-        elevations: VecDeque::new(),
-        plots: opts.plots.then(|| PlotData::new(problem, n, without)),
-    };
+        problem,
+        opts.plots.then(|| PlotData::new(problem, n, without)),
+    );
     let bar = progress_bar(n, opts.quiet);
     let mut reference = opts
         .clarabel
@@ -778,18 +808,7 @@ fn march(
         frames_using_reserves: sink.frames_using_reserves,
         peak_reserve_torque_nm: sink.peak_reserve,
     };
-    for t in sink.tables {
-        t.commit()?;
-    }
-    let json = summary_json(opts, input, &summary);
-    // an interrupted run writes its tables, not plots of part of a motion
-    if let (Some(plots), false) = (sink.plots, interrupted) {
-        plots.write(&opts.out, &problem.bundle_names)?;
-    }
-    write_atomic(
-        &opts.out.join("summary.json"),
-        &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
-    )?;
+    sink.write(opts, input, problem, &summary)?;
     Ok(summary)
 }
 
