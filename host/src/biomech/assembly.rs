@@ -276,25 +276,40 @@ fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
 /// Names to indices, for the bundles' references.
 type Index = std::collections::BTreeMap<String, usize>;
 
+/// `spec` of every item, and the items' indices by name.
+fn specs<I, T>(
+    items: &[I],
+    name: impl Fn(&I) -> &String,
+    spec: impl Fn(&I) -> Result<T, KinematicsError>,
+) -> Result<(Vec<T>, Index), KinematicsError> {
+    let mut specs = Vec::with_capacity(items.len());
+    let mut index = Index::new();
+    for (i, item) in items.iter().enumerate() {
+        index.insert(name(item).clone(), i);
+        specs.push(spec(item)?);
+    }
+    Ok((specs, index))
+}
+
 /// The model's obstacles, and their indices by name.
 fn obstacle_specs(
     model: &ModelFile,
     skeleton: &Skeleton,
 ) -> Result<(Vec<ObstacleSpec>, Index), KinematicsError> {
-    let mut obstacles = Vec::new();
-    let mut obstacle_index = std::collections::BTreeMap::new();
-    for (i, o) in model.obstacle.iter().enumerate() {
-        obstacle_index.insert(o.name.get_ref().clone(), i);
-        obstacles.push(ObstacleSpec {
-            kind: o.kind,
-            body: skeleton.resolve_body(o.body.get_ref())?,
-            centre: o.centre.value(),
-            radius: o.radius.get_ref().value(),
-            axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
-            side: o.side,
-        });
-    }
-    Ok((obstacles, obstacle_index))
+    specs(
+        &model.obstacle,
+        |o| o.name.get_ref(),
+        |o| {
+            Ok(ObstacleSpec {
+                kind: o.kind,
+                body: skeleton.resolve_body(o.body.get_ref())?,
+                centre: o.centre.value(),
+                radius: o.radius.get_ref().value(),
+                axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
+                side: o.side,
+            })
+        },
+    )
 }
 
 /// The model's OpenSim wrap objects, and their indices by name.
@@ -302,38 +317,38 @@ fn wrap_object_specs(
     model: &ModelFile,
     skeleton: &Skeleton,
 ) -> Result<(Vec<WrapObjectSpec>, Index), KinematicsError> {
-    let mut wrap_objects = Vec::new();
-    let mut wrap_object_index = std::collections::BTreeMap::new();
-    for (i, w) in model.wrap_object.iter().enumerate() {
-        wrap_object_index.insert(w.name.get_ref().clone(), i);
-        let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
-            v.as_ref().map_or(0.0, |x| x.get_ref().value())
-        };
-        let shape = match w.kind {
-            WrapObjectKind::Cylinder => Shape::Cylinder {
-                radius: size(&w.radius),
-                length: size(&w.length),
-            },
-            WrapObjectKind::Sphere => Shape::Ellipsoid {
-                radii: [size(&w.radius); 3],
-            },
-            WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
-                radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
-            },
-        };
-        wrap_objects.push(WrapObjectSpec {
-            body: skeleton.resolve_body(w.body.get_ref())?,
-            translation: w.translation.value(),
-            rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
-            shape,
-            quadrant: w
-                .quadrant
-                .as_ref()
-                .and_then(|q| Quadrant::parse(q.get_ref()))
-                .flatten(),
-        });
-    }
-    Ok((wrap_objects, wrap_object_index))
+    specs(
+        &model.wrap_object,
+        |w| w.name.get_ref(),
+        |w| {
+            let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
+                v.as_ref().map_or(0.0, |x| x.get_ref().value())
+            };
+            let shape = match w.kind {
+                WrapObjectKind::Cylinder => Shape::Cylinder {
+                    radius: size(&w.radius),
+                    length: size(&w.length),
+                },
+                WrapObjectKind::Sphere => Shape::Ellipsoid {
+                    radii: [size(&w.radius); 3],
+                },
+                WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
+                    radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
+                },
+            };
+            Ok(WrapObjectSpec {
+                body: skeleton.resolve_body(w.body.get_ref())?,
+                translation: w.translation.value(),
+                rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
+                shape,
+                quadrant: w
+                    .quadrant
+                    .as_ref()
+                    .and_then(|q| Quadrant::parse(q.get_ref()))
+                    .flatten(),
+            })
+        },
+    )
 }
 
 /// Every bundle of every muscle, in model order: its Hill parameters and

@@ -136,10 +136,9 @@ pub fn relative(rows: &[Row], r: &Row, reference: &str) -> (f64, f64) {
 /// The rows as CSV, cost and time also relative to the `reference` row of
 /// the same criterion.
 pub fn to_csv(rows: &[Row], reference: &str) -> String {
-    let mut s = String::from("label,criterion,window,step,activation_dynamics,cost,seconds,cost_rel,time_rel,failed_frames,max_activation_step\n");
-    for r in rows {
-        let (cr, tr) = relative(rows, r, reference);
-        s.push_str(&format!(
+    let head = "label,criterion,window,step,activation_dynamics,cost,seconds,cost_rel,time_rel,failed_frames,max_activation_step\n";
+    table(head.into(), rows, reference, |r, cr, tr| {
+        format!(
             "{},{},{},{},{},{:.10e},{:.6},{:.8},{:.4},{},{:.6}\n",
             r.label,
             r.criterion,
@@ -152,9 +151,23 @@ pub fn to_csv(rows: &[Row], reference: &str) -> String {
             tr,
             r.failed,
             r.max_activation_step
-        ));
+        )
+    })
+}
+
+/// `head`, then a line per row from `line(row, cost, time)` with its cost
+/// and time relative to the `reference` row of its criterion.
+fn table(
+    mut head: String,
+    rows: &[Row],
+    reference: &str,
+    line: impl Fn(&Row, f64, f64) -> String,
+) -> String {
+    for r in rows {
+        let (cr, tr) = relative(rows, r, reference);
+        head.push_str(&line(r, cr, tr));
     }
-    s
+    head
 }
 
 /// The rows as a grouped bar chart: one group per label, for each
@@ -206,9 +219,8 @@ pub fn fig4_table(rows: &[Row]) -> String {
         "{:<10} {:<6} {:>14} {:>10} {:>10} {:>9} {:>7}\n",
         "method", "crit", "cost", "cost/EID", "time/EID", "time ms", "failed"
     ));
-    for r in rows {
-        let (cr, tr) = relative(rows, r, FIG4_REFERENCE);
-        s.push_str(&format!(
+    table(s, rows, FIG4_REFERENCE, |r, cr, tr| {
+        format!(
             "{:<10} {:<6} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} {:>7}\n",
             r.label,
             r.criterion,
@@ -217,18 +229,15 @@ pub fn fig4_table(rows: &[Row]) -> String {
             tr,
             r.seconds * 1e3,
             r.failed
-        ));
-    }
-    s
+        )
+    })
 }
 
 /// Fig. 7 as the text table `wmido compare` prints.
 pub fn fig7_table(rows: &[Row]) -> String {
-    let mut s =
-        String::from("Fig. 7: WMIDO with activation dynamics, J1, relative to (k, l) = (10, 5)\n");
-    for r in rows {
-        let (cr, tr) = relative(rows, r, FIG7_REFERENCE);
-        s.push_str(&format!(
+    let head = "Fig. 7: WMIDO with activation dynamics, J1, relative to (k, l) = (10, 5)\n";
+    table(head.into(), rows, FIG7_REFERENCE, |r, cr, tr| {
+        format!(
             "{:<20} {:>14.6e} {:>10.6} {:>10.3} {:>9.1} max Δa {:.4}\n",
             r.label,
             r.cost,
@@ -236,9 +245,8 @@ pub fn fig7_table(rows: &[Row]) -> String {
             tr,
             r.seconds * 1e3,
             r.max_activation_step
-        ));
-    }
-    s
+        )
+    })
 }
 
 #[cfg(test)]
