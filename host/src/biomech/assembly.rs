@@ -878,7 +878,7 @@ impl Assembler {
         let (states, nr) = (eq.states, self.reactions);
         for (bi, spec) in self.bundles.iter().enumerate() {
             let path = self
-                .bundle_path(&states, bi)
+                .bundle_path(states, bi)
                 .map_err(|error| AssemblyError::Path {
                     bundle: spec.name.clone(),
                     error,
@@ -918,7 +918,7 @@ impl Assembler {
         fibre: &FibreState,
     ) -> Result<HillFactors, HillError> {
         Ok(match self.force_model {
-            ForceModel::Hill => factors(self.curves, &spec.params, &fibre, 1.0)?,
+            ForceModel::Hill => factors(self.curves, &spec.params, fibre, 1.0)?,
             ForceModel::Ideal => HillFactors {
                 active: spec.params.f0,
                 passive: 0.0,
