@@ -21,7 +21,7 @@
 //!   rhythm, Hill muscle curves and the Newton–Euler assembly.
 //! - [`pipeline`]: smoothing, preparation, and the runs behind each command
 //!   (solve, compare, inverse dynamics, frame export, verification).
-//! - [`reference`]: the window QP solved by clarabel, seeded synthetic
+//! - [`reference`](mod@reference): the window QP solved by clarabel, seeded synthetic
 //!   windows and an independent KKT check; it uses only `wmido-core`.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

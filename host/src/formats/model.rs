@@ -186,7 +186,7 @@ pub struct Joint {
     /// Names of its generalized coordinates (radians): 1 for a hinge, 3 for
     /// a spherical joint: body-fixed (intrinsic) rotations in `sequence`
     /// order, `R = R_a(q0) R_b(q1) R_c(q2)` for `sequence = "abc"`
-    /// (see `wmido::kinematics`).
+    /// (see `wmido::biomech::kinematics`).
     #[serde(default = "no_coordinates")]
     pub coordinates: Spanned<Vec<String>>,
     /// Axis order of a spherical joint's rotations, e.g. `"zxy"`.
@@ -264,7 +264,7 @@ pub enum WrapObjectKind {
 }
 
 /// `[[wrap_object]]`: a wrapping surface with OpenSim's rules (see
-/// `wmido::path_wrap`): it acts on whichever segment of a bundle's path
+/// `wmido::biomech::path_wrap`): it acts on whichever segment of a bundle's path
 /// (within the `path_wrap` range) the straight path crosses, and a
 /// `quadrant` restricts the side the path may pass on.
 #[derive(Clone, Debug, Deserialize)]

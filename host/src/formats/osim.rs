@@ -1,7 +1,7 @@
 //! OpenSim model import: the parts of an OpenSim 4.0 `.osim` file
 //! (`<OpenSimDocument Version="40000">` and later) that inverse dynamics and
 //! static optimization need, read into [`OsimModel`] and converted to a
-//! [`ModelFile`](crate::formats::model::ModelFile) ([`to_model_file`]).
+//! [`ModelFile`] ([`to_model_file`]).
 //!
 //! Read: `Ground`; `Body` (mass, mass centre, inertia, `WrapObjectSet` with
 //! `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`); `WeldJoint`, `PinJoint`
