@@ -52,3 +52,18 @@ pub struct Input {
     #[arg(long)]
     pub motion: Option<PathBuf>,
 }
+
+/// Notes on stderr the options given that do not apply (`(given, flag)`
+/// pairs), and `why`; they are ignored.
+pub fn note_ignored(subcommand: &str, flags: &[(bool, &str)], why: &str) {
+    let ignored: Vec<&str> = flags
+        .iter()
+        .filter_map(|&(given, flag)| given.then_some(flag))
+        .collect();
+    if !ignored.is_empty() {
+        eprintln!(
+            "wmido {subcommand}: note: {} ignored: {why}",
+            ignored.join(", ")
+        );
+    }
+}

@@ -8,7 +8,7 @@ use wmido::biomech::assembly::ForceModel;
 use wmido::pipeline::solve::{run as run_solve, MethodKind, SolveOptions, Summary, INTERRUPT};
 use wmido_core::Criterion;
 
-use crate::args::{parse_cutoff, Cutoff, DerivativesArg, Input};
+use crate::args::{note_ignored, parse_cutoff, Cutoff, DerivativesArg, Input};
 use crate::{out, Error};
 
 /// WMIDO's window length k when `--window` is not given.
@@ -166,28 +166,25 @@ fn options(a: Args) -> Result<SolveOptions, Error> {
     };
     let (window, step) = (a.window.unwrap_or(WINDOW), a.step.unwrap_or(STEP));
     let name = format!("{method:?}").to_lowercase();
-    let mut ignored = Vec::new();
-    if method == MethodKind::Wmido {
-        if step == 0 || window == 0 || step > window {
-            return Err(Error::usage(format!(
-                "need 1 <= --step <= --window (got step {step}, window {window})"
-            )));
-        }
-    } else {
-        if a.window.is_some() {
-            ignored.push("--window");
-        }
-        if a.step.is_some() {
-            ignored.push("--step");
-        }
+    if method == MethodKind::Wmido && (step == 0 || window == 0 || step > window) {
+        return Err(Error::usage(format!(
+            "need 1 <= --step <= --window (got step {step}, window {window})"
+        )));
     }
-    if matches!(method, MethodKind::So | MethodKind::Mso) && a.activation_dynamics.is_some() {
-        ignored.push("--activation-dynamics");
-    }
-    if !ignored.is_empty() && !a.quiet {
-        eprintln!(
-            "wmido solve: note: {} ignored: --method {name} does not use it",
-            ignored.join(", ")
+    if !a.quiet {
+        let wmido = method == MethodKind::Wmido;
+        let frame_by_frame = matches!(method, MethodKind::So | MethodKind::Mso);
+        note_ignored(
+            "solve",
+            &[
+                (!wmido && a.window.is_some(), "--window"),
+                (!wmido && a.step.is_some(), "--step"),
+                (
+                    frame_by_frame && a.activation_dynamics.is_some(),
+                    "--activation-dynamics",
+                ),
+            ],
+            &format!("--method {name} does not use it"),
         );
     }
     Ok(SolveOptions {

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use wmido::pipeline::solve::prepare_default;
 use wmido::pipeline::verify::{compare_run, verify_windows, VerifyRow};
 
+use crate::args::note_ignored;
 use crate::{out, Error};
 
 /// The synthetic windows: (frames k, activation-dynamics coupling).
@@ -31,20 +32,30 @@ pub struct Args {
     /// its default motion, instead of on synthetic windows.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Seed of the synthetic windows (not used with --model).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// Seed of the synthetic windows (not used with --model) [default: 1].
+    #[arg(long)]
+    seed: Option<u64>,
     /// Timed repeats per solver and synthetic window, the best reported
-    /// (not used with --model).
-    #[arg(long, default_value_t = 3)]
-    repeats: usize,
+    /// (not used with --model) [default: 3].
+    #[arg(long)]
+    repeats: Option<usize>,
 }
 
 /// Runs `wmido verify`.
 pub fn run(a: Args) -> Result<(), Error> {
     match a.model {
-        Some(model) => verify_model(model),
-        None => verify_synthetic(a.seed, a.repeats),
+        Some(model) => {
+            note_ignored(
+                "verify",
+                &[
+                    (a.seed.is_some(), "--seed"),
+                    (a.repeats.is_some(), "--repeats"),
+                ],
+                "--model checks the model's own windows",
+            );
+            verify_model(model)
+        }
+        None => verify_synthetic(a.seed.unwrap_or(1), a.repeats.unwrap_or(3)),
     }
 }
 
