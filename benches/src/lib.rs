@@ -44,7 +44,7 @@ pub fn bench_solvers(
 
 /// The default model prepared on its 701-frame abduction.
 pub fn default_recording() -> Prepared {
-    wmido::pipeline::solve::prepare_default(None).expect("the embedded default prepares")
+    wmido::pipeline::input::prepare_default(None).expect("the embedded default prepares")
 }
 
 /// The WMIDO window of `k` frames (activation dynamics on, `l = k / 2`)

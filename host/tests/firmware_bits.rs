@@ -11,8 +11,8 @@
 use std::path::PathBuf;
 
 use wmido::pipeline::export::{export_frames_rust, fnv1a_f64, march_bits, FNV_OFFSET};
+use wmido::pipeline::input::prepare_default;
 use wmido::pipeline::prepare::Prepared;
-use wmido::pipeline::solve::prepare_default;
 
 /// A frame set the firmware runs.
 struct Set {

@@ -6,7 +6,7 @@ use wmido::formats::output::write_atomic;
 use wmido::pipeline::compare::{
     chart, compare, fig4_table, fig7_table, to_csv, FIG4_REFERENCE, FIG7_REFERENCE,
 };
-use wmido::pipeline::solve::prepare_default;
+use wmido::pipeline::input::prepare_default;
 
 use crate::{out, Error};
 

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use wmido::formats::output::write_atomic;
 use wmido::pipeline::export::export_frames_rust;
-use wmido::pipeline::solve::prepare_default;
+use wmido::pipeline::input::prepare_default;
 
 use crate::Error;
 

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use wmido::pipeline::solve::prepare_default;
+use wmido::pipeline::input::prepare_default;
 use wmido::pipeline::verify::{compare_run, verify_windows, VerifyRow};
 
 use crate::args::note_ignored;

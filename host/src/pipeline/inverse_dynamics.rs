@@ -119,7 +119,7 @@ impl JointMoments {
 }
 
 /// `wmido inverse-dynamics`: reads the model (`None`: the embedded default)
-/// and motion as [`crate::pipeline::solve::load`] does, computes the joint moments
+/// and motion as [`crate::pipeline::input::load`] does, computes the joint moments
 /// and writes `inverse_dynamics.sto` and `.csv` into `out` (each complete
 /// or not at all).
 ///
@@ -131,7 +131,7 @@ pub fn run(
     preprocessing: &PrepareOptions,
     out: &std::path::Path,
 ) -> Result<JointMoments, String> {
-    let input = crate::pipeline::solve::load(model, motion)?;
+    let input = crate::pipeline::input::load(model, motion)?;
     let id = joint_moments(&input.model, &input.motion, preprocessing)
         .map_err(|e| format!("{}: {e}", input.model_name))?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;

@@ -4,6 +4,7 @@
 
 pub mod compare;
 pub mod export;
+pub mod input;
 pub mod inverse_dynamics;
 pub mod prepare;
 pub mod smoothing;

@@ -19,12 +19,12 @@ use std::time::{Duration, Instant};
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::formats::model::{read_model, ModelFile};
-use crate::formats::motion::{open_motion, read_motion, Motion};
+use crate::formats::motion::open_motion;
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
 use crate::formats::spool::Storage;
-use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
+use crate::pipeline::input::{locate, Located};
+use crate::pipeline::prepare::{FrameStream, PrepareError, PrepareOptions, Problem};
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,130 +121,6 @@ pub struct Summary {
     pub frames_using_reserves: usize,
     /// Largest reserve torque over the recording, N·m (0 without reserves).
     pub peak_reserve_torque_nm: f64,
-}
-
-fn model_file(path: &Path) -> Result<PathBuf, String> {
-    if path.is_dir() {
-        let mut tomls: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        tomls.sort();
-        match tomls.len() {
-            1 => Ok(tomls.remove(0)),
-            0 => Err(format!("{}: no .toml model in the folder", path.display())),
-            _ => Err(format!(
-                "{}: more than one .toml model in the folder",
-                path.display()
-            )),
-        }
-    } else if path.exists() {
-        Ok(path.to_path_buf())
-    } else {
-        Err(format!("{}: no such model file or folder", path.display()))
-    }
-}
-
-/// A model and a motion, read.
-pub struct Input {
-    /// The model.
-    pub model: ModelFile,
-    /// The motion.
-    pub motion: Motion,
-    /// The model's file, for messages and the summary.
-    pub model_name: String,
-    /// The motion's file, for messages and the summary.
-    pub motion_name: String,
-}
-
-/// A model read, and where its motion is: a file, or (`None`) the
-/// embedded default.
-struct Located {
-    model: ModelFile,
-    motion: Option<PathBuf>,
-    model_name: String,
-    motion_name: String,
-}
-
-fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String> {
-    let Some(model) = model else {
-        let (m, _) = crate::formats::default_model::load()?;
-        return Ok(Located {
-            model: m,
-            motion: motion.map(Path::to_path_buf),
-            model_name: crate::formats::default_model::MODEL_NAME.to_string(),
-            motion_name: match motion {
-                Some(p) => p.display().to_string(),
-                None => crate::formats::default_model::MOTION_NAME.to_string(),
-            },
-        });
-    };
-    let osim = model
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
-    let model_path = if osim {
-        model.to_path_buf()
-    } else {
-        model_file(model)?
-    };
-    let m = if osim {
-        let file = model_path.display().to_string();
-        let o = crate::formats::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
-        for note in &o.ignored {
-            eprintln!("{file}: ignored (no effect on inverse methods): {note}");
-        }
-        crate::formats::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
-    } else {
-        read_model(&model_path).map_err(|e| e.to_string())?
-    };
-    let motion_path = match (motion, &m.model.default_motion) {
-        (Some(p), _) => p.to_path_buf(),
-        (None, Some(d)) => model_path.parent().unwrap_or(Path::new(".")).join(d),
-        (None, None) => {
-            return Err(format!(
-                "{}: no --motion and no default_motion in the model",
-                model_path.display()
-            ))
-        }
-    };
-    Ok(Located {
-        model: m,
-        motion_name: motion_path.display().to_string(),
-        motion: Some(motion_path),
-        model_name: model_path.display().to_string(),
-    })
-}
-
-/// Reads a model (a file or folder; `None`: the embedded default) and a
-/// motion (`None`: the model's `default_motion`, next to the model file),
-/// the whole motion in memory.
-///
-/// # Errors
-/// A one-line message naming the file and the problem.
-pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
-    let l = locate(model, motion)?;
-    let motion = match &l.motion {
-        Some(p) => read_motion(p).map_err(|e| e.to_string())?,
-        None => crate::formats::default_model::load()?.1,
-    };
-    Ok(Input {
-        model: l.model,
-        motion,
-        model_name: l.model_name,
-        motion_name: l.motion_name,
-    })
-}
-
-/// Reads a model (`None`: the embedded default) and its default motion and
-/// prepares them.
-///
-/// # Errors
-/// A one-line message naming the file and the problem.
-pub fn prepare_default(model: Option<&Path>) -> Result<crate::pipeline::prepare::Prepared, String> {
-    let input = load(model, None)?;
-    prepare(&input.model, &input.motion, &PrepareOptions::default())
-        .map_err(|e| format!("{}: {e}", input.motion_name))
 }
 
 /// Runs the whole pipeline, streaming (see the [module docs](self)), and
