@@ -10,9 +10,9 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use wmido::model::{read_model, ModelFile};
-use wmido::motion::read_motion;
-use wmido::prepare::{prepare, PrepareOptions, Prepared};
+use wmido::formats::model::{read_model, ModelFile};
+use wmido::formats::motion::read_motion;
+use wmido::pipeline::prepare::{prepare, PrepareOptions, Prepared};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 /// Body weight of the model's subject, N (75 kg, the de Leva 1996 subject).
@@ -99,7 +99,7 @@ fn wmido_ac() -> &'static Run {
 }
 
 /// Humeral elevation of the generated motion at time `t`, degrees
-/// (`wmido::rhythm::abduction`: 0 → 150° → 0 over 7 s, raised-cosine).
+/// (`wmido::biomech::rhythm::abduction`: 0 → 150° → 0 over 7 s, raised-cosine).
 fn elevation(t: f64) -> f64 {
     150.0 * 0.5 * (1.0 - (2.0 * std::f64::consts::PI * t / 7.0).cos())
 }
@@ -274,8 +274,9 @@ fn full_variant_has_every_element_and_solves() {
     let (base, _) = model();
     let bundles: usize = full.muscle.iter().map(|m| m.bundle.len()).sum();
     assert_eq!((full.muscle.len(), bundles), (23, 138));
-    let f0 =
-        |m: &wmido::model::Muscle| -> f64 { m.bundle.iter().map(|b| b.f0.get_ref().value()).sum() };
+    let f0 = |m: &wmido::formats::model::Muscle| -> f64 {
+        m.bundle.iter().map(|b| b.f0.get_ref().value()).sum()
+    };
     for mb in &base.muscle {
         let mf = full
             .muscle

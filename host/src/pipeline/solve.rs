@@ -5,7 +5,7 @@
 //! row by row to its end (the model's coordinates go to a temporary spool;
 //! a bad value anywhere stops the run before anything is written), the
 //! coordinates are smoothed over the whole recording on spools (bit for bit
-//! the in-memory result, see [`crate::smoothing::SmoothedStream`]), each
+//! the in-memory result, see [`crate::pipeline::smoothing::SmoothedStream`]), each
 //! frame is assembled when the marcher takes it, and each solved frame's
 //! rows go to the output files at once. Memory therefore does not grow
 //! with the recording for the methods whose window is bounded (SO, MSO,
@@ -19,12 +19,12 @@ use std::time::{Duration, Instant};
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::model::{read_model, ModelFile};
-use crate::motion::{open_motion, read_motion, Motion};
-use crate::output::{write_atomic, TableWriter};
-use crate::plot::{Envelope, HeatmapBins, Trace};
-use crate::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
-use crate::spool::Storage;
+use crate::formats::motion::open_motion;
+use crate::formats::output::{write_atomic, TableWriter};
+use crate::formats::plot::{Envelope, HeatmapBins, Trace};
+use crate::formats::spool::Storage;
+use crate::pipeline::input::{locate, Located};
+use crate::pipeline::prepare::{FrameStream, PrepareError, PrepareOptions, Problem};
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,11 +71,11 @@ pub struct SolveOptions {
     /// per rotational degree of freedom; `None`: none.
     pub reserves: Option<f64>,
     /// How bundle forces follow from activations.
-    pub force_model: crate::assembly::ForceModel,
+    pub force_model: crate::biomech::assembly::ForceModel,
     /// Low-pass cut-off of the coordinates, Hz (`None`: unfiltered).
     pub cutoff_hz: Option<f64>,
     /// How speeds and accelerations are taken.
-    pub derivatives: crate::smoothing::Derivatives,
+    pub derivatives: crate::pipeline::smoothing::Derivatives,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -123,130 +123,6 @@ pub struct Summary {
     pub peak_reserve_torque_nm: f64,
 }
 
-fn model_file(path: &Path) -> Result<PathBuf, String> {
-    if path.is_dir() {
-        let mut tomls: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        tomls.sort();
-        match tomls.len() {
-            1 => Ok(tomls.remove(0)),
-            0 => Err(format!("{}: no .toml model in the folder", path.display())),
-            _ => Err(format!(
-                "{}: more than one .toml model in the folder",
-                path.display()
-            )),
-        }
-    } else if path.exists() {
-        Ok(path.to_path_buf())
-    } else {
-        Err(format!("{}: no such model file or folder", path.display()))
-    }
-}
-
-/// A model and a motion, read.
-pub struct Input {
-    /// The model.
-    pub model: ModelFile,
-    /// The motion.
-    pub motion: Motion,
-    /// The model's file, for messages and the summary.
-    pub model_name: String,
-    /// The motion's file, for messages and the summary.
-    pub motion_name: String,
-}
-
-/// A model read, and where its motion is: a file, or (`None`) the
-/// embedded default.
-struct Located {
-    model: ModelFile,
-    motion: Option<PathBuf>,
-    model_name: String,
-    motion_name: String,
-}
-
-fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String> {
-    let Some(model) = model else {
-        let (m, _) = crate::default_model::load()?;
-        return Ok(Located {
-            model: m,
-            motion: motion.map(Path::to_path_buf),
-            model_name: crate::default_model::MODEL_NAME.to_string(),
-            motion_name: match motion {
-                Some(p) => p.display().to_string(),
-                None => crate::default_model::MOTION_NAME.to_string(),
-            },
-        });
-    };
-    let osim = model
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
-    let model_path = if osim {
-        model.to_path_buf()
-    } else {
-        model_file(model)?
-    };
-    let m = if osim {
-        let file = model_path.display().to_string();
-        let o = crate::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
-        for note in &o.ignored {
-            eprintln!("{file}: ignored (no effect on inverse methods): {note}");
-        }
-        crate::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
-    } else {
-        read_model(&model_path).map_err(|e| e.to_string())?
-    };
-    let motion_path = match (motion, &m.model.default_motion) {
-        (Some(p), _) => p.to_path_buf(),
-        (None, Some(d)) => model_path.parent().unwrap_or(Path::new(".")).join(d),
-        (None, None) => {
-            return Err(format!(
-                "{}: no --motion and no default_motion in the model",
-                model_path.display()
-            ))
-        }
-    };
-    Ok(Located {
-        model: m,
-        motion_name: motion_path.display().to_string(),
-        motion: Some(motion_path),
-        model_name: model_path.display().to_string(),
-    })
-}
-
-/// Reads a model (a file or folder; `None`: the embedded default) and a
-/// motion (`None`: the model's `default_motion`, next to the model file),
-/// the whole motion in memory.
-///
-/// # Errors
-/// A one-line message naming the file and the problem.
-pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
-    let l = locate(model, motion)?;
-    let motion = match &l.motion {
-        Some(p) => read_motion(p).map_err(|e| e.to_string())?,
-        None => crate::default_model::load()?.1,
-    };
-    Ok(Input {
-        model: l.model,
-        motion,
-        model_name: l.model_name,
-        motion_name: l.motion_name,
-    })
-}
-
-/// Reads a model (`None`: the embedded default) and its default motion and
-/// prepares them.
-///
-/// # Errors
-/// A one-line message naming the file and the problem.
-pub fn prepare_default(model: Option<&Path>) -> Result<crate::prepare::Prepared, String> {
-    let input = load(model, None)?;
-    prepare(&input.model, &input.motion, &PrepareOptions::default())
-        .map_err(|e| format!("{}: {e}", input.motion_name))
-}
-
 /// Runs the whole pipeline, streaming (see the [module docs](self)), and
 /// writes every output file: each table under a temporary name as its
 /// rows come, renamed over its final name at the end; on an error nothing
@@ -280,7 +156,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         }
         None => FrameStream::new(
             &input.model,
-            crate::default_model::motion_reader()?,
+            crate::formats::default_model::motion_reader()?,
             &options,
             Storage::TEMP_FILE,
         ),
@@ -388,6 +264,43 @@ struct Sink {
 }
 
 impl Sink {
+    fn new(tables: Vec<TableWriter>, problem: &Problem, plots: Option<PlotData>) -> Sink {
+        Sink {
+            tables,
+            error: None,
+            row: Vec::new(),
+            reserve_columns: problem.reserve_columns,
+            peak_gh: 0.0,
+            frames_using_reserves: 0,
+            peak_reserve: 0.0,
+            span: None,
+            elevations: VecDeque::new(),
+            plots,
+        }
+    }
+
+    /// Commits the tables, writes the plots (not for an interrupted run:
+    /// no plots of part of a motion) and `summary.json`.
+    fn write(
+        self,
+        opts: &SolveOptions,
+        input: &Located,
+        problem: &Problem,
+        summary: &Summary,
+    ) -> Result<(), String> {
+        for t in self.tables {
+            t.commit()?;
+        }
+        let json = summary_json(opts, input, summary);
+        if let (Some(plots), false) = (self.plots, summary.interrupted) {
+            plots.write(&opts.out, &problem.bundle_names)?;
+        }
+        write_atomic(
+            &opts.out.join("summary.json"),
+            &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
+        )
+    }
+
     fn take(&mut self, r: &FrameResult<'_>) {
         let first = r.activations.len() - self.reserve_columns;
         if r.activations[first..].iter().any(|a| *a > 1e-3) {
@@ -578,7 +491,7 @@ impl PlotData {
     /// Fig. 6) and `activations` (heat map, bundles × time), each `.svg`
     /// and `.png`.
     fn write(self, dir: &Path, names: &[String]) -> Result<(), String> {
-        use crate::plot::{lines, lines_and_bands, Band, Line};
+        use crate::formats::plot::{lines, lines_and_bands, Band, Line};
         if let Some(curve) = self.gh {
             let [raising, lowering] = curve.lines();
             let plot = lines(
@@ -659,15 +572,10 @@ fn march(
     (method, name): (Method, &str),
 ) -> Result<Summary, String> {
     let n = stream.len();
-    let crit_name = match criterion {
-        Criterion::J1 { .. } => "j1",
-        Criterion::J2 => "j2",
-        Criterion::SumSquares => "sumsq",
-    };
-    let mut tables = Vec::new();
-    for (table, labels) in table_labels(problem) {
-        tables.push(TableWriter::create(&opts.out, table, labels, n)?);
-    }
+    let tables = table_labels(problem)
+        .into_iter()
+        .map(|(table, labels)| TableWriter::create(&opts.out, table, labels, n))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut ws = problem.workspace(&method);
     let mut marcher = problem.marcher(criterion, method, &mut ws)?;
     // the plots compare with SO (the same optimum as any method without
@@ -683,37 +591,15 @@ fn march(
     } else {
         None
     };
-    let mut sink = Sink {
+    let mut sink = Sink::new(
         tables,
-        error: None,
-        row: Vec::new(),
-        reserve_columns: problem.reserve_columns,
-        peak_gh: 0.0,
-        frames_using_reserves: 0,
-        peak_reserve: 0.0,
-        span: None,
-        elevations: VecDeque::new(),
-        plots: opts.plots.then(|| PlotData::new(problem, n, without)),
-    };
-    // progress on stderr: drawn only on a terminal, and only once the run
-    // has taken a second
-    let bar = if opts.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::with_draw_target(
-            Some(n as u64),
-            indicatif::ProgressDrawTarget::stderr_with_hz(4),
-        );
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} {wide_bar} {pos}/{len} frames, {per_sec}, {eta} left",
-        ) {
-            b.set_style(style);
-        }
-        b
-    };
+        problem,
+        opts.plots.then(|| PlotData::new(problem, n, without)),
+    );
+    let bar = progress_bar(n, opts.quiet);
     let mut reference = opts
         .clarabel
-        .then(|| crate::reference::ClarabelWindows::new(1e-8));
+        .then(|| crate::reference::clarabel::ClarabelWindows::new(1e-8));
     let started = Instant::now();
     let mut solving = Duration::ZERO;
     let mut interrupted = false;
@@ -778,7 +664,7 @@ fn march(
     let duration = sink.span.map_or(0.0, |(a, b)| b - a);
     let summary = Summary {
         method: name.into(),
-        criterion: crit_name.into(),
+        criterion: criterion_name(criterion).into(),
         activation_dynamics: method.activation_dynamics.is_some(),
         window: method.window,
         step: method.step,
@@ -798,10 +684,41 @@ fn march(
         frames_using_reserves: sink.frames_using_reserves,
         peak_reserve_torque_nm: sink.peak_reserve,
     };
-    for t in sink.tables {
-        t.commit()?;
+    sink.write(opts, input, problem, &summary)?;
+    Ok(summary)
+}
+
+/// The criterion's name in the summary.
+fn criterion_name(criterion: Criterion) -> &'static str {
+    match criterion {
+        Criterion::J1 { .. } => "j1",
+        Criterion::J2 => "j2",
+        Criterion::SumSquares => "sumsq",
     }
-    let json = serde_json::json!({
+}
+
+/// Progress on stderr: drawn only on a terminal, and only once the run
+/// has taken a second (the march sets the position only then).
+fn progress_bar(frames: usize, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(frames as u64),
+            indicatif::ProgressDrawTarget::stderr_with_hz(4),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} {wide_bar} {pos}/{len} frames, {per_sec}, {eta} left",
+        ) {
+            b.set_style(style);
+        }
+        b
+    }
+}
+
+/// `summary.json`: the run's [`Summary`] and the options that shaped it.
+fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serde_json::Value {
+    serde_json::json!({
         "method": summary.method,
         "criterion": summary.criterion,
         "activation_dynamics": summary.activation_dynamics,
@@ -825,14 +742,5 @@ fn march(
         "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,
         "motion": input.motion_name,
-    });
-    // an interrupted run writes its tables, not plots of part of a motion
-    if let (Some(plots), false) = (sink.plots, interrupted) {
-        plots.write(&opts.out, &problem.bundle_names)?;
-    }
-    write_atomic(
-        &opts.out.join("summary.json"),
-        &(serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n"),
-    )?;
-    Ok(summary)
+    })
 }

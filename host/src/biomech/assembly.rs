@@ -1,5 +1,5 @@
 //! Newton–Euler assembly: from a model and one instant of motion to the
-//! equations of motion `A [λ; a] = b` the core solves (design §2, §6).
+//! equations of motion `A [λ; a] = b` the core solves (README.md, "The method in a few lines").
 //!
 //! Rows: six per moving body, in the skeleton's order: the force balance in
 //! ground axes, then the moment balance about the body's centre of mass in
@@ -16,19 +16,23 @@
 //! child at the joint centre and negatively on the parent), then one
 //! activation per bundle, in model order. A bundle's column is the wrench
 //! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
-//! times the unit directions from [`crate::path`]); its passive force is
+//! times the unit directions from [`crate::biomech::path`]); its passive force is
 //! known and moves to the right-hand side.
 
 use std::fmt;
 
-use crate::hill::{
+use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
-    HillError, HillFactors, MuscleParams,
+    FibreState, HillError, HillFactors, MuscleParams,
 };
-use crate::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
-use crate::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
-use crate::path::{bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide};
-use crate::path_wrap::{wrapped_path, PathWrap, Quadrant, Shape, WrapObject};
+use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
+use crate::biomech::path::{
+    bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
+};
+use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
+use crate::formats::model::Quadrant;
+use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]
@@ -158,6 +162,47 @@ struct ObstacleSpec {
     side: Option<[f64; 3]>,
 }
 
+/// The equations of motion being assembled: `A` (row-major, `n` columns)
+/// and `b`, six rows per body (force, then moment about the centre of
+/// mass), with the bodies' states.
+struct Equations<'s> {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    n: usize,
+    states: &'s [BodyState],
+}
+
+impl Equations<'_> {
+    /// Adds force `f` at ground point `p` on body `i` to column `col`.
+    fn add_force(&mut self, i: usize, col: usize, p: [f64; 3], f: [f64; 3]) {
+        let n = self.n;
+        let r = sub(p, self.states[i].com);
+        let mo = cross(r, f);
+        for k in 0..3 {
+            self.a[(6 * i + k) * n + col] += f[k];
+            self.a[(6 * i + 3 + k) * n + col] += mo[k];
+        }
+    }
+}
+
+/// Per activation column (bundles, then reserves): the active and passive
+/// force (N per unit activation, N), musculotendon length and speed.
+struct BundleColumns {
+    active_force: Vec<f64>,
+    passive_force: Vec<f64>,
+    lengths: Vec<f64>,
+    speeds: Vec<f64>,
+}
+
+impl BundleColumns {
+    fn push(&mut self, active: f64, passive: f64, length: f64, speed: f64) {
+        self.active_force.push(active);
+        self.passive_force.push(passive);
+        self.lengths.push(length);
+        self.speeds.push(speed);
+    }
+}
+
 /// One assembled instant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AssembledFrame {
@@ -212,49 +257,6 @@ fn xyz_body_rotation(r: [f64; 3]) -> [[f64; 3]; 3] {
     mat_mul(&mat_mul(&rx, &ry), &rz)
 }
 
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut c = [[0.0; 3]; 3];
-    for (i, row) in c.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn scale(s: f64, a: [f64; 3]) -> [f64; 3] {
-    [s * a[0], s * a[1], s * a[2]]
-}
-fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 fn unit(v: [f64; 3]) -> [f64; 3] {
     let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     scale(1.0 / n, v)
@@ -271,32 +273,55 @@ fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
     [u, cross(a, u)]
 }
 
-impl Assembler {
-    /// Prepares a parsed model (see [`crate::model::parse_model`]).
-    ///
-    /// # Errors
-    /// From [`Skeleton::new`].
-    pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
-        let skeleton = Skeleton::new(model)?;
-        let body = |name: &str| skeleton.resolve_body(name);
-        let mut obstacles = Vec::new();
-        let mut obstacle_index = std::collections::BTreeMap::new();
-        for (i, o) in model.obstacle.iter().enumerate() {
-            obstacle_index.insert(o.name.get_ref().clone(), i);
-            obstacles.push(ObstacleSpec {
+/// Names to indices, for the bundles' references.
+type Index = std::collections::BTreeMap<String, usize>;
+
+/// `spec` of every item, and the items' indices by name.
+fn specs<I, T>(
+    items: &[I],
+    name: impl Fn(&I) -> &String,
+    spec: impl Fn(&I) -> Result<T, KinematicsError>,
+) -> Result<(Vec<T>, Index), KinematicsError> {
+    let mut specs = Vec::with_capacity(items.len());
+    let mut index = Index::new();
+    for (i, item) in items.iter().enumerate() {
+        index.insert(name(item).clone(), i);
+        specs.push(spec(item)?);
+    }
+    Ok((specs, index))
+}
+
+/// The model's obstacles, and their indices by name.
+fn obstacle_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<(Vec<ObstacleSpec>, Index), KinematicsError> {
+    specs(
+        &model.obstacle,
+        |o| o.name.get_ref(),
+        |o| {
+            Ok(ObstacleSpec {
                 kind: o.kind,
-                body: body(o.body.get_ref())?,
+                body: skeleton.resolve_body(o.body.get_ref())?,
                 centre: o.centre.value(),
                 radius: o.radius.get_ref().value(),
                 axis: o.axis.as_ref().map_or([0.0, 0.0, 1.0], |a| *a.get_ref()),
                 side: o.side,
-            });
-        }
-        let mut wrap_objects = Vec::new();
-        let mut wrap_object_index = std::collections::BTreeMap::new();
-        for (i, w) in model.wrap_object.iter().enumerate() {
-            wrap_object_index.insert(w.name.get_ref().clone(), i);
-            let size = |v: &Option<toml::Spanned<crate::model::Num<f64>>>| {
+            })
+        },
+    )
+}
+
+/// The model's OpenSim wrap objects, and their indices by name.
+fn wrap_object_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<(Vec<WrapObjectSpec>, Index), KinematicsError> {
+    specs(
+        &model.wrap_object,
+        |w| w.name.get_ref(),
+        |w| {
+            let size = |v: &Option<toml::Spanned<crate::formats::model::Num<f64>>>| {
                 v.as_ref().map_or(0.0, |x| x.get_ref().value())
             };
             let shape = match w.kind {
@@ -311,8 +336,8 @@ impl Assembler {
                     radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
                 },
             };
-            wrap_objects.push(WrapObjectSpec {
-                body: body(w.body.get_ref())?,
+            Ok(WrapObjectSpec {
+                body: skeleton.resolve_body(w.body.get_ref())?,
                 translation: w.translation.value(),
                 rotation: xyz_body_rotation(w.xyz_body_rotation_deg.value().map(f64::to_radians)),
                 shape,
@@ -321,109 +346,158 @@ impl Assembler {
                     .as_ref()
                     .and_then(|q| Quadrant::parse(q.get_ref()))
                     .flatten(),
+            })
+        },
+    )
+}
+
+/// Every bundle of every muscle, in model order: its Hill parameters and
+/// its path (points on bodies, obstacle wraps, wrap-object ranges).
+fn bundle_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+    obstacle_index: &Index,
+    wrap_object_index: &Index,
+) -> Result<Vec<BundleSpec>, KinematicsError> {
+    let mut bundles = Vec::new();
+    for m in &model.muscle {
+        for b in &m.bundle {
+            let mut points = Vec::new();
+            for p in b.points.get_ref() {
+                points.push((skeleton.resolve_body(p.body.get_ref())?, p.position.value()));
+            }
+            let wraps = b
+                .wrap
+                .iter()
+                .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
+                .collect();
+            let n_points = points.len();
+            let path_wraps = b
+                .path_wrap
+                .iter()
+                .map(|w| PathWrap {
+                    object: wrap_object_index[w.object.get_ref()],
+                    first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
+                    last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
+                })
+                .collect();
+            let mut params = MuscleParams::new(
+                b.f0.get_ref().value(),
+                b.optimal_fibre_length.get_ref().value(),
+                b.tendon_slack_length.get_ref().value(),
+                b.pennation_deg.get_ref().value().to_radians(),
+            );
+            if let Some(t) = &b.thelen {
+                params.v_max_factor = t.max_contraction_velocity;
+            }
+            bundles.push(BundleSpec {
+                name: b.name.get_ref().clone(),
+                params,
+                path_wraps,
+                thelen: b.thelen,
+                volume: b.volume.get_ref().value(),
+                pcsa: b.pcsa.get_ref().value(),
+                points,
+                wraps,
             });
         }
-        let mut bundles = Vec::new();
-        for m in &model.muscle {
-            for b in &m.bundle {
-                let mut points = Vec::new();
-                for p in b.points.get_ref() {
-                    points.push((body(p.body.get_ref())?, p.position.value()));
-                }
-                let wraps = b
-                    .wrap
-                    .iter()
-                    .map(|w| (*w.segment.get_ref(), obstacle_index[w.obstacle.get_ref()]))
-                    .collect();
-                let n_points = points.len();
-                let path_wraps = b
-                    .path_wrap
-                    .iter()
-                    .map(|w| PathWrap {
-                        object: wrap_object_index[w.object.get_ref()],
-                        first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
-                        last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
-                    })
-                    .collect();
-                let mut params = MuscleParams::new(
-                    b.f0.get_ref().value(),
-                    b.optimal_fibre_length.get_ref().value(),
-                    b.tendon_slack_length.get_ref().value(),
-                    b.pennation_deg.get_ref().value().to_radians(),
-                );
-                if let Some(t) = &b.thelen {
-                    params.v_max_factor = t.max_contraction_velocity;
-                }
-                bundles.push(BundleSpec {
-                    name: b.name.get_ref().clone(),
-                    params,
-                    path_wraps,
-                    thelen: b.thelen,
-                    volume: b.volume.get_ref().value(),
-                    pcsa: b.pcsa.get_ref().value(),
-                    points,
-                    wraps,
-                });
-            }
-        }
-        let mut reaction_start = Vec::new();
-        let mut reactions = 0;
-        for sb in skeleton.bodies() {
-            reaction_start.push(reactions);
-            reactions += match sb.joint.motion.kind() {
-                JointKind::Spherical => 3,
-                JointKind::Hinge => 5,
-                JointKind::Weld => 6,
-            };
-        }
-        let contact_start = reactions;
-        let mut contacts = Vec::new();
-        for c in &model.contact {
-            let moving = body(c.body.get_ref())?.ok_or_else(|| KinematicsError::UnknownBody {
+    }
+    Ok(bundles)
+}
+
+/// The first reaction column of each body's joint (a spherical joint has
+/// 3, a hinge 5, a weld 6), and the column after the last.
+fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
+    let mut reaction_start = Vec::new();
+    let mut reactions = 0;
+    for sb in skeleton.bodies() {
+        reaction_start.push(reactions);
+        reactions += match sb.joint.motion.kind() {
+            JointKind::Spherical => 3,
+            JointKind::Hinge => 5,
+            JointKind::Weld => 6,
+        };
+    }
+    (reaction_start, reactions)
+}
+
+/// The model's contacts (their bodies must move).
+fn contact_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<ContactSpec>, KinematicsError> {
+    let mut contacts = Vec::new();
+    for c in &model.contact {
+        let moving = skeleton.resolve_body(c.body.get_ref())?.ok_or_else(|| {
+            KinematicsError::UnknownBody {
                 joint: c.name.get_ref().clone(),
                 body: "ground (a contact's body must move)".into(),
-            })?;
-            reactions += c.points.get_ref().len();
-            contacts.push(ContactSpec {
-                body: moving,
-                ellipsoid_body: body(c.ellipsoid_body.get_ref())?,
-                centre: c.centre.value(),
-                radii: c.radii.get_ref().value(),
-                points: c.points.get_ref().iter().map(|p| p.value()).collect(),
-            });
-        }
-        let glenoid = match &model.glenoid {
-            None => None,
-            Some(g) => {
-                let jn = g.joint.get_ref();
-                let joint_body = skeleton
+            }
+        })?;
+        contacts.push(ContactSpec {
+            body: moving,
+            ellipsoid_body: skeleton.resolve_body(c.ellipsoid_body.get_ref())?,
+            centre: c.centre.value(),
+            radii: c.radii.get_ref().value(),
+            points: c.points.get_ref().iter().map(|p| p.value()).collect(),
+        });
+    }
+    Ok(contacts)
+}
+
+/// The glenoid frame, on the body its joint moves.
+fn glenoid_spec(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Option<GlenoidFrameSpec>, KinematicsError> {
+    Ok(match &model.glenoid {
+        None => None,
+        Some(g) => {
+            let jn = g.joint.get_ref();
+            let joint_body = skeleton
+                .bodies()
+                .iter()
+                .position(|b| &b.joint.name == jn)
+                .ok_or_else(|| KinematicsError::UnknownBody {
+                    joint: jn.clone(),
+                    body: "(the glenoid's joint)".into(),
+                })?;
+            let t = &g.thresholds;
+            Some(GlenoidFrameSpec {
+                joint_body,
+                parent: skeleton.bodies()[joint_body].joint.parent,
+                distal: skeleton
                     .bodies()
                     .iter()
-                    .position(|b| &b.joint.name == jn)
-                    .ok_or_else(|| KinematicsError::UnknownBody {
-                        joint: jn.clone(),
-                        body: "(the glenoid's joint)".into(),
-                    })?;
-                let t = &g.thresholds;
-                Some(GlenoidFrameSpec {
-                    joint_body,
-                    parent: skeleton.bodies()[joint_body].joint.parent,
-                    distal: skeleton
-                        .bodies()
-                        .iter()
-                        .position(|b| b.joint.parent == Some(joint_body)),
-                    normal: *g.normal.get_ref(),
-                    superior: *g.superior.get_ref(),
-                    anterior: *g.anterior.get_ref(),
-                    thresholds: [
-                        t.anterior.value(),
-                        t.posterior.value(),
-                        t.superior.value(),
-                        t.inferior.value(),
-                    ],
-                })
-            }
-        };
+                    .position(|b| b.joint.parent == Some(joint_body)),
+                normal: *g.normal.get_ref(),
+                superior: *g.superior.get_ref(),
+                anterior: *g.anterior.get_ref(),
+                thresholds: [
+                    t.anterior.value(),
+                    t.posterior.value(),
+                    t.superior.value(),
+                    t.inferior.value(),
+                ],
+            })
+        }
+    })
+}
+
+impl Assembler {
+    /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
+    ///
+    /// # Errors
+    /// From [`Skeleton::new`].
+    pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
+        let skeleton = Skeleton::new(model)?;
+        let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
+        let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
+        let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
+        let (reaction_start, contact_start) = reaction_starts(&skeleton);
+        let contacts = contact_specs(model, &skeleton)?;
+        let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
+        let glenoid = glenoid_spec(model, &skeleton)?;
         Ok(Assembler {
             skeleton,
             gravity: model.model.gravity.value(),
@@ -534,12 +608,12 @@ impl Assembler {
     /// The bundle's path at one instant (ground frame), for checks.
     ///
     /// # Errors
-    /// As [`crate::path::bundle_path`].
+    /// As [`crate::biomech::path::bundle_path`].
     pub fn bundle_path(
         &self,
         states: &[BodyState],
         b: usize,
-    ) -> Result<crate::path::BundlePath, PathError> {
+    ) -> Result<crate::biomech::path::BundlePath, PathError> {
         let spec = &self.bundles[b];
         let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
         let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
@@ -639,19 +713,42 @@ impl Assembler {
             .map_err(AssemblyError::Kinematics)?;
         let dims = self.dims();
         let (m, nr, na) = (dims.equations, dims.reactions, dims.bundles);
-        let n = nr + na;
-        let mut a = vec![0.0; m * n];
-        let mut b = vec![0.0; m];
-        let bodies = self.skeleton.bodies();
-        // adds force `f` at ground point `p` on body `i` to column `col`
-        let add_force = |a: &mut [f64], i: usize, col: usize, p: [f64; 3], f: [f64; 3]| {
-            let r = sub(p, states[i].com);
-            let mo = cross(r, f);
-            for k in 0..3 {
-                a[(6 * i + k) * n + col] += f[k];
-                a[(6 * i + 3 + k) * n + col] += mo[k];
-            }
+        let mut eq = Equations {
+            a: vec![0.0; m * (nr + na)],
+            b: vec![0.0; m],
+            n: nr + na,
+            states: &states,
         };
+        self.body_rows(&mut eq);
+        self.contact_rows(&mut eq);
+        let mut columns = BundleColumns {
+            active_force: Vec::with_capacity(na),
+            passive_force: Vec::with_capacity(na),
+            lengths: Vec::with_capacity(na),
+            speeds: Vec::with_capacity(na),
+        };
+        self.bundle_rows(&mut eq, &mut columns)?;
+        self.reserve_rows(&mut eq, &mut columns);
+        Ok(AssembledFrame {
+            eom_mat: eq.a,
+            eom_rhs: eq.b,
+            active_force: columns.active_force,
+            passive_force: columns.passive_force,
+            lengths: columns.lengths,
+            speeds: columns.speeds,
+            glenoid: self.glenoid_axes(&states),
+            elevation_deg: self.elevation_deg(&states),
+        })
+    }
+
+    /// Each body's Newton–Euler right-hand side (`m (a_com − g)`, `I α + ω ×
+    /// I ω`) and its joint's reaction columns: three forces at the joint
+    /// centre, and the couples the joint transmits (none for a spherical
+    /// joint, two ⊥ a hinge's axis, three for a weld), equal and opposite
+    /// on the parent.
+    fn body_rows(&self, eq: &mut Equations<'_>) {
+        let (states, n) = (eq.states, eq.n);
+        let bodies = self.skeleton.bodies();
         for (i, sb) in bodies.iter().enumerate() {
             let st = &states[i];
             // right-hand side
@@ -672,8 +769,8 @@ impl Assembler {
             let iw = inertia_w(st.omega);
             let gyro = cross(st.omega, iw);
             for k in 0..3 {
-                b[6 * i + k] = sb.mass * acc[k];
-                b[6 * i + 3 + k] = ia[k] + gyro[k];
+                eq.b[6 * i + k] = sb.mass * acc[k];
+                eq.b[6 * i + 3 + k] = ia[k] + gyro[k];
             }
             // reactions of this body's joint
             let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
@@ -681,16 +778,16 @@ impl Assembler {
             let c0 = self.reaction_start[i];
             let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
             for (k, e) in axes.iter().enumerate() {
-                add_force(&mut a, i, c0 + k, centre, *e);
+                eq.add_force(i, c0 + k, centre, *e);
                 if let Some(p) = sb.joint.parent {
-                    add_force(&mut a, p, c0 + k, centre, scale(-1.0, *e));
+                    eq.add_force(p, c0 + k, centre, scale(-1.0, *e));
                 }
             }
             let moments: Vec<[f64; 3]> = match sb.joint.motion.kind() {
                 JointKind::Spherical => Vec::new(),
                 JointKind::Hinge => {
                     let axis = match sb.joint.motion {
-                        crate::kinematics::JointMotion::Hinge { axis } => axis,
+                        crate::biomech::kinematics::JointMotion::Hinge { axis } => axis,
                         _ => [0.0, 0.0, 1.0],
                     };
                     perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
@@ -700,15 +797,19 @@ impl Assembler {
             for (k, u) in moments.iter().enumerate() {
                 let col = c0 + 3 + k;
                 for r in 0..3 {
-                    a[(6 * i + 3 + r) * n + col] += u[r];
+                    eq.a[(6 * i + 3 + r) * n + col] += u[r];
                     if let Some(p) = sb.joint.parent {
-                        a[(6 * p + 3 + r) * n + col] -= u[r];
+                        eq.a[(6 * p + 3 + r) * n + col] -= u[r];
                     }
                 }
             }
         }
-        // contact normal forces: on the body at the point, along the
-        // ellipsoid's outward normal; the opposite on the ellipsoid's body
+    }
+
+    /// Contact normal forces: on the body at the point, along the
+    /// ellipsoid's outward normal; the opposite on the ellipsoid's body.
+    fn contact_rows(&self, eq: &mut Equations<'_>) {
+        let states = eq.states;
         let mut col = self.contact_start;
         for c in &self.contacts {
             let eb = c.ellipsoid_body.map_or(BodyState::GROUND, |i| states[i]);
@@ -721,14 +822,18 @@ impl Assembler {
                     local[2] / (c.radii[2] * c.radii[2]),
                 ];
                 let nrm = unit(mat_vec(&eb.rotation, grad));
-                add_force(&mut a, c.body, col, p, nrm);
+                eq.add_force(c.body, col, p, nrm);
                 if let Some(e) = c.ellipsoid_body {
-                    add_force(&mut a, e, col, p, scale(-1.0, nrm));
+                    eq.add_force(e, col, p, scale(-1.0, nrm));
                 }
                 col += 1;
             }
         }
-        let glenoid = self.glenoid.as_ref().map(|g| {
+    }
+
+    /// The glenoid's normal and rim directions in the ground frame.
+    fn glenoid_axes(&self, states: &[BodyState]) -> Option<wmido_core::Glenoid> {
+        self.glenoid.as_ref().map(|g| {
             let ps = g.parent.map_or(BodyState::GROUND, |i| states[i]);
             let n = unit(ps.direction_to_ground(g.normal));
             let s0 = ps.direction_to_ground(g.superior);
@@ -744,8 +849,14 @@ impl Assembler {
                 normal: n,
                 directions: [an, scale(-1.0, an), s, scale(-1.0, s)],
             }
-        });
-        let elevation_deg = self.glenoid.as_ref().and_then(|g| {
+        })
+    }
+
+    /// Humeral elevation, deg: the angle between the humerus (GH centre to
+    /// elbow) and gravity, when the glenoid names a distal body.
+    fn elevation_deg(&self, states: &[BodyState]) -> Option<f64> {
+        let bodies = self.skeleton.bodies();
+        self.glenoid.as_ref().and_then(|g| {
             let d = g.distal?;
             let gn = norm(self.gravity);
             let (hb, db) = (&bodies[g.joint_body], &bodies[d]);
@@ -754,14 +865,20 @@ impl Assembler {
             let v = sub(elbow, gh);
             let c = dot(v, self.gravity) / (norm(v) * gn);
             (gn > 0.0 && c.is_finite()).then(|| c.clamp(-1.0, 1.0).acos().to_degrees())
-        });
-        let mut active_force = Vec::with_capacity(na);
-        let mut passive_force = Vec::with_capacity(na);
-        let mut lengths = Vec::with_capacity(na);
-        let mut speeds = Vec::with_capacity(na);
+        })
+    }
+
+    /// Each bundle's column, `F_active` along its path's point forces, and
+    /// its passive force's wrench subtracted from `b`.
+    fn bundle_rows(
+        &self,
+        eq: &mut Equations<'_>,
+        out: &mut BundleColumns,
+    ) -> Result<(), AssemblyError> {
+        let (states, nr) = (eq.states, self.reactions);
         for (bi, spec) in self.bundles.iter().enumerate() {
             let path = self
-                .bundle_path(&states, bi)
+                .bundle_path(states, bi)
                 .map_err(|error| AssemblyError::Path {
                     bundle: spec.name.clone(),
                     error,
@@ -772,49 +889,61 @@ impl Assembler {
             };
             let fibre =
                 rigid_tendon_state(&spec.params, path.length, path.speed).map_err(hill_err)?;
-            let hf = match self.force_model {
-                ForceModel::Hill => {
-                    factors(self.curves, &spec.params, &fibre, 1.0).map_err(hill_err)?
-                }
-                ForceModel::Ideal => HillFactors {
-                    active: spec.params.f0,
-                    passive: 0.0,
-                },
-                ForceModel::Physiological => {
-                    let t = spec.thelen.unwrap_or(ThelenShape {
-                        kshape_active: crate::hill::THELEN_GAMMA,
-                        af: crate::hill::THELEN_AF,
-                        flen: crate::hill::THELEN_FLEN,
-                        max_contraction_velocity: spec.params.v_max_factor,
-                    });
-                    let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);
-                    let f_v = thelen_force_velocity_shaped(fibre.v_norm, 1.0, t.af, t.flen);
-                    HillFactors {
-                        active: spec.params.f0 * f_l * f_v * fibre.cos_alpha,
-                        passive: 0.0,
-                    }
-                }
-            };
+            let hf = self.hill_factors(spec, &fibre).map_err(hill_err)?;
             let col = nr + bi;
             for pf in &path.forces {
                 if pf.body == 0 {
                     continue;
                 }
                 let i = pf.body - 1;
-                add_force(&mut a, i, col, pf.point, scale(hf.active, pf.direction));
+                eq.add_force(i, col, pf.point, scale(hf.active, pf.direction));
                 // the passive force is known: subtract its wrench from b
                 let f = scale(hf.passive, pf.direction);
                 let mo = cross(sub(pf.point, states[i].com), f);
                 for k in 0..3 {
-                    b[6 * i + k] -= f[k];
-                    b[6 * i + 3 + k] -= mo[k];
+                    eq.b[6 * i + k] -= f[k];
+                    eq.b[6 * i + 3 + k] -= mo[k];
                 }
             }
-            active_force.push(hf.active);
-            passive_force.push(hf.passive);
-            lengths.push(path.length);
-            speeds.push(path.speed);
+            out.push(hf.active, hf.passive, path.length, path.speed);
         }
+        Ok(())
+    }
+
+    /// A bundle's active and passive force per unit activation under the
+    /// force model.
+    fn hill_factors(
+        &self,
+        spec: &BundleSpec,
+        fibre: &FibreState,
+    ) -> Result<HillFactors, HillError> {
+        Ok(match self.force_model {
+            ForceModel::Hill => factors(self.curves, &spec.params, fibre, 1.0)?,
+            ForceModel::Ideal => HillFactors {
+                active: spec.params.f0,
+                passive: 0.0,
+            },
+            ForceModel::Physiological => {
+                let t = spec.thelen.unwrap_or(ThelenShape {
+                    kshape_active: crate::biomech::hill::THELEN_GAMMA,
+                    af: crate::biomech::hill::THELEN_AF,
+                    flen: crate::biomech::hill::THELEN_FLEN,
+                    max_contraction_velocity: spec.params.v_max_factor,
+                });
+                let f_l = thelen_force_length(fibre.l_norm, t.kshape_active);
+                let f_v = thelen_force_velocity_shaped(fibre.v_norm, 1.0, t.af, t.flen);
+                HillFactors {
+                    active: spec.params.f0 * f_l * f_v * fibre.cos_alpha,
+                    passive: 0.0,
+                }
+            }
+        })
+    }
+
+    /// The reserve actuators' columns: per rotational degree of freedom,
+    /// a couple of `strength` N·m each way.
+    fn reserve_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
+        let (states, n, nr) = (eq.states, eq.n, self.reactions);
         for (ri, r) in self.reserves.iter().enumerate() {
             let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
             let u = frame_rot.direction_to_ground(r.axis);
@@ -823,26 +952,13 @@ impl Assembler {
                 // per unit activation: a couple of `strength` N·m
                 let t = scale(sign * r.strength, u);
                 for k in 0..3 {
-                    a[(6 * r.body + 3 + k) * n + col] += t[k];
+                    eq.a[(6 * r.body + 3 + k) * n + col] += t[k];
                     if let Some(p) = r.parent {
-                        a[(6 * p + 3 + k) * n + col] -= t[k];
+                        eq.a[(6 * p + 3 + k) * n + col] -= t[k];
                     }
                 }
-                active_force.push(r.strength);
-                passive_force.push(0.0);
-                lengths.push(0.0);
-                speeds.push(0.0);
+                out.push(r.strength, 0.0, 0.0, 0.0);
             }
         }
-        Ok(AssembledFrame {
-            eom_mat: a,
-            eom_rhs: b,
-            active_force,
-            passive_force,
-            lengths,
-            speeds,
-            glenoid,
-            elevation_deg,
-        })
     }
 }

@@ -54,8 +54,8 @@
 //! wrap = [{ obstacle = "humeral_head", segment = 0 }]
 //! ```
 //!
-//! Models imported from OpenSim ([`crate::osim`]) use wrap objects with
-//! OpenSim's rules ([`crate::path_wrap`]) instead of obstacles:
+//! Models imported from OpenSim ([`crate::formats::osim`]) use wrap objects with
+//! OpenSim's rules ([`crate::biomech::path_wrap`]) instead of obstacles:
 //!
 //! ```toml
 //! [[wrap_object]]
@@ -81,7 +81,8 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-pub use crate::file_error::FileError;
+use crate::formats::file_error::read_text;
+pub use crate::formats::file_error::FileError;
 use toml::Spanned;
 
 /// A number, or a number with its source.
@@ -185,7 +186,7 @@ pub struct Joint {
     /// Names of its generalized coordinates (radians): 1 for a hinge, 3 for
     /// a spherical joint: body-fixed (intrinsic) rotations in `sequence`
     /// order, `R = R_a(q0) R_b(q1) R_c(q2)` for `sequence = "abc"`
-    /// (see `wmido::kinematics`).
+    /// (see `wmido::biomech::kinematics`).
     #[serde(default = "no_coordinates")]
     pub coordinates: Spanned<Vec<String>>,
     /// Axis order of a spherical joint's rotations, e.g. `"zxy"`.
@@ -263,7 +264,7 @@ pub enum WrapObjectKind {
 }
 
 /// `[[wrap_object]]`: a wrapping surface with OpenSim's rules (see
-/// `wmido::path_wrap`): it acts on whichever segment of a bundle's path
+/// `wmido::biomech::path_wrap`): it acts on whichever segment of a bundle's path
 /// (within the `path_wrap` range) the straight path crosses, and a
 /// `quadrant` restricts the side the path may pass on.
 #[derive(Clone, Debug, Deserialize)]
@@ -426,7 +427,41 @@ pub struct GhThresholds {
     pub inferior: Num<f64>,
 }
 
-/// `[glenoid]`: the glenoid frame and the GH stability model (design §2).
+/// A side constraint: the path must pass where coordinate `axis` of the
+/// object's frame has the sign `sign`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quadrant {
+    /// 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// +1 or −1.
+    pub sign: f64,
+}
+
+impl Quadrant {
+    /// `"all"` → `Some(None)`; `"x"`, `"+x"` → +x; `"-y"` → −y; anything
+    /// else `None`.
+    pub fn parse(s: &str) -> Option<Option<Quadrant>> {
+        let s = s.trim().to_ascii_lowercase();
+        if s == "all" {
+            return Some(None);
+        }
+        let (sign, rest) = match s.as_bytes().first()? {
+            b'-' => (-1.0, &s[1..]),
+            b'+' => (1.0, &s[1..]),
+            _ => (1.0, &s[..]),
+        };
+        let axis = match rest {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return None,
+        };
+        Some(Some(Quadrant { axis, sign }))
+    }
+}
+
+/// `[glenoid]`: the glenoid frame and the GH stability model (the GH force
+/// inside a cone over the glenoid, Dickerson et al. 2007).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GlenoidSpec {
@@ -608,13 +643,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<ModelFile, ModelError> {
 /// # Errors
 /// As [`parse_model`], or the file cannot be read.
 pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-        file: file.clone(),
-        line: 0,
-        field: "file".into(),
-        message: format!("cannot read: {e}"),
-    })?;
+    let (file, text) = read_text(path, |e| format!("cannot read: {e}"))?;
     parse_model(&text, &file)
 }
 
@@ -627,12 +656,62 @@ pub fn validate_model(m: &ModelFile, file: &str) -> Result<(), ModelError> {
     validate(&Checker { file, text: "" }, m)
 }
 
+/// The names a model defines, each with its index, for the references
+/// between sections.
+struct Names<'m> {
+    bodies: BTreeMap<&'m str, usize>,
+    joints: BTreeMap<&'m str, usize>,
+    obstacles: BTreeMap<&'m str, usize>,
+    wrap_objects: BTreeMap<&'m str, usize>,
+}
+
+impl Names<'_> {
+    /// `s` names the ground or a body.
+    fn body_ref(
+        &self,
+        ck: &Checker<'_>,
+        s: &Spanned<String>,
+        field: String,
+    ) -> Result<(), ModelError> {
+        let n = s.get_ref().as_str();
+        if n == "ground" || self.bodies.contains_key(n) {
+            Ok(())
+        } else {
+            Err(ck.err(s.span(), field, format!("unknown body `{n}`")))
+        }
+    }
+}
+
+/// Every check of [`validate_model`], section by section in file order;
+/// the first violation is the error.
 fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     let g = m.model.gravity.value();
     if !g.iter().all(|v| v.is_finite()) {
         return Err(ck.err(0..0, "model.gravity", "expected three finite numbers"));
     }
-    // names
+    let mut names = Names {
+        bodies: bodies(ck, m)?,
+        joints: BTreeMap::new(),
+        obstacles: BTreeMap::new(),
+        wrap_objects: BTreeMap::new(),
+    };
+    names.joints = joints(ck, m, &names)?;
+    names.obstacles = obstacles(ck, m, &names)?;
+    names.wrap_objects = wrap_objects(ck, m, &names)?;
+    muscles(ck, m, &names)?;
+    contacts(ck, m, &names)?;
+    glenoid(ck, m, &names)?;
+    if let Some(c) = &m.criterion {
+        if c.kind == CriterionKind::J1 && (c.c1.is_none() || c.c2.is_none() || c.c3.is_none()) {
+            return Err(ck.err(0..0, "criterion", "j1 needs c1, c2 and c3"));
+        }
+    }
+    Ok(())
+}
+
+/// `[[body]]`: unique names other than `ground`, positive mass and
+/// principal moments, a finite centre of mass.
+fn bodies<'m>(ck: &Checker<'_>, m: &'m ModelFile) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut bodies: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, b) in m.body.iter().enumerate() {
         let name = b.name.get_ref().as_str();
@@ -667,14 +746,17 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
-    let body_ref = |s: &Spanned<String>, field: String| -> Result<(), ModelError> {
-        let n = s.get_ref().as_str();
-        if n == "ground" || bodies.contains_key(n) {
-            Ok(())
-        } else {
-            Err(ck.err(s.span(), field, format!("unknown body `{n}`")))
-        }
-    };
+    Ok(bodies)
+}
+
+/// `[[joint]]`: unique names, known parent and child, one parent joint per
+/// body, the coordinates and axis or rotation sequence the kind needs, and
+/// every body reached by a joint.
+fn joints<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut joints: BTreeMap<&str, usize> = BTreeMap::new();
     let mut children: BTreeMap<&str, usize> = BTreeMap::new();
     let mut coords: BTreeMap<&str, usize> = BTreeMap::new();
@@ -687,8 +769,8 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                 format!("duplicate joint `{name}`"),
             ));
         }
-        body_ref(&j.parent, format!("joint[{i}].parent"))?;
-        body_ref(&j.child, format!("joint[{i}].child"))?;
+        names.body_ref(ck, &j.parent, format!("joint[{i}].parent"))?;
+        names.body_ref(ck, &j.child, format!("joint[{i}].child"))?;
         let child = j.child.get_ref().as_str();
         if child == "ground" {
             return Err(ck.err(
@@ -773,9 +855,9 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
-    for (name, _) in bodies.iter() {
+    for (name, _) in names.bodies.iter() {
         if !children.contains_key(name) {
-            let i = bodies[name];
+            let i = names.bodies[name];
             return Err(ck.err(
                 m.body[i].name.span(),
                 format!("body[{i}].name"),
@@ -783,6 +865,16 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(joints)
+}
+
+/// `[[obstacle]]`: unique names, a known body, a positive radius, a
+/// cylinder's axis.
+fn obstacles<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut obstacles: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, o) in m.obstacle.iter().enumerate() {
         let name = o.name.get_ref().as_str();
@@ -793,7 +885,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                 format!("duplicate obstacle `{name}`"),
             ));
         }
-        body_ref(&o.body, format!("obstacle[{i}].body"))?;
+        names.body_ref(ck, &o.body, format!("obstacle[{i}].body"))?;
         ck.positive(&o.radius, format!("obstacle[{i}].radius"))?;
         if o.kind == ObstacleKind::Cylinder && o.axis.is_none() {
             return Err(ck.err(
@@ -803,18 +895,29 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(obstacles)
+}
+
+/// `[[wrap_object]]`: names unique among obstacles and wrap objects, a
+/// known body, a finite pose, the dimensions the shape needs, a valid
+/// quadrant.
+fn wrap_objects<'m>(
+    ck: &Checker<'_>,
+    m: &'m ModelFile,
+    names: &Names<'m>,
+) -> Result<BTreeMap<&'m str, usize>, ModelError> {
     let mut wrap_objects: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, w) in m.wrap_object.iter().enumerate() {
         let name = w.name.get_ref().as_str();
         let at = |f: &str| format!("wrap_object[{i}].{f}");
-        if obstacles.contains_key(name) || wrap_objects.insert(name, i).is_some() {
+        if names.obstacles.contains_key(name) || wrap_objects.insert(name, i).is_some() {
             return Err(ck.err(
                 w.name.span(),
                 at("name"),
                 format!("duplicate obstacle or wrap object `{name}`"),
             ));
         }
-        body_ref(&w.body, at("body"))?;
+        names.body_ref(ck, &w.body, at("body"))?;
         let finite3 = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
         if !finite3(w.translation.value()) || !finite3(w.xyz_body_rotation_deg.value()) {
             return Err(ck.err(
@@ -858,7 +961,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             },
         }
         if let Some(q) = &w.quadrant {
-            if crate::path_wrap::Quadrant::parse(q.get_ref()).is_none() {
+            if Quadrant::parse(q.get_ref()).is_none() {
                 return Err(ck.err(
                     q.span(),
                     at("quadrant"),
@@ -870,6 +973,12 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
+    Ok(wrap_objects)
+}
+
+/// `[[muscle]]`: unique muscle and bundle names, at least one bundle each,
+/// and every bundle as [`check_bundle`] says.
+fn muscles(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     let mut bundle_names: BTreeMap<&str, ()> = BTreeMap::new();
     let mut muscle_names: BTreeMap<&str, ()> = BTreeMap::new();
     for (mi, mu) in m.muscle.iter().enumerate() {
@@ -898,113 +1007,135 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
                     format!("duplicate bundle `{bname}`"),
                 ));
             }
-            ck.positive(&b.f0, at("f0"))?;
-            ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
-            ck.positive(&b.volume, at("volume"))?;
-            ck.positive(&b.pcsa, at("pcsa"))?;
-            let slack = b.tendon_slack_length.get_ref().value();
-            if !(slack.is_finite() && slack >= 0.0) {
-                return Err(ck.err(
-                    b.tendon_slack_length.span(),
-                    at("tendon_slack_length"),
-                    format!("expected a finite number >= 0, got {slack}"),
-                ));
-            }
-            let pen = b.pennation_deg.get_ref().value();
-            if !(pen.is_finite() && (0.0..90.0).contains(&pen)) {
-                return Err(ck.err(
-                    b.pennation_deg.span(),
-                    at("pennation_deg"),
-                    format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
-                ));
-            }
-            let pts = b.points.get_ref();
-            if pts.len() < 2 {
-                return Err(ck.err(
-                    b.points.span(),
-                    at("points"),
-                    format!("a path needs at least two points, got {}", pts.len()),
-                ));
-            }
-            for (pi, p) in pts.iter().enumerate() {
-                body_ref(&p.body, at(&format!("points[{pi}].body")))?;
-                if !p.position.value().iter().all(|v| v.is_finite()) {
-                    return Err(ck.err(
-                        p.body.span(),
-                        at(&format!("points[{pi}].position")),
-                        "expected three finite numbers",
-                    ));
-                }
-            }
-            for (wi, w) in b.wrap.iter().enumerate() {
-                let o = w.obstacle.get_ref().as_str();
-                if !obstacles.contains_key(o) {
-                    return Err(ck.err(
-                        w.obstacle.span(),
-                        at(&format!("wrap[{wi}].obstacle")),
-                        format!("unknown obstacle `{o}`"),
-                    ));
-                }
-                let s = *w.segment.get_ref();
-                if s + 1 >= pts.len() {
-                    return Err(ck.err(
-                        w.segment.span(),
-                        at(&format!("wrap[{wi}].segment")),
-                        format!(
-                            "segment {s} does not exist: the path has {} segments",
-                            pts.len() - 1
-                        ),
-                    ));
-                }
-            }
-            if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
-                return Err(ck.err(
-                    b.name.span(),
-                    at("path_wrap"),
-                    "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
-                ));
-            }
-            for (wi, w) in b.path_wrap.iter().enumerate() {
-                let o = w.object.get_ref().as_str();
-                if !wrap_objects.contains_key(o) {
-                    return Err(ck.err(
-                        w.object.span(),
-                        at(&format!("path_wrap[{wi}].object")),
-                        format!("unknown wrap object `{o}`"),
-                    ));
-                }
-                let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
-                let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
-                if !(first < last && last < pts.len()) {
-                    return Err(ck.err(
-                        w.object.span(),
-                        at(&format!("path_wrap[{wi}].first")),
-                        format!(
-                            "range {first}..={last} is not within the {} path points (first < last)",
-                            pts.len()
-                        ),
-                    ));
-                }
-            }
-            if let Some(t) = &b.thelen {
-                let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
-                    .iter()
-                    .all(|x| x.is_finite() && *x > 0.0)
-                    && t.flen.is_finite()
-                    && t.flen > 1.0;
-                if !ok {
-                    return Err(ck.err(
-                        b.name.span(),
-                        at("thelen"),
-                        "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
-                    ));
-                }
-            }
+            check_bundle(ck, names, b, &at)?;
         }
     }
+    Ok(())
+}
+
+/// One bundle: positive parameters, slack length and pennation in range, a
+/// path of at least two points on known bodies, wraps over known obstacles
+/// or wrap objects (not both) on existing segments, valid Thelen curves.
+fn check_bundle(
+    ck: &Checker<'_>,
+    names: &Names<'_>,
+    b: &Bundle,
+    at: &dyn Fn(&str) -> String,
+) -> Result<(), ModelError> {
+    ck.positive(&b.f0, at("f0"))?;
+    ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
+    ck.positive(&b.volume, at("volume"))?;
+    ck.positive(&b.pcsa, at("pcsa"))?;
+    let slack = b.tendon_slack_length.get_ref().value();
+    if !(slack.is_finite() && slack >= 0.0) {
+        return Err(ck.err(
+            b.tendon_slack_length.span(),
+            at("tendon_slack_length"),
+            format!("expected a finite number >= 0, got {slack}"),
+        ));
+    }
+    let pen = b.pennation_deg.get_ref().value();
+    if !(pen.is_finite() && (0.0..90.0).contains(&pen)) {
+        return Err(ck.err(
+            b.pennation_deg.span(),
+            at("pennation_deg"),
+            format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
+        ));
+    }
+    let pts = b.points.get_ref();
+    if pts.len() < 2 {
+        return Err(ck.err(
+            b.points.span(),
+            at("points"),
+            format!("a path needs at least two points, got {}", pts.len()),
+        ));
+    }
+    for (pi, p) in pts.iter().enumerate() {
+        names.body_ref(ck, &p.body, at(&format!("points[{pi}].body")))?;
+        if !p.position.value().iter().all(|v| v.is_finite()) {
+            return Err(ck.err(
+                p.body.span(),
+                at(&format!("points[{pi}].position")),
+                "expected three finite numbers",
+            ));
+        }
+    }
+    for (wi, w) in b.wrap.iter().enumerate() {
+        let o = w.obstacle.get_ref().as_str();
+        if !names.obstacles.contains_key(o) {
+            return Err(ck.err(
+                w.obstacle.span(),
+                at(&format!("wrap[{wi}].obstacle")),
+                format!("unknown obstacle `{o}`"),
+            ));
+        }
+        let s = *w.segment.get_ref();
+        if s + 1 >= pts.len() {
+            return Err(ck.err(
+                w.segment.span(),
+                at(&format!("wrap[{wi}].segment")),
+                format!(
+                    "segment {s} does not exist: the path has {} segments",
+                    pts.len() - 1
+                ),
+            ));
+        }
+    }
+    if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
+        return Err(ck.err(
+            b.name.span(),
+            at("path_wrap"),
+            "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
+        ));
+    }
+    for (wi, w) in b.path_wrap.iter().enumerate() {
+        let o = w.object.get_ref().as_str();
+        if !names.wrap_objects.contains_key(o) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].object")),
+                format!("unknown wrap object `{o}`"),
+            ));
+        }
+        let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
+        let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
+        if !(first < last && last < pts.len()) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].first")),
+                format!(
+                    "range {first}..={last} is not within the {} path points (first < last)",
+                    pts.len()
+                ),
+            ));
+        }
+    }
+    if let Some(t) = &b.thelen {
+        let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+            && t.flen.is_finite()
+            && t.flen > 1.0;
+        if !ok {
+            return Err(ck.err(
+                b.name.span(),
+                at("thelen"),
+                "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `[[contact]]`: known bodies, positive semi-axes, at least one point.
+fn contacts(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     for (i, c) in m.contact.iter().enumerate() {
-        body_ref(&c.body, format!("contact[{i}].body"))?;
-        body_ref(&c.ellipsoid_body, format!("contact[{i}].ellipsoid_body"))?;
+        names.body_ref(ck, &c.body, format!("contact[{i}].body"))?;
+        names.body_ref(
+            ck,
+            &c.ellipsoid_body,
+            format!("contact[{i}].ellipsoid_body"),
+        )?;
         if !c
             .radii
             .get_ref()
@@ -1026,16 +1157,22 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             ));
         }
     }
+    Ok(())
+}
+
+/// `[glenoid]`: a known non-weld joint, non-zero finite directions,
+/// thresholds >= 0.
+fn glenoid(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
     if let Some(g) = &m.glenoid {
         let jn = g.joint.get_ref().as_str();
-        if !joints.contains_key(jn) {
+        if !names.joints.contains_key(jn) {
             return Err(ck.err(
                 g.joint.span(),
                 "glenoid.joint",
                 format!("unknown joint `{jn}`"),
             ));
         }
-        if m.joint[joints[jn]].kind == JointKind::Weld {
+        if m.joint[names.joints[jn]].kind == JointKind::Weld {
             return Err(ck.err(
                 g.joint.span(),
                 "glenoid.joint",
@@ -1073,17 +1210,13 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
             }
         }
     }
-    if let Some(c) = &m.criterion {
-        if c.kind == CriterionKind::J1 && (c.c1.is_none() || c.c2.is_none() || c.c3.is_none()) {
-            return Err(ck.err(0..0, "criterion", "j1 needs c1, c2 and c3"));
-        }
-    }
     Ok(())
 }
 
 #[cfg(test)]
-mod tests_support {
-    /// A valid model for the parser tests.
+pub(crate) mod tests_support {
+    /// A valid model (one hinge, one bundle wrapped over a sphere), the
+    /// fixture of every unit test that needs a small model file.
     pub const GOOD: &str = r#"
 [model]
 name = "test"

@@ -3,7 +3,7 @@
 //! models imported from OpenSim (`[[wrap_object]]` and a bundle's
 //! `path_wrap` in the model file).
 //!
-//! Unlike [`crate::path`], where each obstacle belongs to one fixed segment,
+//! Unlike [`crate::biomech::path`], where each obstacle belongs to one fixed segment,
 //! a wrap object here may act on any segment within its range, and the
 //! wrap objects of a path see each other's tangent points:
 //!
@@ -40,49 +40,20 @@
 //!   differ only by a rotation about the segment, which changes a wrapped
 //!   length at second order).
 //!
-//! Lengthening speed and force directions follow [`crate::path`]: straight
+//! Lengthening speed and force directions follow [`crate::biomech::path`]: straight
 //! parts between consecutive polyline points, tangent points as material
 //! points of the wrap object's body.
 
 use std::f64::consts::PI;
 
-use crate::path::{
-    add, check_points, cross, dot, finite, norm, scale, sub, BundlePath, Contact, PathError,
-    PathPoint, PointForce, RigidMotion, SegmentPath, MIN_LENGTH,
+use crate::biomech::geometry::{add, cross, dot, finite, norm, scale, sub};
+use crate::biomech::path::{
+    check_points, BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath,
+    MIN_LENGTH,
 };
-
-/// A side constraint: the path must pass where coordinate `axis` of the
-/// object's frame has the sign `sign`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Quadrant {
-    /// 0 = x, 1 = y, 2 = z.
-    pub axis: usize,
-    /// +1 or −1.
-    pub sign: f64,
-}
+use crate::formats::model::Quadrant;
 
 impl Quadrant {
-    /// `"all"` → `Some(None)`; `"x"`, `"+x"` → +x; `"-y"` → −y; anything
-    /// else `None`.
-    pub fn parse(s: &str) -> Option<Option<Quadrant>> {
-        let s = s.trim().to_ascii_lowercase();
-        if s == "all" {
-            return Some(None);
-        }
-        let (sign, rest) = match s.as_bytes().first()? {
-            b'-' => (-1.0, &s[1..]),
-            b'+' => (1.0, &s[1..]),
-            _ => (1.0, &s[..]),
-        };
-        let axis = match rest {
-            "x" => 0,
-            "y" => 1,
-            "z" => 2,
-            _ => return None,
-        };
-        Some(Some(Quadrant { axis, sign }))
-    }
-
     fn holds(&self, v: [f64; 3]) -> bool {
         dsign(v[self.axis]) == self.sign
     }
@@ -196,6 +167,53 @@ pub fn wrapped_path(
     objects: &[WrapObject],
     wraps: &[PathWrap],
 ) -> Result<BundlePath, PathError> {
+    check_wraps(points, objects, wraps)?;
+    let mut path: Vec<Node> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Node {
+            kind: Kind::Point(i),
+            x: p.position,
+            arc: 0.0,
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..wraps.len()).collect();
+    let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
+    let mut last_length = f64::INFINITY;
+    let mut result = vec![Outcome::NoWrap; wraps.len()];
+    for kk in 0..max_iterations {
+        for slot in 0..order.len() {
+            let wi = order[slot];
+            let w = &wraps[wi];
+            let o = &objects[w.object];
+            result[slot] = wrap_over(&mut path, o, w, wi);
+        }
+        let length = polyline_length(&path);
+        if (length - last_length).abs() < LOOP_TOLERANCE {
+            break;
+        }
+        last_length = length;
+        if kk == 0
+            && wraps.len() > 1
+            && result[0] == Outcome::NoWrap
+            && result[1] == Outcome::Inside
+        {
+            order.swap(0, 1);
+            let first = order[1];
+            path.retain(|n| n.wrap() != Some(first));
+        }
+    }
+    assemble(points, objects, wraps, &path)
+}
+
+/// Checks the points and the wraps: no coincident consecutive points, each
+/// wrap on an existing object with a valid range, positive sizes and a
+/// finite pose.
+fn check_wraps(
+    points: &[PathPoint],
+    objects: &[WrapObject],
+    wraps: &[PathWrap],
+) -> Result<(), PathError> {
     check_points(points)?;
     for k in 0..points.len() - 1 {
         if norm(sub(points[k + 1].position, points[k].position)) <= MIN_LENGTH {
@@ -224,99 +242,72 @@ pub fn wrapped_path(
             return Err(PathError::NonFiniteObstacle { obstacle: j });
         }
     }
+    Ok(())
+}
 
-    let mut path: Vec<Node> = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| Node {
-            kind: Kind::Point(i),
-            x: p.position,
-            arc: 0.0,
-        })
-        .collect();
-    let mut order: Vec<usize> = (0..wraps.len()).collect();
-    let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
-    let mut last_length = f64::INFINITY;
-    let mut result = vec![Outcome::NoWrap; wraps.len()];
-    for kk in 0..max_iterations {
-        for slot in 0..order.len() {
-            let wi = order[slot];
-            let w = &wraps[wi];
-            let o = &objects[w.object];
-            path.retain(|n| n.wrap() != Some(wi));
-            let pos = |i: usize| {
-                path.iter()
-                    .position(|n| matches!(n.kind, Kind::Point(p) if p == i))
-                    .expect("path points stay in the path")
-            };
-            let (start, end) = (pos(w.first), pos(w.last));
-            let mut best: Option<(usize, [f64; 3], [f64; 3], f64)> = None;
-            let mut min_change = f64::INFINITY;
-            result[slot] = Outcome::NoWrap;
-            for pt1 in start..end {
-                let (a, b) = (&path[pt1], &path[pt1 + 1]);
-                if a.wrap().is_some() && a.wrap() == b.wrap() {
-                    continue;
-                }
-                let p1 = to_object(o, a.x);
-                let p2 = to_object(o, b.x);
-                let outcome = wrap_line(o, p1, p2);
-                result[slot] = outcome;
-                if let Outcome::Wrapped {
-                    t1,
-                    t2,
-                    arc,
-                    mandatory,
-                } = outcome
-                {
-                    let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
-                    if mandatory {
-                        best = Some((pt1, t1, t2, arc));
-                        break;
-                    }
-                    if change < min_change {
-                        min_change = change;
-                        best = Some((pt1, t1, t2, arc));
-                    }
-                }
-            }
-            if let Some((pt1, t1, t2, arc)) = best {
-                let g1 = to_ground(o, t1);
-                let g2 = to_ground(o, t2);
-                path.insert(
-                    pt1 + 1,
-                    Node {
-                        kind: Kind::Tangent { wrap: wi },
-                        x: g1,
-                        arc: 0.0,
-                    },
-                );
-                path.insert(
-                    pt1 + 2,
-                    Node {
-                        kind: Kind::Tangent { wrap: wi },
-                        x: g2,
-                        arc,
-                    },
-                );
-            }
+/// One pass of wrap `wi` (on object `o`) over the current path: its
+/// tangent points removed, then inserted again on the segment of its range
+/// that it wraps (the first where wrapping is mandatory, else the one it
+/// lengthens least). Returns the outcome on the last segment tried.
+fn wrap_over(path: &mut Vec<Node>, o: &WrapObject, w: &PathWrap, wi: usize) -> Outcome {
+    path.retain(|n| n.wrap() != Some(wi));
+    let pos = |i: usize| {
+        path.iter()
+            .position(|n| matches!(n.kind, Kind::Point(p) if p == i))
+            .expect("path points stay in the path")
+    };
+    let (start, end) = (pos(w.first), pos(w.last));
+    let mut best: Option<(usize, [f64; 3], [f64; 3], f64)> = None;
+    let mut min_change = f64::INFINITY;
+    let mut last_outcome = Outcome::NoWrap;
+    for pt1 in start..end {
+        let (a, b) = (&path[pt1], &path[pt1 + 1]);
+        if a.wrap().is_some() && a.wrap() == b.wrap() {
+            continue;
         }
-        let length = polyline_length(&path);
-        if (length - last_length).abs() < LOOP_TOLERANCE {
-            break;
-        }
-        last_length = length;
-        if kk == 0
-            && wraps.len() > 1
-            && result[0] == Outcome::NoWrap
-            && result[1] == Outcome::Inside
+        let p1 = to_object(o, a.x);
+        let p2 = to_object(o, b.x);
+        let outcome = wrap_line(o, p1, p2);
+        last_outcome = outcome;
+        if let Outcome::Wrapped {
+            t1,
+            t2,
+            arc,
+            mandatory,
+        } = outcome
         {
-            order.swap(0, 1);
-            let first = order[1];
-            path.retain(|n| n.wrap() != Some(first));
+            let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
+            if mandatory {
+                best = Some((pt1, t1, t2, arc));
+                break;
+            }
+            if change < min_change {
+                min_change = change;
+                best = Some((pt1, t1, t2, arc));
+            }
         }
     }
-    assemble(points, objects, wraps, &path)
+    if let Some((pt1, t1, t2, arc)) = best {
+        let g1 = to_ground(o, t1);
+        let g2 = to_ground(o, t2);
+        path.insert(
+            pt1 + 1,
+            Node {
+                kind: Kind::Tangent { wrap: wi },
+                x: g1,
+                arc: 0.0,
+            },
+        );
+        path.insert(
+            pt1 + 2,
+            Node {
+                kind: Kind::Tangent { wrap: wi },
+                x: g2,
+                arc,
+            },
+        );
+    }
+    last_outcome
 }
 
 fn polyline_length(path: &[Node]) -> f64 {
@@ -391,7 +382,7 @@ fn assemble(
         if len <= MIN_LENGTH {
             continue;
         }
-        let u = scale(d, 1.0 / len);
+        let u = scale(1.0 / len, d);
         let sp = dot(sub(velocity_of(b), velocity_of(a)), u);
         s.length += len;
         s.speed += sp;
@@ -468,7 +459,7 @@ fn cylinder(
     } else {
         0.0
     };
-    let near = add(p1, scale(d, t));
+    let near = add(p1, scale(t, d));
     let crosses = near[0].hypot(near[1]) < r && t > 0.0 && t < 1.0;
     let mandatory = match quadrant {
         None => {
@@ -605,7 +596,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) {
         return Outcome::NoWrap;
     }
-    let sv = add(p2, scale(d, 0.5 * (l1 + l2)));
+    let sv = add(p2, scale(0.5 * (l1 + l2), d));
     let mut c1 = closest_on_ellipsoid(a, sv);
     if let Some(q) = quadrant {
         if !q.holds(c1) {
@@ -618,10 +609,10 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     if !(nn > 0.0) {
         return Outcome::NoWrap;
     }
-    let n = scale(normal, 1.0 / nn);
+    let n = scale(1.0 / nn, normal);
     let e1 = unit(d);
     let e2 = cross(n, e1);
-    let o = scale(n, dot(n, p1));
+    let o = scale(dot(n, p1), n);
     // ellipse in the plane: wᵀ Q w + 2 bᵀ w + c = 0 with x = o + w0 e1 + w1 e2
     let dg = [
         1.0 / (a[0] * a[0]),
@@ -657,7 +648,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
     let from_angle = |phi: f64| {
         let r = [ax * phi.cos(), bx * phi.sin()];
         let w = [ca * r[0] - sa * r[1] + w0[0], sa * r[0] + ca * r[1] + w0[1]];
-        add(o, add(scale(e1, w[0]), scale(e2, w[1])))
+        add(o, add(scale(w[0], e1), scale(w[1], e2)))
     };
     let (cp1, cp2, cc) = (to_circle(p1), to_circle(p2), to_circle(c1));
     if cp1[0].hypot(cp1[1]) <= 1.0 || cp2[0].hypot(cp2[1]) <= 1.0 {
@@ -700,7 +691,7 @@ fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let n = norm(a);
     if n > 0.0 {
-        scale(a, 1.0 / n)
+        scale(1.0 / n, a)
     } else {
         a
     }
@@ -709,7 +700,7 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::path::{bundle_path, Obstacle, Surface, WrapSide};
+    use crate::biomech::path::{bundle_path, Obstacle, Surface, WrapSide};
 
     const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -765,7 +756,7 @@ mod tests {
     }
 
     /// A segment crossing an unconstrained cylinder wraps the short way;
-    /// the length equals the exact geodesic of `crate::path` on that side.
+    /// the length equals the exact geodesic of `crate::biomech::path` on that side.
     #[test]
     fn crossing_cylinder_is_the_geodesic() {
         let (p, s) = ([-0.1, 0.01, -0.02], [0.08, 0.005, 0.03]);
@@ -828,7 +819,7 @@ mod tests {
     }
 
     /// On a sphere (an ellipsoid with equal semi-axes) the planar wrap is a
-    /// great circle: the length equals `crate::path`'s sphere geodesic,
+    /// great circle: the length equals `crate::biomech::path`'s sphere geodesic,
     /// and the tangent lines are tangent (⊥ the radius).
     #[test]
     fn sphere_wrap_is_the_great_circle() {
@@ -905,7 +896,7 @@ mod tests {
             }
             if let Some(q) = q {
                 // the arc passes on the quadrant's side
-                let mid = scale(add(c.first, c.last), 0.5);
+                let mid = scale(0.5, add(c.first, c.last));
                 assert_eq!(
                     dsign(mid[1]),
                     Quadrant::parse(q).unwrap().unwrap().sign,
