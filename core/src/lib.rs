@@ -13,8 +13,9 @@
 //! ```
 //!
 //! The data are borrowed as a [`WindowQp`]; all other memory is one
-//! caller-provided `f64` slice of [`Dims::workspace_len`] values, so a
-//! firmware can keep it in a `static` and a host in a `Vec`. After
+//! caller-provided `f64` slice of [`Dims::workspace_len`] values and one
+//! `u32` slice of [`Dims::index_len`] values, so a firmware can keep them
+//! in `static`s and a host in `Vec`s. After
 //! [`Solver::new`] nothing allocates, prints or panics on numeric data:
 //! NaN in gives [`SolveStatus::InvalidInput`] out.
 //!
@@ -33,36 +34,25 @@
 //! WMIDO with window `k` and step `l`, activation dynamics on or off). A
 //! [`Marcher`] streams frames through windows in fixed memory and hands
 //! back one [`FrameResult`] per frame, in order.
+//!
+//! Two layers, each a module: [`qp`], the window-QP interior-point solver,
+//! which knows nothing of muscles; and [`muscle`], the muscle problem, which
+//! builds window QPs and solves them through the [`WindowSolver`] trait
+//! (implemented by [`Solver`], and on the host by a reference solver). The
+//! dense kernels both use are in a private `linalg` module. The items of
+//! both layers are re-exported here, flat, for short paths.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-mod activation;
-mod criterion;
-mod dims;
-mod error;
-mod frame;
-mod glenoid;
-mod ipm;
-mod kkt;
 mod linalg;
-mod march;
-mod math;
-mod problem;
-mod reduce;
-mod rows;
-mod schur;
-mod settings;
-mod workspace;
+pub mod muscle;
+pub mod qp;
 
-pub use activation::ActivationDynamics;
-pub use criterion::Criterion;
-pub use dims::Dims;
-pub use error::{Error, SolveStatus};
-pub use frame::{Frame, GhModel, Glenoid, Model, MuscleDims};
-pub use glenoid::GhForce;
-pub use kkt::Path;
-pub use march::{window_dims, FrameResult, MarchStats, Marcher, Method, WindowSolver};
-pub use problem::WindowQp;
-pub use settings::{Factorization, Settings};
-pub use workspace::{Info, Solver};
+pub use muscle::{
+    window_dims, ActivationDynamics, Criterion, Frame, FrameResult, GhForce, GhModel, Glenoid,
+    MarchStats, Marcher, Method, Model, MuscleDims, WindowSolver,
+};
+pub use qp::{
+    Dims, Error, Factorization, Info, KktBackend, Settings, SolveStatus, Solver, WindowQp,
+};

@@ -5,7 +5,11 @@
 //! partial sums combined as `(s0 + s1) + (s2 + s3)`), with no fused
 //! multiply-add, so the bits are the same on every target.
 
-use crate::math::sqrt;
+/// Correctly rounded square root (IEEE 754), the same bits on every target.
+#[inline]
+pub(crate) fn sqrt(x: f64) -> f64 {
+    libm::sqrt(x)
+}
 
 /// `Σ a_i b_i` in a fixed, target-independent order.
 #[inline]

@@ -1,7 +1,6 @@
 //! Solver settings: plain data with documented defaults.
 
-use crate::error::Error;
-use crate::kkt::Path;
+use super::error::Error;
 
 /// Which factorization of the Newton system to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,21 +16,8 @@ pub enum Factorization {
     Schur,
 }
 
-impl Factorization {
-    /// The path for a window where the Schur path `applies` and is
-    /// `cheaper` or not.
-    pub(crate) fn choose(self, applies: bool, cheaper: bool) -> Path {
-        match self {
-            Factorization::Riccati => Path::Riccati,
-            Factorization::Schur if applies => Path::Schur,
-            Factorization::Auto if applies && cheaper => Path::Schur,
-            _ => Path::Riccati,
-        }
-    }
-}
-
 /// Interior-point settings. Tolerances are relative, as in clarabel 0.11,
-/// measured in the ∞-norm (see [`crate::Info`]).
+/// measured in the ∞-norm (see [`crate::qp::Info`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Settings {

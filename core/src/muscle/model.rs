@@ -5,7 +5,7 @@
 //! (Lagrange multipliers of the kinematic joints, N or N·m) then `na`
 //! muscle-bundle activations (dimensionless, in `[0, 1]`).
 
-use crate::error::Error;
+use crate::qp::Error;
 
 /// Sizes of the muscle problem, fixed per model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -18,6 +18,13 @@ pub enum Error {
         /// `f64` given.
         given: usize,
     },
+    /// The index workspace slice is shorter than [`crate::Dims::index_len`].
+    IndexWorkspaceTooSmall {
+        /// `u32` needed.
+        needed: usize,
+        /// `u32` given.
+        given: usize,
+    },
     /// The window has more frames than the capacity the solver was made for,
     /// or none.
     WindowTooLarge {
@@ -61,6 +68,12 @@ impl fmt::Display for Error {
             Error::InvalidDims => write!(f, "invalid window dimensions"),
             Error::WorkspaceTooSmall { needed, given } => {
                 write!(f, "workspace too small: {given} f64 given, {needed} needed")
+            }
+            Error::IndexWorkspaceTooSmall { needed, given } => {
+                write!(
+                    f,
+                    "index workspace too small: {given} u32 given, {needed} needed"
+                )
             }
             Error::WindowTooLarge { frames, capacity } => {
                 write!(

@@ -12,7 +12,7 @@
 //! −a_t (1/Δt + 1/τ_deact) + a_{t−1}/Δt <= 0            (u >= 0)
 //! ```
 
-use crate::math::sqrt;
+use crate::linalg::sqrt;
 
 /// Activation and deactivation time constants, s.
 #[derive(Clone, Copy, Debug, PartialEq)]

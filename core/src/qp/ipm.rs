@@ -10,13 +10,21 @@
 //! combined (corrector) step with the same factorization → step to the
 //! boundary, damped by `max_step_fraction`.
 
-use crate::error::{Error, SolveStatus};
-use crate::linalg::{axpy, dot, norm_inf};
-use crate::math::sqrt;
-use crate::problem::WindowQp;
-use crate::reduce::add_reduced_hessian;
-use crate::rows::rows_of;
-use crate::workspace::{Info, Solver};
+use super::error::{Error, SolveStatus};
+use super::kkt::{Kkt, KktData, KktError, NO_PICK};
+use super::layout::PerFrame;
+use super::problem::WindowQp;
+use super::reduce::add_reduced_hessian;
+use super::rows::{diagonal_coef, Rows};
+use super::solver::{Info, Solver};
+use crate::linalg::{axpy, dot, norm_inf, sqrt};
+
+/// The [`Rows`] of a solver's current window (disjoint field borrows).
+macro_rules! rows {
+    ($s:expr) => {
+        Rows::new($s.dims, &$s.reduced, &$s.kkt.weights.aug)
+    };
+}
 
 /// Scalars measured at one iterate.
 #[derive(Clone, Copy, Debug)]
@@ -50,7 +58,7 @@ enum Step {
     Centred { sigma_mu: f64 },
 }
 
-impl Solver<'_> {
+impl<'w> Solver<'w> {
     /// Solves a window QP. Structural problems are errors; everything that
     /// can go wrong with the numbers is the returned [`Info::status`].
     /// Nothing allocates; the time is bounded by `max_iter` iterations of
@@ -69,33 +77,59 @@ impl Solver<'_> {
         let early = if !qp.values_ok() {
             Some(SolveStatus::InvalidInput)
         } else {
-            self.reduce(qp).err()
+            self.reduced.reduce(self.dims, &mut self.qr, qp).err()
         };
         if let Some(status) = early {
             self.info = Info::empty(status);
-            for out in [
-                &mut self.xo,
-                &mut self.yo,
-                &mut self.zgo,
-                &mut self.zlo,
-                &mut self.zhi,
-                &mut self.zco,
-            ] {
-                out.window_mut(qp.frames).fill(f64::NAN);
-            }
+            self.sol.fill_nan(qp.frames);
             return Ok(self.info);
         }
         let status = self.iterate();
         self.info.status = status;
-        self.info.objective = self.recover(qp);
+        self.info.objective =
+            self.reduced
+                .recover(self.dims, qp, &self.iterate, &mut self.qr, &mut self.sol);
         Ok(self.info)
     }
 
+    /// The Newton system's storage with what it reads (disjoint borrows):
+    /// the reduced problem, `s`, `z`, and the row scratch `cv`.
+    fn kkt_parts(&mut self) -> (KktData<'_>, &mut Kkt<'w>, &mut PerFrame<'w>) {
+        let kd = KktData {
+            dims: self.dims,
+            frames: self.frames,
+            static_reg: self.settings.static_reg,
+            red: &self.reduced,
+            s: &self.iterate.s,
+            z: &self.iterate.z,
+        };
+        (kd, &mut self.kkt, &mut self.res.cv)
+    }
+
+    /// Sets the barrier weights and the row choice for the current iterate.
+    fn update_weights(&mut self) {
+        let (kd, kkt, _) = self.kkt_parts();
+        kkt.update_weights(&kd);
+    }
+
+    /// Factors the Newton system for the current iterate.
+    fn factor(&mut self) -> Result<(), KktError> {
+        let (kd, kkt, _) = self.kkt_parts();
+        kkt.factor(&kd)
+    }
+
+    /// Solves the Newton system for the right-hand side in `kkt.vec`.
+    fn kkt_solve(&mut self) {
+        let refine_steps = self.settings.refine_steps;
+        let (kd, kkt, cv) = self.kkt_parts();
+        let kkt_error = kkt.solve(&kd, cv, refine_steps);
+        self.info.kkt_error = kkt_error;
+    }
+
     fn iterate(&mut self) -> SolveStatus {
-        self.scan_coupling();
-        let (applies, cheaper) = self.schur_fits();
-        self.path = self.settings.factorization.choose(applies, cheaper);
-        self.info.path = self.path;
+        let factorization = self.settings.factorization;
+        let (kd, kkt, _) = self.kkt_parts();
+        self.info.backend = kkt.choose(&kd, factorization);
         if self.initial_point().is_err() {
             return SolveStatus::NumericalError;
         }
@@ -149,8 +183,8 @@ impl Solver<'_> {
             self.newton(Step::Affine);
             let alpha_aff = self.step_to_boundary().min(1.0);
             let k = self.frames;
-            self.dsa.window_mut(k).copy_from_slice(self.ds.window(k));
-            self.dza.window_mut(k).copy_from_slice(self.dz.window(k));
+            self.dir.ds_aff.window_mut(k).copy_from_slice(self.dir.ds.window(k));
+            self.dir.dz_aff.window_mut(k).copy_from_slice(self.dir.dz.window(k));
             let (sigma, mu, mu_aff) = match self.active_rows() {
                 0 => (0.0, 0.0, 0.0),
                 count => {
@@ -187,13 +221,13 @@ impl Solver<'_> {
                 }
                 return SolveStatus::NumericalError;
             }
-            axpy(alpha, self.dx.window(k), self.x.window_mut(k));
+            axpy(alpha, self.kkt.vec.dx.window(k), self.iterate.x.window_mut(k));
             let mr = self.dims.reduced_m();
             for t in 0..k {
-                axpy(alpha, &self.dy.at(t)[..mr], self.y.at_mut(t));
+                axpy(alpha, &self.kkt.vec.dy.at(t)[..mr], self.iterate.y.at_mut(t));
             }
-            axpy(alpha, self.ds.window(k), self.s.window_mut(k));
-            axpy(alpha, self.dz.window(k), self.z.window_mut(k));
+            axpy(alpha, self.dir.ds.window(k), self.iterate.s.window_mut(k));
+            axpy(alpha, self.dir.dz.window(k), self.iterate.z.window_mut(k));
             have_step = true;
         }
         SolveStatus::MaxIterations
@@ -201,7 +235,7 @@ impl Solver<'_> {
 
     /// Number of active inequality rows in the window.
     fn active_rows(&self) -> usize {
-        self.mask
+        self.reduced.mask
             .window(self.frames)
             .iter()
             .filter(|m| **m != 0.0)
@@ -211,14 +245,15 @@ impl Solver<'_> {
     /// The starting point of CVXOPT's `coneqp`: the least-squares point of
     /// `min ½xᵀH̃x + g̃ᵀx + ½‖s‖²` s.t. `Ex = e`, `Cx + s = h`, with `s` and
     /// `z = −s` shifted into the positive orthant.
-    fn initial_point(&mut self) -> Result<(), crate::kkt::KktError> {
+    fn initial_point(&mut self) -> Result<(), KktError> {
         let k = self.frames;
-        let mask = self.mask.window(k);
+        let mask = self.reduced.mask.window(k);
         for (i, (s, z)) in self
+            .iterate
             .s
             .window_mut(k)
             .iter_mut()
-            .zip(self.z.window_mut(k).iter_mut())
+            .zip(self.iterate.z.window_mut(k).iter_mut())
             .enumerate()
         {
             *s = 1.0;
@@ -227,42 +262,42 @@ impl Solver<'_> {
         self.update_weights();
         self.factor()?;
         // kx = −g̃ + Σ_diag-rows c h, ky = [e; h of the dense rows]
-        let kx = self.kx.window_mut(k);
-        for (v, g) in kx.iter_mut().zip(self.gc.window(k)) {
+        let kx = self.kkt.vec.kx.window_mut(k);
+        for (v, g) in kx.iter_mut().zip(self.reduced.gc.window(k)) {
             *v = -*g;
         }
-        let aug = self.aug.window(k);
-        for (i, v) in self.qv.window_mut(k).iter_mut().enumerate() {
-            *v = if aug[i] == 0.0 { self.rhs.data[i] } else { 0.0 };
+        let aug = self.kkt.weights.aug.window(k);
+        for (i, v) in self.res.qv.window_mut(k).iter_mut().enumerate() {
+            *v = if aug[i] == 0.0 { self.reduced.rhs.data[i] } else { 0.0 };
         }
         {
-            let rows = rows_of!(self);
-            rows.apply_t(k, self.qv.window(k), self.kx.window_mut(k));
+            let rows = rows!(self);
+            rows.apply_t(k, self.res.qv.window(k), self.kkt.vec.kx.window_mut(k));
         }
         let mr = self.dims.reduced_m();
         for t in 0..k {
-            let rows = rows_of!(self);
-            let ky = self.ky.at_mut(t);
+            let rows = rows!(self);
+            let ky = self.kkt.vec.ky.at_mut(t);
             ky.fill(0.0);
-            ky[..mr].copy_from_slice(self.erhs.at(t));
-            let rhs = self.rhs.at(t);
+            ky[..mr].copy_from_slice(self.reduced.erhs.at(t));
+            let rhs = self.reduced.rhs.at(t);
             for (a, row) in rows.complicating(t).enumerate() {
                 ky[mr + a] = rhs[row];
             }
         }
         self.kkt_solve();
-        self.x.window_mut(k).copy_from_slice(self.dx.window(k));
+        self.iterate.x.window_mut(k).copy_from_slice(self.kkt.vec.dx.window(k));
         for t in 0..k {
-            self.y.at_mut(t).copy_from_slice(&self.dy.at(t)[..mr]);
+            self.iterate.y.at_mut(t).copy_from_slice(&self.kkt.vec.dy.at(t)[..mr]);
         }
         {
-            let rows = rows_of!(self);
+            let rows = rows!(self);
             for t in 0..k {
-                rows.apply(t, self.x.window(k), self.cv.at_mut(t));
+                rows.apply(t, self.iterate.x.window(k), self.res.cv.at_mut(t));
             }
         }
-        let mask = self.mask.window(k);
-        let (rhs, cv) = (self.rhs.window(k), self.cv.window(k));
+        let mask = self.reduced.mask.window(k);
+        let (rhs, cv) = (self.reduced.rhs.window(k), self.res.cv.window(k));
         let (mut smin, mut smax) = (f64::INFINITY, f64::NEG_INFINITY);
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
@@ -273,8 +308,8 @@ impl Solver<'_> {
         // s = s̃ + shift_s > 0 and z = −s̃ + shift_z > 0
         let shift_s = if smin <= 0.0 { 1.0 - smin } else { 0.0 };
         let shift_z = if smax >= 0.0 { 1.0 + smax } else { 0.0 };
-        let s = self.s.window_mut(k);
-        let z = self.z.window_mut(k);
+        let s = self.iterate.s.window_mut(k);
+        let z = self.iterate.z.window_mut(k);
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
                 let st = rhs[i] - cv[i];
@@ -294,12 +329,12 @@ impl Solver<'_> {
         let k = self.frames;
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
         // atz = Eᵀy + Cᵀz
-        self.atz.window_mut(k).fill(0.0);
+        self.res.atz.window_mut(k).fill(0.0);
         {
-            let rows = rows_of!(self);
-            rows.apply_t(k, self.z.window(k), self.atz.window_mut(k));
+            let rows = rows!(self);
+            rows.apply_t(k, self.iterate.z.window(k), self.res.atz.window_mut(k));
             for t in 0..k {
-                rows.apply(t, self.x.window(k), self.cv.at_mut(t));
+                rows.apply(t, self.iterate.x.window(k), self.res.cv.at_mut(t));
             }
         }
         let mut x_hx = 0.0;
@@ -307,11 +342,11 @@ impl Solver<'_> {
         let mut ey = 0.0;
         let mut konst = 0.0;
         for t in 0..k {
-            let (x, y) = (self.x.at(t), self.y.at(t));
-            let atz = self.atz.at_mut(t);
-            let em = self.emat.at(t);
-            let rp = self.rp.at_mut(t);
-            let er = self.erhs.at(t);
+            let (x, y) = (self.iterate.x.at(t), self.iterate.y.at(t));
+            let atz = self.res.atz.at_mut(t);
+            let em = self.reduced.emat.at(t);
+            let rp = self.res.rp.at_mut(t);
+            let er = self.reduced.erhs.at(t);
             for r in 0..mr {
                 let row = &em[r * nc..(r + 1) * nc];
                 if y[r] != 0.0 {
@@ -320,15 +355,15 @@ impl Solver<'_> {
                 rp[r] = dot(row, x) - er[r];
                 ey += er[r] * y[r];
             }
-            let rd = self.rd.at_mut(t);
-            let (hc, gc) = (self.hc.at(t), self.gc.at(t));
+            let rd = self.res.rd.at_mut(t);
+            let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
             for j in 0..nc {
                 let hx = hc[j] * x[j];
                 rd[j] = atz[j] + gc[j] + hx;
                 x_hx += x[j] * hx;
                 gx += gc[j] * x[j];
             }
-            let (hu, tm) = (self.hu.at(t), self.tmat.at(t));
+            let (hu, tm) = (self.reduced.hu.at(t), self.reduced.tmat.at(t));
             for i in 0..nu {
                 if hu[i] != 0.0 {
                     let ti = &tm[i * nc..(i + 1) * nc];
@@ -337,11 +372,11 @@ impl Solver<'_> {
                     x_hx += hu[i] * tx * tx;
                 }
             }
-            konst += self.konst.at(t)[0];
+            konst += self.reduced.konst.at(t)[0];
         }
-        let (mask, rhs, cv) = (self.mask.window(k), self.rhs.window(k), self.cv.window(k));
-        let (s, z) = (self.s.window(k), self.z.window(k));
-        let ri = self.ri.window_mut(k);
+        let (mask, rhs, cv) = (self.reduced.mask.window(k), self.reduced.rhs.window(k), self.res.cv.window(k));
+        let (s, z) = (self.iterate.s.window(k), self.iterate.z.window(k));
+        let ri = self.res.ri.window_mut(k);
         let mut hz = 0.0;
         let mut sz = 0.0;
         let mut count = 0usize;
@@ -360,12 +395,12 @@ impl Solver<'_> {
                 ri[i] = 0.0;
             }
         }
-        let x_n = norm_inf(self.x.window(k));
-        let y_n = norm_inf(self.y.window(k));
-        let prim = norm_inf(self.rp.window(k)).max(ri_n);
-        let prim_scale = (norm_inf(self.erhs.window(k)).max(rhs_n) + x_n + s_n).max(1.0);
-        let dual = norm_inf(self.rd.window(k));
-        let dual_scale = (norm_inf(self.gc.window(k)) + x_n + y_n.max(z_n)).max(1.0);
+        let x_n = norm_inf(self.iterate.x.window(k));
+        let y_n = norm_inf(self.iterate.y.window(k));
+        let prim = norm_inf(self.res.rp.window(k)).max(ri_n);
+        let prim_scale = (norm_inf(self.reduced.erhs.window(k)).max(rhs_n) + x_n + s_n).max(1.0);
+        let dual = norm_inf(self.res.rd.window(k));
+        let dual_scale = (norm_inf(self.reduced.gc.window(k)) + x_n + y_n.max(z_n)).max(1.0);
         let pobj = 0.5 * x_hx + gx + konst;
         // The duality gap `pobj − dobj` equals `sᵀz` up to the residuals; `sᵀz`
         // is free of the cancellation that `eᵀy + hᵀz` suffers near the end.
@@ -378,7 +413,7 @@ impl Solver<'_> {
             pobj,
             mu: if count > 0 { sz / count as f64 } else { 0.0 },
             farkas_obj: ey + hz,
-            farkas_res: norm_inf(self.atz.window(k)),
+            farkas_res: norm_inf(self.res.atz.window(k)),
         }
     }
 
@@ -397,10 +432,10 @@ impl Solver<'_> {
             Step::Centred { sigma_mu } => s[i] * z[i] - sigma_mu,
         };
         {
-            let (mask, aug) = (self.mask.window(k), self.aug.window(k));
-            let (s, z, ri) = (self.s.window(k), self.z.window(k), self.ri.window(k));
-            let (dsa, dza) = (self.dsa.window(k), self.dza.window(k));
-            let qv = self.qv.window_mut(k);
+            let (mask, aug) = (self.reduced.mask.window(k), self.kkt.weights.aug.window(k));
+            let (s, z, ri) = (self.iterate.s.window(k), self.iterate.z.window(k), self.res.ri.window(k));
+            let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
+            let qv = self.res.qv.window_mut(k);
             for i in 0..mask.len() {
                 qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
                     (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
@@ -410,47 +445,47 @@ impl Solver<'_> {
             }
         }
         // kx = −rd − Cᵀq, ky = [−rp; −r_i + r_c/z of the dense rows]
-        for (v, r) in self.kx.window_mut(k).iter_mut().zip(self.rd.window(k)) {
+        for (v, r) in self.kkt.vec.kx.window_mut(k).iter_mut().zip(self.res.rd.window(k)) {
             *v = -*r;
         }
-        for v in self.qv.window_mut(k).iter_mut() {
+        for v in self.res.qv.window_mut(k).iter_mut() {
             *v = -*v;
         }
         {
-            let rows = rows_of!(self);
-            rows.apply_t(k, self.qv.window(k), self.kx.window_mut(k));
+            let rows = rows!(self);
+            rows.apply_t(k, self.res.qv.window(k), self.kkt.vec.kx.window_mut(k));
         }
-        for v in self.qv.window_mut(k).iter_mut() {
+        for v in self.res.qv.window_mut(k).iter_mut() {
             *v = -*v;
         }
         for t in 0..k {
-            let rows = rows_of!(self);
-            let ky = self.ky.at_mut(t);
+            let rows = rows!(self);
+            let ky = self.kkt.vec.ky.at_mut(t);
             ky.fill(0.0);
-            for (v, rp) in ky[..mr].iter_mut().zip(self.rp.at(t)) {
+            for (v, rp) in ky[..mr].iter_mut().zip(self.res.rp.at(t)) {
                 *v = -*rp;
             }
-            let (s, z, ri) = (self.s.at(t), self.z.at(t), self.ri.at(t));
-            let (dsa, dza) = (self.dsa.at(t), self.dza.at(t));
+            let (s, z, ri) = (self.iterate.s.at(t), self.iterate.z.at(t), self.res.ri.at(t));
+            let (dsa, dza) = (self.dir.ds_aff.at(t), self.dir.dz_aff.at(t));
             for (a, row) in rows.complicating(t).enumerate() {
                 ky[mr + a] = -ri[row] + rc_of(row, s, z, dsa, dza) / z[row];
             }
         }
         self.kkt_solve();
         {
-            let rows = rows_of!(self);
+            let rows = rows!(self);
             for t in 0..k {
-                rows.apply(t, self.dx.window(k), self.cv.at_mut(t));
+                rows.apply(t, self.kkt.vec.dx.window(k), self.res.cv.at_mut(t));
             }
         }
-        let mask = self.mask.window(k);
+        let mask = self.reduced.mask.window(k);
         let (ri, cv, w, qv) = (
-            self.ri.window(k),
-            self.cv.window(k),
-            self.w.window(k),
-            self.qv.window(k),
+            self.res.ri.window(k),
+            self.res.cv.window(k),
+            self.kkt.weights.w.window(k),
+            self.res.qv.window(k),
         );
-        let (ds, dz) = (self.ds.window_mut(k), self.dz.window_mut(k));
+        let (ds, dz) = (self.dir.ds.window_mut(k), self.dir.dz.window_mut(k));
         for i in 0..mask.len() {
             if mask[i] != 0.0 {
                 ds[i] = -ri[i] - cv[i];
@@ -461,9 +496,9 @@ impl Solver<'_> {
             }
         }
         for t in 0..k {
-            let rows = rows_of!(self);
-            let dy = self.dy.at(t);
-            let dz = self.dz.at_mut(t);
+            let rows = rows!(self);
+            let dy = self.kkt.vec.dy.at(t);
+            let dz = self.dir.dz.at_mut(t);
             for (a, row) in rows.complicating(t).enumerate() {
                 dz[row] = dy[mr + a];
             }
@@ -487,35 +522,35 @@ impl Solver<'_> {
         let (nc, mr, r) = (d.coupled_len(), d.reduced_m(), d.rows());
         // zero the dz of the chosen rows (`pick`, set with the weights)
         for t in 0..k {
-            let (pick, dz) = (self.pick.at(t), &mut self.dz.data[t * r..(t + 1) * r]);
+            let (pick, dz) = (self.kkt.weights.pick.at(t), &mut self.dir.dz.data[t * r..(t + 1) * r]);
             for j in 0..nc {
-                if pick[j] >= 0.0 {
+                if pick[j] != NO_PICK {
                     dz[pick[j] as usize] = 0.0;
                 }
             }
         }
         for t in (0..k).rev() {
-            let ex = self.ex.at_mut(t);
-            ex.copy_from_slice(self.rd.at(t));
+            let ex = self.kkt.vec.ex.at_mut(t);
+            ex.copy_from_slice(self.res.rd.at(t));
             {
-                let rows = rows_of!(self);
-                rows.apply_t_frame(t, k, self.dz.window(k), self.ex.at_mut(t));
+                let rows = rows!(self);
+                rows.apply_t_frame(t, k, self.dir.dz.window(k), self.kkt.vec.ex.at_mut(t));
             }
-            let (dx, dy) = (self.dx.at(t), self.dy.at(t));
-            let ex = self.ex.at_mut(t);
-            add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), dx, ex);
-            let em = self.emat.at(t);
+            let (dx, dy) = (self.kkt.vec.dx.at(t), self.kkt.vec.dy.at(t));
+            let ex = self.kkt.vec.ex.at_mut(t);
+            add_reduced_hessian(self.reduced.hc.at(t), self.reduced.hu.at(t), self.reduced.tmat.at(t), dx, ex);
+            let em = self.reduced.emat.at(t);
             for rr in 0..mr {
                 if dy[rr] != 0.0 {
                     axpy(dy[rr], &em[rr * nc..(rr + 1) * nc], ex);
                 }
             }
-            let pick = self.pick.at(t);
+            let pick = self.kkt.weights.pick.at(t);
             for j in 0..nc {
-                if pick[j] >= 0.0 {
+                if pick[j] != NO_PICK {
                     let row = pick[j] as usize;
-                    let coef = row_coef(self, t, row);
-                    self.dz.data[t * r + row] = -self.ex.at(t)[j] / coef;
+                    let coef = diagonal_coef(&d, &self.reduced, t, row);
+                    self.dir.dz.data[t * r + row] = -self.kkt.vec.ex.at(t)[j] / coef;
                 }
             }
         }
@@ -524,12 +559,12 @@ impl Solver<'_> {
     /// Largest `α` with `s + α ds >= 0` and `z + α dz >= 0` (may exceed 1).
     fn step_to_boundary(&self) -> f64 {
         let k = self.frames;
-        let mask = self.mask.window(k);
+        let mask = self.reduced.mask.window(k);
         let (s, z, ds, dz) = (
-            self.s.window(k),
-            self.z.window(k),
-            self.ds.window(k),
-            self.dz.window(k),
+            self.iterate.s.window(k),
+            self.iterate.z.window(k),
+            self.dir.ds.window(k),
+            self.dir.dz.window(k),
         );
         let mut alpha = f64::INFINITY;
         for i in 0..mask.len() {
@@ -548,12 +583,12 @@ impl Solver<'_> {
     /// `Σ (s + α ds)(z + α dz)` over the active rows, for the current step.
     fn complementarity_after(&self, alpha: f64) -> f64 {
         let k = self.frames;
-        let mask = self.mask.window(k);
+        let mask = self.reduced.mask.window(k);
         let (s, z, ds, dz) = (
-            self.s.window(k),
-            self.z.window(k),
-            self.ds.window(k),
-            self.dz.window(k),
+            self.iterate.s.window(k),
+            self.iterate.z.window(k),
+            self.dir.ds.window(k),
+            self.dir.dz.window(k),
         );
         let mut sum = 0.0;
         for i in 0..mask.len() {
@@ -573,13 +608,13 @@ impl Solver<'_> {
         let k = self.frames;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let v = match ray {
-            Ray::Iterate => core::mem::take(&mut self.x.data),
-            Ray::Step => core::mem::take(&mut self.dx.data),
+            Ray::Iterate => core::mem::take(&mut self.iterate.x.data),
+            Ray::Step => core::mem::take(&mut self.kkt.vec.dx.data),
         };
         let found = self.is_ray(&v[..k * nc], nc, mr);
         match ray {
-            Ray::Iterate => self.x.data = v,
-            Ray::Step => self.dx.data = v,
+            Ray::Iterate => self.iterate.x.data = v,
+            Ray::Step => self.kkt.vec.dx.data = v,
         }
         found
     }
@@ -594,27 +629,27 @@ impl Solver<'_> {
         let mut worst = 0.0f64;
         for t in 0..k {
             let dx = &v[t * nc..(t + 1) * nc];
-            descent -= dot(self.gc.at(t), dx) / nd;
-            let ex = self.ex.at_mut(t);
+            descent -= dot(self.reduced.gc.at(t), dx) / nd;
+            let ex = self.kkt.vec.ex.at_mut(t);
             ex.fill(0.0);
-            add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), dx, ex);
+            add_reduced_hessian(self.reduced.hc.at(t), self.reduced.hu.at(t), self.reduced.tmat.at(t), dx, ex);
             for e in ex.iter_mut() {
                 *e /= nd;
             }
             worst = worst.max(norm_inf(ex));
-            let em = self.emat.at(t);
+            let em = self.reduced.emat.at(t);
             for r in 0..mr {
                 worst = worst.max((dot(&em[r * nc..(r + 1) * nc], dx) / nd).abs());
             }
         }
         {
-            let rows = rows_of!(self);
+            let rows = rows!(self);
             for t in 0..k {
-                rows.apply(t, v, self.cv.at_mut(t));
+                rows.apply(t, v, self.res.cv.at_mut(t));
             }
         }
-        let mask = self.mask.window(k);
-        for (c, m) in self.cv.window(k).iter().zip(mask) {
+        let mask = self.reduced.mask.window(k);
+        for (c, m) in self.res.cv.window(k).iter().zip(mask) {
             if *m != 0.0 {
                 worst = worst.max(*c / nd);
             }
@@ -623,73 +658,3 @@ impl Solver<'_> {
     }
 }
 
-/// Coefficient on `x_{t,j}` of a diagonal row chosen by [`dominant_row`].
-fn row_coef(sv: &Solver<'_>, t: usize, row: usize) -> f64 {
-    let d = sv.dims;
-    let o = d.p() + 2 * d.uncoupled_len();
-    let oc = d.p() + 2 * d.n();
-    if row >= oc {
-        sv.cpd.at(t)[row - oc]
-    } else if row < o + d.coupled_len() {
-        -1.0
-    } else {
-        1.0
-    }
-}
-
-/// Chooses, with the current weights, the row whose `dz` each
-/// `(t, j)` takes from its stationarity row; stored in `pick` as the row
-/// index (a small integer, exact in an f64) or −1.
-pub(crate) fn choose_picks(sv: &mut Solver<'_>) {
-    let k = sv.frames;
-    let nc = sv.dims.coupled_len();
-    let pick = core::mem::take(&mut sv.pick.data);
-    for t in 0..k {
-        for j in 0..nc {
-            pick[t * nc + j] = match dominant_row(sv, t, j) {
-                Some((row, _)) => row as f64,
-                None => -1.0,
-            };
-        }
-    }
-    sv.pick.data = pick;
-}
-
-/// The diagonal row (a bound of `x_{t,j}` or a rate row of frame `t` on
-/// `j` that is not a complicating row) whose `w c²` dominates the diagonal of
-/// `Φ` at `(t, j)`, with its coefficient `c` on `x_{t,j}`; or `None`.
-fn dominant_row(sv: &Solver<'_>, t: usize, j: usize) -> Option<(usize, f64)> {
-    let d = sv.dims;
-    let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());
-    let o = p + 2 * nu;
-    let oc = p + 2 * d.n();
-    let (mask, w, aug) = (sv.mask.at(t), sv.w.at(t), sv.aug.at(t));
-    let mut total = sv.hc.at(t)[j];
-    let mut best: Option<(usize, f64, f64)> = None;
-    let mut consider = |row: usize, c: f64| {
-        if mask[row] == 0.0 || aug[row] != 0.0 {
-            return;
-        }
-        let v = w[row] * c * c;
-        total += v;
-        if best.is_none_or(|(_, _, b)| v > b) {
-            best = Some((row, c, v));
-        }
-    };
-    consider(o + j, -1.0);
-    consider(o + nc + j, 1.0);
-    let cd = sv.cpd.at(t);
-    for l in (j..q).step_by(nc.max(1)) {
-        consider(oc + l, cd[l]);
-    }
-    if t + 1 < sv.frames {
-        let (wn, ce) = (sv.w.at(t + 1), sv.cpe.at(t + 1));
-        for l in (j..q).step_by(nc.max(1)) {
-            total += ce[l] * ce[l] * wn[oc + l];
-        }
-    }
-    match best {
-        Some((row, c, v)) if v > total - v => Some((row, c)),
-        _ => None,
-    }
-}

@@ -14,22 +14,23 @@
 //!
 //! Absent rows (`mask = 0`) give 0 and take no multiplier.
 
-use crate::dims::Dims;
+use super::dims::Dims;
+use super::layout::PerFrame;
+use super::reduce::Reduced;
 use crate::linalg::{axpy, dot};
-use crate::workspace::PerFrame;
 
 /// Borrowed view of the row data of a window.
 pub(crate) struct Rows<'a> {
-    pub(crate) dims: &'a Dims,
-    pub(crate) tmat: &'a PerFrame<'a>,
-    pub(crate) gmat: &'a PerFrame<'a>,
-    pub(crate) mask: &'a PerFrame<'a>,
-    pub(crate) cpe: &'a PerFrame<'a>,
-    pub(crate) cpd: &'a PerFrame<'a>,
-    pub(crate) aug: &'a PerFrame<'a>,
+    dims: Dims,
+    tmat: &'a PerFrame<'a>,
+    gmat: &'a PerFrame<'a>,
+    mask: &'a PerFrame<'a>,
+    cpe: &'a PerFrame<'a>,
+    cpd: &'a PerFrame<'a>,
+    aug: &'a PerFrame<'a>,
     /// Per frame: the scale of each uncoupled-bound row pair (`nu`), see
-    /// `Solver::reduce`.
-    pub(crate) tscale: &'a PerFrame<'a>,
+    /// [`Reduced::reduce`].
+    tscale: &'a PerFrame<'a>,
 }
 
 /// Coefficients of one row on the window's coupled variables.
@@ -40,24 +41,21 @@ pub(crate) enum Coef<'a> {
     Coupling { j: usize, e: f64, d: f64 },
 }
 
-/// Builds a [`Rows`] view from a solver's fields (disjoint field borrows).
-macro_rules! rows_of {
-    ($s:expr) => {
-        $crate::rows::Rows {
-            dims: &$s.dims,
-            tmat: &$s.tmat,
-            gmat: &$s.gmat,
-            mask: &$s.mask,
-            cpe: &$s.cpe,
-            cpd: &$s.cpd,
-            aug: &$s.aug,
-            tscale: &$s.tscale,
-        }
-    };
-}
-pub(crate) use rows_of;
-
 impl<'a> Rows<'a> {
+    /// The rows of the reduced problem `red` with the complicating rows `aug`.
+    pub(crate) fn new(dims: Dims, red: &'a Reduced<'a>, aug: &'a PerFrame<'a>) -> Rows<'a> {
+        Rows {
+            dims,
+            tmat: &red.tmat,
+            gmat: &red.gmat,
+            mask: &red.mask,
+            cpe: &red.cpe,
+            cpd: &red.cpd,
+            aug,
+            tscale: &red.tscale,
+        }
+    }
+
     /// The inequality rows of frame `t` kept in range-space form (complicating
     /// rows) this iteration, in increasing order: the dense rows that exist,
     /// then the selected coupling rows.
@@ -68,7 +66,7 @@ impl<'a> Rows<'a> {
 
     /// Coefficients of row `row` of frame `t`.
     pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
-        let d = self.dims;
+        let d = &self.dims;
         let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
         let oc = p + 2 * d.n();
         if row < p {
@@ -98,7 +96,7 @@ impl<'a> Rows<'a> {
     /// `out = (C v)_t` for frame `t`; `v` is the window's coupled-variable
     /// vector (`frames · nc`), `out` has `R` entries.
     pub(crate) fn apply(&self, t: usize, v: &[f64], out: &mut [f64]) {
-        let d = self.dims;
+        let d = &self.dims;
         let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
         let vt = &v[t * nc..(t + 1) * nc];
         let mask = self.mask.at(t);
@@ -154,7 +152,7 @@ impl<'a> Rows<'a> {
     /// `out += (Cᵀ w)_t`, the part of `Cᵀ w` on frame `t`'s variables: its
     /// own rows, and the `e` terms of frame `t + 1`'s coupling rows.
     pub(crate) fn apply_t_frame(&self, t: usize, frames: usize, w: &[f64], out: &mut [f64]) {
-        let d = self.dims;
+        let d = &self.dims;
         let (p, nc, nu, r, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
         let wt = &w[t * r..(t + 1) * r];
         let mask = self.mask.at(t);
@@ -191,5 +189,18 @@ impl<'a> Rows<'a> {
                 }
             }
         }
+    }
+}
+
+/// Coefficient on `x_{t,j}` of the diagonal row `row` of frame `t` (a
+/// coupled bound or a coupling row).
+pub(crate) fn diagonal_coef(d: &Dims, red: &Reduced<'_>, t: usize, row: usize) -> f64 {
+    let oc = d.coupling_rows().start;
+    if row >= oc {
+        red.cpd.at(t)[row - oc]
+    } else if row < d.coupled_lower_rows().end {
+        -1.0
+    } else {
+        1.0
     }
 }

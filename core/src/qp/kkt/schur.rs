@@ -23,10 +23,46 @@
 //! `≈ k² na² nc + (k na)³/3`, far below the Riccati sweep's `k nc³` for short
 //! windows; a window without coupling rows factors frame by frame.
 
-use crate::kkt::KktError;
+use super::riccati::Riccati;
+use super::system::{KktData, KktError, Weights};
 use crate::linalg::{axpy, axpy4, cholesky, dot, solve_lower, solve_lower_t};
-use crate::rows::{rows_of, Coef};
-use crate::workspace::Solver;
+use crate::qp::layout::storage;
+use crate::qp::rows::Coef;
+
+storage! {
+    /// The Schur backend's storage. `g`, `j`, `m` and `ell` are the Riccati
+    /// backend's factor blocks, lent for the solves that use this backend
+    /// ([`Schur::borrow_from`]).
+    pub(crate) struct Schur<'w> |s| {
+        /// `G_j = Φ_j⁻¹`, all `k × k` entries per variable, `[t][s][j]`
+        /// (`t >= s`); needs `k² nc` of the lent `k nc²`.
+        g: lent(s.nc * s.nc),
+        /// `J` per frame, variable-major: `J[j·na + a]` is the coefficient
+        /// of `x_{t,j}` in row `a`.
+        j: lent(s.nc * s.na),
+        /// `M = J Φ⁻¹ Jᵀ + D`: per frame (a window without coupling rows),
+        /// else one `n_tot × n_tot` matrix from the start (column-major lower).
+        m: lent(s.na * s.na),
+        /// Multipliers `ℓ_t` of the tridiagonal `Φ_j = L D Lᵀ`, `nc`.
+        ell: lent(s.nc),
+        /// Full pivots `D` of `Φ_j = L D Lᵀ`, `nc`.
+        pivot: frames(s.nc),
+        /// Final pivots `π̄` of the per-variable eliminations, `nc`.
+        pbar: frames(s.nc),
+        /// Transformed right-hand sides `β` of the banded solve, `nc`.
+        beta: frames(s.nc),
+        /// Multiplier slots of a correction.
+        corr_y: frames(s.slots),
+        /// Slot of each coupling row of one frame, `q`.
+        slot: indices(s.q),
+        /// Frame 0's right-hand sides and `Σ_{R_1} e ν` per variable, `2 nc`.
+        b0: reals(2 * s.nc),
+        /// The window's `ν_J` packed contiguously.
+        packed: frames(s.na),
+        /// A window vector of coupled variables (a correction).
+        corr_x: frames(s.nc),
+    }
+}
 
 /// Most coupling rows per variable and frame the banded elimination takes.
 pub(crate) const MAX_ROWS_PER_VAR: usize = 4;
@@ -58,23 +94,80 @@ impl VarRows {
     }
 }
 
-impl Solver<'_> {
-    /// `(applies, cheaper)`: whether the Schur path can take the current
-    /// window (no Hessian on the uncoupled variables, at most
+/// Number of rows of `J` in frame `t`: reduced equalities and the dense
+/// rows that exist. They are the first slots of the frame's multipliers.
+#[inline]
+fn j_count(wt: &Weights<'_>, t: usize) -> usize {
+    wt.j_rows[t] as usize
+}
+
+/// `Σ_t` [`j_count`]: the order of `M`.
+fn schur_size(kd: &KktData<'_>, wt: &Weights<'_>) -> usize {
+    (0..kd.frames).map(|t| j_count(wt, t)).sum()
+}
+
+/// [`schur_size`] from the masks, before the counts are set.
+fn schur_size_from_masks(kd: &KktData<'_>) -> usize {
+    let d = kd.dims;
+    let dense = d.dense_rows().end;
+    (0..kd.frames)
+        .map(|t| {
+            d.reduced_m()
+                + kd.red.mask.at(t)[..dense]
+                    .iter()
+                    .filter(|m| **m != 0.0)
+                    .count()
+        })
+        .sum()
+}
+
+/// The own diagonal of `x_{t,j}`: cost, bound weights, regularization.
+fn own_diag(kd: &KktData<'_>, wt: &Weights<'_>, t: usize, j: usize) -> f64 {
+    let d = kd.dims;
+    let (lower, upper) = (d.coupled_lower_rows().start, d.coupled_upper_rows().start);
+    let w = wt.w.at(t);
+    let a = kd.red.hc.at(t)[j] + w[lower + j] + w[upper + j];
+    a + kd.static_reg * (a + 1.0)
+}
+
+impl<'w> Schur<'w> {
+    /// Takes the Riccati backend's factor blocks for the solves on this
+    /// backend.
+    pub(crate) fn borrow_from(&mut self, r: &mut Riccati<'w>) {
+        self.g.data = core::mem::take(&mut r.l.data);
+        self.j.data = core::mem::take(&mut r.y.data);
+        self.m.data = core::mem::take(&mut r.lm.data);
+        self.ell.data = core::mem::take(&mut r.omega.data);
+    }
+
+    /// Gives the blocks of [`Schur::borrow_from`] back.
+    pub(crate) fn give_back(&mut self, r: &mut Riccati<'w>) {
+        r.l.data = core::mem::take(&mut self.g.data);
+        r.y.data = core::mem::take(&mut self.j.data);
+        r.lm.data = core::mem::take(&mut self.m.data);
+        r.omega.data = core::mem::take(&mut self.ell.data);
+    }
+}
+
+impl Schur<'_> {
+    /// `(applies, cheaper)`: whether the Schur backend can take the window
+    /// of `kd` (no Hessian on the uncoupled variables, at most
     /// [`MAX_ROWS_PER_VAR`] coupling rows per variable, `M` and the
-    /// tridiagonal inverses fit the storage the Riccati factors would use),
-    /// and whether a flop estimate says it is cheaper.
-    pub(crate) fn schur_fits(&self) -> (bool, bool) {
-        let d = self.dims;
-        let k = self.frames;
+    /// tridiagonal inverses fit the factor blocks it borrows), and whether a
+    /// flop estimate says it is cheaper. `couples`: the window has a
+    /// coupling row.
+    pub(crate) fn fits(kd: &KktData<'_>, couples: bool) -> (bool, bool) {
+        let d = kd.dims;
+        let k = kd.frames;
         let nc = d.coupled_len();
-        if nc == 0 || self.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc {
+        if nc == 0 || kd.red.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc {
             return (false, false);
         }
-        let n_tot = self.schur_size_from_masks();
-        let separable = !self.window_couples();
+        let n_tot = schur_size_from_masks(kd);
+        let separable = !couples;
         let m_need = if separable { 0 } else { n_tot * n_tot };
-        if m_need > self.mfac.data.len() || k * k * nc > self.lfac.data.len() {
+        let (m_capacity, g_capacity) = Riccati::factor_capacity(&d);
+        if m_need > m_capacity || k * k * nc > g_capacity {
             return (false, false);
         }
         let na = (n_tot as f64) / (k as f64);
@@ -94,66 +187,16 @@ impl Solver<'_> {
         (true, schur <= riccati)
     }
 
-    /// Number of rows of `J` in frame `t`: reduced equalities and the dense
-    /// rows that exist. They are the first slots of the frame's multipliers.
-    fn j_count(&self, t: usize) -> usize {
-        // cached by `update_weights` (a small integer, exact in an f64)
-        self.counts.at(t)[1] as usize
-    }
-
-    /// `Σ_t` [`Self::j_count`]: the order of `M`.
-    fn schur_size(&self) -> usize {
-        (0..self.frames).map(|t| self.j_count(t)).sum()
-    }
-
-    /// [`Self::schur_size`] from the masks, before the counts are cached.
-    fn schur_size_from_masks(&self) -> usize {
-        let d = self.dims;
-        let dense = d.p() + 2 * d.uncoupled_len();
-        (0..self.frames)
-            .map(|t| {
-                d.reduced_m()
-                    + self.mask.at(t)[..dense]
-                        .iter()
-                        .filter(|m| **m != 0.0)
-                        .count()
-            })
-            .sum()
-    }
-
-    /// True when some coupling row of the window exists (cached per solve).
-    fn window_couples(&self) -> bool {
-        self.couples_any
-    }
-
-    /// Computes what [`Self::window_couples`] returns, once per solve.
-    pub(crate) fn scan_coupling(&mut self) {
-        let d = self.dims;
-        let oc = d.p() + 2 * d.n();
-        self.couples_any =
-            (0..self.frames).any(|t| self.mask.at(t)[oc..].iter().any(|m| *m != 0.0));
-    }
-
-    /// The own diagonal of `x_{t,j}`: cost, bound weights, regularization.
-    fn own_diag(&self, t: usize, j: usize) -> f64 {
-        let d = self.dims;
-        let (nc, o) = (d.coupled_len(), d.p() + 2 * d.uncoupled_len());
-        let w = self.w.at(t);
-        let a = self.hc.at(t)[j] + w[o + j] + w[o + nc + j];
-        a + self.settings.static_reg * (a + 1.0)
-    }
-
-    /// Fills `cslot` with the multiplier slot of every coupling row of frame
+    /// Fills `slot` with the multiplier slot of every coupling row of frame
     /// `t` that exists (they follow the `J` rows in slot order).
-    fn coupling_slots(&mut self, t: usize) {
-        let d = self.dims;
-        let oc = d.p() + 2 * d.n();
-        let mut slot = self.j_count(t);
-        let mask = self.mask.at(t);
+    fn coupling_slots(&mut self, kd: &KktData<'_>, wt: &Weights<'_>, t: usize) {
+        let d = kd.dims;
+        let oc = d.coupling_rows().start;
+        let mut slot = j_count(wt, t) as u32;
+        let mask = kd.red.mask.at(t);
         for l in 0..d.q() {
             if mask[oc + l] != 0.0 {
-                // a small integer, exact in an f64 (the workspace holds f64 only)
-                self.cslot[l] = slot as f64;
+                self.slot[l] = slot;
                 slot += 1;
             }
         }
@@ -161,12 +204,12 @@ impl Solver<'_> {
 
     /// The coupling rows of variable `j` in frame `t` (after
     /// [`Self::coupling_slots`] for `t`).
-    fn var_rows(&self, t: usize, j: usize) -> VarRows {
-        let d = self.dims;
+    fn var_rows(&self, kd: &KktData<'_>, t: usize, j: usize) -> VarRows {
+        let d = kd.dims;
         let (nc, q) = (d.coupled_len(), d.q());
-        let oc = d.p() + 2 * d.n();
-        let (mask, s, z) = (self.mask.at(t), self.s.at(t), self.z.at(t));
-        let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
+        let oc = d.coupling_rows().start;
+        let (mask, s, z) = (kd.red.mask.at(t), kd.s.at(t), kd.z.at(t));
+        let (ce, cd) = (kd.red.cpe.at(t), kd.red.cpd.at(t));
         let mut v = VarRows {
             n: 0,
             e: [0.0; MAX_ROWS_PER_VAR],
@@ -180,7 +223,7 @@ impl Solver<'_> {
                 v.e[i] = if t > 0 { ce[l] } else { 0.0 };
                 v.d[i] = cd[l];
                 v.sig[i] = s[oc + l] / z[oc + l];
-                v.slot[i] = self.cslot[l] as usize;
+                v.slot[i] = self.slot[l] as usize;
                 v.n += 1;
             }
         }
@@ -188,40 +231,45 @@ impl Solver<'_> {
     }
 
     /// Factors the Newton system on the Schur path.
-    pub(crate) fn factor_schur(&mut self) -> Result<(), KktError> {
-        let d = self.dims;
-        let k = self.frames;
+    pub(crate) fn factor(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        couples: bool,
+    ) -> Result<(), KktError> {
+        let d = kd.dims;
+        let k = kd.frames;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
 
         // 1. per variable: pivots π̄ (`tri_p`), full pivots D (`tri_d`) and
         //    multipliers ℓ (`omega`) of the tridiagonal Φ_j = L D Lᵀ
-        let couples = self.window_couples();
+        let couples = couples;
         for t in 0..k {
             if !couples {
                 for j in 0..nc {
-                    let p = self.own_diag(t, j);
+                    let p = own_diag(kd, wt, t, j);
                     if !(p > 0.0 && p.is_finite()) {
                         return Err(KktError);
                     }
-                    self.tri_d.at_mut(t)[j] = p;
-                    self.tri_p.at_mut(t)[j] = p;
-                    self.omega.at_mut(t)[j] = 0.0;
+                    self.pivot.at_mut(t)[j] = p;
+                    self.pbar.at_mut(t)[j] = p;
+                    self.ell.at_mut(t)[j] = 0.0;
                 }
                 continue;
             }
-            self.coupling_slots(t);
+            self.coupling_slots(kd, wt, t);
             for j in 0..nc {
-                let rows = self.var_rows(t, j);
-                let own = self.own_diag(t, j);
+                let rows = self.var_rows(kd, t, j);
+                let own = own_diag(kd, wt, t, j);
                 let (delta, ell, full_prev) = if t == 0 || rows.n == 0 {
                     let mut s = 0.0;
                     for r in 0..rows.n {
                         s += rows.d[r] * rows.d[r] / rows.sig[r];
                     }
-                    let full_prev = if t > 0 { self.tri_p.at(t - 1)[j] } else { 0.0 };
+                    let full_prev = if t > 0 { self.pbar.at(t - 1)[j] } else { 0.0 };
                     (s, 0.0, full_prev)
                 } else {
-                    let pbar = self.tri_p.at(t - 1)[j];
+                    let pbar = self.pbar.at(t - 1)[j];
                     let qf = rows.q_factor(pbar)?;
                     let mut v = rows.d;
                     solve_lower(&qf[..rows.n * rows.n], rows.n, &mut v[..rows.n]);
@@ -234,28 +282,28 @@ impl Solver<'_> {
                     (delta, num / den, den)
                 };
                 if t > 0 {
-                    self.tri_d.at_mut(t - 1)[j] = full_prev;
+                    self.pivot.at_mut(t - 1)[j] = full_prev;
                 }
-                self.omega.at_mut(t)[j] = ell;
+                self.ell.at_mut(t)[j] = ell;
                 let pbar = own + delta;
                 if !(pbar > 0.0 && pbar.is_finite()) {
                     return Err(KktError);
                 }
-                self.tri_p.at_mut(t)[j] = pbar;
+                self.pbar.at_mut(t)[j] = pbar;
             }
         }
         for j in 0..nc {
-            let p = self.tri_p.at(k - 1)[j];
-            self.tri_d.at_mut(k - 1)[j] = p;
+            let p = self.pbar.at(k - 1)[j];
+            self.pivot.at_mut(k - 1)[j] = p;
         }
 
         // 2. J per frame, variable-major: J[j·na + a] is the coefficient of
         //    x_{t,j} in row a (so products vectorize over rows)
         for t in 0..k {
-            let na = self.j_count(t);
-            let rows = rows_of!(self);
-            let em = self.emat.at(t);
-            let jf = self.yfac.at_mut(t);
+            let na = j_count(wt, t);
+            let rows = kd.rows(&wt.aug);
+            let em = kd.red.emat.at(t);
+            let jf = self.j.at_mut(t);
             for r in 0..mr {
                 for j in 0..nc {
                     jf[j * na + r] = em[r * nc + j];
@@ -272,12 +320,12 @@ impl Solver<'_> {
 
         // 3. M = J Φ⁻¹ Jᵀ + D, one rank-1 update per variable and pair of
         //    frames (column-major lower triangle, columns contiguous)
-        if !self.window_couples() {
+        if !couples {
             for t in 0..k {
-                let na = self.j_count(t);
-                let dd = self.tri_d.at(t);
-                let jf = self.yfac.at(t);
-                let mf = &mut self.mfac.at_mut(t)[..na * na];
+                let na = j_count(wt, t);
+                let dd = self.pivot.at(t);
+                let jf = self.j.at(t);
+                let mf = &mut self.m.at_mut(t)[..na * na];
                 mf.fill(0.0);
                 for j in 0..nc {
                     let jj = &jf[j * na..(j + 1) * na];
@@ -289,16 +337,16 @@ impl Solver<'_> {
                         }
                     }
                 }
-                self.finish_m_block(t, 0, na, true);
-                cholesky(&mut self.mfac.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
+                self.finish_m_block(kd, wt, t, 0, na, true);
+                cholesky(&mut self.m.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
             }
             return Ok(());
         }
         // G_j = Φ_j⁻¹, all k × k entries, stored [t][s][j] (t >= s) in `lfac`
-        let g = &mut self.lfac.data[..k * k * nc];
+        let g = &mut self.g.data[..k * k * nc];
         {
-            let dd = |t: usize| &self.tri_d.data[t * nc..(t + 1) * nc];
-            let ell = |t: usize| &self.omega.data[t * nc..(t + 1) * nc];
+            let dd = |t: usize| &self.pivot.data[t * nc..(t + 1) * nc];
+            let ell = |t: usize| &self.ell.data[t * nc..(t + 1) * nc];
             for t in (0..k).rev() {
                 let (dt, gt) = (dd(t), t * k * nc + t * nc);
                 for j in 0..nc {
@@ -319,17 +367,17 @@ impl Solver<'_> {
                 }
             }
         }
-        let n_tot = self.schur_size();
-        self.mfac.data[..n_tot * n_tot].fill(0.0);
+        let n_tot = schur_size(kd, wt);
+        self.m.data[..n_tot * n_tot].fill(0.0);
         let mut off_t = 0;
         for t in 0..k {
-            let na_t = self.j_count(t);
+            let na_t = j_count(wt, t);
             let mut off_s = 0;
             for s in 0..=t {
-                let na_s = self.j_count(s);
-                let gts = &self.lfac.data[t * k * nc + s * nc..t * k * nc + (s + 1) * nc];
-                let (jt, js) = (self.yfac.at(t), self.yfac.at(s));
-                let mf = &mut self.mfac.data[..n_tot * n_tot];
+                let na_s = j_count(wt, s);
+                let gts = &self.g.data[t * k * nc + s * nc..t * k * nc + (s + 1) * nc];
+                let (jt, js) = (self.j.at(t), self.j.at(s));
+                let mf = &mut self.m.data[..n_tot * n_tot];
                 // column (s, b), rows (t, a): lower triangle since t >= s;
                 // four variables per pass, in order
                 let mut j0 = 0;
@@ -357,27 +405,35 @@ impl Solver<'_> {
         }
         let mut off = 0;
         for t in 0..k {
-            self.finish_m_block(t, off, n_tot, false);
-            off += self.j_count(t);
+            self.finish_m_block(kd, wt, t, off, n_tot, false);
+            off += j_count(wt, t);
         }
-        cholesky(&mut self.mfac.data[..n_tot * n_tot], n_tot).map_err(|_| KktError)
+        cholesky(&mut self.m.data[..n_tot * n_tot], n_tot).map_err(|_| KktError)
     }
 
     /// Adds `D` (`s/z` of the dense rows, and a tiny dual regularization of
     /// the equality rows) to frame `t`'s diagonal block of `M`, which starts
     /// at slot `off` of an `n × n` matrix (`own`: the frame's own block in
     /// `mfac.at(t)`, `off = 0`).
-    fn finish_m_block(&mut self, t: usize, off: usize, n: usize, own: bool) {
-        let d = self.dims;
+    fn finish_m_block(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize,
+        off: usize,
+        n: usize,
+        own: bool,
+    ) {
+        let d = kd.dims;
         let mr = d.reduced_m();
         let dense = d.p() + 2 * d.uncoupled_len();
-        let na = self.j_count(t);
-        let (s, z, mask) = (self.s.at(t), self.z.at(t), self.mask.at(t));
+        let na = j_count(wt, t);
+        let (s, z, mask) = (kd.s.at(t), kd.z.at(t), kd.red.mask.at(t));
         let n = if own { na } else { n };
         let mf = if own {
-            &mut self.mfac.at_mut(t)[..na * na]
+            &mut self.m.at_mut(t)[..na * na]
         } else {
-            &mut self.mfac.data[..n * n]
+            &mut self.m.data[..n * n]
         };
         let mut mmax = 0.0f64;
         for a in 0..na {
@@ -404,13 +460,21 @@ impl Solver<'_> {
     /// the right-hand sides of the coupled variables' equations (window) and
     /// the coupling slots of `y` (frame `t` at `t · sy`) those of the
     /// coupling rows; on return `x` and the coupling multipliers.
-    fn banded_solve(&mut self, x: &mut [f64], y: &mut [f64], sy: usize) -> Result<(), KktError> {
-        let k = self.frames;
-        let nc = self.dims.coupled_len();
-        if !self.window_couples() {
+    fn banded_solve(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        couples: bool,
+        x: &mut [f64],
+        y: &mut [f64],
+        sy: usize,
+    ) -> Result<(), KktError> {
+        let k = kd.frames;
+        let nc = kd.dims.coupled_len();
+        if !couples {
             // no rate rows: Φ is diagonal
             for t in 0..k {
-                let dd = self.tri_d.at(t);
+                let dd = self.pivot.at(t);
                 for (v, dv) in x[t * nc..(t + 1) * nc].iter_mut().zip(dd) {
                     *v /= *dv;
                 }
@@ -419,9 +483,9 @@ impl Solver<'_> {
         }
         // forward: β_t (in `beta`) with π̄_t x_t + Σ_{R_{t+1}} e ν = β_t
         for t in 0..k {
-            self.coupling_slots(t);
+            self.coupling_slots(kd, wt, t);
             for j in 0..nc {
-                let rows = self.var_rows(t, j);
+                let rows = self.var_rows(kd, t, j);
                 let b = x[t * nc + j];
                 if t == 0 {
                     self.b0[j] = b;
@@ -435,7 +499,7 @@ impl Solver<'_> {
                     }
                     s
                 } else {
-                    let pbar = self.tri_p.at(t - 1)[j];
+                    let pbar = self.pbar.at(t - 1)[j];
                     let bprev = self.beta.at(t - 1)[j];
                     let qf = rows.q_factor(pbar)?;
                     let n = rows.n;
@@ -452,15 +516,15 @@ impl Solver<'_> {
         }
         // backward: x_t, then ν_{R_t} and x_{t−1}
         for j in 0..nc {
-            x[(k - 1) * nc + j] = self.beta.at(k - 1)[j] / self.tri_p.at(k - 1)[j];
+            x[(k - 1) * nc + j] = self.beta.at(k - 1)[j] / self.pbar.at(k - 1)[j];
         }
         for t in (0..k).rev() {
-            self.coupling_slots(t);
+            self.coupling_slots(kd, wt, t);
             for j in 0..nc {
-                let rows = self.var_rows(t, j);
+                let rows = self.var_rows(kd, t, j);
                 if rows.n == 0 {
                     if t > 0 {
-                        x[(t - 1) * nc + j] = self.beta.at(t - 1)[j] / self.tri_p.at(t - 1)[j];
+                        x[(t - 1) * nc + j] = self.beta.at(t - 1)[j] / self.pbar.at(t - 1)[j];
                     }
                     continue;
                 }
@@ -472,7 +536,7 @@ impl Solver<'_> {
                     // equation a x_0 + Σ d ν + Σ_{R_1} e ν = b, which has no
                     // 1/σ amplification of the error in x_0
                     let mut s = 0;
-                    let mut total = self.own_diag(0, j);
+                    let mut total = own_diag(kd, wt, 0, j);
                     for r in 0..n {
                         gt[rows.slot[r]] = (rows.d[r] * xt - gt[rows.slot[r]]) / rows.sig[r];
                         let wr = rows.d[r] * rows.d[r] / rows.sig[r];
@@ -483,7 +547,7 @@ impl Solver<'_> {
                     }
                     let ws = rows.d[s] * rows.d[s] / rows.sig[s];
                     if ws > total - ws {
-                        let mut rest = self.own_diag(0, j) * xt + self.b0[nc + j];
+                        let mut rest = own_diag(kd, wt, 0, j) * xt + self.b0[nc + j];
                         for r in 0..n {
                             if r != s {
                                 rest += rows.d[r] * gt[rows.slot[r]];
@@ -492,7 +556,7 @@ impl Solver<'_> {
                         gt[rows.slot[s]] = (self.b0[j] - rest) / rows.d[s];
                     }
                 } else {
-                    let pbar = self.tri_p.at(t - 1)[j];
+                    let pbar = self.pbar.at(t - 1)[j];
                     let bprev = self.beta.at(t - 1)[j];
                     let qf = rows.q_factor(pbar)?;
                     let mut v = [0.0f64; MAX_ROWS_PER_VAR];
@@ -519,20 +583,28 @@ impl Solver<'_> {
     /// Solves `[Φ_aug Jᵀ; J −D] [x; ν] = [bx; by]` in place on the Schur
     /// path; `by` holds frame `t`'s slots (`J` rows, then coupling rows) at
     /// `t · sy`.
-    pub(crate) fn solve_schur(&mut self, bx: &mut [f64], by: &mut [f64], sy: usize) {
-        let k = self.frames;
-        let nc = self.dims.coupled_len();
+    pub(crate) fn solve(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        couples: bool,
+        bx: &mut [f64],
+        by: &mut [f64],
+        sy: usize,
+    ) {
+        let k = kd.frames;
+        let nc = kd.dims.coupled_len();
         let bx = &mut bx[..k * nc];
         // (u, ν_c) = Φ_aug⁻¹ [bx; g]; the J right-hand side becomes J u − bJ
-        if self.banded_solve(bx, by, sy).is_err() {
+        if self.banded_solve(kd, wt, couples, bx, by, sy).is_err() {
             return;
         }
-        let separable = !self.window_couples();
-        let n_tot = self.schur_size();
+        let separable = !couples;
+        let n_tot = schur_size(kd, wt);
         let mut off = 0;
         for t in 0..k {
-            let na = self.j_count(t);
-            let jf = self.yfac.at(t);
+            let na = j_count(wt, t);
+            let jf = self.j.at(t);
             let u = &bx[t * nc..(t + 1) * nc];
             let yt = &mut by[t * sy..t * sy + na];
             for v in yt.iter_mut() {
@@ -544,7 +616,7 @@ impl Solver<'_> {
                 }
             }
             if separable {
-                let mf = &self.mfac.at(t)[..na * na];
+                let mf = &self.m.at(t)[..na * na];
                 solve_lower(mf, na, yt);
                 solve_lower_t(mf, na, yt);
             } else {
@@ -553,41 +625,41 @@ impl Solver<'_> {
             off += na;
         }
         if !separable {
-            let mf = &self.mfac.data[..n_tot * n_tot];
+            let mf = &self.m.data[..n_tot * n_tot];
             let nu = &mut self.packed.data[..n_tot];
             solve_lower(mf, n_tot, nu);
             solve_lower_t(mf, n_tot, nu);
             let mut off = 0;
             for t in 0..k {
-                let na = self.j_count(t);
+                let na = j_count(wt, t);
                 by[t * sy..t * sy + na].copy_from_slice(&self.packed.data[off..off + na]);
                 off += na;
             }
         }
         // [x; ν_c] −= Φ_aug⁻¹ [Jᵀ ν_J; 0]
-        let corr = core::mem::take(&mut self.xtmp.data);
-        let cy = core::mem::take(&mut self.gbuf.data);
+        let corr = core::mem::take(&mut self.corr_x.data);
+        let cy = core::mem::take(&mut self.corr_y.data);
         cy[..k * sy].fill(0.0);
         for t in 0..k {
-            let na = self.j_count(t);
-            let jf = self.yfac.at(t);
+            let na = j_count(wt, t);
+            let jf = self.j.at(t);
             let c = &mut corr[t * nc..(t + 1) * nc];
             let nu_t = &by[t * sy..t * sy + na];
             for j in 0..nc {
                 c[j] = dot(&jf[j * na..(j + 1) * na], nu_t);
             }
         }
-        let ok = self.banded_solve(&mut corr[..k * nc], cy, sy).is_ok();
+        let ok = self.banded_solve(kd, wt, couples, &mut corr[..k * nc], cy, sy).is_ok();
         if ok {
             axpy(-1.0, &corr[..k * nc], bx);
             for t in 0..k {
-                let na = self.j_count(t);
+                let na = j_count(wt, t);
                 for i in t * sy + na..(t + 1) * sy {
                     by[i] -= cy[i];
                 }
             }
         }
-        self.xtmp.data = corr;
-        self.gbuf.data = cy;
+        self.corr_x.data = corr;
+        self.corr_y.data = cy;
     }
 }

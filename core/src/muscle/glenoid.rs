@@ -1,7 +1,7 @@
 //! Glenohumeral stability (paper Eq. 3d): linear rows on the GH reaction,
 //! and the reaction expressed in the glenoid frame for output.
 
-use crate::frame::{GhModel, Glenoid};
+use super::model::{GhModel, Glenoid};
 
 /// Number of GH rows: four directional limits and compression.
 pub(crate) const GH_ROWS: usize = 5;
@@ -57,7 +57,7 @@ impl GhForce {
             }
         }
         GhForce {
-            magnitude: crate::math::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]),
+            magnitude: crate::linalg::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]),
             normal,
             shear,
             ratios,

@@ -16,11 +16,94 @@
 //! touch `c` only, so they keep their diagonal structure. After the solve,
 //! `u` and the multipliers of the original equalities are recovered.
 
-use crate::error::SolveStatus;
-use crate::linalg::{axpy, dot, norm_inf};
-use crate::math::sqrt;
-use crate::problem::WindowQp;
-use crate::workspace::Solver;
+use super::dims::Dims;
+use super::error::SolveStatus;
+use super::iterate::Iterate;
+use super::layout::storage;
+use super::problem::WindowQp;
+use crate::linalg::{axpy, dot, norm_inf, sqrt};
+
+storage! {
+    /// The reduced problem of every frame of the window (built by
+    /// [`Reduced::reduce`]) and the data of its inequality rows (laid out
+    /// as in `rows.rs`).
+    pub(crate) struct Reduced<'w> |s| {
+        /// `T = R⁻¹ Q₁ᵀ A_c`, row-major `nu × nc`: `u = ū − T c`.
+        tmat: frames(s.nu * s.nc),
+        /// `ū = R⁻¹ Q₁ᵀ b`, `nu`.
+        ubar: frames(s.nu),
+        /// Hessian diagonal and linear cost of the uncoupled variables, `nu`.
+        hu: frames(s.nu),
+        gu: frames(s.nu),
+        /// Reduced equalities `E c = e` (row-major `mr × nc`, each row
+        /// scaled to unit ∞-norm) and `e`, `mr`.
+        emat: frames(s.mr * s.nc),
+        erhs: frames(s.mr),
+        /// General rows `G̃ = G_c − G_u T`, row-major `p × nc`, scaled.
+        gmat: frames(s.p * s.nc),
+        /// Reduced Hessian diagonal `H_c` and linear term `g̃`, `nc`.
+        hc: frames(s.nc),
+        gc: frames(s.nc),
+        /// Right-hand side of every inequality row, `R`.
+        rhs: frames(s.r),
+        /// 1 on the rows that exist, 0 on absent rows, `R`.
+        mask: frames(s.r),
+        /// Coupling coefficients on the previous and the current frame, `q`.
+        cpe: frames(s.q),
+        cpd: frames(s.q),
+        /// Constant of the objective from `ū`, 1.
+        konst: frames(1),
+        /// Row scales (equilibration): `nu` uncoupled-bound pairs.
+        tscale: frames(s.nu),
+        /// Row scales: `p` general rows, then `mr` reduced equalities.
+        gscale: frames(s.p + s.mr),
+    }
+}
+
+storage! {
+    /// Scratch of the per-frame QR of the uncoupled equality columns.
+    pub(crate) struct QrScratch<'w> |s| {
+        /// `A_u`, column-major `m × nu`, then its Householder QR.
+        qr: reals(s.m * s.nu),
+        /// First entries of the reflectors, `nu`.
+        v0: reals(s.nu),
+        /// `Qᵀ A_c`, column-major `m × nc`.
+        qac: reals(s.m * s.nc),
+        /// `Qᵀ b`, `m`.
+        qb: reals(s.m),
+    }
+}
+
+storage! {
+    /// The solution in original coordinates, per frame.
+    pub(crate) struct Solution<'w> |s| {
+        /// `x`, `n`.
+        x: frames(s.n),
+        /// Equality multipliers, `m`.
+        y: frames(s.m),
+        /// General-row, lower-bound, upper-bound and coupling multipliers.
+        z_ineq: frames(s.p),
+        z_lower: frames(s.n),
+        z_upper: frames(s.n),
+        z_coupling: frames(s.q),
+    }
+}
+
+impl Solution<'_> {
+    /// Sets every output of the first `frames` frames to NaN.
+    pub(crate) fn fill_nan(&mut self, frames: usize) {
+        for out in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.z_ineq,
+            &mut self.z_lower,
+            &mut self.z_upper,
+            &mut self.z_coupling,
+        ] {
+            out.window_mut(frames).fill(f64::NAN);
+        }
+    }
+}
 
 /// `out += H̃ v` for one frame, `H̃ = diag(hc) + Tᵀ diag(hu) T` (`T` row-major
 /// `nu × nc`).
@@ -45,7 +128,7 @@ pub(crate) fn add_reduced_hessian(
 
 /// Copies the equality columns of the uncoupled variables of one frame
 /// (`a`: `m × n` row-major) into column-major `qr` (`m × nu`).
-fn gather_uncoupled(d: &crate::dims::Dims, a: &[f64], qr: &mut [f64]) {
+fn gather_uncoupled(d: &Dims, a: &[f64], qr: &mut [f64]) {
     let (m, n) = (d.m(), d.n());
     for i in 0..d.uncoupled_len() {
         let col = d.uncoupled_index(i);
@@ -114,13 +197,17 @@ fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
     }
 }
 
-impl Solver<'_> {
+impl Reduced<'_> {
     /// Builds the reduced problem of every frame of `qp` and the row data.
     /// Returns `InvalidInput` when the uncoupled equality columns of a frame
     /// are rank deficient or the reduction overflows, `PrimalInfeasible` for
     /// a reduced equation with no coefficients and a non-zero right-hand side.
-    pub(crate) fn reduce(&mut self, qp: &WindowQp<'_>) -> Result<(), SolveStatus> {
-        let d = self.dims;
+    pub(crate) fn reduce(
+        &mut self,
+        d: Dims,
+        sc: &mut QrScratch<'_>,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
         let (c0, nc, nu, mr) = (
             d.coupled_start(),
@@ -130,22 +217,22 @@ impl Solver<'_> {
         );
         for t in 0..qp.frames {
             let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
-            gather_uncoupled(&d, a, self.qr);
+            gather_uncoupled(&d, a, sc.qr);
             for j in 0..nc {
                 for r in 0..m {
-                    self.qac[j * m + r] = a[r * n + c0 + j];
+                    sc.qac[j * m + r] = a[r * n + c0 + j];
                 }
             }
-            self.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
-            if !householder_qr(self.qr, self.qr_v0, m, nu, self.qac) {
+            sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
+            if !householder_qr(sc.qr, sc.v0, m, nu, sc.qac) {
                 return Err(SolveStatus::InvalidInput);
             }
-            householder_qr_apply(self.qr, self.qr_v0, m, nu, self.qb);
+            householder_qr_apply(sc.qr, sc.v0, m, nu, sc.qb);
             // T = R⁻¹ Q₁ᵀ A_c (row-major nu × nc), E = Q₂ᵀ A_c, ū, e
             let tm = self.tmat.at_mut(t);
             for j in 0..nc {
-                let col = &mut self.qac[j * m..(j + 1) * m];
-                solve_upper(self.qr, m, nu, &mut col[..nu]);
+                let col = &mut sc.qac[j * m..(j + 1) * m];
+                solve_upper(sc.qr, m, nu, &mut col[..nu]);
                 for i in 0..nu {
                     tm[i * nc + j] = col[i];
                 }
@@ -153,12 +240,12 @@ impl Solver<'_> {
             let em = self.emat.at_mut(t);
             for r in 0..mr {
                 for j in 0..nc {
-                    em[r * nc + j] = self.qac[j * m + nu + r];
+                    em[r * nc + j] = sc.qac[j * m + nu + r];
                 }
             }
-            solve_upper(self.qr, m, nu, &mut self.qb[..nu]);
-            self.ubar.at_mut(t).copy_from_slice(&self.qb[..nu]);
-            self.erhs.at_mut(t).copy_from_slice(&self.qb[nu..]);
+            solve_upper(sc.qr, m, nu, &mut sc.qb[..nu]);
+            self.ubar.at_mut(t).copy_from_slice(&sc.qb[..nu]);
+            self.erhs.at_mut(t).copy_from_slice(&sc.qb[nu..]);
             // equilibration: every reduced equality to unit ∞-norm (the
             // equations of motion mix N and N·m; clarabel equilibrates too)
             {
@@ -306,17 +393,23 @@ impl Solver<'_> {
     /// Writes the solution in original coordinates: `x`, and the
     /// multipliers `y`, `z_G`, `z_lower`, `z_upper`, `z_coupling`.
     /// Returns the original objective.
-    pub(crate) fn recover(&mut self, qp: &WindowQp<'_>) -> f64 {
-        let d = self.dims;
+    pub(crate) fn recover(
+        &self,
+        d: Dims,
+        qp: &WindowQp<'_>,
+        it: &Iterate<'_>,
+        sc: &mut QrScratch<'_>,
+        sol: &mut Solution<'_>,
+    ) -> f64 {
         let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
         let (c0, nc, nu) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
-            let xc = self.x.at(t);
-            let z = self.z.at(t);
+            let xc = it.x.at(t);
+            let z = it.z.at(t);
             let tm = self.tmat.at(t);
             let ub = self.ubar.at(t);
-            let xo = self.xo.at_mut(t);
+            let xo = sol.x.at_mut(t);
             xo[c0..c0 + nc].copy_from_slice(xc);
             for i in 0..nu {
                 xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
@@ -328,11 +421,11 @@ impl Solver<'_> {
             }
             // multipliers of scaled rows: z_original = σ z_scaled
             let (gs, ts) = (self.gscale.at(t), self.tscale.at(t));
-            let zg = self.zgo.at_mut(t);
+            let zg = sol.z_ineq.at_mut(t);
             for r in 0..p {
                 zg[r] = gs[r] * z[r];
             }
-            let (zlo, zhi) = (self.zlo.at_mut(t), self.zhi.at_mut(t));
+            let (zlo, zhi) = (sol.z_lower.at_mut(t), sol.z_upper.at_mut(t));
             for i in 0..nu {
                 zlo[d.uncoupled_index(i)] = ts[i] * z[p + i];
                 zhi[d.uncoupled_index(i)] = ts[i] * z[p + nu + i];
@@ -340,17 +433,17 @@ impl Solver<'_> {
             let o = p + 2 * nu;
             zlo[c0..c0 + nc].copy_from_slice(&z[o..o + nc]);
             zhi[c0..c0 + nc].copy_from_slice(&z[o + nc..o + 2 * nc]);
-            self.zco
+            sol.z_coupling
                 .at_mut(t)
                 .copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
 
             // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
-            gather_uncoupled(&d, &qp.eq_mat[t * m * n..(t + 1) * m * n], self.qr);
+            gather_uncoupled(&d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
             // the QR of this frame succeeded in `reduce`, so it succeeds again
-            let _ = householder_qr(self.qr, self.qr_v0, m, nu, &mut []);
+            let _ = householder_qr(sc.qr, sc.v0, m, nu, &mut []);
             let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
-            let yt = self.yo.at_mut(t);
-            let zg = self.zgo.at(t);
+            let yt = sol.y.at_mut(t);
+            let zg = sol.z_ineq.at(t);
             for i in 0..nu {
                 let col = d.uncoupled_index(i);
                 let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
@@ -363,17 +456,17 @@ impl Solver<'_> {
             for i in 0..nu {
                 let mut s = yt[i];
                 for l in 0..i {
-                    s -= self.qr[i * m + l] * yt[l];
+                    s -= sc.qr[i * m + l] * yt[l];
                 }
-                yt[i] = s / self.qr[i * m + i];
+                yt[i] = s / sc.qr[i * m + i];
             }
             let gs = self.gscale.at(t);
-            for (r, v) in self.y.at(t).iter().enumerate() {
+            for (r, v) in it.y.at(t).iter().enumerate() {
                 yt[nu + r] = gs[p + r] * v;
             }
             for j in (0..nu).rev() {
-                let col = &self.qr[j * m..(j + 1) * m];
-                let v0 = self.qr_v0[j];
+                let col = &sc.qr[j * m..(j + 1) * m];
+                let v0 = sc.v0[j];
                 let vtv = v0 * v0 + dot(&col[j + 1..], &col[j + 1..]);
                 let s = v0 * yt[j] + dot(&col[j + 1..], &yt[j + 1..]);
                 let f = 2.0 * s / vtv;

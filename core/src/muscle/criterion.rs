@@ -1,7 +1,7 @@
 //! The optimization criteria (paper Eq. 7), all convex quadratics with a
 //! diagonal Hessian in the activations.
 
-use crate::frame::Model;
+use super::model::Model;
 
 /// What the muscle forces minimize. Per bundle `b` with volume `V`, PCSA
 /// and active force per unit activation `F_a = F0·f_L·f_V`:

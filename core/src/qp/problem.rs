@@ -18,8 +18,8 @@
 //! The coupling rows of frame 0 use `x_prev` (the coupled variables of the
 //! frame before the window) as a constant; without `x_prev` they are absent.
 
-use crate::dims::Dims;
-use crate::error::Error;
+use super::dims::Dims;
+use super::error::Error;
 
 /// Borrowed data of one window QP. Shapes are in the module documentation.
 #[derive(Clone, Copy, Debug)]

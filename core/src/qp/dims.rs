@@ -9,7 +9,9 @@
 //! the equality columns of the uncoupled variables must have full column rank
 //! (`n - coupled_len <= m`).
 
-use crate::error::Error;
+use core::ops::Range;
+
+use super::error::Error;
 
 /// Shape of every frame of a window, and the window capacity.
 ///
@@ -142,72 +144,36 @@ impl Dims {
         self.reduced_m() + self.p + 2 * self.uncoupled_len() + self.q
     }
 
-    /// Length of the storage of one frame. Must match `Solver::new`.
-    pub(crate) const fn frame_len(&self) -> usize {
-        let nc = self.coupled_len;
-        let nu = self.uncoupled_len();
-        let mr = self.reduced_m();
-        let na = self.complicating_rows();
-        let r = self.rows();
-        // reduced data: T, ubar, hu, gu, E, e, G~, hc, g~, omega, rhs, mask, cpl e and d, const;
-        // counts (2); row scales (nu + p + mr)
-        let data = nu * nc
-            + 3 * nu
-            + mr * nc
-            + mr
-            + self.p * nc
-            + 3 * nc
-            + 2 * r
-            + 2 * self.q
-            + 1
-            + 2
-            + nu
-            + self.p
-            + mr;
-        // x, y, rp (mr); dx, rd, kx, ex, atz, pick, tri_d, tri_p, beta, xtmp
-        // (nc); packed (na); dy, ky, ey, gbuf (slots)
-        let vecs = nc + 2 * mr + 10 * nc + na + 4 * self.slots();
-        // s, z, ds, dz, dsa, dza, ri, w, qv, cv, aug: eleven row vectors
-        let rows = 11 * r;
-        // factor: L, Y, LM
-        let fact = nc * nc + nc * na + na * na;
-        // outputs in original coordinates: x, y, z_ineq, z_lower, z_upper, z_cpl
-        let out = 3 * self.n + self.m + self.p + self.q;
-        data + vecs + rows + fact + out
+    /// The general rows `G̃` among a frame's [`Dims::rows`] inequality rows.
+    pub(crate) const fn general_rows(&self) -> Range<usize> {
+        0..self.p
     }
-
-    /// Length of the window-independent scratch storage. Must match `Solver::new`.
-    pub(crate) const fn scratch_len(&self) -> usize {
-        let nc = self.coupled_len;
-        let nu = self.uncoupled_len();
-        let na = self.complicating_rows();
-        // P, J, V, U, QR of A_u, its v0, Q^T A_c, Q^T b, frame vector,
-        // coupling slots (q), b0 (2 nc)
-        2 * nc * nc
-            + 2 * na * nc
-            + self.m * nu
-            + nu
-            + self.m * nc
-            + self.m
-            + nc
-            + na
-            + self.q
-            + 2 * nc
+    /// The lower-bound rows of the uncoupled variables (`σ_i T_i`).
+    pub(crate) const fn uncoupled_lower_rows(&self) -> Range<usize> {
+        self.p..self.p + self.uncoupled_len()
     }
-
-    /// Number of `f64` a solver workspace for these dimensions needs.
-    ///
-    /// A firmware can size a `static` array with it; a host can allocate a
-    /// `Vec` of this length once.
-    ///
-    /// ```
-    /// # use wmido_core::Dims;
-    /// let dims = Dims::new(4, 3, 1, 2, 2, 2, 5).unwrap();
-    /// let mut ws = vec![0.0; dims.workspace_len()];
-    /// assert!(ws.len() > 0);
-    /// ```
-    pub const fn workspace_len(&self) -> usize {
-        self.max_frames * self.frame_len() + self.scratch_len()
+    /// The upper-bound rows of the uncoupled variables (`−σ_i T_i`).
+    pub(crate) const fn uncoupled_upper_rows(&self) -> Range<usize> {
+        self.p + self.uncoupled_len()..self.p + 2 * self.uncoupled_len()
+    }
+    /// The dense rows: general rows, then the uncoupled bounds.
+    pub(crate) const fn dense_rows(&self) -> Range<usize> {
+        0..self.p + 2 * self.uncoupled_len()
+    }
+    /// The lower-bound rows of the coupled variables (`−x_j`); the first
+    /// diagonal row.
+    pub(crate) const fn coupled_lower_rows(&self) -> Range<usize> {
+        let o = self.p + 2 * self.uncoupled_len();
+        o..o + self.coupled_len
+    }
+    /// The upper-bound rows of the coupled variables (`+x_j`).
+    pub(crate) const fn coupled_upper_rows(&self) -> Range<usize> {
+        let o = self.p + 2 * self.uncoupled_len() + self.coupled_len;
+        o..o + self.coupled_len
+    }
+    /// The coupling rows, `d_l x_t + e_l x_{t−1}`; the last rows of a frame.
+    pub(crate) const fn coupling_rows(&self) -> Range<usize> {
+        self.p + 2 * self.n..self.p + 2 * self.n + self.q
     }
 
     /// The same shape with another window capacity.

@@ -1,0 +1,547 @@
+//! Window marching: SO, MSO, EID and WMIDO on one streaming engine.
+//!
+//! WMIDO (Quental, Folgado & Ambrósio 2016) solves a window of `k` frames,
+//! keeps the first `l <= k`, slides `l` frames and repeats; the last window
+//! shrinks to the frames that remain and keeps them all. The activations of
+//! the last kept frame feed the first rate rows of the next window. SO is
+//! `k = l = 1` without activation dynamics, the "modified SO" (MSO)
+//! `k = l = 1` with them, EID `k = l = n`.
+//!
+//! Frames go in one at a time ([`Marcher::push`]); solved frames come out in
+//! order, through a callback, as soon as their window is done. Memory is
+//! fixed by `k` (a ring of `k + 1` frames: one frame of look-ahead gives the
+//! trapezoid weight of J2 at a window's end), whatever the recording's
+//! length. EID is the same code with a workspace sized for `n` frames.
+
+
+use super::criterion::Criterion;
+use super::glenoid::GhForce;
+use super::method::Method;
+use super::model::{Frame, Model, MuscleDims};
+use super::ring::FrameRing;
+use super::window::{window_dims, Recipe, WindowBuffers};
+use crate::qp::layout::{storage, Lens, Rest, Sizes};
+use crate::qp::{Dims, Error, Info, Settings, SolveStatus, Solver, WindowQp};
+
+/// A solver of the marcher's window QPs: the core's [`Solver`], or another
+/// (for example a reference solver on the host).
+pub trait WindowSolver {
+    /// Solves `qp` (of dimensions `dims`); its status, iterations and
+    /// objective in the returned [`Info`].
+    fn solve(&mut self, dims: &Dims, qp: &WindowQp<'_>) -> Info;
+    /// Frame `t` of the last solve's `x` (`dims.n()` values: `[λ; a]`).
+    fn x(&self, t: usize) -> &[f64];
+}
+
+/// The core solver, made for the marcher's window dimensions (so `dims` is
+/// its own and a structural error cannot happen; it would be reported as
+/// `InvalidInput`).
+impl WindowSolver for Solver<'_> {
+    fn solve(&mut self, _dims: &Dims, qp: &WindowQp<'_>) -> Info {
+        match Solver::solve(self, qp) {
+            Ok(info) => info,
+            Err(_) => Info::empty(SolveStatus::InvalidInput),
+        }
+    }
+    fn x(&self, t: usize) -> &[f64] {
+        Solver::x(self, t)
+    }
+}
+
+/// The results of one saved frame, valid during the callback.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameResult<'a> {
+    /// Index of the frame in the recording.
+    pub index: usize,
+    /// Time stamp, s.
+    pub time: f64,
+    /// Index of the window that saved it.
+    pub window: usize,
+    /// Status of that window's solve.
+    pub status: SolveStatus,
+    /// Its interior-point iterations.
+    pub iterations: usize,
+    /// Activations `a`, `na`.
+    pub activations: &'a [f64],
+    /// Excitations `u` from Eq. 5 with the backward-difference `ȧ` (with the
+    /// method's time constants, or the defaults without activation
+    /// dynamics), `na`.
+    pub excitations: &'a [f64],
+    /// Muscle forces `F_a·a + F_passive`, N, `na`.
+    pub muscle_forces: &'a [f64],
+    /// Joint reactions `λ`, `nr`.
+    pub reactions: &'a [f64],
+    /// The GH reaction in the glenoid frame, when the model has one.
+    pub gh: Option<GhForce>,
+    /// The criterion's value for this frame.
+    pub cost: f64,
+}
+
+/// Totals over the frames saved so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MarchStats {
+    /// Frames pushed.
+    pub pushed: usize,
+    /// Frames saved (emitted).
+    pub frames: usize,
+    /// Windows solved.
+    pub windows: usize,
+    /// Largest iteration count of a window.
+    pub max_iterations: usize,
+    /// Frames whose window did not end `Solved`.
+    pub failed_frames: usize,
+    /// Sum of the saved frames' criterion values.
+    pub cost: f64,
+}
+
+storage! {
+    /// What the marcher carries from one saved frame to the next, and the
+    /// outputs of the frame being emitted (`na` each).
+    struct Carried<'w> |s| {
+        /// Activations of the last saved frame.
+        prev_a: reals(s.nc),
+        excitations: reals(s.nc),
+        forces: reals(s.nc),
+    }
+}
+
+/// Storage of a marcher besides its solver's, for window dimensions `wd`.
+const fn own_lens(wd: &Dims) -> Lens {
+    let s = Sizes::of(wd);
+    Lens::reals(FrameRing::storage_len(&s))
+        .add(WindowBuffers::lens(&s))
+        .add(Carried::lens(&s))
+}
+
+/// The checks of a marcher's arguments; its window dimensions.
+fn check(
+    model: &Model<'_>,
+    criterion: &Criterion,
+    method: &Method,
+    capacity: usize,
+) -> Result<Dims, Error> {
+    model.check()?;
+    if !criterion.is_valid() {
+        return Err(Error::InvalidModel {
+            field: "criterion weights",
+        });
+    }
+    method.check(capacity)?;
+    window_dims(&model.dims, model.gh.is_some(), capacity)
+}
+
+/// A streaming WMIDO solver over one recording, in a caller-provided
+/// workspace (see [`Marcher::workspace_len`]), solving its windows with `S`:
+/// the core's [`Solver`] (the default, [`Marcher::new`]) or another
+/// [`WindowSolver`] ([`Marcher::with_solver`]).
+///
+/// ```
+/// use wmido_core::*;
+/// // one joint, no reactions, two muscles with moment arms × F0 of 10 and
+/// // 20 N·m per unit activation; the joint needs 6 N·m at every frame
+/// let dims = MuscleDims { reactions: 0, bundles: 2, equations: 1 };
+/// let model = Model {
+///     dims, volume: &[1e-4, 2e-4], pcsa: &[1e-3, 2e-3], weight: &[1.0, 1.0],
+///     nonnegative: &[], gh: None,
+/// };
+/// let method = Method::wmido(2, 1, Some(ActivationDynamics::default()));
+/// let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 2)];
+/// let mut idx = vec![0; Marcher::index_len(&dims, false, 2)];
+/// let mut m = Marcher::new(model, Criterion::SumSquares, method, Settings::default(), 2, &mut ws, &mut idx).unwrap();
+/// let glenoid = Glenoid { normal: [1.0, 0.0, 0.0], directions: [[0.0; 3]; 4] };
+/// let mut saved = Vec::new();
+/// let mut sink = |r: &FrameResult<'_>| saved.push((r.index, r.activations.to_vec()));
+/// for i in 0..3 {
+///     let frame = Frame {
+///         time: 0.01 * i as f64, eom_mat: &[10.0, 20.0], eom_rhs: &[6.0],
+///         active_force: &[100.0, 200.0], passive_force: &[0.0, 0.0], glenoid,
+///     };
+///     m.push(&frame, &mut sink).unwrap();
+/// }
+/// m.finish(&mut sink);
+/// assert_eq!(saved.len(), 3);
+/// for (_, a) in &saved {
+///     // min a1² + a2² s.t. 10 a1 + 20 a2 = 6: a = (0.12, 0.24)
+///     assert!((a[0] - 0.12).abs() < 1e-7 && (a[1] - 0.24).abs() < 1e-7);
+/// }
+/// ```
+pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
+    model: Model<'m>,
+    criterion: Criterion,
+    method: Method,
+    /// Window dimensions; `max_frames` is the capacity.
+    dims: Dims,
+    solver: S,
+    ring: FrameRing<'w>,
+    window: WindowBuffers<'w>,
+    carried: Carried<'w>,
+    /// Time stamp of the last frame pushed.
+    last_time: f64,
+    /// Time stamp of the last saved frame, and whether its window was solved.
+    prev_time: Option<f64>,
+    prev_valid: bool,
+    /// The last window solved: first frame in the buffers, frames, whether
+    /// it used `x_prev`, and the solver's summary.
+    last_start: usize,
+    last_frames: usize,
+    last_had_prev: bool,
+    last_info: Info,
+    obj_scale: Option<f64>,
+    stats: MarchStats,
+}
+
+impl<'m, 'w> Marcher<'m, 'w> {
+    /// `f64` a marcher with the core solver for windows of up to
+    /// `max_window` frames needs (0 for invalid sizes).
+    pub const fn workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
+        match window_dims(dims, gh, max_window) {
+            Ok(wd) => wd.workspace_len() + own_lens(&wd).reals,
+            Err(_) => 0,
+        }
+    }
+
+    /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]).
+    pub const fn index_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
+        match window_dims(dims, gh, max_window) {
+            Ok(wd) => wd.index_len() + own_lens(&wd).indices,
+            Err(_) => 0,
+        }
+    }
+
+    /// Makes a marcher that solves its windows with the core [`Solver`].
+    /// `capacity` is the largest window it will solve (`method.window` for
+    /// WMIDO, the recording's length for EID).
+    ///
+    /// # Errors
+    /// Invalid model, criterion, method or settings, or a workspace shorter
+    /// than [`Marcher::workspace_len`] or [`Marcher::index_len`].
+    pub fn new(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        settings: Settings,
+        capacity: usize,
+        workspace: &'w mut [f64],
+        indices: &'w mut [u32],
+    ) -> Result<Self, Error> {
+        let wd = check(&model, &criterion, &method, capacity)?;
+        let needed = wd.workspace_len() + own_lens(&wd).reals;
+        if workspace.len() < needed {
+            return Err(Error::WorkspaceTooSmall {
+                needed,
+                given: workspace.len(),
+            });
+        }
+        let (solver_ws, own) = workspace[..needed].split_at_mut(wd.workspace_len());
+        let solver = Solver::new(wd, settings, solver_ws, indices)?;
+        Ok(Self::assemble(model, criterion, method, wd, solver, own))
+    }
+}
+
+impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
+    /// `f64` a marcher with its own `S` needs (everything but a core solver).
+    pub const fn own_workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
+        match window_dims(dims, gh, max_window) {
+            Ok(wd) => own_lens(&wd).reals,
+            Err(_) => 0,
+        }
+    }
+
+    /// Makes a marcher that solves its windows with `solver`; the marcher
+    /// does everything else (windows, rate rows, saved frames) as with the
+    /// core solver.
+    ///
+    /// # Errors
+    /// Invalid model, criterion or method, or a workspace shorter than
+    /// [`Marcher::own_workspace_len`].
+    pub fn with_solver(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        capacity: usize,
+        solver: S,
+        workspace: &'w mut [f64],
+    ) -> Result<Self, Error> {
+        let wd = check(&model, &criterion, &method, capacity)?;
+        let needed = own_lens(&wd).reals;
+        if workspace.len() < needed {
+            return Err(Error::WorkspaceTooSmall {
+                needed,
+                given: workspace.len(),
+            });
+        }
+        Ok(Self::assemble(
+            model,
+            criterion,
+            method,
+            wd,
+            solver,
+            &mut workspace[..needed],
+        ))
+    }
+
+    /// The marcher's state, carved from `own` (zeroed here).
+    fn assemble(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        dims: Dims,
+        solver: S,
+        own: &'w mut [f64],
+    ) -> Self {
+        own.fill(0.0);
+        let s = Sizes::of(&dims);
+        let mut rest = Rest {
+            reals: own,
+            indices: &mut [],
+        };
+        let ring = FrameRing::carve(&mut rest.reals, &s);
+        let window = WindowBuffers::carve(&mut rest, &s);
+        let carried = Carried::carve(&mut rest, &s);
+        debug_assert!(rest.reals.is_empty());
+        Marcher {
+            model,
+            criterion,
+            method,
+            dims,
+            solver,
+            ring,
+            window,
+            carried,
+            last_time: f64::NEG_INFINITY,
+            prev_time: None,
+            prev_valid: false,
+            last_start: 0,
+            last_frames: 0,
+            last_had_prev: false,
+            last_info: Info::empty(SolveStatus::InvalidInput),
+            obj_scale: None,
+            stats: MarchStats::default(),
+        }
+    }
+
+    /// Totals so far.
+    pub fn stats(&self) -> &MarchStats {
+        &self.stats
+    }
+
+    /// The method in use.
+    pub fn method(&self) -> &Method {
+        &self.method
+    }
+
+    /// The window capacity.
+    pub fn capacity(&self) -> usize {
+        self.dims.max_frames()
+    }
+
+    /// The solver's summary of the last window solved.
+    pub fn last_info(&self) -> Info {
+        self.last_info
+    }
+
+    /// The solution of frame `t` of the last window solved (`[λ; a]`).
+    pub fn last_x(&self, t: usize) -> &[f64] {
+        self.solver.x(t)
+    }
+
+    /// The window QP of the last window solved, as the solver saw it: for
+    /// checking the core against a reference solver on the same problem.
+    pub fn last_window(&self) -> (Dims, WindowQp<'_>) {
+        let qp = self
+            .window
+            .qp(self.last_start, self.last_frames, self.last_had_prev);
+        (self.dims, qp)
+    }
+
+    /// Adds the next frame of the recording; solves a window (and calls
+    /// `sink` for each frame it saves) once `k + 1` frames are waiting.
+    ///
+    /// # Errors
+    /// Wrong slice lengths, or a time stamp not after the previous one. The
+    /// frame is not added; the marcher stays usable.
+    pub fn push(
+        &mut self,
+        frame: &Frame<'_>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) -> Result<(), Error> {
+        frame.check(&self.model.dims)?;
+        if !(frame.time.is_finite() && frame.time > self.last_time) {
+            return Err(Error::TimeNotIncreasing {
+                frame: self.stats.pushed,
+            });
+        }
+        self.last_time = frame.time;
+        self.ring.push(frame);
+        self.stats.pushed += 1;
+        if self.ring.len() > self.method.window {
+            self.solve_full_window(sink);
+        }
+        Ok(())
+    }
+
+    /// Solves what remains (the last window keeps all its frames). The
+    /// marcher can then start a new recording.
+    pub fn finish(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
+        while self.ring.len() > self.method.window {
+            self.solve_full_window(sink);
+        }
+        let rest = self.ring.len();
+        if rest > 0 {
+            self.solve_window(rest, rest, None, sink);
+        }
+        self.prev_time = None;
+        self.prev_valid = false;
+        self.last_time = f64::NEG_INFINITY;
+        self.obj_scale = None;
+    }
+
+    /// Solves the method's window `k` of the first waiting frames, with the
+    /// frame after it as look-ahead, and saves its first `l`.
+    fn solve_full_window(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
+        let (k, l) = (self.method.window, self.method.step);
+        let next = self.ring.time(k);
+        self.solve_window(k, l, Some(next), sink);
+    }
+
+    /// Builds and solves the window of the first `kw` waiting frames, saves
+    /// the first `save` of them.
+    fn solve_window(
+        &mut self,
+        kw: usize,
+        save: usize,
+        next_time: Option<f64>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) {
+        let ad = self.method.activation_dynamics;
+        let use_prev = ad.is_some() && self.prev_valid && self.prev_time.is_some();
+        let recipe = Recipe {
+            model: &self.model,
+            criterion: self.criterion,
+            ad,
+            use_prev,
+        };
+        // without rate rows only the saved frames are solved (below), so
+        // only they are built
+        let built = if ad.is_some() { kw } else { save };
+        for i in 0..built {
+            let prev = if i == 0 {
+                self.prev_time
+            } else {
+                Some(self.ring.time(i - 1))
+            };
+            let next = if i + 1 < kw {
+                Some(self.ring.time(i + 1))
+            } else {
+                next_time
+            };
+            let f = self.ring.get(i);
+            self.window
+                .build_frame(i, &f, (prev, next), &recipe, &mut self.obj_scale);
+        }
+        if use_prev {
+            self.window.x_prev.copy_from_slice(self.carried.prev_a);
+        }
+        let window = self.stats.windows;
+        self.stats.windows += 1;
+        if ad.is_none() {
+            // Without rate rows the window separates by frame: each saved
+            // frame alone is the same optimum, reached in that frame's own
+            // iteration count, and the frames after `save` are not needed.
+            for i in 0..save {
+                let info = self.solve_range(i, 1, false, window);
+                self.emit(i, 0, &info, window, sink);
+            }
+        } else {
+            let info = self.solve_range(0, kw, use_prev, window);
+            for i in 0..save {
+                self.emit(i, i, &info, window, sink);
+            }
+        }
+        self.ring.pop(save);
+    }
+
+    /// Solves frames `start..start + k` of the window buffers.
+    fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
+        let qp = self.window.qp(start, k, use_prev);
+        let info = self.solver.solve(&self.dims, &qp);
+        self.last_start = start;
+        self.last_frames = k;
+        self.last_had_prev = use_prev;
+        self.last_info = info;
+        #[cfg(feature = "defmt")]
+        defmt::debug!(
+            "wmido window {=usize}: {} frames, {}, {=usize} iterations, kkt error {=f64}",
+            window,
+            k,
+            info.status,
+            info.iterations,
+            info.kkt_error
+        );
+        #[cfg(not(feature = "defmt"))]
+        let _ = window;
+        self.stats.max_iterations = self.stats.max_iterations.max(info.iterations);
+        info
+    }
+
+    /// Emits waiting frame `i` with the solver's frame `t` as its solution.
+    fn emit(
+        &mut self,
+        i: usize,
+        t: usize,
+        info: &Info,
+        window: usize,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) {
+        let d = self.model.dims;
+        let (nr, na) = (d.reactions, d.bundles);
+        let solved = info.status == SolveStatus::Solved;
+        let tc = self.method.activation_dynamics.unwrap_or_default();
+        let f = self.ring.get(i);
+        let x = self.solver.x(t);
+        let (lam, a) = x.split_at(nr);
+        let c = &mut self.carried;
+        let dt = self.prev_time.map(|pt| f.time - pt);
+        for b in 0..na {
+            let adot = match dt {
+                Some(dt) if self.prev_valid => (a[b] - c.prev_a[b]) / dt,
+                _ => 0.0,
+            };
+            c.excitations[b] = tc.excitation(a[b], adot);
+            c.forces[b] = f.active_force[b] * a[b] + f.passive_force[b];
+        }
+        let dt_weight = self.window.dt_weight.at(i)[0];
+        let cost = self
+            .criterion
+            .frame_cost(&self.model, f.active_force, dt_weight, a);
+        let ghf = self.model.gh.map(|gm| {
+            let f_gh = [lam[gm.index[0]], lam[gm.index[1]], lam[gm.index[2]]];
+            GhForce::new(f_gh, &f.glenoid)
+        });
+        let result = FrameResult {
+            index: self.stats.frames,
+            time: f.time,
+            window,
+            status: info.status,
+            iterations: info.iterations,
+            activations: a,
+            excitations: c.excitations,
+            muscle_forces: c.forces,
+            reactions: lam,
+            gh: ghf,
+            cost,
+        };
+        sink(&result);
+        self.stats.frames += 1;
+        if solved {
+            self.stats.cost += cost;
+        } else {
+            self.stats.failed_frames += 1;
+        }
+        c.prev_a.copy_from_slice(a);
+        self.prev_time = Some(f.time);
+        // a failed window's activations do not seed the next one
+        self.prev_valid = solved;
+    }
+}

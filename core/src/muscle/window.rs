@@ -1,0 +1,188 @@
+//! Building the window QP of a run of waiting frames: the criterion's costs,
+//! the equations of motion, the GH rows, the bounds and the activation rate
+//! rows, per frame, into buffers sized for the marcher's capacity.
+
+use super::activation::ActivationDynamics;
+use super::criterion::{trapezoid_weight, Criterion};
+use super::glenoid::{gh_rows, GH_ROWS};
+use super::model::{Model, MuscleDims};
+use super::ring::Stored;
+use crate::qp::layout::storage;
+use crate::qp::{Dims, Error, WindowQp};
+
+/// The window-QP dimensions of a muscle problem: variables `[λ; a]`, the
+/// equations of motion, the GH rows (when `gh`), two rate rows per bundle,
+/// the activations coupled; windows of up to `max_window` frames.
+pub const fn window_dims(d: &MuscleDims, gh: bool, max_window: usize) -> Result<Dims, Error> {
+    Dims::new(
+        d.n(),
+        d.equations,
+        if gh { GH_ROWS } else { 0 },
+        2 * d.bundles,
+        d.reactions,
+        d.bundles,
+        max_window,
+    )
+}
+
+storage! {
+    /// The window QP's data, frame-major as [`WindowQp`] lays it out, for
+    /// the marcher's capacity.
+    pub(crate) struct WindowBuffers<'w> |s| {
+        hess: frames(s.n),
+        lin: frames(s.n),
+        eq_mat: frames(s.m * s.n),
+        eq_rhs: frames(s.m),
+        ineq_mat: frames(s.p * s.n),
+        ineq_rhs: frames(s.p),
+        lower: frames(s.n),
+        upper: frames(s.n),
+        cpl_prev: frames(s.q),
+        cpl_cur: frames(s.q),
+        cpl_rhs: frames(s.q),
+        /// Trapezoid weight of each frame, s.
+        dt_weight: frames(1),
+        /// Activations of the frame before the window, `na`.
+        x_prev: reals(s.nc),
+    }
+}
+
+/// What the frames of a window are built with.
+pub(crate) struct Recipe<'a, 'm> {
+    pub(crate) model: &'a Model<'m>,
+    pub(crate) criterion: Criterion,
+    /// The method's activation dynamics.
+    pub(crate) ad: Option<ActivationDynamics>,
+    /// Whether frame 0's rate rows use the frame before the window.
+    pub(crate) use_prev: bool,
+}
+
+impl WindowBuffers<'_> {
+    /// The window QP of frames `start .. start + frames`, with `x_prev`
+    /// when `with_prev`.
+    pub(crate) fn qp(&self, start: usize, frames: usize, with_prev: bool) -> WindowQp<'_> {
+        WindowQp {
+            frames,
+            hess: self.hess.frames(start, frames),
+            lin: self.lin.frames(start, frames),
+            eq_mat: self.eq_mat.frames(start, frames),
+            eq_rhs: self.eq_rhs.frames(start, frames),
+            ineq_mat: self.ineq_mat.frames(start, frames),
+            ineq_rhs: self.ineq_rhs.frames(start, frames),
+            lower: self.lower.frames(start, frames),
+            upper: self.upper.frames(start, frames),
+            cpl_prev: self.cpl_prev.frames(start, frames),
+            cpl_cur: self.cpl_cur.frames(start, frames),
+            cpl_rhs: self.cpl_rhs.frames(start, frames),
+            x_prev: if with_prev { Some(&self.x_prev[..]) } else { None },
+        }
+    }
+
+    /// Builds window frame `i` from the stored frame `f` with its
+    /// neighbours' time stamps `prev` and `next` (None at a recording's
+    /// ends). `obj_scale` is the recording's objective scale, set by its
+    /// first frame.
+    pub(crate) fn build_frame(
+        &mut self,
+        i: usize,
+        f: &Stored<'_>,
+        (prev, next): (Option<f64>, Option<f64>),
+        recipe: &Recipe<'_, '_>,
+        obj_scale: &mut Option<f64>,
+    ) {
+        let w = trapezoid_weight(prev, f.time, next);
+        self.dt_weight.at_mut(i)[0] = w;
+        self.costs(i, f, w, recipe, obj_scale);
+        self.eq_mat.at_mut(i).copy_from_slice(f.eom_mat);
+        self.eq_rhs.at_mut(i).copy_from_slice(f.eom_rhs);
+        if let Some(gh) = recipe.model.gh {
+            let rows = self.ineq_mat.at_mut(i);
+            rows.fill(0.0);
+            let n = recipe.model.dims.n();
+            gh_rows(&gh, &f.glenoid, n, rows, self.ineq_rhs.at_mut(i));
+        }
+        self.bounds(i, recipe.model);
+        self.rate_rows(i, f.time, prev, recipe);
+    }
+
+    /// The criterion's terms of frame `i` (none on the reactions), scaled so
+    /// that the recording's first frame has terms of size ~1: the solver's
+    /// gap tolerance is absolute below 1, and J2 (m³·s) is ~1e-7 per frame
+    /// in SI units. The same scale for the whole recording; costs are
+    /// reported unscaled.
+    fn costs(
+        &mut self,
+        i: usize,
+        f: &Stored<'_>,
+        dt_weight: f64,
+        recipe: &Recipe<'_, '_>,
+        obj_scale: &mut Option<f64>,
+    ) {
+        let nr = recipe.model.dims.reactions;
+        let (h, l) = (self.hess.at_mut(i), self.lin.at_mut(i));
+        h[..nr].fill(0.0);
+        l[..nr].fill(0.0);
+        recipe.criterion.frame_terms(
+            recipe.model,
+            f.active_force,
+            dt_weight,
+            &mut h[nr..],
+            &mut l[nr..],
+        );
+        let scale = *obj_scale.get_or_insert_with(|| {
+            let size: f64 = h[nr..]
+                .iter()
+                .zip(&l[nr..])
+                .map(|(a, b)| 0.5 * a.abs() + b.abs())
+                .sum();
+            if size > 0.0 && size.is_finite() {
+                1.0 / size
+            } else {
+                1.0
+            }
+        });
+        for v in h[nr..].iter_mut().chain(l[nr..].iter_mut()) {
+            *v *= scale;
+        }
+    }
+
+    /// Bounds of frame `i`: free reactions except the non-negative contact
+    /// forces, activations in `[0, 1]`.
+    fn bounds(&mut self, i: usize, model: &Model<'_>) {
+        let nr = model.dims.reactions;
+        let (lo, hi) = (self.lower.at_mut(i), self.upper.at_mut(i));
+        lo[..nr].fill(f64::NEG_INFINITY);
+        hi[..nr].fill(f64::INFINITY);
+        for &j in model.nonnegative {
+            lo[j] = 0.0;
+        }
+        lo[nr..].fill(0.0);
+        hi[nr..].fill(1.0);
+    }
+
+    /// The activation rate rows of frame `i` at `time` (Eq. 4–6), absent
+    /// without activation dynamics, without a previous frame, or for the
+    /// window's first frame when the frame before it is not used.
+    fn rate_rows(&mut self, i: usize, time: f64, prev: Option<f64>, recipe: &Recipe<'_, '_>) {
+        let na = recipe.model.dims.bundles;
+        let (ce, cd, cf) = (
+            self.cpl_prev.at_mut(i),
+            self.cpl_cur.at_mut(i),
+            self.cpl_rhs.at_mut(i),
+        );
+        match (recipe.ad, prev) {
+            (Some(ad), Some(pt)) if i > 0 || recipe.use_prev => {
+                let [up, down] = ad.rate_rows(time - pt);
+                for b in 0..na {
+                    (ce[b], cd[b], cf[b]) = up;
+                    (ce[na + b], cd[na + b], cf[na + b]) = down;
+                }
+            }
+            _ => {
+                ce.fill(0.0);
+                cd.fill(0.0);
+                cf.fill(f64::INFINITY);
+            }
+        }
+    }
+}

@@ -1,0 +1,403 @@
+//! The Riccati backend: a block-tridiagonal factorization of the Newton
+//! system frame by frame, for any window length.
+//!
+//! Frame by frame (a Riccati-like forward sweep whose "state" is the previous
+//! frame's coupled variables), `S_t = K_t − B_t S_{t−1}⁻¹ B_tᵀ` with
+//! `B_t = [Ω_t; Ẽ_t]` (`Ẽ_t` holds the `e` coefficients of frame `t`'s
+//! complicating coupling rows). With `X = (S_{t−1}⁻¹)_xx`:
+//!
+//! ```text
+//! Φ̂ = Φ_t − Ω X Ω = L Lᵀ,   Ĵ = J_t − Ẽ X Ω,   D̂ = D + Ẽ X Ẽᵀ,
+//! Y = L⁻¹ Ĵᵀ,   YᵀY + D̂ = L_M L_Mᵀ,   X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹.
+//! ```
+//!
+//! Cost per frame `O(nc³)`: linear in the window length. Frames that do not
+//! couple to the next skip `X` (the separable fast path). A small static
+//! regularization keeps `Φ̂` positive definite; iterative refinement against
+//! the unregularized operator removes its effect.
+
+
+use super::system::{KktData, KktError, Weights};
+use crate::qp::dims::Dims;
+use crate::linalg::{axpy, cholesky, dot, lower_inverse, solve_lower, solve_lower_t};
+use crate::qp::layout::storage;
+use crate::qp::rows::Coef;
+
+storage! {
+    /// The Riccati backend's storage. The per-frame factors are lent to
+    /// [`super::schur::Schur`] while that backend runs (they are the only
+    /// large blocks, and only one backend runs per solve).
+    pub(crate) struct Riccati<'w> |s| {
+        /// `L` of `Φ̂_t = L Lᵀ`, column-major `nc × nc` (lower).
+        l: frames(s.nc * s.nc),
+        /// `Y = L⁻¹ Ĵᵀ`, column `a` of `nc` values per complicating row.
+        y: frames(s.nc * s.na),
+        /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, column-major `na × na` (lower).
+        lm: frames(s.na * s.na),
+        /// `Ω_t`: the diagonal block coupling frame `t − 1` to `t`, `nc`.
+        omega: frames(s.nc),
+        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, column-major `nc × nc` (lower).
+        x_prev: reals(s.nc * s.nc),
+        /// `L⁻¹`, column-major `nc × nc` (lower).
+        l_inv: reals(s.nc * s.nc),
+        /// `V = L_M⁻¹ Yᵀ` and `U = V L⁻¹`, row `r` of `nc` values each.
+        v: reals(s.na * s.nc),
+        u: reals(s.na * s.nc),
+        /// One frame's right-hand side `[x; ν]` in the backward sweep.
+        tvec: reals(s.nc + s.na),
+    }
+}
+
+/// `a += alpha · v vᵀ` on the lower triangle of column-major `a` (`n × n`).
+fn rank1_lower(a: &mut [f64], n: usize, alpha: f64, v: &[f64]) {
+    for c in 0..n {
+        let f = alpha * v[c];
+        if f != 0.0 {
+            axpy(f, &v[c..], &mut a[c * n + c..(c + 1) * n]);
+        }
+    }
+}
+
+/// Entry `(i, j)` of a symmetric matrix stored as its lower triangle.
+#[inline]
+fn sym(a: &[f64], n: usize, i: usize, j: usize) -> f64 {
+    if i >= j {
+        a[j * n + i]
+    } else {
+        a[i * n + j]
+    }
+}
+
+/// One frame's factor: `l` (`nc × nc`), `y` (`nc × na` column-major),
+/// `lm` (`na × na`).
+struct Factor<'a> {
+    l: &'a [f64],
+    y: &'a [f64],
+    lm: &'a [f64],
+    nc: usize,
+    na: usize,
+}
+
+impl Factor<'_> {
+    /// `[r1; r2] = S⁻¹ [r1; r2]`.
+    fn solve(&self, r1: &mut [f64], r2: &mut [f64]) {
+        let (nc, na) = (self.nc, self.na);
+        solve_lower(self.l, nc, r1);
+        if na > 0 {
+            let r2 = &mut r2[..na];
+            for r in 0..na {
+                r2[r] = dot(&self.y[r * nc..(r + 1) * nc], r1) - r2[r];
+            }
+            solve_lower(self.lm, na, r2);
+            solve_lower_t(self.lm, na, r2);
+            for r in 0..na {
+                if r2[r] != 0.0 {
+                    axpy(-r2[r], &self.y[r * nc..(r + 1) * nc], r1);
+                }
+            }
+        }
+        solve_lower_t(self.l, nc, r1);
+    }
+}
+
+impl Riccati<'_> {
+    /// `(M, G)` capacity, in `f64`, of the factor blocks `lm` and `l` that
+    /// the Schur backend borrows.
+    pub(crate) const fn factor_capacity(d: &Dims) -> (usize, usize) {
+        let (k, nc, na) = (d.max_frames(), d.coupled_len(), d.complicating_rows());
+        (k * na * na, k * nc * nc)
+    }
+
+    /// True when frame `t` (`t >= 1`) couples to frame `t − 1` this iteration.
+    fn couples(&self, kd: &KktData<'_>, wt: &Weights<'_>, t: usize) -> bool {
+        let oc = kd.dims.coupling_rows().start;
+        self.omega.at(t).iter().any(|v| *v != 0.0) || wt.aug.at(t)[oc..].iter().any(|v| *v != 0.0)
+    }
+
+    fn factor_of(&self, kd: &KktData<'_>, wt: &Weights<'_>, t: usize) -> Factor<'_> {
+        let na = wt.complicating[t] as usize;
+        let nc = kd.dims.coupled_len();
+        Factor {
+            l: self.l.at(t),
+            y: &self.y.at(t)[..nc * na],
+            lm: &self.lm.at(t)[..na * na],
+            nc,
+            na,
+        }
+    }
+
+    /// Factors the Newton system for the current iterate and weights.
+    pub(crate) fn factor(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
+        let d = kd.dims;
+        let k = kd.frames;
+        let (p, q, n) = (d.p(), d.q(), d.n());
+        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let o_cpl = p + 2 * n;
+        for t in 0..k {
+            let om = self.omega.at_mut(t);
+            om.fill(0.0);
+            if t > 0 {
+                let (w, ce, cd) = (wt.w.at(t), kd.red.cpe.at(t), kd.red.cpd.at(t));
+                for l in 0..q {
+                    om[l % nc] += ce[l] * cd[l] * w[o_cpl + l];
+                }
+            }
+        }
+        // `pmat` holds X_{t−1} (lower) when `have_x`
+        let mut have_x = false;
+        for t in 0..k {
+            let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
+            let w = wt.w.at(t);
+            let lf = self.l.at_mut(t);
+            lf.fill(0.0);
+            let hc = kd.red.hc.at(t);
+            for j in 0..nc {
+                lf[j * nc + j] = hc[j];
+            }
+            let tm = kd.red.tmat.at(t);
+            let hu = kd.red.hu.at(t);
+            for i in 0..nu {
+                if hu[i] != 0.0 {
+                    rank1_lower(lf, nc, hu[i], &tm[i * nc..(i + 1) * nc]);
+                }
+            }
+            let o = p + 2 * nu;
+            for j in 0..nc {
+                lf[j * nc + j] += w[o + j] + w[o + nc + j];
+            }
+            let cd = kd.red.cpd.at(t);
+            for l in 0..q {
+                let j = l % nc;
+                lf[j * nc + j] += cd[l] * cd[l] * w[o_cpl + l];
+            }
+            if t + 1 < k {
+                let (wn, ce) = (wt.w.at(t + 1), kd.red.cpe.at(t + 1));
+                for l in 0..q {
+                    let j = l % nc;
+                    lf[j * nc + j] += ce[l] * ce[l] * wn[o_cpl + l];
+                }
+            }
+            // relative to each pivot (a harmless rescaling), with an absolute
+            // floor for variables that have neither cost nor bounds
+            let reg = kd.static_reg;
+            for j in 0..nc {
+                lf[j * nc + j] += reg * (lf[j * nc + j] + 1.0);
+            }
+            let om = self.omega.at(t);
+            if have_x {
+                for c in 0..nc {
+                    if om[c] == 0.0 {
+                        continue;
+                    }
+                    for r in c..nc {
+                        lf[c * nc + r] -= om[r] * self.x_prev[c * nc + r] * om[c];
+                    }
+                }
+            }
+            cholesky(lf, nc).map_err(|_| KktError)?;
+
+            // range-space factor of the complicating rows: Y = L⁻¹ Ĵᵀ
+            let rows = kd.rows(&wt.aug);
+            let lf = self.l.at(t);
+            let em = kd.red.emat.at(t);
+            let (s, z) = (kd.s.at(t), kd.z.at(t));
+            let yf = self.y.at_mut(t);
+            let mut na = 0;
+            for r in 0..mr {
+                let col = &mut yf[na * nc..(na + 1) * nc];
+                col.copy_from_slice(&em[r * nc..(r + 1) * nc]);
+                solve_lower(lf, nc, col);
+                na += 1;
+            }
+            for row in rows.complicating(t) {
+                let col = &mut yf[na * nc..(na + 1) * nc];
+                match rows.coef(t, row) {
+                    Coef::Dense(v, sign) => {
+                        for (c, vi) in col.iter_mut().zip(v) {
+                            *c = sign * *vi;
+                        }
+                    }
+                    Coef::Coupling { j, e, d } => {
+                        col.fill(0.0);
+                        col[j] = d;
+                        if t > 0 && have_x {
+                            // − e (X Ω)_{j,:}
+                            for c in 0..nc {
+                                col[c] -= e * sym(self.x_prev, nc, j, c) * om[c];
+                            }
+                        }
+                    }
+                }
+                solve_lower(lf, nc, col);
+                na += 1;
+            }
+            let yf = &self.y.at(t)[..na * nc];
+            let mf = &mut self.lm.at_mut(t)[..na * na];
+            let mut mmax = 0.0f64;
+            for c in 0..na {
+                for r in c..na {
+                    mf[c * na + r] = dot(&yf[r * nc..(r + 1) * nc], &yf[c * nc..(c + 1) * nc]);
+                }
+                mmax = mmax.max(mf[c * na + c]);
+            }
+            // D̂ = D + Ẽ X Ẽᵀ
+            for (a, row) in rows.complicating(t).enumerate() {
+                let c = mr + a;
+                mf[c * na + c] += s[row] / z[row];
+                if let (true, Coef::Coupling { j, e, .. }) = (t > 0 && have_x, rows.coef(t, row)) {
+                    for (b, row2) in rows.complicating(t).enumerate().skip(a) {
+                        if let Coef::Coupling { j: j2, e: e2, .. } = rows.coef(t, row2) {
+                            mf[c * na + mr + b] += e * sym(self.x_prev, nc, j, j2) * e2;
+                        }
+                    }
+                }
+            }
+            for c in 0..mr {
+                mf[c * na + c] += 1e-13 * mmax;
+                // an equation with no coefficients (0 = b): its multiplier
+                // decouples; a non-zero b then shows up as infeasibility
+                if mf[c * na + c] <= 0.0 {
+                    mf[c * na + c] = 1.0;
+                }
+            }
+            cholesky(mf, na).map_err(|_| KktError)?;
+
+            // X_t for the next frame
+            have_x = false;
+            if next_couples {
+                have_x = true;
+                let mf = &self.lm.at(t)[..na * na];
+                lower_inverse(lf, nc, self.l_inv);
+                let jm: &[f64] = self.l_inv;
+                // V = L_M⁻¹ Yᵀ, row r contiguous
+                for r in 0..na {
+                    let (done, cur) = self.v.split_at_mut(r * nc);
+                    let vr = &mut cur[..nc];
+                    vr.copy_from_slice(&yf[r * nc..(r + 1) * nc]);
+                    for s in 0..r {
+                        let c = mf[s * na + r];
+                        if c != 0.0 {
+                            axpy(-c, &done[s * nc..(s + 1) * nc], vr);
+                        }
+                    }
+                    let inv = 1.0 / mf[r * na + r];
+                    for v in vr.iter_mut() {
+                        *v *= inv;
+                    }
+                }
+                // U = V L⁻¹, row r contiguous
+                for r in 0..na {
+                    let vr = &self.v[r * nc..(r + 1) * nc];
+                    let ur = &mut self.u[r * nc..(r + 1) * nc];
+                    for a in 0..nc {
+                        ur[a] = dot(&jm[a * nc + a..(a + 1) * nc], &vr[a..]);
+                    }
+                }
+                // X = L⁻ᵀL⁻¹ − UᵀU (lower)
+                for b in 0..nc {
+                    let jb = &jm[b * nc..(b + 1) * nc];
+                    for a in b..nc {
+                        self.x_prev[b * nc + a] = dot(&jm[a * nc + a..(a + 1) * nc], &jb[a..]);
+                    }
+                }
+                for r in 0..na {
+                    let ur = &self.u[r * nc..(r + 1) * nc];
+                    rank1_lower(self.x_prev, nc, -1.0, ur);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `out += B_{t}ᵀ [vx; vν]`: what frame `t`'s unknowns contribute to the
+    /// equations of frame `t − 1`'s coupled variables.
+    fn coupling_back(
+        &self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize, vx: &[f64], vnu: &[f64], out: &mut [f64]) {
+        let mr = kd.dims.reduced_m();
+        let om = self.omega.at(t);
+        for j in 0..out.len() {
+            out[j] += om[j] * vx[j];
+        }
+        let rows = kd.rows(&wt.aug);
+        for (a, row) in rows.complicating(t).enumerate() {
+            if let Coef::Coupling { j, e, .. } = rows.coef(t, row) {
+                if row >= kd.dims.coupling_rows().start {
+                    out[j] += e * vnu[mr + a];
+                }
+            }
+        }
+    }
+
+    /// `[wx; wν] −= B_t v`: what frame `t − 1`'s coupled variables `v`
+    /// contribute to the equations of frame `t`.
+    fn coupling_forward(
+        &self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize, v: &[f64], wx: &mut [f64], wnu: &mut [f64]) {
+        let mr = kd.dims.reduced_m();
+        let om = self.omega.at(t);
+        for j in 0..wx.len() {
+            wx[j] -= om[j] * v[j];
+        }
+        let rows = kd.rows(&wt.aug);
+        for (a, row) in rows.complicating(t).enumerate() {
+            if let Coef::Coupling { j, e, .. } = rows.coef(t, row) {
+                if row >= kd.dims.coupling_rows().start {
+                    wnu[mr + a] -= e * v[j];
+                }
+            }
+        }
+    }
+
+    /// The Riccati path's forward and backward sweeps over the frames, in
+    /// place on `bx` (frame stride `sx`) and `by` (stride `sy`).
+    pub(crate) fn solve(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        bx: &mut [f64],
+        by: &mut [f64],
+        sx: usize,
+        sy: usize,
+    ) {
+        let k = kd.frames;
+        let nc = kd.dims.coupled_len();
+        for t in 0..k {
+            if t > 0 && self.couples(kd, wt, t) {
+                let (prev, cur) = bx.split_at_mut(t * sx);
+                self.coupling_forward(kd, wt, 
+                    t,
+                    &prev[(t - 1) * sx..],
+                    &mut cur[..sx],
+                    &mut by[t * sy..(t + 1) * sy],
+                );
+            }
+            self.factor_of(kd, wt, t)
+                .solve(&mut bx[t * sx..(t + 1) * sx], &mut by[t * sy..(t + 1) * sy]);
+        }
+        let tvec = core::mem::take(&mut self.tvec);
+        for t in (0..k.saturating_sub(1)).rev() {
+            if !self.couples(kd, wt, t + 1) {
+                continue;
+            }
+            let (tx, ty) = tvec.split_at_mut(nc);
+            tx.fill(0.0);
+            ty.fill(0.0);
+            self.coupling_back(kd, wt, 
+                t + 1,
+                &bx[(t + 1) * sx..(t + 2) * sx],
+                &by[(t + 1) * sy..(t + 2) * sy],
+                tx,
+            );
+            self.factor_of(kd, wt, t).solve(tx, ty);
+            axpy(-1.0, tx, &mut bx[t * sx..(t + 1) * sx]);
+            axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
+        }
+        self.tvec = tvec;
+    }
+
+}

@@ -1,0 +1,227 @@
+//! How the solver's storage is cut from the caller's two slices: one `f64`
+//! slice and one `u32` slice (counts, row indices, slots).
+//!
+//! Every storage group of the solver is declared once with [`storage!`]: the
+//! declaration gives the struct, a `const fn lens` that counts what it takes
+//! and a `carve` that cuts exactly that, in the same order, from the slices.
+//! [`crate::Dims::workspace_len`] and [`crate::Dims::index_len`] add up the
+//! counts, so a firmware can size `static` arrays with them and the sizes
+//! cannot drift from what [`crate::Solver::new`] carves.
+
+use super::dims::Dims;
+
+/// Per-frame storage: `max_frames` blocks of `stride` values, frame `t` at
+/// `t·stride .. (t + 1)·stride`.
+pub(crate) struct PerFrame<'w, T = f64> {
+    pub(crate) data: &'w mut [T],
+    pub(crate) stride: usize,
+}
+
+impl<T> PerFrame<'_, T> {
+    /// Frame `t`'s block.
+    #[inline]
+    pub(crate) fn at(&self, t: usize) -> &[T] {
+        &self.data[t * self.stride..(t + 1) * self.stride]
+    }
+    /// Frame `t`'s block, mutable.
+    #[inline]
+    pub(crate) fn at_mut(&mut self, t: usize) -> &mut [T] {
+        &mut self.data[t * self.stride..(t + 1) * self.stride]
+    }
+    /// Frames `start .. start + count` as one slice.
+    #[inline]
+    pub(crate) fn frames(&self, start: usize, count: usize) -> &[T] {
+        &self.data[start * self.stride..(start + count) * self.stride]
+    }
+    /// The first `frames` frames as one slice.
+    #[inline]
+    pub(crate) fn window(&self, frames: usize) -> &[T] {
+        &self.data[..frames * self.stride]
+    }
+    /// The first `frames` frames as one mutable slice.
+    #[inline]
+    pub(crate) fn window_mut(&mut self, frames: usize) -> &mut [T] {
+        &mut self.data[..frames * self.stride]
+    }
+}
+
+/// The sizes every storage group is expressed in (all counts).
+#[derive(Clone, Copy)]
+pub(crate) struct Sizes {
+    /// Window capacity, frames.
+    pub(crate) k: usize,
+    /// Variables, equality rows, general rows, coupling rows per frame.
+    pub(crate) n: usize,
+    pub(crate) m: usize,
+    pub(crate) p: usize,
+    pub(crate) q: usize,
+    /// Coupled and uncoupled variables, reduced equalities.
+    pub(crate) nc: usize,
+    pub(crate) nu: usize,
+    pub(crate) mr: usize,
+    /// Most complicating rows of a frame ([`Dims::complicating_rows`]).
+    pub(crate) na: usize,
+    /// Inequality rows of the reduced problem ([`Dims::rows`]).
+    pub(crate) r: usize,
+    /// Multiplier slots of a frame ([`Dims::slots`]).
+    pub(crate) slots: usize,
+}
+
+impl Sizes {
+    /// The sizes of `d`.
+    pub(crate) const fn of(d: &Dims) -> Sizes {
+        Sizes {
+            k: d.max_frames(),
+            n: d.n(),
+            m: d.m(),
+            p: d.p(),
+            q: d.q(),
+            nc: d.coupled_len(),
+            nu: d.uncoupled_len(),
+            mr: d.reduced_m(),
+            na: d.complicating_rows(),
+            r: d.rows(),
+            slots: d.slots(),
+        }
+    }
+}
+
+/// Lengths of a storage group in the two slices.
+#[derive(Clone, Copy)]
+pub(crate) struct Lens {
+    /// `f64` values.
+    pub(crate) reals: usize,
+    /// `u32` values.
+    pub(crate) indices: usize,
+}
+
+impl Lens {
+    /// Nothing.
+    pub(crate) const ZERO: Lens = Lens {
+        reals: 0,
+        indices: 0,
+    };
+    /// Both lengths added.
+    pub(crate) const fn add(self, o: Lens) -> Lens {
+        Lens {
+            reals: self.reals + o.reals,
+            indices: self.indices + o.indices,
+        }
+    }
+    /// `len` reals.
+    pub(crate) const fn reals(len: usize) -> Lens {
+        Lens {
+            reals: len,
+            indices: 0,
+        }
+    }
+    /// `len` indices.
+    pub(crate) const fn indices(len: usize) -> Lens {
+        Lens {
+            reals: 0,
+            indices: len,
+        }
+    }
+}
+
+/// What is left of the caller's slices while carving.
+pub(crate) struct Rest<'w> {
+    pub(crate) reals: &'w mut [f64],
+    pub(crate) indices: &'w mut [u32],
+}
+
+/// Splits the first `len` values off `rest`.
+pub(crate) fn take<'w, T>(rest: &mut &'w mut [T], len: usize) -> &'w mut [T] {
+    let (head, tail) = core::mem::take(rest).split_at_mut(len);
+    *rest = tail;
+    head
+}
+
+impl<'w> Rest<'w> {
+    /// `len` reals.
+    pub(crate) fn reals(&mut self, len: usize) -> &'w mut [f64] {
+        take(&mut self.reals, len)
+    }
+    /// `len` indices.
+    pub(crate) fn indices(&mut self, len: usize) -> &'w mut [u32] {
+        take(&mut self.indices, len)
+    }
+    /// `k` frames of `stride` reals.
+    pub(crate) fn frames(&mut self, k: usize, stride: usize) -> PerFrame<'w> {
+        PerFrame {
+            data: self.reals(k * stride),
+            stride,
+        }
+    }
+    /// `k` frames of `stride` indices.
+    pub(crate) fn index_frames(&mut self, k: usize, stride: usize) -> PerFrame<'w, u32> {
+        PerFrame {
+            data: self.indices(k * stride),
+            stride,
+        }
+    }
+}
+
+/// Declares a storage group: a struct of named slices, its `const fn
+/// lens(&Sizes) -> Lens` and its `carve(&mut Rest, &Sizes)`, from one list
+/// of fields. Field kinds, with their lengths in terms of the `Sizes`
+/// binding named before the braces:
+///
+/// * `frames(stride)`: a [`PerFrame`] of `k` frames of `stride` reals;
+/// * `reals(len)`: `len` reals;
+/// * `index_frames(stride)`, `indices(len)`: the same in the `u32` slice;
+/// * `lent(stride)`: a [`PerFrame`] that takes no storage of its own: it is
+///   empty until another group lends it its slice (the two KKT backends
+///   share their factor storage this way).
+macro_rules! storage {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident<$lt:lifetime> |$s:ident| {
+            $( $(#[$fmeta:meta])* $field:ident: $kind:ident($len:expr), )*
+        }
+    ) => {
+        $(#[$meta])*
+        $vis struct $name<$lt> {
+            $( $(#[$fmeta])* pub(crate) $field: $crate::qp::layout::storage!(@ty $kind, $lt), )*
+        }
+        impl $name<'_> {
+            /// Storage this group takes.
+            #[allow(unused_variables)]
+            pub(crate) const fn lens($s: &$crate::qp::layout::Sizes) -> $crate::qp::layout::Lens {
+                let lens = $crate::qp::layout::Lens::ZERO;
+                $( let lens = lens.add($crate::qp::layout::storage!(@len $kind, $s.k, $len)); )*
+                lens
+            }
+        }
+        impl<$lt> $name<$lt> {
+            /// Cuts the group from `rest`, in declaration order.
+            #[allow(unused_variables)]
+            pub(crate) fn carve(
+                rest: &mut $crate::qp::layout::Rest<$lt>,
+                $s: &$crate::qp::layout::Sizes,
+            ) -> Self {
+                $name {
+                    $( $field: $crate::qp::layout::storage!(@carve $kind, rest, $s.k, $len), )*
+                }
+            }
+        }
+    };
+    (@ty frames, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
+    (@ty lent, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
+    (@ty reals, $lt:lifetime) => { &$lt mut [f64] };
+    (@ty index_frames, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt, u32> };
+    (@ty indices, $lt:lifetime) => { &$lt mut [u32] };
+    (@len frames, $k:expr, $len:expr) => { $crate::qp::layout::Lens::reals($k * $len) };
+    (@len lent, $k:expr, $len:expr) => { $crate::qp::layout::Lens::ZERO };
+    (@len reals, $k:expr, $len:expr) => { $crate::qp::layout::Lens::reals($len) };
+    (@len index_frames, $k:expr, $len:expr) => { $crate::qp::layout::Lens::indices($k * $len) };
+    (@len indices, $k:expr, $len:expr) => { $crate::qp::layout::Lens::indices($len) };
+    (@carve frames, $rest:ident, $k:expr, $len:expr) => { $rest.frames($k, $len) };
+    (@carve lent, $rest:ident, $k:expr, $len:expr) => {
+        $crate::qp::layout::PerFrame { data: &mut [], stride: $len }
+    };
+    (@carve reals, $rest:ident, $k:expr, $len:expr) => { $rest.reals($len) };
+    (@carve index_frames, $rest:ident, $k:expr, $len:expr) => { $rest.index_frames($k, $len) };
+    (@carve indices, $rest:ident, $k:expr, $len:expr) => { $rest.indices($len) };
+}
+pub(crate) use storage;
