@@ -36,7 +36,8 @@ fn windows(c: &mut Criterion) {
             let label = format!("k{k}_{tag}");
             let qp = w.qp();
             let mut ws = vec![0.0; dims.workspace_len()];
-            let mut core = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+            let mut ws_idx = vec![0; dims.index_len()];
+            let mut core = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
             let info = core.solve(&qp).unwrap();
             assert_eq!(info.status, SolveStatus::Solved, "{label}");
             let mut nopre = model_run_settings(1e-8);

@@ -29,7 +29,8 @@ fn windows(c: &mut Criterion) {
             let w = random_window(42 + k as u64, shape, k, coupled, true);
             let qp = w.qp();
             let mut ws = vec![0.0; dims.workspace_len()];
-            let mut core = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+            let mut ws_idx = vec![0; dims.index_len()];
+            let mut core = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
             let info = core.solve(&qp).unwrap();
             assert_eq!(info.status, SolveStatus::Solved);
             let mut reused =
@@ -45,11 +46,12 @@ fn windows(c: &mut Criterion) {
 
             // the same core forced onto the frame-by-frame Riccati sweep
             let mut ws_r = vec![0.0; dims.workspace_len()];
+            let mut ws_r_idx = vec![0; dims.index_len()];
             let riccati = Settings {
                 factorization: Factorization::Riccati,
                 ..Settings::default()
             };
-            let mut core_r = Solver::new(dims, riccati, &mut ws_r).unwrap();
+            let mut core_r = Solver::new(dims, riccati, &mut ws_r, &mut ws_r_idx).unwrap();
             assert_eq!(core_r.solve(&qp).unwrap().status, SolveStatus::Solved);
             group.bench_function(BenchmarkId::new("core_riccati", &label), |b| {
                 b.iter(|| black_box(core_r.solve(black_box(&qp)).unwrap()))

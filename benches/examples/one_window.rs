@@ -36,7 +36,9 @@ fn main() {
     let f = match which.as_str() {
         "core" => {
             let mut ws = vec![0.0; dims.workspace_len()];
-            let mut solver = Solver::new(dims, Settings::default(), &mut ws).expect("solver");
+            let mut ws_idx = vec![0; dims.index_len()];
+            let mut solver =
+                Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).expect("solver");
             solve_once_core(&mut solver, black_box(&w))
         }
         "clarabel" => solve_once_clarabel(&dims, black_box(&w)),

@@ -16,6 +16,7 @@ use crate::hill::Curves;
 use crate::kinematics::KinematicsError;
 use crate::model::{CriterionKind, ModelFile};
 use crate::motion::{Motion, MotionError, MotionRows};
+use crate::reference::ClarabelWindows;
 use crate::smoothing::{
     smooth_and_differentiate_with, smoothing_pad, Coeffs, Derivatives, SmoothedStream,
     SmoothingError, UniformSampling,
@@ -108,6 +109,15 @@ impl fmt::Display for PrepareError {
 
 impl std::error::Error for PrepareError {}
 
+/// A marcher's workspace: the core's `f64` and `u32` slices, owned.
+#[derive(Default)]
+pub struct Workspace {
+    /// `Marcher::workspace_len` values.
+    pub reals: Vec<f64>,
+    /// `Marcher::index_len` values.
+    pub indices: Vec<u32>,
+}
+
 /// The model side of a recording: the sizes and constants the core needs
 /// (no frames).
 pub struct Problem {
@@ -145,9 +155,14 @@ impl Problem {
     }
 
     /// A zeroed workspace for a marcher of this recording's shape with
-    /// window capacity `method.window` (`Marcher::workspace_len` f64s).
-    pub fn workspace(&self, method: &Method) -> Vec<f64> {
-        vec![0.0; Marcher::workspace_len(&self.dims, self.gh.is_some(), method.window)]
+    /// window capacity `method.window` (`Marcher::workspace_len` f64s and
+    /// `Marcher::index_len` u32s).
+    pub fn workspace(&self, method: &Method) -> Workspace {
+        let (gh, k) = (self.gh.is_some(), method.window);
+        Workspace {
+            reals: vec![0.0; Marcher::workspace_len(&self.dims, gh, k)],
+            indices: vec![0; Marcher::index_len(&self.dims, gh, k)],
+        }
     }
 
     /// A marcher over this recording (default settings, capacity
@@ -160,7 +175,7 @@ impl Problem {
         &'m self,
         criterion: Criterion,
         method: Method,
-        ws: &'w mut [f64],
+        ws: &'w mut Workspace,
     ) -> Result<Marcher<'m, 'w>, String> {
         Marcher::new(
             self.model(),
@@ -168,9 +183,32 @@ impl Problem {
             method,
             Settings::default(),
             method.window,
-            ws,
+            &mut ws.reals,
+            &mut ws.indices,
         )
         .map_err(|e| e.to_string())
+    }
+
+    /// A marcher over this recording like [`Problem::marcher`] that solves
+    /// its windows with clarabel (`wmido solve --solver clarabel`), in `ws`
+    /// (resized here).
+    ///
+    /// # Errors
+    /// As [`Problem::marcher`].
+    pub fn reference_marcher<'m, 'w>(
+        &'m self,
+        criterion: Criterion,
+        method: Method,
+        ws: &'w mut Vec<f64>,
+    ) -> Result<Marcher<'m, 'w, ClarabelWindows>, String> {
+        let (gh, k) = (self.gh.is_some(), method.window);
+        ws.resize(
+            Marcher::<ClarabelWindows>::own_workspace_len(&self.dims, gh, k),
+            0.0,
+        );
+        let solver = ClarabelWindows::new(1e-8);
+        Marcher::with_solver(self.model(), criterion, method, k, solver, ws)
+            .map_err(|e| e.to_string())
     }
 
     /// The core's view of `frame` at `time` (s).

@@ -676,7 +676,7 @@ fn march(
     let mut so_ws = if without {
         problem.workspace(&Method::so())
     } else {
-        Vec::new()
+        Default::default()
     };
     let mut so = if without {
         Some(problem.marcher(criterion, Method::so(), &mut so_ws)?)
@@ -711,9 +711,12 @@ fn march(
         }
         b
     };
-    let mut reference = opts
-        .clarabel
-        .then(|| crate::reference::ClarabelWindows::new(1e-8));
+    let mut reference_ws = Vec::new();
+    let mut reference = if opts.clarabel {
+        Some(problem.reference_marcher(criterion, method, &mut reference_ws)?)
+    } else {
+        None
+    };
     let started = Instant::now();
     let mut solving = Duration::ZERO;
     let mut interrupted = false;
@@ -730,7 +733,7 @@ fn march(
         sink.elevations.push_back(assembled.elevation_deg);
         let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.push_with(&frame, &mut |r| sink.take(r), r),
+            Some(m) => m.push(&frame, &mut |r| sink.take(r)),
             None => marcher.push(&frame, &mut |r| sink.take(r)),
         }
         .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
@@ -754,7 +757,7 @@ fn march(
     if !interrupted {
         let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.finish_with(&mut |r| sink.take(r), r),
+            Some(m) => m.finish(&mut |r| sink.take(r)),
             None => marcher.finish(&mut |r| sink.take(r)),
         }
         solving += t.elapsed();
@@ -771,7 +774,10 @@ fn march(
     }
     bar.finish_and_clear();
     let wall = solving.as_secs_f64();
-    let stats = *marcher.stats();
+    let stats = match &reference {
+        Some(m) => *m.stats(),
+        None => *marcher.stats(),
+    };
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }

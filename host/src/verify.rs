@@ -20,7 +20,7 @@ pub struct VerifyRow {
     /// Core iterations.
     pub iterations: usize,
     /// Core factorization.
-    pub path: wmido_core::Path,
+    pub path: wmido_core::KktBackend,
     /// clarabel iterations.
     pub reference_iterations: u32,
     /// `|f_core − f_ref| / max(1, |f_ref|)`.
@@ -51,7 +51,9 @@ pub fn verify_windows(seed: u64, cases: &[(usize, bool)], repeats: usize) -> Vec
         let w = random_window(seed + i as u64, shape, k, coupled, true);
         let qp = w.qp();
         let mut ws = vec![0.0; dims.workspace_len()];
-        let mut solver = Solver::new(dims, Settings::default(), &mut ws).expect("valid settings");
+        let mut ws_idx = vec![0; dims.index_len()];
+        let mut solver =
+            Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).expect("valid settings");
         let mut core_s = f64::INFINITY;
         let mut info = None;
         for _ in 0..repeats.max(1) {
@@ -85,7 +87,7 @@ pub fn verify_windows(seed: u64, cases: &[(usize, bool)], repeats: usize) -> Vec
             coupled,
             status: info.status,
             iterations: info.iterations,
-            path: info.path,
+            path: info.backend,
             reference_iterations: reference.iterations,
             objective_rel: (info.objective - reference.objective).abs()
                 / reference.objective.abs().max(1.0),

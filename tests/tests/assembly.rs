@@ -224,6 +224,7 @@ fn arm2d_solutions_satisfy_the_assembled_equations() {
     let n = dims.reactions + dims.bundles;
     for method in [Method::so(), Method::wmido(10, 5, Some(Default::default()))] {
         let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, method.window)];
+        let mut ws_idx = vec![0; Marcher::index_len(&dims, false, method.window)];
         let mut m = Marcher::new(
             core_model,
             Criterion::SumSquares,
@@ -231,6 +232,7 @@ fn arm2d_solutions_satisfy_the_assembled_equations() {
             Settings::default(),
             method.window,
             &mut ws,
+            &mut ws_idx,
         )
         .unwrap();
         let mut worst = 0.0f64;

@@ -31,7 +31,8 @@ fn same_bits(shape: Shape) {
     let a = random_window(11, shape, 10, true, true);
     let b = random_window(12, shape, 7, false, false);
     let mut ws1 = vec![0.0; dims.workspace_len()];
-    let mut s1 = Solver::new(dims, Settings::default(), &mut ws1).unwrap();
+    let mut ws1_idx = vec![0; dims.index_len()];
+    let mut s1 = Solver::new(dims, Settings::default(), &mut ws1, &mut ws1_idx).unwrap();
     let i1 = s1.solve(&a.qp()).unwrap();
     let first = bits(&s1, 10);
     // a different window in between, then the first again
@@ -41,7 +42,8 @@ fn same_bits(shape: Shape) {
     assert_eq!(i1.objective.to_bits(), i2.objective.to_bits());
     // a fresh solver in a workspace full of garbage
     let mut ws2 = vec![f64::NAN; dims.workspace_len() + 17];
-    let mut s2 = Solver::new(dims, Settings::default(), &mut ws2).unwrap();
+    let mut ws2_idx = vec![0; dims.index_len()];
+    let mut s2 = Solver::new(dims, Settings::default(), &mut ws2, &mut ws2_idx).unwrap();
     s2.solve(&a.qp()).unwrap();
     assert_eq!(bits(&s2, 10), first, "fresh workspace");
 }

@@ -27,7 +27,8 @@ fn solve_makes_no_heap_allocation() {
         })
         .collect();
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     // the counter itself works
     let before = allocations();
     drop(std::hint::black_box(vec![1u8; 16]));
@@ -38,7 +39,7 @@ fn solve_makes_no_heap_allocation() {
         let before = allocations();
         let info = solver.solve(&qp).unwrap();
         let after = allocations();
-        paths.insert(format!("{:?}", info.path));
+        paths.insert(format!("{:?}", info.backend));
         assert_eq!(info.status, SolveStatus::Solved);
         assert!(info.iterations > 5);
         assert_eq!(

@@ -19,7 +19,8 @@ fn shape(nu: usize, nc: usize, extra_m: usize, p: usize, cost: bool) -> Shape {
 fn solve(s: Shape, w: &OwnedWindow, settings: Settings) -> (SolveStatus, Vec<Vec<f64>>, f64) {
     let dims = s.dims(w.frames);
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut solver = Solver::new(dims, settings, &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, settings, &mut ws, &mut ws_idx).unwrap();
     let info = solver.solve(&w.qp()).unwrap();
     let x = (0..w.frames).map(|t| solver.x(t).to_vec()).collect();
     (info.status, x, info.objective)
@@ -44,7 +45,8 @@ proptest! {
         let w = random_window(seed, s, k, coupled, prev);
         let dims = s.dims(k);
         let mut ws = vec![0.0; dims.workspace_len()];
-        let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+        let mut ws_idx = vec![0; dims.index_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
         let info = solver.solve(&w.qp()).unwrap();
         prop_assert_eq!(info.status, SolveStatus::Solved);
         let kkt = kkt_of(&dims, &w.qp(), &solver);
@@ -134,7 +136,8 @@ fn degenerate_coupled_window_386089() {
         r.objective
     );
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     solver.solve(&w.qp()).unwrap();
     let kkt = kkt_of(&dims, &w.qp(), &solver);
     assert!(kkt.primal <= 1e-8, "{kkt:?}");

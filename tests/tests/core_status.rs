@@ -6,7 +6,8 @@ use wmido_tests::{random_window, OwnedWindow, Shape, SMALL};
 
 fn solve(dims: Dims, w: &OwnedWindow) -> (SolveStatus, usize) {
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut s = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut s = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     let info = s.solve(&w.qp()).unwrap();
     (info.status, info.iterations)
 }
@@ -78,7 +79,8 @@ fn bounded_twin_of_the_unbounded_window_solves() {
     w.upper[0] = 5.0;
     w.upper[2] = 5.0;
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut s = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut s = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     let info = s.solve(&w.qp()).unwrap();
     assert_eq!(info.status, SolveStatus::Solved);
     assert!((s.x(1)[0] - 5.0).abs() < 1e-7, "{:?}", s.x(1));
@@ -119,7 +121,8 @@ fn nan_and_infinity_are_invalid_input() {
         let mut w = base.clone();
         corrupt(&mut w);
         let mut ws = vec![0.0; dims.workspace_len()];
-        let mut s = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+        let mut ws_idx = vec![0; dims.index_len()];
+        let mut s = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
         let info = s.solve(&w.qp()).unwrap();
         assert_eq!(info.status, SolveStatus::InvalidInput, "{name}");
         assert!(
@@ -133,7 +136,8 @@ fn nan_and_infinity_are_invalid_input() {
 fn structural_errors_are_errors() {
     let dims = SMALL.dims(4);
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut s = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut s = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     let big = random_window(1, SMALL, 5, false, false);
     assert_eq!(
         s.solve(&big.qp()).unwrap_err(),
@@ -159,8 +163,9 @@ fn structural_errors_are_errors() {
     assert_eq!(s.solve(&ok.qp()).unwrap().status, SolveStatus::Solved);
 
     let mut small = vec![0.0; dims.workspace_len() - 1];
+    let mut small_idx = vec![0; dims.index_len()];
     assert!(matches!(
-        Solver::new(dims, Settings::default(), &mut small),
+        Solver::new(dims, Settings::default(), &mut small, &mut small_idx),
         Err(Error::WorkspaceTooSmall { .. })
     ));
     assert_eq!(
@@ -215,13 +220,14 @@ fn settings_are_validated() {
     ];
     let dims = SMALL.dims(1);
     let mut ws = vec![0.0; dims.workspace_len()];
+    let mut ws_idx = vec![0; dims.index_len()];
     for s in bad {
         assert!(
             matches!(s.validate(), Err(Error::InvalidSettings { .. })),
             "{s:?}"
         );
         assert!(matches!(
-            Solver::new(dims, s, &mut ws),
+            Solver::new(dims, s, &mut ws, &mut ws_idx),
             Err(Error::InvalidSettings { .. })
         ));
     }
@@ -233,11 +239,12 @@ fn iteration_limit_is_reported() {
     let w = random_window(2, Shape::PAPER, 3, true, true);
     let dims = Shape::PAPER.dims(3);
     let mut ws = vec![0.0; dims.workspace_len()];
+    let mut ws_idx = vec![0; dims.index_len()];
     let st = Settings {
         max_iter: 3,
         ..Settings::default()
     };
-    let mut s = Solver::new(dims, st, &mut ws).unwrap();
+    let mut s = Solver::new(dims, st, &mut ws, &mut ws_idx).unwrap();
     let info = s.solve(&w.qp()).unwrap();
     assert_eq!(info.status, SolveStatus::MaxIterations);
     assert_eq!(info.iterations, 3);

@@ -57,7 +57,9 @@ fn seeded_sweep_of_shapes() {
                     let w = random_window(seed * 7919 + si as u64, *shape, k, coupled, prev);
                     let qp = w.qp();
                     let mut ws = vec![0.0; dims.workspace_len()];
-                    let mut s = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+                    let mut ws_idx = vec![0; dims.index_len()];
+                    let mut s =
+                        Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
                     let info = s.solve(&qp).unwrap();
                     let tag =
                         format!("seed {seed} shape {shape:?} k {k} coupled {coupled} prev {prev}");

@@ -18,7 +18,8 @@ fn check(seed: u64, shape: Shape, frames: usize, coupled: bool, with_prev: bool)
     let win = random_window(seed, shape, frames, coupled, with_prev);
     let qp = win.qp();
     let mut ws = vec![0.0; dims.workspace_len()];
-    let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
     let info = solver.solve(&qp).unwrap();
     // the yardstick runs tighter than the core (1e-8), so that the
     // comparison measures the core's error, not clarabel's
@@ -138,7 +139,7 @@ fn paper_size_windows_match_clarabel() {
 /// apply they agree with each other (and so with clarabel, checked above).
 #[test]
 fn riccati_and_schur_agree() {
-    use wmido_core::{Factorization, Path};
+    use wmido_core::{Factorization, KktBackend};
     for (seed, k, coupled) in [(1, 1, false), (2, 4, true), (3, 10, true), (4, 6, false)] {
         let shape = Shape::PAPER;
         let dims = shape.dims(k);
@@ -146,19 +147,20 @@ fn riccati_and_schur_agree() {
         let mut sols = Vec::new();
         for f in [Factorization::Riccati, Factorization::Schur] {
             let mut ws = vec![0.0; dims.workspace_len()];
+            let mut ws_idx = vec![0; dims.index_len()];
             let st = Settings {
                 factorization: f,
                 ..tight()
             };
-            let mut s = Solver::new(dims, st, &mut ws).unwrap();
+            let mut s = Solver::new(dims, st, &mut ws, &mut ws_idx).unwrap();
             let info = s.solve(&w.qp()).unwrap();
             assert_eq!(info.status, SolveStatus::Solved, "{f:?} k {k}");
             let want = if f == Factorization::Schur {
-                Path::Schur
+                KktBackend::Schur
             } else {
-                Path::Riccati
+                KktBackend::Riccati
             };
-            assert_eq!(info.path, want);
+            assert_eq!(info.backend, want);
             let x: Vec<f64> = (0..k).flat_map(|t| s.x(t).to_vec()).collect();
             sols.push((info.objective, x));
         }
@@ -203,7 +205,8 @@ fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize) {
         let w = random_window(window_seed, shape, k, coupled, prev);
         let (dims, qp) = (shape.dims(k), w.qp());
         let mut ws = vec![0.0; dims.workspace_len()];
-        let mut solver = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+        let mut ws_idx = vec![0; dims.index_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
         let info = solver.solve(&qp).unwrap();
         let kkt = kkt_of(&dims, &qp, &solver);
         let r = solve_reference(&dims, &qp, 1e-10).unwrap();

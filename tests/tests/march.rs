@@ -42,7 +42,17 @@ fn run_with(
     let capacity = method.window;
     let gh = model.gh.is_some();
     let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, gh, capacity)];
-    let mut m = Marcher::new(model, criterion, method, settings, capacity, &mut ws).unwrap();
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, gh, capacity)];
+    let mut m = Marcher::new(
+        model,
+        criterion,
+        method,
+        settings,
+        capacity,
+        &mut ws,
+        &mut ws_idx,
+    )
+    .unwrap();
     let mut out = Run::default();
     let mut sink = |r: &wmido_core::FrameResult<'_>| {
         out.index.push(r.index);
@@ -118,7 +128,9 @@ fn eid_matches_clarabel_on_the_whole_recording() {
     let frames = recording(301, 0.01, 0.0);
     for method in [Method::eid(301, ad())] {
         let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 301)];
-        let mut m = Marcher::new(arm.model(), J1, method, tight(), 301, &mut ws).unwrap();
+        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, 301)];
+        let mut m =
+            Marcher::new(arm.model(), J1, method, tight(), 301, &mut ws, &mut ws_idx).unwrap();
         let mut objective_core = 0.0;
         let mut a_core = Vec::new();
         let mut sink = |r: &wmido_core::FrameResult<'_>| {
@@ -228,6 +240,7 @@ fn the_papers_sweeps_run() {
 fn bad_methods_are_rejected() {
     let arm = ArmModel::new(None);
     let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, 10)];
     for (method, what) in [
         (Method::wmido(5, 6, None), "step must not exceed the window"),
         (Method::wmido(5, 0, None), "step must be >= 1"),
@@ -237,7 +250,16 @@ fn bad_methods_are_rejected() {
             "window exceeds the marcher's capacity",
         ),
     ] {
-        let err = Marcher::new(arm.model(), J1, method, Settings::default(), 10, &mut ws).err();
+        let err = Marcher::new(
+            arm.model(),
+            J1,
+            method,
+            Settings::default(),
+            10,
+            &mut ws,
+            &mut ws_idx,
+        )
+        .err();
         assert_eq!(
             err,
             Some(Error::InvalidMethod { field: what }),
@@ -254,7 +276,8 @@ fn bad_methods_are_rejected() {
         Method::mso(bad_tau),
         Settings::default(),
         10,
-        &mut ws
+        &mut ws,
+        &mut ws_idx
     )
     .is_err());
 }
@@ -285,6 +308,7 @@ fn time_must_increase() {
     let arm = ArmModel::new(None);
     let frames = recording(3, 0.01, 0.0);
     let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, 10)];
     let mut m = Marcher::new(
         arm.model(),
         J1,
@@ -292,6 +316,7 @@ fn time_must_increase() {
         Settings::default(),
         10,
         &mut ws,
+        &mut ws_idx,
     )
     .unwrap();
     let mut sink = |_: &wmido_core::FrameResult<'_>| {};
@@ -456,6 +481,7 @@ fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
     for method in [Method::so(), Method::wmido(10, 5, ad())] {
         let capacity = method.window;
         let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, capacity)];
+        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, capacity)];
         let mut m = Marcher::new(
             arm.model(),
             J1,
@@ -463,6 +489,7 @@ fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
             Settings::default(),
             capacity,
             &mut ws,
+            &mut ws_idx,
         )
         .unwrap();
         let mut status = Vec::new();

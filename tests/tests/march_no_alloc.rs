@@ -23,6 +23,7 @@ fn streaming_100k_frames_allocates_nothing() {
         c3: 1000.0,
     };
     let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, 10)];
     let mut m = Marcher::new(
         arm.model(),
         criterion,
@@ -30,6 +31,7 @@ fn streaming_100k_frames_allocates_nothing() {
         Settings::default(),
         10,
         &mut ws,
+        &mut ws_idx,
     )
     .unwrap();
     let mut saved = 0usize;

@@ -13,7 +13,6 @@
 //! trapezoid weight of J2 at a window's end), whatever the recording's
 //! length. EID is the same code with a workspace sized for `n` frames.
 
-
 use super::criterion::Criterion;
 use super::glenoid::GhForce;
 use super::method::Method;

@@ -74,7 +74,11 @@ impl WindowBuffers<'_> {
             cpl_prev: self.cpl_prev.frames(start, frames),
             cpl_cur: self.cpl_cur.frames(start, frames),
             cpl_rhs: self.cpl_rhs.frames(start, frames),
-            x_prev: if with_prev { Some(&self.x_prev[..]) } else { None },
+            x_prev: if with_prev {
+                Some(&self.x_prev[..])
+            } else {
+                None
+            },
         }
     }
 

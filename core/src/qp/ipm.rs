@@ -183,8 +183,14 @@ impl<'w> Solver<'w> {
             self.newton(Step::Affine);
             let alpha_aff = self.step_to_boundary().min(1.0);
             let k = self.frames;
-            self.dir.ds_aff.window_mut(k).copy_from_slice(self.dir.ds.window(k));
-            self.dir.dz_aff.window_mut(k).copy_from_slice(self.dir.dz.window(k));
+            self.dir
+                .ds_aff
+                .window_mut(k)
+                .copy_from_slice(self.dir.ds.window(k));
+            self.dir
+                .dz_aff
+                .window_mut(k)
+                .copy_from_slice(self.dir.dz.window(k));
             let (sigma, mu, mu_aff) = match self.active_rows() {
                 0 => (0.0, 0.0, 0.0),
                 count => {
@@ -221,10 +227,18 @@ impl<'w> Solver<'w> {
                 }
                 return SolveStatus::NumericalError;
             }
-            axpy(alpha, self.kkt.vec.dx.window(k), self.iterate.x.window_mut(k));
+            axpy(
+                alpha,
+                self.kkt.vec.dx.window(k),
+                self.iterate.x.window_mut(k),
+            );
             let mr = self.dims.reduced_m();
             for t in 0..k {
-                axpy(alpha, &self.kkt.vec.dy.at(t)[..mr], self.iterate.y.at_mut(t));
+                axpy(
+                    alpha,
+                    &self.kkt.vec.dy.at(t)[..mr],
+                    self.iterate.y.at_mut(t),
+                );
             }
             axpy(alpha, self.dir.ds.window(k), self.iterate.s.window_mut(k));
             axpy(alpha, self.dir.dz.window(k), self.iterate.z.window_mut(k));
@@ -235,7 +249,8 @@ impl<'w> Solver<'w> {
 
     /// Number of active inequality rows in the window.
     fn active_rows(&self) -> usize {
-        self.reduced.mask
+        self.reduced
+            .mask
             .window(self.frames)
             .iter()
             .filter(|m| **m != 0.0)
@@ -268,7 +283,11 @@ impl<'w> Solver<'w> {
         }
         let aug = self.kkt.weights.aug.window(k);
         for (i, v) in self.res.qv.window_mut(k).iter_mut().enumerate() {
-            *v = if aug[i] == 0.0 { self.reduced.rhs.data[i] } else { 0.0 };
+            *v = if aug[i] == 0.0 {
+                self.reduced.rhs.data[i]
+            } else {
+                0.0
+            };
         }
         {
             let rows = rows!(self);
@@ -286,9 +305,15 @@ impl<'w> Solver<'w> {
             }
         }
         self.kkt_solve();
-        self.iterate.x.window_mut(k).copy_from_slice(self.kkt.vec.dx.window(k));
+        self.iterate
+            .x
+            .window_mut(k)
+            .copy_from_slice(self.kkt.vec.dx.window(k));
         for t in 0..k {
-            self.iterate.y.at_mut(t).copy_from_slice(&self.kkt.vec.dy.at(t)[..mr]);
+            self.iterate
+                .y
+                .at_mut(t)
+                .copy_from_slice(&self.kkt.vec.dy.at(t)[..mr]);
         }
         {
             let rows = rows!(self);
@@ -374,7 +399,11 @@ impl<'w> Solver<'w> {
             }
             konst += self.reduced.konst.at(t)[0];
         }
-        let (mask, rhs, cv) = (self.reduced.mask.window(k), self.reduced.rhs.window(k), self.res.cv.window(k));
+        let (mask, rhs, cv) = (
+            self.reduced.mask.window(k),
+            self.reduced.rhs.window(k),
+            self.res.cv.window(k),
+        );
         let (s, z) = (self.iterate.s.window(k), self.iterate.z.window(k));
         let ri = self.res.ri.window_mut(k);
         let mut hz = 0.0;
@@ -433,7 +462,11 @@ impl<'w> Solver<'w> {
         };
         {
             let (mask, aug) = (self.reduced.mask.window(k), self.kkt.weights.aug.window(k));
-            let (s, z, ri) = (self.iterate.s.window(k), self.iterate.z.window(k), self.res.ri.window(k));
+            let (s, z, ri) = (
+                self.iterate.s.window(k),
+                self.iterate.z.window(k),
+                self.res.ri.window(k),
+            );
             let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
             let qv = self.res.qv.window_mut(k);
             for i in 0..mask.len() {
@@ -445,7 +478,14 @@ impl<'w> Solver<'w> {
             }
         }
         // kx = −rd − Cᵀq, ky = [−rp; −r_i + r_c/z of the dense rows]
-        for (v, r) in self.kkt.vec.kx.window_mut(k).iter_mut().zip(self.res.rd.window(k)) {
+        for (v, r) in self
+            .kkt
+            .vec
+            .kx
+            .window_mut(k)
+            .iter_mut()
+            .zip(self.res.rd.window(k))
+        {
             *v = -*r;
         }
         for v in self.res.qv.window_mut(k).iter_mut() {
@@ -465,7 +505,11 @@ impl<'w> Solver<'w> {
             for (v, rp) in ky[..mr].iter_mut().zip(self.res.rp.at(t)) {
                 *v = -*rp;
             }
-            let (s, z, ri) = (self.iterate.s.at(t), self.iterate.z.at(t), self.res.ri.at(t));
+            let (s, z, ri) = (
+                self.iterate.s.at(t),
+                self.iterate.z.at(t),
+                self.res.ri.at(t),
+            );
             let (dsa, dza) = (self.dir.ds_aff.at(t), self.dir.dz_aff.at(t));
             for (a, row) in rows.complicating(t).enumerate() {
                 ky[mr + a] = -ri[row] + rc_of(row, s, z, dsa, dza) / z[row];
@@ -522,7 +566,10 @@ impl<'w> Solver<'w> {
         let (nc, mr, r) = (d.coupled_len(), d.reduced_m(), d.rows());
         // zero the dz of the chosen rows (`pick`, set with the weights)
         for t in 0..k {
-            let (pick, dz) = (self.kkt.weights.pick.at(t), &mut self.dir.dz.data[t * r..(t + 1) * r]);
+            let (pick, dz) = (
+                self.kkt.weights.pick.at(t),
+                &mut self.dir.dz.data[t * r..(t + 1) * r],
+            );
             for j in 0..nc {
                 if pick[j] != NO_PICK {
                     dz[pick[j] as usize] = 0.0;
@@ -538,7 +585,13 @@ impl<'w> Solver<'w> {
             }
             let (dx, dy) = (self.kkt.vec.dx.at(t), self.kkt.vec.dy.at(t));
             let ex = self.kkt.vec.ex.at_mut(t);
-            add_reduced_hessian(self.reduced.hc.at(t), self.reduced.hu.at(t), self.reduced.tmat.at(t), dx, ex);
+            add_reduced_hessian(
+                self.reduced.hc.at(t),
+                self.reduced.hu.at(t),
+                self.reduced.tmat.at(t),
+                dx,
+                ex,
+            );
             let em = self.reduced.emat.at(t);
             for rr in 0..mr {
                 if dy[rr] != 0.0 {
@@ -632,7 +685,13 @@ impl<'w> Solver<'w> {
             descent -= dot(self.reduced.gc.at(t), dx) / nd;
             let ex = self.kkt.vec.ex.at_mut(t);
             ex.fill(0.0);
-            add_reduced_hessian(self.reduced.hc.at(t), self.reduced.hu.at(t), self.reduced.tmat.at(t), dx, ex);
+            add_reduced_hessian(
+                self.reduced.hc.at(t),
+                self.reduced.hu.at(t),
+                self.reduced.tmat.at(t),
+                dx,
+                ex,
+            );
             for e in ex.iter_mut() {
                 *e /= nd;
             }
@@ -657,4 +716,3 @@ impl<'w> Solver<'w> {
         descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
     }
 }
-

@@ -104,7 +104,6 @@ impl<'w> Kkt<'w> {
         }
         backend
     }
-
 }
 
 impl Kkt<'_> {
@@ -135,7 +134,9 @@ impl Kkt<'_> {
                 self.schur
                     .solve(kd, &self.weights, self.couples_any, bx.data, by.data, sy)
             }
-            KktBackend::Riccati => self.riccati.solve(kd, &self.weights, bx.data, by.data, sx, sy),
+            KktBackend::Riccati => self
+                .riccati
+                .solve(kd, &self.weights, bx.data, by.data, sx, sy),
         }
     }
 
@@ -220,10 +221,21 @@ impl Kkt<'_> {
     /// variables) the regularized factorization is a poor inverse and one
     /// or two steps leave the equality rows visibly off; the step count is
     /// a ceiling, not a fixed cost (well-conditioned solves stop at zero).
-    pub(crate) fn solve(&mut self, kd: &KktData<'_>, cv: &mut PerFrame<'_>, refine_steps: usize) -> f64 {
+    pub(crate) fn solve(
+        &mut self,
+        kd: &KktData<'_>,
+        cv: &mut PerFrame<'_>,
+        refine_steps: usize,
+    ) -> f64 {
         let k = kd.frames;
-        self.vec.dx.window_mut(k).copy_from_slice(self.vec.kx.window(k));
-        self.vec.dy.window_mut(k).copy_from_slice(self.vec.ky.window(k));
+        self.vec
+            .dx
+            .window_mut(k)
+            .copy_from_slice(self.vec.kx.window(k));
+        self.vec
+            .dy
+            .window_mut(k)
+            .copy_from_slice(self.vec.ky.window(k));
         self.tri_solve(kd, Buffers::Step);
         let scale = norm_inf(self.vec.kx.window(k))
             .max(norm_inf(self.vec.ky.window(k)))
@@ -251,4 +263,3 @@ enum Buffers {
     Step,
     Correction,
 }
-

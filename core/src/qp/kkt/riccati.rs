@@ -16,10 +16,9 @@
 //! regularization keeps `Φ̂` positive definite; iterative refinement against
 //! the unregularized operator removes its effect.
 
-
 use super::system::{KktData, KktError, Weights};
-use crate::qp::dims::Dims;
 use crate::linalg::{axpy, cholesky, dot, lower_inverse, solve_lower, solve_lower_t};
+use crate::qp::dims::Dims;
 use crate::qp::layout::storage;
 use crate::qp::rows::Coef;
 
@@ -315,7 +314,11 @@ impl Riccati<'_> {
         &self,
         kd: &KktData<'_>,
         wt: &Weights<'_>,
-        t: usize, vx: &[f64], vnu: &[f64], out: &mut [f64]) {
+        t: usize,
+        vx: &[f64],
+        vnu: &[f64],
+        out: &mut [f64],
+    ) {
         let mr = kd.dims.reduced_m();
         let om = self.omega.at(t);
         for j in 0..out.len() {
@@ -337,7 +340,11 @@ impl Riccati<'_> {
         &self,
         kd: &KktData<'_>,
         wt: &Weights<'_>,
-        t: usize, v: &[f64], wx: &mut [f64], wnu: &mut [f64]) {
+        t: usize,
+        v: &[f64],
+        wx: &mut [f64],
+        wnu: &mut [f64],
+    ) {
         let mr = kd.dims.reduced_m();
         let om = self.omega.at(t);
         for j in 0..wx.len() {
@@ -369,7 +376,9 @@ impl Riccati<'_> {
         for t in 0..k {
             if t > 0 && self.couples(kd, wt, t) {
                 let (prev, cur) = bx.split_at_mut(t * sx);
-                self.coupling_forward(kd, wt, 
+                self.coupling_forward(
+                    kd,
+                    wt,
                     t,
                     &prev[(t - 1) * sx..],
                     &mut cur[..sx],
@@ -387,7 +396,9 @@ impl Riccati<'_> {
             let (tx, ty) = tvec.split_at_mut(nc);
             tx.fill(0.0);
             ty.fill(0.0);
-            self.coupling_back(kd, wt, 
+            self.coupling_back(
+                kd,
+                wt,
                 t + 1,
                 &bx[(t + 1) * sx..(t + 2) * sx],
                 &by[(t + 1) * sy..(t + 2) * sy],
@@ -399,5 +410,4 @@ impl Riccati<'_> {
         }
         self.tvec = tvec;
     }
-
 }

@@ -160,7 +160,8 @@ impl Schur<'_> {
         let d = kd.dims;
         let k = kd.frames;
         let nc = d.coupled_len();
-        if nc == 0 || kd.red.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc {
+        if nc == 0 || kd.red.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc
+        {
             return (false, false);
         }
         let n_tot = schur_size_from_masks(kd);
@@ -649,7 +650,9 @@ impl Schur<'_> {
                 c[j] = dot(&jf[j * na..(j + 1) * na], nu_t);
             }
         }
-        let ok = self.banded_solve(kd, wt, couples, &mut corr[..k * nc], cy, sy).is_ok();
+        let ok = self
+            .banded_solve(kd, wt, couples, &mut corr[..k * nc], cy, sy)
+            .is_ok();
         if ok {
             axpy(-1.0, &corr[..k * nc], bx);
             for t in 0..k {
