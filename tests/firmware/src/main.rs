@@ -35,6 +35,8 @@ use frames::*;
 
 /// `f64`s the marcher needs (a compile-time constant).
 const WS_LEN: usize = Marcher::workspace_len(&DIMS, GH.is_some(), WINDOW);
+/// `u32`s the marcher needs (a compile-time constant).
+const IDX_LEN: usize = Marcher::index_len(&DIMS, GH.is_some(), WINDOW);
 
 /// The marcher's workspace, in `.bss` (zeroed by cortex-m-rt at reset, so
 /// it is never built on the stack). Handed out once as `&'static mut` by
@@ -42,6 +44,7 @@ const WS_LEN: usize = Marcher::workspace_len(&DIMS, GH.is_some(), WINDOW);
 struct Workspace {
     taken: AtomicBool,
     data: UnsafeCell<[f64; WS_LEN]>,
+    indices: UnsafeCell<[u32; IDX_LEN]>,
 }
 
 // SAFETY: the data are reached only through `take`, which returns the one
@@ -49,12 +52,13 @@ struct Workspace {
 unsafe impl Sync for Workspace {}
 
 impl Workspace {
-    fn take(&'static self) -> Option<&'static mut [f64; WS_LEN]> {
+    #[allow(clippy::type_complexity)]
+    fn take(&'static self) -> Option<(&'static mut [f64; WS_LEN], &'static mut [u32; IDX_LEN])> {
         if self.taken.swap(true, Ordering::AcqRel) {
             None
         } else {
             // SAFETY: first and only call that gets here (see above).
-            Some(unsafe { &mut *self.data.get() })
+            Some(unsafe { (&mut *self.data.get(), &mut *self.indices.get()) })
         }
     }
 }
@@ -62,6 +66,7 @@ impl Workspace {
 static WORKSPACE: Workspace = Workspace {
     taken: AtomicBool::new(false),
     data: UnsafeCell::new([0.0; WS_LEN]),
+    indices: UnsafeCell::new([0; IDX_LEN]),
 };
 
 /// SysTick wraps (every 2^24 core clocks).
@@ -153,7 +158,7 @@ fn main() -> ! {
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
 
-    let ws = match WORKSPACE.take() {
+    let (ws, idx) = match WORKSPACE.take() {
         Some(ws) => ws,
         None => fail("workspace taken twice"),
     };
@@ -172,6 +177,7 @@ fn main() -> ! {
         Settings::default(),
         WINDOW,
         &mut ws[..],
+        &mut idx[..],
     ) {
         Ok(m) => m,
         Err(_) => fail("Marcher::new"),

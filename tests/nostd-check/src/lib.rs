@@ -19,8 +19,13 @@ pub fn workspace_len(
         .map(|dims| dims.workspace_len())
 }
 
-/// Solves one window with default settings in a caller-provided workspace.
-pub fn solve(dims: Dims, workspace: &mut [f64], qp: &WindowQp<'_>) -> Result<Info, Error> {
-    let mut solver = Solver::new(dims, Settings::default(), workspace)?;
+/// Solves one window with default settings in caller-provided workspaces.
+pub fn solve(
+    dims: Dims,
+    workspace: &mut [f64],
+    indices: &mut [u32],
+    qp: &WindowQp<'_>,
+) -> Result<Info, Error> {
+    let mut solver = Solver::new(dims, Settings::default(), workspace, indices)?;
     solver.solve(qp)
 }

@@ -15,7 +15,8 @@ pub extern "C" fn _start() -> ! {
         Err(_) => halt(),
     };
     let mut ws = [0.0f64; 4096];
-    if ws.len() < dims.workspace_len() {
+    let mut idx = [0u32; 256];
+    if ws.len() < dims.workspace_len() || idx.len() < dims.index_len() {
         halt();
     }
     let inf = f64::INFINITY;
@@ -46,7 +47,7 @@ pub extern "C" fn _start() -> ! {
         cpl_rhs: &cpl_rhs,
         x_prev: Some(&x_prev),
     };
-    let _ = black_box(wmido_nostd_check::solve(dims, &mut ws, &qp));
+    let _ = black_box(wmido_nostd_check::solve(dims, &mut ws, &mut idx, &qp));
     halt()
 }
 
