@@ -113,6 +113,18 @@ const fn own_lens(wd: &Dims) -> Lens {
         .add(Carried::lens(&s))
 }
 
+/// Storage of a core solver for a marcher's windows, and of the rest of
+/// the marcher; nothing for invalid sizes.
+const fn marcher_lens(d: &MuscleDims, gh: bool, max_window: usize) -> (Lens, Lens) {
+    match window_dims(d, gh, max_window) {
+        Ok(wd) => {
+            let solver = Lens::reals(wd.workspace_len()).add(Lens::indices(wd.index_len()));
+            (solver, own_lens(&wd))
+        }
+        Err(_) => (Lens::ZERO, Lens::ZERO),
+    }
+}
+
 /// The checks of a marcher's arguments; its window dimensions.
 fn check(
     model: &Model<'_>,
@@ -194,18 +206,14 @@ impl<'m, 'w> Marcher<'m, 'w> {
     /// `f64` a marcher with the core solver for windows of up to
     /// `max_window` frames needs (0 for invalid sizes).
     pub const fn workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        match window_dims(dims, gh, max_window) {
-            Ok(wd) => wd.workspace_len() + own_lens(&wd).reals,
-            Err(_) => 0,
-        }
+        let (solver, own) = marcher_lens(dims, gh, max_window);
+        solver.reals + own.reals
     }
 
     /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]).
     pub const fn index_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        match window_dims(dims, gh, max_window) {
-            Ok(wd) => wd.index_len() + own_lens(&wd).indices,
-            Err(_) => 0,
-        }
+        let (solver, own) = marcher_lens(dims, gh, max_window);
+        solver.indices + own.indices
     }
 
     /// Makes a marcher that solves its windows with the core [`Solver`].
@@ -241,10 +249,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
 impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// `f64` a marcher with its own `S` needs (everything but a core solver).
     pub const fn own_workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        match window_dims(dims, gh, max_window) {
-            Ok(wd) => own_lens(&wd).reals,
-            Err(_) => 0,
-        }
+        marcher_lens(dims, gh, max_window).1.reals
     }
 
     /// Makes a marcher that solves its windows with `solver`; the marcher

@@ -13,6 +13,20 @@ use core::ops::Range;
 
 use super::error::Error;
 
+/// Where each kind of inequality row of a frame starts, in the order of
+/// `rows.rs`: general rows at 0, then these.
+#[derive(Clone, Copy)]
+pub(crate) struct RowStarts {
+    /// Lower and upper bounds of the uncoupled variables.
+    pub(crate) lo_u: usize,
+    pub(crate) hi_u: usize,
+    /// Lower and upper bounds of the coupled variables.
+    pub(crate) lo_c: usize,
+    pub(crate) hi_c: usize,
+    /// Coupling rows.
+    pub(crate) cpl: usize,
+}
+
 /// Shape of every frame of a window, and the window capacity.
 ///
 /// All sizes are counts. Build with [`Dims::new`], which checks the invariants
@@ -170,6 +184,16 @@ impl Dims {
     pub(crate) const fn coupled_upper_rows(&self) -> Range<usize> {
         let o = self.p + 2 * self.uncoupled_len() + self.coupled_len;
         o..o + self.coupled_len
+    }
+    /// The starts of [`Dims::uncoupled_lower_rows`] … [`Dims::coupling_rows`].
+    pub(crate) const fn row_starts(&self) -> RowStarts {
+        RowStarts {
+            lo_u: self.uncoupled_lower_rows().start,
+            hi_u: self.uncoupled_upper_rows().start,
+            lo_c: self.coupled_lower_rows().start,
+            hi_c: self.coupled_upper_rows().start,
+            cpl: self.coupling_rows().start,
+        }
     }
     /// The coupling rows, `d_l x_t + e_l x_{t−1}`; the last rows of a frame.
     pub(crate) const fn coupling_rows(&self) -> Range<usize> {

@@ -197,6 +197,17 @@ fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
     }
 }
 
+/// The scale that takes a row of ∞-norm `mx` to unit norm (1 for a zero or
+/// non-finite row).
+#[inline]
+fn unit_scale(mx: f64) -> f64 {
+    if mx > 0.0 && mx.is_finite() {
+        1.0 / mx
+    } else {
+        1.0
+    }
+}
+
 impl Reduced<'_> {
     /// Builds the reduced problem of every frame of `qp` and the row data.
     /// Returns `InvalidInput` when the uncoupled equality columns of a frame
@@ -208,174 +219,13 @@ impl Reduced<'_> {
         sc: &mut QrScratch<'_>,
         qp: &WindowQp<'_>,
     ) -> Result<(), SolveStatus> {
-        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
-        let (c0, nc, nu, mr) = (
-            d.coupled_start(),
-            d.coupled_len(),
-            d.uncoupled_len(),
-            d.reduced_m(),
-        );
         for t in 0..qp.frames {
-            let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
-            gather_uncoupled(&d, a, sc.qr);
-            for j in 0..nc {
-                for r in 0..m {
-                    sc.qac[j * m + r] = a[r * n + c0 + j];
-                }
-            }
-            sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
-            if !householder_qr(sc.qr, sc.v0, m, nu, sc.qac) {
-                return Err(SolveStatus::InvalidInput);
-            }
-            householder_qr_apply(sc.qr, sc.v0, m, nu, sc.qb);
-            // T = R⁻¹ Q₁ᵀ A_c (row-major nu × nc), E = Q₂ᵀ A_c, ū, e
-            let tm = self.tmat.at_mut(t);
-            for j in 0..nc {
-                let col = &mut sc.qac[j * m..(j + 1) * m];
-                solve_upper(sc.qr, m, nu, &mut col[..nu]);
-                for i in 0..nu {
-                    tm[i * nc + j] = col[i];
-                }
-            }
-            let em = self.emat.at_mut(t);
-            for r in 0..mr {
-                for j in 0..nc {
-                    em[r * nc + j] = sc.qac[j * m + nu + r];
-                }
-            }
-            solve_upper(sc.qr, m, nu, &mut sc.qb[..nu]);
-            self.ubar.at_mut(t).copy_from_slice(&sc.qb[..nu]);
-            self.erhs.at_mut(t).copy_from_slice(&sc.qb[nu..]);
-            // equilibration: every reduced equality to unit ∞-norm (the
-            // equations of motion mix N and N·m; clarabel equilibrates too)
-            {
-                let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
-                let gs = self.gscale.at_mut(t);
-                let b_scale = norm_inf(&qp.eq_rhs[t * m..(t + 1) * m]).max(1.0);
-                for r in 0..mr {
-                    let row = &mut em[r * nc..(r + 1) * nc];
-                    let mx = norm_inf(row);
-                    // 0 = b with b well above rounding: no point is feasible
-                    if !(mx > 0.0) && er[r].abs() > 1e-9 * b_scale {
-                        return Err(SolveStatus::PrimalInfeasible);
-                    }
-                    let sc = if mx > 0.0 && mx.is_finite() {
-                        1.0 / mx
-                    } else {
-                        1.0
-                    };
-                    for v in row.iter_mut() {
-                        *v *= sc;
-                    }
-                    er[r] *= sc;
-                    gs[p + r] = sc;
-                }
-            }
-
-            // costs
-            let h = &qp.hess[t * n..(t + 1) * n];
-            let g = &qp.lin[t * n..(t + 1) * n];
-            let ub = self.ubar.at(t);
-            let (hu, gu) = (self.hu.at_mut(t), self.gu.at_mut(t));
-            let mut konst = 0.0;
-            for i in 0..nu {
-                let col = d.uncoupled_index(i);
-                hu[i] = h[col];
-                gu[i] = g[col];
-                konst += 0.5 * h[col] * ub[i] * ub[i] + g[col] * ub[i];
-            }
-            self.konst.at_mut(t)[0] = konst;
-            self.hc.at_mut(t).copy_from_slice(&h[c0..c0 + nc]);
-            let gc = self.gc.at_mut(t);
-            gc.copy_from_slice(&g[c0..c0 + nc]);
-            let tm = self.tmat.at(t);
-            for i in 0..nu {
-                let w = hu[i] * ub[i] + gu[i];
-                if w != 0.0 {
-                    axpy(-w, &tm[i * nc..(i + 1) * nc], gc);
-                }
-            }
-
-            // rows
-            let r0 = d.rows();
-            let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
-            let gm = self.gmat.at_mut(t);
-            let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
-            for r in 0..p {
-                let grow = &gi[r * n..(r + 1) * n];
-                let out = &mut gm[r * nc..(r + 1) * nc];
-                out.copy_from_slice(&grow[c0..c0 + nc]);
-                let mut hr = qp.ineq_rhs[t * p + r];
-                for i in 0..nu {
-                    let gv = grow[d.uncoupled_index(i)];
-                    if gv != 0.0 {
-                        axpy(-gv, &tm[i * nc..(i + 1) * nc], out);
-                        hr -= gv * ub[i];
-                    }
-                }
-                let active = qp.ineq_rhs[t * p + r].is_finite();
-                // equilibration of the general row
-                let mx = norm_inf(out);
-                let sc = if mx > 0.0 && mx.is_finite() {
-                    1.0 / mx
-                } else {
-                    1.0
-                };
-                for v in out.iter_mut() {
-                    *v *= sc;
-                }
-                self.gscale.at_mut(t)[r] = sc;
-                mask[r] = if active { 1.0 } else { 0.0 };
-                rhs[r] = if active { hr * sc } else { 0.0 };
-            }
-            let lo = &qp.lower[t * n..(t + 1) * n];
-            let hi = &qp.upper[t * n..(t + 1) * n];
-            let ts = self.tscale.at_mut(t);
-            for i in 0..nu {
-                let col = d.uncoupled_index(i);
-                let (l, u) = (lo[col], hi[col]);
-                let mx = norm_inf(&tm[i * nc..(i + 1) * nc]);
-                let sc = if mx > 0.0 && mx.is_finite() {
-                    1.0 / mx
-                } else {
-                    1.0
-                };
-                ts[i] = sc;
-                mask[p + i] = if l.is_finite() { 1.0 } else { 0.0 };
-                rhs[p + i] = if l.is_finite() { (ub[i] - l) * sc } else { 0.0 };
-                mask[p + nu + i] = if u.is_finite() { 1.0 } else { 0.0 };
-                rhs[p + nu + i] = if u.is_finite() { (u - ub[i]) * sc } else { 0.0 };
-            }
-            let o = p + 2 * nu;
-            for j in 0..nc {
-                let (l, u) = (lo[c0 + j], hi[c0 + j]);
-                mask[o + j] = if l.is_finite() { 1.0 } else { 0.0 };
-                rhs[o + j] = if l.is_finite() { -l } else { 0.0 };
-                mask[o + nc + j] = if u.is_finite() { 1.0 } else { 0.0 };
-                rhs[o + nc + j] = if u.is_finite() { u } else { 0.0 };
-            }
-            let o = p + 2 * n;
-            self.cpe
-                .at_mut(t)
-                .copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
-            self.cpd
-                .at_mut(t)
-                .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
-            for l in 0..q {
-                let f = qp.cpl_rhs[t * q + l];
-                let (active, val) = if !f.is_finite() {
-                    (false, 0.0)
-                } else if t > 0 {
-                    (true, f)
-                } else if let Some(xp) = qp.x_prev {
-                    (true, f - qp.cpl_prev[l] * xp[l % nc])
-                } else {
-                    (false, 0.0)
-                };
-                mask[o + l] = if active { 1.0 } else { 0.0 };
-                rhs[o + l] = val;
-            }
-            debug_assert_eq!(o + q, r0);
+            self.eliminate(&d, t, sc, qp)?;
+            self.equilibrate_equalities(&d, t, qp)?;
+            self.costs(&d, t, qp);
+            self.general_rows(&d, t, qp);
+            self.bound_rows(&d, t, qp);
+            self.coupling_rows(&d, t, qp);
             let all_finite = norm_inf(self.tmat.at(t)).is_finite()
                 && norm_inf(self.ubar.at(t)).is_finite()
                 && norm_inf(self.gc.at(t)).is_finite()
@@ -390,6 +240,207 @@ impl Reduced<'_> {
         Ok(())
     }
 
+    /// Frame `t`'s QR of the uncoupled equality columns, and from it
+    /// `T = R⁻¹ Q₁ᵀ A_c` (row-major `nu × nc`), `E = Q₂ᵀ A_c`, `ū` and `e`.
+    fn eliminate(
+        &mut self,
+        d: &Dims,
+        t: usize,
+        sc: &mut QrScratch<'_>,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
+        let (n, m, c0) = (d.n(), d.m(), d.coupled_start());
+        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
+        gather_uncoupled(d, a, sc.qr);
+        for j in 0..nc {
+            for r in 0..m {
+                sc.qac[j * m + r] = a[r * n + c0 + j];
+            }
+        }
+        sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
+        if !householder_qr(sc.qr, sc.v0, m, nu, sc.qac) {
+            return Err(SolveStatus::InvalidInput);
+        }
+        householder_qr_apply(sc.qr, sc.v0, m, nu, sc.qb);
+        let tm = self.tmat.at_mut(t);
+        for j in 0..nc {
+            let col = &mut sc.qac[j * m..(j + 1) * m];
+            solve_upper(sc.qr, m, nu, &mut col[..nu]);
+            for i in 0..nu {
+                tm[i * nc + j] = col[i];
+            }
+        }
+        let em = self.emat.at_mut(t);
+        for r in 0..mr {
+            for j in 0..nc {
+                em[r * nc + j] = sc.qac[j * m + nu + r];
+            }
+        }
+        solve_upper(sc.qr, m, nu, &mut sc.qb[..nu]);
+        self.ubar.at_mut(t).copy_from_slice(&sc.qb[..nu]);
+        self.erhs.at_mut(t).copy_from_slice(&sc.qb[nu..]);
+        Ok(())
+    }
+
+    /// Scales every reduced equality of frame `t` to unit ∞-norm (the
+    /// equations of motion mix N and N·m; clarabel equilibrates too).
+    fn equilibrate_equalities(
+        &mut self,
+        d: &Dims,
+        t: usize,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
+        let (m, p, nc) = (d.m(), d.p(), d.coupled_len());
+        let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
+        let gs = self.gscale.at_mut(t);
+        let b_scale = norm_inf(&qp.eq_rhs[t * m..(t + 1) * m]).max(1.0);
+        for r in 0..d.reduced_m() {
+            let row = &mut em[r * nc..(r + 1) * nc];
+            let mx = norm_inf(row);
+            // 0 = b with b well above rounding: no point is feasible
+            if !(mx > 0.0) && er[r].abs() > 1e-9 * b_scale {
+                return Err(SolveStatus::PrimalInfeasible);
+            }
+            let scale = unit_scale(mx);
+            for v in row.iter_mut() {
+                *v *= scale;
+            }
+            er[r] *= scale;
+            gs[p + r] = scale;
+        }
+        Ok(())
+    }
+
+    /// Frame `t`'s costs in the coupled variables: `H_c`, `H_u`, `g_u`,
+    /// `g̃ = g_c − Tᵀ(H_u ū + g_u)` and the constant from `ū`.
+    fn costs(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, c0, nc, nu) = (d.n(), d.coupled_start(), d.coupled_len(), d.uncoupled_len());
+        let h = &qp.hess[t * n..(t + 1) * n];
+        let g = &qp.lin[t * n..(t + 1) * n];
+        let ub = self.ubar.at(t);
+        let (hu, gu) = (self.hu.at_mut(t), self.gu.at_mut(t));
+        let mut konst = 0.0;
+        for i in 0..nu {
+            let col = d.uncoupled_index(i);
+            hu[i] = h[col];
+            gu[i] = g[col];
+            konst += 0.5 * h[col] * ub[i] * ub[i] + g[col] * ub[i];
+        }
+        self.konst.at_mut(t)[0] = konst;
+        self.hc.at_mut(t).copy_from_slice(&h[c0..c0 + nc]);
+        let gc = self.gc.at_mut(t);
+        gc.copy_from_slice(&g[c0..c0 + nc]);
+        let tm = self.tmat.at(t);
+        for i in 0..nu {
+            let w = hu[i] * ub[i] + gu[i];
+            if w != 0.0 {
+                axpy(-w, &tm[i * nc..(i + 1) * nc], gc);
+            }
+        }
+    }
+
+    /// Frame `t`'s general rows `G̃ = G_c − G_u T`, `h − G_u ū`, each scaled
+    /// to unit ∞-norm.
+    fn general_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, p, c0) = (d.n(), d.p(), d.coupled_start());
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        let gm = self.gmat.at_mut(t);
+        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        for r in d.general_rows() {
+            let grow = &gi[r * n..(r + 1) * n];
+            let out = &mut gm[r * nc..(r + 1) * nc];
+            out.copy_from_slice(&grow[c0..c0 + nc]);
+            let mut hr = qp.ineq_rhs[t * p + r];
+            for i in 0..nu {
+                let gv = grow[d.uncoupled_index(i)];
+                if gv != 0.0 {
+                    axpy(-gv, &tm[i * nc..(i + 1) * nc], out);
+                    hr -= gv * ub[i];
+                }
+            }
+            let active = qp.ineq_rhs[t * p + r].is_finite();
+            let scale = unit_scale(norm_inf(out));
+            for v in out.iter_mut() {
+                *v *= scale;
+            }
+            self.gscale.at_mut(t)[r] = scale;
+            mask[r] = if active { 1.0 } else { 0.0 };
+            rhs[r] = if active { hr * scale } else { 0.0 };
+        }
+    }
+
+    /// Frame `t`'s bounds as rows: those of the uncoupled variables
+    /// (`±σ_i T_i`, scaled) and of the coupled ones (`∓x_j`).
+    fn bound_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
+        let (lo_u, hi_u) = (d.uncoupled_lower_rows(), d.uncoupled_upper_rows());
+        let (lo_c, hi_c) = (d.coupled_lower_rows(), d.coupled_upper_rows());
+        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        let lo = &qp.lower[t * n..(t + 1) * n];
+        let hi = &qp.upper[t * n..(t + 1) * n];
+        let ts = self.tscale.at_mut(t);
+        for i in 0..d.uncoupled_len() {
+            let col = d.uncoupled_index(i);
+            let (l, u) = (lo[col], hi[col]);
+            let scale = unit_scale(norm_inf(&tm[i * nc..(i + 1) * nc]));
+            ts[i] = scale;
+            let (rl, ru) = (lo_u.start + i, hi_u.start + i);
+            mask[rl] = if l.is_finite() { 1.0 } else { 0.0 };
+            rhs[rl] = if l.is_finite() {
+                (ub[i] - l) * scale
+            } else {
+                0.0
+            };
+            mask[ru] = if u.is_finite() { 1.0 } else { 0.0 };
+            rhs[ru] = if u.is_finite() {
+                (u - ub[i]) * scale
+            } else {
+                0.0
+            };
+        }
+        for j in 0..nc {
+            let (l, u) = (lo[c0 + j], hi[c0 + j]);
+            let (rl, ru) = (lo_c.start + j, hi_c.start + j);
+            mask[rl] = if l.is_finite() { 1.0 } else { 0.0 };
+            rhs[rl] = if l.is_finite() { -l } else { 0.0 };
+            mask[ru] = if u.is_finite() { 1.0 } else { 0.0 };
+            rhs[ru] = if u.is_finite() { u } else { 0.0 };
+        }
+    }
+
+    /// Frame `t`'s coupling rows; frame 0's take `x_prev` as a constant, and
+    /// are absent without it.
+    fn coupling_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (q, nc) = (d.q(), d.coupled_len());
+        let rows = d.coupling_rows();
+        debug_assert_eq!(rows.end, d.rows());
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        self.cpe
+            .at_mut(t)
+            .copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
+        self.cpd
+            .at_mut(t)
+            .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+        for l in 0..q {
+            let f = qp.cpl_rhs[t * q + l];
+            let (active, val) = if !f.is_finite() {
+                (false, 0.0)
+            } else if t > 0 {
+                (true, f)
+            } else if let Some(xp) = qp.x_prev {
+                (true, f - qp.cpl_prev[l] * xp[l % nc])
+            } else {
+                (false, 0.0)
+            };
+            mask[rows.start + l] = if active { 1.0 } else { 0.0 };
+            rhs[rows.start + l] = val;
+        }
+    }
+
     /// Writes the solution in original coordinates: `x`, and the
     /// multipliers `y`, `z_G`, `z_lower`, `z_upper`, `z_coupling`.
     /// Returns the original objective.
@@ -401,7 +452,7 @@ impl Reduced<'_> {
         sc: &mut QrScratch<'_>,
         sol: &mut Solution<'_>,
     ) -> f64 {
-        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
+        let (n, m, p) = (d.n(), d.m(), d.p());
         let (c0, nc, nu) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
@@ -426,16 +477,16 @@ impl Reduced<'_> {
                 zg[r] = gs[r] * z[r];
             }
             let (zlo, zhi) = (sol.z_lower.at_mut(t), sol.z_upper.at_mut(t));
+            let (lo_u, hi_u) = (d.uncoupled_lower_rows(), d.uncoupled_upper_rows());
             for i in 0..nu {
-                zlo[d.uncoupled_index(i)] = ts[i] * z[p + i];
-                zhi[d.uncoupled_index(i)] = ts[i] * z[p + nu + i];
+                zlo[d.uncoupled_index(i)] = ts[i] * z[lo_u.start + i];
+                zhi[d.uncoupled_index(i)] = ts[i] * z[hi_u.start + i];
             }
-            let o = p + 2 * nu;
-            zlo[c0..c0 + nc].copy_from_slice(&z[o..o + nc]);
-            zhi[c0..c0 + nc].copy_from_slice(&z[o + nc..o + 2 * nc]);
+            zlo[c0..c0 + nc].copy_from_slice(&z[d.coupled_lower_rows()]);
+            zhi[c0..c0 + nc].copy_from_slice(&z[d.coupled_upper_rows()]);
             sol.z_coupling
                 .at_mut(t)
-                .copy_from_slice(&z[p + 2 * n..p + 2 * n + q]);
+                .copy_from_slice(&z[d.coupling_rows()]);
 
             // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
             gather_uncoupled(&d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);

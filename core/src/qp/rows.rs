@@ -67,13 +67,14 @@ impl<'a> Rows<'a> {
     /// Coefficients of row `row` of frame `t`.
     pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
         let d = &self.dims;
-        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
-        let oc = p + 2 * d.n();
-        if row < p {
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let (dense, lo_u) = (d.dense_rows(), d.uncoupled_lower_rows());
+        let oc = d.coupling_rows().start;
+        if row < lo_u.start {
             Coef::Dense(&self.gmat.at(t)[row * nc..(row + 1) * nc], 1.0)
-        } else if row < p + 2 * nu {
-            let i = (row - p) % nu;
-            let sign = if row < p + nu { 1.0 } else { -1.0 };
+        } else if row < dense.end {
+            let i = (row - lo_u.start) % nu;
+            let sign = if row < lo_u.end { 1.0 } else { -1.0 };
             Coef::Dense(
                 &self.tmat.at(t)[i * nc..(i + 1) * nc],
                 sign * self.tscale.at(t)[i],
@@ -87,8 +88,9 @@ impl<'a> Rows<'a> {
             }
         } else {
             // coupled-variable bounds: never complicating
-            let j = (row - p - 2 * nu) % nc;
-            let d = if row < p + 2 * nu + nc { -1.0 } else { 1.0 };
+            let lo_c = d.coupled_lower_rows();
+            let j = (row - lo_c.start) % nc;
+            let d = if row < lo_c.end { -1.0 } else { 1.0 };
             Coef::Coupling { j, e: 0.0, d }
         }
     }
@@ -97,11 +99,12 @@ impl<'a> Rows<'a> {
     /// vector (`frames · nc`), `out` has `R` entries.
     pub(crate) fn apply(&self, t: usize, v: &[f64], out: &mut [f64]) {
         let d = &self.dims;
-        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let rs = d.row_starts();
         let vt = &v[t * nc..(t + 1) * nc];
         let mask = self.mask.at(t);
         let g = self.gmat.at(t);
-        for r in 0..p {
+        for r in d.general_rows() {
             out[r] = if mask[r] != 0.0 {
                 dot(&g[r * nc..(r + 1) * nc], vt)
             } else {
@@ -110,25 +113,27 @@ impl<'a> Rows<'a> {
         }
         let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
-            let need = mask[p + i] != 0.0 || mask[p + nu + i] != 0.0;
+            let need = mask[rs.lo_u + i] != 0.0 || mask[rs.hi_u + i] != 0.0;
             let tv = if need {
                 ts[i] * dot(&tm[i * nc..(i + 1) * nc], vt)
             } else {
                 0.0
             };
-            out[p + i] = if mask[p + i] != 0.0 { tv } else { 0.0 };
-            out[p + nu + i] = if mask[p + nu + i] != 0.0 { -tv } else { 0.0 };
+            out[rs.lo_u + i] = if mask[rs.lo_u + i] != 0.0 { tv } else { 0.0 };
+            out[rs.hi_u + i] = if mask[rs.hi_u + i] != 0.0 { -tv } else { 0.0 };
         }
-        let o = p + 2 * nu;
         for j in 0..nc {
-            out[o + j] = if mask[o + j] != 0.0 { -vt[j] } else { 0.0 };
-            out[o + nc + j] = if mask[o + nc + j] != 0.0 { vt[j] } else { 0.0 };
+            out[rs.lo_c + j] = if mask[rs.lo_c + j] != 0.0 {
+                -vt[j]
+            } else {
+                0.0
+            };
+            out[rs.hi_c + j] = if mask[rs.hi_c + j] != 0.0 { vt[j] } else { 0.0 };
         }
-        let o = p + 2 * d.n();
         let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
         for l in 0..d.q() {
             let j = l % nc;
-            out[o + l] = if mask[o + l] != 0.0 {
+            out[rs.cpl + l] = if mask[rs.cpl + l] != 0.0 {
                 let mut val = cd[l] * vt[j];
                 if t > 0 {
                     val += ce[l] * v[(t - 1) * nc + j];
@@ -153,39 +158,39 @@ impl<'a> Rows<'a> {
     /// own rows, and the `e` terms of frame `t + 1`'s coupling rows.
     pub(crate) fn apply_t_frame(&self, t: usize, frames: usize, w: &[f64], out: &mut [f64]) {
         let d = &self.dims;
-        let (p, nc, nu, r, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
+        let (nc, nu, r, q) = (d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
+        let rs = d.row_starts();
         let wt = &w[t * r..(t + 1) * r];
         let mask = self.mask.at(t);
         let g = self.gmat.at(t);
-        for row in 0..p {
+        for row in d.general_rows() {
             if mask[row] != 0.0 && wt[row] != 0.0 {
                 axpy(wt[row], &g[row * nc..(row + 1) * nc], out);
             }
         }
         let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
-            let c = ts[i] * (mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i]);
+            let c =
+                ts[i] * (mask[rs.lo_u + i] * wt[rs.lo_u + i] - mask[rs.hi_u + i] * wt[rs.hi_u + i]);
             if c != 0.0 {
                 axpy(c, &tm[i * nc..(i + 1) * nc], out);
             }
         }
-        let o = p + 2 * nu;
         for j in 0..nc {
-            out[j] += mask[o + nc + j] * wt[o + nc + j] - mask[o + j] * wt[o + j];
+            out[j] += mask[rs.hi_c + j] * wt[rs.hi_c + j] - mask[rs.lo_c + j] * wt[rs.lo_c + j];
         }
-        let o = p + 2 * d.n();
         let cd = self.cpd.at(t);
         for l in 0..q {
-            if mask[o + l] != 0.0 {
-                out[l % nc] += cd[l] * wt[o + l];
+            if mask[rs.cpl + l] != 0.0 {
+                out[l % nc] += cd[l] * wt[rs.cpl + l];
             }
         }
         if t + 1 < frames {
             let (mn, ce) = (self.mask.at(t + 1), self.cpe.at(t + 1));
             let wn = &w[(t + 1) * r..(t + 2) * r];
             for l in 0..q {
-                if mn[o + l] != 0.0 {
-                    out[l % nc] += ce[l] * wn[o + l];
+                if mn[rs.cpl + l] != 0.0 {
+                    out[l % nc] += ce[l] * wn[rs.cpl + l];
                 }
             }
         }

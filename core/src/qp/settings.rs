@@ -6,7 +6,7 @@ use super::error::Error;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Factorization {
-    /// The cheaper of the two by a flop estimate, where the Schur path
+    /// The cheaper of the two by a flop estimate, where the Schur backend
     /// applies (the default).
     Auto,
     /// Always the frame-by-frame Riccati sweep.

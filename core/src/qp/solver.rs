@@ -123,6 +123,18 @@ impl Dims {
     }
 }
 
+/// One accessor per field of [`Solution`], frame `t`'s block.
+macro_rules! outputs {
+    ($($(#[$doc:meta])* $name:ident;)*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(&self, t: usize) -> &[f64] {
+                self.sol.$name.at(t)
+            }
+        )*
+    };
+}
+
 impl<'w> Solver<'w> {
     /// Makes a solver for `dims` in `workspace` (at least
     /// [`Dims::workspace_len`] values) and `indices` (at least
@@ -206,48 +218,21 @@ impl<'w> Solver<'w> {
         self.frames
     }
 
-    /// Primal solution of frame `t` (length `n`).
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn x(&self, t: usize) -> &[f64] {
-        self.sol.x.at(t)
-    }
-    /// Equality multipliers of frame `t` (length `m`); the Lagrangian is
-    /// `f + yᵀ(Ax − b) + z_Gᵀ(Gx − h) + z_loᵀ(lo − x) + z_hiᵀ(x − hi) + z_cᵀ(coupling − f)`.
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn y(&self, t: usize) -> &[f64] {
-        self.sol.y.at(t)
-    }
-    /// Inequality multipliers of frame `t` (length `p`, `>= 0`).
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn z_ineq(&self, t: usize) -> &[f64] {
-        self.sol.z_ineq.at(t)
-    }
-    /// Lower-bound multipliers of frame `t` (length `n`, `>= 0`).
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn z_lower(&self, t: usize) -> &[f64] {
-        self.sol.z_lower.at(t)
-    }
-    /// Upper-bound multipliers of frame `t` (length `n`, `>= 0`).
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn z_upper(&self, t: usize) -> &[f64] {
-        self.sol.z_upper.at(t)
-    }
-    /// Coupling-row multipliers of frame `t` (length `q`, `>= 0`).
-    ///
-    /// # Panics
-    /// If `t >= max_frames`.
-    pub fn z_coupling(&self, t: usize) -> &[f64] {
-        self.sol.z_coupling.at(t)
+    outputs! {
+        /// Primal solution of frame `t` (length `n`). This and the
+        /// multiplier accessors below panic if `t >= max_frames`.
+        x;
+        /// Equality multipliers of frame `t` (length `m`); the Lagrangian is
+        /// `f + yᵀ(Ax − b) + z_Gᵀ(Gx − h) + z_loᵀ(lo − x) + z_hiᵀ(x − hi) + z_cᵀ(coupling − f)`.
+        y;
+        /// Inequality multipliers of frame `t` (length `p`, `>= 0`).
+        z_ineq;
+        /// Lower-bound multipliers of frame `t` (length `n`, `>= 0`).
+        z_lower;
+        /// Upper-bound multipliers of frame `t` (length `n`, `>= 0`).
+        z_upper;
+        /// Coupling-row multipliers of frame `t` (length `q`, `>= 0`).
+        z_coupling;
     }
 }
 

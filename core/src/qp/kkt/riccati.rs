@@ -129,20 +129,20 @@ impl Riccati<'_> {
     pub(crate) fn factor(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
         let d = kd.dims;
         let k = kd.frames;
-        let (p, q, n) = (d.p(), d.q(), d.n());
+        let q = d.q();
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
-        let o_cpl = p + 2 * n;
+        let rs = d.row_starts();
         for t in 0..k {
             let om = self.omega.at_mut(t);
             om.fill(0.0);
             if t > 0 {
                 let (w, ce, cd) = (wt.w.at(t), kd.red.cpe.at(t), kd.red.cpd.at(t));
                 for l in 0..q {
-                    om[l % nc] += ce[l] * cd[l] * w[o_cpl + l];
+                    om[l % nc] += ce[l] * cd[l] * w[rs.cpl + l];
                 }
             }
         }
-        // `pmat` holds X_{t−1} (lower) when `have_x`
+        // `x_prev` holds X_{t−1} (lower) when `have_x`
         let mut have_x = false;
         for t in 0..k {
             let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
@@ -160,20 +160,19 @@ impl Riccati<'_> {
                     rank1_lower(lf, nc, hu[i], &tm[i * nc..(i + 1) * nc]);
                 }
             }
-            let o = p + 2 * nu;
             for j in 0..nc {
-                lf[j * nc + j] += w[o + j] + w[o + nc + j];
+                lf[j * nc + j] += w[rs.lo_c + j] + w[rs.hi_c + j];
             }
             let cd = kd.red.cpd.at(t);
             for l in 0..q {
                 let j = l % nc;
-                lf[j * nc + j] += cd[l] * cd[l] * w[o_cpl + l];
+                lf[j * nc + j] += cd[l] * cd[l] * w[rs.cpl + l];
             }
             if t + 1 < k {
                 let (wn, ce) = (wt.w.at(t + 1), kd.red.cpe.at(t + 1));
                 for l in 0..q {
                     let j = l % nc;
-                    lf[j * nc + j] += ce[l] * ce[l] * wn[o_cpl + l];
+                    lf[j * nc + j] += ce[l] * ce[l] * wn[rs.cpl + l];
                 }
             }
             // relative to each pivot (a harmless rescaling), with an absolute
@@ -308,59 +307,24 @@ impl Riccati<'_> {
         Ok(())
     }
 
-    /// `out += B_{t}ᵀ [vx; vν]`: what frame `t`'s unknowns contribute to the
-    /// equations of frame `t − 1`'s coupled variables.
-    fn coupling_back(
-        &self,
-        kd: &KktData<'_>,
-        wt: &Weights<'_>,
+    /// The slot (in the frame's multipliers), variable and `e` of every
+    /// complicating coupling row of frame `t`: the rows of `Ẽ_t`.
+    fn strong_coupling<'a>(
+        kd: &'a KktData<'a>,
+        wt: &'a Weights<'a>,
         t: usize,
-        vx: &[f64],
-        vnu: &[f64],
-        out: &mut [f64],
-    ) {
-        let mr = kd.dims.reduced_m();
-        let om = self.omega.at(t);
-        for j in 0..out.len() {
-            out[j] += om[j] * vx[j];
-        }
+    ) -> impl Iterator<Item = (usize, usize, f64)> + 'a {
+        let (mr, oc) = (kd.dims.reduced_m(), kd.dims.coupling_rows().start);
         let rows = kd.rows(&wt.aug);
-        for (a, row) in rows.complicating(t).enumerate() {
-            if let Coef::Coupling { j, e, .. } = rows.coef(t, row) {
-                if row >= kd.dims.coupling_rows().start {
-                    out[j] += e * vnu[mr + a];
-                }
-            }
-        }
+        rows.complicating(t)
+            .enumerate()
+            .filter_map(move |(a, row)| match rows.coef(t, row) {
+                Coef::Coupling { j, e, .. } if row >= oc => Some((mr + a, j, e)),
+                _ => None,
+            })
     }
 
-    /// `[wx; wν] −= B_t v`: what frame `t − 1`'s coupled variables `v`
-    /// contribute to the equations of frame `t`.
-    fn coupling_forward(
-        &self,
-        kd: &KktData<'_>,
-        wt: &Weights<'_>,
-        t: usize,
-        v: &[f64],
-        wx: &mut [f64],
-        wnu: &mut [f64],
-    ) {
-        let mr = kd.dims.reduced_m();
-        let om = self.omega.at(t);
-        for j in 0..wx.len() {
-            wx[j] -= om[j] * v[j];
-        }
-        let rows = kd.rows(&wt.aug);
-        for (a, row) in rows.complicating(t).enumerate() {
-            if let Coef::Coupling { j, e, .. } = rows.coef(t, row) {
-                if row >= kd.dims.coupling_rows().start {
-                    wnu[mr + a] -= e * v[j];
-                }
-            }
-        }
-    }
-
-    /// The Riccati path's forward and backward sweeps over the frames, in
+    /// The forward and backward sweeps over the frames, in
     /// place on `bx` (frame stride `sx`) and `by` (stride `sy`).
     pub(crate) fn solve(
         &mut self,
@@ -376,14 +340,17 @@ impl Riccati<'_> {
         for t in 0..k {
             if t > 0 && self.couples(kd, wt, t) {
                 let (prev, cur) = bx.split_at_mut(t * sx);
-                self.coupling_forward(
-                    kd,
-                    wt,
-                    t,
-                    &prev[(t - 1) * sx..],
-                    &mut cur[..sx],
-                    &mut by[t * sy..(t + 1) * sy],
-                );
+                // [wx; wν] −= B_t v: what frame t − 1's coupled variables v
+                // contribute to the equations of frame t
+                let (v, wx) = (&prev[(t - 1) * sx..], &mut cur[..sx]);
+                let wnu = &mut by[t * sy..(t + 1) * sy];
+                let om = self.omega.at(t);
+                for j in 0..wx.len() {
+                    wx[j] -= om[j] * v[j];
+                }
+                for (slot, j, e) in Self::strong_coupling(kd, wt, t) {
+                    wnu[slot] -= e * v[j];
+                }
             }
             self.factor_of(kd, wt, t)
                 .solve(&mut bx[t * sx..(t + 1) * sx], &mut by[t * sy..(t + 1) * sy]);
@@ -396,14 +363,17 @@ impl Riccati<'_> {
             let (tx, ty) = tvec.split_at_mut(nc);
             tx.fill(0.0);
             ty.fill(0.0);
-            self.coupling_back(
-                kd,
-                wt,
-                t + 1,
-                &bx[(t + 1) * sx..(t + 2) * sx],
-                &by[(t + 1) * sy..(t + 2) * sy],
-                tx,
-            );
+            // t_x = B_{t+1}ᵀ [x; ν]_{t+1}: what frame t + 1's unknowns
+            // contribute to the equations of frame t's coupled variables
+            let vx = &bx[(t + 1) * sx..(t + 2) * sx];
+            let vnu = &by[(t + 1) * sy..(t + 2) * sy];
+            let om = self.omega.at(t + 1);
+            for j in 0..tx.len() {
+                tx[j] += om[j] * vx[j];
+            }
+            for (slot, j, e) in Self::strong_coupling(kd, wt, t + 1) {
+                tx[j] += e * vnu[slot];
+            }
             self.factor_of(kd, wt, t).solve(tx, ty);
             axpy(-1.0, tx, &mut bx[t * sx..(t + 1) * sx]);
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);

@@ -231,7 +231,7 @@ impl Schur<'_> {
         v
     }
 
-    /// Factors the Newton system on the Schur path.
+    /// Factors the Newton system on this backend.
     pub(crate) fn factor(
         &mut self,
         kd: &KktData<'_>,
@@ -242,9 +242,8 @@ impl Schur<'_> {
         let k = kd.frames;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
 
-        // 1. per variable: pivots π̄ (`tri_p`), full pivots D (`tri_d`) and
-        //    multipliers ℓ (`omega`) of the tridiagonal Φ_j = L D Lᵀ
-        let couples = couples;
+        // 1. per variable: pivots π̄ (`pbar`), full pivots D (`pivot`) and
+        //    multipliers ℓ (`ell`) of the tridiagonal Φ_j = L D Lᵀ
         for t in 0..k {
             if !couples {
                 for j in 0..nc {
@@ -343,7 +342,7 @@ impl Schur<'_> {
             }
             return Ok(());
         }
-        // G_j = Φ_j⁻¹, all k × k entries, stored [t][s][j] (t >= s) in `lfac`
+        // G_j = Φ_j⁻¹, all k × k entries, stored [t][s][j] (t >= s) in `g`
         let g = &mut self.g.data[..k * k * nc];
         {
             let dd = |t: usize| &self.pivot.data[t * nc..(t + 1) * nc];
@@ -415,7 +414,7 @@ impl Schur<'_> {
     /// Adds `D` (`s/z` of the dense rows, and a tiny dual regularization of
     /// the equality rows) to frame `t`'s diagonal block of `M`, which starts
     /// at slot `off` of an `n × n` matrix (`own`: the frame's own block in
-    /// `mfac.at(t)`, `off = 0`).
+    /// `m.at(t)`, `off = 0`).
     fn finish_m_block(
         &mut self,
         kd: &KktData<'_>,
@@ -427,7 +426,7 @@ impl Schur<'_> {
     ) {
         let d = kd.dims;
         let mr = d.reduced_m();
-        let dense = d.p() + 2 * d.uncoupled_len();
+        let dense = d.dense_rows().end;
         let na = j_count(wt, t);
         let (s, z, mask) = (kd.s.at(t), kd.z.at(t), kd.red.mask.at(t));
         let n = if own { na } else { n };

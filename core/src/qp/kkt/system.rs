@@ -102,9 +102,10 @@ impl Weights<'_> {
     fn select_rows(&mut self, kd: &KktData<'_>, backend: KktBackend) {
         let k = kd.frames;
         let d = kd.dims;
-        let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());
-        let first_diag = p + 2 * nu;
-        let oc = p + 2 * d.n();
+        let (nc, q) = (d.coupled_len(), d.q());
+        // the first diagonal row: the dense rows before it are complicating
+        let first_diag = d.dense_rows().end;
+        let rs = d.row_starts();
         for t in 0..k {
             let (s, z, mask) = (kd.s.at(t), kd.z.at(t), kd.red.mask.at(t));
             let w = self.w.at_mut(t);
@@ -127,7 +128,7 @@ impl Weights<'_> {
             for t in 0..k {
                 let mask = kd.red.mask.at(t);
                 let (aug, w) = (self.aug.at_mut(t), self.w.at_mut(t));
-                for i in oc..oc + q {
+                for i in rs.cpl..rs.cpl + q {
                     if mask[i] != 0.0 {
                         aug[i] = 1.0;
                         w[i] = 0.0;
@@ -136,10 +137,10 @@ impl Weights<'_> {
             }
             return;
         }
-        let o = p + 2 * nu;
         for t in 0..k {
             for j in 0..nc {
-                let own = |tt: usize, w: &[f64]| kd.red.hc.at(tt)[j] + w[o + j] + w[o + nc + j];
+                let own =
+                    |tt: usize, w: &[f64]| kd.red.hc.at(tt)[j] + w[rs.lo_c + j] + w[rs.hi_c + j];
                 let w = self.w.at(t);
                 let own_t = own(t, w);
                 let own_prev = if t > 0 {
@@ -150,7 +151,7 @@ impl Weights<'_> {
                 let (ce, cd) = (kd.red.cpe.at(t), kd.red.cpd.at(t));
                 let mut best: Option<(usize, f64)> = None;
                 for l in (j..q).step_by(nc) {
-                    let wl = w[oc + l];
+                    let wl = w[rs.cpl + l];
                     if wl == 0.0 {
                         continue;
                     }
@@ -161,8 +162,8 @@ impl Weights<'_> {
                     }
                 }
                 if let Some((l, _)) = best {
-                    self.aug.at_mut(t)[oc + l] = 1.0;
-                    self.w.at_mut(t)[oc + l] = 0.0;
+                    self.aug.at_mut(t)[rs.cpl + l] = 1.0;
+                    self.w.at_mut(t)[rs.cpl + l] = 0.0;
                 }
             }
         }
@@ -190,9 +191,8 @@ impl Weights<'_> {
     /// `Φ` at `(t, j)`, with its coefficient `c` on `x_{t,j}`; or `None`.
     fn dominant_row(&self, kd: &KktData<'_>, t: usize, j: usize) -> Option<(usize, f64)> {
         let d = kd.dims;
-        let (p, nc, nu, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.q());
-        let o = p + 2 * nu;
-        let oc = p + 2 * d.n();
+        let (nc, q) = (d.coupled_len(), d.q());
+        let rs = d.row_starts();
         let (mask, w, aug) = (kd.red.mask.at(t), self.w.at(t), self.aug.at(t));
         let mut total = kd.red.hc.at(t)[j];
         let mut best: Option<(usize, f64, f64)> = None;
@@ -206,16 +206,16 @@ impl Weights<'_> {
                 best = Some((row, c, v));
             }
         };
-        consider(o + j, -1.0);
-        consider(o + nc + j, 1.0);
+        consider(rs.lo_c + j, -1.0);
+        consider(rs.hi_c + j, 1.0);
         let cd = kd.red.cpd.at(t);
         for l in (j..q).step_by(nc.max(1)) {
-            consider(oc + l, cd[l]);
+            consider(rs.cpl + l, cd[l]);
         }
         if t + 1 < kd.frames {
             let (wn, ce) = (self.w.at(t + 1), kd.red.cpe.at(t + 1));
             for l in (j..q).step_by(nc.max(1)) {
-                total += ce[l] * ce[l] * wn[oc + l];
+                total += ce[l] * ce[l] * wn[rs.cpl + l];
             }
         }
         match best {
