@@ -125,6 +125,17 @@ const fn marcher_lens(d: &MuscleDims, gh: bool, max_window: usize) -> (Lens, Len
     }
 }
 
+/// [`Error::WorkspaceTooSmall`] unless `workspace` holds `needed` values.
+fn fits(workspace: &[f64], needed: usize) -> Result<(), Error> {
+    if workspace.len() < needed {
+        return Err(Error::WorkspaceTooSmall {
+            needed,
+            given: workspace.len(),
+        });
+    }
+    Ok(())
+}
+
 /// The checks of a marcher's arguments; its window dimensions.
 fn check(
     model: &Model<'_>,
@@ -234,12 +245,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
     ) -> Result<Self, Error> {
         let wd = check(&model, &criterion, &method, capacity)?;
         let needed = wd.workspace_len() + own_lens(&wd).reals;
-        if workspace.len() < needed {
-            return Err(Error::WorkspaceTooSmall {
-                needed,
-                given: workspace.len(),
-            });
-        }
+        fits(workspace, needed)?;
         let (solver_ws, own) = workspace[..needed].split_at_mut(wd.workspace_len());
         let solver = Solver::new(wd, settings, solver_ws, indices)?;
         Ok(Self::assemble(model, criterion, method, wd, solver, own))
@@ -269,12 +275,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     ) -> Result<Self, Error> {
         let wd = check(&model, &criterion, &method, capacity)?;
         let needed = own_lens(&wd).reals;
-        if workspace.len() < needed {
-            return Err(Error::WorkspaceTooSmall {
-                needed,
-                given: workspace.len(),
-            });
-        }
+        fits(workspace, needed)?;
         Ok(Self::assemble(
             model,
             criterion,

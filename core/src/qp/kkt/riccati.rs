@@ -125,12 +125,31 @@ impl Riccati<'_> {
         }
     }
 
-    /// Factors the Newton system for the current iterate and weights.
+    /// Factors the Newton system for the current iterate and weights,
+    /// frame by frame: `Φ̂_t = L Lᵀ`, then the range-space factor of the
+    /// complicating rows, then `X_t` when frame `t + 1` couples to `t`.
     pub(crate) fn factor(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
-        let d = kd.dims;
         let k = kd.frames;
-        let q = d.q();
-        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        self.couplings(kd, wt);
+        // `x_prev` holds X_{t−1} (lower) when `have_x`
+        let mut have_x = false;
+        for t in 0..k {
+            let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
+            self.pivot_block(kd, wt, t, have_x)?;
+            let na = self.range_space(kd, wt, t, have_x)?;
+            have_x = next_couples;
+            if next_couples {
+                self.next_x(kd.dims.coupled_len(), t, na);
+            }
+        }
+        Ok(())
+    }
+
+    /// `Ω_t` of every frame: the diagonal coupling of frame `t − 1`'s
+    /// variables to frame `t`'s through the weighted coupling rows.
+    fn couplings(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) {
+        let d = kd.dims;
+        let (k, q, nc) = (kd.frames, d.q(), d.coupled_len());
         let rs = d.row_starts();
         for t in 0..k {
             let om = self.omega.at_mut(t);
@@ -142,169 +161,191 @@ impl Riccati<'_> {
                 }
             }
         }
-        // `x_prev` holds X_{t−1} (lower) when `have_x`
-        let mut have_x = false;
-        for t in 0..k {
-            let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
-            let w = wt.w.at(t);
-            let lf = self.l.at_mut(t);
-            lf.fill(0.0);
-            let hc = kd.red.hc.at(t);
-            for j in 0..nc {
-                lf[j * nc + j] = hc[j];
+    }
+
+    /// `Φ̂_t = Φ_t − Ω X Ω = L Lᵀ` (`X = X_{t−1}` when `have_x`).
+    fn pivot_block(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize,
+        have_x: bool,
+    ) -> Result<(), KktError> {
+        let d = kd.dims;
+        let (k, q) = (kd.frames, d.q());
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let rs = d.row_starts();
+        let w = wt.w.at(t);
+        let lf = self.l.at_mut(t);
+        lf.fill(0.0);
+        let hc = kd.red.hc.at(t);
+        for j in 0..nc {
+            lf[j * nc + j] = hc[j];
+        }
+        let tm = kd.red.tmat.at(t);
+        let hu = kd.red.hu.at(t);
+        for i in 0..nu {
+            if hu[i] != 0.0 {
+                rank1_lower(lf, nc, hu[i], &tm[i * nc..(i + 1) * nc]);
             }
-            let tm = kd.red.tmat.at(t);
-            let hu = kd.red.hu.at(t);
-            for i in 0..nu {
-                if hu[i] != 0.0 {
-                    rank1_lower(lf, nc, hu[i], &tm[i * nc..(i + 1) * nc]);
-                }
-            }
-            for j in 0..nc {
-                lf[j * nc + j] += w[rs.lo_c + j] + w[rs.hi_c + j];
-            }
-            let cd = kd.red.cpd.at(t);
+        }
+        for j in 0..nc {
+            lf[j * nc + j] += w[rs.lo_c + j] + w[rs.hi_c + j];
+        }
+        let cd = kd.red.cpd.at(t);
+        for l in 0..q {
+            let j = l % nc;
+            lf[j * nc + j] += cd[l] * cd[l] * w[rs.cpl + l];
+        }
+        if t + 1 < k {
+            let (wn, ce) = (wt.w.at(t + 1), kd.red.cpe.at(t + 1));
             for l in 0..q {
                 let j = l % nc;
-                lf[j * nc + j] += cd[l] * cd[l] * w[rs.cpl + l];
+                lf[j * nc + j] += ce[l] * ce[l] * wn[rs.cpl + l];
             }
-            if t + 1 < k {
-                let (wn, ce) = (wt.w.at(t + 1), kd.red.cpe.at(t + 1));
-                for l in 0..q {
-                    let j = l % nc;
-                    lf[j * nc + j] += ce[l] * ce[l] * wn[rs.cpl + l];
+        }
+        // relative to each pivot (a harmless rescaling), with an absolute
+        // floor for variables that have neither cost nor bounds
+        let reg = kd.static_reg;
+        for j in 0..nc {
+            lf[j * nc + j] += reg * (lf[j * nc + j] + 1.0);
+        }
+        let om = self.omega.at(t);
+        if have_x {
+            for c in 0..nc {
+                if om[c] == 0.0 {
+                    continue;
                 }
-            }
-            // relative to each pivot (a harmless rescaling), with an absolute
-            // floor for variables that have neither cost nor bounds
-            let reg = kd.static_reg;
-            for j in 0..nc {
-                lf[j * nc + j] += reg * (lf[j * nc + j] + 1.0);
-            }
-            let om = self.omega.at(t);
-            if have_x {
-                for c in 0..nc {
-                    if om[c] == 0.0 {
-                        continue;
-                    }
-                    for r in c..nc {
-                        lf[c * nc + r] -= om[r] * self.x_prev[c * nc + r] * om[c];
-                    }
-                }
-            }
-            cholesky(lf, nc).map_err(|_| KktError)?;
-
-            // range-space factor of the complicating rows: Y = L⁻¹ Ĵᵀ
-            let rows = kd.rows(&wt.aug);
-            let lf = self.l.at(t);
-            let em = kd.red.emat.at(t);
-            let (s, z) = (kd.s.at(t), kd.z.at(t));
-            let yf = self.y.at_mut(t);
-            let mut na = 0;
-            for r in 0..mr {
-                let col = &mut yf[na * nc..(na + 1) * nc];
-                col.copy_from_slice(&em[r * nc..(r + 1) * nc]);
-                solve_lower(lf, nc, col);
-                na += 1;
-            }
-            for row in rows.complicating(t) {
-                let col = &mut yf[na * nc..(na + 1) * nc];
-                match rows.coef(t, row) {
-                    Coef::Dense(v, sign) => {
-                        for (c, vi) in col.iter_mut().zip(v) {
-                            *c = sign * *vi;
-                        }
-                    }
-                    Coef::Coupling { j, e, d } => {
-                        col.fill(0.0);
-                        col[j] = d;
-                        if t > 0 && have_x {
-                            // − e (X Ω)_{j,:}
-                            for c in 0..nc {
-                                col[c] -= e * sym(self.x_prev, nc, j, c) * om[c];
-                            }
-                        }
-                    }
-                }
-                solve_lower(lf, nc, col);
-                na += 1;
-            }
-            let yf = &self.y.at(t)[..na * nc];
-            let mf = &mut self.lm.at_mut(t)[..na * na];
-            let mut mmax = 0.0f64;
-            for c in 0..na {
-                for r in c..na {
-                    mf[c * na + r] = dot(&yf[r * nc..(r + 1) * nc], &yf[c * nc..(c + 1) * nc]);
-                }
-                mmax = mmax.max(mf[c * na + c]);
-            }
-            // D̂ = D + Ẽ X Ẽᵀ
-            for (a, row) in rows.complicating(t).enumerate() {
-                let c = mr + a;
-                mf[c * na + c] += s[row] / z[row];
-                if let (true, Coef::Coupling { j, e, .. }) = (t > 0 && have_x, rows.coef(t, row)) {
-                    for (b, row2) in rows.complicating(t).enumerate().skip(a) {
-                        if let Coef::Coupling { j: j2, e: e2, .. } = rows.coef(t, row2) {
-                            mf[c * na + mr + b] += e * sym(self.x_prev, nc, j, j2) * e2;
-                        }
-                    }
-                }
-            }
-            for c in 0..mr {
-                mf[c * na + c] += 1e-13 * mmax;
-                // an equation with no coefficients (0 = b): its multiplier
-                // decouples; a non-zero b then shows up as infeasibility
-                if mf[c * na + c] <= 0.0 {
-                    mf[c * na + c] = 1.0;
-                }
-            }
-            cholesky(mf, na).map_err(|_| KktError)?;
-
-            // X_t for the next frame
-            have_x = false;
-            if next_couples {
-                have_x = true;
-                let mf = &self.lm.at(t)[..na * na];
-                lower_inverse(lf, nc, self.l_inv);
-                let jm: &[f64] = self.l_inv;
-                // V = L_M⁻¹ Yᵀ, row r contiguous
-                for r in 0..na {
-                    let (done, cur) = self.v.split_at_mut(r * nc);
-                    let vr = &mut cur[..nc];
-                    vr.copy_from_slice(&yf[r * nc..(r + 1) * nc]);
-                    for s in 0..r {
-                        let c = mf[s * na + r];
-                        if c != 0.0 {
-                            axpy(-c, &done[s * nc..(s + 1) * nc], vr);
-                        }
-                    }
-                    let inv = 1.0 / mf[r * na + r];
-                    for v in vr.iter_mut() {
-                        *v *= inv;
-                    }
-                }
-                // U = V L⁻¹, row r contiguous
-                for r in 0..na {
-                    let vr = &self.v[r * nc..(r + 1) * nc];
-                    let ur = &mut self.u[r * nc..(r + 1) * nc];
-                    for a in 0..nc {
-                        ur[a] = dot(&jm[a * nc + a..(a + 1) * nc], &vr[a..]);
-                    }
-                }
-                // X = L⁻ᵀL⁻¹ − UᵀU (lower)
-                for b in 0..nc {
-                    let jb = &jm[b * nc..(b + 1) * nc];
-                    for a in b..nc {
-                        self.x_prev[b * nc + a] = dot(&jm[a * nc + a..(a + 1) * nc], &jb[a..]);
-                    }
-                }
-                for r in 0..na {
-                    let ur = &self.u[r * nc..(r + 1) * nc];
-                    rank1_lower(self.x_prev, nc, -1.0, ur);
+                for r in c..nc {
+                    lf[c * nc + r] -= om[r] * self.x_prev[c * nc + r] * om[c];
                 }
             }
         }
+        cholesky(lf, nc).map_err(|_| KktError)?;
         Ok(())
+    }
+
+    /// `Y = L⁻¹ Ĵᵀ` and `YᵀY + D̂ = L_M L_Mᵀ` for frame `t`; returns the
+    /// number of complicating rows `na`.
+    fn range_space(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize,
+        have_x: bool,
+    ) -> Result<usize, KktError> {
+        let (nc, mr) = (kd.dims.coupled_len(), kd.dims.reduced_m());
+        let om = self.omega.at(t);
+        // range-space factor of the complicating rows: Y = L⁻¹ Ĵᵀ
+        let rows = kd.rows(&wt.aug);
+        let lf = self.l.at(t);
+        let em = kd.red.emat.at(t);
+        let (s, z) = (kd.s.at(t), kd.z.at(t));
+        let yf = self.y.at_mut(t);
+        let mut na = 0;
+        for r in 0..mr {
+            let col = &mut yf[na * nc..(na + 1) * nc];
+            col.copy_from_slice(&em[r * nc..(r + 1) * nc]);
+            solve_lower(lf, nc, col);
+            na += 1;
+        }
+        for row in rows.complicating(t) {
+            let col = &mut yf[na * nc..(na + 1) * nc];
+            match rows.coef(t, row) {
+                Coef::Dense(v, sign) => {
+                    for (c, vi) in col.iter_mut().zip(v) {
+                        *c = sign * *vi;
+                    }
+                }
+                Coef::Coupling { j, e, d } => {
+                    col.fill(0.0);
+                    col[j] = d;
+                    if t > 0 && have_x {
+                        // − e (X Ω)_{j,:}
+                        for c in 0..nc {
+                            col[c] -= e * sym(self.x_prev, nc, j, c) * om[c];
+                        }
+                    }
+                }
+            }
+            solve_lower(lf, nc, col);
+            na += 1;
+        }
+        let yf = &self.y.at(t)[..na * nc];
+        let mf = &mut self.lm.at_mut(t)[..na * na];
+        let mut mmax = 0.0f64;
+        for c in 0..na {
+            for r in c..na {
+                mf[c * na + r] = dot(&yf[r * nc..(r + 1) * nc], &yf[c * nc..(c + 1) * nc]);
+            }
+            mmax = mmax.max(mf[c * na + c]);
+        }
+        // D̂ = D + Ẽ X Ẽᵀ
+        for (a, row) in rows.complicating(t).enumerate() {
+            let c = mr + a;
+            mf[c * na + c] += s[row] / z[row];
+            if let (true, Coef::Coupling { j, e, .. }) = (t > 0 && have_x, rows.coef(t, row)) {
+                for (b, row2) in rows.complicating(t).enumerate().skip(a) {
+                    if let Coef::Coupling { j: j2, e: e2, .. } = rows.coef(t, row2) {
+                        mf[c * na + mr + b] += e * sym(self.x_prev, nc, j, j2) * e2;
+                    }
+                }
+            }
+        }
+        for c in 0..mr {
+            mf[c * na + c] += 1e-13 * mmax;
+            // an equation with no coefficients (0 = b): its multiplier
+            // decouples; a non-zero b then shows up as infeasibility
+            if mf[c * na + c] <= 0.0 {
+                mf[c * na + c] = 1.0;
+            }
+        }
+        cholesky(mf, na).map_err(|_| KktError)?;
+        Ok(na)
+    }
+
+    /// `X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹` into `x_prev`, for frame
+    /// `t + 1` (`na` complicating rows in frame `t`).
+    fn next_x(&mut self, nc: usize, t: usize, na: usize) {
+        let (lf, yf) = (self.l.at(t), &self.y.at(t)[..na * nc]);
+        let mf = &self.lm.at(t)[..na * na];
+        lower_inverse(lf, nc, self.l_inv);
+        let jm: &[f64] = self.l_inv;
+        // V = L_M⁻¹ Yᵀ, row r contiguous
+        for r in 0..na {
+            let (done, cur) = self.v.split_at_mut(r * nc);
+            let vr = &mut cur[..nc];
+            vr.copy_from_slice(&yf[r * nc..(r + 1) * nc]);
+            for s in 0..r {
+                let c = mf[s * na + r];
+                if c != 0.0 {
+                    axpy(-c, &done[s * nc..(s + 1) * nc], vr);
+                }
+            }
+            let inv = 1.0 / mf[r * na + r];
+            for v in vr.iter_mut() {
+                *v *= inv;
+            }
+        }
+        // U = V L⁻¹, row r contiguous
+        for r in 0..na {
+            let vr = &self.v[r * nc..(r + 1) * nc];
+            let ur = &mut self.u[r * nc..(r + 1) * nc];
+            for a in 0..nc {
+                ur[a] = dot(&jm[a * nc + a..(a + 1) * nc], &vr[a..]);
+            }
+        }
+        // X = L⁻ᵀL⁻¹ − UᵀU (lower)
+        for b in 0..nc {
+            let jb = &jm[b * nc..(b + 1) * nc];
+            for a in b..nc {
+                self.x_prev[b * nc + a] = dot(&jm[a * nc + a..(a + 1) * nc], &jb[a..]);
+            }
+        }
+        for r in 0..na {
+            let ur = &self.u[r * nc..(r + 1) * nc];
+            rank1_lower(self.x_prev, nc, -1.0, ur);
+        }
     }
 
     /// The slot (in the frame's multipliers), variable and `e` of every

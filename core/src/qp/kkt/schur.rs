@@ -231,19 +231,33 @@ impl Schur<'_> {
         v
     }
 
-    /// Factors the Newton system on this backend.
+    /// Factors the Newton system on this backend: the per-variable
+    /// tridiagonals, `J`, then `M` (per frame without coupling rows, else
+    /// for the whole window through `G_j = Φ_j⁻¹`).
     pub(crate) fn factor(
         &mut self,
         kd: &KktData<'_>,
         wt: &Weights<'_>,
         couples: bool,
     ) -> Result<(), KktError> {
-        let d = kd.dims;
-        let k = kd.frames;
-        let (nc, mr) = (d.coupled_len(), d.reduced_m());
+        self.tridiagonals(kd, wt, couples)?;
+        self.j_blocks(kd, wt);
+        if !couples {
+            return self.m_per_frame(kd, wt);
+        }
+        self.inverses(kd);
+        self.m_window(kd, wt)
+    }
 
-        // 1. per variable: pivots π̄ (`pbar`), full pivots D (`pivot`) and
-        //    multipliers ℓ (`ell`) of the tridiagonal Φ_j = L D Lᵀ
+    /// Per variable: pivots π̄ (`pbar`), full pivots D (`pivot`) and
+    /// multipliers ℓ (`ell`) of the tridiagonal `Φ_j = L D Lᵀ`.
+    fn tridiagonals(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        couples: bool,
+    ) -> Result<(), KktError> {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
         for t in 0..k {
             if !couples {
                 for j in 0..nc {
@@ -296,9 +310,13 @@ impl Schur<'_> {
             let p = self.pbar.at(k - 1)[j];
             self.pivot.at_mut(k - 1)[j] = p;
         }
+        Ok(())
+    }
 
-        // 2. J per frame, variable-major: J[j·na + a] is the coefficient of
-        //    x_{t,j} in row a (so products vectorize over rows)
+    /// `J` per frame, variable-major: `J[j·na + a]` is the coefficient of
+    /// `x_{t,j}` in row `a` (so products vectorize over rows).
+    fn j_blocks(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) {
+        let (k, nc, mr) = (kd.frames, kd.dims.coupled_len(), kd.dims.reduced_m());
         for t in 0..k {
             let na = j_count(wt, t);
             let rows = kd.rows(&wt.aug);
@@ -317,32 +335,38 @@ impl Schur<'_> {
                 }
             }
         }
+    }
 
-        // 3. M = J Φ⁻¹ Jᵀ + D, one rank-1 update per variable and pair of
-        //    frames (column-major lower triangle, columns contiguous)
-        if !couples {
-            for t in 0..k {
-                let na = j_count(wt, t);
-                let dd = self.pivot.at(t);
-                let jf = self.j.at(t);
-                let mf = &mut self.m.at_mut(t)[..na * na];
-                mf.fill(0.0);
-                for j in 0..nc {
-                    let jj = &jf[j * na..(j + 1) * na];
-                    let inv = 1.0 / dd[j];
-                    for b in 0..na {
-                        let f = jj[b] * inv;
-                        if f != 0.0 {
-                            axpy(f, &jj[b..], &mut mf[b * na + b..(b + 1) * na]);
-                        }
+    /// `M_t = J_t Φ⁻¹ J_tᵀ + D_t` per frame of a window without coupling
+    /// rows (`Φ` diagonal), one rank-1 update per variable, and its
+    /// Cholesky factor (column-major lower triangle, columns contiguous).
+    fn m_per_frame(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
+        for t in 0..k {
+            let na = j_count(wt, t);
+            let dd = self.pivot.at(t);
+            let jf = self.j.at(t);
+            let mf = &mut self.m.at_mut(t)[..na * na];
+            mf.fill(0.0);
+            for j in 0..nc {
+                let jj = &jf[j * na..(j + 1) * na];
+                let inv = 1.0 / dd[j];
+                for b in 0..na {
+                    let f = jj[b] * inv;
+                    if f != 0.0 {
+                        axpy(f, &jj[b..], &mut mf[b * na + b..(b + 1) * na]);
                     }
                 }
-                self.finish_m_block(kd, wt, t, 0, na, true);
-                cholesky(&mut self.m.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
             }
-            return Ok(());
+            self.finish_m_block(kd, wt, t, 0, na, true);
+            cholesky(&mut self.m.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
         }
-        // G_j = Φ_j⁻¹, all k × k entries, stored [t][s][j] (t >= s) in `g`
+        Ok(())
+    }
+
+    /// `G_j = Φ_j⁻¹`, all `k × k` entries, stored `[t][s][j]` (`t >= s`) in `g`.
+    fn inverses(&mut self, kd: &KktData<'_>) {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
         let g = &mut self.g.data[..k * k * nc];
         {
             let dd = |t: usize| &self.pivot.data[t * nc..(t + 1) * nc];
@@ -367,6 +391,12 @@ impl Schur<'_> {
                 }
             }
         }
+    }
+
+    /// `M = J Φ⁻¹ Jᵀ + D` for the whole window, one rank-1 update per
+    /// variable and pair of frames, and its Cholesky factor.
+    fn m_window(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
         let n_tot = schur_size(kd, wt);
         self.m.data[..n_tot * n_tot].fill(0.0);
         let mut off_t = 0;
