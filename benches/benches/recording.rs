@@ -71,7 +71,12 @@ fn windows(c: &mut Criterion) {
 }
 
 /// Marches the whole recording; returns the total cost.
-fn march(p: &wmido::prepare::Prepared, criterion: Crit, method: Method, ws: &mut [f64]) -> f64 {
+fn march(
+    p: &wmido::prepare::Prepared,
+    criterion: Crit,
+    method: Method,
+    ws: &mut wmido::prepare::Workspace,
+) -> f64 {
     let mut m = p.marcher(criterion, method, ws).unwrap();
     let mut sink = |r: &wmido_core::FrameResult<'_>| {
         debug_assert_eq!(r.status, SolveStatus::Solved);

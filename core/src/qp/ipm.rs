@@ -14,10 +14,21 @@ use super::error::{Error, SolveStatus};
 use super::kkt::{Kkt, KktData, KktError, NO_PICK};
 use super::layout::PerFrame;
 use super::problem::WindowQp;
-use super::reduce::add_reduced_hessian;
 use super::rows::{diagonal_coef, Rows};
 use super::solver::{Info, Solver};
 use crate::linalg::{axpy, dot, norm_inf, sqrt};
+
+/// `(mask, s, z)` of a solver's current window, as one slice each
+/// (disjoint field borrows).
+macro_rules! slacks {
+    ($s:expr) => {
+        (
+            $s.reduced.mask.window($s.frames),
+            $s.iterate.s.window($s.frames),
+            $s.iterate.z.window($s.frames),
+        )
+    };
+}
 
 /// The [`Rows`] of a solver's current window (disjoint field borrows).
 macro_rules! rows {
@@ -183,14 +194,9 @@ impl<'w> Solver<'w> {
             self.newton(Step::Affine);
             let alpha_aff = self.step_to_boundary().min(1.0);
             let k = self.frames;
-            self.dir
-                .ds_aff
-                .window_mut(k)
-                .copy_from_slice(self.dir.ds.window(k));
-            self.dir
-                .dz_aff
-                .window_mut(k)
-                .copy_from_slice(self.dir.dz.window(k));
+            let dir = &mut self.dir;
+            dir.ds_aff.window_mut(k).copy_from_slice(dir.ds.window(k));
+            dir.dz_aff.window_mut(k).copy_from_slice(dir.dz.window(k));
             let (sigma, mu, mu_aff) = match self.active_rows() {
                 0 => (0.0, 0.0, 0.0),
                 count => {
@@ -399,12 +405,8 @@ impl<'w> Solver<'w> {
             }
             konst += self.reduced.konst.at(t)[0];
         }
-        let (mask, rhs, cv) = (
-            self.reduced.mask.window(k),
-            self.reduced.rhs.window(k),
-            self.res.cv.window(k),
-        );
-        let (s, z) = (self.iterate.s.window(k), self.iterate.z.window(k));
+        let (mask, s, z) = slacks!(self);
+        let (rhs, cv) = (self.reduced.rhs.window(k), self.res.cv.window(k));
         let ri = self.res.ri.window_mut(k);
         let mut hz = 0.0;
         let mut sz = 0.0;
@@ -461,12 +463,8 @@ impl<'w> Solver<'w> {
             Step::Centred { sigma_mu } => s[i] * z[i] - sigma_mu,
         };
         {
-            let (mask, aug) = (self.reduced.mask.window(k), self.kkt.weights.aug.window(k));
-            let (s, z, ri) = (
-                self.iterate.s.window(k),
-                self.iterate.z.window(k),
-                self.res.ri.window(k),
-            );
+            let (mask, s, z) = slacks!(self);
+            let (aug, ri) = (self.kkt.weights.aug.window(k), self.res.ri.window(k));
             let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
             let qv = self.res.qv.window_mut(k);
             for i in 0..mask.len() {
@@ -585,13 +583,7 @@ impl<'w> Solver<'w> {
             }
             let (dx, dy) = (self.kkt.vec.dx.at(t), self.kkt.vec.dy.at(t));
             let ex = self.kkt.vec.ex.at_mut(t);
-            add_reduced_hessian(
-                self.reduced.hc.at(t),
-                self.reduced.hu.at(t),
-                self.reduced.tmat.at(t),
-                dx,
-                ex,
-            );
+            self.reduced.add_hessian(t, dx, ex);
             let em = self.reduced.emat.at(t);
             for rr in 0..mr {
                 if dy[rr] != 0.0 {
@@ -611,13 +603,10 @@ impl<'w> Solver<'w> {
 
     /// Largest `α` with `s + α ds >= 0` and `z + α dz >= 0` (may exceed 1).
     fn step_to_boundary(&self) -> f64 {
-        let k = self.frames;
-        let mask = self.reduced.mask.window(k);
-        let (s, z, ds, dz) = (
-            self.iterate.s.window(k),
-            self.iterate.z.window(k),
-            self.dir.ds.window(k),
-            self.dir.dz.window(k),
+        let (mask, s, z) = slacks!(self);
+        let (ds, dz) = (
+            self.dir.ds.window(self.frames),
+            self.dir.dz.window(self.frames),
         );
         let mut alpha = f64::INFINITY;
         for i in 0..mask.len() {
@@ -635,13 +624,10 @@ impl<'w> Solver<'w> {
 
     /// `Σ (s + α ds)(z + α dz)` over the active rows, for the current step.
     fn complementarity_after(&self, alpha: f64) -> f64 {
-        let k = self.frames;
-        let mask = self.reduced.mask.window(k);
-        let (s, z, ds, dz) = (
-            self.iterate.s.window(k),
-            self.iterate.z.window(k),
-            self.dir.ds.window(k),
-            self.dir.dz.window(k),
+        let (mask, s, z) = slacks!(self);
+        let (ds, dz) = (
+            self.dir.ds.window(self.frames),
+            self.dir.dz.window(self.frames),
         );
         let mut sum = 0.0;
         for i in 0..mask.len() {
@@ -685,13 +671,7 @@ impl<'w> Solver<'w> {
             descent -= dot(self.reduced.gc.at(t), dx) / nd;
             let ex = self.kkt.vec.ex.at_mut(t);
             ex.fill(0.0);
-            add_reduced_hessian(
-                self.reduced.hc.at(t),
-                self.reduced.hu.at(t),
-                self.reduced.tmat.at(t),
-                dx,
-                ex,
-            );
+            self.reduced.add_hessian(t, dx, ex);
             for e in ex.iter_mut() {
                 *e /= nd;
             }

@@ -107,13 +107,7 @@ impl Solution<'_> {
 
 /// `out += H̃ v` for one frame, `H̃ = diag(hc) + Tᵀ diag(hu) T` (`T` row-major
 /// `nu × nc`).
-pub(crate) fn add_reduced_hessian(
-    hc: &[f64],
-    hu: &[f64],
-    tmat: &[f64],
-    v: &[f64],
-    out: &mut [f64],
-) {
+fn add_reduced_hessian(hc: &[f64], hu: &[f64], tmat: &[f64], v: &[f64], out: &mut [f64]) {
     let nc = hc.len();
     for j in 0..nc {
         out[j] += hc[j] * v[j];
@@ -209,6 +203,12 @@ fn unit_scale(mx: f64) -> f64 {
 }
 
 impl Reduced<'_> {
+    /// `out += H̃_t v` for frame `t` ([`add_reduced_hessian`]).
+    #[inline]
+    pub(crate) fn add_hessian(&self, t: usize, v: &[f64], out: &mut [f64]) {
+        add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), v, out);
+    }
+
     /// Builds the reduced problem of every frame of `qp` and the row data.
     /// Returns `InvalidInput` when the uncoupled equality columns of a frame
     /// are rank deficient or the reduction overflows, `PrimalInfeasible` for

@@ -31,7 +31,6 @@ use self::schur::Schur;
 pub use self::system::KktBackend;
 pub(crate) use self::system::{KktData, KktError, Weights, NO_PICK};
 use super::layout::{storage, Lens, PerFrame, Rest, Sizes};
-use super::reduce::add_reduced_hessian;
 use super::rows::Coef;
 use super::settings::Factorization;
 use crate::linalg::{axpy, dot, norm_inf};
@@ -166,7 +165,7 @@ impl Kkt<'_> {
             let (v, nu_t) = (self.vec.dx.at(t), self.vec.dy.at(t));
             let (before, cur) = ex_all.split_at_mut(t * nc);
             let ex = &mut cur[..nc];
-            add_reduced_hessian(kd.red.hc.at(t), kd.red.hu.at(t), kd.red.tmat.at(t), v, ex);
+            kd.red.add_hessian(t, v, ex);
             let em = kd.red.emat.at(t);
             let ey = self.vec.ey.at_mut(t);
             for rr in 0..mr {
@@ -228,14 +227,9 @@ impl Kkt<'_> {
         refine_steps: usize,
     ) -> f64 {
         let k = kd.frames;
-        self.vec
-            .dx
-            .window_mut(k)
-            .copy_from_slice(self.vec.kx.window(k));
-        self.vec
-            .dy
-            .window_mut(k)
-            .copy_from_slice(self.vec.ky.window(k));
+        let v = &mut self.vec;
+        v.dx.window_mut(k).copy_from_slice(v.kx.window(k));
+        v.dy.window_mut(k).copy_from_slice(v.ky.window(k));
         self.tri_solve(kd, Buffers::Step);
         let scale = norm_inf(self.vec.kx.window(k))
             .max(norm_inf(self.vec.ky.window(k)))

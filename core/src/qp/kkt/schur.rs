@@ -511,7 +511,21 @@ impl Schur<'_> {
             }
             return Ok(());
         }
-        // forward: β_t (in `beta`) with π̄_t x_t + Σ_{R_{t+1}} e ν = β_t
+        self.banded_forward(kd, wt, x, y, sy)?;
+        self.banded_backward(kd, wt, x, y, sy)
+    }
+
+    /// The forward sweep of [`Schur::banded_solve`]: `β_t` (in `beta`)
+    /// with `π̄_t x_t + Σ_{R_{t+1}} e ν = β_t`.
+    fn banded_forward(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        x: &[f64],
+        y: &[f64],
+        sy: usize,
+    ) -> Result<(), KktError> {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
         for t in 0..k {
             self.coupling_slots(kd, wt, t);
             for j in 0..nc {
@@ -544,7 +558,20 @@ impl Schur<'_> {
                 self.beta.at_mut(t)[j] = beta;
             }
         }
-        // backward: x_t, then ν_{R_t} and x_{t−1}
+        Ok(())
+    }
+
+    /// The backward sweep of [`Schur::banded_solve`]: `x_t`, then `ν_{R_t}`
+    /// and `x_{t−1}`.
+    fn banded_backward(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        x: &mut [f64],
+        y: &mut [f64],
+        sy: usize,
+    ) -> Result<(), KktError> {
+        let (k, nc) = (kd.frames, kd.dims.coupled_len());
         for j in 0..nc {
             x[(k - 1) * nc + j] = self.beta.at(k - 1)[j] / self.pbar.at(k - 1)[j];
         }
