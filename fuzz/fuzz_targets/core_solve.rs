@@ -206,7 +206,8 @@ fuzz_target!(|data: &[u8]| {
     };
     let mut ws = vec![0.0; dims.workspace_len()];
     let mut ws_idx = vec![0; dims.index_len()];
-    let mut solver = Solver::new(dims, settings, &mut ws, &mut ws_idx).expect("default settings are valid");
+    let mut solver =
+        Solver::new(dims, settings, &mut ws, &mut ws_idx).expect("default settings are valid");
     let result = solver.solve(&qp);
 
     let bad_frames = frames == 0 || frames > cap;

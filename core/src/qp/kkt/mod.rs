@@ -1,5 +1,5 @@
-//! The Newton (KKT) system of the reduced window QP and its block-tridiagonal
-//! factorization.
+//! The Newton (KKT) system of the reduced window QP, its right-hand sides,
+//! iterative refinement, and the choice between its two backends.
 //!
 //! Per frame the unknowns are the step `dx_t` of the coupled variables and
 //! the multipliers `ν_t` of the frame's *complicating rows* `J_t`: the
@@ -21,6 +21,12 @@
 //! a strong coupling row between frames would cancel `d²w − (edw)²/(e²w+a)`
 //! catastrophically. It also gives their `dz = ν` without cancellation.
 //!
+//! Two backends factor the system: `riccati.rs`, a forward sweep over the
+//! frames for any window, and `schur.rs`, a dual Schur complement for short
+//! windows with a diagonal reduced Hessian; `system.rs` holds what both read
+//! and the barrier weights. Only one runs per solve, so they share their
+//! large factor blocks: the Riccati backend owns them and lends them to the
+//! Schur backend for the solves that use it.
 
 mod riccati;
 mod schur;
