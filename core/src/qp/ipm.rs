@@ -51,6 +51,18 @@ struct Measure {
     farkas_res: f64,
 }
 
+/// Sums over the rows that exist at one iterate: `hᵀz`, `sᵀz`, their
+/// number, and the ∞-norms of `r_i`, `h`, `s`, `z`.
+struct RowSums {
+    hz: f64,
+    sz: f64,
+    count: usize,
+    ri_n: f64,
+    rhs_n: f64,
+    s_n: f64,
+    z_n: f64,
+}
+
 /// Which vector [`Solver::is_unbounded_ray`] examines.
 #[derive(Clone, Copy)]
 enum Ray {
@@ -282,7 +294,22 @@ impl<'w> Solver<'w> {
         }
         self.update_weights();
         self.factor()?;
-        // kx = −g̃ + Σ_diag-rows c h, ky = [e; h of the dense rows]
+        self.least_squares_rhs();
+        self.kkt_solve();
+        let mr = self.dims.reduced_m();
+        let (it, v) = (&mut self.iterate, &self.kkt.vec);
+        it.x.window_mut(k).copy_from_slice(v.dx.window(k));
+        for t in 0..k {
+            it.y.at_mut(t).copy_from_slice(&v.dy.at(t)[..mr]);
+        }
+        self.shift_into_orthant();
+        Ok(())
+    }
+
+    /// The right-hand side of the least-squares point: `kx = −g̃ + Σ c h`
+    /// over the diagonal rows, `ky = [e; h of the complicating rows]`.
+    fn least_squares_rhs(&mut self) {
+        let k = self.frames;
         let kx = self.kkt.vec.kx.window_mut(k);
         for (v, g) in kx.iter_mut().zip(self.reduced.gc.window(k)) {
             *v = -*g;
@@ -310,17 +337,12 @@ impl<'w> Solver<'w> {
                 ky[mr + a] = rhs[row];
             }
         }
-        self.kkt_solve();
-        self.iterate
-            .x
-            .window_mut(k)
-            .copy_from_slice(self.kkt.vec.dx.window(k));
-        for t in 0..k {
-            self.iterate
-                .y
-                .at_mut(t)
-                .copy_from_slice(&self.kkt.vec.dy.at(t)[..mr]);
-        }
+    }
+
+    /// `s = h − C x` and `z = −s`, each shifted into the positive orthant
+    /// (1 and 0 on absent rows).
+    fn shift_into_orthant(&mut self) {
+        let k = self.frames;
         {
             let rows = rows!(self);
             for t in 0..k {
@@ -351,11 +373,43 @@ impl<'w> Solver<'w> {
                 z[i] = 0.0;
             }
         }
-        Ok(())
     }
 
     /// Residuals `rd`, `rp`, `ri`, and the scalars of [`Measure`].
     fn measure(&mut self) -> Measure {
+        let k = self.frames;
+        let (x_hx, gx, ey, konst) = self.equality_and_dual_residuals();
+        let r = self.inequality_residuals();
+        let x_n = norm_inf(self.iterate.x.window(k));
+        let y_n = norm_inf(self.iterate.y.window(k));
+        let prim = norm_inf(self.res.rp.window(k)).max(r.ri_n);
+        let prim_scale =
+            (norm_inf(self.reduced.erhs.window(k)).max(r.rhs_n) + x_n + r.s_n).max(1.0);
+        let dual = norm_inf(self.res.rd.window(k));
+        let dual_scale = (norm_inf(self.reduced.gc.window(k)) + x_n + y_n.max(r.z_n)).max(1.0);
+        let pobj = 0.5 * x_hx + gx + konst;
+        // The duality gap `pobj − dobj` equals `sᵀz` up to the residuals; `sᵀz`
+        // is free of the cancellation that `eᵀy + hᵀz` suffers near the end.
+        let gap_abs = r.sz;
+        Measure {
+            r_prim: prim / prim_scale,
+            r_dual: dual / dual_scale,
+            gap_abs,
+            gap_rel: gap_abs / pobj.abs().max(1.0),
+            pobj,
+            mu: if r.count > 0 {
+                r.sz / r.count as f64
+            } else {
+                0.0
+            },
+            farkas_obj: ey + r.hz,
+            farkas_res: norm_inf(self.res.atz.window(k)),
+        }
+    }
+
+    /// `atz = Eᵀy + Cᵀz`, `cv = C x`, `rp` and `rd`; returns `xᵀH̃x`, `g̃ᵀx`,
+    /// `eᵀy` and the objective's constant.
+    fn equality_and_dual_residuals(&mut self) -> (f64, f64, f64, f64) {
         let d = self.dims;
         let k = self.frames;
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
@@ -405,6 +459,13 @@ impl<'w> Solver<'w> {
             }
             konst += self.reduced.konst.at(t)[0];
         }
+        (x_hx, gx, ey, konst)
+    }
+
+    /// `ri = C x + s − h` on the rows that exist, with the sums and norms
+    /// [`Self::measure`] needs.
+    fn inequality_residuals(&mut self) -> RowSums {
+        let k = self.frames;
         let (mask, s, z) = slacks!(self);
         let (rhs, cv) = (self.reduced.rhs.window(k), self.res.cv.window(k));
         let ri = self.res.ri.window_mut(k);
@@ -426,25 +487,14 @@ impl<'w> Solver<'w> {
                 ri[i] = 0.0;
             }
         }
-        let x_n = norm_inf(self.iterate.x.window(k));
-        let y_n = norm_inf(self.iterate.y.window(k));
-        let prim = norm_inf(self.res.rp.window(k)).max(ri_n);
-        let prim_scale = (norm_inf(self.reduced.erhs.window(k)).max(rhs_n) + x_n + s_n).max(1.0);
-        let dual = norm_inf(self.res.rd.window(k));
-        let dual_scale = (norm_inf(self.reduced.gc.window(k)) + x_n + y_n.max(z_n)).max(1.0);
-        let pobj = 0.5 * x_hx + gx + konst;
-        // The duality gap `pobj − dobj` equals `sᵀz` up to the residuals; `sᵀz`
-        // is free of the cancellation that `eᵀy + hᵀz` suffers near the end.
-        let gap_abs = sz;
-        Measure {
-            r_prim: prim / prim_scale,
-            r_dual: dual / dual_scale,
-            gap_abs,
-            gap_rel: gap_abs / pobj.abs().max(1.0),
-            pobj,
-            mu: if count > 0 { sz / count as f64 } else { 0.0 },
-            farkas_obj: ey + hz,
-            farkas_res: norm_inf(self.res.atz.window(k)),
+        RowSums {
+            hz,
+            sz,
+            count,
+            ri_n,
+            rhs_n,
+            s_n,
+            z_n,
         }
     }
 
@@ -454,6 +504,15 @@ impl<'w> Solver<'w> {
     /// `q = (z∘r_i − r_c)/s`); complicating rows keep `dz` as an unknown,
     /// with the row equation `c·dx − (s/z) dz = −r_i + r_c/z`.
     fn newton(&mut self, step: Step) {
+        self.newton_rhs(step);
+        self.kkt_solve();
+        self.slack_steps();
+        self.duals_from_stationarity();
+    }
+
+    /// The Newton right-hand side for `step`: `q` of the diagonal rows,
+    /// `kx = −rd − Cᵀq` and `ky = [−rp; −r_i + r_c/z of the complicating rows]`.
+    fn newton_rhs(&mut self, step: Step) {
         let k = self.frames;
         let d = self.dims;
         let mr = d.reduced_m();
@@ -475,7 +534,6 @@ impl<'w> Solver<'w> {
                 };
             }
         }
-        // kx = −rd − Cᵀq, ky = [−rp; −r_i + r_c/z of the dense rows]
         for (v, r) in self
             .kkt
             .vec
@@ -513,7 +571,13 @@ impl<'w> Solver<'w> {
                 ky[mr + a] = -ri[row] + rc_of(row, s, z, dsa, dza) / z[row];
             }
         }
-        self.kkt_solve();
+    }
+
+    /// `ds` and `dz` from the solved `dx` (diagonal rows) and `ν`
+    /// (complicating rows).
+    fn slack_steps(&mut self) {
+        let k = self.frames;
+        let mr = self.dims.reduced_m();
         {
             let rows = rows!(self);
             for t in 0..k {
@@ -545,7 +609,6 @@ impl<'w> Solver<'w> {
                 dz[row] = dy[mr + a];
             }
         }
-        self.duals_from_stationarity();
     }
 
     /// Recomputes `dz` of the dominant diagonal row of each coupled
