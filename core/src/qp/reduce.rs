@@ -452,91 +452,126 @@ impl Reduced<'_> {
         sc: &mut QrScratch<'_>,
         sol: &mut Solution<'_>,
     ) -> f64 {
-        let (n, m, p) = (d.n(), d.m(), d.p());
-        let (c0, nc, nu) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
-            let xc = it.x.at(t);
-            let z = it.z.at(t);
-            let tm = self.tmat.at(t);
-            let ub = self.ubar.at(t);
-            let xo = sol.x.at_mut(t);
-            xo[c0..c0 + nc].copy_from_slice(xc);
-            for i in 0..nu {
-                xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
-            }
-            let h = &qp.hess[t * n..(t + 1) * n];
-            let g = &qp.lin[t * n..(t + 1) * n];
-            for j in 0..n {
-                objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
-            }
-            // multipliers of scaled rows: z_original = σ z_scaled
-            let (gs, ts) = (self.gscale.at(t), self.tscale.at(t));
-            let zg = sol.z_ineq.at_mut(t);
-            for r in 0..p {
-                zg[r] = gs[r] * z[r];
-            }
-            let (zlo, zhi) = (sol.z_lower.at_mut(t), sol.z_upper.at_mut(t));
-            let (lo_u, hi_u) = (d.uncoupled_lower_rows(), d.uncoupled_upper_rows());
-            for i in 0..nu {
-                zlo[d.uncoupled_index(i)] = ts[i] * z[lo_u.start + i];
-                zhi[d.uncoupled_index(i)] = ts[i] * z[hi_u.start + i];
-            }
-            zlo[c0..c0 + nc].copy_from_slice(&z[d.coupled_lower_rows()]);
-            zhi[c0..c0 + nc].copy_from_slice(&z[d.coupled_upper_rows()]);
-            sol.z_coupling
-                .at_mut(t)
-                .copy_from_slice(&z[d.coupling_rows()]);
-
-            // ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u), then y = Q ỹ
-            gather_uncoupled(&d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
-            // the QR of this frame succeeded in `reduce`, so it succeeds again
-            let _ = householder_qr(sc.qr, sc.v0, m, nu, &mut []);
-            let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
-            let yt = sol.y.at_mut(t);
-            let zg = sol.z_ineq.at(t);
-            for i in 0..nu {
-                let col = d.uncoupled_index(i);
-                let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
-                for r in 0..p {
-                    v += gi[r * n + col] * zg[r];
-                }
-                yt[i] = -v;
-            }
-            // forward substitution with Rᵀ
-            for i in 0..nu {
-                let mut s = yt[i];
-                for l in 0..i {
-                    s -= sc.qr[i * m + l] * yt[l];
-                }
-                yt[i] = s / sc.qr[i * m + i];
-            }
-            let gs = self.gscale.at(t);
-            for (r, v) in it.y.at(t).iter().enumerate() {
-                yt[nu + r] = gs[p + r] * v;
-            }
-            for j in (0..nu).rev() {
-                let col = &sc.qr[j * m..(j + 1) * m];
-                let v0 = sc.v0[j];
-                let vtv = v0 * v0 + dot(&col[j + 1..], &col[j + 1..]);
-                let s = v0 * yt[j] + dot(&col[j + 1..], &yt[j + 1..]);
-                let f = 2.0 * s / vtv;
-                yt[j] -= f * v0;
-                axpy(-f, &col[j + 1..], &mut yt[j + 1..]);
-            }
+            self.recover_x(&d, t, qp, it, sol, &mut objective);
+            self.recover_z(&d, t, it, sol);
+            self.recover_y(&d, t, qp, it, sc, sol);
         }
         objective
+    }
+
+    /// Frame `t`'s `x`: the coupled variables, and `u = ū − T c`; adds the
+    /// frame's original objective to `objective`.
+    fn recover_x(
+        &self,
+        d: &Dims,
+        t: usize,
+        qp: &WindowQp<'_>,
+        it: &Iterate<'_>,
+        sol: &mut Solution<'_>,
+        objective: &mut f64,
+    ) {
+        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
+        let xc = it.x.at(t);
+        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+        let xo = sol.x.at_mut(t);
+        xo[c0..c0 + nc].copy_from_slice(xc);
+        for i in 0..d.uncoupled_len() {
+            xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
+        }
+        let h = &qp.hess[t * n..(t + 1) * n];
+        let g = &qp.lin[t * n..(t + 1) * n];
+        for j in 0..n {
+            *objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
+        }
+    }
+
+    /// Frame `t`'s inequality multipliers; those of scaled rows are
+    /// `z_original = σ z_scaled`.
+    fn recover_z(&self, d: &Dims, t: usize, it: &Iterate<'_>, sol: &mut Solution<'_>) {
+        let (c0, nc) = (d.coupled_start(), d.coupled_len());
+        let z = it.z.at(t);
+        let (gs, ts) = (self.gscale.at(t), self.tscale.at(t));
+        let zg = sol.z_ineq.at_mut(t);
+        for r in d.general_rows() {
+            zg[r] = gs[r] * z[r];
+        }
+        let (zlo, zhi) = (sol.z_lower.at_mut(t), sol.z_upper.at_mut(t));
+        let rs = d.row_starts();
+        for i in 0..d.uncoupled_len() {
+            zlo[d.uncoupled_index(i)] = ts[i] * z[rs.lo_u + i];
+            zhi[d.uncoupled_index(i)] = ts[i] * z[rs.hi_u + i];
+        }
+        zlo[c0..c0 + nc].copy_from_slice(&z[d.coupled_lower_rows()]);
+        zhi[c0..c0 + nc].copy_from_slice(&z[d.coupled_upper_rows()]);
+        sol.z_coupling
+            .at_mut(t)
+            .copy_from_slice(&z[d.coupling_rows()]);
+    }
+
+    /// Frame `t`'s equality multipliers:
+    /// `ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u)`, `ỹ₂` the
+    /// reduced equalities' (unscaled), then `y = Q ỹ`.
+    fn recover_y(
+        &self,
+        d: &Dims,
+        t: usize,
+        qp: &WindowQp<'_>,
+        it: &Iterate<'_>,
+        sc: &mut QrScratch<'_>,
+        sol: &mut Solution<'_>,
+    ) {
+        let (n, m, p, nu) = (d.n(), d.m(), d.p(), d.uncoupled_len());
+        gather_uncoupled(d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
+        // the QR of this frame succeeded in `reduce`, so it succeeds again
+        let _ = householder_qr(sc.qr, sc.v0, m, nu, &mut []);
+        let h = &qp.hess[t * n..(t + 1) * n];
+        let g = &qp.lin[t * n..(t + 1) * n];
+        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        let (xo, zlo, zhi) = (sol.x.at(t), sol.z_lower.at(t), sol.z_upper.at(t));
+        let zg = sol.z_ineq.at(t);
+        let yt = sol.y.at_mut(t);
+        for i in 0..nu {
+            let col = d.uncoupled_index(i);
+            let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
+            for r in 0..p {
+                v += gi[r * n + col] * zg[r];
+            }
+            yt[i] = -v;
+        }
+        // forward substitution with Rᵀ
+        for i in 0..nu {
+            let mut s = yt[i];
+            for l in 0..i {
+                s -= sc.qr[i * m + l] * yt[l];
+            }
+            yt[i] = s / sc.qr[i * m + i];
+        }
+        let gs = self.gscale.at(t);
+        for (r, v) in it.y.at(t).iter().enumerate() {
+            yt[nu + r] = gs[p + r] * v;
+        }
+        for j in (0..nu).rev() {
+            reflect(sc.qr, sc.v0, m, j, yt);
+        }
     }
 }
 
 /// Applies the reflectors stored by [`householder_qr`] to one vector: `b = Qᵀ b`.
 fn householder_qr_apply(qr: &[f64], v0: &[f64], m: usize, nu: usize, b: &mut [f64]) {
     for j in 0..nu {
-        let col = &qr[j * m..(j + 1) * m];
-        let vtv = v0[j] * v0[j] + dot(&col[j + 1..], &col[j + 1..]);
-        let s = v0[j] * b[j] + dot(&col[j + 1..], &b[j + 1..]);
-        let f = 2.0 * s / vtv;
-        b[j] -= f * v0[j];
-        axpy(-f, &col[j + 1..], &mut b[j + 1..]);
+        reflect(qr, v0, m, j, b);
     }
+}
+
+/// Applies reflector `j` stored by [`householder_qr`] to `b`:
+/// `b = H_j b`, `H_j = I − 2 v vᵀ / (vᵀv)`.
+fn reflect(qr: &[f64], v0: &[f64], m: usize, j: usize, b: &mut [f64]) {
+    let col = &qr[j * m..(j + 1) * m];
+    let vtv = v0[j] * v0[j] + dot(&col[j + 1..], &col[j + 1..]);
+    let s = v0[j] * b[j] + dot(&col[j + 1..], &b[j + 1..]);
+    let f = 2.0 * s / vtv;
+    b[j] -= f * v0[j];
+    axpy(-f, &col[j + 1..], &mut b[j + 1..]);
 }
