@@ -115,8 +115,8 @@ const fn own_lens(wd: &Dims) -> Lens {
 
 /// Storage of a core solver for a marcher's windows, and of the rest of
 /// the marcher; nothing for invalid sizes.
-const fn marcher_lens(d: &MuscleDims, gh: bool, max_window: usize) -> (Lens, Lens) {
-    match window_dims(d, gh, max_window) {
+const fn marcher_lens(d: &MuscleDims, gh: bool, capacity: usize) -> (Lens, Lens) {
+    match window_dims(d, gh, capacity) {
         Ok(wd) => {
             let solver = Lens::reals(wd.workspace_len()).add(Lens::indices(wd.index_len()));
             (solver, own_lens(&wd))
@@ -215,15 +215,15 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
 
 impl<'m, 'w> Marcher<'m, 'w> {
     /// `f64` a marcher with the core solver for windows of up to
-    /// `max_window` frames needs (0 for invalid sizes).
-    pub const fn workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, max_window);
+    /// `capacity` frames needs (0 for invalid sizes).
+    pub const fn workspace_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
+        let (solver, own) = marcher_lens(dims, gh, capacity);
         solver.reals + own.reals
     }
 
     /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]).
-    pub const fn index_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, max_window);
+    pub const fn index_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
+        let (solver, own) = marcher_lens(dims, gh, capacity);
         solver.indices + own.indices
     }
 
@@ -254,8 +254,8 @@ impl<'m, 'w> Marcher<'m, 'w> {
 
 impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// `f64` a marcher with its own `S` needs (everything but a core solver).
-    pub const fn own_workspace_len(dims: &MuscleDims, gh: bool, max_window: usize) -> usize {
-        marcher_lens(dims, gh, max_window).1.reals
+    pub const fn own_workspace_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
+        marcher_lens(dims, gh, capacity).1.reals
     }
 
     /// Makes a marcher that solves its windows with `solver`; the marcher
@@ -410,11 +410,11 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         self.solve_window(k, l, Some(next), sink);
     }
 
-    /// Builds and solves the window of the first `kw` waiting frames, saves
+    /// Builds and solves the window of the first `frames` waiting frames, saves
     /// the first `save` of them.
     fn solve_window(
         &mut self,
-        kw: usize,
+        frames: usize,
         save: usize,
         next_time: Option<f64>,
         sink: &mut impl FnMut(&FrameResult<'_>),
@@ -429,14 +429,14 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         };
         // without rate rows only the saved frames are solved (below), so
         // only they are built
-        let built = if ad.is_some() { kw } else { save };
+        let built = if ad.is_some() { frames } else { save };
         for i in 0..built {
             let prev = if i == 0 {
                 self.prev_time
             } else {
                 Some(self.ring.time(i - 1))
             };
-            let next = if i + 1 < kw {
+            let next = if i + 1 < frames {
                 Some(self.ring.time(i + 1))
             } else {
                 next_time
@@ -459,7 +459,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
                 self.emit(i, 0, &info, window, sink);
             }
         } else {
-            let info = self.solve_range(0, kw, use_prev, window);
+            let info = self.solve_range(0, frames, use_prev, window);
             for i in 0..save {
                 self.emit(i, i, &info, window, sink);
             }

@@ -12,8 +12,8 @@ use crate::qp::{Dims, Error, WindowQp};
 
 /// The window-QP dimensions of a muscle problem: variables `[λ; a]`, the
 /// equations of motion, the GH rows (when `gh`), two rate rows per bundle,
-/// the activations coupled; windows of up to `max_window` frames.
-pub const fn window_dims(d: &MuscleDims, gh: bool, max_window: usize) -> Result<Dims, Error> {
+/// the activations coupled; windows of up to `capacity` frames.
+pub const fn window_dims(d: &MuscleDims, gh: bool, capacity: usize) -> Result<Dims, Error> {
     Dims::new(
         d.n(),
         d.equations,
@@ -21,7 +21,7 @@ pub const fn window_dims(d: &MuscleDims, gh: bool, max_window: usize) -> Result<
         2 * d.bundles,
         d.reactions,
         d.bundles,
-        max_window,
+        capacity,
     )
 }
 
