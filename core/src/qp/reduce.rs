@@ -452,39 +452,26 @@ impl Reduced<'_> {
         sc: &mut QrScratch<'_>,
         sol: &mut Solution<'_>,
     ) -> f64 {
+        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
-            self.recover_x(&d, t, qp, it, sol, &mut objective);
+            // x: the coupled variables, and u = ū − T c
+            let xc = it.x.at(t);
+            let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+            let xo = sol.x.at_mut(t);
+            xo[c0..c0 + nc].copy_from_slice(xc);
+            for i in 0..d.uncoupled_len() {
+                xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
+            }
+            let h = &qp.hess[t * n..(t + 1) * n];
+            let g = &qp.lin[t * n..(t + 1) * n];
+            for j in 0..n {
+                objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
+            }
             self.recover_z(&d, t, it, sol);
             self.recover_y(&d, t, qp, it, sc, sol);
         }
         objective
-    }
-
-    /// Frame `t`'s `x`: the coupled variables, and `u = ū − T c`; adds the
-    /// frame's original objective to `objective`.
-    fn recover_x(
-        &self,
-        d: &Dims,
-        t: usize,
-        qp: &WindowQp<'_>,
-        it: &Iterate<'_>,
-        sol: &mut Solution<'_>,
-        objective: &mut f64,
-    ) {
-        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
-        let xc = it.x.at(t);
-        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
-        let xo = sol.x.at_mut(t);
-        xo[c0..c0 + nc].copy_from_slice(xc);
-        for i in 0..d.uncoupled_len() {
-            xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
-        }
-        let h = &qp.hess[t * n..(t + 1) * n];
-        let g = &qp.lin[t * n..(t + 1) * n];
-        for j in 0..n {
-            *objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
-        }
     }
 
     /// Frame `t`'s inequality multipliers; those of scaled rows are
