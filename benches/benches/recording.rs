@@ -36,7 +36,8 @@ fn windows(c: &mut Criterion) {
             let label = format!("k{k}_{tag}");
             let qp = w.qp();
             let mut ws = vec![0.0; dims.workspace_len()];
-            let mut core = Solver::new(dims, Settings::default(), &mut ws).unwrap();
+            let mut ws_idx = vec![0; dims.index_len()];
+            let mut core = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
             let info = core.solve(&qp).unwrap();
             assert_eq!(info.status, SolveStatus::Solved, "{label}");
             let mut nopre = model_run_settings(1e-8);
@@ -74,7 +75,7 @@ fn march(
     p: &wmido::pipeline::prepare::Prepared,
     criterion: Crit,
     method: Method,
-    ws: &mut [f64],
+    ws: &mut wmido::pipeline::prepare::Workspace,
 ) -> f64 {
     let mut m = p.marcher(criterion, method, ws).unwrap();
     let mut sink = |r: &wmido_core::FrameResult<'_>| {

@@ -5,10 +5,10 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use wmido::assembly::Assembler;
-use wmido::file_error::FileError;
-use wmido::kinematics::Skeleton;
-use wmido::model::parse_model;
+use wmido::biomech::assembly::Assembler;
+use wmido::biomech::kinematics::Skeleton;
+use wmido::formats::file_error::FileError;
+use wmido::formats::model::parse_model;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);

@@ -1,11 +1,11 @@
 //! Arbitrary bytes as a motion file (OpenSim storage or CSV, chosen by the
 //! content): the parser must never panic; an error names the file, a line
-//! and a field; an accepted motion keeps the promises of `wmido::motion`.
+//! and a field; an accepted motion keeps the promises of `wmido::formats::motion`.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use wmido::file_error::FileError;
-use wmido::motion::parse_motion;
+use wmido::formats::file_error::FileError;
+use wmido::formats::motion::parse_motion;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);

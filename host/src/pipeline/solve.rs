@@ -584,7 +584,7 @@ fn march(
     let mut so_ws = if without {
         problem.workspace(&Method::so())
     } else {
-        Vec::new()
+        Default::default()
     };
     let mut so = if without {
         Some(problem.marcher(criterion, Method::so(), &mut so_ws)?)
@@ -597,9 +597,12 @@ fn march(
         opts.plots.then(|| PlotData::new(problem, n, without)),
     );
     let bar = progress_bar(n, opts.quiet);
-    let mut reference = opts
-        .clarabel
-        .then(|| crate::reference::clarabel::ClarabelWindows::new(1e-8));
+    let mut reference_ws = Vec::new();
+    let mut reference = if opts.clarabel {
+        Some(problem.reference_marcher(criterion, method, &mut reference_ws)?)
+    } else {
+        None
+    };
     let started = Instant::now();
     let mut solving = Duration::ZERO;
     let mut interrupted = false;
@@ -616,7 +619,7 @@ fn march(
         sink.elevations.push_back(assembled.elevation_deg);
         let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.push_with(&frame, &mut |r| sink.take(r), r),
+            Some(m) => m.push(&frame, &mut |r| sink.take(r)),
             None => marcher.push(&frame, &mut |r| sink.take(r)),
         }
         .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
@@ -640,7 +643,7 @@ fn march(
     if !interrupted {
         let t = Instant::now();
         match reference.as_mut() {
-            Some(r) => marcher.finish_with(&mut |r| sink.take(r), r),
+            Some(m) => m.finish(&mut |r| sink.take(r)),
             None => marcher.finish(&mut |r| sink.take(r)),
         }
         solving += t.elapsed();
@@ -657,7 +660,10 @@ fn march(
     }
     bar.finish_and_clear();
     let wall = solving.as_secs_f64();
-    let stats = *marcher.stats();
+    let stats = match &reference {
+        Some(m) => *m.stats(),
+        None => *marcher.stats(),
+    };
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }

@@ -14,22 +14,23 @@
 //!
 //! Absent rows (`mask = 0`) give 0 and take no multiplier.
 
-use crate::dims::Dims;
+use super::dims::Dims;
+use super::layout::PerFrame;
+use super::reduce::Reduced;
 use crate::linalg::{axpy, dot};
-use crate::workspace::PerFrame;
 
 /// Borrowed view of the row data of a window.
 pub(crate) struct Rows<'a> {
-    pub(crate) dims: &'a Dims,
-    pub(crate) tmat: &'a PerFrame<'a>,
-    pub(crate) gmat: &'a PerFrame<'a>,
-    pub(crate) mask: &'a PerFrame<'a>,
-    pub(crate) cpe: &'a PerFrame<'a>,
-    pub(crate) cpd: &'a PerFrame<'a>,
-    pub(crate) aug: &'a PerFrame<'a>,
+    dims: Dims,
+    tmat: &'a PerFrame<'a>,
+    gmat: &'a PerFrame<'a>,
+    mask: &'a PerFrame<'a>,
+    cpe: &'a PerFrame<'a>,
+    cpd: &'a PerFrame<'a>,
+    aug: &'a PerFrame<'a>,
     /// Per frame: the scale of each uncoupled-bound row pair (`nu`), see
-    /// `Solver::reduce`.
-    pub(crate) tscale: &'a PerFrame<'a>,
+    /// [`Reduced::reduce`].
+    tscale: &'a PerFrame<'a>,
 }
 
 /// Coefficients of one row on the window's coupled variables.
@@ -40,24 +41,21 @@ pub(crate) enum Coef<'a> {
     Coupling { j: usize, e: f64, d: f64 },
 }
 
-/// Builds a [`Rows`] view from a solver's fields (disjoint field borrows).
-macro_rules! rows_of {
-    ($s:expr) => {
-        $crate::rows::Rows {
-            dims: &$s.dims,
-            tmat: &$s.tmat,
-            gmat: &$s.gmat,
-            mask: &$s.mask,
-            cpe: &$s.cpe,
-            cpd: &$s.cpd,
-            aug: &$s.aug,
-            tscale: &$s.tscale,
-        }
-    };
-}
-pub(crate) use rows_of;
-
 impl<'a> Rows<'a> {
+    /// The rows of the reduced problem `red` with the complicating rows `aug`.
+    pub(crate) fn new(dims: Dims, red: &'a Reduced<'a>, aug: &'a PerFrame<'a>) -> Rows<'a> {
+        Rows {
+            dims,
+            tmat: &red.tmat,
+            gmat: &red.gmat,
+            mask: &red.mask,
+            cpe: &red.cpe,
+            cpd: &red.cpd,
+            aug,
+            tscale: &red.tscale,
+        }
+    }
+
     /// The inequality rows of frame `t` kept in range-space form (complicating
     /// rows) this iteration, in increasing order: the dense rows that exist,
     /// then the selected coupling rows.
@@ -68,14 +66,15 @@ impl<'a> Rows<'a> {
 
     /// Coefficients of row `row` of frame `t`.
     pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
-        let d = self.dims;
-        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
-        let oc = p + 2 * d.n();
-        if row < p {
+        let d = &self.dims;
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let (dense, lo_u) = (d.dense_rows(), d.uncoupled_lower_rows());
+        let oc = d.coupling_rows().start;
+        if row < lo_u.start {
             Coef::Dense(&self.gmat.at(t)[row * nc..(row + 1) * nc], 1.0)
-        } else if row < p + 2 * nu {
-            let i = (row - p) % nu;
-            let sign = if row < p + nu { 1.0 } else { -1.0 };
+        } else if row < dense.end {
+            let i = (row - lo_u.start) % nu;
+            let sign = if row < lo_u.end { 1.0 } else { -1.0 };
             Coef::Dense(
                 &self.tmat.at(t)[i * nc..(i + 1) * nc],
                 sign * self.tscale.at(t)[i],
@@ -89,8 +88,9 @@ impl<'a> Rows<'a> {
             }
         } else {
             // coupled-variable bounds: never complicating
-            let j = (row - p - 2 * nu) % nc;
-            let d = if row < p + 2 * nu + nc { -1.0 } else { 1.0 };
+            let lo_c = d.coupled_lower_rows();
+            let j = (row - lo_c.start) % nc;
+            let d = if row < lo_c.end { -1.0 } else { 1.0 };
             Coef::Coupling { j, e: 0.0, d }
         }
     }
@@ -98,12 +98,13 @@ impl<'a> Rows<'a> {
     /// `out = (C v)_t` for frame `t`; `v` is the window's coupled-variable
     /// vector (`frames · nc`), `out` has `R` entries.
     pub(crate) fn apply(&self, t: usize, v: &[f64], out: &mut [f64]) {
-        let d = self.dims;
-        let (p, nc, nu) = (d.p(), d.coupled_len(), d.uncoupled_len());
+        let d = &self.dims;
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let rs = d.row_starts();
         let vt = &v[t * nc..(t + 1) * nc];
         let mask = self.mask.at(t);
         let g = self.gmat.at(t);
-        for r in 0..p {
+        for r in d.general_rows() {
             out[r] = if mask[r] != 0.0 {
                 dot(&g[r * nc..(r + 1) * nc], vt)
             } else {
@@ -112,25 +113,27 @@ impl<'a> Rows<'a> {
         }
         let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
-            let need = mask[p + i] != 0.0 || mask[p + nu + i] != 0.0;
+            let need = mask[rs.lo_u + i] != 0.0 || mask[rs.hi_u + i] != 0.0;
             let tv = if need {
                 ts[i] * dot(&tm[i * nc..(i + 1) * nc], vt)
             } else {
                 0.0
             };
-            out[p + i] = if mask[p + i] != 0.0 { tv } else { 0.0 };
-            out[p + nu + i] = if mask[p + nu + i] != 0.0 { -tv } else { 0.0 };
+            out[rs.lo_u + i] = if mask[rs.lo_u + i] != 0.0 { tv } else { 0.0 };
+            out[rs.hi_u + i] = if mask[rs.hi_u + i] != 0.0 { -tv } else { 0.0 };
         }
-        let o = p + 2 * nu;
         for j in 0..nc {
-            out[o + j] = if mask[o + j] != 0.0 { -vt[j] } else { 0.0 };
-            out[o + nc + j] = if mask[o + nc + j] != 0.0 { vt[j] } else { 0.0 };
+            out[rs.lo_c + j] = if mask[rs.lo_c + j] != 0.0 {
+                -vt[j]
+            } else {
+                0.0
+            };
+            out[rs.hi_c + j] = if mask[rs.hi_c + j] != 0.0 { vt[j] } else { 0.0 };
         }
-        let o = p + 2 * d.n();
         let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
         for l in 0..d.q() {
             let j = l % nc;
-            out[o + l] = if mask[o + l] != 0.0 {
+            out[rs.cpl + l] = if mask[rs.cpl + l] != 0.0 {
                 let mut val = cd[l] * vt[j];
                 if t > 0 {
                     val += ce[l] * v[(t - 1) * nc + j];
@@ -154,42 +157,55 @@ impl<'a> Rows<'a> {
     /// `out += (Cᵀ w)_t`, the part of `Cᵀ w` on frame `t`'s variables: its
     /// own rows, and the `e` terms of frame `t + 1`'s coupling rows.
     pub(crate) fn apply_t_frame(&self, t: usize, frames: usize, w: &[f64], out: &mut [f64]) {
-        let d = self.dims;
-        let (p, nc, nu, r, q) = (d.p(), d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
+        let d = &self.dims;
+        let (nc, nu, r, q) = (d.coupled_len(), d.uncoupled_len(), d.rows(), d.q());
+        let rs = d.row_starts();
         let wt = &w[t * r..(t + 1) * r];
         let mask = self.mask.at(t);
         let g = self.gmat.at(t);
-        for row in 0..p {
+        for row in d.general_rows() {
             if mask[row] != 0.0 && wt[row] != 0.0 {
                 axpy(wt[row], &g[row * nc..(row + 1) * nc], out);
             }
         }
         let (tm, ts) = (self.tmat.at(t), self.tscale.at(t));
         for i in 0..nu {
-            let c = ts[i] * (mask[p + i] * wt[p + i] - mask[p + nu + i] * wt[p + nu + i]);
+            let c =
+                ts[i] * (mask[rs.lo_u + i] * wt[rs.lo_u + i] - mask[rs.hi_u + i] * wt[rs.hi_u + i]);
             if c != 0.0 {
                 axpy(c, &tm[i * nc..(i + 1) * nc], out);
             }
         }
-        let o = p + 2 * nu;
         for j in 0..nc {
-            out[j] += mask[o + nc + j] * wt[o + nc + j] - mask[o + j] * wt[o + j];
+            out[j] += mask[rs.hi_c + j] * wt[rs.hi_c + j] - mask[rs.lo_c + j] * wt[rs.lo_c + j];
         }
-        let o = p + 2 * d.n();
         let cd = self.cpd.at(t);
         for l in 0..q {
-            if mask[o + l] != 0.0 {
-                out[l % nc] += cd[l] * wt[o + l];
+            if mask[rs.cpl + l] != 0.0 {
+                out[l % nc] += cd[l] * wt[rs.cpl + l];
             }
         }
         if t + 1 < frames {
             let (mn, ce) = (self.mask.at(t + 1), self.cpe.at(t + 1));
             let wn = &w[(t + 1) * r..(t + 2) * r];
             for l in 0..q {
-                if mn[o + l] != 0.0 {
-                    out[l % nc] += ce[l] * wn[o + l];
+                if mn[rs.cpl + l] != 0.0 {
+                    out[l % nc] += ce[l] * wn[rs.cpl + l];
                 }
             }
         }
+    }
+}
+
+/// Coefficient on `x_{t,j}` of the diagonal row `row` of frame `t` (a
+/// coupled bound or a coupling row).
+pub(crate) fn diagonal_coef(d: &Dims, red: &Reduced<'_>, t: usize, row: usize) -> f64 {
+    let oc = d.coupling_rows().start;
+    if row >= oc {
+        red.cpd.at(t)[row - oc]
+    } else if row < d.coupled_lower_rows().end {
+        -1.0
+    } else {
+        1.0
     }
 }

@@ -1,0 +1,564 @@
+//! Exact elimination of the uncoupled variables, once per window, before the
+//! iterations.
+//!
+//! Per frame, with `u` the uncoupled and `c` the coupled variables and
+//! `A = [A_u A_c]`, a Householder QR `A_u = Q [R; 0]` (`R` is `nu × nu`,
+//! nonsingular by the structural precondition) turns the equalities into
+//!
+//! ```text
+//! u = ū − T c,   ū = R⁻¹ Q₁ᵀ b,  T = R⁻¹ Q₁ᵀ A_c      (nu rows, solved)
+//! E c = e,       E = Q₂ᵀ A_c,    e = Q₂ᵀ b            (m − nu rows, kept)
+//! ```
+//!
+//! Substituting `u` gives a QP in `c` alone with Hessian
+//! `H_c + Tᵀ H_u T`, linear term `g_c − Tᵀ(H_u ū + g_u)`, rows
+//! `G̃ = G_c − G_u T` and the bounds of `u` as rows `±T`. The coupling rows
+//! touch `c` only, so they keep their diagonal structure. After the solve,
+//! `u` and the multipliers of the original equalities are recovered.
+
+use super::dims::Dims;
+use super::error::SolveStatus;
+use super::iterate::Iterate;
+use super::layout::storage;
+use super::problem::WindowQp;
+use crate::linalg::{axpy, dot, norm_inf, sqrt};
+
+storage! {
+    /// The reduced problem of every frame of the window (built by
+    /// [`Reduced::reduce`]) and the data of its inequality rows (laid out
+    /// as in `rows.rs`).
+    pub(crate) struct Reduced<'w> |s| {
+        /// `T = R⁻¹ Q₁ᵀ A_c`, row-major `nu × nc`: `u = ū − T c`.
+        tmat: frames(s.nu * s.nc),
+        /// `ū = R⁻¹ Q₁ᵀ b`, `nu`.
+        ubar: frames(s.nu),
+        /// Hessian diagonal and linear cost of the uncoupled variables, `nu`.
+        hu: frames(s.nu),
+        gu: frames(s.nu),
+        /// Reduced equalities `E c = e` (row-major `mr × nc`, each row
+        /// scaled to unit ∞-norm) and `e`, `mr`.
+        emat: frames(s.mr * s.nc),
+        erhs: frames(s.mr),
+        /// General rows `G̃ = G_c − G_u T`, row-major `p × nc`, scaled.
+        gmat: frames(s.p * s.nc),
+        /// Reduced Hessian diagonal `H_c` and linear term `g̃`, `nc`.
+        hc: frames(s.nc),
+        gc: frames(s.nc),
+        /// Right-hand side of every inequality row, `R`.
+        rhs: frames(s.r),
+        /// 1 on the rows that exist, 0 on absent rows, `R`.
+        mask: frames(s.r),
+        /// Coupling coefficients on the previous and the current frame, `q`.
+        cpe: frames(s.q),
+        cpd: frames(s.q),
+        /// Constant of the objective from `ū`, 1.
+        konst: frames(1),
+        /// Row scales (equilibration): `nu` uncoupled-bound pairs.
+        tscale: frames(s.nu),
+        /// Row scales: `p` general rows, then `mr` reduced equalities.
+        gscale: frames(s.p + s.mr),
+    }
+}
+
+storage! {
+    /// Scratch of the per-frame QR of the uncoupled equality columns.
+    pub(crate) struct QrScratch<'w> |s| {
+        /// `A_u`, column-major `m × nu`, then its Householder QR.
+        qr: reals(s.m * s.nu),
+        /// First entries of the reflectors, `nu`.
+        v0: reals(s.nu),
+        /// `Qᵀ A_c`, column-major `m × nc`.
+        qac: reals(s.m * s.nc),
+        /// `Qᵀ b`, `m`.
+        qb: reals(s.m),
+    }
+}
+
+storage! {
+    /// The solution in original coordinates, per frame.
+    pub(crate) struct Solution<'w> |s| {
+        /// `x`, `n`.
+        x: frames(s.n),
+        /// Equality multipliers, `m`.
+        y: frames(s.m),
+        /// General-row, lower-bound, upper-bound and coupling multipliers.
+        z_ineq: frames(s.p),
+        z_lower: frames(s.n),
+        z_upper: frames(s.n),
+        z_coupling: frames(s.q),
+    }
+}
+
+impl Solution<'_> {
+    /// Sets every output of the first `frames` frames to NaN.
+    pub(crate) fn fill_nan(&mut self, frames: usize) {
+        for out in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.z_ineq,
+            &mut self.z_lower,
+            &mut self.z_upper,
+            &mut self.z_coupling,
+        ] {
+            out.window_mut(frames).fill(f64::NAN);
+        }
+    }
+}
+
+/// `out += H̃ v` for one frame, `H̃ = diag(hc) + Tᵀ diag(hu) T` (`T` row-major
+/// `nu × nc`).
+fn add_reduced_hessian(hc: &[f64], hu: &[f64], tmat: &[f64], v: &[f64], out: &mut [f64]) {
+    let nc = hc.len();
+    for j in 0..nc {
+        out[j] += hc[j] * v[j];
+    }
+    for (i, h) in hu.iter().enumerate() {
+        if *h != 0.0 {
+            let ti = &tmat[i * nc..(i + 1) * nc];
+            axpy(*h * dot(ti, v), ti, out);
+        }
+    }
+}
+
+/// Copies the equality columns of the uncoupled variables of one frame
+/// (`a`: `m × n` row-major) into column-major `qr` (`m × nu`).
+fn gather_uncoupled(d: &Dims, a: &[f64], qr: &mut [f64]) {
+    let (m, n) = (d.m(), d.n());
+    for i in 0..d.uncoupled_len() {
+        let col = d.uncoupled_index(i);
+        for r in 0..m {
+            qr[i * m + r] = a[r * n + col];
+        }
+    }
+}
+
+/// Householder QR of the column-major `m × nu` matrix in `qr`, in place:
+/// on return the upper triangle holds `R`, the strict lower part of column
+/// `j` holds `v_j[1..]` and `v0[j]` holds `v_j[0]`, with
+/// `H_j = I − 2 v vᵀ / (vᵀv)`. Each reflector is also applied to the
+/// columns of `other` (column-major, `m` rows) as it is made.
+///
+/// Returns false when a column is (numerically) dependent on the ones
+/// before it.
+fn householder_qr(qr: &mut [f64], v0: &mut [f64], m: usize, nu: usize, other: &mut [f64]) -> bool {
+    let mut scale = 0.0f64;
+    for j in 0..nu {
+        let c = &qr[j * m..(j + 1) * m];
+        scale = scale.max(sqrt(dot(c, c)));
+    }
+    if nu > 0 && !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for j in 0..nu {
+        let (left, right) = qr.split_at_mut((j + 1) * m);
+        let col = &mut left[j * m..];
+        let x = &mut col[j..m];
+        let alpha = sqrt(dot(x, x));
+        if !(alpha > 1e-13 * scale) {
+            return false;
+        }
+        let beta = if x[0] > 0.0 { -alpha } else { alpha };
+        x[0] -= beta;
+        let vtv = dot(x, x);
+        let v: &[f64] = x;
+        let reflect = |y: &mut [f64]| {
+            let f = 2.0 * dot(v, y) / vtv;
+            if f != 0.0 {
+                axpy(-f, v, y);
+            }
+        };
+        for cc in right.chunks_exact_mut(m) {
+            reflect(&mut cc[j..]);
+        }
+        for cc in other.chunks_exact_mut(m) {
+            reflect(&mut cc[j..]);
+        }
+        v0[j] = x[0];
+        col[j] = beta;
+    }
+    true
+}
+
+/// Solves `R w = w` in place, `R` the upper triangle of column-major `qr`
+/// (`m` rows).
+fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
+    for i in (0..nu).rev() {
+        let mut s = w[i];
+        for l in (i + 1)..nu {
+            s -= qr[l * m + i] * w[l];
+        }
+        w[i] = s / qr[i * m + i];
+    }
+}
+
+/// The scale that takes a row of ∞-norm `mx` to unit norm (1 for a zero or
+/// non-finite row).
+#[inline]
+fn unit_scale(mx: f64) -> f64 {
+    if mx > 0.0 && mx.is_finite() {
+        1.0 / mx
+    } else {
+        1.0
+    }
+}
+
+impl Reduced<'_> {
+    /// `out += H̃_t v` for frame `t` ([`add_reduced_hessian`]).
+    #[inline]
+    pub(crate) fn add_hessian(&self, t: usize, v: &[f64], out: &mut [f64]) {
+        add_reduced_hessian(self.hc.at(t), self.hu.at(t), self.tmat.at(t), v, out);
+    }
+
+    /// Builds the reduced problem of every frame of `qp` and the row data.
+    /// Returns `InvalidInput` when the uncoupled equality columns of a frame
+    /// are rank deficient or the reduction overflows, `PrimalInfeasible` for
+    /// a reduced equation with no coefficients and a non-zero right-hand side.
+    pub(crate) fn reduce(
+        &mut self,
+        d: Dims,
+        sc: &mut QrScratch<'_>,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
+        for t in 0..qp.frames {
+            self.eliminate(&d, t, sc, qp)?;
+            self.equilibrate_equalities(&d, t, qp)?;
+            self.costs(&d, t, qp);
+            self.general_rows(&d, t, qp);
+            self.bound_rows(&d, t, qp);
+            self.coupling_rows(&d, t, qp);
+            let all_finite = norm_inf(self.tmat.at(t)).is_finite()
+                && norm_inf(self.ubar.at(t)).is_finite()
+                && norm_inf(self.gc.at(t)).is_finite()
+                && norm_inf(self.gmat.at(t)).is_finite()
+                && norm_inf(self.rhs.at(t)).is_finite()
+                && norm_inf(self.emat.at(t)).is_finite()
+                && norm_inf(self.erhs.at(t)).is_finite();
+            if !all_finite {
+                return Err(SolveStatus::InvalidInput);
+            }
+        }
+        Ok(())
+    }
+
+    /// Frame `t`'s QR of the uncoupled equality columns, and from it
+    /// `T = R⁻¹ Q₁ᵀ A_c` (row-major `nu × nc`), `E = Q₂ᵀ A_c`, `ū` and `e`.
+    fn eliminate(
+        &mut self,
+        d: &Dims,
+        t: usize,
+        sc: &mut QrScratch<'_>,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
+        let (n, m, c0) = (d.n(), d.m(), d.coupled_start());
+        let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
+        let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
+        gather_uncoupled(d, a, sc.qr);
+        for j in 0..nc {
+            for r in 0..m {
+                sc.qac[j * m + r] = a[r * n + c0 + j];
+            }
+        }
+        sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
+        if !householder_qr(sc.qr, sc.v0, m, nu, sc.qac) {
+            return Err(SolveStatus::InvalidInput);
+        }
+        householder_qr_apply(sc.qr, sc.v0, m, nu, sc.qb);
+        let tm = self.tmat.at_mut(t);
+        for j in 0..nc {
+            let col = &mut sc.qac[j * m..(j + 1) * m];
+            solve_upper(sc.qr, m, nu, &mut col[..nu]);
+            for i in 0..nu {
+                tm[i * nc + j] = col[i];
+            }
+        }
+        let em = self.emat.at_mut(t);
+        for r in 0..mr {
+            for j in 0..nc {
+                em[r * nc + j] = sc.qac[j * m + nu + r];
+            }
+        }
+        solve_upper(sc.qr, m, nu, &mut sc.qb[..nu]);
+        self.ubar.at_mut(t).copy_from_slice(&sc.qb[..nu]);
+        self.erhs.at_mut(t).copy_from_slice(&sc.qb[nu..]);
+        Ok(())
+    }
+
+    /// Scales every reduced equality of frame `t` to unit ∞-norm (the
+    /// equations of motion mix N and N·m; clarabel equilibrates too).
+    fn equilibrate_equalities(
+        &mut self,
+        d: &Dims,
+        t: usize,
+        qp: &WindowQp<'_>,
+    ) -> Result<(), SolveStatus> {
+        let (m, p, nc) = (d.m(), d.p(), d.coupled_len());
+        let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
+        let gs = self.gscale.at_mut(t);
+        let b_scale = norm_inf(&qp.eq_rhs[t * m..(t + 1) * m]).max(1.0);
+        for r in 0..d.reduced_m() {
+            let row = &mut em[r * nc..(r + 1) * nc];
+            let mx = norm_inf(row);
+            // 0 = b with b well above rounding: no point is feasible
+            if !(mx > 0.0) && er[r].abs() > 1e-9 * b_scale {
+                return Err(SolveStatus::PrimalInfeasible);
+            }
+            let scale = unit_scale(mx);
+            for v in row.iter_mut() {
+                *v *= scale;
+            }
+            er[r] *= scale;
+            gs[p + r] = scale;
+        }
+        Ok(())
+    }
+
+    /// Frame `t`'s costs in the coupled variables: `H_c`, `H_u`, `g_u`,
+    /// `g̃ = g_c − Tᵀ(H_u ū + g_u)` and the constant from `ū`.
+    fn costs(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, c0, nc, nu) = (d.n(), d.coupled_start(), d.coupled_len(), d.uncoupled_len());
+        let h = &qp.hess[t * n..(t + 1) * n];
+        let g = &qp.lin[t * n..(t + 1) * n];
+        let ub = self.ubar.at(t);
+        let (hu, gu) = (self.hu.at_mut(t), self.gu.at_mut(t));
+        let mut konst = 0.0;
+        for i in 0..nu {
+            let col = d.uncoupled_index(i);
+            hu[i] = h[col];
+            gu[i] = g[col];
+            konst += 0.5 * h[col] * ub[i] * ub[i] + g[col] * ub[i];
+        }
+        self.konst.at_mut(t)[0] = konst;
+        self.hc.at_mut(t).copy_from_slice(&h[c0..c0 + nc]);
+        let gc = self.gc.at_mut(t);
+        gc.copy_from_slice(&g[c0..c0 + nc]);
+        let tm = self.tmat.at(t);
+        for i in 0..nu {
+            let w = hu[i] * ub[i] + gu[i];
+            if w != 0.0 {
+                axpy(-w, &tm[i * nc..(i + 1) * nc], gc);
+            }
+        }
+    }
+
+    /// Frame `t`'s general rows `G̃ = G_c − G_u T`, `h − G_u ū`, each scaled
+    /// to unit ∞-norm.
+    fn general_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, p, c0) = (d.n(), d.p(), d.coupled_start());
+        let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
+        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        let gm = self.gmat.at_mut(t);
+        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        for r in d.general_rows() {
+            let grow = &gi[r * n..(r + 1) * n];
+            let out = &mut gm[r * nc..(r + 1) * nc];
+            out.copy_from_slice(&grow[c0..c0 + nc]);
+            let mut hr = qp.ineq_rhs[t * p + r];
+            for i in 0..nu {
+                let gv = grow[d.uncoupled_index(i)];
+                if gv != 0.0 {
+                    axpy(-gv, &tm[i * nc..(i + 1) * nc], out);
+                    hr -= gv * ub[i];
+                }
+            }
+            let active = qp.ineq_rhs[t * p + r].is_finite();
+            let scale = unit_scale(norm_inf(out));
+            for v in out.iter_mut() {
+                *v *= scale;
+            }
+            self.gscale.at_mut(t)[r] = scale;
+            mask[r] = if active { 1.0 } else { 0.0 };
+            rhs[r] = if active { hr * scale } else { 0.0 };
+        }
+    }
+
+    /// Frame `t`'s bounds as rows: those of the uncoupled variables
+    /// (`±σ_i T_i`, scaled) and of the coupled ones (`∓x_j`).
+    fn bound_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
+        let (lo_u, hi_u) = (d.uncoupled_lower_rows(), d.uncoupled_upper_rows());
+        let (lo_c, hi_c) = (d.coupled_lower_rows(), d.coupled_upper_rows());
+        let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        let lo = &qp.lower[t * n..(t + 1) * n];
+        let hi = &qp.upper[t * n..(t + 1) * n];
+        let ts = self.tscale.at_mut(t);
+        for i in 0..d.uncoupled_len() {
+            let col = d.uncoupled_index(i);
+            let (l, u) = (lo[col], hi[col]);
+            let scale = unit_scale(norm_inf(&tm[i * nc..(i + 1) * nc]));
+            ts[i] = scale;
+            let (rl, ru) = (lo_u.start + i, hi_u.start + i);
+            mask[rl] = if l.is_finite() { 1.0 } else { 0.0 };
+            rhs[rl] = if l.is_finite() {
+                (ub[i] - l) * scale
+            } else {
+                0.0
+            };
+            mask[ru] = if u.is_finite() { 1.0 } else { 0.0 };
+            rhs[ru] = if u.is_finite() {
+                (u - ub[i]) * scale
+            } else {
+                0.0
+            };
+        }
+        for j in 0..nc {
+            let (l, u) = (lo[c0 + j], hi[c0 + j]);
+            let (rl, ru) = (lo_c.start + j, hi_c.start + j);
+            mask[rl] = if l.is_finite() { 1.0 } else { 0.0 };
+            rhs[rl] = if l.is_finite() { -l } else { 0.0 };
+            mask[ru] = if u.is_finite() { 1.0 } else { 0.0 };
+            rhs[ru] = if u.is_finite() { u } else { 0.0 };
+        }
+    }
+
+    /// Frame `t`'s coupling rows; frame 0's take `x_prev` as a constant, and
+    /// are absent without it.
+    fn coupling_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+        let (q, nc) = (d.q(), d.coupled_len());
+        let rows = d.coupling_rows();
+        debug_assert_eq!(rows.end, d.rows());
+        let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
+        self.cpe
+            .at_mut(t)
+            .copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
+        self.cpd
+            .at_mut(t)
+            .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+        for l in 0..q {
+            let f = qp.cpl_rhs[t * q + l];
+            let (active, val) = if !f.is_finite() {
+                (false, 0.0)
+            } else if t > 0 {
+                (true, f)
+            } else if let Some(xp) = qp.x_prev {
+                (true, f - qp.cpl_prev[l] * xp[l % nc])
+            } else {
+                (false, 0.0)
+            };
+            mask[rows.start + l] = if active { 1.0 } else { 0.0 };
+            rhs[rows.start + l] = val;
+        }
+    }
+
+    /// Writes the solution in original coordinates: `x`, and the
+    /// multipliers `y`, `z_G`, `z_lower`, `z_upper`, `z_coupling`.
+    /// Returns the original objective.
+    pub(crate) fn recover(
+        &self,
+        d: Dims,
+        qp: &WindowQp<'_>,
+        it: &Iterate<'_>,
+        sc: &mut QrScratch<'_>,
+        sol: &mut Solution<'_>,
+    ) -> f64 {
+        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
+        let mut objective = 0.0;
+        for t in 0..qp.frames {
+            // x: the coupled variables, and u = ū − T c
+            let xc = it.x.at(t);
+            let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
+            let xo = sol.x.at_mut(t);
+            xo[c0..c0 + nc].copy_from_slice(xc);
+            for i in 0..d.uncoupled_len() {
+                xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
+            }
+            let h = &qp.hess[t * n..(t + 1) * n];
+            let g = &qp.lin[t * n..(t + 1) * n];
+            for j in 0..n {
+                objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
+            }
+            self.recover_z(&d, t, it, sol);
+            self.recover_y(&d, t, qp, it, sc, sol);
+        }
+        objective
+    }
+
+    /// Frame `t`'s inequality multipliers; those of scaled rows are
+    /// `z_original = σ z_scaled`.
+    fn recover_z(&self, d: &Dims, t: usize, it: &Iterate<'_>, sol: &mut Solution<'_>) {
+        let (c0, nc) = (d.coupled_start(), d.coupled_len());
+        let z = it.z.at(t);
+        let (gs, ts) = (self.gscale.at(t), self.tscale.at(t));
+        let zg = sol.z_ineq.at_mut(t);
+        for r in d.general_rows() {
+            zg[r] = gs[r] * z[r];
+        }
+        let (zlo, zhi) = (sol.z_lower.at_mut(t), sol.z_upper.at_mut(t));
+        let rs = d.row_starts();
+        for i in 0..d.uncoupled_len() {
+            zlo[d.uncoupled_index(i)] = ts[i] * z[rs.lo_u + i];
+            zhi[d.uncoupled_index(i)] = ts[i] * z[rs.hi_u + i];
+        }
+        zlo[c0..c0 + nc].copy_from_slice(&z[d.coupled_lower_rows()]);
+        zhi[c0..c0 + nc].copy_from_slice(&z[d.coupled_upper_rows()]);
+        sol.z_coupling
+            .at_mut(t)
+            .copy_from_slice(&z[d.coupling_rows()]);
+    }
+
+    /// Frame `t`'s equality multipliers:
+    /// `ỹ₁ = −R⁻ᵀ(H_u u + g_u + G_uᵀ z_G − z_lo,u + z_hi,u)`, `ỹ₂` the
+    /// reduced equalities' (unscaled), then `y = Q ỹ`.
+    fn recover_y(
+        &self,
+        d: &Dims,
+        t: usize,
+        qp: &WindowQp<'_>,
+        it: &Iterate<'_>,
+        sc: &mut QrScratch<'_>,
+        sol: &mut Solution<'_>,
+    ) {
+        let (n, m, p, nu) = (d.n(), d.m(), d.p(), d.uncoupled_len());
+        gather_uncoupled(d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
+        // the QR of this frame succeeded in `reduce`, so it succeeds again
+        let _ = householder_qr(sc.qr, sc.v0, m, nu, &mut []);
+        let h = &qp.hess[t * n..(t + 1) * n];
+        let g = &qp.lin[t * n..(t + 1) * n];
+        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        let (xo, zlo, zhi) = (sol.x.at(t), sol.z_lower.at(t), sol.z_upper.at(t));
+        let zg = sol.z_ineq.at(t);
+        let yt = sol.y.at_mut(t);
+        for i in 0..nu {
+            let col = d.uncoupled_index(i);
+            let mut v = h[col] * xo[col] + g[col] - zlo[col] + zhi[col];
+            for r in 0..p {
+                v += gi[r * n + col] * zg[r];
+            }
+            yt[i] = -v;
+        }
+        // forward substitution with Rᵀ
+        for i in 0..nu {
+            let mut s = yt[i];
+            for l in 0..i {
+                s -= sc.qr[i * m + l] * yt[l];
+            }
+            yt[i] = s / sc.qr[i * m + i];
+        }
+        let gs = self.gscale.at(t);
+        for (r, v) in it.y.at(t).iter().enumerate() {
+            yt[nu + r] = gs[p + r] * v;
+        }
+        for j in (0..nu).rev() {
+            reflect(sc.qr, sc.v0, m, j, yt);
+        }
+    }
+}
+
+/// Applies the reflectors stored by [`householder_qr`] to one vector: `b = Qᵀ b`.
+fn householder_qr_apply(qr: &[f64], v0: &[f64], m: usize, nu: usize, b: &mut [f64]) {
+    for j in 0..nu {
+        reflect(qr, v0, m, j, b);
+    }
+}
+
+/// Applies reflector `j` stored by [`householder_qr`] to `b`:
+/// `b = H_j b`, `H_j = I − 2 v vᵀ / (vᵀv)`.
+fn reflect(qr: &[f64], v0: &[f64], m: usize, j: usize, b: &mut [f64]) {
+    let col = &qr[j * m..(j + 1) * m];
+    let vtv = v0[j] * v0[j] + dot(&col[j + 1..], &col[j + 1..]);
+    let s = v0[j] * b[j] + dot(&col[j + 1..], &b[j + 1..]);
+    let f = 2.0 * s / vtv;
+    b[j] -= f * v0[j];
+    axpy(-f, &col[j + 1..], &mut b[j + 1..]);
+}
