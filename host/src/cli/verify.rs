@@ -86,7 +86,7 @@ fn verify_model(model: PathBuf) -> Result<(), Error> {
 /// The seeded synthetic windows of [`CASES`], one table row each.
 fn verify_synthetic(seed: u64, repeats: usize) -> Result<(), Error> {
     let rows = verify_windows(seed, &CASES, repeats);
-    out!("window   coupling  path     core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
+    out!("window   coupling  backend  core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
     for r in &rows {
         out!("{}", table_row(r));
     }

@@ -93,7 +93,7 @@ fn clocks() -> u64 {
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
-/// The same fold as `wmido::export::fnv1a_f64`.
+/// The same fold as `wmido::pipeline::export::fnv1a_f64`.
 fn fnv1a_f64(mut h: u64, values: &[f64]) -> u64 {
     for v in values {
         for byte in v.to_bits().to_le_bytes() {
