@@ -94,6 +94,23 @@ fn solve_arm2d_writes_every_file() {
         .all(|v| (-1e-9..=1.0 + 1e-9).contains(v)));
     let r = read_motion(&out.join("reactions.sto")).unwrap();
     assert!(r.names.iter().any(|n| n == "gh_ratio_inferior"));
+    // the reactions are named for their joint, child body, frame and
+    // component, after OpenSim's JointReaction (arm2d: two hinges, each
+    // three forces in ground and two couples perpendicular to its axis)
+    let mut expected = Vec::new();
+    for stem in ["shoulder_on_humerus", "elbow_on_forearm"] {
+        for c in [
+            "in_ground_fx",
+            "in_ground_fy",
+            "in_ground_fz",
+            "m_perp1",
+            "m_perp2",
+        ] {
+            expected.push(format!("{stem}_{c}"));
+        }
+    }
+    assert_eq!(r.names[..10], expected[..]);
+    assert_eq!(r.names[10], "gh_magnitude");
     // --plots off: no plot files
     assert!(!out.join("activations.svg").exists());
     // no temporary file left behind

@@ -2,7 +2,9 @@
 //! the default run and of the arm2d run has the SHA-256 recorded in
 //! `host/tests/golden/*.sha256` (issue #15: "behaviour unchanged to the
 //! bit"). The hashes were recorded from main at commit 8a20ef7, before the
-//! redesign; summary.json is hashed without its two wall-time lines
+//! redesign, and the two reaction tables' again when their columns got
+//! names (issue #16: `lambda_<i>` became `<joint>_on_<child>_in_ground_fx`
+//! and so on; the rows unchanged); summary.json is hashed without its two wall-time lines
 //! (`wall_seconds`, `realtime_factor`), the only values that differ between
 //! runs.
 //!

@@ -78,9 +78,7 @@ fn whole_series_files() -> Vec<(String, Vec<u8>)> {
         ..Default::default()
     };
     let names = p.bundle_names.clone();
-    let mut reaction_labels: Vec<String> = (0..p.dims.reactions)
-        .map(|i| format!("lambda_{i}"))
-        .collect();
+    let mut reaction_labels: Vec<String> = p.reaction_labels.clone();
     for l in [
         "gh_magnitude",
         "gh_normal",

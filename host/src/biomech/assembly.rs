@@ -134,6 +134,8 @@ pub const RESERVE_VOLUME: f64 = 1.0;
 pub const RESERVE_WEIGHT: f64 = 1e4;
 
 struct ContactSpec {
+    /// The contact's name in the model file.
+    name: String,
     body: usize,
     ellipsoid_body: Option<usize>,
     centre: [f64; 3],
@@ -435,6 +437,7 @@ fn contact_specs(
             }
         })?;
         contacts.push(ContactSpec {
+            name: c.name.get_ref().clone(),
             body: moving,
             ellipsoid_body: skeleton.resolve_body(c.ellipsoid_body.get_ref())?,
             centre: c.centre.value(),
@@ -587,6 +590,37 @@ impl Assembler {
     /// First reaction component of the joint of skeleton body `i`.
     pub fn reaction_start(&self, i: usize) -> usize {
         self.reaction_start[i]
+    }
+
+    /// A name for every component of `λ`, in column order, after OpenSim's
+    /// JointReaction (`<joint>_on_<child>_in_<frame>_<component>`): a
+    /// joint's three forces on its child at the joint centre along the
+    /// ground axes (`_in_ground_fx`, `_fy`, `_fz`); a weld's three couples
+    /// about the ground axes (`_in_ground_mx`, `_my`, `_mz`); a hinge's two
+    /// couples about the ground-frame directions perpendicular to its axis
+    /// (`_m_perp1`, `_m_perp2`: the axis's two perpendiculars, in that
+    /// order, as the equations of motion use them); then each contact
+    /// point's normal force (`<contact>_point<j>_normal`, N, >= 0).
+    pub fn reaction_labels(&self) -> Vec<String> {
+        let mut labels = Vec::with_capacity(self.reactions);
+        for b in self.skeleton.bodies() {
+            let stem = format!("{}_on_{}", b.joint.name, b.name);
+            labels.extend(["fx", "fy", "fz"].map(|c| format!("{stem}_in_ground_{c}")));
+            match b.joint.motion.kind() {
+                JointKind::Spherical => {}
+                JointKind::Hinge => {
+                    labels.extend(["m_perp1", "m_perp2"].map(|c| format!("{stem}_{c}")));
+                }
+                JointKind::Weld => {
+                    labels.extend(["mx", "my", "mz"].map(|c| format!("{stem}_in_ground_{c}")));
+                }
+            }
+        }
+        for c in &self.contacts {
+            labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
+        }
+        debug_assert_eq!(labels.len(), self.reactions);
+        labels
     }
 
     /// Indices in `λ` of the contact normal forces (must be `>= 0`).

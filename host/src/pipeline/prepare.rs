@@ -139,6 +139,8 @@ pub struct Problem {
     pub criterion: Criterion,
     /// The last bundle columns that are reserve actuators (0 without).
     pub reserve_columns: usize,
+    /// A name for every reaction component ([`Assembler::reaction_labels`]).
+    pub reaction_labels: Vec<String>,
 }
 
 impl Problem {
@@ -615,6 +617,7 @@ impl Problem {
             gh: asm.gh_model(),
             criterion,
             reserve_columns: asm.reserve_columns(),
+            reaction_labels: asm.reaction_labels(),
         }
     }
 }

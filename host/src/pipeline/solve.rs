@@ -209,8 +209,10 @@ fn prepare_message(e: PrepareError, motion_name: &str) -> String {
 /// The output tables' labels: activations, excitations, muscle forces (a
 /// column per bundle), reactions.
 fn table_labels(problem: &Problem) -> [(&'static str, Vec<String>); 4] {
-    let reactions = (0..problem.dims.reactions)
-        .map(|i| format!("lambda_{i}"))
+    let reactions = problem
+        .reaction_labels
+        .iter()
+        .cloned()
         .chain(if problem.gh.is_some() {
             vec![
                 "gh_magnitude",
