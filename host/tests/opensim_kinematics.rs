@@ -1,0 +1,389 @@
+//! wmido's kinematics and muscle paths against values OpenSim 4.6 computed
+//! itself (issue #16): `host/tests/opensim_ref/`, written and checked by
+//! `opensim/references.py` (CI runs its `--check` in a virtual environment
+//! with `pip install opensim`; these tests read only the committed files and
+//! the model under `$WMIDO_OPENSIM_DATA`, default `../shared/opensim`).
+//!
+//! arm26, every frame of the sweeps (each coordinate over its range, the
+//! other at its default) and of the combined poses: the pose of every body,
+//! the muscle–tendon length of every muscle and its moment arm about every
+//! coordinate. Without the model a test prints why and passes, except under
+//! `CI=true`, where a missing folder fails.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use wmido::biomech::assembly::Assembler;
+use wmido::biomech::kinematics::BodyState;
+use wmido::formats::model::ModelFile;
+use wmido::formats::osim::{read_osim, to_model_file};
+
+/// Body poses: origin and rotation, every element.
+const POSE_TOL: f64 = 1e-9;
+/// Muscle–tendon length, m (OpenSim's own path tests use 1e-6).
+const LENGTH_TOL: f64 = 1e-6;
+/// Moment arm, m.
+const MOMENT_ARM_TOL: f64 = 1e-5;
+
+/// Muscles whose wrapped paths do not meet the tolerances today, with the
+/// bound measured on the committed references rounded up (a regression
+/// guard, not the goal). (muscle, length bound m, moment-arm bound m when
+/// wmido's path wraps; the same bounds when it is straight, `None`: the
+/// tolerances)
+///
+/// - TRIlong, BIClong wrap ellipsoids: wmido places every ellipsoid wrap in
+///   the `midpoint` plane whatever the wrap's method, where arm26 asks for
+///   OpenSim's default, `hybrid`; TRIlong's hybrid wrap also touches
+///   at poses where wmido's path misses the ellipsoid and is straight.
+/// - TRIlat, TRImed, BRA wrap the TRI cylinder alone: wmido's wrap is the
+///   exact geodesic (shorter than OpenSim's, by up to 2.4e-5 m); OpenSim's
+///   WrapCylinder slides its 2-D tangent points along the axis and corrects
+///   their tangency only when a path has more than one PathWrap
+///   (../research/opensim-mechanics.md §7.3 and note 8).
+///
+/// Issue #16 item 4 (wrapping with OpenSim's methods) brings them under
+/// LENGTH_TOL / MOMENT_ARM_TOL and empties this list.
+#[allow(clippy::type_complexity)]
+const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[
+    ("TRIlong", 8e-3, 1e-2, Some((3e-3, 5e-4))),
+    ("BIClong", 3e-4, 3e-4, None),
+    ("BRA", 3e-5, 3e-4, None),
+    ("TRIlat", 3e-6, 3e-5, None),
+    ("TRImed", 3e-6, 3e-5, None),
+];
+
+fn reference_dir(model: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref")
+        .join(model)
+}
+
+fn data() -> Option<PathBuf> {
+    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
+    if dir.join("arm26/arm26.osim").is_file() {
+        return Some(dir);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
+            dir.display()
+        );
+    }
+    eprintln!("skipped: no OpenSim data at {}", dir.display());
+    None
+}
+
+/// A reference CSV: its `#` header lines, column names and rows of fields.
+struct Table {
+    header: Vec<String>,
+    columns: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Table {
+        let text =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut header = Vec::new();
+        let mut lines = text.lines();
+        let columns = loop {
+            let l = lines.next().expect("a column line");
+            if let Some(h) = l.strip_prefix('#') {
+                header.push(h.trim().to_string());
+            } else {
+                break l.split(',').map(str::to_string).collect::<Vec<_>>();
+            }
+        };
+        let rows: Vec<Vec<String>> = lines
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        for r in &rows {
+            assert_eq!(r.len(), columns.len(), "{}: {r:?}", path.display());
+        }
+        Table {
+            header,
+            columns,
+            rows,
+        }
+    }
+
+    fn num(&self, row: usize, col: usize) -> f64 {
+        self.rows[row][col].parse().expect("a number")
+    }
+}
+
+/// sha256 named by the header, checked against the model file read, so a
+/// changed model is not compared against stale references.
+fn check_model_hash(table: &Table, model: &Path) {
+    let named = table
+        .header
+        .iter()
+        .find_map(|h| h.split(" sha256 ").nth(1))
+        .expect("a sha256 in the header");
+    let bytes = std::fs::read(model).unwrap();
+    let ours = sha256_hex(&bytes);
+    assert_eq!(
+        named,
+        ours,
+        "{} changed since the references were computed: run python3 opensim/references.py",
+        model.display()
+    );
+}
+
+fn sha256_hex(data: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(data)
+        .iter()
+        .map(|x| format!("{x:02x}"))
+        .collect()
+}
+
+struct Arm26 {
+    model: ModelFile,
+    asm: Assembler,
+    /// Per reference frame, wmido's coordinates.
+    q: Vec<Vec<f64>>,
+}
+
+fn arm26(data: &Path) -> Arm26 {
+    let path = data.join("arm26/arm26.osim");
+    let o = read_osim(&path).expect("arm26 reads");
+    let model = to_model_file(&o, &path.display().to_string()).expect("arm26 converts");
+    let asm = Assembler::new(&model, Default::default()).unwrap();
+    let coords = Table::read(&reference_dir("arm26").join("coordinates.csv"));
+    check_model_hash(&coords, &path);
+    let sk = asm.skeleton();
+    assert_eq!(sk.n_q(), coords.columns.len() - 1, "{:?}", coords.columns);
+    // wmido's coordinate j is the reference's column map[j]
+    let map: Vec<usize> = sk
+        .coordinate_names()
+        .iter()
+        .map(|n| {
+            coords
+                .columns
+                .iter()
+                .position(|c| c == n)
+                .unwrap_or_else(|| panic!("coordinate {n} not in the references"))
+        })
+        .collect();
+    let q = (0..coords.rows.len())
+        .map(|r| {
+            assert_eq!(coords.rows[r][0], r.to_string(), "frames in order");
+            map.iter().map(|&c| coords.num(r, c)).collect()
+        })
+        .collect();
+    Arm26 { model, asm, q }
+}
+
+fn states(arm: &Arm26, q: &[f64]) -> Vec<BodyState> {
+    let z = vec![0.0; q.len()];
+    arm.asm.skeleton().state(q, &z, &z).unwrap()
+}
+
+#[test]
+fn arm26_body_poses_match_opensim() {
+    let Some(data) = data() else { return };
+    let arm = arm26(&data);
+    let sk = arm.asm.skeleton();
+    let bodies = Table::read(&reference_dir("arm26").join("bodies.csv"));
+    let mut worst: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+    let mut compared = 0;
+    let mut base: Option<Vec<f64>> = None;
+    for r in 0..bodies.rows.len() {
+        let frame: usize = bodies.rows[r][0].parse().unwrap();
+        let name = &bodies.rows[r][1];
+        let v: Vec<f64> = (2..14).map(|c| bodies.num(r, c)).collect();
+        let Some(b) = sk.body_index(name) else {
+            // the massless base welded to the ground is part of wmido's
+            // ground (the import merges it): OpenSim's pose of it must then
+            // be one constant
+            assert_eq!(name, "base", "a body wmido does not have");
+            match &base {
+                None => base = Some(v),
+                Some(b0) => assert_eq!(b0, &v, "base moves at frame {frame}"),
+            }
+            continue;
+        };
+        let s = states(&arm, &arm.q[frame])[b];
+        let ours: Vec<f64> = s
+            .origin
+            .iter()
+            .copied()
+            .chain(s.rotation.iter().flatten().copied())
+            .collect();
+        let e_p = (0..3).map(|k| (ours[k] - v[k]).abs()).fold(0.0, f64::max);
+        let e_r = (3..12).map(|k| (ours[k] - v[k]).abs()).fold(0.0, f64::max);
+        let w = worst.entry(name.clone()).or_insert((0.0, 0.0));
+        w.0 = w.0.max(e_p);
+        w.1 = w.1.max(e_r);
+        assert!(
+            e_p <= POSE_TOL && e_r <= POSE_TOL,
+            "{name} frame {frame} q {:?}: origin error {e_p:.2e} m, rotation error {e_r:.2e}\n ours {ours:?}\n OpenSim {v:?}",
+            arm.q[frame]
+        );
+        compared += 1;
+    }
+    eprintln!(
+        "arm26 body poses against OpenSim, max error over {} frames:",
+        arm.q.len()
+    );
+    eprintln!("  {:<20} {:>10} {:>10}", "body", "origin m", "rotation");
+    for (n, (p, r)) in &worst {
+        eprintln!("  {n:<20} {p:>10.2e} {r:>10.2e}");
+    }
+    // every frame, every moving body
+    assert_eq!(compared, arm.q.len() * sk.n_bodies());
+    assert!(base.is_some());
+}
+
+/// Largest errors of one muscle over a set of frames.
+#[derive(Clone, Copy, Default)]
+struct Worst {
+    length: f64,
+    moment_arm: f64,
+    frames: usize,
+    /// Frame of the largest length error.
+    at: usize,
+}
+
+impl Worst {
+    fn add(&mut self, frame: usize, e_l: f64, e_ma: f64) {
+        if e_l > self.length {
+            self.at = frame;
+        }
+        self.length = self.length.max(e_l);
+        self.moment_arm = self.moment_arm.max(e_ma);
+        self.frames += 1;
+    }
+}
+
+#[test]
+fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
+    let Some(data) = data() else { return };
+    let arm = arm26(&data);
+    let sk = arm.asm.skeleton();
+    let n_q = sk.n_q();
+    let table = Table::read(&reference_dir("arm26").join("muscles.csv"));
+    let names: Vec<&str> = arm
+        .model
+        .muscle
+        .iter()
+        .map(|m| m.name.get_ref().as_str())
+        .collect();
+    // reference column of the moment arm about wmido's coordinate j
+    let ma_col: Vec<usize> = sk
+        .coordinate_names()
+        .iter()
+        .map(|n| {
+            let c = format!("ma_{n}");
+            table.columns.iter().position(|x| *x == c).unwrap()
+        })
+        .collect();
+    // per muscle: frames where wmido's path is straight (no wrap contact),
+    // frames where it wraps
+    let mut straight: BTreeMap<String, Worst> = BTreeMap::new();
+    let mut wrapped: BTreeMap<String, Worst> = BTreeMap::new();
+    for r in 0..table.rows.len() {
+        let frame: usize = table.rows[r][0].parse().unwrap();
+        let name = table.rows[r][1].as_str();
+        let b = names
+            .iter()
+            .position(|n| *n == name)
+            .unwrap_or_else(|| panic!("muscle {name} not in wmido's import"));
+        let q = &arm.q[frame];
+        let st = states(&arm, q);
+        let path = arm.asm.bundle_path(&st, b).unwrap();
+        let e_l = (path.length - table.num(r, 2)).abs();
+        let mut e_ma = 0.0f64;
+        for (j, &col) in ma_col.iter().enumerate() {
+            // moment arm = −∂l/∂q_j, wmido's directly: the generalized force
+            // of a unit tension, Σ direction · ∂x/∂q_j over the path's force
+            // points (each point's velocity at q̇ = e_j), what the equations
+            // of motion use (tests/opensim.rs checks it against central
+            // differences of the length); OpenSim's computeMomentArm is the
+            // same quantity
+            let mut qd = vec![0.0; n_q];
+            qd[j] = 1.0;
+            let sv = sk.state(q, &qd, &vec![0.0; n_q]).unwrap();
+            let ma: f64 = path
+                .forces
+                .iter()
+                .filter(|f| f.body != 0)
+                .map(|f| {
+                    let v = sv[f.body - 1].velocity_of(f.point);
+                    v[0] * f.direction[0] + v[1] * f.direction[1] + v[2] * f.direction[2]
+                })
+                .sum();
+            e_ma = e_ma.max((ma - table.num(r, col)).abs());
+        }
+        let wraps = path.segments.iter().any(|s| s.contact.is_some());
+        let w = if wraps { &mut wrapped } else { &mut straight };
+        w.entry(name.to_string()).or_default().add(frame, e_l, e_ma);
+    }
+    eprintln!(
+        "arm26 muscle paths against OpenSim, max error over {} frames (length m, moment arm m):",
+        arm.q.len()
+    );
+    eprintln!(
+        "  {:<9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} {:>16}  wrapped bound",
+        "muscle", "straight", "length", "mom. arm", "wrapped", "length", "mom. arm", "worst at q"
+    );
+    for n in &names {
+        let s = straight.get(*n).copied().unwrap_or_default();
+        let w = wrapped.get(*n).copied().unwrap_or_default();
+        let bound =
+            KNOWN_WRAP_ERRORS
+                .iter()
+                .find(|k| k.0 == *n)
+                .map_or("tolerance".to_string(), |k| {
+                    let straight = k.3.map_or(String::new(), |b| {
+                        format!(" (straight {:.0e} / {:.0e})", b.0, b.1)
+                    });
+                    format!("measured {:.0e} / {:.0e}{straight}", k.1, k.2)
+                });
+        let at = if w.frames > 0 {
+            format!("{:.3?}", arm.q[w.at])
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "  {n:<9} {:>9} {:>9.2e} {:>9.2e} | {:>9} {:>9.2e} {:>9.2e} {at:>16}  {bound}",
+            s.frames, s.length, s.moment_arm, w.frames, w.length, w.moment_arm
+        );
+    }
+    let mut wrapped_frames = 0;
+    for n in &names {
+        let s = straight.get(*n).copied().unwrap_or_default();
+        let w = wrapped.get(*n).copied().unwrap_or_default();
+        assert_eq!(s.frames + w.frames, arm.q.len(), "{n}: every frame");
+        wrapped_frames += w.frames;
+        // a straight path: the tolerances, every muscle but TRIlong
+        let (sl, sma) = KNOWN_WRAP_ERRORS
+            .iter()
+            .find(|k| k.0 == *n)
+            .and_then(|k| k.3)
+            .unwrap_or((LENGTH_TOL, MOMENT_ARM_TOL));
+        assert!(
+            s.length <= sl && s.moment_arm <= sma,
+            "{n}, straight: length error {:.3e} m, moment-arm error {:.3e} m (bounds {sl:.0e}, {sma:.0e})",
+            s.length,
+            s.moment_arm
+        );
+        // a wrapped path: the tolerances, or the measured bound of a
+        // muscle that does not meet them yet
+        let (tl, tma) = KNOWN_WRAP_ERRORS
+            .iter()
+            .find(|k| k.0 == *n)
+            .map_or((LENGTH_TOL, MOMENT_ARM_TOL), |k| (k.1, k.2));
+        assert!(
+            w.length <= tl && w.moment_arm <= tma,
+            "{n}, wrapped: length error {:.3e} m, moment-arm error {:.3e} m (bounds {tl:.0e}, {tma:.0e})",
+            w.length,
+            w.moment_arm
+        );
+    }
+    // the sweeps exercise the wraps
+    assert!(wrapped_frames >= 20, "{wrapped_frames}");
+}
