@@ -195,6 +195,9 @@ def compare(committed, fresh):
         b = f.read().splitlines()
     for n, (la, lb) in enumerate(zip(a, b), start=1):
         if la.startswith("#") or lb.startswith("#") or n == 4:
+            if la != lb and " sha256 " in la + lb:
+                return "%s:%d: the model file changed since the references were computed:\n  committed %s\n  now       %s" % (
+                    committed, n, la, lb)
             if la != lb:
                 return "%s:%d: header differs:\n  committed %s\n  computed  %s" % (committed, n, la, lb)
             continue
