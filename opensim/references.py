@@ -12,9 +12,11 @@ per model, under host/tests/opensim_ref/<model>/:
                    value, a locked one its default
   bodies.csv       frame, body, origin in ground (px py pz, m), rotation
                    body-to-ground (r00 r01 r02 r10 ... r22, x_g = R x_b + p)
-  muscles.csv      (arm26) frame, muscle, muscle-tendon length (getLength,
-                   m), moment arm about every coordinate (computeMomentArm,
-                   m), wrapping included
+  muscles.csv      frame, muscle, muscle-tendon length (getLength, m),
+                   moment arm about every coordinate (computeMomentArm, m),
+                   wrapping included: arm26 at every frame; thoracoscapular
+                   and gait10dof18musc at frame 0 and the combined poses;
+                   rajagopal lengths only, at those poses
 
 Every file starts with '#' lines naming the OpenSim version, the model file's
 sha256 and the generating command; numbers have 17 significant digits. For
@@ -45,12 +47,15 @@ OUT = os.path.join(REPO, "host", "tests", "opensim_ref")
 DATA = os.environ.get("WMIDO_OPENSIM_DATA", os.path.join(REPO, "..", "shared", "opensim"))
 COMMAND = "python3 opensim/references.py"
 
-# (name, model file under DATA, samples per coordinate sweep, muscles?, sparse bodies?)
+# (name, model file under DATA, samples per coordinate sweep, muscles, sparse bodies?)
+# muscles: "every frame" (lengths and moment arms at every frame), "poses
+# with moment arms" / "poses" (at frame 0 and the combined poses only, with
+# or without moment arms), None
 MODELS = [
-    ("arm26", "arm26/arm26.osim", 21, True, False),
-    ("thoracoscapular", "thoracoscapular/ThoracoscapularShoulderModel.osim", 5, False, True),
-    ("gait10dof18musc", "gait10dof18musc/subject01.osim", 5, False, True),
-    ("rajagopal", "rajagopal/Rajagopal2016.osim", 3, False, True),
+    ("arm26", "arm26/arm26.osim", 21, "every frame", False),
+    ("thoracoscapular", "thoracoscapular/ThoracoscapularShoulderModel.osim", 5, "poses with moment arms", True),
+    ("gait10dof18musc", "gait10dof18musc/subject01.osim", 5, "poses with moment arms", True),
+    ("rajagopal", "rajagopal/Rajagopal2016.osim", 3, "poses", True),
 ]
 # combined poses: every swept coordinate at this fraction of its range,
 # alternating with 1 - fraction from one coordinate to the next
@@ -156,10 +161,11 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
             if sparse and 0 < i < n_sweep and pose == base[bodies.index(b)]:
                 continue
             body_rows.append([str(i), b.getName()] + [fmt(x) for x in pose])
-        if muscles:
+        if muscles == "every frame" or (muscles and (i == 0 or i >= n_sweep)):
             for m in mus:
                 row = [str(i), m.getName(), fmt(m.getLength(state))]
-                row += [fmt(m.computeMomentArm(state, cs.get(n))) for n in cnames]
+                if muscles != "poses":
+                    row += [fmt(m.computeMomentArm(state, cs.get(n))) for n in cnames]
                 muscle_rows.append(row)
     os.makedirs(out_dir, exist_ok=True)
     files = {
@@ -170,7 +176,8 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
         ),
     }
     if muscles:
-        files["muscles.csv"] = (["frame", "muscle", "length"] + ["ma_" + n for n in cnames], muscle_rows)
+        mas = [] if muscles == "poses" else ["ma_" + n for n in cnames]
+        files["muscles.csv"] = (["frame", "muscle", "length"] + mas, muscle_rows)
     for fname, (cols, rows) in files.items():
         with open(os.path.join(out_dir, fname), "w") as fh:
             fh.write("\n".join(head + [",".join(cols)] + [",".join(r) for r in rows]) + "\n")
