@@ -39,7 +39,8 @@ const MOMENT_ARM_TOL: f64 = 1e-5;
 ///   exact geodesic (shorter than OpenSim's, by up to 2.4e-5 m); OpenSim's
 ///   WrapCylinder slides its 2-D tangent points along the axis and corrects
 ///   their tangency only when a path has more than one PathWrap
-///   (../research/opensim-mechanics.md §7.3 and note 8).
+///   (opensim-core's `WrapCylinder.cpp` and `PathWrapSet`'s wrap loop; not yet
+///   confirmed numerically).
 ///
 /// Issue #16 item 4 (wrapping with OpenSim's methods) brings them under
 /// LENGTH_TOL / MOMENT_ARM_TOL and empties this list.
