@@ -482,7 +482,7 @@ fn a_missing_coordinate_is_named() {
     let model = read_model(&arm2d().join("model.toml")).unwrap();
     let motion = parse_motion("time,shoulder_elevation\n0,0\n0.01,0\n0.02,0\n", "m.csv").unwrap();
     match prepare(&model, &motion, &PrepareOptions::default()) {
-        Err(PrepareError::MissingCoordinate { name }) => assert_eq!(name, "elbow_flexion"),
+        Err(PrepareError::MissingCoordinate { name, .. }) => assert_eq!(name, "elbow_flexion"),
         other => panic!("{:?}", other.err()),
     }
 }

@@ -13,8 +13,9 @@
 //! spellings `datarows N` and `datacolumns N` mean `nRows` and `nColumns`.
 //! Other keys (`version=1`, `DataType=double`, …) and free-text lines (the
 //! name on the first line, `Units are S.I. units …`) are ignored. When
-//! `inDegrees` is absent the values are taken as given (`in_degrees =
-//! false`).
+//! `inDegrees` is absent the angles are read as **degrees**, as OpenSim
+//! reads them, and the reader says so ([`MotionReader::note`], printed on
+//! stderr by [`read_motion`] and [`open_motion`]).
 //!
 //! **CSV**: comma separated; the first line that is neither empty nor a `#`
 //! comment holds the column labels, the first of which must be `time`; every
@@ -106,6 +107,15 @@ pub trait MotionRows {
     /// # Errors
     /// The file's problem, naming its line and field.
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError>;
+    /// The file the rows come from, for messages (`""`: none, a motion in
+    /// memory).
+    fn file(&self) -> &str {
+        ""
+    }
+    /// The 1-based line of the column labels, 0 if unknown.
+    fn labels_line(&self) -> usize {
+        0
+    }
 }
 
 /// The rows of a [`Motion`] in memory (see [`Motion::rows`]).
@@ -159,6 +169,14 @@ impl<R: BufRead> MotionRows for MotionReader<R> {
 
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
         MotionReader::next_row(self)
+    }
+
+    fn file(&self) -> &str {
+        MotionReader::file(self)
+    }
+
+    fn labels_line(&self) -> usize {
+        self.labels_line
     }
 }
 
@@ -242,7 +260,8 @@ pub fn read_motion(path: &Path) -> Result<Motion, MotionError> {
 /// Opens a motion file to read it row by row (see [`MotionReader`]),
 /// choosing the format as [`read_motion`] does: by the extension, else by
 /// the content (a first pass over the file, holding one line at a time).
-/// The header and the column labels are read and checked here.
+/// The header and the column labels are read and checked here; what the
+/// reader assumed ([`MotionReader::note`]) is printed on stderr.
 ///
 /// # Errors
 /// The file cannot be opened or read, or its header or labels are wrong.
@@ -279,7 +298,11 @@ pub fn open_motion(path: &Path) -> Result<MotionReader<BufReader<File>>, MotionE
             }
         }
     };
-    MotionReader::new(open()?, &name, format)
+    let reader = MotionReader::new(open()?, &name, format)?;
+    if let Some(note) = reader.note() {
+        eprintln!("{note}");
+    }
+    Ok(reader)
 }
 
 /// Parses a motion from text, choosing the format by the content: OpenSim
@@ -360,12 +383,17 @@ struct Header {
     labels: Vec<String>,
     n_rows: Option<Declared>,
     in_degrees: bool,
+    /// Whether a line said which (OpenSim storage without `inDegrees`:
+    /// degrees, as OpenSim reads it).
+    declared: bool,
+    /// The line of the labels.
+    labels_line: usize,
 }
 
 /// An OpenSim storage header: `key=value` lines (and the SIMM spellings)
 /// up to `endheader`, then the line of labels.
 fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, MotionError> {
-    let (mut n_rows, mut in_degrees) = (None, false);
+    let (mut n_rows, mut in_degrees) = (None, None);
     let mut n_cols: Option<Declared> = None;
     let mut ended = false;
     while let Some((no, raw)) = lines.next(file)? {
@@ -380,7 +408,7 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
             } else if k.eq_ignore_ascii_case("nColumns") {
                 n_cols = Some(parse_count(file, no, "nColumns", v)?);
             } else if k.eq_ignore_ascii_case("inDegrees") {
-                in_degrees = parse_in_degrees(file, no, v)?;
+                in_degrees = Some(parse_in_degrees(file, no, v)?);
             }
             continue;
         }
@@ -441,7 +469,9 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
     Ok(Header {
         labels,
         n_rows,
-        in_degrees,
+        in_degrees: in_degrees.unwrap_or(true),
+        declared: in_degrees.is_some(),
+        labels_line: label_line,
     })
 }
 
@@ -482,6 +512,8 @@ fn csv_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, Mo
         labels,
         n_rows: None,
         in_degrees,
+        declared: true,
+        labels_line: label_line,
     })
 }
 
@@ -580,6 +612,9 @@ pub struct MotionReader<R> {
     /// The labels, `time` first.
     labels: Vec<String>,
     in_degrees: bool,
+    /// What the reader assumed (no `inDegrees` line), for stderr.
+    note: Option<String>,
+    labels_line: usize,
     n_rows: Option<Declared>,
     /// The last time and its line.
     prev: Option<(f64, usize)>,
@@ -627,11 +662,17 @@ impl<R: BufRead> MotionReader<R> {
             labels,
             n_rows,
             in_degrees,
+            declared,
+            labels_line,
         } = match format {
             MotionFormat::OpenSim => opensim_header(&mut lines, file)?,
             MotionFormat::Csv => csv_header(&mut lines, file)?,
         };
+        let note = (!declared)
+            .then(|| format!("{file}: no inDegrees line; angles read as degrees, as OpenSim does"));
         Ok(MotionReader {
+            note,
+            labels_line,
             lines,
             file: file.to_string(),
             format,
@@ -650,9 +691,17 @@ impl<R: BufRead> MotionReader<R> {
         &self.labels[1..]
     }
 
-    /// Whether the file says its angles are in degrees.
+    /// Whether the angles are in degrees: as the file says, or (OpenSim
+    /// storage without an `inDegrees` line) degrees, as OpenSim reads it.
     pub fn in_degrees(&self) -> bool {
         self.in_degrees
+    }
+
+    /// What the reader assumed that the file did not say, one line for
+    /// stderr: `<file>: no inDegrees line; angles read as degrees, as
+    /// OpenSim does`; `None` when the file said it.
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// The file's name, as given.
@@ -928,7 +977,7 @@ mod tests {
         let m = parse_motion(simm, "s.mot").unwrap();
         assert_eq!(m.names, ["q"]);
         assert_eq!(m.column("q").unwrap(), [1.0, 2.0]);
-        assert!(!m.in_degrees);
+        assert!(m.in_degrees, "no inDegrees: degrees, as OpenSim");
         let e = parse_err("datarows 3\nendheader\ntime q\n0 1\n1 2\n");
         assert_eq!((e.line, e.field.as_str()), (1, "nRows"));
     }

@@ -61,10 +61,19 @@ impl Default for PrepareOptions {
 pub enum PrepareError {
     /// The model's joint tree.
     Kinematics(KinematicsError),
-    /// A coordinate of the model is not a column of the motion.
+    /// Coordinates of the model that are not columns of the motion.
     MissingCoordinate {
-        /// Its name.
+        /// The first one's name.
         name: String,
+        /// All of them, in the model's order.
+        missing: Vec<String>,
+        /// The motion's columns that no coordinate uses (speed columns
+        /// apart), in file order.
+        unused: Vec<String>,
+        /// The motion's file (`""`: a motion in memory).
+        file: String,
+        /// The line of its column labels (0: unknown).
+        line: usize,
     },
     /// Smoothing or differentiation of a coordinate.
     Smoothing {
@@ -92,8 +101,33 @@ impl fmt::Display for PrepareError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PrepareError::Kinematics(e) => write!(f, "model: {e}"),
-            PrepareError::MissingCoordinate { name } => {
-                write!(f, "motion: no column for coordinate `{name}`")
+            PrepareError::MissingCoordinate {
+                missing,
+                unused,
+                file,
+                line,
+                ..
+            } => {
+                let list = |v: &[String]| {
+                    v.iter()
+                        .map(|s| format!("`{s}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                if !file.is_empty() {
+                    write!(f, "{file}:{line}: column labels: ")?;
+                }
+                write!(
+                    f,
+                    "motion: no column for coordinate{} {} (by name or as /jointset/<joint>/<coordinate>/value)",
+                    if missing.len() == 1 { "" } else { "s" },
+                    list(missing)
+                )?;
+                if unused.is_empty() {
+                    write!(f, "; no column unused")
+                } else {
+                    write!(f, "; unused column{}: {}", if unused.len() == 1 { "" } else { "s" }, list(unused))
+                }
             }
             PrepareError::Smoothing { name, error } => {
                 write!(f, "motion: coordinate `{name}`: {error:?}")
@@ -368,20 +402,21 @@ impl FrameStream {
         }
         let names = asm.skeleton().coordinate_names().to_vec();
         let nq = names.len();
-        // each coordinate's column in the rows (0: time)
-        let cols: Vec<Option<usize>> = names
-            .iter()
-            .map(|name| {
-                if name == "time" {
-                    Some(0)
-                } else {
-                    rows.names().iter().position(|n| n == name).map(|c| c + 1)
-                }
-            })
-            .collect();
+        let columns = match_columns(&names, rows.names());
+        let cols = columns.cols.clone();
+        if !columns.speeds.is_empty() {
+            eprintln!(
+                "{}: ignored: {} speed column{} ({} …): wmido differentiates the coordinates",
+                rows.file(),
+                columns.speeds.len(),
+                if columns.speeds.len() == 1 { "" } else { "s" },
+                columns.speeds[0]
+            );
+        }
+        let mismatch = columns.mismatch(&names, rows.file(), rows.labels_line());
         let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
         let mut read = read_rows(&mut rows, &cols, storage)?;
-        let filter = check_coordinates(&names, &cols, &mut read, options)?;
+        let filter = check_coordinates(&names, &cols, &mut read, options, mismatch)?;
         let n = read.frames;
         let coords = match options.derivatives {
             Derivatives::Differences => Coords::Stream(Box::new(
@@ -501,6 +536,88 @@ fn read_rows(
     })
 }
 
+/// Which column of a motion holds each coordinate, and what is left over.
+struct Columns {
+    /// Per coordinate its column in the rows (0: time), `None`: missing.
+    cols: Vec<Option<usize>>,
+    /// Labels no coordinate uses (speeds apart).
+    unused: Vec<String>,
+    /// `/jointset/<joint>/<coordinate>/speed` labels (ignored).
+    speeds: Vec<String>,
+}
+
+/// The coordinate an OpenSim 4 state path names and what of it:
+/// `/jointset/<joint>/<coordinate>/value` → `(coordinate, "value")`.
+fn state_path(label: &str) -> Option<(&str, &str)> {
+    let rest = label.strip_prefix("/jointset/")?;
+    let parts: Vec<&str> = rest.split('/').collect();
+    match parts.as_slice() {
+        [joint, coordinate, what] if !joint.is_empty() && !coordinate.is_empty() => {
+            Some((coordinate, what))
+        }
+        _ => None,
+    }
+}
+
+/// Matches the model's coordinates to the motion's labels: a column
+/// labelled with the coordinate's name, or with its OpenSim 4 state path
+/// `/jointset/<joint>/<coordinate>/value` (the name first). `…/speed`
+/// columns are recognised and set aside.
+fn match_columns(names: &[String], labels: &[String]) -> Columns {
+    let mut used = vec![false; labels.len()];
+    let cols: Vec<Option<usize>> = names
+        .iter()
+        .map(|name| {
+            if name == "time" {
+                return Some(0);
+            }
+            let c = labels.iter().position(|n| n == name).or_else(|| {
+                labels
+                    .iter()
+                    .position(|l| state_path(l) == Some((name.as_str(), "value")))
+            })?;
+            used[c] = true;
+            Some(c + 1)
+        })
+        .collect();
+    let mut unused = Vec::new();
+    let mut speeds = Vec::new();
+    for (l, u) in labels.iter().zip(&used) {
+        if *u {
+            continue;
+        }
+        match state_path(l) {
+            Some((_, "speed")) => speeds.push(l.clone()),
+            _ => unused.push(l.clone()),
+        }
+    }
+    Columns {
+        cols,
+        unused,
+        speeds,
+    }
+}
+
+impl Columns {
+    /// The error of a motion that lacks coordinates: all of them, and
+    /// every column left unused; `None` if every coordinate has a column.
+    fn mismatch(&self, names: &[String], file: &str, line: usize) -> Option<PrepareError> {
+        let missing: Vec<String> = names
+            .iter()
+            .zip(&self.cols)
+            .filter(|(_, c)| c.is_none())
+            .map(|(n, _)| n.clone())
+            .collect();
+        Some(PrepareError::MissingCoordinate {
+            name: missing.first()?.clone(),
+            missing,
+            unused: self.unused.clone(),
+            file: file.to_string(),
+            line,
+        })
+    }
+}
+
 /// The checks `smooth_and_differentiate` makes, coordinate by coordinate
 /// (those on the time are the same for every one), and the low-pass
 /// filter (`None`: unfiltered).
@@ -509,13 +626,22 @@ fn check_coordinates(
     cols: &[Option<usize>],
     read: &mut ReadRows,
     options: &PrepareOptions,
+    mut mismatch: Option<PrepareError>,
 ) -> Result<Option<Coeffs>, PrepareError> {
     let (n, raw) = (read.frames, &mut read.raw);
     let (nonfinite, not_increasing) = (&read.nonfinite, read.not_increasing);
     let mut filter = None;
     for (c, name) in names.iter().enumerate() {
         if cols[c].is_none() {
-            return Err(PrepareError::MissingCoordinate { name: name.clone() });
+            return Err(mismatch
+                .take()
+                .unwrap_or_else(|| PrepareError::MissingCoordinate {
+                    name: name.clone(),
+                    missing: vec![name.clone()],
+                    unused: Vec::new(),
+                    file: String::new(),
+                    line: 0,
+                }));
         }
         let fail = |error| PrepareError::Smoothing {
             name: name.clone(),

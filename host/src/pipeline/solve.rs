@@ -202,6 +202,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
 fn prepare_message(e: PrepareError, motion_name: &str) -> String {
     match e {
         PrepareError::Motion(e) => e.to_string(),
+        e @ PrepareError::MissingCoordinate { .. } if e.to_string().starts_with(motion_name) => {
+            e.to_string()
+        }
         e => format!("{motion_name}: {e}"),
     }
 }
