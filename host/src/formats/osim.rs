@@ -213,6 +213,19 @@ pub struct OsimModel {
 struct Reader<'a> {
     file: &'a str,
     doc: &'a Document<'a>,
+    /// Every unsupported element met so far, reported together at the end.
+    found: std::cell::RefCell<Vec<Unsupported>>,
+}
+
+/// An element the reader does not support, for the report of all of them.
+#[derive(Clone)]
+struct Unsupported {
+    /// What kind: `joint \`BallJoint\``, `Coordinate (locked)`, …
+    kind: String,
+    /// Its name, if it has one.
+    name: Option<String>,
+    /// Its error, alone.
+    error: FileError,
 }
 
 impl<'a> Reader<'a> {
@@ -307,21 +320,119 @@ impl<'a> Reader<'a> {
         }
     }
     fn unsupported(&self, n: Node, context: &str) -> FileError {
-        self.err(
+        let e = self.err(
             n,
             Self::what(n),
             format!("unsupported {context} `{}`", n.tag_name().name()),
-        )
+        );
+        self.record(
+            format!("{context} `{}`", n.tag_name().name()),
+            n.attribute("name"),
+            e.clone(),
+        );
+        e
+    }
+    /// Notes an unsupported element (or property) `kind` named `name`;
+    /// returns its error.
+    fn record(&self, kind: String, name: Option<&str>, error: FileError) -> FileError {
+        self.found.borrow_mut().push(Unsupported {
+            kind,
+            name: name.map(str::to_string),
+            error: error.clone(),
+        });
+        error
+    }
+    /// `Ok(None)` for an error already noted as unsupported (reading goes
+    /// on, to report them all), the value or any other error as is.
+    fn tolerate<T>(&self, r: Result<T, FileError>) -> Result<Option<T>, FileError> {
+        match r {
+            Ok(v) => Ok(Some(v)),
+            Err(e) if self.found.borrow().iter().any(|u| u.error == e) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+    /// The one error for every unsupported element: the element's own
+    /// if there is one, else a list by kind (count, names and lines).
+    fn report(&self) -> Option<FileError> {
+        let found = self.found.borrow();
+        match found.as_slice() {
+            [] => None,
+            [one] => Some(one.error.clone()),
+            all => {
+                let mut kinds: Vec<(&str, Vec<&Unsupported>)> = Vec::new();
+                for u in all {
+                    match kinds.iter_mut().find(|(k, _)| *k == u.kind) {
+                        Some((_, v)) => v.push(u),
+                        None => kinds.push((&u.kind, vec![u])),
+                    }
+                }
+                let groups: Vec<String> = kinds
+                    .iter()
+                    .map(|(k, v)| {
+                        let each: Vec<String> = v
+                            .iter()
+                            .map(|u| match &u.name {
+                                Some(n) => format!("`{n}` line {}", u.error.line),
+                                None => format!("line {}", u.error.line),
+                            })
+                            .collect();
+                        format!("{k} ×{} ({})", v.len(), each.join(", "))
+                    })
+                    .collect();
+                Some(FileError {
+                    file: self.file.to_string(),
+                    line: all[0].error.line,
+                    field: "unsupported elements".into(),
+                    message: format!(
+                        "{} unsupported elements of {} kinds, nothing read: {}",
+                        all.len(),
+                        kinds.len(),
+                        groups.join("; ")
+                    ),
+                })
+            }
+        }
     }
 }
 
-/// Strips `/bodyset/` or `/` from a socket path: `/bodyset/r_humerus` →
-/// `r_humerus`, `/ground` → `ground`, `r_humerus_offset` unchanged.
+/// The body or frame a socket path names, in every form OpenSim 4.0–4.6
+/// write: a bare name (`r_humerus_offset`, a frame of the joint, or a
+/// body), absolute (`/bodyset/r_humerus`, `/ground`,
+/// `/jointset/<joint>/<frame>`), or relative to the component (`../…`, as
+/// many as there are, e.g. `../../bodyset/r_humerus` or `../ground` in a
+/// model OpenSim upgraded and saved): the last name of a body, the ground
+/// or a joint's frame.
 fn socket_name(path: &str) -> &str {
-    let p = path.trim();
-    p.strip_prefix("/bodyset/")
-        .or_else(|| p.strip_prefix("/"))
-        .unwrap_or(p)
+    let mut p = path.trim();
+    while let Some(rest) = p.strip_prefix("../") {
+        p = rest;
+    }
+    let p = p.strip_prefix('/').unwrap_or(p);
+    if let Some(body) = p.strip_prefix("bodyset/") {
+        return body;
+    }
+    match p.split('/').collect::<Vec<_>>().as_slice() {
+        ["jointset", _joint, frame] => frame,
+        _ => p,
+    }
+}
+
+/// The refusal of a model in a format before OpenSim 4.0, with the remedy:
+/// OpenSim 4 upgrades a model when it loads it and writes the 4.x format
+/// when it saves it.
+fn old_format(file: &str, version: i64) -> String {
+    let release = if version >= 10000 {
+        format!("OpenSim {}.x model (Version {version})", version / 10000)
+    } else {
+        format!("OpenSim model of an unknown version (Version {version})")
+    };
+    let upgraded = match file.strip_suffix(".osim") {
+        Some(stem) => format!("{stem}_v4.osim"),
+        None => format!("{file}_v4.osim"),
+    };
+    format!(
+        "{release}; wmido reads OpenSim 4.0 and later (Version >= 40000); OpenSim 4 upgrades it when it loads and saves it: python -c \"import opensim as o; o.Model('{file}').printToXML('{upgraded}')\""
+    )
 }
 
 /// Parses the text of an `.osim` file; `file` names it in errors.
@@ -337,7 +448,11 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         field: "XML".into(),
         message: e.to_string(),
     })?;
-    let r = Reader { file, doc: &doc };
+    let r = Reader {
+        file,
+        doc: &doc,
+        found: Default::default(),
+    };
     let root = doc.root_element();
     if root.tag_name().name() != "OpenSimDocument" {
         return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
@@ -347,11 +462,7 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         .and_then(|v| v.trim().parse().ok())
         .unwrap_or(0);
     if version < 40000 {
-        return Err(r.err(
-            root,
-            "OpenSimDocument/Version",
-            format!("OpenSim 4.0 XML (Version >= 40000) expected, got {version}"),
-        ));
+        return Err(r.err(root, "OpenSimDocument/Version", old_format(file, version)));
     }
     let model = r.need(root, "Model")?;
     let name = r.name(model)?;
@@ -370,20 +481,24 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
             "BodySet" => {
                 for b in r.objects(part) {
                     if b.tag_name().name() != "Body" {
-                        return Err(r.unsupported(b, "body type"));
+                        r.unsupported(b, "body type");
+                        continue;
                     }
                     read_body(&r, b, &mut out)?;
                 }
             }
             "JointSet" => {
                 for j in r.objects(part) {
-                    out.joints.push(read_joint(&r, j)?);
+                    if let Some(j) = r.tolerate(read_joint(&r, j))? {
+                        out.joints.push(j);
+                    }
                 }
             }
             "ForceSet" => {
                 for f in r.objects(part) {
                     if f.tag_name().name() != "Thelen2003Muscle" {
-                        return Err(r.unsupported(f, "force"));
+                        r.unsupported(f, "force");
+                        continue;
                     }
                     let applies = r
                         .child(f, "appliesForce")
@@ -393,12 +508,14 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
                             .push(format!("{} (appliesForce false)", Reader::what(f)));
                         continue;
                     }
-                    out.muscles.push(read_muscle(&r, f)?);
+                    if let Some(m) = r.tolerate(read_muscle(&r, f))? {
+                        out.muscles.push(m);
+                    }
                 }
             }
             "ConstraintSet" | "ContactGeometrySet" => {
-                if let Some(c) = r.objects(part).first() {
-                    return Err(r.unsupported(*c, "element"));
+                for c in r.objects(part) {
+                    r.unsupported(c, "element");
                 }
             }
             "MarkerSet" | "ControllerSet" | "ProbeSet" | "ComponentSet" => {
@@ -411,7 +528,10 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
             _ => {}
         }
     }
-    Ok(out)
+    match r.report() {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
 }
 
 /// Reads an `.osim` file.
@@ -452,7 +572,10 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
                 "WrapSphere" => WrapShape::Sphere {
                     radius: r.scalar(w, "radius")?,
                 },
-                _ => return Err(r.unsupported(w, "wrap object")),
+                _ => {
+                    r.unsupported(w, "wrap object");
+                    continue;
+                }
             };
             let positive = match shape {
                 WrapShape::Cylinder { radius, length } => radius > 0.0 && length > 0.0,
@@ -489,6 +612,7 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
 fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     let name = r.name(j)?;
     let what = Reader::what(j);
+    let mut unsupported: Option<FileError> = None;
     let kind = match j.tag_name().name() {
         "WeldJoint" => OsimJointKind::Weld,
         "PinJoint" => OsimJointKind::Pin,
@@ -513,7 +637,13 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
                             format!("no `{name}`"),
                         )
                     })?;
-                axes.push(read_transform_axis(r, ta, &what)?);
+                match r.tolerate(read_transform_axis(r, ta, &what))? {
+                    Some(a) => axes.push(a),
+                    None => unsupported = r.found.borrow().last().map(|u| u.error.clone()),
+                }
+            }
+            if axes.len() != 6 {
+                return Err(unsupported.expect("an unsupported function"));
             }
             let t: [TransformAxis; 6] = axes.try_into().expect("six axes");
             let [r1, r2, r3, t1, t2, t3] = t;
@@ -529,7 +659,8 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     if let Some(fs) = r.child(j, "frames") {
         for f in fs.children().filter(|c| c.is_element()) {
             if f.tag_name().name() != "PhysicalOffsetFrame" {
-                return Err(r.unsupported(f, "frame"));
+                unsupported.get_or_insert(r.unsupported(f, "frame"));
+                continue;
             }
             let parent = r.need(f, "socket_parent")?;
             frames.insert(
@@ -560,23 +691,36 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
             if r.child(c, "locked")
                 .is_some_and(|n| Reader::text(n) == "true")
             {
-                return Err(r.err(
+                let e = r.err(
                     c,
                     format!("{}/locked", Reader::what(c)),
                     "locked coordinates are not supported",
+                );
+                unsupported.get_or_insert(r.record(
+                    "locked Coordinate".into(),
+                    c.attribute("name"),
+                    e,
                 ));
             }
             if let Some(p) = r.child(c, "prescribed_function") {
                 if p.children().any(|n| n.is_element()) {
-                    return Err(r.err(
+                    let e = r.err(
                         p,
                         format!("{}/prescribed_function", Reader::what(c)),
                         "prescribed coordinates are not supported",
+                    );
+                    unsupported.get_or_insert(r.record(
+                        "prescribed Coordinate".into(),
+                        c.attribute("name"),
+                        e,
                     ));
                 }
             }
             coordinates.push(cname);
         }
+    }
+    if let Some(e) = unsupported {
+        return Err(e);
     }
     Ok(OsimJoint {
         name,
@@ -642,11 +786,13 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let name = r.name(m)?;
     let what = Reader::what(m);
     let path = r.need(m, "GeometryPath")?;
+    let mut unsupported: Option<FileError> = None;
     let mut points = Vec::new();
     if let Some(set) = r.child(path, "PathPointSet") {
         for p in r.objects(set) {
             if p.tag_name().name() != "PathPoint" {
-                return Err(r.unsupported(p, "path point"));
+                unsupported.get_or_insert(r.unsupported(p, "path point"));
+                continue;
             }
             let frame = r.need(p, "socket_parent_frame")?;
             points.push((
@@ -654,6 +800,9 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
                 r.fixed::<3>(p, "location")?,
             ));
         }
+    }
+    if let Some(e) = unsupported {
+        return Err(e);
     }
     if points.len() < 2 {
         return Err(r.err(
@@ -666,7 +815,8 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     if let Some(set) = r.child(path, "PathWrapSet") {
         for w in r.objects(set) {
             if w.tag_name().name() != "PathWrap" {
-                return Err(r.unsupported(w, "path wrap"));
+                unsupported.get_or_insert(r.unsupported(w, "path wrap"));
+                continue;
             }
             let object = Reader::text(r.need(w, "wrap_object")?).to_string();
             let method = r
