@@ -307,6 +307,32 @@ impl<'a> Reader<'a> {
     fn scalar_or(&self, parent: Node, tag: &str, default: f64) -> Result<f64, FileError> {
         Ok(self.fixed_or::<1>(parent, tag, [default])?[0])
     }
+    /// `v`, read from `parent/tag`, if every value is one a body can
+    /// have ([`Limit`]); else the error naming the element and the limit.
+    fn bound<const N: usize>(
+        &self,
+        parent: Node,
+        tag: &str,
+        v: [f64; N],
+        limit: &Limit,
+    ) -> Result<[f64; N], FileError> {
+        match v.iter().find(|x| !(limit.lo..=limit.hi).contains(*x)) {
+            None => Ok(v),
+            Some(x) => Err(self.err(
+                self.child(parent, tag).unwrap_or(parent),
+                format!("{}/{tag}", Self::what(parent)),
+                format!(
+                    "{} {} is not {} any body can have (our limits: {} to {} {})",
+                    show(*x),
+                    limit.unit,
+                    limit.what,
+                    show(limit.lo),
+                    show(limit.hi),
+                    limit.unit
+                ),
+            )),
+        }
+    }
     fn objects<'b>(&self, set: Node<'b, 'b>) -> Vec<Node<'b, 'b>> {
         match self.child(set, "objects") {
             Some(o) => o.children().filter(|c| c.is_element()).collect(),
@@ -417,6 +443,76 @@ fn socket_name(path: &str) -> &str {
     }
 }
 
+/// The values a body can have, by our choice (OpenSim checks none of
+/// these): a value outside `lo ..= hi` (in `unit`) is an error naming it.
+/// They are far beyond any human or animal model, and keep out the
+/// values that pass every finite-number check and leave every frame
+/// infeasible (a mass or gravity of 1e308).
+pub struct Limit {
+    /// What the value is, for the message (`a mass`).
+    pub what: &'static str,
+    /// The least, in `unit`.
+    pub lo: f64,
+    /// The largest, in `unit`.
+    pub hi: f64,
+    /// The unit.
+    pub unit: &'static str,
+}
+
+/// A body's mass: 0 to 10 000 kg (ours; massless bodies are merged).
+pub const MASS: Limit = Limit {
+    what: "a mass",
+    lo: 0.0,
+    hi: 1e4,
+    unit: "kg",
+};
+/// A principal moment of inertia: 0 to 10 000 kg·m² (ours).
+pub const INERTIA: Limit = Limit {
+    what: "a moment of inertia",
+    lo: 0.0,
+    hi: 1e4,
+    unit: "kg·m²",
+};
+/// A product of inertia: ±10 000 kg·m² (ours).
+pub const PRODUCT_OF_INERTIA: Limit = Limit {
+    what: "a product of inertia",
+    lo: -1e4,
+    hi: 1e4,
+    unit: "kg·m²",
+};
+/// A component of gravity: ±100 m/s², about ten g (ours).
+pub const GRAVITY: Limit = Limit {
+    what: "a gravity",
+    lo: -100.0,
+    hi: 100.0,
+    unit: "m/s²",
+};
+/// A position or length in a body (mass centre, frame origin, path
+/// point, wrap object size, muscle and tendon lengths): ±10 m (ours).
+pub const LENGTH: Limit = Limit {
+    what: "a length or position",
+    lo: -10.0,
+    hi: 10.0,
+    unit: "m",
+};
+/// A muscle's maximum isometric force: up to 1 000 000 N (ours).
+pub const FORCE: Limit = Limit {
+    what: "a muscle force",
+    lo: f64::MIN,
+    hi: 1e6,
+    unit: "N",
+};
+
+/// A number for a message: plain, or in exponent form when very large or
+/// small.
+fn show(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// The refusal of a model in a format before OpenSim 4.0, with the remedy:
 /// OpenSim 4 upgrades a model when it loads it and writes the 4.x format
 /// when it saves it.
@@ -466,7 +562,7 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
     }
     let model = r.need(root, "Model")?;
     let name = r.name(model)?;
-    let gravity = r.fixed::<3>(model, "gravity")?;
+    let gravity = r.bound(model, "gravity", r.fixed::<3>(model, "gravity")?, &GRAVITY)?;
     let mut out = OsimModel {
         name,
         gravity,
@@ -547,9 +643,14 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
     let name = r.name(b)?;
     out.bodies.push(OsimBody {
         name: name.clone(),
-        mass: r.scalar(b, "mass")?,
-        mass_center: r.fixed::<3>(b, "mass_center")?,
-        inertia: r.fixed::<6>(b, "inertia")?,
+        mass: r.bound(b, "mass", [r.scalar(b, "mass")?], &MASS)?[0],
+        mass_center: r.bound(b, "mass_center", r.fixed::<3>(b, "mass_center")?, &LENGTH)?,
+        inertia: {
+            let i = r.fixed::<6>(b, "inertia")?;
+            r.bound(b, "inertia", [i[0], i[1], i[2]], &INERTIA)?;
+            r.bound(b, "inertia", [i[3], i[4], i[5]], &PRODUCT_OF_INERTIA)?;
+            i
+        },
         line: r.line(b),
     });
     if let Some(set) = r.child(b, "WrapObjectSet") {
@@ -563,14 +664,14 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
             }
             let shape = match w.tag_name().name() {
                 "WrapCylinder" => WrapShape::Cylinder {
-                    radius: r.scalar(w, "radius")?,
-                    length: r.scalar(w, "length")?,
+                    radius: r.bound(w, "radius", [r.scalar(w, "radius")?], &LENGTH)?[0],
+                    length: r.bound(w, "length", [r.scalar(w, "length")?], &LENGTH)?[0],
                 },
                 "WrapEllipsoid" => WrapShape::Ellipsoid {
-                    radii: r.fixed::<3>(w, "dimensions")?,
+                    radii: r.bound(w, "dimensions", r.fixed::<3>(w, "dimensions")?, &LENGTH)?,
                 },
                 "WrapSphere" => WrapShape::Sphere {
-                    radius: r.scalar(w, "radius")?,
+                    radius: r.bound(w, "radius", [r.scalar(w, "radius")?], &LENGTH)?[0],
                 },
                 _ => {
                     r.unsupported(w, "wrap object");
@@ -600,7 +701,12 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
                 body: name.clone(),
                 shape,
                 xyz_body_rotation: r.fixed_or(w, "xyz_body_rotation", [0.0; 3])?,
-                translation: r.fixed_or(w, "translation", [0.0; 3])?,
+                translation: r.bound(
+                    w,
+                    "translation",
+                    r.fixed_or(w, "translation", [0.0; 3])?,
+                    &LENGTH,
+                )?,
                 quadrant,
                 line: r.line(w),
             });
@@ -667,7 +773,12 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
                 r.name(f)?,
                 OffsetFrame {
                     body: socket_name(Reader::text(parent)).to_string(),
-                    translation: r.fixed::<3>(f, "translation")?,
+                    translation: r.bound(
+                        f,
+                        "translation",
+                        r.fixed::<3>(f, "translation")?,
+                        &LENGTH,
+                    )?,
                     orientation: r.fixed::<3>(f, "orientation")?,
                 },
             );
@@ -797,7 +908,7 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
             let frame = r.need(p, "socket_parent_frame")?;
             points.push((
                 socket_name(Reader::text(frame)).to_string(),
-                r.fixed::<3>(p, "location")?,
+                r.bound(p, "location", r.fixed::<3>(p, "location")?, &LENGTH)?,
             ));
         }
     }
@@ -839,12 +950,14 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
             });
         }
     }
-    let get = |tag: &str| r.scalar(m, tag);
+    let get = |tag: &str, limit: &Limit| {
+        Ok::<_, FileError>(r.bound(m, tag, [r.scalar(m, tag)?], limit)?[0])
+    };
     let muscle = OsimMuscle {
         name,
-        max_isometric_force: get("max_isometric_force")?,
-        optimal_fiber_length: get("optimal_fiber_length")?,
-        tendon_slack_length: get("tendon_slack_length")?,
+        max_isometric_force: get("max_isometric_force", &FORCE)?,
+        optimal_fiber_length: get("optimal_fiber_length", &LENGTH)?,
+        tendon_slack_length: get("tendon_slack_length", &LENGTH)?,
         pennation_angle_at_optimal: r.scalar_or(m, "pennation_angle_at_optimal", 0.0)?,
         max_contraction_velocity: r.scalar_or(m, "max_contraction_velocity", 10.0)?,
         fmax_muscle_strain: r.scalar_or(m, "FmaxMuscleStrain", 0.6)?,

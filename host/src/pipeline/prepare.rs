@@ -126,7 +126,12 @@ impl fmt::Display for PrepareError {
                 if unused.is_empty() {
                     write!(f, "; no column unused")
                 } else {
-                    write!(f, "; unused column{}: {}", if unused.len() == 1 { "" } else { "s" }, list(unused))
+                    write!(
+                        f,
+                        "; unused column{}: {}",
+                        if unused.len() == 1 { "" } else { "s" },
+                        list(unused)
+                    )
                 }
             }
             PrepareError::Smoothing { name, error } => {
