@@ -283,6 +283,7 @@ pub fn abduction(duration_s: f64, rate_hz: f64, peak_elevation_deg: f64) -> Moti
         time,
         values,
         in_degrees: true,
+        labels_at: None,
     }
 }
 

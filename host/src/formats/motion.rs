@@ -51,9 +51,12 @@ pub struct Motion {
     pub time: Vec<f64>,
     /// One vector per column: `values[c][i]` is column `c` at `time[i]`.
     pub values: Vec<Vec<f64>>,
-    /// Whether the angles are in degrees (as the file said); see
-    /// [`Motion::to_radians`].
+    /// Whether the angles are in degrees (as the file said, or an OpenSim
+    /// file without `inDegrees`); see [`Motion::to_radians`].
     pub in_degrees: bool,
+    /// The file it was read from and the line of its column labels, for
+    /// messages; `None` if it was not read from a file.
+    pub labels_at: Option<(String, usize)>,
 }
 
 impl Motion {
@@ -143,6 +146,17 @@ impl MotionRows for Rows<'_> {
 
     fn in_degrees(&self) -> bool {
         self.motion.in_degrees
+    }
+
+    fn file(&self) -> &str {
+        self.motion
+            .labels_at
+            .as_ref()
+            .map_or("", |(f, _)| f.as_str())
+    }
+
+    fn labels_line(&self) -> usize {
+        self.motion.labels_at.as_ref().map_or(0, |(_, l)| *l)
     }
 
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
@@ -828,6 +842,7 @@ impl<R: BufRead> MotionReader<R> {
             time,
             values,
             in_degrees: self.in_degrees,
+            labels_at: Some((self.file.clone(), self.labels_line)),
         })
     }
 }

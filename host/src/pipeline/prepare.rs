@@ -412,7 +412,11 @@ impl FrameStream {
         if !columns.speeds.is_empty() {
             eprintln!(
                 "{}: ignored: {} speed column{} ({} …): wmido differentiates the coordinates",
-                rows.file(),
+                if rows.file().is_empty() {
+                    "motion"
+                } else {
+                    rows.file()
+                },
                 columns.speeds.len(),
                 if columns.speeds.len() == 1 { "" } else { "s" },
                 columns.speeds[0]
