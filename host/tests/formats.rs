@@ -81,8 +81,20 @@ fn inverse_dynamics(name: &str, osim: &str, mot: &str) -> (bool, String, PathBuf
 #[test]
 fn mot_without_in_degrees_is_read_as_degrees_as_opensim_does() {
     let Some((osim, mot)) = texts() else { return };
-    let bare = mot.replace("inDegrees=yes\n", "");
-    assert_ne!(bare, mot);
+    // OpenSim's Storage: a .mot of no version (SIMM's) is in degrees; a
+    // file of version 1 without inDegrees in radians (its default)
+    let v1 = mot.replace("inDegrees=yes\n", "");
+    assert_ne!(v1, mot);
+    let r = MotionReader::from_text(&v1, "q.mot").unwrap();
+    assert!(!r.in_degrees());
+    assert_eq!(
+        r.note(),
+        Some("q.mot: no inDegrees line; angles read as radians, as OpenSim does (a file of version 1 or later)")
+    );
+    let bare = v1.replace("version=1\n", "");
+    assert_ne!(bare, v1);
+    let r = MotionReader::from_text(&bare, "q.sto").unwrap();
+    assert!(!r.in_degrees(), "a .sto of no version: radians");
     let r = MotionReader::from_text(&bare, "q.mot").unwrap();
     assert!(r.in_degrees());
     assert_eq!(

@@ -13,9 +13,12 @@
 //! spellings `datarows N` and `datacolumns N` mean `nRows` and `nColumns`.
 //! Other keys (`version=1`, `DataType=double`, …) and free-text lines (the
 //! name on the first line, `Units are S.I. units …`) are ignored. When
-//! `inDegrees` is absent the angles are read as **degrees**, as OpenSim
-//! reads them, and the reader says so ([`MotionReader::note`], printed on
-//! stderr by [`read_motion`] and [`open_motion`]).
+//! `inDegrees` is absent the angles are read as OpenSim's `Storage` reads
+//! them: a `.mot` of no `version` line (SIMM's) in **degrees**, a file of
+//! no version with a line `Angles are in degrees.` (or `radians.`) as it
+//! says, any other in radians; the reader says which
+//! ([`MotionReader::note`], printed on stderr by [`read_motion`] and
+//! [`open_motion`]).
 //!
 //! **CSV**: comma separated; the first line that is neither empty nor a `#`
 //! comment holds the column labels, the first of which must be `time`; every
@@ -397,9 +400,8 @@ struct Header {
     labels: Vec<String>,
     n_rows: Option<Declared>,
     in_degrees: bool,
-    /// Whether a line said which (OpenSim storage without `inDegrees`:
-    /// degrees, as OpenSim reads it).
-    declared: bool,
+    /// What was assumed without an `inDegrees` line, for stderr.
+    assumed: Option<String>,
     /// The line of the labels.
     labels_line: usize,
 }
@@ -408,6 +410,7 @@ struct Header {
 /// up to `endheader`, then the line of labels.
 fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, MotionError> {
     let (mut n_rows, mut in_degrees) = (None, None);
+    let (mut version, mut angles_line) = (None, None);
     let mut n_cols: Option<Declared> = None;
     let mut ended = false;
     while let Some((no, raw)) = lines.next(file)? {
@@ -423,8 +426,15 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
                 n_cols = Some(parse_count(file, no, "nColumns", v)?);
             } else if k.eq_ignore_ascii_case("inDegrees") {
                 in_degrees = Some(parse_in_degrees(file, no, v)?);
+            } else if k == "version" {
+                version = v.trim().parse::<i64>().ok();
             }
             continue;
+        }
+        match line {
+            "Angles are in degrees." => angles_line = Some(true),
+            "Angles are in radians." => angles_line = Some(false),
+            _ => {}
         }
         // the SIMM spellings `datarows N` / `datacolumns N`
         let mut words = line.split_whitespace();
@@ -480,13 +490,62 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
             ));
         }
     }
+    let (in_degrees, assumed) = match in_degrees {
+        Some(d) => (d, None),
+        None => assumed_units(file, version, angles_line),
+    };
     Ok(Header {
         labels,
         n_rows,
-        in_degrees: in_degrees.unwrap_or(true),
-        declared: in_degrees.is_some(),
+        in_degrees,
+        assumed,
         labels_line: label_line,
     })
+}
+
+/// The units OpenSim's `Storage` gives a file without an `inDegrees`
+/// line (OpenSim/Common/Storage.cpp, `Storage(fileName)` and
+/// `parseHeaders`): a file of no `version` (SIMM's and OpenSim's before
+/// version 1) named `.mot` is in degrees ("Motion files from SIMM are in
+/// degrees"); one of no version with a line `Angles are in degrees.` (or
+/// `radians.`) is as it says; any other is in radians, `Storage`'s
+/// default. With the note saying which.
+fn assumed_units(
+    file: &str,
+    version: Option<i64>,
+    angles_line: Option<bool>,
+) -> (bool, Option<String>) {
+    let old = version.is_none_or(|v| v < 1);
+    let mot = file.to_ascii_lowercase().ends_with(".mot");
+    let degrees = old && (mot || angles_line == Some(true));
+    let unit = if degrees { "degrees" } else { "radians" };
+    let why = match (old, mot, angles_line) {
+        (true, true, _) => "",
+        (true, false, Some(_)) => " (its `Angles are in …` line)",
+        (true, false, None) => " (a file of no version not named .mot)",
+        (false, _, _) => " (a file of version 1 or later)",
+    };
+    (
+        degrees,
+        Some(format!(
+            "{file}: no inDegrees line; angles read as {unit}, as OpenSim does{why}"
+        )),
+    )
+}
+
+#[cfg(test)]
+#[test]
+fn units_without_in_degrees_as_opensim() {
+    assert!(assumed_units("a.mot", None, None).0);
+    assert!(assumed_units("a.MOT", Some(0), Some(false)).0);
+    assert!(!assumed_units("a.sto", None, None).0);
+    assert!(assumed_units("a.sto", None, Some(true)).0);
+    assert!(!assumed_units("a.mot", Some(1), None).0);
+    assert!(!assumed_units("a.mot", Some(1), Some(true)).0);
+    assert_eq!(
+        assumed_units("a.mot", None, None).1.unwrap(),
+        "a.mot: no inDegrees line; angles read as degrees, as OpenSim does"
+    );
 }
 
 /// A CSV header: `# inDegrees=...` comments, then the line of labels.
@@ -526,7 +585,7 @@ fn csv_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, Mo
         labels,
         n_rows: None,
         in_degrees,
-        declared: true,
+        assumed: None,
         labels_line: label_line,
     })
 }
@@ -676,14 +735,12 @@ impl<R: BufRead> MotionReader<R> {
             labels,
             n_rows,
             in_degrees,
-            declared,
+            assumed: note,
             labels_line,
         } = match format {
             MotionFormat::OpenSim => opensim_header(&mut lines, file)?,
             MotionFormat::Csv => csv_header(&mut lines, file)?,
         };
-        let note = (!declared)
-            .then(|| format!("{file}: no inDegrees line; angles read as degrees, as OpenSim does"));
         Ok(MotionReader {
             note,
             labels_line,
@@ -706,14 +763,14 @@ impl<R: BufRead> MotionReader<R> {
     }
 
     /// Whether the angles are in degrees: as the file says, or (OpenSim
-    /// storage without an `inDegrees` line) degrees, as OpenSim reads it.
+    /// storage without an `inDegrees` line) as OpenSim reads it.
     pub fn in_degrees(&self) -> bool {
         self.in_degrees
     }
 
     /// What the reader assumed that the file did not say, one line for
     /// stderr: `<file>: no inDegrees line; angles read as degrees, as
-    /// OpenSim does`; `None` when the file said it.
+    /// OpenSim does` (or radians, and why); `None` when the file said it.
     pub fn note(&self) -> Option<&str> {
         self.note.as_deref()
     }
