@@ -93,8 +93,13 @@ fn mot_without_in_degrees_is_read_as_degrees_as_opensim_does() {
     );
     let bare = v1.replace("version=1\n", "");
     assert_ne!(bare, v1);
+    // a .sto of no version: as its `Angles are in degrees.` line says, else
+    // radians
     let r = MotionReader::from_text(&bare, "q.sto").unwrap();
-    assert!(!r.in_degrees(), "a .sto of no version: radians");
+    assert!(r.in_degrees(), "{:?}", r.note());
+    let r =
+        MotionReader::from_text(&bare.replace("Angles are in degrees.\n", ""), "q.sto").unwrap();
+    assert!(!r.in_degrees(), "{:?}", r.note());
     let r = MotionReader::from_text(&bare, "q.mot").unwrap();
     assert!(r.in_degrees());
     assert_eq!(
