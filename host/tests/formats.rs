@@ -97,8 +97,8 @@ fn mot_without_in_degrees_is_read_as_degrees_as_opensim_does() {
     // radians
     let r = MotionReader::from_text(&bare, "q.sto").unwrap();
     assert!(r.in_degrees(), "{:?}", r.note());
-    let r =
-        MotionReader::from_text(&bare.replace("Angles are in degrees.\n", ""), "q.sto").unwrap();
+    let no_angles = bare.replace("Angles are in degrees.\n", "");
+    let r = MotionReader::from_text(&no_angles, "q.sto").unwrap();
     assert!(!r.in_degrees(), "{:?}", r.note());
     let r = MotionReader::from_text(&bare, "q.mot").unwrap();
     assert!(r.in_degrees());
