@@ -217,6 +217,10 @@ struct Reader<'a> {
     found: std::cell::RefCell<Vec<Unsupported>>,
 }
 
+/// How many unsupported elements of one kind the report names; the
+/// others are counted, with the last one's line.
+const LISTED: usize = 8;
+
 /// An element the reader does not support, for the report of all of them.
 #[derive(Clone)]
 struct Unsupported {
@@ -395,13 +399,21 @@ impl<'a> Reader<'a> {
                 let groups: Vec<String> = kinds
                     .iter()
                     .map(|(k, v)| {
-                        let each: Vec<String> = v
+                        let mut each: Vec<String> = v
                             .iter()
+                            .take(LISTED)
                             .map(|u| match &u.name {
                                 Some(n) => format!("`{n}` line {}", u.error.line),
                                 None => format!("line {}", u.error.line),
                             })
                             .collect();
+                        if v.len() > LISTED {
+                            each.push(format!(
+                                "{} more to line {}",
+                                v.len() - LISTED,
+                                v[v.len() - 1].error.line
+                            ));
+                        }
                         format!("{k} ×{} ({})", v.len(), each.join(", "))
                     })
                     .collect();
@@ -872,7 +884,21 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
             (c[0], c[1])
         }
         "Constant" => (0.0, r.scalar(func, "value")?),
-        _ => return Err(r.unsupported(func, "function")),
+        _ => {
+            // the function's own name is `function`: name it by its axis
+            let e = r.err(
+                func,
+                Reader::what(func),
+                format!("unsupported function `{}`", func.tag_name().name()),
+            );
+            let jname = joint.split('`').nth(1).unwrap_or(joint);
+            let axis = format!("{jname}/{}", ta.attribute("name").unwrap_or("?"));
+            return Err(r.record(
+                format!("function `{}`", func.tag_name().name()),
+                Some(axis.as_str()),
+                e,
+            ));
+        }
     };
     if coords.is_empty() && slope != 0.0 {
         return Err(r.err(ta, &field, "a LinearFunction needs a coordinate"));
