@@ -291,6 +291,32 @@ fn every_unsupported_element_in_one_report() {
 }
 
 #[test]
+fn every_part_the_conversion_cannot_represent_in_one_report() {
+    let Some((osim, _)) = texts() else { return };
+    let t = osim.replace(
+        "<orientation>0 0 0</orientation>",
+        "<orientation>0 0 0.5</orientation>",
+    );
+    let o = parse_osim(&t, "m.osim").unwrap();
+    let e = to_model_file(&o, "m.osim").unwrap_err();
+    assert_eq!(e.field, "unsupported model", "{e}");
+    assert!(
+        e.message
+            .contains("parts wmido cannot represent, nothing read: line "),
+        "{e}"
+    );
+    for joint in ["r_shoulder", "r_elbow"] {
+        let line = line_of(&t, &format!("<CustomJoint name=\"{joint}\""));
+        assert!(
+            e.message.contains(&format!(
+                "line {line}: Joint `{joint}`/parent frame: offset frames with an orientation are not supported"
+            )),
+            "{e}"
+        );
+    }
+}
+
+#[test]
 fn socket_paths_in_every_form_opensim_writes() {
     let Some((osim, _)) = texts() else { return };
     let base = to_model_file(&parse_osim(&osim, "m.osim").unwrap(), "m.osim").unwrap();
@@ -328,7 +354,11 @@ fn socket_paths_in_every_form_opensim_writes() {
     );
     let e = to_model_file(&parse_osim(&t, "m.osim").unwrap(), "m.osim").unwrap_err();
     assert!(e.message.contains("unknown body or frame `nowhere`"), "{e}");
-    assert!(e.field.starts_with("Joint `"), "{e}");
+    assert!(
+        e.to_string()
+            .contains(": Joint `r_shoulder`/parent frame: "),
+        "{e}"
+    );
 }
 
 #[test]

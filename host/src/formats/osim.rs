@@ -1017,6 +1017,40 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     Ok(muscle)
 }
 
+/// The value, or `None` with its error noted in `problems`.
+fn keep<T>(r: Result<T, FileError>, problems: &mut Vec<FileError>) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            problems.push(e);
+            None
+        }
+    }
+}
+
+/// The one error for `problems` (not empty): the problem itself if it
+/// is alone, else all of them in file order, each with its line.
+fn one_report(file: &str, mut problems: Vec<FileError>) -> FileError {
+    if problems.len() == 1 {
+        return problems.remove(0);
+    }
+    problems.sort_by_key(|e| e.line);
+    let each: Vec<String> = problems
+        .iter()
+        .map(|e| format!("line {}: {}: {}", e.line, e.field, e.message))
+        .collect();
+    FileError {
+        file: file.to_string(),
+        line: problems[0].line,
+        field: "unsupported model".into(),
+        message: format!(
+            "{} parts wmido cannot represent, nothing read: {}",
+            problems.len(),
+            each.join("; ")
+        ),
+    }
+}
+
 /// Specific tension used to give imported muscles a PCSA (`F0 / σ`) and a
 /// volume (`PCSA · l_opt`) for the energy criteria: 0.25 MPa (our choice;
 /// OpenSim models carry neither, and Σ a², OpenSim's criterion, needs
@@ -1062,24 +1096,32 @@ pub fn to_model_file(
         bodies: osim.bodies.iter().map(|b| (b.name.as_str(), b)).collect(),
         place: BTreeMap::new(),
     };
-    import.check_frames()?;
+    // what the wmido model cannot represent, all of it in one report
+    let mut problems = Vec::new();
+    let frames = import.check_frames();
+    let unknown = frames.iter().any(|e| e.message.starts_with("unknown body"));
+    problems.extend(frames);
+    if unknown {
+        return Err(one_report(file, problems));
+    }
     let kept_joints = import.place_bodies()?;
     let mut model_bodies = Vec::new();
     let mut model_joints = Vec::new();
     for j in &kept_joints {
-        model_bodies.push(import.body(j)?);
-        model_joints.push(import.joint(j)?);
+        model_bodies.extend(keep(import.body(j), &mut problems));
+        model_joints.extend(keep(import.joint(j), &mut problems));
     }
-    let wrap_objects = osim
-        .wrap_objects
-        .iter()
-        .map(|w| import.wrap_object(w))
-        .collect::<Result<Vec<_>, _>>()?;
-    let muscles = osim
-        .muscles
-        .iter()
-        .map(|m| import.muscle(m))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut wrap_objects = Vec::new();
+    for w in &osim.wrap_objects {
+        wrap_objects.extend(keep(import.wrap_object(w), &mut problems));
+    }
+    let mut muscles = Vec::new();
+    for m in &osim.muscles {
+        muscles.extend(keep(import.muscle(m), &mut problems));
+    }
+    if !problems.is_empty() {
+        return Err(one_report(file, problems));
+    }
     let model = ModelFile {
         model: ModelHeader {
             name: osim.name.clone(),
@@ -1137,20 +1179,22 @@ impl<'o> Import<'o> {
         Some(format!("OpenSim model {}: {what}", self.file))
     }
 
-    /// Every joint frame without orientation, on a known body.
-    fn check_frames(&self) -> Result<(), FileError> {
+    /// Every joint frame without orientation, on a known body: the
+    /// frames that are not.
+    fn check_frames(&self) -> Vec<FileError> {
         let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
+        let mut out = Vec::new();
         for j in &self.osim.joints {
             for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
                 if !zero(&f.orientation) {
-                    return Err(self.err(
+                    out.push(self.err(
                         j.line,
                         format!("Joint `{}`/{which} frame", j.name),
                         "offset frames with an orientation are not supported".into(),
                     ));
                 }
                 if f.body != "ground" && !self.bodies.contains_key(f.body.as_str()) {
-                    return Err(self.err(
+                    out.push(self.err(
                         j.line,
                         format!("Joint `{}`/{which} frame", j.name),
                         format!("unknown body or frame `{}`", f.body),
@@ -1158,7 +1202,7 @@ impl<'o> Import<'o> {
                 }
             }
         }
-        Ok(())
+        out
     }
 
     /// Walks the joint tree from the ground and places every body: merged
