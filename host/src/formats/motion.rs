@@ -13,8 +13,12 @@
 //! spellings `datarows N` and `datacolumns N` mean `nRows` and `nColumns`.
 //! Other keys (`version=1`, `DataType=double`, …) and free-text lines (the
 //! name on the first line, `Units are S.I. units …`) are ignored. When
-//! `inDegrees` is absent the values are taken as given (`in_degrees =
-//! false`).
+//! `inDegrees` is absent the angles are read as OpenSim's `Storage` reads
+//! them: a `.mot` of no `version` line (SIMM's) in **degrees**, a file of
+//! no version with a line `Angles are in degrees.` (or `radians.`) as it
+//! says, any other in radians; the reader says which
+//! ([`MotionReader::note`], printed on stderr by [`read_motion`] and
+//! [`open_motion`]).
 //!
 //! **CSV**: comma separated; the first line that is neither empty nor a `#`
 //! comment holds the column labels, the first of which must be `time`; every
@@ -50,9 +54,12 @@ pub struct Motion {
     pub time: Vec<f64>,
     /// One vector per column: `values[c][i]` is column `c` at `time[i]`.
     pub values: Vec<Vec<f64>>,
-    /// Whether the angles are in degrees (as the file said); see
-    /// [`Motion::to_radians`].
+    /// Whether the angles are in degrees (as the file said, or an OpenSim
+    /// file without `inDegrees`); see [`Motion::to_radians`].
     pub in_degrees: bool,
+    /// The file it was read from and the line of its column labels, for
+    /// messages; `None` if it was not read from a file.
+    pub labels_at: Option<(String, usize)>,
 }
 
 impl Motion {
@@ -106,6 +113,15 @@ pub trait MotionRows {
     /// # Errors
     /// The file's problem, naming its line and field.
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError>;
+    /// The file the rows come from, for messages (`""`: none, a motion in
+    /// memory).
+    fn file(&self) -> &str {
+        ""
+    }
+    /// The 1-based line of the column labels, 0 if unknown.
+    fn labels_line(&self) -> usize {
+        0
+    }
 }
 
 /// The rows of a [`Motion`] in memory (see [`Motion::rows`]).
@@ -135,6 +151,17 @@ impl MotionRows for Rows<'_> {
         self.motion.in_degrees
     }
 
+    fn file(&self) -> &str {
+        self.motion
+            .labels_at
+            .as_ref()
+            .map_or("", |(f, _)| f.as_str())
+    }
+
+    fn labels_line(&self) -> usize {
+        self.motion.labels_at.as_ref().map_or(0, |(_, l)| *l)
+    }
+
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
         let (m, i) = (self.motion, self.next);
         if i >= m.frames() {
@@ -159,6 +186,14 @@ impl<R: BufRead> MotionRows for MotionReader<R> {
 
     fn next_row(&mut self) -> Result<Option<&[f64]>, MotionError> {
         MotionReader::next_row(self)
+    }
+
+    fn file(&self) -> &str {
+        MotionReader::file(self)
+    }
+
+    fn labels_line(&self) -> usize {
+        self.labels_line
     }
 }
 
@@ -242,7 +277,8 @@ pub fn read_motion(path: &Path) -> Result<Motion, MotionError> {
 /// Opens a motion file to read it row by row (see [`MotionReader`]),
 /// choosing the format as [`read_motion`] does: by the extension, else by
 /// the content (a first pass over the file, holding one line at a time).
-/// The header and the column labels are read and checked here.
+/// The header and the column labels are read and checked here; what the
+/// reader assumed ([`MotionReader::note`]) is printed on stderr.
 ///
 /// # Errors
 /// The file cannot be opened or read, or its header or labels are wrong.
@@ -279,7 +315,11 @@ pub fn open_motion(path: &Path) -> Result<MotionReader<BufReader<File>>, MotionE
             }
         }
     };
-    MotionReader::new(open()?, &name, format)
+    let reader = MotionReader::new(open()?, &name, format)?;
+    if let Some(note) = reader.note() {
+        eprintln!("{note}");
+    }
+    Ok(reader)
 }
 
 /// Parses a motion from text, choosing the format by the content: OpenSim
@@ -360,12 +400,17 @@ struct Header {
     labels: Vec<String>,
     n_rows: Option<Declared>,
     in_degrees: bool,
+    /// What was assumed without an `inDegrees` line, for stderr.
+    assumed: Option<String>,
+    /// The line of the labels.
+    labels_line: usize,
 }
 
 /// An OpenSim storage header: `key=value` lines (and the SIMM spellings)
 /// up to `endheader`, then the line of labels.
 fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, MotionError> {
-    let (mut n_rows, mut in_degrees) = (None, false);
+    let (mut n_rows, mut in_degrees) = (None, None);
+    let (mut version, mut angles_line) = (None, None);
     let mut n_cols: Option<Declared> = None;
     let mut ended = false;
     while let Some((no, raw)) = lines.next(file)? {
@@ -380,9 +425,16 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
             } else if k.eq_ignore_ascii_case("nColumns") {
                 n_cols = Some(parse_count(file, no, "nColumns", v)?);
             } else if k.eq_ignore_ascii_case("inDegrees") {
-                in_degrees = parse_in_degrees(file, no, v)?;
+                in_degrees = Some(parse_in_degrees(file, no, v)?);
+            } else if k == "version" {
+                version = v.trim().parse::<i64>().ok();
             }
             continue;
+        }
+        match line {
+            "Angles are in degrees." => angles_line = Some(true),
+            "Angles are in radians." => angles_line = Some(false),
+            _ => {}
         }
         // the SIMM spellings `datarows N` / `datacolumns N`
         let mut words = line.split_whitespace();
@@ -438,11 +490,62 @@ fn opensim_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header
             ));
         }
     }
+    let (in_degrees, assumed) = match in_degrees {
+        Some(d) => (d, None),
+        None => assumed_units(file, version, angles_line),
+    };
     Ok(Header {
         labels,
         n_rows,
         in_degrees,
+        assumed,
+        labels_line: label_line,
     })
+}
+
+/// The units OpenSim's `Storage` gives a file without an `inDegrees`
+/// line (OpenSim/Common/Storage.cpp, `Storage(fileName)` and
+/// `parseHeaders`): a file of no `version` (SIMM's and OpenSim's before
+/// version 1) named `.mot` is in degrees ("Motion files from SIMM are in
+/// degrees"); one of no version with a line `Angles are in degrees.` (or
+/// `radians.`) is as it says; any other is in radians, `Storage`'s
+/// default. With the note saying which.
+fn assumed_units(
+    file: &str,
+    version: Option<i64>,
+    angles_line: Option<bool>,
+) -> (bool, Option<String>) {
+    let old = version.is_none_or(|v| v < 1);
+    let mot = file.to_ascii_lowercase().ends_with(".mot");
+    let degrees = old && (mot || angles_line == Some(true));
+    let unit = if degrees { "degrees" } else { "radians" };
+    let why = match (old, mot, angles_line) {
+        (true, true, _) => "",
+        (true, false, Some(_)) => " (its `Angles are in …` line)",
+        (true, false, None) => " (a file of no version not named .mot)",
+        (false, _, _) => " (a file of version 1 or later)",
+    };
+    (
+        degrees,
+        Some(format!(
+            "{file}: no inDegrees line; angles read as {unit}, as OpenSim does{why}"
+        )),
+    )
+}
+
+#[cfg(test)]
+#[test]
+fn units_without_in_degrees_as_opensim() {
+    assert!(assumed_units("a.mot", None, None).0);
+    assert!(assumed_units("a.MOT", Some(0), Some(false)).0);
+    assert!(!assumed_units("a.sto", None, None).0);
+    assert!(assumed_units("a.sto", None, Some(true)).0);
+    assert!(!assumed_units("a.mot", Some(1), None).0);
+    assert!(!assumed_units("a.mot", Some(1), Some(true)).0);
+    assert_eq!(
+        assumed_units("a.mot", None, None).1.unwrap(),
+        "a.mot: no inDegrees line; angles read as degrees, as OpenSim does"
+    );
 }
 
 /// A CSV header: `# inDegrees=...` comments, then the line of labels.
@@ -482,6 +585,8 @@ fn csv_header<R: BufRead>(lines: &mut Lines<R>, file: &str) -> Result<Header, Mo
         labels,
         n_rows: None,
         in_degrees,
+        assumed: None,
+        labels_line: label_line,
     })
 }
 
@@ -580,6 +685,9 @@ pub struct MotionReader<R> {
     /// The labels, `time` first.
     labels: Vec<String>,
     in_degrees: bool,
+    /// What the reader assumed (no `inDegrees` line), for stderr.
+    note: Option<String>,
+    labels_line: usize,
     n_rows: Option<Declared>,
     /// The last time and its line.
     prev: Option<(f64, usize)>,
@@ -627,11 +735,15 @@ impl<R: BufRead> MotionReader<R> {
             labels,
             n_rows,
             in_degrees,
+            assumed: note,
+            labels_line,
         } = match format {
             MotionFormat::OpenSim => opensim_header(&mut lines, file)?,
             MotionFormat::Csv => csv_header(&mut lines, file)?,
         };
         Ok(MotionReader {
+            note,
+            labels_line,
             lines,
             file: file.to_string(),
             format,
@@ -650,9 +762,17 @@ impl<R: BufRead> MotionReader<R> {
         &self.labels[1..]
     }
 
-    /// Whether the file says its angles are in degrees.
+    /// Whether the angles are in degrees: as the file says, or (OpenSim
+    /// storage without an `inDegrees` line) as OpenSim reads it.
     pub fn in_degrees(&self) -> bool {
         self.in_degrees
+    }
+
+    /// What the reader assumed that the file did not say, one line for
+    /// stderr: `<file>: no inDegrees line; angles read as degrees, as
+    /// OpenSim does` (or radians, and why); `None` when the file said it.
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// The file's name, as given.
@@ -779,6 +899,7 @@ impl<R: BufRead> MotionReader<R> {
             time,
             values,
             in_degrees: self.in_degrees,
+            labels_at: Some((self.file.clone(), self.labels_line)),
         })
     }
 }
@@ -928,7 +1049,7 @@ mod tests {
         let m = parse_motion(simm, "s.mot").unwrap();
         assert_eq!(m.names, ["q"]);
         assert_eq!(m.column("q").unwrap(), [1.0, 2.0]);
-        assert!(!m.in_degrees);
+        assert!(m.in_degrees, "no inDegrees: degrees, as OpenSim");
         let e = parse_err("datarows 3\nendheader\ntime q\n0 1\n1 2\n");
         assert_eq!((e.line, e.field.as_str()), (1, "nRows"));
     }

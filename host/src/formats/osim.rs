@@ -213,6 +213,23 @@ pub struct OsimModel {
 struct Reader<'a> {
     file: &'a str,
     doc: &'a Document<'a>,
+    /// Every unsupported element met so far, reported together at the end.
+    found: std::cell::RefCell<Vec<Unsupported>>,
+}
+
+/// How many unsupported elements of one kind the report names; the
+/// others are counted, with the last one's line.
+const LISTED: usize = 8;
+
+/// An element the reader does not support, for the report of all of them.
+#[derive(Clone)]
+struct Unsupported {
+    /// What kind: `joint \`BallJoint\``, `Coordinate (locked)`, …
+    kind: String,
+    /// Its name, if it has one.
+    name: Option<String>,
+    /// Its error, alone.
+    error: FileError,
 }
 
 impl<'a> Reader<'a> {
@@ -294,6 +311,32 @@ impl<'a> Reader<'a> {
     fn scalar_or(&self, parent: Node, tag: &str, default: f64) -> Result<f64, FileError> {
         Ok(self.fixed_or::<1>(parent, tag, [default])?[0])
     }
+    /// `v`, read from `parent/tag`, if every value is one a body can
+    /// have ([`Limit`]); else the error naming the element and the limit.
+    fn bound<const N: usize>(
+        &self,
+        parent: Node,
+        tag: &str,
+        v: [f64; N],
+        limit: &Limit,
+    ) -> Result<[f64; N], FileError> {
+        match v.iter().find(|x| !(limit.lo..=limit.hi).contains(*x)) {
+            None => Ok(v),
+            Some(x) => Err(self.err(
+                self.child(parent, tag).unwrap_or(parent),
+                format!("{}/{tag}", Self::what(parent)),
+                format!(
+                    "{} {} is not {} any body can have (our limits: {} to {} {})",
+                    show(*x),
+                    limit.unit,
+                    limit.what,
+                    show(limit.lo),
+                    show(limit.hi),
+                    limit.unit
+                ),
+            )),
+        }
+    }
     fn objects<'b>(&self, set: Node<'b, 'b>) -> Vec<Node<'b, 'b>> {
         match self.child(set, "objects") {
             Some(o) => o.children().filter(|c| c.is_element()).collect(),
@@ -307,21 +350,197 @@ impl<'a> Reader<'a> {
         }
     }
     fn unsupported(&self, n: Node, context: &str) -> FileError {
-        self.err(
+        let e = self.err(
             n,
             Self::what(n),
             format!("unsupported {context} `{}`", n.tag_name().name()),
-        )
+        );
+        self.record(
+            format!("{context} `{}`", n.tag_name().name()),
+            n.attribute("name"),
+            e.clone(),
+        );
+        e
+    }
+    /// Notes an unsupported element (or property) `kind` named `name`;
+    /// returns its error.
+    fn record(&self, kind: String, name: Option<&str>, error: FileError) -> FileError {
+        self.found.borrow_mut().push(Unsupported {
+            kind,
+            name: name.map(str::to_string),
+            error: error.clone(),
+        });
+        error
+    }
+    /// `Ok(None)` for an error already noted as unsupported (reading goes
+    /// on, to report them all), the value or any other error as is.
+    fn tolerate<T>(&self, r: Result<T, FileError>) -> Result<Option<T>, FileError> {
+        match r {
+            Ok(v) => Ok(Some(v)),
+            Err(e) if self.found.borrow().iter().any(|u| u.error == e) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+    /// The one error for every unsupported element: the element's own
+    /// if there is one, else a list by kind (count, names and lines).
+    fn report(&self) -> Option<FileError> {
+        let found = self.found.borrow();
+        match found.as_slice() {
+            [] => None,
+            [one] => Some(one.error.clone()),
+            all => {
+                let mut kinds: Vec<(&str, Vec<&Unsupported>)> = Vec::new();
+                for u in all {
+                    match kinds.iter_mut().find(|(k, _)| *k == u.kind) {
+                        Some((_, v)) => v.push(u),
+                        None => kinds.push((&u.kind, vec![u])),
+                    }
+                }
+                let groups: Vec<String> = kinds
+                    .iter()
+                    .map(|(k, v)| {
+                        let mut each: Vec<String> = v
+                            .iter()
+                            .take(LISTED)
+                            .map(|u| match &u.name {
+                                Some(n) => format!("`{n}` line {}", u.error.line),
+                                None => format!("line {}", u.error.line),
+                            })
+                            .collect();
+                        if v.len() > LISTED {
+                            each.push(format!(
+                                "{} more to line {}",
+                                v.len() - LISTED,
+                                v[v.len() - 1].error.line
+                            ));
+                        }
+                        format!("{k} ×{} ({})", v.len(), each.join(", "))
+                    })
+                    .collect();
+                Some(FileError {
+                    file: self.file.to_string(),
+                    line: all[0].error.line,
+                    field: "unsupported elements".into(),
+                    message: format!(
+                        "{} unsupported elements of {} kinds, nothing read: {}",
+                        all.len(),
+                        kinds.len(),
+                        groups.join("; ")
+                    ),
+                })
+            }
+        }
     }
 }
 
-/// Strips `/bodyset/` or `/` from a socket path: `/bodyset/r_humerus` →
-/// `r_humerus`, `/ground` → `ground`, `r_humerus_offset` unchanged.
+/// The body or frame a socket path names, in every form OpenSim 4.0–4.6
+/// write: a bare name (`r_humerus_offset`, a frame of the joint, or a
+/// body), absolute (`/bodyset/r_humerus`, `/ground`,
+/// `/jointset/<joint>/<frame>`), or relative to the component (`../…`, as
+/// many as there are, e.g. `../../bodyset/r_humerus` or `../ground` in a
+/// model OpenSim upgraded and saved): the last name of a body, the ground
+/// or a joint's frame.
 fn socket_name(path: &str) -> &str {
-    let p = path.trim();
-    p.strip_prefix("/bodyset/")
-        .or_else(|| p.strip_prefix("/"))
-        .unwrap_or(p)
+    let mut p = path.trim();
+    while let Some(rest) = p.strip_prefix("../") {
+        p = rest;
+    }
+    let p = p.strip_prefix('/').unwrap_or(p);
+    if let Some(body) = p.strip_prefix("bodyset/") {
+        return body;
+    }
+    match p.split('/').collect::<Vec<_>>().as_slice() {
+        ["jointset", _joint, frame] => frame,
+        _ => p,
+    }
+}
+
+/// The values a body can have, by our choice (OpenSim checks none of
+/// these): a value outside `lo ..= hi` (in `unit`) is an error naming it.
+/// They are far beyond any human or animal model, and keep out the
+/// values that pass every finite-number check and leave every frame
+/// infeasible (a mass or gravity of 1e308).
+pub struct Limit {
+    /// What the value is, for the message (`a mass`).
+    pub what: &'static str,
+    /// The least, in `unit`.
+    pub lo: f64,
+    /// The largest, in `unit`.
+    pub hi: f64,
+    /// The unit.
+    pub unit: &'static str,
+}
+
+/// A body's mass: 0 to 10 000 kg (ours; massless bodies are merged).
+pub const MASS: Limit = Limit {
+    what: "a mass",
+    lo: 0.0,
+    hi: 1e4,
+    unit: "kg",
+};
+/// A principal moment of inertia: 0 to 10 000 kg·m² (ours).
+pub const INERTIA: Limit = Limit {
+    what: "a moment of inertia",
+    lo: 0.0,
+    hi: 1e4,
+    unit: "kg·m²",
+};
+/// A product of inertia: ±10 000 kg·m² (ours).
+pub const PRODUCT_OF_INERTIA: Limit = Limit {
+    what: "a product of inertia",
+    lo: -1e4,
+    hi: 1e4,
+    unit: "kg·m²",
+};
+/// A component of gravity: ±100 m/s², about ten g (ours).
+pub const GRAVITY: Limit = Limit {
+    what: "a gravity",
+    lo: -100.0,
+    hi: 100.0,
+    unit: "m/s²",
+};
+/// A position or length in a body (mass centre, frame origin, path
+/// point, wrap object size, muscle and tendon lengths): ±10 m (ours).
+pub const LENGTH: Limit = Limit {
+    what: "a length or position",
+    lo: -10.0,
+    hi: 10.0,
+    unit: "m",
+};
+/// A muscle's maximum isometric force: up to 1 000 000 N (ours).
+pub const FORCE: Limit = Limit {
+    what: "a muscle force",
+    lo: f64::MIN,
+    hi: 1e6,
+    unit: "N",
+};
+
+/// A number for a message: plain, or in exponent form when very large or
+/// small.
+fn show(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The refusal of a model in a format before OpenSim 4.0, with the remedy:
+/// OpenSim 4 upgrades a model when it loads it and writes the 4.x format
+/// when it saves it.
+fn old_format(file: &str, version: i64) -> String {
+    let release = if version >= 10000 {
+        format!("OpenSim {}.x model (Version {version})", version / 10000)
+    } else {
+        format!("OpenSim model of an unknown version (Version {version})")
+    };
+    let upgraded = match file.strip_suffix(".osim") {
+        Some(stem) => format!("{stem}_v4.osim"),
+        None => format!("{file}_v4.osim"),
+    };
+    format!(
+        "{release}; wmido reads OpenSim 4.0 and later (Version >= 40000); OpenSim 4 upgrades it when it loads and saves it: python -c \"import opensim as o; o.Model('{file}').printToXML('{upgraded}')\""
+    )
 }
 
 /// Parses the text of an `.osim` file; `file` names it in errors.
@@ -337,7 +556,11 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         field: "XML".into(),
         message: e.to_string(),
     })?;
-    let r = Reader { file, doc: &doc };
+    let r = Reader {
+        file,
+        doc: &doc,
+        found: Default::default(),
+    };
     let root = doc.root_element();
     if root.tag_name().name() != "OpenSimDocument" {
         return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
@@ -347,15 +570,11 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         .and_then(|v| v.trim().parse().ok())
         .unwrap_or(0);
     if version < 40000 {
-        return Err(r.err(
-            root,
-            "OpenSimDocument/Version",
-            format!("OpenSim 4.0 XML (Version >= 40000) expected, got {version}"),
-        ));
+        return Err(r.err(root, "OpenSimDocument/Version", old_format(file, version)));
     }
     let model = r.need(root, "Model")?;
     let name = r.name(model)?;
-    let gravity = r.fixed::<3>(model, "gravity")?;
+    let gravity = r.bound(model, "gravity", r.fixed::<3>(model, "gravity")?, &GRAVITY)?;
     let mut out = OsimModel {
         name,
         gravity,
@@ -370,20 +589,24 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
             "BodySet" => {
                 for b in r.objects(part) {
                     if b.tag_name().name() != "Body" {
-                        return Err(r.unsupported(b, "body type"));
+                        r.unsupported(b, "body type");
+                        continue;
                     }
                     read_body(&r, b, &mut out)?;
                 }
             }
             "JointSet" => {
                 for j in r.objects(part) {
-                    out.joints.push(read_joint(&r, j)?);
+                    if let Some(j) = r.tolerate(read_joint(&r, j))? {
+                        out.joints.push(j);
+                    }
                 }
             }
             "ForceSet" => {
                 for f in r.objects(part) {
                     if f.tag_name().name() != "Thelen2003Muscle" {
-                        return Err(r.unsupported(f, "force"));
+                        r.unsupported(f, "force");
+                        continue;
                     }
                     let applies = r
                         .child(f, "appliesForce")
@@ -393,12 +616,14 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
                             .push(format!("{} (appliesForce false)", Reader::what(f)));
                         continue;
                     }
-                    out.muscles.push(read_muscle(&r, f)?);
+                    if let Some(m) = r.tolerate(read_muscle(&r, f))? {
+                        out.muscles.push(m);
+                    }
                 }
             }
             "ConstraintSet" | "ContactGeometrySet" => {
-                if let Some(c) = r.objects(part).first() {
-                    return Err(r.unsupported(*c, "element"));
+                for c in r.objects(part) {
+                    r.unsupported(c, "element");
                 }
             }
             "MarkerSet" | "ControllerSet" | "ProbeSet" | "ComponentSet" => {
@@ -411,7 +636,10 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
             _ => {}
         }
     }
-    Ok(out)
+    match r.report() {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
 }
 
 /// Reads an `.osim` file.
@@ -427,9 +655,14 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
     let name = r.name(b)?;
     out.bodies.push(OsimBody {
         name: name.clone(),
-        mass: r.scalar(b, "mass")?,
-        mass_center: r.fixed::<3>(b, "mass_center")?,
-        inertia: r.fixed::<6>(b, "inertia")?,
+        mass: r.bound(b, "mass", [r.scalar(b, "mass")?], &MASS)?[0],
+        mass_center: r.bound(b, "mass_center", r.fixed::<3>(b, "mass_center")?, &LENGTH)?,
+        inertia: {
+            let i = r.fixed::<6>(b, "inertia")?;
+            r.bound(b, "inertia", [i[0], i[1], i[2]], &INERTIA)?;
+            r.bound(b, "inertia", [i[3], i[4], i[5]], &PRODUCT_OF_INERTIA)?;
+            i
+        },
         line: r.line(b),
     });
     if let Some(set) = r.child(b, "WrapObjectSet") {
@@ -443,16 +676,19 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
             }
             let shape = match w.tag_name().name() {
                 "WrapCylinder" => WrapShape::Cylinder {
-                    radius: r.scalar(w, "radius")?,
-                    length: r.scalar(w, "length")?,
+                    radius: r.bound(w, "radius", [r.scalar(w, "radius")?], &LENGTH)?[0],
+                    length: r.bound(w, "length", [r.scalar(w, "length")?], &LENGTH)?[0],
                 },
                 "WrapEllipsoid" => WrapShape::Ellipsoid {
-                    radii: r.fixed::<3>(w, "dimensions")?,
+                    radii: r.bound(w, "dimensions", r.fixed::<3>(w, "dimensions")?, &LENGTH)?,
                 },
                 "WrapSphere" => WrapShape::Sphere {
-                    radius: r.scalar(w, "radius")?,
+                    radius: r.bound(w, "radius", [r.scalar(w, "radius")?], &LENGTH)?[0],
                 },
-                _ => return Err(r.unsupported(w, "wrap object")),
+                _ => {
+                    r.unsupported(w, "wrap object");
+                    continue;
+                }
             };
             let positive = match shape {
                 WrapShape::Cylinder { radius, length } => radius > 0.0 && length > 0.0,
@@ -477,7 +713,12 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
                 body: name.clone(),
                 shape,
                 xyz_body_rotation: r.fixed_or(w, "xyz_body_rotation", [0.0; 3])?,
-                translation: r.fixed_or(w, "translation", [0.0; 3])?,
+                translation: r.bound(
+                    w,
+                    "translation",
+                    r.fixed_or(w, "translation", [0.0; 3])?,
+                    &LENGTH,
+                )?,
                 quadrant,
                 line: r.line(w),
             });
@@ -489,6 +730,7 @@ fn read_body(r: &Reader, b: Node, out: &mut OsimModel) -> Result<(), FileError> 
 fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     let name = r.name(j)?;
     let what = Reader::what(j);
+    let mut unsupported: Option<FileError> = None;
     let kind = match j.tag_name().name() {
         "WeldJoint" => OsimJointKind::Weld,
         "PinJoint" => OsimJointKind::Pin,
@@ -513,7 +755,13 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
                             format!("no `{name}`"),
                         )
                     })?;
-                axes.push(read_transform_axis(r, ta, &what)?);
+                match r.tolerate(read_transform_axis(r, ta, &what))? {
+                    Some(a) => axes.push(a),
+                    None => unsupported = r.found.borrow().last().map(|u| u.error.clone()),
+                }
+            }
+            if axes.len() != 6 {
+                return Err(unsupported.expect("an unsupported function"));
             }
             let t: [TransformAxis; 6] = axes.try_into().expect("six axes");
             let [r1, r2, r3, t1, t2, t3] = t;
@@ -529,14 +777,20 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     if let Some(fs) = r.child(j, "frames") {
         for f in fs.children().filter(|c| c.is_element()) {
             if f.tag_name().name() != "PhysicalOffsetFrame" {
-                return Err(r.unsupported(f, "frame"));
+                unsupported.get_or_insert(r.unsupported(f, "frame"));
+                continue;
             }
             let parent = r.need(f, "socket_parent")?;
             frames.insert(
                 r.name(f)?,
                 OffsetFrame {
                     body: socket_name(Reader::text(parent)).to_string(),
-                    translation: r.fixed::<3>(f, "translation")?,
+                    translation: r.bound(
+                        f,
+                        "translation",
+                        r.fixed::<3>(f, "translation")?,
+                        &LENGTH,
+                    )?,
                     orientation: r.fixed::<3>(f, "orientation")?,
                 },
             );
@@ -560,23 +814,36 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
             if r.child(c, "locked")
                 .is_some_and(|n| Reader::text(n) == "true")
             {
-                return Err(r.err(
+                let e = r.err(
                     c,
                     format!("{}/locked", Reader::what(c)),
                     "locked coordinates are not supported",
+                );
+                unsupported.get_or_insert(r.record(
+                    "locked Coordinate".into(),
+                    c.attribute("name"),
+                    e,
                 ));
             }
             if let Some(p) = r.child(c, "prescribed_function") {
                 if p.children().any(|n| n.is_element()) {
-                    return Err(r.err(
+                    let e = r.err(
                         p,
                         format!("{}/prescribed_function", Reader::what(c)),
                         "prescribed coordinates are not supported",
+                    );
+                    unsupported.get_or_insert(r.record(
+                        "prescribed Coordinate".into(),
+                        c.attribute("name"),
+                        e,
                     ));
                 }
             }
             coordinates.push(cname);
         }
+    }
+    if let Some(e) = unsupported {
+        return Err(e);
     }
     Ok(OsimJoint {
         name,
@@ -617,7 +884,21 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
             (c[0], c[1])
         }
         "Constant" => (0.0, r.scalar(func, "value")?),
-        _ => return Err(r.unsupported(func, "function")),
+        _ => {
+            // the function's own name is `function`: name it by its axis
+            let e = r.err(
+                func,
+                Reader::what(func),
+                format!("unsupported function `{}`", func.tag_name().name()),
+            );
+            let jname = joint.split('`').nth(1).unwrap_or(joint);
+            let axis = format!("{jname}/{}", ta.attribute("name").unwrap_or("?"));
+            return Err(r.record(
+                format!("function `{}`", func.tag_name().name()),
+                Some(axis.as_str()),
+                e,
+            ));
+        }
     };
     if coords.is_empty() && slope != 0.0 {
         return Err(r.err(ta, &field, "a LinearFunction needs a coordinate"));
@@ -642,18 +923,23 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let name = r.name(m)?;
     let what = Reader::what(m);
     let path = r.need(m, "GeometryPath")?;
+    let mut unsupported: Option<FileError> = None;
     let mut points = Vec::new();
     if let Some(set) = r.child(path, "PathPointSet") {
         for p in r.objects(set) {
             if p.tag_name().name() != "PathPoint" {
-                return Err(r.unsupported(p, "path point"));
+                unsupported.get_or_insert(r.unsupported(p, "path point"));
+                continue;
             }
             let frame = r.need(p, "socket_parent_frame")?;
             points.push((
                 socket_name(Reader::text(frame)).to_string(),
-                r.fixed::<3>(p, "location")?,
+                r.bound(p, "location", r.fixed::<3>(p, "location")?, &LENGTH)?,
             ));
         }
+    }
+    if let Some(e) = unsupported {
+        return Err(e);
     }
     if points.len() < 2 {
         return Err(r.err(
@@ -666,7 +952,8 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     if let Some(set) = r.child(path, "PathWrapSet") {
         for w in r.objects(set) {
             if w.tag_name().name() != "PathWrap" {
-                return Err(r.unsupported(w, "path wrap"));
+                unsupported.get_or_insert(r.unsupported(w, "path wrap"));
+                continue;
             }
             let object = Reader::text(r.need(w, "wrap_object")?).to_string();
             let method = r
@@ -689,12 +976,14 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
             });
         }
     }
-    let get = |tag: &str| r.scalar(m, tag);
+    let get = |tag: &str, limit: &Limit| {
+        Ok::<_, FileError>(r.bound(m, tag, [r.scalar(m, tag)?], limit)?[0])
+    };
     let muscle = OsimMuscle {
         name,
-        max_isometric_force: get("max_isometric_force")?,
-        optimal_fiber_length: get("optimal_fiber_length")?,
-        tendon_slack_length: get("tendon_slack_length")?,
+        max_isometric_force: get("max_isometric_force", &FORCE)?,
+        optimal_fiber_length: get("optimal_fiber_length", &LENGTH)?,
+        tendon_slack_length: get("tendon_slack_length", &LENGTH)?,
         pennation_angle_at_optimal: r.scalar_or(m, "pennation_angle_at_optimal", 0.0)?,
         max_contraction_velocity: r.scalar_or(m, "max_contraction_velocity", 10.0)?,
         fmax_muscle_strain: r.scalar_or(m, "FmaxMuscleStrain", 0.6)?,
@@ -726,6 +1015,40 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
         ));
     }
     Ok(muscle)
+}
+
+/// The value, or `None` with its error noted in `problems`.
+fn keep<T>(r: Result<T, FileError>, problems: &mut Vec<FileError>) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            problems.push(e);
+            None
+        }
+    }
+}
+
+/// The one error for `problems` (not empty): the problem itself if it
+/// is alone, else all of them in file order, each with its line.
+fn one_report(file: &str, mut problems: Vec<FileError>) -> FileError {
+    if problems.len() == 1 {
+        return problems.remove(0);
+    }
+    problems.sort_by_key(|e| e.line);
+    let each: Vec<String> = problems
+        .iter()
+        .map(|e| format!("line {}: {}: {}", e.line, e.field, e.message))
+        .collect();
+    FileError {
+        file: file.to_string(),
+        line: problems[0].line,
+        field: "unsupported model".into(),
+        message: format!(
+            "{} parts wmido cannot represent, nothing read: {}",
+            problems.len(),
+            each.join("; ")
+        ),
+    }
 }
 
 /// Specific tension used to give imported muscles a PCSA (`F0 / σ`) and a
@@ -773,24 +1096,32 @@ pub fn to_model_file(
         bodies: osim.bodies.iter().map(|b| (b.name.as_str(), b)).collect(),
         place: BTreeMap::new(),
     };
-    import.check_frames()?;
+    // what the wmido model cannot represent, all of it in one report
+    let mut problems = Vec::new();
+    let frames = import.check_frames();
+    let unknown = frames.iter().any(|e| e.message.starts_with("unknown body"));
+    problems.extend(frames);
+    if unknown {
+        return Err(one_report(file, problems));
+    }
     let kept_joints = import.place_bodies()?;
     let mut model_bodies = Vec::new();
     let mut model_joints = Vec::new();
     for j in &kept_joints {
-        model_bodies.push(import.body(j)?);
-        model_joints.push(import.joint(j)?);
+        model_bodies.extend(keep(import.body(j), &mut problems));
+        model_joints.extend(keep(import.joint(j), &mut problems));
     }
-    let wrap_objects = osim
-        .wrap_objects
-        .iter()
-        .map(|w| import.wrap_object(w))
-        .collect::<Result<Vec<_>, _>>()?;
-    let muscles = osim
-        .muscles
-        .iter()
-        .map(|m| import.muscle(m))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut wrap_objects = Vec::new();
+    for w in &osim.wrap_objects {
+        wrap_objects.extend(keep(import.wrap_object(w), &mut problems));
+    }
+    let mut muscles = Vec::new();
+    for m in &osim.muscles {
+        muscles.extend(keep(import.muscle(m), &mut problems));
+    }
+    if !problems.is_empty() {
+        return Err(one_report(file, problems));
+    }
     let model = ModelFile {
         model: ModelHeader {
             name: osim.name.clone(),
@@ -848,20 +1179,22 @@ impl<'o> Import<'o> {
         Some(format!("OpenSim model {}: {what}", self.file))
     }
 
-    /// Every joint frame without orientation, on a known body.
-    fn check_frames(&self) -> Result<(), FileError> {
+    /// Every joint frame without orientation, on a known body: the
+    /// frames that are not.
+    fn check_frames(&self) -> Vec<FileError> {
         let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
+        let mut out = Vec::new();
         for j in &self.osim.joints {
             for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
                 if !zero(&f.orientation) {
-                    return Err(self.err(
+                    out.push(self.err(
                         j.line,
                         format!("Joint `{}`/{which} frame", j.name),
                         "offset frames with an orientation are not supported".into(),
                     ));
                 }
                 if f.body != "ground" && !self.bodies.contains_key(f.body.as_str()) {
-                    return Err(self.err(
+                    out.push(self.err(
                         j.line,
                         format!("Joint `{}`/{which} frame", j.name),
                         format!("unknown body or frame `{}`", f.body),
@@ -869,7 +1202,7 @@ impl<'o> Import<'o> {
                 }
             }
         }
-        Ok(())
+        out
     }
 
     /// Walks the joint tree from the ground and places every body: merged
