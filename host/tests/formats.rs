@@ -5,7 +5,9 @@
 //! `../shared/opensim`); without them a test prints why and passes, except
 //! under `CI=true`.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 
 use wmido::formats::motion::{parse_motion, MotionReader};
 use wmido::formats::osim::{parse_osim, to_model_file};
@@ -13,21 +15,7 @@ use wmido::pipeline::inverse_dynamics::joint_moments;
 use wmido::pipeline::prepare::PrepareOptions;
 
 fn data() -> Option<PathBuf> {
-    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
-    let arm = dir.join("arm26");
-    if arm.join("arm26.osim").is_file() {
-        return Some(arm);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
-            arm.display()
-        );
-    }
-    eprintln!("skipped: no OpenSim data at {}", arm.display());
-    None
+    common::arm26_dir()
 }
 
 /// arm26's model and motion, as text.

@@ -7,6 +7,8 @@
 //! them a test prints why and passes, except under `CI=true`, where a
 //! missing folder fails.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use wmido::biomech::assembly::{Assembler, ForceModel};
@@ -18,21 +20,7 @@ use wmido::pipeline::smoothing::Derivatives;
 use wmido_core::{Criterion, Method};
 
 fn data() -> Option<PathBuf> {
-    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
-    let arm = dir.join("arm26");
-    if arm.join("arm26.osim").is_file() {
-        return Some(arm);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
-            arm.display()
-        );
-    }
-    eprintln!("skipped: no OpenSim data at {}", arm.display());
-    None
+    common::arm26_dir()
 }
 
 fn arm26(dir: &Path) -> wmido::formats::model::ModelFile {

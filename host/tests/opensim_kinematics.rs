@@ -10,6 +10,8 @@
 //! coordinate. Without the model a test prints why and passes, except under
 //! `CI=true`, where a missing folder fails.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -60,20 +62,7 @@ fn reference_dir(model: &str) -> PathBuf {
 }
 
 fn data() -> Option<PathBuf> {
-    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
-    if dir.join("arm26/arm26.osim").is_file() {
-        return Some(dir);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!(
-            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
-            dir.display()
-        );
-    }
-    eprintln!("skipped: no OpenSim data at {}", dir.display());
-    None
+    common::opensim_data()
 }
 
 /// A reference CSV: its `#` header lines, column names and rows of fields.

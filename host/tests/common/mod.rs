@@ -1,0 +1,30 @@
+//! What the OpenSim test files share: where the OpenSim data are.
+
+use std::path::{Path, PathBuf};
+
+/// The OpenSim data folder (`$WMIDO_OPENSIM_DATA`, default
+/// `../shared/opensim` beside the checkout), when it holds arm26. Without
+/// it a test prints why and passes, except under `CI=true`, where it panics:
+/// CI has the data, so their absence is a fault, not a skip.
+pub fn opensim_data() -> Option<PathBuf> {
+    let dir = std::env::var_os("WMIDO_OPENSIM_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/opensim"));
+    if dir.join("arm26/arm26.osim").is_file() {
+        return Some(dir);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "OpenSim reference data not found at {} (set WMIDO_OPENSIM_DATA)",
+            dir.display()
+        );
+    }
+    eprintln!("skipped: no OpenSim data at {}", dir.display());
+    None
+}
+
+/// arm26's folder in [`opensim_data`].
+#[allow(dead_code)] // not every test file uses it
+pub fn arm26_dir() -> Option<PathBuf> {
+    opensim_data().map(|d| d.join("arm26"))
+}
