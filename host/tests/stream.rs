@@ -16,7 +16,7 @@ use wmido::formats::output::Table;
 use wmido::formats::plot::{heatmap, lines, Line};
 use wmido::pipeline::prepare::{prepare, PrepareOptions, Problem};
 use wmido::pipeline::smoothing::smooth_and_differentiate;
-use wmido::pipeline::solve::{run, MethodKind, SolveOptions};
+use wmido::pipeline::solve::{run, MethodKind, SolveOptions, FRAME_COLUMNS, GH_COLUMNS};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 fn models() -> PathBuf {
@@ -78,23 +78,10 @@ fn whole_series_files() -> Vec<(String, Vec<u8>)> {
         ..Default::default()
     };
     let names = p.bundle_names.clone();
+    // the default model has a glenoid
     let mut reaction_labels: Vec<String> = p.reaction_labels.clone();
-    for l in [
-        "gh_magnitude",
-        "gh_normal",
-        "gh_anterior",
-        "gh_posterior",
-        "gh_superior",
-        "gh_inferior",
-        "gh_ratio_anterior",
-        "gh_ratio_posterior",
-        "gh_ratio_superior",
-        "gh_ratio_inferior",
-        "status",
-        "iterations",
-        "window",
-    ] {
-        reaction_labels.push(l.into());
+    for l in GH_COLUMNS.iter().chain(&FRAME_COLUMNS) {
+        reaction_labels.push(l.to_string());
     }
     let mut tables = [
         table("activations", names.clone()),

@@ -414,13 +414,37 @@ fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
     let mut reactions = 0;
     for sb in skeleton.bodies() {
         reaction_start.push(reactions);
-        reactions += match sb.joint.motion.kind() {
-            JointKind::Spherical => 3,
-            JointKind::Hinge => 5,
-            JointKind::Weld => 6,
-        };
+        reactions += reaction_components(sb.joint.motion.kind()).len();
     }
     (reaction_start, reactions)
+}
+
+/// The reaction components a joint of `kind` transmits, in column order,
+/// as they end a column's label (see [`Assembler::reaction_labels`]): three
+/// forces along the ground axes, then a hinge's two couples perpendicular
+/// to its axis or a weld's three about the ground axes.
+fn reaction_components(kind: JointKind) -> &'static [&'static str] {
+    const SPHERICAL: &[&str] = &["in_ground_fx", "in_ground_fy", "in_ground_fz"];
+    const HINGE: &[&str] = &[
+        "in_ground_fx",
+        "in_ground_fy",
+        "in_ground_fz",
+        "m_perp1",
+        "m_perp2",
+    ];
+    const WELD: &[&str] = &[
+        "in_ground_fx",
+        "in_ground_fy",
+        "in_ground_fz",
+        "in_ground_mx",
+        "in_ground_my",
+        "in_ground_mz",
+    ];
+    match kind {
+        JointKind::Spherical => SPHERICAL,
+        JointKind::Hinge => HINGE,
+        JointKind::Weld => WELD,
+    }
 }
 
 /// The model's contacts (their bodies must move).
@@ -604,22 +628,16 @@ impl Assembler {
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
         for b in self.skeleton.bodies() {
-            let stem = format!("{}_on_{}", b.joint.name, b.name);
-            labels.extend(["fx", "fy", "fz"].map(|c| format!("{stem}_in_ground_{c}")));
-            match b.joint.motion.kind() {
-                JointKind::Spherical => {}
-                JointKind::Hinge => {
-                    labels.extend(["m_perp1", "m_perp2"].map(|c| format!("{stem}_{c}")));
-                }
-                JointKind::Weld => {
-                    labels.extend(["mx", "my", "mz"].map(|c| format!("{stem}_in_ground_{c}")));
-                }
-            }
+            let components = reaction_components(b.joint.motion.kind());
+            labels.extend(
+                components
+                    .iter()
+                    .map(|c| format!("{}_on_{}_{c}", b.joint.name, b.name)),
+            );
         }
         for c in &self.contacts {
             labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
         }
-        debug_assert_eq!(labels.len(), self.reactions);
         labels
     }
 

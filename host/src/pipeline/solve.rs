@@ -209,6 +209,26 @@ fn prepare_message(e: PrepareError, motion_name: &str) -> String {
     }
 }
 
+/// The reaction table's GH columns (a model with a glenoid): the GH force's
+/// magnitude, compressive and four shear components (N), and the four
+/// shear-to-compression ratios.
+pub const GH_COLUMNS: [&str; 10] = [
+    "gh_magnitude",
+    "gh_normal",
+    "gh_anterior",
+    "gh_posterior",
+    "gh_superior",
+    "gh_inferior",
+    "gh_ratio_anterior",
+    "gh_ratio_posterior",
+    "gh_ratio_superior",
+    "gh_ratio_inferior",
+];
+
+/// The reaction table's last columns: each frame's window status,
+/// iterations and window index.
+pub const FRAME_COLUMNS: [&str; 3] = ["status", "iterations", "window"];
+
 /// The output tables' labels: activations, excitations, muscle forces (a
 /// column per bundle), reactions.
 fn table_labels(problem: &Problem) -> [(&'static str, Vec<String>); 4] {
@@ -216,30 +236,14 @@ fn table_labels(problem: &Problem) -> [(&'static str, Vec<String>); 4] {
         .reaction_labels
         .iter()
         .cloned()
-        .chain(if problem.gh.is_some() {
-            vec![
-                "gh_magnitude",
-                "gh_normal",
-                "gh_anterior",
-                "gh_posterior",
-                "gh_superior",
-                "gh_inferior",
-                "gh_ratio_anterior",
-                "gh_ratio_posterior",
-                "gh_ratio_superior",
-                "gh_ratio_inferior",
-            ]
-            .into_iter()
-            .map(String::from)
-            .collect()
-        } else {
-            Vec::new()
-        })
-        .chain([
-            "status".to_string(),
-            "iterations".to_string(),
-            "window".to_string(),
-        ])
+        .chain(
+            problem
+                .gh
+                .map_or(&[][..], |_| &GH_COLUMNS[..])
+                .iter()
+                .chain(&FRAME_COLUMNS)
+                .map(|c| c.to_string()),
+        )
         .collect();
     [
         ("activations", problem.bundle_names.clone()),
