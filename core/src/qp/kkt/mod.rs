@@ -67,16 +67,6 @@ pub(crate) struct Kkt<'w> {
     couples_any: bool,
 }
 
-impl Kkt<'_> {
-    /// Storage the Newton system takes.
-    pub(crate) const fn lens(s: &Sizes) -> Lens {
-        Weights::lens(s)
-            .add(Vectors::lens(s))
-            .add(Riccati::lens(s))
-            .add(Schur::lens(s))
-    }
-}
-
 impl<'w> Kkt<'w> {
     /// Cuts the Newton system's storage from `rest`.
     pub(crate) fn carve(rest: &mut Rest<'w>, s: &Sizes) -> Self {
@@ -89,9 +79,7 @@ impl<'w> Kkt<'w> {
             couples_any: false,
         }
     }
-}
 
-impl<'w> Kkt<'w> {
     /// Chooses the backend for the window (`kd` after the reduction) and
     /// hands it the factor storage.
     pub(crate) fn choose(&mut self, kd: &KktData<'_>, factorization: Factorization) -> KktBackend {
@@ -112,6 +100,14 @@ impl<'w> Kkt<'w> {
 }
 
 impl Kkt<'_> {
+    /// Storage the Newton system takes.
+    pub(crate) const fn lens(s: &Sizes) -> Lens {
+        Weights::lens(s)
+            .add(Vectors::lens(s))
+            .add(Riccati::lens(s))
+            .add(Schur::lens(s))
+    }
+
     /// Sets the weights for the current iterate ([`Weights::update`]).
     pub(crate) fn update_weights(&mut self, kd: &KktData<'_>) {
         self.weights.update(kd, self.backend);
