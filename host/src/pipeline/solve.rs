@@ -17,7 +17,9 @@ use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
+use wmido_core::{
+    ActivationDynamics, Criterion, Frame, FrameResult, MarchStats, Marcher, Method, SolveStatus,
+};
 
 use crate::formats::motion::open_motion;
 use crate::formats::output::{write_atomic, TableWriter};
@@ -25,6 +27,7 @@ use crate::formats::plot::{Envelope, HeatmapBins, Trace};
 use crate::formats::spool::Storage;
 use crate::pipeline::input::{locate, Located};
 use crate::pipeline::prepare::{FrameStream, PrepareError, PrepareOptions, Problem};
+use crate::reference::clarabel::ClarabelWindows;
 
 /// Which method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -206,6 +209,41 @@ fn prepare_message(e: PrepareError, motion_name: &str) -> String {
             e.to_string()
         }
         e => format!("{motion_name}: {e}"),
+    }
+}
+
+/// The marcher of a run: the core's, or one whose windows clarabel solves
+/// (`--solver clarabel`). One per run, so the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum Windows<'m, 'w> {
+    Core(Marcher<'m, 'w>),
+    Clarabel(Marcher<'m, 'w, ClarabelWindows>),
+}
+
+impl Windows<'_, '_> {
+    fn push(
+        &mut self,
+        frame: &Frame<'_>,
+        sink: &mut impl FnMut(&FrameResult<'_>),
+    ) -> Result<(), wmido_core::Error> {
+        match self {
+            Windows::Core(m) => m.push(frame, sink),
+            Windows::Clarabel(m) => m.push(frame, sink),
+        }
+    }
+
+    fn finish(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
+        match self {
+            Windows::Core(m) => m.finish(sink),
+            Windows::Clarabel(m) => m.finish(sink),
+        }
+    }
+
+    fn stats(&self) -> MarchStats {
+        match self {
+            Windows::Core(m) => *m.stats(),
+            Windows::Clarabel(m) => *m.stats(),
+        }
     }
 }
 
@@ -585,8 +623,19 @@ fn march(
         .into_iter()
         .map(|(table, labels)| TableWriter::create(&opts.out, table, labels, n))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut ws = problem.workspace(&method);
-    let mut marcher = problem.marcher(criterion, method, &mut ws)?;
+    // the windows' solver: the core, or clarabel (the reference); only the
+    // one used is built
+    let mut ws = if opts.clarabel {
+        Default::default()
+    } else {
+        problem.workspace(&method)
+    };
+    let mut reference_ws = Vec::new();
+    let mut marcher = if opts.clarabel {
+        Windows::Clarabel(problem.reference_marcher(criterion, method, &mut reference_ws)?)
+    } else {
+        Windows::Core(problem.marcher(criterion, method, &mut ws)?)
+    };
     // the plots compare with SO (the same optimum as any method without
     // activation dynamics), solved alongside on the same frames
     let without = opts.plots && method.activation_dynamics.is_some();
@@ -606,12 +655,6 @@ fn march(
         opts.plots.then(|| PlotData::new(problem, n, without)),
     );
     let bar = progress_bar(n, opts.quiet);
-    let mut reference_ws = Vec::new();
-    let mut reference = if opts.clarabel {
-        Some(problem.reference_marcher(criterion, method, &mut reference_ws)?)
-    } else {
-        None
-    };
     let started = Instant::now();
     let mut solving = Duration::ZERO;
     let mut interrupted = false;
@@ -627,11 +670,9 @@ fn march(
         let frame = Problem::frame(time, &assembled);
         sink.elevations.push_back(assembled.elevation_deg);
         let t = Instant::now();
-        match reference.as_mut() {
-            Some(m) => m.push(&frame, &mut |r| sink.take(r)),
-            None => marcher.push(&frame, &mut |r| sink.take(r)),
-        }
-        .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
+        marcher
+            .push(&frame, &mut |r| sink.take(r))
+            .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
         solving += t.elapsed();
         if let Some(so) = so.as_mut() {
             so.push(&frame, &mut |r| {
@@ -651,10 +692,7 @@ fn march(
     }
     if !interrupted {
         let t = Instant::now();
-        match reference.as_mut() {
-            Some(m) => m.finish(&mut |r| sink.take(r)),
-            None => marcher.finish(&mut |r| sink.take(r)),
-        }
+        marcher.finish(&mut |r| sink.take(r));
         solving += t.elapsed();
         if let Some(so) = so.as_mut() {
             so.finish(&mut |r| {
@@ -669,10 +707,7 @@ fn march(
     }
     bar.finish_and_clear();
     let wall = solving.as_secs_f64();
-    let stats = match &reference {
-        Some(m) => *m.stats(),
-        None => *marcher.stats(),
-    };
+    let stats = marcher.stats();
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }
