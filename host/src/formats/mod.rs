@@ -3,6 +3,7 @@
 
 pub mod default_model;
 pub mod file_error;
+pub mod function;
 pub mod model;
 pub mod motion;
 pub mod osim;
