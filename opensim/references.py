@@ -60,6 +60,10 @@ MODELS = [
 # combined poses: every swept coordinate at this fraction of its range,
 # alternating with 1 - fraction from one coordinate to the next
 COMBINED = [0.25, 0.5, 0.8, 0.1]
+# Further references, each computed by a module of its own beside this one:
+# (folder under host/tests/opensim_ref, compute(out_dir) -> file names
+# written there). Each module reuses header() and fmt() from here.
+EXTRA = []
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 
@@ -227,9 +231,10 @@ def main(argv):
         return 2
     tmp = tempfile.mkdtemp(prefix="wmido-opensim-ref-") if check else None
     failures = []
-    for name, rel, samples, muscles, sparse in MODELS:
+    jobs = [(name, lambda out, m=m: compute(*m, out)) for m in MODELS for name in [m[0]]]
+    for name, job in jobs + EXTRA:
         out = os.path.join(tmp, name) if check else os.path.join(OUT, name)
-        files = compute(name, rel, samples, muscles, sparse, out)
+        files = job(out)
         for fname in files:
             if check:
                 d = compare(os.path.join(OUT, name, fname), os.path.join(out, fname))

@@ -25,6 +25,7 @@ use std::path::Path;
 use roxmltree::{Document, Node};
 
 use crate::formats::file_error::{read_text, FileError};
+use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
     Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
@@ -878,27 +879,17 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
         .children()
         .find(|c| c.is_element() && !matches!(c.tag_name().name(), "axis" | "coordinates"))
         .ok_or_else(|| r.err(ta, &field, "no function"))?;
-    let (slope, intercept) = match func.tag_name().name() {
-        "LinearFunction" => {
-            let c = r.fixed::<2>(func, "coefficients")?;
-            (c[0], c[1])
-        }
-        "Constant" => (0.0, r.scalar(func, "value")?),
-        _ => {
-            // the function's own name is `function`: name it by its axis
-            let e = r.err(
-                func,
-                Reader::what(func),
-                format!("unsupported function `{}`", func.tag_name().name()),
-            );
-            let jname = joint.split('`').nth(1).unwrap_or(joint);
-            let axis = format!("{jname}/{}", ta.attribute("name").unwrap_or("?"));
-            return Err(r.record(
-                format!("function `{}`", func.tag_name().name()),
-                Some(axis.as_str()),
-                e,
-            ));
-        }
+    let jname = joint.split('`').nth(1).unwrap_or(joint);
+    let owner = format!("{jname}/{}", ta.attribute("name").unwrap_or("?"));
+    let f = read_function(r, func, &owner)?;
+    let Some((slope, intercept)) = f.as_linear() else {
+        let kind = func.tag_name().name();
+        let e = r.err(
+            func,
+            Reader::what(func),
+            format!("unsupported function `{kind}`"),
+        );
+        return Err(r.record(format!("function `{kind}`"), Some(owner.as_str()), e));
     };
     if coords.is_empty() && slope != 0.0 {
         return Err(r.err(ta, &field, "a LinearFunction needs a coordinate"));
@@ -917,6 +908,42 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
         slope,
         intercept,
     })
+}
+
+/// The function element `f` (any of OpenSim's kinds, nested in a
+/// `MultiplierFunction` as deep as it goes). `owner` names what holds it
+/// in messages (`CustomJoint \`knee_r\`/translation1`). A kind not read is
+/// recorded as unsupported (reading goes on to report them all).
+fn read_function(r: &Reader, f: Node, owner: &str) -> Result<Function, FileError> {
+    let field = format!("{owner}/{}", f.tag_name().name());
+    let checked = |v: Result<Function, String>| v.map_err(|m| r.err(f, &field, m));
+    match f.tag_name().name() {
+        "Constant" => checked(Function::constant(r.scalar_or(f, "value", 0.0)?)),
+        "LinearFunction" => {
+            let c = r.fixed_or::<2>(f, "coefficients", [1.0, 0.0])?;
+            checked(Function::linear(c[0], c[1]))
+        }
+        "PolynomialFunction" => {
+            let c = match r.child(f, "coefficients") {
+                Some(n) => r.numbers(n, f)?,
+                None => vec![1.0],
+            };
+            checked(Function::polynomial(c))
+        }
+        "MultiplierFunction" => {
+            let inner = r
+                .need(f, "function")?
+                .children()
+                .find(|c| c.is_element())
+                .ok_or_else(|| r.err(f, format!("{field}/function"), "no function"))?;
+            let g = read_function(r, inner, owner)?;
+            checked(Function::multiplier(r.scalar_or(f, "scale", 1.0)?, g))
+        }
+        kind => {
+            let e = r.err(f, &field, format!("unsupported function `{kind}`"));
+            Err(r.record(format!("function `{kind}`"), Some(owner), e))
+        }
+    }
 }
 
 fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
