@@ -35,6 +35,7 @@ beside the checkout).
 """
 
 import hashlib
+import importlib
 import os
 import sys
 import tempfile
@@ -60,10 +61,11 @@ MODELS = [
 # combined poses: every swept coordinate at this fraction of its range,
 # alternating with 1 - fraction from one coordinate to the next
 COMBINED = [0.25, 0.5, 0.8, 0.1]
-# Further references, each computed by a module of its own beside this one:
-# (folder under host/tests/opensim_ref, compute(out_dir) -> file names
-# written there). Each module reuses header() and fmt() from here.
-EXTRA = []
+# Further references, each computed by a module of its own beside this one,
+# imported by main(): the module's FOLDER (under host/tests/opensim_ref) and
+# compute(out_dir) -> the file names written there. Each module may import
+# this one (`import references as R`) for header(), fmt(), sha256(), DATA.
+EXTRA = ["ref_muscle_analysis"]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 
@@ -232,7 +234,10 @@ def main(argv):
     tmp = tempfile.mkdtemp(prefix="wmido-opensim-ref-") if check else None
     failures = []
     jobs = [(name, lambda out, m=m: compute(*m, out)) for m in MODELS for name in [m[0]]]
-    for name, job in jobs + EXTRA:
+    for module in EXTRA:
+        m = importlib.import_module(module)
+        jobs.append((m.FOLDER, m.compute))
+    for name, job in jobs:
         out = os.path.join(tmp, name) if check else os.path.join(OUT, name)
         files = job(out)
         for fname in files:

@@ -421,6 +421,7 @@ fn help_texts_describe_the_tool_and_each_subcommand() {
     for (sub, first) in [
         ("solve", "Solve a recording"),
         ("inverse-dynamics", "Joint moments along a motion"),
+        ("muscle-analysis", "Muscle–tendon lengths and moment arms"),
         ("compare", "The paper's Fig. 4 and Fig. 7"),
         ("export-frames", "Write frames of a model's default motion"),
         ("verify", "Check the core against clarabel"),
@@ -448,4 +449,58 @@ fn unknown_arguments_exit_2_with_one_line() {
         assert!(err.starts_with("wmido: "), "{args:?}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
+}
+
+/// `muscle-analysis` on the embedded default writes one length table and
+/// one moment-arm table per coordinate, every frame, a muscle per column;
+/// a motion that is not there is one line naming it, and nothing is
+/// written.
+#[test]
+fn muscle_analysis_writes_every_table_or_nothing() {
+    let out = out_dir("muscle-analysis");
+    let o = wmido()
+        .args(["muscle-analysis", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let length = read_motion(&out.join("MuscleAnalysis_Length.sto")).unwrap();
+    assert_eq!(length.time.len(), 701);
+    let n_muscles = length.names.len();
+    let mut tables = 0;
+    for e in std::fs::read_dir(&out).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if name.starts_with("MuscleAnalysis_MomentArm_") && name.ends_with(".sto") {
+            let t = read_motion(&p).unwrap();
+            assert_eq!(t.names, length.names, "{name}");
+            assert_eq!(t.time, length.time, "{name}");
+            tables += 1;
+        }
+    }
+    // lengths of a muscle are positive; the summary line counts the tables
+    assert!(length.values.iter().flatten().all(|&l| l > 0.0 && l < 1.0));
+    assert!(
+        stdout.starts_with(&format!(
+            "{n_muscles} muscles, {tables} coordinates, 701 frames"
+        )),
+        "{stdout}"
+    );
+    assert!(tables >= 10, "{tables} moment-arm tables");
+    assert_no_temporary(&out);
+    let _ = std::fs::remove_dir_all(&out);
+
+    let missing = wmido()
+        .args(["muscle-analysis", "--motion", "no-such.mot", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    let err = String::from_utf8(missing.stderr).unwrap();
+    assert!(
+        err.contains("no-such.mot") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!out.join("MuscleAnalysis_Length.sto").exists());
 }

@@ -13,6 +13,7 @@ mod compare;
 mod error;
 mod export_frames;
 mod inverse_dynamics;
+mod muscle_analysis;
 mod solve;
 mod verify;
 
@@ -46,6 +47,7 @@ struct Cli {
 enum Command {
     Solve(solve::Args),
     InverseDynamics(inverse_dynamics::Args),
+    MuscleAnalysis(muscle_analysis::Args),
     Compare(compare::Args),
     ExportFrames(export_frames::Args),
     Verify(verify::Args),
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
     let (name, result) = match cli.command {
         Command::Solve(a) => ("wmido solve", solve::run(a)),
         Command::InverseDynamics(a) => ("wmido inverse-dynamics", inverse_dynamics::run(a)),
+        Command::MuscleAnalysis(a) => ("wmido muscle-analysis", muscle_analysis::run(a)),
         Command::Compare(a) => ("wmido compare", compare::run(a)),
         Command::ExportFrames(a) => ("wmido export-frames", export_frames::run(a)),
         Command::Verify(a) => ("wmido verify", verify::run(a)),

@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::formats::model::{read_model, ModelFile};
-use crate::formats::motion::{read_motion, Motion};
-use crate::pipeline::prepare::{prepare, PrepareOptions};
+use crate::formats::motion::{open_motion, read_motion, Motion};
+use crate::formats::spool::Storage;
+use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
 
 /// The model file `path` names: the file itself, or the one `.toml` in
 /// the folder.
@@ -101,6 +102,43 @@ pub(crate) fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Loca
         motion: Some(motion_path),
         model_name: model_path.display().to_string(),
     })
+}
+
+/// The located model's motion streamed into a [`FrameStream`] (spools in
+/// temporary files): the motion file's rows, or the embedded default's.
+///
+/// # Errors
+/// The motion's own error (file, line, field), or the preparation's,
+/// naming the motion.
+pub(crate) fn frame_stream(
+    input: &Located,
+    options: &PrepareOptions,
+) -> Result<(Problem, FrameStream), String> {
+    let streamed = match &input.motion {
+        Some(p) => {
+            let rows = open_motion(p).map_err(|e| e.to_string())?;
+            FrameStream::new(&input.model, rows, options, Storage::TEMP_FILE)
+        }
+        None => FrameStream::new(
+            &input.model,
+            crate::formats::default_model::motion_reader()?,
+            options,
+            Storage::TEMP_FILE,
+        ),
+    };
+    streamed.map_err(|e| prepare_message(e, &input.motion_name))
+}
+
+/// A preprocessing error as one line: the motion file's own (file, line,
+/// field), or the motion's name and the problem.
+pub(crate) fn prepare_message(e: PrepareError, motion_name: &str) -> String {
+    match e {
+        PrepareError::Motion(e) => e.to_string(),
+        e @ PrepareError::MissingCoordinate { .. } if e.to_string().starts_with(motion_name) => {
+            e.to_string()
+        }
+        e => format!("{motion_name}: {e}"),
+    }
 }
 
 /// Reads a model (a file or folder; `None`: the embedded default) and a

@@ -6,6 +6,7 @@ pub mod compare;
 pub mod export;
 pub mod input;
 pub mod inverse_dynamics;
+pub mod muscle_analysis;
 pub mod prepare;
 pub mod smoothing;
 pub mod solve;

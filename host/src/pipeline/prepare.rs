@@ -462,6 +462,35 @@ impl FrameStream {
         self.coords.len() == 0
     }
 
+    /// Advances to the next frame without assembling it: its time (s),
+    /// then [`FrameStream::coordinates`] holds its smoothed coordinates;
+    /// `None` after the last. (What a kinematic analysis needs.)
+    ///
+    /// # Errors
+    /// A spool's I/O.
+    pub fn next_coordinates(&mut self) -> Result<Option<f64>, PrepareError> {
+        let t = self
+            .coords
+            .next(&mut self.q, &mut self.qd, &mut self.qdd)
+            .map_err(|e| PrepareError::Spool(e.to_string()))?;
+        if t.is_some() {
+            self.next += 1;
+        }
+        Ok(t)
+    }
+
+    /// The coordinates of the frame [`FrameStream::next_coordinates`] last
+    /// gave: `(q, q̇, q̈)` in the skeleton's coordinate order (rad or m,
+    /// per s, per s²).
+    pub fn coordinates(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.q, &self.qd, &self.qdd)
+    }
+
+    /// The model's assembler (skeleton, paths, forces).
+    pub fn assembler(&self) -> &Assembler {
+        &self.asm
+    }
+
     /// The next frame, with its time (s); `None` after the last.
     ///
     /// # Errors

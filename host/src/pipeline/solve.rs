@@ -21,12 +21,10 @@ use wmido_core::{
     ActivationDynamics, Criterion, Frame, FrameResult, MarchStats, Marcher, Method, SolveStatus,
 };
 
-use crate::formats::motion::open_motion;
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
-use crate::formats::spool::Storage;
-use crate::pipeline::input::{locate, Located};
-use crate::pipeline::prepare::{FrameStream, PrepareError, PrepareOptions, Problem};
+use crate::pipeline::input::{frame_stream, locate, prepare_message, Located};
+use crate::pipeline::prepare::{FrameStream, PrepareOptions, Problem};
 use crate::reference::clarabel::ClarabelWindows;
 
 /// Which method.
@@ -151,20 +149,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             ));
         }
     }
-    let prepare_error = |e| prepare_message(e, &input.motion_name);
-    let (problem, stream) = match &input.motion {
-        Some(p) => {
-            let rows = open_motion(p).map_err(|e| e.to_string())?;
-            FrameStream::new(&input.model, rows, &options, Storage::TEMP_FILE)
-        }
-        None => FrameStream::new(
-            &input.model,
-            crate::formats::default_model::motion_reader()?,
-            &options,
-            Storage::TEMP_FILE,
-        ),
-    }
-    .map_err(prepare_error)?;
+    let (problem, stream) = frame_stream(&input, &options)?;
     let n = stream.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
@@ -198,18 +183,6 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         let _ = std::fs::remove_dir(&opts.out);
     }
     result
-}
-
-/// A preprocessing error as one line: the motion file's own (file, line,
-/// field), or the motion's name and the problem.
-fn prepare_message(e: PrepareError, motion_name: &str) -> String {
-    match e {
-        PrepareError::Motion(e) => e.to_string(),
-        e @ PrepareError::MissingCoordinate { .. } if e.to_string().starts_with(motion_name) => {
-            e.to_string()
-        }
-        e => format!("{motion_name}: {e}"),
-    }
 }
 
 /// The marcher of a run: the core's, or one whose windows clarabel solves
