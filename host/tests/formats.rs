@@ -229,20 +229,22 @@ fn retag(text: &str, tag: &str, name: &str, new: &str) -> String {
 #[test]
 fn every_unsupported_element_in_one_report() {
     let Some((osim, _)) = texts() else { return };
-    let t = osim.replace("CustomJoint", "BallJoint");
-    let t = retag(&t, "PathPoint", "TRIlong-P2", "ConditionalPathPoint");
-    let t = retag(&t, "PathPoint", "BIClong-P1", "MovingPathPoint");
+    // kinds wmido does not read (an EllipsoidJoint; a path point type
+    // OpenSim 4 does not have)
+    let t = osim.replace("CustomJoint", "EllipsoidJoint");
+    let t = retag(&t, "PathPoint", "TRIlong-P2", "WrapPathPoint");
+    let t = retag(&t, "PathPoint", "BIClong-P1", "WrapPathPoint");
     let e = parse_osim(&t, "m.osim").unwrap_err();
     let (s, e1, e2) = (
-        line_of(&t, "<BallJoint name=\"r_shoulder\""),
-        line_of(&t, "<BallJoint name=\"r_elbow\""),
+        line_of(&t, "<EllipsoidJoint name=\"r_shoulder\""),
+        line_of(&t, "<EllipsoidJoint name=\"r_elbow\""),
         line_of(&t, "name=\"TRIlong-P2\""),
     );
     let b = line_of(&t, "name=\"BIClong-P1\"");
     assert_eq!((e.file.as_str(), e.line), ("m.osim", s));
     assert_eq!(e.field, "unsupported elements");
     let want = format!(
-        "4 unsupported elements of 3 kinds, nothing read: joint `BallJoint` ×2 (`r_shoulder` line {s}, `r_elbow` line {e1}); path point `ConditionalPathPoint` ×1 (`TRIlong-P2` line {e2}); path point `MovingPathPoint` ×1 (`BIClong-P1` line {b})"
+        "4 unsupported elements of 2 kinds, nothing read: joint `EllipsoidJoint` ×2 (`r_shoulder` line {s}, `r_elbow` line {e1}); path point `WrapPathPoint` ×2 (`TRIlong-P2` line {e2}, `BIClong-P1` line {b})"
     );
     assert_eq!(e.message, want);
     // locked coordinates, in every joint
@@ -267,12 +269,12 @@ fn every_unsupported_element_in_one_report() {
     assert!(e.message.contains("`r_shoulder/rotation1` line "), "{e}");
     assert!(e.message.contains("`r_elbow/rotation1` line "), "{e}");
     // one alone keeps its own message
-    let t = retag(&osim, "PathPoint", "TRIlong-P2", "ConditionalPathPoint");
+    let t = retag(&osim, "PathPoint", "TRIlong-P2", "WrapPathPoint");
     let e = parse_osim(&t, "m.osim").unwrap_err();
     assert_eq!(
         e.to_string(),
         format!(
-            "m.osim:{}: ConditionalPathPoint `TRIlong-P2`: unsupported path point `ConditionalPathPoint`",
+            "m.osim:{}: WrapPathPoint `TRIlong-P2`: unsupported path point `WrapPathPoint`",
             line_of(&t, "name=\"TRIlong-P2\"")
         )
     );

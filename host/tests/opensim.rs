@@ -217,7 +217,7 @@ fn moment_arms_are_consistent_with_the_wrapped_lengths() {
         let q = [shoulder, elbow];
         let st = sk.state(&q, &[0.0; 2], &[0.0; 2]).unwrap();
         for b in 0..n_bundles {
-            let path = asm.bundle_path(&st, b).unwrap();
+            let path = asm.bundle_path(&st, &q, &[0.0; 2], b).unwrap();
             let contacts = path.segments.iter().filter(|s| s.contact.is_some()).count();
             // a bundle that may wrap an ellipsoid, wrapping something here
             let on_ellipsoid = contacts > 0
@@ -238,7 +238,7 @@ fn moment_arms_are_consistent_with_the_wrapped_lengths() {
                     let mut qq = q;
                     qq[j] += d;
                     let s = sk.state(&qq, &[0.0; 2], &[0.0; 2]).unwrap();
-                    asm.bundle_path(&s, b).unwrap().length
+                    asm.bundle_path(&s, &qq, &[0.0; 2], b).unwrap().length
                 };
                 let dl = (len(h) - len(-h)) / (2.0 * h);
                 // generalized force of a unit tension: velocity of each force
@@ -466,17 +466,18 @@ fn conversion_refuses_what_it_cannot_represent() {
         let e = convert(from, to);
         assert!(e.contains(names) && e.contains(says), "{e}");
     }
-    // a mechanical element the reader does not know stops the import
+    // a mechanical element the reader does not know stops the import (a
+    // path point kind OpenSim 4 does not have)
     let e = parse_osim(
         &text
             .replacen(
                 "<PathPoint name=\"TRIlong-P2\">",
-                "<MovingPathPoint name=\"TRIlong-P2\">",
+                "<WrapPathPoint name=\"TRIlong-P2\">",
                 1,
             )
             .replacen(
                 "</PathPoint>\n\t\t\t\t\t\t\t\t<PathPoint name=\"TRIlong-P3\">",
-                "</MovingPathPoint>\n\t\t\t\t\t\t\t\t<PathPoint name=\"TRIlong-P3\">",
+                "</WrapPathPoint>\n\t\t\t\t\t\t\t\t<PathPoint name=\"TRIlong-P3\">",
                 1,
             ),
         "arm26.osim",
@@ -484,7 +485,7 @@ fn conversion_refuses_what_it_cannot_represent() {
     .unwrap_err();
     assert!(
         e.to_string()
-            .contains("MovingPathPoint `TRIlong-P2`: unsupported path point"),
+            .contains("WrapPathPoint `TRIlong-P2`: unsupported path point"),
         "{e}"
     );
 }

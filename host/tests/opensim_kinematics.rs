@@ -284,7 +284,7 @@ fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
             .unwrap_or_else(|| panic!("muscle {name} not in wmido's import"));
         let q = &arm.q[frame];
         let st = states(&arm, q);
-        let path = arm.asm.bundle_path(&st, b).unwrap();
+        let path = arm.asm.bundle_path(&st, q, &vec![0.0; q.len()], b).unwrap();
         let e_l = (path.length - table.num(r, 2)).abs();
         let mut e_ma = 0.0f64;
         for (j, &col) in ma_col.iter().enumerate() {

@@ -21,7 +21,7 @@
 
 use std::fmt;
 
-use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     FibreState, HillError, HillFactors, MuscleParams,
@@ -31,8 +31,11 @@ use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
 use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
+use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
-use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
+use crate::formats::model::{
+    JointKind, ModelFile, ObstacleKind, PathPointSpec, ThelenShape, WrapObjectKind,
+};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +56,13 @@ pub enum AssemblyError {
         /// Why.
         error: HillError,
     },
+    /// The bundle has a part the equations of motion do not represent yet.
+    Unsupported {
+        /// The bundle.
+        bundle: String,
+        /// What and why.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for AssemblyError {
@@ -65,6 +75,9 @@ impl fmt::Display for AssemblyError {
             AssemblyError::Hill { bundle, error } => {
                 write!(f, "bundle `{bundle}`: muscle model: {error}")
             }
+            AssemblyError::Unsupported { bundle, what } => {
+                write!(f, "bundle `{bundle}`: not supported yet: {what}")
+            }
         }
     }
 }
@@ -76,14 +89,92 @@ struct BundleSpec {
     params: MuscleParams,
     volume: f64,
     pcsa: f64,
-    /// `(body index or None for ground, local position)`.
-    points: Vec<(Option<usize>, [f64; 3])>,
+    /// Its path points, in order.
+    points: Vec<PointSpec>,
     /// `(segment, obstacle index)`.
     wraps: Vec<(usize, usize)>,
     /// OpenSim-style wraps: `(wrap object index, first, last)`.
     path_wraps: Vec<PathWrap>,
     /// Thelen curve shape (OpenSim import).
     thelen: Option<ThelenShape>,
+    /// The OpenSim muscle class, when its force is not modelled.
+    opensim_muscle: Option<String>,
+}
+
+/// A path point: on a body (skeleton index, `None` the ground), fixed,
+/// conditional or moving (see [`crate::formats::model::PathPointSpec`]).
+enum PointSpec {
+    /// Fixed at `local` (body frame, m).
+    Fixed {
+        body: Option<usize>,
+        local: [f64; 3],
+    },
+    /// Fixed at `local`, in the path while coordinate `coordinate` is in
+    /// `range` widened by [`CONDITIONAL_MARGIN`] at each end.
+    Conditional {
+        body: Option<usize>,
+        local: [f64; 3],
+        coordinate: usize,
+        range: [f64; 2],
+    },
+    /// At `functions(clamp(q))` in the body frame, `q` coordinate
+    /// `coordinate`.
+    Moving {
+        body: Option<usize>,
+        coordinate: usize,
+        functions: Box<[Function; 3]>,
+        clamp: [f64; 2],
+    },
+}
+
+/// How far outside its range a conditional path point's coordinate may go
+/// with the point still in the path, rad or m (OpenSim's
+/// `ConditionalPathPoint::isActive`).
+pub const CONDITIONAL_MARGIN: f64 = 1e-5;
+
+impl PointSpec {
+    /// The point in ground at coordinates `q` and rates `qd` with the
+    /// bodies' `states`, or `None` while a conditional point is out of the
+    /// path. A moving point's velocity adds its motion on the body,
+    /// `R f'(q) q̇` with `q` not clamped (as OpenSim's
+    /// `MovingPathPoint::getVelocity`).
+    fn place(&self, states: &[BodyState], q: &[f64], qd: &[f64]) -> Option<PathPoint> {
+        let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
+        let at = |body: Option<usize>, local: [f64; 3], on_body: [f64; 3]| {
+            let s = state(body);
+            let x = s.to_ground(local);
+            PathPoint {
+                body: body.map_or(0, |i| i + 1),
+                position: x,
+                velocity: add(s.velocity_of(x), s.direction_to_ground(on_body)),
+            }
+        };
+        match self {
+            PointSpec::Fixed { body, local } => Some(at(*body, *local, [0.0; 3])),
+            PointSpec::Conditional {
+                body,
+                local,
+                coordinate,
+                range,
+            } => {
+                let v = q[*coordinate];
+                (range[0] - CONDITIONAL_MARGIN <= v && v <= range[1] + CONDITIONAL_MARGIN)
+                    .then(|| at(*body, *local, [0.0; 3]))
+            }
+            PointSpec::Moving {
+                body,
+                coordinate,
+                functions,
+                clamp,
+            } => {
+                let v = q[*coordinate];
+                let c = v.clamp(clamp[0], clamp[1]);
+                let local = [0, 1, 2].map(|k| functions[k].eval(c)[0]);
+                let rate = [0, 1, 2].map(|k| functions[k].eval(v)[1] * qd[*coordinate]);
+                Some(at(*body, local, rate))
+            }
+        }
+    }
 }
 
 /// A `[[wrap_object]]` in its body's frame.
@@ -365,8 +456,10 @@ fn bundle_specs(
     for m in &model.muscle {
         for b in &m.bundle {
             let mut points = Vec::new();
-            for p in b.points.get_ref() {
-                points.push((skeleton.resolve_body(p.body.get_ref())?, p.position.value()));
+            for (k, p) in b.points.get_ref().iter().enumerate() {
+                points.push(point_spec(p, skeleton, || {
+                    format!("bundle `{}` point {k}", b.name.get_ref())
+                })?);
             }
             let wraps = b
                 .wrap
@@ -397,6 +490,7 @@ fn bundle_specs(
                 params,
                 path_wraps,
                 thelen: b.thelen,
+                opensim_muscle: b.opensim_muscle.as_ref().map(|c| c.get_ref().clone()),
                 volume: b.volume.get_ref().value(),
                 pcsa: b.pcsa.get_ref().value(),
                 points,
@@ -405,6 +499,42 @@ fn bundle_specs(
         }
     }
     Ok(bundles)
+}
+
+/// A path point of the model file on the skeleton.
+fn point_spec(
+    p: &PathPointSpec,
+    skeleton: &Skeleton,
+    user: impl Fn() -> String,
+) -> Result<PointSpec, KinematicsError> {
+    let body = skeleton.resolve_body(p.body.get_ref())?;
+    let coordinate = |name: &toml::Spanned<String>| {
+        skeleton.coordinate_index(name.get_ref()).ok_or_else(|| {
+            KinematicsError::UnknownCoordinate {
+                user: user(),
+                coordinate: name.get_ref().clone(),
+            }
+        })
+    };
+    Ok(match (&p.position, &p.moving, &p.active) {
+        (_, Some(m), _) => PointSpec::Moving {
+            body,
+            coordinate: coordinate(&m.coordinate)?,
+            functions: Box::new([m.x.clone(), m.y.clone(), m.z.clone()]),
+            clamp: m.clamp,
+        },
+        (Some(x), None, Some(a)) => PointSpec::Conditional {
+            body,
+            local: x.value(),
+            coordinate: coordinate(&a.coordinate)?,
+            range: a.range,
+        },
+        (x, None, None) => PointSpec::Fixed {
+            body,
+            local: x.as_ref().map_or([0.0; 3], |x| x.value()),
+        },
+        (None, None, Some(_)) => unreachable!("validate_model: a point has a position"),
+    })
 }
 
 /// The first reaction column of each body's joint (a spherical joint has
@@ -664,24 +794,22 @@ impl Assembler {
     pub fn bundle_path(
         &self,
         states: &[BodyState],
+        q: &[f64],
+        qd: &[f64],
         b: usize,
     ) -> Result<crate::biomech::path::BundlePath, PathError> {
         let spec = &self.bundles[b];
         let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
         let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
-        let points: Vec<PathPoint> = spec
-            .points
-            .iter()
-            .map(|&(body, local)| {
-                let s = state(body);
-                let x = s.to_ground(local);
-                PathPoint {
-                    body: id(body),
-                    position: x,
-                    velocity: s.velocity_of(x),
-                }
-            })
-            .collect();
+        // the points in the path now, and each one's index among all
+        let mut points = Vec::with_capacity(spec.points.len());
+        let mut placed = Vec::with_capacity(spec.points.len());
+        for (k, p) in spec.points.iter().enumerate() {
+            if let Some(x) = p.place(states, q, qd) {
+                points.push(x);
+                placed.push(k);
+            }
+        }
         if !spec.path_wraps.is_empty() {
             // pose only this bundle's objects; wrap j uses object j
             let objects: Vec<WrapObject> = spec
@@ -704,11 +832,23 @@ impl Assembler {
                     }
                 })
                 .collect();
+            // a wrap's range over the points in the path, as OpenSim's
+            // GeometryPath::applyWrapObjects takes it: from the first point
+            // in the path at or after `first` to the last at or before
+            // `last`; a wrap with no segment there is skipped
             let wraps: Vec<PathWrap> = spec
                 .path_wraps
                 .iter()
                 .enumerate()
-                .map(|(j, w)| PathWrap { object: j, ..*w })
+                .filter_map(|(j, w)| {
+                    let first = placed.iter().position(|&k| k >= w.first)?;
+                    let last = placed.iter().rposition(|&k| k <= w.last)?;
+                    (first < last).then_some(PathWrap {
+                        object: j,
+                        first,
+                        last,
+                    })
+                })
                 .collect();
             return wrapped_path(&points, &objects, &wraps);
         }
@@ -779,7 +919,7 @@ impl Assembler {
             lengths: Vec::with_capacity(na),
             speeds: Vec::with_capacity(na),
         };
-        self.bundle_rows(&mut eq, &mut columns)?;
+        self.bundle_rows(&mut eq, q, qd, &mut columns)?;
         self.reserve_rows(&mut eq, &mut columns);
         Ok(AssembledFrame {
             eom_mat: eq.a,
@@ -925,16 +1065,34 @@ impl Assembler {
     fn bundle_rows(
         &self,
         eq: &mut Equations<'_>,
+        q: &[f64],
+        qd: &[f64],
         out: &mut BundleColumns,
     ) -> Result<(), AssemblyError> {
         let (states, nr) = (eq.states, self.reactions);
         for (bi, spec) in self.bundles.iter().enumerate() {
-            let path = self
-                .bundle_path(states, bi)
-                .map_err(|error| AssemblyError::Path {
+            if spec
+                .points
+                .iter()
+                .any(|p| matches!(p, PointSpec::Moving { .. }))
+            {
+                return Err(AssemblyError::Unsupported {
                     bundle: spec.name.clone(),
-                    error,
-                })?;
+                    what: "a moving path point (its motion on the body adds a generalized force, F·R·∂p/∂q, that the Newton–Euler rows do not hold); muscle-analysis computes its lengths and moment arms",
+                });
+            }
+            if spec.opensim_muscle.is_some() && self.force_model != ForceModel::Ideal {
+                return Err(AssemblyError::Unsupported {
+                    bundle: spec.name.clone(),
+                    what: "this OpenSim muscle class's force–length–velocity curves (only Thelen2003Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                });
+            }
+            let path =
+                self.bundle_path(states, q, qd, bi)
+                    .map_err(|error| AssemblyError::Path {
+                        bundle: spec.name.clone(),
+                        error,
+                    })?;
             let hill_err = |error| AssemblyError::Hill {
                 bundle: spec.name.clone(),
                 error,

@@ -214,6 +214,13 @@ pub enum KinematicsError {
         /// The coordinate index.
         index: usize,
     },
+    /// A path point (or other user) names a coordinate no joint has.
+    UnknownCoordinate {
+        /// What names it (`bundle BIC point 2`).
+        user: String,
+        /// The name.
+        coordinate: String,
+    },
 }
 
 impl fmt::Display for KinematicsError {
@@ -258,6 +265,9 @@ impl fmt::Display for KinematicsError {
             } => write!(f, "{what} has {got} values, the skeleton has {expected} coordinates"),
             Self::NonFinite { what, index } => {
                 write!(f, "{what}[{index}] is not a finite number")
+            }
+            Self::UnknownCoordinate { user, coordinate } => {
+                write!(f, "{user} names an unknown coordinate `{coordinate}`")
             }
         }
     }

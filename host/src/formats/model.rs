@@ -83,6 +83,7 @@ use serde::Deserialize;
 
 use crate::formats::file_error::read_text;
 pub use crate::formats::file_error::FileError;
+use crate::formats::function::Function;
 use toml::Spanned;
 
 /// A number, or a number with its source.
@@ -230,14 +231,57 @@ pub struct Obstacle {
     pub source: Option<String>,
 }
 
-/// A path point of a bundle.
+/// A path point of a bundle: fixed on its body (`position`), fixed and in
+/// the path only while a coordinate is within a range (`position` and
+/// `active`, OpenSim's `ConditionalPathPoint`), or moving on its body as
+/// functions of a coordinate (`moving`, OpenSim's `MovingPathPoint`).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathPointSpec {
-    /// The body it is fixed to.
+    /// The body it is on.
     pub body: Spanned<String>,
-    /// Position in the body frame, m.
-    pub position: Num<[f64; 3]>,
+    /// Position in the body frame, m (every point but a moving one).
+    #[serde(default)]
+    pub position: Option<Num<[f64; 3]>>,
+    /// In the path only while `coordinate` is in `range` (inclusive, with
+    /// OpenSim's margin of 1e-5 at each end).
+    #[serde(default)]
+    pub active: Option<ActiveRange>,
+    /// The point's body-frame position as functions of a coordinate.
+    #[serde(default)]
+    pub moving: Option<MovingPoint>,
+}
+
+/// `active = { coordinate = "knee_angle_r", range = [-2.0, -1.4] }`: when a
+/// conditional path point is in its path.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveRange {
+    /// The coordinate.
+    pub coordinate: Spanned<String>,
+    /// Its least and largest value with the point in the path (rad or m).
+    pub range: [f64; 2],
+}
+
+/// `moving = { coordinate = "knee_angle_r", x = { … }, y = { … }, z = { … },
+/// clamp = [lo, hi] }`: a point whose body-frame coordinates (m) are
+/// functions ([`Function`]) of one coordinate, evaluated at the coordinate
+/// clamped to `clamp` (OpenSim clamps to the coordinate's range whatever
+/// its `clamped` flag; the importer copies that range here); its velocity
+/// on the body is `f'(q) q̇` with `q` not clamped, as OpenSim's.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingPoint {
+    /// The coordinate.
+    pub coordinate: Spanned<String>,
+    /// Body-frame x, m, of the coordinate.
+    pub x: Function,
+    /// Body-frame y, m.
+    pub y: Function,
+    /// Body-frame z, m.
+    pub z: Function,
+    /// The coordinate's range the functions are evaluated in.
+    pub clamp: [f64; 2],
 }
 
 /// A wrapping assignment: obstacle `obstacle` on the segment from path point
@@ -360,6 +404,12 @@ pub struct Bundle {
     /// Thelen curve shape (OpenSim import); Thelen's defaults without.
     #[serde(default)]
     pub thelen: Option<ThelenShape>,
+    /// The OpenSim muscle class it was imported from, when its force is
+    /// not one wmido models (anything but `Thelen2003Muscle`, e.g.
+    /// `Millard2012EquilibriumMuscle`): its path is used (muscle-analysis);
+    /// `solve` and `inverse-dynamics` refuse it.
+    #[serde(default)]
+    pub opensim_muscle: Option<Spanned<String>>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
@@ -1052,12 +1102,23 @@ fn check_bundle(
     }
     for (pi, p) in pts.iter().enumerate() {
         names.body_ref(ck, &p.body, at(&format!("points[{pi}].body")))?;
-        if !p.position.value().iter().all(|v| v.is_finite()) {
-            return Err(ck.err(
-                p.body.span(),
-                at(&format!("points[{pi}].position")),
-                "expected three finite numbers",
-            ));
+        let problem = match (&p.position, &p.moving, &p.active) {
+            (None, None, _) => Some("a point needs `position` (or `moving`)"),
+            (Some(_), Some(_), _) => Some("`position` and `moving` exclude each other"),
+            (None, Some(_), Some(_)) => Some("a moving point cannot also be conditional"),
+            (Some(x), None, _) if !x.value().iter().all(|v| v.is_finite()) => {
+                Some("`position`: expected three finite numbers")
+            }
+            (None, Some(m), None) if !(m.clamp[0] <= m.clamp[1]) => {
+                Some("`moving.clamp`: expected [least, largest]")
+            }
+            (_, _, Some(a)) if !(a.range[0] <= a.range[1]) => {
+                Some("`active.range`: expected [least, largest]")
+            }
+            _ => None,
+        };
+        if let Some(message) = problem {
+            return Err(ck.err(p.body.span(), at(&format!("points[{pi}]")), message));
         }
     }
     for (wi, w) in b.wrap.iter().enumerate() {

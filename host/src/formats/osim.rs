@@ -28,8 +28,8 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
-    PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+    ActiveRange, Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader,
+    MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -158,11 +158,52 @@ pub struct OsimPathWrap {
     pub range: [i64; 2],
 }
 
-/// A `Thelen2003Muscle`.
+/// A point of a muscle's `GeometryPath`, on a body (or frame) by name.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OsimPathPoint {
+    /// A `PathPoint`: `location` (m) in the body.
+    Fixed {
+        /// The body.
+        body: String,
+        /// m, body frame.
+        location: [f64; 3],
+    },
+    /// A `ConditionalPathPoint`: in the path while `coordinate` is in
+    /// `range` (rad or m).
+    Conditional {
+        /// The body.
+        body: String,
+        /// m, body frame.
+        location: [f64; 3],
+        /// The coordinate.
+        coordinate: String,
+        /// Its least and largest value with the point in the path.
+        range: [f64; 2],
+    },
+    /// A `MovingPathPoint`: its body-frame x, y, z are functions of one
+    /// coordinate, evaluated at the coordinate clamped to its range.
+    Moving {
+        /// The body.
+        body: String,
+        /// The coordinate (the three sockets name the same one, as OpenSim
+        /// 4 requires); `None`: the functions are evaluated at 0.
+        coordinate: Option<String>,
+        /// `x_location`, `y_location`, `z_location`.
+        functions: Box<[Function; 3]>,
+        /// The coordinate's `range`.
+        clamp: [f64; 2],
+    },
+}
+
+/// A muscle: any OpenSim muscle class with a `GeometryPath`; its Hill
+/// parameters (`Thelen2003Muscle`'s shape factors, their defaults for the
+/// other classes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct OsimMuscle {
     /// Its name.
     pub name: String,
+    /// Its class (`Thelen2003Muscle`, `Millard2012EquilibriumMuscle`, …).
+    pub class: String,
     /// N.
     pub max_isometric_force: f64,
     /// m.
@@ -183,8 +224,8 @@ pub struct OsimMuscle {
     pub af: f64,
     /// Largest normalized eccentric force (`Flen`).
     pub flen: f64,
-    /// Path points: body and location in its frame, m.
-    pub points: Vec<(String, [f64; 3])>,
+    /// Path points in order.
+    pub points: Vec<OsimPathPoint>,
     /// Path wraps in order.
     pub wraps: Vec<OsimPathWrap>,
     /// Line in the file.
@@ -605,7 +646,7 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
             }
             "ForceSet" => {
                 for f in r.objects(part) {
-                    if f.tag_name().name() != "Thelen2003Muscle" {
+                    if !MUSCLES.contains(&f.tag_name().name()) {
                         r.unsupported(f, "force");
                         continue;
                     }
@@ -642,6 +683,19 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         None => Ok(out),
     }
 }
+
+/// The muscle classes whose `GeometryPath` and Hill parameters are read
+/// (the paths of all of them; the force of `Thelen2003Muscle` only, see
+/// [`to_model_file`]).
+pub const MUSCLES: &[&str] = &[
+    "Thelen2003Muscle",
+    "Millard2012EquilibriumMuscle",
+    "Millard2012AccelerationMuscle",
+    "DeGrooteFregly2016Muscle",
+    "RigidTendonMuscle",
+    "Schutte1993Muscle_Deprecated",
+    "Delp1990Muscle_Deprecated",
+];
 
 /// Reads an `.osim` file.
 ///
@@ -946,6 +1000,98 @@ fn read_function(r: &Reader, f: Node, owner: &str) -> Result<Function, FileError
     }
 }
 
+/// The coordinate a socket path names (`/jointset/knee_r/knee_angle_r`, or
+/// a bare name): its last name.
+fn coordinate_socket(path: &str) -> &str {
+    path.trim().rsplit('/').next().unwrap_or("")
+}
+
+/// The `range` of the coordinate named `name` anywhere in the model
+/// (`[-inf, inf]` if it has none; an unknown coordinate is the caller's
+/// error, reported where it is used).
+fn coordinate_range(r: &Reader, name: &str) -> Result<[f64; 2], FileError> {
+    let c = r.doc.descendants().find(|n| {
+        n.is_element() && n.tag_name().name() == "Coordinate" && n.attribute("name") == Some(name)
+    });
+    match c {
+        Some(c) => r.fixed_or(c, "range", [f64::NEG_INFINITY, f64::INFINITY]),
+        None => Ok([f64::NEG_INFINITY, f64::INFINITY]),
+    }
+}
+
+/// A path point of any kind OpenSim 4 writes, or `None` for a kind not
+/// read.
+fn read_path_point(r: &Reader, p: Node) -> Result<Option<OsimPathPoint>, FileError> {
+    let what = Reader::what(p);
+    let frame = r.need(p, "socket_parent_frame")?;
+    let body = socket_name(Reader::text(frame)).to_string();
+    let location = || r.bound(p, "location", r.fixed::<3>(p, "location")?, &LENGTH);
+    Ok(Some(match p.tag_name().name() {
+        "PathPoint" => OsimPathPoint::Fixed {
+            body,
+            location: location()?,
+        },
+        "ConditionalPathPoint" => {
+            let socket = r.need(p, "socket_coordinate")?;
+            let range = r.fixed::<2>(p, "range")?;
+            if !(range[0] <= range[1]) {
+                return Err(r.err(p, format!("{what}/range"), "expected [least, largest]"));
+            }
+            OsimPathPoint::Conditional {
+                body,
+                location: location()?,
+                coordinate: coordinate_socket(Reader::text(socket)).to_string(),
+                range,
+            }
+        }
+        "MovingPathPoint" => {
+            let mut sockets = Vec::new();
+            for axis in ["x", "y", "z"] {
+                if let Some(n) = r.child(p, &format!("socket_{axis}_coordinate")) {
+                    let c = coordinate_socket(Reader::text(n));
+                    if !c.is_empty() {
+                        sockets.push(c.to_string());
+                    }
+                }
+            }
+            sockets.dedup();
+            if sockets.len() > 1 {
+                return Err(r.err(
+                    p,
+                    what,
+                    format!(
+                        "the x, y and z locations follow different coordinates ({}); OpenSim 4 requires one",
+                        sockets.join(", ")
+                    ),
+                ));
+            }
+            let mut functions = Vec::with_capacity(3);
+            for axis in ["x", "y", "z"] {
+                let tag = format!("{axis}_location");
+                let f = r
+                    .need(p, &tag)?
+                    .children()
+                    .find(|c| c.is_element())
+                    .ok_or_else(|| r.err(p, format!("{what}/{tag}"), "no function"))?;
+                functions.push(read_function(r, f, &format!("{what}/{tag}"))?);
+            }
+            let coordinate = sockets.pop();
+            let clamp = match &coordinate {
+                Some(c) => coordinate_range(r, c)?,
+                None => [f64::NEG_INFINITY, f64::INFINITY],
+            };
+            let [x, y, z]: [Function; 3] = functions.try_into().expect("three functions");
+            OsimPathPoint::Moving {
+                body,
+                coordinate,
+                functions: Box::new([x, y, z]),
+                clamp,
+            }
+        }
+        _ => return Ok(None),
+    }))
+}
+
 fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let name = r.name(m)?;
     let what = Reader::what(m);
@@ -954,15 +1100,12 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let mut points = Vec::new();
     if let Some(set) = r.child(path, "PathPointSet") {
         for p in r.objects(set) {
-            if p.tag_name().name() != "PathPoint" {
-                unsupported.get_or_insert(r.unsupported(p, "path point"));
-                continue;
+            match read_path_point(r, p)? {
+                Some(point) => points.push(point),
+                None => {
+                    unsupported.get_or_insert(r.unsupported(p, "path point"));
+                }
             }
-            let frame = r.need(p, "socket_parent_frame")?;
-            points.push((
-                socket_name(Reader::text(frame)).to_string(),
-                r.bound(p, "location", r.fixed::<3>(p, "location")?, &LENGTH)?,
-            ));
         }
     }
     if let Some(e) = unsupported {
@@ -1008,6 +1151,7 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     };
     let muscle = OsimMuscle {
         name,
+        class: m.tag_name().name().to_string(),
         max_isometric_force: get("max_isometric_force", &FORCE)?,
         optimal_fiber_length: get("optimal_fiber_length", &LENGTH)?,
         tendon_slack_length: get("tendon_slack_length", &LENGTH)?,
@@ -1459,15 +1603,79 @@ impl<'o> Import<'o> {
         })
     }
 
-    /// A `Thelen2003Muscle` as a muscle of one bundle.
+    /// A muscle as a muscle of one bundle (its class kept when it is not a
+    /// `Thelen2003Muscle`, whose force wmido does not model yet).
     fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
-        let what = format!("Thelen2003Muscle `{}`", m.name);
+        let what = format!("{} `{}`", m.class, m.name);
         let mut points = Vec::new();
-        for (body, x) in &m.points {
-            let (b, p) = self.placed(body, *x, m.line, &what)?;
-            points.push(PathPointSpec {
-                body: sp(b),
-                position: Num::Plain(p),
+        for point in &m.points {
+            points.push(match point {
+                OsimPathPoint::Fixed { body, location } => {
+                    let (b, p) = self.placed(body, *location, m.line, &what)?;
+                    PathPointSpec {
+                        body: sp(b),
+                        position: Some(Num::Plain(p)),
+                        active: None,
+                        moving: None,
+                    }
+                }
+                OsimPathPoint::Conditional {
+                    body,
+                    location,
+                    coordinate,
+                    range,
+                } => {
+                    let (b, p) = self.placed(body, *location, m.line, &what)?;
+                    PathPointSpec {
+                        body: sp(b),
+                        position: Some(Num::Plain(p)),
+                        active: Some(ActiveRange {
+                            coordinate: sp(coordinate.clone()),
+                            range: *range,
+                        }),
+                        moving: None,
+                    }
+                }
+                OsimPathPoint::Moving {
+                    body,
+                    coordinate,
+                    functions,
+                    clamp,
+                } => {
+                    let (b, offset) = self.placed(body, [0.0; 3], m.line, &what)?;
+                    let [x, y, z] = (**functions).clone();
+                    match coordinate {
+                        Some(c) if offset == [0.0; 3] => PathPointSpec {
+                            body: sp(b),
+                            position: None,
+                            active: None,
+                            moving: Some(MovingPoint {
+                                coordinate: sp(c.clone()),
+                                x,
+                                y,
+                                z,
+                                clamp: *clamp,
+                            }),
+                        },
+                        Some(_) => {
+                            return Err(self.err(
+                                m.line,
+                                format!("{what}/MovingPathPoint"),
+                                format!("a moving path point on `{body}`, which is merged into `{b}` at an offset, is not supported"),
+                            ))
+                        }
+                        // no coordinate: fixed at the functions' values at 0
+                        None => PathPointSpec {
+                            body: sp(b),
+                            position: Some(Num::Plain({
+                                let v = [x, y, z].map(|f| f.eval(0.0)[0]);
+                                [0, 1, 2].map(|k| offset[k] + v[k])
+                            })),
+                            active: None,
+                            moving: None,
+                        },
+                    }
+                }
             });
         }
         let n = points.len();
@@ -1496,6 +1704,7 @@ impl<'o> Import<'o> {
                 last: Some(sp(last)),
             });
         }
+        let thelen = m.class == "Thelen2003Muscle";
         let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
         let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
         Ok(Muscle {
@@ -1517,12 +1726,13 @@ impl<'o> Import<'o> {
                 points: sp(points),
                 wrap: Vec::new(),
                 path_wrap,
-                thelen: Some(ThelenShape {
+                thelen: thelen.then_some(ThelenShape {
                     kshape_active: m.kshape_active,
                     af: m.af,
                     flen: m.flen,
                     max_contraction_velocity: m.max_contraction_velocity,
                 }),
+                opensim_muscle: (!thelen).then(|| sp(m.class.clone())),
                 source: self.src(&what),
             }],
             source: None,

@@ -4,12 +4,10 @@
 //! fibre, tendon and force tables need a muscle state and are not
 //! written).
 //!
-//! The moment arm of a path about coordinate `q_j` is `−∂l/∂q_j`, the
-//! generalized force of a unit tension: `Σ_k d_k · ∂x_k/∂q_j` over the
-//! path's force points `x_k` (each on its body, `d_k` the unit direction
-//! of the tension on it), with `∂x_k/∂q_j` the point's velocity at
-//! `q̇ = e_j`. It is what the equations of motion use, and OpenSim's
-//! `computeMomentArm` is the same quantity.
+//! The moment arm of a path about coordinate `q_j` is `−∂l/∂q_j`: minus the
+//! path's lengthening speed at `q̇ = e_j` (its points' velocities, a moving
+//! point's motion on its body included, wrapping included), which equals
+//! the generalized force of a unit tension, OpenSim's `computeMomentArm`.
 
 use std::path::Path;
 
@@ -34,31 +32,26 @@ pub fn lengths_and_moment_arms(
     let sk = asm.skeleton();
     let n_q = sk.n_q();
     let zero = vec![0.0; n_q];
+    // the path at rest, then its lengthening speed at q̇ = e_j: −∂l/∂q_j
+    // (a moving point's motion on its body included)
     let states = sk.state(q, &zero, &zero).map_err(|e| e.to_string())?;
-    // the point velocities at q̇ = e_j: ∂x/∂q_j
+    for (b, length) in lengths.iter_mut().enumerate() {
+        *length = asm
+            .bundle_path(&states, q, &zero, b)
+            .map_err(|e| format!("muscle {b}: {e:?}"))?
+            .length;
+    }
     let mut unit = zero.clone();
-    let mut partial = Vec::with_capacity(n_q);
     for j in 0..n_q {
         unit[j] = 1.0;
-        partial.push(sk.state(q, &unit, &zero).map_err(|e| e.to_string())?);
-        unit[j] = 0.0;
-    }
-    for (b, length) in lengths.iter_mut().enumerate() {
-        let path = asm
-            .bundle_path(&states, b)
-            .map_err(|e| format!("muscle {b}: {e}"))?;
-        *length = path.length;
-        for (j, s) in partial.iter().enumerate() {
-            arms[b * n_q + j] = path
-                .forces
-                .iter()
-                .filter(|f| f.body != 0)
-                .map(|f| {
-                    let v = s[f.body - 1].velocity_of(f.point);
-                    v[0] * f.direction[0] + v[1] * f.direction[1] + v[2] * f.direction[2]
-                })
-                .sum();
+        let moving = sk.state(q, &unit, &zero).map_err(|e| e.to_string())?;
+        for b in 0..lengths.len() {
+            let path = asm
+                .bundle_path(&moving, q, &unit, b)
+                .map_err(|e| format!("muscle {b}: {e:?}"))?;
+            arms[b * n_q + j] = -path.speed;
         }
+        unit[j] = 0.0;
     }
     Ok(())
 }
@@ -145,4 +138,115 @@ pub fn run(
             .flat_map(|n| [format!("{n}.sto"), format!("{n}.csv")])
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::model::parse_model;
+
+    /// One hinge about z at the origin; the muscle runs from the ground at
+    /// (0.1, 0, 0) over a conditional point on the arm at (0, −0.1, 0)
+    /// (in the path for q in [0, 0.5]) to a point moving along the arm,
+    /// at (0, −(0.2 + 0.1 q), 0) on it, clamped to q in [−1, 1].
+    const MODEL: &str = r#"
+[model]
+name = "points"
+gravity = [0.0, -9.81, 0.0]
+source = "ours: a test of conditional and moving path points"
+[[body]]
+name = "arm"
+mass = 1.0
+com = [0.0, -0.1, 0.0]
+inertia = [0.01, 0.001, 0.01]
+[[joint]]
+name = "hinge"
+kind = "hinge"
+parent = "ground"
+child = "arm"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["q"]
+[[muscle]]
+name = "m"
+[[muscle.bundle]]
+name = "m"
+f0 = 100.0
+optimal_fibre_length = 0.1
+tendon_slack_length = 0.1
+volume = 1e-4
+pcsa = 1e-3
+points = [
+  { body = "ground", position = [0.1, 0.0, 0.0] },
+  { body = "arm", position = [0.0, -0.1, 0.0], active = { coordinate = "q", range = [0.0, 0.5] } },
+  { body = "arm", moving = { coordinate = "q", x = { constant = 0.0 }, y = { linear = [-0.1, -0.2] }, z = { constant = 0.0 }, clamp = [-1.0, 1.0] } },
+]
+"#;
+
+    /// The length by hand: the arm's points in ground are R(q) p.
+    fn length(q: f64) -> f64 {
+        let (s, c) = q.sin_cos();
+        let on_arm = |y: f64| [-s * y, c * y];
+        let dist =
+            |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let end = on_arm(-(0.2 + 0.1 * q.clamp(-1.0, 1.0)));
+        if (-1e-5..=0.5 + 1e-5).contains(&q) {
+            let via = on_arm(-0.1);
+            dist([0.1, 0.0], via) + dist(via, end)
+        } else {
+            dist([0.1, 0.0], end)
+        }
+    }
+
+    #[test]
+    fn conditional_and_moving_points_give_the_length_and_its_derivative() {
+        let model = parse_model(MODEL, "points.toml").unwrap();
+        let asm = Assembler::new(&model, Default::default()).unwrap();
+        let (mut l, mut ma) = ([0.0], [0.0]);
+        // inside and outside the conditional range, and beyond the clamp
+        for q in [-1.3, -0.4, 0.0, 0.2, 0.5, 0.7, 1.2] {
+            lengths_and_moment_arms(&asm, &[q], &mut l, &mut ma).unwrap();
+            assert!(
+                (l[0] - length(q)).abs() < 1e-15,
+                "q {q}: {} vs {}",
+                l[0],
+                length(q)
+            );
+            // −dl/dq, except beyond the clamp, where OpenSim's moving-point
+            // velocity keeps f'(q) q̇ though the position no longer moves
+            let h = 1e-6;
+            let (lo, hi) = if (q - 0.5f64).abs() < 2e-5 || q.abs() < 2e-5 {
+                (q - h, q) // one-sided at a switching edge
+            } else {
+                (q - h, q + h)
+            };
+            let fd = -(length(hi) - length(lo)) / (hi - lo);
+            let extra = if q.abs() > 1.0 {
+                // the clamp: the point's velocity −0.1 (on the arm's y)
+                // rotated, dotted with the direction to the previous point
+                let (s, c) = q.sin_cos();
+                let y = -(0.2 + 0.1 * q.signum());
+                let x_end = [-s * y, c * y];
+                let d = [0.1 - x_end[0], 0.0 - x_end[1]];
+                let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let v = [-s * -0.1, c * -0.1];
+                (v[0] * d[0] + v[1] * d[1]) / n
+            } else {
+                0.0
+            };
+            assert!(
+                (ma[0] - (fd + extra)).abs() < 1e-7,
+                "q {q}: moment arm {} vs {}",
+                ma[0],
+                fd + extra
+            );
+        }
+        // the equations of motion refuse the moving point, by name
+        let e = asm.frame(&[0.1], &[0.0], &[0.0]).unwrap_err().to_string();
+        assert!(
+            e.contains("bundle `m`") && e.contains("moving path point"),
+            "{e}"
+        );
+    }
 }
