@@ -835,21 +835,24 @@ impl Assembler {
             // a wrap's range over the points in the path, as OpenSim's
             // GeometryPath::applyWrapObjects takes it: from the first point
             // in the path at or after `first` to the last at or before
-            // `last`; a wrap with no segment there is skipped
-            let wraps: Vec<PathWrap> = spec
-                .path_wraps
-                .iter()
-                .enumerate()
-                .filter_map(|(j, w)| {
-                    let first = placed.iter().position(|&k| k >= w.first)?;
-                    let last = placed.iter().rposition(|&k| k <= w.last)?;
-                    (first < last).then_some(PathWrap {
+            // `last`; a wrap with one point there has no segment to wrap,
+            // and one with none ends the wrapping (OpenSim returns there,
+            // skipping the wraps after it too)
+            let mut wraps: Vec<PathWrap> = Vec::with_capacity(spec.path_wraps.len());
+            for (j, w) in spec.path_wraps.iter().enumerate() {
+                let first = placed.iter().position(|&k| k >= w.first && k <= w.last);
+                let last = placed.iter().rposition(|&k| k <= w.last && k >= w.first);
+                let (Some(first), Some(last)) = (first, last) else {
+                    break;
+                };
+                if first < last {
+                    wraps.push(PathWrap {
                         object: j,
                         first,
                         last,
-                    })
-                })
-                .collect();
+                    });
+                }
+            }
             return wrapped_path(&points, &objects, &wraps);
         }
         let obstacles: Vec<Obstacle> = spec
