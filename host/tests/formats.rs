@@ -260,10 +260,10 @@ fn every_unsupported_element_in_one_report() {
     );
     // functions are named by their joint and axis
     let t = osim
-        .replace("<LinearFunction", "<SimmSpline")
-        .replace("</LinearFunction>", "</SimmSpline>");
+        .replace("<LinearFunction", "<StepFunction")
+        .replace("</LinearFunction>", "</StepFunction>");
     let e = parse_osim(&t, "m.osim").unwrap_err();
-    assert!(e.message.contains("function `SimmSpline` ×"), "{e}");
+    assert!(e.message.contains("function `StepFunction` ×"), "{e}");
     assert!(e.message.contains("`r_shoulder/rotation1` line "), "{e}");
     assert!(e.message.contains("`r_elbow/rotation1` line "), "{e}");
     // one alone keeps its own message

@@ -930,6 +930,14 @@ fn read_function(r: &Reader, f: Node, owner: &str) -> Result<Function, FileError
             };
             checked(Function::polynomial(c))
         }
+        // OpenSim 4 reads the two old tags as SimmSpline
+        "SimmSpline" | "NaturalCubicSpline" | "natCubicSpline" => {
+            let (x, y) = (
+                r.numbers(r.need(f, "x")?, f)?,
+                r.numbers(r.need(f, "y")?, f)?,
+            );
+            checked(Function::simm_spline(x, y))
+        }
         "MultiplierFunction" => {
             let inner = r
                 .need(f, "function")?
@@ -1527,5 +1535,38 @@ impl<'o> Import<'o> {
             }],
             source: None,
         })
+    }
+}
+
+#[cfg(test)]
+mod read_function_tests {
+    use super::*;
+
+    /// `read_function` on the one element of `xml` (owner `j/a`).
+    fn read(xml: &str) -> Result<Function, FileError> {
+        let doc = Document::parse(xml).unwrap();
+        let r = Reader {
+            file: "f.osim",
+            doc: &doc,
+            found: Default::default(),
+        };
+        read_function(&r, doc.root_element(), "j/a")
+    }
+
+    #[test]
+    fn spline_tags_read_as_opensim_reads_them() {
+        let knots = "<x>0 1 3</x><y>1 2 10</y>";
+        for tag in ["SimmSpline", "NaturalCubicSpline", "natCubicSpline"] {
+            let f = read(&format!("<{tag} name=\"s\">{knots}</{tag}>")).unwrap();
+            let want = Function::simm_spline(vec![0.0, 1.0, 3.0], vec![1.0, 2.0, 10.0]).unwrap();
+            assert_eq!(f, want, "{tag}");
+        }
+        let e = read("<SimmSpline>\n<x>0 2 1</x><y>1 2 3</y></SimmSpline>").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.osim:1: j/a/SimmSpline: SimmSpline: x must increase strictly, but x[1] = 2 and x[2] = 1"
+        );
+        let e = read("<SimmSpline><x>0 1</x></SimmSpline>").unwrap_err();
+        assert_eq!(e.field, "SimmSpline/y");
     }
 }
