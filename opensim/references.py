@@ -41,6 +41,8 @@ import tempfile
 
 import opensim as osim
 
+import ref_functions
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 OUT = os.path.join(REPO, "host", "tests", "opensim_ref")
@@ -64,6 +66,7 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 # (folder under host/tests/opensim_ref, compute(out_dir) -> file names
 # written there). Each module reuses header() and fmt() from here.
 EXTRA = []
+EXTRA.append(("functions", ref_functions.compute))
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 

@@ -938,6 +938,50 @@ fn read_function(r: &Reader, f: Node, owner: &str) -> Result<Function, FileError
             );
             checked(Function::simm_spline(x, y))
         }
+        "PiecewiseLinearFunction" => {
+            let (x, y) = (
+                r.numbers(r.need(f, "x")?, f)?,
+                r.numbers(r.need(f, "y")?, f)?,
+            );
+            checked(Function::piecewise_linear(x, y))
+        }
+        // OpenSim refits the spline from x and y whenever it is used (its
+        // `coefficients` are an output it overwrites, so not read here);
+        // it passes unit weights to GCVSPL whatever `weights` says
+        "GCVSpline" => {
+            let m = r.scalar_or(f, "half_order", 0.0)?;
+            if !matches!(m, 1.0 | 2.0 | 3.0 | 4.0) {
+                let e = format!("half_order {m}: expected 1, 2, 3 or 4 (degree 1, 3, 5 or 7)");
+                return Err(r.err(f, format!("{field}/half_order"), e));
+            }
+            let variance = r.scalar_or(f, "error_variance", 0.0)?;
+            let weights = match r.child(f, "weights") {
+                Some(n) => r.numbers(n, f)?,
+                None => Vec::new(),
+            };
+            let refuse = if variance != 0.0 {
+                Some(format!(
+                    "error_variance {variance}: a smoothing GCVSpline (OpenSim fits it by GCVSPL's search for the smoothing parameter) is not supported, only 0 (interpolation, what OpenSim's tools use)"
+                ))
+            } else if weights.iter().any(|&w| w != 1.0) {
+                Some("weights other than 1: a weighted fit is not supported (OpenSim 4.6 itself passes unit weights to GCVSPL, so the file asks for what OpenSim does not do)".to_string())
+            } else {
+                None
+            };
+            if let Some(why) = refuse {
+                let e = r.err(f, &field, why);
+                return Err(r.record(
+                    "function `GCVSpline` (smoothing or weighted)".into(),
+                    Some(owner),
+                    e,
+                ));
+            }
+            let (x, y) = (
+                r.numbers(r.need(f, "x")?, f)?,
+                r.numbers(r.need(f, "y")?, f)?,
+            );
+            checked(Function::gcv_spline(2 * m as usize - 1, x, y))
+        }
         "MultiplierFunction" => {
             let inner = r
                 .need(f, "function")?
@@ -1568,5 +1612,47 @@ mod read_function_tests {
         );
         let e = read("<SimmSpline><x>0 1</x></SimmSpline>").unwrap_err();
         assert_eq!(e.field, "SimmSpline/y");
+    }
+
+    #[test]
+    fn piecewise_linear_and_gcv_spline_read_with_their_properties() {
+        let f =
+            read("<PiecewiseLinearFunction><x>0 1 3</x><y>1 2 10</y></PiecewiseLinearFunction>")
+                .unwrap();
+        assert_eq!(f.eval(2.0), [6.0, 4.0, 0.0]);
+        let knots = "<x>0 0.5 1 1.5 2 2.5</x><y>0 1 4 9 16 25</y>";
+        let f = read(&format!(
+            "<GCVSpline><half_order>3</half_order><error_variance>0</error_variance>{knots}<weights>1 1 1 1 1 1</weights><coefficients>0 0 0 0 0 0</coefficients></GCVSpline>"
+        ))
+        .unwrap();
+        let xs = vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5];
+        let ys = vec![0.0, 1.0, 4.0, 9.0, 16.0, 25.0];
+        assert_eq!(f, Function::gcv_spline(5, xs, ys).unwrap());
+        let e = read(&format!("<GCVSpline>{knots}</GCVSpline>")).unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.message.as_str()),
+            (
+                "j/a/GCVSpline/half_order",
+                "half_order 0: expected 1, 2, 3 or 4 (degree 1, 3, 5 or 7)"
+            )
+        );
+        let e = read(&format!(
+            "<GCVSpline><half_order>3</half_order><error_variance>-1</error_variance>{knots}</GCVSpline>"
+        ))
+        .unwrap_err();
+        assert!(
+            e.message
+                .starts_with("error_variance -1: a smoothing GCVSpline"),
+            "{e}"
+        );
+        let e = read(&format!(
+            "<GCVSpline><half_order>2</half_order>{knots}<weights>1 2 1 1 1 1</weights></GCVSpline>"
+        ))
+        .unwrap_err();
+        assert!(e.message.starts_with("weights other than 1"), "{e}");
+        // too few knots for the degree: the constructor's message, placed
+        let e = read("<GCVSpline><half_order>3</half_order><x>0 1 2</x><y>0 1 2</y></GCVSpline>")
+            .unwrap_err();
+        assert_eq!(e.message, "GCVSpline: 3 knots, at least 6 needed");
     }
 }
