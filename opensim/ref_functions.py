@@ -10,7 +10,8 @@ below 1e-7, GCVSpline of half order 1 to 4 (degree 1, 3, 5, 7; error
 variance 0), Constant, LinearFunction, PolynomialFunction, nested
 MultiplierFunction; (b) every distinct function element of the four models
 under ../shared/opensim/ (found by a small XML walk here, outermost elements
-only). Points: every knot, the midpoints, 1e-13 inside and 5e-13 inside each
+only). Points: every knot, the midpoints (every 9th of both for the long
+GCV recordings), 1e-13 inside and 5e-13 inside each
 end knot, and outside on both sides (for functions without knots, a fixed
 set of points). Writes, under host/tests/opensim_ref/functions/:
 
@@ -20,6 +21,7 @@ set of points). Writes, under host/tests/opensim_ref/functions/:
   functions.csv     case, x, value, d1, d2
 """
 
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -48,6 +50,10 @@ def knots_xml(tag, x, y, extra=""):
         tag, extra, " ".join(repr(v) for v in x), " ".join(repr(v) for v in y), tag)
 
 
+def gcv(m):
+    return "<half_order>%d</half_order><error_variance>0</error_variance>" % m
+
+
 def synthetic():
     """(name, xml) of the synthetic cases."""
     out = []
@@ -59,9 +65,19 @@ def synthetic():
     out.append(("natural_tag", knots_xml("NaturalCubicSpline", UNEVEN[:5], VALUES[:5])))
     out.append(("nat_tag", knots_xml("natCubicSpline", UNEVEN[:6], VALUES[1:7])))
     for m in [1, 2, 3, 4]:
-        extra = "<half_order>%d</half_order><error_variance>0</error_variance>" % m
         for n in sorted({2 * m, 2 * m + 3, 11}):
-            out.append(("gcv%d_%d" % (2 * m - 1, n), knots_xml("GCVSpline", UNEVEN[:n], VALUES[:n], extra)))
+            out.append(("gcv%d_%d" % (2 * m - 1, n), knots_xml("GCVSpline", UNEVEN[:n], VALUES[:n], gcv(m))))
+    # as the tools use it: quintic on a long uniform recording (600 Hz, a
+    # force-plate-like signal), on jittered samples, and the other degrees
+    # with gaps from 0.1 to 0.8 of their mean
+    ts = [i / 600.0 for i in range(240)]
+    signal = [800.0 * math.sin(math.pi * min(t, 0.3) / 0.3) ** 2 + 30.0 * math.sin(40.0 * t) for t in ts]
+    out.append(("gcv5_uniform_240", knots_xml("GCVSpline", ts, signal, gcv(3))))
+    jit = [t + 0.0004 * math.sin(7.0 * i) for i, t in enumerate(ts)]
+    out.append(("gcv5_jittered_240", knots_xml("GCVSpline", jit, signal, gcv(3))))
+    wide = [-1.0, -0.4, 0.3, 0.45, 1.2, 2.0, 2.1, 3.0, 3.7, 3.8, 4.6, 5.5]
+    for m in [1, 2, 3, 4]:
+        out.append(("gcv%d_wide" % (2 * m - 1), knots_xml("GCVSpline", wide, VALUES + [0.4], gcv(m))))
     out.append(("constant", "<Constant name=\"f\"><value>0.25</value></Constant>"))
     out.append(("linear", "<LinearFunction name=\"f\"><coefficients>-1.5 0.2</coefficients></LinearFunction>"))
     out.append(("polynomial", "<PolynomialFunction name=\"f\"><coefficients>0.5 -1 0 2 0.3</coefficients></PolynomialFunction>"))
@@ -115,6 +131,8 @@ def points(x):
     lo, hi = x[0], x[-1]
     span = hi - lo
     mids = [(a + b) / 2 for a, b in zip(x, x[1:])]
+    if len(x) > 20:  # long recordings: every 9th knot and midpoint
+        x, mids = x[::9] + [hi], mids[4::9]
     ends = [lo + 1e-13, lo + 5e-13, hi - 1e-13, hi - 5e-13]
     outside = [lo - 0.25 * span, lo - 1e-9, hi + 1e-9, hi + 0.25 * span]
     return sorted(set(x + mids + ends + outside))

@@ -106,8 +106,10 @@ pub struct PiecewiseLinear {
 /// - Between knots a polynomial of degree `2m − 1`; derivatives up to
 ///   order `2m − 2` continuous; `f(x_i) = y_i`; derivatives of orders
 ///   `m … 2m − 2` are 0 at both end knots (the natural conditions). The
-///   spline is unique; it is found here by a banded solve for the
-///   derivatives `1 … m − 1` at every knot (Hermite form).
+///   spline is unique; it is found here in a B-spline basis (a banded
+///   solve, see `GcvSpline::new`), not by GCVSPL's route (a smoothing
+///   spline whose parameter is driven to 1e-15 relative), so the two agree
+///   to rounding, not bit for bit.
 /// - Outside `[x_0, x_{n−1}]`: the end polynomial of degree `m − 1`
 ///   (constant for degree 1, linear for 3, quadratic for 5, cubic for 7).
 /// - The segment of `x` is the one with `x_k ≤ x < x_{k+1}` (as GCVSPL's
@@ -375,16 +377,6 @@ fn factorial(n: usize) -> f64 {
     (1..=n).map(|i| i as f64).product()
 }
 
-/// `k! / (k − j)!`, the factor of `t^{k−j}` in the `j`th derivative of
-/// `t^k` (0 when `j > k`).
-fn falling(k: usize, j: usize) -> f64 {
-    if j > k {
-        0.0
-    } else {
-        ((k - j + 1)..=k).map(|i| i as f64).product()
-    }
-}
-
 /// A square system `A z = r` of `n` unknowns with `lo` sub- and `hi`
 /// super-diagonals, solved by Gaussian elimination with partial pivoting
 /// in band storage: row `i` keeps columns `i − lo ..= i + lo + hi` (room
@@ -457,151 +449,128 @@ impl Band {
     }
 }
 
+/// The B-splines of order `k` on the knot sequence `t`, at `x` in the
+/// non-empty interval `t[mu] ≤ x ≤ t[mu + 1]`: row `d` of the result holds
+/// the `d`th derivative (`d < k`) of the `k` splines `B_{mu−k+1} … B_mu`
+/// that are not zero there (Cox–de Boor recurrence for the values of every
+/// order, then the derivative's map from order `o` to `o − 1` on the
+/// coefficients: `c'_i = (o − 1)(c_i − c_{i−1}) / (t_{i+o−1} − t_i)`).
+fn bsplines(t: &[f64], k: usize, mu: usize, x: f64) -> [[f64; 8]; 8] {
+    // vals[o][q]: B_{mu−o+1+q} of order o (1-based o, q < o)
+    let mut vals = [[0.0; 8]; 9];
+    vals[1][0] = 1.0;
+    for o in 1..k {
+        // order o + 1 from order o: B_{i,o+1} = w_i B_{i,o} + (1 − w_{i+1}) B_{i+1,o}
+        for q in 0..=o {
+            let i = mu + q - o; // global index of the new spline
+            let mut v = 0.0;
+            if q >= 1 {
+                // B_{i,o} is active: local index q − 1 at order o
+                v += (x - t[i]) / (t[i + o] - t[i]) * vals[o][q - 1];
+            }
+            if q < o {
+                v += (t[i + o + 1] - x) / (t[i + o + 1] - t[i + 1]) * vals[o][q];
+            }
+            vals[o + 1][q] = v;
+        }
+    }
+    let mut out = [[0.0; 8]; 8];
+    for q in 0..k {
+        // the unit coefficient of B_{mu−k+1+q}, differentiated d times
+        let mut c = [0.0; 8];
+        c[q] = 1.0;
+        for d in 0..k {
+            let o = k - d;
+            out[d][q] = (0..o).map(|j| c[j] * vals[o][j]).sum();
+            if o == 1 {
+                break;
+            }
+            // order o (indices mu−o+1+j) to order o − 1 (mu−o+2+j)
+            let mut next = [0.0; 8];
+            for (j, n) in next.iter_mut().enumerate().take(o - 1) {
+                let i = mu + 2 + j - o;
+                *n = (o - 1) as f64 * (c[j + 1] - c[j]) / (t[i + o - 1] - t[i]);
+            }
+            c = next;
+        }
+    }
+    out
+}
+
 impl GcvSpline {
     /// The natural spline of half order `m` (1 to 4) through `n ≥ 2m`
     /// checked knots.
+    ///
+    /// Solved in the B-spline basis of order `k = 2m` on the knots with
+    /// `x_0` and `x_{n−1}` repeated `k` times (`n − 2 + k` coefficients):
+    /// `n` interpolation rows and `m − 1` natural rows at each end (scaled
+    /// by the end gap to the derivative's order), a banded system solved
+    /// by Gaussian elimination with partial pivoting; the pieces are then
+    /// the Taylor coefficients at each interval's left knot.
     fn new(m: usize, x: Vec<f64>, y: Vec<f64>) -> Result<Self, String> {
         let n = x.len();
-        let deg = 2 * m - 1;
-        // On [x_i, x_i + h], g(s) = f(x_i + h s) = Σ a_k s^k, s ∈ [0, 1].
-        // Lower coefficients from the data at s = 0:
-        //   a_j = h^j f⁽ʲ⁾(x_i) / j!, j < m;
-        // upper ones from the data at s = 1 (j < m):
-        //   Σ_{k ≥ m} a_k k!/(k−j)! = h^j f⁽ʲ⁾(x_{i+1}) − Σ_{k < m} a_k k!/(k−j)!,
-        // a fixed m×m system `upper`, inverted once.
-        let mut inv = [[0.0; 4]; 4];
-        {
-            let mut a = [[0.0; 8]; 4];
-            for j in 0..m {
-                for k in 0..m {
-                    a[j][k] = falling(m + k, j);
+        let k = 2 * m;
+        let count = n - 2 + k;
+        let mut t = vec![x[0]; k];
+        t.extend_from_slice(&x[1..n - 1]);
+        t.extend(std::iter::repeat_n(x[n - 1], k));
+        // the interval of data interval i (x_i to x_{i+1}) in t
+        let mu = |i: usize| k - 1 + i;
+        // rows in order of their first column: interpolation at x_0, the
+        // left natural rows, the interior interpolations, the right
+        // natural rows, interpolation at x_{n−1}
+        let mut rows: Vec<(usize, [f64; 8], f64)> = Vec::with_capacity(count);
+        let (h0, hl) = (x[1] - x[0], x[n - 1] - x[n - 2]);
+        let left = bsplines(&t, k, mu(0), x[0]);
+        rows.push((0, left[0], y[0]));
+        for d in m..k - 1 {
+            let s = h0.powi(d as i32);
+            rows.push((0, left[d].map(|v| v * s), 0.0));
+        }
+        for i in 1..n - 1 {
+            rows.push((mu(i) + 1 - k, bsplines(&t, k, mu(i), x[i])[0], y[i]));
+        }
+        let right = bsplines(&t, k, mu(n - 2), x[n - 1]);
+        for d in m..k - 1 {
+            let s = hl.powi(d as i32);
+            rows.push((count - k, right[d].map(|v| v * s), 0.0));
+        }
+        rows.push((count - k, right[0], y[n - 1]));
+        let (mut lo, mut hi) = (0, 0);
+        for (r, (first, _, _)) in rows.iter().enumerate() {
+            lo = lo.max(r.saturating_sub(*first));
+            hi = hi.max((first + k - 1).saturating_sub(r));
+        }
+        let mut band = Band::new(count, lo, hi);
+        let mut alpha: Vec<f64> = rows.iter().map(|(_, _, v)| *v).collect();
+        for (r, (first, w, _)) in rows.iter().enumerate() {
+            for (q, &v) in w.iter().enumerate().take(k) {
+                if v != 0.0 {
+                    *band.at(r, first + q) = v;
                 }
-                a[j][m + j] = 1.0;
-            }
-            // Gauss–Jordan with partial pivoting on [upper | I]
-            for c in 0..m {
-                let p = (c..m)
-                    .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
-                    .unwrap_or(c);
-                a.swap(c, p);
-                let d = a[c][c];
-                for v in a[c].iter_mut() {
-                    *v /= d;
-                }
-                for i in 0..m {
-                    if i != c {
-                        let l = a[i][c];
-                        let row = a[c];
-                        for (v, u) in a[i].iter_mut().zip(row) {
-                            *v -= l * u;
-                        }
-                    }
-                }
-            }
-            for j in 0..m {
-                inv[j][..m].copy_from_slice(&a[j][m..2 * m]);
             }
         }
-        // The unknowns: z_{i,j} = H^j f⁽ʲ⁾(x_i), j = 1 … m−1, at index
-        // i(m−1) + j − 1, H the mean gap (for scale). `local(i, h)` maps
-        // the data at both ends of interval i (value and z) to its a_k:
-        // a = A v, v = [f(x_i), z_{i,1…}, f(x_{i+1}), z_{i+1,1…}].
-        let big_h = (x[n - 1] - x[0]) / (n - 1) as f64;
-        let local = |h: f64| -> [[f64; 8]; 8] {
-            let r = h / big_h;
-            // v entries in the s scale: h^j f⁽ʲ⁾ = r^j z_j
-            let scale: Vec<f64> = (0..m).map(|j| r.powi(j as i32)).collect();
-            let mut a = [[0.0; 8]; 8];
-            for j in 0..m {
-                a[j][j] = scale[j] / factorial(j);
-            }
-            for (u, inv_u) in inv.iter().enumerate().take(m) {
-                for (j, &w) in inv_u.iter().enumerate().take(m) {
-                    // row j of the right-hand side: r^j v_{m+j} − Σ_k falling(k, j) a_k
-                    a[m + u][m + j] += w * scale[j];
-                    for k in j..m {
-                        a[m + u][k] -= w * falling(k, j) * scale[k] / factorial(k);
-                    }
-                }
-            }
-            a
-        };
-        // f⁽ʲ⁾ at s = 0 and s = 1 of an interval as rows over v, in units
-        // H^j (so equations are O(1) for even gaps)
-        let ends = |h: f64, at_one: bool, j: usize| -> [f64; 8] {
-            let a = local(h);
-            let mut row = [0.0; 8];
-            let f = (big_h / h).powi(j as i32);
-            for k in j..2 * m {
-                let c = if at_one {
-                    falling(k, j)
-                } else if k == j {
-                    factorial(j)
-                } else {
-                    0.0
-                };
-                if c != 0.0 {
-                    for (q, v) in row.iter_mut().enumerate() {
-                        *v += f * c * a[k][q];
-                    }
-                }
-            }
-            row
-        };
-        let u = m - 1;
-        let mut z = vec![0.0; n * u];
-        if u > 0 {
-            let mut band = Band::new(n * u, 2 * u - 1, 2 * u - 1);
-            // equation e (0 … m−2) at knot i is row i(m−1) + e, for the
-            // derivative of order m + e: continuity inside, 0 at the ends
-            let add =
-                |band: &mut Band, z: &mut [f64], row: usize, seg: usize, w: [f64; 8], sign: f64| {
-                    for (q, &c) in w.iter().enumerate().take(2 * m) {
-                        let (knot, j) = (seg + q / m, q % m);
-                        if j == 0 {
-                            z[row] -= sign * c * y[knot];
-                        } else {
-                            *band.at(row, knot * u + j - 1) += sign * c;
-                        }
-                    }
-                };
-            for i in 0..n {
-                for e in 0..u {
-                    let row = i * u + e;
-                    if i > 0 {
-                        let w = ends(x[i] - x[i - 1], true, m + e);
-                        add(&mut band, &mut z, row, i - 1, w, 1.0);
-                    }
-                    if i + 1 < n {
-                        let w = ends(x[i + 1] - x[i], false, m + e);
-                        add(&mut band, &mut z, row, i, w, -1.0);
-                    }
-                }
-            }
-            band.solve(&mut z)?;
-        }
-        // the pieces, in powers of (x − base) with physical units
-        let data = |i: usize, j: usize| if j == 0 { y[i] } else { z[i * u + j - 1] };
-        let mut segments = Vec::with_capacity(n + 1);
-        let taylor = |i: usize| {
+        band.solve(&mut alpha)?;
+        // Taylor coefficients f⁽ᵈ⁾(x_i)/d! of each interval, from the right
+        let piece = |i: usize, at: f64| {
+            let b = bsplines(&t, k, mu(i), at);
+            let first = mu(i) + 1 - k;
             let mut c = [0.0; 8];
-            for (j, cj) in c.iter_mut().enumerate().take(m) {
-                *cj = data(i, j) / (big_h.powi(j as i32) * factorial(j));
+            for (d, cd) in c.iter_mut().enumerate().take(k) {
+                let s: f64 = (0..k).map(|q| b[d][q] * alpha[first + q]).sum();
+                *cd = s / factorial(d);
             }
             c
         };
-        segments.push(taylor(0));
-        for i in 0..n - 1 {
-            let h = x[i + 1] - x[i];
-            let a = local(h);
-            let mut c = [0.0; 8];
-            for (k, ck) in c.iter_mut().enumerate().take(deg + 1) {
-                let s: f64 = (0..2 * m).map(|q| a[k][q] * data(i + q / m, q % m)).sum();
-                *ck = s / h.powi(k as i32);
-            }
-            segments.push(c);
-        }
-        segments.push(taylor(n - 1));
+        let truncate = |mut c: [f64; 8]| {
+            c[m..].fill(0.0);
+            c
+        };
+        let mut segments = Vec::with_capacity(n + 1);
+        let pieces: Vec<[f64; 8]> = (0..n - 1).map(|i| piece(i, x[i])).collect();
+        segments.push(truncate(pieces[0]));
+        segments.extend_from_slice(&pieces);
+        segments.push(truncate(piece(n - 2, x[n - 1])));
         Ok(Self {
             half_order: m,
             x,
