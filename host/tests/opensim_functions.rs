@@ -33,8 +33,8 @@ const ABS: f64 = 1e-15;
 /// GCVSpline: OpenSim's comes from GCVSPL's B-spline solve (with a
 /// smoothing parameter of 1e-15 relative), ours from a Hermite-form solve;
 /// the error is measured against the largest magnitude of that quantity
-/// over the case's points.
-const GCV_REL: f64 = 1e-10;
+/// over the case's points (met: 1.5e-12).
+const GCV_REL: f64 = 1e-11;
 
 #[test]
 fn every_function_matches_opensim() {

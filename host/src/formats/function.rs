@@ -724,7 +724,10 @@ impl Function {
     }
 
     /// `Some((slope, intercept))` when `f` is linear with those
-    /// coefficients (a constant has slope 0).
+    /// coefficients (a constant has slope 0). The splines are `None` even
+    /// when straight (2 knots, or knots on a line): their value at a knot
+    /// is that knot's `y` exactly, which `slope · x + intercept` need not
+    /// round to.
     pub fn as_linear(&self) -> Option<(f64, f64)> {
         match self {
             Self::Constant(v) => Some((0.0, *v)),
@@ -845,6 +848,19 @@ mod tests {
             .err()
             .unwrap();
         assert!(e.to_string().contains("x must increase strictly"), "{e}");
+        let e =
+            toml::from_str::<W>("f = { simm_spline = { x = [0.0, 1.0], y = [1.0, 2.0], z = 1 } }")
+                .err()
+                .unwrap();
+        assert!(e.to_string().contains("unexpected keys in table: z"), "{e}");
+        let w: W = toml::from_str(
+            "f = { gcv_spline = { degree = 5, x = [0, 1, 2, 3, 4, 5.0], y = [0, 1, 4, 9, 16, 25.0] } }",
+        )
+        .unwrap();
+        assert!(close(w.f.eval(6.0)[0], 36.0, 1e-12));
+        let w: W = toml::from_str("f = { piecewise_linear = { x = [0.0, 2.0], y = [1.0, 2.0] } }")
+            .unwrap();
+        assert_eq!(w.f.eval(1.0), [1.5, 0.5, 0.0]);
     }
 
     #[test]
@@ -906,5 +922,17 @@ mod tests {
             .unwrap()
             .as_linear()
             .is_none());
+    }
+
+    #[test]
+    fn splines_give_nan_for_nan_without_panicking() {
+        let (x, y) = (vec![0.0, 1.0, 2.5, 3.0], vec![1.0, 0.0, 2.0, 1.0]);
+        for f in [
+            Function::simm_spline(x.clone(), y.clone()).unwrap(),
+            Function::piecewise_linear(x.clone(), y.clone()).unwrap(),
+            Function::gcv_spline(3, x, y).unwrap(),
+        ] {
+            assert!(f.eval(f64::NAN)[0].is_nan(), "{f:?}");
+        }
     }
 }
