@@ -229,35 +229,32 @@ fn retag(text: &str, tag: &str, name: &str, new: &str) -> String {
 #[test]
 fn every_unsupported_element_in_one_report() {
     let Some((osim, _)) = texts() else { return };
-    let t = osim.replace("CustomJoint", "BallJoint");
+    let t = osim.replace("CustomJoint", "EllipsoidJoint");
     let t = retag(&t, "PathPoint", "TRIlong-P2", "ConditionalPathPoint");
     let t = retag(&t, "PathPoint", "BIClong-P1", "MovingPathPoint");
     let e = parse_osim(&t, "m.osim").unwrap_err();
     let (s, e1, e2) = (
-        line_of(&t, "<BallJoint name=\"r_shoulder\""),
-        line_of(&t, "<BallJoint name=\"r_elbow\""),
+        line_of(&t, "<EllipsoidJoint name=\"r_shoulder\""),
+        line_of(&t, "<EllipsoidJoint name=\"r_elbow\""),
         line_of(&t, "name=\"TRIlong-P2\""),
     );
     let b = line_of(&t, "name=\"BIClong-P1\"");
     assert_eq!((e.file.as_str(), e.line), ("m.osim", s));
     assert_eq!(e.field, "unsupported elements");
     let want = format!(
-        "4 unsupported elements of 3 kinds, nothing read: joint `BallJoint` ×2 (`r_shoulder` line {s}, `r_elbow` line {e1}); path point `ConditionalPathPoint` ×1 (`TRIlong-P2` line {e2}); path point `MovingPathPoint` ×1 (`BIClong-P1` line {b})"
+        "4 unsupported elements of 3 kinds, nothing read: joint `EllipsoidJoint` ×2 (`r_shoulder` line {s}, `r_elbow` line {e1}); path point `ConditionalPathPoint` ×1 (`TRIlong-P2` line {e2}); path point `MovingPathPoint` ×1 (`BIClong-P1` line {b})"
     );
     assert_eq!(e.message, want);
-    // locked coordinates, in every joint
+    // locked coordinates are read, and held at their defaults
     let t = osim.replace("<locked>false</locked>", "<locked>true</locked>");
-    let e = parse_osim(&t, "m.osim").unwrap_err();
-    let (a, b) = (
-        line_of(&t, "<Coordinate name=\"r_shoulder_elev\""),
-        line_of(&t, "<Coordinate name=\"r_elbow_flex\""),
-    );
-    assert!(
-        e.message.ends_with(&format!(
-            "locked Coordinate ×2 (`r_shoulder_elev` line {a}, `r_elbow_flex` line {b})"
-        )),
-        "{e}"
-    );
+    let m = to_model_file(&parse_osim(&t, "m.osim").unwrap(), "m.osim").unwrap();
+    let locked: Vec<&str> = m
+        .coordinate
+        .iter()
+        .filter(|c| c.locked)
+        .map(|c| c.name.get_ref().as_str())
+        .collect();
+    assert_eq!(locked, ["r_shoulder_elev", "r_elbow_flex"]);
     // functions are named by their joint and axis
     let t = osim
         .replace("<LinearFunction", "<SimmSpline")
@@ -281,9 +278,20 @@ fn every_unsupported_element_in_one_report() {
 #[test]
 fn every_part_the_conversion_cannot_represent_in_one_report() {
     let Some((osim, _)) = texts() else { return };
+    // oriented joint frames are represented
     let t = osim.replace(
         "<orientation>0 0 0</orientation>",
         "<orientation>0 0 0.5</orientation>",
+    );
+    let m = to_model_file(&parse_osim(&t, "m.osim").unwrap(), "m.osim").unwrap();
+    assert!(m
+        .joint
+        .iter()
+        .all(|j| j.parent_orientation.as_ref().map(|o| o.value()) == Some([0.0, 0.0, 0.5])));
+    // frames on unknown bodies are not
+    let t = osim.replace(
+        "<socket_parent>/bodyset/r_humerus</socket_parent>",
+        "<socket_parent>/bodyset/nowhere</socket_parent>",
     );
     let o = parse_osim(&t, "m.osim").unwrap();
     let e = to_model_file(&o, "m.osim").unwrap_err();
@@ -293,11 +301,11 @@ fn every_part_the_conversion_cannot_represent_in_one_report() {
             .contains("parts wmido cannot represent, nothing read: line "),
         "{e}"
     );
-    for joint in ["r_shoulder", "r_elbow"] {
+    for (joint, frame) in [("r_shoulder", "child"), ("r_elbow", "parent")] {
         let line = line_of(&t, &format!("<CustomJoint name=\"{joint}\""));
         assert!(
             e.message.contains(&format!(
-                "line {line}: Joint `{joint}`/parent frame: offset frames with an orientation are not supported"
+                "line {line}: Joint `{joint}`/{frame} frame: unknown body or frame `nowhere`"
             )),
             "{e}"
         );

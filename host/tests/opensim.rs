@@ -303,13 +303,13 @@ fn unsupported_elements_are_named() {
     assert!(e.field.contains("CoordinateActuator `r`"), "{e}");
     assert!(e.message.contains("unsupported force"), "{e}");
     let e = parse_osim(
-        &doc("<JointSet><objects>\n<BallJoint name=\"b\"/></objects></JointSet>"),
+        &doc("<JointSet><objects>\n<EllipsoidJoint name=\"b\"/></objects></JointSet>"),
         "m.osim",
     )
     .unwrap_err();
     assert!(
         e.to_string()
-            .contains("m.osim:6: BallJoint `b`: unsupported joint"),
+            .contains("m.osim:6: EllipsoidJoint `b`: unsupported joint"),
         "{e}"
     );
     let e = parse_osim(
@@ -433,39 +433,59 @@ fn cli_solves_arm26_with_every_method() {
     std::fs::remove_dir_all(&tmp).ok();
 }
 
-/// What the wmido model cannot represent is refused by name, not dropped.
+/// What the wmido model used to refuse is represented (products of
+/// inertia, a scaled coordinate, an oriented frame merged into the
+/// ground), and what solve cannot use yet is refused there by name.
 #[test]
-fn conversion_refuses_what_it_cannot_represent() {
+fn conversion_represents_what_solve_refuses_by_name() {
     let Some(dir) = data() else { return };
     let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
     let convert = |from: &str, to: &str| {
         assert!(text.contains(from), "{from}");
         let o = parse_osim(&text.replacen(from, to, 1), "arm26.osim").unwrap();
-        to_model_file(&o, "arm26.osim").unwrap_err().to_string()
+        to_model_file(&o, "arm26.osim").unwrap()
     };
-    for (from, to, names, says) in [
-        (
-            "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
-            "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
-            "Body `r_humerus`/inertia",
-            "products of inertia",
-        ),
-        (
-            "<coefficients> 1 0</coefficients>",
-            "<coefficients> 2 0</coefficients>",
-            "Joint `r_shoulder`",
-            "LinearFunction 1 0",
-        ),
-        (
-            "<orientation>0 0 0</orientation>",
-            "<orientation>0 0.1 0</orientation>",
-            "Joint `offset`",
-            "orientation",
-        ),
-    ] {
-        let e = convert(from, to);
-        assert!(e.contains(names) && e.contains(says), "{e}");
-    }
+    let m = convert(
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
+    );
+    assert_eq!(
+        m.body[0].products.as_ref().map(|p| p.value()),
+        Some([0.001, 0.0, 0.0])
+    );
+    let Err(e) = Assembler::new(&m, Default::default()) else {
+        panic!("solve must refuse it")
+    };
+    assert!(
+        e.to_string().contains("not yet supported by solve")
+            && e.to_string()
+                .contains("body `r_humerus` (products of inertia)"),
+        "{e}"
+    );
+    let m = convert(
+        "<coefficients> 1 0</coefficients>",
+        "<coefficients> 2 0</coefficients>",
+    );
+    assert_eq!(m.joint[0].kind, wmido::formats::model::JointKind::Custom);
+    let Err(e) = Assembler::new(&m, Default::default()) else {
+        panic!("solve must refuse it")
+    };
+    assert!(
+        e.to_string().contains("not yet supported by solve")
+            && e.to_string().contains("joint `r_shoulder` (Custom)"),
+        "{e}"
+    );
+    // the welded base's frame turned by 0.1 rad about y: the shoulder's
+    // frame in the ground is turned alike
+    let m = convert(
+        "<orientation>0 0 0</orientation>",
+        "<orientation>0 0.1 0</orientation>",
+    );
+    let o = m.joint[0].parent_orientation.as_ref().unwrap().value();
+    assert!(
+        (o[0]).abs() < 1e-15 && (o[1] - 0.1).abs() < 1e-15 && o[2].abs() < 1e-15,
+        "{o:?}"
+    );
     // a mechanical element the reader does not know stops the import
     let e = parse_osim(
         &text

@@ -444,6 +444,36 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
         JointKind::Spherical => SPHERICAL,
         JointKind::Hinge => HINGE,
         JointKind::Weld => WELD,
+        // refused by `Assembler::new` (`supported_by_solve`)
+        JointKind::Custom | JointKind::Ball | JointKind::Free | JointKind::Scapulothoracic => &[],
+    }
+}
+
+/// Every joint the Newton–Euler rows know (spherical, hinge, weld, with
+/// joint frames aligned with their bodies) and bodies without products of
+/// inertia; otherwise the one error naming all the others.
+fn supported_by_solve(skeleton: &Skeleton) -> Result<(), KinematicsError> {
+    let mut joints = Vec::new();
+    for b in skeleton.bodies() {
+        let classic = matches!(
+            b.joint.motion,
+            JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+        );
+        if !classic || b.joint.frames.is_some() {
+            joints.push(format!(
+                "joint `{}` ({:?})",
+                b.joint.name,
+                b.joint.motion.kind()
+            ));
+        }
+        if b.products != [0.0; 3] {
+            joints.push(format!("body `{}` (products of inertia)", b.name));
+        }
+    }
+    if joints.is_empty() {
+        Ok(())
+    } else {
+        Err(KinematicsError::NotSupportedBySolve { parts: joints })
     }
 }
 
@@ -515,9 +545,12 @@ impl Assembler {
     /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
     ///
     /// # Errors
-    /// From [`Skeleton::new`].
+    /// From [`Skeleton::new`]; [`KinematicsError::NotSupportedBySolve`]
+    /// for joints other than spherical, hinge and weld, joint frames with
+    /// an orientation, or products of inertia.
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
+        supported_by_solve(&skeleton)?;
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
@@ -564,7 +597,8 @@ impl Assembler {
                     ("z", [0.0, 0.0, 1.0]),
                 ],
                 JointMotion::Hinge { axis } => vec![("axis", *axis)],
-                JointMotion::Weld => Vec::new(),
+                // other kinds are refused by `Assembler::new`
+                _ => Vec::new(),
             };
             for (tag, axis) in axes {
                 self.reserves.push(ReserveSpec {
@@ -845,6 +879,8 @@ impl Assembler {
                     perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
                 }
                 JointKind::Weld => axes.to_vec(),
+                // refused by `Assembler::new`
+                _ => Vec::new(),
             };
             for (k, u) in moments.iter().enumerate() {
                 let col = c0 + 3 + k;

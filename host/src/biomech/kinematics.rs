@@ -88,6 +88,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::ops::Range;
 
+use crate::formats::function::Function;
 use crate::formats::model::{Joint, JointKind, ModelFile};
 
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, IDENTITY, M3, V3};
@@ -198,6 +199,25 @@ pub enum KinematicsError {
         /// Which field (e.g. `joint elbow parent_location`).
         field: String,
     },
+    /// A `custom` joint's transform or a `scapulothoracic` joint's
+    /// parameters are missing or wrong (the model parser checks them too).
+    BadJoint {
+        /// The joint.
+        joint: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A coupler or coordinate description names an unknown coordinate.
+    UnknownCoordinate {
+        /// The name.
+        coordinate: String,
+    },
+    /// The Newton–Euler assembly does not know these joints or bodies
+    /// yet (their kinematics is computed, their reactions are not).
+    NotSupportedBySolve {
+        /// Each joint (with its kind) or body (products of inertia).
+        parts: Vec<String>,
+    },
     /// An input slice has the wrong length.
     Length {
         /// `q`, `qd` or `qdd`.
@@ -251,6 +271,15 @@ impl fmt::Display for KinematicsError {
                 "spherical joint `{joint}` needs a rotation sequence of three axes of x, y, z with consecutive ones different, got \"{sequence}\""
             ),
             Self::NonFiniteModel { field } => write!(f, "{field} is not finite"),
+            Self::BadJoint { joint, message } => write!(f, "joint `{joint}`: {message}"),
+            Self::NotSupportedBySolve { parts } => write!(
+                f,
+                "not yet supported by solve (the joint reactions of the Newton–Euler assembly): {}",
+                parts.join(", ")
+            ),
+            Self::UnknownCoordinate { coordinate } => {
+                write!(f, "unknown coordinate `{coordinate}`")
+            }
             Self::Length {
                 what,
                 expected,
@@ -265,8 +294,31 @@ impl fmt::Display for KinematicsError {
 
 impl std::error::Error for KinematicsError {}
 
+/// One axis of a `custom` joint's spatial transform, as the skeleton
+/// evaluates it: the value `function(q_k)` of the joint's coordinate `k`
+/// (rad about `axis` for a rotation, m along it for a translation), or
+/// `function(0)` when no coordinate drives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CustomAxis {
+    /// Unit axis, parent joint frame F.
+    pub axis: [f64; 3],
+    /// The driving coordinate, as an index among the joint's own
+    /// coordinates (Simbody's mobility index).
+    pub mobility: Option<usize>,
+    /// The function.
+    pub function: Function,
+}
+
 /// How a joint lets its child move relative to its parent.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// Every kind moves the child joint frame M relative to the parent joint
+/// frame F (`X_FM`, Simbody's mobilizer); `qd` and `qdd` in
+/// [`Skeleton::state`] are, per kind, OpenSim's speeds `u` and their rates:
+/// `q̇` for spherical, hinge and custom joints; the angular velocity of M
+/// in F, in F's axes (and for `Free` then M's origin velocity in F) for
+/// ball, free and the first three of scapulothoracic (whose fourth, the
+/// winging, is `q̇`).
+#[derive(Clone, Debug, PartialEq)]
 pub enum JointMotion {
     /// Three rotations `R_a(q0) · R_b(q1) · R_c(q2)` (body-fixed, see the
     /// module docs).
@@ -281,6 +333,128 @@ pub enum JointMotion {
     },
     /// No relative motion.
     Weld,
+    /// OpenSim's `CustomJoint`: `R_FM = R(v1, a1) R(v2, a2) R(v3, a3)`,
+    /// `p_FM = v4 a4 + v5 a5 + v6 a6` (in F), `v_i` the axes' values.
+    ///
+    /// Velocities and accelerations are Simbody's `FunctionBased`
+    /// mobilizer's, `V = H u`, `A = H u̇ + Ḣ u`, `u = q̇`, with its two
+    /// departures from the exact derivatives of the pose
+    /// (`opensim-mechanics.md` §1.2): in `H` the angle of a rotation with no
+    /// coordinate counts as 0 (quirk 1; exact when rotation1 and rotation2
+    /// are not non-zero constants), and in `Ḣ` the rate of the second
+    /// column of `W = [a1, R1 a2, R1 R2 a3]` is `ω₁ × W₂` with `ω₁` the
+    /// angular velocity of mobility 0 alone and that of the third `ω₂ × W₃`
+    /// with `ω₂` the one of every mobility but index 2 (quirk 2; exact when
+    /// each rotation has its own coordinate in mobility order, not when one
+    /// coordinate drives several rotations, as Rajagopal's knee).
+    Custom(Box<[CustomAxis; 6]>),
+    /// OpenSim's `BallJoint`: `R_FM = R_x(q0) R_y(q1) R_z(q2)`; speeds are
+    /// `ω_FM` in F.
+    Ball,
+    /// OpenSim's `FreeJoint`: rotation as `Ball`, `p_FM = (q3, q4, q5)` in
+    /// F; speeds `(ω_FM, ṗ_FM)` in F.
+    Free,
+    /// OpenSim's `ScapulothoracicJoint` (`opensim-mechanics.md` §2): an
+    /// ellipsoid mobilizer in the frame `F·R_z(π/2)` (`R = R_x(q0) R_y(q1)
+    /// R_z(q2)`, `p = semi ∘ n`, `n` the rotated z axis; speeds `ω` in that
+    /// frame), then `R_z(−π/2)`, then the winging pin by `q3` about the line
+    /// through `pin_origin` along `pin[·][2]`.
+    Scapulothoracic {
+        /// The ellipsoid's semi-axes in the ellipsoid frame, m
+        /// (`(rY, rX, rZ)` of OpenSim's radii).
+        semi: [f64; 3],
+        /// The pin frame in the intermediate body: its rotation (z column
+        /// the winging axis).
+        pin: [[f64; 3]; 3],
+        /// The pin frame's origin there, m.
+        pin_origin: [f64; 3],
+    },
+}
+
+/// A mobilizer's motion across the joint: `X_FM` and its rates, all in F.
+#[derive(Clone, Copy, Debug)]
+struct Across {
+    /// `R_FM`.
+    r: M3,
+    /// `p_FM`, m.
+    p: V3,
+    /// `ω_FM`, rad/s.
+    w: V3,
+    /// `ṗ_FM` (derivative in F), m/s.
+    v: V3,
+    /// `ω̇_FM`, rad/s².
+    wd: V3,
+    /// `p̈_FM`, m/s².
+    a: V3,
+}
+
+fn body_fixed_xyz(q: &[f64]) -> M3 {
+    mat_mul(
+        &mat_mul(&elementary(0, q[0]), &elementary(1, q[1])),
+        &elementary(2, q[2]),
+    )
+}
+
+/// Simbody's FunctionBased mobilizer (see [`JointMotion::Custom`]).
+fn custom_across(axes: &[CustomAxis; 6], q: &[f64], u: &[f64], ud: &[f64]) -> Across {
+    let n = q.len();
+    let mut val = [0.0; 6];
+    let mut d1 = [0.0; 6];
+    let mut d2 = [0.0; 6];
+    for (i, a) in axes.iter().enumerate() {
+        match a.mobility {
+            Some(k) => [val[i], d1[i], d2[i]] = a.function.eval(q[k]),
+            None => val[i] = a.function.eval(0.0)[0],
+        }
+    }
+    let ax = |i: usize| axes[i].axis;
+    let r1 = axis_angle(ax(0), val[0]);
+    let r12 = mat_mul(&r1, &axis_angle(ax(1), val[1]));
+    let r = mat_mul(&r12, &axis_angle(ax(2), val[2]));
+    // W of H: a constant angle counts as 0 (quirk 1)
+    let angle = |i: usize| {
+        if axes[i].mobility.is_some() {
+            val[i]
+        } else {
+            0.0
+        }
+    };
+    let h1 = axis_angle(ax(0), angle(0));
+    let h12 = mat_mul(&h1, &axis_angle(ax(1), angle(1)));
+    let wh = [ax(0), mat_vec(&h1, ax(1)), mat_vec(&h12, ax(2))];
+    // W of Ḣ: the true angles
+    let wt = [ax(0), mat_vec(&r1, ax(1)), mat_vec(&r12, ax(2))];
+    let (mut w, mut w1, mut w2) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for i in 0..3 {
+        if let Some(k) = axes[i].mobility {
+            let c = scale(d1[i] * u[k], wh[i]);
+            w = add(w, c);
+            if k == 0 {
+                w1 = add(w1, c);
+            }
+            if n <= 2 || k != 2 {
+                w2 = add(w2, c);
+            }
+        }
+    }
+    let wdot = [[0.0; 3], cross(w1, wt[1]), cross(w2, wt[2])];
+    let mut wd = [0.0; 3];
+    for i in 0..3 {
+        if let Some(k) = axes[i].mobility {
+            wd = add(wd, scale(d1[i] * ud[k], wh[i]));
+            wd = add(wd, scale(d1[i] * u[k], wdot[i]));
+            wd = add(wd, scale(d2[i] * u[k] * u[k], wt[i]));
+        }
+    }
+    let (mut p, mut v, mut a) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for i in 3..6 {
+        p = add(p, scale(val[i], ax(i)));
+        if let Some(k) = axes[i].mobility {
+            v = add(v, scale(d1[i] * u[k], ax(i)));
+            a = add(a, scale(d1[i] * ud[k] + d2[i] * u[k] * u[k], ax(i)));
+        }
+    }
+    Across { r, p, w, v, wd, a }
 }
 
 impl JointMotion {
@@ -290,24 +464,35 @@ impl JointMotion {
             Self::Spherical { .. } => JointKind::Spherical,
             Self::Hinge { .. } => JointKind::Hinge,
             Self::Weld => JointKind::Weld,
+            Self::Custom(_) => JointKind::Custom,
+            Self::Ball => JointKind::Ball,
+            Self::Free => JointKind::Free,
+            Self::Scapulothoracic { .. } => JointKind::Scapulothoracic,
         }
     }
 
-    /// The number of generalized coordinates: 3, 1 or 0.
+    /// The number of generalized coordinates.
     pub fn n_coordinates(&self) -> usize {
         match self {
-            Self::Spherical { .. } => 3,
+            Self::Spherical { .. } | Self::Ball => 3,
             Self::Hinge { .. } => 1,
             Self::Weld => 0,
+            Self::Free => 6,
+            Self::Scapulothoracic { .. } => 4,
+            Self::Custom(axes) => axes
+                .iter()
+                .filter_map(|a| a.mobility)
+                .max()
+                .map_or(0, |k| k + 1),
         }
     }
 
     /// `(R_joint, w, ẇ)` for the joint's coordinates and their derivatives:
     /// the relative rotation (child to parent coordinates), the relative
-    /// angular velocity and its derivative, in parent coordinates.
+    /// angular velocity and its derivative, in parent coordinates (the
+    /// spherical, hinge and weld joints without offset frames).
     fn relative(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> (M3, V3, V3) {
         match *self {
-            Self::Weld => (IDENTITY, [0.0; 3], [0.0; 3]),
             Self::Hinge { axis } => (
                 axis_angle(axis, q[0]),
                 scale(qd[0], axis),
@@ -329,8 +514,127 @@ impl JointMotion {
                 wd = add(wd, scale(qd[2], cross(w01, u2)));
                 (r, w, wd)
             }
+            _ => (IDENTITY, [0.0; 3], [0.0; 3]),
         }
     }
+
+    /// The whole motion across the joint (every kind but scapulothoracic,
+    /// which is a chain: see [`Skeleton::state`]).
+    fn across(&self, q: &[f64], u: &[f64], ud: &[f64]) -> Across {
+        let zero = [0.0; 3];
+        match self {
+            Self::Custom(axes) => custom_across(axes, q, u, ud),
+            Self::Ball => Across {
+                r: body_fixed_xyz(q),
+                p: zero,
+                w: [u[0], u[1], u[2]],
+                v: zero,
+                wd: [ud[0], ud[1], ud[2]],
+                a: zero,
+            },
+            Self::Free => Across {
+                r: body_fixed_xyz(q),
+                p: [q[3], q[4], q[5]],
+                w: [u[0], u[1], u[2]],
+                v: [u[3], u[4], u[5]],
+                wd: [ud[0], ud[1], ud[2]],
+                a: [ud[3], ud[4], ud[5]],
+            },
+            Self::Scapulothoracic { semi, .. } => {
+                // the ellipsoid mobilizer alone
+                let r = body_fixed_xyz(q);
+                let nrm = [r[0][2], r[1][2], r[2][2]];
+                let w = [u[0], u[1], u[2]];
+                let wd = [ud[0], ud[1], ud[2]];
+                let d = |x: V3| [semi[0] * x[0], semi[1] * x[1], semi[2] * x[2]];
+                let ndot = cross(w, nrm);
+                Across {
+                    r,
+                    p: d(nrm),
+                    w,
+                    v: d(ndot),
+                    wd,
+                    a: d(add(cross(wd, nrm), cross(w, ndot))),
+                }
+            }
+            _ => {
+                let (r, w, wd) = self.relative(q, u, ud);
+                Across {
+                    r,
+                    p: zero,
+                    w,
+                    v: zero,
+                    wd,
+                    a: zero,
+                }
+            }
+        }
+    }
+}
+
+/// The state of the frame fixed to `s`'s body with pose `(r, p)` in `s`.
+fn attach(s: &BodyState, r: &M3, p: V3) -> BodyState {
+    let rp = mat_vec(&s.rotation, p);
+    let origin = add(s.origin, rp);
+    BodyState {
+        rotation: mat_mul(&s.rotation, r),
+        origin,
+        origin_vel: s.velocity_of(origin),
+        origin_acc: s.acceleration_of(origin),
+        ..*s
+    }
+}
+
+/// The state of frame M moving across a mobilizer from frame `f` (F).
+fn across(f: &BodyState, m: &Across) -> BodyState {
+    let r_g = mat_vec(&f.rotation, m.p);
+    let w_g = mat_vec(&f.rotation, m.w);
+    let v_g = mat_vec(&f.rotation, m.v);
+    let origin = add(f.origin, r_g);
+    BodyState {
+        rotation: mat_mul(&f.rotation, &m.r),
+        origin,
+        origin_vel: add(f.velocity_of(origin), v_g),
+        origin_acc: add(
+            add(f.acceleration_of(origin), scale(2.0, cross(f.omega, v_g))),
+            mat_vec(&f.rotation, m.a),
+        ),
+        omega: add(f.omega, w_g),
+        alpha: add(
+            add(f.alpha, mat_vec(&f.rotation, m.wd)),
+            cross(f.omega, w_g),
+        ),
+        ..*f
+    }
+}
+
+fn transpose(m: &M3) -> M3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[j][i]))
+}
+
+/// A coordinate set by a coupler: `q_dependent = scale · f(q_independent)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupler {
+    /// The coordinate it sets (index).
+    pub dependent: usize,
+    /// The coordinate it reads (index).
+    pub independent: usize,
+    /// `f`.
+    pub function: Function,
+    /// The factor.
+    pub scale: f64,
+}
+
+/// What kinematics knows of a coordinate beside its joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoordinateInfo {
+    /// Default value, rad or m.
+    pub default: f64,
+    /// Held at `default` by [`Skeleton::state`].
+    pub locked: bool,
+    /// `[min, max]` when clamped: a motion leaving it is reported by
+    /// [`Skeleton::range_violations`].
+    pub clamped_range: Option<[f64; 2]>,
 }
 
 /// A body's joint to its parent.
@@ -347,6 +651,10 @@ pub struct SkeletonJoint {
     pub parent_location: [f64; 3],
     /// Joint centre in the child frame, m.
     pub child_location: [f64; 3],
+    /// Rotations of the parent and child joint frames in their bodies
+    /// (`x_body = R x_frame + location`); `None` when both are the
+    /// identity.
+    pub frames: Option<[[[f64; 3]; 3]; 2]>,
     /// Its generalized coordinates' indices (contiguous; empty for a weld).
     pub coordinates: Range<usize>,
 }
@@ -365,8 +673,12 @@ pub struct SkeletonBody {
     /// Centre of mass, body frame, m.
     pub com: [f64; 3],
     /// Principal moments of inertia about the COM along the body axes
-    /// (the inertia tensor in the body frame is `diag(inertia)`), kg·m².
+    /// (the inertia tensor in the body frame is `diag(inertia)` when
+    /// `products` is zero), kg·m².
     pub inertia: [f64; 3],
+    /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of
+    /// the tensor about the COM in body axes, kg·m².
+    pub products: [f64; 3],
 }
 
 /// The model's bodies as a tree rooted at the ground, ready for forward
@@ -376,6 +688,8 @@ pub struct Skeleton {
     bodies: Vec<SkeletonBody>,
     coordinates: Vec<String>,
     by_name: BTreeMap<String, usize>,
+    info: Vec<CoordinateInfo>,
+    couplers: Vec<Coupler>,
 }
 
 /// The kinematic state of one body at one instant. All vectors are in
@@ -480,7 +794,12 @@ fn body_indices(model: &ModelFile) -> Result<BTreeMap<&str, usize>, KinematicsEr
         }
         let mass = b.mass.get_ref().value();
         let inertia = b.inertia.get_ref().value();
-        if !mass.is_finite() || !finite3(&inertia) || !finite3(&b.com.value()) {
+        let products = b.products.as_ref().map_or([0.0; 3], |p| p.value());
+        if !mass.is_finite()
+            || !finite3(&inertia)
+            || !finite3(&products)
+            || !finite3(&b.com.value())
+        {
             return Err(KinematicsError::NonFiniteModel {
                 field: format!("body `{name}` mass, com or inertia"),
             });
@@ -544,9 +863,18 @@ fn joint_infos(
         }
         let range = coordinates.len()..coordinates.len() + names.len();
         coordinates.extend(names.iter().cloned());
+        let zero = crate::formats::model::Num::Plain([0.0; 3]);
         for (field, v) in [
             ("parent_location", j.parent_location.value()),
             ("child_location", j.child_location.value()),
+            (
+                "parent_orientation",
+                j.parent_orientation.as_ref().unwrap_or(&zero).value(),
+            ),
+            (
+                "child_orientation",
+                j.child_orientation.as_ref().unwrap_or(&zero).value(),
+            ),
         ] {
             if !finite3(&v) {
                 return Err(KinematicsError::NonFiniteModel {
@@ -591,7 +919,133 @@ fn joint_motion(j: &Joint, name: &str) -> Result<JointMotion, KinematicsError> {
             })?;
             JointMotion::Spherical { sequence }
         }
+        JointKind::Ball => JointMotion::Ball,
+        JointKind::Free => JointMotion::Free,
+        JointKind::Custom => custom_motion(j, name)?,
+        JointKind::Scapulothoracic => {
+            let bad = |message: &str| KinematicsError::BadJoint {
+                joint: name.into(),
+                message: message.into(),
+            };
+            let p = j
+                .scapulothoracic
+                .ok_or_else(|| bad("a scapulothoracic joint needs its parameters"))?;
+            let [rx, ry, rz] = p.radii;
+            let finite = p.radii.iter().all(|r| r.is_finite() && *r > 0.0)
+                && p.winging_origin.iter().all(|v| v.is_finite())
+                && p.winging_direction.is_finite();
+            if !finite {
+                return Err(bad(
+                    "radii must be positive and finite, the winging axis finite",
+                ));
+            }
+            // the pin frame: z along (−sin d, cos d, 0), x = (cos d, sin d, 0)
+            let (sd, cd) = p.winging_direction.sin_cos();
+            JointMotion::Scapulothoracic {
+                semi: [ry, rx, rz],
+                pin: [[cd, 0.0, -sd], [sd, 0.0, cd], [0.0, -1.0, 0.0]],
+                pin_origin: [p.winging_origin[0], p.winging_origin[1], 0.0],
+            }
+        }
     })
+}
+
+/// A `custom` joint's six axes: unit, finite, each driven by one of the
+/// joint's coordinates (its index there) or by none.
+fn custom_motion(j: &Joint, name: &str) -> Result<JointMotion, KinematicsError> {
+    let bad = |message: String| KinematicsError::BadJoint {
+        joint: name.into(),
+        message,
+    };
+    let t = j
+        .transform
+        .as_ref()
+        .ok_or_else(|| bad("a custom joint needs a transform".into()))?;
+    let names = j.coordinates.get_ref();
+    let mut axes = Vec::with_capacity(6);
+    for (i, a) in t.get_ref().iter().enumerate() {
+        let n = dot(a.axis, a.axis).sqrt();
+        if !(finite3(&a.axis) && n.is_finite() && n > 0.0) {
+            return Err(bad(format!("transform axis {i} is zero or not finite")));
+        }
+        let mobility =
+            match &a.coordinate {
+                None => None,
+                Some(c) => Some(names.iter().position(|x| x == c).ok_or_else(|| {
+                    bad(format!("transform axis {i}: `{c}` is not its coordinate"))
+                })?),
+            };
+        axes.push(CustomAxis {
+            axis: scale(1.0 / n, a.axis),
+            mobility,
+            function: a.function.clone(),
+        });
+    }
+    let axes: [CustomAxis; 6] = axes
+        .try_into()
+        .map_err(|v: Vec<CustomAxis>| bad(format!("six transform axes needed, got {}", v.len())))?;
+    let motion = JointMotion::Custom(Box::new(axes));
+    if motion.n_coordinates() != names.len() {
+        return Err(bad(format!(
+            "its transform uses {} coordinates, it lists {}",
+            motion.n_coordinates(),
+            names.len()
+        )));
+    }
+    Ok(motion)
+}
+
+/// A joint frame's rotation from body-fixed X-Y-Z angles (rad); `None`
+/// for none or zero angles.
+fn orientation(o: Option<&crate::formats::model::Num<[f64; 3]>>) -> Option<M3> {
+    let v = o?.value();
+    (v != [0.0; 3]).then(|| body_fixed_xyz(&v))
+}
+
+/// The coordinates' defaults, locks and clamped ranges (from
+/// `[[coordinate]]`; others default 0, free) and the couplers.
+fn coordinate_info(
+    model: &ModelFile,
+    coordinates: &[String],
+) -> Result<(Vec<CoordinateInfo>, Vec<Coupler>), KinematicsError> {
+    let index = |name: &str| {
+        coordinates.iter().position(|c| c == name).ok_or_else(|| {
+            KinematicsError::UnknownCoordinate {
+                coordinate: name.into(),
+            }
+        })
+    };
+    let mut info = vec![
+        CoordinateInfo {
+            default: 0.0,
+            locked: false,
+            clamped_range: None,
+        };
+        coordinates.len()
+    ];
+    for c in &model.coordinate {
+        let i = index(c.name.get_ref())?;
+        if !c.default.is_finite() {
+            return Err(KinematicsError::NonFiniteModel {
+                field: format!("coordinate `{}` default", c.name.get_ref()),
+            });
+        }
+        info[i] = CoordinateInfo {
+            default: c.default,
+            locked: c.locked,
+            clamped_range: if c.clamped { c.range } else { None },
+        };
+    }
+    let mut couplers = Vec::new();
+    for c in &model.coupler {
+        couplers.push(Coupler {
+            dependent: index(c.dependent.get_ref())?,
+            independent: index(c.independent.get_ref())?,
+            function: c.function.clone(),
+            scale: c.scale,
+        });
+    }
+    Ok((info, couplers))
 }
 
 /// The joints in an order that places every parent before its children,
@@ -627,6 +1081,76 @@ fn topological_order(
     Ok((order, placed))
 }
 
+/// A hinge, spherical or weld joint without joint-frame rotations: the
+/// formulas of the module docs.
+fn classic_state(
+    p: &BodyState,
+    j: &SkeletonJoint,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> BodyState {
+    let (r_rel, w, wd) = j.motion.relative(q, qd, qdd);
+    let rotation = mat_mul(&p.rotation, &r_rel);
+    let w_g = mat_vec(&p.rotation, w);
+    let omega = add(p.omega, w_g);
+    let alpha = add(add(p.alpha, mat_vec(&p.rotation, wd)), cross(p.omega, w_g));
+    // joint centre, a point of the parent
+    let centre = p.to_ground(j.parent_location);
+    let v_centre = p.velocity_of(centre);
+    let a_centre = p.acceleration_of(centre);
+    // from the joint centre to the child's origin, a point of the child
+    let r_o = scale(-1.0, mat_vec(&rotation, j.child_location));
+    BodyState {
+        rotation,
+        origin: add(centre, r_o),
+        origin_vel: add(v_centre, cross(omega, r_o)),
+        origin_acc: add(
+            add(a_centre, cross(alpha, r_o)),
+            cross(omega, cross(omega, r_o)),
+        ),
+        omega,
+        alpha,
+        com: [0.0; 3],
+        com_vel: [0.0; 3],
+        com_acc: [0.0; 3],
+    }
+}
+
+/// Any joint through its frames: `X_G,child = X_G,parent · X_PF · X_FM(q)
+/// · X_CM⁻¹` (the scapulothoracic joint's `X_FM` a chain of three
+/// mobilizers and fixed frames).
+fn general_state(p: &BodyState, j: &SkeletonJoint, q: &[f64], u: &[f64], ud: &[f64]) -> BodyState {
+    let [rp, rc] = j.frames.unwrap_or([IDENTITY, IDENTITY]);
+    let f = attach(p, &rp, j.parent_location);
+    let m = match &j.motion {
+        JointMotion::Scapulothoracic {
+            pin, pin_origin, ..
+        } => {
+            let ellipsoid = attach(&f, &elementary(2, std::f64::consts::FRAC_PI_2), [0.0; 3]);
+            let moved = across(&ellipsoid, &j.motion.across(&q[..3], &u[..3], &ud[..3]));
+            let b1 = attach(
+                &moved,
+                &elementary(2, -std::f64::consts::FRAC_PI_2),
+                [0.0; 3],
+            );
+            let pin_frame = attach(&b1, pin, *pin_origin);
+            let winged = across(
+                &pin_frame,
+                &JointMotion::Hinge {
+                    axis: [0.0, 0.0, 1.0],
+                }
+                .across(&q[3..], &u[3..], &ud[3..]),
+            );
+            let pt = transpose(pin);
+            attach(&winged, &pt, scale(-1.0, mat_vec(&pt, *pin_origin)))
+        }
+        motion => across(&f, &motion.across(q, u, ud)),
+    };
+    let rct = transpose(&rc);
+    attach(&m, &rct, scale(-1.0, mat_vec(&rct, j.child_location)))
+}
+
 impl Skeleton {
     /// Builds the skeleton of a parsed model.
     ///
@@ -657,18 +1181,75 @@ impl Skeleton {
                     parent: parent.map(|p| placed[p].unwrap_or(0)),
                     parent_location: j.parent_location.value(),
                     child_location: j.child_location.value(),
+                    frames: match (
+                        orientation(j.parent_orientation.as_ref()),
+                        orientation(j.child_orientation.as_ref()),
+                    ) {
+                        (None, None) => None,
+                        (p, c) => Some([p.unwrap_or(IDENTITY), c.unwrap_or(IDENTITY)]),
+                    },
                     coordinates: range,
                 },
                 mass: b.mass.get_ref().value(),
                 com: b.com.value(),
                 inertia: b.inertia.get_ref().value(),
+                products: b.products.as_ref().map_or([0.0; 3], |p| p.value()),
             });
         }
+        let (info, couplers) = coordinate_info(model, &coordinates)?;
         Ok(Skeleton {
             bodies,
             coordinates,
             by_name,
+            info,
+            couplers,
         })
+    }
+
+    /// Each coordinate's default, lock and clamped range, by index.
+    pub fn coordinate_info(&self) -> &[CoordinateInfo] {
+        &self.info
+    }
+
+    /// The couplers, in model-file order.
+    pub fn couplers(&self) -> &[Coupler] {
+        &self.couplers
+    }
+
+    /// Sets every coupled coordinate whose `given[dependent]` is false from
+    /// its coupler (value, rate and acceleration by the chain rule:
+    /// `q = s f(x)`, `q̇ = s f'(x) ẋ`, `q̈ = s (f''(x) ẋ² + f'(x) ẍ)`), the
+    /// couplers in model-file order (so a coupler may read a coordinate an
+    /// earlier one set).
+    ///
+    /// # Panics
+    /// If a slice is shorter than [`Skeleton::n_q`].
+    pub fn fill_coupled(&self, given: &[bool], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        for c in &self.couplers {
+            if given[c.dependent] {
+                continue;
+            }
+            let i = c.independent;
+            let [f, f1, f2] = c.function.eval(q[i]);
+            q[c.dependent] = c.scale * f;
+            qd[c.dependent] = c.scale * f1 * qd[i];
+            qdd[c.dependent] = c.scale * (f2 * qd[i] * qd[i] + f1 * qdd[i]);
+        }
+    }
+
+    /// The coordinates of `q` outside their clamped range, as
+    /// `(index, value, [min, max])`, for a warning (wmido does not clamp,
+    /// as OpenSim's inverse dynamics and analyses do not).
+    pub fn range_violations(&self, q: &[f64]) -> Vec<(usize, f64, [f64; 2])> {
+        self.info
+            .iter()
+            .zip(q)
+            .enumerate()
+            .filter_map(|(i, (c, &x))| {
+                let r = c.clamped_range?;
+                (!(r[0]..=r[1]).contains(&x)).then_some((i, x, r))
+            })
+            .collect()
     }
 
     /// The bodies, parents before children; states from [`Skeleton::state`]
@@ -745,6 +1326,22 @@ impl Skeleton {
                 return Err(KinematicsError::NonFinite { what, index });
             }
         }
+        // locked coordinates are held at their defaults
+        let held: Option<[Vec<f64>; 3]> = self.info.iter().any(|c| c.locked).then(|| {
+            let mut h = [q.to_vec(), qd.to_vec(), qdd.to_vec()];
+            for (i, c) in self.info.iter().enumerate() {
+                if c.locked {
+                    h[0][i] = c.default;
+                    h[1][i] = 0.0;
+                    h[2][i] = 0.0;
+                }
+            }
+            h
+        });
+        let (q, qd, qdd) = match &held {
+            Some([a, b, c]) => (a.as_slice(), b.as_slice(), c.as_slice()),
+            None => (q, qd, qdd),
+        };
         let mut states: Vec<BodyState> = Vec::with_capacity(self.bodies.len());
         for b in &self.bodies {
             let j = &b.joint;
@@ -753,30 +1350,15 @@ impl Skeleton {
                 None => BodyState::GROUND,
             };
             let r = j.coordinates.clone();
-            let (r_rel, w, wd) = j.motion.relative(&q[r.clone()], &qd[r.clone()], &qdd[r]);
-            let rotation = mat_mul(&p.rotation, &r_rel);
-            let w_g = mat_vec(&p.rotation, w);
-            let omega = add(p.omega, w_g);
-            let alpha = add(add(p.alpha, mat_vec(&p.rotation, wd)), cross(p.omega, w_g));
-            // joint centre, a point of the parent
-            let centre = p.to_ground(j.parent_location);
-            let v_centre = p.velocity_of(centre);
-            let a_centre = p.acceleration_of(centre);
-            // from the joint centre to the child's origin, a point of the child
-            let r_o = scale(-1.0, mat_vec(&rotation, j.child_location));
-            let mut s = BodyState {
-                rotation,
-                origin: add(centre, r_o),
-                origin_vel: add(v_centre, cross(omega, r_o)),
-                origin_acc: add(
-                    add(a_centre, cross(alpha, r_o)),
-                    cross(omega, cross(omega, r_o)),
-                ),
-                omega,
-                alpha,
-                com: [0.0; 3],
-                com_vel: [0.0; 3],
-                com_acc: [0.0; 3],
+            let (q, qd, qdd) = (&q[r.clone()], &qd[r.clone()], &qdd[r]);
+            let classic = matches!(
+                j.motion,
+                JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+            );
+            let mut s = if classic && j.frames.is_none() {
+                classic_state(&p, j, q, qd, qdd)
+            } else {
+                general_state(&p, j, q, qd, qdd)
             };
             s.com = s.to_ground(b.com);
             s.com_vel = s.velocity_of(s.com);
@@ -821,16 +1403,13 @@ mod tests {
             mass: sp(Num::Plain(1.5)),
             com: Num::Plain(com),
             inertia: sp(Num::Plain([0.01, 0.02, 0.03])),
+            products: None,
             source: None,
         }
     }
 
     fn joint(name: &str, kind: JointKind, parent: &str, child: &str, pl: V3, cl: V3) -> Joint {
-        let n = match kind {
-            JointKind::Spherical => 3,
-            JointKind::Hinge => 1,
-            JointKind::Weld => 0,
-        };
+        let n = kind.n_coordinates().unwrap_or(0);
         Joint {
             name: sp(name.into()),
             kind,
@@ -841,6 +1420,10 @@ mod tests {
             axis: (kind == JointKind::Hinge).then(|| sp([0.0, 0.0, 1.0])),
             coordinates: sp((0..n).map(|k| format!("{name}_{k}")).collect()),
             sequence: (kind == JointKind::Spherical).then(|| sp("zxy".into())),
+            parent_orientation: None,
+            child_orientation: None,
+            transform: None,
+            scapulothoracic: None,
         }
     }
 
@@ -861,6 +1444,8 @@ mod tests {
             contact: Vec::new(),
             glenoid: None,
             criterion: None,
+            coordinate: Vec::new(),
+            coupler: Vec::new(),
         }
     }
 

@@ -22,7 +22,7 @@
 //!
 //! [[joint]]
 //! name = "shoulder"
-//! kind = "hinge"                      # spherical | hinge | weld
+//! kind = "hinge"                      # spherical | hinge | weld | custom | ball | free | scapulothoracic
 //! parent = "ground"
 //! child = "humerus"
 //! parent_location = [0.0, 0.0, 0.0]  # m, parent frame
@@ -73,6 +73,54 @@
 //! thelen = { kshape_active = 0.5, af = 0.3, flen = 1.8, max_contraction_velocity = 10.0 }
 //! ```
 //!
+//! OpenSim's joints ([`JointKind`]) state the orientation of the joint
+//! frames beside their locations, and `custom` joints their spatial
+//! transform, six axes in OpenSim's order (rotation1..3, translation1..3),
+//! each a unit-free axis of the parent joint frame, at most one coordinate
+//! and a [`Function`] of it (rad or m); the coordinates and their
+//! couplers may have metadata:
+//!
+//! ```toml
+//! [[body]]                            # products of inertia, OpenSim's order
+//! products = [0.0, 0.0, 0.0]          # [Ixy, Ixz, Iyz], kg·m², tensor entries
+//!
+//! [[joint]]
+//! name = "knee_r"
+//! kind = "custom"
+//! parent = "femur_r"
+//! child = "tibia_r"
+//! parent_location = [0.0, 0.0, 0.0]
+//! child_location = [0.0, 0.0, 0.0]
+//! parent_orientation = [0.0, 0.0, 0.0]   # rad, body-fixed X-Y-Z
+//! child_orientation = [0.0, 0.0, 0.0]    # rad, body-fixed X-Y-Z
+//! coordinates = ["knee_angle_r"]         # in order of first use by the axes
+//! transform = [
+//!   { axis = [0.0, 0.0, 1.0], coordinate = "knee_angle_r", function = { linear = [1.0, 0.0] } },
+//!   { axis = [1.0, 0.0, 0.0], function = { constant = 0.0 } },
+//!   { axis = [0.0, 1.0, 0.0], function = { constant = 0.0 } },
+//!   { axis = [1.0, 0.0, 0.0], coordinate = "knee_angle_r", function = { polynomial = [0.01, 0.0] } },
+//!   { axis = [0.0, 1.0, 0.0], function = { constant = 0.0 } },
+//!   { axis = [0.0, 0.0, 1.0], function = { constant = 0.0 } },
+//! ]
+//!
+//! [[joint]]                           # OpenSim's ScapulothoracicJoint
+//! kind = "scapulothoracic"            # coordinates: abduction, elevation, upward rotation, winging
+//! scapulothoracic = { radii = [0.083, 0.2, 0.083], winging_origin = [0.0, 0.0], winging_direction = 0.0 }
+//!
+//! [[coordinate]]                      # optional, per coordinate
+//! name = "knee_angle_r"
+//! default = 0.0                       # rad or m
+//! locked = false                      # true: held at `default`
+//! range = [-2.0, 0.1]
+//! clamped = true                      # a motion outside `range` is warned about
+//!
+//! [[coupler]]                         # q_dependent = scale · f(q_independent)
+//! dependent = "knee_angle_r_beta"
+//! independent = "knee_angle_r"
+//! function = { linear = [1.0, 0.0] }
+//! scale = 1.0
+//! ```
+//!
 //! Errors name the file, the line and the field, and say what was expected.
 
 use std::collections::BTreeMap;
@@ -83,6 +131,7 @@ use serde::Deserialize;
 
 use crate::formats::file_error::read_text;
 pub use crate::formats::file_error::FileError;
+pub use crate::formats::function::Function;
 use toml::Spanned;
 
 /// A number, or a number with its source.
@@ -145,8 +194,15 @@ pub struct Body {
     pub mass: Spanned<Num<f64>>,
     /// Centre of mass in the body frame, m.
     pub com: Num<[f64; 3]>,
-    /// Principal moments of inertia about the COM, body axes, kg·m², > 0.
+    /// Principal moments of inertia about the COM, body axes, kg·m², > 0
+    /// (the diagonal `[Ixx, Iyy, Izz]` of the tensor when `products` is
+    /// given).
     pub inertia: Spanned<Num<[f64; 3]>>,
+    /// Products of inertia `[Ixy, Ixz, Iyz]` (OpenSim's order), the
+    /// off-diagonal entries of the inertia tensor about the COM in body
+    /// axes, kg·m²; none: zero.
+    #[serde(default)]
+    pub products: Option<Num<[f64; 3]>>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
@@ -162,6 +218,105 @@ pub enum JointKind {
     Hinge,
     /// No motion.
     Weld,
+    /// OpenSim's `CustomJoint` (and every joint it can express: Pin,
+    /// Slider, Universal, Gimbal, Planar): six transform axes (`transform`),
+    /// `u = q̇`.
+    Custom,
+    /// OpenSim's `BallJoint`: body-fixed X-Y-Z angles; its speeds are the
+    /// angular velocity of the child frame in the parent frame, in parent
+    /// frame axes (not the angle rates).
+    Ball,
+    /// OpenSim's `FreeJoint`: body-fixed X-Y-Z angles then the translation
+    /// in the parent frame; speeds: angular velocity then linear velocity,
+    /// both in the parent frame's axes.
+    Free,
+    /// OpenSim's `ScapulothoracicJoint` (`scapulothoracic` parameters):
+    /// abduction, elevation, upward rotation (speeds: angular velocity in
+    /// the ellipsoid frame) and winging (speed: its rate).
+    Scapulothoracic,
+}
+
+impl JointKind {
+    /// The number of coordinates of a kind; `None` for `custom`, which has
+    /// as many as its transform uses.
+    pub fn n_coordinates(self) -> Option<usize> {
+        match self {
+            Self::Spherical | Self::Ball => Some(3),
+            Self::Hinge => Some(1),
+            Self::Weld => Some(0),
+            Self::Free => Some(6),
+            Self::Scapulothoracic => Some(4),
+            Self::Custom => None,
+        }
+    }
+}
+
+/// One axis of a `custom` joint's spatial transform: the value
+/// `function(q)` (rad for a rotation, m for a translation) of `coordinate`
+/// (or of nothing: then the function is evaluated at 0 and is a constant).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransformAxisSpec {
+    /// The axis, parent joint frame, any non-zero length (normalized).
+    pub axis: [f64; 3],
+    /// The coordinate driving it.
+    #[serde(default)]
+    pub coordinate: Option<String>,
+    /// The function of the coordinate.
+    pub function: Function,
+}
+
+/// The parameters of a `scapulothoracic` joint (OpenSim's property names).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScapulothoracicSpec {
+    /// `thoracic_ellipsoid_radii_x_y_z`, parent joint frame, m, > 0.
+    pub radii: [f64; 3],
+    /// `scapula_winging_axis_origin`, m.
+    pub winging_origin: [f64; 2],
+    /// `scapula_winging_axis_direction`, rad.
+    pub winging_direction: f64,
+}
+
+/// `[[coordinate]]`: what kinematics needs to know of a coordinate beside
+/// its joint (any coordinate without one: default 0, free, unbounded).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CoordinateSpec {
+    /// A joint's coordinate.
+    pub name: Spanned<String>,
+    /// Default value, rad or m.
+    #[serde(default)]
+    pub default: f64,
+    /// Held at `default` whatever the motion says.
+    #[serde(default)]
+    pub locked: bool,
+    /// `[min, max]`, rad or m.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+    /// A motion leaving `range` is reported (a warning).
+    #[serde(default)]
+    pub clamped: bool,
+}
+
+/// `[[coupler]]`: OpenSim's `CoordinateCouplerConstraint`,
+/// `q_dependent = scale · function(q_independent)`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CouplerSpec {
+    /// The coordinate it sets.
+    pub dependent: Spanned<String>,
+    /// The coordinate it reads.
+    pub independent: Spanned<String>,
+    /// The function.
+    pub function: Function,
+    /// The factor (default 1).
+    #[serde(default = "one")]
+    pub scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// `[[joint]]`: connects a child body to its parent.
@@ -192,6 +347,20 @@ pub struct Joint {
     /// Axis order of a spherical joint's rotations, e.g. `"zxy"`.
     #[serde(default)]
     pub sequence: Option<Spanned<String>>,
+    /// Orientation of the parent joint frame in the parent body,
+    /// body-fixed X-Y-Z angles, rad (none: aligned with the body).
+    #[serde(default)]
+    pub parent_orientation: Option<Num<[f64; 3]>>,
+    /// Orientation of the child joint frame in the child body, as
+    /// `parent_orientation`.
+    #[serde(default)]
+    pub child_orientation: Option<Num<[f64; 3]>>,
+    /// A `custom` joint's six axes: rotation1..3 then translation1..3.
+    #[serde(default)]
+    pub transform: Option<Spanned<Vec<TransformAxisSpec>>>,
+    /// A `scapulothoracic` joint's parameters.
+    #[serde(default)]
+    pub scapulothoracic: Option<ScapulothoracicSpec>,
 }
 
 /// The kind of a wrapping obstacle.
@@ -544,6 +713,12 @@ pub struct ModelFile {
     /// `[criterion]`.
     #[serde(default)]
     pub criterion: Option<CriterionSpec>,
+    /// `[[coordinate]]`.
+    #[serde(default)]
+    pub coordinate: Vec<CoordinateSpec>,
+    /// `[[coupler]]`.
+    #[serde(default)]
+    pub coupler: Vec<CouplerSpec>,
 }
 
 /// A model file that could not be read: where and why (see [`FileError`]).
@@ -698,6 +873,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     names.joints = joints(ck, m, &names)?;
     names.obstacles = obstacles(ck, m, &names)?;
     names.wrap_objects = wrap_objects(ck, m, &names)?;
+    coordinate_specs(ck, m)?;
     muscles(ck, m, &names)?;
     contacts(ck, m, &names)?;
     glenoid(ck, m, &names)?;
@@ -738,6 +914,17 @@ fn bodies<'m>(ck: &Checker<'_>, m: &'m ModelFile) -> Result<BTreeMap<&'m str, us
                 "expected three positive principal moments",
             ));
         }
+        if !b
+            .products
+            .as_ref()
+            .is_none_or(|p| p.value().iter().all(|v| v.is_finite()))
+        {
+            return Err(ck.err(
+                b.name.span(),
+                format!("body[{i}].products"),
+                "expected three finite numbers",
+            ));
+        }
         if !b.com.value().iter().all(|v| v.is_finite()) {
             return Err(ck.err(
                 b.name.span(),
@@ -747,6 +934,122 @@ fn bodies<'m>(ck: &Checker<'_>, m: &'m ModelFile) -> Result<BTreeMap<&'m str, us
         }
     }
     Ok(bodies)
+}
+
+/// A `custom` joint's number of coordinates: its six transform axes, each
+/// non-zero and finite, naming only its own coordinates, which must all be
+/// used, listed in order of first use (OpenSim's order).
+fn custom_coordinates(ck: &Checker<'_>, j: &Joint, i: usize) -> Result<usize, ModelError> {
+    let field = format!("joint[{i}].transform");
+    let Some(t) = &j.transform else {
+        return Err(ck.err(
+            j.name.span(),
+            field,
+            "a custom joint needs a transform of six axes",
+        ));
+    };
+    let axes = t.get_ref();
+    if axes.len() != 6 {
+        return Err(ck.err(
+            t.span(),
+            field,
+            format!(
+                "expected six axes (rotation1..3, translation1..3), got {}",
+                axes.len()
+            ),
+        ));
+    }
+    let mut used: Vec<&str> = Vec::new();
+    for (k, a) in axes.iter().enumerate() {
+        if !a.axis.iter().all(|v| v.is_finite()) || a.axis.iter().all(|v| *v == 0.0) {
+            return Err(ck.err(
+                t.span(),
+                format!("{field}[{k}].axis"),
+                "expected a non-zero finite vector",
+            ));
+        }
+        if let Some(c) = &a.coordinate {
+            if !j.coordinates.get_ref().contains(c) {
+                return Err(ck.err(
+                    t.span(),
+                    format!("{field}[{k}].coordinate"),
+                    format!("`{c}` is not one of the joint's coordinates"),
+                ));
+            }
+            if !used.contains(&c.as_str()) {
+                used.push(c);
+            }
+        }
+    }
+    let listed: Vec<&str> = j.coordinates.get_ref().iter().map(String::as_str).collect();
+    if listed != used {
+        return Err(ck.err(
+            j.coordinates.span(),
+            format!("joint[{i}].coordinates"),
+            format!(
+                "a custom joint lists the coordinates its axes use in order of first use: {used:?}"
+            ),
+        ));
+    }
+    Ok(used.len())
+}
+
+/// `[[coordinate]]` and `[[coupler]]`: known coordinates, each described
+/// once, finite numbers, a range `min <= max`; a coupler's coordinates
+/// differ and no coordinate is set by two couplers.
+fn coordinate_specs(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
+    let known: BTreeMap<&str, ()> = m
+        .joint
+        .iter()
+        .flat_map(|j| j.coordinates.get_ref().iter().map(|c| (c.as_str(), ())))
+        .collect();
+    let mut seen: BTreeMap<&str, ()> = BTreeMap::new();
+    for (i, c) in m.coordinate.iter().enumerate() {
+        let n = c.name.get_ref().as_str();
+        let field = format!("coordinate[{i}]");
+        if !known.contains_key(n) {
+            return Err(ck.err(c.name.span(), field, format!("unknown coordinate `{n}`")));
+        }
+        if seen.insert(n, ()).is_some() {
+            return Err(ck.err(
+                c.name.span(),
+                field,
+                format!("coordinate `{n}` described twice"),
+            ));
+        }
+        let range_ok = c
+            .range
+            .is_none_or(|[lo, hi]| lo.is_finite() && hi.is_finite() && lo <= hi);
+        if !c.default.is_finite() || !range_ok {
+            return Err(ck.err(
+                c.name.span(),
+                field,
+                "expected a finite default and a finite range [min, max] with min <= max",
+            ));
+        }
+    }
+    let mut set: BTreeMap<&str, ()> = BTreeMap::new();
+    for (i, c) in m.coupler.iter().enumerate() {
+        let field = format!("coupler[{i}]");
+        for s in [&c.dependent, &c.independent] {
+            if !known.contains_key(s.get_ref().as_str()) {
+                return Err(ck.err(
+                    s.span(),
+                    field,
+                    format!("unknown coordinate `{}`", s.get_ref()),
+                ));
+            }
+        }
+        let d = c.dependent.get_ref().as_str();
+        if d == c.independent.get_ref() || !c.scale.is_finite() || set.insert(d, ()).is_some() {
+            return Err(ck.err(
+                c.dependent.span(),
+                field,
+                format!("`{d}` must differ from the independent coordinate, be set by one coupler only, with a finite scale"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `[[joint]]`: unique names, known parent and child, one parent joint per
@@ -786,11 +1089,24 @@ fn joints<'m>(
                 format!("body `{child}` has two parent joints"),
             ));
         }
-        let want = match j.kind {
-            JointKind::Spherical => 3,
-            JointKind::Hinge => 1,
-            JointKind::Weld => 0,
+        let want = match j.kind.n_coordinates() {
+            Some(n) => n,
+            None => custom_coordinates(ck, j, i)?,
         };
+        if j.kind == JointKind::Scapulothoracic {
+            let ok = j.scapulothoracic.is_some_and(|p| {
+                p.radii.iter().all(|r| r.is_finite() && *r > 0.0)
+                    && p.winging_origin.iter().all(|v| v.is_finite())
+                    && p.winging_direction.is_finite()
+            });
+            if !ok {
+                return Err(ck.err(
+                    j.name.span(),
+                    format!("joint[{i}].scapulothoracic"),
+                    "a scapulothoracic joint needs positive finite radii and a finite winging origin and direction",
+                ));
+            }
+        }
         let got = j.coordinates.get_ref().len();
         if got != want {
             return Err(ck.err(
@@ -1338,7 +1654,7 @@ mod tests {
                 "1 coordinates",
             ),
             ("radius = 0.025", "radius = -1.0", "radius", "positive"),
-            ("kind = \"hinge\"", "kind = \"ball\"", "kind", "variant"),
+            ("kind = \"hinge\"", "kind = \"socket\"", "kind", "variant"),
             (
                 "name = \"deltoid_middle\"",
                 "name = \"deltoid_middle\"\nbogus = 3",

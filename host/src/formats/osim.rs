@@ -28,8 +28,9 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader, Muscle, Num,
-    PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+    Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile,
+    ModelHeader, Muscle, Num, PathPointSpec, PathWrapSpec, ScapulothoracicSpec, ThelenShape,
+    TransformAxisSpec, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -100,34 +101,83 @@ pub struct OffsetFrame {
 }
 
 /// A rotation or translation of a `CustomJoint`'s spatial transform:
-/// `value = slope · q + intercept` (a `LinearFunction` of coordinate `q`),
-/// or a constant (`coordinate` is `None`, `slope` 0).
+/// `value = function(q)` (rad or m) of its coordinate `q`, or
+/// `function()` of none (a constant).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransformAxis {
     /// The axis in the joint's parent frame (unit after normalization).
     pub axis: [f64; 3],
-    /// The driving coordinate.
+    /// The driving coordinate (OpenSim allows one per axis in practice;
+    /// several are refused).
     pub coordinate: Option<String>,
-    /// rad per rad (or m per unit).
-    pub slope: f64,
-    /// rad (or m).
-    pub intercept: f64,
+    /// The function (a `LinearFunction` 1 0 when the file gives none and a
+    /// coordinate, `Constant` 0 when neither, as OpenSim fills them in).
+    pub function: Function,
 }
 
-/// How a joint moves.
+/// How a joint moves (Simbody's mobilizer, `opensim-mechanics.md` §1.3).
 #[derive(Clone, Debug, PartialEq)]
 pub enum OsimJointKind {
     /// No motion.
     Weld,
-    /// One rotation about the parent frame's z axis.
+    /// One rotation about the joint frames' common z axis.
     Pin,
-    /// Three rotations then three translations.
-    Custom {
-        /// `rotation1..3`.
-        rotations: Box<[TransformAxis; 3]>,
-        /// `translation1..3`.
-        translations: Box<[TransformAxis; 3]>,
+    /// One translation along the joint frames' common x axis.
+    Slider,
+    /// Body-fixed x then y rotations.
+    Universal,
+    /// Body-fixed x, y, z rotations.
+    Gimbal,
+    /// Body-fixed x, y, z angles; speeds the angular velocity in F.
+    Ball,
+    /// Ball's rotation, then the translation in F; speeds `(ω, v)` in F.
+    Free,
+    /// A rotation about z, then translations along x and y of F.
+    Planar,
+    /// Three rotations then three translations (`rotation1..3`,
+    /// `translation1..3`).
+    Custom(Box<[TransformAxis; 6]>),
+    /// The scapula on an ellipsoid over the thorax (§2).
+    Scapulothoracic {
+        /// `thoracic_ellipsoid_radii_x_y_z`, m.
+        radii: [f64; 3],
+        /// `scapula_winging_axis_origin`, m.
+        winging_origin: [f64; 2],
+        /// `scapula_winging_axis_direction`, rad.
+        winging_direction: f64,
     },
+}
+
+/// A joint's coordinate with what kinematics needs of it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimCoordinate {
+    /// Its name.
+    pub name: String,
+    /// `default_value`, rad or m.
+    pub default_value: f64,
+    /// `locked`: held at its default.
+    pub locked: bool,
+    /// `range`, rad or m.
+    pub range: [f64; 2],
+    /// `clamped`.
+    pub clamped: bool,
+}
+
+/// A `CoordinateCouplerConstraint`: `q_dependent = scale · f(q_independent)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimCoupler {
+    /// Its name.
+    pub name: String,
+    /// `dependent_coordinate_name`.
+    pub dependent: String,
+    /// `independent_coordinate_names` (one).
+    pub independent: String,
+    /// `coupled_coordinates_function`.
+    pub function: Function,
+    /// `scale_factor`.
+    pub scale: f64,
+    /// Line in the file.
+    pub line: usize,
 }
 
 /// A joint.
@@ -141,8 +191,9 @@ pub struct OsimJoint {
     pub parent: OffsetFrame,
     /// The child frame.
     pub child: OffsetFrame,
-    /// Its coordinates, in order.
-    pub coordinates: Vec<String>,
+    /// Its coordinates, in Simbody's mobility order (a `CustomJoint`'s in
+    /// order of first use by its axes, as OpenSim reorders them).
+    pub coordinates: Vec<OsimCoordinate>,
     /// Line in the file.
     pub line: usize,
 }
@@ -206,6 +257,8 @@ pub struct OsimModel {
     pub wrap_objects: Vec<OsimWrapObject>,
     /// Muscles in file order.
     pub muscles: Vec<OsimMuscle>,
+    /// Enforced coordinate couplers in file order.
+    pub couplers: Vec<OsimCoupler>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -221,6 +274,8 @@ struct Reader<'a> {
 /// How many unsupported elements of one kind the report names; the
 /// others are counted, with the last one's line.
 const LISTED: usize = 8;
+
+const IDENTITY3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// An element the reader does not support, for the report of all of them.
 #[derive(Clone)]
@@ -551,6 +606,31 @@ fn old_format(file: &str, version: i64) -> String {
 /// version before 4.0, a missing or non-numeric property, an unsupported
 /// element.
 pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
+    parse(text, file, false)
+}
+
+/// Parses the skeleton of an `.osim` file: bodies, joints, coordinates and
+/// coordinate couplers, as [`parse_osim`] reads them; the forces and the
+/// other constraints are not read and are listed in
+/// [`OsimModel::ignored`] as such (a kinematic model: the coordinates must
+/// satisfy those constraints already, as an OpenSim motion does).
+///
+/// # Errors
+/// As [`parse_osim`] for the parts it reads.
+pub fn parse_osim_skeleton(text: &str, file: &str) -> Result<OsimModel, FileError> {
+    parse(text, file, true)
+}
+
+/// Reads the skeleton of an `.osim` file ([`parse_osim_skeleton`]).
+///
+/// # Errors
+/// As [`parse_osim_skeleton`], or the file cannot be read.
+pub fn read_osim_skeleton(path: &Path) -> Result<OsimModel, FileError> {
+    let (file, text) = read_text(path, |e| e.to_string())?;
+    parse_osim_skeleton(&text, &file)
+}
+
+fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileError> {
     let doc = Document::parse(text).map_err(|e| FileError {
         file: file.to_string(),
         line: e.pos().row as usize,
@@ -583,6 +663,7 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
         joints: Vec::new(),
         wrap_objects: Vec::new(),
         muscles: Vec::new(),
+        couplers: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -601,6 +682,13 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
                     if let Some(j) = r.tolerate(read_joint(&r, j))? {
                         out.joints.push(j);
                     }
+                }
+            }
+            "ForceSet" if skeleton_only => {
+                let n = r.objects(part).len();
+                if n > 0 {
+                    out.ignored
+                        .push(format!("ForceSet ({n} forces, not read: skeleton only)"));
                 }
             }
             "ForceSet" => {
@@ -622,9 +710,34 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
                     }
                 }
             }
-            "ConstraintSet" | "ContactGeometrySet" => {
+            "ConstraintSet" => {
                 for c in r.objects(part) {
-                    r.unsupported(c, "element");
+                    let enforced = r
+                        .child(c, "isEnforced")
+                        .is_none_or(|n| Reader::text(n) != "false");
+                    if !enforced {
+                        out.ignored
+                            .push(format!("{} (not enforced)", Reader::what(c)));
+                    } else if c.tag_name().name() == "CoordinateCouplerConstraint" {
+                        if let Some(k) = r.tolerate(read_coupler(&r, c))? {
+                            out.couplers.push(k);
+                        }
+                    } else if skeleton_only {
+                        out.ignored
+                            .push(format!("{} (not enforced: skeleton only)", Reader::what(c)));
+                    } else {
+                        r.unsupported(c, "element");
+                    }
+                }
+            }
+            "ContactGeometrySet" => {
+                for c in r.objects(part) {
+                    if skeleton_only {
+                        out.ignored
+                            .push(format!("{} (not read: skeleton only)", Reader::what(c)));
+                    } else {
+                        r.unsupported(c, "element");
+                    }
                 }
             }
             "MarkerSet" | "ControllerSet" | "ProbeSet" | "ComponentSet" => {
@@ -735,6 +848,32 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     let kind = match j.tag_name().name() {
         "WeldJoint" => OsimJointKind::Weld,
         "PinJoint" => OsimJointKind::Pin,
+        "SliderJoint" => OsimJointKind::Slider,
+        "UniversalJoint" => OsimJointKind::Universal,
+        "GimbalJoint" => OsimJointKind::Gimbal,
+        "BallJoint" => OsimJointKind::Ball,
+        "FreeJoint" => OsimJointKind::Free,
+        "PlanarJoint" => OsimJointKind::Planar,
+        "ScapulothoracicJoint" => {
+            let radii = r.bound(
+                j,
+                "thoracic_ellipsoid_radii_x_y_z",
+                r.fixed::<3>(j, "thoracic_ellipsoid_radii_x_y_z")?,
+                &LENGTH,
+            )?;
+            if radii.iter().any(|x| *x <= 0.0) {
+                return Err(r.err(
+                    j,
+                    format!("{what}/thoracic_ellipsoid_radii_x_y_z"),
+                    "radii must be positive",
+                ));
+            }
+            OsimJointKind::Scapulothoracic {
+                radii,
+                winging_origin: r.fixed_or::<2>(j, "scapula_winging_axis_origin", [0.0; 2])?,
+                winging_direction: r.scalar_or(j, "scapula_winging_axis_direction", 0.0)?,
+            }
+        }
         "CustomJoint" => {
             let st = r.need(j, "SpatialTransform")?;
             let mut axes = Vec::new();
@@ -764,12 +903,7 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
             if axes.len() != 6 {
                 return Err(unsupported.expect("an unsupported function"));
             }
-            let t: [TransformAxis; 6] = axes.try_into().expect("six axes");
-            let [r1, r2, r3, t1, t2, t3] = t;
-            OsimJointKind::Custom {
-                rotations: Box::new([r1, r2, r3]),
-                translations: Box::new([t1, t2, t3]),
-            }
+            OsimJointKind::Custom(Box::new(axes.try_into().expect("six axes")))
         }
         _ => return Err(r.unsupported(j, "joint")),
     };
@@ -812,22 +946,11 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
     if let Some(cs) = r.child(j, "coordinates") {
         for c in cs.children().filter(|c| c.is_element()) {
             let cname = r.name(c)?;
-            if r.child(c, "locked")
-                .is_some_and(|n| Reader::text(n) == "true")
-            {
-                let e = r.err(
-                    c,
-                    format!("{}/locked", Reader::what(c)),
-                    "locked coordinates are not supported",
-                );
-                unsupported.get_or_insert(r.record(
-                    "locked Coordinate".into(),
-                    c.attribute("name"),
-                    e,
-                ));
-            }
             if let Some(p) = r.child(c, "prescribed_function") {
-                if p.children().any(|n| n.is_element()) {
+                let prescribed = r
+                    .child(c, "prescribed")
+                    .is_none_or(|n| Reader::text(n) != "false");
+                if prescribed && p.children().any(|n| n.is_element()) {
                     let e = r.err(
                         p,
                         format!("{}/prescribed_function", Reader::what(c)),
@@ -840,11 +963,38 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
                     ));
                 }
             }
-            coordinates.push(cname);
+            let flag = |tag: &str| r.child(c, tag).is_some_and(|n| Reader::text(n) == "true");
+            coordinates.push(OsimCoordinate {
+                name: cname,
+                default_value: r.scalar_or(c, "default_value", 0.0)?,
+                locked: flag("locked"),
+                range: r.fixed_or::<2>(c, "range", [-f64::MAX, f64::MAX])?,
+                clamped: flag("clamped"),
+            });
         }
     }
     if let Some(e) = unsupported {
         return Err(e);
+    }
+    if let OsimJointKind::Custom(axes) = &kind {
+        coordinates = mobility_order(r, j, &what, axes, coordinates)?;
+    } else {
+        let want = match kind {
+            OsimJointKind::Weld => 0,
+            OsimJointKind::Pin | OsimJointKind::Slider => 1,
+            OsimJointKind::Universal => 2,
+            OsimJointKind::Gimbal | OsimJointKind::Ball | OsimJointKind::Planar => 3,
+            OsimJointKind::Scapulothoracic { .. } => 4,
+            OsimJointKind::Free => 6,
+            OsimJointKind::Custom(_) => coordinates.len(),
+        };
+        if coordinates.len() != want {
+            return Err(r.err(
+                j,
+                format!("{what}/coordinates"),
+                format!("expected {want} coordinates, got {}", coordinates.len()),
+            ));
+        }
     }
     Ok(OsimJoint {
         name,
@@ -854,6 +1004,41 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
         coordinates,
         line: r.line(j),
     })
+}
+
+/// A `CustomJoint`'s coordinates in order of first use by its axes
+/// (rotation1 → translation3), as OpenSim orders its mobilities; every
+/// axis's coordinate must be the joint's, and every coordinate used.
+fn mobility_order(
+    r: &Reader,
+    j: Node,
+    what: &str,
+    axes: &[TransformAxis; 6],
+    mut listed: Vec<OsimCoordinate>,
+) -> Result<Vec<OsimCoordinate>, FileError> {
+    let mut ordered = Vec::with_capacity(listed.len());
+    for a in axes.iter() {
+        let Some(c) = &a.coordinate else { continue };
+        if ordered.iter().any(|o: &OsimCoordinate| &o.name == c) {
+            continue;
+        }
+        let k = listed.iter().position(|o| &o.name == c).ok_or_else(|| {
+            r.err(
+                j,
+                format!("{what}/SpatialTransform"),
+                format!("coordinate `{c}` is not one of the joint's coordinates"),
+            )
+        })?;
+        ordered.push(listed.remove(k));
+    }
+    if let Some(o) = listed.first() {
+        return Err(r.err(
+            j,
+            format!("{what}/coordinates"),
+            format!("coordinate `{}` drives none of the joint's axes", o.name),
+        ));
+    }
+    Ok(ordered)
 }
 
 fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxis, FileError> {
@@ -875,24 +1060,23 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
             "more than one coordinate per axis is not supported",
         ));
     }
-    let func = ta
-        .children()
-        .find(|c| c.is_element() && !matches!(c.tag_name().name(), "axis" | "coordinates"))
-        .ok_or_else(|| r.err(ta, &field, "no function"))?;
     let jname = joint.split('`').nth(1).unwrap_or(joint);
     let owner = format!("{jname}/{}", ta.attribute("name").unwrap_or("?"));
-    let f = read_function(r, func, &owner)?;
-    let Some((slope, intercept)) = f.as_linear() else {
-        let kind = func.tag_name().name();
-        let e = r.err(
-            func,
-            Reader::what(func),
-            format!("unsupported function `{kind}`"),
-        );
-        return Err(r.record(format!("function `{kind}`"), Some(owner.as_str()), e));
+    let func = ta
+        .children()
+        .find(|c| c.is_element() && !matches!(c.tag_name().name(), "axis" | "coordinates"));
+    // OpenSim's defaults: LinearFunction 1 0 of one coordinate, Constant 0
+    // of none (SpatialTransform::connectToJoint)
+    let function = match func {
+        Some(f) => read_function(r, f, &owner)?,
+        None if coords.is_empty() => Function::Constant(0.0),
+        None => Function::Linear {
+            slope: 1.0,
+            intercept: 0.0,
+        },
     };
-    if coords.is_empty() && slope != 0.0 {
-        return Err(r.err(ta, &field, "a LinearFunction needs a coordinate"));
+    if coords.is_empty() && function.as_constant().is_none() {
+        return Err(r.err(ta, &field, "a function of no coordinate must be a constant"));
     }
     let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
     if norm < 1e-12 {
@@ -900,13 +1084,50 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
     }
     Ok(TransformAxis {
         axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
-        coordinate: if slope != 0.0 {
-            coords.into_iter().next()
-        } else {
-            None
-        },
-        slope,
-        intercept,
+        coordinate: coords.into_iter().next(),
+        function,
+    })
+}
+
+/// A `CoordinateCouplerConstraint` of one independent coordinate.
+fn read_coupler(r: &Reader, c: Node) -> Result<OsimCoupler, FileError> {
+    let what = Reader::what(c);
+    let name = r.name(c)?;
+    let text = |tag: &str| -> Result<String, FileError> {
+        Ok(Reader::text(r.need(c, tag)?).trim().to_string())
+    };
+    let independent: Vec<String> = text("independent_coordinate_names")?
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    if independent.len() != 1 {
+        return Err(r.err(
+            c,
+            format!("{what}/independent_coordinate_names"),
+            format!(
+                "one independent coordinate is supported, got {}",
+                independent.len()
+            ),
+        ));
+    }
+    let f = r
+        .need(c, "coupled_coordinates_function")?
+        .children()
+        .find(|n| n.is_element())
+        .ok_or_else(|| {
+            r.err(
+                c,
+                format!("{what}/coupled_coordinates_function"),
+                "no function",
+            )
+        })?;
+    Ok(OsimCoupler {
+        function: read_function(r, f, &format!("{name}/coupled_coordinates_function"))?,
+        name,
+        dependent: text("dependent_coordinate_name")?,
+        independent: independent.into_iter().next().expect("one"),
+        scale: r.scalar_or(c, "scale_factor", 1.0)?,
+        line: r.line(c),
     })
 }
 
@@ -1089,12 +1310,45 @@ fn sp<T>(v: T) -> toml::Spanned<T> {
 }
 
 /// Where a body of the OpenSim model ends up: the ground or a kept body,
-/// and the body's origin there (rotations are identity: offset frames with
-/// an orientation are rejected).
+/// the body's origin there and its rotation (`x_target = offset +
+/// rotation · x_body`; `None`: the identity).
 #[derive(Clone, Debug)]
 struct Placement {
     target: String,
     offset: [f64; 3],
+    rotation: Option<M3>,
+}
+
+type M3 = [[f64; 3]; 3];
+
+fn mat_mul(a: &M3, b: &M3) -> M3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+fn mat_vec(a: &M3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+fn transpose(a: &M3) -> M3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[j][i]))
+}
+
+/// `R_x(o0) R_y(o1) R_z(o2)` (OpenSim's body-fixed X-Y-Z orientation).
+fn xyz_rotation(o: [f64; 3]) -> M3 {
+    let (sa, ca) = o[0].sin_cos();
+    let (sb, cb) = o[1].sin_cos();
+    let (sc, cc) = o[2].sin_cos();
+    let rx = [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]];
+    let ry = [[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]];
+    let rz = [[cc, -sc, 0.0], [sc, cc, 0.0], [0.0, 0.0, 1.0]];
+    mat_mul(&mat_mul(&rx, &ry), &rz)
+}
+
+/// The body-fixed X-Y-Z angles of `r` (the inverse of [`xyz_rotation`],
+/// the middle angle in [−π/2, π/2]).
+fn xyz_angles(r: &M3) -> [f64; 3] {
+    let b = r[0][2].clamp(-1.0, 1.0).asin();
+    [(-r[1][2]).atan2(r[2][2]), b, (-r[0][1]).atan2(r[0][0])]
 }
 
 /// Converts an imported model to a wmido model: bodies welded to the
@@ -1146,6 +1400,7 @@ pub fn to_model_file(
     for m in &osim.muscles {
         muscles.extend(keep(import.muscle(m), &mut problems));
     }
+    let (coordinate, coupler) = import.coordinates(&model_joints, &mut problems);
     if !problems.is_empty() {
         return Err(one_report(file, problems));
     }
@@ -1167,6 +1422,8 @@ pub fn to_model_file(
         muscle: muscles,
         contact: Vec::new(),
         glenoid: None,
+        coordinate,
+        coupler,
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,
@@ -1179,8 +1436,14 @@ pub fn to_model_file(
     Ok(model)
 }
 
-/// A joint's kind, hinge axis (if any) and coordinates.
-type JointShape = (JointKind, Option<[f64; 3]>, Vec<String>);
+/// A joint's kind, coordinates and what its kind needs.
+struct JointShape {
+    kind: JointKind,
+    axis: Option<[f64; 3]>,
+    coordinates: Vec<String>,
+    transform: Option<Vec<TransformAxisSpec>>,
+    scapulothoracic: Option<ScapulothoracicSpec>,
+}
 
 /// The conversion of one imported model: the model, its file (for
 /// messages and sources), its bodies by name and where each body ends up.
@@ -1206,18 +1469,17 @@ impl<'o> Import<'o> {
         Some(format!("OpenSim model {}: {what}", self.file))
     }
 
-    /// Every joint frame without orientation, on a known body: the
+    /// Every joint frame on a known body, its orientation finite: the
     /// frames that are not.
     fn check_frames(&self) -> Vec<FileError> {
-        let zero = |o: &[f64; 3]| o.iter().all(|v| *v == 0.0);
         let mut out = Vec::new();
         for j in &self.osim.joints {
             for (f, which) in [(&j.parent, "parent"), (&j.child, "child")] {
-                if !zero(&f.orientation) {
+                if !f.orientation.iter().all(|v| v.is_finite()) {
                     out.push(self.err(
                         j.line,
                         format!("Joint `{}`/{which} frame", j.name),
-                        "offset frames with an orientation are not supported".into(),
+                        "orientation is not finite".into(),
                     ));
                 }
                 if f.body != "ground" && !self.bodies.contains_key(f.body.as_str()) {
@@ -1242,6 +1504,7 @@ impl<'o> Import<'o> {
             Placement {
                 target: "ground".into(),
                 offset: [0.0; 3],
+                rotation: None,
             },
         );
         let mut kept_joints: Vec<&OsimJoint> = Vec::new();
@@ -1264,7 +1527,26 @@ impl<'o> Import<'o> {
                 let child = self.bodies[j.child.body.as_str()];
                 let merge = matches!(j.kind, OsimJointKind::Weld)
                     && (parent.target == "ground" || child.mass == 0.0);
-                if merge {
+                let oriented = |f: &OffsetFrame| f.orientation.iter().any(|v| *v != 0.0);
+                if merge && (parent.rotation.is_some() || oriented(&j.parent) || oriented(&j.child))
+                {
+                    // X_target,child = X_target,parent · X_parent,F · X_child,M⁻¹
+                    let rp = parent.rotation.unwrap_or(IDENTITY3);
+                    let r = mat_mul(
+                        &mat_mul(&rp, &xyz_rotation(j.parent.orientation)),
+                        &transpose(&xyz_rotation(j.child.orientation)),
+                    );
+                    let tp = mat_vec(&rp, j.parent.translation);
+                    let tc = mat_vec(&r, j.child.translation);
+                    self.place.insert(
+                        child.name.clone(),
+                        Placement {
+                            target: parent.target.clone(),
+                            offset: [0, 1, 2].map(|k| parent.offset[k] + tp[k] - tc[k]),
+                            rotation: Some(r),
+                        },
+                    );
+                } else if merge {
                     // x_target = parent.offset + Tp − Tc + x_child
                     let o = [0, 1, 2].map(|k| {
                         parent.offset[k] + j.parent.translation[k] - j.child.translation[k]
@@ -1274,6 +1556,7 @@ impl<'o> Import<'o> {
                         Placement {
                             target: parent.target.clone(),
                             offset: o,
+                            rotation: None,
                         },
                     );
                 } else {
@@ -1282,6 +1565,7 @@ impl<'o> Import<'o> {
                         Placement {
                             target: child.name.clone(),
                             offset: [0.0; 3],
+                            rotation: None,
                         },
                     );
                     kept_joints.push(j);
@@ -1316,25 +1600,33 @@ impl<'o> Import<'o> {
                 format!("body `{body}` has no joint to the ground"),
             )
         })?;
+        let x = match &p.rotation {
+            Some(r) => mat_vec(r, x),
+            None => x,
+        };
         Ok((p.target.clone(), [0, 1, 2].map(|k| p.offset[k] + x[k])))
     }
 
-    /// The kept child body of `j`, principal moments only.
+    /// A frame of `body` with orientation `o` (body-fixed X-Y-Z, rad), as
+    /// an orientation in the body it is merged into.
+    fn placed_orientation(&self, body: &str, o: [f64; 3]) -> [f64; 3] {
+        match self.place.get(body).and_then(|p| p.rotation) {
+            Some(r) => xyz_angles(&mat_mul(&r, &xyz_rotation(o))),
+            None => o,
+        }
+    }
+
+    /// The kept child body of `j` (products of inertia when not zero).
     fn body(&self, j: &OsimJoint) -> Result<Body, FileError> {
         let b = self.bodies[j.child.body.as_str()];
         let what = format!("Body `{}`", b.name);
-        if b.inertia[3..].iter().any(|v| *v != 0.0) {
-            return Err(self.err(
-                b.line,
-                format!("{what}/inertia"),
-                "products of inertia are not supported (principal axes along the body axes expected)".into(),
-            ));
-        }
+        let products = [b.inertia[3], b.inertia[4], b.inertia[5]];
         Ok(Body {
             name: sp(b.name.clone()),
             mass: sp(Num::Plain(b.mass)),
             com: Num::Plain(b.mass_center),
             inertia: sp(Num::Plain([b.inertia[0], b.inertia[1], b.inertia[2]])),
+            products: (products != [0.0; 3]).then_some(Num::Plain(products)),
             source: self.src(&what),
         })
     }
@@ -1345,86 +1637,200 @@ impl<'o> Import<'o> {
         let jwhat = format!("Joint `{}`", j.name);
         let (parent, parent_location) =
             self.placed(&j.parent.body, j.parent.translation, j.line, &jwhat)?;
-        let (kind, axis, coordinates) = self.joint_kind(j, &jwhat)?;
-        if kind == JointKind::Hinge && coordinates.len() != 1 {
-            return Err(self.err(
-                j.line,
-                format!("{jwhat}/coordinates"),
-                format!("a hinge needs one coordinate, got {}", coordinates.len()),
-            ));
-        }
+        let shape = self.joint_kind(j, &jwhat)?;
+        let orientation = |o: [f64; 3]| (o != [0.0; 3]).then_some(Num::Plain(o));
         Ok(Joint {
             name: sp(j.name.clone()),
-            kind,
+            kind: shape.kind,
             parent: sp(parent),
             child: sp(b.name.clone()),
             parent_location: Num::Plain(parent_location),
             child_location: Num::Plain(j.child.translation),
-            axis: axis.map(sp),
-            coordinates: sp(coordinates),
+            axis: shape.axis.map(sp),
+            coordinates: sp(shape.coordinates),
             sequence: None,
+            parent_orientation: orientation(
+                self.placed_orientation(&j.parent.body, j.parent.orientation),
+            ),
+            child_orientation: orientation(j.child.orientation),
+            transform: shape.transform.map(sp),
+            scapulothoracic: shape.scapulothoracic,
         })
     }
 
-    /// A joint's kind, hinge axis and coordinates: a weld, a pin about z,
-    /// or a custom joint with at most one rotation, equal to its
-    /// coordinate.
+    /// A joint's kind and what the kind needs: a weld; a hinge for a pin
+    /// (about z) or a custom joint of one rotation equal to its coordinate
+    /// and nothing else; OpenSim's other joints as `custom` joints of the
+    /// same motion, or as `ball`, `free`, `scapulothoracic`.
     fn joint_kind(&self, j: &OsimJoint, jwhat: &str) -> Result<JointShape, FileError> {
+        let names: Vec<String> = j.coordinates.iter().map(|c| c.name.clone()).collect();
+        let shape = |kind, coordinates| JointShape {
+            kind,
+            axis: None,
+            coordinates,
+            transform: None,
+            scapulothoracic: None,
+        };
+        // a custom transform of built-in axes: (axis index, mobility) per
+        // rotation1..3, translation1..3
+        let builtin = |slots: [Option<usize>; 6]| -> JointShape {
+            let e = |k: usize| [0, 1, 2].map(|i| if i == k { 1.0 } else { 0.0 });
+            let axes = [0, 1, 2, 0, 1, 2];
+            let transform = (0..6)
+                .map(|i| TransformAxisSpec {
+                    axis: e(axes[i]),
+                    coordinate: slots[i].map(|m| names[m].clone()),
+                    function: match slots[i] {
+                        Some(_) => Function::Linear {
+                            slope: 1.0,
+                            intercept: 0.0,
+                        },
+                        None => Function::Constant(0.0),
+                    },
+                })
+                .collect();
+            JointShape {
+                transform: Some(transform),
+                ..shape(JointKind::Custom, names.clone())
+            }
+        };
         Ok(match &j.kind {
-            OsimJointKind::Weld => (JointKind::Weld, None, Vec::new()),
-            OsimJointKind::Pin => (
-                JointKind::Hinge,
-                Some([0.0, 0.0, 1.0]),
-                j.coordinates.clone(),
-            ),
-            OsimJointKind::Custom {
-                rotations,
-                translations,
-            } => {
-                let driven: Vec<&TransformAxis> = rotations
-                    .iter()
-                    .filter(|t| t.coordinate.is_some())
-                    .collect();
-                let fixed_ok = rotations
-                    .iter()
-                    .chain(translations.iter())
-                    .all(|t| t.coordinate.is_some() || t.intercept == 0.0);
-                if translations.iter().any(|t| t.coordinate.is_some()) || !fixed_ok {
-                    return Err(self.err(
-                        j.line,
-                        format!("{jwhat}/SpatialTransform"),
-                        "only rotations driven by a coordinate are supported (translations and constant rotations must be 0)".into(),
-                    ));
+            OsimJointKind::Weld => shape(JointKind::Weld, Vec::new()),
+            OsimJointKind::Pin => JointShape {
+                axis: Some([0.0, 0.0, 1.0]),
+                ..shape(JointKind::Hinge, names.clone())
+            },
+            OsimJointKind::Ball => shape(JointKind::Ball, names.clone()),
+            OsimJointKind::Free => shape(JointKind::Free, names.clone()),
+            OsimJointKind::Slider => builtin([None, None, None, Some(0), None, None]),
+            OsimJointKind::Universal => builtin([Some(0), Some(1), None, None, None, None]),
+            OsimJointKind::Gimbal => builtin([Some(0), Some(1), Some(2), None, None, None]),
+            OsimJointKind::Planar => {
+                // rotation1 about z, then x, y translations
+                let mut s = builtin([Some(0), None, None, Some(1), Some(2), None]);
+                if let Some(t) = s.transform.as_mut() {
+                    t[0].axis = [0.0, 0.0, 1.0];
+                    t[1].axis = [1.0, 0.0, 0.0];
+                    t[2].axis = [0.0, 1.0, 0.0];
                 }
-                match driven.as_slice() {
-                    [] => (JointKind::Weld, None, Vec::new()),
-                    [t] => {
-                        if t.slope != 1.0 || t.intercept != 0.0 {
+                s
+            }
+            OsimJointKind::Scapulothoracic {
+                radii,
+                winging_origin,
+                winging_direction,
+            } => JointShape {
+                scapulothoracic: Some(ScapulothoracicSpec {
+                    radii: *radii,
+                    winging_origin: *winging_origin,
+                    winging_direction: *winging_direction,
+                }),
+                ..shape(JointKind::Scapulothoracic, names.clone())
+            },
+            OsimJointKind::Custom(axes) => {
+                let zero = |t: &TransformAxis| t.function.as_constant() == Some(0.0);
+                let identity = |t: &TransformAxis| {
+                    t.coordinate.is_some()
+                        && matches!(
+                            t.function,
+                            Function::Linear {
+                                slope,
+                                intercept
+                            } if slope == 1.0 && intercept == 0.0
+                        )
+                };
+                let nonzero: Vec<usize> = (0..6).filter(|&i| !zero(&axes[i])).collect();
+                match nonzero.as_slice() {
+                    // nothing moves: a weld (as before; its coordinates
+                    // drive nothing)
+                    [] => shape(JointKind::Weld, Vec::new()),
+                    [i] if *i < 3 && identity(&axes[*i]) => JointShape {
+                        axis: Some(axes[*i].axis),
+                        ..shape(
+                            JointKind::Hinge,
+                            vec![axes[*i].coordinate.clone().expect("identity")],
+                        )
+                    },
+                    _ => {
+                        if let Some(t) = axes
+                            .iter()
+                            .find(|t| t.coordinate.is_none() && t.function.as_constant().is_none())
+                        {
                             return Err(self.err(
                                 j.line,
                                 format!("{jwhat}/SpatialTransform"),
                                 format!(
-                                    "a rotation must equal its coordinate (LinearFunction 1 0), got {} {}",
-                                    t.slope, t.intercept
+                                    "a function of no coordinate must be a constant ({:?})",
+                                    t.function
                                 ),
                             ));
                         }
-                        (
-                            JointKind::Hinge,
-                            Some(t.axis),
-                            vec![t.coordinate.clone().expect("driven")],
-                        )
-                    }
-                    _ => {
-                        return Err(self.err(
-                            j.line,
-                            format!("{jwhat}/SpatialTransform"),
-                            "more than one coordinate-driven rotation is not supported".into(),
-                        ))
+                        let transform = axes
+                            .iter()
+                            .map(|t| TransformAxisSpec {
+                                axis: t.axis,
+                                coordinate: t.coordinate.clone(),
+                                function: t.function.clone(),
+                            })
+                            .collect();
+                        JointShape {
+                            transform: Some(transform),
+                            ..shape(JointKind::Custom, names.clone())
+                        }
                     }
                 }
             }
         })
+    }
+
+    /// The kept joints' coordinates that are locked or have a clamped
+    /// range or a non-zero default, and the couplers between them.
+    fn coordinates(
+        &self,
+        kept: &[Joint],
+        problems: &mut Vec<FileError>,
+    ) -> (Vec<CoordinateSpec>, Vec<CouplerSpec>) {
+        let kept_names: Vec<&str> = kept
+            .iter()
+            .flat_map(|j| j.coordinates.get_ref().iter().map(String::as_str))
+            .collect();
+        let mut specs = Vec::new();
+        for c in self.osim.joints.iter().flat_map(|j| &j.coordinates) {
+            if !kept_names.contains(&c.name.as_str()) {
+                continue;
+            }
+            if c.locked || c.clamped || c.default_value != 0.0 {
+                specs.push(CoordinateSpec {
+                    name: sp(c.name.clone()),
+                    default: c.default_value,
+                    locked: c.locked,
+                    range: Some(c.range),
+                    clamped: c.clamped,
+                });
+            }
+        }
+        let mut couplers = Vec::new();
+        for k in &self.osim.couplers {
+            let missing: Vec<&str> = [k.dependent.as_str(), k.independent.as_str()]
+                .into_iter()
+                .filter(|n| !kept_names.contains(n))
+                .collect();
+            if !missing.is_empty() {
+                problems.push(self.err(
+                    k.line,
+                    format!("CoordinateCouplerConstraint `{}`", k.name),
+                    format!("unknown coordinate `{}`", missing.join("`, `")),
+                ));
+                continue;
+            }
+            couplers.push(CouplerSpec {
+                dependent: sp(k.dependent.clone()),
+                independent: sp(k.independent.clone()),
+                function: k.function.clone(),
+                scale: k.scale,
+            });
+        }
+        (specs, couplers)
     }
 
     /// An OpenSim wrap object on its kept body.
@@ -1450,7 +1856,10 @@ impl<'o> Import<'o> {
             kind,
             body: sp(body),
             translation: Num::Plain(translation),
-            xyz_body_rotation_deg: Num::Plain(w.xyz_body_rotation.map(f64::to_degrees)),
+            xyz_body_rotation_deg: Num::Plain(
+                self.placed_orientation(&w.body, w.xyz_body_rotation)
+                    .map(f64::to_degrees),
+            ),
             radius: radius.map(|r| sp(Num::Plain(r))),
             length: length.map(|l| sp(Num::Plain(l))),
             radii: radii.map(|r| sp(Num::Plain(r))),

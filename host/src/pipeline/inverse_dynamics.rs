@@ -62,6 +62,13 @@ pub fn joint_moments(
                     b.joint.name
                 ))
             }
+            _ => {
+                return Err(format!(
+                    "joint `{}`: {:?} joints are not yet supported by solve",
+                    b.joint.name,
+                    b.joint.motion.kind()
+                ))
+            }
         }
     }
     let prepared = prepare(model, motion, &options).map_err(|e| e.to_string())?;
