@@ -16,9 +16,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use wmido::biomech::assembly::Assembler;
-use wmido::biomech::kinematics::BodyState;
+use wmido::biomech::kinematics::{BodyState, Skeleton};
 use wmido::formats::model::ModelFile;
-use wmido::formats::osim::{read_osim, to_model_file};
+use wmido::formats::osim::{read_osim, read_osim_skeleton, to_model_file};
 
 /// Body poses: origin and rotation, every element.
 const POSE_TOL: f64 = 1e-9;
@@ -376,4 +376,113 @@ fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
     }
     // the sweeps exercise the wraps
     assert!(wrapped_frames >= 20, "{wrapped_frames}");
+}
+
+/// A model read as a skeleton (its forces and non-coupler constraints are
+/// not read) and the reference coordinates of every frame, in the
+/// skeleton's order.
+fn skeleton_and_frames(data: &Path, model: &str, file: &str) -> (Skeleton, Vec<Vec<f64>>) {
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{model} reads: {e}"));
+    let m = to_model_file(&o, &path.display().to_string())
+        .unwrap_or_else(|e| panic!("{model} converts: {e}"));
+    let sk = Skeleton::new(&m).unwrap_or_else(|e| panic!("{model}: {e}"));
+    let coords = Table::read(&reference_dir(model).join("coordinates.csv"));
+    check_model_hash(&coords, &path);
+    assert_eq!(sk.n_q(), coords.columns.len() - 1, "{:?}", coords.columns);
+    let map: Vec<usize> = sk
+        .coordinate_names()
+        .iter()
+        .map(|n| {
+            coords
+                .columns
+                .iter()
+                .position(|c| c == n)
+                .unwrap_or_else(|| panic!("coordinate {n} not in the references"))
+        })
+        .collect();
+    let q = (0..coords.rows.len())
+        .map(|r| {
+            assert_eq!(coords.rows[r][0], r.to_string(), "frames in order");
+            map.iter().map(|&c| coords.num(r, c)).collect()
+        })
+        .collect();
+    (sk, q)
+}
+
+/// Every body's pose at every frame of `model`'s references against
+/// OpenSim's, every element to [`POSE_TOL`]: a body bodies.csv leaves out
+/// at a sweep frame has its frame-0 pose there. Returns the largest
+/// origin and rotation errors.
+fn check_poses(model: &str, file: &str) -> (f64, f64) {
+    let Some(data) = data() else {
+        return (0.0, 0.0);
+    };
+    let (sk, q) = skeleton_and_frames(&data, model, file);
+    let bodies = Table::read(&reference_dir(model).join("bodies.csv"));
+    let mut listed: BTreeMap<(usize, String), Vec<f64>> = BTreeMap::new();
+    for r in 0..bodies.rows.len() {
+        let frame: usize = bodies.rows[r][0].parse().unwrap();
+        let v: Vec<f64> = (2..14).map(|c| bodies.num(r, c)).collect();
+        listed.insert((frame, bodies.rows[r][1].clone()), v);
+    }
+    let (mut worst_p, mut worst_r) = (0.0f64, 0.0f64);
+    let mut compared = 0;
+    for (frame, qf) in q.iter().enumerate() {
+        let z = vec![0.0; qf.len()];
+        let states = sk.state(qf, &z, &z).unwrap();
+        for (b, body) in sk.bodies().iter().enumerate() {
+            let v = listed
+                .get(&(frame, body.name.clone()))
+                .or_else(|| listed.get(&(0, body.name.clone())))
+                .unwrap_or_else(|| panic!("{model}: no reference pose of {}", body.name));
+            let s = states[b];
+            let ours: Vec<f64> = s
+                .origin
+                .iter()
+                .copied()
+                .chain(s.rotation.iter().flatten().copied())
+                .collect();
+            let e_p = (0..3).map(|k| (ours[k] - v[k]).abs()).fold(0.0, f64::max);
+            let e_r = (3..12).map(|k| (ours[k] - v[k]).abs()).fold(0.0, f64::max);
+            worst_p = worst_p.max(e_p);
+            worst_r = worst_r.max(e_r);
+            assert!(
+                e_p <= POSE_TOL && e_r <= POSE_TOL,
+                "{model} {} frame {frame}: origin error {e_p:.2e} m, rotation error {e_r:.2e}\n ours {ours:?}\n OpenSim {v:?}",
+                body.name
+            );
+            compared += 1;
+        }
+    }
+    // every body OpenSim lists is one of ours
+    for (_, name) in listed.keys() {
+        assert!(
+            sk.body_index(name).is_some(),
+            "{model}: body {name} missing"
+        );
+    }
+    eprintln!(
+        "{model}: {compared} body poses over {} frames, max error origin {worst_p:.2e} m, rotation {worst_r:.2e}",
+        q.len()
+    );
+    (worst_p, worst_r)
+}
+
+#[test]
+fn gait10dof18musc_body_poses_match_opensim() {
+    check_poses("gait10dof18musc", "gait10dof18musc/subject01.osim");
+}
+
+#[test]
+fn rajagopal_body_poses_match_opensim() {
+    check_poses("rajagopal", "rajagopal/Rajagopal2016.osim");
+}
+
+#[test]
+fn thoracoscapular_body_poses_match_opensim() {
+    check_poses(
+        "thoracoscapular",
+        "thoracoscapular/ThoracoscapularShoulderModel.osim",
+    );
 }
