@@ -21,18 +21,23 @@
 
 use std::fmt;
 
-use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     FibreState, HillError, HillFactors, MuscleParams,
 };
-use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
+use crate::biomech::kinematics::{
+    BodyState, JointMotion, KinematicsError, Skeleton, SkeletonJoint,
+};
 use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
 use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
+use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
-use crate::formats::model::{JointKind, ModelFile, ObstacleKind, ThelenShape, WrapObjectKind};
+use crate::formats::model::{
+    JointKind, ModelFile, ObstacleKind, PathPointSpec, ThelenShape, WrapObjectKind,
+};
 
 /// Something that stops a frame from being assembled.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +58,11 @@ pub enum AssemblyError {
         /// Why.
         error: HillError,
     },
+    /// The model has parts the equations of motion do not represent yet.
+    Unsupported {
+        /// What, and why.
+        what: String,
+    },
 }
 
 impl fmt::Display for AssemblyError {
@@ -65,6 +75,9 @@ impl fmt::Display for AssemblyError {
             AssemblyError::Hill { bundle, error } => {
                 write!(f, "bundle `{bundle}`: muscle model: {error}")
             }
+            AssemblyError::Unsupported { what } => {
+                write!(f, "not supported yet by the equations of motion: {what}")
+            }
         }
     }
 }
@@ -76,14 +89,92 @@ struct BundleSpec {
     params: MuscleParams,
     volume: f64,
     pcsa: f64,
-    /// `(body index or None for ground, local position)`.
-    points: Vec<(Option<usize>, [f64; 3])>,
+    /// Its path points, in order.
+    points: Vec<PointSpec>,
     /// `(segment, obstacle index)`.
     wraps: Vec<(usize, usize)>,
     /// OpenSim-style wraps: `(wrap object index, first, last)`.
     path_wraps: Vec<PathWrap>,
     /// Thelen curve shape (OpenSim import).
     thelen: Option<ThelenShape>,
+    /// The OpenSim muscle class, when its force is not modelled.
+    opensim_muscle: Option<String>,
+}
+
+/// A path point: on a body (skeleton index, `None` the ground), fixed,
+/// conditional or moving (see [`crate::formats::model::PathPointSpec`]).
+enum PointSpec {
+    /// Fixed at `local` (body frame, m).
+    Fixed {
+        body: Option<usize>,
+        local: [f64; 3],
+    },
+    /// Fixed at `local`, in the path while coordinate `coordinate` is in
+    /// `range` widened by [`CONDITIONAL_MARGIN`] at each end.
+    Conditional {
+        body: Option<usize>,
+        local: [f64; 3],
+        coordinate: usize,
+        range: [f64; 2],
+    },
+    /// At `functions(clamp(q))` in the body frame, `q` coordinate
+    /// `coordinate`.
+    Moving {
+        body: Option<usize>,
+        coordinate: usize,
+        functions: Box<[Function; 3]>,
+        clamp: [f64; 2],
+    },
+}
+
+/// How far outside its range a conditional path point's coordinate may go
+/// with the point still in the path, rad or m (OpenSim's
+/// `ConditionalPathPoint::isActive`).
+pub const CONDITIONAL_MARGIN: f64 = 1e-5;
+
+impl PointSpec {
+    /// The point in ground at coordinates `q` and rates `qd` with the
+    /// bodies' `states`, or `None` while a conditional point is out of the
+    /// path. A moving point's velocity adds its motion on the body,
+    /// `R f'(q) q̇` with `q` not clamped (as OpenSim's
+    /// `MovingPathPoint::getVelocity`).
+    fn place(&self, states: &[BodyState], q: &[f64], qd: &[f64]) -> Option<PathPoint> {
+        let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
+        let at = |body: Option<usize>, local: [f64; 3], on_body: [f64; 3]| {
+            let s = state(body);
+            let x = s.to_ground(local);
+            PathPoint {
+                body: body.map_or(0, |i| i + 1),
+                position: x,
+                velocity: add(s.velocity_of(x), s.direction_to_ground(on_body)),
+            }
+        };
+        match self {
+            PointSpec::Fixed { body, local } => Some(at(*body, *local, [0.0; 3])),
+            PointSpec::Conditional {
+                body,
+                local,
+                coordinate,
+                range,
+            } => {
+                let v = q[*coordinate];
+                (range[0] - CONDITIONAL_MARGIN <= v && v <= range[1] + CONDITIONAL_MARGIN)
+                    .then(|| at(*body, *local, [0.0; 3]))
+            }
+            PointSpec::Moving {
+                body,
+                coordinate,
+                functions,
+                clamp,
+            } => {
+                let v = q[*coordinate];
+                let c = v.clamp(clamp[0], clamp[1]);
+                let local = [0, 1, 2].map(|k| functions[k].eval(c)[0]);
+                let rate = [0, 1, 2].map(|k| functions[k].eval(v)[1] * qd[*coordinate]);
+                Some(at(*body, local, rate))
+            }
+        }
+    }
 }
 
 /// A `[[wrap_object]]` in its body's frame.
@@ -114,14 +205,17 @@ pub enum ForceModel {
     Physiological,
 }
 
-/// A reserve actuator: a couple about `axis` (unit, in the parent body's
-/// frame, or ground's) between skeleton body `body` and its parent, of
-/// `strength` N·m per unit activation, in two columns (positive, negative).
+/// A reserve actuator of `strength` (N·m or N per unit activation), in two
+/// columns (positive, negative): a couple about `axis` (unit, in the parent
+/// body's frame, or ground's) between skeleton body `body` and its parent
+/// (classic joints), or a generalized force on the coordinate of
+/// generalized-force row `row` (general joints, `Some`).
 struct ReserveSpec {
     name: String,
     body: usize,
     parent: Option<usize>,
     axis: [f64; 3],
+    row: Option<usize>,
     strength: f64,
 }
 
@@ -241,8 +335,16 @@ pub struct Assembler {
     reserves: Vec<ReserveSpec>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
-    /// Reaction layout: first component of each joint, then the contact
-    /// forces; and the total.
+    /// The generalized-force rows: `(body, coordinate)` (see
+    /// [`generalized_rows`]).
+    rows: Vec<(usize, usize)>,
+    /// The first column of the couplers' constraint forces (one each).
+    coupler_start: usize,
+    /// Why the equations of motion cannot be assembled, if they cannot
+    /// ([`unsupported_by_solve`]); kinematics and paths still work.
+    unsupported: Option<String>,
+    /// Reaction layout: first component of each joint, then the couplers'
+    /// forces, then the contact forces; and the total.
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
@@ -365,8 +467,10 @@ fn bundle_specs(
     for m in &model.muscle {
         for b in &m.bundle {
             let mut points = Vec::new();
-            for p in b.points.get_ref() {
-                points.push((skeleton.resolve_body(p.body.get_ref())?, p.position.value()));
+            for (k, p) in b.points.get_ref().iter().enumerate() {
+                points.push(point_spec(p, skeleton, || {
+                    format!("bundle `{}` point {k}", b.name.get_ref())
+                })?);
             }
             let wraps = b
                 .wrap
@@ -397,6 +501,7 @@ fn bundle_specs(
                 params,
                 path_wraps,
                 thelen: b.thelen,
+                opensim_muscle: b.opensim_muscle.as_ref().map(|c| c.get_ref().clone()),
                 volume: b.volume.get_ref().value(),
                 pcsa: b.pcsa.get_ref().value(),
                 points,
@@ -407,6 +512,42 @@ fn bundle_specs(
     Ok(bundles)
 }
 
+/// A path point of the model file on the skeleton.
+fn point_spec(
+    p: &PathPointSpec,
+    skeleton: &Skeleton,
+    user: impl Fn() -> String,
+) -> Result<PointSpec, KinematicsError> {
+    let body = skeleton.resolve_body(p.body.get_ref())?;
+    let coordinate = |name: &toml::Spanned<String>| {
+        skeleton.coordinate_index(name.get_ref()).ok_or_else(|| {
+            KinematicsError::UnknownCoordinate {
+                user: user(),
+                coordinate: name.get_ref().clone(),
+            }
+        })
+    };
+    Ok(match (&p.position, &p.moving, &p.active) {
+        (_, Some(m), _) => PointSpec::Moving {
+            body,
+            coordinate: coordinate(&m.coordinate)?,
+            functions: Box::new([m.x.clone(), m.y.clone(), m.z.clone()]),
+            clamp: m.clamp,
+        },
+        (Some(x), None, Some(a)) => PointSpec::Conditional {
+            body,
+            local: x.value(),
+            coordinate: coordinate(&a.coordinate)?,
+            range: a.range,
+        },
+        (x, None, None) => PointSpec::Fixed {
+            body,
+            local: x.as_ref().map_or([0.0; 3], |x| x.value()),
+        },
+        (None, None, Some(_)) => unreachable!("validate_model: a point has a position"),
+    })
+}
+
 /// The first reaction column of each body's joint (a spherical joint has
 /// 3, a hinge 5, a weld 6), and the column after the last.
 fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
@@ -414,16 +555,27 @@ fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
     let mut reactions = 0;
     for sb in skeleton.bodies() {
         reaction_start.push(reactions);
-        reactions += reaction_components(sb.joint.motion.kind()).len();
+        reactions += reaction_components(&sb.joint).len();
     }
     (reaction_start, reactions)
 }
 
-/// The reaction components a joint of `kind` transmits, in column order,
-/// as they end a column's label (see [`Assembler::reaction_labels`]): three
-/// forces along the ground axes, then a hinge's two couples perpendicular
-/// to its axis or a weld's three about the ground axes.
-fn reaction_components(kind: JointKind) -> &'static [&'static str] {
+/// Whether the joint's reactions are the classic reduced set (a
+/// spherical joint's three forces, a hinge's three forces and two couples,
+/// a weld's six, in aligned joint frames) rather than the general one
+/// (the whole wrench and one equation per free coordinate).
+fn is_classic(j: &SkeletonJoint) -> bool {
+    matches!(
+        j.motion,
+        JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+    ) && j.frames.is_none()
+}
+
+/// A joint's reaction components, in column order: the classic reduced
+/// sets, or, for every other joint, the whole wrench the parent applies
+/// to the child at the child's joint-frame origin, in ground axes
+/// (OpenSim's JointReaction `_on_<child>_in_ground_fx … _mz`).
+fn reaction_components(j: &SkeletonJoint) -> &'static [&'static str] {
     const SPHERICAL: &[&str] = &["in_ground_fx", "in_ground_fy", "in_ground_fz"];
     const HINGE: &[&str] = &[
         "in_ground_fx",
@@ -432,7 +584,7 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
         "m_perp1",
         "m_perp2",
     ];
-    const WELD: &[&str] = &[
+    const WRENCH: &[&str] = &[
         "in_ground_fx",
         "in_ground_fy",
         "in_ground_fz",
@@ -440,41 +592,76 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
         "in_ground_my",
         "in_ground_mz",
     ];
-    match kind {
+    if !is_classic(j) {
+        return WRENCH;
+    }
+    match j.motion.kind() {
         JointKind::Spherical => SPHERICAL,
         JointKind::Hinge => HINGE,
-        JointKind::Weld => WELD,
-        // refused by `Assembler::new` (`supported_by_solve`)
-        JointKind::Custom | JointKind::Ball | JointKind::Free | JointKind::Scapulothoracic => &[],
+        _ => WRENCH,
     }
 }
 
-/// Every joint the Newton–Euler rows know (spherical, hinge, weld, with
-/// joint frames aligned with their bodies) and bodies without products of
-/// inertia; otherwise the one error naming all the others.
-fn supported_by_solve(skeleton: &Skeleton) -> Result<(), KinematicsError> {
-    let mut joints = Vec::new();
-    for b in skeleton.bodies() {
-        let classic = matches!(
-            b.joint.motion,
-            JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+/// The generalized-force rows of the general joints: per body (skeleton
+/// index) whose joint is not classic, each of its coordinates that is not
+/// locked, in coordinate order: `(body, coordinate)`. Row `6 n_bodies + r`
+/// of the equations is `H_jᵀ W_J = τ_j`: the joint's wrench does work
+/// only through its actuation on coordinate `j` (reserves, a moving path
+/// point's generalized force, couplers' constraint forces).
+fn generalized_rows(skeleton: &Skeleton) -> Vec<(usize, usize)> {
+    let info = skeleton.coordinate_info();
+    let mut rows = Vec::new();
+    for (i, sb) in skeleton.bodies().iter().enumerate() {
+        if is_classic(&sb.joint) {
+            continue;
+        }
+        rows.extend(
+            sb.joint
+                .coordinates
+                .clone()
+                .filter(|&c| !info[c].locked)
+                .map(|c| (i, c)),
         );
-        if !classic || b.joint.frames.is_some() {
-            joints.push(format!(
-                "joint `{}` ({:?})",
-                b.joint.name,
-                b.joint.motion.kind()
-            ));
-        }
-        if b.products != [0.0; 3] {
-            joints.push(format!("body `{}` (products of inertia)", b.name));
+    }
+    rows
+}
+
+/// What the equations of motion cannot hold yet, as one message naming
+/// every part (`None`: everything): a coupler or a moving path point
+/// whose coordinate has no generalized-force row (a coordinate of a
+/// classic joint), which needs one.
+fn unsupported_by_solve(
+    skeleton: &Skeleton,
+    rows: &[(usize, usize)],
+    bundles: &[BundleSpec],
+) -> Option<String> {
+    let info = skeleton.coordinate_info();
+    let names = skeleton.coordinate_names();
+    let has_row = |c: usize| info[c].locked || rows.iter().any(|&(_, rc)| rc == c);
+    let mut parts = Vec::new();
+    for c in skeleton.couplers() {
+        for k in [c.dependent, c.independent] {
+            if !has_row(k) {
+                parts.push(format!(
+                    "the coupler of `{}` (its coordinate `{}` is a hinge's or spherical joint's)",
+                    names[c.dependent], names[k]
+                ));
+            }
         }
     }
-    if joints.is_empty() {
-        Ok(())
-    } else {
-        Err(KinematicsError::NotSupportedBySolve { parts: joints })
+    for b in bundles {
+        for p in &b.points {
+            if let PointSpec::Moving { coordinate, .. } = p {
+                if !has_row(*coordinate) {
+                    parts.push(format!(
+                        "bundle `{}`: a moving path point on `{}` (a hinge's or spherical joint's coordinate)",
+                        b.name, names[*coordinate]
+                    ));
+                }
+            }
+        }
     }
+    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 /// The model's contacts (their bodies must move).
@@ -545,16 +732,19 @@ impl Assembler {
     /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
     ///
     /// # Errors
-    /// From [`Skeleton::new`]; [`KinematicsError::NotSupportedBySolve`]
-    /// for joints other than spherical, hinge and weld, joint frames with
-    /// an orientation, or products of inertia.
+    /// From [`Skeleton::new`] and the model's references (bodies,
+    /// coordinates). A part the equations of motion cannot hold yet is not
+    /// an error here (kinematics and paths work): [`Assembler::frame`]
+    /// reports it.
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
-        supported_by_solve(&skeleton)?;
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
-        let (reaction_start, contact_start) = reaction_starts(&skeleton);
+        let rows = generalized_rows(&skeleton);
+        let unsupported = unsupported_by_solve(&skeleton, &rows, &bundles);
+        let (reaction_start, coupler_start) = reaction_starts(&skeleton);
+        let contact_start = coupler_start + skeleton.couplers().len();
         let contacts = contact_specs(model, &skeleton)?;
         let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
         let glenoid = glenoid_spec(model, &skeleton)?;
@@ -569,6 +759,9 @@ impl Assembler {
             reserves: Vec::new(),
             wrap_objects,
             force_model: ForceModel::Hill,
+            rows,
+            coupler_start,
+            unsupported,
             reaction_start,
             contact_start,
             reactions,
@@ -582,14 +775,32 @@ impl Assembler {
     }
 
     /// Adds reserve actuators, one per rotational degree of freedom of each
-    /// joint (three about the parent frame's axes for a spherical joint,
-    /// one about the axis of a hinge), each `strength` N·m at full
-    /// activation in either direction: two columns after the muscles,
-    /// named `reserve_<joint>_<x|y|z|axis>_pos` / `_neg`, with
+    /// classic joint (three about the parent frame's axes for a spherical
+    /// joint, one about the axis of a hinge) and one per free coordinate of
+    /// every other joint (a generalized force, N·m or N, as OpenSim's
+    /// CoordinateActuator), each `strength` at full activation in either
+    /// direction: two columns after the muscles, named
+    /// `reserve_<joint>_<x|y|z|axis|coordinate>_pos` / `_neg`, with
     /// [`RESERVE_VOLUME`] and [`RESERVE_WEIGHT`] in the criterion.
     pub fn with_reserves(mut self, strength: f64) -> Self {
         self.reserves.clear();
+        let names = self.skeleton.coordinate_names();
         for (i, b) in self.skeleton.bodies().iter().enumerate() {
+            if !is_classic(&b.joint) {
+                for (r, &(body, c)) in self.rows.iter().enumerate() {
+                    if body == i {
+                        self.reserves.push(ReserveSpec {
+                            name: format!("reserve_{}_{}", b.joint.name, names[c]),
+                            body: i,
+                            parent: b.joint.parent,
+                            axis: [0.0; 3],
+                            row: Some(r),
+                            strength,
+                        });
+                    }
+                }
+                continue;
+            }
             let axes: Vec<(&str, [f64; 3])> = match &b.joint.motion {
                 JointMotion::Spherical { .. } => vec![
                     ("x", [1.0, 0.0, 0.0]),
@@ -597,7 +808,6 @@ impl Assembler {
                     ("z", [0.0, 0.0, 1.0]),
                 ],
                 JointMotion::Hinge { axis } => vec![("axis", *axis)],
-                // other kinds are refused by `Assembler::new`
                 _ => Vec::new(),
             };
             for (tag, axis) in axes {
@@ -606,6 +816,7 @@ impl Assembler {
                     body: i,
                     parent: b.joint.parent,
                     axis,
+                    row: None,
                     strength,
                 });
             }
@@ -623,7 +834,7 @@ impl Assembler {
         wmido_core::MuscleDims {
             reactions: self.reactions,
             bundles: self.bundles.len() + 2 * self.reserves.len(),
-            equations: 6 * self.skeleton.n_bodies(),
+            equations: 6 * self.skeleton.n_bodies() + self.rows.len(),
         }
     }
 
@@ -657,18 +868,29 @@ impl Assembler {
     /// about the ground axes (`_in_ground_mx`, `_my`, `_mz`); a hinge's two
     /// couples about the ground-frame directions perpendicular to its axis
     /// (`_m_perp1`, `_m_perp2`: the axis's two perpendiculars, in that
-    /// order, as the equations of motion use them); then each contact
-    /// point's normal force (`<contact>_point<j>_normal`, N, >= 0).
+    /// order, as the equations of motion use them); any other joint's
+    /// whole wrench on its child at the child's joint-frame origin
+    /// (`_in_ground_fx … _mz`); then each coupler's constraint force, the
+    /// generalized force it applies to its dependent coordinate
+    /// (`coupler_<dependent>_generalized_force`, N·m or N); then each
+    /// contact point's normal force (`<contact>_point<j>_normal`, N, >= 0).
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
         for b in self.skeleton.bodies() {
-            let components = reaction_components(b.joint.motion.kind());
+            let components = reaction_components(&b.joint);
             labels.extend(
                 components
                     .iter()
                     .map(|c| format!("{}_on_{}_{c}", b.joint.name, b.name)),
             );
         }
+        let names = self.skeleton.coordinate_names();
+        labels.extend(
+            self.skeleton
+                .couplers()
+                .iter()
+                .map(|c| format!("coupler_{}_generalized_force", names[c.dependent])),
+        );
         for c in &self.contacts {
             labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
         }
@@ -698,24 +920,22 @@ impl Assembler {
     pub fn bundle_path(
         &self,
         states: &[BodyState],
+        q: &[f64],
+        qd: &[f64],
         b: usize,
     ) -> Result<crate::biomech::path::BundlePath, PathError> {
         let spec = &self.bundles[b];
         let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
         let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
-        let points: Vec<PathPoint> = spec
-            .points
-            .iter()
-            .map(|&(body, local)| {
-                let s = state(body);
-                let x = s.to_ground(local);
-                PathPoint {
-                    body: id(body),
-                    position: x,
-                    velocity: s.velocity_of(x),
-                }
-            })
-            .collect();
+        // the points in the path now, and each one's index among all
+        let mut points = Vec::with_capacity(spec.points.len());
+        let mut placed = Vec::with_capacity(spec.points.len());
+        for (k, p) in spec.points.iter().enumerate() {
+            if let Some(x) = p.place(states, q, qd) {
+                points.push(x);
+                placed.push(k);
+            }
+        }
         if !spec.path_wraps.is_empty() {
             // pose only this bundle's objects; wrap j uses object j
             let objects: Vec<WrapObject> = spec
@@ -738,12 +958,27 @@ impl Assembler {
                     }
                 })
                 .collect();
-            let wraps: Vec<PathWrap> = spec
-                .path_wraps
-                .iter()
-                .enumerate()
-                .map(|(j, w)| PathWrap { object: j, ..*w })
-                .collect();
+            // a wrap's range over the points in the path, as OpenSim's
+            // GeometryPath::applyWrapObjects takes it: from the first point
+            // in the path at or after `first` to the last at or before
+            // `last`; a wrap with one point there has no segment to wrap,
+            // and one with none ends the wrapping (OpenSim returns there,
+            // skipping the wraps after it too)
+            let mut wraps: Vec<PathWrap> = Vec::with_capacity(spec.path_wraps.len());
+            for (j, w) in spec.path_wraps.iter().enumerate() {
+                let first = placed.iter().position(|&k| k >= w.first && k <= w.last);
+                let last = placed.iter().rposition(|&k| k <= w.last && k >= w.first);
+                let (Some(first), Some(last)) = (first, last) else {
+                    break;
+                };
+                if first < last {
+                    wraps.push(PathWrap {
+                        object: j,
+                        first,
+                        last,
+                    });
+                }
+            }
             return wrapped_path(&points, &objects, &wraps);
         }
         let obstacles: Vec<Obstacle> = spec
@@ -793,6 +1028,9 @@ impl Assembler {
         qd: &[f64],
         qdd: &[f64],
     ) -> Result<AssembledFrame, AssemblyError> {
+        if let Some(what) = &self.unsupported {
+            return Err(AssemblyError::Unsupported { what: what.clone() });
+        }
         let states = self
             .skeleton
             .state(q, qd, qdd)
@@ -806,6 +1044,8 @@ impl Assembler {
             states: &states,
         };
         self.body_rows(&mut eq);
+        let twists = self.joint_twists(q, &states)?;
+        self.generalized_rows(&mut eq, &twists, q);
         self.contact_rows(&mut eq);
         let mut columns = BundleColumns {
             active_force: Vec::with_capacity(na),
@@ -813,7 +1053,7 @@ impl Assembler {
             lengths: Vec::with_capacity(na),
             speeds: Vec::with_capacity(na),
         };
-        self.bundle_rows(&mut eq, &mut columns)?;
+        self.bundle_rows(&mut eq, q, qd, &mut columns)?;
         self.reserve_rows(&mut eq, &mut columns);
         Ok(AssembledFrame {
             eom_mat: eq.a,
@@ -840,16 +1080,21 @@ impl Assembler {
             // right-hand side
             let acc = sub(st.com_acc, self.gravity);
             let inertia_w = |v: [f64; 3]| {
-                // I v with I = R diag(I_body) Rᵀ
+                // I v with I = R I_body Rᵀ, I_body = diag(inertia) plus
+                // the products [Ixy, Ixz, Iyz] off the diagonal
                 let local = mat_t_vec(&st.rotation, v);
-                mat_vec(
-                    &st.rotation,
-                    [
-                        sb.inertia[0] * local[0],
-                        sb.inertia[1] * local[1],
-                        sb.inertia[2] * local[2],
-                    ],
-                )
+                let mut iv = [
+                    sb.inertia[0] * local[0],
+                    sb.inertia[1] * local[1],
+                    sb.inertia[2] * local[2],
+                ];
+                if sb.products != [0.0; 3] {
+                    let [xy, xz, yz] = sb.products;
+                    iv[0] += xy * local[1] + xz * local[2];
+                    iv[1] += xy * local[0] + yz * local[2];
+                    iv[2] += xz * local[0] + yz * local[1];
+                }
+                mat_vec(&st.rotation, iv)
             };
             let ia = inertia_w(st.alpha);
             let iw = inertia_w(st.omega);
@@ -860,9 +1105,26 @@ impl Assembler {
             }
             // reactions of this body's joint
             let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
-            let centre = parent_state.to_ground(sb.joint.parent_location);
             let c0 = self.reaction_start[i];
             let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            if !is_classic(&sb.joint) {
+                // the whole wrench at the child's joint-frame origin
+                let centre = st.to_ground(sb.joint.child_location);
+                for (k, e) in axes.iter().enumerate() {
+                    eq.add_force(i, c0 + k, centre, *e);
+                    if let Some(p) = sb.joint.parent {
+                        eq.add_force(p, c0 + k, centre, scale(-1.0, *e));
+                    }
+                    for r in 0..3 {
+                        eq.a[(6 * i + 3 + r) * n + c0 + 3 + k] += e[r];
+                        if let Some(p) = sb.joint.parent {
+                            eq.a[(6 * p + 3 + r) * n + c0 + 3 + k] -= e[r];
+                        }
+                    }
+                }
+                continue;
+            }
+            let centre = parent_state.to_ground(sb.joint.parent_location);
             for (k, e) in axes.iter().enumerate() {
                 eq.add_force(i, c0 + k, centre, *e);
                 if let Some(p) = sb.joint.parent {
@@ -878,9 +1140,7 @@ impl Assembler {
                     };
                     perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
                 }
-                JointKind::Weld => axes.to_vec(),
-                // refused by `Assembler::new`
-                _ => Vec::new(),
+                _ => axes.to_vec(),
             };
             for (k, u) in moments.iter().enumerate() {
                 let col = c0 + 3 + k;
@@ -956,21 +1216,102 @@ impl Assembler {
         })
     }
 
+    /// Per generalized-force row `(body, coordinate)`, the joint's twist at
+    /// unit speed of the coordinate: the child's motion relative to the
+    /// parent, `[v; ω]` (m/s, rad/s per unit speed), `v` of the child's
+    /// point at its joint-frame origin: the column of `H` for the
+    /// coordinate (only the joint's own coordinates move the child
+    /// relative to the parent).
+    fn joint_twists(
+        &self,
+        q: &[f64],
+        states: &[BodyState],
+    ) -> Result<Vec<[f64; 6]>, AssemblyError> {
+        let n_q = self.skeleton.n_q();
+        let zero = vec![0.0; n_q];
+        let mut unit = zero.clone();
+        let bodies = self.skeleton.bodies();
+        let mut twists = Vec::with_capacity(self.rows.len());
+        for &(i, c) in &self.rows {
+            unit[c] = 1.0;
+            let moving = self
+                .skeleton
+                .state(q, &unit, &zero)
+                .map_err(AssemblyError::Kinematics)?;
+            unit[c] = 0.0;
+            let x = states[i].to_ground(bodies[i].joint.child_location);
+            let (child, parent) = (
+                &moving[i],
+                bodies[i]
+                    .joint
+                    .parent
+                    .map_or(BodyState::GROUND, |p| moving[p]),
+            );
+            let v = sub(child.velocity_of(x), parent.velocity_of(x));
+            let w = sub(child.omega, parent.omega);
+            twists.push([v[0], v[1], v[2], w[0], w[1], w[2]]);
+        }
+        Ok(twists)
+    }
+
+    /// The generalized-force rows (row `6 n_bodies + r`): `H_jᵀ W_J`, the
+    /// power of joint `J`'s wrench at unit speed of coordinate `j`, equals
+    /// the generalized force of what acts on `j` besides the joint: the
+    /// couplers' constraint forces here (`μ` on the dependent coordinate,
+    /// `−s f'(x) μ` on the independent one), reserves and moving path
+    /// points in their own rows.
+    fn generalized_rows(&self, eq: &mut Equations<'_>, twists: &[[f64; 6]], q: &[f64]) {
+        let (n, m0) = (eq.n, 6 * self.skeleton.n_bodies());
+        for (r, (&(i, _), h)) in self.rows.iter().zip(twists).enumerate() {
+            let c0 = self.reaction_start[i];
+            for k in 0..6 {
+                eq.a[(m0 + r) * n + c0 + k] = h[k];
+            }
+        }
+        for (ci, c) in self.skeleton.couplers().iter().enumerate() {
+            let col = self.coupler_start + ci;
+            let slope = c.scale * c.function.eval(q[c.independent])[1];
+            for (coordinate, g) in [(c.dependent, 1.0), (c.independent, -slope)] {
+                if let Some(r) = self.row_of(coordinate) {
+                    // H_jᵀ W − τ_j = 0 with τ_j the coupler's share
+                    eq.a[(m0 + r) * n + col] -= g;
+                }
+            }
+        }
+    }
+
+    /// The generalized-force row of coordinate `c`, if it has one.
+    fn row_of(&self, c: usize) -> Option<usize> {
+        self.rows.iter().position(|&(_, rc)| rc == c)
+    }
+
     /// Each bundle's column, `F_active` along its path's point forces, and
     /// its passive force's wrench subtracted from `b`.
     fn bundle_rows(
         &self,
         eq: &mut Equations<'_>,
+        q: &[f64],
+        qd: &[f64],
         out: &mut BundleColumns,
     ) -> Result<(), AssemblyError> {
-        let (states, nr) = (eq.states, self.reactions);
+        let (states, nr, n) = (eq.states, self.reactions, eq.n);
+        let m0 = 6 * self.skeleton.n_bodies();
         for (bi, spec) in self.bundles.iter().enumerate() {
-            let path = self
-                .bundle_path(states, bi)
-                .map_err(|error| AssemblyError::Path {
-                    bundle: spec.name.clone(),
-                    error,
-                })?;
+            if spec.opensim_muscle.is_some() && self.force_model != ForceModel::Ideal {
+                return Err(AssemblyError::Unsupported {
+                    what: format!(
+                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                        spec.name,
+                        spec.opensim_muscle.as_deref().unwrap_or("?")
+                    ),
+                });
+            }
+            let path =
+                self.bundle_path(states, q, qd, bi)
+                    .map_err(|error| AssemblyError::Path {
+                        bundle: spec.name.clone(),
+                        error,
+                    })?;
             let hill_err = |error| AssemblyError::Hill {
                 bundle: spec.name.clone(),
                 error,
@@ -992,6 +1333,36 @@ impl Assembler {
                     eq.b[6 * i + k] -= f[k];
                     eq.b[6 * i + 3 + k] -= mo[k];
                 }
+            }
+            // a moving point's motion on its body: the generalized force
+            // T d·R f'(q) on its coordinate (OpenSim's getdPointdQ), in the
+            // coordinate's row (a locked coordinate has none: its lock
+            // takes it)
+            for p in &spec.points {
+                let PointSpec::Moving {
+                    body: Some(b),
+                    coordinate,
+                    functions,
+                    ..
+                } = p
+                else {
+                    continue;
+                };
+                let Some(r) = self.row_of(*coordinate) else {
+                    continue;
+                };
+                let Some(x) = p.place(states, q, qd) else {
+                    continue;
+                };
+                let d: [f64; 3] = path
+                    .forces
+                    .iter()
+                    .filter(|f| f.body == b + 1 && f.point == x.position)
+                    .fold([0.0; 3], |acc, f| add(acc, f.direction));
+                let df = [0, 1, 2].map(|k| functions[k].eval(q[*coordinate])[1]);
+                let g = dot(d, states[*b].direction_to_ground(df));
+                eq.a[(m0 + r) * n + col] -= hf.active * g;
+                eq.b[m0 + r] += hf.passive * g;
             }
             out.push(hf.active, hf.passive, path.length, path.speed);
         }
@@ -1032,7 +1403,17 @@ impl Assembler {
     /// a couple of `strength` N·m each way.
     fn reserve_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
         let (states, n, nr) = (eq.states, eq.n, self.reactions);
+        let m0 = 6 * self.skeleton.n_bodies();
         for (ri, r) in self.reserves.iter().enumerate() {
+            if let Some(row) = r.row {
+                // a generalized force on the coordinate: H_jᵀ W − τ = 0
+                for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+                    let col = nr + self.bundles.len() + 2 * ri + side;
+                    eq.a[(m0 + row) * n + col] -= sign * r.strength;
+                    out.push(r.strength, 0.0, 0.0, 0.0);
+                }
+                continue;
+            }
             let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
             let u = frame_rot.direction_to_ground(r.axis);
             for (side, sign) in [1.0, -1.0].into_iter().enumerate() {

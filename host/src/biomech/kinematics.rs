@@ -207,11 +207,6 @@ pub enum KinematicsError {
         /// What is wrong.
         message: String,
     },
-    /// A coupler or coordinate description names an unknown coordinate.
-    UnknownCoordinate {
-        /// The name.
-        coordinate: String,
-    },
     /// The Newton–Euler assembly does not know these joints or bodies
     /// yet (their kinematics is computed, their reactions are not).
     NotSupportedBySolve {
@@ -233,6 +228,14 @@ pub enum KinematicsError {
         what: &'static str,
         /// The coordinate index.
         index: usize,
+    },
+    /// A coupler, coordinate description or path point names a
+    /// coordinate no joint has.
+    UnknownCoordinate {
+        /// What names it (`bundle BIC point 2`, `[[coordinate]]`).
+        user: String,
+        /// The name.
+        coordinate: String,
     },
 }
 
@@ -277,9 +280,6 @@ impl fmt::Display for KinematicsError {
                 "not yet supported by solve (the joint reactions of the Newton–Euler assembly): {}",
                 parts.join(", ")
             ),
-            Self::UnknownCoordinate { coordinate } => {
-                write!(f, "unknown coordinate `{coordinate}`")
-            }
             Self::Length {
                 what,
                 expected,
@@ -287,6 +287,9 @@ impl fmt::Display for KinematicsError {
             } => write!(f, "{what} has {got} values, the skeleton has {expected} coordinates"),
             Self::NonFinite { what, index } => {
                 write!(f, "{what}[{index}] is not a finite number")
+            }
+            Self::UnknownCoordinate { user, coordinate } => {
+                write!(f, "{user} names an unknown coordinate `{coordinate}`")
             }
         }
     }
@@ -1011,6 +1014,7 @@ fn coordinate_info(
     let index = |name: &str| {
         coordinates.iter().position(|c| c == name).ok_or_else(|| {
             KinematicsError::UnknownCoordinate {
+                user: "a [[coordinate]] or [[coupler]]".into(),
                 coordinate: name.into(),
             }
         })
