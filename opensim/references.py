@@ -64,6 +64,8 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 # (folder under host/tests/opensim_ref, compute(out_dir) -> file names
 # written there). Each module reuses header() and fmt() from here.
 EXTRA = []
+import ref_body_kinematics  # noqa: E402
+EXTRA.append(("body_kinematics", ref_body_kinematics.compute))
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 

@@ -486,3 +486,111 @@ fn thoracoscapular_body_poses_match_opensim() {
         "thoracoscapular/ThoracoscapularShoulderModel.osim",
     );
 }
+
+/// Velocities and accelerations, relative to the largest of 1 and the
+/// value's size (rad/s, m/s, rad/s², m/s²).
+const RATE_TOL: f64 = 1e-9;
+
+/// Every body's angular velocity, origin velocity, angular acceleration
+/// and origin acceleration in ground at the random states of
+/// `body_kinematics/<model>_*.csv` against OpenSim's; the coupled
+/// coordinates are left out and filled from their couplers. Returns the
+/// largest relative error.
+fn check_rates(model: &str, file: &str) -> f64 {
+    let Some(data) = data() else { return 0.0 };
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap();
+    let m = to_model_file(&o, &path.display().to_string()).unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    let dir = reference_dir("body_kinematics");
+    let coords = Table::read(&dir.join(format!("{model}_coordinates.csv")));
+    check_model_hash(&coords, &path);
+    let col = |prefix: &str, n: &str| {
+        let want = format!("{prefix}_{n}");
+        coords
+            .columns
+            .iter()
+            .position(|c| *c == want)
+            .unwrap_or_else(|| panic!("{model}: no column {want}"))
+    };
+    let bodies = Table::read(&dir.join(format!("{model}_bodies.csv")));
+    let coupled: Vec<usize> = sk.couplers().iter().map(|c| c.dependent).collect();
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for r in 0..coords.rows.len() {
+        let mut q = Vec::new();
+        let mut u = Vec::new();
+        let mut ud = Vec::new();
+        for n in sk.coordinate_names() {
+            q.push(coords.num(r, col("q", n)));
+            u.push(coords.num(r, col("u", n)));
+            ud.push(coords.num(r, col("udot", n)));
+        }
+        let given: Vec<bool> = (0..sk.n_q()).map(|i| !coupled.contains(&i)).collect();
+        let (q0, u0, ud0) = (q.clone(), u.clone(), ud.clone());
+        for &i in &coupled {
+            (q[i], u[i], ud[i]) = (f64::NAN, f64::NAN, f64::NAN);
+        }
+        sk.fill_coupled(&given, &mut q, &mut u, &mut ud);
+        for &i in &coupled {
+            let e = (q[i] - q0[i]).abs() + (u[i] - u0[i]).abs() + (ud[i] - ud0[i]).abs();
+            assert!(e <= 1e-12, "{model}: coupled coordinate {i}: {e:.2e}");
+        }
+        let states = sk.state(&q, &u, &ud).unwrap();
+        for br in bodies
+            .rows
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b[0] == r.to_string())
+        {
+            let (row, b) = br;
+            let v: Vec<f64> = (2..14).map(|c| bodies.num(row, c)).collect();
+            let Some(i) = sk.body_index(&b[1]) else {
+                // merged into the ground: it does not move
+                assert!(v.iter().all(|x| *x == 0.0), "{model}: {} moves", b[1]);
+                continue;
+            };
+            let s = states[i];
+            let ours: Vec<f64> = [s.omega, s.origin_vel, s.alpha, s.origin_acc]
+                .iter()
+                .flatten()
+                .copied()
+                .collect();
+            for k in 0..12 {
+                let e = (ours[k] - v[k]).abs() / v[k].abs().max(1.0);
+                worst = worst.max(e);
+                assert!(
+                    e <= RATE_TOL,
+                    "{model} state {r} body {} component {} ({}): ours {} OpenSim {} (rel. error {e:.2e})",
+                    b[1],
+                    k,
+                    bodies.columns[k + 2],
+                    ours[k],
+                    v[k]
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared >= coords.rows.len() * sk.n_bodies());
+    eprintln!(
+        "{model}: velocities and accelerations of {compared} bodies at {} states, max relative error {worst:.2e}",
+        coords.rows.len()
+    );
+    worst
+}
+
+#[test]
+fn body_velocities_and_accelerations_match_opensim() {
+    for (model, file) in [
+        ("arm26", "arm26/arm26.osim"),
+        ("gait10dof18musc", "gait10dof18musc/subject01.osim"),
+        ("rajagopal", "rajagopal/Rajagopal2016.osim"),
+        (
+            "thoracoscapular",
+            "thoracoscapular/ThoracoscapularShoulderModel.osim",
+        ),
+    ] {
+        check_rates(model, file);
+    }
+}

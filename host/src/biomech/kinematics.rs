@@ -1977,4 +1977,163 @@ mod tests {
         m.body[0].com = Num::Plain([f64::NAN, 0.0, 0.0]);
         check(m, "not finite");
     }
+
+    /// A one-body model with `joint` (TOML lines after `child = "b"`)
+    /// from the ground; the body's frame origin is its COM.
+    fn one_joint(joint: &str, extra: &str) -> Skeleton {
+        let text = format!(
+            "[model]\nname = \"t\"\ngravity = [0.0, -9.81, 0.0]\n\n[[body]]\nname = \"b\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [0.1, 0.1, 0.1]\n\n[[joint]]\nname = \"j\"\nparent = \"ground\"\nchild = \"b\"\n{joint}\n{extra}"
+        );
+        let m = crate::formats::model::parse_model(&text, "t.toml").unwrap();
+        Skeleton::new(&m).unwrap()
+    }
+
+    const CONST0: &str = "function = { constant = 0.0 }";
+
+    #[test]
+    fn slider_moves_along_its_turned_x_axis() {
+        // OpenSim's SliderJoint: x of the parent frame, here turned by π/2
+        // about z so the slide is along ground y
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.1, 0.2, 0.3]\nchild_location = [0.0, 0.0, 0.0]\nparent_orientation = [0.0, 0.0, {}]\ncoordinates = [\"s\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], coordinate = \"s\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]",
+            std::f64::consts::FRAC_PI_2
+        );
+        let sk = one_joint(&t, "");
+        let (q, qd, qdd) = (0.35, -1.2, 2.5);
+        let s = sk.state(&[q], &[qd], &[qdd]).unwrap()[0];
+        assert!(
+            close(s.origin, [0.1, 0.2 + q, 0.3], 1e-15),
+            "{:?}",
+            s.origin
+        );
+        assert!(close(s.origin_vel, [0.0, qd, 0.0], 1e-15));
+        assert!(close(s.origin_acc, [0.0, qdd, 0.0], 1e-15));
+        assert!(close(s.omega, [0.0; 3], 0.0) && close(s.alpha, [0.0; 3], 0.0));
+    }
+
+    /// `R_x(q0) R_y(q1)` with its body-fixed rates.
+    fn universal_expected(q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> (M3, V3, V3) {
+        let rx = elementary(0, q[0]);
+        let r = mat_mul(&rx, &elementary(1, q[1]));
+        let x = [1.0, 0.0, 0.0];
+        let y1 = mat_vec(&rx, [0.0, 1.0, 0.0]);
+        let w = add(scale(qd[0], x), scale(qd[1], y1));
+        let a = add(
+            add(scale(qdd[0], x), scale(qdd[1], y1)),
+            scale(qd[0] * qd[1], cross(x, y1)),
+        );
+        (r, w, a)
+    }
+
+    #[test]
+    fn universal_is_x_then_y() {
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.5, 0.0]\ncoordinates = [\"a\", \"b\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], coordinate = \"a\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 1.0, 0.0], coordinate = \"b\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let sk = one_joint(&t, "");
+        let (q, qd, qdd) = ([0.4, -0.9], [1.5, 0.7], [-2.0, 3.0]);
+        let s = sk.state(&q, &qd, &qdd).unwrap()[0];
+        let (r, w, a) = universal_expected(q, qd, qdd);
+        for i in 0..3 {
+            assert!(close(s.rotation[i], r[i], 1e-15));
+        }
+        assert!(close(s.omega, w, 1e-15) && close(s.alpha, a, 1e-14));
+        // the joint centre (child point (0, 0.5, 0)) stays at the origin
+        let r_c = mat_vec(&r, [0.0, 0.5, 0.0]);
+        assert!(close(add(s.origin, r_c), [0.0; 3], 1e-15));
+        let v = cross(w, scale(-1.0, r_c));
+        assert!(close(s.origin_vel, v, 1e-14));
+    }
+
+    #[test]
+    fn ball_speeds_are_the_angular_velocity() {
+        let t = "kind = \"ball\"\nparent_location = [0.0, 1.0, 0.0]\nchild_location = [0.0, 0.3, 0.0]\ncoordinates = [\"x\", \"y\", \"z\"]";
+        let sk = one_joint(t, "");
+        let (q, u, ud) = ([0.3, -0.5, 1.1], [0.7, -1.9, 0.4], [2.0, 0.5, -3.0]);
+        let s = sk.state(&q, &u, &ud).unwrap()[0];
+        let r = body_fixed_xyz(&q);
+        for i in 0..3 {
+            assert!(close(s.rotation[i], r[i], 1e-15));
+        }
+        // ω = u, α = u̇ in the (ground-aligned) parent frame
+        assert!(close(s.omega, u, 0.0) && close(s.alpha, ud, 0.0));
+        let rr = scale(-1.0, mat_vec(&r, [0.0, 0.3, 0.0]));
+        assert!(close(s.origin, add([0.0, 1.0, 0.0], rr), 1e-15));
+        assert!(close(s.origin_vel, cross(u, rr), 1e-15));
+        let a = add(cross(ud, rr), cross(u, cross(u, rr)));
+        assert!(close(s.origin_acc, a, 1e-14));
+    }
+
+    #[test]
+    fn free_speeds_are_the_angular_and_linear_velocities() {
+        let t = "kind = \"free\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"rx\", \"ry\", \"rz\", \"tx\", \"ty\", \"tz\"]";
+        let sk = one_joint(t, "");
+        let q = [0.3, -0.5, 1.1, 0.1, 0.9, -0.2];
+        let u = [0.7, -1.9, 0.4, 1.0, 2.0, 3.0];
+        let ud = [2.0, 0.5, -3.0, -1.0, 0.25, 4.0];
+        let s = sk.state(&q, &u, &ud).unwrap()[0];
+        assert!(close(s.origin, [0.1, 0.9, -0.2], 0.0));
+        assert!(close(s.origin_vel, [1.0, 2.0, 3.0], 0.0));
+        assert!(close(s.origin_acc, [-1.0, 0.25, 4.0], 0.0));
+        assert!(close(s.omega, [0.7, -1.9, 0.4], 0.0) && close(s.alpha, [2.0, 0.5, -3.0], 0.0));
+    }
+
+    #[test]
+    fn one_coordinate_driving_three_rotations_takes_simbodys_bias() {
+        // rotation1..3 = q about x, y, z: Simbody's Ḣ rates W₂ with the
+        // angular velocity of mobility 0 (all three rotations) where the
+        // exact rate has rotation 1's alone, so its α exceeds the exact
+        // one by u² W₃ × W₂ (quirk 2); at u = 0 the two agree
+        let lin = "function = { linear = [1.0, 0.0] }";
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"q\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], coordinate = \"q\", {lin} }}, {{ axis = [0.0, 1.0, 0.0], coordinate = \"q\", {lin} }}, {{ axis = [0.0, 0.0, 1.0], coordinate = \"q\", {lin} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let sk = one_joint(&t, "");
+        let (q, u, ud) = (0.6, 1.7, -0.8);
+        let s = sk.state(&[q], &[u], &[ud]).unwrap()[0];
+        let r1 = elementary(0, q);
+        let r12 = mat_mul(&r1, &elementary(1, q));
+        let w = [
+            [1.0, 0.0, 0.0],
+            mat_vec(&r1, [0.0, 1.0, 0.0]),
+            mat_vec(&r12, [0.0, 0.0, 1.0]),
+        ];
+        let h = add(add(w[0], w[1]), w[2]);
+        assert!(close(s.omega, scale(u, h), 1e-15));
+        // exact: d/dt W₂ = (W₁ u) × W₂, d/dt W₃ = ((W₁ + W₂) u) × W₃
+        let exact = add(
+            scale(ud, h),
+            add(
+                scale(u * u, cross(w[0], w[1])),
+                scale(u * u, cross(add(w[0], w[1]), w[2])),
+            ),
+        );
+        let bias = scale(u * u, cross(w[2], w[1]));
+        assert!(close(s.alpha, add(exact, bias), 1e-14), "{:?}", s.alpha);
+        assert!(norm_inf(bias) > 0.1);
+    }
+
+    #[test]
+    fn locked_coordinates_are_held_and_couplers_fill_their_coordinate() {
+        let lin = "function = { linear = [1.0, 0.0] }";
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"a\", \"b\"]\ntransform = [{{ axis = [0.0, 0.0, 1.0], coordinate = \"a\", {lin} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], coordinate = \"b\", {lin} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let held = "[[coordinate]]\nname = \"a\"\ndefault = 0.25\nlocked = true\n\n[[coordinate]]\nname = \"b\"\nrange = [-0.1, 0.1]\nclamped = true\n";
+        let sk = one_joint(&t, held);
+        let s = sk.state(&[1.0, 0.05], &[3.0, 0.0], &[4.0, 0.0]).unwrap()[0];
+        assert!(close(s.omega, [0.0; 3], 0.0) && close(s.alpha, [0.0; 3], 0.0));
+        assert!((s.rotation[1][0] - 0.25f64.sin()).abs() < 1e-15);
+        assert_eq!(sk.range_violations(&[1.0, 0.05]), []);
+        assert_eq!(sk.range_violations(&[1.0, 0.2]), [(1, 0.2, [-0.1, 0.1])]);
+        // b = 2 a² − 1 by a coupler
+        let coupler = "[[coupler]]\ndependent = \"b\"\nindependent = \"a\"\nfunction = { polynomial = [1.0, 0.0, -0.5] }\nscale = 2.0\n";
+        let sk = one_joint(&t, coupler);
+        let (mut q, mut qd, mut qdd) = ([0.3, 9.0], [2.0, 9.0], [-1.0, 9.0]);
+        sk.fill_coupled(&[true, false], &mut q, &mut qd, &mut qdd);
+        assert!((q[1] - (2.0 * 0.09 - 1.0)).abs() < 1e-15);
+        assert!((qd[1] - 4.0 * 0.3 * 2.0).abs() < 1e-15);
+        // q̈ = s (f'' q̇² + f' q̈) = 2 (2 · 4 + 0.6 · (−1))
+        assert!((qdd[1] - (16.0 - 1.2)).abs() < 1e-15);
+    }
 }
