@@ -66,6 +66,8 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 EXTRA = []
 import ref_body_kinematics  # noqa: E402
 EXTRA.append(("body_kinematics", ref_body_kinematics.compute))
+import ref_joints  # noqa: E402
+EXTRA.append(("joints", ref_joints.compute))
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 

@@ -594,3 +594,95 @@ fn body_velocities_and_accelerations_match_opensim() {
         check_rates(model, file);
     }
 }
+
+/// Every OpenSim joint kind (the test model `opensim/ref_joints.py` builds:
+/// Free, Ball, Gimbal, Universal, Slider, Planar, Pin, two CustomJoints with
+/// Simbody's quirks 1 and 2, Scapulothoracic with a winging axis off the
+/// origin, Weld, all with oriented joint frames): pose, angular and origin
+/// velocity and acceleration of every body at random states against
+/// OpenSim's, [`POSE_TOL`] and [`RATE_TOL`].
+#[test]
+fn every_joint_kind_matches_opensim() {
+    let dir = reference_dir("joints");
+    let path = dir.join("joints.osim");
+    let o = read_osim(&path).unwrap();
+    let m = to_model_file(&o, &path.display().to_string()).unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    let coords = Table::read(&dir.join("coordinates.csv"));
+    check_model_hash(&coords, &path);
+    let col = |prefix: &str, n: &str| {
+        let want = format!("{prefix}_{n}");
+        coords
+            .columns
+            .iter()
+            .position(|c| *c == want)
+            .unwrap_or_else(|| panic!("no column {want}"))
+    };
+    assert_eq!(3 * sk.n_q() + 1, coords.columns.len());
+    let kinds: Vec<String> = sk
+        .bodies()
+        .iter()
+        .map(|b| format!("{:?}", b.joint.motion.kind()))
+        .collect();
+    for k in ["Free", "Ball", "Custom", "Hinge", "Scapulothoracic", "Weld"] {
+        assert!(kinds.iter().any(|x| x == k), "{k} in {kinds:?}");
+    }
+    let bodies = Table::read(&dir.join("bodies.csv"));
+    let (mut worst_pose, mut worst_rate) = (0.0f64, 0.0f64);
+    let mut compared = 0;
+    for r in 0..coords.rows.len() {
+        let get = |p: &str| -> Vec<f64> {
+            sk.coordinate_names()
+                .iter()
+                .map(|n| coords.num(r, col(p, n)))
+                .collect()
+        };
+        let states = sk.state(&get("q"), &get("u"), &get("udot")).unwrap();
+        for (row, b) in bodies
+            .rows
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b[0] == r.to_string())
+        {
+            let v: Vec<f64> = (2..26).map(|c| bodies.num(row, c)).collect();
+            let s = states[sk.body_index(&b[1]).expect("a body of ours")];
+            let ours: Vec<f64> = [s.origin]
+                .iter()
+                .flatten()
+                .chain(s.rotation.iter().flatten())
+                .chain(
+                    [s.omega, s.origin_vel, s.alpha, s.origin_acc]
+                        .iter()
+                        .flatten(),
+                )
+                .copied()
+                .collect();
+            for k in 0..24 {
+                let (e, tol) = if k < 12 {
+                    ((ours[k] - v[k]).abs(), POSE_TOL)
+                } else {
+                    ((ours[k] - v[k]).abs() / v[k].abs().max(1.0), RATE_TOL)
+                };
+                if k < 12 {
+                    worst_pose = worst_pose.max(e);
+                } else {
+                    worst_rate = worst_rate.max(e);
+                }
+                assert!(
+                    e <= tol,
+                    "state {r} body {} ({}) {}: ours {} OpenSim {} (error {e:.2e})",
+                    b[1],
+                    sk.bodies()[sk.body_index(&b[1]).unwrap()].joint.name,
+                    bodies.columns[k + 2],
+                    ours[k],
+                    v[k]
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, coords.rows.len() * sk.n_bodies());
+    eprintln!(
+        "every joint kind: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
+    );
+}
