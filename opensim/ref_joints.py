@@ -4,10 +4,12 @@ Builds a test model of our own (written beside the references, as
 joints.osim): one chain from the ground through a FreeJoint, BallJoint,
 GimbalJoint, UniversalJoint, SliderJoint, PlanarJoint, PinJoint, two
 CustomJoints (one with a constant rotation1 -- Simbody's velocity quirk 1 --
-and functions of every kind read, one with a coordinate driving rotation1,
-rotation3 and a translation -- quirk 2), a ScapulothoracicJoint with a
-non-zero winging axis, and a WeldJoint; every joint frame has its own
-translation and orientation. At a few random states (q, u, u_dot uniform)
+and Constant, LinearFunction, PolynomialFunction and SimmSpline axes; one
+with a coordinate driving all three rotations and a translation -- quirk 2;
+MultiplierFunction is in the shared models, and building one here crashes
+the Python bindings), a ScapulothoracicJoint with a non-zero winging axis,
+a WeldJoint and a PinJoint after it; every joint frame has its own
+translation and orientation, every body products of inertia. At a few random states (q, u, u_dot uniform)
 it writes under host/tests/opensim_ref/joints/:
 
   joints.osim       the model
@@ -98,7 +100,7 @@ def build():
     ])
     custom("custom_b", bodies[7], bodies[8], [
         ((0, 0, 1), ["cb"], osim.LinearFunction(1.0, 0.0)),
-        ((1, 0, 0), [], osim.Constant(0.0)),
+        ((1, 0, 0), ["cb"], osim.LinearFunction(-0.5, 0.1)),
         ((0, 1, 0), ["cb"], _poly(0.3, -0.2, 0.1)),
         ((1, 0, 0), ["cb"], _poly(0.01, 0.02)),
         ((0, 1, 0), [], osim.Constant(0.0)),
