@@ -255,6 +255,16 @@ fn every_unsupported_element_in_one_report() {
         .map(|c| c.name.get_ref().as_str())
         .collect();
     assert_eq!(locked, ["r_shoulder_elev", "r_elbow_flex"]);
+    // which solve refuses by name (a locked coordinate's reaction is not
+    // in its rows)
+    let Err(e) = wmido::biomech::assembly::Assembler::new(&m, Default::default()) else {
+        panic!("solve must refuse locked coordinates")
+    };
+    assert!(
+        e.to_string()
+            .contains("not yet supported by solve (the joint reactions of the Newton–Euler assembly): coordinate `r_shoulder_elev` (locked), coordinate `r_elbow_flex` (locked)"),
+        "{e}"
+    );
     // functions are named by their joint and axis
     let t = osim
         .replace("<LinearFunction", "<StepFunction")

@@ -450,8 +450,9 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
 }
 
 /// Every joint the Newton–Euler rows know (spherical, hinge, weld, with
-/// joint frames aligned with their bodies) and bodies without products of
-/// inertia; otherwise the one error naming all the others.
+/// joint frames aligned with their bodies), bodies without products of
+/// inertia, no locked or coupled coordinate (their constraint reactions
+/// are not in the rows); otherwise the one error naming all the others.
 fn supported_by_solve(skeleton: &Skeleton) -> Result<(), KinematicsError> {
     let mut joints = Vec::new();
     for b in skeleton.bodies() {
@@ -469,6 +470,15 @@ fn supported_by_solve(skeleton: &Skeleton) -> Result<(), KinematicsError> {
         if b.products != [0.0; 3] {
             joints.push(format!("body `{}` (products of inertia)", b.name));
         }
+    }
+    let names = skeleton.coordinate_names();
+    for (i, c) in skeleton.coordinate_info().iter().enumerate() {
+        if c.locked {
+            joints.push(format!("coordinate `{}` (locked)", names[i]));
+        }
+    }
+    for c in skeleton.couplers() {
+        joints.push(format!("coordinate `{}` (coupled)", names[c.dependent]));
     }
     if joints.is_empty() {
         Ok(())
@@ -547,7 +557,7 @@ impl Assembler {
     /// # Errors
     /// From [`Skeleton::new`]; [`KinematicsError::NotSupportedBySolve`]
     /// for joints other than spherical, hinge and weld, joint frames with
-    /// an orientation, or products of inertia.
+    /// an orientation, products of inertia, locked or coupled coordinates.
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
         supported_by_solve(&skeleton)?;

@@ -46,6 +46,26 @@
 //!   the child frame is aligned with the parent frame.
 //! * **weld**: `R_joint = I`; the child moves rigidly with its parent.
 //!
+//! These three, when the model gives no joint-frame orientation, use the
+//! formulas below. Every other joint ([`JointMotion`]: OpenSim's custom,
+//! ball, free and scapulothoracic joints, and any joint whose frames are
+//! oriented) goes through OpenSim's frames (`opensim-mechanics.md` §1.1):
+//!
+//! ```text
+//! X_G,child = X_G,parent · X_PF · X_FM(q) · X_CM⁻¹
+//! ```
+//!
+//! with `X_PF = (R(parent_orientation), parent_location)` the parent joint
+//! frame F in the parent body, `X_CM` likewise the child joint frame M in
+//! the child body, and `X_FM(q)` Simbody's mobilizer of the kind, whose
+//! velocity `(ω_FM, ṗ_FM)` and acceleration are in F. `qd` and `qdd` are
+//! OpenSim's speeds `u` and their rates, which are not always `q̇`: for
+//! ball, free and the first three coordinates of scapulothoracic joints
+//! `u` is the angular velocity of M in F in F's axes (and, for free, M's
+//! origin velocity in F), see [`JointMotion`]. Locked coordinates are
+//! held at their defaults (rates 0) whatever `q` says;
+//! [`Skeleton::fill_coupled`] computes coupled coordinates.
+//!
 //! # Velocities and accelerations (the Newton–Euler forward pass)
 //!
 //! With `w` the child's angular velocity relative to the parent, in parent

@@ -3,19 +3,25 @@
 //! static optimization need, read into [`OsimModel`] and converted to a
 //! [`ModelFile`] ([`to_model_file`]).
 //!
-//! Read: `Ground`; `Body` (mass, mass centre, inertia, `WrapObjectSet` with
-//! `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`); `WeldJoint`, `PinJoint`
-//! and `CustomJoint` with their `PhysicalOffsetFrame`s and
-//! `SpatialTransform` (`LinearFunction` and `Constant` functions);
-//! `Thelen2003Muscle` with its `GeometryPath` (`PathPoint`s, `PathWrap`s with
-//! method and range) and Hill parameters.
+//! Read: `Ground`; `Body` (mass, mass centre, inertia with its products,
+//! `WrapObjectSet` with `WrapCylinder`, `WrapEllipsoid` and `WrapSphere`);
+//! `WeldJoint`, `PinJoint`, `SliderJoint`, `UniversalJoint`, `GimbalJoint`,
+//! `BallJoint`, `FreeJoint`, `PlanarJoint`, `ScapulothoracicJoint` and
+//! `CustomJoint` (its `SpatialTransform`, one coordinate or none per axis,
+//! any [`Function`] kind OpenSim writes that wmido reads) with their `PhysicalOffsetFrame`s
+//! (translation and orientation); coordinates with their default value,
+//! lock, range and clamp; enforced `CoordinateCouplerConstraint`s of one
+//! independent coordinate; `Thelen2003Muscle` with its `GeometryPath`
+//! (`PathPoint`s, `PathWrap`s with method and range) and Hill parameters.
 //!
 //! Anything else that could change the mechanics (another joint, force,
-//! path-point or function type, a constraint, a locked or prescribed
-//! coordinate, an offset frame with an orientation) is an error naming the
-//! element, its name and line: nothing is dropped silently. Parts without
-//! mechanical effect on inverse methods (display geometry, markers,
-//! controllers, probes) are listed in [`OsimModel::ignored`].
+//! path-point or function type, another constraint, a prescribed
+//! coordinate) is an error naming the element, its name and line: nothing
+//! is dropped silently. Parts without mechanical effect on inverse methods
+//! (display geometry, markers, controllers, probes) and constraints that
+//! are not enforced are listed in [`OsimModel::ignored`].
+//! [`parse_osim_skeleton`] reads the kinematic part only and lists the
+//! forces and the other constraints there instead.
 //!
 //! Units are OpenSim's: SI, angles in radians.
 
@@ -1361,20 +1367,24 @@ fn xyz_angles(r: &M3) -> [f64; 3] {
 
 /// Converts an imported model to a wmido model: bodies welded to the
 /// ground (and massless bodies welded to another body) are merged into
-/// their parent; `CustomJoint`s with one coordinate-driven rotation and
-/// `PinJoint`s become hinges, other `WeldJoint`s welds; each
+/// their parent (through oriented frames too); `CustomJoint`s of one
+/// rotation equal to its coordinate and nothing else, and `PinJoint`s,
+/// become hinges, other `WeldJoint`s welds, `Slider`, `Universal`,
+/// `Gimbal`, `Planar` and other `CustomJoint`s custom joints of the same
+/// transform, `Ball`, `Free` and `Scapulothoracic` joints their kinds;
+/// joint frames keep their orientation; locked, clamped or non-zero-default
+/// coordinates get a `[[coordinate]]`, couplers a `[[coupler]]`; each
 /// `Thelen2003Muscle` becomes a muscle of one bundle whose wrap objects use
 /// OpenSim's rules (`path_wrap`); the criterion is Σ a² (OpenSim's static
 /// optimization). Every number carries `file` and the element as its source.
 ///
 /// # Errors
 /// A [`FileError`] naming the element for what the wmido model cannot
-/// represent: offset frames with an orientation, products of inertia,
-/// custom joints with more than one rotation, a scaled or offset
-/// coordinate, constant non-zero rotations or translations, a massive body
-/// welded to a moving body's frame elsewhere than at its origin, a joint
-/// tree that is not a tree; then the model rules of
-/// [`crate::formats::model::validate_model`].
+/// represent: a frame on an unknown body, a non-finite orientation, a
+/// function of no coordinate that is not a constant, a coupler of unknown
+/// coordinates, a massive body welded to a moving body's frame elsewhere
+/// than at its origin, a joint tree that is not a tree; then the model
+/// rules of [`crate::formats::model::validate_model`].
 pub fn to_model_file(
     osim: &OsimModel,
     file: &str,

@@ -382,6 +382,8 @@ pub struct FrameStream {
     qd: Vec<f64>,
     qdd: Vec<f64>,
     next: usize,
+    /// Per coordinate, whether leaving its clamped range was reported.
+    warned: Vec<bool>,
 }
 
 impl FrameStream {
@@ -448,6 +450,7 @@ impl FrameStream {
             qd: vec![0.0; nq],
             qdd: vec![0.0; nq],
             next: 0,
+            warned: vec![false; nq],
         };
         Ok((problem, stream))
     }
@@ -474,6 +477,17 @@ impl FrameStream {
         else {
             return Ok(None);
         };
+        // a coordinate leaving its clamped range: one warning each (wmido,
+        // like OpenSim's inverse dynamics and analyses, does not clamp)
+        for (i, x, [lo, hi]) in self.asm.skeleton().range_violations(&self.q) {
+            if !std::mem::replace(&mut self.warned[i], true) {
+                eprintln!(
+                    "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {time} s): {x}",
+                    self.asm.skeleton().coordinate_names()[i],
+                    self.next
+                );
+            }
+        }
         let frame = self
             .asm
             .frame(&self.q, &self.qd, &self.qdd)
