@@ -1690,6 +1690,92 @@ mod tests {
         }
     }
 
+    /// GOOD's hinge as an OpenSim custom joint with oriented frames, a
+    /// coordinate description and a coupler.
+    fn custom_model() -> String {
+        let lin = "function = { linear = [1.0, 0.0] }";
+        let zero = "function = { constant = 0.0 }";
+        GOOD.replacen(
+            "kind = \"hinge\"",
+            "kind = \"custom\"",
+            1,
+        )
+        .replacen(
+            "axis = [0.0, 0.0, 1.0]\ncoordinates = [\"shoulder_elevation\"]",
+            &format!(
+                "parent_orientation = [0.1, 0.0, 0.0]\ncoordinates = [\"shoulder_elevation\", \"shoulder_slide\"]\ntransform = [\n  {{ axis = [0.0, 0.0, 1.0], coordinate = \"shoulder_elevation\", {lin} }},\n  {{ axis = [1.0, 0.0, 0.0], {zero} }},\n  {{ axis = [0.0, 1.0, 0.0], {zero} }},\n  {{ axis = [1.0, 0.0, 0.0], coordinate = \"shoulder_slide\", function = {{ polynomial = [0.01, 0.0] }} }},\n  {{ axis = [0.0, 1.0, 0.0], {zero} }},\n  {{ axis = [0.0, 0.0, 1.0], {zero} }},\n]\n\n[[coordinate]]\nname = \"shoulder_elevation\"\ndefault = 0.2\nrange = [-1.0, 2.0]\nclamped = true\n\n[[coupler]]\ndependent = \"shoulder_slide\"\nindependent = \"shoulder_elevation\"\nfunction = {{ linear = [0.5, 0.0] }}\n"
+            ),
+            1,
+        )
+    }
+
+    #[test]
+    fn custom_joints_coordinates_and_couplers_parse_and_are_checked() {
+        let text = custom_model();
+        let m = parse_model(&text, "m.toml").unwrap();
+        assert_eq!(m.joint[0].kind, JointKind::Custom);
+        assert_eq!(m.joint[0].transform.as_ref().unwrap().get_ref().len(), 6);
+        assert_eq!(m.coordinate[0].default, 0.2);
+        assert_eq!(m.coupler[0].scale, 1.0);
+        let bad = |from: &str, to: &str, field: &str, says: &str| {
+            assert!(text.contains(from), "{from}");
+            let t = text.replacen(from, to, 1);
+            let e = parse_model(&t, "m.toml").expect_err(to);
+            assert!(
+                e.field.contains(field) && e.message.contains(says) && e.line > 0,
+                "{to}: {e}"
+            );
+        };
+        bad(
+            "  { axis = [0.0, 0.0, 1.0], function = { constant = 0.0 } },\n]",
+            "]",
+            "joint[0].transform",
+            "six axes",
+        );
+        bad(
+            "coordinate = \"shoulder_slide\", function",
+            "coordinate = \"elbow\", function",
+            "transform[3].coordinate",
+            "not one of the joint's coordinates",
+        );
+        bad(
+            "coordinates = [\"shoulder_elevation\", \"shoulder_slide\"]",
+            "coordinates = [\"shoulder_slide\", \"shoulder_elevation\"]",
+            "joint[0].coordinates",
+            "order of first use",
+        );
+        bad(
+            "axis = [1.0, 0.0, 0.0], coordinate",
+            "axis = [0.0, 0.0, 0.0], coordinate",
+            "transform[3].axis",
+            "non-zero",
+        );
+        bad(
+            "name = \"shoulder_elevation\"\ndefault",
+            "name = \"shoulder_rotation\"\ndefault",
+            "coordinate[0]",
+            "unknown coordinate",
+        );
+        bad(
+            "range = [-1.0, 2.0]",
+            "range = [2.0, -1.0]",
+            "coordinate[0]",
+            "min <= max",
+        );
+        bad(
+            "independent = \"shoulder_elevation\"",
+            "independent = \"shoulder_slide\"",
+            "coupler[0]",
+            "must differ",
+        );
+        bad(
+            "kind = \"custom\"",
+            "kind = \"scapulothoracic\"",
+            "joint[0].scapulothoracic",
+            "positive finite radii",
+        );
+    }
+
     #[test]
     fn structure_errors() {
         let dup = GOOD.replacen("[[obstacle]]", "[[body]]\nname = \"humerus\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [1.0, 1.0, 1.0]\n\n[[obstacle]]", 1);
