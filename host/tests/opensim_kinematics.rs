@@ -603,13 +603,63 @@ fn body_velocities_and_accelerations_match_opensim() {
 /// OpenSim's, [`POSE_TOL`] and [`RATE_TOL`].
 #[test]
 fn every_joint_kind_matches_opensim() {
-    let dir = reference_dir("joints");
-    let path = dir.join("joints.osim");
+    let path = reference_dir("joints").join("joints.osim");
     let o = read_osim(&path).unwrap();
     let m = to_model_file(&o, &path.display().to_string()).unwrap();
     let sk = Skeleton::new(&m).unwrap();
+    check_model_hash(
+        &Table::read(&reference_dir("joints").join("coordinates.csv")),
+        &path,
+    );
+    let kinds: Vec<String> = sk
+        .bodies()
+        .iter()
+        .map(|b| format!("{:?}", b.joint.motion.kind()))
+        .collect();
+    for k in ["Free", "Ball", "Custom", "Hinge", "Scapulothoracic", "Weld"] {
+        assert!(kinds.iter().any(|x| x == k), "{k} in {kinds:?}");
+    }
+    let (compared, worst_pose, worst_rate) = joints_against_opensim(&sk, &[]);
+    eprintln!(
+        "every joint kind: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
+    );
+}
+
+/// The joints model with b10 massless: the import merges it into b9
+/// through the weld's two oriented frames, and `pin_end`, b10's joint to
+/// b11, is placed on b9 through them; every other body still has
+/// OpenSim's kinematics (mass does not change it).
+#[test]
+fn a_massless_body_merges_through_oriented_frames() {
+    let path = reference_dir("joints").join("joints.osim");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = text.find("<Body name=\"b10\">").unwrap();
+    let mass = at + text[at..].find("<mass>2</mass>").unwrap();
+    let edited = format!(
+        "{}<mass>0</mass>{}",
+        &text[..mass],
+        &text[mass + "<mass>2</mass>".len()..]
+    );
+    let o = wmido::formats::osim::parse_osim(&edited, "joints.osim").unwrap();
+    let m = to_model_file(&o, "joints.osim").unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    assert!(sk.body_index("b10").is_none());
+    let pin_end = &sk.bodies()[sk.body_index("b11").unwrap()].joint;
+    assert_eq!(pin_end.parent, sk.body_index("b9"));
+    let (compared, worst_pose, worst_rate) = joints_against_opensim(&sk, &["b10"]);
+    eprintln!(
+        "b10 merged into b9: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
+    );
+}
+
+/// Pose, angular and origin velocity and acceleration of every body of
+/// `sk` (a conversion of the joints model) at every state of the joints
+/// references against OpenSim's, to [`POSE_TOL`] and [`RATE_TOL`];
+/// `merged` are the bodies the conversion merged away. Returns the number
+/// compared and the largest errors.
+fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
+    let dir = reference_dir("joints");
     let coords = Table::read(&dir.join("coordinates.csv"));
-    check_model_hash(&coords, &path);
     let col = |prefix: &str, n: &str| {
         let want = format!("{prefix}_{n}");
         coords
@@ -619,14 +669,6 @@ fn every_joint_kind_matches_opensim() {
             .unwrap_or_else(|| panic!("no column {want}"))
     };
     assert_eq!(3 * sk.n_q() + 1, coords.columns.len());
-    let kinds: Vec<String> = sk
-        .bodies()
-        .iter()
-        .map(|b| format!("{:?}", b.joint.motion.kind()))
-        .collect();
-    for k in ["Free", "Ball", "Custom", "Hinge", "Scapulothoracic", "Weld"] {
-        assert!(kinds.iter().any(|x| x == k), "{k} in {kinds:?}");
-    }
     let bodies = Table::read(&dir.join("bodies.csv"));
     let (mut worst_pose, mut worst_rate) = (0.0f64, 0.0f64);
     let mut compared = 0;
@@ -645,7 +687,11 @@ fn every_joint_kind_matches_opensim() {
             .filter(|(_, b)| b[0] == r.to_string())
         {
             let v: Vec<f64> = (2..26).map(|c| bodies.num(row, c)).collect();
-            let s = states[sk.body_index(&b[1]).expect("a body of ours")];
+            let Some(i) = sk.body_index(&b[1]) else {
+                assert!(merged.contains(&b[1].as_str()), "body {} missing", b[1]);
+                continue;
+            };
+            let s = states[i];
             let ours: Vec<f64> = [s.origin]
                 .iter()
                 .flatten()
@@ -672,7 +718,7 @@ fn every_joint_kind_matches_opensim() {
                     e <= tol,
                     "state {r} body {} ({}) {}: ours {} OpenSim {} (error {e:.2e})",
                     b[1],
-                    sk.bodies()[sk.body_index(&b[1]).unwrap()].joint.name,
+                    sk.bodies()[i].joint.name,
                     bodies.columns[k + 2],
                     ours[k],
                     v[k]
@@ -682,7 +728,5 @@ fn every_joint_kind_matches_opensim() {
         }
     }
     assert_eq!(compared, coords.rows.len() * sk.n_bodies());
-    eprintln!(
-        "every joint kind: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
-    );
+    (compared, worst_pose, worst_rate)
 }
