@@ -191,7 +191,7 @@ pub enum KinematicsError {
     CoordinateCount {
         /// The joint.
         joint: String,
-        /// 3 (spherical), 1 (hinge) or 0 (weld).
+        /// What its kind (or a custom joint's transform) uses.
         expected: usize,
         /// What it lists.
         got: usize,
@@ -235,7 +235,8 @@ pub enum KinematicsError {
     /// The Newton–Euler assembly does not know these joints or bodies
     /// yet (their kinematics is computed, their reactions are not).
     NotSupportedBySolve {
-        /// Each joint (with its kind) or body (products of inertia).
+        /// Each joint (with its kind), body (products of inertia) or
+        /// coordinate (locked, coupled).
         parts: Vec<String>,
     },
     /// An input slice has the wrong length.
@@ -1322,9 +1323,11 @@ impl Skeleton {
     }
 
     /// Forward kinematics: the state of every body (indexed as
-    /// [`Skeleton::bodies`]) for coordinates `q` (rad), their rates `qd`
-    /// (rad/s) and accelerations `qdd` (rad/s²), each of length
-    /// [`Skeleton::n_q`].
+    /// [`Skeleton::bodies`]) for coordinates `q` (rad or m), their speeds
+    /// `qd` (OpenSim's `u`: `q̇` except for ball, free and scapulothoracic
+    /// joints, see [`JointMotion`]) and the speeds' rates `qdd`, each of
+    /// length [`Skeleton::n_q`]. Locked coordinates take their defaults and
+    /// zero rates whatever these say.
     ///
     /// # Errors
     /// [`KinematicsError::Length`] or [`KinematicsError::NonFinite`].
