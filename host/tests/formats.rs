@@ -257,6 +257,18 @@ fn every_unsupported_element_in_one_report() {
         .map(|c| c.name.get_ref().as_str())
         .collect();
     assert_eq!(locked, ["r_shoulder_elev", "r_elbow_flex"]);
+    // in the equations of motion a locked coordinate's joint transmits its
+    // whole wrench (the lock's reaction is one more unknown) and the
+    // coordinate has no generalized-force row: arm26 locked is rigid
+    let asm = wmido::biomech::assembly::Assembler::new(&m, Default::default()).unwrap();
+    let d = asm.dims();
+    assert_eq!(d.equations, 6 * asm.skeleton().n_bodies());
+    let labels = asm.reaction_labels();
+    assert!(
+        labels.contains(&"r_elbow_on_r_ulna_radius_hand_in_ground_mz".to_string()),
+        "{labels:?}"
+    );
+    assert_eq!(d.reactions, 6 * asm.skeleton().n_bodies());
     // functions are named by their joint and axis
     let t = osim
         .replace("<LinearFunction", "<StepFunction")

@@ -435,9 +435,9 @@ fn cli_solves_arm26_with_every_method() {
 
 /// What the wmido model used to refuse is represented (products of
 /// inertia, a scaled coordinate, an oriented frame merged into the
-/// ground), and what solve cannot use yet is refused there by name.
+/// ground), and the equations of motion take it.
 #[test]
-fn conversion_represents_what_solve_refuses_by_name() {
+fn conversion_represents_what_used_to_be_refused() {
     let Some(dir) = data() else { return };
     let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
     let convert = |from: &str, to: &str| {
@@ -453,28 +453,23 @@ fn conversion_represents_what_solve_refuses_by_name() {
         m.body[0].products.as_ref().map(|p| p.value()),
         Some([0.001, 0.0, 0.0])
     );
-    let Err(e) = Assembler::new(&m, Default::default()) else {
-        panic!("solve must refuse it")
-    };
-    assert!(
-        e.to_string().contains("not yet supported by solve")
-            && e.to_string()
-                .contains("body `r_humerus` (products of inertia)"),
-        "{e}"
-    );
+    // the equations of motion take them (the inertia tensor with its
+    // products; tests/general_joints.rs and the inverse-dynamics tests
+    // check the mechanics)
+    let asm = Assembler::new(&m, Default::default()).unwrap();
+    let f = asm.frame(&[0.3, 0.6], &[1.0, -1.0], &[2.0, 1.0]).unwrap();
+    assert!(f.eom_rhs.iter().chain(&f.eom_mat).all(|x| x.is_finite()));
     let m = convert(
         "<coefficients> 1 0</coefficients>",
         "<coefficients> 2 0</coefficients>",
     );
     assert_eq!(m.joint[0].kind, wmido::formats::model::JointKind::Custom);
-    let Err(e) = Assembler::new(&m, Default::default()) else {
-        panic!("solve must refuse it")
-    };
-    assert!(
-        e.to_string().contains("not yet supported by solve")
-            && e.to_string().contains("joint `r_shoulder` (Custom)"),
-        "{e}"
-    );
+    // a general joint: its whole wrench and one generalized-force row
+    let asm = Assembler::new(&m, Default::default()).unwrap();
+    assert_eq!(asm.dims().equations, 6 * asm.skeleton().n_bodies() + 1);
+    assert!(asm
+        .reaction_labels()
+        .contains(&"r_shoulder_on_r_humerus_in_ground_mz".to_string()));
     // the welded base's frame turned by 0.1 rad about y: the shoulder's
     // frame in the ground is turned alike
     let m = convert(

@@ -486,3 +486,247 @@ fn thoracoscapular_body_poses_match_opensim() {
         "thoracoscapular/ThoracoscapularShoulderModel.osim",
     );
 }
+
+/// Velocities and accelerations, relative to the largest of 1 and the
+/// value's size (rad/s, m/s, rad/s², m/s²).
+const RATE_TOL: f64 = 1e-9;
+
+/// Every body's angular velocity, origin velocity, angular acceleration
+/// and origin acceleration in ground at the random states of
+/// `body_kinematics/<model>_*.csv` against OpenSim's; the coupled
+/// coordinates are left out and filled from their couplers. Returns the
+/// largest relative error.
+fn check_rates(model: &str, file: &str) -> f64 {
+    let Some(data) = data() else { return 0.0 };
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap();
+    let m = to_model_file(&o, &path.display().to_string()).unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    let dir = reference_dir("body_kinematics");
+    let coords = Table::read(&dir.join(format!("{model}_coordinates.csv")));
+    check_model_hash(&coords, &path);
+    let col = |prefix: &str, n: &str| {
+        let want = format!("{prefix}_{n}");
+        coords
+            .columns
+            .iter()
+            .position(|c| *c == want)
+            .unwrap_or_else(|| panic!("{model}: no column {want}"))
+    };
+    let bodies = Table::read(&dir.join(format!("{model}_bodies.csv")));
+    let coupled: Vec<usize> = sk.couplers().iter().map(|c| c.dependent).collect();
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for r in 0..coords.rows.len() {
+        let mut q = Vec::new();
+        let mut u = Vec::new();
+        let mut ud = Vec::new();
+        for n in sk.coordinate_names() {
+            q.push(coords.num(r, col("q", n)));
+            u.push(coords.num(r, col("u", n)));
+            ud.push(coords.num(r, col("udot", n)));
+        }
+        let given: Vec<bool> = (0..sk.n_q()).map(|i| !coupled.contains(&i)).collect();
+        let (q0, u0, ud0) = (q.clone(), u.clone(), ud.clone());
+        for &i in &coupled {
+            (q[i], u[i], ud[i]) = (f64::NAN, f64::NAN, f64::NAN);
+        }
+        sk.fill_coupled(&given, &mut q, &mut u, &mut ud);
+        for &i in &coupled {
+            let e = (q[i] - q0[i]).abs() + (u[i] - u0[i]).abs() + (ud[i] - ud0[i]).abs();
+            assert!(e <= 1e-12, "{model}: coupled coordinate {i}: {e:.2e}");
+        }
+        let states = sk.state(&q, &u, &ud).unwrap();
+        for br in bodies
+            .rows
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b[0] == r.to_string())
+        {
+            let (row, b) = br;
+            let v: Vec<f64> = (2..14).map(|c| bodies.num(row, c)).collect();
+            let Some(i) = sk.body_index(&b[1]) else {
+                // merged into the ground: it does not move
+                assert!(v.iter().all(|x| *x == 0.0), "{model}: {} moves", b[1]);
+                continue;
+            };
+            let s = states[i];
+            let ours: Vec<f64> = [s.omega, s.origin_vel, s.alpha, s.origin_acc]
+                .iter()
+                .flatten()
+                .copied()
+                .collect();
+            for k in 0..12 {
+                let e = (ours[k] - v[k]).abs() / v[k].abs().max(1.0);
+                worst = worst.max(e);
+                assert!(
+                    e <= RATE_TOL,
+                    "{model} state {r} body {} component {} ({}): ours {} OpenSim {} (rel. error {e:.2e})",
+                    b[1],
+                    k,
+                    bodies.columns[k + 2],
+                    ours[k],
+                    v[k]
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared >= coords.rows.len() * sk.n_bodies());
+    eprintln!(
+        "{model}: velocities and accelerations of {compared} bodies at {} states, max relative error {worst:.2e}",
+        coords.rows.len()
+    );
+    worst
+}
+
+#[test]
+fn body_velocities_and_accelerations_match_opensim() {
+    for (model, file) in [
+        ("arm26", "arm26/arm26.osim"),
+        ("gait10dof18musc", "gait10dof18musc/subject01.osim"),
+        ("rajagopal", "rajagopal/Rajagopal2016.osim"),
+        (
+            "thoracoscapular",
+            "thoracoscapular/ThoracoscapularShoulderModel.osim",
+        ),
+    ] {
+        check_rates(model, file);
+    }
+}
+
+/// Every OpenSim joint kind (the test model `opensim/ref_joints.py` builds:
+/// Free, Ball, Gimbal, Universal, Slider, Planar, Pin, two CustomJoints with
+/// Simbody's quirks 1 and 2, Scapulothoracic with a winging axis off the
+/// origin, Weld, all with oriented joint frames): pose, angular and origin
+/// velocity and acceleration of every body at random states against
+/// OpenSim's, [`POSE_TOL`] and [`RATE_TOL`].
+#[test]
+fn every_joint_kind_matches_opensim() {
+    let path = reference_dir("joints").join("joints.osim");
+    let o = read_osim(&path).unwrap();
+    let m = to_model_file(&o, &path.display().to_string()).unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    check_model_hash(
+        &Table::read(&reference_dir("joints").join("coordinates.csv")),
+        &path,
+    );
+    let kinds: Vec<String> = sk
+        .bodies()
+        .iter()
+        .map(|b| format!("{:?}", b.joint.motion.kind()))
+        .collect();
+    for k in ["Free", "Ball", "Custom", "Hinge", "Scapulothoracic", "Weld"] {
+        assert!(kinds.iter().any(|x| x == k), "{k} in {kinds:?}");
+    }
+    let (compared, worst_pose, worst_rate) = joints_against_opensim(&sk, &[]);
+    eprintln!(
+        "every joint kind: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
+    );
+}
+
+/// The joints model with b10 massless: the import merges it into b9
+/// through the weld's two oriented frames, and `pin_end`, b10's joint to
+/// b11, is placed on b9 through them; every other body still has
+/// OpenSim's kinematics (mass does not change it).
+#[test]
+fn a_massless_body_merges_through_oriented_frames() {
+    let path = reference_dir("joints").join("joints.osim");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = text.find("<Body name=\"b10\">").unwrap();
+    let mass = at + text[at..].find("<mass>2</mass>").unwrap();
+    let edited = format!(
+        "{}<mass>0</mass>{}",
+        &text[..mass],
+        &text[mass + "<mass>2</mass>".len()..]
+    );
+    let o = wmido::formats::osim::parse_osim(&edited, "joints.osim").unwrap();
+    let m = to_model_file(&o, "joints.osim").unwrap();
+    let sk = Skeleton::new(&m).unwrap();
+    assert!(sk.body_index("b10").is_none());
+    let pin_end = &sk.bodies()[sk.body_index("b11").unwrap()].joint;
+    assert_eq!(pin_end.parent, sk.body_index("b9"));
+    let (compared, worst_pose, worst_rate) = joints_against_opensim(&sk, &["b10"]);
+    eprintln!(
+        "b10 merged into b9: {compared} bodies, max pose error {worst_pose:.2e}, max relative rate error {worst_rate:.2e}"
+    );
+}
+
+/// Pose, angular and origin velocity and acceleration of every body of
+/// `sk` (a conversion of the joints model) at every state of the joints
+/// references against OpenSim's, to [`POSE_TOL`] and [`RATE_TOL`];
+/// `merged` are the bodies the conversion merged away. Returns the number
+/// compared and the largest errors.
+fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
+    let dir = reference_dir("joints");
+    let coords = Table::read(&dir.join("coordinates.csv"));
+    let col = |prefix: &str, n: &str| {
+        let want = format!("{prefix}_{n}");
+        coords
+            .columns
+            .iter()
+            .position(|c| *c == want)
+            .unwrap_or_else(|| panic!("no column {want}"))
+    };
+    assert_eq!(3 * sk.n_q() + 1, coords.columns.len());
+    let bodies = Table::read(&dir.join("bodies.csv"));
+    let (mut worst_pose, mut worst_rate) = (0.0f64, 0.0f64);
+    let mut compared = 0;
+    for r in 0..coords.rows.len() {
+        let get = |p: &str| -> Vec<f64> {
+            sk.coordinate_names()
+                .iter()
+                .map(|n| coords.num(r, col(p, n)))
+                .collect()
+        };
+        let states = sk.state(&get("q"), &get("u"), &get("udot")).unwrap();
+        for (row, b) in bodies
+            .rows
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b[0] == r.to_string())
+        {
+            let v: Vec<f64> = (2..26).map(|c| bodies.num(row, c)).collect();
+            let Some(i) = sk.body_index(&b[1]) else {
+                assert!(merged.contains(&b[1].as_str()), "body {} missing", b[1]);
+                continue;
+            };
+            let s = states[i];
+            let ours: Vec<f64> = [s.origin]
+                .iter()
+                .flatten()
+                .chain(s.rotation.iter().flatten())
+                .chain(
+                    [s.omega, s.origin_vel, s.alpha, s.origin_acc]
+                        .iter()
+                        .flatten(),
+                )
+                .copied()
+                .collect();
+            for k in 0..24 {
+                let (e, tol) = if k < 12 {
+                    ((ours[k] - v[k]).abs(), POSE_TOL)
+                } else {
+                    ((ours[k] - v[k]).abs() / v[k].abs().max(1.0), RATE_TOL)
+                };
+                if k < 12 {
+                    worst_pose = worst_pose.max(e);
+                } else {
+                    worst_rate = worst_rate.max(e);
+                }
+                assert!(
+                    e <= tol,
+                    "state {r} body {} ({}) {}: ours {} OpenSim {} (error {e:.2e})",
+                    b[1],
+                    sk.bodies()[i].joint.name,
+                    bodies.columns[k + 2],
+                    ours[k],
+                    v[k]
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, coords.rows.len() * sk.n_bodies());
+    (compared, worst_pose, worst_rate)
+}

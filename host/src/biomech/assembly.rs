@@ -335,14 +335,14 @@ pub struct Assembler {
     reserves: Vec<ReserveSpec>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
+    /// Per skeleton body, whether its joint's reactions are general
+    /// ([`general_joints`]).
+    general: Vec<bool>,
     /// The generalized-force rows: `(body, coordinate)` (see
     /// [`generalized_rows`]).
     rows: Vec<(usize, usize)>,
     /// The first column of the couplers' constraint forces (one each).
     coupler_start: usize,
-    /// Why the equations of motion cannot be assembled, if they cannot
-    /// ([`unsupported_by_solve`]); kinematics and paths still work.
-    unsupported: Option<String>,
     /// Reaction layout: first component of each joint, then the couplers'
     /// forces, then the contact forces; and the total.
     reaction_start: Vec<usize>,
@@ -550,32 +550,59 @@ fn point_spec(
 
 /// The first reaction column of each body's joint (a spherical joint has
 /// 3, a hinge 5, a weld 6), and the column after the last.
-fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
+fn reaction_starts(skeleton: &Skeleton, general: &[bool]) -> (Vec<usize>, usize) {
     let mut reaction_start = Vec::new();
     let mut reactions = 0;
-    for sb in skeleton.bodies() {
+    for (sb, &g) in skeleton.bodies().iter().zip(general) {
         reaction_start.push(reactions);
-        reactions += reaction_components(&sb.joint).len();
+        reactions += reaction_components(&sb.joint, g).len();
     }
     (reaction_start, reactions)
 }
 
-/// Whether the joint's reactions are the classic reduced set (a
-/// spherical joint's three forces, a hinge's three forces and two couples,
-/// a weld's six, in aligned joint frames) rather than the general one
-/// (the whole wrench and one equation per free coordinate).
-fn is_classic(j: &SkeletonJoint) -> bool {
-    matches!(
-        j.motion,
-        JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
-    ) && j.frames.is_none()
+/// Per skeleton body, whether its joint's reactions are the general set
+/// (the whole wrench, and one generalized-force row per free coordinate)
+/// rather than the classic reduced one (a spherical joint's three forces,
+/// a hinge's three forces and two couples, a weld's six): every joint but
+/// a hinge, spherical joint or weld in joint frames aligned with its
+/// bodies, and those too when a coordinate of theirs is locked, coupled or
+/// moves a path point (what acts on a coordinate needs its row).
+fn general_joints(skeleton: &Skeleton, bundles: &[BundleSpec]) -> Vec<bool> {
+    let info = skeleton.coordinate_info();
+    let mut needs_row = vec![false; skeleton.n_q()];
+    for (c, i) in info.iter().enumerate() {
+        needs_row[c] |= i.locked;
+    }
+    for c in skeleton.couplers() {
+        needs_row[c.dependent] = true;
+        needs_row[c.independent] = true;
+    }
+    for b in bundles {
+        for p in &b.points {
+            if let PointSpec::Moving { coordinate, .. } = p {
+                needs_row[*coordinate] = true;
+            }
+        }
+    }
+    skeleton
+        .bodies()
+        .iter()
+        .map(|sb| {
+            let j = &sb.joint;
+            let classic = matches!(
+                j.motion,
+                JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+            ) && j.frames.is_none();
+            !classic || j.coordinates.clone().any(|c| needs_row[c])
+        })
+        .collect()
 }
 
 /// A joint's reaction components, in column order: the classic reduced
 /// sets, or, for every other joint, the whole wrench the parent applies
 /// to the child at the child's joint-frame origin, in ground axes
 /// (OpenSim's JointReaction `_on_<child>_in_ground_fx … _mz`).
-fn reaction_components(j: &SkeletonJoint) -> &'static [&'static str] {
+fn reaction_components(j: &SkeletonJoint, general: bool) -> &'static [&'static str] {
     const SPHERICAL: &[&str] = &["in_ground_fx", "in_ground_fy", "in_ground_fz"];
     const HINGE: &[&str] = &[
         "in_ground_fx",
@@ -592,7 +619,7 @@ fn reaction_components(j: &SkeletonJoint) -> &'static [&'static str] {
         "in_ground_my",
         "in_ground_mz",
     ];
-    if !is_classic(j) {
+    if general {
         return WRENCH;
     }
     match j.motion.kind() {
@@ -608,11 +635,11 @@ fn reaction_components(j: &SkeletonJoint) -> &'static [&'static str] {
 /// of the equations is `H_jᵀ W_J = τ_j`: the joint's wrench does work
 /// only through its actuation on coordinate `j` (reserves, a moving path
 /// point's generalized force, couplers' constraint forces).
-fn generalized_rows(skeleton: &Skeleton) -> Vec<(usize, usize)> {
+fn generalized_rows(skeleton: &Skeleton, general: &[bool]) -> Vec<(usize, usize)> {
     let info = skeleton.coordinate_info();
     let mut rows = Vec::new();
     for (i, sb) in skeleton.bodies().iter().enumerate() {
-        if is_classic(&sb.joint) {
+        if !general[i] {
             continue;
         }
         rows.extend(
@@ -624,44 +651,6 @@ fn generalized_rows(skeleton: &Skeleton) -> Vec<(usize, usize)> {
         );
     }
     rows
-}
-
-/// What the equations of motion cannot hold yet, as one message naming
-/// every part (`None`: everything): a coupler or a moving path point
-/// whose coordinate has no generalized-force row (a coordinate of a
-/// classic joint), which needs one.
-fn unsupported_by_solve(
-    skeleton: &Skeleton,
-    rows: &[(usize, usize)],
-    bundles: &[BundleSpec],
-) -> Option<String> {
-    let info = skeleton.coordinate_info();
-    let names = skeleton.coordinate_names();
-    let has_row = |c: usize| info[c].locked || rows.iter().any(|&(_, rc)| rc == c);
-    let mut parts = Vec::new();
-    for c in skeleton.couplers() {
-        for k in [c.dependent, c.independent] {
-            if !has_row(k) {
-                parts.push(format!(
-                    "the coupler of `{}` (its coordinate `{}` is a hinge's or spherical joint's)",
-                    names[c.dependent], names[k]
-                ));
-            }
-        }
-    }
-    for b in bundles {
-        for p in &b.points {
-            if let PointSpec::Moving { coordinate, .. } = p {
-                if !has_row(*coordinate) {
-                    parts.push(format!(
-                        "bundle `{}`: a moving path point on `{}` (a hinge's or spherical joint's coordinate)",
-                        b.name, names[*coordinate]
-                    ));
-                }
-            }
-        }
-    }
-    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 /// The model's contacts (their bodies must move).
@@ -733,17 +722,16 @@ impl Assembler {
     ///
     /// # Errors
     /// From [`Skeleton::new`] and the model's references (bodies,
-    /// coordinates). A part the equations of motion cannot hold yet is not
-    /// an error here (kinematics and paths work): [`Assembler::frame`]
-    /// reports it.
+    /// coordinates). Every joint kind, locked and coupled coordinates and
+    /// moving path points are in the equations of motion.
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
-        let rows = generalized_rows(&skeleton);
-        let unsupported = unsupported_by_solve(&skeleton, &rows, &bundles);
-        let (reaction_start, coupler_start) = reaction_starts(&skeleton);
+        let general = general_joints(&skeleton, &bundles);
+        let rows = generalized_rows(&skeleton, &general);
+        let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
         let contact_start = coupler_start + skeleton.couplers().len();
         let contacts = contact_specs(model, &skeleton)?;
         let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
@@ -759,9 +747,9 @@ impl Assembler {
             reserves: Vec::new(),
             wrap_objects,
             force_model: ForceModel::Hill,
+            general,
             rows,
             coupler_start,
-            unsupported,
             reaction_start,
             contact_start,
             reactions,
@@ -786,7 +774,7 @@ impl Assembler {
         self.reserves.clear();
         let names = self.skeleton.coordinate_names();
         for (i, b) in self.skeleton.bodies().iter().enumerate() {
-            if !is_classic(&b.joint) {
+            if self.general[i] {
                 for (r, &(body, c)) in self.rows.iter().enumerate() {
                     if body == i {
                         self.reserves.push(ReserveSpec {
@@ -876,8 +864,8 @@ impl Assembler {
     /// contact point's normal force (`<contact>_point<j>_normal`, N, >= 0).
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
-        for b in self.skeleton.bodies() {
-            let components = reaction_components(&b.joint);
+        for (i, b) in self.skeleton.bodies().iter().enumerate() {
+            let components = reaction_components(&b.joint, self.general[i]);
             labels.extend(
                 components
                     .iter()
@@ -1028,9 +1016,6 @@ impl Assembler {
         qd: &[f64],
         qdd: &[f64],
     ) -> Result<AssembledFrame, AssemblyError> {
-        if let Some(what) = &self.unsupported {
-            return Err(AssemblyError::Unsupported { what: what.clone() });
-        }
         let states = self
             .skeleton
             .state(q, qd, qdd)
@@ -1107,7 +1092,7 @@ impl Assembler {
             let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
             let c0 = self.reaction_start[i];
             let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-            if !is_classic(&sb.joint) {
+            if self.general[i] {
                 // the whole wrench at the child's joint-frame origin
                 let centre = st.to_ground(sb.joint.child_location);
                 for (k, e) in axes.iter().enumerate() {
