@@ -303,13 +303,13 @@ fn unsupported_elements_are_named() {
     assert!(e.field.contains("CoordinateActuator `r`"), "{e}");
     assert!(e.message.contains("unsupported force"), "{e}");
     let e = parse_osim(
-        &doc("<JointSet><objects>\n<BallJoint name=\"b\"/></objects></JointSet>"),
+        &doc("<JointSet><objects>\n<EllipsoidJoint name=\"b\"/></objects></JointSet>"),
         "m.osim",
     )
     .unwrap_err();
     assert!(
         e.to_string()
-            .contains("m.osim:6: BallJoint `b`: unsupported joint"),
+            .contains("m.osim:6: EllipsoidJoint `b`: unsupported joint"),
         "{e}"
     );
     let e = parse_osim(
@@ -433,41 +433,55 @@ fn cli_solves_arm26_with_every_method() {
     std::fs::remove_dir_all(&tmp).ok();
 }
 
-/// What the wmido model cannot represent is refused by name, not dropped.
+/// What the wmido model used to refuse is represented (products of
+/// inertia, a scaled coordinate, an oriented frame merged into the
+/// ground), and the equations of motion take it.
 #[test]
-fn conversion_refuses_what_it_cannot_represent() {
+fn conversion_represents_what_used_to_be_refused() {
     let Some(dir) = data() else { return };
     let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
     let convert = |from: &str, to: &str| {
         assert!(text.contains(from), "{from}");
         let o = parse_osim(&text.replacen(from, to, 1), "arm26.osim").unwrap();
-        to_model_file(&o, "arm26.osim").unwrap_err().to_string()
+        to_model_file(&o, "arm26.osim").unwrap()
     };
-    for (from, to, names, says) in [
-        (
-            "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
-            "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
-            "Body `r_humerus`/inertia",
-            "products of inertia",
-        ),
-        (
-            "<coefficients> 1 0</coefficients>",
-            "<coefficients> 2 0</coefficients>",
-            "Joint `r_shoulder`",
-            "LinearFunction 1 0",
-        ),
-        (
-            "<orientation>0 0 0</orientation>",
-            "<orientation>0 0.1 0</orientation>",
-            "Joint `offset`",
-            "orientation",
-        ),
-    ] {
-        let e = convert(from, to);
-        assert!(e.contains(names) && e.contains(says), "{e}");
-    }
-    // a mechanical element the reader does not know stops the import (a
-    // path point kind OpenSim 4 does not have)
+    let m = convert(
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0 0 0</inertia>",
+        "<inertia>0.01481 0.0045510000000000004 0.013193 0.001 0 0</inertia>",
+    );
+    assert_eq!(
+        m.body[0].products.as_ref().map(|p| p.value()),
+        Some([0.001, 0.0, 0.0])
+    );
+    // the equations of motion take them (the inertia tensor with its
+    // products; tests/general_joints.rs and the inverse-dynamics tests
+    // check the mechanics)
+    let asm = Assembler::new(&m, Default::default()).unwrap();
+    let f = asm.frame(&[0.3, 0.6], &[1.0, -1.0], &[2.0, 1.0]).unwrap();
+    assert!(f.eom_rhs.iter().chain(&f.eom_mat).all(|x| x.is_finite()));
+    let m = convert(
+        "<coefficients> 1 0</coefficients>",
+        "<coefficients> 2 0</coefficients>",
+    );
+    assert_eq!(m.joint[0].kind, wmido::formats::model::JointKind::Custom);
+    // a general joint: its whole wrench and one generalized-force row
+    let asm = Assembler::new(&m, Default::default()).unwrap();
+    assert_eq!(asm.dims().equations, 6 * asm.skeleton().n_bodies() + 1);
+    assert!(asm
+        .reaction_labels()
+        .contains(&"r_shoulder_on_r_humerus_in_ground_mz".to_string()));
+    // the welded base's frame turned by 0.1 rad about y: the shoulder's
+    // frame in the ground is turned alike
+    let m = convert(
+        "<orientation>0 0 0</orientation>",
+        "<orientation>0 0.1 0</orientation>",
+    );
+    let o = m.joint[0].parent_orientation.as_ref().unwrap().value();
+    assert!(
+        (o[0]).abs() < 1e-15 && (o[1] - 0.1).abs() < 1e-15 && o[2].abs() < 1e-15,
+        "{o:?}"
+    );
+    // a mechanical element the reader does not know stops the import
     let e = parse_osim(
         &text
             .replacen(

@@ -26,7 +26,9 @@ use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     FibreState, HillError, HillFactors, MuscleParams,
 };
-use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton};
+use crate::biomech::kinematics::{
+    BodyState, JointMotion, KinematicsError, Skeleton, SkeletonJoint,
+};
 use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
@@ -56,12 +58,10 @@ pub enum AssemblyError {
         /// Why.
         error: HillError,
     },
-    /// The bundle has a part the equations of motion do not represent yet.
+    /// The model has parts the equations of motion do not represent yet.
     Unsupported {
-        /// The bundle.
-        bundle: String,
-        /// What and why.
-        what: &'static str,
+        /// What, and why.
+        what: String,
     },
 }
 
@@ -75,8 +75,8 @@ impl fmt::Display for AssemblyError {
             AssemblyError::Hill { bundle, error } => {
                 write!(f, "bundle `{bundle}`: muscle model: {error}")
             }
-            AssemblyError::Unsupported { bundle, what } => {
-                write!(f, "bundle `{bundle}`: not supported yet: {what}")
+            AssemblyError::Unsupported { what } => {
+                write!(f, "not supported yet by the equations of motion: {what}")
             }
         }
     }
@@ -205,14 +205,17 @@ pub enum ForceModel {
     Physiological,
 }
 
-/// A reserve actuator: a couple about `axis` (unit, in the parent body's
-/// frame, or ground's) between skeleton body `body` and its parent, of
-/// `strength` N·m per unit activation, in two columns (positive, negative).
+/// A reserve actuator of `strength` (N·m or N per unit activation), in two
+/// columns (positive, negative): a couple about `axis` (unit, in the parent
+/// body's frame, or ground's) between skeleton body `body` and its parent
+/// (classic joints), or a generalized force on the coordinate of
+/// generalized-force row `row` (general joints, `Some`).
 struct ReserveSpec {
     name: String,
     body: usize,
     parent: Option<usize>,
     axis: [f64; 3],
+    row: Option<usize>,
     strength: f64,
 }
 
@@ -332,8 +335,16 @@ pub struct Assembler {
     reserves: Vec<ReserveSpec>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
-    /// Reaction layout: first component of each joint, then the contact
-    /// forces; and the total.
+    /// Per skeleton body, whether its joint's reactions are general
+    /// ([`general_joints`]).
+    general: Vec<bool>,
+    /// The generalized-force rows: `(body, coordinate)` (see
+    /// [`generalized_rows`]).
+    rows: Vec<(usize, usize)>,
+    /// The first column of the couplers' constraint forces (one each).
+    coupler_start: usize,
+    /// Reaction layout: first component of each joint, then the couplers'
+    /// forces, then the contact forces; and the total.
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
@@ -539,21 +550,59 @@ fn point_spec(
 
 /// The first reaction column of each body's joint (a spherical joint has
 /// 3, a hinge 5, a weld 6), and the column after the last.
-fn reaction_starts(skeleton: &Skeleton) -> (Vec<usize>, usize) {
+fn reaction_starts(skeleton: &Skeleton, general: &[bool]) -> (Vec<usize>, usize) {
     let mut reaction_start = Vec::new();
     let mut reactions = 0;
-    for sb in skeleton.bodies() {
+    for (sb, &g) in skeleton.bodies().iter().zip(general) {
         reaction_start.push(reactions);
-        reactions += reaction_components(sb.joint.motion.kind()).len();
+        reactions += reaction_components(&sb.joint, g).len();
     }
     (reaction_start, reactions)
 }
 
-/// The reaction components a joint of `kind` transmits, in column order,
-/// as they end a column's label (see [`Assembler::reaction_labels`]): three
-/// forces along the ground axes, then a hinge's two couples perpendicular
-/// to its axis or a weld's three about the ground axes.
-fn reaction_components(kind: JointKind) -> &'static [&'static str] {
+/// Per skeleton body, whether its joint's reactions are the general set
+/// (the whole wrench, and one generalized-force row per free coordinate)
+/// rather than the classic reduced one (a spherical joint's three forces,
+/// a hinge's three forces and two couples, a weld's six): every joint but
+/// a hinge, spherical joint or weld in joint frames aligned with its
+/// bodies, and those too when a coordinate of theirs is locked, coupled or
+/// moves a path point (what acts on a coordinate needs its row).
+fn general_joints(skeleton: &Skeleton, bundles: &[BundleSpec]) -> Vec<bool> {
+    let info = skeleton.coordinate_info();
+    let mut needs_row = vec![false; skeleton.n_q()];
+    for (c, i) in info.iter().enumerate() {
+        needs_row[c] |= i.locked;
+    }
+    for c in skeleton.couplers() {
+        needs_row[c.dependent] = true;
+        needs_row[c.independent] = true;
+    }
+    for b in bundles {
+        for p in &b.points {
+            if let PointSpec::Moving { coordinate, .. } = p {
+                needs_row[*coordinate] = true;
+            }
+        }
+    }
+    skeleton
+        .bodies()
+        .iter()
+        .map(|sb| {
+            let j = &sb.joint;
+            let classic = matches!(
+                j.motion,
+                JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+            ) && j.frames.is_none();
+            !classic || j.coordinates.clone().any(|c| needs_row[c])
+        })
+        .collect()
+}
+
+/// A joint's reaction components, in column order: the classic reduced
+/// sets, or, for every other joint, the whole wrench the parent applies
+/// to the child at the child's joint-frame origin, in ground axes
+/// (OpenSim's JointReaction `_on_<child>_in_ground_fx … _mz`).
+fn reaction_components(j: &SkeletonJoint, general: bool) -> &'static [&'static str] {
     const SPHERICAL: &[&str] = &["in_ground_fx", "in_ground_fy", "in_ground_fz"];
     const HINGE: &[&str] = &[
         "in_ground_fx",
@@ -562,7 +611,7 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
         "m_perp1",
         "m_perp2",
     ];
-    const WELD: &[&str] = &[
+    const WRENCH: &[&str] = &[
         "in_ground_fx",
         "in_ground_fy",
         "in_ground_fz",
@@ -570,11 +619,38 @@ fn reaction_components(kind: JointKind) -> &'static [&'static str] {
         "in_ground_my",
         "in_ground_mz",
     ];
-    match kind {
+    if general {
+        return WRENCH;
+    }
+    match j.motion.kind() {
         JointKind::Spherical => SPHERICAL,
         JointKind::Hinge => HINGE,
-        JointKind::Weld => WELD,
+        _ => WRENCH,
     }
+}
+
+/// The generalized-force rows of the general joints: per body (skeleton
+/// index) whose joint is not classic, each of its coordinates that is not
+/// locked, in coordinate order: `(body, coordinate)`. Row `6 n_bodies + r`
+/// of the equations is `H_jᵀ W_J = τ_j`: the joint's wrench does work
+/// only through its actuation on coordinate `j` (reserves, a moving path
+/// point's generalized force, couplers' constraint forces).
+fn generalized_rows(skeleton: &Skeleton, general: &[bool]) -> Vec<(usize, usize)> {
+    let info = skeleton.coordinate_info();
+    let mut rows = Vec::new();
+    for (i, sb) in skeleton.bodies().iter().enumerate() {
+        if !general[i] {
+            continue;
+        }
+        rows.extend(
+            sb.joint
+                .coordinates
+                .clone()
+                .filter(|&c| !info[c].locked)
+                .map(|c| (i, c)),
+        );
+    }
+    rows
 }
 
 /// The model's contacts (their bodies must move).
@@ -645,13 +721,18 @@ impl Assembler {
     /// Prepares a parsed model (see [`crate::formats::model::parse_model`]).
     ///
     /// # Errors
-    /// From [`Skeleton::new`].
+    /// From [`Skeleton::new`] and the model's references (bodies,
+    /// coordinates). Every joint kind, locked and coupled coordinates and
+    /// moving path points are in the equations of motion.
     pub fn new(model: &ModelFile, curves: Curves) -> Result<Self, KinematicsError> {
         let skeleton = Skeleton::new(model)?;
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
-        let (reaction_start, contact_start) = reaction_starts(&skeleton);
+        let general = general_joints(&skeleton, &bundles);
+        let rows = generalized_rows(&skeleton, &general);
+        let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
+        let contact_start = coupler_start + skeleton.couplers().len();
         let contacts = contact_specs(model, &skeleton)?;
         let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
         let glenoid = glenoid_spec(model, &skeleton)?;
@@ -666,6 +747,9 @@ impl Assembler {
             reserves: Vec::new(),
             wrap_objects,
             force_model: ForceModel::Hill,
+            general,
+            rows,
+            coupler_start,
             reaction_start,
             contact_start,
             reactions,
@@ -679,14 +763,32 @@ impl Assembler {
     }
 
     /// Adds reserve actuators, one per rotational degree of freedom of each
-    /// joint (three about the parent frame's axes for a spherical joint,
-    /// one about the axis of a hinge), each `strength` N·m at full
-    /// activation in either direction: two columns after the muscles,
-    /// named `reserve_<joint>_<x|y|z|axis>_pos` / `_neg`, with
+    /// classic joint (three about the parent frame's axes for a spherical
+    /// joint, one about the axis of a hinge) and one per free coordinate of
+    /// every other joint (a generalized force, N·m or N, as OpenSim's
+    /// CoordinateActuator), each `strength` at full activation in either
+    /// direction: two columns after the muscles, named
+    /// `reserve_<joint>_<x|y|z|axis|coordinate>_pos` / `_neg`, with
     /// [`RESERVE_VOLUME`] and [`RESERVE_WEIGHT`] in the criterion.
     pub fn with_reserves(mut self, strength: f64) -> Self {
         self.reserves.clear();
+        let names = self.skeleton.coordinate_names();
         for (i, b) in self.skeleton.bodies().iter().enumerate() {
+            if self.general[i] {
+                for (r, &(body, c)) in self.rows.iter().enumerate() {
+                    if body == i {
+                        self.reserves.push(ReserveSpec {
+                            name: format!("reserve_{}_{}", b.joint.name, names[c]),
+                            body: i,
+                            parent: b.joint.parent,
+                            axis: [0.0; 3],
+                            row: Some(r),
+                            strength,
+                        });
+                    }
+                }
+                continue;
+            }
             let axes: Vec<(&str, [f64; 3])> = match &b.joint.motion {
                 JointMotion::Spherical { .. } => vec![
                     ("x", [1.0, 0.0, 0.0]),
@@ -694,7 +796,7 @@ impl Assembler {
                     ("z", [0.0, 0.0, 1.0]),
                 ],
                 JointMotion::Hinge { axis } => vec![("axis", *axis)],
-                JointMotion::Weld => Vec::new(),
+                _ => Vec::new(),
             };
             for (tag, axis) in axes {
                 self.reserves.push(ReserveSpec {
@@ -702,6 +804,7 @@ impl Assembler {
                     body: i,
                     parent: b.joint.parent,
                     axis,
+                    row: None,
                     strength,
                 });
             }
@@ -719,7 +822,7 @@ impl Assembler {
         wmido_core::MuscleDims {
             reactions: self.reactions,
             bundles: self.bundles.len() + 2 * self.reserves.len(),
-            equations: 6 * self.skeleton.n_bodies(),
+            equations: 6 * self.skeleton.n_bodies() + self.rows.len(),
         }
     }
 
@@ -753,18 +856,29 @@ impl Assembler {
     /// about the ground axes (`_in_ground_mx`, `_my`, `_mz`); a hinge's two
     /// couples about the ground-frame directions perpendicular to its axis
     /// (`_m_perp1`, `_m_perp2`: the axis's two perpendiculars, in that
-    /// order, as the equations of motion use them); then each contact
-    /// point's normal force (`<contact>_point<j>_normal`, N, >= 0).
+    /// order, as the equations of motion use them); any other joint's
+    /// whole wrench on its child at the child's joint-frame origin
+    /// (`_in_ground_fx … _mz`); then each coupler's constraint force, the
+    /// generalized force it applies to its dependent coordinate
+    /// (`coupler_<dependent>_generalized_force`, N·m or N); then each
+    /// contact point's normal force (`<contact>_point<j>_normal`, N, >= 0).
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
-        for b in self.skeleton.bodies() {
-            let components = reaction_components(b.joint.motion.kind());
+        for (i, b) in self.skeleton.bodies().iter().enumerate() {
+            let components = reaction_components(&b.joint, self.general[i]);
             labels.extend(
                 components
                     .iter()
                     .map(|c| format!("{}_on_{}_{c}", b.joint.name, b.name)),
             );
         }
+        let names = self.skeleton.coordinate_names();
+        labels.extend(
+            self.skeleton
+                .couplers()
+                .iter()
+                .map(|c| format!("coupler_{}_generalized_force", names[c.dependent])),
+        );
         for c in &self.contacts {
             labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
         }
@@ -915,6 +1029,8 @@ impl Assembler {
             states: &states,
         };
         self.body_rows(&mut eq);
+        let twists = self.joint_twists(q, &states)?;
+        self.generalized_rows(&mut eq, &twists, q);
         self.contact_rows(&mut eq);
         let mut columns = BundleColumns {
             active_force: Vec::with_capacity(na),
@@ -949,16 +1065,21 @@ impl Assembler {
             // right-hand side
             let acc = sub(st.com_acc, self.gravity);
             let inertia_w = |v: [f64; 3]| {
-                // I v with I = R diag(I_body) Rᵀ
+                // I v with I = R I_body Rᵀ, I_body = diag(inertia) plus
+                // the products [Ixy, Ixz, Iyz] off the diagonal
                 let local = mat_t_vec(&st.rotation, v);
-                mat_vec(
-                    &st.rotation,
-                    [
-                        sb.inertia[0] * local[0],
-                        sb.inertia[1] * local[1],
-                        sb.inertia[2] * local[2],
-                    ],
-                )
+                let mut iv = [
+                    sb.inertia[0] * local[0],
+                    sb.inertia[1] * local[1],
+                    sb.inertia[2] * local[2],
+                ];
+                if sb.products != [0.0; 3] {
+                    let [xy, xz, yz] = sb.products;
+                    iv[0] += xy * local[1] + xz * local[2];
+                    iv[1] += xy * local[0] + yz * local[2];
+                    iv[2] += xz * local[0] + yz * local[1];
+                }
+                mat_vec(&st.rotation, iv)
             };
             let ia = inertia_w(st.alpha);
             let iw = inertia_w(st.omega);
@@ -969,9 +1090,26 @@ impl Assembler {
             }
             // reactions of this body's joint
             let parent_state = sb.joint.parent.map_or(BodyState::GROUND, |p| states[p]);
-            let centre = parent_state.to_ground(sb.joint.parent_location);
             let c0 = self.reaction_start[i];
             let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            if self.general[i] {
+                // the whole wrench at the child's joint-frame origin
+                let centre = st.to_ground(sb.joint.child_location);
+                for (k, e) in axes.iter().enumerate() {
+                    eq.add_force(i, c0 + k, centre, *e);
+                    if let Some(p) = sb.joint.parent {
+                        eq.add_force(p, c0 + k, centre, scale(-1.0, *e));
+                    }
+                    for r in 0..3 {
+                        eq.a[(6 * i + 3 + r) * n + c0 + 3 + k] += e[r];
+                        if let Some(p) = sb.joint.parent {
+                            eq.a[(6 * p + 3 + r) * n + c0 + 3 + k] -= e[r];
+                        }
+                    }
+                }
+                continue;
+            }
+            let centre = parent_state.to_ground(sb.joint.parent_location);
             for (k, e) in axes.iter().enumerate() {
                 eq.add_force(i, c0 + k, centre, *e);
                 if let Some(p) = sb.joint.parent {
@@ -987,7 +1125,7 @@ impl Assembler {
                     };
                     perpendiculars(parent_state.direction_to_ground(axis)).to_vec()
                 }
-                JointKind::Weld => axes.to_vec(),
+                _ => axes.to_vec(),
             };
             for (k, u) in moments.iter().enumerate() {
                 let col = c0 + 3 + k;
@@ -1063,6 +1201,75 @@ impl Assembler {
         })
     }
 
+    /// Per generalized-force row `(body, coordinate)`, the joint's twist at
+    /// unit speed of the coordinate: the child's motion relative to the
+    /// parent, `[v; ω]` (m/s, rad/s per unit speed), `v` of the child's
+    /// point at its joint-frame origin: the column of `H` for the
+    /// coordinate (only the joint's own coordinates move the child
+    /// relative to the parent).
+    fn joint_twists(
+        &self,
+        q: &[f64],
+        states: &[BodyState],
+    ) -> Result<Vec<[f64; 6]>, AssemblyError> {
+        let n_q = self.skeleton.n_q();
+        let zero = vec![0.0; n_q];
+        let mut unit = zero.clone();
+        let bodies = self.skeleton.bodies();
+        let mut twists = Vec::with_capacity(self.rows.len());
+        for &(i, c) in &self.rows {
+            unit[c] = 1.0;
+            let moving = self
+                .skeleton
+                .state(q, &unit, &zero)
+                .map_err(AssemblyError::Kinematics)?;
+            unit[c] = 0.0;
+            let x = states[i].to_ground(bodies[i].joint.child_location);
+            let (child, parent) = (
+                &moving[i],
+                bodies[i]
+                    .joint
+                    .parent
+                    .map_or(BodyState::GROUND, |p| moving[p]),
+            );
+            let v = sub(child.velocity_of(x), parent.velocity_of(x));
+            let w = sub(child.omega, parent.omega);
+            twists.push([v[0], v[1], v[2], w[0], w[1], w[2]]);
+        }
+        Ok(twists)
+    }
+
+    /// The generalized-force rows (row `6 n_bodies + r`): `H_jᵀ W_J`, the
+    /// power of joint `J`'s wrench at unit speed of coordinate `j`, equals
+    /// the generalized force of what acts on `j` besides the joint: the
+    /// couplers' constraint forces here (`μ` on the dependent coordinate,
+    /// `−s f'(x) μ` on the independent one), reserves and moving path
+    /// points in their own rows.
+    fn generalized_rows(&self, eq: &mut Equations<'_>, twists: &[[f64; 6]], q: &[f64]) {
+        let (n, m0) = (eq.n, 6 * self.skeleton.n_bodies());
+        for (r, (&(i, _), h)) in self.rows.iter().zip(twists).enumerate() {
+            let c0 = self.reaction_start[i];
+            for k in 0..6 {
+                eq.a[(m0 + r) * n + c0 + k] = h[k];
+            }
+        }
+        for (ci, c) in self.skeleton.couplers().iter().enumerate() {
+            let col = self.coupler_start + ci;
+            let slope = c.scale * c.function.eval(q[c.independent])[1];
+            for (coordinate, g) in [(c.dependent, 1.0), (c.independent, -slope)] {
+                if let Some(r) = self.row_of(coordinate) {
+                    // H_jᵀ W − τ_j = 0 with τ_j the coupler's share
+                    eq.a[(m0 + r) * n + col] -= g;
+                }
+            }
+        }
+    }
+
+    /// The generalized-force row of coordinate `c`, if it has one.
+    fn row_of(&self, c: usize) -> Option<usize> {
+        self.rows.iter().position(|&(_, rc)| rc == c)
+    }
+
     /// Each bundle's column, `F_active` along its path's point forces, and
     /// its passive force's wrench subtracted from `b`.
     fn bundle_rows(
@@ -1072,22 +1279,16 @@ impl Assembler {
         qd: &[f64],
         out: &mut BundleColumns,
     ) -> Result<(), AssemblyError> {
-        let (states, nr) = (eq.states, self.reactions);
+        let (states, nr, n) = (eq.states, self.reactions, eq.n);
+        let m0 = 6 * self.skeleton.n_bodies();
         for (bi, spec) in self.bundles.iter().enumerate() {
-            if spec
-                .points
-                .iter()
-                .any(|p| matches!(p, PointSpec::Moving { .. }))
-            {
-                return Err(AssemblyError::Unsupported {
-                    bundle: spec.name.clone(),
-                    what: "a moving path point (its motion on the body adds a generalized force, F·R·∂p/∂q, that the Newton–Euler rows do not hold); muscle-analysis computes its lengths and moment arms",
-                });
-            }
             if spec.opensim_muscle.is_some() && self.force_model != ForceModel::Ideal {
                 return Err(AssemblyError::Unsupported {
-                    bundle: spec.name.clone(),
-                    what: "this OpenSim muscle class's force–length–velocity curves (only Thelen2003Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                    what: format!(
+                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                        spec.name,
+                        spec.opensim_muscle.as_deref().unwrap_or("?")
+                    ),
                 });
             }
             let path =
@@ -1117,6 +1318,36 @@ impl Assembler {
                     eq.b[6 * i + k] -= f[k];
                     eq.b[6 * i + 3 + k] -= mo[k];
                 }
+            }
+            // a moving point's motion on its body: the generalized force
+            // T d·R f'(q) on its coordinate (OpenSim's getdPointdQ), in the
+            // coordinate's row (a locked coordinate has none: its lock
+            // takes it)
+            for p in &spec.points {
+                let PointSpec::Moving {
+                    body: Some(b),
+                    coordinate,
+                    functions,
+                    ..
+                } = p
+                else {
+                    continue;
+                };
+                let Some(r) = self.row_of(*coordinate) else {
+                    continue;
+                };
+                let Some(x) = p.place(states, q, qd) else {
+                    continue;
+                };
+                let d: [f64; 3] = path
+                    .forces
+                    .iter()
+                    .filter(|f| f.body == b + 1 && f.point == x.position)
+                    .fold([0.0; 3], |acc, f| add(acc, f.direction));
+                let df = [0, 1, 2].map(|k| functions[k].eval(q[*coordinate])[1]);
+                let g = dot(d, states[*b].direction_to_ground(df));
+                eq.a[(m0 + r) * n + col] -= hf.active * g;
+                eq.b[m0 + r] += hf.passive * g;
             }
             out.push(hf.active, hf.passive, path.length, path.speed);
         }
@@ -1157,7 +1388,17 @@ impl Assembler {
     /// a couple of `strength` N·m each way.
     fn reserve_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
         let (states, n, nr) = (eq.states, eq.n, self.reactions);
+        let m0 = 6 * self.skeleton.n_bodies();
         for (ri, r) in self.reserves.iter().enumerate() {
+            if let Some(row) = r.row {
+                // a generalized force on the coordinate: H_jᵀ W − τ = 0
+                for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+                    let col = nr + self.bundles.len() + 2 * ri + side;
+                    eq.a[(m0 + row) * n + col] -= sign * r.strength;
+                    out.push(r.strength, 0.0, 0.0, 0.0);
+                }
+                continue;
+            }
             let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
             let u = frame_rot.direction_to_ground(r.axis);
             for (side, sign) in [1.0, -1.0].into_iter().enumerate() {

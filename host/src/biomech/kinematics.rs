@@ -46,6 +46,26 @@
 //!   the child frame is aligned with the parent frame.
 //! * **weld**: `R_joint = I`; the child moves rigidly with its parent.
 //!
+//! These three, when the model gives no joint-frame orientation, use the
+//! formulas below. Every other joint ([`JointMotion`]: OpenSim's custom,
+//! ball, free and scapulothoracic joints, and any joint whose frames are
+//! oriented) goes through OpenSim's frames (`opensim-mechanics.md` §1.1):
+//!
+//! ```text
+//! X_G,child = X_G,parent · X_PF · X_FM(q) · X_CM⁻¹
+//! ```
+//!
+//! with `X_PF = (R(parent_orientation), parent_location)` the parent joint
+//! frame F in the parent body, `X_CM` likewise the child joint frame M in
+//! the child body, and `X_FM(q)` Simbody's mobilizer of the kind, whose
+//! velocity `(ω_FM, ṗ_FM)` and acceleration are in F. `qd` and `qdd` are
+//! OpenSim's speeds `u` and their rates, which are not always `q̇`: for
+//! ball, free and the first three coordinates of scapulothoracic joints
+//! `u` is the angular velocity of M in F in F's axes (and, for free, M's
+//! origin velocity in F), see [`JointMotion`]. Locked coordinates are
+//! held at their defaults (rates 0) whatever `q` says;
+//! [`Skeleton::fill_coupled`] computes coupled coordinates.
+//!
 //! # Velocities and accelerations (the Newton–Euler forward pass)
 //!
 //! With `w` the child's angular velocity relative to the parent, in parent
@@ -88,6 +108,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::ops::Range;
 
+use crate::formats::function::Function;
 use crate::formats::model::{Joint, JointKind, ModelFile};
 
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, IDENTITY, M3, V3};
@@ -170,7 +191,7 @@ pub enum KinematicsError {
     CoordinateCount {
         /// The joint.
         joint: String,
-        /// 3 (spherical), 1 (hinge) or 0 (weld).
+        /// What its kind (or a custom joint's transform) uses.
         expected: usize,
         /// What it lists.
         got: usize,
@@ -198,6 +219,14 @@ pub enum KinematicsError {
         /// Which field (e.g. `joint elbow parent_location`).
         field: String,
     },
+    /// A `custom` joint's transform or a `scapulothoracic` joint's
+    /// parameters are missing or wrong (the model parser checks them too).
+    BadJoint {
+        /// The joint.
+        joint: String,
+        /// What is wrong.
+        message: String,
+    },
     /// An input slice has the wrong length.
     Length {
         /// `q`, `qd` or `qdd`.
@@ -214,9 +243,10 @@ pub enum KinematicsError {
         /// The coordinate index.
         index: usize,
     },
-    /// A path point (or other user) names a coordinate no joint has.
+    /// A coupler, coordinate description or path point names a
+    /// coordinate no joint has.
     UnknownCoordinate {
-        /// What names it (`bundle BIC point 2`).
+        /// What names it (`bundle BIC point 2`, `[[coordinate]]`).
         user: String,
         /// The name.
         coordinate: String,
@@ -258,6 +288,7 @@ impl fmt::Display for KinematicsError {
                 "spherical joint `{joint}` needs a rotation sequence of three axes of x, y, z with consecutive ones different, got \"{sequence}\""
             ),
             Self::NonFiniteModel { field } => write!(f, "{field} is not finite"),
+            Self::BadJoint { joint, message } => write!(f, "joint `{joint}`: {message}"),
             Self::Length {
                 what,
                 expected,
@@ -275,8 +306,31 @@ impl fmt::Display for KinematicsError {
 
 impl std::error::Error for KinematicsError {}
 
+/// One axis of a `custom` joint's spatial transform, as the skeleton
+/// evaluates it: the value `function(q_k)` of the joint's coordinate `k`
+/// (rad about `axis` for a rotation, m along it for a translation), or
+/// `function(0)` when no coordinate drives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CustomAxis {
+    /// Unit axis, parent joint frame F.
+    pub axis: [f64; 3],
+    /// The driving coordinate, as an index among the joint's own
+    /// coordinates (Simbody's mobility index).
+    pub mobility: Option<usize>,
+    /// The function.
+    pub function: Function,
+}
+
 /// How a joint lets its child move relative to its parent.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// Every kind moves the child joint frame M relative to the parent joint
+/// frame F (`X_FM`, Simbody's mobilizer); `qd` and `qdd` in
+/// [`Skeleton::state`] are, per kind, OpenSim's speeds `u` and their rates:
+/// `q̇` for spherical, hinge and custom joints; the angular velocity of M
+/// in F, in F's axes (and for `Free` then M's origin velocity in F) for
+/// ball, free and the first three of scapulothoracic (whose fourth, the
+/// winging, is `q̇`).
+#[derive(Clone, Debug, PartialEq)]
 pub enum JointMotion {
     /// Three rotations `R_a(q0) · R_b(q1) · R_c(q2)` (body-fixed, see the
     /// module docs).
@@ -291,6 +345,128 @@ pub enum JointMotion {
     },
     /// No relative motion.
     Weld,
+    /// OpenSim's `CustomJoint`: `R_FM = R(v1, a1) R(v2, a2) R(v3, a3)`,
+    /// `p_FM = v4 a4 + v5 a5 + v6 a6` (in F), `v_i` the axes' values.
+    ///
+    /// Velocities and accelerations are Simbody's `FunctionBased`
+    /// mobilizer's, `V = H u`, `A = H u̇ + Ḣ u`, `u = q̇`, with its two
+    /// departures from the exact derivatives of the pose
+    /// (`opensim-mechanics.md` §1.2): in `H` the angle of a rotation with no
+    /// coordinate counts as 0 (quirk 1; exact when rotation1 and rotation2
+    /// are not non-zero constants), and in `Ḣ` the rate of the second
+    /// column of `W = [a1, R1 a2, R1 R2 a3]` is `ω₁ × W₂` with `ω₁` the
+    /// angular velocity of mobility 0 alone and that of the third `ω₂ × W₃`
+    /// with `ω₂` the one of every mobility but index 2 (quirk 2; exact when
+    /// each rotation has its own coordinate in mobility order, not when one
+    /// coordinate drives several rotations, as Rajagopal's knee).
+    Custom(Box<[CustomAxis; 6]>),
+    /// OpenSim's `BallJoint`: `R_FM = R_x(q0) R_y(q1) R_z(q2)`; speeds are
+    /// `ω_FM` in F.
+    Ball,
+    /// OpenSim's `FreeJoint`: rotation as `Ball`, `p_FM = (q3, q4, q5)` in
+    /// F; speeds `(ω_FM, ṗ_FM)` in F.
+    Free,
+    /// OpenSim's `ScapulothoracicJoint` (`opensim-mechanics.md` §2): an
+    /// ellipsoid mobilizer in the frame `F·R_z(π/2)` (`R = R_x(q0) R_y(q1)
+    /// R_z(q2)`, `p = semi ∘ n`, `n` the rotated z axis; speeds `ω` in that
+    /// frame), then `R_z(−π/2)`, then the winging pin by `q3` about the line
+    /// through `pin_origin` along `pin[·][2]`.
+    Scapulothoracic {
+        /// The ellipsoid's semi-axes in the ellipsoid frame, m
+        /// (`(rY, rX, rZ)` of OpenSim's radii).
+        semi: [f64; 3],
+        /// The pin frame in the intermediate body: its rotation (z column
+        /// the winging axis).
+        pin: [[f64; 3]; 3],
+        /// The pin frame's origin there, m.
+        pin_origin: [f64; 3],
+    },
+}
+
+/// A mobilizer's motion across the joint: `X_FM` and its rates, all in F.
+#[derive(Clone, Copy, Debug)]
+struct Across {
+    /// `R_FM`.
+    r: M3,
+    /// `p_FM`, m.
+    p: V3,
+    /// `ω_FM`, rad/s.
+    w: V3,
+    /// `ṗ_FM` (derivative in F), m/s.
+    v: V3,
+    /// `ω̇_FM`, rad/s².
+    wd: V3,
+    /// `p̈_FM`, m/s².
+    a: V3,
+}
+
+fn body_fixed_xyz(q: &[f64]) -> M3 {
+    mat_mul(
+        &mat_mul(&elementary(0, q[0]), &elementary(1, q[1])),
+        &elementary(2, q[2]),
+    )
+}
+
+/// Simbody's FunctionBased mobilizer (see [`JointMotion::Custom`]).
+fn custom_across(axes: &[CustomAxis; 6], q: &[f64], u: &[f64], ud: &[f64]) -> Across {
+    let n = q.len();
+    let mut val = [0.0; 6];
+    let mut d1 = [0.0; 6];
+    let mut d2 = [0.0; 6];
+    for (i, a) in axes.iter().enumerate() {
+        match a.mobility {
+            Some(k) => [val[i], d1[i], d2[i]] = a.function.eval(q[k]),
+            None => val[i] = a.function.eval(0.0)[0],
+        }
+    }
+    let ax = |i: usize| axes[i].axis;
+    let r1 = axis_angle(ax(0), val[0]);
+    let r12 = mat_mul(&r1, &axis_angle(ax(1), val[1]));
+    let r = mat_mul(&r12, &axis_angle(ax(2), val[2]));
+    // W of H: a constant angle counts as 0 (quirk 1)
+    let angle = |i: usize| {
+        if axes[i].mobility.is_some() {
+            val[i]
+        } else {
+            0.0
+        }
+    };
+    let h1 = axis_angle(ax(0), angle(0));
+    let h12 = mat_mul(&h1, &axis_angle(ax(1), angle(1)));
+    let wh = [ax(0), mat_vec(&h1, ax(1)), mat_vec(&h12, ax(2))];
+    // W of Ḣ: the true angles
+    let wt = [ax(0), mat_vec(&r1, ax(1)), mat_vec(&r12, ax(2))];
+    let (mut w, mut w1, mut w2) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for i in 0..3 {
+        if let Some(k) = axes[i].mobility {
+            let c = scale(d1[i] * u[k], wh[i]);
+            w = add(w, c);
+            if k == 0 {
+                w1 = add(w1, c);
+            }
+            if n <= 2 || k != 2 {
+                w2 = add(w2, c);
+            }
+        }
+    }
+    let wdot = [[0.0; 3], cross(w1, wt[1]), cross(w2, wt[2])];
+    let mut wd = [0.0; 3];
+    for i in 0..3 {
+        if let Some(k) = axes[i].mobility {
+            wd = add(wd, scale(d1[i] * ud[k], wh[i]));
+            wd = add(wd, scale(d1[i] * u[k], wdot[i]));
+            wd = add(wd, scale(d2[i] * u[k] * u[k], wt[i]));
+        }
+    }
+    let (mut p, mut v, mut a) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for i in 3..6 {
+        p = add(p, scale(val[i], ax(i)));
+        if let Some(k) = axes[i].mobility {
+            v = add(v, scale(d1[i] * u[k], ax(i)));
+            a = add(a, scale(d1[i] * ud[k] + d2[i] * u[k] * u[k], ax(i)));
+        }
+    }
+    Across { r, p, w, v, wd, a }
 }
 
 impl JointMotion {
@@ -300,24 +476,35 @@ impl JointMotion {
             Self::Spherical { .. } => JointKind::Spherical,
             Self::Hinge { .. } => JointKind::Hinge,
             Self::Weld => JointKind::Weld,
+            Self::Custom(_) => JointKind::Custom,
+            Self::Ball => JointKind::Ball,
+            Self::Free => JointKind::Free,
+            Self::Scapulothoracic { .. } => JointKind::Scapulothoracic,
         }
     }
 
-    /// The number of generalized coordinates: 3, 1 or 0.
+    /// The number of generalized coordinates.
     pub fn n_coordinates(&self) -> usize {
         match self {
-            Self::Spherical { .. } => 3,
+            Self::Spherical { .. } | Self::Ball => 3,
             Self::Hinge { .. } => 1,
             Self::Weld => 0,
+            Self::Free => 6,
+            Self::Scapulothoracic { .. } => 4,
+            Self::Custom(axes) => axes
+                .iter()
+                .filter_map(|a| a.mobility)
+                .max()
+                .map_or(0, |k| k + 1),
         }
     }
 
     /// `(R_joint, w, ẇ)` for the joint's coordinates and their derivatives:
     /// the relative rotation (child to parent coordinates), the relative
-    /// angular velocity and its derivative, in parent coordinates.
+    /// angular velocity and its derivative, in parent coordinates (the
+    /// spherical, hinge and weld joints without offset frames).
     fn relative(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> (M3, V3, V3) {
         match *self {
-            Self::Weld => (IDENTITY, [0.0; 3], [0.0; 3]),
             Self::Hinge { axis } => (
                 axis_angle(axis, q[0]),
                 scale(qd[0], axis),
@@ -339,8 +526,127 @@ impl JointMotion {
                 wd = add(wd, scale(qd[2], cross(w01, u2)));
                 (r, w, wd)
             }
+            _ => (IDENTITY, [0.0; 3], [0.0; 3]),
         }
     }
+
+    /// The whole motion across the joint (every kind but scapulothoracic,
+    /// which is a chain: see [`Skeleton::state`]).
+    fn across(&self, q: &[f64], u: &[f64], ud: &[f64]) -> Across {
+        let zero = [0.0; 3];
+        match self {
+            Self::Custom(axes) => custom_across(axes, q, u, ud),
+            Self::Ball => Across {
+                r: body_fixed_xyz(q),
+                p: zero,
+                w: [u[0], u[1], u[2]],
+                v: zero,
+                wd: [ud[0], ud[1], ud[2]],
+                a: zero,
+            },
+            Self::Free => Across {
+                r: body_fixed_xyz(q),
+                p: [q[3], q[4], q[5]],
+                w: [u[0], u[1], u[2]],
+                v: [u[3], u[4], u[5]],
+                wd: [ud[0], ud[1], ud[2]],
+                a: [ud[3], ud[4], ud[5]],
+            },
+            Self::Scapulothoracic { semi, .. } => {
+                // the ellipsoid mobilizer alone
+                let r = body_fixed_xyz(q);
+                let nrm = [r[0][2], r[1][2], r[2][2]];
+                let w = [u[0], u[1], u[2]];
+                let wd = [ud[0], ud[1], ud[2]];
+                let d = |x: V3| [semi[0] * x[0], semi[1] * x[1], semi[2] * x[2]];
+                let ndot = cross(w, nrm);
+                Across {
+                    r,
+                    p: d(nrm),
+                    w,
+                    v: d(ndot),
+                    wd,
+                    a: d(add(cross(wd, nrm), cross(w, ndot))),
+                }
+            }
+            _ => {
+                let (r, w, wd) = self.relative(q, u, ud);
+                Across {
+                    r,
+                    p: zero,
+                    w,
+                    v: zero,
+                    wd,
+                    a: zero,
+                }
+            }
+        }
+    }
+}
+
+/// The state of the frame fixed to `s`'s body with pose `(r, p)` in `s`.
+fn attach(s: &BodyState, r: &M3, p: V3) -> BodyState {
+    let rp = mat_vec(&s.rotation, p);
+    let origin = add(s.origin, rp);
+    BodyState {
+        rotation: mat_mul(&s.rotation, r),
+        origin,
+        origin_vel: s.velocity_of(origin),
+        origin_acc: s.acceleration_of(origin),
+        ..*s
+    }
+}
+
+/// The state of frame M moving across a mobilizer from frame `f` (F).
+fn across(f: &BodyState, m: &Across) -> BodyState {
+    let r_g = mat_vec(&f.rotation, m.p);
+    let w_g = mat_vec(&f.rotation, m.w);
+    let v_g = mat_vec(&f.rotation, m.v);
+    let origin = add(f.origin, r_g);
+    BodyState {
+        rotation: mat_mul(&f.rotation, &m.r),
+        origin,
+        origin_vel: add(f.velocity_of(origin), v_g),
+        origin_acc: add(
+            add(f.acceleration_of(origin), scale(2.0, cross(f.omega, v_g))),
+            mat_vec(&f.rotation, m.a),
+        ),
+        omega: add(f.omega, w_g),
+        alpha: add(
+            add(f.alpha, mat_vec(&f.rotation, m.wd)),
+            cross(f.omega, w_g),
+        ),
+        ..*f
+    }
+}
+
+fn transpose(m: &M3) -> M3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[j][i]))
+}
+
+/// A coordinate set by a coupler: `q_dependent = scale · f(q_independent)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupler {
+    /// The coordinate it sets (index).
+    pub dependent: usize,
+    /// The coordinate it reads (index).
+    pub independent: usize,
+    /// `f`.
+    pub function: Function,
+    /// The factor.
+    pub scale: f64,
+}
+
+/// What kinematics knows of a coordinate beside its joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoordinateInfo {
+    /// Default value, rad or m.
+    pub default: f64,
+    /// Held at `default` by [`Skeleton::state`].
+    pub locked: bool,
+    /// `[min, max]` when clamped: a motion leaving it is reported by
+    /// [`Skeleton::range_violations`].
+    pub clamped_range: Option<[f64; 2]>,
 }
 
 /// A body's joint to its parent.
@@ -357,6 +663,10 @@ pub struct SkeletonJoint {
     pub parent_location: [f64; 3],
     /// Joint centre in the child frame, m.
     pub child_location: [f64; 3],
+    /// Rotations of the parent and child joint frames in their bodies
+    /// (`x_body = R x_frame + location`); `None` when both are the
+    /// identity.
+    pub frames: Option<[[[f64; 3]; 3]; 2]>,
     /// Its generalized coordinates' indices (contiguous; empty for a weld).
     pub coordinates: Range<usize>,
 }
@@ -375,8 +685,12 @@ pub struct SkeletonBody {
     /// Centre of mass, body frame, m.
     pub com: [f64; 3],
     /// Principal moments of inertia about the COM along the body axes
-    /// (the inertia tensor in the body frame is `diag(inertia)`), kg·m².
+    /// (the inertia tensor in the body frame is `diag(inertia)` when
+    /// `products` is zero), kg·m².
     pub inertia: [f64; 3],
+    /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of
+    /// the tensor about the COM in body axes, kg·m².
+    pub products: [f64; 3],
 }
 
 /// The model's bodies as a tree rooted at the ground, ready for forward
@@ -386,6 +700,8 @@ pub struct Skeleton {
     bodies: Vec<SkeletonBody>,
     coordinates: Vec<String>,
     by_name: BTreeMap<String, usize>,
+    info: Vec<CoordinateInfo>,
+    couplers: Vec<Coupler>,
 }
 
 /// The kinematic state of one body at one instant. All vectors are in
@@ -490,7 +806,12 @@ fn body_indices(model: &ModelFile) -> Result<BTreeMap<&str, usize>, KinematicsEr
         }
         let mass = b.mass.get_ref().value();
         let inertia = b.inertia.get_ref().value();
-        if !mass.is_finite() || !finite3(&inertia) || !finite3(&b.com.value()) {
+        let products = b.products.as_ref().map_or([0.0; 3], |p| p.value());
+        if !mass.is_finite()
+            || !finite3(&inertia)
+            || !finite3(&products)
+            || !finite3(&b.com.value())
+        {
             return Err(KinematicsError::NonFiniteModel {
                 field: format!("body `{name}` mass, com or inertia"),
             });
@@ -554,9 +875,18 @@ fn joint_infos(
         }
         let range = coordinates.len()..coordinates.len() + names.len();
         coordinates.extend(names.iter().cloned());
+        let zero = crate::formats::model::Num::Plain([0.0; 3]);
         for (field, v) in [
             ("parent_location", j.parent_location.value()),
             ("child_location", j.child_location.value()),
+            (
+                "parent_orientation",
+                j.parent_orientation.as_ref().unwrap_or(&zero).value(),
+            ),
+            (
+                "child_orientation",
+                j.child_orientation.as_ref().unwrap_or(&zero).value(),
+            ),
         ] {
             if !finite3(&v) {
                 return Err(KinematicsError::NonFiniteModel {
@@ -601,7 +931,134 @@ fn joint_motion(j: &Joint, name: &str) -> Result<JointMotion, KinematicsError> {
             })?;
             JointMotion::Spherical { sequence }
         }
+        JointKind::Ball => JointMotion::Ball,
+        JointKind::Free => JointMotion::Free,
+        JointKind::Custom => custom_motion(j, name)?,
+        JointKind::Scapulothoracic => {
+            let bad = |message: &str| KinematicsError::BadJoint {
+                joint: name.into(),
+                message: message.into(),
+            };
+            let p = j
+                .scapulothoracic
+                .ok_or_else(|| bad("a scapulothoracic joint needs its parameters"))?;
+            let [rx, ry, rz] = p.radii;
+            let finite = p.radii.iter().all(|r| r.is_finite() && *r > 0.0)
+                && p.winging_origin.iter().all(|v| v.is_finite())
+                && p.winging_direction.is_finite();
+            if !finite {
+                return Err(bad(
+                    "radii must be positive and finite, the winging axis finite",
+                ));
+            }
+            // the pin frame: z along (−sin d, cos d, 0), x = (cos d, sin d, 0)
+            let (sd, cd) = p.winging_direction.sin_cos();
+            JointMotion::Scapulothoracic {
+                semi: [ry, rx, rz],
+                pin: [[cd, 0.0, -sd], [sd, 0.0, cd], [0.0, -1.0, 0.0]],
+                pin_origin: [p.winging_origin[0], p.winging_origin[1], 0.0],
+            }
+        }
     })
+}
+
+/// A `custom` joint's six axes: unit, finite, each driven by one of the
+/// joint's coordinates (its index there) or by none.
+fn custom_motion(j: &Joint, name: &str) -> Result<JointMotion, KinematicsError> {
+    let bad = |message: String| KinematicsError::BadJoint {
+        joint: name.into(),
+        message,
+    };
+    let t = j
+        .transform
+        .as_ref()
+        .ok_or_else(|| bad("a custom joint needs a transform".into()))?;
+    let names = j.coordinates.get_ref();
+    let mut axes = Vec::with_capacity(6);
+    for (i, a) in t.get_ref().iter().enumerate() {
+        let n = dot(a.axis, a.axis).sqrt();
+        if !(finite3(&a.axis) && n.is_finite() && n > 0.0) {
+            return Err(bad(format!("transform axis {i} is zero or not finite")));
+        }
+        let mobility =
+            match &a.coordinate {
+                None => None,
+                Some(c) => Some(names.iter().position(|x| x == c).ok_or_else(|| {
+                    bad(format!("transform axis {i}: `{c}` is not its coordinate"))
+                })?),
+            };
+        axes.push(CustomAxis {
+            axis: scale(1.0 / n, a.axis),
+            mobility,
+            function: a.function.clone(),
+        });
+    }
+    let axes: [CustomAxis; 6] = axes
+        .try_into()
+        .map_err(|v: Vec<CustomAxis>| bad(format!("six transform axes needed, got {}", v.len())))?;
+    let motion = JointMotion::Custom(Box::new(axes));
+    if motion.n_coordinates() != names.len() {
+        return Err(bad(format!(
+            "its transform uses {} coordinates, it lists {}",
+            motion.n_coordinates(),
+            names.len()
+        )));
+    }
+    Ok(motion)
+}
+
+/// A joint frame's rotation from body-fixed X-Y-Z angles (rad); `None`
+/// for none or zero angles.
+fn orientation(o: Option<&crate::formats::model::Num<[f64; 3]>>) -> Option<M3> {
+    let v = o?.value();
+    (v != [0.0; 3]).then(|| body_fixed_xyz(&v))
+}
+
+/// The coordinates' defaults, locks and clamped ranges (from
+/// `[[coordinate]]`; others default 0, free) and the couplers.
+fn coordinate_info(
+    model: &ModelFile,
+    coordinates: &[String],
+) -> Result<(Vec<CoordinateInfo>, Vec<Coupler>), KinematicsError> {
+    let index = |name: &str| {
+        coordinates.iter().position(|c| c == name).ok_or_else(|| {
+            KinematicsError::UnknownCoordinate {
+                user: "a [[coordinate]] or [[coupler]]".into(),
+                coordinate: name.into(),
+            }
+        })
+    };
+    let mut info = vec![
+        CoordinateInfo {
+            default: 0.0,
+            locked: false,
+            clamped_range: None,
+        };
+        coordinates.len()
+    ];
+    for c in &model.coordinate {
+        let i = index(c.name.get_ref())?;
+        if !c.default.is_finite() {
+            return Err(KinematicsError::NonFiniteModel {
+                field: format!("coordinate `{}` default", c.name.get_ref()),
+            });
+        }
+        info[i] = CoordinateInfo {
+            default: c.default,
+            locked: c.locked,
+            clamped_range: if c.clamped { c.range } else { None },
+        };
+    }
+    let mut couplers = Vec::new();
+    for c in &model.coupler {
+        couplers.push(Coupler {
+            dependent: index(c.dependent.get_ref())?,
+            independent: index(c.independent.get_ref())?,
+            function: c.function.clone(),
+            scale: c.scale,
+        });
+    }
+    Ok((info, couplers))
 }
 
 /// The joints in an order that places every parent before its children,
@@ -637,6 +1094,76 @@ fn topological_order(
     Ok((order, placed))
 }
 
+/// A hinge, spherical or weld joint without joint-frame rotations: the
+/// formulas of the module docs.
+fn classic_state(
+    p: &BodyState,
+    j: &SkeletonJoint,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> BodyState {
+    let (r_rel, w, wd) = j.motion.relative(q, qd, qdd);
+    let rotation = mat_mul(&p.rotation, &r_rel);
+    let w_g = mat_vec(&p.rotation, w);
+    let omega = add(p.omega, w_g);
+    let alpha = add(add(p.alpha, mat_vec(&p.rotation, wd)), cross(p.omega, w_g));
+    // joint centre, a point of the parent
+    let centre = p.to_ground(j.parent_location);
+    let v_centre = p.velocity_of(centre);
+    let a_centre = p.acceleration_of(centre);
+    // from the joint centre to the child's origin, a point of the child
+    let r_o = scale(-1.0, mat_vec(&rotation, j.child_location));
+    BodyState {
+        rotation,
+        origin: add(centre, r_o),
+        origin_vel: add(v_centre, cross(omega, r_o)),
+        origin_acc: add(
+            add(a_centre, cross(alpha, r_o)),
+            cross(omega, cross(omega, r_o)),
+        ),
+        omega,
+        alpha,
+        com: [0.0; 3],
+        com_vel: [0.0; 3],
+        com_acc: [0.0; 3],
+    }
+}
+
+/// Any joint through its frames: `X_G,child = X_G,parent · X_PF · X_FM(q)
+/// · X_CM⁻¹` (the scapulothoracic joint's `X_FM` a chain of three
+/// mobilizers and fixed frames).
+fn general_state(p: &BodyState, j: &SkeletonJoint, q: &[f64], u: &[f64], ud: &[f64]) -> BodyState {
+    let [rp, rc] = j.frames.unwrap_or([IDENTITY, IDENTITY]);
+    let f = attach(p, &rp, j.parent_location);
+    let m = match &j.motion {
+        JointMotion::Scapulothoracic {
+            pin, pin_origin, ..
+        } => {
+            let ellipsoid = attach(&f, &elementary(2, std::f64::consts::FRAC_PI_2), [0.0; 3]);
+            let moved = across(&ellipsoid, &j.motion.across(&q[..3], &u[..3], &ud[..3]));
+            let b1 = attach(
+                &moved,
+                &elementary(2, -std::f64::consts::FRAC_PI_2),
+                [0.0; 3],
+            );
+            let pin_frame = attach(&b1, pin, *pin_origin);
+            let winged = across(
+                &pin_frame,
+                &JointMotion::Hinge {
+                    axis: [0.0, 0.0, 1.0],
+                }
+                .across(&q[3..], &u[3..], &ud[3..]),
+            );
+            let pt = transpose(pin);
+            attach(&winged, &pt, scale(-1.0, mat_vec(&pt, *pin_origin)))
+        }
+        motion => across(&f, &motion.across(q, u, ud)),
+    };
+    let rct = transpose(&rc);
+    attach(&m, &rct, scale(-1.0, mat_vec(&rct, j.child_location)))
+}
+
 impl Skeleton {
     /// Builds the skeleton of a parsed model.
     ///
@@ -667,18 +1194,75 @@ impl Skeleton {
                     parent: parent.map(|p| placed[p].unwrap_or(0)),
                     parent_location: j.parent_location.value(),
                     child_location: j.child_location.value(),
+                    frames: match (
+                        orientation(j.parent_orientation.as_ref()),
+                        orientation(j.child_orientation.as_ref()),
+                    ) {
+                        (None, None) => None,
+                        (p, c) => Some([p.unwrap_or(IDENTITY), c.unwrap_or(IDENTITY)]),
+                    },
                     coordinates: range,
                 },
                 mass: b.mass.get_ref().value(),
                 com: b.com.value(),
                 inertia: b.inertia.get_ref().value(),
+                products: b.products.as_ref().map_or([0.0; 3], |p| p.value()),
             });
         }
+        let (info, couplers) = coordinate_info(model, &coordinates)?;
         Ok(Skeleton {
             bodies,
             coordinates,
             by_name,
+            info,
+            couplers,
         })
+    }
+
+    /// Each coordinate's default, lock and clamped range, by index.
+    pub fn coordinate_info(&self) -> &[CoordinateInfo] {
+        &self.info
+    }
+
+    /// The couplers, in model-file order.
+    pub fn couplers(&self) -> &[Coupler] {
+        &self.couplers
+    }
+
+    /// Sets every coupled coordinate whose `given[dependent]` is false from
+    /// its coupler (value, rate and acceleration by the chain rule:
+    /// `q = s f(x)`, `q̇ = s f'(x) ẋ`, `q̈ = s (f''(x) ẋ² + f'(x) ẍ)`), the
+    /// couplers in model-file order (so a coupler may read a coordinate an
+    /// earlier one set).
+    ///
+    /// # Panics
+    /// If a slice is shorter than [`Skeleton::n_q`].
+    pub fn fill_coupled(&self, given: &[bool], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        for c in &self.couplers {
+            if given[c.dependent] {
+                continue;
+            }
+            let i = c.independent;
+            let [f, f1, f2] = c.function.eval(q[i]);
+            q[c.dependent] = c.scale * f;
+            qd[c.dependent] = c.scale * f1 * qd[i];
+            qdd[c.dependent] = c.scale * (f2 * qd[i] * qd[i] + f1 * qdd[i]);
+        }
+    }
+
+    /// The coordinates of `q` outside their clamped range, as
+    /// `(index, value, [min, max])`, for a warning (wmido does not clamp,
+    /// as OpenSim's inverse dynamics and analyses do not).
+    pub fn range_violations(&self, q: &[f64]) -> Vec<(usize, f64, [f64; 2])> {
+        self.info
+            .iter()
+            .zip(q)
+            .enumerate()
+            .filter_map(|(i, (c, &x))| {
+                let r = c.clamped_range?;
+                (!(r[0]..=r[1]).contains(&x)).then_some((i, x, r))
+            })
+            .collect()
     }
 
     /// The bodies, parents before children; states from [`Skeleton::state`]
@@ -731,9 +1315,11 @@ impl Skeleton {
     }
 
     /// Forward kinematics: the state of every body (indexed as
-    /// [`Skeleton::bodies`]) for coordinates `q` (rad), their rates `qd`
-    /// (rad/s) and accelerations `qdd` (rad/s²), each of length
-    /// [`Skeleton::n_q`].
+    /// [`Skeleton::bodies`]) for coordinates `q` (rad or m), their speeds
+    /// `qd` (OpenSim's `u`: `q̇` except for ball, free and scapulothoracic
+    /// joints, see [`JointMotion`]) and the speeds' rates `qdd`, each of
+    /// length [`Skeleton::n_q`]. Locked coordinates take their defaults and
+    /// zero rates whatever these say.
     ///
     /// # Errors
     /// [`KinematicsError::Length`] or [`KinematicsError::NonFinite`].
@@ -755,6 +1341,22 @@ impl Skeleton {
                 return Err(KinematicsError::NonFinite { what, index });
             }
         }
+        // locked coordinates are held at their defaults
+        let held: Option<[Vec<f64>; 3]> = self.info.iter().any(|c| c.locked).then(|| {
+            let mut h = [q.to_vec(), qd.to_vec(), qdd.to_vec()];
+            for (i, c) in self.info.iter().enumerate() {
+                if c.locked {
+                    h[0][i] = c.default;
+                    h[1][i] = 0.0;
+                    h[2][i] = 0.0;
+                }
+            }
+            h
+        });
+        let (q, qd, qdd) = match &held {
+            Some([a, b, c]) => (a.as_slice(), b.as_slice(), c.as_slice()),
+            None => (q, qd, qdd),
+        };
         let mut states: Vec<BodyState> = Vec::with_capacity(self.bodies.len());
         for b in &self.bodies {
             let j = &b.joint;
@@ -763,30 +1365,15 @@ impl Skeleton {
                 None => BodyState::GROUND,
             };
             let r = j.coordinates.clone();
-            let (r_rel, w, wd) = j.motion.relative(&q[r.clone()], &qd[r.clone()], &qdd[r]);
-            let rotation = mat_mul(&p.rotation, &r_rel);
-            let w_g = mat_vec(&p.rotation, w);
-            let omega = add(p.omega, w_g);
-            let alpha = add(add(p.alpha, mat_vec(&p.rotation, wd)), cross(p.omega, w_g));
-            // joint centre, a point of the parent
-            let centre = p.to_ground(j.parent_location);
-            let v_centre = p.velocity_of(centre);
-            let a_centre = p.acceleration_of(centre);
-            // from the joint centre to the child's origin, a point of the child
-            let r_o = scale(-1.0, mat_vec(&rotation, j.child_location));
-            let mut s = BodyState {
-                rotation,
-                origin: add(centre, r_o),
-                origin_vel: add(v_centre, cross(omega, r_o)),
-                origin_acc: add(
-                    add(a_centre, cross(alpha, r_o)),
-                    cross(omega, cross(omega, r_o)),
-                ),
-                omega,
-                alpha,
-                com: [0.0; 3],
-                com_vel: [0.0; 3],
-                com_acc: [0.0; 3],
+            let (q, qd, qdd) = (&q[r.clone()], &qd[r.clone()], &qdd[r]);
+            let classic = matches!(
+                j.motion,
+                JointMotion::Hinge { .. } | JointMotion::Spherical { .. } | JointMotion::Weld
+            );
+            let mut s = if classic && j.frames.is_none() {
+                classic_state(&p, j, q, qd, qdd)
+            } else {
+                general_state(&p, j, q, qd, qdd)
             };
             s.com = s.to_ground(b.com);
             s.com_vel = s.velocity_of(s.com);
@@ -831,16 +1418,13 @@ mod tests {
             mass: sp(Num::Plain(1.5)),
             com: Num::Plain(com),
             inertia: sp(Num::Plain([0.01, 0.02, 0.03])),
+            products: None,
             source: None,
         }
     }
 
     fn joint(name: &str, kind: JointKind, parent: &str, child: &str, pl: V3, cl: V3) -> Joint {
-        let n = match kind {
-            JointKind::Spherical => 3,
-            JointKind::Hinge => 1,
-            JointKind::Weld => 0,
-        };
+        let n = kind.n_coordinates().unwrap_or(0);
         Joint {
             name: sp(name.into()),
             kind,
@@ -851,6 +1435,10 @@ mod tests {
             axis: (kind == JointKind::Hinge).then(|| sp([0.0, 0.0, 1.0])),
             coordinates: sp((0..n).map(|k| format!("{name}_{k}")).collect()),
             sequence: (kind == JointKind::Spherical).then(|| sp("zxy".into())),
+            parent_orientation: None,
+            child_orientation: None,
+            transform: None,
+            scapulothoracic: None,
         }
     }
 
@@ -871,6 +1459,8 @@ mod tests {
             contact: Vec::new(),
             glenoid: None,
             criterion: None,
+            coordinate: Vec::new(),
+            coupler: Vec::new(),
         }
     }
 
@@ -1401,5 +1991,164 @@ mod tests {
         let mut m = two();
         m.body[0].com = Num::Plain([f64::NAN, 0.0, 0.0]);
         check(m, "not finite");
+    }
+
+    /// A one-body model with `joint` (TOML lines after `child = "b"`)
+    /// from the ground; the body's frame origin is its COM.
+    fn one_joint(joint: &str, extra: &str) -> Skeleton {
+        let text = format!(
+            "[model]\nname = \"t\"\ngravity = [0.0, -9.81, 0.0]\n\n[[body]]\nname = \"b\"\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [0.1, 0.1, 0.1]\n\n[[joint]]\nname = \"j\"\nparent = \"ground\"\nchild = \"b\"\n{joint}\n{extra}"
+        );
+        let m = crate::formats::model::parse_model(&text, "t.toml").unwrap();
+        Skeleton::new(&m).unwrap()
+    }
+
+    const CONST0: &str = "function = { constant = 0.0 }";
+
+    #[test]
+    fn slider_moves_along_its_turned_x_axis() {
+        // OpenSim's SliderJoint: x of the parent frame, here turned by π/2
+        // about z so the slide is along ground y
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.1, 0.2, 0.3]\nchild_location = [0.0, 0.0, 0.0]\nparent_orientation = [0.0, 0.0, {}]\ncoordinates = [\"s\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], coordinate = \"s\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]",
+            std::f64::consts::FRAC_PI_2
+        );
+        let sk = one_joint(&t, "");
+        let (q, qd, qdd) = (0.35, -1.2, 2.5);
+        let s = sk.state(&[q], &[qd], &[qdd]).unwrap()[0];
+        assert!(
+            close(s.origin, [0.1, 0.2 + q, 0.3], 1e-15),
+            "{:?}",
+            s.origin
+        );
+        assert!(close(s.origin_vel, [0.0, qd, 0.0], 1e-15));
+        assert!(close(s.origin_acc, [0.0, qdd, 0.0], 1e-15));
+        assert!(close(s.omega, [0.0; 3], 0.0) && close(s.alpha, [0.0; 3], 0.0));
+    }
+
+    /// `R_x(q0) R_y(q1)` with its body-fixed rates.
+    fn universal_expected(q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> (M3, V3, V3) {
+        let rx = elementary(0, q[0]);
+        let r = mat_mul(&rx, &elementary(1, q[1]));
+        let x = [1.0, 0.0, 0.0];
+        let y1 = mat_vec(&rx, [0.0, 1.0, 0.0]);
+        let w = add(scale(qd[0], x), scale(qd[1], y1));
+        let a = add(
+            add(scale(qdd[0], x), scale(qdd[1], y1)),
+            scale(qd[0] * qd[1], cross(x, y1)),
+        );
+        (r, w, a)
+    }
+
+    #[test]
+    fn universal_is_x_then_y() {
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.5, 0.0]\ncoordinates = [\"a\", \"b\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], coordinate = \"a\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 1.0, 0.0], coordinate = \"b\", function = {{ linear = [1.0, 0.0] }} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let sk = one_joint(&t, "");
+        let (q, qd, qdd) = ([0.4, -0.9], [1.5, 0.7], [-2.0, 3.0]);
+        let s = sk.state(&q, &qd, &qdd).unwrap()[0];
+        let (r, w, a) = universal_expected(q, qd, qdd);
+        for i in 0..3 {
+            assert!(close(s.rotation[i], r[i], 1e-15));
+        }
+        assert!(close(s.omega, w, 1e-15) && close(s.alpha, a, 1e-14));
+        // the joint centre (child point (0, 0.5, 0)) stays at the origin
+        let r_c = mat_vec(&r, [0.0, 0.5, 0.0]);
+        assert!(close(add(s.origin, r_c), [0.0; 3], 1e-15));
+        let v = cross(w, scale(-1.0, r_c));
+        assert!(close(s.origin_vel, v, 1e-14));
+    }
+
+    #[test]
+    fn ball_speeds_are_the_angular_velocity() {
+        let t = "kind = \"ball\"\nparent_location = [0.0, 1.0, 0.0]\nchild_location = [0.0, 0.3, 0.0]\ncoordinates = [\"x\", \"y\", \"z\"]";
+        let sk = one_joint(t, "");
+        let (q, u, ud) = ([0.3, -0.5, 1.1], [0.7, -1.9, 0.4], [2.0, 0.5, -3.0]);
+        let s = sk.state(&q, &u, &ud).unwrap()[0];
+        let r = body_fixed_xyz(&q);
+        for i in 0..3 {
+            assert!(close(s.rotation[i], r[i], 1e-15));
+        }
+        // ω = u, α = u̇ in the (ground-aligned) parent frame
+        assert!(close(s.omega, u, 0.0) && close(s.alpha, ud, 0.0));
+        let rr = scale(-1.0, mat_vec(&r, [0.0, 0.3, 0.0]));
+        assert!(close(s.origin, add([0.0, 1.0, 0.0], rr), 1e-15));
+        assert!(close(s.origin_vel, cross(u, rr), 1e-15));
+        let a = add(cross(ud, rr), cross(u, cross(u, rr)));
+        assert!(close(s.origin_acc, a, 1e-14));
+    }
+
+    #[test]
+    fn free_speeds_are_the_angular_and_linear_velocities() {
+        let t = "kind = \"free\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"rx\", \"ry\", \"rz\", \"tx\", \"ty\", \"tz\"]";
+        let sk = one_joint(t, "");
+        let q = [0.3, -0.5, 1.1, 0.1, 0.9, -0.2];
+        let u = [0.7, -1.9, 0.4, 1.0, 2.0, 3.0];
+        let ud = [2.0, 0.5, -3.0, -1.0, 0.25, 4.0];
+        let s = sk.state(&q, &u, &ud).unwrap()[0];
+        assert!(close(s.origin, [0.1, 0.9, -0.2], 0.0));
+        assert!(close(s.origin_vel, [1.0, 2.0, 3.0], 0.0));
+        assert!(close(s.origin_acc, [-1.0, 0.25, 4.0], 0.0));
+        assert!(close(s.omega, [0.7, -1.9, 0.4], 0.0) && close(s.alpha, [2.0, 0.5, -3.0], 0.0));
+    }
+
+    #[test]
+    fn one_coordinate_driving_three_rotations_takes_simbodys_bias() {
+        // rotation1..3 = q about x, y, z: Simbody's Ḣ rates W₂ with the
+        // angular velocity of mobility 0 (all three rotations) where the
+        // exact rate has rotation 1's alone, so its α exceeds the exact
+        // one by u² W₃ × W₂ (quirk 2); at u = 0 the two agree
+        let lin = "function = { linear = [1.0, 0.0] }";
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"q\"]\ntransform = [{{ axis = [1.0, 0.0, 0.0], coordinate = \"q\", {lin} }}, {{ axis = [0.0, 1.0, 0.0], coordinate = \"q\", {lin} }}, {{ axis = [0.0, 0.0, 1.0], coordinate = \"q\", {lin} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let sk = one_joint(&t, "");
+        let (q, u, ud) = (0.6, 1.7, -0.8);
+        let s = sk.state(&[q], &[u], &[ud]).unwrap()[0];
+        let r1 = elementary(0, q);
+        let r12 = mat_mul(&r1, &elementary(1, q));
+        let w = [
+            [1.0, 0.0, 0.0],
+            mat_vec(&r1, [0.0, 1.0, 0.0]),
+            mat_vec(&r12, [0.0, 0.0, 1.0]),
+        ];
+        let h = add(add(w[0], w[1]), w[2]);
+        assert!(close(s.omega, scale(u, h), 1e-15));
+        // exact: d/dt W₂ = (W₁ u) × W₂, d/dt W₃ = ((W₁ + W₂) u) × W₃
+        let exact = add(
+            scale(ud, h),
+            add(
+                scale(u * u, cross(w[0], w[1])),
+                scale(u * u, cross(add(w[0], w[1]), w[2])),
+            ),
+        );
+        let bias = scale(u * u, cross(w[2], w[1]));
+        assert!(close(s.alpha, add(exact, bias), 1e-14), "{:?}", s.alpha);
+        assert!(norm_inf(bias) > 0.1);
+    }
+
+    #[test]
+    fn locked_coordinates_are_held_and_couplers_fill_their_coordinate() {
+        let lin = "function = { linear = [1.0, 0.0] }";
+        let t = format!(
+            "kind = \"custom\"\nparent_location = [0.0, 0.0, 0.0]\nchild_location = [0.0, 0.0, 0.0]\ncoordinates = [\"a\", \"b\"]\ntransform = [{{ axis = [0.0, 0.0, 1.0], coordinate = \"a\", {lin} }}, {{ axis = [1.0, 0.0, 0.0], {CONST0} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [1.0, 0.0, 0.0], coordinate = \"b\", {lin} }}, {{ axis = [0.0, 1.0, 0.0], {CONST0} }}, {{ axis = [0.0, 0.0, 1.0], {CONST0} }}]"
+        );
+        let held = "[[coordinate]]\nname = \"a\"\ndefault = 0.25\nlocked = true\n\n[[coordinate]]\nname = \"b\"\nrange = [-0.1, 0.1]\nclamped = true\n";
+        let sk = one_joint(&t, held);
+        let s = sk.state(&[1.0, 0.05], &[3.0, 0.0], &[4.0, 0.0]).unwrap()[0];
+        assert!(close(s.omega, [0.0; 3], 0.0) && close(s.alpha, [0.0; 3], 0.0));
+        assert!((s.rotation[1][0] - 0.25f64.sin()).abs() < 1e-15);
+        assert_eq!(sk.range_violations(&[1.0, 0.05]), []);
+        assert_eq!(sk.range_violations(&[1.0, 0.2]), [(1, 0.2, [-0.1, 0.1])]);
+        // b = 2 a² − 1 by a coupler
+        let coupler = "[[coupler]]\ndependent = \"b\"\nindependent = \"a\"\nfunction = { polynomial = [1.0, 0.0, -0.5] }\nscale = 2.0\n";
+        let sk = one_joint(&t, coupler);
+        let (mut q, mut qd, mut qdd) = ([0.3, 9.0], [2.0, 9.0], [-1.0, 9.0]);
+        sk.fill_coupled(&[true, false], &mut q, &mut qd, &mut qdd);
+        assert!((q[1] - (2.0 * 0.09 - 1.0)).abs() < 1e-15);
+        assert!((qd[1] - 4.0 * 0.3 * 2.0).abs() < 1e-15);
+        // q̈ = s (f'' q̇² + f' q̈) = 2 (2 · 4 + 0.6 · (−1))
+        assert!((qdd[1] - (16.0 - 1.2)).abs() < 1e-15);
     }
 }

@@ -242,11 +242,39 @@ points = [
                 fd + extra
             );
         }
-        // the equations of motion refuse the moving point, by name
-        let e = asm.frame(&[0.1], &[0.0], &[0.0]).unwrap_err().to_string();
-        assert!(
-            e.contains("bundle `m`") && e.contains("moving path point"),
-            "{e}"
-        );
+        // the equations of motion hold the moving point's generalized
+        // force: with the reactions eliminated (the left null vector y of
+        // their columns), the muscle's column over a unit reserve's on the
+        // same coordinate is its moment arm times its force per activation
+        let asm = asm.with_reserves(1.0);
+        for q in [-0.4, 0.2, 0.7] {
+            let f = asm.frame(&[q], &[0.3], &[0.5]).unwrap();
+            let d = asm.dims();
+            let n = d.reactions + d.bundles;
+            let a = nalgebra::DMatrix::from_row_slice(d.equations, n, &f.eom_mat);
+            let lambda = a.columns(0, d.reactions).into_owned();
+            // y spans the left null space of the reaction columns
+            let svd = lambda.clone().svd(true, false);
+            let u = svd.u.unwrap();
+            let full =
+                nalgebra::DMatrix::<f64>::identity(d.equations, d.equations) - &u * u.transpose();
+            let y = full
+                .column_iter()
+                .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+                .unwrap()
+                .into_owned();
+            assert!(
+                (lambda.transpose() * &y).norm() < 1e-12 * y.norm(),
+                "a left null vector"
+            );
+            let col = |c: usize| y.dot(&a.column(c));
+            lengths_and_moment_arms(&asm, &[q], &mut l, &mut ma).unwrap();
+            let ratio = col(d.reactions) / col(d.reactions + 1);
+            let want = ma[0] * f.active_force[0];
+            assert!(
+                (ratio - want).abs() < 1e-9 * want.abs().max(1.0),
+                "q {q}: {ratio} vs {want}"
+            );
+        }
     }
 }
