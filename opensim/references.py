@@ -64,6 +64,10 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 # (folder under host/tests/opensim_ref, compute(out_dir) -> file names
 # written there). Each module reuses header() and fmt() from here.
 EXTRA = []
+# (the module imports this one for header() and fmt(): called through a
+# lambda, it is complete by the time it runs)
+import ref_inverse_dynamics  # noqa: E402
+EXTRA.append(("inverse_dynamics", lambda out: ref_inverse_dynamics.compute(out)))
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 

@@ -10,14 +10,20 @@ use crate::{out, Error};
 /// Joint moments along a motion, without muscles (OpenSim's inverse
 /// dynamics).
 ///
-/// The generalized force of every hinge coordinate (N·m), written as
-/// inverse_dynamics.sto and .csv (columns `<coordinate>_moment`, as
-/// OpenSim's). Joints must be hinges or welds (the embedded default
-/// model's spherical joints are refused).
+/// The generalized force of every coordinate (N·m for an angle, N for a
+/// length; for a spherical joint's Euler angles the force conjugate to
+/// their rates), with gravity and optional external loads and constraint
+/// forces left out, as OpenSim's InverseDynamicsTool; written as
+/// inverse_dynamics.sto and .csv (columns `<coordinate>_moment` or
+/// `<coordinate>_force` in multibody-tree order, as OpenSim's).
 #[derive(clap::Args)]
 pub struct Args {
     #[command(flatten)]
     input: Input,
+    /// OpenSim ExternalLoads file (.xml, 4.x) whose forces act on the
+    /// model (e.g. ground reactions); its data file is found beside it.
+    #[arg(long, value_name = "FILE")]
+    external_loads: Option<PathBuf>,
     /// Low-pass cut-off of the coordinates (3rd-order Butterworth, forward
     /// and backward), Hz, or `off`.
     #[arg(long, value_parser = parse_cutoff, default_value = "6")]
@@ -41,17 +47,19 @@ pub fn run(a: Args) -> Result<(), Error> {
     let id = wmido::pipeline::inverse_dynamics::run(
         a.input.model.as_deref(),
         a.input.motion.as_deref(),
+        a.external_loads.as_deref(),
         &pre,
         &a.out,
     )?;
-    for (j, c) in id.coordinates.iter().enumerate() {
+    for (j, (c, rotational)) in id.coordinates.iter().zip(&id.rotational).enumerate() {
         let (lo, hi) = id
             .moments
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), m| {
                 (lo.min(m[j]), hi.max(m[j]))
             });
-        out!("{c}: {lo:.4} to {hi:.4} N·m");
+        let unit = if *rotational { "N·m" } else { "N" };
+        out!("{c}: {lo:.4} to {hi:.4} {unit}");
     }
     out!(
         "{} frames; wrote {}",

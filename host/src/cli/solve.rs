@@ -75,6 +75,11 @@ pub struct Args {
     /// Print nothing but errors (no progress, no summary line, no notes).
     #[arg(long)]
     quiet: bool,
+    /// External loads (OpenSim ExternalLoads .xml): not supported by
+    /// `solve` yet (refused, never ignored); `wmido inverse-dynamics`
+    /// takes them.
+    #[arg(long, value_name = "FILE")]
+    external_loads: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -128,6 +133,12 @@ enum MuscleModelArg {
 
 /// Runs `wmido solve`.
 pub fn run(a: Args) -> Result<(), Error> {
+    if let Some(f) = &a.external_loads {
+        return Err(Error::usage(format!(
+            "--external-loads {}: not supported by solve yet (the loads are not on its Newton–Euler equations); wmido inverse-dynamics --external-loads takes them",
+            f.display()
+        )));
+    }
     let quiet = a.quiet;
     let opts = options(a)?;
     // Ctrl-C stops the march between windows; what was solved is then

@@ -29,6 +29,18 @@ impl Table {
         s
     }
 
+    /// [`Table::to_sto`] with the line `note` (no line break) in the
+    /// header, after `inDegrees`.
+    pub fn to_sto_with_note(&self, note: &str) -> String {
+        let s = self.to_sto();
+        s.replacen("inDegrees=no\n", &format!("inDegrees=no\n{note}\n"), 1)
+    }
+
+    /// [`Table::to_csv`] after the comment line `# note`.
+    pub fn to_csv_with_note(&self, note: &str) -> String {
+        format!("# {note}\n{}", self.to_csv())
+    }
+
     /// The CSV text (`time` first).
     pub fn to_csv(&self) -> String {
         let mut s = csv_header(&self.labels);

@@ -462,6 +462,35 @@ impl FrameStream {
         self.coords.len() == 0
     }
 
+    /// The skeleton the frames are assembled for.
+    pub fn skeleton(&self) -> &crate::biomech::kinematics::Skeleton {
+        self.asm.skeleton()
+    }
+
+    /// The next frame's time (s) and smoothed coordinates `(q, q̇, q̈)`
+    /// (each [`Skeleton::n_q`] long), without assembling it (what
+    /// inverse dynamics needs); `None` after the last. A stream is read
+    /// either by this or by [`FrameStream::next_frame`], not both.
+    ///
+    /// [`Skeleton::n_q`]: crate::biomech::kinematics::Skeleton::n_q
+    ///
+    /// # Errors
+    /// A spool's I/O.
+    #[allow(clippy::type_complexity)]
+    pub fn next_coordinates(
+        &mut self,
+    ) -> Result<Option<(f64, &[f64], &[f64], &[f64])>, PrepareError> {
+        let Some(time) = self
+            .coords
+            .next(&mut self.q, &mut self.qd, &mut self.qdd)
+            .map_err(|e| PrepareError::Spool(e.to_string()))?
+        else {
+            return Ok(None);
+        };
+        self.next += 1;
+        Ok(Some((time, &self.q, &self.qd, &self.qdd)))
+    }
+
     /// The next frame, with its time (s); `None` after the last.
     ///
     /// # Errors

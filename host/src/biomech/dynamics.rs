@@ -1,0 +1,335 @@
+//! Inverse dynamics of the whole skeleton: the generalized force of every
+//! coordinate that, with gravity and the given loads, produces the motion
+//! `(q, q̇, q̈)`, constraint forces left out (OpenSim's
+//! `InverseDynamicsSolver`, Simbody's `calcResidualForceIgnoringConstraints`:
+//! `τ = M(q) q̈ + C(q, q̇) − τ_applied`).
+//!
+//! Written over [`Skeleton::state`] only, never over a joint kind: the
+//! velocities of a state are linear in the speeds, so the state at
+//! `(q, e_i, 0)` gives every body's partial velocities with respect to
+//! speed `i` (its COM's linear velocity `v_b,i` and its angular velocity
+//! `ω_b,i`), and by the principle of virtual power
+//!
+//! `τ_i = Σ_b v_b,i · (m_b (a_b − g) − F_b) + ω_b,i · (I_b α_b + ω_b × I_b ω_b − M_b)`
+//!
+//! where `a_b`, `α_b`, `ω_b` come from the state at `(q, q̇, q̈)`, `I_b` is
+//! the inertia about the COM in ground axes, and `F_b`, `M_b` the applied
+//! load's resultant and moment about the COM. The speeds are the
+//! skeleton's coordinate rates `q̇`, so for a joint whose coordinates are
+//! angles (a spherical joint's three Euler angles) `τ_i` is the
+//! generalized force conjugate to `q̇_i`, not a moment about a fixed axis.
+
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, M3, V3};
+use crate::biomech::kinematics::{BodyState, KinematicsError, Skeleton, SkeletonBody};
+use crate::formats::external_loads::{ExternalForce, ExternalLoads};
+use crate::formats::file_error::FileError;
+
+/// A load on one body at one instant, everything in ground coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyLoad {
+    /// The body, an index into [`Skeleton::bodies`].
+    pub body: usize,
+    /// Where the force acts: a ground position, m.
+    pub point: V3,
+    /// The force, N.
+    pub force: V3,
+    /// A free torque on the body, N·m.
+    pub torque: V3,
+}
+
+/// OpenSim's external loads bound to a skeleton's bodies, to be evaluated
+/// at any time and pose (§10 of `../shared/research/opensim-mechanics.md`):
+/// the force and the torque are given in `force_expressed_in_body` and
+/// turned into ground with its current rotation; the point is given in
+/// `point_expressed_in_body` and moves with it (a point given in ground
+/// stays fixed in ground, one given in the body moves with the body);
+/// without a point the force acts at the body's origin.
+#[derive(Clone, Debug)]
+pub struct AppliedLoads {
+    forces: Vec<(ExternalForce, Frames)>,
+}
+
+/// The bodies of one force: `None` is the ground.
+#[derive(Clone, Copy, Debug)]
+struct Frames {
+    body: usize,
+    force: Option<usize>,
+    point: Option<usize>,
+}
+
+impl AppliedLoads {
+    /// Binds `loads` to the bodies of `skeleton`.
+    ///
+    /// # Errors
+    /// A [`FileError`] naming the loads file, the force's line and the
+    /// property for a body or frame the skeleton does not have (OpenSim
+    /// falls back to ground, with a warning, for an unknown frame; wmido
+    /// refuses it), or a force applied to the ground.
+    pub fn new(skeleton: &Skeleton, loads: &ExternalLoads) -> Result<AppliedLoads, FileError> {
+        let mut forces = Vec::with_capacity(loads.forces.len());
+        for f in &loads.forces {
+            let resolve = |property: &str, name: &str| {
+                skeleton.resolve_body(name).map_err(|_| FileError {
+                    file: loads.file.clone(),
+                    line: f.line,
+                    field: format!("ExternalForce `{}` {property}", f.name),
+                    message: format!(
+                        "no body `{name}` in the model (bodies welded to the ground or massless ones are merged by the .osim import)"
+                    ),
+                })
+            };
+            let body =
+                resolve("applied_to_body", &f.applied_to_body)?.ok_or_else(|| FileError {
+                    file: loads.file.clone(),
+                    line: f.line,
+                    field: format!("ExternalForce `{}` applied_to_body", f.name),
+                    message: "a load on the ground moves nothing".into(),
+                })?;
+            let frames = Frames {
+                body,
+                force: resolve("force_expressed_in_body", &f.force_expressed_in_body)?,
+                point: resolve("point_expressed_in_body", &f.point_expressed_in_body)?,
+            };
+            forces.push((f.clone(), frames));
+        }
+        Ok(AppliedLoads { forces })
+    }
+
+    /// The loads at time `t` (s) and the pose `states` (from
+    /// [`Skeleton::state`] of the skeleton they were bound to), one per
+    /// force, in ground coordinates.
+    ///
+    /// # Panics
+    /// If `states` is shorter than that skeleton's bodies.
+    pub fn at(&self, t: f64, states: &[BodyState]) -> Vec<BodyLoad> {
+        let rotate = |frame: Option<usize>, v: V3| match frame {
+            None => v,
+            Some(i) => states[i].direction_to_ground(v),
+        };
+        self.forces
+            .iter()
+            .map(|(f, fr)| {
+                let force = f
+                    .force
+                    .as_ref()
+                    .map_or([0.0; 3], |l| rotate(fr.force, l.at(t)));
+                let torque = f
+                    .torque
+                    .as_ref()
+                    .map_or([0.0; 3], |l| rotate(fr.force, l.at(t)));
+                let point = match &f.point {
+                    Some(p) => {
+                        let local = p.at(t);
+                        match fr.point {
+                            None => local,
+                            Some(i) => states[i].to_ground(local),
+                        }
+                    }
+                    None => states[fr.body].origin,
+                };
+                BodyLoad {
+                    body: fr.body,
+                    point,
+                    force,
+                    torque,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The body's inertia about its COM in ground axes, `R I Rᵀ` (kg·m²).
+fn inertia_in_ground(body: &SkeletonBody, state: &BodyState) -> M3 {
+    let i = body.inertia;
+    let local = [[i[0], 0.0, 0.0], [0.0, i[1], 0.0], [0.0, 0.0, i[2]]];
+    let r = &state.rotation;
+    let rt = [
+        [r[0][0], r[1][0], r[2][0]],
+        [r[0][1], r[1][1], r[2][1]],
+        [r[0][2], r[1][2], r[2][2]],
+    ];
+    mat_mul(&mat_mul(r, &local), &rt)
+}
+
+/// The generalized forces `τ` (one per coordinate, in the skeleton's
+/// coordinate order: N·m for an angle, N for a length) that produce the
+/// motion `q` (rad or m), `qd` (rad/s or m/s), `qdd` (rad/s² or m/s²) under
+/// `gravity` (m/s², ground) and the loads `loads` gives for the pose (the
+/// states of [`Skeleton::state`]; e.g. [`AppliedLoads::at`]), constraints
+/// left out.
+///
+/// # Errors
+/// [`KinematicsError::Length`] or [`KinematicsError::NonFinite`] for `q`,
+/// `qd`, `qdd`; a load naming a body the skeleton does not have is
+/// [`KinematicsError::Length`] with `what = "load body"`.
+pub fn generalized_forces(
+    skeleton: &Skeleton,
+    gravity: V3,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    loads: impl FnOnce(&[BodyState]) -> Vec<BodyLoad>,
+) -> Result<Vec<f64>, KinematicsError> {
+    let bodies = skeleton.bodies();
+    let states = skeleton.state(q, qd, qdd)?;
+    let loads = loads(&states);
+    if let Some(l) = loads.iter().find(|l| l.body >= bodies.len()) {
+        return Err(KinematicsError::Length {
+            what: "load body",
+            expected: bodies.len(),
+            got: l.body,
+        });
+    }
+    // the residual wrench of each body at its COM: inertial minus applied
+    let mut wrench: Vec<(V3, V3)> = bodies
+        .iter()
+        .zip(&states)
+        .map(|(b, s)| {
+            let inertia = inertia_in_ground(b, s);
+            let force = scale(b.mass, sub(s.com_acc, gravity));
+            let moment = add(
+                mat_vec(&inertia, s.alpha),
+                cross(s.omega, mat_vec(&inertia, s.omega)),
+            );
+            (force, moment)
+        })
+        .collect();
+    for l in &loads {
+        let (f, m) = &mut wrench[l.body];
+        let arm = sub(l.point, states[l.body].com);
+        *f = sub(*f, l.force);
+        *m = sub(sub(*m, cross(arm, l.force)), l.torque);
+    }
+    let n = skeleton.n_q();
+    let zeros = vec![0.0; n];
+    let mut unit = vec![0.0; n];
+    let mut tau = Vec::with_capacity(n);
+    for i in 0..n {
+        unit[i] = 1.0;
+        let partial = skeleton.state(q, &unit, &zeros)?;
+        unit[i] = 0.0;
+        let t = partial.iter().zip(&wrench).fold(0.0, |t, (p, (f, m))| {
+            t + dot(p.com_vel, *f) + dot(p.omega, *m)
+        });
+        tau.push(t);
+    }
+    Ok(tau)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::default_model;
+
+    /// A pendulum (one hinge about z, COM at distance `l` below the pivot)
+    /// against its analytic moment `(I_z + m l²) θ̈ + m g l sin θ`.
+    #[test]
+    fn a_pendulum_matches_its_equation_of_motion() {
+        let text = r#"
+[model]
+name = "pendulum"
+gravity = [0.0, -9.81, 0.0]
+
+[[body]]
+name = "rod"
+mass = 2.0
+com = [0.0, -0.4, 0.0]
+inertia = [0.05, 0.03, 0.07]
+
+[[joint]]
+name = "pivot"
+kind = "hinge"
+parent = "ground"
+child = "rod"
+parent_location = [0.0, 1.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["theta"]
+"#;
+        let model = crate::formats::model::parse_model(text, "pendulum.toml").unwrap();
+        let sk = Skeleton::new(&model).unwrap();
+        let (m, l, iz, g) = (2.0, 0.4, 0.07, 9.81);
+        for &(th, thd, thdd) in &[(0.3, 1.2, -2.0), (-1.1, -0.4, 3.5), (2.0, 0.0, 0.0)] {
+            let tau =
+                generalized_forces(&sk, [0.0, -g, 0.0], &[th], &[thd], &[thdd], |_| Vec::new())
+                    .unwrap();
+            let want = (iz + m * l * l) * thdd + m * g * l * f64::sin(th);
+            assert!(
+                (tau[0] - want).abs() < 1e-12 * want.abs().max(1.0),
+                "{tau:?} vs {want}"
+            );
+        }
+        // a horizontal force F at the tip (distance 2l) adds −F·2l·cos θ
+        let tip = |th: f64| [2.0 * l * f64::sin(th), 1.0 - 2.0 * l * f64::cos(th), 0.0];
+        let th = 0.7;
+        let load = BodyLoad {
+            body: 0,
+            point: tip(th),
+            force: [5.0, 0.0, 0.0],
+            torque: [0.0, 0.0, 0.25],
+        };
+        let tau =
+            generalized_forces(&sk, [0.0, -g, 0.0], &[th], &[0.0], &[0.0], |_| vec![load]).unwrap();
+        let want = m * g * l * f64::sin(th) - 5.0 * 2.0 * l * f64::cos(th) - 0.25;
+        assert!((tau[0] - want).abs() < 1e-12, "{} vs {want}", tau[0]);
+    }
+
+    /// The default model (spherical joints): the power balance `Σ τ_i q̇_i =
+    /// dT/dt + d(potential)/dt`, with the kinetic energy `T` and the
+    /// potential `−Σ m g·c` differentiated by central differences along a
+    /// smooth motion (an independent route: no partial velocities).
+    #[test]
+    fn the_default_model_balances_power() {
+        let model = default_model::load().unwrap().0;
+        let sk = Skeleton::new(&model).unwrap();
+        let g = model.model.gravity.value();
+        let n = sk.n_q();
+        let motion = |t: f64| -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+            let mut q = vec![0.0; n];
+            let mut qd = vec![0.0; n];
+            let mut qdd = vec![0.0; n];
+            for k in 0..n {
+                let (a, w, p) = (0.3 + 0.05 * k as f64, 1.0 + 0.37 * k as f64, 0.2 * k as f64);
+                q[k] = a * f64::sin(w * t + p);
+                qd[k] = a * w * f64::cos(w * t + p);
+                qdd[k] = -a * w * w * f64::sin(w * t + p);
+            }
+            (q, qd, qdd)
+        };
+        let energy = |t: f64| -> f64 {
+            let (q, qd, qdd) = motion(t);
+            let st = sk.state(&q, &qd, &qdd).unwrap();
+            sk.bodies().iter().zip(&st).fold(0.0, |e, (b, s)| {
+                let iw = mat_vec(&inertia_in_ground(b, s), s.omega);
+                e + 0.5 * b.mass * dot(s.com_vel, s.com_vel) + 0.5 * dot(s.omega, iw)
+                    - b.mass * dot(g, s.com)
+            })
+        };
+        let h = 1e-4;
+        for &t in &[0.1, 0.8, 1.7] {
+            let (q, qd, qdd) = motion(t);
+            let tau = generalized_forces(&sk, g, &q, &qd, &qdd, |_| Vec::new()).unwrap();
+            let power: f64 = tau.iter().zip(&qd).map(|(a, b)| a * b).sum();
+            let de = (energy(t + h) - energy(t - h)) / (2.0 * h);
+            assert!(
+                (power - de).abs() < 1e-6 * power.abs().max(1.0),
+                "t = {t}: power {power}, dE/dt {de}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_load_on_an_unknown_body_is_an_error() {
+        let model = default_model::load().unwrap().0;
+        let sk = Skeleton::new(&model).unwrap();
+        let n = sk.n_q();
+        let load = BodyLoad {
+            body: sk.n_bodies(),
+            point: [0.0; 3],
+            force: [0.0; 3],
+            torque: [0.0; 3],
+        };
+        let z = vec![0.0; n];
+        assert!(generalized_forces(&sk, [0.0; 3], &z, &z, &z, |_| vec![load]).is_err());
+    }
+}
