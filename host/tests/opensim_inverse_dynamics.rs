@@ -5,12 +5,12 @@
 //!
 //! The references are computed by OpenSim 4.6 (`opensim/ref_inverse_dynamics.py`,
 //! committed under `tests/opensim_ref/inverse_dynamics/`); the models stay
-//! in `$WMIDO_OPENSIM_DATA` (default `../shared/opensim`). Models the
-//! `.osim` import cannot read yet (thoracoscapular, gait10dof18musc,
-//! Rajagopal: their joints, splines and constraints, branch `joints`, and
-//! their Millard muscles) have their test written and `#[ignore]`d with
-//! that reason (run them with `--ignored`: they fail at the import), to be
-//! run when that work is merged.
+//! in `$WMIDO_OPENSIM_DATA` (default `../shared/opensim`), read as
+//! skeletons (`read_osim_skeleton`: their muscles do not enter inverse
+//! dynamics). The states feed OpenSim's `u` as the skeleton's speeds
+//! (coordinate rates for custom joints, angular velocities for the
+//! scapulothoracic joint's first three), locked coordinates unlocked as
+//! OpenSim's solver takes them.
 
 mod common;
 
@@ -21,7 +21,7 @@ use wmido::biomech::kinematics::Skeleton;
 use wmido::formats::external_loads::{read_external_loads, LoadCurve};
 use wmido::formats::model::ModelFile;
 use wmido::formats::motion::read_motion;
-use wmido::formats::osim::{read_osim, to_model_file};
+use wmido::formats::osim::{read_osim_skeleton, to_model_file};
 use wmido::pipeline::inverse_dynamics::inverse_dynamics;
 use wmido::pipeline::prepare::PrepareOptions;
 use wmido::pipeline::smoothing::Derivatives;
@@ -45,7 +45,7 @@ fn rows(name: &str) -> Vec<Vec<String>> {
 
 fn model(data: &Path, rel: &str) -> ModelFile {
     let path = data.join(rel);
-    let o = read_osim(&path).unwrap_or_else(|e| panic!("{rel}: {e}"));
+    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{rel}: {e}"));
     to_model_file(&o, &path.display().to_string()).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
@@ -81,7 +81,7 @@ fn states(name: &str) -> Vec<State> {
 /// state, after checking the coordinate order and the rotational ones.
 fn check_states(data: &Path, rel: &str, file: &str, loads: Option<&Path>) -> f64 {
     let m = model(data, rel);
-    let sk = Skeleton::new(&m).unwrap();
+    let sk = Skeleton::new(&m).unwrap().unlocked();
     let gravity = m.model.gravity.value();
     let applied = loads.map(|l| AppliedLoads::new(&sk, &read_external_loads(l).unwrap()).unwrap());
     let mut worst = 0.0f64;
@@ -120,7 +120,10 @@ fn check_states(data: &Path, rel: &str, file: &str, loads: Option<&Path>) -> f64
     .unwrap();
     let first = &states(file)[0];
     let names: Vec<&str> = first.coords.iter().map(|c| c.0.as_str()).collect();
-    assert_eq!(id.coordinates, names, "{file}: multibody-tree order");
+    assert_eq!(
+        id.coordinates, names,
+        "{file}: multibody-tree order (OpenSim's u)"
+    );
     for (c, r) in first.coords.iter().zip(&id.rotational) {
         assert_eq!(*r, c.1 == "rotational", "{file}: {} is {}", c.0, c.1);
     }
@@ -277,7 +280,6 @@ fn load_curves_match_opensims_functions() {
 }
 
 #[test]
-#[ignore = "the .osim import cannot read the thoracoscapular model yet (ScapulothoracicJoint, locked coordinates, PointConstraint: branch `joints`; Millard2012EquilibriumMuscle); its ScapulothoracicJoint speeds are then to be mapped from OpenSim's u"]
 fn thoracoscapular_random_states_match_opensim() {
     let Some(data) = common::opensim_data() else {
         return;
@@ -291,7 +293,6 @@ fn thoracoscapular_random_states_match_opensim() {
 }
 
 #[test]
-#[ignore = "the .osim import cannot read gait10dof18musc yet (SimmSpline knee translations: branch `joints`; Millard2012EquilibriumMuscle)"]
 fn gait10dof18musc_random_states_match_opensim() {
     let Some(data) = common::opensim_data() else {
         return;
@@ -305,7 +306,6 @@ fn gait10dof18musc_random_states_match_opensim() {
 }
 
 #[test]
-#[ignore = "the .osim import cannot read Rajagopal2016 yet (SimmSpline walker knee, UniversalJoint, locked coordinates, couplers: branch `joints`; Millard2012EquilibriumMuscle, CoordinateActuator)"]
 fn rajagopal_random_states_match_opensim() {
     let Some(data) = common::opensim_data() else {
         return;
@@ -323,7 +323,6 @@ fn rajagopal_random_states_match_opensim() {
 /// muscles excluded) against the committed subject01_walk_ID.sto, which
 /// opensim/ref_inverse_dynamics.py reproduces to 1e-4 (gait_walk_check.csv).
 #[test]
-#[ignore = "the .osim import cannot read gait10dof18musc yet (SimmSpline knee translations: branch `joints`; Millard2012EquilibriumMuscle)"]
 fn gait_trial_with_ground_reactions_matches_opensim() {
     let Some(data) = common::opensim_data() else {
         return;
@@ -345,6 +344,23 @@ fn gait_trial_with_ground_reactions_matches_opensim() {
     .unwrap();
     let reference = read_motion(&d.join("subject01_walk_ID.sto")).unwrap();
     let table = id.table();
+    // OpenSim 4.6's order (the committed file, from an older OpenSim, has
+    // them depth-first: compared by name)
+    assert_eq!(
+        table.labels,
+        [
+            "pelvis_tilt_moment",
+            "pelvis_tx_force",
+            "pelvis_ty_force",
+            "hip_flexion_r_moment",
+            "hip_flexion_l_moment",
+            "lumbar_extension_moment",
+            "knee_angle_r_moment",
+            "knee_angle_l_moment",
+            "ankle_angle_r_moment",
+            "ankle_angle_l_moment"
+        ]
+    );
     for (j, label) in table.labels.iter().enumerate() {
         let want = reference
             .column(label)

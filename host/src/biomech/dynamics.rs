@@ -15,14 +15,17 @@
 //! where `a_b`, `α_b`, `ω_b` come from the state at `(q, q̇, q̈)`, `I_b` is
 //! the inertia about the COM in ground axes, and `F_b`, `M_b` the applied
 //! load's resultant and moment about the COM. The speeds are the
-//! skeleton's coordinate rates `q̇`, so for a joint whose coordinates are
-//! angles (a spherical joint's three Euler angles) `τ_i` is the
-//! generalized force conjugate to `q̇_i`, not a moment about a fixed axis.
+//! skeleton's (OpenSim's `u`, see [`JointMotion`]): coordinate rates `q̇`
+//! for hinge, spherical and custom joints, so for a spherical joint's
+//! three Euler angles `τ_i` is the generalized force conjugate to `q̇_i`,
+//! not a moment about a fixed axis; angular velocities for ball, free and
+//! scapulothoracic joints, as Simbody's mobilities.
 
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, M3, V3};
-use crate::biomech::kinematics::{BodyState, KinematicsError, Skeleton, SkeletonBody};
+use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton, SkeletonBody};
 use crate::formats::external_loads::{ExternalForce, ExternalLoads};
 use crate::formats::file_error::FileError;
+use crate::formats::function::Function;
 
 /// A load on one body at one instant, everything in ground coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,10 +141,11 @@ impl AppliedLoads {
     }
 }
 
-/// The body's inertia about its COM in ground axes, `R I Rᵀ` (kg·m²).
+/// The body's inertia about its COM in ground axes, `R I Rᵀ` (kg·m²),
+/// `I` the tensor in body axes from its moments and products.
 fn inertia_in_ground(body: &SkeletonBody, state: &BodyState) -> M3 {
-    let i = body.inertia;
-    let local = [[i[0], 0.0, 0.0], [0.0, i[1], 0.0], [0.0, 0.0, i[2]]];
+    let (i, [xy, xz, yz]) = (body.inertia, body.products);
+    let local = [[i[0], xy, xz], [xy, i[1], yz], [xz, yz, i[2]]];
     let r = &state.rotation;
     let rt = [
         [r[0][0], r[1][0], r[2][0]],
@@ -149,6 +153,77 @@ fn inertia_in_ground(body: &SkeletonBody, state: &BodyState) -> M3 {
         [r[0][2], r[1][2], r[2][2]],
     ];
     mat_mul(&mat_mul(r, &local), &rt)
+}
+
+/// What a coordinate is, as OpenSim's `Coordinate::MotionType`: it names
+/// inverse dynamics' columns (`_moment` for rotational, `_force` for every
+/// other) and says which motion columns are converted from degrees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MotionType {
+    /// An angle, rad.
+    Rotational,
+    /// A length, m.
+    Translational,
+    /// Neither purely (a custom joint's axis driven through a function
+    /// other than `±q`).
+    Coupled,
+    /// Driving no axis.
+    Undefined,
+}
+
+/// The motion type of every coordinate, by index: rotational for hinge,
+/// spherical, ball and scapulothoracic joints; a free joint's rotations
+/// then translations; for a custom joint OpenSim's rule
+/// (`CustomJoint::constructCoordinates`): over the six axes in order, an
+/// axis driven by the coordinate through a linear function of slope ±1
+/// makes it rotational (axes 1–3) or translational (axes 4–6), the last
+/// such axis winning; driven otherwise, it is coupled unless an earlier
+/// axis decided.
+pub fn motion_types(skeleton: &Skeleton) -> Vec<MotionType> {
+    let mut out = vec![MotionType::Undefined; skeleton.n_q()];
+    for b in skeleton.bodies() {
+        let r = b.joint.coordinates.clone();
+        match &b.joint.motion {
+            JointMotion::Hinge { .. }
+            | JointMotion::Spherical { .. }
+            | JointMotion::Ball
+            | JointMotion::Scapulothoracic { .. } => {
+                out[r].fill(MotionType::Rotational);
+            }
+            JointMotion::Free => {
+                for (k, i) in r.enumerate() {
+                    out[i] = if k < 3 {
+                        MotionType::Rotational
+                    } else {
+                        MotionType::Translational
+                    };
+                }
+            }
+            JointMotion::Weld => {}
+            JointMotion::Custom(axes) => {
+                for (k, i) in r.enumerate() {
+                    let mut mt = MotionType::Undefined;
+                    for (j, a) in axes.iter().enumerate() {
+                        if a.mobility != Some(k) {
+                            continue;
+                        }
+                        let pure = matches!(a.function, Function::Linear { slope, .. } if slope.abs() == 1.0);
+                        if pure {
+                            mt = if j < 3 {
+                                MotionType::Rotational
+                            } else {
+                                MotionType::Translational
+                            };
+                        } else if mt == MotionType::Undefined {
+                            mt = MotionType::Coupled;
+                        }
+                    }
+                    out[i] = mt;
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The generalized forces `τ` (one per coordinate, in the skeleton's

@@ -53,8 +53,15 @@ pub(crate) struct Located {
     pub(crate) motion_name: String,
 }
 
-/// Reads the model (`None`: the embedded default) and finds its motion.
-pub(crate) fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Located, String> {
+/// Reads the model (`None`: the embedded default) and finds its motion;
+/// `skeleton_only`: an `.osim` model's skeleton alone
+/// ([`crate::formats::osim::read_osim_skeleton`], forces and constraints
+/// other than couplers listed as ignored).
+pub(crate) fn locate(
+    model: Option<&Path>,
+    motion: Option<&Path>,
+    skeleton_only: bool,
+) -> Result<Located, String> {
     let Some(model) = model else {
         let (m, _) = crate::formats::default_model::load()?;
         return Ok(Located {
@@ -77,7 +84,12 @@ pub(crate) fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Loca
     };
     let m = if osim {
         let file = model_path.display().to_string();
-        let o = crate::formats::osim::read_osim(&model_path).map_err(|e| e.to_string())?;
+        let o = if skeleton_only {
+            crate::formats::osim::read_osim_skeleton(&model_path)
+        } else {
+            crate::formats::osim::read_osim(&model_path)
+        }
+        .map_err(|e| e.to_string())?;
         for note in &o.ignored {
             eprintln!("{file}: ignored (no effect on inverse methods): {note}");
         }
@@ -110,7 +122,24 @@ pub(crate) fn locate(model: Option<&Path>, motion: Option<&Path>) -> Result<Loca
 /// # Errors
 /// A one-line message naming the file and the problem.
 pub fn load(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
-    let l = locate(model, motion)?;
+    load_with(model, motion, false)
+}
+
+/// [`load`] with an `.osim` model's skeleton alone (for inverse dynamics:
+/// its muscles and other forces are not read).
+///
+/// # Errors
+/// As [`load`].
+pub fn load_skeleton(model: Option<&Path>, motion: Option<&Path>) -> Result<Input, String> {
+    load_with(model, motion, true)
+}
+
+fn load_with(
+    model: Option<&Path>,
+    motion: Option<&Path>,
+    skeleton_only: bool,
+) -> Result<Input, String> {
+    let l = locate(model, motion, skeleton_only)?;
     let motion = match &l.motion {
         Some(p) => read_motion(p).map_err(|e| e.to_string())?,
         None => crate::formats::default_model::load()?.1,

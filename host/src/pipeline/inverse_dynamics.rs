@@ -8,13 +8,13 @@
 
 use std::path::Path;
 
-use crate::biomech::dynamics::{generalized_forces, AppliedLoads};
-use crate::biomech::kinematics::{JointMotion, Skeleton};
+use crate::biomech::dynamics::{generalized_forces, motion_types, AppliedLoads, MotionType};
+use crate::biomech::kinematics::Skeleton;
 use crate::formats::external_loads::{read_external_loads, ExternalLoads};
 use crate::formats::model::ModelFile;
 use crate::formats::motion::Motion;
 use crate::formats::spool::Storage;
-use crate::pipeline::prepare::{FrameStream, PrepareOptions};
+use crate::pipeline::prepare::{CoordinateStream, PrepareError, PrepareOptions};
 
 /// The header line of the outputs: what the numbers leave out.
 pub const NOTE: &str = "generalized forces conjugate to the coordinates' rates (Euler-angle rates for a spherical joint); constraint forces left out as in OpenSim's InverseDynamicsSolver (locked and coupled coordinates each get their own residual)";
@@ -22,9 +22,8 @@ pub const NOTE: &str = "generalized forces conjugate to the coordinates' rates (
 /// Generalized forces over a recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointMoments {
-    /// The coordinates, in multibody-tree order (the skeleton's bodies,
-    /// parents first, each joint's coordinates in its order), as OpenSim's
-    /// inverse dynamics writes them.
+    /// The coordinates, in multibody-tree order as OpenSim 4's inverse
+    /// dynamics writes them (see `tree_order`).
     pub coordinates: Vec<String>,
     /// Whether each is an angle (`<coordinate>_moment`, N·m) rather than a
     /// length (`<coordinate>_force`, N).
@@ -36,18 +35,32 @@ pub struct JointMoments {
     pub moments: Vec<Vec<f64>>,
 }
 
-/// The skeleton's coordinates in multibody-tree order: their indices
-/// and whether each is rotational.
-fn tree_order(skeleton: &Skeleton) -> Vec<(usize, bool)> {
-    let mut out = Vec::with_capacity(skeleton.n_q());
-    for b in skeleton.bodies() {
-        let rotational = match b.joint.motion {
-            JointMotion::Hinge { .. } | JointMotion::Spherical { .. } => true,
-            JointMotion::Weld => false,
-        };
-        out.extend(b.joint.coordinates.clone().map(|i| (i, rotational)));
+/// The skeleton's coordinates in Simbody's multibody-tree order, as
+/// OpenSim 4's inverse dynamics writes them (the order of the state's
+/// `u`): the bodies by level (the ground's children first, then theirs…),
+/// within a level by their joints' order in the model file, each joint's
+/// coordinates in its order (Simbody's `MultibodyGraphMaker::growTree`).
+/// Their indices and whether each is rotational.
+///
+/// The levels are the skeleton's: a body the `.osim` import merged (welded
+/// to the ground, or massless) no longer counts, which can reorder bodies
+/// of different levels' branches against OpenSim's.
+fn tree_order(skeleton: &Skeleton, model: &ModelFile) -> Vec<(usize, bool)> {
+    let types = motion_types(skeleton);
+    let bodies = skeleton.bodies();
+    let mut level = vec![0usize; bodies.len()];
+    for (i, b) in bodies.iter().enumerate() {
+        // parents come first
+        level[i] = b.joint.parent.map_or(1, |p| level[p] + 1);
     }
-    out
+    let joint_index = |name: &str| model.joint.iter().position(|j| j.name.get_ref() == name);
+    let mut order: Vec<usize> = (0..bodies.len()).collect();
+    order.sort_by_key(|&i| (level[i], joint_index(&bodies[i].joint.name), i));
+    order
+        .into_iter()
+        .flat_map(|i| bodies[i].joint.coordinates.clone())
+        .map(|i| (i, types[i] == MotionType::Rotational))
+        .collect()
 }
 
 /// [`inverse_dynamics`] without external loads.
@@ -75,21 +88,21 @@ pub fn inverse_dynamics(
     preprocessing: &PrepareOptions,
     loads: Option<&ExternalLoads>,
 ) -> Result<JointMoments, String> {
-    let options = PrepareOptions {
-        reserves: None,
-        ..*preprocessing
-    };
-    let (_, mut stream) = FrameStream::new(model, motion.rows(), &options, Storage::MEMORY)
-        .map_err(|e| e.to_string())?;
-    let skeleton = stream.skeleton().clone();
+    // OpenSim's solver takes a locked coordinate's value as given
+    let skeleton = Skeleton::new(model)
+        .map_err(|e| PrepareError::Kinematics(e).to_string())?
+        .unlocked();
+    let mut stream =
+        CoordinateStream::new(&skeleton, motion.rows(), preprocessing, Storage::MEMORY)
+            .map_err(|e| e.to_string())?;
     let applied = loads
         .map(|l| AppliedLoads::new(&skeleton, l))
         .transpose()
         .map_err(|e| e.to_string())?;
-    let order = tree_order(&skeleton);
+    let order = tree_order(&skeleton, model);
     let gravity = model.model.gravity.value();
     let (mut time, mut moments) = (Vec::new(), Vec::new());
-    while let Some((t, q, qd, qdd)) = stream.next_coordinates().map_err(|e| e.to_string())? {
+    while let Some((t, q, qd, qdd)) = stream.next_frame().map_err(|e| e.to_string())? {
         let tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
             applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states))
         })
@@ -125,8 +138,9 @@ impl JointMoments {
     }
 }
 
-/// `wmido inverse-dynamics`: reads the model (`None`: the embedded default)
-/// and motion as [`crate::pipeline::input::load`] does, and the external
+/// `wmido inverse-dynamics`: reads the model (`None`: the embedded default;
+/// an `.osim` file's skeleton alone) and motion as
+/// [`crate::pipeline::input::load_skeleton`] does, and the external
 /// loads file if given (its notes printed to stderr), computes the
 /// generalized forces and writes `inverse_dynamics.sto` and `.csv` into
 /// `out` (each complete or not at all; both say in their header that
@@ -141,7 +155,7 @@ pub fn run(
     preprocessing: &PrepareOptions,
     out: &Path,
 ) -> Result<JointMoments, String> {
-    let input = crate::pipeline::input::load(model, motion)?;
+    let input = crate::pipeline::input::load_skeleton(model, motion)?;
     let loads = external_loads
         .map(read_external_loads)
         .transpose()

@@ -136,7 +136,7 @@ pub struct Summary {
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let input = locate(opts.model.as_deref(), opts.motion.as_deref())?;
+    let input = locate(opts.model.as_deref(), opts.motion.as_deref(), false)?;
     let options = PrepareOptions {
         reserves: opts.reserves,
         force_model: opts.force_model,
