@@ -18,7 +18,8 @@ use std::path::{Path, PathBuf};
 
 use wmido::biomech::dynamics::{generalized_forces, AppliedLoads};
 use wmido::biomech::kinematics::Skeleton;
-use wmido::formats::external_loads::{read_external_loads, LoadCurve};
+use wmido::formats::external_loads::{load_curve, read_external_loads};
+use wmido::formats::function::Function;
 use wmido::formats::model::ModelFile;
 use wmido::formats::motion::read_motion;
 use wmido::formats::osim::{read_osim_skeleton, to_model_file};
@@ -235,7 +236,7 @@ fn cli_applies_external_loads() {
 }
 
 /// OpenSim's GCVSpline(3) (error variance 0) and PiecewiseLinearFunction,
-/// inside and beyond the samples, against [`LoadCurve`].
+/// inside and beyond the samples, against [`load_curve`]'s functions.
 #[test]
 fn load_curves_match_opensims_functions() {
     let x = [0.0, 0.1, 0.25, 0.3, 0.45, 0.6, 0.7];
@@ -249,18 +250,15 @@ fn load_curves_match_opensims_functions() {
         let t: f64 = r[1].parse().unwrap();
         let (v, d): (f64, f64) = (r[2].parse().unwrap(), r[3].parse().unwrap());
         let c = if r[0] == "gcv3" {
-            LoadCurve::new(&x, &y)
+            load_curve(&x, &y).unwrap()
         } else {
-            LoadCurve::PiecewiseLinear {
-                x: x[..n].to_vec(),
-                y: y[..n].to_vec(),
-            }
+            Function::piecewise_linear(x[..n].to_vec(), y[..n].to_vec()).unwrap()
         };
         // what ExternalForce makes of n samples
-        let made = LoadCurve::new(&x[..n], &y[..n]);
-        assert_eq!(n < 4, matches!(made, LoadCurve::PiecewiseLinear { .. }));
-        assert_eq!(n >= 4, matches!(made, LoadCurve::NaturalCubic { .. }));
-        let (ov, od) = c.eval(t);
+        let made = load_curve(&x[..n], &y[..n]).unwrap();
+        assert_eq!(n < 4, matches!(made, Function::PiecewiseLinear(_)));
+        assert_eq!(n >= 4, matches!(made, Function::GcvSpline(_)));
+        let [ov, od, _] = c.eval(t);
         assert!(
             (ov - v).abs() < 1e-12 * v.abs().max(1.0),
             "{r:?}: value {ov}"

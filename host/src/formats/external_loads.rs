@@ -31,121 +31,25 @@ use std::path::Path;
 use roxmltree::{Document, Node};
 
 use crate::formats::file_error::{read_text, FileError};
+use crate::formats::function::Function;
 use crate::formats::motion::read_motion;
 
-/// One component of a load as a function of time (s).
-#[derive(Clone, Debug, PartialEq)]
-pub enum LoadCurve {
-    /// One sample.
-    Constant(f64),
-    /// Two or three samples: linear between them and beyond the ends along
-    /// the end segments.
-    PiecewiseLinear {
-        /// Sample times, s, strictly increasing.
-        x: Vec<f64>,
-        /// Values.
-        y: Vec<f64>,
-    },
-    /// Four or more samples: the natural cubic spline through them, linear
-    /// beyond the ends with the end slopes.
-    NaturalCubic {
-        /// Sample times, s, strictly increasing.
-        x: Vec<f64>,
-        /// Values.
-        y: Vec<f64>,
-        /// The spline's second derivative at each sample (0 at both ends).
-        m: Vec<f64>,
-    },
-}
-
-impl LoadCurve {
-    /// The curve OpenSim's `ExternalForce` makes of samples `y` at times
-    /// `x` (equal lengths, at least one sample, times strictly increasing:
-    /// the motion reader's guarantees).
-    pub fn new(x: &[f64], y: &[f64]) -> LoadCurve {
-        match x.len() {
-            0 | 1 => LoadCurve::Constant(y.first().copied().unwrap_or(0.0)),
-            2 | 3 => LoadCurve::PiecewiseLinear {
-                x: x.to_vec(),
-                y: y.to_vec(),
-            },
-            _ => LoadCurve::NaturalCubic {
-                x: x.to_vec(),
-                y: y.to_vec(),
-                m: natural_second_derivatives(x, y),
-            },
-        }
+/// One component of a load as a function of time (s), as OpenSim's
+/// `ExternalForce` makes it of `n` samples `y` at times `x`: a
+/// [`Function::Constant`] for 1, a [`Function::piecewise_linear`] for 2–3,
+/// a [`Function::gcv_spline`] of degree 3 (error variance 0: the natural
+/// cubic through the samples, linear beyond them) for 4 or more.
+///
+/// # Errors
+/// No sample, or the function's own (a value that is not finite, times
+/// not increasing).
+pub fn load_curve(x: &[f64], y: &[f64]) -> Result<Function, String> {
+    match x.len() {
+        0 => Err("no samples".into()),
+        1 => Function::constant(y[0]),
+        2 | 3 => Function::piecewise_linear(x.to_vec(), y.to_vec()),
+        _ => Function::gcv_spline(3, x.to_vec(), y.to_vec()),
     }
-
-    /// The value and first derivative (per s) at time `t`.
-    pub fn eval(&self, t: f64) -> (f64, f64) {
-        match self {
-            LoadCurve::Constant(v) => (*v, 0.0),
-            LoadCurve::PiecewiseLinear { x, y } => {
-                let k = segment(x, t);
-                let slope = (y[k + 1] - y[k]) / (x[k + 1] - x[k]);
-                (y[k] + slope * (t - x[k]), slope)
-            }
-            LoadCurve::NaturalCubic { x, y, m } => {
-                let n = x.len();
-                let slope_at = |k: usize, s: f64| -> f64 {
-                    let h = x[k + 1] - x[k];
-                    let (a, b) = ((x[k + 1] - s) / h, (s - x[k]) / h);
-                    (y[k + 1] - y[k]) / h
-                        + h / 6.0 * ((1.0 - 3.0 * a * a) * m[k] - (1.0 - 3.0 * b * b) * m[k + 1])
-                };
-                if t <= x[0] {
-                    let d = slope_at(0, x[0]);
-                    return (y[0] + d * (t - x[0]), d);
-                }
-                if t >= x[n - 1] {
-                    let d = slope_at(n - 2, x[n - 1]);
-                    return (y[n - 1] + d * (t - x[n - 1]), d);
-                }
-                let k = segment(x, t);
-                let h = x[k + 1] - x[k];
-                let (a, b) = ((x[k + 1] - t) / h, (t - x[k]) / h);
-                let v = a * y[k]
-                    + b * y[k + 1]
-                    + h * h / 6.0 * ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]);
-                (v, slope_at(k, t))
-            }
-        }
-    }
-}
-
-/// The segment `[x[k], x[k+1]]` for `t` (the first or last beyond the
-/// ends); `x` has at least two samples.
-fn segment(x: &[f64], t: f64) -> usize {
-    let n = x.len();
-    x[1..n - 1].partition_point(|&v| v <= t)
-}
-
-/// The second derivatives of the natural cubic spline through `(x, y)`
-/// (at least 3 samples): the tridiagonal system of its continuity
-/// conditions with `m_0 = m_{n−1} = 0`, solved by elimination.
-fn natural_second_derivatives(x: &[f64], y: &[f64]) -> Vec<f64> {
-    let n = x.len();
-    let mut m = vec![0.0; n];
-    // interior unknowns 1..n-1: h_{k-1} m_{k-1} + 2(h_{k-1} + h_k) m_k + h_k m_{k+1} = r_k
-    let mut diag = vec![0.0; n];
-    let mut rhs = vec![0.0; n];
-    for k in 1..n - 1 {
-        let (h0, h1) = (x[k] - x[k - 1], x[k + 1] - x[k]);
-        diag[k] = 2.0 * (h0 + h1);
-        rhs[k] = 6.0 * ((y[k + 1] - y[k]) / h1 - (y[k] - y[k - 1]) / h0);
-    }
-    for k in 2..n - 1 {
-        let h = x[k] - x[k - 1];
-        let w = h / diag[k - 1];
-        diag[k] -= w * h;
-        rhs[k] -= w * rhs[k - 1];
-    }
-    for k in (1..n - 1).rev() {
-        let h1 = x[k + 1] - x[k];
-        m[k] = (rhs[k] - h1 * m[k + 1]) / diag[k];
-    }
-    m
 }
 
 /// Three components (x, y, z) of a force, point or torque from three data
@@ -154,14 +58,14 @@ fn natural_second_derivatives(x: &[f64], y: &[f64]) -> Vec<f64> {
 pub struct Load3 {
     /// The columns' labels, in file order (x, y, z).
     pub columns: [String; 3],
-    /// Their curves.
-    pub curves: [LoadCurve; 3],
+    /// Their curves ([`load_curve`]).
+    pub curves: [Function; 3],
 }
 
 impl Load3 {
     /// The value at time `t` (s).
     pub fn at(&self, t: f64) -> [f64; 3] {
-        [0, 1, 2].map(|k| self.curves[k].eval(t).0)
+        [0, 1, 2].map(|k| self.curves[k].eval(t)[0])
     }
 }
 
@@ -373,7 +277,7 @@ pub fn parse_external_loads(
                     "not supported in external loads (only ExternalForce)",
                 ));
             }
-            if let Some(f) = read_force(&r, c, &motion, &mut notes)? {
+            if let Some(f) = read_force(&r, c, &motion, &data_file, &mut notes)? {
                 forces.push(f);
             }
         }
@@ -402,6 +306,7 @@ fn read_force(
     r: &Reader,
     n: Node,
     motion: &crate::formats::motion::Motion,
+    data_file: &str,
     notes: &mut Vec<String>,
 ) -> Result<Option<ExternalForce>, FileError> {
     let name = n.attribute("name").unwrap_or("").to_string();
@@ -476,7 +381,15 @@ fn read_force(
             ));
         }
         let names = [0, 1, 2].map(|k| motion.names[hits[k]].clone());
-        let curves = [0, 1, 2].map(|k| LoadCurve::new(&motion.time, &motion.values[hits[k]]));
+        let curve = |k: usize| {
+            load_curve(&motion.time, &motion.values[hits[k]]).map_err(|e| FileError {
+                file: data_file.to_string(),
+                line: 0,
+                field: names[k].clone(),
+                message: e,
+            })
+        };
+        let curves = [curve(0)?, curve(1)?, curve(2)?];
         Ok(Some(Load3 {
             columns: names,
             curves,
@@ -685,20 +598,30 @@ mod tests {
 
     #[test]
     fn curves_follow_the_number_of_samples() {
-        assert_eq!(LoadCurve::new(&[0.3], &[2.0]).eval(7.0), (2.0, 0.0));
-        let l = LoadCurve::new(&[0.0, 1.0, 3.0], &[1.0, 3.0, 2.0]);
-        assert_eq!(l.eval(0.5), (2.0, 2.0));
-        assert_eq!(l.eval(2.0), (2.5, -0.5));
-        assert_eq!(l.eval(-1.0), (-1.0, 2.0));
-        assert_eq!(l.eval(5.0), (1.0, -0.5));
-        // a natural cubic reproduces a straight line, and through samples
-        // of a cubic it has zero curvature at the ends
+        assert_eq!(
+            load_curve(&[0.3], &[2.0]).unwrap().eval(7.0),
+            [2.0, 0.0, 0.0]
+        );
+        let l = load_curve(&[0.0, 1.0, 3.0], &[1.0, 3.0, 2.0]).unwrap();
+        assert!(matches!(l, Function::PiecewiseLinear(_)));
+        assert_eq!(l.eval(0.5)[..2], [2.0, 2.0]);
+        assert_eq!(l.eval(2.0)[..2], [2.5, -0.5]);
+        // beyond the ends along the end segments
+        assert_eq!(l.eval(-1.0)[..2], [-1.0, 2.0]);
+        assert_eq!(l.eval(5.0)[..2], [1.0, -0.5]);
+        // four samples or more: the natural cubic, which reproduces a line
         let x = [0.0, 0.2, 0.5, 0.9, 1.0];
         let line: Vec<f64> = x.iter().map(|t| 3.0 - 2.0 * t).collect();
-        let c = LoadCurve::new(&x, &line);
+        let c = load_curve(&x, &line).unwrap();
+        assert!(matches!(c, Function::GcvSpline(_)));
         for t in [-0.5, 0.1, 0.7, 1.4] {
-            let (v, d) = c.eval(t);
-            assert!((v - (3.0 - 2.0 * t)).abs() < 1e-14 && (d + 2.0).abs() < 1e-13);
+            let [v, d, _] = c.eval(t);
+            assert!(
+                (v - (3.0 - 2.0 * t)).abs() < 1e-13 && (d + 2.0).abs() < 1e-12,
+                "{t}: {v} {d}"
+            );
         }
+        assert!(load_curve(&[], &[]).is_err());
+        assert!(load_curve(&[0.0, 1.0], &[1.0, f64::NAN]).is_err());
     }
 }
