@@ -82,6 +82,7 @@ fn mso_peak(dir: &std::path::Path, frames: usize, plots: bool) -> usize {
         force_model: Default::default(),
         cutoff_hz: Some(6.0),
         derivatives: Default::default(),
+        external_loads: None,
     };
     let peak = peak_of(|| {
         let s = run(&opts).unwrap();

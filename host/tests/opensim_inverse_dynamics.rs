@@ -233,6 +233,136 @@ fn cli_applies_external_loads() {
         moved > 1.0,
         "the loads change the moments by {moved} N·m at most"
     );
+    // `solve` takes them too (on its Newton–Euler rows: see
+    // newton_euler_rows_carry_the_external_loads): every frame solved
+    let solve = |loads: bool| -> f64 {
+        let out =
+            std::env::temp_dir().join(format!("wmido-so-loads-{loads}-{}", std::process::id()));
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"));
+        cmd.args([
+            "solve",
+            "--method",
+            "so",
+            "--criterion",
+            "sumsq",
+            "--muscle-model",
+            "ideal",
+        ])
+        .args([
+            "--derivatives",
+            "spline",
+            "--reserves",
+            "100",
+            "--quiet",
+            "--model",
+        ])
+        .arg(a.join("arm26.osim"))
+        .arg("--motion")
+        .arg(a.join("arm26_InverseKinematics.mot"))
+        .arg("--out")
+        .arg(&out);
+        if loads {
+            cmd.arg("--external-loads").arg(&xml);
+        }
+        let run = cmd.output().unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        std::fs::remove_dir_all(&out).ok();
+        assert_eq!(
+            (s["frames"].as_u64(), s["infeasible_frames"].as_u64()),
+            (Some(121), Some(0))
+        );
+        s["total_cost"].as_f64().unwrap()
+    };
+    let (with, without) = (solve(true), solve(false));
+    assert!(
+        with > 2.0 * without,
+        "cost {with} with the loads, {without} without"
+    );
+}
+
+/// `solve`'s equations carry the loads, checked by another route than the
+/// partial velocities: arm26's Newton–Euler rows (muscles, ideal, and a
+/// 1 N·m reserve pair about each hinge) with the loads on their right-hand
+/// side, solved for the reactions and the reserves' moments (square: five
+/// reactions and one moment per hinge), give the inverse dynamics with the
+/// loads at every frame.
+#[test]
+fn newton_euler_rows_carry_the_external_loads() {
+    use wmido::biomech::assembly::ForceModel;
+    use wmido::formats::spool::Storage;
+    use wmido::pipeline::prepare::FrameStream;
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let a = data.join("arm26");
+    let path = a.join("arm26.osim");
+    let full = to_model_file(
+        &wmido::formats::osim::read_osim(&path).unwrap(),
+        &path.display().to_string(),
+    )
+    .unwrap();
+    let motion = read_motion(&a.join("arm26_InverseKinematics.mot")).unwrap();
+    let loads = read_external_loads(&reference("arm26_loads.xml")).unwrap();
+    let pre = PrepareOptions {
+        derivatives: Derivatives::QuinticSpline,
+        ..PrepareOptions::default()
+    };
+    let id = inverse_dynamics(&full, &motion, &pre, Some(&loads)).unwrap();
+    let with_reserves = PrepareOptions {
+        reserves: Some(1.0),
+        force_model: ForceModel::Ideal,
+        ..pre
+    };
+    let (problem, stream) =
+        FrameStream::new(&full, motion.rows(), &with_reserves, Storage::MEMORY).unwrap();
+    let mut stream = stream.with_external_loads(&loads).unwrap();
+    let (m, nr, na) = (
+        problem.dims.equations,
+        problem.dims.reactions,
+        problem.dims.bundles,
+    );
+    let muscles = na - problem.reserve_columns;
+    let nt = id.coordinates.len();
+    assert_eq!(nr + nt, m);
+    let (mut t, mut worst) = (0, 0.0f64);
+    while let Some((time, f)) = stream.next_frame().unwrap() {
+        let n = nr + na;
+        let mut mat = nalgebra::DMatrix::<f64>::zeros(m, m);
+        for r in 0..m {
+            for c in 0..nr {
+                mat[(r, c)] = f.eom_mat[r * n + c];
+            }
+            for j in 0..nt {
+                mat[(r, nr + j)] = f.eom_mat[r * n + nr + muscles + 2 * j];
+            }
+        }
+        let x = mat
+            .lu()
+            .solve(&nalgebra::DVector::from_column_slice(&f.eom_rhs))
+            .unwrap();
+        assert_eq!(time, id.time[t]);
+        for j in 0..nt {
+            let e = (x[nr + j] - id.moments[t][j]).abs();
+            assert!(
+                e < 1e-9 * id.moments[t][j].abs().max(1.0),
+                "frame {t} {}: {} vs {}",
+                id.coordinates[j],
+                x[nr + j],
+                id.moments[t][j]
+            );
+            worst = worst.max(e);
+        }
+        t += 1;
+    }
+    assert_eq!(t, id.time.len());
+    eprintln!("Newton–Euler with loads vs inverse dynamics: {worst:.1e} N·m at most");
 }
 
 /// OpenSim's GCVSpline(3) (error variance 0) and PiecewiseLinearFunction,

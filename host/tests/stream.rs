@@ -223,6 +223,7 @@ fn streamed_run_equals_whole_series_run() {
         force_model: Default::default(),
         cutoff_hz: Some(6.0),
         derivatives: Default::default(),
+        external_loads: None,
     })
     .unwrap();
     assert_eq!((s.frames, s.windows, s.interrupted), (701, 140, false));

@@ -21,7 +21,8 @@
 
 use std::fmt;
 
-use crate::biomech::geometry::{cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::dynamics::AppliedLoads;
+use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     FibreState, HillError, HillFactors, MuscleParams,
@@ -241,6 +242,8 @@ pub struct Assembler {
     reserves: Vec<ReserveSpec>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
+    /// External loads on the bodies' rows (none by default).
+    loads: Option<AppliedLoads>,
     /// Reaction layout: first component of each joint, then the contact
     /// forces; and the total.
     reaction_start: Vec<usize>,
@@ -569,10 +572,20 @@ impl Assembler {
             reserves: Vec::new(),
             wrap_objects,
             force_model: ForceModel::Hill,
+            loads: None,
             reaction_start,
             contact_start,
             reactions,
         })
+    }
+
+    /// Puts `loads` (bound to this assembler's [`Assembler::skeleton`]) on
+    /// the right-hand side of the bodies' Newton–Euler rows: each force
+    /// and torque at the time [`Assembler::frame_at`] is given, moved to
+    /// the body's COM.
+    pub fn with_external_loads(mut self, loads: AppliedLoads) -> Self {
+        self.loads = Some(loads);
+        self
     }
 
     /// Uses `model` for the bundles' forces (default [`ForceModel::Hill`]).
@@ -783,12 +796,28 @@ impl Assembler {
     }
 
     /// Assembles the equations at coordinates `q` (rad), rates `qd` and
-    /// accelerations `qdd`.
+    /// accelerations `qdd`; external loads, if any, at time 0 (see
+    /// [`Assembler::frame_at`]).
     ///
     /// # Errors
     /// [`AssemblyError`] naming the stage and, for muscles, the bundle.
     pub fn frame(
         &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<AssembledFrame, AssemblyError> {
+        self.frame_at(0.0, q, qd, qdd)
+    }
+
+    /// [`Assembler::frame`] at `time` (s), the time the external loads are
+    /// taken at.
+    ///
+    /// # Errors
+    /// As [`Assembler::frame`].
+    pub fn frame_at(
+        &self,
+        time: f64,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
@@ -806,6 +835,17 @@ impl Assembler {
             states: &states,
         };
         self.body_rows(&mut eq);
+        if let Some(loads) = &self.loads {
+            // applied: m (a − g) − F = reactions + muscles, likewise the
+            // moments about the COM
+            for l in loads.at(time, &states) {
+                let mo = add(cross(sub(l.point, states[l.body].com), l.force), l.torque);
+                for k in 0..3 {
+                    eq.b[6 * l.body + k] -= l.force[k];
+                    eq.b[6 * l.body + 3 + k] -= mo[k];
+                }
+            }
+        }
         self.contact_rows(&mut eq);
         let mut columns = BundleColumns {
             active_force: Vec::with_capacity(na),

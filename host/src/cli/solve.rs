@@ -75,9 +75,9 @@ pub struct Args {
     /// Print nothing but errors (no progress, no summary line, no notes).
     #[arg(long)]
     quiet: bool,
-    /// External loads (OpenSim ExternalLoads .xml): not supported by
-    /// `solve` yet (refused, never ignored); `wmido inverse-dynamics`
-    /// takes them.
+    /// OpenSim ExternalLoads file (.xml, 4.x) whose forces act on the
+    /// model's bodies (on the Newton–Euler rows' right-hand side); its
+    /// data file is found beside it.
     #[arg(long, value_name = "FILE")]
     external_loads: Option<PathBuf>,
 }
@@ -133,12 +133,6 @@ enum MuscleModelArg {
 
 /// Runs `wmido solve`.
 pub fn run(a: Args) -> Result<(), Error> {
-    if let Some(f) = &a.external_loads {
-        return Err(Error::usage(format!(
-            "--external-loads {}: not supported by solve yet (the loads are not on its Newton–Euler equations); wmido inverse-dynamics --external-loads takes them",
-            f.display()
-        )));
-    }
     let quiet = a.quiet;
     let opts = options(a)?;
     // Ctrl-C stops the march between windows; what was solved is then
@@ -223,6 +217,7 @@ fn options(a: Args) -> Result<SolveOptions, Error> {
         },
         cutoff_hz: a.cutoff_hz.0,
         derivatives: a.derivatives.into(),
+        external_loads: a.external_loads,
     })
 }
 

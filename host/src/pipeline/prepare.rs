@@ -431,6 +431,21 @@ impl FrameStream {
         self.coords.len() == 0
     }
 
+    /// Puts `loads` on the frames' Newton–Euler rows, each at its frame's
+    /// time ([`Assembler::with_external_loads`]).
+    ///
+    /// # Errors
+    /// A load on a body the model does not have, naming the loads file,
+    /// line and property.
+    pub fn with_external_loads(
+        mut self,
+        loads: &crate::formats::external_loads::ExternalLoads,
+    ) -> Result<FrameStream, crate::formats::file_error::FileError> {
+        let applied = crate::biomech::dynamics::AppliedLoads::new(self.asm.skeleton(), loads)?;
+        self.asm = self.asm.with_external_loads(applied);
+        Ok(self)
+    }
+
     /// The next frame, with its time (s); `None` after the last.
     ///
     /// # Errors
@@ -445,7 +460,7 @@ impl FrameStream {
         };
         let frame = self
             .asm
-            .frame(&self.q, &self.qd, &self.qdd)
+            .frame_at(time, &self.q, &self.qd, &self.qdd)
             .map_err(|error| PrepareError::Assembly {
                 frame: self.next,
                 time,

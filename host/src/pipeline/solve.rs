@@ -79,6 +79,9 @@ pub struct SolveOptions {
     pub cutoff_hz: Option<f64>,
     /// How speeds and accelerations are taken.
     pub derivatives: crate::pipeline::smoothing::Derivatives,
+    /// An OpenSim `ExternalLoads` file whose forces act on the bodies
+    /// (`None`: none).
+    pub external_loads: Option<PathBuf>,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -165,6 +168,21 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         ),
     }
     .map_err(prepare_error)?;
+    let stream = match &opts.external_loads {
+        None => stream,
+        Some(path) => {
+            let loads = crate::formats::external_loads::read_external_loads(path)
+                .map_err(|e| e.to_string())?;
+            if !opts.quiet {
+                for n in &loads.notes {
+                    eprintln!("{n}");
+                }
+            }
+            stream
+                .with_external_loads(&loads)
+                .map_err(|e| e.to_string())?
+        }
+    };
     let n = stream.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
