@@ -296,11 +296,8 @@ mod tests {
     use super::*;
     use crate::formats::default_model;
 
-    /// A pendulum (one hinge about z, COM at distance `l` below the pivot)
-    /// against its analytic moment `(I_z + m l²) θ̈ + m g l sin θ`.
-    #[test]
-    fn a_pendulum_matches_its_equation_of_motion() {
-        let text = r#"
+    /// A rod on a hinge about z at (0, 1, 0), its COM 0.4 m below.
+    const PENDULUM: &str = r#"
 [model]
 name = "pendulum"
 gravity = [0.0, -9.81, 0.0]
@@ -321,7 +318,12 @@ child_location = [0.0, 0.0, 0.0]
 axis = [0.0, 0.0, 1.0]
 coordinates = ["theta"]
 "#;
-        let model = crate::formats::model::parse_model(text, "pendulum.toml").unwrap();
+
+    /// A pendulum (one hinge about z, COM at distance `l` below the pivot)
+    /// against its analytic moment `(I_z + m l²) θ̈ + m g l sin θ`.
+    #[test]
+    fn a_pendulum_matches_its_equation_of_motion() {
+        let model = crate::formats::model::parse_model(PENDULUM, "pendulum.toml").unwrap();
         let sk = Skeleton::new(&model).unwrap();
         let (m, l, iz, g) = (2.0, 0.4, 0.07, 9.81);
         for &(th, thd, thdd) in &[(0.3, 1.2, -2.0), (-1.1, -0.4, 3.5), (2.0, 0.0, 0.0)] {
@@ -391,6 +393,70 @@ coordinates = ["theta"]
                 "t = {t}: power {power}, dE/dt {de}"
             );
         }
+    }
+
+    /// The pendulum of the first test with an `ExternalLoads` file: a
+    /// point given in ground stays in ground, one given in the body moves
+    /// with it, the force is turned from its frame, and bodies the model
+    /// lacks are errors naming the file, line and property.
+    #[test]
+    fn loads_follow_their_frames() {
+        use crate::formats::external_loads::parse_external_loads;
+        use crate::formats::motion::Motion;
+        let model = crate::formats::model::parse_model(PENDULUM, "pendulum.toml").unwrap();
+        let sk = Skeleton::new(&model).unwrap();
+        let force = |body: &str, frame: &str, point_frame: &str| {
+            format!(
+                r#"<OpenSimDocument Version="40000"><ExternalLoads name="l"><objects>
+<ExternalForce name="f">
+<applied_to_body>{body}</applied_to_body>
+<force_expressed_in_body>{frame}</force_expressed_in_body>
+<point_expressed_in_body>{point_frame}</point_expressed_in_body>
+<force_identifier>f_</force_identifier>
+<point_identifier>p_</point_identifier>
+</ExternalForce></objects><datafile>d.mot</datafile></ExternalLoads></OpenSimDocument>"#
+            )
+        };
+        let data = || Motion {
+            names: ["f_x", "f_y", "f_z", "p_x", "p_y", "p_z"]
+                .map(String::from)
+                .to_vec(),
+            time: vec![0.0],
+            values: [1.0, 0.0, 0.0, 0.0, -0.8, 0.0].map(|v| vec![v]).to_vec(),
+            in_degrees: false,
+            labels_at: None,
+        };
+        let bind = |xml: String| {
+            let l = parse_external_loads(&xml, "l.xml", |_| Ok(("d.mot".into(), data()))).unwrap();
+            AppliedLoads::new(&sk, &l)
+        };
+        let th = 0.5f64;
+        let st = sk.state(&[th], &[0.0], &[0.0]).unwrap();
+        // in ground: the point (0, −0.8) of ground, the force along ground x
+        let g = bind(force("rod", "ground", "ground")).unwrap().at(0.0, &st);
+        assert_eq!(
+            (g[0].point, g[0].force),
+            ([0.0, -0.8, 0.0], [1.0, 0.0, 0.0])
+        );
+        // in the rod: its point (0, −0.8) below the pivot at (0, 1), turned by θ
+        let b = bind(force("rod", "rod", "rod")).unwrap().at(0.0, &st);
+        let (s, c) = th.sin_cos();
+        let want_p = [0.8 * s, 1.0 - 0.8 * c, 0.0];
+        let want_f = [c, s, 0.0];
+        for k in 0..3 {
+            assert!((b[0].point[k] - want_p[k]).abs() < 1e-15);
+            assert!((b[0].force[k] - want_f[k]).abs() < 1e-15);
+        }
+        let e = bind(force("arm", "ground", "ground")).unwrap_err();
+        assert_eq!((e.file.as_str(), e.line), ("l.xml", 2));
+        assert!(
+            e.field.contains("applied_to_body") && e.message.contains("`arm`"),
+            "{e}"
+        );
+        let e = bind(force("rod", "hand", "ground")).unwrap_err();
+        assert!(e.field.contains("force_expressed_in_body"), "{e}");
+        let e = bind(force("ground", "ground", "ground")).unwrap_err();
+        assert!(e.message.contains("ground"), "{e}");
     }
 
     #[test]

@@ -12,7 +12,7 @@ use crate::{out, Error};
 ///
 /// The generalized force of every coordinate (N·m for an angle, N for a
 /// length; for a spherical joint's Euler angles the force conjugate to
-/// their rates), with gravity and optional external loads and constraint
+/// their rates), with gravity and optional external loads, constraint
 /// forces left out, as OpenSim's InverseDynamicsTool; written as
 /// inverse_dynamics.sto and .csv (columns `<coordinate>_moment` or
 /// `<coordinate>_force` in multibody-tree order, as OpenSim's).
