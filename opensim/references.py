@@ -67,6 +67,10 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 # written there). Each module reuses header() and fmt() from here.
 EXTRA = []
 EXTRA.append(("functions", ref_functions.compute))
+import ref_body_kinematics  # noqa: E402
+EXTRA.append(("body_kinematics", ref_body_kinematics.compute))
+import ref_joints  # noqa: E402
+EXTRA.append(("joints", ref_joints.compute))
 # (the module imports this one for header() and fmt(): called through a
 # lambda, it is complete by the time it runs)
 import ref_inverse_dynamics  # noqa: E402

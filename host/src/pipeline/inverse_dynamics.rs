@@ -102,7 +102,19 @@ pub fn inverse_dynamics(
     let order = tree_order(&skeleton, model);
     let gravity = model.model.gravity.value();
     let (mut time, mut moments) = (Vec::new(), Vec::new());
+    let mut warned = vec![false; skeleton.n_q()];
     while let Some((t, q, qd, qdd)) = stream.next_frame().map_err(|e| e.to_string())? {
+        // as solve does: one warning per coordinate leaving its clamped
+        // range (neither OpenSim's inverse dynamics nor wmido clamps)
+        for (i, x, [lo, hi]) in skeleton.range_violations(q) {
+            if !std::mem::replace(&mut warned[i], true) {
+                eprintln!(
+                    "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {t} s): {x}",
+                    skeleton.coordinate_names()[i],
+                    time.len()
+                );
+            }
+        }
         let tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
             applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states))
         })
