@@ -2,9 +2,12 @@
 //! angle, N for a length) that reproduces the motion without muscles,
 //! OpenSim's `InverseDynamicsTool` output: `τ = M(q) q̈ + C(q, q̇) −
 //! τ_applied` with gravity and the external loads applied and **constraint
-//! forces left out** ([`crate::biomech::dynamics`]). The speeds are the
-//! coordinates' rates, as OpenSim's tool feeds them in (for a spherical
-//! joint's Euler angles, `τ` is conjugate to the angles' rates).
+//! forces left out** ([`crate::biomech::dynamics`]). The forces are those
+//! of the skeleton's speeds `u` (coordinate rates for hinge, custom and
+//! spherical joints, so for a spherical joint's Euler angles `τ` is
+//! conjugate to the angles' rates; angular velocities for ball, free and
+//! scapulothoracic joints), and `u`, `u̇` are the coordinates' first and
+//! second derivatives for every kind, as OpenSim's tool feeds them in.
 
 use std::path::Path;
 
@@ -17,7 +20,7 @@ use crate::formats::spool::Storage;
 use crate::pipeline::prepare::{CoordinateStream, PrepareError, PrepareOptions};
 
 /// The header line of the outputs: what the numbers leave out.
-pub const NOTE: &str = "generalized forces conjugate to the coordinates' rates (Euler-angle rates for a spherical joint); constraint forces left out as in OpenSim's InverseDynamicsSolver (locked and coupled coordinates each get their own residual)";
+pub const NOTE: &str = "generalized forces of the speeds u (coordinate rates, Euler-angle rates for a spherical joint; angular velocities for ball, free and scapulothoracic joints), u and its rate taken from the coordinates' derivatives as OpenSim's tool does; constraint forces left out as in OpenSim's InverseDynamicsSolver (locked and coupled coordinates each get their own residual)";
 
 /// Generalized forces over a recording.
 #[derive(Clone, Debug, PartialEq)]
