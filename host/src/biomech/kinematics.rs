@@ -1224,6 +1224,17 @@ impl Skeleton {
         &self.info
     }
 
+    /// This skeleton with no coordinate locked: [`Skeleton::state`] then
+    /// takes every coordinate as given (inverse dynamics, where OpenSim
+    /// gives a locked coordinate the motion's value and its own residual).
+    pub fn unlocked(&self) -> Skeleton {
+        let mut s = self.clone();
+        for c in &mut s.info {
+            c.locked = false;
+        }
+        s
+    }
+
     /// The couplers, in model-file order.
     pub fn couplers(&self) -> &[Coupler] {
         &self.couplers

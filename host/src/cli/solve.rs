@@ -75,6 +75,11 @@ pub struct Args {
     /// Print nothing but errors (no progress, no summary line, no notes).
     #[arg(long)]
     quiet: bool,
+    /// OpenSim ExternalLoads file (.xml, 4.x) whose forces act on the
+    /// model's bodies (on the Newton–Euler rows' right-hand side); its
+    /// data file is found beside it.
+    #[arg(long, value_name = "FILE")]
+    external_loads: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -212,6 +217,7 @@ fn options(a: Args) -> Result<SolveOptions, Error> {
         },
         cutoff_hz: a.cutoff_hz.0,
         derivatives: a.derivatives.into(),
+        external_loads: a.external_loads,
     })
 }
 

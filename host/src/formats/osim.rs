@@ -656,11 +656,12 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
     parse(text, file, false)
 }
 
-/// Parses the skeleton of an `.osim` file: bodies, joints, coordinates and
-/// coordinate couplers, as [`parse_osim`] reads them; the forces and the
-/// other constraints are not read and are listed in
-/// [`OsimModel::ignored`] as such (a kinematic model: the coordinates must
-/// satisfy those constraints already, as an OpenSim motion does).
+/// Parses the skeleton of an `.osim` file and its muscles' paths: bodies,
+/// joints, coordinates, coordinate couplers and muscles, as [`parse_osim`]
+/// reads them; the other forces and constraints are not read and are
+/// listed in [`OsimModel::ignored`] as such (a kinematic model: the
+/// coordinates must satisfy those constraints already, as an OpenSim
+/// motion does).
 ///
 /// # Errors
 /// As [`parse_osim`] for the parts it reads.
@@ -731,17 +732,15 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                     }
                 }
             }
-            "ForceSet" if skeleton_only => {
-                let n = r.objects(part).len();
-                if n > 0 {
-                    out.ignored
-                        .push(format!("ForceSet ({n} forces, not read: skeleton only)"));
-                }
-            }
             "ForceSet" => {
+                let mut others = 0;
                 for f in r.objects(part) {
                     if !MUSCLES.contains(&f.tag_name().name()) {
-                        r.unsupported(f, "force");
+                        if skeleton_only {
+                            others += 1;
+                        } else {
+                            r.unsupported(f, "force");
+                        }
                         continue;
                     }
                     let applies = r
@@ -755,6 +754,11 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                     if let Some(m) = r.tolerate(read_muscle(&r, f))? {
                         out.muscles.push(m);
                     }
+                }
+                if others > 0 {
+                    out.ignored.push(format!(
+                        "ForceSet: {others} forces other than muscles (not read: skeleton and paths only)"
+                    ));
                 }
             }
             "ConstraintSet" => {

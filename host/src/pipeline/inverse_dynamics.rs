@@ -1,123 +1,151 @@
-//! Inverse dynamics: the generalized force of every coordinate (N·m for a
-//! hinge's angle) that reproduces the motion without muscles, OpenSim's
-//! `InverseDynamicsTool` output.
-//!
-//! From the Newton–Euler rows of [`crate::biomech::assembly`] at each frame: with a
-//! unit couple about each hinge axis (the reserve columns of
-//! [`crate::biomech::assembly::Assembler::with_reserves`] at 1 N·m) next to the
-//! reaction columns, `[A_λ  G] [λ; τ] = b` is square for a tree of hinges
-//! and welds (six rows per body; five reactions and one couple per hinge,
-//! six reactions per weld) and is solved by LU; `τ` is the moment the
-//! parent applies to the child about the joint's axis, which for a hinge
-//! is the generalized force of its angle.
+//! Inverse dynamics: the generalized force of every coordinate (N·m for an
+//! angle, N for a length) that reproduces the motion without muscles,
+//! OpenSim's `InverseDynamicsTool` output: `τ = M(q) q̈ + C(q, q̇) −
+//! τ_applied` with gravity and the external loads applied and **constraint
+//! forces left out** ([`crate::biomech::dynamics`]). The forces are those
+//! of the skeleton's speeds `u` (coordinate rates for hinge, custom and
+//! spherical joints, so for a spherical joint's Euler angles `τ` is
+//! conjugate to the angles' rates; angular velocities for ball, free and
+//! scapulothoracic joints), and `u`, `u̇` are the coordinates' first and
+//! second derivatives for every kind, as OpenSim's tool feeds them in.
 
-use nalgebra::{DMatrix, DVector};
+use std::path::Path;
 
-use crate::biomech::assembly::ForceModel;
-use crate::biomech::kinematics::JointMotion;
+use crate::biomech::dynamics::{generalized_forces, motion_types, AppliedLoads, MotionType};
+use crate::biomech::kinematics::Skeleton;
+use crate::formats::external_loads::{read_external_loads, ExternalLoads};
 use crate::formats::model::ModelFile;
 use crate::formats::motion::Motion;
-use crate::pipeline::prepare::{prepare, PrepareOptions};
+use crate::formats::spool::Storage;
+use crate::pipeline::prepare::{CoordinateStream, PrepareError, PrepareOptions};
 
-/// Joint moments over a recording.
+/// The header line of the outputs: what the numbers leave out.
+pub const NOTE: &str = "generalized forces of the speeds u (coordinate rates, Euler-angle rates for a spherical joint; angular velocities for ball, free and scapulothoracic joints), u and its rate taken from the coordinates' derivatives as OpenSim's tool does; constraint forces left out as in OpenSim's InverseDynamicsSolver (locked and coupled coordinates each get their own residual)";
+
+/// Generalized forces over a recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointMoments {
-    /// The coordinates, in the skeleton's order.
+    /// The coordinates, in multibody-tree order as OpenSim 4's inverse
+    /// dynamics writes them (see `tree_order`).
     pub coordinates: Vec<String>,
+    /// Whether each is an angle (`<coordinate>_moment`, N·m) rather than a
+    /// length (`<coordinate>_force`, N).
+    pub rotational: Vec<bool>,
     /// Frame times, s.
     pub time: Vec<f64>,
     /// `moments[t][j]`: generalized force of coordinate `j` at frame `t`
-    /// (N·m).
+    /// (N·m or N).
     pub moments: Vec<Vec<f64>>,
 }
 
-/// The joint moments of `model` along `motion`, the coordinates smoothed
-/// and differentiated as `preprocessing` says (its reserves and force
-/// model are not used).
+/// The skeleton's coordinates in Simbody's multibody-tree order, as
+/// OpenSim 4's inverse dynamics writes them (the order of the state's
+/// `u`): the bodies by level (the ground's children first, then theirs…),
+/// within a level by their joints' order in the model file, each joint's
+/// coordinates in its order (Simbody's `MultibodyGraphMaker::growTree`).
+/// Their indices and whether each is rotational.
+///
+/// The levels are the skeleton's: a body the `.osim` import merged (welded
+/// to the ground, or massless) no longer counts, which can reorder bodies
+/// of different levels' branches against OpenSim's.
+fn tree_order(skeleton: &Skeleton, model: &ModelFile) -> Vec<(usize, bool)> {
+    let types = motion_types(skeleton);
+    let bodies = skeleton.bodies();
+    let mut level = vec![0usize; bodies.len()];
+    for (i, b) in bodies.iter().enumerate() {
+        // parents come first
+        level[i] = b.joint.parent.map_or(1, |p| level[p] + 1);
+    }
+    let joint_index = |name: &str| model.joint.iter().position(|j| j.name.get_ref() == name);
+    let mut order: Vec<usize> = (0..bodies.len()).collect();
+    order.sort_by_key(|&i| (level[i], joint_index(&bodies[i].joint.name), i));
+    order
+        .into_iter()
+        .flat_map(|i| bodies[i].joint.coordinates.clone())
+        .map(|i| (i, types[i] == MotionType::Rotational))
+        .collect()
+}
+
+/// [`inverse_dynamics`] without external loads.
 ///
 /// # Errors
-/// A one-line message: a joint that is not a hinge or weld, the
-/// preparation's errors, a singular frame.
+/// As [`inverse_dynamics`].
 pub fn joint_moments(
     model: &ModelFile,
     motion: &Motion,
     preprocessing: &PrepareOptions,
 ) -> Result<JointMoments, String> {
-    let options = PrepareOptions {
-        reserves: Some(1.0),
-        force_model: ForceModel::Ideal,
-        ..*preprocessing
-    };
-    let skeleton = crate::biomech::kinematics::Skeleton::new(model).map_err(|e| e.to_string())?;
-    let mut coordinates = Vec::new();
-    for b in skeleton.bodies() {
-        match b.joint.motion {
-            JointMotion::Hinge { .. } => {
-                coordinates.push(skeleton.coordinate_names()[b.joint.coordinates.start].clone())
-            }
-            JointMotion::Weld => {}
-            JointMotion::Spherical { .. } => {
-                return Err(format!(
-                    "joint `{}`: inverse dynamics reports hinge moments only (spherical joint)",
-                    b.joint.name
-                ))
-            }
-            _ => {
-                return Err(format!(
-                    "joint `{}`: {:?} joints are not yet supported by solve",
-                    b.joint.name,
-                    b.joint.motion.kind()
-                ))
-            }
-        }
-    }
-    let prepared = prepare(model, motion, &options).map_err(|e| e.to_string())?;
-    let dims = prepared.dims;
-    let (m, nr, na) = (dims.equations, dims.reactions, dims.bundles);
-    let muscles = na - prepared.reserve_columns;
-    let nt = coordinates.len();
-    if nr + nt != m {
-        return Err(format!(
-            "the equations ({m}) do not match the reactions and hinge moments ({nr} + {nt})"
-        ));
-    }
-    let mut moments = Vec::with_capacity(prepared.frames.len());
-    for (t, f) in prepared.frames.iter().enumerate() {
-        let n = nr + na;
-        let mut a = DMatrix::<f64>::zeros(m, m);
-        for r in 0..m {
-            for c in 0..nr {
-                a[(r, c)] = f.eom_mat[r * n + c];
-            }
-            // the positive column of each reserve pair
-            for j in 0..nt {
-                a[(r, nr + j)] = f.eom_mat[r * n + nr + muscles + 2 * j];
+    inverse_dynamics(model, motion, preprocessing, None)
+}
+
+/// The generalized forces of `model` along `motion` with gravity and
+/// `loads`, the coordinates smoothed and differentiated as `preprocessing`
+/// says (its reserves and force model are not used).
+///
+/// # Errors
+/// A one-line message: the preparation's errors (a missing coordinate, a
+/// smoothing check, the model), a load on a body the model does not have.
+pub fn inverse_dynamics(
+    model: &ModelFile,
+    motion: &Motion,
+    preprocessing: &PrepareOptions,
+    loads: Option<&ExternalLoads>,
+) -> Result<JointMoments, String> {
+    // OpenSim's solver takes a locked coordinate's value as given
+    let skeleton = Skeleton::new(model)
+        .map_err(|e| PrepareError::Kinematics(e).to_string())?
+        .unlocked();
+    let mut stream =
+        CoordinateStream::new(&skeleton, motion.rows(), preprocessing, Storage::MEMORY)
+            .map_err(|e| e.to_string())?;
+    let applied = loads
+        .map(|l| AppliedLoads::new(&skeleton, l))
+        .transpose()
+        .map_err(|e| e.to_string())?;
+    let order = tree_order(&skeleton, model);
+    let gravity = model.model.gravity.value();
+    let (mut time, mut moments) = (Vec::new(), Vec::new());
+    let mut warned = vec![false; skeleton.n_q()];
+    while let Some((t, q, qd, qdd)) = stream.next_frame().map_err(|e| e.to_string())? {
+        // as solve does: one warning per coordinate leaving its clamped
+        // range (neither OpenSim's inverse dynamics nor wmido clamps)
+        for (i, x, [lo, hi]) in skeleton.range_violations(q) {
+            if !std::mem::replace(&mut warned[i], true) {
+                eprintln!(
+                    "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {t} s): {x}",
+                    skeleton.coordinate_names()[i],
+                    time.len()
+                );
             }
         }
-        let b = DVector::from_column_slice(&f.eom_rhs);
-        let x = a
-            .lu()
-            .solve(&b)
-            .ok_or_else(|| format!("frame {t} (t = {} s): singular equations", prepared.time[t]))?;
-        moments.push((0..nt).map(|j| x[nr + j]).collect());
+        let tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
+            applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states))
+        })
+        .map_err(|e| format!("frame {} (t = {t} s): {e}", time.len()))?;
+        time.push(t);
+        moments.push(order.iter().map(|&(i, _)| tau[i]).collect());
     }
+    let names = skeleton.coordinate_names();
     Ok(JointMoments {
-        coordinates,
-        time: prepared.time,
+        coordinates: order.iter().map(|&(i, _)| names[i].clone()).collect(),
+        rotational: order.iter().map(|&(_, r)| r).collect(),
+        time,
         moments,
     })
 }
 
 impl JointMoments {
-    /// The moments as a table with OpenSim's column names
-    /// (`<coordinate>_moment`).
+    /// The generalized forces as a table with OpenSim's column names
+    /// (`<coordinate>_moment` for an angle, `<coordinate>_force`
+    /// otherwise).
     pub fn table(&self) -> crate::formats::output::Table {
         crate::formats::output::Table {
-            name: "Inverse Dynamics".into(),
+            name: "Inverse Dynamics Generalized Forces".into(),
             labels: self
                 .coordinates
                 .iter()
-                .map(|c| format!("{c}_moment"))
+                .zip(&self.rotational)
+                .map(|(c, &r)| format!("{c}_{}", if r { "moment" } else { "force" }))
                 .collect(),
             time: self.time.clone(),
             rows: self.moments.clone(),
@@ -125,25 +153,42 @@ impl JointMoments {
     }
 }
 
-/// `wmido inverse-dynamics`: reads the model (`None`: the embedded default)
-/// and motion as [`crate::pipeline::input::load`] does, computes the joint moments
-/// and writes `inverse_dynamics.sto` and `.csv` into `out` (each complete
-/// or not at all).
+/// `wmido inverse-dynamics`: reads the model (`None`: the embedded default;
+/// an `.osim` file's skeleton alone) and motion as
+/// [`crate::pipeline::input::load_skeleton`] does, and the external
+/// loads file if given (its notes printed to stderr), computes the
+/// generalized forces and writes `inverse_dynamics.sto` and `.csv` into
+/// `out` (each complete or not at all; both say in their header that
+/// constraint forces are left out).
 ///
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(
-    model: Option<&std::path::Path>,
-    motion: Option<&std::path::Path>,
+    model: Option<&Path>,
+    motion: Option<&Path>,
+    external_loads: Option<&Path>,
     preprocessing: &PrepareOptions,
-    out: &std::path::Path,
+    out: &Path,
 ) -> Result<JointMoments, String> {
-    let input = crate::pipeline::input::load(model, motion)?;
-    let id = joint_moments(&input.model, &input.motion, preprocessing)
+    let input = crate::pipeline::input::load_skeleton(model, motion)?;
+    let loads = external_loads
+        .map(read_external_loads)
+        .transpose()
+        .map_err(|e| e.to_string())?;
+    for n in loads.iter().flat_map(|l| &l.notes) {
+        eprintln!("{n}");
+    }
+    let id = inverse_dynamics(&input.model, &input.motion, preprocessing, loads.as_ref())
         .map_err(|e| format!("{}: {e}", input.model_name))?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let table = id.table();
-    crate::formats::output::write_atomic(&out.join("inverse_dynamics.sto"), &table.to_sto())?;
-    crate::formats::output::write_atomic(&out.join("inverse_dynamics.csv"), &table.to_csv())?;
+    crate::formats::output::write_atomic(
+        &out.join("inverse_dynamics.sto"),
+        &table.to_sto_with_note(NOTE),
+    )?;
+    crate::formats::output::write_atomic(
+        &out.join("inverse_dynamics.csv"),
+        &table.to_csv_with_note(NOTE),
+    )?;
     Ok(id)
 }

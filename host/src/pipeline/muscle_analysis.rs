@@ -85,7 +85,7 @@ pub fn run(
     preprocessing: &PrepareOptions,
     out: &Path,
 ) -> Result<Written, String> {
-    let located = crate::pipeline::input::locate(model, motion)?;
+    let located = crate::pipeline::input::locate(model, motion, true)?;
     let options = PrepareOptions {
         reserves: None,
         ..*preprocessing

@@ -409,39 +409,8 @@ impl FrameStream {
         if let Some(strength) = options.reserves {
             asm = asm.with_reserves(strength);
         }
-        let names = asm.skeleton().coordinate_names().to_vec();
-        let nq = names.len();
-        let columns = match_columns(&names, rows.names());
-        let cols = columns.cols.clone();
-        if !columns.speeds.is_empty() {
-            eprintln!(
-                "{}: ignored: {} speed column{} ({} …): wmido differentiates the coordinates",
-                if rows.file().is_empty() {
-                    "motion"
-                } else {
-                    rows.file()
-                },
-                columns.speeds.len(),
-                if columns.speeds.len() == 1 { "" } else { "s" },
-                columns.speeds[0]
-            );
-        }
-        let mismatch = columns.mismatch(&names, rows.file(), rows.labels_line());
-        let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
-        let mut read = read_rows(&mut rows, &cols, storage)?;
-        let filter = check_coordinates(&names, &cols, &mut read, options, mismatch)?;
-        let n = read.frames;
-        let coords = match options.derivatives {
-            Derivatives::Differences => Coords::Stream(Box::new(
-                SmoothedStream::new(
-                    read.raw,
-                    filter.as_ref().map(|c| (c, smoothing_pad(n))),
-                    storage,
-                )
-                .map_err(spool)?,
-            )),
-            Derivatives::QuinticSpline => spline_coords(read.raw, n, &names, options)?,
-        };
+        let nq = asm.skeleton().n_q();
+        let coords = smoothed_coordinates(asm.skeleton(), &mut rows, options, storage)?;
         let problem = Problem::new(&asm, model_criterion(model));
         let stream = FrameStream {
             asm,
@@ -494,6 +463,21 @@ impl FrameStream {
         &self.asm
     }
 
+    /// Puts `loads` on the frames' Newton–Euler rows, each at its frame's
+    /// time ([`Assembler::with_external_loads`]).
+    ///
+    /// # Errors
+    /// A load on a body the model does not have, naming the loads file,
+    /// line and property.
+    pub fn with_external_loads(
+        mut self,
+        loads: &crate::formats::external_loads::ExternalLoads,
+    ) -> Result<FrameStream, crate::formats::file_error::FileError> {
+        let applied = crate::biomech::dynamics::AppliedLoads::new(self.asm.skeleton(), loads)?;
+        self.asm = self.asm.with_external_loads(applied);
+        Ok(self)
+    }
+
     /// The next frame, with its time (s); `None` after the last.
     ///
     /// # Errors
@@ -519,7 +503,7 @@ impl FrameStream {
         }
         let frame = self
             .asm
-            .frame(&self.q, &self.qd, &self.qdd)
+            .frame_at(time, &self.q, &self.qd, &self.qdd)
             .map_err(|error| PrepareError::Assembly {
                 frame: self.next,
                 time,
@@ -528,6 +512,118 @@ impl FrameStream {
         self.next += 1;
         Ok(Some((time, frame)))
     }
+}
+
+/// A recording's smoothed coordinates frame by frame, without assembling
+/// the frames (what inverse dynamics needs, for any skeleton: the
+/// Newton–Euler assembly may refuse joints the kinematics has): the same
+/// coordinates, bit for bit, as a [`FrameStream`] of the same options
+/// assembles.
+pub struct CoordinateStream {
+    coords: Coords,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl CoordinateStream {
+    /// Reads `rows` to the end and smooths the coordinates of `skeleton`
+    /// (reserves, curves and force model in `options` are not used).
+    ///
+    /// # Errors
+    /// As [`FrameStream::new`], but for the model's.
+    pub fn new(
+        skeleton: &crate::biomech::kinematics::Skeleton,
+        mut rows: impl MotionRows,
+        options: &PrepareOptions,
+        storage: Storage,
+    ) -> Result<CoordinateStream, PrepareError> {
+        let nq = skeleton.n_q();
+        Ok(CoordinateStream {
+            coords: smoothed_coordinates(skeleton, &mut rows, options, storage)?,
+            q: vec![0.0; nq],
+            qd: vec![0.0; nq],
+            qdd: vec![0.0; nq],
+        })
+    }
+
+    /// Frames in the recording.
+    pub fn len(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// No frames.
+    pub fn is_empty(&self) -> bool {
+        self.coords.len() == 0
+    }
+
+    /// The next frame's time (s) and coordinates `(q, q̇, q̈)` (each
+    /// [`Skeleton::n_q`] long, in rad or m and their rates); `None`
+    /// after the last.
+    ///
+    /// [`Skeleton::n_q`]: crate::biomech::kinematics::Skeleton::n_q
+    ///
+    /// # Errors
+    /// A spool's I/O.
+    #[allow(clippy::type_complexity)]
+    pub fn next_frame(&mut self) -> Result<Option<(f64, &[f64], &[f64], &[f64])>, PrepareError> {
+        let Some(time) = self
+            .coords
+            .next(&mut self.q, &mut self.qd, &mut self.qdd)
+            .map_err(|e| PrepareError::Spool(e.to_string()))?
+        else {
+            return Ok(None);
+        };
+        Ok(Some((time, &self.q, &self.qd, &self.qdd)))
+    }
+}
+
+/// Reads `rows` to the end and smooths the coordinates of `skeleton` (in
+/// radians: a motion in degrees has its rotational coordinates converted,
+/// as OpenSim converts only those), as [`FrameStream::new`] describes.
+fn smoothed_coordinates(
+    skeleton: &crate::biomech::kinematics::Skeleton,
+    rows: &mut impl MotionRows,
+    options: &PrepareOptions,
+    storage: Storage,
+) -> Result<Coords, PrepareError> {
+    let names = skeleton.coordinate_names().to_vec();
+    let angles: Vec<bool> = crate::biomech::dynamics::motion_types(skeleton)
+        .iter()
+        .map(|m| *m == crate::biomech::dynamics::MotionType::Rotational)
+        .collect();
+    let columns = match_columns(&names, rows.names());
+    let cols = columns.cols.clone();
+    if !columns.speeds.is_empty() {
+        eprintln!(
+            "{}: ignored: {} speed column{} ({} …): wmido differentiates the coordinates",
+            if rows.file().is_empty() {
+                "motion"
+            } else {
+                rows.file()
+            },
+            columns.speeds.len(),
+            if columns.speeds.len() == 1 { "" } else { "s" },
+            columns.speeds[0]
+        );
+    }
+    let mismatch = columns.mismatch(&names, rows.file(), rows.labels_line());
+    let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
+    let mut read = read_rows(rows, &cols, &angles, storage)?;
+    let filter = check_coordinates(&names, &cols, &mut read, options, mismatch)?;
+    let n = read.frames;
+    let coords = match options.derivatives {
+        Derivatives::Differences => Coords::Stream(Box::new(
+            SmoothedStream::new(
+                read.raw,
+                filter.as_ref().map(|c| (c, smoothing_pad(n))),
+                storage,
+            )
+            .map_err(spool)?,
+        )),
+        Derivatives::QuinticSpline => spline_coords(read.raw, n, &names, options)?,
+    };
+    Ok(coords)
 }
 
 /// The recording read into a spool of `(t, q…)` records, and what its
@@ -542,15 +638,17 @@ struct ReadRows {
 
 /// Reads `rows` to the end into a spool: the time and each coordinate
 /// from its column `cols[c]` (0: the time; `None`: missing, 0), in
-/// radians.
+/// radians (`angles[c]`: converted if the rows are in degrees).
 fn read_rows(
     rows: &mut impl MotionRows,
     cols: &[Option<usize>],
+    angles: &[bool],
     storage: Storage,
 ) -> Result<ReadRows, PrepareError> {
     let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
     let nq = cols.len();
-    // as Motion::to_radians converts
+    // as Motion::to_radians converts, the rotational coordinates only
+    // (`angles`), as OpenSim converts them
     let (degrees, to_rad) = (rows.in_degrees(), std::f64::consts::PI / 180.0);
     let mut raw = Spool::new(1 + nq, storage).map_err(spool)?;
     let mut record = vec![0.0; 1 + nq];
@@ -564,7 +662,7 @@ fn read_rows(
         for (c, col) in cols.iter().enumerate() {
             let v = match *col {
                 Some(0) => t,
-                Some(j) if degrees => row[j] * to_rad,
+                Some(j) if degrees && angles[c] => row[j] * to_rad,
                 Some(j) => row[j],
                 None => 0.0,
             };

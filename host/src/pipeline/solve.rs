@@ -77,6 +77,9 @@ pub struct SolveOptions {
     pub cutoff_hz: Option<f64>,
     /// How speeds and accelerations are taken.
     pub derivatives: crate::pipeline::smoothing::Derivatives,
+    /// An OpenSim `ExternalLoads` file whose forces act on the bodies
+    /// (`None`: none).
+    pub external_loads: Option<PathBuf>,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -134,7 +137,7 @@ pub struct Summary {
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let input = locate(opts.model.as_deref(), opts.motion.as_deref())?;
+    let input = locate(opts.model.as_deref(), opts.motion.as_deref(), false)?;
     let options = PrepareOptions {
         reserves: opts.reserves,
         force_model: opts.force_model,
@@ -150,6 +153,21 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         }
     }
     let (problem, stream) = frame_stream(&input, &options)?;
+    let stream = match &opts.external_loads {
+        None => stream,
+        Some(path) => {
+            let loads = crate::formats::external_loads::read_external_loads(path)
+                .map_err(|e| e.to_string())?;
+            if !opts.quiet {
+                for n in &loads.notes {
+                    eprintln!("{n}");
+                }
+            }
+            stream
+                .with_external_loads(&loads)
+                .map_err(|e| e.to_string())?
+        }
+    };
     let n = stream.len();
     let ad = ActivationDynamics::default();
     let (method, name) = match opts.method {
