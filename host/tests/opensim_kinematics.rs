@@ -730,3 +730,194 @@ fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
     assert_eq!(compared, coords.rows.len() * sk.n_bodies());
     (compared, worst_pose, worst_rate)
 }
+
+/// Muscles of the larger models whose paths do not meet the tolerances
+/// yet, with the bounds measured on the committed references, rounded up
+/// (model, muscle, length m, moment arm m): a regression guard, not the
+/// goal. Every other muscle of the three models is held to LENGTH_TOL and
+/// MOMENT_ARM_TOL at every frame of muscles.csv (gait10dof18musc: all 18,
+/// to 3e-16, conditional and moving path points included). Why:
+///
+/// - lengths: wrapping (KNOWN_WRAP_ERRORS: OpenSim's cylinder and
+///   ellipsoid constructions are not wmido's; issue #16 item 4);
+/// - thoracoscapular moment arms: OpenSim's MomentArmSolver projects the
+///   unit speed of the coordinate onto the model's constraints (the AC
+///   PointConstraint, the locked thorax; `computeCouplingVector`, with
+///   Simbody's `projectU`) and takes the moment arm along that coupled
+///   motion; wmido's is the unconstrained `−∂l/∂q_j`. Even muscles whose
+///   lengths agree to 1e-16 differ there, by up to 0.3 m.
+#[rustfmt::skip]
+const KNOWN_PATH_ERRORS: &[(&str, &str, f64, f64)] = &[
+    ("rajagopal", "addbrev_l", 4e-5, 1e-5),
+    ("rajagopal", "addbrev_r", 4e-5, 1e-5),
+    ("rajagopal", "addlong_l", 1e-4, 1e-5),
+    ("rajagopal", "addlong_r", 1e-4, 1e-5),
+    ("rajagopal", "addmagDist_l", 5e-5, 1e-5),
+    ("rajagopal", "addmagDist_r", 5e-5, 1e-5),
+    ("rajagopal", "addmagIsch_l", 2e-4, 1e-5),
+    ("rajagopal", "addmagIsch_r", 3e-4, 1e-5),
+    ("rajagopal", "addmagMid_l", 5e-5, 1e-5),
+    ("rajagopal", "addmagMid_r", 5e-5, 1e-5),
+    ("rajagopal", "addmagProx_l", 5e-5, 1e-5),
+    ("rajagopal", "addmagProx_r", 4e-5, 1e-5),
+    ("rajagopal", "bfsh_l", 2e-5, 1e-5),
+    ("rajagopal", "bfsh_r", 5e-5, 1e-5),
+    ("rajagopal", "gaslat_l", 3e-3, 1e-5),
+    ("rajagopal", "gaslat_r", 3e-3, 1e-5),
+    ("rajagopal", "gasmed_l", 7e-3, 1e-5),
+    ("rajagopal", "gasmed_r", 7e-3, 1e-5),
+    ("rajagopal", "glmax1_l", 1e-5, 1e-5),
+    ("rajagopal", "glmax1_r", 9e-6, 1e-5),
+    ("rajagopal", "glmax2_l", 2e-5, 1e-5),
+    ("rajagopal", "glmax3_l", 4e-5, 1e-5),
+    ("rajagopal", "glmax3_r", 2e-5, 1e-5),
+    ("rajagopal", "grac_l", 5e-6, 1e-5),
+    ("rajagopal", "grac_r", 5e-6, 1e-5),
+    ("rajagopal", "iliacus_l", 2e-6, 1e-5),
+    ("rajagopal", "iliacus_r", 6e-6, 1e-5),
+    ("rajagopal", "psoas_l", 2e-6, 1e-5),
+    ("rajagopal", "psoas_r", 2e-6, 1e-5),
+    ("rajagopal", "vasint_r", 2e-6, 1e-5),
+    ("rajagopal", "vaslat_l", 2e-6, 1e-5),
+    ("rajagopal", "vaslat_r", 5e-6, 1e-5),
+    ("rajagopal", "vasmed_r", 2e-6, 1e-5),
+    ("thoracoscapular", "BIC_brevis", 1e-6, 2e-2),
+    ("thoracoscapular", "BIC_long", 1e-6, 8e-3),
+    ("thoracoscapular", "DeltoideusClavicle_A", 3e-6, 1e-1),
+    ("thoracoscapular", "DeltoideusScapula_M", 4e-5, 2e-3),
+    ("thoracoscapular", "Infraspinatus_I", 8e-3, 2e-2),
+    ("thoracoscapular", "Infraspinatus_S", 5e-3, 8e-3),
+    ("thoracoscapular", "LatissimusDorsi_I", 1e-6, 4e-1),
+    ("thoracoscapular", "LatissimusDorsi_M", 1e-6, 3e-1),
+    ("thoracoscapular", "LatissimusDorsi_S", 1e-6, 3e-1),
+    ("thoracoscapular", "LevatorScapulae", 1e-6, 2e-1),
+    ("thoracoscapular", "PectoralisMajorClavicle_S", 1e-6, 2e-1),
+    ("thoracoscapular", "PectoralisMajorThorax_I", 5e-5, 3e-1),
+    ("thoracoscapular", "PectoralisMajorThorax_M", 7e-6, 2e-1),
+    ("thoracoscapular", "PectoralisMinor", 7e-5, 2e-1),
+    ("thoracoscapular", "Rhomboideus_I", 1e-6, 2e-1),
+    ("thoracoscapular", "Rhomboideus_S", 1e-6, 2e-1),
+    ("thoracoscapular", "SerratusAnterior_I", 8e-6, 2e-1),
+    ("thoracoscapular", "SerratusAnterior_M", 3e-4, 2e-1),
+    ("thoracoscapular", "SerratusAnterior_S", 1e-6, 9e-2),
+    ("thoracoscapular", "Subscapularis_I", 4e-6, 4e-4),
+    ("thoracoscapular", "Subscapularis_M", 8e-3, 2e-2),
+    ("thoracoscapular", "Subscapularis_S", 1e-6, 3e-5),
+    ("thoracoscapular", "TRIlong", 1e-6, 3e-2),
+    ("thoracoscapular", "TeresMajor", 4e-6, 5e-2),
+    ("thoracoscapular", "TrapeziusClavicle_S", 1e-6, 2e-1),
+    ("thoracoscapular", "TrapeziusScapula_I", 1e-6, 2e-1),
+    ("thoracoscapular", "TrapeziusScapula_M", 1e-6, 2e-1),
+    ("thoracoscapular", "TrapeziusScapula_S", 1e-6, 2e-1),
+];
+
+/// Every muscle's length (and, where muscles.csv has them, moment arms
+/// about every coordinate) at every frame of `model`'s muscles.csv,
+/// computed from the model's skeleton and paths as `wmido
+/// muscle-analysis` does. Returns the number of (frame, muscle) pairs
+/// compared and the largest length and moment-arm errors outside the
+/// known list.
+fn check_paths(model: &str, file: &str) -> (usize, f64, f64) {
+    let Some(data) = data() else {
+        return (0, 0.0, 0.0);
+    };
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{model} reads: {e}"));
+    let m = to_model_file(&o, &path.display().to_string())
+        .unwrap_or_else(|e| panic!("{model} converts: {e}"));
+    let asm = Assembler::new(&m, Default::default()).unwrap_or_else(|e| panic!("{model}: {e}"));
+    let (_, q) = skeleton_and_frames(&data, model, file);
+    let table = Table::read(&reference_dir(model).join("muscles.csv"));
+    let names: Vec<String> = asm.bundles().into_iter().map(|(n, _, _)| n).collect();
+    let sk = asm.skeleton();
+    let n_q = sk.n_q();
+    let ma_col: Vec<Option<usize>> = sk
+        .coordinate_names()
+        .iter()
+        .map(|n| table.columns.iter().position(|x| *x == format!("ma_{n}")))
+        .collect();
+    let (mut lengths, mut arms) = (vec![0.0; names.len()], vec![0.0; names.len() * n_q]);
+    let mut last_frame = usize::MAX;
+    let mut worst: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+    let mut compared = 0;
+    for r in 0..table.rows.len() {
+        let frame: usize = table.rows[r][0].parse().unwrap();
+        if frame != last_frame {
+            wmido::pipeline::muscle_analysis::lengths_and_moment_arms(
+                &asm,
+                &q[frame],
+                &mut lengths,
+                &mut arms,
+            )
+            .unwrap_or_else(|e| panic!("{model} frame {frame}: {e}"));
+            last_frame = frame;
+        }
+        let name = &table.rows[r][1];
+        let b = names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("{model}: muscle {name} not in wmido's import"));
+        let e_l = (lengths[b] - table.num(r, 2)).abs();
+        let mut e_ma = 0.0f64;
+        for (j, c) in ma_col.iter().enumerate() {
+            if let Some(c) = c {
+                e_ma = e_ma.max((arms[b * n_q + j] - table.num(r, *c)).abs());
+            }
+        }
+        let w = worst.entry(name.clone()).or_insert((0.0, 0.0));
+        w.0 = w.0.max(e_l);
+        w.1 = w.1.max(e_ma);
+        compared += 1;
+    }
+    let (mut max_l, mut max_ma) = (0.0f64, 0.0f64);
+    let mut failures = Vec::new();
+    eprintln!(
+        "{model} muscle paths against OpenSim ({compared} muscle-frames), worst 10 by length:"
+    );
+    let mut sorted: Vec<_> = worst.iter().collect();
+    sorted.sort_by(|a, b| b.1 .0.total_cmp(&a.1 .0));
+    for (n, (l, ma)) in sorted.iter().take(10) {
+        eprintln!("  {n:<16} length {l:.2e} m, moment arm {ma:.2e} m");
+    }
+    for (n, &(l, ma)) in &worst {
+        let (tl, tma) = KNOWN_PATH_ERRORS
+            .iter()
+            .find(|k| k.0 == model && k.1 == n)
+            .map_or((LENGTH_TOL, MOMENT_ARM_TOL), |k| (k.2, k.3));
+        if KNOWN_PATH_ERRORS
+            .iter()
+            .all(|k| !(k.0 == model && k.1 == n))
+        {
+            max_l = max_l.max(l);
+            max_ma = max_ma.max(ma);
+        }
+        if l > tl || ma > tma {
+            failures.push(format!(
+                "{n}: length {l:.3e} (bound {tl:.0e}), moment arm {ma:.3e} (bound {tma:.0e})"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{model}: {}", failures.join("; "));
+    (compared, max_l, max_ma)
+}
+
+#[test]
+fn gait10dof18musc_muscle_paths_match_opensim() {
+    let (n, l, ma) = check_paths("gait10dof18musc", "gait10dof18musc/subject01.osim");
+    eprintln!("gait10dof18musc: {n} muscle-frames, others within {l:.1e} m / {ma:.1e} m");
+}
+
+#[test]
+fn rajagopal_muscle_lengths_match_opensim() {
+    let (n, l, _) = check_paths("rajagopal", "rajagopal/Rajagopal2016.osim");
+    eprintln!("rajagopal: {n} muscle-frames, others within {l:.1e} m");
+}
+
+#[test]
+fn thoracoscapular_muscle_paths_match_opensim() {
+    let (n, l, ma) = check_paths(
+        "thoracoscapular",
+        "thoracoscapular/ThoracoscapularShoulderModel.osim",
+    );
+    eprintln!("thoracoscapular: {n} muscle-frames, others within {l:.1e} m / {ma:.1e} m");
+}

@@ -91,8 +91,15 @@ pub(crate) fn locate(
             crate::formats::osim::read_osim(&model_path)
         }
         .map_err(|e| e.to_string())?;
+        // what is not read, and why (each note says: no mechanical effect,
+        // or not read by this command)
+        let why = if skeleton_only {
+            "not used by this command"
+        } else {
+            "no effect on inverse methods"
+        };
         for note in &o.ignored {
-            eprintln!("{file}: ignored (no effect on inverse methods): {note}");
+            eprintln!("{file}: ignored ({why}): {note}");
         }
         crate::formats::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
     } else {
