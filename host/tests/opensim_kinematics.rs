@@ -921,3 +921,63 @@ fn thoracoscapular_muscle_paths_match_opensim() {
     );
     eprintln!("thoracoscapular: {n} muscle-frames, others within {l:.1e} m / {ma:.1e} m");
 }
+
+/// A motion that leaves out Rajagopal's coupled knee coordinates
+/// (`knee_angle_r_beta`, `knee_angle_l_beta`, set by its
+/// CoordinateCouplerConstraints) has them computed from their couplers,
+/// frame by frame: the values OpenSim's own coupler gives
+/// (coordinates.csv), and the right-hand side of the chain rule for their
+/// rates.
+#[test]
+fn coupled_coordinates_left_out_are_computed_from_their_couplers() {
+    let Some(data) = data() else { return };
+    let (sk, q) = skeleton_and_frames(&data, "rajagopal", "rajagopal/Rajagopal2016.osim");
+    let names = sk.coordinate_names().to_vec();
+    let beta: Vec<usize> = names
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.ends_with("_beta"))
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(beta.len(), 2, "{names:?}");
+    let kept: Vec<usize> = (0..names.len()).filter(|i| !beta.contains(i)).collect();
+    let motion = wmido::formats::motion::Motion {
+        names: kept.iter().map(|&i| names[i].clone()).collect(),
+        time: (0..q.len()).map(|f| f as f64 * 0.01).collect(),
+        values: kept
+            .iter()
+            .map(|&i| q.iter().map(|row| row[i]).collect())
+            .collect(),
+        in_degrees: false,
+        labels_at: None,
+    };
+    let options = wmido::pipeline::prepare::PrepareOptions {
+        cutoff_hz: None,
+        ..Default::default()
+    };
+    let mut stream = wmido::pipeline::prepare::CoordinateStream::new(
+        &sk,
+        motion.rows(),
+        &options,
+        wmido::formats::spool::Storage::MEMORY,
+    )
+    .unwrap();
+    let mut worst = 0.0f64;
+    let mut frame = 0;
+    while stream.advance().unwrap().is_some() {
+        let (qs, qd, _) = stream.current();
+        for &b in &beta {
+            worst = worst.max((qs[b] - q[frame][b]).abs());
+            // its rate follows its independent coordinate's through f'
+            let c = sk.couplers().iter().find(|c| c.dependent == b).unwrap();
+            let slope = c.scale * c.function.eval(qs[c.independent])[1];
+            assert!((qd[b] - slope * qd[c.independent]).abs() <= 1e-12 * (1.0 + qd[b].abs()));
+        }
+        frame += 1;
+    }
+    assert_eq!(frame, q.len());
+    eprintln!(
+        "rajagopal couplers: {frame} frames, beta coordinates within {worst:.1e} of OpenSim's"
+    );
+    assert!(worst < 1e-12, "{worst:e}");
+}

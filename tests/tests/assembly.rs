@@ -138,7 +138,7 @@ fn bundle_wrenches_do_the_virtual_work_of_their_length() {
             .state(&q, &vec![0.0; nq], &vec![0.0; nq])
             .unwrap();
         for b in 0..dims.bundles {
-            let path = asm.bundle_path(&states, b).unwrap();
+            let path = asm.bundle_path(&states, &q, &vec![0.0; nq], b).unwrap();
             wrapped += path.segments.iter().filter(|s| s.contact.is_some()).count();
         }
         for i in 0..nq {

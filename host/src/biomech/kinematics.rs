@@ -1249,16 +1249,7 @@ impl Skeleton {
     /// # Panics
     /// If a slice is shorter than [`Skeleton::n_q`].
     pub fn fill_coupled(&self, given: &[bool], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
-        for c in &self.couplers {
-            if given[c.dependent] {
-                continue;
-            }
-            let i = c.independent;
-            let [f, f1, f2] = c.function.eval(q[i]);
-            q[c.dependent] = c.scale * f;
-            qd[c.dependent] = c.scale * f1 * qd[i];
-            qdd[c.dependent] = c.scale * (f2 * qd[i] * qd[i] + f1 * qdd[i]);
-        }
+        fill_coupled(&self.couplers, given, q, qd, qdd);
     }
 
     /// The coordinates of `q` outside their clamped range, as
@@ -1410,6 +1401,30 @@ impl Skeleton {
             None => local,
             Some(i) => states[i].to_ground(local),
         }
+    }
+}
+
+/// [`Skeleton::fill_coupled`] with `couplers` (a skeleton's, in its
+/// order).
+///
+/// # Panics
+/// If a slice is shorter than a coupler's coordinate index.
+pub fn fill_coupled(
+    couplers: &[Coupler],
+    given: &[bool],
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) {
+    for c in couplers {
+        if given[c.dependent] {
+            continue;
+        }
+        let i = c.independent;
+        let [f, f1, f2] = c.function.eval(q[i]);
+        q[c.dependent] = c.scale * f;
+        qd[c.dependent] = c.scale * f1 * qd[i];
+        qdd[c.dependent] = c.scale * (f2 * qd[i] * qd[i] + f1 * qdd[i]);
     }
 }
 

@@ -377,10 +377,7 @@ impl Coords {
 /// [`smooth_and_differentiate`]: crate::pipeline::smoothing::smooth_and_differentiate
 pub struct FrameStream {
     asm: Assembler,
-    coords: Coords,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    qdd: Vec<f64>,
+    coords: CoordinateStream,
     next: usize,
     /// Per coordinate, whether leaving its clamped range was reported.
     warned: Vec<bool>,
@@ -399,7 +396,7 @@ impl FrameStream {
     /// model's order) its column, then its samples.
     pub fn new(
         model: &ModelFile,
-        mut rows: impl MotionRows,
+        rows: impl MotionRows,
         options: &PrepareOptions,
         storage: Storage,
     ) -> Result<(Problem, FrameStream), PrepareError> {
@@ -410,14 +407,11 @@ impl FrameStream {
             asm = asm.with_reserves(strength);
         }
         let nq = asm.skeleton().n_q();
-        let coords = smoothed_coordinates(asm.skeleton(), &mut rows, options, storage)?;
+        let coords = CoordinateStream::new(asm.skeleton(), rows, options, storage)?;
         let problem = Problem::new(&asm, model_criterion(model));
         let stream = FrameStream {
             asm,
             coords,
-            q: vec![0.0; nq],
-            qd: vec![0.0; nq],
-            qdd: vec![0.0; nq],
             next: 0,
             warned: vec![false; nq],
         };
@@ -441,10 +435,7 @@ impl FrameStream {
     /// # Errors
     /// A spool's I/O.
     pub fn next_coordinates(&mut self) -> Result<Option<f64>, PrepareError> {
-        let t = self
-            .coords
-            .next(&mut self.q, &mut self.qd, &mut self.qdd)
-            .map_err(|e| PrepareError::Spool(e.to_string()))?;
+        let t = self.coords.advance()?;
         if t.is_some() {
             self.next += 1;
         }
@@ -455,7 +446,7 @@ impl FrameStream {
     /// gave: `(q, q̇, q̈)` in the skeleton's coordinate order (rad or m,
     /// per s, per s²).
     pub fn coordinates(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.q, &self.qd, &self.qdd)
+        self.coords.current()
     }
 
     /// The model's assembler (skeleton, paths, forces).
@@ -483,16 +474,13 @@ impl FrameStream {
     /// # Errors
     /// [`PrepareError::Assembly`] naming the frame, or a spool's I/O.
     pub fn next_frame(&mut self) -> Result<Option<(f64, AssembledFrame)>, PrepareError> {
-        let Some(time) = self
-            .coords
-            .next(&mut self.q, &mut self.qd, &mut self.qdd)
-            .map_err(|e| PrepareError::Spool(e.to_string()))?
-        else {
+        let Some(time) = self.coords.advance()? else {
             return Ok(None);
         };
+        let (q, qd, qdd) = self.coords.current();
         // a coordinate leaving its clamped range: one warning each (wmido,
         // like OpenSim's inverse dynamics and analyses, does not clamp)
-        for (i, x, [lo, hi]) in self.asm.skeleton().range_violations(&self.q) {
+        for (i, x, [lo, hi]) in self.asm.skeleton().range_violations(q) {
             if !std::mem::replace(&mut self.warned[i], true) {
                 eprintln!(
                     "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {time} s): {x}",
@@ -501,14 +489,14 @@ impl FrameStream {
                 );
             }
         }
-        let frame = self
-            .asm
-            .frame_at(time, &self.q, &self.qd, &self.qdd)
-            .map_err(|error| PrepareError::Assembly {
-                frame: self.next,
-                time,
-                error,
-            })?;
+        let frame =
+            self.asm
+                .frame_at(time, q, qd, qdd)
+                .map_err(|error| PrepareError::Assembly {
+                    frame: self.next,
+                    time,
+                    error,
+                })?;
         self.next += 1;
         Ok(Some((time, frame)))
     }
@@ -524,6 +512,11 @@ pub struct CoordinateStream {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
+    /// Per coordinate, whether the motion has it (a coupled coordinate
+    /// it leaves out is computed from its coupler).
+    given: Vec<bool>,
+    /// The skeleton's couplers.
+    couplers: Vec<crate::biomech::kinematics::Coupler>,
 }
 
 impl CoordinateStream {
@@ -539,12 +532,45 @@ impl CoordinateStream {
         storage: Storage,
     ) -> Result<CoordinateStream, PrepareError> {
         let nq = skeleton.n_q();
+        let (coords, given) = smoothed_coordinates(skeleton, &mut rows, options, storage)?;
         Ok(CoordinateStream {
-            coords: smoothed_coordinates(skeleton, &mut rows, options, storage)?,
+            coords,
             q: vec![0.0; nq],
             qd: vec![0.0; nq],
             qdd: vec![0.0; nq],
+            given,
+            couplers: skeleton.couplers().to_vec(),
         })
+    }
+
+    /// Advances to the next frame: its time (s), then
+    /// [`CoordinateStream::current`] holds its coordinates, the coupled
+    /// ones the motion leaves out computed from their couplers; `None`
+    /// after the last.
+    ///
+    /// # Errors
+    /// A spool's I/O.
+    pub fn advance(&mut self) -> Result<Option<f64>, PrepareError> {
+        let t = self
+            .coords
+            .next(&mut self.q, &mut self.qd, &mut self.qdd)
+            .map_err(|e| PrepareError::Spool(e.to_string()))?;
+        if t.is_some() {
+            crate::biomech::kinematics::fill_coupled(
+                &self.couplers,
+                &self.given,
+                &mut self.q,
+                &mut self.qd,
+                &mut self.qdd,
+            );
+        }
+        Ok(t)
+    }
+
+    /// The coordinates `(q, q̇, q̈)` of the frame [`CoordinateStream::advance`]
+    /// last gave (rad or m, and their rates).
+    pub fn current(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.q, &self.qd, &self.qdd)
     }
 
     /// Frames in the recording.
@@ -567,11 +593,7 @@ impl CoordinateStream {
     /// A spool's I/O.
     #[allow(clippy::type_complexity)]
     pub fn next_frame(&mut self) -> Result<Option<(f64, &[f64], &[f64], &[f64])>, PrepareError> {
-        let Some(time) = self
-            .coords
-            .next(&mut self.q, &mut self.qd, &mut self.qdd)
-            .map_err(|e| PrepareError::Spool(e.to_string()))?
-        else {
+        let Some(time) = self.advance()? else {
             return Ok(None);
         };
         Ok(Some((time, &self.q, &self.qd, &self.qdd)))
@@ -580,19 +602,44 @@ impl CoordinateStream {
 
 /// Reads `rows` to the end and smooths the coordinates of `skeleton` (in
 /// radians: a motion in degrees has its rotational coordinates converted,
-/// as OpenSim converts only those), as [`FrameStream::new`] describes.
+/// as OpenSim converts only those), as [`FrameStream::new`] describes;
+/// and per coordinate whether the motion has it. A coupled coordinate
+/// (a coupler's dependent) or a locked one may be missing: the first is
+/// computed from its coupler frame by frame, the second is held at its
+/// default (a note on stderr says so).
 fn smoothed_coordinates(
     skeleton: &crate::biomech::kinematics::Skeleton,
     rows: &mut impl MotionRows,
     options: &PrepareOptions,
     storage: Storage,
-) -> Result<Coords, PrepareError> {
+) -> Result<(Coords, Vec<bool>), PrepareError> {
     let names = skeleton.coordinate_names().to_vec();
+    let mut optional: Vec<bool> = skeleton
+        .coordinate_info()
+        .iter()
+        .map(|c| c.locked)
+        .collect();
+    for c in skeleton.couplers() {
+        optional[c.dependent] = true;
+    }
     let angles: Vec<bool> = crate::biomech::dynamics::motion_types(skeleton)
         .iter()
         .map(|m| *m == crate::biomech::dynamics::MotionType::Rotational)
         .collect();
     let columns = match_columns(&names, rows.names());
+    let given: Vec<bool> = columns.cols.iter().map(Option::is_some).collect();
+    let left_out: Vec<&str> = (0..names.len())
+        .filter(|&c| !given[c] && optional[c])
+        .map(|c| names[c].as_str())
+        .collect();
+    if !left_out.is_empty() {
+        eprintln!(
+            "{}: note: no column for {} (coupled: computed from the coupler; locked: held at the default)",
+            if rows.file().is_empty() { "motion" } else { rows.file() },
+            left_out.join(", ")
+        );
+    }
+    // a missing optional coordinate reads as zeros, replaced frame by frame
     let cols = columns.cols.clone();
     if !columns.speeds.is_empty() {
         eprintln!(
@@ -607,10 +654,10 @@ fn smoothed_coordinates(
             columns.speeds[0]
         );
     }
-    let mismatch = columns.mismatch(&names, rows.file(), rows.labels_line());
+    let mismatch = columns.mismatch(&names, &optional, rows.file(), rows.labels_line());
     let spool = |e: std::io::Error| PrepareError::Spool(e.to_string());
     let mut read = read_rows(rows, &cols, &angles, storage)?;
-    let filter = check_coordinates(&names, &cols, &mut read, options, mismatch)?;
+    let filter = check_coordinates(&names, &cols, &optional, &mut read, options, mismatch)?;
     let n = read.frames;
     let coords = match options.derivatives {
         Derivatives::Differences => Coords::Stream(Box::new(
@@ -623,7 +670,7 @@ fn smoothed_coordinates(
         )),
         Derivatives::QuinticSpline => spline_coords(read.raw, n, &names, options)?,
     };
-    Ok(coords)
+    Ok((coords, given))
 }
 
 /// The recording read into a spool of `(t, q…)` records, and what its
@@ -752,13 +799,21 @@ fn match_columns(names: &[String], labels: &[String]) -> Columns {
 
 impl Columns {
     /// The error of a motion that lacks coordinates: all of them, and
-    /// every column left unused; `None` if every coordinate has a column.
-    fn mismatch(&self, names: &[String], file: &str, line: usize) -> Option<PrepareError> {
+    /// every column left unused; `None` if every coordinate has a column
+    /// or may go without (`optional`).
+    fn mismatch(
+        &self,
+        names: &[String],
+        optional: &[bool],
+        file: &str,
+        line: usize,
+    ) -> Option<PrepareError> {
         let missing: Vec<String> = names
             .iter()
             .zip(&self.cols)
-            .filter(|(_, c)| c.is_none())
-            .map(|(n, _)| n.clone())
+            .zip(optional)
+            .filter(|((_, c), &o)| c.is_none() && !o)
+            .map(|((n, _), _)| n.clone())
             .collect();
         Some(PrepareError::MissingCoordinate {
             name: missing.first()?.clone(),
@@ -776,6 +831,7 @@ impl Columns {
 fn check_coordinates(
     names: &[String],
     cols: &[Option<usize>],
+    optional: &[bool],
     read: &mut ReadRows,
     options: &PrepareOptions,
     mut mismatch: Option<PrepareError>,
@@ -784,6 +840,9 @@ fn check_coordinates(
     let (nonfinite, not_increasing) = (&read.nonfinite, read.not_increasing);
     let mut filter = None;
     for (c, name) in names.iter().enumerate() {
+        if cols[c].is_none() && optional[c] {
+            continue;
+        }
         if cols[c].is_none() {
             return Err(mismatch
                 .take()
