@@ -37,12 +37,10 @@ const MOMENT_ARM_TOL: f64 = 1e-5;
 ///   the `midpoint` plane whatever the wrap's method, where arm26 asks for
 ///   OpenSim's default, `hybrid`; TRIlong's hybrid wrap also touches
 ///   at poses where wmido's path misses the ellipsoid and is straight.
-/// - TRIlat, TRImed, BRA wrap the TRI cylinder alone: wmido's wrap is the
-///   exact geodesic (shorter than OpenSim's, by up to 2.4e-5 m); OpenSim's
-///   WrapCylinder slides its 2-D tangent points along the axis and corrects
-///   their tangency only when a path has more than one PathWrap
-///   (opensim-core's `WrapCylinder.cpp` and `PathWrapSet`'s wrap loop; not yet
-///   confirmed numerically).
+///   Measured: TRIlong 6.31e-3 m / 7.73e-3 m, BIClong 2.22e-4 m / 2.43e-4 m.
+/// - The cylinder-only muscles (TRIlat, TRImed, BRA) meet the tolerances
+///   since the cylinder follows OpenSim's WrapCylinder construction
+///   (measured 1.7e-16 m / 5.1e-16 m).
 ///
 /// Issue #16 item 4 (wrapping with OpenSim's methods) brings them under
 /// LENGTH_TOL / MOMENT_ARM_TOL and empties this list.
@@ -50,9 +48,6 @@ const MOMENT_ARM_TOL: f64 = 1e-5;
 const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[
     ("TRIlong", 8e-3, 1e-2, Some((3e-3, 5e-4))),
     ("BIClong", 3e-4, 3e-4, None),
-    ("BRA", 3e-5, 3e-4, None),
-    ("TRIlat", 3e-6, 3e-5, None),
-    ("TRImed", 3e-6, 3e-5, None),
 ];
 
 fn reference_dir(model: &str) -> PathBuf {

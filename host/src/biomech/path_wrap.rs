@@ -24,9 +24,11 @@
 //!   `x > 0`) it also wraps when the segment misses the cylinder but passes
 //!   on the wrong side, or when both ends lie on the wrong side — OpenSim's
 //!   `WrapCylinder::wrapLine` conditions; the path then goes round the side
-//!   of the quadrant. The wrapped path is the exact geodesic (a helix with
-//!   straight tangent lines; OpenSim iterates a spiral to within 1° of
-//!   tangency). No wrap if both tangent points lie beyond the ends.
+//!   of the quadrant. The tangent points and the helix between them are
+//!   OpenSim's (not the geodesic's; see [`cylinder`]): 2-D tangents slid
+//!   along the axis to a plane through both ends, corrected toward
+//!   tangency only when the path has more than one PathWrap. No wrap if
+//!   both tangent points lie beyond the ends.
 //! * **Ellipsoid** and **sphere**: the path wraps only when the straight
 //!   segment enters the surface (`WrapEllipsoid::wrapLine`). The wrapped
 //!   path lies in the plane through both ends and a point `c1` of the
@@ -42,7 +44,12 @@
 //!
 //! Lengthening speed and force directions follow [`crate::biomech::path`]: straight
 //! parts between consecutive polyline points, tangent points as material
-//! points of the wrap object's body.
+//! points of the wrap object's body (as OpenSim's `GeometryPath`: the
+//! surface part adds no speed and no force). Where a construction is not a
+//! geodesic (OpenSim's cylinder and ellipsoid wraps) the length is not
+//! stationary in the tangent points, so the speed and the generalized
+//! forces are OpenSim's, not exactly −∂l/∂q (`tests/opensim.rs` measures
+//! the difference).
 
 use std::f64::consts::PI;
 
@@ -59,12 +66,12 @@ impl Quadrant {
     }
 }
 
-/// OpenSim's `DSIGN`: −1 for negative numbers, +1 otherwise.
+/// OpenSim's `DSIGN`: +1 for numbers ≥ 0, −1 otherwise (NaN included).
 fn dsign(x: f64) -> f64 {
-    if x < 0.0 {
-        -1.0
-    } else {
+    if x >= 0.0 {
         1.0
+    } else {
+        -1.0
     }
 }
 
@@ -186,7 +193,7 @@ pub fn wrapped_path(
             let wi = order[slot];
             let w = &wraps[wi];
             let o = &objects[w.object];
-            result[slot] = wrap_over(&mut path, o, w, wi);
+            result[slot] = wrap_over(&mut path, o, w, wi, wraps.len() == 1);
         }
         let length = polyline_length(&path);
         if (length - last_length).abs() < LOOP_TOLERANCE {
@@ -249,7 +256,13 @@ fn check_wraps(
 /// tangent points removed, then inserted again on the segment of its range
 /// that it wraps (the first where wrapping is mandatory, else the one it
 /// lengthens least). Returns the outcome on the last segment tried.
-fn wrap_over(path: &mut Vec<Node>, o: &WrapObject, w: &PathWrap, wi: usize) -> Outcome {
+fn wrap_over(
+    path: &mut Vec<Node>,
+    o: &WrapObject,
+    w: &PathWrap,
+    wi: usize,
+    single: bool,
+) -> Outcome {
     path.retain(|n| n.wrap() != Some(wi));
     let pos = |i: usize| {
         path.iter()
@@ -267,7 +280,7 @@ fn wrap_over(path: &mut Vec<Node>, o: &WrapObject, w: &PathWrap, wi: usize) -> O
         }
         let p1 = to_object(o, a.x);
         let p2 = to_object(o, b.x);
-        let outcome = wrap_line(o, p1, p2);
+        let outcome = wrap_line(o, p1, p2, single);
         last_outcome = outcome;
         if let Outcome::Wrapped {
             t1,
@@ -416,9 +429,11 @@ fn to_ground(o: &WrapObject, x: [f64; 3]) -> [f64; 3] {
     )
 }
 
-fn wrap_line(o: &WrapObject, p1: [f64; 3], p2: [f64; 3]) -> Outcome {
+/// One wrap object on the segment `p1 → p2` (object frame); `single`: the
+/// path has one PathWrap.
+fn wrap_line(o: &WrapObject, p1: [f64; 3], p2: [f64; 3], single: bool) -> Outcome {
     match o.shape {
-        Shape::Cylinder { radius, length } => cylinder(p1, p2, radius, length, o.quadrant),
+        Shape::Cylinder { radius, length } => cylinder(p1, p2, radius, length, o.quadrant, single),
         Shape::Ellipsoid { radii } => ellipsoid(p1, p2, radii, o.quadrant),
     }
 }
@@ -440,86 +455,259 @@ fn circle_wrap(p: [f64; 2], s: [f64; 2], r: f64, ccw: bool) -> (f64, f64, f64) {
     }
 }
 
+/// OpenSim's tangency tolerance of the spiral correction (rad): 0.1°.
+const TANGENCY: f64 = 0.1 * PI / 180.0;
+/// OpenSim's limit on restarts of the spiral correction.
+const MAX_RESTARTS: usize = 100;
+/// OpenSim's sampling step along a spiral (m): the correction needs at
+/// least two steps.
+const SPIRAL_STEP: f64 = 0.002;
+/// OpenSim's `ROUNDOFF_ERROR`: lines whose unit directions have a squared
+/// cross product up to this are parallel.
+const PARALLEL: f64 = 2e-13;
+/// OpenSim's `LINE_EPSILON`.
+const LINE_EPSILON: f64 = 1e-5;
+
+/// The radial part (x, y, 0) of a point in a cylinder's frame.
+fn radial(x: [f64; 3]) -> [f64; 3] {
+    [x[0], x[1], 0.0]
+}
+
+/// `WrapCylinder::wrapLine` (OpenSim 4.6), written from its mathematics,
+/// for the straight segment `p1 → p2` in the cylinder's frame (axis z
+/// through the origin, radius `r`, length `length`, all m). `single`: the
+/// path has one PathWrap (then OpenSim makes no tangency correction).
+///
+/// 1. A point within `r` of the axis: inside. Without a quadrant the path
+///    wraps (mandatory) only when the segment's closest approach to the
+///    axis is within `r` and strictly inside the segment; with one, the
+///    quadrant's side tests decide (mandatory, wrapped or no wrap).
+/// 2. First tangent points: the 2-D tangents from each point to the circle
+///    at that point's own axial position; of the four pairs, the one whose
+///    radial directions agree most (no quadrant) or the quadrant's choice.
+/// 3. Each is slid along the axis to the plane through `p1`, `p2` and an
+///    apex point (on the surface, at the axial position of the segment
+///    point dividing it in the ratio of the points' distances to the axis),
+///    if the slid point stays within the points' axial span.
+/// 4. No wrap if both tangent points lie beyond `±length/2`.
+/// 5. Surface length: the helix `√((r θ)² + Δz²)` between them, θ the
+///    signed angle from the first radial direction to the second
+///    (`2π − θ` for a wrap the long way round).
+/// 6. With more than one PathWrap (`!single`) and a helix of at least two
+///    2 mm steps: each tangent point is moved along the axis (by 1.5 times
+///    the step to where the line from its path point through the helix
+///    point one step in meets its generator) until the straight part and
+///    the helix's first step make angles with the axis within 0.1°, at
+///    most 100 restarts. This is not a geodesic: the length is not
+///    stationary in the tangent points.
 fn cylinder(
     p1: [f64; 3],
     p2: [f64; 3],
     r: f64,
     length: f64,
     quadrant: Option<Quadrant>,
+    single: bool,
 ) -> Outcome {
+    let r2 = r * r;
     let (rho1, rho2) = (p1[0].hypot(p1[1]), p2[0].hypot(p2[1]));
-    if rho1 < r || rho2 < r {
+    if rho1 * rho1 < r2 || rho2 * rho2 < r2 {
         return Outcome::Inside;
     }
-    // closest approach of the segment's line to the axis (in the projection)
+    // the segment's line point nearest to the axis, at parameter t (p1 at 0,
+    // p2 at 1); none (NaN) when the line is parallel to the axis
     let d = sub(p2, p1);
     let dxy = d[0] * d[0] + d[1] * d[1];
-    let t = if dxy > 0.0 {
-        -(p1[0] * d[0] + p1[1] * d[1]) / dxy
+    let (t, near) = if dxy <= PARALLEL * dot(d, d) {
+        (f64::NAN, [f64::NAN; 3])
     } else {
-        0.0
+        let t = -(p1[0] * d[0] + p1[1] * d[1]) / dxy;
+        (t, add(p1, scale(t, d)))
     };
-    let near = add(p1, scale(t, d));
-    let crosses = near[0].hypot(near[1]) < r && t > 0.0 && t < 1.0;
+    let crosses = near[0] * near[0] + near[1] * near[1] < r2 && t > 0.0 && t < 1.0;
     let mandatory = match quadrant {
-        None => {
-            if !crosses {
+        None if crosses => true,
+        None => return Outcome::NoWrap,
+        Some(q) if q.holds(p1) || q.holds(p2) => {
+            if crosses {
+                true
+            } else if dsign(p1[q.axis]) != dsign(p2[q.axis]) && !q.holds(near) {
+                false
+            } else {
                 return Outcome::NoWrap;
             }
-            true
+        }
+        Some(_) => false,
+    };
+    // the two tangent candidates from p, at p's axial position
+    let tangents = |p: [f64; 3], rho: f64| {
+        let v = [p[0] / rho, p[1] / rho];
+        let foot = r2 / rho;
+        let h = (r2 - foot * foot).sqrt();
+        let (x, y) = (foot * v[0], foot * v[1]);
+        // ± h (e_z × v)
+        (
+            [x - h * v[1], y + h * v[0], p[2]],
+            [x + h * v[1], y - h * v[0], p[2]],
+        )
+    };
+    let (r1a, r1b) = tangents(p1, rho1);
+    let (r2a, r2b) = tangents(p2, rho2);
+    let (mut t1, mut t2, far_side, long_way) = match quadrant {
+        None => {
+            let (u1a, u1b, u2a, u2b) = (
+                unit(radial(r1a)),
+                unit(radial(r1b)),
+                unit(radial(r2a)),
+                unit(radial(r2b)),
+            );
+            let (aa, ab, ba, bb) = (dot(u1a, u2a), dot(u1a, u2b), dot(u1b, u2a), dot(u1b, u2b));
+            let (t1, t2) = if aa > ab && aa > ba && aa > bb {
+                (r1a, r2a)
+            } else if ab > ba && ab > bb {
+                (r1a, r2b)
+            } else if ba > bb {
+                (r1b, r2a)
+            } else {
+                (r1b, r2b)
+            };
+            (t1, t2, false, false)
         }
         Some(q) => {
-            if q.holds(p1) || q.holds(p2) {
-                if crosses {
-                    true
-                } else if dsign(p1[q.axis]) != dsign(p2[q.axis]) && !q.holds(near) {
-                    false
-                } else {
-                    return Outcome::NoWrap;
-                }
-            } else {
-                false
-            }
+            let angle = |a: [f64; 3], b: [f64; 3]| {
+                let (a, b) = (radial(a), radial(b));
+                (dot(a, b) / (norm(a) * norm(b))).acos()
+            };
+            // pair A = (r1a, r2b) spans alpha, pair B = (r1b, r2a) beta
+            let (alpha, beta) = (angle(r1a, r2b), angle(r1b, r2a));
+            let pair_a = (r1a, r2b, alpha > beta);
+            let pair_b = (r1b, r2a, alpha <= beta);
+            let (s1a, s1b, s2a, s2b) = (q.holds(r1a), q.holds(r1b), q.holds(r2a), q.holds(r2b));
+            let (t1, t2, far) = match (s1a, s1b) {
+                (true, false) => pair_a,
+                (false, true) => pair_b,
+                (true, true) if s2a => pair_b,
+                (true, true) => pair_a,
+                (false, false) if s2a => pair_b,
+                (false, false) if s2b => pair_a,
+                // no candidate on the quadrant's side
+                (false, false) if alpha > beta => (r1a, r2b, true),
+                (false, false) => (r1b, r2a, true),
+            };
+            let sum_path = add(sub(t1, p1), sub(t2, p2));
+            let sum_radial = add(radial(t1), radial(t2));
+            (t1, t2, far, dot(sum_radial, sum_path) < 0.0)
         }
     };
-    let (a, b) = ([p1[0], p1[1]], [p2[0], p2[1]]);
-    let senses = [circle_wrap(a, b, r, true), circle_wrap(a, b, r, false)];
-    let mid = |k: usize| {
-        let (a1, _, th) = senses[k];
-        let m = if k == 0 { a1 + 0.5 * th } else { a1 - 0.5 * th };
-        [r * m.cos(), r * m.sin(), 0.0]
+    // the apex: on the surface, in the plane through p1, p2 and the axis
+    // point at the height of mpt, on mpt's side (the far side for a far-side
+    // wrap)
+    let mpt = add(p1, scale(rho1 / (rho1 + rho2), d));
+    let axis_pt = [0.0, 0.0, mpt[2]];
+    let n = unit(cross(unit(sub(p1, axis_pt)), unit(sub(p2, axis_pt))));
+    let vert = unit([-n[1], n[0], 0.0]);
+    let apex1 = add(axis_pt, scale(r, vert));
+    let apex2 = sub(axis_pt, scale(r, vert));
+    let dist2 = |a: [f64; 3], b: [f64; 3]| dot(sub(a, b), sub(a, b));
+    let apex = if (dist2(mpt, apex1) < dist2(mpt, apex2)) != far_side {
+        apex1
+    } else {
+        apex2
     };
-    let shorter = if senses[0].2 <= senses[1].2 { 0 } else { 1 };
-    let k = match quadrant {
-        Some(q) if q.axis < 2 => {
-            let ok = [q.holds(mid(0)), q.holds(mid(1))];
-            if ok[0] == ok[1] {
-                shorter
-            } else if ok[0] {
-                0
-            } else {
-                1
-            }
+    // slide each tangent point along the axis to the plane through p1, p2
+    // and the apex, within 10 m and within the points' axial span
+    let m = unit(cross(unit(sub(p1, apex)), unit(sub(p2, apex))));
+    let span = (p1[2] - p2[2]).powi(2);
+    let slide = |t: &mut [f64; 3], other_z: f64| {
+        let along = 20.0 * m[2];
+        if along.abs() < LINE_EPSILON {
+            return;
         }
-        _ => shorter,
+        let start = [t[0], t[1], t[2] - 10.0];
+        let s = dot(m, sub(p1, start)) / along;
+        if !(-LINE_EPSILON..=1.0 + LINE_EPSILON).contains(&s) {
+            return;
+        }
+        let z = start[2] + 20.0 * s;
+        if (z - other_z).powi(2) < span {
+            t[2] = z;
+        }
     };
-    let (a1, a2, th) = senses[k];
-    let (l1, l2) = ((rho1 * rho1 - r * r).sqrt(), (rho2 * rho2 - r * r).sqrt());
-    let planar = l1 + r * th + l2;
-    let dz = p2[2] - p1[2];
-    let z1 = p1[2] + dz * l1 / planar;
-    let z2 = p1[2] + dz * (l1 + r * th) / planar;
+    slide(&mut t1, p2[2]);
+    slide(&mut t2, p1[2]);
     let half = 0.5 * length;
-    if z1.abs() > half && z2.abs() > half {
+    if t1[2].abs() > half && t2[2].abs() > half {
         return Outcome::NoWrap;
     }
-    let arc_planar = r * th;
+    let arc = spiral(p1, p2, &mut t1, &mut t2, r, long_way, single);
     Outcome::Wrapped {
-        t1: [r * a1.cos(), r * a1.sin(), z1],
-        t2: [r * a2.cos(), r * a2.sin(), z2],
-        arc: arc_planar.hypot(dz * arc_planar / planar),
+        t1,
+        t2,
+        arc,
         mandatory,
     }
+}
+
+/// The helix length between tangent points `t1` and `t2` of a cylinder of
+/// radius `r` (its frame), with OpenSim's tangency correction when the
+/// path has several PathWraps (`!single`; see [`cylinder`], step 6), which
+/// moves `t1` and `t2` along the axis. `long_way`: round the long side.
+fn spiral(
+    p1: [f64; 3],
+    p2: [f64; 3],
+    t1: &mut [f64; 3],
+    t2: &mut [f64; 3],
+    r: f64,
+    long_way: bool,
+    single: bool,
+) -> f64 {
+    let mut restarts = 0;
+    loop {
+        let dz = t2[2] - t1[2];
+        let (u, v) = (radial(*t1), radial(*t2));
+        let mut theta = cross(u, v)[2].atan2(dot(u, v));
+        if long_way {
+            theta = 2.0 * PI - theta;
+        }
+        let len = (r * theta).hypot(dz);
+        let steps = (len / SPIRAL_STEP).floor();
+        if single || steps < 2.0 || restarts >= MAX_RESTARTS {
+            return len;
+        }
+        // the helix point at fraction f from t1
+        let sense = if long_way { -1.0 } else { 1.0 };
+        let at = |f: f64| {
+            let (s, c) = (sense * f * theta).sin_cos();
+            [c * t1[0] - s * t1[1], s * t1[0] + c * t1[1], t1[2] + f * dz]
+        };
+        let (w1, w2) = (at(1.0 / steps), at(1.0 - 1.0 / steps));
+        let moved1 = adjust_tangent(p1, t1, w1);
+        let moved2 = adjust_tangent(p2, t2, w2);
+        if !(moved1 || moved2) {
+            return len;
+        }
+        restarts += 1;
+    }
+}
+
+/// OpenSim's `_adjust_tangent_point`: if the line `p → t` and the helix
+/// step `t → w` make angles with the axis differing by more than 0.1°,
+/// moves `t` along the axis by 1.5 times the step to the point of its
+/// generator nearest to the line `p → w`; returns whether it did.
+fn adjust_tangent(p: [f64; 3], t: &mut [f64; 3], w: [f64; 3]) -> bool {
+    let alpha = unit(sub(*t, p))[2].acos();
+    let omega = unit(sub(w, *t))[2].acos();
+    if !((alpha - omega).abs() > TANGENCY) {
+        return false;
+    }
+    // the generator through t: (t_x, t_y, z); the line p + s u
+    let u = unit(sub(w, p));
+    let w0 = sub(p, [t[0], t[1], 0.0]);
+    let den = 1.0 - u[2] * u[2];
+    if den > PARALLEL {
+        let z = (w0[2] - u[2] * dot(w0, u)) / den;
+        t[2] += 1.5 * (z - t[2]);
+    }
+    true
 }
 
 /// The point of the ellipsoid `Σ (x_i/a_i)² = 1` nearest to `x` (inside or
@@ -755,25 +943,51 @@ mod tests {
         assert_eq!(Quadrant::parse(""), None);
     }
 
-    /// A segment crossing an unconstrained cylinder wraps the short way;
-    /// the length equals the exact geodesic of `crate::biomech::path` on that side.
+    /// A segment crossing an unconstrained cylinder, both ends at one axial
+    /// position, wraps the short way round in that plane: the straight
+    /// tangents and the circular arc between them, in closed form.
     #[test]
-    fn crossing_cylinder_is_the_geodesic() {
-        let (p, s) = ([-0.1, 0.01, -0.02], [0.08, 0.005, 0.03]);
+    fn planar_cylinder_wrap_is_exact() {
+        let (p, s) = ([-0.1, 0.01, 0.003], [0.08, 0.005, 0.003]);
+        let r = 0.02;
         let cyl = Shape::Cylinder {
-            radius: 0.02,
+            radius: r,
             length: 1.0,
         };
         let ours = length(&[p, s], object(cyl, None));
-        let reference = bundle_path(
-            &[point(p), point(s)],
+        // over the +y side: from T1 at φ1 − β1 clockwise to T2 at φ2 + β2
+        let (rho1, rho2) = (p[0].hypot(p[1]), s[0].hypot(s[1]));
+        let (b1, b2) = ((r / rho1).acos(), (r / rho2).acos());
+        let theta = (p[1].atan2(p[0]) - b1) - (s[1].atan2(s[0]) + b2);
+        let exact = (rho1 * rho1 - r * r).sqrt() + r * theta + (rho2 * rho2 - r * r).sqrt();
+        assert!((ours - exact).abs() < 1e-15, "{ours} vs {exact}");
+    }
+
+    /// Out of plane, OpenSim's WrapCylinder (which we follow) is not the
+    /// geodesic (this test replaces one asserting the geodesic): its tangent
+    /// points are the 2-D tangents slid along the axis to the plane through
+    /// both ends and the apex, so the path is a little longer than the
+    /// geodesic on that side, and the straight parts meet the helix at a
+    /// kink. With a second PathWrap on the path (here one that never
+    /// engages) OpenSim corrects the tangency to within 0.1°.
+    #[test]
+    fn crossing_cylinder_follows_opensim_construction() {
+        let (p, s) = ([-0.1, 0.01, -0.02], [0.08, 0.005, 0.03]);
+        let r = 0.02;
+        let cyl = Shape::Cylinder {
+            radius: r,
+            length: 1.0,
+        };
+        let pts = [point(p), point(s)];
+        let geodesic = bundle_path(
+            &pts,
             &[Obstacle {
                 segment: 0,
                 surface: Surface::Cylinder {
                     body: 0,
                     centre: [0.0; 3],
                     axis: [0.0, 0.0, 1.0],
-                    radius: 0.02,
+                    radius: r,
                     side: WrapSide::Toward([0.0, 1.0, 0.0]),
                 },
                 motion: RigidMotion::STATIC,
@@ -781,9 +995,46 @@ mod tests {
         )
         .unwrap()
         .length;
-        let straight = norm(sub(s, p));
-        assert!(ours > straight + 1e-4, "{ours} vs straight {straight}");
-        assert!((ours - reference).abs() < 1e-12, "{ours} vs {reference}");
+        let w = |object| PathWrap {
+            object,
+            first: 0,
+            last: 1,
+        };
+        let mut away = object(cyl, None);
+        away.origin = [0.0, 1.0, 0.0];
+        let objects = [object(cyl, None), away];
+        // angle with the axis: straight part, helix
+        let angles = |path: &BundlePath| {
+            let c = path.segments[0].contact.unwrap();
+            let (t1, t2) = (c.first, c.last);
+            let (u, v) = ([t1[0], t1[1], 0.0], [t2[0], t2[1], 0.0]);
+            let theta = cross(u, v)[2].atan2(dot(u, v));
+            let helix = (r * theta.abs()).atan2(t2[2] - t1[2]);
+            let line = |a: [f64; 3], b: [f64; 3]| unit(sub(b, a))[2].acos();
+            (line(p, t1), line(t2, s), helix, t1, t2, c.arc_length)
+        };
+        let single = wrapped_path(&pts, &objects, &[w(0)]).unwrap();
+        let (a1, a2, helix, t1, t2, arc) = angles(&single);
+        // 2-D tangents: on the surface, the radius ⊥ the projected line
+        for (t, e) in [(t1, p), (t2, s)] {
+            assert!((t[0].hypot(t[1]) - r).abs() < 1e-15);
+            let d = [e[0] - t[0], e[1] - t[1], 0.0];
+            assert!(dot([t[0], t[1], 0.0], d).abs() < 1e-15);
+        }
+        // the length: straight parts and the helix between the points
+        let sum = norm(sub(t1, p)) + arc + norm(sub(s, t2));
+        assert!((single.length - sum).abs() < 1e-15);
+        assert!(single.length > geodesic && single.length < geodesic + 1e-6);
+        // a kink of more than 0.1° at a tangent point
+        assert!((a1 - helix).abs().max((a2 - helix).abs()) > TANGENCY);
+        let corrected = wrapped_path(&pts, &objects, &[w(0), w(1)]).unwrap();
+        let (a1, a2, helix, ..) = angles(&corrected);
+        // within 0.1° of the helix's first 2 mm chord, itself within 0.01°
+        // of the helix
+        let tol = TANGENCY + 0.01 * PI / 180.0;
+        assert!((a1 - helix).abs() < tol && (a2 - helix).abs() < tol);
+        assert!(corrected.length > geodesic);
+        assert!(corrected.length - geodesic < single.length - geodesic);
     }
 
     /// OpenSim's quadrant rules: a segment that misses the cylinder on the
