@@ -189,9 +189,11 @@ fn static_optimization_physiological_matches_opensim() {
 /// wrapped ones, by OpenSim's own constructions, which wmido follows: a
 /// cylinder wrap's tangent points are OpenSim's (2-D tangents slid to a
 /// plane), not the geodesic's, so the length is not stationary in them; an
-/// ellipsoid wrap lies in a chosen plane; several wrap objects on one path
-/// are iterated only to OpenSim's 0.5 mm. The measured mismatches are
-/// bounded (relative to max(|∂l/∂q|, 1 mm)).
+/// ellipsoid wrap lies in a chosen plane, its tangent points iterated to
+/// OpenSim's tolerance and its arc a 1 mm polyline; several wrap objects
+/// on one path are iterated only to OpenSim's 0.5 mm, and the path's
+/// straight parts use tangent points where it first saw them. The
+/// measured mismatches are bounded (relative to max(|∂l/∂q|, 1 mm)).
 #[test]
 fn moment_arms_are_consistent_with_the_wrapped_lengths() {
     let Some(dir) = data() else { return };
@@ -291,10 +293,12 @@ fn moment_arms_are_consistent_with_the_wrapped_lengths() {
 
 /// Measured bounds of the wrapped mismatches above (relative), rounded up:
 /// cylinder-wrapped paths 9.19e-3 (BRA, TRIlat, TRImed); paths of the
-/// bundles with an ellipsoid 1.02e-2 (TRIlong, whose two cylinders also get
-/// OpenSim's tangency correction there).
+/// bundles with an ellipsoid 8.71e-2 (BIClong; TRIlong, whose straight
+/// parts run between tangent points where OpenSim's path first saw them,
+/// not where its last pass put them: `path_wrap`'s `Seen`). wmido's
+/// moment arms equal OpenSim's there (tests/opensim_kinematics.rs).
 const CYLINDER_MISMATCH: f64 = 1e-2;
-const ELLIPSOID_MISMATCH: f64 = 1.1e-2;
+const ELLIPSOID_MISMATCH: f64 = 9e-2;
 
 #[test]
 fn unsupported_elements_are_named() {

@@ -27,28 +27,21 @@ const LENGTH_TOL: f64 = 1e-6;
 /// Moment arm, m.
 const MOMENT_ARM_TOL: f64 = 1e-5;
 
-/// Muscles whose wrapped paths do not meet the tolerances today, with the
-/// bound measured on the committed references rounded up (a regression
-/// guard, not the goal). (muscle, length bound m, moment-arm bound m when
-/// wmido's path wraps; the same bounds when it is straight, `None`: the
+/// Muscles whose wrapped paths do not meet the tolerances, with the bound
+/// measured on the committed references rounded up (a regression guard,
+/// not the goal). (muscle, length bound m, moment-arm bound m when wmido's
+/// path wraps; the same bounds when it is straight, `None`: the
 /// tolerances)
 ///
-/// - TRIlong, BIClong wrap ellipsoids: wmido places every ellipsoid wrap in
-///   the `midpoint` plane whatever the wrap's method, where arm26 asks for
-///   OpenSim's default, `hybrid`; TRIlong's hybrid wrap also touches
-///   at poses where wmido's path misses the ellipsoid and is straight.
-///   Measured: TRIlong 6.31e-3 m / 7.73e-3 m, BIClong 2.22e-4 m / 2.43e-4 m.
-/// - The cylinder-only muscles (TRIlat, TRImed, BRA) meet the tolerances
-///   since the cylinder follows OpenSim's WrapCylinder construction
-///   (measured 1.7e-16 m / 5.1e-16 m).
-///
-/// Issue #16 item 4 (wrapping with OpenSim's methods) brings them under
-/// LENGTH_TOL / MOMENT_ARM_TOL and empties this list.
+/// Empty: since wmido's wraps follow OpenSim's WrapCylinder and
+/// WrapEllipsoid (hybrid method) constructions and its path loop
+/// (including where the path sees tangent points), every arm26 muscle
+/// meets the tolerances. Measured, wrapped frames (length m / moment arm
+/// m): TRIlong 1.1e-15 / 1.3e-15 (three wraps), BIClong 1.7e-16 / 1.3e-16
+/// (ellipsoid), BRA 1.7e-16 / 5.1e-16, TRIlat and TRImed 8.3e-17 /
+/// 1.2e-16 (cylinder); straight frames 1.7e-16 / 1.4e-16 at most.
 #[allow(clippy::type_complexity)]
-const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[
-    ("TRIlong", 8e-3, 1e-2, Some((3e-3, 5e-4))),
-    ("BIClong", 3e-4, 3e-4, None),
-];
+const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[];
 
 fn reference_dir(model: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

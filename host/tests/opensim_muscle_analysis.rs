@@ -17,15 +17,13 @@ const LENGTH_TOL: f64 = 1e-6;
 /// Moment arm, m.
 const MOMENT_ARM_TOL: f64 = 1e-5;
 
-/// Muscles whose wrapped paths do not meet the tolerances yet, with the
+/// Muscles whose wrapped paths do not meet the tolerances, with the
 /// bounds (length m, moment arm m) measured on this motion, rounded up: a
-/// regression guard (measured: BIClong 3.91e-6 m, 2.35e-4 m; every other
-/// muscle meets the tolerances, TRIlong 1.97e-8 m and 1.08e-6 m the worst;
-/// the cylinder-only muscles TRIlat, TRImed, BRA 4.9e-12 m and 5.0e-13 m,
-/// the references' precision). Why: `tests/opensim_kinematics.rs`,
-/// KNOWN_WRAP_ERRORS (wmido's ellipsoid wrap in the midpoint plane where
-/// arm26 asks for OpenSim's hybrid).
-const KNOWN: &[(&str, f64, f64)] = &[("BIClong", 4e-6, 3e-4)];
+/// regression guard. Empty: wmido's wraps follow OpenSim's constructions
+/// (`tests/opensim_kinematics.rs`, KNOWN_WRAP_ERRORS); every muscle meets
+/// the tolerances (measured: lengths 5.0e-12 m, moment arms 5.0e-13 m at
+/// most, the references' precision).
+const KNOWN: &[(&str, f64, f64)] = &[];
 
 /// Column labels and rows of a CSV, `#` lines skipped.
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {

@@ -422,8 +422,8 @@ fn wrap_object_specs(
                     radius: size(&w.radius),
                     length: size(&w.length),
                 },
-                WrapObjectKind::Sphere => Shape::Ellipsoid {
-                    radii: [size(&w.radius); 3],
+                WrapObjectKind::Sphere => Shape::Sphere {
+                    radius: size(&w.radius),
                 },
                 WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
                     radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
@@ -474,6 +474,7 @@ fn bundle_specs(
                     object: wrap_object_index[w.object.get_ref()],
                     first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
                     last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
+                    method: w.method,
                 })
                 .collect();
             let mut params = MuscleParams::new(
@@ -847,6 +848,7 @@ impl Assembler {
                         object: j,
                         first,
                         last,
+                        method: w.method,
                     })
                 })
                 .collect();

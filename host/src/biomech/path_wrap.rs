@@ -29,23 +29,31 @@
 //!   along the axis to a plane through both ends, corrected toward
 //!   tangency only when the path has more than one PathWrap. No wrap if
 //!   both tangent points lie beyond the ends.
-//! * **Ellipsoid** and **sphere**: the path wraps only when the straight
-//!   segment enters the surface (`WrapEllipsoid::wrapLine`). The wrapped
-//!   path lies in the plane through both ends and a point `c1` of the
-//!   surface: the point nearest to the middle of the chord the straight
-//!   segment cuts (OpenSim's `midpoint` method), moved to the quadrant's
-//!   side by flipping its coordinate when the quadrant asks. In that plane
-//!   the surface is an ellipse; the tangent points and the elliptic arc
-//!   through the side of `c1` are exact. OpenSim's default `hybrid` method
-//!   chooses `c1` by blending Frans' axis technique with a fan of chord
-//!   points; we use the midpoint choice for every method (ours: the planes
-//!   differ only by a rotation about the segment, which changes a wrapped
-//!   length at second order).
+//! * **Ellipsoid**: OpenSim's `WrapEllipsoid::wrapLine` (see
+//!   [`ellipsoid`]): the path wraps only when the straight segment enters
+//!   the surface; it lies in the plane through both ends and a surface
+//!   point `c1` chosen by the PathWrap's method (`hybrid`, OpenSim's
+//!   default, `midpoint` or `axial`); the tangent points come from
+//!   OpenSim's damped iteration (tangent to its tolerance) and the surface
+//!   length is OpenSim's 1 mm polyline, not the exact elliptic arc.
+//! * **Sphere**: the path wraps only when the straight segment enters it,
+//!   round the exact great circle in the plane through both ends and the
+//!   centre (`WrapSphere`'s geometry; its result codes and quadrant rules
+//!   are not followed in detail: a wrap is taken as mandatory, on the
+//!   quadrant's side).
+//! * **Where the path sees its tangent points**: OpenSim caches a tangent
+//!   point's ground position the first time the path asks for it at a pose
+//!   and later passes of the loop do not refresh it, so with several wraps
+//!   the straight parts (length, force directions) run between those first
+//!   positions while the surface lengths and the forces' points of
+//!   application are the last pass's ([`Seen`]). With one wrap there is
+//!   one pass and no difference.
 //!
 //! Lengthening speed and force directions follow [`crate::biomech::path`]: straight
 //! parts between consecutive polyline points, tangent points as material
 //! points of the wrap object's body (as OpenSim's `GeometryPath`: the
-//! surface part adds no speed and no force). Where a construction is not a
+//! surface part adds no speed and no force; nor does a straight part
+//! between two points of one body). Where a construction is not a
 //! geodesic (OpenSim's cylinder and ellipsoid wraps) the length is not
 //! stationary in the tangent points, so the speed and the generalized
 //! forces are OpenSim's, not exactly −∂l/∂q (`tests/opensim.rs` measures
@@ -58,7 +66,7 @@ use crate::biomech::path::{
     check_points, BundlePath, Contact, PathError, PathPoint, PointForce, RigidMotion, SegmentPath,
     MIN_LENGTH,
 };
-use crate::formats::model::Quadrant;
+use crate::formats::model::{Quadrant, WrapMethod};
 
 impl Quadrant {
     fn holds(&self, v: [f64; 3]) -> bool {
@@ -90,6 +98,11 @@ pub enum Shape {
         /// m.
         radii: [f64; 3],
     },
+    /// Centred on the origin.
+    Sphere {
+        /// m, > 0.
+        radius: f64,
+    },
 }
 
 /// A wrap object at one instant, in ground coordinates.
@@ -119,6 +132,8 @@ pub struct PathWrap {
     pub first: usize,
     /// Last path point of the range.
     pub last: usize,
+    /// Plane choice of an ellipsoid wrap.
+    pub method: WrapMethod,
 }
 
 /// Result of one wrap object on one straight segment (object frame).
@@ -137,13 +152,17 @@ enum Outcome {
 #[derive(Clone, Copy, Debug)]
 enum Kind {
     Point(usize),
-    Tangent { wrap: usize },
+    /// A wrap's first (`second == false`) or second tangent point.
+    Tangent {
+        wrap: usize,
+        second: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
     kind: Kind,
-    /// Ground position.
+    /// Ground position (for a tangent point: where the wrap put it last).
     x: [f64; 3],
     /// For the second tangent point: the arc length from the first (m).
     arc: f64,
@@ -154,6 +173,26 @@ impl Node {
         match self.kind {
             Kind::Tangent { wrap, .. } => Some(wrap),
             Kind::Point(_) => None,
+        }
+    }
+}
+
+/// The ground positions of the tangent points as OpenSim's `GeometryPath`
+/// sees them: a `PathWrapPoint`'s ground location is cached the first time
+/// it is asked for at a pose (`Point::getLocationInGround`) and moving the
+/// point later (`setLocation`, by a later pass of the path loop) does not
+/// refresh it. So lengths and directions use the position at the first
+/// query (after the first pass, or when a `wrapped` result's length change
+/// is measured), while forces act at the wrap's latest tangent point.
+/// (Per wrap: first and second tangent point.)
+struct Seen(Vec<[Option<[f64; 3]>; 2]>);
+
+impl Seen {
+    /// The position OpenSim uses for `n`, caching it at the first query.
+    fn at(&mut self, n: &Node) -> [f64; 3] {
+        match n.kind {
+            Kind::Point(_) => n.x,
+            Kind::Tangent { wrap, second } => *self.0[wrap][usize::from(second)].get_or_insert(n.x),
         }
     }
 }
@@ -188,14 +227,15 @@ pub fn wrapped_path(
     let max_iterations = if wraps.len() < 2 { 1 } else { 8 };
     let mut last_length = f64::INFINITY;
     let mut result = vec![Outcome::NoWrap; wraps.len()];
+    let mut seen = Seen(vec![[None; 2]; wraps.len()]);
     for kk in 0..max_iterations {
         for slot in 0..order.len() {
             let wi = order[slot];
             let w = &wraps[wi];
             let o = &objects[w.object];
-            result[slot] = wrap_over(&mut path, o, w, wi, wraps.len() == 1);
+            result[slot] = wrap_over(&mut path, o, w, wi, wraps.len() == 1, &mut seen);
         }
-        let length = polyline_length(&path);
+        let length = polyline_length(&path, &mut seen);
         if (length - last_length).abs() < LOOP_TOLERANCE {
             break;
         }
@@ -210,7 +250,7 @@ pub fn wrapped_path(
             path.retain(|n| n.wrap() != Some(first));
         }
     }
-    assemble(points, objects, wraps, &path)
+    assemble(points, objects, wraps, &path, &mut seen)
 }
 
 /// Checks the points and the wraps: no coincident consecutive points, each
@@ -240,6 +280,7 @@ fn check_wraps(
         let sizes_ok = match o.shape {
             Shape::Cylinder { radius, length } => radius > 0.0 && length > 0.0,
             Shape::Ellipsoid { radii } => radii.iter().all(|&a| a > 0.0 && a.is_finite()),
+            Shape::Sphere { radius } => radius > 0.0 && radius.is_finite(),
         };
         if !sizes_ok {
             return Err(PathError::InvalidRadius { obstacle: j });
@@ -262,6 +303,7 @@ fn wrap_over(
     w: &PathWrap,
     wi: usize,
     single: bool,
+    seen: &mut Seen,
 ) -> Outcome {
     path.retain(|n| n.wrap() != Some(wi));
     let pos = |i: usize| {
@@ -274,13 +316,13 @@ fn wrap_over(
     let mut min_change = f64::INFINITY;
     let mut last_outcome = Outcome::NoWrap;
     for pt1 in start..end {
-        let (a, b) = (&path[pt1], &path[pt1 + 1]);
+        let (a, b) = (path[pt1], path[pt1 + 1]);
         if a.wrap().is_some() && a.wrap() == b.wrap() {
             continue;
         }
         let p1 = to_object(o, a.x);
         let p2 = to_object(o, b.x);
-        let outcome = wrap_line(o, p1, p2, single);
+        let outcome = wrap_line(o, p1, p2, single, w.method);
         last_outcome = outcome;
         if let Outcome::Wrapped {
             t1,
@@ -289,11 +331,15 @@ fn wrap_over(
             mandatory,
         } = outcome
         {
-            let change = norm(sub(p1, t1)) + arc + norm(sub(t2, p2)) - norm(sub(p1, p2));
             if mandatory {
                 best = Some((pt1, t1, t2, arc));
                 break;
             }
+            // OpenSim's calcPathLengthChange, with the ends where the
+            // path sees them
+            let (sa, sb) = (seen.at(&a), seen.at(&b));
+            let change = norm(sub(sa, to_ground(o, t1))) + arc + norm(sub(sb, to_ground(o, t2)))
+                - norm(sub(sa, sb));
             if change < min_change {
                 min_change = change;
                 best = Some((pt1, t1, t2, arc));
@@ -306,7 +352,10 @@ fn wrap_over(
         path.insert(
             pt1 + 1,
             Node {
-                kind: Kind::Tangent { wrap: wi },
+                kind: Kind::Tangent {
+                    wrap: wi,
+                    second: false,
+                },
                 x: g1,
                 arc: 0.0,
             },
@@ -314,7 +363,10 @@ fn wrap_over(
         path.insert(
             pt1 + 2,
             Node {
-                kind: Kind::Tangent { wrap: wi },
+                kind: Kind::Tangent {
+                    wrap: wi,
+                    second: true,
+                },
                 x: g2,
                 arc,
             },
@@ -323,13 +375,15 @@ fn wrap_over(
     last_outcome
 }
 
-fn polyline_length(path: &[Node]) -> f64 {
+/// OpenSim's `calcLengthAfterPathComputation`: the wraps' surface lengths
+/// and the straight parts between the points where the path sees them.
+fn polyline_length(path: &[Node], seen: &mut Seen) -> f64 {
     path.windows(2)
         .map(|w| {
             if w[0].wrap().is_some() && w[0].wrap() == w[1].wrap() {
                 w[1].arc
             } else {
-                norm(sub(w[1].x, w[0].x))
+                norm(sub(seen.at(&w[1]), seen.at(&w[0])))
             }
         })
         .sum()
@@ -341,6 +395,7 @@ fn assemble(
     objects: &[WrapObject],
     wraps: &[PathWrap],
     path: &[Node],
+    seen: &mut Seen,
 ) -> Result<BundlePath, PathError> {
     let body_of = |n: &Node| match n.kind {
         Kind::Point(i) => points[i].body,
@@ -390,16 +445,22 @@ fn assemble(
             }
             continue;
         }
-        let d = sub(b.x, a.x);
+        let d = sub(seen.at(b), seen.at(a));
         let len = norm(d);
         if len <= MIN_LENGTH {
             continue;
         }
+        s.length += len;
+        length += len;
+        // as OpenSim's produceForces: no force between two points of one
+        // body (where the path sees a tangent point away from where it is,
+        // such a pair would not cancel); the speed matches the forces
+        if body_of(a) == body_of(b) {
+            continue;
+        }
         let u = scale(1.0 / len, d);
         let sp = dot(sub(velocity_of(b), velocity_of(a)), u);
-        s.length += len;
         s.speed += sp;
-        length += len;
         speed += sp;
         forces[k].direction = add(forces[k].direction, u);
         forces[k + 1].direction = sub(forces[k + 1].direction, u);
@@ -430,11 +491,18 @@ fn to_ground(o: &WrapObject, x: [f64; 3]) -> [f64; 3] {
 }
 
 /// One wrap object on the segment `p1 → p2` (object frame); `single`: the
-/// path has one PathWrap.
-fn wrap_line(o: &WrapObject, p1: [f64; 3], p2: [f64; 3], single: bool) -> Outcome {
+/// path has one PathWrap; `method`: the PathWrap's plane choice.
+fn wrap_line(
+    o: &WrapObject,
+    p1: [f64; 3],
+    p2: [f64; 3],
+    single: bool,
+    method: WrapMethod,
+) -> Outcome {
     match o.shape {
         Shape::Cylinder { radius, length } => cylinder(p1, p2, radius, length, o.quadrant, single),
-        Shape::Ellipsoid { radii } => ellipsoid(p1, p2, radii, o.quadrant),
+        Shape::Ellipsoid { radii } => ellipsoid(p1, p2, radii, o.quadrant, method),
+        Shape::Sphere { radius } => sphere(p1, p2, [radius; 3], o.quadrant),
     }
 }
 
@@ -673,15 +741,16 @@ fn spiral(
         if single || steps < 2.0 || restarts >= MAX_RESTARTS {
             return len;
         }
-        // the helix point at fraction f from t1
+        // the helix point at fraction f from t (as OpenSim, from the
+        // current first tangent point: the point for t2 comes from t1
+        // already moved, with this round's angle and axial distance)
         let sense = if long_way { -1.0 } else { 1.0 };
-        let at = |f: f64| {
+        let at = |t: [f64; 3], f: f64| {
             let (s, c) = (sense * f * theta).sin_cos();
-            [c * t1[0] - s * t1[1], s * t1[0] + c * t1[1], t1[2] + f * dz]
+            [c * t[0] - s * t[1], s * t[0] + c * t[1], t[2] + f * dz]
         };
-        let (w1, w2) = (at(1.0 / steps), at(1.0 - 1.0 / steps));
-        let moved1 = adjust_tangent(p1, t1, w1);
-        let moved2 = adjust_tangent(p2, t2, w2);
+        let moved1 = adjust_tangent(p1, t1, at(*t1, 1.0 / steps));
+        let moved2 = adjust_tangent(p2, t2, at(*t1, 1.0 - 1.0 / steps));
         if !(moved1 || moved2) {
             return len;
         }
@@ -761,7 +830,443 @@ fn closest_on_ellipsoid(a: [f64; 3], x: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn ellipsoid(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>) -> Outcome {
+/// OpenSim's WrapEllipsoid constants: μ at and below which the fan alone
+/// chooses the plane, at and above which Frans' technique alone.
+const MU_BLEND_MIN: f64 = 0.7073;
+const MU_BLEND_MAX: f64 = 0.9;
+/// Fan samples along the chord (the fan uses samples 1 … 298 of 300).
+const FAN_SAMPLES: usize = 300;
+/// Frans' point fades out within this fraction of the chord's ends.
+const SV_BOUNDARY_BLEND: f64 = 0.3;
+/// The tangent-point iteration stops below this squared residual.
+const TANGENT_RESIDUAL: f64 = 1e-8;
+/// Polyline step of the surface path (m).
+const ELLIPSOID_STEP: f64 = 0.001;
+/// At most this many polyline steps.
+const ELLIPSOID_MAX_STEPS: usize = 499;
+/// OpenSim's `ROUNDOFF_ERROR` for a coordinate "at zero".
+const ROUNDOFF: f64 = 2e-13;
+
+/// `WrapEllipsoid::wrapLine` (OpenSim 4.6), written from its mathematics,
+/// for the segment `p1 → p2` in the ellipsoid's frame (semi-axes `dims`,
+/// m). All coordinates are first scaled by `3 / Σ dims`.
+///
+/// 1. Inside if an end is inside (level < −1e-4); no wrap if the ends'
+///    directions from the centre agree (|cos − 1| < 1e-4) or the segment
+///    does not cut the surface twice strictly between its ends.
+/// 2. The plane point `c1` ([`WrapMethod`]): midpoint — the surface point
+///    nearest to the chord's midpoint; axial (Frans) — the chord point where
+///    the coordinate of the axis most parallel to the segment is zero, and
+///    its nearest surface point in that axis's cross-section; hybrid — Frans
+///    when that axis is parallel enough (μ = |cos| ≥ 0.9, μ reduced when
+///    Frans' point is outside the chord or within 0.3 of its ends), the fan
+///    (the mean unit vector from 298 chord samples to their nearest surface
+///    points, added to the chord midpoint and projected) when μ ≤ 0.7073,
+///    linearly blended between.
+/// 3. A quadrant: a `c1` on the wrong side has that coordinate negated (and,
+///    when the fan took part, moved back toward zero by the fan's weight
+///    and projected).
+/// 4. The plane through `p1`, `p2`, `c1`; tangent points by OpenSim's damped
+///    Gauss–Newton iteration from `c1` (in the plane, on the surface, the
+///    tangent plane through the end; squared residual < 1e-8, so tangency
+///    is approximate).
+/// 5. The surface length: a polyline of ⌊chord / 1 mm⌋ steps (≤ 499; the
+///    chord when under 1 mm), interior points on rays at equal angles from
+///    where the plane meets its most normal coordinate axis; with a
+///    quadrant, a polyline leaving backward toward an end is redone round
+///    the far side.
+fn ellipsoid(
+    p1: [f64; 3],
+    p2: [f64; 3],
+    dims: [f64; 3],
+    quadrant: Option<Quadrant>,
+    method: WrapMethod,
+) -> Outcome {
+    let factor = 3.0 / (dims[0] + dims[1] + dims[2]);
+    let (p1, p2, a) = (scale(factor, p1), scale(factor, p2), scale(factor, dims));
+    let level = |p: [f64; 3]| (0..3).map(|i| (p[i] / a[i]).powi(2)).sum::<f64>() - 1.0;
+    let (p1e, p2e) = (level(p1), level(p2));
+    if p1e < -0.0001 || p2e < -0.0001 {
+        return Outcome::Inside;
+    }
+    if (dot(unit(p1), unit(p2)) - 1.0).abs() < 0.0001 {
+        return Outcome::NoWrap;
+    }
+    // the line p2 + λ (p1 − p2) meets the surface at λ = l1, l2
+    let d = sub(p1, p2);
+    let f1 = [d[0] / a[0], d[1] / a[1], d[2] / a[2]];
+    let f2 = [p2[0] / a[0], p2[1] / a[1], p2[2] / a[2]];
+    let (qa, qb, qc) = (dot(f1, f1), 2.0 * dot(f1, f2), dot(f2, f2) - 1.0);
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return Outcome::NoWrap;
+    }
+    let l1 = (-qb + disc.sqrt()) / (2.0 * qa);
+    let l2 = (-qb - disc.sqrt()) / (2.0 * qa);
+    if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) {
+        return Outcome::NoWrap;
+    }
+    let (x1, x2) = (add(p2, scale(l1, d)), add(p2, scale(l2, d)));
+    let chord = sub(x2, x1);
+    let along = |t: f64| add(x1, scale(t, chord));
+    let closest = |x: [f64; 3], axis: Option<usize>| nearest_on_ellipsoid(a, dims, x, axis);
+    // Frans: per axis, the chord point where that coordinate is zero
+    let dir = unit(d);
+    let mut mu = [dir[0].abs(), dir[1].abs(), dir[2].abs()];
+    let t_axis: [f64; 3] = std::array::from_fn(|i| -x1[i] / chord[i]);
+    let sv_axis: [[f64; 3]; 3] = std::array::from_fn(|i| along(t_axis[i]));
+    let best = (1..3).fold(0, |b, i| if mu[i] > mu[b] { i } else { b });
+    let tb = t_axis[best];
+    let frans = || closest(sv_axis[best], Some(best));
+    // c1, and the fan's weight in it (None: the fan took no part)
+    let (c1, fan_weight) = match method {
+        WrapMethod::Midpoint => (closest(along(0.5), None), None),
+        WrapMethod::Axial => (frans(), None),
+        WrapMethod::Hybrid => {
+            if mu[best] > MU_BLEND_MIN {
+                let s = if !(0.0..=1.0).contains(&tb) {
+                    0.0
+                } else if tb < SV_BOUNDARY_BLEND {
+                    tb / SV_BOUNDARY_BLEND
+                } else if tb > 1.0 - SV_BOUNDARY_BLEND {
+                    (1.0 - tb) / SV_BOUNDARY_BLEND
+                } else {
+                    1.0
+                };
+                if s < 1.0 {
+                    mu[best] = MU_BLEND_MIN + s * (mu[best] - MU_BLEND_MIN);
+                }
+            }
+            if mu[best] >= MU_BLEND_MAX {
+                (frans(), None)
+            } else {
+                let mut blades = [0.0; 3];
+                for i in 1..FAN_SAMPLES - 1 {
+                    let x = along(i as f64 / FAN_SAMPLES as f64);
+                    blades = add(blades, unit(sub(closest(x, None), x)));
+                }
+                let fan = closest(add(along(0.5), unit(blades)), None);
+                if mu[best] <= MU_BLEND_MIN {
+                    (fan, Some(1.0))
+                } else {
+                    let t = (mu[best] - MU_BLEND_MIN) / (MU_BLEND_MAX - MU_BLEND_MIN);
+                    let mixed = add(scale(t, frans()), scale(1.0 - t, fan));
+                    (closest(mixed, None), Some(1.0 - t))
+                }
+            }
+        }
+    };
+    // the tangent iterations start at c1, except for an axial wrap whose
+    // Frans point lies outside the chord: at the chord's ends
+    let from_c1 = method != WrapMethod::Axial || (tb > 0.0 && tb < 1.0);
+    let (mut r1, mut r2) = if from_c1 { (c1, c1) } else { (x1, x2) };
+    let mut c1 = c1;
+    if let Some(q) = quadrant {
+        if !q.holds(c1) {
+            c1[q.axis] = -c1[q.axis];
+            (r1, r2) = (c1, c1);
+            if let Some(w) = fan_weight.filter(|&w| w > 0.0) {
+                // toward the bisection of the two sides (zero)
+                c1[q.axis] -= w.min(1.0) * c1[q.axis];
+                c1 = closest(c1, None);
+            }
+        }
+    }
+    let vs = unit(cross(d, sub(p1, c1)));
+    let vs4 = -dot(vs, c1);
+    tangent_point(p1e, &mut r1, p1, a, vs, vs4);
+    tangent_point(p2e, &mut r2, p2, a, vs, vs4);
+    let mut far_side = false;
+    let arc = loop {
+        let (pts, arc) = ellipsoid_polyline(r1, r2, a, vs, vs4, far_side, factor);
+        if quadrant.is_some() && pts.len() > 2 && !far_side {
+            let (w1, w2) = (pts[1], pts[pts.len() - 2]);
+            let back1 = dot(unit(sub(p1, r1)), unit(sub(w1, r1))) > 0.0;
+            let back2 = dot(unit(sub(p2, r2)), unit(sub(w2, r2))) > 0.0;
+            if back1 || back2 {
+                far_side = true;
+                continue;
+            }
+        }
+        break arc;
+    };
+    Outcome::Wrapped {
+        t1: scale(1.0 / factor, r1),
+        t2: scale(1.0 / factor, r2),
+        arc: arc / factor,
+        mandatory: true,
+    }
+}
+
+/// OpenSim's `calcTangentPoint` (scaled coordinates, centre at the
+/// origin): moves `r` toward the point in the plane `vs·x + vs4 = 0`, on
+/// the surface of semi-axes `a`, whose tangent plane holds `p` (`pe`: `p`'s
+/// level, `p` itself when on the surface), by damped Gauss–Newton steps on
+/// the four residuals (unknowns `r` and the tangent plane's offset).
+fn tangent_point(pe: f64, r: &mut [f64; 3], p: [f64; 3], a: [f64; 3], vs: [f64; 3], vs4: f64) {
+    if pe.abs() < 0.0001 {
+        *r = p;
+        return;
+    }
+    let a2 = [a[0] * a[0], a[1] * a[1], a[2] * a[2]];
+    let normal = |r: [f64; 3]| [2.0 * r[0] / a2[0], 2.0 * r[1] / a2[1], 2.0 * r[2] / a2[2]];
+    let residual = |r: [f64; 3], off: f64| {
+        let n = normal(r);
+        let lv = (0..3).map(|i| (r[i] / a[i]).powi(2)).sum::<f64>() - 1.0;
+        let e = [dot(vs, r) + vs4, lv, dot(n, r) + off, dot(n, p) + off];
+        (e, e.iter().map(|x| x * x).sum::<f64>())
+    };
+    let mut off = -dot(normal(*r), *r);
+    let (mut e, mut ssq) = residual(*r, off);
+    let mut ssq_old = ssq;
+    let mut damping = 0.01;
+    let step = |r: &mut [f64; 3], off: &mut f64, vt: [f64; 4], k: f64| {
+        for i in 0..3 {
+            r[i] += k * vt[i];
+        }
+        *off += k * vt[3];
+    };
+    for _ in 0..50 {
+        if !(ssq > TANGENT_RESIDUAL) {
+            break;
+        }
+        // jac[i][j] = ∂e_j/∂θ_i, θ = (r, off)
+        let mut jac = [[0.0; 4]; 4];
+        for i in 0..3 {
+            jac[i] = [
+                vs[i],
+                2.0 * r[i] / a2[i],
+                4.0 * r[i] / a2[i],
+                2.0 * p[i] / a2[i],
+            ];
+        }
+        jac[3] = [0.0, 0.0, 1.0, 1.0];
+        let pcos = dot(unit(sub(p, *r)), unit(p));
+        let dd = if pcos > 0.1 {
+            1.0 - pcos.powi(100)
+        } else {
+            1.0
+        };
+        let v: [f64; 4] = std::array::from_fn(|i| -(0..4).map(|j| jac[i][j] * e[j]).sum::<f64>());
+        let mut h = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                h[i][j] = (0..4).map(|k| jac[i][k] * jac[j][k]).sum();
+            }
+        }
+        let diag: [f64; 4] = std::array::from_fn(|i| h[i][i]);
+        let mut vt = [0.0; 4];
+        // more damping until the residual falls (steps accumulate)
+        let mut tries = 0;
+        while ssq >= ssq_old && tries < 1000 {
+            for i in 0..4 {
+                h[i][i] = diag[i] * (1.0 + damping);
+            }
+            let x = solve4(h, v);
+            vt = std::array::from_fn(|i| dd * x[i] / 16.0);
+            step(r, &mut off, vt, 1.0);
+            ssq_old = ssq;
+            ssq = residual(*r, off).1;
+            damping *= 4.0;
+            tries += 1;
+        }
+        damping /= 8.0;
+        // then doubling steps along vt while it keeps falling, the last undone
+        let mut k = 0.5;
+        tries = 0;
+        while ssq <= ssq_old && tries < 1000 {
+            k *= 2.0;
+            step(r, &mut off, vt, k);
+            ssq_old = ssq;
+            ssq = residual(*r, off).1;
+            tries += 1;
+        }
+        step(r, &mut off, vt, -k);
+        (e, ssq) = residual(*r, off);
+        ssq_old = ssq;
+    }
+}
+
+/// `h x = v` for a 4×4 `h` (Gaussian elimination, partial pivoting; a
+/// singular `h` gives non-finite values, as an inverse would).
+fn solve4(mut h: [[f64; 4]; 4], mut v: [f64; 4]) -> [f64; 4] {
+    for c in 0..4 {
+        let p = (c..4).fold(c, |b, i| if h[i][c].abs() > h[b][c].abs() { i } else { b });
+        h.swap(c, p);
+        v.swap(c, p);
+        for i in c + 1..4 {
+            let f = h[i][c] / h[c][c];
+            for j in c..4 {
+                h[i][j] -= f * h[c][j];
+            }
+            v[i] -= f * v[c];
+        }
+    }
+    let mut x = [0.0; 4];
+    for c in (0..4).rev() {
+        let s: f64 = (c + 1..4).map(|j| h[c][j] * x[j]).sum();
+        x[c] = (v[c] - s) / h[c][c];
+    }
+    x
+}
+
+/// OpenSim's `CalcDistanceOnEllipsoid` (scaled coordinates; `factor`
+/// converts back to m): the polyline from `r1` to `r2` over the surface in
+/// the plane `vs·x + vs4 = 0`, round the far side if `far_side`; returns
+/// its points and length (scaled).
+fn ellipsoid_polyline(
+    r1: [f64; 3],
+    r2: [f64; 3],
+    a: [f64; 3],
+    vs: [f64; 3],
+    vs4: f64,
+    far_side: bool,
+    factor: f64,
+) -> (Vec<[f64; 3]>, f64) {
+    let chord = norm(sub(r1, r2)) / factor;
+    if chord < ELLIPSOID_STEP {
+        return (vec![r1, r2], chord * factor);
+    }
+    let n = ((chord / ELLIPSOID_STEP) as usize).min(ELLIPSOID_MAX_STEPS);
+    // the rays start where the plane meets its most normal coordinate axis
+    let k = (1..3).fold(0, |b, i| if vs[i].abs() > vs[b].abs() { i } else { b });
+    let mut a0 = [0.0; 3];
+    a0[k] = -vs4 / vs[k];
+    let (u1, u2) = (unit(sub(r1, a0)), unit(sub(r2, a0)));
+    let phi0 = dot(u1, u2).acos();
+    let dphi = if far_side {
+        -(2.0 * PI - phi0) / n as f64
+    } else {
+        phi0 / n as f64
+    };
+    let z = unit(cross(u1, u2));
+    let y = cross(z, u1);
+    let f2 = [a0[0] / a[0], a0[1] / a[1], a0[2] / a[2]];
+    let mut pts = Vec::with_capacity(n + 1);
+    pts.push(r1);
+    for i in 1..n {
+        let (s, c) = (i as f64 * dphi).sin_cos();
+        let ray = add(scale(c, u1), scale(s, y));
+        let f1 = [ray[0] / a[0], ray[1] / a[1], ray[2] / a[2]];
+        let (qa, qb, qc) = (dot(f1, f1), 2.0 * dot(f1, f2), dot(f2, f2) - 1.0);
+        let t = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+        pts.push(add(a0, scale(t, ray)));
+    }
+    pts.push(r2);
+    let len = pts.windows(2).map(|w| norm(sub(w[1], w[0]))).sum();
+    (pts, len)
+}
+
+/// OpenSim's `findClosestPoint` (Eberly, Graphics Gems IV): the point of
+/// the ellipsoid of semi-axes `a` (scaled) nearest to `x`, by Newton's
+/// method on the Lagrange multiplier (stopping when the degree-6
+/// polynomial is below 1e-9). With `axis` (or, without, when a coordinate
+/// is within 2e-13 of zero: the one whose cross-section has the smallest
+/// radii, judged on the unscaled `dims`), that coordinate is kept and the
+/// problem solved in the cross-section's ellipse.
+fn nearest_on_ellipsoid(a: [f64; 3], dims: [f64; 3], x: [f64; 3], axis: Option<usize>) -> [f64; 3] {
+    let axis = axis.or_else(|| {
+        let mut best: Option<(usize, f64)> = None;
+        for i in 0..3 {
+            if x[i].abs() <= ROUNDOFF {
+                let sum: f64 = (0..3).filter(|&j| j != i).map(|j| dims[j]).sum();
+                if best.is_none_or(|(_, s)| s > sum) {
+                    best = Some((i, sum));
+                }
+            }
+        }
+        best.map(|b| b.0)
+    });
+    // the cross-section's two axes, in OpenSim's order
+    if let Some(i) = axis {
+        let (j, k) = [(1, 2), (2, 0), (0, 1)][i];
+        let (y, z) = nearest_on_ellipse(a[j], a[k], x[j], x[k]);
+        let mut out = x;
+        out[j] = y;
+        out[k] = z;
+        return out;
+    }
+    let a2 = [a[0] * a[0], a[1] * a[1], a[2] * a[2]];
+    let w = [
+        a2[0] * x[0] * x[0],
+        a2[1] * x[1] * x[1],
+        a2[2] * x[2] * x[2],
+    ];
+    let inside = (0..3).map(|i| (x[i] / a[i]).powi(2)).sum::<f64>() < 1.0;
+    let mut t = if inside {
+        0.0
+    } else {
+        a.iter().fold(a[0], |m, &v| m.max(v)) * norm(x)
+    };
+    let mut out = x;
+    for _ in 0..64 {
+        let (p, q, r) = (t + a2[0], t + a2[1], t + a2[2]);
+        let (p2, q2, r2) = (p * p, q * q, r * r);
+        let f = p2 * q2 * r2 - w[0] * q2 * r2 - w[1] * p2 * r2 - w[2] * p2 * q2;
+        out = [a2[0] * x[0] / p, a2[1] * x[1] / q, a2[2] * x[2] / r];
+        if f.abs() < 1e-9 {
+            break;
+        }
+        let (pq, pr, qr) = (p * q, p * r, q * r);
+        let fp = 2.0
+            * (p * q * r * (qr + pr + pq)
+                - w[0] * qr * (q + r)
+                - w[1] * pr * (p + r)
+                - w[2] * pq * (p + q));
+        t -= f / fp;
+    }
+    out
+}
+
+/// OpenSim's `closestPointToEllipse` (Eberly): the point of the ellipse
+/// `(x/a)² + (y/b)² = 1` nearest to `(u, v)`, with its cases for points on
+/// an axis.
+fn nearest_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
+    let (a2, b2) = (a * a, b * b);
+    let (on_y_axis, on_x_axis) = (u.abs() <= ROUNDOFF, v.abs() <= ROUNDOFF);
+    if on_y_axis && on_x_axis {
+        return if a < b {
+            (if u < 0.0 { -a } else { a }, v)
+        } else {
+            (u, if v < 0.0 { -b } else { b })
+        };
+    }
+    if on_y_axis {
+        if a >= b || v.abs() >= b - a2 / b {
+            return (u, if v >= 0.0 { b } else { -b });
+        }
+        let y = b2 * v / (b2 - a2);
+        return (a * (1.0 - (y / b).powi(2)).abs().sqrt(), y);
+    }
+    if on_x_axis {
+        if b >= a || u.abs() >= a - b2 / a {
+            return (if u >= 0.0 { a } else { -a }, v);
+        }
+        let x = a2 * u / (a2 - b2);
+        return (x, b * (1.0 - (x / a).powi(2)).abs().sqrt());
+    }
+    let (wu, wv) = (a2 * u * u, b2 * v * v);
+    let mut t = if (u / a).powi(2) + (v / b).powi(2) < 1.0 {
+        0.0
+    } else {
+        a.max(b) * u.hypot(v)
+    };
+    let (mut p, mut q) = (t + a2, t + b2);
+    for _ in 0..64 {
+        (p, q) = (t + a2, t + b2);
+        let f = p * p * q * q - wu * q * q - wv * p * p;
+        if f.abs() < 1e-9 {
+            break;
+        }
+        t -= f / (2.0 * (p * q * (p + q) - wu * q - wv * p));
+    }
+    (a2 * u / p, b2 * v / q)
+}
+
+/// The sphere wrap (module docs): the exact great circle in the plane
+/// through both ends and the point `c1` nearest to the middle of the chord
+/// (the plane holds the centre), written for semi-axes `a` (all equal).
+fn sphere(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>) -> Outcome {
     let level = |p: [f64; 3]| (0..3).map(|i| (p[i] / a[i]).powi(2)).sum::<f64>() - 1.0;
     if level(p1) < -0.0001 || level(p2) < -0.0001 {
         return Outcome::Inside;
@@ -917,6 +1422,7 @@ mod tests {
             object: 0,
             first: 0,
             last: pts.len() - 1,
+            method: WrapMethod::Hybrid,
         };
         wrapped_path(&pts, &[o], &[w]).unwrap().length
     }
@@ -999,6 +1505,7 @@ mod tests {
             object,
             first: 0,
             last: 1,
+            method: WrapMethod::Hybrid,
         };
         let mut away = object(cyl, None);
         away.origin = [0.0, 1.0, 0.0];
@@ -1069,9 +1576,9 @@ mod tests {
         assert!((length(&far, object(short, None)) - st).abs() < 1e-15);
     }
 
-    /// On a sphere (an ellipsoid with equal semi-axes) the planar wrap is a
-    /// great circle: the length equals `crate::biomech::path`'s sphere geodesic,
-    /// and the tangent lines are tangent (⊥ the radius).
+    /// On a sphere the wrap is a great circle: the length equals
+    /// `crate::biomech::path`'s sphere geodesic, and the tangent lines are
+    /// tangent (⊥ the radius).
     #[test]
     fn sphere_wrap_is_the_great_circle() {
         let (p, s) = ([-0.1, 0.004, 0.01], [0.09, -0.002, -0.015]);
@@ -1081,13 +1588,9 @@ mod tests {
             object: 0,
             first: 0,
             last: 1,
+            method: WrapMethod::Hybrid,
         };
-        let path = wrapped_path(
-            &pts,
-            &[object(Shape::Ellipsoid { radii: [r; 3] }, None)],
-            &[w],
-        )
-        .unwrap();
+        let path = wrapped_path(&pts, &[object(Shape::Sphere { radius: r }, None)], &[w]).unwrap();
         let reference = bundle_path(
             &pts,
             &[Obstacle {
@@ -1114,8 +1617,50 @@ mod tests {
         }
     }
 
+    /// An ellipsoid with equal semi-axes is still OpenSim's WrapEllipsoid:
+    /// the plane holds the centre (every method), and the surface length is
+    /// the polyline of ⌊chord / 1 mm⌋ equal-angle steps on the great circle
+    /// between the tangent points, n · 2R sin(φ / 2n), not the arc R φ.
+    #[test]
+    fn ellipsoid_arc_is_opensims_polyline() {
+        let r = 0.005;
+        let (p, s) = (
+            scale(0.2, [-0.1, 0.004, 0.01]),
+            scale(0.2, [0.09, -0.002, -0.015]),
+        );
+        let pts = [point(p), point(s)];
+        for method in [WrapMethod::Hybrid, WrapMethod::Midpoint, WrapMethod::Axial] {
+            let w = PathWrap {
+                object: 0,
+                first: 0,
+                last: 1,
+                method,
+            };
+            let o = object(Shape::Ellipsoid { radii: [r; 3] }, None);
+            let path = wrapped_path(&pts, &[o], &[w]).unwrap();
+            let c = path.segments[0].contact.expect("wraps");
+            let (t1, t2) = (c.first, c.last);
+            // in the plane through the centre and on the sphere, to the
+            // tangent iteration's accuracy (1e-4 in coordinates scaled by
+            // 3 / Σ semi-axes = 200 / m: 5e-7 m)
+            let normal = cross(sub(s, p), sub(p, t1));
+            assert!(dot(unit(normal), t1).abs() < 5e-7, "{method:?}");
+            assert!((norm(t1) - r).abs() < 5e-7 && (norm(t2) - r).abs() < 5e-7);
+            let phi = dot(unit(t1), unit(t2)).acos();
+            let n = (norm(sub(t1, t2)) / 0.001).floor();
+            let polyline = n * 2.0 * r * (phi / (2.0 * n)).sin();
+            // the polyline (here 2 steps), short of the arc R φ (by 5.1e-6 m)
+            assert!((c.arc_length - polyline).abs() < 1e-7, "{method:?}");
+            assert!(r * phi - c.arc_length > 4e-6, "{method:?}");
+            let total = norm(sub(t1, p)) + c.arc_length + norm(sub(s, t2));
+            assert!((path.length - total).abs() < 1e-15, "{method:?}");
+        }
+    }
+
     /// An ellipsoid wraps only a segment that enters it; the tangent points
-    /// lie on it and the tangent lines touch it (⊥ its normal there).
+    /// lie on it and the tangent lines touch it (⊥ its normal there), to
+    /// the accuracy of OpenSim's tangent iteration (which we follow; this
+    /// test asserted exact tangency of the former construction).
     #[test]
     fn ellipsoid_wraps_only_an_entering_segment() {
         let a = [0.035, 0.02, 0.02];
@@ -1129,6 +1674,7 @@ mod tests {
             object: 0,
             first: 0,
             last: 1,
+            method: WrapMethod::Hybrid,
         };
         for q in [None, Some("+y"), Some("-y")] {
             let path = wrapped_path(&pts, &[object(e, q)], &[w]).unwrap();
@@ -1136,14 +1682,16 @@ mod tests {
             let c = path.segments[0].contact.expect("wraps");
             for (t, end) in [(c.first, p), (c.last, s)] {
                 let level: f64 = (0..3).map(|i| (t[i] / a[i]).powi(2)).sum();
-                assert!((level - 1.0).abs() < 1e-12, "{level}");
+                // OpenSim's tangent iteration stops at a squared residual
+                // of 1e-8 (scaled coordinates)
+                assert!((level - 1.0).abs() < 1e-4, "{level}");
                 let n = [
                     t[0] / (a[0] * a[0]),
                     t[1] / (a[1] * a[1]),
                     t[2] / (a[2] * a[2]),
                 ];
                 let d = sub(end, t);
-                assert!(dot(n, d).abs() < 1e-9 * norm(n) * norm(d), "{q:?}");
+                assert!(dot(n, d).abs() < 1e-3 * norm(n) * norm(d), "{q:?}");
             }
             if let Some(q) = q {
                 // the arc passes on the quadrant's side
@@ -1174,11 +1722,13 @@ mod tests {
                 object: 0,
                 first: 0,
                 last: 1,
+                method: WrapMethod::Hybrid,
             },
             PathWrap {
                 object: 1,
                 first: 0,
                 last: 1,
+                method: WrapMethod::Hybrid,
             },
         ];
         let path = wrapped_path(&pts, &[near, far], &wraps).unwrap();
@@ -1186,6 +1736,10 @@ mod tests {
         assert_eq!(path.forces.len(), 6);
         let xs: Vec<f64> = path.forces.iter().map(|f| f.point[0]).collect();
         assert!(xs.windows(2).all(|w| w[0] <= w[1]), "{xs:?}");
-        assert!(path.length > 0.3);
+        // not necessarily longer than straight (0.3 m): as OpenSim's, the
+        // straight parts run between the tangent points where the path
+        // first saw them (after the first pass, [`Seen`]) while the arcs are
+        // the last pass's; here 0.29999987 m
+        assert!((path.length - 0.3).abs() < 1e-3, "{}", path.length);
     }
 }

@@ -69,7 +69,8 @@
 //! quadrant = "all"                    # or "+x", "-y", …
 //!
 //! # in a bundle: the object may wrap any segment from point 0 to point 4
-//! path_wrap = [{ object = "TRI", first = 0, last = 4 }]
+//! # (method: hybrid, the default, midpoint or axial; ellipsoids only)
+//! path_wrap = [{ object = "TRI", first = 0, last = 4, method = "hybrid" }]
 //! thelen = { kshape_active = 0.5, af = 0.3, flen = 1.8, max_contraction_velocity = 10.0 }
 //! ```
 //!
@@ -356,6 +357,38 @@ pub struct PathWrapSpec {
     /// Last path point of the range.
     #[serde(default)]
     pub last: Option<Spanned<usize>>,
+    /// Plane choice of an ellipsoid wrap (default `hybrid`).
+    #[serde(default)]
+    pub method: WrapMethod,
+}
+
+/// How a path wrap chooses the plane of an ellipsoid wrap (OpenSim's
+/// `PathWrap::method`; it does not matter for other shapes).
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WrapMethod {
+    /// OpenSim's default: Frans' axis technique and the fan, blended by how
+    /// parallel the segment is to the ellipsoid's nearest axis.
+    #[default]
+    Hybrid,
+    /// The surface point nearest to the middle of the chord inside the
+    /// ellipsoid.
+    Midpoint,
+    /// Frans' technique alone.
+    Axial,
+}
+
+impl WrapMethod {
+    /// OpenSim's spellings (`hybrid`, `Hybrid`, `HYBRID`, …; `Unassigned`:
+    /// hybrid); `None` for any other text.
+    pub fn parse(s: &str) -> Option<WrapMethod> {
+        match s {
+            "hybrid" | "Hybrid" | "HYBRID" | "Unassigned" => Some(WrapMethod::Hybrid),
+            "midpoint" | "Midpoint" | "MIDPOINT" => Some(WrapMethod::Midpoint),
+            "axial" | "Axial" | "AXIAL" => Some(WrapMethod::Axial),
+            _ => None,
+        }
+    }
 }
 
 /// Thelen 2003 curve shape of one bundle (OpenSim `Thelen2003Muscle`

@@ -29,7 +29,8 @@ use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
     ActiveRange, Body, CriterionKind, CriterionSpec, Joint, JointKind, ModelFile, ModelHeader,
-    MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, ThelenShape, WrapObject, WrapObjectKind,
+    MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, ThelenShape, WrapMethod, WrapObject,
+    WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -1698,10 +1699,18 @@ impl<'o> Import<'o> {
             } else {
                 (w.range[1] - 1) as usize
             };
+            let Some(method) = WrapMethod::parse(&w.method) else {
+                return Err(self.err(
+                    m.line,
+                    format!("{what}/PathWrap/method"),
+                    format!("unknown method `{}` (hybrid, midpoint or axial)", w.method),
+                ));
+            };
             path_wrap.push(PathWrapSpec {
                 object: sp(w.object.clone()),
                 first: Some(sp(first)),
                 last: Some(sp(last)),
+                method,
             });
         }
         let thelen = m.class == "Thelen2003Muscle";
