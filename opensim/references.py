@@ -65,7 +65,7 @@ COMBINED = [0.25, 0.5, 0.8, 0.1]
 # imported by main(): the module's FOLDER (under host/tests/opensim_ref) and
 # compute(out_dir) -> the file names written there. Each module may import
 # this one (`import references as R`) for header(), fmt(), sha256(), DATA.
-EXTRA = ["ref_muscle_analysis"]
+EXTRA = ["ref_muscle_analysis", "ref_wrap_methods"]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
 

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use wmido::biomech::assembly::Assembler;
 use wmido::biomech::kinematics::BodyState;
-use wmido::formats::model::ModelFile;
+use wmido::formats::model::{ModelFile, WrapMethod};
 use wmido::formats::osim::{read_osim, to_model_file};
 
 /// Body poses: origin and rotation, every element.
@@ -364,4 +364,87 @@ fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
     }
     // the sweeps exercise the wraps
     assert!(wrapped_frames >= 20, "{wrapped_frames}");
+}
+
+/// WrapEllipsoid's other methods: every PathWrap of TRIlong and BIClong
+/// set to `midpoint`, then to `axial` (arm26 itself asks for `hybrid`), on
+/// a grid of poses (`opensim/ref_wrap_methods.py`): lengths and moment
+/// arms within the tolerances.
+#[test]
+fn arm26_ellipsoid_methods_match_opensim() {
+    let Some(data) = data() else { return };
+    let path = data.join("arm26/arm26.osim");
+    for (name, method) in [
+        ("midpoint", WrapMethod::Midpoint),
+        ("axial", WrapMethod::Axial),
+    ] {
+        let table = Table::read(&reference_dir("wrap_methods").join(format!("arm26_{name}.csv")));
+        check_model_hash(&table, &path);
+        let o = read_osim(&path).expect("arm26 reads");
+        let mut model = to_model_file(&o, &path.display().to_string()).expect("arm26 converts");
+        for m in &mut model.muscle {
+            if ["TRIlong", "BIClong"].contains(&m.name.get_ref().as_str()) {
+                for w in m.bundle.iter_mut().flat_map(|b| b.path_wrap.iter_mut()) {
+                    w.method = method;
+                }
+            }
+        }
+        let asm = Assembler::new(&model, Default::default()).unwrap();
+        let sk = asm.skeleton();
+        let n_q = sk.n_q();
+        let col = |c: &str| table.columns.iter().position(|x| x == c).unwrap();
+        let q_cols: Vec<usize> = sk.coordinate_names().iter().map(|n| col(n)).collect();
+        let ma_cols: Vec<usize> = sk
+            .coordinate_names()
+            .iter()
+            .map(|n| col(&format!("ma_{n}")))
+            .collect();
+        let (m_col, l_col) = (col("muscle"), col("length"));
+        let mut worst: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
+        for r in 0..table.rows.len() {
+            let q: Vec<f64> = q_cols.iter().map(|&c| table.num(r, c)).collect();
+            let muscle = &table.rows[r][m_col];
+            let b = model
+                .muscle
+                .iter()
+                .position(|m| m.name.get_ref() == muscle)
+                .unwrap();
+            let z = vec![0.0; n_q];
+            let st = sk.state(&q, &z, &z).unwrap();
+            let p = asm.bundle_path(&st, &q, &z, b).unwrap();
+            let e_l = (p.length - table.num(r, l_col)).abs();
+            let mut e_ma = 0.0f64;
+            for (j, &c) in ma_cols.iter().enumerate() {
+                let mut qd = vec![0.0; n_q];
+                qd[j] = 1.0;
+                let sv = sk.state(&q, &qd, &z).unwrap();
+                let ma: f64 = p
+                    .forces
+                    .iter()
+                    .filter(|f| f.body != 0)
+                    .map(|f| {
+                        let v = sv[f.body - 1].velocity_of(f.point);
+                        v[0] * f.direction[0] + v[1] * f.direction[1] + v[2] * f.direction[2]
+                    })
+                    .sum();
+                e_ma = e_ma.max((ma - table.num(r, c)).abs());
+            }
+            let wraps = p.segments.iter().any(|s| s.contact.is_some());
+            let w = worst.entry(muscle.clone()).or_default();
+            *w = (w.0.max(e_l), w.1.max(e_ma), w.2 + usize::from(wraps));
+            assert!(
+                e_l <= LENGTH_TOL && e_ma <= MOMENT_ARM_TOL,
+                "{name} {muscle} at {q:?}: length error {e_l:.3e} m, moment-arm error {e_ma:.3e} m"
+            );
+        }
+        for (m, (l, ma, wrapped)) in &worst {
+            eprintln!(
+                "arm26 {name:<8} {m:<8} {} poses ({wrapped} wrapped): max error length {l:.2e} m, moment arm {ma:.2e} m",
+                table.rows.len() / 2
+            );
+        }
+        // wrapped poses are exercised (BIClong's only wrap is the
+        // ellipsoid)
+        assert!(worst.values().all(|w| w.2 >= 5), "{worst:?}");
+    }
 }
