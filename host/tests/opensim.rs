@@ -545,4 +545,16 @@ fn broken_osim_files_are_errors() {
             .contains("Thelen2003Muscle `TRIlong`/max_isometric_force: must be positive"),
         "{e}"
     );
+    // a PathWrap method OpenSim does not know: named with its muscle
+    let t = text.replacen("<method>hybrid</method>", "<method>fan</method>", 1);
+    let e = parse_osim(&t, "m.osim")
+        .and_then(|o| to_model_file(&o, "m.osim"))
+        .unwrap_err();
+    assert!(
+        e.file == "m.osim"
+            && e.line > 0
+            && e.to_string().contains("TRIlong")
+            && e.to_string().contains("unknown method `fan`"),
+        "{e}"
+    );
 }

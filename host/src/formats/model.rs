@@ -1569,6 +1569,20 @@ mod section_tests {
         assert_eq!(m.wrap_object.len(), 1);
         assert_eq!(m.muscle[0].bundle[0].path_wrap.len(), 1);
         assert_eq!(m.muscle[0].bundle[0].thelen.unwrap().flen, 1.8);
+        // the ellipsoid method: OpenSim's default, or as written
+        assert_eq!(
+            m.muscle[0].bundle[0].path_wrap[0].method,
+            WrapMethod::Hybrid
+        );
+        let axial = ok.replace(
+            "{ object = \"cyl\" }",
+            "{ object = \"cyl\", method = \"axial\" }",
+        );
+        let m = parse_model(&axial, "m.toml").unwrap();
+        assert_eq!(m.muscle[0].bundle[0].path_wrap[0].method, WrapMethod::Axial);
+        let e = parse_model(&axial.replace("\"axial\"", "\"fan\""), "m.toml").unwrap_err();
+        assert!(e.line > 0 && e.field == "path_wrap", "{e}");
+        assert!(e.message.contains("unknown variant `fan`"), "{e}");
         let bad = |object: &str, bundle: &str, field: &str, says: &str| {
             let text = with(object, bundle);
             let e = parse_model(&text, "m.toml").unwrap_err();
