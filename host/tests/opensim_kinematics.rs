@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use wmido::biomech::assembly::Assembler;
 use wmido::biomech::kinematics::BodyState;
 use wmido::formats::model::{ModelFile, WrapMethod};
-use wmido::formats::osim::{read_osim, to_model_file};
+use wmido::formats::osim::{parse_osim, read_osim, to_model_file};
 
 /// Body poses: origin and rotation, every element.
 const POSE_TOL: f64 = 1e-9;
@@ -366,21 +366,32 @@ fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
     assert!(wrapped_frames >= 20, "{wrapped_frames}");
 }
 
-/// WrapEllipsoid's other methods: every PathWrap of TRIlong and BIClong
-/// set to `midpoint`, then to `axial` (arm26 itself asks for `hybrid`), on
-/// a grid of poses (`opensim/ref_wrap_methods.py`): lengths and moment
-/// arms within the tolerances.
+/// WrapEllipsoid's other methods and WrapSphere: every PathWrap of TRIlong
+/// and BIClong set to `midpoint`, then to `axial` (arm26 itself asks for
+/// `hybrid`), then both of arm26's ellipsoids made spheres of radius
+/// 0.02 m, on a grid of poses (`opensim/ref_wrap_methods.py`): lengths and
+/// moment arms within the tolerances.
 #[test]
-fn arm26_ellipsoid_methods_match_opensim() {
+fn arm26_ellipsoid_methods_and_spheres_match_opensim() {
     let Some(data) = data() else { return };
     let path = data.join("arm26/arm26.osim");
-    for (name, method) in [
-        ("midpoint", WrapMethod::Midpoint),
-        ("axial", WrapMethod::Axial),
+    let text = std::fs::read_to_string(&path).unwrap();
+    // as ref_wrap_methods.py's as_spheres
+    let mut spheres = text
+        .replace("<WrapEllipsoid ", "<WrapSphere ")
+        .replace("</WrapEllipsoid>", "</WrapSphere>");
+    while let Some(a) = spheres.find("<dimensions>") {
+        let b = a + spheres[a..].find("</dimensions>").unwrap() + "</dimensions>".len();
+        spheres.replace_range(a..b, "<radius>0.02</radius>");
+    }
+    for (name, method, source) in [
+        ("midpoint", WrapMethod::Midpoint, &text),
+        ("axial", WrapMethod::Axial, &text),
+        ("spheres", WrapMethod::Hybrid, &spheres),
     ] {
         let table = Table::read(&reference_dir("wrap_methods").join(format!("arm26_{name}.csv")));
         check_model_hash(&table, &path);
-        let o = read_osim(&path).expect("arm26 reads");
+        let o = parse_osim(source, &path.display().to_string()).expect("arm26 reads");
         let mut model = to_model_file(&o, &path.display().to_string()).expect("arm26 converts");
         for m in &mut model.muscle {
             if ["TRIlong", "BIClong"].contains(&m.name.get_ref().as_str()) {

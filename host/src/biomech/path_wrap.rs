@@ -36,11 +36,11 @@
 //!   default, `midpoint` or `axial`); the tangent points come from
 //!   OpenSim's damped iteration (tangent to its tolerance) and the surface
 //!   length is OpenSim's 1 mm polyline, not the exact elliptic arc.
-//! * **Sphere**: the path wraps only when the straight segment enters it,
-//!   round the exact great circle in the plane through both ends and the
-//!   centre (`WrapSphere`'s geometry; its result codes and quadrant rules
-//!   are not followed in detail: a wrap is taken as mandatory, on the
-//!   quadrant's side).
+//! * **Sphere**: OpenSim's `WrapSphere::wrapLine` (see [`sphere`]): the
+//!   great circle in the plane through both ends and the centre, the
+//!   quadrant's rules, OpenSim's result codes (without a quadrant a
+//!   `wrapped`, not mandatory, result) and its negative length for a
+//!   far-side wrap.
 //! * **Where the path sees its tangent points**: OpenSim caches a tangent
 //!   point's ground position the first time the path asks for it at a pose
 //!   and later passes of the loop do not refresh it, so with several wraps
@@ -502,24 +502,7 @@ fn wrap_line(
     match o.shape {
         Shape::Cylinder { radius, length } => cylinder(p1, p2, radius, length, o.quadrant, single),
         Shape::Ellipsoid { radii } => ellipsoid(p1, p2, radii, o.quadrant, method),
-        Shape::Sphere { radius } => sphere(p1, p2, [radius; 3], o.quadrant),
-    }
-}
-
-/// Tangent points and arc of a path from `p` to `s` (2D, outside the unit
-/// circle... of radius `r`) round a circle centred at the origin, turning
-/// positively (`ccw`) or negatively: `(angle of T1, angle of T2, arc angle
-/// in [0, 2π))`.
-fn circle_wrap(p: [f64; 2], s: [f64; 2], r: f64, ccw: bool) -> (f64, f64, f64) {
-    let (rho_p, rho_s) = (p[0].hypot(p[1]), s[0].hypot(s[1]));
-    let (phi_p, phi_s) = (p[1].atan2(p[0]), s[1].atan2(s[0]));
-    let (bp, bs) = ((r / rho_p).acos(), (r / rho_s).acos());
-    if ccw {
-        let (a1, a2) = (phi_p + bp, phi_s - bs);
-        (a1, a2, (a2 - a1).rem_euclid(2.0 * PI))
-    } else {
-        let (a1, a2) = (phi_p - bp, phi_s + bs);
-        (a1, a2, (a1 - a2).rem_euclid(2.0 * PI))
+        Shape::Sphere { radius } => sphere(p1, p2, radius, o.quadrant),
     }
 }
 
@@ -777,57 +760,6 @@ fn adjust_tangent(p: [f64; 3], t: &mut [f64; 3], w: [f64; 3]) -> bool {
         t[2] += 1.5 * (z - t[2]);
     }
     true
-}
-
-/// The point of the ellipsoid `Σ (x_i/a_i)² = 1` nearest to `x` (inside or
-/// outside): Newton's method on the Lagrange multiplier.
-fn closest_on_ellipsoid(a: [f64; 3], x: [f64; 3]) -> [f64; 3] {
-    // y_i = x_i a_i² / (a_i² + t), with Σ (y_i/a_i)² = 1; t > −min a_i².
-    let f = |t: f64| -> (f64, f64) {
-        let mut v = -1.0;
-        let mut dv = 0.0;
-        for i in 0..3 {
-            let a2 = a[i] * a[i];
-            let q = a[i] * x[i] / (a2 + t);
-            v += q * q;
-            dv -= 2.0 * q * q / (a2 + t);
-        }
-        (v, dv)
-    };
-    let amin2 = a.iter().fold(f64::INFINITY, |m, &v| m.min(v * v));
-    // bracket the root on (−amin², ∞): f decreases from +∞ to −1
-    let mut lo = -amin2;
-    let mut hi = 1.0_f64.max(norm(x) * a.iter().fold(0.0_f64, |m, &v| m.max(v)));
-    while f(hi).0 > 0.0 {
-        hi *= 2.0;
-    }
-    let mut t = if f(0.0).0 > 0.0 {
-        0.5 * hi
-    } else {
-        0.5 * (lo + 0.0)
-    };
-    for _ in 0..200 {
-        let (v, dv) = f(t);
-        if v > 0.0 {
-            lo = t;
-        } else {
-            hi = t;
-        }
-        let mut next = t - v / dv;
-        if !(next > lo && next < hi && next.is_finite()) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - t).abs() <= 1e-15 * (1.0 + t.abs()) {
-            t = next;
-            break;
-        }
-        t = next;
-    }
-    [
-        x[0] * a[0] * a[0] / (a[0] * a[0] + t),
-        x[1] * a[1] * a[1] / (a[1] * a[1] + t),
-        x[2] * a[2] * a[2] / (a[2] * a[2] + t),
-    ]
 }
 
 /// OpenSim's WrapEllipsoid constants: μ at and below which the fan alone
@@ -1263,121 +1195,125 @@ fn nearest_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
     (a2 * u / p, b2 * v / q)
 }
 
-/// The sphere wrap (module docs): the exact great circle in the plane
-/// through both ends and the point `c1` nearest to the middle of the chord
-/// (the plane holds the centre), written for semi-axes `a` (all equal).
-fn sphere(p1: [f64; 3], p2: [f64; 3], a: [f64; 3], quadrant: Option<Quadrant>) -> Outcome {
-    let level = |p: [f64; 3]| (0..3).map(|i| (p[i] / a[i]).powi(2)).sum::<f64>() - 1.0;
-    if level(p1) < -0.0001 || level(p2) < -0.0001 {
+/// `WrapSphere::wrapLine` (OpenSim 4.6), written from its mathematics,
+/// for the segment `p1 → p2` in the sphere's frame (centre at the origin,
+/// radius `r`, m).
+///
+/// 1. Inside if an end is within `r` of the centre; no wrap unless the
+///    segment cuts the sphere twice strictly between its ends. Without a
+///    quadrant the result is `wrapped`, not mandatory (so of several
+///    segments the one lengthened least is taken).
+/// 2. In the plane through both ends and the centre, the two tangents from
+///    each end; the pair whose radial directions agree most.
+/// 3. With a quadrant: if an end is on its side, mandatory when the line's
+///    point nearest the centre is within `r` and its distance parameter
+///    from `p1` toward `p2` lies in (0, 1) (OpenSim compares a length in m
+///    with 1), else wrapped when the ends are on both sides and that point
+///    is not on the quadrant's side, else no wrap; if an end is off its
+///    side, each tangent point is the candidate facing the two ends' mean
+///    direction to the centre, the pair swapped for the other two when the
+///    path would then leave the quadrant's side, and a far-side wrap when
+///    the tangent points' mean points away from the path's.
+/// 4. Surface length: `r` times the great-circle angle; for a far-side wrap
+///    OpenSim's `−(2π − angle)`, a negative length.
+///
+/// A segment passing within 1e-5 of the centre is not wrapped (OpenSim
+/// reuses the previous pose's tangent points there, which a pose-by-pose
+/// path does not have).
+fn sphere(p1: [f64; 3], p2: [f64; 3], r: f64, quadrant: Option<Quadrant>) -> Outcome {
+    let (n1, n2) = (norm(p1), norm(p2));
+    if n1 < r || n2 < r {
         return Outcome::Inside;
     }
-    let (u1, u2) = (unit(p1), unit(p2));
-    if (dot(u1, u2) - 1.0).abs() < 0.0001 {
-        return Outcome::NoWrap;
-    }
-    // p(λ) = p2 + λ (p1 − p2) on the surface
-    let d = sub(p1, p2);
-    let f1 = [d[0] / a[0], d[1] / a[1], d[2] / a[2]];
-    let f2 = [p2[0] / a[0], p2[1] / a[1], p2[2] / a[2]];
-    let (qa, qb, qc) = (dot(f1, f1), 2.0 * dot(f1, f2), dot(f2, f2) - 1.0);
+    let ri = sub(p1, p2);
+    let mp = scale(-1.0, p2);
+    let (qa, qb, qc) = (dot(ri, ri), -2.0 * dot(mp, ri), dot(mp, mp) - r * r);
     let disc = qb * qb - 4.0 * qa * qc;
     if disc < 0.0 {
         return Outcome::NoWrap;
     }
     let l1 = (-qb + disc.sqrt()) / (2.0 * qa);
     let l2 = (-qb - disc.sqrt()) / (2.0 * qa);
-    if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) {
+    if !(l1 > 0.0 && l1 < 1.0 && l2 > 0.0 && l2 < 1.0) || l1 < l2 {
         return Outcome::NoWrap;
     }
-    let sv = add(p2, scale(0.5 * (l1 + l2), d));
-    let mut c1 = closest_on_ellipsoid(a, sv);
+    let u = unit(ri);
+    let hp2 = cross(u, unit(p2));
+    if norm(hp2) < 0.00001 {
+        return Outcome::NoWrap;
+    }
+    let n = unit(hp2);
+    // the tangents from p: at angle ±asin(r/|p|) from the direction to the
+    // centre, in the plane with normal n
+    let tangents = |p: [f64; 3], np: f64| {
+        let y = unit(scale(-1.0, p));
+        let z = cross(n, y);
+        let a = (r / np).asin();
+        let l = np * a.cos();
+        let (c, s) = (a.cos(), a.sin());
+        (
+            add(p, scale(l, sub(scale(c, y), scale(s, z)))),
+            add(p, scale(l, add(scale(c, y), scale(s, z)))),
+        )
+    };
+    let (r1a, r1b) = tangents(p1, n1);
+    let (r2a, r2b) = tangents(p2, n2);
+    let (u1a, u1b, u2a, u2b) = (unit(r1a), unit(r1b), unit(r2a), unit(r2b));
+    let (j1, j2, j3, j4) = (dot(u1a, u2a), dot(u1a, u2b), dot(u1b, u2a), dot(u1b, u2b));
+    let (mut t1, mut t2) = if j1 > j2 && j1 > j3 && j1 > j4 {
+        (r1a, r2a)
+    } else if j2 > j3 && j2 > j4 {
+        (r1a, r2b)
+    } else if j3 > j4 {
+        (r1b, r2a)
+    } else {
+        (r1b, r2b)
+    };
+    let mut mandatory = false;
+    let mut far_side = false;
     if let Some(q) = quadrant {
-        if !q.holds(c1) {
-            c1[q.axis] = -c1[q.axis];
+        if q.holds(p1) || q.holds(p2) {
+            // OpenSim's parameter: a distance along p2 → p1, negated
+            let tt = -dot(scale(-1.0, p1), u);
+            let mm = add(p1, scale(dot(scale(-1.0, p1), u), u));
+            if dot(mm, mm) < r * r && tt > 0.0 && tt < 1.0 {
+                mandatory = true;
+            } else if dsign(p1[q.axis]) == dsign(p2[q.axis]) || q.holds(mm) {
+                return Outcome::NoWrap;
+            }
+        }
+        if !q.holds(p1) || !q.holds(p2) {
+            let mut axis = [0.0; 3];
+            axis[q.axis] = q.sign;
+            let toward = unit(add(scale(-1.0, p1), scale(-1.0, p2)));
+            let o1;
+            let o2;
+            (t1, o1) = if dot(u1a, toward) > dot(u1b, toward) {
+                (r1a, r1b)
+            } else {
+                (r1b, r1a)
+            };
+            (t2, o2) = if dot(u2a, toward) > dot(u2b, toward) {
+                (r2a, r2b)
+            } else {
+                (r2b, r2a)
+            };
+            if dot(unit(add(sub(t1, p1), sub(t2, p2))), axis) < 0.0 {
+                (t1, t2) = (o1, o2);
+            }
+            let sum_path = add(sub(t1, p1), sub(t2, p2));
+            far_side = dot(add(t1, t2), sum_path) < 0.0;
         }
     }
-    // the wrapping plane through p1, p2 and c1
-    let normal = cross(d, sub(p1, c1));
-    let nn = norm(normal);
-    if !(nn > 0.0) {
-        return Outcome::NoWrap;
+    let mut angle = dot(unit(t1), unit(t2)).acos();
+    if far_side {
+        angle = -(2.0 * PI - angle);
     }
-    let n = scale(1.0 / nn, normal);
-    let e1 = unit(d);
-    let e2 = cross(n, e1);
-    let o = scale(dot(n, p1), n);
-    // ellipse in the plane: wᵀ Q w + 2 bᵀ w + c = 0 with x = o + w0 e1 + w1 e2
-    let dg = [
-        1.0 / (a[0] * a[0]),
-        1.0 / (a[1] * a[1]),
-        1.0 / (a[2] * a[2]),
-    ];
-    let qf = |u: [f64; 3], v: [f64; 3]| (0..3).map(|i| u[i] * dg[i] * v[i]).sum::<f64>();
-    let q = [[qf(e1, e1), qf(e1, e2)], [qf(e1, e2), qf(e2, e2)]];
-    let b = [qf(e1, o), qf(e2, o)];
-    let c = qf(o, o) - 1.0;
-    let det = q[0][0] * q[1][1] - q[0][1] * q[0][1];
-    let w0 = [
-        -(q[1][1] * b[0] - q[0][1] * b[1]) / det,
-        -(-q[0][1] * b[0] + q[0][0] * b[1]) / det,
-    ];
-    let k = -(c + b[0] * w0[0] + b[1] * w0[1]);
-    if !(k > 0.0) {
-        return Outcome::NoWrap;
-    }
-    // principal axes of Q
-    let tr = q[0][0] + q[1][1];
-    let gap = ((q[0][0] - q[1][1]).powi(2) + 4.0 * q[0][1] * q[0][1]).sqrt();
-    let (lam1, lam2) = (0.5 * (tr + gap), 0.5 * (tr - gap));
-    let ang = 0.5 * (2.0 * q[0][1]).atan2(q[0][0] - q[1][1]);
-    let (ca, sa) = (ang.cos(), ang.sin());
-    let (ax, bx) = ((k / lam1).sqrt(), (k / lam2).sqrt());
-    // plane point → unit-circle coordinates and back
-    let to_circle = |x: [f64; 3]| {
-        let w = [dot(sub(x, o), e1) - w0[0], dot(sub(x, o), e2) - w0[1]];
-        let r = [ca * w[0] + sa * w[1], -sa * w[0] + ca * w[1]];
-        [r[0] / ax, r[1] / bx]
-    };
-    let from_angle = |phi: f64| {
-        let r = [ax * phi.cos(), bx * phi.sin()];
-        let w = [ca * r[0] - sa * r[1] + w0[0], sa * r[0] + ca * r[1] + w0[1]];
-        add(o, add(scale(w[0], e1), scale(w[1], e2)))
-    };
-    let (cp1, cp2, cc) = (to_circle(p1), to_circle(p2), to_circle(c1));
-    if cp1[0].hypot(cp1[1]) <= 1.0 || cp2[0].hypot(cp2[1]) <= 1.0 {
-        return Outcome::Inside;
-    }
-    let phi_c = cc[1].atan2(cc[0]);
-    let contains = |a1: f64, th: f64, ccw: bool| {
-        let off = if ccw { phi_c - a1 } else { a1 - phi_c };
-        off.rem_euclid(2.0 * PI) <= th
-    };
-    let ccw = circle_wrap(cp1, cp2, 1.0, true);
-    let cw = circle_wrap(cp1, cp2, 1.0, false);
-    let (a1, th, sense) = if contains(ccw.0, ccw.2, true) {
-        (ccw.0, ccw.2, 1.0)
-    } else if contains(cw.0, cw.2, false) {
-        (cw.0, cw.2, -1.0)
-    } else if ccw.2 <= cw.2 {
-        (ccw.0, ccw.2, 1.0)
-    } else {
-        (cw.0, cw.2, -1.0)
-    };
-    // arc length ∫ sqrt(A² sin²φ + B² cos²φ) dφ (composite Simpson)
-    let steps = 128;
-    let h = th / steps as f64;
-    let speed = |phi: f64| (ax * phi.sin()).hypot(bx * phi.cos());
-    let mut arc = speed(a1) + speed(a1 + sense * th);
-    for i in 1..steps {
-        let w = if i % 2 == 1 { 4.0 } else { 2.0 };
-        arc += w * speed(a1 + sense * h * i as f64);
-    }
-    arc *= h / 3.0;
     Outcome::Wrapped {
-        t1: from_angle(a1),
-        t2: from_angle(a1 + sense * th),
-        arc,
-        mandatory: true,
+        t1,
+        t2,
+        arc: r * angle,
+        mandatory,
     }
 }
 
