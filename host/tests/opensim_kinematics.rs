@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 
 use wmido::biomech::assembly::Assembler;
 use wmido::biomech::kinematics::{BodyState, Skeleton};
-use wmido::formats::model::ModelFile;
-use wmido::formats::osim::{read_osim, read_osim_skeleton, to_model_file};
+use wmido::formats::model::{ModelFile, WrapMethod};
+use wmido::formats::osim::{parse_osim, read_osim, read_osim_skeleton, to_model_file};
 
 /// Body poses: origin and rotation, every element.
 const POSE_TOL: f64 = 1e-9;
@@ -27,33 +27,21 @@ const LENGTH_TOL: f64 = 1e-6;
 /// Moment arm, m.
 const MOMENT_ARM_TOL: f64 = 1e-5;
 
-/// Muscles whose wrapped paths do not meet the tolerances today, with the
-/// bound measured on the committed references rounded up (a regression
-/// guard, not the goal). (muscle, length bound m, moment-arm bound m when
-/// wmido's path wraps; the same bounds when it is straight, `None`: the
+/// Muscles whose wrapped paths do not meet the tolerances, with the bound
+/// measured on the committed references rounded up (a regression guard,
+/// not the goal). (muscle, length bound m, moment-arm bound m when wmido's
+/// path wraps; the same bounds when it is straight, `None`: the
 /// tolerances)
 ///
-/// - TRIlong, BIClong wrap ellipsoids: wmido places every ellipsoid wrap in
-///   the `midpoint` plane whatever the wrap's method, where arm26 asks for
-///   OpenSim's default, `hybrid`; TRIlong's hybrid wrap also touches
-///   at poses where wmido's path misses the ellipsoid and is straight.
-/// - TRIlat, TRImed, BRA wrap the TRI cylinder alone: wmido's wrap is the
-///   exact geodesic (shorter than OpenSim's, by up to 2.4e-5 m); OpenSim's
-///   WrapCylinder slides its 2-D tangent points along the axis and corrects
-///   their tangency only when a path has more than one PathWrap
-///   (opensim-core's `WrapCylinder.cpp` and `PathWrapSet`'s wrap loop; not yet
-///   confirmed numerically).
-///
-/// Issue #16 item 4 (wrapping with OpenSim's methods) brings them under
-/// LENGTH_TOL / MOMENT_ARM_TOL and empties this list.
+/// Empty: since wmido's wraps follow OpenSim's WrapCylinder and
+/// WrapEllipsoid (hybrid method) constructions and its path loop
+/// (including where the path sees tangent points), every arm26 muscle
+/// meets the tolerances. Measured, wrapped frames (length m / moment arm
+/// m): TRIlong 1.1e-15 / 1.3e-15 (three wraps), BIClong 1.7e-16 / 1.3e-16
+/// (ellipsoid), BRA 1.7e-16 / 5.1e-16, TRIlat and TRImed 8.3e-17 /
+/// 1.2e-16 (cylinder); straight frames 1.7e-16 / 1.4e-16 at most.
 #[allow(clippy::type_complexity)]
-const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[
-    ("TRIlong", 8e-3, 1e-2, Some((3e-3, 5e-4))),
-    ("BIClong", 3e-4, 3e-4, None),
-    ("BRA", 3e-5, 3e-4, None),
-    ("TRIlat", 3e-6, 3e-5, None),
-    ("TRImed", 3e-6, 3e-5, None),
-];
+const KNOWN_WRAP_ERRORS: &[(&str, f64, f64, Option<(f64, f64)>)] = &[];
 
 fn reference_dir(model: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -735,11 +723,11 @@ fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
 /// yet, with the bounds measured on the committed references, rounded up
 /// (model, muscle, length m, moment arm m): a regression guard, not the
 /// goal. Every other muscle of the three models is held to LENGTH_TOL and
-/// MOMENT_ARM_TOL at every frame of muscles.csv (gait10dof18musc: all 18,
-/// to 3e-16, conditional and moving path points included). Why:
+/// MOMENT_ARM_TOL at every frame of muscles.csv: every length of the three
+/// models (measured: 6.7e-16 m, wrapping included), every moment arm of
+/// gait10dof18musc (7.1e-16 m; conditional and moving path points) and of
+/// the thoracoscapular muscles not listed. Why the list:
 ///
-/// - lengths: wrapping (KNOWN_WRAP_ERRORS: OpenSim's cylinder and
-///   ellipsoid constructions are not wmido's; issue #16 item 4);
 /// - thoracoscapular moment arms: OpenSim's MomentArmSolver projects the
 ///   unit speed of the coordinate onto the model's constraints (the AC
 ///   PointConstraint, the locked thorax; `computeCouplingVector`, with
@@ -748,63 +736,27 @@ fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
 ///   lengths agree to 1e-16 differ there, by up to 0.3 m.
 #[rustfmt::skip]
 const KNOWN_PATH_ERRORS: &[(&str, &str, f64, f64)] = &[
-    ("rajagopal", "addbrev_l", 4e-5, 1e-5),
-    ("rajagopal", "addbrev_r", 4e-5, 1e-5),
-    ("rajagopal", "addlong_l", 1e-4, 1e-5),
-    ("rajagopal", "addlong_r", 1e-4, 1e-5),
-    ("rajagopal", "addmagDist_l", 5e-5, 1e-5),
-    ("rajagopal", "addmagDist_r", 5e-5, 1e-5),
-    ("rajagopal", "addmagIsch_l", 2e-4, 1e-5),
-    ("rajagopal", "addmagIsch_r", 3e-4, 1e-5),
-    ("rajagopal", "addmagMid_l", 5e-5, 1e-5),
-    ("rajagopal", "addmagMid_r", 5e-5, 1e-5),
-    ("rajagopal", "addmagProx_l", 5e-5, 1e-5),
-    ("rajagopal", "addmagProx_r", 4e-5, 1e-5),
-    ("rajagopal", "bfsh_l", 2e-5, 1e-5),
-    ("rajagopal", "bfsh_r", 5e-5, 1e-5),
-    ("rajagopal", "gaslat_l", 3e-3, 1e-5),
-    ("rajagopal", "gaslat_r", 3e-3, 1e-5),
-    ("rajagopal", "gasmed_l", 7e-3, 1e-5),
-    ("rajagopal", "gasmed_r", 7e-3, 1e-5),
-    ("rajagopal", "glmax1_l", 1e-5, 1e-5),
-    ("rajagopal", "glmax1_r", 9e-6, 1e-5),
-    ("rajagopal", "glmax2_l", 2e-5, 1e-5),
-    ("rajagopal", "glmax3_l", 4e-5, 1e-5),
-    ("rajagopal", "glmax3_r", 2e-5, 1e-5),
-    ("rajagopal", "grac_l", 5e-6, 1e-5),
-    ("rajagopal", "grac_r", 5e-6, 1e-5),
-    ("rajagopal", "iliacus_l", 2e-6, 1e-5),
-    ("rajagopal", "iliacus_r", 6e-6, 1e-5),
-    ("rajagopal", "psoas_l", 2e-6, 1e-5),
-    ("rajagopal", "psoas_r", 2e-6, 1e-5),
-    ("rajagopal", "vasint_r", 2e-6, 1e-5),
-    ("rajagopal", "vaslat_l", 2e-6, 1e-5),
-    ("rajagopal", "vaslat_r", 5e-6, 1e-5),
-    ("rajagopal", "vasmed_r", 2e-6, 1e-5),
     ("thoracoscapular", "BIC_brevis", 1e-6, 2e-2),
     ("thoracoscapular", "BIC_long", 1e-6, 8e-3),
-    ("thoracoscapular", "DeltoideusClavicle_A", 3e-6, 1e-1),
-    ("thoracoscapular", "DeltoideusScapula_M", 4e-5, 2e-3),
-    ("thoracoscapular", "Infraspinatus_I", 8e-3, 2e-2),
-    ("thoracoscapular", "Infraspinatus_S", 5e-3, 8e-3),
+    ("thoracoscapular", "DeltoideusClavicle_A", 1e-6, 1e-1),
+    ("thoracoscapular", "Infraspinatus_I", 1e-6, 2e-2),
+    ("thoracoscapular", "Infraspinatus_S", 1e-6, 7e-3),
     ("thoracoscapular", "LatissimusDorsi_I", 1e-6, 4e-1),
     ("thoracoscapular", "LatissimusDorsi_M", 1e-6, 3e-1),
     ("thoracoscapular", "LatissimusDorsi_S", 1e-6, 3e-1),
     ("thoracoscapular", "LevatorScapulae", 1e-6, 2e-1),
     ("thoracoscapular", "PectoralisMajorClavicle_S", 1e-6, 2e-1),
-    ("thoracoscapular", "PectoralisMajorThorax_I", 5e-5, 3e-1),
-    ("thoracoscapular", "PectoralisMajorThorax_M", 7e-6, 2e-1),
-    ("thoracoscapular", "PectoralisMinor", 7e-5, 2e-1),
+    ("thoracoscapular", "PectoralisMajorThorax_I", 1e-6, 3e-1),
+    ("thoracoscapular", "PectoralisMajorThorax_M", 1e-6, 2e-1),
+    ("thoracoscapular", "PectoralisMinor", 1e-6, 2e-1),
     ("thoracoscapular", "Rhomboideus_I", 1e-6, 2e-1),
     ("thoracoscapular", "Rhomboideus_S", 1e-6, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_I", 8e-6, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_M", 3e-4, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_S", 1e-6, 9e-2),
-    ("thoracoscapular", "Subscapularis_I", 4e-6, 4e-4),
-    ("thoracoscapular", "Subscapularis_M", 8e-3, 2e-2),
-    ("thoracoscapular", "Subscapularis_S", 1e-6, 3e-5),
+    ("thoracoscapular", "SerratusAnterior_I", 1e-6, 2e-1),
+    ("thoracoscapular", "SerratusAnterior_M", 1e-6, 2e-1),
+    ("thoracoscapular", "SerratusAnterior_S", 1e-6, 1e-1),
+    ("thoracoscapular", "Subscapularis_M", 1e-6, 2e-2),
     ("thoracoscapular", "TRIlong", 1e-6, 3e-2),
-    ("thoracoscapular", "TeresMajor", 4e-6, 5e-2),
+    ("thoracoscapular", "TeresMajor", 1e-6, 5e-2),
     ("thoracoscapular", "TrapeziusClavicle_S", 1e-6, 2e-1),
     ("thoracoscapular", "TrapeziusScapula_I", 1e-6, 2e-1),
     ("thoracoscapular", "TrapeziusScapula_M", 1e-6, 2e-1),
@@ -980,4 +932,98 @@ fn coupled_coordinates_left_out_are_computed_from_their_couplers() {
         "rajagopal couplers: {frame} frames, beta coordinates within {worst:.1e} of OpenSim's"
     );
     assert!(worst < 1e-12, "{worst:e}");
+}
+
+/// WrapEllipsoid's other methods and WrapSphere: every PathWrap of TRIlong
+/// and BIClong set to `midpoint`, then to `axial` (arm26 itself asks for
+/// `hybrid`), then both of arm26's ellipsoids made spheres of radius
+/// 0.02 m, on a grid of poses (`opensim/ref_wrap_methods.py`): lengths and
+/// moment arms within the tolerances.
+#[test]
+fn arm26_ellipsoid_methods_and_spheres_match_opensim() {
+    let Some(data) = data() else { return };
+    let path = data.join("arm26/arm26.osim");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // as ref_wrap_methods.py's as_spheres
+    let mut spheres = text
+        .replace("<WrapEllipsoid ", "<WrapSphere ")
+        .replace("</WrapEllipsoid>", "</WrapSphere>");
+    while let Some(a) = spheres.find("<dimensions>") {
+        let b = a + spheres[a..].find("</dimensions>").unwrap() + "</dimensions>".len();
+        spheres.replace_range(a..b, "<radius>0.02</radius>");
+    }
+    for (name, method, source) in [
+        ("midpoint", WrapMethod::Midpoint, &text),
+        ("axial", WrapMethod::Axial, &text),
+        ("spheres", WrapMethod::Hybrid, &spheres),
+    ] {
+        let table = Table::read(&reference_dir("wrap_methods").join(format!("arm26_{name}.csv")));
+        check_model_hash(&table, &path);
+        let o = parse_osim(source, &path.display().to_string()).expect("arm26 reads");
+        let mut model = to_model_file(&o, &path.display().to_string()).expect("arm26 converts");
+        for m in &mut model.muscle {
+            if ["TRIlong", "BIClong"].contains(&m.name.get_ref().as_str()) {
+                for w in m.bundle.iter_mut().flat_map(|b| b.path_wrap.iter_mut()) {
+                    w.method = method;
+                }
+            }
+        }
+        let asm = Assembler::new(&model, Default::default()).unwrap();
+        let sk = asm.skeleton();
+        let n_q = sk.n_q();
+        let col = |c: &str| table.columns.iter().position(|x| x == c).unwrap();
+        let q_cols: Vec<usize> = sk.coordinate_names().iter().map(|n| col(n)).collect();
+        let ma_cols: Vec<usize> = sk
+            .coordinate_names()
+            .iter()
+            .map(|n| col(&format!("ma_{n}")))
+            .collect();
+        let (m_col, l_col) = (col("muscle"), col("length"));
+        let mut worst: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
+        for r in 0..table.rows.len() {
+            let q: Vec<f64> = q_cols.iter().map(|&c| table.num(r, c)).collect();
+            let muscle = &table.rows[r][m_col];
+            let b = model
+                .muscle
+                .iter()
+                .position(|m| m.name.get_ref() == muscle)
+                .unwrap();
+            let z = vec![0.0; n_q];
+            let st = sk.state(&q, &z, &z).unwrap();
+            let p = asm.bundle_path(&st, &q, &z, b).unwrap();
+            let e_l = (p.length - table.num(r, l_col)).abs();
+            let mut e_ma = 0.0f64;
+            for (j, &c) in ma_cols.iter().enumerate() {
+                let mut qd = vec![0.0; n_q];
+                qd[j] = 1.0;
+                let sv = sk.state(&q, &qd, &z).unwrap();
+                let ma: f64 = p
+                    .forces
+                    .iter()
+                    .filter(|f| f.body != 0)
+                    .map(|f| {
+                        let v = sv[f.body - 1].velocity_of(f.point);
+                        v[0] * f.direction[0] + v[1] * f.direction[1] + v[2] * f.direction[2]
+                    })
+                    .sum();
+                e_ma = e_ma.max((ma - table.num(r, c)).abs());
+            }
+            let wraps = p.segments.iter().any(|s| s.contact.is_some());
+            let w = worst.entry(muscle.clone()).or_default();
+            *w = (w.0.max(e_l), w.1.max(e_ma), w.2 + usize::from(wraps));
+            assert!(
+                e_l <= LENGTH_TOL && e_ma <= MOMENT_ARM_TOL,
+                "{name} {muscle} at {q:?}: length error {e_l:.3e} m, moment-arm error {e_ma:.3e} m"
+            );
+        }
+        for (m, (l, ma, wrapped)) in &worst {
+            eprintln!(
+                "arm26 {name:<8} {m:<8} {} poses ({wrapped} wrapped): max error length {l:.2e} m, moment arm {ma:.2e} m",
+                table.rows.len() / 2
+            );
+        }
+        // wrapped poses are exercised (BIClong's only wrap is the
+        // ellipsoid)
+        assert!(worst.values().all(|w| w.2 >= 5), "{worst:?}");
+    }
 }

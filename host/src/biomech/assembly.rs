@@ -436,8 +436,8 @@ fn wrap_object_specs(
                     radius: size(&w.radius),
                     length: size(&w.length),
                 },
-                WrapObjectKind::Sphere => Shape::Ellipsoid {
-                    radii: [size(&w.radius); 3],
+                WrapObjectKind::Sphere => Shape::Sphere {
+                    radius: size(&w.radius),
                 },
                 WrapObjectKind::Ellipsoid => Shape::Ellipsoid {
                     radii: w.radii.as_ref().map_or([0.0; 3], |r| r.get_ref().value()),
@@ -488,6 +488,7 @@ fn bundle_specs(
                     object: wrap_object_index[w.object.get_ref()],
                     first: w.first.as_ref().map_or(0, |f| *f.get_ref()),
                     last: w.last.as_ref().map_or(n_points - 1, |l| *l.get_ref()),
+                    method: w.method,
                 })
                 .collect();
             let mut params = MuscleParams::new(
@@ -977,6 +978,7 @@ impl Assembler {
                         object: j,
                         first,
                         last,
+                        method: w.method,
                     });
                 }
             }
