@@ -572,3 +572,61 @@ fn broken_osim_files_are_errors() {
         "{e}"
     );
 }
+
+/// The larger models, cut at many points and with their spline and joint
+/// numbers corrupted, are errors naming the file (or, read whole, models),
+/// never a panic: the readers of joints, functions, couplers and path
+/// points of #16 under the promise of #10.
+#[test]
+fn broken_large_models_are_errors_not_panics() {
+    let Some(dir) = data() else { return };
+    let shared = dir.parent().unwrap().to_path_buf();
+    for rel in [
+        "gait10dof18musc/subject01.osim",
+        "thoracoscapular/ThoracoscapularShoulderModel.osim",
+        "rajagopal/Rajagopal2016.osim",
+    ] {
+        let text = std::fs::read_to_string(shared.join(rel)).unwrap();
+        let read = |t: &str| {
+            wmido::formats::osim::parse_osim_skeleton(t, "cut.osim")
+                .and_then(|o| to_model_file(&o, "cut.osim"))
+        };
+        assert!(read(&text).is_ok(), "{rel} reads whole");
+        let mut checked = 0;
+        let step = text.len() / 157;
+        let mut cut = step;
+        while cut < text.len() {
+            if text.is_char_boundary(cut) {
+                // a cut inside a comment or after the model's last element
+                // may still be well-formed; any error names the file
+                if let Err(e) = read(&text[..cut]) {
+                    assert_eq!(e.file, "cut.osim");
+                    checked += 1;
+                }
+            }
+            cut += step;
+        }
+        assert!(checked > 100, "{rel}: {checked}");
+        // corrupted numbers inside the joints' splines, axes and ranges
+        // (the first of each after the JointSet: what the reader reads)
+        let joints = text.find("<JointSet").unwrap();
+        let mut corrupted = 0;
+        for (needle, bad) in [
+            ("<x>", "<x> nan"),
+            ("<y>", "<y> 1e999"),
+            ("<axis>", "<axis>0 0 0 "),
+            ("<range>", "<range>2 1 "),
+        ] {
+            if let Some(at) = text[joints..].find(needle).map(|a| a + joints) {
+                let t = format!("{}{}{}", &text[..at], bad, &text[at + needle.len()..]);
+                let Err(e) = read(&t) else {
+                    panic!("{rel}: `{bad}` at the first `{needle}` is read without an error")
+                };
+                assert_eq!(e.file, "cut.osim", "{rel} {bad}: {e}");
+                assert!(e.line > 0, "{rel} {bad}: {e}");
+                corrupted += 1;
+            }
+        }
+        assert!(corrupted >= 2, "{rel}");
+    }
+}
