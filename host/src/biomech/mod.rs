@@ -8,6 +8,7 @@ pub mod dynamics;
 pub mod geometry;
 pub mod hill;
 pub mod kinematics;
+pub mod millard;
 pub mod path;
 pub mod path_wrap;
 pub mod rhythm;

@@ -72,6 +72,11 @@
 //! # (method: hybrid, the default, midpoint or axial; ellipsoids only)
 //! path_wrap = [{ object = "TRI", first = 0, last = 4, method = "hybrid" }]
 //! thelen = { kshape_active = 0.5, af = 0.3, flen = 1.8, max_contraction_velocity = 10.0 }
+//! # or, for an OpenSim Millard2012EquilibriumMuscle (every field optional,
+//! # OpenSim's defaults otherwise; see `MillardShape`):
+//! # millard = { fiber_damping = 0.1, ignore_tendon_compliance = false,
+//! #   active_force_length = { minimum_value = 0.0 },
+//! #   force_velocity = { max_eccentric_velocity_force_multiplier = 1.4 } }
 //! ```
 //!
 //! OpenSim's joints ([`JointKind`]) state the orientation of the joint
@@ -574,6 +579,176 @@ pub struct ThelenShape {
     pub max_contraction_velocity: f64,
 }
 
+/// Millard 2012 (OpenSim `Millard2012EquilibriumMuscle`) settings of one
+/// bundle: the properties of its four curves and the muscle properties
+/// that change them or its pennation. Every field defaults to OpenSim
+/// 4.6's class default (the `.osim` importer writes the file's values).
+/// The curves are built by [`crate::biomech::millard::MillardCurves`].
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillardShape {
+    /// `ActiveForceLengthCurve`.
+    pub active_force_length: MillardActive,
+    /// `ForceVelocityCurve`.
+    pub force_velocity: MillardVelocity,
+    /// `FiberForceLengthCurve` (passive fibre force).
+    pub fiber_force_length: MillardFiber,
+    /// `TendonForceLengthCurve`.
+    pub tendon_force_length: MillardTendon,
+    /// `ignore_tendon_compliance` (default false). With `fiber_damping`
+    /// it decides how OpenSim adjusts the curves (see
+    /// [`crate::biomech::millard::adjusted`]); wmido's tendon is rigid
+    /// either way.
+    pub ignore_tendon_compliance: bool,
+    /// `fiber_damping` (dimensionless, default 0.1; below 0.001 OpenSim
+    /// treats it as 0). Only its effect on the curves is modelled.
+    pub fiber_damping: f64,
+    /// `maximum_pennation_angle` (rad, default acos 0.1).
+    pub maximum_pennation_angle: f64,
+    /// `max_contraction_velocity`, optimal fibre lengths per second
+    /// (default 10).
+    pub max_contraction_velocity: f64,
+}
+
+impl Default for MillardShape {
+    fn default() -> Self {
+        MillardShape {
+            active_force_length: MillardActive::default(),
+            force_velocity: MillardVelocity::default(),
+            fiber_force_length: MillardFiber::default(),
+            tendon_force_length: MillardTendon::default(),
+            ignore_tendon_compliance: false,
+            fiber_damping: 0.1,
+            maximum_pennation_angle: 0.1f64.acos(),
+            max_contraction_velocity: 10.0,
+        }
+    }
+}
+
+/// `ActiveForceLengthCurve` properties (normalized fibre lengths,
+/// dimensionless); defaults as OpenSim 4.6's `ActiveForceLengthCurve`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillardActive {
+    /// Where the curve leaves its minimum (default 0.4441).
+    pub min_norm_active_fiber_length: f64,
+    /// End of the steep ascending limb (default 0.73).
+    pub transition_norm_fiber_length: f64,
+    /// Where the curve reaches its minimum again (default 1.8123).
+    pub max_norm_active_fiber_length: f64,
+    /// Slope of the shallow ascending limb (default 0.8616).
+    pub shallow_ascending_slope: f64,
+    /// Value outside the active range (default 0.1; OpenSim forces it to
+    /// 0 for a rigid-tendon or damped muscle).
+    pub minimum_value: f64,
+}
+
+impl Default for MillardActive {
+    fn default() -> Self {
+        MillardActive {
+            min_norm_active_fiber_length: 0.47 - 0.0259,
+            transition_norm_fiber_length: 0.73,
+            max_norm_active_fiber_length: 1.8123,
+            shallow_ascending_slope: 0.8616,
+            minimum_value: 0.1,
+        }
+    }
+}
+
+/// `ForceVelocityCurve` properties (slopes in normalized force per
+/// normalized velocity); defaults as OpenSim 4.6's `ForceVelocityCurve`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillardVelocity {
+    /// Slope at `ṽ = −1` (default 0).
+    pub concentric_slope_at_vmax: f64,
+    /// Slope at `ṽ = −0.9` (default 0.25).
+    pub concentric_slope_near_vmax: f64,
+    /// Slope at `ṽ = 0` (default 5).
+    pub isometric_slope: f64,
+    /// Slope at `ṽ = 1` (default 0).
+    pub eccentric_slope_at_vmax: f64,
+    /// Slope at `ṽ = 0.9` (default 0.15).
+    pub eccentric_slope_near_vmax: f64,
+    /// Value at `ṽ = 1` (default 1.4).
+    pub max_eccentric_velocity_force_multiplier: f64,
+    /// Concentric curviness in `[0, 1]` (default 0.6).
+    pub concentric_curviness: f64,
+    /// Eccentric curviness in `[0, 1]` (default 0.9).
+    pub eccentric_curviness: f64,
+}
+
+impl Default for MillardVelocity {
+    fn default() -> Self {
+        MillardVelocity {
+            concentric_slope_at_vmax: 0.0,
+            concentric_slope_near_vmax: 0.25,
+            isometric_slope: 5.0,
+            eccentric_slope_at_vmax: 0.0,
+            eccentric_slope_near_vmax: 0.15,
+            max_eccentric_velocity_force_multiplier: 1.4,
+            concentric_curviness: 0.6,
+            eccentric_curviness: 0.9,
+        }
+    }
+}
+
+/// `FiberForceLengthCurve` properties (strains dimensionless); the three
+/// optional ones are all given or all absent (then OpenSim's fit: 0.2,
+/// `2/(e1 − e0)`, 0.75).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillardFiber {
+    /// Strain where the passive force starts (default 0).
+    pub strain_at_zero_force: f64,
+    /// Strain at one normalized force (default 0.7).
+    pub strain_at_one_norm_force: f64,
+    /// Slope at low force.
+    pub stiffness_at_low_force: Option<f64>,
+    /// Slope at one normalized force.
+    pub stiffness_at_one_norm_force: Option<f64>,
+    /// Curviness in `[0, 1]`.
+    pub curviness: Option<f64>,
+}
+
+impl Default for MillardFiber {
+    fn default() -> Self {
+        MillardFiber {
+            strain_at_zero_force: 0.0,
+            strain_at_one_norm_force: 0.7,
+            stiffness_at_low_force: None,
+            stiffness_at_one_norm_force: None,
+            curviness: None,
+        }
+    }
+}
+
+/// `TendonForceLengthCurve` properties; the three optional ones are all
+/// given or all absent (then OpenSim's fit: `1.375/e0`, 2/3, 0.5).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillardTendon {
+    /// Tendon strain at one normalized force (default 0.049).
+    pub strain_at_one_norm_force: f64,
+    /// Slope of the linear part.
+    pub stiffness_at_one_norm_force: Option<f64>,
+    /// Normalized force where the toe region ends.
+    pub norm_force_at_toe_end: Option<f64>,
+    /// Curviness in `[0, 1]`.
+    pub curviness: Option<f64>,
+}
+
+impl Default for MillardTendon {
+    fn default() -> Self {
+        MillardTendon {
+            strain_at_one_norm_force: 0.049,
+            stiffness_at_one_norm_force: None,
+            norm_force_at_toe_end: None,
+            curviness: None,
+        }
+    }
+}
+
 /// `[[muscle.bundle]]`: one line of action with its Hill parameters.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -605,9 +780,14 @@ pub struct Bundle {
     /// Thelen curve shape (OpenSim import); Thelen's defaults without.
     #[serde(default)]
     pub thelen: Option<ThelenShape>,
+    /// Millard 2012 curves and pennation limit (OpenSim
+    /// `Millard2012EquilibriumMuscle`); not together with `thelen`.
+    #[serde(default)]
+    pub millard: Option<MillardShape>,
     /// The OpenSim muscle class it was imported from, when its force is
-    /// not one wmido models (anything but `Thelen2003Muscle`, e.g.
-    /// `Millard2012EquilibriumMuscle`): its path is used (muscle-analysis);
+    /// not one wmido models (anything but `Thelen2003Muscle` and
+    /// `Millard2012EquilibriumMuscle`, e.g. `DeGrooteFregly2016Muscle`):
+    /// its path is used (muscle-analysis);
     /// `solve` and `inverse-dynamics` refuse it.
     #[serde(default)]
     pub opensim_muscle: Option<Spanned<String>>,
@@ -1516,6 +1696,58 @@ fn check_bundle(
                     "range {first}..={last} is not within the {} path points (first < last)",
                     pts.len()
                 ),
+            ));
+        }
+    }
+    if let Some(m) = &b.millard {
+        let a = &m.active_force_length;
+        let v = &m.force_velocity;
+        let f = &m.fiber_force_length;
+        let t = &m.tendon_force_length;
+        let numbers = [
+            a.min_norm_active_fiber_length,
+            a.transition_norm_fiber_length,
+            a.max_norm_active_fiber_length,
+            a.shallow_ascending_slope,
+            a.minimum_value,
+            v.concentric_slope_at_vmax,
+            v.concentric_slope_near_vmax,
+            v.isometric_slope,
+            v.eccentric_slope_at_vmax,
+            v.eccentric_slope_near_vmax,
+            v.max_eccentric_velocity_force_multiplier,
+            v.concentric_curviness,
+            v.eccentric_curviness,
+            f.strain_at_zero_force,
+            f.strain_at_one_norm_force,
+            t.strain_at_one_norm_force,
+            m.fiber_damping,
+        ];
+        let optional = [
+            f.stiffness_at_low_force,
+            f.stiffness_at_one_norm_force,
+            f.curviness,
+            t.stiffness_at_one_norm_force,
+            t.norm_force_at_toe_end,
+            t.curviness,
+        ];
+        let triple =
+            |o: &[Option<f64>]| o.iter().all(Option::is_some) || o.iter().all(Option::is_none);
+        let ok = numbers
+            .iter()
+            .chain(optional.iter().flatten())
+            .all(|x| x.is_finite())
+            && m.maximum_pennation_angle > 0.0
+            && m.maximum_pennation_angle <= std::f64::consts::FRAC_PI_2
+            && m.max_contraction_velocity.is_finite()
+            && m.max_contraction_velocity > 0.0
+            && triple(&optional[..3])
+            && triple(&optional[3..]);
+        if !ok || b.thelen.is_some() {
+            return Err(ck.err(
+                b.name.span(),
+                at("millard"),
+                "expected finite numbers, maximum_pennation_angle in (0, π/2] rad, positive max_contraction_velocity, each curve's optional stiffness/curviness all given or all absent, and no `thelen` beside it",
             ));
         }
     }

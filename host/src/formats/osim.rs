@@ -35,8 +35,9 @@ use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
     ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, Joint, JointKind,
-    ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
-    ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WrapMethod, WrapObject, WrapObjectKind,
+    MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity, ModelFile,
+    ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, ScapulothoracicSpec,
+    ThelenShape, TransformAxisSpec, WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -281,6 +282,10 @@ pub struct OsimMuscle {
     pub af: f64,
     /// Largest normalized eccentric force (`Flen`).
     pub flen: f64,
+    /// `Millard2012EquilibriumMuscle`'s curve properties and settings
+    /// (the file's, OpenSim's defaults for what it leaves out); `None` for
+    /// other classes.
+    pub millard: Option<MillardShape>,
     /// Path points in order.
     pub points: Vec<OsimPathPoint>,
     /// Path wraps in order.
@@ -808,7 +813,8 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
 }
 
 /// The muscle classes whose `GeometryPath` and Hill parameters are read
-/// (the paths of all of them; the force of `Thelen2003Muscle` only, see
+/// (the paths of all of them; the force of `Thelen2003Muscle` and
+/// `Millard2012EquilibriumMuscle` only, see
 /// [`to_model_file`]).
 pub const MUSCLES: &[&str] = &[
     "Thelen2003Muscle",
@@ -1375,6 +1381,170 @@ fn read_path_point(r: &Reader, p: Node) -> Result<Option<OsimPathPoint>, FileErr
     }))
 }
 
+/// `true`/`false` of `parent/tag`, `default` when absent.
+fn flag_or(r: &Reader, parent: Node, tag: &str, default: bool) -> Result<bool, FileError> {
+    match r.child(parent, tag) {
+        None => Ok(default),
+        Some(n) => match Reader::text(n) {
+            "true" => Ok(true),
+            "false" => Ok(false),
+            t => Err(r.err(
+                n,
+                format!("{}/{tag}", Reader::what(parent)),
+                format!("`{t}` is not true or false"),
+            )),
+        },
+    }
+}
+
+/// A `Millard2012EquilibriumMuscle`'s curve properties and the settings
+/// that shape its curves and pennation ([`MillardShape`]), OpenSim 4.6's
+/// defaults for elements the file leaves out.
+fn read_millard(r: &Reader, m: Node) -> Result<MillardShape, FileError> {
+    let d = MillardShape::default();
+    let num = |parent: Option<Node>, tag: &str, default: f64| match parent {
+        Some(p) => r.scalar_or(p, tag, default),
+        None => Ok(default),
+    };
+    let opt = |parent: Option<Node>, tag: &str| match parent.and_then(|p| r.child(p, tag)) {
+        Some(_) => r.scalar(parent.unwrap_or(m), tag).map(Some),
+        None => Ok(None),
+    };
+    let fal = r.child(m, "ActiveForceLengthCurve");
+    let fv = r.child(m, "ForceVelocityCurve");
+    let fpe = r.child(m, "FiberForceLengthCurve");
+    let fse = r.child(m, "TendonForceLengthCurve");
+    let (a, v, f, t) = (
+        d.active_force_length,
+        d.force_velocity,
+        d.fiber_force_length,
+        d.tendon_force_length,
+    );
+    let shape = MillardShape {
+        active_force_length: MillardActive {
+            min_norm_active_fiber_length: num(
+                fal,
+                "min_norm_active_fiber_length",
+                a.min_norm_active_fiber_length,
+            )?,
+            transition_norm_fiber_length: num(
+                fal,
+                "transition_norm_fiber_length",
+                a.transition_norm_fiber_length,
+            )?,
+            max_norm_active_fiber_length: num(
+                fal,
+                "max_norm_active_fiber_length",
+                a.max_norm_active_fiber_length,
+            )?,
+            shallow_ascending_slope: num(
+                fal,
+                "shallow_ascending_slope",
+                a.shallow_ascending_slope,
+            )?,
+            minimum_value: num(fal, "minimum_value", a.minimum_value)?,
+        },
+        force_velocity: MillardVelocity {
+            concentric_slope_at_vmax: num(
+                fv,
+                "concentric_slope_at_vmax",
+                v.concentric_slope_at_vmax,
+            )?,
+            concentric_slope_near_vmax: num(
+                fv,
+                "concentric_slope_near_vmax",
+                v.concentric_slope_near_vmax,
+            )?,
+            isometric_slope: num(fv, "isometric_slope", v.isometric_slope)?,
+            eccentric_slope_at_vmax: num(fv, "eccentric_slope_at_vmax", v.eccentric_slope_at_vmax)?,
+            eccentric_slope_near_vmax: num(
+                fv,
+                "eccentric_slope_near_vmax",
+                v.eccentric_slope_near_vmax,
+            )?,
+            max_eccentric_velocity_force_multiplier: num(
+                fv,
+                "max_eccentric_velocity_force_multiplier",
+                v.max_eccentric_velocity_force_multiplier,
+            )?,
+            concentric_curviness: num(fv, "concentric_curviness", v.concentric_curviness)?,
+            eccentric_curviness: num(fv, "eccentric_curviness", v.eccentric_curviness)?,
+        },
+        fiber_force_length: MillardFiber {
+            strain_at_zero_force: num(fpe, "strain_at_zero_force", f.strain_at_zero_force)?,
+            strain_at_one_norm_force: num(
+                fpe,
+                "strain_at_one_norm_force",
+                f.strain_at_one_norm_force,
+            )?,
+            stiffness_at_low_force: opt(fpe, "stiffness_at_low_force")?,
+            stiffness_at_one_norm_force: opt(fpe, "stiffness_at_one_norm_force")?,
+            curviness: opt(fpe, "curviness")?,
+        },
+        tendon_force_length: MillardTendon {
+            strain_at_one_norm_force: num(
+                fse,
+                "strain_at_one_norm_force",
+                t.strain_at_one_norm_force,
+            )?,
+            stiffness_at_one_norm_force: opt(fse, "stiffness_at_one_norm_force")?,
+            norm_force_at_toe_end: opt(fse, "norm_force_at_toe_end")?,
+            curviness: opt(fse, "curviness")?,
+        },
+        ignore_tendon_compliance: flag_or(
+            r,
+            m,
+            "ignore_tendon_compliance",
+            d.ignore_tendon_compliance,
+        )?,
+        fiber_damping: r.scalar_or(m, "fiber_damping", d.fiber_damping)?,
+        maximum_pennation_angle: r.scalar_or(
+            m,
+            "maximum_pennation_angle",
+            d.maximum_pennation_angle,
+        )?,
+        max_contraction_velocity: r.scalar_or(
+            m,
+            "max_contraction_velocity",
+            d.max_contraction_velocity,
+        )?,
+    };
+    let what = Reader::what(m);
+    for (node, tags) in [
+        (
+            fpe,
+            [
+                "stiffness_at_low_force",
+                "stiffness_at_one_norm_force",
+                "curviness",
+            ],
+        ),
+        (
+            fse,
+            [
+                "stiffness_at_one_norm_force",
+                "norm_force_at_toe_end",
+                "curviness",
+            ],
+        ),
+    ] {
+        if let Some(n) = node {
+            let given = tags.iter().filter(|t| r.child(n, t).is_some()).count();
+            if given != 0 && given != 3 {
+                return Err(r.err(
+                    n,
+                    format!("{what}/{}", n.tag_name().name()),
+                    format!(
+                        "{}, {} and {} must all be given or all be absent (OpenSim's rule)",
+                        tags[0], tags[1], tags[2]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(shape)
+}
+
 fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let name = r.name(m)?;
     let what = Reader::what(m);
@@ -1445,6 +1615,11 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
         kshape_active: r.scalar_or(m, "KshapeActive", 0.45)?,
         af: r.scalar_or(m, "Af", 0.25)?,
         flen: r.scalar_or(m, "Flen", 1.4)?,
+        millard: if m.tag_name().name() == "Millard2012EquilibriumMuscle" {
+            Some(read_millard(r, m)?)
+        } else {
+            None
+        },
         points,
         wraps,
         line: r.line(m),
@@ -2078,8 +2253,9 @@ impl<'o> Import<'o> {
         })
     }
 
-    /// A muscle as a muscle of one bundle (its class kept when it is not a
-    /// `Thelen2003Muscle`, whose force wmido does not model yet).
+    /// A muscle as a muscle of one bundle (its class kept when it is neither
+    /// a `Thelen2003Muscle` nor a `Millard2012EquilibriumMuscle`: wmido
+    /// does not model its force yet).
     fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
         let what = format!("{} `{}`", m.class, m.name);
         let mut points = Vec::new();
@@ -2188,6 +2364,7 @@ impl<'o> Import<'o> {
             });
         }
         let thelen = m.class == "Thelen2003Muscle";
+        let modelled = thelen || m.millard.is_some();
         let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
         let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
         Ok(Muscle {
@@ -2215,7 +2392,8 @@ impl<'o> Import<'o> {
                     flen: m.flen,
                     max_contraction_velocity: m.max_contraction_velocity,
                 }),
-                opensim_muscle: (!thelen).then(|| sp(m.class.clone())),
+                millard: m.millard,
+                opensim_muscle: (!modelled).then(|| sp(m.class.clone())),
                 source: self.src(&what),
             }],
             source: None,
