@@ -30,6 +30,7 @@ use crate::biomech::hill::{
 use crate::biomech::kinematics::{
     BodyState, JointMotion, KinematicsError, Skeleton, SkeletonJoint,
 };
+use crate::biomech::millard::{self, MillardCurves, MillardError};
 use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
@@ -37,7 +38,7 @@ use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
 use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    JointKind, ModelFile, ObstacleKind, PathPointSpec, ThelenShape, WrapObjectKind,
+    JointKind, MillardShape, ModelFile, ObstacleKind, PathPointSpec, ThelenShape, WrapObjectKind,
 };
 
 /// Something that stops a frame from being assembled.
@@ -59,6 +60,14 @@ pub enum AssemblyError {
         /// Why.
         error: HillError,
     },
+    /// A Millard bundle's curves could not be built or its fibre state
+    /// computed (a curve property OpenSim refuses, …).
+    Millard {
+        /// The bundle.
+        bundle: String,
+        /// Why.
+        error: MillardError,
+    },
     /// The model has parts the equations of motion do not represent yet.
     Unsupported {
         /// What, and why.
@@ -75,6 +84,9 @@ impl fmt::Display for AssemblyError {
             }
             AssemblyError::Hill { bundle, error } => {
                 write!(f, "bundle `{bundle}`: muscle model: {error}")
+            }
+            AssemblyError::Millard { bundle, error } => {
+                write!(f, "bundle `{bundle}`: {error}")
             }
             AssemblyError::Unsupported { what } => {
                 write!(f, "not supported yet by the equations of motion: {what}")
@@ -98,8 +110,43 @@ struct BundleSpec {
     path_wraps: Vec<PathWrap>,
     /// Thelen curve shape (OpenSim import).
     thelen: Option<ThelenShape>,
+    /// Millard 2012 settings and curves (OpenSim import), the curves as
+    /// built (an error is reported when a frame needs them).
+    millard: Option<(MillardShape, Result<MillardCurves, MillardError>)>,
     /// The OpenSim muscle class, when its force is not modelled.
     opensim_muscle: Option<String>,
+}
+
+/// A Millard bundle's force factors at path length `l_mt` (m) and speed
+/// `v_mt` (m/s) with OpenSim's rigid-tendon fixed-width fibre
+/// ([`millard::rigid_tendon_state`]): [`ForceModel::Physiological`] as
+/// OpenSim's static optimization (`F0 f_L f_V cos φ′`, no passive force),
+/// [`ForceModel::Hill`] with the true pennation and the passive fibre
+/// force ([`millard::factors`]).
+fn millard_factors(
+    spec: &BundleSpec,
+    shape: &MillardShape,
+    curves: &Result<MillardCurves, MillardError>,
+    force_model: ForceModel,
+    l_mt: f64,
+    v_mt: f64,
+) -> Result<HillFactors, MillardError> {
+    let curves = curves.as_ref().map_err(|e| *e)?;
+    let p = &spec.params;
+    let fibre = millard::rigid_tendon_state(
+        shape,
+        p.l_opt,
+        p.l_tendon_slack,
+        p.pennation_opt_rad,
+        l_mt,
+        v_mt,
+    )?;
+    Ok(millard::factors(
+        curves,
+        p.f0,
+        &fibre,
+        force_model == ForceModel::Physiological,
+    ))
 }
 
 /// A path point: on a body (skeleton index, `None` the ground), fixed,
@@ -202,7 +249,9 @@ pub enum ForceModel {
     /// OpenSim static optimization with `use_muscle_physiology` true:
     /// `F = a F0 f_L f_V cos α` with Thelen 2003's curves and each bundle's
     /// shape (`thelen`, Thelen's defaults without; `f_V` at full
-    /// activation), rigid tendon, passive fibre force left out.
+    /// activation), rigid tendon, passive fibre force left out. A Millard
+    /// bundle (`millard`) uses its own curves and OpenSim's projection
+    /// `cos φ′` (see [`millard::MillardFibre::cos_alpha_so`]).
     Physiological,
 }
 
@@ -500,11 +549,15 @@ fn bundle_specs(
             if let Some(t) = &b.thelen {
                 params.v_max_factor = t.max_contraction_velocity;
             }
+            if let Some(m) = &b.millard {
+                params.v_max_factor = m.max_contraction_velocity;
+            }
             bundles.push(BundleSpec {
                 name: b.name.get_ref().clone(),
                 params,
                 path_wraps,
                 thelen: b.thelen,
+                millard: b.millard.map(|m| (m, MillardCurves::new(&m))),
                 opensim_muscle: b.opensim_muscle.as_ref().map(|c| c.get_ref().clone()),
                 volume: b.volume.get_ref().value(),
                 pcsa: b.pcsa.get_ref().value(),
@@ -1327,7 +1380,7 @@ impl Assembler {
             if spec.opensim_muscle.is_some() && self.force_model != ForceModel::Ideal {
                 return Err(AssemblyError::Unsupported {
                     what: format!(
-                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's and Millard2012EquilibriumMuscle's are modelled; the ideal force model, F = a·F0, needs none)",
                         spec.name,
                         spec.opensim_muscle.as_deref().unwrap_or("?")
                     ),
@@ -1339,13 +1392,7 @@ impl Assembler {
                         bundle: spec.name.clone(),
                         error,
                     })?;
-            let hill_err = |error| AssemblyError::Hill {
-                bundle: spec.name.clone(),
-                error,
-            };
-            let fibre =
-                rigid_tendon_state(&spec.params, path.length, path.speed).map_err(hill_err)?;
-            let hf = self.hill_factors(spec, &fibre).map_err(hill_err)?;
+            let hf = self.bundle_factors(spec, path.length, path.speed)?;
             let col = nr + bi;
             for pf in &path.forces {
                 if pf.body == 0 {
@@ -1394,6 +1441,34 @@ impl Assembler {
             out.push(hf.active, hf.passive, path.length, path.speed);
         }
         Ok(())
+    }
+
+    /// A bundle's active and passive force per unit activation under the
+    /// force model at path length `l_mt` (m) and lengthening speed `v_mt`
+    /// (m/s): a Millard bundle (see [`millard_factors`]) or a Hill bundle
+    /// with a rigid tendon ([`Self::hill_factors`]).
+    fn bundle_factors(
+        &self,
+        spec: &BundleSpec,
+        l_mt: f64,
+        v_mt: f64,
+    ) -> Result<HillFactors, AssemblyError> {
+        if let (Some((shape, curves)), false) =
+            (&spec.millard, self.force_model == ForceModel::Ideal)
+        {
+            return millard_factors(spec, shape, curves, self.force_model, l_mt, v_mt).map_err(
+                |error| AssemblyError::Millard {
+                    bundle: spec.name.clone(),
+                    error,
+                },
+            );
+        }
+        let hill_err = |error| AssemblyError::Hill {
+            bundle: spec.name.clone(),
+            error,
+        };
+        let fibre = rigid_tendon_state(&spec.params, l_mt, v_mt).map_err(hill_err)?;
+        self.hill_factors(spec, &fibre).map_err(hill_err)
     }
 
     /// A bundle's active and passive force per unit activation under the
