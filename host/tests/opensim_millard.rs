@@ -284,3 +284,45 @@ fn gait_bundle_forces_from_our_paths_match_opensim() {
         worst[0], worst[1], worst[2]
     );
 }
+
+#[test]
+fn refused_curves_and_unmodelled_classes_are_named() {
+    let Some(dir) = common::opensim_data() else {
+        return;
+    };
+    let path = dir.join(MODELS[0].1);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let frame = |text: &str, force_model: ForceModel| {
+        let o = wmido::formats::osim::parse_osim(text, "gait.osim").unwrap();
+        let model = to_model_file(&o, "gait.osim").unwrap();
+        let asm = Assembler::new(&model, Default::default())
+            .unwrap()
+            .with_force_model(force_model);
+        let n = asm.skeleton().n_q();
+        asm.frame(&vec![0.0; n], &vec![0.0; n], &vec![0.0; n])
+            .map(|_| ())
+    };
+    assert!(frame(&text, ForceModel::Physiological).is_ok());
+    // an isometric slope OpenSim refuses (it must exceed 1), on hamstrings_r
+    let bad = text.replacen(
+        "<isometric_slope>5</isometric_slope>",
+        "<isometric_slope>0.5</isometric_slope>",
+        1,
+    );
+    let e = frame(&bad, ForceModel::Hill).unwrap_err().to_string();
+    assert!(
+        e.contains("hamstrings_r")
+            && e.contains("ForceVelocityCurve")
+            && e.contains("isometric_slope"),
+        "{e}"
+    );
+    // the ideal force model needs no curves
+    assert!(frame(&bad, ForceModel::Ideal).is_ok());
+    // a class whose force is not modelled is still refused by name
+    let other = text.replace("Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle");
+    let e = frame(&other, ForceModel::Physiological)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("DeGrooteFregly2016Muscle"), "{e}");
+    assert!(frame(&other, ForceModel::Ideal).is_ok());
+}

@@ -690,6 +690,53 @@ mod tests {
         assert_eq!(c.active.eval(0.3)[0], 0.1);
     }
 
+    /// The fixed-width fibre: `l_M = √(h² + (l_MT − l_ts)²)`, `cos α =
+    /// (l_MT − l_ts)/l_M`, SO's `φ′ = asin(h/l̃)`; a path shorter than the
+    /// tendon leaves the fibre at its minimum, with no force.
+    #[test]
+    fn fixed_width_fibre() {
+        let s = MillardShape::default();
+        let (l_opt, l_ts, a0) = (0.1, 0.2, 0.4);
+        let h = l_opt * f64::sin(a0);
+        let f = rigid_tendon_state(&s, l_opt, l_ts, a0, 0.29, -0.3).unwrap();
+        let along = 0.29 - l_ts;
+        let l_m = (h * h + along * along).sqrt();
+        assert!((f.l_m - l_m).abs() < 1e-16);
+        assert!((f.cos_alpha - along / l_m).abs() < 1e-15);
+        assert!((f.cos_alpha_so - (h / (l_m / l_opt)).asin().cos()).abs() < 1e-15);
+        assert!((f.v_norm - (-0.3 * along / l_m) / (10.0 * l_opt)).abs() < 1e-15);
+        let c = MillardCurves::new(&s).unwrap();
+        let so = factors(&c, 1000.0, &f, true);
+        let fl = c.active.eval(f.l_norm)[0] * c.velocity.eval(f.v_norm)[0];
+        assert!((so.active - 1000.0 * fl * f.cos_alpha_so).abs() < 1e-10);
+        assert_eq!(so.passive, 0.0);
+        for l_mt in [0.19, 0.2 + 0.01 * h] {
+            let f = rigid_tendon_state(&s, l_opt, l_ts, a0, l_mt, 1.0).unwrap();
+            assert!(f.at_minimum, "{l_mt}");
+            let h = factors(&c, 1000.0, &f, false);
+            assert_eq!((h.active, h.passive), (0.0, 0.0));
+        }
+        assert!(rigid_tendon_state(&s, l_opt, l_ts, a0, f64::NAN, 0.0).is_err());
+    }
+
+    /// Properties OpenSim refuses are errors naming the curve.
+    #[test]
+    fn refused_properties() {
+        let mut s = MillardShape::default();
+        s.active_force_length.shallow_ascending_slope = 4.0;
+        assert!(matches!(
+            MillardCurves::new(&s),
+            Err(MillardError::Parameter {
+                curve: "ActiveForceLengthCurve",
+                ..
+            })
+        ));
+        let mut s = MillardShape::default();
+        s.force_velocity.max_eccentric_velocity_force_multiplier = 1.1;
+        let e = MillardCurves::new(&s).unwrap_err();
+        assert!(e.to_string().contains("ForceVelocityCurve"), "{e}");
+    }
+
     /// Derivatives agree with central differences of the values.
     #[test]
     fn derivative_is_slope() {

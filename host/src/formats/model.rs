@@ -2183,6 +2183,47 @@ mod section_tests {
         assert!(parse_model(&contact("[0.1, 0.2, 0.1]"), "m.toml").is_ok());
     }
 
+    /// A bundle's `millard` table: OpenSim's defaults for what it leaves
+    /// out; its mistakes are named with line and field.
+    #[test]
+    fn millard_table_parses_and_is_checked() {
+        let with = |table: &str| {
+            GOOD.replace(
+                "wrap = [{ obstacle = \"head\", segment = 0 }]",
+                &format!("wrap = [{{ obstacle = \"head\", segment = 0 }}]\nmillard = {table}"),
+            )
+        };
+        let m = parse_model(
+            &with("{ fiber_damping = 0.0, active_force_length = { minimum_value = 0.2 }, tendon_force_length = { strain_at_one_norm_force = 0.04 } }"),
+            "m.toml",
+        )
+        .unwrap();
+        let s = m.muscle[0].bundle[0].millard.unwrap();
+        assert_eq!(s.fiber_damping, 0.0);
+        assert_eq!(s.active_force_length.minimum_value, 0.2);
+        assert_eq!(s.active_force_length.transition_norm_fiber_length, 0.73);
+        assert_eq!(s.tendon_force_length.strain_at_one_norm_force, 0.04);
+        assert_eq!(s.force_velocity, MillardVelocity::default());
+        assert_eq!(s.maximum_pennation_angle, 0.1f64.acos());
+        for (table, says) in [
+            (
+                "{ fiber_force_length = { curviness = 0.5 } }",
+                "all given or all absent",
+            ),
+            (
+                "{ maximum_pennation_angle = 0.0 }",
+                "maximum_pennation_angle",
+            ),
+            ("{ force_velocity = { isometric_slope = nan } }", "finite"),
+        ] {
+            let e = parse_model(&with(table), "m.toml").unwrap_err();
+            assert!(e.line > 0 && e.field.ends_with("millard"), "{e}");
+            assert!(e.message.contains(says), "{e}");
+        }
+        let e = parse_model(&with("{ fibre_damping = 0.1 }"), "m.toml").unwrap_err();
+        assert!(e.message.contains("unknown field `fibre_damping`"), "{e}");
+    }
+
     /// `[[wrap_object]]` and `path_wrap` parse, and their mistakes are
     /// named with line and field.
     #[test]
