@@ -240,7 +240,8 @@ struct WrapObjectSpec {
 pub enum ForceModel {
     /// `F = a F0 f_L f_V cos α + F0 f_PE cos α` with the chosen [`Curves`],
     /// rigid tendon; the passive part moves to the right-hand side. The
-    /// default.
+    /// default. A Millard bundle (`millard`) uses its own curves and
+    /// OpenSim's fixed-width pennation instead ([`millard::factors`]).
     #[default]
     Hill,
     /// OpenSim's ideal force generator: `F = a F0`, no passive force

@@ -12,7 +12,10 @@
 //! (translation and orientation); coordinates with their default value,
 //! lock, range and clamp; enforced `CoordinateCouplerConstraint`s of one
 //! independent coordinate; `Thelen2003Muscle` with its `GeometryPath`
-//! (`PathPoint`s, `PathWrap`s with method and range) and Hill parameters.
+//! (`PathPoint`s, `PathWrap`s with method and range) and Hill parameters;
+//! `Millard2012EquilibriumMuscle` likewise, with its four curves'
+//! properties and the settings that shape them ([`MillardShape`]); the
+//! other muscle classes of [`MUSCLES`] for their paths.
 //!
 //! Anything else that could change the mechanics (another joint, force,
 //! path-point or function type, another constraint, a prescribed
