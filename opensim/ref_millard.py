@@ -9,7 +9,8 @@ Writes, under host/tests/opensim_ref/millard/:
               adjustments of the curves), evaluated with calcValue and
               calcDerivative(x, 1) on a grid over and beyond its domain.
               Muscles: gait10dof18musc hamstrings_r, soleus_r; thoracoscapular
-              TRIlong, DeltoideusScapula_M; and two synthetic ones, each a
+              TRIlong, DeltoideusScapula_M; Rajagopal2016 addbrev_r, soleus_r
+              (its own active-curve properties); and two synthetic ones, each a
               default Millard2012EquilibriumMuscle with the properties of
               SYNTHETIC below set (model "synthetic"): "classic" (elastic
               tendon, fiber_damping 0: the active minimum raised to 0.1 and
@@ -44,7 +45,10 @@ FOLDER = "millard"
 MODELS = [
     ("gait10dof18musc", "gait10dof18musc/subject01.osim", ["hamstrings_r", "soleus_r"]),
     ("thoracoscapular", "thoracoscapular/ThoracoscapularShoulderModel.osim", ["TRIlong", "DeltoideusScapula_M"]),
+    ("rajagopal", "rajagopal/Rajagopal2016.osim", ["addbrev_r", "soleus_r"]),
 ]
+# the models whose every muscle goes into forces.csv
+FORCES = ["gait10dof18musc", "thoracoscapular"]
 
 # (case, muscle setters, {curve: [(setter, value)]}); shared with
 # host/tests/millard.rs (synthetic_shapes)
@@ -191,7 +195,8 @@ def compute(out_dir):
         for mname in muscles:
             mus = osim.Millard2012EquilibriumMuscle.safeDownCast(model.getMuscles().get(mname))
             curves += curve_rows(name, mname, mus)
-        forces += force_rows(name, rel, poses)
+        if name in FORCES:
+            forces += force_rows(name, rel, poses)
     for case, setters, curve_setters in SYNTHETIC:
         curves += curve_rows("synthetic", case, synthetic_muscle(setters, curve_setters))
     head = R.header(digests[0][0], digests[0][1]) + [

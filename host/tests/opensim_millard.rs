@@ -1,7 +1,8 @@
 //! Millard2012EquilibriumMuscle against OpenSim 4.6 itself
 //! (`opensim/ref_millard.py`, files under `tests/opensim_ref/millard/`):
 //! - every curve (value and first derivative) of the muscles in
-//!   `curves.csv`, built from the `.osim` as wmido reads it, and of the two
+//!   `curves.csv` (gait10dof18musc, thoracoscapular, Rajagopal2016), built
+//!   from the `.osim` as wmido reads it, and of the two
 //!   synthetic muscles, built from the properties the script sets;
 //! - the rigid-tendon forces per unit activation of every muscle of
 //!   gait10dof18musc and the thoracoscapular model at six poses, from
@@ -107,7 +108,10 @@ fn synthetic(case: &str) -> MillardShape {
 /// Every muscle of both models as wmido reads it, by (model, name).
 fn muscles(dir: &Path) -> BTreeMap<(String, String), OsimMuscle> {
     let mut out = BTreeMap::new();
-    for (model, file) in MODELS {
+    for (model, file) in MODELS
+        .into_iter()
+        .chain([("rajagopal", "rajagopal/Rajagopal2016.osim")])
+    {
         // the skeleton reader: the muscles as read_osim reads them, the
         // thoracoscapular PointConstraint left out
         let o = read_osim_skeleton(&dir.join(file)).unwrap();
