@@ -73,6 +73,7 @@ EXTRA = [
     "ref_inverse_dynamics",
     "ref_wrap_methods",
     "ref_millard",
+    "ref_degroote",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

@@ -323,10 +323,10 @@ fn refused_curves_and_unmodelled_classes_are_named() {
     // the ideal force model needs no curves
     assert!(frame(&bad, ForceModel::Ideal).is_ok());
     // a class whose force is not modelled is still refused by name
-    let other = text.replace("Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle");
+    let other = text.replace("Millard2012EquilibriumMuscle", "RigidTendonMuscle");
     let e = frame(&other, ForceModel::Physiological)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("DeGrooteFregly2016Muscle"), "{e}");
+    assert!(e.contains("RigidTendonMuscle"), "{e}");
     assert!(frame(&other, ForceModel::Ideal).is_ok());
 }

@@ -21,6 +21,7 @@
 
 use std::fmt;
 
+use crate::biomech::degroote;
 use crate::biomech::dynamics::AppliedLoads;
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
@@ -38,7 +39,8 @@ use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
 use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    JointKind, MillardShape, ModelFile, ObstacleKind, PathPointSpec, ThelenShape, WrapObjectKind,
+    DeGrooteShape, JointKind, MillardShape, ModelFile, ObstacleKind, PathPointSpec, ThelenShape,
+    WrapObjectKind,
 };
 
 /// Something that stops a frame from being assembled.
@@ -113,6 +115,8 @@ struct BundleSpec {
     /// Millard 2012 settings and curves (OpenSim import), the curves as
     /// built (an error is reported when a frame needs them).
     millard: Option<(MillardShape, Result<MillardCurves, MillardError>)>,
+    /// De Groote–Fregly 2016 settings (OpenSim import).
+    degroote: Option<DeGrooteShape>,
     /// The OpenSim muscle class, when its force is not modelled.
     opensim_muscle: Option<String>,
 }
@@ -241,7 +245,9 @@ pub enum ForceModel {
     /// `F = a F0 f_L f_V cos α + F0 f_PE cos α` with the chosen [`Curves`],
     /// rigid tendon; the passive part moves to the right-hand side. The
     /// default. A Millard bundle (`millard`) uses its own curves and
-    /// OpenSim's fixed-width pennation instead ([`millard::factors`]).
+    /// OpenSim's fixed-width pennation instead ([`millard::factors`]), a
+    /// De Groote bundle (`degroote`) OpenSim's De Groote curves
+    /// ([`degroote::factors`]).
     #[default]
     Hill,
     /// OpenSim's ideal force generator: `F = a F0`, no passive force
@@ -252,7 +258,9 @@ pub enum ForceModel {
     /// shape (`thelen`, Thelen's defaults without; `f_V` at full
     /// activation), rigid tendon, passive fibre force left out. A Millard
     /// bundle (`millard`) uses its own curves and OpenSim's projection
-    /// `cos φ′` (see [`millard::MillardFibre::cos_alpha_so`]).
+    /// `cos φ′` (see [`millard::MillardFibre::cos_alpha_so`]); a De Groote
+    /// bundle (`degroote`) OpenSim's `F0 f_L f_V` without `cos α`
+    /// ([`degroote::factors`]).
     Physiological,
 }
 
@@ -553,12 +561,16 @@ fn bundle_specs(
             if let Some(m) = &b.millard {
                 params.v_max_factor = m.max_contraction_velocity;
             }
+            if let Some(d) = &b.degroote {
+                params.v_max_factor = d.max_contraction_velocity;
+            }
             bundles.push(BundleSpec {
                 name: b.name.get_ref().clone(),
                 params,
                 path_wraps,
                 thelen: b.thelen,
                 millard: b.millard.map(|m| (m, MillardCurves::new(&m))),
+                degroote: b.degroote,
                 opensim_muscle: b.opensim_muscle.as_ref().map(|c| c.get_ref().clone()),
                 volume: b.volume.get_ref().value(),
                 pcsa: b.pcsa.get_ref().value(),
@@ -1381,7 +1393,7 @@ impl Assembler {
             if spec.opensim_muscle.is_some() && self.force_model != ForceModel::Ideal {
                 return Err(AssemblyError::Unsupported {
                     what: format!(
-                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's and Millard2012EquilibriumMuscle's are modelled; the ideal force model, F = a·F0, needs none)",
+                        "bundle `{}`: the {} class's force–length–velocity curves (only Thelen2003Muscle's, Millard2012EquilibriumMuscle's and DeGrooteFregly2016Muscle's are modelled; the ideal force model, F = a·F0, needs none)",
                         spec.name,
                         spec.opensim_muscle.as_deref().unwrap_or("?")
                     ),
@@ -1463,6 +1475,24 @@ impl Assembler {
                     error,
                 },
             );
+        }
+        if let (Some(shape), false) = (&spec.degroote, self.force_model == ForceModel::Ideal) {
+            let p = &spec.params;
+            let hf = degroote::factors(
+                shape,
+                [p.f0, p.l_opt, p.l_tendon_slack, p.pennation_opt_rad],
+                l_mt,
+                v_mt,
+                self.force_model == ForceModel::Physiological,
+            );
+            return if hf.active.is_finite() && hf.passive.is_finite() {
+                Ok(hf)
+            } else {
+                Err(AssemblyError::Hill {
+                    bundle: spec.name.clone(),
+                    error: HillError::NonFiniteResult,
+                })
+            };
         }
         let hill_err = |error| AssemblyError::Hill {
             bundle: spec.name.clone(),

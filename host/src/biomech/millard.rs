@@ -491,8 +491,9 @@ fn pennation(h: f64, l: f64, l_min: f64, alpha_opt: f64, alpha_max: f64) -> f64 
     }
 }
 
-/// The fibre of a Millard bundle with parameters `f0` unused here,
-/// optimal fibre length `l_opt` (m), tendon slack length `l_ts` (m),
+/// The fibre of a Millard bundle of settings `shape` (its pennation limit,
+/// `min_norm_active_fiber_length`, `max_contraction_velocity`), optimal
+/// fibre length `l_opt` (m), tendon slack length `l_ts` (m),
 /// pennation at optimal length `alpha_opt` (rad), at musculotendon length
 /// `l_mt` (m) and lengthening speed `v_mt` (m/s), as OpenSim's rigid-tendon
 /// Millard muscle computes it (`MuscleFixedWidthPennationModel`,

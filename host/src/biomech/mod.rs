@@ -4,6 +4,7 @@
 //! rhythm, Hill-type muscle curves and the Newton–Euler assembly.
 
 pub mod assembly;
+pub mod degroote;
 pub mod dynamics;
 pub mod geometry;
 pub mod hill;

@@ -749,6 +749,34 @@ impl Default for MillardTendon {
     }
 }
 
+/// De Groote–Fregly 2016 (OpenSim `DeGrooteFregly2016Muscle`) settings of
+/// one bundle; every field defaults to OpenSim 4.6's class default. The
+/// curves are [`crate::biomech::degroote`]'s.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeGrooteShape {
+    /// `active_force_width_scale` (≥ 1, default 1).
+    pub active_force_width_scale: f64,
+    /// `passive_fiber_strain_at_one_norm_force` (> 0, default 0.6).
+    pub passive_fiber_strain_at_one_norm_force: f64,
+    /// `ignore_passive_fiber_force` (default false).
+    pub ignore_passive_fiber_force: bool,
+    /// `max_contraction_velocity`, optimal fibre lengths per second
+    /// (default 10).
+    pub max_contraction_velocity: f64,
+}
+
+impl Default for DeGrooteShape {
+    fn default() -> Self {
+        DeGrooteShape {
+            active_force_width_scale: 1.0,
+            passive_fiber_strain_at_one_norm_force: 0.6,
+            ignore_passive_fiber_force: false,
+            max_contraction_velocity: 10.0,
+        }
+    }
+}
+
 /// `[[muscle.bundle]]`: one line of action with its Hill parameters.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -784,9 +812,15 @@ pub struct Bundle {
     /// `Millard2012EquilibriumMuscle`); not together with `thelen`.
     #[serde(default)]
     pub millard: Option<MillardShape>,
+    /// De Groote–Fregly 2016 settings (OpenSim
+    /// `DeGrooteFregly2016Muscle`); not together with `thelen` or
+    /// `millard`.
+    #[serde(default)]
+    pub degroote: Option<DeGrooteShape>,
     /// The OpenSim muscle class it was imported from, when its force is
-    /// not one wmido models (anything but `Thelen2003Muscle` and
-    /// `Millard2012EquilibriumMuscle`, e.g. `DeGrooteFregly2016Muscle`):
+    /// not one wmido models (anything but `Thelen2003Muscle`,
+    /// `Millard2012EquilibriumMuscle` and `DeGrooteFregly2016Muscle`, e.g.
+    /// `RigidTendonMuscle`):
     /// its path is used (muscle-analysis);
     /// `solve` and `inverse-dynamics` refuse it.
     #[serde(default)]
@@ -1751,6 +1785,21 @@ fn check_bundle(
             ));
         }
     }
+    if let Some(d) = &b.degroote {
+        let ok = d.active_force_width_scale >= 1.0
+            && d.active_force_width_scale.is_finite()
+            && d.passive_fiber_strain_at_one_norm_force > 0.0
+            && d.passive_fiber_strain_at_one_norm_force.is_finite()
+            && d.max_contraction_velocity > 0.0
+            && d.max_contraction_velocity.is_finite();
+        if !ok || b.thelen.is_some() || b.millard.is_some() {
+            return Err(ck.err(
+                b.name.span(),
+                at("degroote"),
+                "expected finite active_force_width_scale ≥ 1, positive passive_fiber_strain_at_one_norm_force and max_contraction_velocity, and no `thelen` or `millard` beside it",
+            ));
+        }
+    }
     if let Some(t) = &b.thelen {
         let ok = [t.kshape_active, t.af, t.max_contraction_velocity]
             .iter()
@@ -2222,6 +2271,16 @@ mod section_tests {
         }
         let e = parse_model(&with("{ fibre_damping = 0.1 }"), "m.toml").unwrap_err();
         assert!(e.message.contains("unknown field `fibre_damping`"), "{e}");
+        // the De Groote table likewise
+        let de_groote =
+            |table: &str| with("{}").replace("millard = {}", &format!("degroote = {table}"));
+        let m = parse_model(&de_groote("{ active_force_width_scale = 1.5 }"), "m.toml").unwrap();
+        let d = m.muscle[0].bundle[0].degroote.unwrap();
+        assert_eq!(d.active_force_width_scale, 1.5);
+        assert_eq!(d.passive_fiber_strain_at_one_norm_force, 0.6);
+        let e =
+            parse_model(&de_groote("{ active_force_width_scale = 0.5 }"), "m.toml").unwrap_err();
+        assert!(e.line > 0 && e.field.ends_with("degroote"), "{e}");
     }
 
     /// `[[wrap_object]]` and `path_wrap` parse, and their mistakes are

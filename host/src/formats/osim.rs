@@ -14,7 +14,8 @@
 //! independent coordinate; `Thelen2003Muscle` with its `GeometryPath`
 //! (`PathPoint`s, `PathWrap`s with method and range) and Hill parameters;
 //! `Millard2012EquilibriumMuscle` likewise, with its four curves'
-//! properties and the settings that shape them ([`MillardShape`]); the
+//! properties and the settings that shape them ([`MillardShape`]),
+//! `DeGrooteFregly2016Muscle` with its settings ([`DeGrooteShape`]); the
 //! other muscle classes of [`MUSCLES`] for their paths.
 //!
 //! Anything else that could change the mechanics (another joint, force,
@@ -37,10 +38,10 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, Joint, JointKind,
-    MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity, ModelFile,
-    ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, ScapulothoracicSpec,
-    ThelenShape, TransformAxisSpec, WrapMethod, WrapObject, WrapObjectKind,
+    ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape,
+    Joint, JointKind, MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity,
+    ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
+    ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -289,6 +290,8 @@ pub struct OsimMuscle {
     /// (the file's, OpenSim's defaults for what it leaves out); `None` for
     /// other classes.
     pub millard: Option<MillardShape>,
+    /// `DeGrooteFregly2016Muscle`'s settings; `None` for other classes.
+    pub degroote: Option<DeGrooteShape>,
     /// Path points in order.
     pub points: Vec<OsimPathPoint>,
     /// Path wraps in order.
@@ -816,8 +819,8 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
 }
 
 /// The muscle classes whose `GeometryPath` and Hill parameters are read
-/// (the paths of all of them; the force of `Thelen2003Muscle` and
-/// `Millard2012EquilibriumMuscle` only, see
+/// (the paths of all of them; the force of `Thelen2003Muscle`,
+/// `Millard2012EquilibriumMuscle` and `DeGrooteFregly2016Muscle` only, see
 /// [`to_model_file`]).
 pub const MUSCLES: &[&str] = &[
     "Thelen2003Muscle",
@@ -1623,6 +1626,25 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
         } else {
             None
         },
+        degroote: if m.tag_name().name() == "DeGrooteFregly2016Muscle" {
+            let d = DeGrooteShape::default();
+            Some(DeGrooteShape {
+                active_force_width_scale: r.scalar_or(
+                    m,
+                    "active_force_width_scale",
+                    d.active_force_width_scale,
+                )?,
+                passive_fiber_strain_at_one_norm_force: r.scalar_or(
+                    m,
+                    "passive_fiber_strain_at_one_norm_force",
+                    d.passive_fiber_strain_at_one_norm_force,
+                )?,
+                ignore_passive_fiber_force: flag_or(r, m, "ignore_passive_fiber_force", false)?,
+                max_contraction_velocity: r.scalar_or(m, "max_contraction_velocity", 10.0)?,
+            })
+        } else {
+            None
+        },
         points,
         wraps,
         line: r.line(m),
@@ -2256,9 +2278,9 @@ impl<'o> Import<'o> {
         })
     }
 
-    /// A muscle as a muscle of one bundle (its class kept when it is neither
-    /// a `Thelen2003Muscle` nor a `Millard2012EquilibriumMuscle`: wmido
-    /// does not model its force yet).
+    /// A muscle as a muscle of one bundle (its class kept when it is not a
+    /// `Thelen2003Muscle`, `Millard2012EquilibriumMuscle` or
+    /// `DeGrooteFregly2016Muscle`: wmido does not model its force yet).
     fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
         let what = format!("{} `{}`", m.class, m.name);
         let mut points = Vec::new();
@@ -2367,7 +2389,7 @@ impl<'o> Import<'o> {
             });
         }
         let thelen = m.class == "Thelen2003Muscle";
-        let modelled = thelen || m.millard.is_some();
+        let modelled = thelen || m.millard.is_some() || m.degroote.is_some();
         let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;
         let ours = "our choice: F0 / 0.25 MPa (PCSA), PCSA · l_opt (volume)".to_string();
         Ok(Muscle {
@@ -2396,6 +2418,7 @@ impl<'o> Import<'o> {
                     max_contraction_velocity: m.max_contraction_velocity,
                 }),
                 millard: m.millard,
+                degroote: m.degroote,
                 opensim_muscle: (!modelled).then(|| sp(m.class.clone())),
                 source: self.src(&what),
             }],
