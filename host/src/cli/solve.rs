@@ -122,12 +122,14 @@ enum SolverArg {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum MuscleModelArg {
-    /// Hill: a·F0·f_L·f_V·cos α plus the passive force (De Groote curves).
+    /// Hill: a·F0·f_L·f_V·cos α plus the passive force (De Groote curves;
+    /// an OpenSim Millard or De Groote muscle its own).
     Hill,
     /// OpenSim's ideal force generators: a·F0, no passive force.
     Ideal,
     /// OpenSim static optimization with muscle physiology: a·F0·f_L·f_V·cos α
-    /// with each muscle's Thelen 2003 curves, rigid tendon, no passive force.
+    /// with each muscle's own curves (Thelen 2003, Millard 2012, De Groote
+    /// 2016 as OpenSim computes them), rigid tendon, no passive force.
     Physiological,
 }
 
