@@ -4,10 +4,12 @@
 //! rhythm, Hill-type muscle curves and the Newton–Euler assembly.
 
 pub mod assembly;
+pub mod degroote;
 pub mod dynamics;
 pub mod geometry;
 pub mod hill;
 pub mod kinematics;
+pub mod millard;
 pub mod path;
 pub mod path_wrap;
 pub mod rhythm;
