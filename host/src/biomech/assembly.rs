@@ -228,6 +228,28 @@ pub const RESERVE_VOLUME: f64 = 1.0;
 /// Sum-of-squares weight of a reserve column (our choice, as above).
 pub const RESERVE_WEIGHT: f64 = 1e4;
 
+/// A `[[point_constraint]]` or `[[weld_constraint]]`: its bodies
+/// (skeleton index, `None` the ground) and their points (body frames, m):
+/// the point of a point constraint, the frame origin of a weld.
+struct ConstraintSpec {
+    name: String,
+    bodies: [Option<usize>; 2],
+    points: [[f64; 3]; 2],
+    /// A weld (a force and a couple), else a point constraint (a force).
+    weld: bool,
+}
+
+impl ConstraintSpec {
+    /// Its unknowns: 3 (force) or 6 (force and couple).
+    fn len(&self) -> usize {
+        if self.weld {
+            6
+        } else {
+            3
+        }
+    }
+}
+
 struct ContactSpec {
     /// The contact's name in the model file.
     name: String,
@@ -344,10 +366,15 @@ pub struct Assembler {
     rows: Vec<(usize, usize)>,
     /// The first column of the couplers' constraint forces (one each).
     coupler_start: usize,
+    /// Point and weld constraints, in that order.
+    constraints: Vec<ConstraintSpec>,
+    /// The first column of their forces (3 or 6 each).
+    constraint_start: usize,
     /// External loads on the bodies' rows (none by default).
     loads: Option<AppliedLoads>,
     /// Reaction layout: first component of each joint, then the couplers'
-    /// forces, then the contact forces; and the total.
+    /// forces, the point and weld constraints' forces, then the contact
+    /// forces; and the total.
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
@@ -657,6 +684,37 @@ fn generalized_rows(skeleton: &Skeleton, general: &[bool]) -> Vec<(usize, usize)
     rows
 }
 
+/// The model's point constraints, then its weld constraints.
+fn constraint_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<ConstraintSpec>, KinematicsError> {
+    let mut out = Vec::new();
+    for c in &model.point_constraint {
+        out.push(ConstraintSpec {
+            name: c.name.get_ref().clone(),
+            bodies: [
+                skeleton.resolve_body(c.body_1.get_ref())?,
+                skeleton.resolve_body(c.body_2.get_ref())?,
+            ],
+            points: [c.location_1.value(), c.location_2.value()],
+            weld: false,
+        });
+    }
+    for c in &model.weld_constraint {
+        out.push(ConstraintSpec {
+            name: c.name.get_ref().clone(),
+            bodies: [
+                skeleton.resolve_body(c.body_1.get_ref())?,
+                skeleton.resolve_body(c.body_2.get_ref())?,
+            ],
+            points: [c.location_1.value(), c.location_2.value()],
+            weld: true,
+        });
+    }
+    Ok(out)
+}
+
 /// The model's contacts (their bodies must move).
 fn contact_specs(
     model: &ModelFile,
@@ -736,7 +794,10 @@ impl Assembler {
         let general = general_joints(&skeleton, &bundles);
         let rows = generalized_rows(&skeleton, &general);
         let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
-        let contact_start = coupler_start + skeleton.couplers().len();
+        let constraints = constraint_specs(model, &skeleton)?;
+        let constraint_start = coupler_start + skeleton.couplers().len();
+        let contact_start =
+            constraint_start + constraints.iter().map(ConstraintSpec::len).sum::<usize>();
         let contacts = contact_specs(model, &skeleton)?;
         let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
         let glenoid = glenoid_spec(model, &skeleton)?;
@@ -754,6 +815,8 @@ impl Assembler {
             general,
             rows,
             coupler_start,
+            constraints,
+            constraint_start,
             loads: None,
             reaction_start,
             contact_start,
@@ -875,6 +938,10 @@ impl Assembler {
     /// (`_in_ground_fx … _mz`); then each coupler's constraint force, the
     /// generalized force it applies to its dependent coordinate
     /// (`coupler_<dependent>_generalized_force`, N·m or N); then each
+    /// point constraint's force on its second body along the ground axes
+    /// (`<constraint>_on_<body_2>_in_ground_fx … _fz`, N), each weld
+    /// constraint's force and couple on its second body
+    /// (`<constraint>_on_<body_2>_in_ground_fx … _mz`, N and N·m); then each
     /// contact point's normal force (`<contact>_point<j>_normal`, N, >= 0).
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
@@ -893,6 +960,15 @@ impl Assembler {
                 .iter()
                 .map(|c| format!("coupler_{}_generalized_force", names[c.dependent])),
         );
+        const WRENCH: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
+        for c in &self.constraints {
+            let body = c.bodies[1].map_or("ground", |i| &self.skeleton.bodies()[i].name);
+            labels.extend(
+                WRENCH[..c.len()]
+                    .iter()
+                    .map(|k| format!("{}_on_{body}_in_ground_{k}", c.name)),
+            );
+        }
         for c in &self.contacts {
             labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
         }
@@ -1073,6 +1149,7 @@ impl Assembler {
                 }
             }
         }
+        self.constraint_rows(&mut eq);
         self.contact_rows(&mut eq);
         let mut columns = BundleColumns {
             active_force: Vec::with_capacity(na),
@@ -1178,6 +1255,30 @@ impl Assembler {
                     }
                 }
             }
+        }
+    }
+
+    /// Point and weld constraint forces: per unit of each ground axis, a
+    /// force on the second body at its point and the opposite on the first
+    /// at its point; a weld's couples likewise (the ground takes nothing).
+    fn constraint_rows(&self, eq: &mut Equations<'_>) {
+        let (states, n) = (eq.states, eq.n);
+        let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut col = self.constraint_start;
+        for c in &self.constraints {
+            for (side, sign) in [(1, 1.0), (0, -1.0)] {
+                let Some(i) = c.bodies[side] else { continue };
+                let p = states[i].to_ground(c.points[side]);
+                for (k, e) in axes.iter().enumerate() {
+                    eq.add_force(i, col + k, p, scale(sign, *e));
+                    if c.weld {
+                        for r in 0..3 {
+                            eq.a[(6 * i + 3 + r) * n + col + 3 + k] += sign * e[r];
+                        }
+                    }
+                }
+            }
+            col += c.len();
         }
     }
 

@@ -1487,6 +1487,8 @@ mod tests {
             criterion: None,
             coordinate: Vec::new(),
             coupler: Vec::new(),
+            point_constraint: Vec::new(),
+            weld_constraint: Vec::new(),
         }
     }
 

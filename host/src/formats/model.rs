@@ -120,7 +120,27 @@
 //! independent = "knee_angle_r"
 //! function = { linear = [1.0, 0.0] }
 //! scale = 1.0
+//!
+//! [[point_constraint]]                # OpenSim's PointConstraint (Simbody's Ball)
+//! name = "AC"
+//! body_1 = "clavicle"
+//! location_1 = [-0.02924, 0.02024, 0.12005]   # m, body_1's frame
+//! body_2 = "scapula"
+//! location_2 = [-0.01357, 0.00011, -0.01523]  # m, body_2's frame
+//!
+//! [[weld_constraint]]                 # OpenSim's WeldConstraint (Simbody's Weld)
+//! name = "weld"
+//! body_1 = "ground"
+//! location_1 = [0.0, 0.0, 0.0]        # m, frame 1's origin in body_1
+//! orientation_1 = [0.0, 0.0, 0.0]     # rad, body-fixed X-Y-Z, frame 1 in body_1
+//! body_2 = "block"
+//! location_2 = [0.0, 0.0, 0.0]
+//! orientation_2 = [0.0, 0.0, 0.0]
 //! ```
+//!
+//! A constraint's force is an unknown of the equations of motion (see
+//! [`crate::biomech::assembly`]); the motion must satisfy the constraint
+//! (as an OpenSim motion does), wmido does not assemble it.
 //!
 //! Errors name the file, the line and the field, and say what was expected.
 
@@ -318,6 +338,60 @@ pub struct CouplerSpec {
 
 fn one() -> f64 {
     1.0
+}
+
+/// `[[point_constraint]]`: OpenSim's `PointConstraint` (Simbody's
+/// `Constraint::Ball`): point `location_1` of `body_1` and point
+/// `location_2` of `body_2` coincide. Its force is three unknowns: `f`
+/// (N, ground axes) on `body_2` at its point, `−f` on `body_1` at its
+/// point.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PointConstraintSpec {
+    /// Unique name among the constraints.
+    pub name: Spanned<String>,
+    /// The first body (or `ground`).
+    pub body_1: Spanned<String>,
+    /// The point in `body_1`'s frame, m.
+    pub location_1: Num<[f64; 3]>,
+    /// The second body (or `ground`), not `body_1`.
+    pub body_2: Spanned<String>,
+    /// The point in `body_2`'s frame, m.
+    pub location_2: Num<[f64; 3]>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// `[[weld_constraint]]`: OpenSim's `WeldConstraint` (Simbody's
+/// `Constraint::Weld`): frame 1 (origin `location_1`, orientation
+/// `orientation_1` in `body_1`) and frame 2 (likewise in `body_2`)
+/// coincide in all six degrees of freedom. Its force is six unknowns: the
+/// force `f` (N, ground axes) at frame 2's origin and the couple `m` (N·m,
+/// ground axes) on `body_2`, the opposite wrench on `body_1` at frame 1's
+/// origin.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WeldConstraintSpec {
+    /// Unique name among the constraints.
+    pub name: Spanned<String>,
+    /// The first body (or `ground`).
+    pub body_1: Spanned<String>,
+    /// Frame 1's origin in `body_1`'s frame, m.
+    pub location_1: Num<[f64; 3]>,
+    /// Frame 1's orientation in `body_1`, rad, body-fixed X-Y-Z (default 0).
+    #[serde(default = "zero_rotation")]
+    pub orientation_1: Num<[f64; 3]>,
+    /// The second body (or `ground`), not `body_1`.
+    pub body_2: Spanned<String>,
+    /// Frame 2's origin in `body_2`'s frame, m.
+    pub location_2: Num<[f64; 3]>,
+    /// Frame 2's orientation in `body_2`, rad, body-fixed X-Y-Z (default 0).
+    #[serde(default = "zero_rotation")]
+    pub orientation_2: Num<[f64; 3]>,
+    /// Source of the table's plain numbers.
+    #[serde(default)]
+    pub source: Option<String>,
 }
 
 /// `[[joint]]`: connects a child body to its parent.
@@ -801,6 +875,12 @@ pub struct ModelFile {
     /// `[[coupler]]`.
     #[serde(default)]
     pub coupler: Vec<CouplerSpec>,
+    /// `[[point_constraint]]`.
+    #[serde(default)]
+    pub point_constraint: Vec<PointConstraintSpec>,
+    /// `[[weld_constraint]]`.
+    #[serde(default)]
+    pub weld_constraint: Vec<WeldConstraintSpec>,
 }
 
 /// A model file that could not be read: where and why (see [`FileError`]).
@@ -956,6 +1036,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     names.obstacles = obstacles(ck, m, &names)?;
     names.wrap_objects = wrap_objects(ck, m, &names)?;
     coordinate_specs(ck, m)?;
+    constraints(ck, m, &names)?;
     muscles(ck, m, &names)?;
     contacts(ck, m, &names)?;
     glenoid(ck, m, &names)?;
@@ -1372,6 +1453,73 @@ fn wrap_objects<'m>(
         }
     }
     Ok(wrap_objects)
+}
+
+/// `[[point_constraint]]` and `[[weld_constraint]]`: names unique among
+/// them, known bodies, two different bodies, finite locations and
+/// orientations.
+fn constraints(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
+    let mut seen: BTreeMap<&str, ()> = BTreeMap::new();
+    let point = m.point_constraint.iter().map(|c| {
+        (
+            "point_constraint",
+            &c.name,
+            [&c.body_1, &c.body_2],
+            [
+                c.location_1.value(),
+                c.location_2.value(),
+                [0.0; 3],
+                [0.0; 3],
+            ],
+        )
+    });
+    let weld = m.weld_constraint.iter().map(|c| {
+        (
+            "weld_constraint",
+            &c.name,
+            [&c.body_1, &c.body_2],
+            [
+                c.location_1.value(),
+                c.location_2.value(),
+                c.orientation_1.value(),
+                c.orientation_2.value(),
+            ],
+        )
+    });
+    let mut index: BTreeMap<&str, usize> = BTreeMap::new();
+    for (section, name, bodies, numbers) in point.chain(weld) {
+        let i = index.entry(section).or_default();
+        let at = |f: &str| format!("{section}[{i}].{f}");
+        let n = name.get_ref().as_str();
+        if seen.insert(n, ()).is_some() {
+            return Err(ck.err(
+                name.span(),
+                at("name"),
+                format!("duplicate constraint `{n}`"),
+            ));
+        }
+        names.body_ref(ck, bodies[0], at("body_1"))?;
+        names.body_ref(ck, bodies[1], at("body_2"))?;
+        if bodies[0].get_ref() == bodies[1].get_ref() {
+            return Err(ck.err(
+                bodies[1].span(),
+                at("body_2"),
+                format!(
+                    "`{}` is also body_1: a constraint joins two bodies",
+                    bodies[1].get_ref()
+                ),
+            ));
+        }
+        if !numbers.iter().flatten().all(|x| x.is_finite()) {
+            return Err(ck.err(
+                name.span(),
+                at("location_1"),
+                "expected finite locations and orientations",
+            ));
+        }
+        *i += 1;
+    }
+    Ok(())
 }
 
 /// `[[muscle]]`: unique muscle and bundle names, at least one bundle each,

@@ -36,7 +36,8 @@ pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
     ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, Joint, JointKind,
     ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
-    ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WrapMethod, WrapObject, WrapObjectKind,
+    PointConstraintSpec, ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WeldConstraintSpec,
+    WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -186,6 +187,42 @@ pub struct OsimCoupler {
     pub line: usize,
 }
 
+/// A `PointConstraint`: point `location_1` of body `body_1` coincides
+/// with point `location_2` of body `body_2`. The locations are in the
+/// sockets' base bodies, as OpenSim hands them to Simbody's `Ball` (a
+/// socket naming an offset frame stands for its base body; its offset is
+/// not applied).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimPointConstraint {
+    /// Its name.
+    pub name: String,
+    /// The first socket's base body (or `ground`).
+    pub body_1: String,
+    /// m, `body_1`'s frame.
+    pub location_1: [f64; 3],
+    /// The second socket's base body (or `ground`).
+    pub body_2: String,
+    /// m, `body_2`'s frame.
+    pub location_2: [f64; 3],
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A `WeldConstraint`: its two frames (`socket_frame1`, `socket_frame2`)
+/// coincide, each as its transform in its base body (OpenSim's
+/// `findTransformInBaseFrame`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimWeldConstraint {
+    /// Its name.
+    pub name: String,
+    /// Frame 1 in its base body.
+    pub frame_1: OffsetFrame,
+    /// Frame 2 in its base body.
+    pub frame_2: OffsetFrame,
+    /// Line in the file.
+    pub line: usize,
+}
+
 /// A joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OsimJoint {
@@ -306,6 +343,10 @@ pub struct OsimModel {
     pub muscles: Vec<OsimMuscle>,
     /// Enforced coordinate couplers in file order.
     pub couplers: Vec<OsimCoupler>,
+    /// Enforced point constraints in file order (full reading only).
+    pub point_constraints: Vec<OsimPointConstraint>,
+    /// Enforced weld constraints in file order (full reading only).
+    pub weld_constraints: Vec<OsimWeldConstraint>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -712,6 +753,8 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
         wrap_objects: Vec::new(),
         muscles: Vec::new(),
         couplers: Vec::new(),
+        point_constraints: Vec::new(),
+        weld_constraints: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -776,6 +819,14 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                     } else if skeleton_only {
                         out.ignored
                             .push(format!("{} (not enforced: skeleton only)", Reader::what(c)));
+                    } else if c.tag_name().name() == "PointConstraint" {
+                        if let Some(k) = r.tolerate(read_point_constraint(&r, c, model))? {
+                            out.point_constraints.push(k);
+                        }
+                    } else if c.tag_name().name() == "WeldConstraint" {
+                        if let Some(k) = r.tolerate(read_weld_constraint(&r, c, model))? {
+                            out.weld_constraints.push(k);
+                        }
                     } else {
                         r.unsupported(c, "element");
                     }
@@ -972,29 +1023,7 @@ fn read_joint(r: &Reader, j: Node) -> Result<OsimJoint, FileError> {
         _ => return Err(r.unsupported(j, "joint")),
     };
     // offset frames owned by the joint
-    let mut frames: BTreeMap<String, OffsetFrame> = BTreeMap::new();
-    if let Some(fs) = r.child(j, "frames") {
-        for f in fs.children().filter(|c| c.is_element()) {
-            if f.tag_name().name() != "PhysicalOffsetFrame" {
-                unsupported.get_or_insert(r.unsupported(f, "frame"));
-                continue;
-            }
-            let parent = r.need(f, "socket_parent")?;
-            frames.insert(
-                r.name(f)?,
-                OffsetFrame {
-                    body: socket_name(Reader::text(parent)).to_string(),
-                    translation: r.bound(
-                        f,
-                        "translation",
-                        r.fixed::<3>(f, "translation")?,
-                        &LENGTH,
-                    )?,
-                    orientation: r.fixed::<3>(f, "orientation")?,
-                },
-            );
-        }
-    }
+    let frames = owned_frames(r, j, &mut unsupported)?;
     let frame = |tag: &str| -> Result<OffsetFrame, FileError> {
         let n = r.need(j, tag)?;
         let s = socket_name(Reader::text(n));
@@ -1150,6 +1179,117 @@ fn read_transform_axis(r: &Reader, ta: Node, joint: &str) -> Result<TransformAxi
         axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
         coordinate: coords.into_iter().next(),
         function,
+    })
+}
+
+/// The `PhysicalOffsetFrame`s a component (joint, constraint) owns, by
+/// name; the first frame of another kind is recorded in `unsupported`.
+fn owned_frames(
+    r: &Reader,
+    owner: Node,
+    unsupported: &mut Option<FileError>,
+) -> Result<BTreeMap<String, OffsetFrame>, FileError> {
+    let mut frames = BTreeMap::new();
+    if let Some(fs) = r.child(owner, "frames") {
+        for f in fs.children().filter(|c| c.is_element()) {
+            if f.tag_name().name() != "PhysicalOffsetFrame" {
+                unsupported.get_or_insert(r.unsupported(f, "frame"));
+                continue;
+            }
+            let parent = r.need(f, "socket_parent")?;
+            frames.insert(
+                r.name(f)?,
+                OffsetFrame {
+                    body: socket_name(Reader::text(parent)).to_string(),
+                    translation: r.bound(
+                        f,
+                        "translation",
+                        r.fixed::<3>(f, "translation")?,
+                        &LENGTH,
+                    )?,
+                    orientation: r.fixed::<3>(f, "orientation")?,
+                },
+            );
+        }
+    }
+    Ok(frames)
+}
+
+/// The frame a constraint's socket `tag` names, as its transform in its
+/// base body: a frame the constraint owns, a joint's frame
+/// (`/jointset/<joint>/<frame>`, also relative), or a body or the ground
+/// (at its origin), in every form [`socket_name`] reads.
+fn constraint_frame(r: &Reader, c: Node, model: Node, tag: &str) -> Result<OffsetFrame, FileError> {
+    let mut unsupported = None;
+    let own = owned_frames(r, c, &mut unsupported)?;
+    if let Some(e) = unsupported {
+        return Err(e);
+    }
+    let text = Reader::text(r.need(c, tag)?);
+    let name = socket_name(text);
+    if let Some(f) = own.get(name) {
+        return Ok(f.clone());
+    }
+    // a joint's frame: the joint named before the frame in the path
+    let parts: Vec<&str> = text.trim().split('/').collect();
+    if let [.., "jointset", joint, frame] = parts.as_slice() {
+        let j = r
+            .child(model, "JointSet")
+            .map(|set| r.objects(set))
+            .unwrap_or_default()
+            .into_iter()
+            .find(|j| j.attribute("name") == Some(*joint))
+            .ok_or_else(|| {
+                r.err(
+                    c,
+                    format!("{}/{tag}", Reader::what(c)),
+                    format!("unknown joint `{joint}`"),
+                )
+            })?;
+        let mut unsupported = None;
+        let frames = owned_frames(r, j, &mut unsupported)?;
+        return frames.get(*frame).cloned().ok_or_else(|| {
+            r.err(
+                c,
+                format!("{}/{tag}", Reader::what(c)),
+                format!("joint `{joint}` has no frame `{frame}`"),
+            )
+        });
+    }
+    Ok(OffsetFrame {
+        body: name.to_string(),
+        translation: [0.0; 3],
+        orientation: [0.0; 3],
+    })
+}
+
+/// A `PointConstraint` (sockets `body_1`, `body_2`; its locations in their
+/// base bodies).
+fn read_point_constraint(
+    r: &Reader,
+    c: Node,
+    model: Node,
+) -> Result<OsimPointConstraint, FileError> {
+    let location = |tag: &str| -> Result<[f64; 3], FileError> {
+        r.bound(c, tag, r.fixed_or::<3>(c, tag, [0.0; 3])?, &LENGTH)
+    };
+    Ok(OsimPointConstraint {
+        name: r.name(c)?,
+        body_1: constraint_frame(r, c, model, "socket_body_1")?.body,
+        location_1: location("location_body_1")?,
+        body_2: constraint_frame(r, c, model, "socket_body_2")?.body,
+        location_2: location("location_body_2")?,
+        line: r.line(c),
+    })
+}
+
+/// A `WeldConstraint` (sockets `frame1`, `frame2`).
+fn read_weld_constraint(r: &Reader, c: Node, model: Node) -> Result<OsimWeldConstraint, FileError> {
+    Ok(OsimWeldConstraint {
+        name: r.name(c)?,
+        frame_1: constraint_frame(r, c, model, "socket_frame1")?,
+        frame_2: constraint_frame(r, c, model, "socket_frame2")?,
+        line: r.line(c),
     })
 }
 
@@ -1611,6 +1751,14 @@ pub fn to_model_file(
         muscles.extend(keep(import.muscle(m), &mut problems));
     }
     let (coordinate, coupler) = import.coordinates(&model_joints, &mut problems);
+    let mut point_constraint = Vec::new();
+    for c in &osim.point_constraints {
+        point_constraint.extend(keep(import.point_constraint(c), &mut problems));
+    }
+    let mut weld_constraint = Vec::new();
+    for c in &osim.weld_constraints {
+        weld_constraint.extend(keep(import.weld_constraint(c), &mut problems));
+    }
     if !problems.is_empty() {
         return Err(one_report(file, problems));
     }
@@ -1634,6 +1782,8 @@ pub fn to_model_file(
         glenoid: None,
         coordinate,
         coupler,
+        point_constraint,
+        weld_constraint,
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,
@@ -2041,6 +2191,46 @@ impl<'o> Import<'o> {
             });
         }
         (specs, couplers)
+    }
+
+    /// A point constraint, its points on the kept bodies.
+    fn point_constraint(&self, c: &OsimPointConstraint) -> Result<PointConstraintSpec, FileError> {
+        let what = format!("PointConstraint `{}`", c.name);
+        let (body_1, location_1) = self.placed(&c.body_1, c.location_1, c.line, &what)?;
+        let (body_2, location_2) = self.placed(&c.body_2, c.location_2, c.line, &what)?;
+        Ok(PointConstraintSpec {
+            name: sp(c.name.clone()),
+            body_1: sp(body_1),
+            location_1: Num::Plain(location_1),
+            body_2: sp(body_2),
+            location_2: Num::Plain(location_2),
+            source: self.src(&what),
+        })
+    }
+
+    /// A weld constraint, its frames on the kept bodies.
+    fn weld_constraint(&self, c: &OsimWeldConstraint) -> Result<WeldConstraintSpec, FileError> {
+        let what = format!("WeldConstraint `{}`", c.name);
+        let frame = |f: &OffsetFrame| -> Result<(String, [f64; 3], [f64; 3]), FileError> {
+            let (body, location) = self.placed(&f.body, f.translation, c.line, &what)?;
+            Ok((
+                body,
+                location,
+                self.placed_orientation(&f.body, f.orientation),
+            ))
+        };
+        let (body_1, location_1, orientation_1) = frame(&c.frame_1)?;
+        let (body_2, location_2, orientation_2) = frame(&c.frame_2)?;
+        Ok(WeldConstraintSpec {
+            name: sp(c.name.clone()),
+            body_1: sp(body_1),
+            location_1: Num::Plain(location_1),
+            orientation_1: Num::Plain(orientation_1),
+            body_2: sp(body_2),
+            location_2: Num::Plain(location_2),
+            orientation_2: Num::Plain(orientation_2),
+            source: self.src(&what),
+        })
     }
 
     /// An OpenSim wrap object on its kept body.
