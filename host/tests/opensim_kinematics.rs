@@ -719,49 +719,18 @@ fn joints_against_opensim(sk: &Skeleton, merged: &[&str]) -> (usize, f64, f64) {
     (compared, worst_pose, worst_rate)
 }
 
-/// Muscles of the larger models whose paths do not meet the tolerances
-/// yet, with the bounds measured on the committed references, rounded up
+/// Muscles of the larger models whose paths do not meet the tolerances,
+/// with the bounds measured on the committed references, rounded up
 /// (model, muscle, length m, moment arm m): a regression guard, not the
-/// goal. Every other muscle of the three models is held to LENGTH_TOL and
-/// MOMENT_ARM_TOL at every frame of muscles.csv: every length of the three
-/// models (measured: 6.7e-16 m, wrapping included), every moment arm of
+/// goal; none now. Every muscle of the three models is held to LENGTH_TOL
+/// and MOMENT_ARM_TOL at every frame of muscles.csv: every length
+/// (measured: 1.6e-15 m, wrapping included), every moment arm of
 /// gait10dof18musc (7.1e-16 m; conditional and moving path points) and of
-/// the thoracoscapular muscles not listed. Why the list:
-///
-/// - thoracoscapular moment arms: OpenSim's MomentArmSolver projects the
-///   unit speed of the coordinate onto the model's constraints (the AC
-///   PointConstraint, the locked thorax; `computeCouplingVector`, with
-///   Simbody's `projectU`) and takes the moment arm along that coupled
-///   motion; wmido's is the unconstrained `−∂l/∂q_j`. Even muscles whose
-///   lengths agree to 1e-16 differ there, by up to 0.3 m.
-#[rustfmt::skip]
-const KNOWN_PATH_ERRORS: &[(&str, &str, f64, f64)] = &[
-    ("thoracoscapular", "BIC_brevis", 1e-6, 2e-2),
-    ("thoracoscapular", "BIC_long", 1e-6, 8e-3),
-    ("thoracoscapular", "DeltoideusClavicle_A", 1e-6, 1e-1),
-    ("thoracoscapular", "Infraspinatus_I", 1e-6, 2e-2),
-    ("thoracoscapular", "Infraspinatus_S", 1e-6, 7e-3),
-    ("thoracoscapular", "LatissimusDorsi_I", 1e-6, 4e-1),
-    ("thoracoscapular", "LatissimusDorsi_M", 1e-6, 3e-1),
-    ("thoracoscapular", "LatissimusDorsi_S", 1e-6, 3e-1),
-    ("thoracoscapular", "LevatorScapulae", 1e-6, 2e-1),
-    ("thoracoscapular", "PectoralisMajorClavicle_S", 1e-6, 2e-1),
-    ("thoracoscapular", "PectoralisMajorThorax_I", 1e-6, 3e-1),
-    ("thoracoscapular", "PectoralisMajorThorax_M", 1e-6, 2e-1),
-    ("thoracoscapular", "PectoralisMinor", 1e-6, 2e-1),
-    ("thoracoscapular", "Rhomboideus_I", 1e-6, 2e-1),
-    ("thoracoscapular", "Rhomboideus_S", 1e-6, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_I", 1e-6, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_M", 1e-6, 2e-1),
-    ("thoracoscapular", "SerratusAnterior_S", 1e-6, 1e-1),
-    ("thoracoscapular", "Subscapularis_M", 1e-6, 2e-2),
-    ("thoracoscapular", "TRIlong", 1e-6, 3e-2),
-    ("thoracoscapular", "TeresMajor", 1e-6, 5e-2),
-    ("thoracoscapular", "TrapeziusClavicle_S", 1e-6, 2e-1),
-    ("thoracoscapular", "TrapeziusScapula_I", 1e-6, 2e-1),
-    ("thoracoscapular", "TrapeziusScapula_M", 1e-6, 2e-1),
-    ("thoracoscapular", "TrapeziusScapula_S", 1e-6, 2e-1),
-];
+/// the thoracoscapular model (3.5e-15 m: OpenSim's MomentArmSolver, the
+/// unit speed projected onto the AC PointConstraint, see
+/// `wmido::pipeline::muscle_analysis`; the unconstrained `−∂l/∂q_j` missed
+/// by up to 0.3 m).
+const KNOWN_PATH_ERRORS: &[(&str, &str, f64, f64)] = &[];
 
 /// Every muscle's length (and, where muscles.csv has them, moment arms
 /// about every coordinate) at every frame of `model`'s muscles.csv,

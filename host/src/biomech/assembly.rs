@@ -975,6 +975,34 @@ impl Assembler {
         labels
     }
 
+    /// Whether the model has point or weld constraints.
+    pub fn has_constraints(&self) -> bool {
+        !self.constraints.is_empty()
+    }
+
+    /// The point and weld constraints' velocity errors at the bodies'
+    /// `states` (ground axes): per point constraint the velocity of its
+    /// second point less that of its first (3, m/s), per weld that of its
+    /// frame origins then the angular velocity of its second body less the
+    /// first's (6, m/s and rad/s), in [`Assembler::reaction_labels`]'
+    /// order; the first body's velocity is that of its material point at
+    /// the second point (Simbody's `Ball` and `Weld`: unchanged by a rigid
+    /// motion of both bodies also when the constraint does not hold). At the state of a unit speed `u = e_k` they are column `k` of
+    /// the constraints' velocity Jacobian (Simbody's `Ball` and `Weld`).
+    pub fn constraint_rates(&self, states: &[BodyState]) -> Vec<f64> {
+        let mut out = Vec::new();
+        for c in &self.constraints {
+            let state = |side: usize| c.bodies[side].map_or(BodyState::GROUND, |i| states[i]);
+            let (s1, s2) = (state(0), state(1));
+            let p2 = s2.to_ground(c.points[1]);
+            out.extend(sub(s2.velocity_of(p2), s1.velocity_of(p2)));
+            if c.weld {
+                out.extend(sub(s2.omega, s1.omega));
+            }
+        }
+        out
+    }
+
     /// Indices in `λ` of the contact normal forces (must be `>= 0`).
     pub fn nonnegative(&self) -> Vec<usize> {
         (self.contact_start..self.reactions).collect()
@@ -1260,15 +1288,22 @@ impl Assembler {
 
     /// Point and weld constraint forces: per unit of each ground axis, a
     /// force on the second body at its point and the opposite on the first
-    /// at its point; a weld's couples likewise (the ground takes nothing).
+    /// at the same place; a weld's couples likewise (the ground takes
+    /// nothing).
     fn constraint_rows(&self, eq: &mut Equations<'_>) {
         let (states, n) = (eq.states, eq.n);
         let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut col = self.constraint_start;
         for c in &self.constraints {
+            // at the second point, on both bodies (Simbody's Ball and Weld:
+            // the first body's share acts at its material point coincident
+            // with the second point, which is its own point while the
+            // constraint holds)
+            let p = c.bodies[1]
+                .map_or(BodyState::GROUND, |i| states[i])
+                .to_ground(c.points[1]);
             for (side, sign) in [(1, 1.0), (0, -1.0)] {
                 let Some(i) = c.bodies[side] else { continue };
-                let p = states[i].to_ground(c.points[side]);
                 for (k, e) in axes.iter().enumerate() {
                     eq.add_force(i, col + k, p, scale(sign, *e));
                     if c.weld {

@@ -343,8 +343,9 @@ fn one() -> f64 {
 /// `[[point_constraint]]`: OpenSim's `PointConstraint` (Simbody's
 /// `Constraint::Ball`): point `location_1` of `body_1` and point
 /// `location_2` of `body_2` coincide. Its force is three unknowns: `f`
-/// (N, ground axes) on `body_2` at its point, `−f` on `body_1` at its
-/// point.
+/// (N, ground axes) on `body_2` at its point, `−f` on `body_1` at the same
+/// place (Simbody's: `body_1`'s material point there, its own point while
+/// the constraint holds).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PointConstraintSpec {
@@ -368,8 +369,8 @@ pub struct PointConstraintSpec {
 /// `orientation_1` in `body_1`) and frame 2 (likewise in `body_2`)
 /// coincide in all six degrees of freedom. Its force is six unknowns: the
 /// force `f` (N, ground axes) at frame 2's origin and the couple `m` (N·m,
-/// ground axes) on `body_2`, the opposite wrench on `body_1` at frame 1's
-/// origin.
+/// ground axes) on `body_2`, the opposite wrench on `body_1` at the same
+/// place.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WeldConstraintSpec {

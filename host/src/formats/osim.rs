@@ -11,7 +11,9 @@
 //! any [`Function`] kind OpenSim writes that wmido reads) with their `PhysicalOffsetFrame`s
 //! (translation and orientation); coordinates with their default value,
 //! lock, range and clamp; enforced `CoordinateCouplerConstraint`s of one
-//! independent coordinate; `Thelen2003Muscle` with its `GeometryPath`
+//! independent coordinate, `PointConstraint`s and `WeldConstraint`s (their
+//! sockets on bodies, the ground, their own or a joint's offset frames);
+//! `Thelen2003Muscle` with its `GeometryPath`
 //! (`PathPoint`s, `PathWrap`s with method and range) and Hill parameters.
 //!
 //! Anything else that could change the mechanics (another joint, force,
@@ -343,9 +345,9 @@ pub struct OsimModel {
     pub muscles: Vec<OsimMuscle>,
     /// Enforced coordinate couplers in file order.
     pub couplers: Vec<OsimCoupler>,
-    /// Enforced point constraints in file order (full reading only).
+    /// Enforced point constraints in file order.
     pub point_constraints: Vec<OsimPointConstraint>,
-    /// Enforced weld constraints in file order (full reading only).
+    /// Enforced weld constraints in file order.
     pub weld_constraints: Vec<OsimWeldConstraint>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
@@ -698,8 +700,10 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
 }
 
 /// Parses the skeleton of an `.osim` file and its muscles' paths: bodies,
-/// joints, coordinates, coordinate couplers and muscles, as [`parse_osim`]
-/// reads them; the other forces and constraints are not read and are
+/// joints, coordinates, coordinate couplers, point and weld constraints
+/// (kinematic: muscle analysis projects its moment arms onto them) and
+/// muscles, as [`parse_osim`] reads them; the other forces and constraints
+/// are not read and are
 /// listed in [`OsimModel::ignored`] as such (a kinematic model: the
 /// coordinates must satisfy those constraints already, as an OpenSim
 /// motion does).
@@ -816,9 +820,6 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                         if let Some(k) = r.tolerate(read_coupler(&r, c))? {
                             out.couplers.push(k);
                         }
-                    } else if skeleton_only {
-                        out.ignored
-                            .push(format!("{} (not enforced: skeleton only)", Reader::what(c)));
                     } else if c.tag_name().name() == "PointConstraint" {
                         if let Some(k) = r.tolerate(read_point_constraint(&r, c, model))? {
                             out.point_constraints.push(k);
@@ -827,6 +828,9 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                         if let Some(k) = r.tolerate(read_weld_constraint(&r, c, model))? {
                             out.weld_constraints.push(k);
                         }
+                    } else if skeleton_only {
+                        out.ignored
+                            .push(format!("{} (not enforced: skeleton only)", Reader::what(c)));
                     } else {
                         r.unsupported(c, "element");
                     }
@@ -1705,7 +1709,8 @@ fn xyz_angles(r: &M3) -> [f64; 3] {
 /// `Gimbal`, `Planar` and other `CustomJoint`s custom joints of the same
 /// transform, `Ball`, `Free` and `Scapulothoracic` joints their kinds;
 /// joint frames keep their orientation; locked, clamped or non-zero-default
-/// coordinates get a `[[coordinate]]`, couplers a `[[coupler]]`; each
+/// coordinates get a `[[coordinate]]`, couplers a `[[coupler]]`, point and weld constraints a
+/// `[[point_constraint]]` / `[[weld_constraint]]` on the kept bodies; each
 /// `Thelen2003Muscle` becomes a muscle of one bundle whose wrap objects use
 /// OpenSim's rules (`path_wrap`); the criterion is Σ a² (OpenSim's static
 /// optimization). Every number carries `file` and the element as its source.

@@ -8,6 +8,19 @@
 //! path's lengthening speed at `q̇ = e_j` (its points' velocities, a moving
 //! point's motion on its body included, wrapping included), which equals
 //! the generalized force of a unit tension, OpenSim's `computeMomentArm`.
+//!
+//! In a model with couplers or point or weld constraints it is, as
+//! OpenSim's `MomentArmSolver` computes it, `r_j = cᵀ f`: `f_k` the
+//! generalized force of a unit tension on speed `k` (the moment arm above,
+//! about every speed, a locked coordinate's too), and `c` the unit speed of
+//! `j` projected onto the constraints' velocity equations `G u = 0`
+//! (`computeCouplingVector` with Simbody's `projectU`): the least change
+//! of `u = e_j` in the Euclidean norm (Simbody's default unit `u` weights
+//! and constraint-error weights) that satisfies every coupler
+//! (`u_dep − s f'(q_ind) u_ind = 0`), point and weld constraint, and the
+//! locks of every locked coordinate but `j`, `c = (I − G⁺G) e_j`, then
+//! scaled so that `c_j = 1` (`c = 0` where the constraints leave `j` no
+//! motion). Without those constraints `c = e_j` and `r_j = f_j`.
 
 use std::path::Path;
 
@@ -29,6 +42,9 @@ pub fn lengths_and_moment_arms(
     lengths: &mut [f64],
     arms: &mut [f64],
 ) -> Result<(), String> {
+    if asm.has_constraints() || !asm.skeleton().couplers().is_empty() {
+        return coupled_lengths_and_moment_arms(asm, q, lengths, arms);
+    }
     let sk = asm.skeleton();
     let n_q = sk.n_q();
     let zero = vec![0.0; n_q];
@@ -52,6 +68,105 @@ pub fn lengths_and_moment_arms(
             arms[b * n_q + j] = -path.speed;
         }
         unit[j] = 0.0;
+    }
+    Ok(())
+}
+
+/// Singular values below this, relative to the largest, count as zero in
+/// the constraints' velocity Jacobian (Simbody's `projectU` drops a
+/// constraint at `m · √ε` in its QTZ factorization, `m` the equations).
+fn rank_tolerance(equations: usize) -> f64 {
+    equations as f64 * f64::EPSILON.sqrt()
+}
+
+/// [`lengths_and_moment_arms`] with the constraints: `r_j = cᵀ f` (see
+/// the module docs).
+fn coupled_lengths_and_moment_arms(
+    asm: &Assembler,
+    q: &[f64],
+    lengths: &mut [f64],
+    arms: &mut [f64],
+) -> Result<(), String> {
+    // every speed free, a locked coordinate at its lock (its default), so
+    // that f has a locked coordinate's component too
+    let locked = asm.skeleton();
+    let sk = locked.unlocked();
+    let info = locked.coordinate_info();
+    let q: Vec<f64> = q
+        .iter()
+        .zip(info)
+        .map(|(&v, i)| if i.locked { i.default } else { v })
+        .collect();
+    let (n_q, n_b) = (sk.n_q(), lengths.len());
+    let zero = vec![0.0; n_q];
+    let states = sk.state(&q, &zero, &zero).map_err(|e| e.to_string())?;
+    for (b, length) in lengths.iter_mut().enumerate() {
+        *length = asm
+            .bundle_path(&states, &q, &zero, b)
+            .map_err(|e| format!("muscle {b}: {e:?}"))?
+            .length;
+    }
+    // f (n_q × n_b, in `arms` order transposed) and the point and weld
+    // constraints' velocity Jacobian, column by column
+    let mut f = vec![0.0; n_q * n_b];
+    let mut rates: Vec<Vec<f64>> = Vec::with_capacity(n_q);
+    let mut unit = zero.clone();
+    for k in 0..n_q {
+        unit[k] = 1.0;
+        let moving = sk.state(&q, &unit, &zero).map_err(|e| e.to_string())?;
+        for b in 0..n_b {
+            let path = asm
+                .bundle_path(&moving, &q, &unit, b)
+                .map_err(|e| format!("muscle {b}: {e:?}"))?;
+            f[k * n_b + b] = -path.speed;
+        }
+        rates.push(asm.constraint_rates(&moving));
+        unit[k] = 0.0;
+    }
+    let m_c = rates.first().map_or(0, Vec::len);
+    for j in 0..n_q {
+        // G: the locks but j's, the couplers, the point and weld constraints
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        for (k, i) in info.iter().enumerate() {
+            if i.locked && k != j {
+                let mut r = zero.clone();
+                r[k] = 1.0;
+                rows.push(r);
+            }
+        }
+        for c in sk.couplers() {
+            let mut r = zero.clone();
+            r[c.dependent] += 1.0;
+            r[c.independent] -= c.scale * c.function.eval(q[c.independent])[1];
+            rows.push(r);
+        }
+        for e in 0..m_c {
+            rows.push((0..n_q).map(|k| rates[k][e]).collect());
+        }
+        let mut c = nalgebra::DVector::<f64>::zeros(n_q);
+        c[j] = 1.0;
+        if !rows.is_empty() {
+            let g = nalgebra::DMatrix::from_fn(rows.len(), n_q, |r, k| rows[r][k]);
+            let svd = g.svd(false, true);
+            let v_t = svd.v_t.expect("asked for V");
+            let largest = svd.singular_values.max();
+            let tol = largest * rank_tolerance(rows.len());
+            for (r, &sigma) in svd.singular_values.iter().enumerate() {
+                if sigma > tol {
+                    let v = v_t.row(r).transpose();
+                    let along = v[j];
+                    c -= v * along;
+                }
+            }
+        }
+        let cj = c[j];
+        for b in 0..n_b {
+            arms[b * n_q + j] = if cj.abs() > f64::EPSILON {
+                (0..n_q).map(|k| c[k] / cj * f[k * n_b + b]).sum()
+            } else {
+                0.0
+            };
+        }
     }
     Ok(())
 }
