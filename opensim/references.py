@@ -72,6 +72,7 @@ EXTRA = [
     "ref_joints",
     "ref_inverse_dynamics",
     "ref_wrap_methods",
+    "ref_coupled_moment_arms",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

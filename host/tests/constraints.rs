@@ -332,3 +332,88 @@ fn thoracoscapular_assembles_with_its_ac_constraint() {
         assert!(f.iter().all(|v| v.is_finite()));
     }
 }
+
+/// A reference CSV of `host/tests/opensim_ref`: its `#` header lines, the
+/// column labels and the rows.
+fn reference(folder: &str, file: &str) -> (Vec<String>, Vec<String>, Vec<Vec<String>>) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref")
+        .join(folder)
+        .join(file);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (header, rest): (Vec<&str>, Vec<&str>) = text.lines().partition(|l| l.starts_with('#'));
+    let split = |l: &str| l.split(',').map(str::to_string).collect::<Vec<_>>();
+    (
+        header.iter().map(|h| h.to_string()).collect(),
+        split(rest[0]),
+        rest[1..].iter().map(|l| split(l)).collect(),
+    )
+}
+
+/// Rajagopal's right knee is coupled to `knee_angle_r_beta` by a
+/// CoordinateCouplerConstraint: `wmido muscle-analysis`'s moment arms
+/// (the unit speed projected onto the couplers, OpenSim's
+/// MomentArmSolver) against OpenSim's `computeMomentArm` over a sweep of
+/// the knee (opensim/ref_coupled_moment_arms.py), about the right leg's
+/// coordinates, the coupled `knee_angle_r_beta` included.
+#[test]
+fn rajagopal_coupled_moment_arms_match_opensim() {
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let path = data.join("rajagopal/Rajagopal2016.osim");
+    let (header, columns, coords) = reference("coupled_moment_arms", "rajagopal_coordinates.csv");
+    let digest = {
+        use sha2::{Digest, Sha256};
+        let d = Sha256::digest(std::fs::read(&path).unwrap());
+        d.iter().map(|x| format!("{x:02x}")).collect::<String>()
+    };
+    assert!(
+        header
+            .iter()
+            .any(|h| h.ends_with(&format!("sha256 {digest}"))),
+        "{} changed since the references were computed: run python3 opensim/references.py",
+        path.display()
+    );
+    let o = wmido::formats::osim::read_osim_skeleton(&path).unwrap();
+    let model = to_model_file(&o, &path.display().to_string()).unwrap();
+    let asm = wmido::biomech::assembly::Assembler::new(&model, Default::default()).unwrap();
+    let sk = asm.skeleton();
+    let n_q = sk.n_q();
+    let names: Vec<String> = asm.bundles().into_iter().map(|(n, _, _)| n).collect();
+    let (_, arm_columns, rows) = reference("coupled_moment_arms", "rajagopal_moment_arms.csv");
+    let arm_coordinates: Vec<usize> = arm_columns[3..]
+        .iter()
+        .map(|c| sk.coordinate_index(c.strip_prefix("ma_").unwrap()).unwrap())
+        .collect();
+    let (mut lengths, mut arms) = (vec![0.0; names.len()], vec![0.0; names.len() * n_q]);
+    let (mut worst_length, mut worst_arm, mut compared) = (0.0f64, 0.0f64, 0);
+    for frame in &coords {
+        let mut q = vec![0.0; n_q];
+        for (c, v) in columns[1..].iter().zip(&frame[1..]) {
+            q[sk.coordinate_index(c).unwrap()] = v.parse().unwrap();
+        }
+        wmido::pipeline::muscle_analysis::lengths_and_moment_arms(
+            &asm,
+            &q,
+            &mut lengths,
+            &mut arms,
+        )
+        .unwrap();
+        for r in rows.iter().filter(|r| r[0] == frame[0]) {
+            let b = names.iter().position(|n| *n == r[1]).unwrap();
+            worst_length = worst_length.max((lengths[b] - r[2].parse::<f64>().unwrap()).abs());
+            for (k, &j) in arm_coordinates.iter().enumerate() {
+                let want: f64 = r[3 + k].parse().unwrap();
+                worst_arm = worst_arm.max((arms[b * n_q + j] - want).abs());
+            }
+            compared += 1;
+        }
+    }
+    eprintln!(
+        "rajagopal coupled moment arms: {compared} muscle-frames, lengths {worst_length:.1e} m, moment arms {worst_arm:.1e} m"
+    );
+    assert_eq!(compared, rows.len());
+    assert!(worst_length < 1e-6, "lengths differ by {worst_length:e} m");
+    assert!(worst_arm < 1e-5, "moment arms differ by {worst_arm:e} m");
+}
