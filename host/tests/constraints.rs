@@ -319,6 +319,18 @@ fn thoracoscapular_assembles_with_its_ac_constraint() {
         force_model: ForceModel::Ideal,
         ..PrepareOptions::default()
     };
+    // the static motion is not assembled (OpenSim's analyses would move
+    // the coordinates onto the constraint): its AC points are apart
+    let asm = wmido::biomech::assembly::Assembler::new(&model, Default::default()).unwrap();
+    let sk = asm.skeleton();
+    let mut q = vec![0.0; sk.n_q()];
+    for (c, name) in sk.coordinate_names().iter().enumerate() {
+        q[c] = motion.column(name).unwrap()[0];
+    }
+    let gaps = asm.constraint_gaps(&q).unwrap();
+    eprintln!("static motion, frame 0: {gaps:?}");
+    assert_eq!(gaps.len(), 1);
+    assert!(gaps[0].1 > 1e-3 && gaps[0].2 == 0.0);
     let p = prepare(&model, &motion, &options).unwrap();
     let r = run(&p);
     assert_eq!(r.len(), motion.time.len());

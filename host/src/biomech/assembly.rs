@@ -235,6 +235,9 @@ struct ConstraintSpec {
     name: String,
     bodies: [Option<usize>; 2],
     points: [[f64; 3]; 2],
+    /// A weld's frames' orientations in their bodies (identity for a
+    /// point constraint).
+    rotations: [[[f64; 3]; 3]; 2],
     /// A weld (a force and a couple), else a point constraint (a force).
     weld: bool,
 }
@@ -698,6 +701,7 @@ fn constraint_specs(
                 skeleton.resolve_body(c.body_2.get_ref())?,
             ],
             points: [c.location_1.value(), c.location_2.value()],
+            rotations: [xyz_body_rotation([0.0; 3]); 2],
             weld: false,
         });
     }
@@ -709,6 +713,10 @@ fn constraint_specs(
                 skeleton.resolve_body(c.body_2.get_ref())?,
             ],
             points: [c.location_1.value(), c.location_2.value()],
+            rotations: [
+                xyz_body_rotation(c.orientation_1.value()),
+                xyz_body_rotation(c.orientation_2.value()),
+            ],
             weld: true,
         });
     }
@@ -1001,6 +1009,40 @@ impl Assembler {
             }
         }
         out
+    }
+
+    /// How far coordinates `q` are from satisfying each point and weld
+    /// constraint: `(name, distance between its points or frame origins
+    /// (m), angle between a weld's frames (rad, 0 for a point
+    /// constraint))`. wmido does not assemble a motion (OpenSim's analyses
+    /// move the coordinates onto the constraints first): the equations of
+    /// motion hold the constraint forces where the bodies are.
+    ///
+    /// # Errors
+    /// From the kinematics (bad coordinates).
+    pub fn constraint_gaps(&self, q: &[f64]) -> Result<Vec<(String, f64, f64)>, KinematicsError> {
+        if self.constraints.is_empty() {
+            return Ok(Vec::new());
+        }
+        let zero = vec![0.0; q.len()];
+        let states = self.skeleton.state(q, &zero, &zero)?;
+        Ok(self
+            .constraints
+            .iter()
+            .map(|c| {
+                let state = |side: usize| c.bodies[side].map_or(BodyState::GROUND, |i| states[i]);
+                let (s1, s2) = (state(0), state(1));
+                let d = norm(sub(s2.to_ground(c.points[1]), s1.to_ground(c.points[0])));
+                let r1 = mat_mul(&s1.rotation, &c.rotations[0]);
+                let r2 = mat_mul(&s2.rotation, &c.rotations[1]);
+                // the angle of R1ᵀ R2 from its trace
+                let trace: f64 = (0..3)
+                    .map(|k| (0..3).map(|i| r1[i][k] * r2[i][k]).sum::<f64>())
+                    .sum();
+                let angle = ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+                (c.name.clone(), d, if c.weld { angle } else { 0.0 })
+            })
+            .collect())
     }
 
     /// Indices in `λ` of the contact normal forces (must be `>= 0`).

@@ -374,12 +374,17 @@ impl Coords {
 /// bit for bit, on spools ([`SmoothedStream`]); each
 /// [`FrameStream::next_frame`] then assembles the next frame.
 ///
+/// A frame farther than [`CONSTRAINT_GAP`] from a point or weld constraint
+/// is reported once per constraint (stderr).
+///
 /// [`smooth_and_differentiate`]: crate::pipeline::smoothing::smooth_and_differentiate
 pub struct FrameStream {
     asm: Assembler,
     coords: CoordinateStream,
     next: usize,
-    /// Per coordinate, whether leaving its clamped range was reported.
+    /// Per coordinate, whether leaving its clamped range was reported; then
+    /// per point and weld constraint, whether the motion's not meeting it
+    /// was.
     warned: Vec<bool>,
 }
 
@@ -413,7 +418,7 @@ impl FrameStream {
             asm,
             coords,
             next: 0,
-            warned: vec![false; nq],
+            warned: vec![false; nq + model.point_constraint.len() + model.weld_constraint.len()],
         };
         Ok((problem, stream))
     }
@@ -489,6 +494,33 @@ impl FrameStream {
                 );
             }
         }
+        // a motion off a point or weld constraint: one warning each (wmido
+        // does not assemble the motion onto its constraints, OpenSim's
+        // analyses do)
+        let nq = q.len();
+        let gaps = self
+            .asm
+            .constraint_gaps(q)
+            .map_err(|error| PrepareError::Assembly {
+                frame: self.next,
+                time,
+                error: crate::biomech::assembly::AssemblyError::Kinematics(error),
+            })?;
+        for (k, (name, d, angle)) in gaps.into_iter().enumerate() {
+            if (d > CONSTRAINT_GAP || angle > CONSTRAINT_GAP)
+                && !std::mem::replace(&mut self.warned[nq + k], true)
+            {
+                let frames = if angle > 0.0 {
+                    format!(", its frames {angle:.3e} rad apart")
+                } else {
+                    String::new()
+                };
+                eprintln!(
+                    "warning: the motion does not meet constraint `{name}` at frame {} (t = {time} s): its points {d:.3e} m apart{frames} (wmido does not assemble the motion: the constraint's force acts where the bodies are)",
+                    self.next
+                );
+            }
+        }
         let frame =
             self.asm
                 .frame_at(time, q, qd, qdd)
@@ -501,6 +533,12 @@ impl FrameStream {
         Ok(Some((time, frame)))
     }
 }
+
+/// How far (m, or rad for a weld's frames) a frame may be from a point or
+/// weld constraint before [`FrameStream::next_frame`] warns (our choice:
+/// far above OpenSim's assembly accuracy, 1e-9, and far below a model's
+/// sizes).
+pub const CONSTRAINT_GAP: f64 = 1e-6;
 
 /// A recording's smoothed coordinates frame by frame, without assembling
 /// the frames (what inverse dynamics needs, for any skeleton: the
