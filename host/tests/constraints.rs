@@ -429,3 +429,66 @@ fn rajagopal_coupled_moment_arms_match_opensim() {
     assert!(worst_length < 1e-6, "lengths differ by {worst_length:e} m");
     assert!(worst_arm < 1e-5, "moment arms differ by {worst_arm:e} m");
 }
+
+/// The `.osim` reader's constraints: sockets written relative
+/// (`../bodyset/…`), as a joint's frame (`/jointset/<joint>/<frame>`: its
+/// base body, the point constraint's location not moved by the frame's
+/// offset, as OpenSim hands it to Simbody), a weld's own offset frame on a
+/// massless body merged into its parent (the frame carried onto the kept
+/// body), the ground; a constraint not enforced is listed as ignored.
+#[test]
+fn osim_constraint_sockets_and_merged_bodies() {
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let path = data.join("thoracoscapular/ThoracoscapularShoulderModel.osim");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let welds = r#"<WeldConstraint name="off"><isEnforced>false</isEnforced><socket_frame1>/bodyset/hand</socket_frame1><socket_frame2>/ground</socket_frame2></WeldConstraint>
+<WeldConstraint name="w2"><isEnforced>true</isEnforced><frames><PhysicalOffsetFrame name="w2_hand"><socket_parent>/bodyset/hand</socket_parent><translation>0.01 0.02 0.03</translation><orientation>0.1 0 0</orientation></PhysicalOffsetFrame></frames><socket_frame1>w2_hand</socket_frame1><socket_frame2>/ground</socket_frame2></WeldConstraint>
+</objects>"#;
+    let start = text.find("<ConstraintSet").unwrap();
+    let end = start + text[start..].find("</objects>").unwrap();
+    let set = text[start..end]
+        .replace(
+            "<socket_body_1>/bodyset/clavicle</socket_body_1>",
+            "<socket_body_1>../bodyset/clavicle</socket_body_1>",
+        )
+        .replace(
+            "<socket_body_2>/bodyset/scapula</socket_body_2>",
+            "<socket_body_2>/jointset/GlenoHumeral/scapula_offset</socket_body_2>",
+        );
+    let text = format!(
+        "{}{set}{welds}{}",
+        &text[..start],
+        &text[end + "</objects>".len()..]
+    )
+    .replace("<mass>0.46537615926635378</mass>", "<mass>0</mass>");
+    let osim = wmido::formats::osim::parse_osim(&text, "t.osim").unwrap();
+    assert!(
+        osim.ignored
+            .iter()
+            .any(|i| i.contains("off") && i.contains("not enforced")),
+        "{:?}",
+        osim.ignored
+    );
+    let model = to_model_file(&osim, "t.osim").unwrap();
+    let ac = &model.point_constraint[0];
+    assert_eq!(
+        (ac.body_1.get_ref().as_str(), ac.body_2.get_ref().as_str()),
+        ("clavicle", "scapula")
+    );
+    assert_eq!(ac.location_2.value(), [-0.01357, 0.00011, -0.01523]);
+    assert_eq!(model.weld_constraint.len(), 1);
+    let w = &model.weld_constraint[0];
+    // the hand is merged into the radius at the weld joint's offset
+    assert_eq!(w.body_1.get_ref(), "radius");
+    let want = [0.018 + 0.01, -0.242 + 0.02, 0.025 + 0.03];
+    for (x, y) in w.location_1.value().iter().zip(want) {
+        assert!((x - y).abs() < 1e-15, "{x} vs {y}");
+    }
+    assert_eq!(w.orientation_1.value(), [0.1, 0.0, 0.0]);
+    assert_eq!(w.body_2.get_ref(), "ground");
+    let asm = wmido::biomech::assembly::Assembler::new(&model, Default::default()).unwrap();
+    let labels = asm.reaction_labels();
+    assert!(labels.contains(&"w2_on_ground_in_ground_mz".to_string()));
+}

@@ -13,7 +13,12 @@
 //! spherical joint has 3 force components along the ground axes; a hinge
 //! adds 2 moments about ground-frame directions perpendicular to its axis;
 //! a weld adds 3 moments about the ground axes; each acts positively on the
-//! child at the joint centre and negatively on the parent), then one
+//! child at the joint centre and negatively on the parent; the general
+//! joints' whole wrenches and the couplers' generalized forces, see
+//! [`Assembler::reaction_labels`]), then each point constraint's force (3,
+//! ground axes) and each weld constraint's force and couple (6) on its
+//! second body at its point and the opposite on its first there (Simbody's
+//! `Ball` and `Weld`), then the contacts' normal forces; then one
 //! activation per bundle, in model order. A bundle's column is the wrench
 //! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
 //! times the unit directions from [`crate::biomech::path`]); its passive force is
