@@ -492,3 +492,94 @@ fn osim_constraint_sockets_and_merged_bodies() {
     let labels = asm.reaction_labels();
     assert!(labels.contains(&"w2_on_ground_in_ground_mz".to_string()));
 }
+
+/// A pendulum closed by a PointConstraint: a rod (mass `m`, centre of
+/// mass at its body origin, `I_zz` about it) on a free joint, its point
+/// `(0, d, 0)` held to the ground's origin. Swinging about z at angle `θ`
+/// with rate `w` and the acceleration the pendulum has,
+/// `α = −m g d sin θ / (I_zz + m d²)`, the equations of motion hold
+/// (residual at rounding), the free joint carries nothing and the
+/// constraint's force on the rod is `m (a_com − g)`, `a_com = α × p + ω ×
+/// (ω × p)`; with any other acceleration they do not hold.
+#[test]
+fn a_pendulum_held_by_a_point_constraint_has_the_analytic_force() {
+    let (m, izz, d, g) = (2.0, 0.05, 0.3, 9.81);
+    let text = format!(
+        r#"
+[model]
+name = "pendulum"
+gravity = [0.0, -{g}, 0.0]
+source = "ours: an analytic test"
+[[body]]
+name = "rod"
+mass = {m}
+com = [0.0, 0.0, 0.0]
+inertia = [0.05, 0.01, {izz}]
+[[joint]]
+name = "free"
+kind = "free"
+parent = "ground"
+child = "rod"
+parent_location = [0.0, 0.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+coordinates = ["rx", "ry", "rz", "tx", "ty", "tz"]
+[[point_constraint]]
+name = "pivot"
+body_1 = "ground"
+location_1 = [0.0, 0.0, 0.0]
+body_2 = "rod"
+location_2 = [0.0, {d}, 0.0]
+"#
+    );
+    let model = parse_model(&text, "pendulum.toml").unwrap();
+    let asm = wmido::biomech::assembly::Assembler::new(&model, Default::default()).unwrap();
+    let labels = asm.reaction_labels();
+    let at = labels
+        .iter()
+        .position(|l| l == "pivot_on_rod_in_ground_fx")
+        .unwrap();
+    let solve = |theta: f64, w: f64, alpha: f64| {
+        let (s, c) = theta.sin_cos();
+        let p = [d * s, -d * c];
+        let v = [w * d * c, w * d * s];
+        let a = [alpha * d * c - w * w * d * s, alpha * d * s + w * w * d * c];
+        // speeds of a free joint: ω in the parent frame, then ṗ
+        let q = [0.0, 0.0, theta, p[0], p[1], 0.0];
+        let u = [0.0, 0.0, w, v[0], v[1], 0.0];
+        let du = [0.0, 0.0, alpha, a[0], a[1], 0.0];
+        assert!(asm.constraint_gaps(&q).unwrap()[0].1 < 1e-15);
+        let f = asm.frame(&q, &u, &du).unwrap();
+        let dims = asm.dims();
+        let n = dims.reactions + dims.bundles;
+        let mat =
+            nalgebra::DMatrix::from_fn(dims.equations, dims.reactions, |r, k| f.eom_mat[r * n + k]);
+        let rhs = nalgebra::DVector::from_column_slice(&f.eom_rhs);
+        let lambda = mat.clone().svd(true, true).solve(&rhs, 1e-12).unwrap();
+        let residual = (&mat * &lambda - &rhs).norm();
+        let want = [m * a[0], m * (a[1] + g), 0.0];
+        (lambda, residual, want)
+    };
+    for (theta, w) in [(0.0, 0.0), (0.4, 0.0), (-0.7, 2.0), (1.2, -3.0)] {
+        let alpha = -m * g * d * f64::sin(theta) / (izz + m * d * d);
+        let (lambda, residual, want) = solve(theta, w, alpha);
+        assert!(residual < 1e-12, "θ {theta}: residual {residual:e}");
+        for k in 0..3 {
+            assert!(
+                (lambda[at + k] - want[k]).abs() < 1e-12,
+                "θ {theta}: f{k} {} vs {}",
+                lambda[at + k],
+                want[k]
+            );
+        }
+        for k in 0..6 {
+            assert!(lambda[k].abs() < 1e-12, "free joint {k}: {}", lambda[k]);
+        }
+        if theta != 0.0 {
+            let (_, residual, _) = solve(theta, w, alpha + 0.1);
+            assert!(
+                residual > 1e-3,
+                "θ {theta}: a wrong α is consistent ({residual:e})"
+            );
+        }
+    }
+}
