@@ -74,6 +74,7 @@ EXTRA = [
     "ref_wrap_methods",
     "ref_millard",
     "ref_degroote",
+    "ref_coupled_moment_arms",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

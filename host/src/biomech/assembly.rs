@@ -13,7 +13,12 @@
 //! spherical joint has 3 force components along the ground axes; a hinge
 //! adds 2 moments about ground-frame directions perpendicular to its axis;
 //! a weld adds 3 moments about the ground axes; each acts positively on the
-//! child at the joint centre and negatively on the parent), then one
+//! child at the joint centre and negatively on the parent; the general
+//! joints' whole wrenches and the couplers' generalized forces, see
+//! [`Assembler::reaction_labels`]), then each point constraint's force (3,
+//! ground axes) and each weld constraint's force and couple (6) on its
+//! second body at its point and the opposite on its first there (Simbody's
+//! `Ball` and `Weld`), then the contacts' normal forces; then one
 //! activation per bundle, in model order. A bundle's column is the wrench
 //! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
 //! times the unit directions from [`crate::biomech::path`]); its passive force is
@@ -286,6 +291,31 @@ pub const RESERVE_VOLUME: f64 = 1.0;
 /// Sum-of-squares weight of a reserve column (our choice, as above).
 pub const RESERVE_WEIGHT: f64 = 1e4;
 
+/// A `[[point_constraint]]` or `[[weld_constraint]]`: its bodies
+/// (skeleton index, `None` the ground) and their points (body frames, m):
+/// the point of a point constraint, the frame origin of a weld.
+struct ConstraintSpec {
+    name: String,
+    bodies: [Option<usize>; 2],
+    points: [[f64; 3]; 2],
+    /// A weld's frames' orientations in their bodies (identity for a
+    /// point constraint).
+    rotations: [[[f64; 3]; 3]; 2],
+    /// A weld (a force and a couple), else a point constraint (a force).
+    weld: bool,
+}
+
+impl ConstraintSpec {
+    /// Its unknowns: 3 (force) or 6 (force and couple).
+    fn len(&self) -> usize {
+        if self.weld {
+            6
+        } else {
+            3
+        }
+    }
+}
+
 struct ContactSpec {
     /// The contact's name in the model file.
     name: String,
@@ -402,10 +432,15 @@ pub struct Assembler {
     rows: Vec<(usize, usize)>,
     /// The first column of the couplers' constraint forces (one each).
     coupler_start: usize,
+    /// Point and weld constraints, in that order.
+    constraints: Vec<ConstraintSpec>,
+    /// The first column of their forces (3 or 6 each).
+    constraint_start: usize,
     /// External loads on the bodies' rows (none by default).
     loads: Option<AppliedLoads>,
     /// Reaction layout: first component of each joint, then the couplers'
-    /// forces, then the contact forces; and the total.
+    /// forces, the point and weld constraints' forces, then the contact
+    /// forces; and the total.
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
@@ -723,6 +758,42 @@ fn generalized_rows(skeleton: &Skeleton, general: &[bool]) -> Vec<(usize, usize)
     rows
 }
 
+/// The model's point constraints, then its weld constraints.
+fn constraint_specs(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<ConstraintSpec>, KinematicsError> {
+    let mut out = Vec::new();
+    for c in &model.point_constraint {
+        out.push(ConstraintSpec {
+            name: c.name.get_ref().clone(),
+            bodies: [
+                skeleton.resolve_body(c.body_1.get_ref())?,
+                skeleton.resolve_body(c.body_2.get_ref())?,
+            ],
+            points: [c.location_1.value(), c.location_2.value()],
+            rotations: [xyz_body_rotation([0.0; 3]); 2],
+            weld: false,
+        });
+    }
+    for c in &model.weld_constraint {
+        out.push(ConstraintSpec {
+            name: c.name.get_ref().clone(),
+            bodies: [
+                skeleton.resolve_body(c.body_1.get_ref())?,
+                skeleton.resolve_body(c.body_2.get_ref())?,
+            ],
+            points: [c.location_1.value(), c.location_2.value()],
+            rotations: [
+                xyz_body_rotation(c.orientation_1.value()),
+                xyz_body_rotation(c.orientation_2.value()),
+            ],
+            weld: true,
+        });
+    }
+    Ok(out)
+}
+
 /// The model's contacts (their bodies must move).
 fn contact_specs(
     model: &ModelFile,
@@ -802,7 +873,10 @@ impl Assembler {
         let general = general_joints(&skeleton, &bundles);
         let rows = generalized_rows(&skeleton, &general);
         let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
-        let contact_start = coupler_start + skeleton.couplers().len();
+        let constraints = constraint_specs(model, &skeleton)?;
+        let constraint_start = coupler_start + skeleton.couplers().len();
+        let contact_start =
+            constraint_start + constraints.iter().map(ConstraintSpec::len).sum::<usize>();
         let contacts = contact_specs(model, &skeleton)?;
         let reactions = contact_start + contacts.iter().map(|c| c.points.len()).sum::<usize>();
         let glenoid = glenoid_spec(model, &skeleton)?;
@@ -820,6 +894,8 @@ impl Assembler {
             general,
             rows,
             coupler_start,
+            constraints,
+            constraint_start,
             loads: None,
             reaction_start,
             contact_start,
@@ -941,6 +1017,10 @@ impl Assembler {
     /// (`_in_ground_fx … _mz`); then each coupler's constraint force, the
     /// generalized force it applies to its dependent coordinate
     /// (`coupler_<dependent>_generalized_force`, N·m or N); then each
+    /// point constraint's force on its second body along the ground axes
+    /// (`<constraint>_on_<body_2>_in_ground_fx … _fz`, N), each weld
+    /// constraint's force and couple on its second body
+    /// (`<constraint>_on_<body_2>_in_ground_fx … _mz`, N and N·m); then each
     /// contact point's normal force (`<contact>_point<j>_normal`, N, >= 0).
     pub fn reaction_labels(&self) -> Vec<String> {
         let mut labels = Vec::with_capacity(self.reactions);
@@ -959,10 +1039,81 @@ impl Assembler {
                 .iter()
                 .map(|c| format!("coupler_{}_generalized_force", names[c.dependent])),
         );
+        const WRENCH: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
+        for c in &self.constraints {
+            let body = c.bodies[1].map_or("ground", |i| &self.skeleton.bodies()[i].name);
+            labels.extend(
+                WRENCH[..c.len()]
+                    .iter()
+                    .map(|k| format!("{}_on_{body}_in_ground_{k}", c.name)),
+            );
+        }
         for c in &self.contacts {
             labels.extend((0..c.points.len()).map(|j| format!("{}_point{j}_normal", c.name)));
         }
         labels
+    }
+
+    /// Whether the model has point or weld constraints.
+    pub fn has_constraints(&self) -> bool {
+        !self.constraints.is_empty()
+    }
+
+    /// The point and weld constraints' velocity errors at the bodies'
+    /// `states` (ground axes): per point constraint the velocity of its
+    /// second point less that of its first (3, m/s), per weld that of its
+    /// frame origins then the angular velocity of its second body less the
+    /// first's (6, m/s and rad/s), in [`Assembler::reaction_labels`]'
+    /// order; the first body's velocity is that of its material point at
+    /// the second point (Simbody's `Ball` and `Weld`: unchanged by a rigid
+    /// motion of both bodies also when the constraint does not hold). At the state of a unit speed `u = e_k` they are column `k` of
+    /// the constraints' velocity Jacobian (Simbody's `Ball` and `Weld`).
+    pub fn constraint_rates(&self, states: &[BodyState]) -> Vec<f64> {
+        let mut out = Vec::new();
+        for c in &self.constraints {
+            let state = |side: usize| c.bodies[side].map_or(BodyState::GROUND, |i| states[i]);
+            let (s1, s2) = (state(0), state(1));
+            let p2 = s2.to_ground(c.points[1]);
+            out.extend(sub(s2.velocity_of(p2), s1.velocity_of(p2)));
+            if c.weld {
+                out.extend(sub(s2.omega, s1.omega));
+            }
+        }
+        out
+    }
+
+    /// How far coordinates `q` are from satisfying each point and weld
+    /// constraint: `(name, distance between its points or frame origins
+    /// (m), angle between a weld's frames (rad, 0 for a point
+    /// constraint))`. wmido does not assemble a motion (OpenSim's analyses
+    /// move the coordinates onto the constraints first): the equations of
+    /// motion hold the constraint forces where the bodies are.
+    ///
+    /// # Errors
+    /// From the kinematics (bad coordinates).
+    pub fn constraint_gaps(&self, q: &[f64]) -> Result<Vec<(String, f64, f64)>, KinematicsError> {
+        if self.constraints.is_empty() {
+            return Ok(Vec::new());
+        }
+        let zero = vec![0.0; q.len()];
+        let states = self.skeleton.state(q, &zero, &zero)?;
+        Ok(self
+            .constraints
+            .iter()
+            .map(|c| {
+                let state = |side: usize| c.bodies[side].map_or(BodyState::GROUND, |i| states[i]);
+                let (s1, s2) = (state(0), state(1));
+                let d = norm(sub(s2.to_ground(c.points[1]), s1.to_ground(c.points[0])));
+                let r1 = mat_mul(&s1.rotation, &c.rotations[0]);
+                let r2 = mat_mul(&s2.rotation, &c.rotations[1]);
+                // the angle of R1ᵀ R2 from its trace
+                let trace: f64 = (0..3)
+                    .map(|k| (0..3).map(|i| r1[i][k] * r2[i][k]).sum::<f64>())
+                    .sum();
+                let angle = ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+                (c.name.clone(), d, if c.weld { angle } else { 0.0 })
+            })
+            .collect())
     }
 
     /// Indices in `λ` of the contact normal forces (must be `>= 0`).
@@ -1139,6 +1290,7 @@ impl Assembler {
                 }
             }
         }
+        self.constraint_rows(&mut eq);
         self.contact_rows(&mut eq);
         let mut columns = BundleColumns {
             active_force: Vec::with_capacity(na),
@@ -1244,6 +1396,37 @@ impl Assembler {
                     }
                 }
             }
+        }
+    }
+
+    /// Point and weld constraint forces: per unit of each ground axis, a
+    /// force on the second body at its point and the opposite on the first
+    /// at the same place; a weld's couples likewise (the ground takes
+    /// nothing).
+    fn constraint_rows(&self, eq: &mut Equations<'_>) {
+        let (states, n) = (eq.states, eq.n);
+        let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut col = self.constraint_start;
+        for c in &self.constraints {
+            // at the second point, on both bodies (Simbody's Ball and Weld:
+            // the first body's share acts at its material point coincident
+            // with the second point, which is its own point while the
+            // constraint holds)
+            let p = c.bodies[1]
+                .map_or(BodyState::GROUND, |i| states[i])
+                .to_ground(c.points[1]);
+            for (side, sign) in [(1, 1.0), (0, -1.0)] {
+                let Some(i) = c.bodies[side] else { continue };
+                for (k, e) in axes.iter().enumerate() {
+                    eq.add_force(i, col + k, p, scale(sign, *e));
+                    if c.weld {
+                        for r in 0..3 {
+                            eq.a[(6 * i + 3 + r) * n + col + 3 + k] += sign * e[r];
+                        }
+                    }
+                }
+            }
+            col += c.len();
         }
     }
 
