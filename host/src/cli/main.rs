@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod args;
+mod batch;
 mod compare;
 mod error;
 mod export_frames;
@@ -46,6 +47,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Solve(solve::Args),
+    Batch(batch::Args),
     InverseDynamics(inverse_dynamics::Args),
     MuscleAnalysis(muscle_analysis::Args),
     Compare(compare::Args),
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
     };
     let (name, result) = match cli.command {
         Command::Solve(a) => ("wmido solve", solve::run(a)),
+        Command::Batch(a) => ("wmido batch", batch::run(a)),
         Command::InverseDynamics(a) => ("wmido inverse-dynamics", inverse_dynamics::run(a)),
         Command::MuscleAnalysis(a) => ("wmido muscle-analysis", muscle_analysis::run(a)),
         Command::Compare(a) => ("wmido compare", compare::run(a)),

@@ -162,7 +162,7 @@ pub fn run(a: Args) -> Result<(), Error> {
 
 /// The library's options from the arguments; options the method does not
 /// use are noted on stderr (unless `--quiet`) and ignored.
-fn options(a: Args) -> Result<SolveOptions, Error> {
+pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
     let method = match a.method {
         MethodArg::So => MethodKind::So,
         MethodArg::Mso => MethodKind::Mso,

@@ -2,6 +2,7 @@
 //! and the runs over it that the command line offers (solve, compare,
 //! inverse dynamics, frame export, verification against clarabel).
 
+pub mod batch;
 pub mod compare;
 pub mod export;
 pub mod input;
