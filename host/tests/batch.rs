@@ -325,8 +325,8 @@ fn a_rerun_solves_only_the_trials_not_complete() {
     assert!(o.status.success() && o.stdout.is_empty(), "{}", text(&o));
     let rows = summary_rows(&dir.join("batch_summary.csv"));
     assert!(rows.iter().all(|r| r.1 == "skipped"), "{rows:?}");
-
     // two shards together are the whole: the same files as the whole run
+    let run = m;
     let m = four(&dir, "sharded");
     for shard in ["1/2", "2/2"] {
         let o = wmido()
@@ -347,6 +347,28 @@ fn a_rerun_solves_only_the_trials_not_complete() {
             "{t}"
         );
     }
+    // a trial whose options changed is not complete any more
+    let manifest_text = std::fs::read_to_string(&run).unwrap();
+    std::fs::write(
+        &run,
+        manifest_text.replace(",so,,off,run/a", ",so,j2,off,run/a"),
+    )
+    .unwrap();
+    let o = wmido()
+        .args(["batch", "--quiet"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let statuses: Vec<String> = summary_rows(&dir.join("batch_summary.csv"))
+        .into_iter()
+        .map(|r| r.1)
+        .collect();
+    assert_eq!(statuses, ["solved", "skipped", "skipped", "skipped"]);
+    assert!(std::fs::read_to_string(dir.join("run/a/summary.json"))
+        .unwrap()
+        .contains("\"criterion\": \"j2\""));
+
     let _ = std::fs::remove_dir_all(&dir);
 }
 

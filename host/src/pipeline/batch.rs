@@ -3,8 +3,8 @@
 //! shardable.
 //!
 //! - **Complete.** A trial is complete when its output folder holds a
-//!   `summary.json` that says `"interrupted": false` and names the trial's
-//!   method: [`solve::run`] writes that file last, after every table and
+//!   `summary.json` that says `"interrupted": false` and was written with
+//!   the trial's options ([`complete`]): [`solve::run`] writes that file last, after every table and
 //!   plot has been renamed into place, so a killed batch leaves its running
 //!   trials incomplete, and a rerun solves exactly those and the ones never
 //!   started ([`Status::Skipped`] for the rest).
@@ -22,6 +22,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use crate::formats::output::write_atomic;
+use wmido_core::Criterion;
+
 use crate::pipeline::solve::{self, MethodKind, SolveOptions, INTERRUPT};
 
 /// One trial of a manifest.
@@ -133,17 +135,42 @@ pub fn shard(trials: Vec<Trial>, i: usize, n: usize) -> Result<Vec<Trial>, Strin
         .collect())
 }
 
-/// The figures of a complete trial's `summary.json` in `out`, `None` when
-/// the trial is not complete (no file, unreadable, interrupted, or another
-/// method's).
-pub fn complete(out: &Path, method: MethodKind) -> Option<Figures> {
-    let text = std::fs::read_to_string(out.join("summary.json")).ok()?;
+/// The figures of a complete trial's `summary.json` in `opts.out`, `None`
+/// when the trial is not complete: no file, unreadable, interrupted, or
+/// written by a run with other options than `opts` (as far as
+/// summary.json records them: method, criterion when given, WMIDO's
+/// window and step, activation dynamics, solver, reserves, muscle model,
+/// cut-off and derivatives).
+pub fn complete(opts: &SolveOptions) -> Option<Figures> {
+    let text = std::fs::read_to_string(opts.out.join("summary.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let name = format!("{method:?}").to_lowercase();
-    if v["interrupted"].as_bool() != Some(false) || v["method"].as_str() != Some(&name) {
+    let name = format!("{:?}", opts.method).to_lowercase();
+    let activation_dynamics = match opts.method {
+        MethodKind::So => false,
+        MethodKind::Mso => true,
+        MethodKind::Eid | MethodKind::Wmido => opts.activation_dynamics,
+    };
+    let criterion = match (opts.want_j1, opts.criterion) {
+        (true, _) => Some("j1"),
+        (false, Some(Criterion::J2)) => Some("j2"),
+        (false, Some(Criterion::SumSquares)) => Some("sumsq"),
+        (false, _) => None,
+    };
+    let count = |k: &str| v[k].as_u64().and_then(|x| usize::try_from(x).ok());
+    let same = v["interrupted"].as_bool() == Some(false)
+        && v["method"].as_str() == Some(&name)
+        && criterion.is_none_or(|c| v["criterion"].as_str() == Some(c))
+        && (opts.method != MethodKind::Wmido
+            || (count("window") == Some(opts.window) && count("step") == Some(opts.step)))
+        && v["activation_dynamics"].as_bool() == Some(activation_dynamics)
+        && v["solver"].as_str() == Some(if opts.clarabel { "clarabel" } else { "core" })
+        && v["reserves_nm"].as_f64() == opts.reserves
+        && v["muscle_model"].as_str() == Some(&format!("{:?}", opts.force_model).to_lowercase())
+        && v["cutoff_hz"].as_f64() == opts.cutoff_hz
+        && v["derivatives"].as_str() == Some(&format!("{:?}", opts.derivatives).to_lowercase());
+    if !same {
         return None;
     }
-    let count = |k: &str| v[k].as_u64().and_then(|x| usize::try_from(x).ok());
     Some(Figures {
         method: name,
         criterion: v["criterion"].as_str()?.to_owned(),
@@ -203,7 +230,7 @@ fn run_one(trial: &Trial) -> Outcome {
         status,
         figures,
     };
-    if let Some(f) = complete(&trial.opts.out, trial.opts.method) {
+    if let Some(f) = complete(&trial.opts) {
         return outcome(Status::Skipped, Some(f));
     }
     if INTERRUPT.load(Ordering::Relaxed) {
