@@ -373,6 +373,58 @@ fn a_rerun_solves_only_the_trials_not_complete() {
 }
 
 #[test]
+fn a_killed_batch_rerun_solves_only_the_rest() {
+    let dir = fresh("killed");
+    // six trials of the default recording, one at a time: the kill comes
+    // when the first is complete
+    let mut s = String::from("method,criterion,plots,out\n");
+    for k in 0..6 {
+        s.push_str(&format!("so,{},off,t{k}\n", ["j2", "sumsq"][k % 2]));
+    }
+    let m = dir.join("m.csv");
+    std::fs::write(&m, s).unwrap();
+    let mut child = wmido()
+        .args(["batch", "--quiet", "--jobs", "1"])
+        .arg(&m)
+        .spawn()
+        .unwrap();
+    let first = dir.join("t0/summary.json");
+    let started = std::time::Instant::now();
+    while !first.exists() {
+        assert!(started.elapsed().as_secs() < 120, "t0 never finished");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no handler runs
+    assert!(!child.wait().unwrap().success());
+    assert!(!dir.join("batch_summary.csv").exists());
+    let complete_before: Vec<bool> = (0..6)
+        .map(|k| dir.join(format!("t{k}/summary.json")).exists())
+        .collect();
+    assert!(
+        complete_before.iter().filter(|c| !**c).count() >= 3,
+        "{complete_before:?}"
+    );
+    let o = wmido()
+        .args(["batch", "--jobs", "2"])
+        .arg(&m)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = summary_rows(&dir.join("batch_summary.csv"));
+    for (row, was) in rows.iter().zip(&complete_before) {
+        assert_eq!(row.1, if *was { "skipped" } else { "solved" }, "{rows:?}");
+    }
+    // nothing of the killed run is left
+    for k in 0..6 {
+        for e in std::fs::read_dir(dir.join(format!("t{k}"))).unwrap() {
+            let name = e.unwrap().file_name();
+            assert!(!name.to_string_lossy().starts_with('.'), "t{k}: {name:?}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_bad_manifest_names_file_line_and_field_and_runs_nothing() {
     let dir = fresh("bad");
     let model = arm2d().display().to_string();

@@ -7,7 +7,8 @@
 //!   the trial's options ([`complete`]): [`solve::run`] writes that file last, after every table and
 //!   plot has been renamed into place, so a killed batch leaves its running
 //!   trials incomplete, and a rerun solves exactly those and the ones never
-//!   started ([`Status::Skipped`] for the rest).
+//!   started ([`Status::Skipped`] for the rest), after removing the
+//!   temporary files a killed run left in their folders.
 //! - **Shards.** [`shard`] keeps trial `k` (0-based, in manifest order) in
 //!   shard `k mod N + 1`: the shards are disjoint, together the whole
 //!   manifest, and need nothing but the manifest and `I/N`.
@@ -236,6 +237,9 @@ fn run_one(trial: &Trial) -> Outcome {
     if INTERRUPT.load(Ordering::Relaxed) {
         return outcome(Status::NotRun, None);
     }
+    if let Err(e) = remove_leftovers(&trial.opts.out) {
+        return outcome(Status::Failed(e), None);
+    }
     let mut opts = trial.opts.clone();
     opts.quiet = true;
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solve::run(&opts))) {
@@ -250,6 +254,34 @@ fn run_one(trial: &Trial) -> Outcome {
             None,
         ),
     }
+}
+
+/// Removes from `out` the temporary files a killed run left
+/// (`.NAME.tmp-PID` and `.NAME.tmp-fix-PID`, see
+/// [`crate::formats::output`]); a trial's folder is written by one batch at
+/// a time, so none of them is still being written.
+///
+/// # Errors
+/// The I/O error, with the path.
+fn remove_leftovers(out: &Path) -> Result<(), String> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(()); // no folder yet
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let leftover = name.starts_with('.')
+            && [".tmp-", ".tmp-fix-"].iter().any(|tag| {
+                name.rsplit_once(tag).is_some_and(|(_, pid)| {
+                    !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+                })
+            });
+        if leftover {
+            std::fs::remove_file(e.path())
+                .map_err(|err| format!("{}: {err}", e.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The header of [`summary_csv`].
