@@ -286,10 +286,9 @@ fn read_manifest(path: &Path, quiet: bool) -> Result<Vec<Trial>, Error> {
             return Err(at("out", "empty: each trial needs its output folder"));
         }
         let parse = |args: &[[String; 2]]| {
+            // quiet: the notes are the batch's own, with the line
             let mut v: Vec<String> = args.iter().flatten().cloned().collect();
-            if quiet {
-                v.push("--quiet".into());
-            }
+            v.push("--quiet".into());
             Row::try_parse_from(v)
         };
         let row = match parse(&args) {
@@ -309,6 +308,9 @@ fn read_manifest(path: &Path, quiet: bool) -> Result<Vec<Trial>, Error> {
                 return Err(at(&field, &Error::from_clap(e).message));
             }
         };
+        if !quiet {
+            note_ignored(&name.to_string(), line, &args);
+        }
         let mut opts = crate::solve::options(row.solve)
             .map_err(|e| Error::usage(format!("{name}: line {line}: {}", e.message)))?;
         opts.quiet = true;
@@ -325,6 +327,32 @@ fn read_manifest(path: &Path, quiet: bool) -> Result<Vec<Trial>, Error> {
         trials.push(Trial { line, opts });
     }
     Ok(trials)
+}
+
+/// Notes on stderr the fields of a row that its method does not use (as
+/// `wmido solve` notes its options); they are ignored.
+fn note_ignored(file: &str, line: usize, args: &[[String; 2]]) {
+    let method = args
+        .iter()
+        .find(|[c, _]| c == "--method")
+        .map_or("wmido", |[_, v]| v.as_str());
+    let unused: &[&str] = match method {
+        "so" | "mso" => &["--window", "--step", "--activation-dynamics"],
+        "eid" => &["--window", "--step"],
+        _ => &[],
+    };
+    let ignored: Vec<&str> = args
+        .iter()
+        .map(|[c, _]| c.as_str())
+        .filter(|c| unused.contains(c))
+        .map(|c| c.trim_start_matches("--"))
+        .collect();
+    if !ignored.is_empty() {
+        eprintln!(
+            "wmido batch: note: {file}: line {line}: {} ignored: method {method} does not use it",
+            ignored.join(", ")
+        );
+    }
 }
 
 /// One CSV line's fields: separated by commas, each optionally in double
