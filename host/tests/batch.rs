@@ -424,6 +424,48 @@ fn a_killed_batch_rerun_solves_only_the_rest() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Ctrl-C: the running trial writes the frames solved (marked interrupted,
+/// so not complete), no other is started, the exit status is 130.
+#[test]
+fn ctrl_c_stops_the_batch_after_the_running_trial() {
+    let dir = fresh("sigint");
+    let m = dir.join("m.csv");
+    std::fs::write(
+        &m,
+        "method,window,plots,out\nso,,off,t0\nwmido,20,off,t1\nso,,off,t2\n",
+    )
+    .unwrap();
+    let mut child = wmido()
+        .args(["batch", "--jobs", "1"])
+        .arg(&m)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !dir.join("t0/summary.json").exists() {
+        assert!(started.elapsed().as_secs() < 120, "t0 never finished");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // t1 (the default recording by WMIDO, k = 20) takes seconds
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let statuses: Vec<String> = summary_rows(&dir.join("batch_summary.csv"))
+        .into_iter()
+        .map(|r| r.1)
+        .collect();
+    assert_eq!(statuses, ["solved", "interrupted", "not-run"]);
+    let t1: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("t1/summary.json")).unwrap()).unwrap();
+    assert_eq!(t1["interrupted"], true);
+    assert!(!dir.join("t2").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_bad_manifest_names_file_line_and_field_and_runs_nothing() {
     let dir = fresh("bad");
