@@ -11,7 +11,8 @@ use crate::{out, Error};
 /// MuscleAnalysis).
 ///
 /// Writes MuscleAnalysis_Length.sto and .csv (m) and, per coordinate,
-/// MuscleAnalysis_MomentArm_<coordinate>.sto and .csv (m; −∂length/∂q),
+/// MuscleAnalysis_MomentArm_<coordinate>.sto and .csv (m; −∂length/∂q, or
+/// along the motion the model's constraints allow, as OpenSim's),
 /// columns `time` and the muscles, as OpenSim's MuscleAnalysis names its
 /// tables. Coordinates are taken as they are in the motion unless
 /// --cutoff-hz is given (OpenSim's AnalyzeTool default: unfiltered).
