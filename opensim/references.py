@@ -14,9 +14,10 @@ per model, under host/tests/opensim_ref/<model>/:
                    body-to-ground (r00 r01 r02 r10 ... r22, x_g = R x_b + p)
   muscles.csv      frame, muscle, muscle-tendon length (getLength, m),
                    moment arm about every coordinate (computeMomentArm, m),
-                   wrapping included: arm26 at every frame; thoracoscapular
-                   and gait10dof18musc at frame 0 and the combined poses;
-                   rajagopal lengths only, at those poses
+                   wrapping included: arm26, thoracoscapular and
+                   gait10dof18musc at every frame; rajagopal lengths only,
+                   at every frame (its coupled knee's moment arms:
+                   ref_coupled_moment_arms.py)
 
 Every file starts with '#' lines naming the OpenSim version, the model file's
 sha256 and the generating command; numbers have 17 significant digits. For
@@ -49,14 +50,16 @@ DATA = os.environ.get("WMIDO_OPENSIM_DATA", os.path.join(REPO, "..", "shared", "
 COMMAND = "python3 opensim/references.py"
 
 # (name, model file under DATA, samples per coordinate sweep, muscles, sparse bodies?)
-# muscles: "every frame" (lengths and moment arms at every frame), "poses
+# muscles: "every frame" (lengths and moment arms at every frame), "lengths
+# every frame" (lengths only, at every frame: Rajagopal's 80 muscles' moment
+# arms about its 39 coordinates would be several MB), "poses
 # with moment arms" / "poses" (at frame 0 and the combined poses only, with
 # or without moment arms), None
 MODELS = [
     ("arm26", "arm26/arm26.osim", 21, "every frame", False),
-    ("thoracoscapular", "thoracoscapular/ThoracoscapularShoulderModel.osim", 5, "poses with moment arms", True),
-    ("gait10dof18musc", "gait10dof18musc/subject01.osim", 5, "poses with moment arms", True),
-    ("rajagopal", "rajagopal/Rajagopal2016.osim", 3, "poses", True),
+    ("thoracoscapular", "thoracoscapular/ThoracoscapularShoulderModel.osim", 5, "every frame", True),
+    ("gait10dof18musc", "gait10dof18musc/subject01.osim", 5, "every frame", True),
+    ("rajagopal", "rajagopal/Rajagopal2016.osim", 3, "lengths every frame", True),
 ]
 # combined poses: every swept coordinate at this fraction of its range,
 # alternating with 1 - fraction from one coordinate to the next
@@ -177,10 +180,12 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
             if sparse and 0 < i < n_sweep and pose == base[bodies.index(b)]:
                 continue
             body_rows.append([str(i), b.getName()] + [fmt(x) for x in pose])
-        if muscles == "every frame" or (muscles and (i == 0 or i >= n_sweep)):
+        every = muscles in ("every frame", "lengths every frame")
+        with_ma = muscles in ("every frame", "poses with moment arms")
+        if every or (muscles and (i == 0 or i >= n_sweep)):
             for m in mus:
                 row = [str(i), m.getName(), fmt(m.getLength(state))]
-                if muscles != "poses":
+                if with_ma:
                     row += [fmt(m.computeMomentArm(state, cs.get(n))) for n in cnames]
                 muscle_rows.append(row)
     os.makedirs(out_dir, exist_ok=True)
@@ -192,7 +197,7 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
         ),
     }
     if muscles:
-        mas = [] if muscles == "poses" else ["ma_" + n for n in cnames]
+        mas = ["ma_" + n for n in cnames] if muscles in ("every frame", "poses with moment arms") else []
         files["muscles.csv"] = (["frame", "muscle", "length"] + mas, muscle_rows)
     for fname, (cols, rows) in files.items():
         with open(os.path.join(out_dir, fname), "w") as fh:
