@@ -16,8 +16,12 @@ per model, under host/tests/opensim_ref/<model>/:
                    moment arm about every coordinate (computeMomentArm, m),
                    wrapping included: arm26, thoracoscapular and
                    gait10dof18musc at every frame; rajagopal lengths only,
-                   at every frame (its coupled knee's moment arms:
-                   ref_coupled_moment_arms.py)
+                   at every frame
+  moment_arms.csv  rajagopal: frame, muscle, coordinate, moment arm
+                   (computeMomentArm, m), OpenSim's non-zero ones only
+                   (|r| > 1e-12 m): about every coordinate at frame 0 and
+                   the combined poses, about the swept coordinate (and the
+                   coordinates it couples) at each sweep frame
 
 Every file starts with '#' lines naming the OpenSim version, the model file's
 sha256 and the generating command; numbers have 17 significant digits. For
@@ -164,8 +168,13 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
     frames = frames_of(model, state, samples)
     n_sweep = len(frames) - len(COMBINED)
     head = header(rel_model, digest)
-    coord_rows, body_rows, muscle_rows = [], [], []
+    coord_rows, body_rows, muscle_rows, arm_rows = [], [], [], []
     base = None
+    default = frames[0]
+    dependents = {}
+    for dep, indep, _ in couple:
+        for n in indep:
+            dependents.setdefault(n, []).append(dep)
     for i, f in enumerate(frames):
         set_pose(model, state, f, couple)
         coord_rows.append([str(i)] + [fmt(cs.get(n).getValue(state)) for n in cnames])
@@ -182,6 +191,20 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
             body_rows.append([str(i), b.getName()] + [fmt(x) for x in pose])
         every = muscles in ("every frame", "lengths every frame")
         with_ma = muscles in ("every frame", "poses with moment arms")
+        if muscles == "lengths every frame":
+            # sparse moment arms: about every coordinate at frame 0 and the
+            # combined poses, about the swept coordinate (and the ones it
+            # couples) at a sweep frame; only OpenSim's non-zero values
+            if i == 0 or i >= n_sweep:
+                about = cnames
+            else:
+                swept = [n for n in f if f[n] != default[n]]
+                about = swept + [d for n in swept for d in dependents.get(n, [])]
+            for m in mus:
+                for n in about:
+                    v = m.computeMomentArm(state, cs.get(n))
+                    if abs(v) > 1e-12:
+                        arm_rows.append([str(i), m.getName(), n, fmt(v)])
         if every or (muscles and (i == 0 or i >= n_sweep)):
             for m in mus:
                 row = [str(i), m.getName(), fmt(m.getLength(state))]
@@ -199,6 +222,8 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
     if muscles:
         mas = ["ma_" + n for n in cnames] if muscles in ("every frame", "poses with moment arms") else []
         files["muscles.csv"] = (["frame", "muscle", "length"] + mas, muscle_rows)
+    if arm_rows:
+        files["moment_arms.csv"] = (["frame", "muscle", "coordinate", "moment_arm"], arm_rows)
     for fname, (cols, rows) in files.items():
         with open(os.path.join(out_dir, fname), "w") as fh:
             fh.write("\n".join(head + [",".join(cols)] + [",".join(r) for r in rows]) + "\n")

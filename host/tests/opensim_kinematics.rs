@@ -996,3 +996,75 @@ fn arm26_ellipsoid_methods_and_spheres_match_opensim() {
         assert!(worst.values().all(|w| w.2 >= 5), "{worst:?}");
     }
 }
+
+/// Rajagopal's moment arms (moment_arms.csv: OpenSim's non-zero ones about
+/// every coordinate at frame 0 and the combined poses, about the swept
+/// coordinate and the ones it couples at each sweep frame), with its
+/// couplers (OpenSim's MomentArmSolver moves a coupled coordinate along):
+/// every listed value within MOMENT_ARM_TOL, and wmido's zero (below
+/// 1e-9 m) wherever OpenSim's is at the poses where every coordinate was
+/// computed.
+#[test]
+fn rajagopal_moment_arms_match_opensim() {
+    let Some(data) = data() else { return };
+    let file = "rajagopal/Rajagopal2016.osim";
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap();
+    let m = to_model_file(&o, &path.display().to_string()).unwrap();
+    let asm = Assembler::new(&m, Default::default()).unwrap();
+    let (_, q) = skeleton_and_frames(&data, "rajagopal", file);
+    let table = Table::read(&reference_dir("rajagopal").join("moment_arms.csv"));
+    check_model_hash(&table, &path);
+    let muscles: Vec<String> = asm.bundles().into_iter().map(|(n, _, _)| n).collect();
+    let coords = asm.skeleton().coordinate_names().to_vec();
+    let n_q = coords.len();
+    let mut listed: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
+    for r in 0..table.rows.len() {
+        let frame: usize = table.rows[r][0].parse().unwrap();
+        let b = muscles.iter().position(|n| *n == table.rows[r][1]).unwrap();
+        let j = coords.iter().position(|n| *n == table.rows[r][2]).unwrap();
+        listed
+            .entry(frame)
+            .or_default()
+            .push((b, j, table.num(r, 3)));
+    }
+    let poses: Vec<usize> = std::iter::once(0).chain(q.len() - 4..q.len()).collect();
+    let (mut lengths, mut arms) = (vec![0.0; muscles.len()], vec![0.0; muscles.len() * n_q]);
+    let (mut worst, mut worst_zero, mut compared) = (0.0f64, 0.0f64, 0);
+    for (&frame, rows) in &listed {
+        wmido::pipeline::muscle_analysis::lengths_and_moment_arms(
+            &asm,
+            &q[frame],
+            &mut lengths,
+            &mut arms,
+        )
+        .unwrap();
+        for &(b, j, v) in rows {
+            let e = (arms[b * n_q + j] - v).abs();
+            assert!(
+                e <= MOMENT_ARM_TOL,
+                "frame {frame} {} about {}: {} vs OpenSim {v} ({e:.2e})",
+                muscles[b],
+                coords[j],
+                arms[b * n_q + j]
+            );
+            worst = worst.max(e);
+            compared += 1;
+        }
+        if poses.contains(&frame) {
+            for b in 0..muscles.len() {
+                for j in 0..n_q {
+                    if !rows.iter().any(|&(rb, rj, _)| rb == b && rj == j) {
+                        worst_zero = worst_zero.max(arms[b * n_q + j].abs());
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "rajagopal moment arms: {compared} non-zero values over {} frames within {worst:.1e} m; zeros within {worst_zero:.1e} m",
+        listed.len()
+    );
+    assert!(compared > 1500, "{compared}");
+    assert!(worst_zero <= 1e-9, "{worst_zero:e}");
+}
