@@ -18,40 +18,18 @@ use wmido::biomech::degroote::{
 use wmido::formats::model::DeGrooteShape;
 use wmido::formats::osim::{parse_osim, read_osim, to_model_file};
 
-fn rows(name: &str) -> Vec<Vec<String>> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/opensim_ref/degroote")
-        .join(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    text.lines()
-        .filter(|l| !l.starts_with('#'))
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
-}
-
-fn num(s: &str) -> f64 {
-    s.parse()
-        .unwrap_or_else(|_| panic!("`{s}` is not a number"))
-}
-
-/// `|a − b| / max(1, |b|)`.
-fn err(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1.0)
-}
-
 #[test]
 fn curves_match_opensim() {
-    let rows = rows("curves.csv");
+    let rows = common::reference_rows("degroote", "curves.csv");
     assert!(rows.len() > 500);
     let mut worst = 0.0f64;
     for r in &rows {
         let shape = DeGrooteShape {
-            active_force_width_scale: num(&r[0]),
-            passive_fiber_strain_at_one_norm_force: num(&r[1]),
+            active_force_width_scale: common::num(&r[0]),
+            passive_fiber_strain_at_one_norm_force: common::num(&r[1]),
             ..DeGrooteShape::default()
         };
-        let x = num(&r[3]);
+        let x = common::num(&r[3]);
         let curve = r[2].clone();
         let h = |x: f64| match curve.as_str() {
             "active" => active_force_length(&shape, x),
@@ -60,14 +38,17 @@ fn curves_match_opensim() {
             other => panic!("curve {other}"),
         };
         let ours = h(x);
-        let e = err(ours, num(&r[4]));
+        let e = common::err(ours, common::num(&r[4]));
         worst = worst.max(e);
         assert!(e <= 1e-13, "{r:?}: ours {ours}");
         // the derivatives OpenSim gives: against a central difference of
         // our values (the curves are OpenSim's closed forms)
         if !r[5].is_empty() {
             let d = (h(x + 1e-6) - h(x - 1e-6)) / 2e-6;
-            assert!(err(d, num(&r[5])) <= 1e-7, "{r:?}: slope {d}");
+            assert!(
+                common::err(d, common::num(&r[5])) <= 1e-7,
+                "{r:?}: slope {d}"
+            );
         }
     }
     eprintln!("largest value error {worst:e}");
@@ -79,13 +60,13 @@ fn rigid_tendon_forces_match_opensim() {
         return;
     };
     let o = read_osim(&dir.join("gait10dof18musc/subject01.osim")).unwrap();
-    let rows = rows("forces.csv");
+    let rows = common::reference_rows("degroote", "forces.csv");
     assert_eq!(rows.len(), 6 * 18);
     let mut worst = [0.0f64; 3];
     for r in &rows {
         let m = o.muscles.iter().find(|m| m.name == r[0]).unwrap();
         let shape = DeGrooteShape {
-            passive_fiber_strain_at_one_norm_force: num(&r[4]),
+            passive_fiber_strain_at_one_norm_force: common::num(&r[4]),
             max_contraction_velocity: m.max_contraction_velocity,
             ..DeGrooteShape::default()
         };
@@ -95,12 +76,12 @@ fn rigid_tendon_forces_match_opensim() {
             m.tendon_slack_length,
             m.pennation_angle_at_optimal,
         ];
-        let (l_mt, v_mt) = (num(&r[2]), num(&r[3]));
+        let (l_mt, v_mt) = (common::num(&r[2]), common::num(&r[3]));
         let so = factors(&shape, p, l_mt, v_mt, true);
         let hill = factors(&shape, p, l_mt, v_mt, false);
         for (k, (ours, theirs)) in [so.active, hill.active, hill.passive]
             .into_iter()
-            .zip([num(&r[5]), num(&r[6]), num(&r[7])])
+            .zip([common::num(&r[5]), common::num(&r[6]), common::num(&r[7])])
             .enumerate()
         {
             let e = (ours - theirs).abs() / p[0];
@@ -136,7 +117,7 @@ fn bundle_forces_from_our_paths_match_opensim() {
             .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
             .collect()
     };
-    let forces = rows("forces.csv");
+    let forces = common::reference_rows("degroote", "forces.csv");
     let mut worst = 0.0f64;
     for (force_model, col) in [(ForceModel::Physiological, 5), (ForceModel::Hill, 6)] {
         let asm = Assembler::new(&model, Default::default())
@@ -150,9 +131,9 @@ fn bundle_forces_from_our_paths_match_opensim() {
                     .map(|n| {
                         let r = poses
                             .iter()
-                            .find(|r| num(&r[1]) as usize == pose && &r[2] == n)
+                            .find(|r| common::num(&r[1]) as usize == pose && &r[2] == n)
                             .unwrap();
-                        num(&r[c])
+                        common::num(&r[c])
                     })
                     .collect()
             };
@@ -161,9 +142,9 @@ fn bundle_forces_from_our_paths_match_opensim() {
             for (i, m) in o.muscles.iter().enumerate() {
                 let r = forces
                     .iter()
-                    .find(|r| r[0] == m.name && num(&r[1]) as usize == pose)
+                    .find(|r| r[0] == m.name && common::num(&r[1]) as usize == pose)
                     .unwrap();
-                let e = (f.active_force[i] - num(&r[col])).abs() / m.max_isometric_force;
+                let e = (f.active_force[i] - common::num(&r[col])).abs() / m.max_isometric_force;
                 worst = worst.max(e);
                 assert!(
                     e < 1e-9,

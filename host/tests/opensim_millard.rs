@@ -32,31 +32,6 @@ const MODELS: [(&str, &str); 2] = [
     ),
 ];
 
-/// The data rows of a reference CSV (after the `#` header and the column
-/// names), split at commas.
-fn rows(name: &str) -> Vec<Vec<String>> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/opensim_ref/millard")
-        .join(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    text.lines()
-        .filter(|l| !l.starts_with('#'))
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
-}
-
-fn num(s: &str) -> f64 {
-    s.parse()
-        .unwrap_or_else(|_| panic!("`{s}` is not a number"))
-}
-
-/// `|a − b| / max(1, |b|)`: relative, absolute below one (curve values
-/// and forces pass through 0).
-fn err(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1.0)
-}
-
 /// The synthetic muscles of `ref_millard.py` (`SYNTHETIC`): a default
 /// Millard2012EquilibriumMuscle with these properties set.
 fn synthetic(case: &str) -> MillardShape {
@@ -129,7 +104,7 @@ fn curves_match_opensim() {
     };
     let muscles = muscles(&dir);
     let mut worst = BTreeMap::<String, (f64, f64)>::new();
-    let rows = rows("curves.csv");
+    let rows = common::reference_rows("millard", "curves.csv");
     assert!(rows.len() > 1000);
     for r in &rows {
         let shape = if r[0] == "synthetic" {
@@ -145,9 +120,12 @@ fn curves_match_opensim() {
             "tendon" => &c.tendon,
             other => panic!("curve {other}"),
         };
-        let x = num(&r[3]);
+        let x = common::num(&r[3]);
         let [v, d] = curve.eval(x);
-        let (ev, ed) = (err(v, num(&r[4])), err(d, num(&r[5])));
+        let (ev, ed) = (
+            common::err(v, common::num(&r[4])),
+            common::err(d, common::num(&r[5])),
+        );
         let w = worst.entry(r[2].clone()).or_default();
         w.0 = w.0.max(ev);
         w.1 = w.1.max(ed);
@@ -170,7 +148,7 @@ fn rigid_tendon_forces_match_opensim() {
         return;
     };
     let muscles = muscles(&dir);
-    let rows = rows("forces.csv");
+    let rows = common::reference_rows("millard", "forces.csv");
     assert_eq!(rows.len(), 6 * (18 + 33));
     let mut worst = [0.0f64; 3];
     let mut nonzero = [0usize; 3];
@@ -183,15 +161,15 @@ fn rigid_tendon_forces_match_opensim() {
             m.optimal_fiber_length,
             m.tendon_slack_length,
             m.pennation_angle_at_optimal,
-            num(&r[3]),
-            num(&r[4]),
+            common::num(&r[3]),
+            common::num(&r[4]),
         )
         .unwrap();
         let so = factors(&c, m.max_isometric_force, &fibre, true);
         let hill = factors(&c, m.max_isometric_force, &fibre, false);
         for (k, (ours, theirs)) in [so.active, hill.active, hill.passive]
             .into_iter()
-            .zip([num(&r[5]), num(&r[6]), num(&r[7])])
+            .zip([common::num(&r[5]), common::num(&r[6]), common::num(&r[7])])
             .enumerate()
         {
             let e = (ours - theirs).abs() / m.max_isometric_force;
@@ -221,8 +199,8 @@ fn gait_bundle_forces_from_our_paths_match_opensim() {
     let path = dir.join(MODELS[0].1);
     let o = read_osim(&path).unwrap();
     let model = to_model_file(&o, &path.display().to_string()).unwrap();
-    let poses = rows("poses.csv");
-    let forces: Vec<_> = rows("forces.csv")
+    let poses = common::reference_rows("millard", "poses.csv");
+    let forces: Vec<_> = common::reference_rows("millard", "forces.csv")
         .into_iter()
         .filter(|r| r[0] == MODELS[0].0)
         .collect();
@@ -243,10 +221,12 @@ fn gait_bundle_forces_from_our_paths_match_opensim() {
                         let r = poses
                             .iter()
                             .find(|r| {
-                                r[0] == MODELS[0].0 && num(&r[1]) as usize == pose && &r[2] == n
+                                r[0] == MODELS[0].0
+                                    && common::num(&r[1]) as usize == pose
+                                    && &r[2] == n
                             })
                             .unwrap_or_else(|| panic!("no coordinate {n} in poses.csv"));
-                        num(&r[col])
+                        common::num(&r[col])
                     })
                     .collect()
             };
@@ -254,19 +234,19 @@ fn gait_bundle_forces_from_our_paths_match_opensim() {
             let f = asm.frame(&q, &qd, &vec![0.0; q.len()]).unwrap();
             let rows: Vec<_> = forces
                 .iter()
-                .filter(|r| num(&r[2]) as usize == pose)
+                .filter(|r| common::num(&r[2]) as usize == pose)
                 .collect();
             assert_eq!(rows.len(), f.active_force.len());
             for (i, r) in rows.iter().enumerate() {
                 let f0 = o.muscles[i].max_isometric_force;
                 assert_eq!(o.muscles[i].name, r[1]);
-                let l = (f.lengths[i] - num(&r[3])).abs();
+                let l = (f.lengths[i] - common::num(&r[3])).abs();
                 worst[0] = worst[0].max(l);
-                let active = (f.active_force[i] - num(&r[columns[0]])).abs() / f0;
+                let active = (f.active_force[i] - common::num(&r[columns[0]])).abs() / f0;
                 let passive = if columns[1] == 0 {
                     f.passive_force[i].abs() / f0
                 } else {
-                    (f.passive_force[i] - num(&r[columns[1]])).abs() / f0
+                    (f.passive_force[i] - common::num(&r[columns[1]])).abs() / f0
                 };
                 worst[1] = worst[1].max(active);
                 worst[2] = worst[2].max(passive);

@@ -28,3 +28,33 @@ pub fn opensim_data() -> Option<PathBuf> {
 pub fn arm26_dir() -> Option<PathBuf> {
     opensim_data().map(|d| d.join("arm26"))
 }
+
+/// The data rows of the reference CSV `host/tests/opensim_ref/<folder>/<name>`
+/// (after its `#` header and its column names), split at commas.
+#[allow(dead_code)] // not every test file uses it
+pub fn reference_rows(folder: &str, name: &str) -> Vec<Vec<String>> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref")
+        .join(folder)
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+/// A reference field as a number.
+#[allow(dead_code)] // not every test file uses it
+pub fn num(s: &str) -> f64 {
+    s.parse()
+        .unwrap_or_else(|_| panic!("`{s}` is not a number"))
+}
+
+/// `|a − b| / max(1, |b|)`: relative, absolute below one (curve values and
+/// forces pass through 0).
+#[allow(dead_code)] // not every test file uses it
+pub fn err(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
