@@ -192,6 +192,8 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     model: Model<'m>,
     criterion: Criterion,
     method: Method,
+    /// Per-bundle activation bounds, see [`Marcher::with_activation_bounds`].
+    bounds: Option<(&'m [f64], &'m [f64])>,
     /// Window dimensions; `max_frames` is the capacity.
     dims: Dims,
     solver: S,
@@ -309,6 +311,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             model,
             criterion,
             method,
+            bounds: None,
             dims,
             solver,
             ring,
@@ -324,6 +327,34 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             obj_scale: None,
             stats: MarchStats::default(),
         }
+    }
+
+    /// Bounds the activations of bundle `b` to `[lower[b], upper[b]]`
+    /// (dimensionless; the default is `[0, 1]` for every bundle): OpenSim's
+    /// `min_control`/`max_control`, or unbounded actuators (`±inf`). Set
+    /// before the first frame is pushed.
+    ///
+    /// # Errors
+    /// [`Error::DataLength`] unless both have `na` entries,
+    /// [`Error::InvalidModel`] (`"bounds"`) for a NaN or `lower > upper`.
+    pub fn with_activation_bounds(
+        mut self,
+        lower: &'m [f64],
+        upper: &'m [f64],
+    ) -> Result<Self, Error> {
+        let na = self.model.dims.bundles;
+        if lower.len() != na || upper.len() != na {
+            return Err(Error::DataLength { field: "bounds" });
+        }
+        if lower
+            .iter()
+            .zip(upper)
+            .any(|(l, u)| l.is_nan() || u.is_nan() || l > u)
+        {
+            return Err(Error::InvalidModel { field: "bounds" });
+        }
+        self.bounds = Some((lower, upper));
+        Ok(self)
     }
 
     /// Totals so far.
@@ -426,6 +457,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             criterion: self.criterion,
             ad,
             use_prev,
+            bounds: self.bounds,
         };
         // without rate rows only the saved frames are solved (below), so
         // only they are built

@@ -55,6 +55,8 @@ pub(crate) struct Recipe<'a, 'm> {
     pub(crate) ad: Option<ActivationDynamics>,
     /// Whether frame 0's rate rows use the frame before the window.
     pub(crate) use_prev: bool,
+    /// Per-bundle activation bounds `(lower, upper)`; `[0, 1]` when absent.
+    pub(crate) bounds: Option<(&'m [f64], &'m [f64])>,
 }
 
 impl WindowBuffers<'_> {
@@ -105,7 +107,7 @@ impl WindowBuffers<'_> {
             let n = recipe.model.dims.n();
             gh_rows(&gh, &f.glenoid, n, rows, self.ineq_rhs.at_mut(i));
         }
-        self.bounds(i, recipe.model);
+        self.bounds(i, recipe.model, recipe.bounds);
         self.rate_rows(i, f.time, prev, recipe);
     }
 
@@ -151,8 +153,8 @@ impl WindowBuffers<'_> {
     }
 
     /// Bounds of frame `i`: free reactions except the non-negative contact
-    /// forces, activations in `[0, 1]`.
-    fn bounds(&mut self, i: usize, model: &Model<'_>) {
+    /// forces, activations in `bounds` (`[0, 1]` when absent).
+    fn bounds(&mut self, i: usize, model: &Model<'_>, bounds: Option<(&[f64], &[f64])>) {
         let nr = model.dims.reactions;
         let (lo, hi) = (self.lower.at_mut(i), self.upper.at_mut(i));
         lo[..nr].fill(f64::NEG_INFINITY);
@@ -160,8 +162,16 @@ impl WindowBuffers<'_> {
         for &j in model.nonnegative {
             lo[j] = 0.0;
         }
-        lo[nr..].fill(0.0);
-        hi[nr..].fill(1.0);
+        match bounds {
+            Some((l, u)) => {
+                lo[nr..].copy_from_slice(l);
+                hi[nr..].copy_from_slice(u);
+            }
+            None => {
+                lo[nr..].fill(0.0);
+                hi[nr..].fill(1.0);
+            }
+        }
     }
 
     /// The activation rate rows of frame `i` at `time` (Eq. 4–6), absent

@@ -124,6 +124,8 @@ struct BundleSpec {
     degroote: Option<DeGrooteShape>,
     /// The OpenSim muscle class, when its force is not modelled.
     opensim_muscle: Option<String>,
+    /// Activation bounds `(lower, upper)`, dimensionless.
+    controls: (f64, f64),
 }
 
 /// A Millard bundle's force factors at path length `l_mt` (m) and speed
@@ -607,6 +609,7 @@ fn bundle_specs(
                 millard: b.millard.map(|m| (m, MillardCurves::new(&m))),
                 degroote: b.degroote,
                 opensim_muscle: b.opensim_muscle.as_ref().map(|c| c.get_ref().clone()),
+                controls: b.control_bounds(),
                 volume: b.volume.get_ref().value(),
                 pcsa: b.pcsa.get_ref().value(),
                 points,
@@ -993,6 +996,19 @@ impl Assembler {
             .map(|b| (b.name.clone(), b.volume, b.pcsa))
             .chain(reserves)
             .collect()
+    }
+
+    /// Activation bounds of every bundle column, in the order of
+    /// [`Assembler::bundles`]: `(lower, upper)`, dimensionless; the
+    /// muscles' `min_control`/`max_control` (0 and 1 by default), `[0, 1]`
+    /// for each reserve column.
+    pub fn activation_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let reserves = (0..self.reserve_columns()).map(|_| (0.0, 1.0));
+        self.bundles
+            .iter()
+            .map(|b| b.controls)
+            .chain(reserves)
+            .unzip()
     }
 
     /// Number of reserve-actuator columns (the last columns of the bundles).

@@ -900,9 +900,28 @@ pub struct Bundle {
     /// `solve` and `inverse-dynamics` refuse it.
     #[serde(default)]
     pub opensim_muscle: Option<Spanned<String>>,
+    /// Lower bound of the bundle's activation (OpenSim's `min_control`),
+    /// dimensionless, `0 <= min_control <= max_control`; 0 without.
+    #[serde(default)]
+    pub min_control: Option<Spanned<f64>>,
+    /// Upper bound of the bundle's activation (OpenSim's `max_control`),
+    /// dimensionless, finite; 1 without.
+    #[serde(default)]
+    pub max_control: Option<Spanned<f64>>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
+}
+
+impl Bundle {
+    /// The activation bounds `[min_control, max_control]` (0 and 1 by
+    /// default, as OpenSim's muscles and static optimization).
+    pub fn control_bounds(&self) -> (f64, f64) {
+        (
+            self.min_control.as_ref().map_or(0.0, |v| *v.get_ref()),
+            self.max_control.as_ref().map_or(1.0, |v| *v.get_ref()),
+        )
+    }
 }
 
 fn no_coordinates() -> Spanned<Vec<String>> {
@@ -1787,6 +1806,21 @@ fn check_bundle(
     ck.positive(&b.optimal_fibre_length, at("optimal_fibre_length"))?;
     ck.positive(&b.volume, at("volume"))?;
     ck.positive(&b.pcsa, at("pcsa"))?;
+    let (lo, hi) = b.control_bounds();
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+        let span = b
+            .min_control
+            .as_ref()
+            .or(b.max_control.as_ref())
+            .map_or(0..0, |s| s.span());
+        return Err(ck.err(
+            span,
+            at("min_control"),
+            format!(
+                "expected finite bounds with 0 <= min_control <= max_control, got [{lo}, {hi}]"
+            ),
+        ));
+    }
     let slack = b.tendon_slack_length.get_ref().value();
     if !(slack.is_finite() && slack >= 0.0) {
         return Err(ck.err(

@@ -331,6 +331,9 @@ pub struct OsimMuscle {
     pub millard: Option<MillardShape>,
     /// `DeGrooteFregly2016Muscle`'s settings; `None` for other classes.
     pub degroote: Option<DeGrooteShape>,
+    /// Activation bounds `[min_control, max_control]` (OpenSim's defaults
+    /// for a muscle: 0 and 1).
+    pub controls: [f64; 2],
     /// Path points in order.
     pub points: Vec<OsimPathPoint>,
     /// Path wraps in order.
@@ -1789,6 +1792,10 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
         } else {
             None
         },
+        controls: [
+            r.scalar_or(m, "min_control", 0.0)?,
+            r.scalar_or(m, "max_control", 1.0)?,
+        ],
         points,
         wraps,
         line: r.line(m),
@@ -1804,6 +1811,14 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     }
     if !(muscle.tendon_slack_length >= 0.0) {
         return Err(r.err(m, format!("{what}/tendon_slack_length"), "must be >= 0"));
+    }
+    let [lo, hi] = muscle.controls;
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+        return Err(r.err(
+            m,
+            format!("{what}/min_control"),
+            format!("activation bounds [min_control, max_control] = [{lo}, {hi}] must be finite with 0 <= min <= max"),
+        ));
     }
     if !(0.0..std::f64::consts::FRAC_PI_2).contains(&muscle.pennation_angle_at_optimal) {
         return Err(r.err(
@@ -2615,6 +2630,8 @@ impl<'o> Import<'o> {
                 millard: m.millard,
                 degroote: m.degroote,
                 opensim_muscle: (!modelled).then(|| sp(m.class.clone())),
+                min_control: (m.controls[0] != 0.0).then(|| sp(m.controls[0])),
+                max_control: (m.controls[1] != 1.0).then(|| sp(m.controls[1])),
                 source: self.src(&what),
             }],
             source: None,

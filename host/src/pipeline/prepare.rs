@@ -8,7 +8,7 @@
 use std::fmt;
 
 use wmido_core::{
-    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings,
+    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, WindowSolver,
 };
 
 use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
@@ -172,6 +172,9 @@ pub struct Problem {
     pub weight: Vec<f64>,
     /// Contact forces that must be `>= 0`.
     pub nonnegative: Vec<usize>,
+    /// Activation bounds per bundle column `(lower, upper)`
+    /// ([`Assembler::activation_bounds`]); `None` when all are `[0, 1]`.
+    pub bounds: Option<(Vec<f64>, Vec<f64>)>,
     /// GH stability, when the model has a glenoid.
     pub gh: Option<GhModel>,
     /// The model's default criterion (Σ a² when it names none).
@@ -227,7 +230,19 @@ impl Problem {
             &mut ws.reals,
             &mut ws.indices,
         )
+        .and_then(|m| self.bounded(m))
         .map_err(|e| e.to_string())
+    }
+
+    /// `m` with this recording's activation bounds, if any.
+    fn bounded<'m, 'w, S: WindowSolver>(
+        &'m self,
+        m: Marcher<'m, 'w, S>,
+    ) -> Result<Marcher<'m, 'w, S>, wmido_core::Error> {
+        match &self.bounds {
+            Some((l, u)) => m.with_activation_bounds(l, u),
+            None => Ok(m),
+        }
     }
 
     /// A marcher over this recording like [`Problem::marcher`] that solves
@@ -249,6 +264,7 @@ impl Problem {
         );
         let solver = ClarabelWindows::new(1e-8);
         Marcher::with_solver(self.model(), criterion, method, k, solver, ws)
+            .and_then(|m| self.bounded(m))
             .map_err(|e| e.to_string())
     }
 
@@ -987,6 +1003,8 @@ impl Problem {
                 })
                 .collect(),
             nonnegative: asm.nonnegative(),
+            bounds: Some(asm.activation_bounds())
+                .filter(|(l, u)| l.iter().any(|v| *v != 0.0) || u.iter().any(|v| *v != 1.0)),
             gh: asm.gh_model(),
             criterion,
             reserve_columns: asm.reserve_columns(),
