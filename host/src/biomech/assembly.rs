@@ -44,8 +44,8 @@ use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
 use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    DeGrooteShape, JointKind, MillardShape, ModelFile, ObstacleKind, PathPointSpec, ThelenShape,
-    WrapObjectKind,
+    ActuatorKind, DeGrooteShape, JointKind, MillardShape, ModelFile, ObstacleKind, PathPointSpec,
+    ThelenShape, WrapObjectKind,
 };
 
 /// Something that stops a frame from being assembled.
@@ -285,11 +285,49 @@ struct ReserveSpec {
     strength: f64,
 }
 
+/// What an `[[actuator]]` column applies per unit control (its optimal
+/// force folded in).
+enum Actuation {
+    /// A generalized force on the coordinate of generalized-force row `row`.
+    Row(usize),
+    /// The couple `axis` (N·m) on `body_a`, its opposite on `body_b`
+    /// (skeleton bodies, `None` the ground); `axis` in ground axes when
+    /// `frame` is `None`, else in skeleton body `frame`'s.
+    Couple {
+        body_a: Option<usize>,
+        body_b: Option<usize>,
+        axis: [f64; 3],
+        frame: Option<usize>,
+    },
+    /// The force `direction` (N) on skeleton body `body` at `point`; each
+    /// in ground coordinates when its flag is set, else in the body's.
+    Point {
+        body: usize,
+        point: [f64; 3],
+        point_is_global: bool,
+        direction: [f64; 3],
+        force_is_global: bool,
+    },
+}
+
+/// An `[[actuator]]`: one column after the muscles' (before the reserves'),
+/// control bounded to `bounds`, force `control · optimal_force`.
+struct ActuatorColumn {
+    name: String,
+    actuation: Actuation,
+    optimal_force: f64,
+    bounds: (f64, f64),
+}
+
 /// Volume (m³) that a reserve actuator's column carries into the criterion:
 /// about 10⁴ times a muscle's, so that reserves cost far more than any
 /// muscle and are used only where the muscles cannot do the work (our
 /// choice, in the spirit of OpenSim's reserve actuators).
 pub const RESERVE_VOLUME: f64 = 1.0;
+/// Volume (m³) an `[[actuator]]` column carries into the J1/J2 criteria
+/// (our choice: OpenSim's SO has only `Σ a²`, where an actuator's control
+/// counts as a muscle's activation, weight 1), PCSA 1 m².
+pub const ACTUATOR_VOLUME: f64 = 1.0;
 /// Sum-of-squares weight of a reserve column (our choice, as above).
 pub const RESERVE_WEIGHT: f64 = 1e4;
 
@@ -424,6 +462,9 @@ pub struct Assembler {
     contacts: Vec<ContactSpec>,
     glenoid: Option<GlenoidFrameSpec>,
     reserves: Vec<ReserveSpec>,
+    /// The `[[actuator]]` columns, after the bundles' and before the
+    /// reserves'.
+    actuators: Vec<ActuatorColumn>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
     /// Per skeleton body, whether its joint's reactions are general
@@ -675,9 +716,12 @@ fn reaction_starts(skeleton: &Skeleton, general: &[bool]) -> (Vec<usize>, usize)
 /// a hinge, spherical joint or weld in joint frames aligned with its
 /// bodies, and those too when a coordinate of theirs is locked, coupled or
 /// moves a path point (what acts on a coordinate needs its row).
-fn general_joints(skeleton: &Skeleton, bundles: &[BundleSpec]) -> Vec<bool> {
+fn general_joints(skeleton: &Skeleton, bundles: &[BundleSpec], actuated: &[usize]) -> Vec<bool> {
     let info = skeleton.coordinate_info();
     let mut needs_row = vec![false; skeleton.n_q()];
+    for &c in actuated {
+        needs_row[c] = true;
+    }
     for (c, i) in info.iter().enumerate() {
         needs_row[c] |= i.locked;
     }
@@ -759,6 +803,105 @@ fn generalized_rows(skeleton: &Skeleton, general: &[bool]) -> Vec<(usize, usize)
         );
     }
     rows
+}
+
+/// The coordinates of the model's `CoordinateActuator`s (each needs its
+/// generalized-force row).
+fn actuated_coordinates(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<usize>, KinematicsError> {
+    model
+        .actuator
+        .iter()
+        .filter(|a| *a.kind.get_ref() == ActuatorKind::Coordinate)
+        .map(|a| {
+            let name = a.coordinate.as_ref().map_or("", |c| c.get_ref().as_str());
+            skeleton
+                .coordinate_index(name)
+                .ok_or_else(|| KinematicsError::UnknownCoordinate {
+                    user: format!("actuator `{}`", a.name.get_ref()),
+                    coordinate: name.to_string(),
+                })
+        })
+        .collect()
+}
+
+/// The model's actuators as columns: a `CoordinateActuator` a generalized
+/// force in its coordinate's row (of `rows`, every actuated coordinate has
+/// one), a `TorqueActuator` a couple, a `PointActuator` a point force.
+fn actuator_columns(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+    rows: &[(usize, usize)],
+) -> Result<Vec<ActuatorColumn>, KinematicsError> {
+    let mut out = Vec::new();
+    for a in &model.actuator {
+        let body = |s: &Option<toml::Spanned<String>>, default: &str| {
+            let name = s.as_ref().map_or(default, |b| b.get_ref().as_str());
+            skeleton
+                .resolve_body(name)
+                .map_err(|_| KinematicsError::UnknownBody {
+                    joint: format!("actuator `{}`", a.name.get_ref()),
+                    body: name.to_string(),
+                })
+        };
+        let f = a.optimal_force();
+        let actuation = match a.kind.get_ref() {
+            ActuatorKind::Coordinate => {
+                let name = a.coordinate.as_ref().map_or("", |c| c.get_ref().as_str());
+                let c = skeleton
+                    .coordinate_index(name)
+                    .expect("checked by actuated_coordinates");
+                let row = rows
+                    .iter()
+                    .position(|&(_, rc)| rc == c)
+                    .expect("an actuated coordinate has a row");
+                Actuation::Row(row)
+            }
+            ActuatorKind::Torque => {
+                let body_a = body(&a.body_a, "ground")?;
+                let axis = a.axis.as_ref().map_or([0.0, 0.0, 1.0], |v| *v.get_ref());
+                Actuation::Couple {
+                    body_a,
+                    body_b: body(&a.body_b, "ground")?,
+                    axis: scale(f, unit(axis)),
+                    frame: if a.torque_is_global.unwrap_or(true) {
+                        None
+                    } else {
+                        body_a
+                    },
+                }
+            }
+            ActuatorKind::Point => {
+                let name = a.body.as_ref().map_or("ground", |b| b.get_ref().as_str());
+                let Some(b) = body(&a.body, "ground")? else {
+                    return Err(KinematicsError::UnknownBody {
+                        joint: format!("actuator `{}`", a.name.get_ref()),
+                        body: format!("{name} (a point actuator on the ground moves nothing)"),
+                    });
+                };
+                let d = a
+                    .direction
+                    .as_ref()
+                    .map_or([1.0, 0.0, 0.0], |v| *v.get_ref());
+                Actuation::Point {
+                    body: b,
+                    point: a.point.as_ref().map_or([0.0; 3], |v| *v.get_ref()),
+                    point_is_global: a.point_is_global.unwrap_or(false),
+                    direction: scale(f, unit(d)),
+                    force_is_global: a.force_is_global.unwrap_or(false),
+                }
+            }
+        };
+        out.push(ActuatorColumn {
+            name: a.name.get_ref().clone(),
+            actuation,
+            optimal_force: f,
+            bounds: a.control_bounds(),
+        });
+    }
+    Ok(out)
 }
 
 /// The model's point constraints, then its weld constraints.
@@ -873,8 +1016,10 @@ impl Assembler {
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
-        let general = general_joints(&skeleton, &bundles);
+        let actuated = actuated_coordinates(model, &skeleton)?;
+        let general = general_joints(&skeleton, &bundles, &actuated);
         let rows = generalized_rows(&skeleton, &general);
+        let actuators = actuator_columns(model, &skeleton, &rows)?;
         let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
         let constraints = constraint_specs(model, &skeleton)?;
         let constraint_start = coupler_start + skeleton.couplers().len();
@@ -892,6 +1037,7 @@ impl Assembler {
             contacts,
             glenoid,
             reserves: Vec::new(),
+            actuators,
             wrap_objects,
             force_model: ForceModel::Hill,
             general,
@@ -980,7 +1126,7 @@ impl Assembler {
     pub fn dims(&self) -> wmido_core::MuscleDims {
         wmido_core::MuscleDims {
             reactions: self.reactions,
-            bundles: self.bundles.len() + 2 * self.reserves.len(),
+            bundles: self.bundles.len() + self.actuators.len() + 2 * self.reserves.len(),
             equations: 6 * self.skeleton.n_bodies() + self.rows.len(),
         }
     }
@@ -991,22 +1137,28 @@ impl Assembler {
         let reserves = self.reserves.iter().flat_map(|r| {
             ["pos", "neg"].map(|sign| (format!("{}_{sign}", r.name), RESERVE_VOLUME, 1.0))
         });
+        let actuators = self
+            .actuators
+            .iter()
+            .map(|a| (a.name.clone(), ACTUATOR_VOLUME, 1.0));
         self.bundles
             .iter()
             .map(|b| (b.name.clone(), b.volume, b.pcsa))
+            .chain(actuators)
             .chain(reserves)
             .collect()
     }
 
     /// Activation bounds of every bundle column, in the order of
     /// [`Assembler::bundles`]: `(lower, upper)`, dimensionless; the
-    /// muscles' `min_control`/`max_control` (0 and 1 by default), `[0, 1]`
-    /// for each reserve column.
+    /// muscles' `min_control`/`max_control` (0 and 1 by default), the
+    /// actuators' (`±∞` by default), `[0, 1]` for each reserve column.
     pub fn activation_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let reserves = (0..self.reserve_columns()).map(|_| (0.0, 1.0));
         self.bundles
             .iter()
             .map(|b| b.controls)
+            .chain(self.actuators.iter().map(|a| a.bounds))
             .chain(reserves)
             .unzip()
     }
@@ -1315,6 +1467,7 @@ impl Assembler {
             speeds: Vec::with_capacity(na),
         };
         self.bundle_rows(&mut eq, q, qd, &mut columns)?;
+        self.actuator_rows(&mut eq, &mut columns);
         self.reserve_rows(&mut eq, &mut columns);
         Ok(AssembledFrame {
             eom_mat: eq.a,
@@ -1731,6 +1884,56 @@ impl Assembler {
         })
     }
 
+    /// The `[[actuator]]` columns, per unit control: a generalized force
+    /// of `optimal_force` in its coordinate's row (`H_jᵀ W − τ = 0`, as the
+    /// reserves'), a couple, or a point force.
+    fn actuator_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
+        let (states, n) = (eq.states, eq.n);
+        let m0 = 6 * self.skeleton.n_bodies();
+        for (ai, a) in self.actuators.iter().enumerate() {
+            let col = self.reactions + self.bundles.len() + ai;
+            match a.actuation {
+                Actuation::Row(row) => eq.a[(m0 + row) * n + col] -= a.optimal_force,
+                Actuation::Couple {
+                    body_a,
+                    body_b,
+                    axis,
+                    frame,
+                } => {
+                    let t = frame.map_or(axis, |f| states[f].direction_to_ground(axis));
+                    for (body, sign) in [(body_a, 1.0), (body_b, -1.0)] {
+                        if let Some(b) = body {
+                            for k in 0..3 {
+                                eq.a[(6 * b + 3 + k) * n + col] += sign * t[k];
+                            }
+                        }
+                    }
+                }
+                Actuation::Point {
+                    body,
+                    point,
+                    point_is_global,
+                    direction,
+                    force_is_global,
+                } => {
+                    let s = &states[body];
+                    let p = if point_is_global {
+                        point
+                    } else {
+                        s.to_ground(point)
+                    };
+                    let f = if force_is_global {
+                        direction
+                    } else {
+                        s.direction_to_ground(direction)
+                    };
+                    eq.add_force(body, col, p, f);
+                }
+            }
+            out.push(a.optimal_force, 0.0, 0.0, 0.0);
+        }
+    }
+
     /// The reserve actuators' columns: per rotational degree of freedom,
     /// a couple of `strength` N·m each way.
     fn reserve_rows(&self, eq: &mut Equations<'_>, out: &mut BundleColumns) {
@@ -1740,7 +1943,7 @@ impl Assembler {
             if let Some(row) = r.row {
                 // a generalized force on the coordinate: H_jᵀ W − τ = 0
                 for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
-                    let col = nr + self.bundles.len() + 2 * ri + side;
+                    let col = nr + self.bundles.len() + self.actuators.len() + 2 * ri + side;
                     eq.a[(m0 + row) * n + col] -= sign * r.strength;
                     out.push(r.strength, 0.0, 0.0, 0.0);
                 }
@@ -1749,7 +1952,7 @@ impl Assembler {
             let frame_rot = r.parent.map_or(BodyState::GROUND, |p| states[p]);
             let u = frame_rot.direction_to_ground(r.axis);
             for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
-                let col = nr + self.bundles.len() + 2 * ri + side;
+                let col = nr + self.bundles.len() + self.actuators.len() + 2 * ri + side;
                 // per unit activation: a couple of `strength` N·m
                 let t = scale(sign * r.strength, u);
                 for k in 0..3 {

@@ -1488,6 +1488,7 @@ mod tests {
             coordinate: Vec::new(),
             coupler: Vec::new(),
             point_constraint: Vec::new(),
+            actuator: Vec::new(),
             weld_constraint: Vec::new(),
         }
     }

@@ -141,6 +141,33 @@
 //! body_2 = "block"
 //! location_2 = [0.0, 0.0, 0.0]
 //! orientation_2 = [0.0, 0.0, 0.0]
+//!
+//! [[actuator]]                        # OpenSim's CoordinateActuator
+//! name = "elbow_reserve"
+//! kind = "coordinate"
+//! coordinate = "r_elbow_flex"
+//! optimal_force = 10.0                # N·m (or N) per unit control
+//! min_control = -1.0                  # default -inf, as OpenSim's actuators
+//! max_control = 1.0                   # default inf
+//!
+//! [[actuator]]                        # OpenSim's TorqueActuator
+//! name = "shoulder_torque"
+//! kind = "torque"
+//! body_a = "r_humerus"                # the couple +T acts on body_a
+//! body_b = "ground"                   # and −T on body_b (default ground)
+//! axis = [0.0, 0.0, 1.0]              # unit after normalizing
+//! torque_is_global = true             # axis in ground (true) or body_a
+//! optimal_force = 10.0
+//!
+//! [[actuator]]                        # OpenSim's PointActuator
+//! name = "push"
+//! kind = "point"
+//! body = "r_ulna_radius_hand"
+//! point = [0.0, -0.2, 0.0]            # m, in body (or ground when point_is_global)
+//! point_is_global = false
+//! direction = [1.0, 0.0, 0.0]         # in body (or ground when force_is_global)
+//! force_is_global = false
+//! optimal_force = 50.0                # N per unit control
 //! ```
 //!
 //! A constraint's force is an unknown of the equations of motion (see
@@ -1115,6 +1142,99 @@ pub struct ModelFile {
     /// `[[weld_constraint]]`.
     #[serde(default)]
     pub weld_constraint: Vec<WeldConstraintSpec>,
+    /// `[[actuator]]`.
+    #[serde(default)]
+    pub actuator: Vec<ActuatorSpec>,
+}
+
+/// The kind of an `[[actuator]]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ActuatorKind {
+    /// OpenSim's `CoordinateActuator`: a generalized force
+    /// `a · optimal_force` (N·m or N) on `coordinate`.
+    Coordinate,
+    /// OpenSim's `TorqueActuator`: the couple `a · optimal_force · axis`
+    /// (N·m) on `body_a`, its opposite on `body_b`.
+    Torque,
+    /// OpenSim's `PointActuator`: the force `a · optimal_force · direction`
+    /// (N) on `body` at `point`.
+    Point,
+}
+
+/// `[[actuator]]`: an actuator of OpenSim's SO, one column of the
+/// equations of motion whose control `a` (dimensionless) is bounded to
+/// `[min_control, max_control]` and enters `Σ a²` as a muscle's
+/// activation; its force or torque is `a · optimal_force`. The fields a
+/// kind does not use must be absent.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    /// Unique name among the actuators and bundles.
+    pub name: Spanned<String>,
+    /// `coordinate`, `torque` or `point`.
+    pub kind: Spanned<ActuatorKind>,
+    /// N·m or N per unit control, > 0 (default 1, as OpenSim).
+    #[serde(default)]
+    pub optimal_force: Option<Spanned<f64>>,
+    /// Lower control bound (default −∞, as OpenSim's actuators).
+    #[serde(default)]
+    pub min_control: Option<Spanned<f64>>,
+    /// Upper control bound (default +∞), `>= min_control`.
+    #[serde(default)]
+    pub max_control: Option<Spanned<f64>>,
+    /// `coordinate`: the coordinate it drives.
+    #[serde(default)]
+    pub coordinate: Option<Spanned<String>>,
+    /// `torque`: the body the couple acts on.
+    #[serde(default)]
+    pub body_a: Option<Spanned<String>>,
+    /// `torque`: the body the opposite couple acts on (default `ground`).
+    #[serde(default)]
+    pub body_b: Option<Spanned<String>>,
+    /// `torque`: the axis (normalized here; default `[0, 0, 1]`).
+    #[serde(default)]
+    pub axis: Option<Spanned<[f64; 3]>>,
+    /// `torque`: `axis` in ground (default true) or in `body_a`'s frame.
+    #[serde(default)]
+    pub torque_is_global: Option<bool>,
+    /// `point`: the body the force acts on.
+    #[serde(default)]
+    pub body: Option<Spanned<String>>,
+    /// `point`: the point of application, m (default the origin).
+    #[serde(default)]
+    pub point: Option<Spanned<[f64; 3]>>,
+    /// `point`: `point` in ground (true) or in `body`'s frame (default).
+    #[serde(default)]
+    pub point_is_global: Option<bool>,
+    /// `point`: the force's direction (normalized here; default `[1, 0, 0]`).
+    #[serde(default)]
+    pub direction: Option<Spanned<[f64; 3]>>,
+    /// `point`: `direction` in ground (true) or in `body`'s frame (default).
+    #[serde(default)]
+    pub force_is_global: Option<bool>,
+    /// Where it came from.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+impl ActuatorSpec {
+    /// `optimal_force`, 1 by default.
+    pub fn optimal_force(&self) -> f64 {
+        self.optimal_force.as_ref().map_or(1.0, |v| *v.get_ref())
+    }
+
+    /// `[min_control, max_control]`, `±∞` by default.
+    pub fn control_bounds(&self) -> (f64, f64) {
+        (
+            self.min_control
+                .as_ref()
+                .map_or(f64::NEG_INFINITY, |v| *v.get_ref()),
+            self.max_control
+                .as_ref()
+                .map_or(f64::INFINITY, |v| *v.get_ref()),
+        )
+    }
 }
 
 /// A model file that could not be read: where and why (see [`FileError`]).
@@ -1272,6 +1392,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     coordinate_specs(ck, m)?;
     constraints(ck, m, &names)?;
     muscles(ck, m, &names)?;
+    actuators(ck, m, &names)?;
     contacts(ck, m, &names)?;
     glenoid(ck, m, &names)?;
     if let Some(c) = &m.criterion {
@@ -1752,6 +1873,115 @@ fn constraints(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(),
             ));
         }
         *i += 1;
+    }
+    Ok(())
+}
+
+/// `[[actuator]]`: unique names (among the actuators and the bundles),
+/// the fields of its kind and no other, known bodies, a positive finite
+/// optimal force, `min_control <= max_control` (not NaN, not both the same
+/// infinity), finite non-zero axis and direction, finite point.
+fn actuators(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
+    let mut seen: BTreeMap<&str, ()> = m
+        .muscle
+        .iter()
+        .flat_map(|mu| &mu.bundle)
+        .map(|b| (b.name.get_ref().as_str(), ()))
+        .collect();
+    for (i, a) in m.actuator.iter().enumerate() {
+        let at = |f: &str| format!("actuator[{i}].{f}");
+        let n = a.name.get_ref().as_str();
+        if seen.insert(n, ()).is_some() {
+            return Err(ck.err(
+                a.name.span(),
+                at("name"),
+                format!("duplicate name `{n}` (actuators and bundles share the columns' names)"),
+            ));
+        }
+        let f = a.optimal_force();
+        if !(f.is_finite() && f > 0.0) {
+            let span = a.optimal_force.as_ref().map_or(a.name.span(), |v| v.span());
+            return Err(ck.err(
+                span,
+                at("optimal_force"),
+                format!("expected a positive finite number, got {f}"),
+            ));
+        }
+        let (lo, hi) = a.control_bounds();
+        if lo.is_nan() || hi.is_nan() || lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+            return Err(ck.err(
+                a.name.span(),
+                at("min_control"),
+                format!("expected min_control <= max_control, got [{lo}, {hi}]"),
+            ));
+        }
+        let kind = *a.kind.get_ref();
+        let uses = |field: &str| match kind {
+            ActuatorKind::Coordinate => field == "coordinate",
+            ActuatorKind::Torque => {
+                ["body_a", "body_b", "axis", "torque_is_global"].contains(&field)
+            }
+            ActuatorKind::Point => [
+                "body",
+                "point",
+                "point_is_global",
+                "direction",
+                "force_is_global",
+            ]
+            .contains(&field),
+        };
+        for (field, given) in [
+            ("coordinate", a.coordinate.is_some()),
+            ("body_a", a.body_a.is_some()),
+            ("body_b", a.body_b.is_some()),
+            ("axis", a.axis.is_some()),
+            ("torque_is_global", a.torque_is_global.is_some()),
+            ("body", a.body.is_some()),
+            ("point", a.point.is_some()),
+            ("point_is_global", a.point_is_global.is_some()),
+            ("direction", a.direction.is_some()),
+            ("force_is_global", a.force_is_global.is_some()),
+        ] {
+            if given && !uses(field) {
+                return Err(ck.err(
+                    a.kind.span(),
+                    at(field),
+                    format!("`{field}` is not a field of a {kind:?} actuator"),
+                ));
+            }
+        }
+        let required = match kind {
+            ActuatorKind::Coordinate => ("coordinate", a.coordinate.as_ref()),
+            ActuatorKind::Torque => ("body_a", a.body_a.as_ref()),
+            ActuatorKind::Point => ("body", a.body.as_ref()),
+        };
+        let Some(name) = required.1 else {
+            return Err(ck.err(
+                a.name.span(),
+                at(required.0),
+                format!("a {kind:?} actuator needs `{}`", required.0),
+            ));
+        };
+        if kind != ActuatorKind::Coordinate {
+            names.body_ref(ck, name, at(required.0))?;
+        }
+        if let Some(b) = &a.body_b {
+            names.body_ref(ck, b, at("body_b"))?;
+        }
+        for (field, v) in [("axis", &a.axis), ("direction", &a.direction)] {
+            if let Some(v) = v {
+                let x = v.get_ref();
+                let norm = x.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if !(norm.is_finite() && norm > 0.0) {
+                    return Err(ck.err(v.span(), at(field), "expected a finite non-zero vector"));
+                }
+            }
+        }
+        if let Some(p) = &a.point {
+            if !p.get_ref().iter().all(|c| c.is_finite()) {
+                return Err(ck.err(p.span(), at("point"), "expected three finite numbers"));
+            }
+        }
     }
     Ok(())
 }

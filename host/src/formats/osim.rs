@@ -40,11 +40,11 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape,
-    Joint, JointKind, MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity,
-    ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
-    PointConstraintSpec, ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WeldConstraintSpec,
-    WrapMethod, WrapObject, WrapObjectKind,
+    ActiveRange, ActuatorKind, ActuatorSpec, Body, CoordinateSpec, CouplerSpec, CriterionKind,
+    CriterionSpec, DeGrooteShape, Joint, JointKind, MillardActive, MillardFiber, MillardShape,
+    MillardTendon, MillardVelocity, ModelFile, ModelHeader, MovingPoint, Muscle, Num,
+    PathPointSpec, PathWrapSpec, PointConstraintSpec, ScapulothoracicSpec, ThelenShape,
+    TransformAxisSpec, WeldConstraintSpec, WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -342,6 +342,134 @@ pub struct OsimMuscle {
     pub line: usize,
 }
 
+/// What an [`OsimActuator`] drives, with OpenSim's properties (bodies by
+/// name; vectors as written, not normalized).
+#[derive(Clone, Debug, PartialEq)]
+pub enum OsimActuation {
+    /// `CoordinateActuator`: a generalized force on `coordinate`.
+    Coordinate {
+        /// The coordinate's name.
+        coordinate: String,
+    },
+    /// `TorqueActuator`: `+T` on `body_a`, `−T` on `body_b`.
+    Torque {
+        /// `bodyA`.
+        body_a: String,
+        /// `bodyB` (`ground` when empty, as OpenSim).
+        body_b: String,
+        /// `axis` (default `[0, 0, 1]`).
+        axis: [f64; 3],
+        /// `torque_is_global` (default true): axis in ground, else in
+        /// `body_a`.
+        torque_is_global: bool,
+    },
+    /// `PointActuator`: a force on `body` at `point`.
+    Point {
+        /// `body`.
+        body: String,
+        /// `point`, m (default origin).
+        point: [f64; 3],
+        /// `point_is_global` (default false).
+        point_is_global: bool,
+        /// `direction` (default `[1, 0, 0]`).
+        direction: [f64; 3],
+        /// `force_is_global` (default false).
+        force_is_global: bool,
+    },
+}
+
+/// An OpenSim actuator of a `ForceSet` (the model's or an actuator file's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimActuator {
+    /// Its name.
+    pub name: String,
+    /// What it drives.
+    pub actuation: OsimActuation,
+    /// `optimal_force` (default 1), N·m or N per unit control.
+    pub optimal_force: f64,
+    /// `[min_control, max_control]` (default `[−∞, +∞]`).
+    pub controls: [f64; 2],
+    /// The file it was read from.
+    pub file: String,
+    /// Line in that file.
+    pub line: usize,
+}
+
+/// The actuator classes read from a `ForceSet`.
+const ACTUATORS: [&str; 3] = ["CoordinateActuator", "TorqueActuator", "PointActuator"];
+
+/// An actuator of class [`ACTUATORS`] from its element `f`.
+fn read_actuator(r: &Reader, f: Node) -> Result<OsimActuator, FileError> {
+    let what = Reader::what(f);
+    let name = r.name(f)?;
+    let body = |tag: &str, default: Option<&str>| -> Result<String, FileError> {
+        match r.child(f, tag).map(Reader::text) {
+            Some(t) if !t.is_empty() => Ok(socket_name(t).to_string()),
+            _ => default
+                .map(str::to_string)
+                .ok_or_else(|| r.err(f, format!("{what}/{tag}"), "missing body")),
+        }
+    };
+    let actuation = match f.tag_name().name() {
+        "CoordinateActuator" => OsimActuation::Coordinate {
+            coordinate: match r.child(f, "coordinate").map(Reader::text) {
+                Some(t) if !t.is_empty() => t.to_string(),
+                _ => return Err(r.err(f, format!("{what}/coordinate"), "missing coordinate")),
+            },
+        },
+        "TorqueActuator" => OsimActuation::Torque {
+            body_a: body("bodyA", None)?,
+            body_b: body("bodyB", Some("ground"))?,
+            axis: r.fixed_or(f, "axis", [0.0, 0.0, 1.0])?,
+            torque_is_global: flag_or(r, f, "torque_is_global", true)?,
+        },
+        _ => OsimActuation::Point {
+            body: body("body", None)?,
+            point: r.fixed_or(f, "point", [0.0; 3])?,
+            point_is_global: flag_or(r, f, "point_is_global", false)?,
+            direction: r.fixed_or(f, "direction", [1.0, 0.0, 0.0])?,
+            force_is_global: flag_or(r, f, "force_is_global", false)?,
+        },
+    };
+    let control = |tag: &str, default: f64| -> Result<f64, FileError> {
+        match r.child(f, tag) {
+            None => Ok(default),
+            Some(n) => {
+                let t = Reader::text(n);
+                t.parse::<f64>()
+                    .ok()
+                    .filter(|v| !v.is_nan())
+                    .ok_or_else(|| {
+                        r.err(n, format!("{what}/{tag}"), format!("`{t}` is not a number"))
+                    })
+            }
+        }
+    };
+    let a = OsimActuator {
+        name,
+        actuation,
+        optimal_force: r.scalar_or(f, "optimal_force", 1.0)?,
+        controls: [
+            control("min_control", f64::NEG_INFINITY)?,
+            control("max_control", f64::INFINITY)?,
+        ],
+        file: r.file.to_string(),
+        line: r.line(f),
+    };
+    if !(a.optimal_force > 0.0) {
+        return Err(r.err(f, format!("{what}/optimal_force"), "must be positive"));
+    }
+    let [lo, hi] = a.controls;
+    if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+        return Err(r.err(
+            f,
+            format!("{what}/min_control"),
+            format!("[min_control, max_control] = [{lo}, {hi}] must have min <= max"),
+        ));
+    }
+    Ok(a)
+}
+
 /// An OpenSim model, as read.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OsimModel {
@@ -363,6 +491,9 @@ pub struct OsimModel {
     pub point_constraints: Vec<OsimPointConstraint>,
     /// Enforced weld constraints in file order.
     pub weld_constraints: Vec<OsimWeldConstraint>,
+    /// `CoordinateActuator`, `TorqueActuator` and `PointActuator` forces
+    /// in file order.
+    pub actuators: Vec<OsimActuator>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -773,6 +904,7 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
         couplers: Vec::new(),
         point_constraints: Vec::new(),
         weld_constraints: Vec::new(),
+        actuators: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -796,17 +928,25 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
             "ForceSet" => {
                 let mut others = 0;
                 for f in r.objects(part) {
-                    if !MUSCLES.contains(&f.tag_name().name()) {
+                    let class = f.tag_name().name();
+                    let applies = r
+                        .child(f, "appliesForce")
+                        .is_none_or(|n| Reader::text(n) != "false");
+                    if !MUSCLES.contains(&class) {
                         if skeleton_only {
                             others += 1;
+                        } else if !applies {
+                            out.ignored
+                                .push(format!("{} (appliesForce false)", Reader::what(f)));
+                        } else if ACTUATORS.contains(&class) {
+                            if let Some(a) = r.tolerate(read_actuator(&r, f))? {
+                                out.actuators.push(a);
+                            }
                         } else {
                             r.unsupported(f, "force");
                         }
                         continue;
                     }
-                    let applies = r
-                        .child(f, "appliesForce")
-                        .is_none_or(|n| Reader::text(n) != "false");
                     if !applies {
                         out.ignored
                             .push(format!("{} (appliesForce false)", Reader::what(f)));
@@ -1979,6 +2119,10 @@ pub fn to_model_file(
     for c in &osim.weld_constraints {
         weld_constraint.extend(keep(import.weld_constraint(c), &mut problems));
     }
+    let mut actuator = Vec::new();
+    for a in &osim.actuators {
+        actuator.extend(keep(import.actuator(a), &mut problems));
+    }
     if !problems.is_empty() {
         return Err(one_report(file, problems));
     }
@@ -2004,6 +2148,7 @@ pub fn to_model_file(
         coupler,
         point_constraint,
         weld_constraint,
+        actuator,
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,
@@ -2426,6 +2571,99 @@ impl<'o> Import<'o> {
             location_2: Num::Plain(location_2),
             source: self.src(&what),
         })
+    }
+
+    /// A direction `d` of `body`'s frame in the frame of the body it is
+    /// merged into.
+    fn placed_direction(&self, body: &str, d: [f64; 3]) -> [f64; 3] {
+        match self.place.get(body).and_then(|p| p.rotation) {
+            Some(r) => mat_vec(&r, d),
+            None => d,
+        }
+    }
+
+    /// An actuator on the kept bodies: a body-fixed point or direction of
+    /// a merged body moved into the body it is merged into; global ones
+    /// kept.
+    fn actuator(&self, a: &OsimActuator) -> Result<ActuatorSpec, FileError> {
+        let what = format!("actuator `{}`", a.name);
+        let err = |field: &str, message: String| FileError {
+            file: a.file.clone(),
+            line: a.line,
+            field: format!("{what}/{field}"),
+            message,
+        };
+        let placed = |body: &str, x: [f64; 3]| {
+            self.placed(body, x, a.line, &what)
+                .map_err(|e| err("body", e.message))
+        };
+        let mut spec = ActuatorSpec {
+            name: sp(a.name.clone()),
+            kind: sp(ActuatorKind::Coordinate),
+            optimal_force: Some(sp(a.optimal_force)),
+            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
+            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
+            coordinate: None,
+            body_a: None,
+            body_b: None,
+            axis: None,
+            torque_is_global: None,
+            body: None,
+            point: None,
+            point_is_global: None,
+            direction: None,
+            force_is_global: None,
+            source: Some(format!("OpenSim {what} ({}, line {})", a.file, a.line)),
+        };
+        match &a.actuation {
+            OsimActuation::Coordinate { coordinate } => {
+                spec.coordinate = Some(sp(coordinate.clone()));
+            }
+            OsimActuation::Torque {
+                body_a,
+                body_b,
+                axis,
+                torque_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Torque);
+                let (ta, _) = placed(body_a, [0.0; 3])?;
+                let (tb, _) = placed(body_b, [0.0; 3])?;
+                if ta == tb {
+                    return Err(err(
+                        "bodyB",
+                        format!("`{body_a}` and `{body_b}` are one rigid body here (welded): the couples cancel"),
+                    ));
+                }
+                spec.axis = Some(sp(if *torque_is_global {
+                    *axis
+                } else {
+                    self.placed_direction(body_a, *axis)
+                }));
+                spec.body_a = Some(sp(ta));
+                spec.body_b = Some(sp(tb));
+                spec.torque_is_global = Some(*torque_is_global);
+            }
+            OsimActuation::Point {
+                body,
+                point,
+                point_is_global,
+                direction,
+                force_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Point);
+                let (tb, p) = placed(body, *point)?;
+                spec.point = Some(sp(if *point_is_global { *point } else { p }));
+                spec.direction = Some(sp(if *force_is_global {
+                    *direction
+                } else {
+                    self.placed_direction(body, *direction)
+                }));
+                spec.body = Some(sp(tb));
+                spec.point_is_global = Some(*point_is_global);
+                spec.force_is_global = Some(*force_is_global);
+            }
+        }
+        Ok(spec)
     }
 
     /// A weld constraint, its frames on the kept bodies.

@@ -1,0 +1,368 @@
+//! `[[actuator]]` columns (issue #17 item 2) against analytic equations: a
+//! pendulum without muscles whose one actuator must carry its inverse
+//! dynamics moment `(I_z + m l²) θ̈ + m g l sin θ` alone (a
+//! CoordinateActuator, a TorqueActuator about the hinge axis, a
+//! PointActuator at the rod's tip), the control bounds, and OpenSim's
+//! actuator classes read from a `.osim` ForceSet.
+
+use wmido::biomech::assembly::Assembler;
+use wmido::formats::model::{parse_model, ModelFile};
+use wmido::formats::osim::{parse_osim, to_model_file};
+use wmido_core::{Criterion, FrameResult, Marcher, Method, Model, Settings, SolveStatus};
+
+/// A rod on a hinge about z at (0, 1, 0), its COM 0.4 m below.
+const PENDULUM: &str = r#"
+[model]
+name = "pendulum"
+gravity = [0.0, -9.81, 0.0]
+
+[[body]]
+name = "rod"
+mass = 2.0
+com = [0.0, -0.4, 0.0]
+inertia = [0.05, 0.03, 0.07]
+
+[[joint]]
+name = "pivot"
+kind = "hinge"
+parent = "ground"
+child = "rod"
+parent_location = [0.0, 1.0, 0.0]
+child_location = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+coordinates = ["theta"]
+"#;
+
+const M: f64 = 2.0;
+const L: f64 = 0.4;
+const IZ: f64 = 0.07;
+const G: f64 = 9.81;
+
+/// The pendulum's inverse-dynamics moment about z, N·m.
+fn moment(th: f64, thdd: f64) -> f64 {
+    (IZ + M * L * L) * thdd + M * G * L * th.sin()
+}
+
+fn pendulum(actuators: &str) -> ModelFile {
+    parse_model(&format!("{PENDULUM}\n{actuators}"), "pendulum.toml").unwrap()
+}
+
+/// SO (Σ a²) of one frame `(θ, θ̇, θ̈)` of `model`: status and controls.
+fn solve(model: &ModelFile, th: f64, thd: f64, thdd: f64) -> (SolveStatus, Vec<f64>) {
+    let asm = Assembler::new(model, Default::default()).unwrap();
+    let frame = asm.frame(&[th], &[thd], &[thdd]).unwrap();
+    let dims = asm.dims();
+    let bundles = asm.bundles();
+    let volume: Vec<f64> = bundles.iter().map(|b| b.1).collect();
+    let pcsa: Vec<f64> = bundles.iter().map(|b| b.2).collect();
+    let weight = vec![1.0; dims.bundles];
+    let (lower, upper) = asm.activation_bounds();
+    let model = Model {
+        dims,
+        volume: &volume,
+        pcsa: &pcsa,
+        weight: &weight,
+        nonnegative: &[],
+        gh: None,
+    };
+    let method = Method::so();
+    let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
+    let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+    let mut m = Marcher::new(
+        model,
+        Criterion::SumSquares,
+        method,
+        Settings::default(),
+        1,
+        &mut ws,
+        &mut idx,
+    )
+    .unwrap()
+    .with_activation_bounds(&lower, &upper)
+    .unwrap();
+    let mut out = None;
+    let mut sink = |r: &FrameResult<'_>| out = Some((r.status, r.activations.to_vec()));
+    let f = wmido::pipeline::prepare::Problem::frame(0.0, &frame);
+    m.push(&f, &mut sink).unwrap();
+    m.finish(&mut sink);
+    out.unwrap()
+}
+
+const POSES: [(f64, f64, f64); 3] = [(0.3, 1.2, -2.0), (-1.1, -0.4, 3.5), (2.0, 0.0, 0.0)];
+
+#[test]
+fn a_coordinate_actuator_carries_the_inverse_dynamics_moment() {
+    let model = pendulum(
+        r#"
+[[actuator]]
+name = "drive"
+kind = "coordinate"
+coordinate = "theta"
+optimal_force = 5.0
+"#,
+    );
+    for (th, thd, thdd) in POSES {
+        let (status, a) = solve(&model, th, thd, thdd);
+        assert_eq!(status, SolveStatus::Solved);
+        let want = moment(th, thdd);
+        assert!(
+            (a[0] * 5.0 - want).abs() < 1e-6 * want.abs().max(1.0),
+            "{a:?}·5 vs {want}"
+        );
+    }
+}
+
+#[test]
+fn a_torque_actuator_carries_the_moment_about_its_axis() {
+    // global axis −z on the rod: the control is minus the moment; in the
+    // rod's frame (torque_is_global false) the same, the hinge's axis is z
+    // in both frames
+    for global in [true, false] {
+        let model = pendulum(&format!(
+            r#"
+[[actuator]]
+name = "motor"
+kind = "torque"
+body_a = "rod"
+axis = [0.0, 0.0, -2.0]
+torque_is_global = {global}
+optimal_force = 4.0
+"#
+        ));
+        for (th, thd, thdd) in POSES {
+            let (status, a) = solve(&model, th, thd, thdd);
+            assert_eq!(status, SolveStatus::Solved);
+            let want = -moment(th, thdd);
+            assert!(
+                (a[0] * 4.0 - want).abs() < 1e-6 * want.abs().max(1.0),
+                "{a:?}·4 vs {want}"
+            );
+        }
+    }
+    // ground as body_a, the rod as body_b: the couple on the rod is −T
+    let model = pendulum(
+        r#"
+[[actuator]]
+name = "motor"
+kind = "torque"
+body_a = "ground"
+body_b = "rod"
+optimal_force = 4.0
+"#,
+    );
+    let (th, _, thdd) = POSES[0];
+    let (_, a) = solve(&model, th, 0.0, thdd);
+    assert!((a[0] * 4.0 + moment(th, thdd)).abs() < 1e-6);
+}
+
+#[test]
+fn a_point_actuator_at_the_tip_carries_the_moment() {
+    // a force along the rod's x at its tip (0, −2l, 0): moment about z of
+    // x̂ × (−2l ŷ)… r × f = (0, −2l, 0) × (F, 0, 0) = (0, 0, 2lF)
+    let model = pendulum(
+        r#"
+[[actuator]]
+name = "push"
+kind = "point"
+body = "rod"
+point = [0.0, -0.8, 0.0]
+direction = [1.0, 0.0, 0.0]
+optimal_force = 10.0
+"#,
+    );
+    for (th, thd, thdd) in POSES {
+        let (status, a) = solve(&model, th, thd, thdd);
+        assert_eq!(status, SolveStatus::Solved);
+        let want = moment(th, thdd) / (2.0 * L);
+        assert!(
+            (a[0] * 10.0 - want).abs() < 1e-6 * want.abs().max(1.0),
+            "{a:?}·10 vs {want}"
+        );
+    }
+    // a ground-fixed horizontal force at the tip's place: moment 2l cos θ F
+    let (th, _, thdd) = POSES[0];
+    let tip = [2.0 * L * th.sin(), 1.0 - 2.0 * L * th.cos(), 0.0];
+    let model = pendulum(&format!(
+        r#"
+[[actuator]]
+name = "push"
+kind = "point"
+body = "rod"
+point = [{}, {}, 0.0]
+point_is_global = true
+direction = [1.0, 0.0, 0.0]
+force_is_global = true
+"#,
+        tip[0], tip[1]
+    ));
+    let (_, a) = solve(&model, th, 0.0, thdd);
+    let want = moment(th, thdd) / (2.0 * L * th.cos());
+    assert!(
+        (a[0] - want).abs() < 1e-6 * want.abs().max(1.0),
+        "{a:?} vs {want}"
+    );
+}
+
+#[test]
+fn two_actuators_share_as_sum_of_squares_and_bounds_hold() {
+    // two coordinate actuators of 1 and 3 N·m: min a1² + a2² s.t. a1 + 3 a2
+    // = τ gives a = τ (1, 3) / 10
+    let two = r#"
+[[actuator]]
+name = "weak"
+kind = "coordinate"
+coordinate = "theta"
+optimal_force = 1.0
+
+[[actuator]]
+name = "strong"
+kind = "coordinate"
+coordinate = "theta"
+optimal_force = 3.0
+"#;
+    let (th, thd, thdd) = POSES[0];
+    let tau = moment(th, thdd);
+    let (_, a) = solve(&pendulum(two), th, thd, thdd);
+    assert!(
+        (a[0] - tau / 10.0).abs() < 1e-6 && (a[1] - 3.0 * tau / 10.0).abs() < 1e-6,
+        "{a:?}"
+    );
+    // the strong one capped at |a| <= 0.1 · |τ|/3: the weak one takes the rest
+    let cap = 0.1 * tau.abs() / 3.0;
+    let bounded = two.replace(
+        "optimal_force = 3.0",
+        &format!(
+            "optimal_force = 3.0\nmin_control = {}\nmax_control = {cap}",
+            -cap
+        ),
+    );
+    let (status, a) = solve(&pendulum(&bounded), th, thd, thdd);
+    assert_eq!(status, SolveStatus::Solved);
+    assert!((a[1].abs() - cap).abs() < 1e-6, "{a:?}");
+    assert!((a[0] + 3.0 * a[1] - tau).abs() < 1e-6, "{a:?}");
+}
+
+#[test]
+fn bad_actuator_tables_are_errors_naming_the_field() {
+    for (table, field) in [
+        (
+            "kind = \"coordinate\"\noptimal_force = 1.0",
+            "actuator[0].coordinate",
+        ),
+        (
+            "kind = \"coordinate\"\ncoordinate = \"theta\"\noptimal_force = -1.0",
+            "actuator[0].optimal_force",
+        ),
+        (
+            "kind = \"coordinate\"\ncoordinate = \"theta\"\nmin_control = 1.0\nmax_control = 0.0",
+            "actuator[0].min_control",
+        ),
+        (
+            "kind = \"coordinate\"\ncoordinate = \"theta\"\nbody = \"rod\"",
+            "actuator[0].body",
+        ),
+        (
+            "kind = \"torque\"\nbody_a = \"nowhere\"",
+            "actuator[0].body_a",
+        ),
+        (
+            "kind = \"point\"\nbody = \"rod\"\ndirection = [0.0, 0.0, 0.0]",
+            "actuator[0].direction",
+        ),
+    ] {
+        let text = format!("{PENDULUM}\n[[actuator]]\nname = \"x\"\n{table}\n");
+        let e = parse_model(&text, "pendulum.toml").unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+        assert!(e.line > 0, "{e}");
+    }
+    let model =
+        pendulum("[[actuator]]\nname = \"x\"\nkind = \"coordinate\"\ncoordinate = \"phi\"\n");
+    let e = Assembler::new(&model, Default::default()).err().unwrap();
+    assert!(
+        e.to_string().contains("phi") && e.to_string().contains("`x`"),
+        "{e}"
+    );
+}
+
+/// A one-body OpenSim model: a rod on a PinJoint about z, with `forces`
+/// in its ForceSet.
+fn osim_pendulum(forces: &str) -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<OpenSimDocument Version="40000">
+<Model name="pendulum">
+<gravity>0 -9.81 0</gravity>
+<BodySet><objects>
+<Body name="rod"><mass>2</mass><mass_center>0 -0.4 0</mass_center><inertia>0.05 0.03 0.07 0 0 0</inertia></Body>
+</objects></BodySet>
+<JointSet><objects>
+<PinJoint name="pivot">
+<socket_parent_frame>ground_offset</socket_parent_frame>
+<socket_child_frame>rod_offset</socket_child_frame>
+<coordinates><Coordinate name="theta"><range>-3 3</range></Coordinate></coordinates>
+<frames>
+<PhysicalOffsetFrame name="ground_offset"><socket_parent>/ground</socket_parent><translation>0 1 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame>
+<PhysicalOffsetFrame name="rod_offset"><socket_parent>/bodyset/rod</socket_parent><translation>0 0 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame>
+</frames>
+</PinJoint>
+</objects></JointSet>
+<ForceSet><objects>
+{forces}
+</objects></ForceSet>
+</Model>
+</OpenSimDocument>
+"#
+    )
+}
+
+#[test]
+fn opensim_actuators_are_read_from_the_force_set() {
+    let text = osim_pendulum(
+        r#"<CoordinateActuator name="drive"><coordinate>theta</coordinate><optimal_force>5</optimal_force><min_control>-Inf</min_control><max_control>Inf</max_control></CoordinateActuator>
+<TorqueActuator name="motor"><bodyA>rod</bodyA><bodyB>ground</bodyB><axis>0 0 1</axis><optimal_force>2</optimal_force><min_control>-1</min_control><max_control>1</max_control></TorqueActuator>
+<PointActuator name="push"><appliesForce>false</appliesForce><body>rod</body></PointActuator>
+<ExpressionBasedCoordinateForce name="spring"><appliesForce>false</appliesForce></ExpressionBasedCoordinateForce>"#,
+    );
+    let o = parse_osim(&text, "pendulum.osim").unwrap();
+    assert_eq!(o.actuators.len(), 2);
+    assert!(o
+        .ignored
+        .iter()
+        .any(|s| s.contains("push") && s.contains("appliesForce false")));
+    assert!(o
+        .ignored
+        .iter()
+        .any(|s| s.contains("spring") && s.contains("appliesForce false")));
+    let model = to_model_file(&o, "pendulum.osim").unwrap();
+    assert_eq!(model.actuator.len(), 2);
+    let asm = Assembler::new(&model, Default::default()).unwrap();
+    let (lo, hi) = asm.activation_bounds();
+    assert_eq!(lo, [f64::NEG_INFINITY, -1.0]);
+    assert_eq!(hi, [f64::INFINITY, 1.0]);
+    // Σ a²: min a1² + a2² s.t. 5 a1 + 2 a2 = τ → a = τ (5, 2) / 29
+    let (th, thd, thdd) = POSES[0];
+    let tau = moment(th, thdd);
+    let (status, a) = solve(&model, th, thd, thdd);
+    assert_eq!(status, SolveStatus::Solved);
+    assert!(
+        (a[0] - 5.0 * tau / 29.0).abs() < 1e-6 && (a[1] - 2.0 * tau / 29.0).abs() < 1e-6,
+        "{a:?}"
+    );
+    // an unsupported force is still refused, by name and line
+    let e = parse_osim(
+        &osim_pendulum("<ExpressionBasedCoordinateForce name=\"spring\"/>"),
+        "p.osim",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("spring") && e.line > 0, "{e}");
+    // a bad actuator is an error naming file, line and element
+    let e = parse_osim(
+        &osim_pendulum("<CoordinateActuator name=\"drive\"><coordinate>theta</coordinate><min_control>2</min_control><max_control>1</max_control></CoordinateActuator>"),
+        "p.osim",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("drive") && e.field.contains("min_control") && e.line > 0,
+        "{e}"
+    );
+}
