@@ -5,6 +5,8 @@
 //! PointActuator at the rod's tip), the control bounds, and OpenSim's
 //! actuator classes read from a `.osim` ForceSet.
 
+mod common;
+
 use wmido::biomech::assembly::Assembler;
 use wmido::formats::model::{parse_model, ModelFile};
 use wmido::formats::osim::{parse_osim, to_model_file};
@@ -365,4 +367,72 @@ fn opensim_actuators_are_read_from_the_force_set() {
         e.to_string().contains("drive") && e.field.contains("min_control") && e.line > 0,
         "{e}"
     );
+}
+
+/// `wmido solve --actuators FILE` on arm26: the file's actuators become
+/// columns of the outputs and are listed in summary.json; a bad file is an
+/// error naming the file, line and element.
+#[test]
+fn cli_adds_an_actuator_file() {
+    let Some(dir) = common::arm26_dir() else {
+        return;
+    };
+    let tmp = std::env::temp_dir().join(format!("wmido-actuators-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref/so_bounds/arm26_actuators.xml");
+    let run = |actuators: &std::path::Path, out: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+            .args(["solve", "--method", "so", "--criterion", "sumsq"])
+            .args([
+                "--muscle-model",
+                "physiological",
+                "--plots",
+                "off",
+                "--quiet",
+            ])
+            .arg("--model")
+            .arg(dir.join("arm26.osim"))
+            .arg("--motion")
+            .arg(dir.join("arm26_InverseKinematics.mot"))
+            .arg("--actuators")
+            .arg(actuators)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let out = tmp.join("ok");
+    let r = run(&file, &out);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(out.join("activations.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "time,TRIlong,TRIlat,TRImed,BIClong,BICshort,BRA,shoulder_reserve,elbow_motor,hand_push"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["infeasible_frames"], 0);
+    assert_eq!(s["actuators"][1]["name"], "elbow_motor");
+    assert_eq!(s["actuators"][1]["kind"], "torque");
+    assert_eq!(s["actuators"][1]["max_control"], 0.03);
+    assert_eq!(s["actuators"][0]["min_control"], serde_json::Value::Null);
+    // an unknown coordinate: file, line, element
+    let bad = tmp.join("bad.xml");
+    let text = std::fs::read_to_string(&file).unwrap().replace(
+        "<coordinate>r_shoulder_elev</coordinate>",
+        "<coordinate>r_knee</coordinate>",
+    );
+    std::fs::write(&bad, text).unwrap();
+    let r = run(&bad, &tmp.join("bad"));
+    assert!(!r.status.success());
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        e.contains("bad.xml")
+            && e.contains(":5")
+            && e.contains("shoulder_reserve")
+            && e.contains("r_knee"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -83,6 +83,7 @@ fn mso_peak(dir: &std::path::Path, frames: usize, plots: bool) -> usize {
         cutoff_hz: Some(6.0),
         derivatives: Default::default(),
         external_loads: None,
+        actuators: None,
     };
     let peak = peak_of(|| {
         let s = run(&opts).unwrap();

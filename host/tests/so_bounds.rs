@@ -13,7 +13,7 @@ use std::path::Path;
 use wmido::biomech::assembly::ForceModel;
 use wmido::formats::model::ModelFile;
 use wmido::formats::motion::read_motion;
-use wmido::formats::osim::{parse_osim, to_model_file};
+use wmido::formats::osim::{actuator_specs, parse_osim, read_actuator_file, to_model_file};
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
 use wmido_core::{Criterion, Method};
@@ -63,7 +63,18 @@ fn at(rows: &[Vec<f64>], c: usize, t: f64) -> Option<f64> {
 /// `tag` run; returns the largest per-column RMS of activation and force.
 fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
     let dir = common::arm26_dir()?;
-    let model = bounded_arm26(&dir, "0.01", None).unwrap();
+    let mut model = bounded_arm26(&dir, "0.01", None).unwrap();
+    let columns = if tag == "actuators" {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/opensim_ref/so_bounds/arm26_actuators.xml");
+        let (actuators, ignored) = read_actuator_file(&file).unwrap();
+        assert_eq!(ignored, ["PointActuator `unused` (appliesForce false)"]);
+        let specs = actuator_specs(&actuators, &model).unwrap();
+        model.actuator.extend(specs);
+        9
+    } else {
+        6
+    };
     let motion = read_motion(&dir.join("arm26_InverseKinematics.mot")).unwrap();
     let options = PrepareOptions {
         cutoff_hz: Some(6.0),
@@ -91,16 +102,30 @@ fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
     }
     marcher.finish(&mut sink);
     assert_eq!(act.len(), p.time.len());
-    let lowest = act.iter().flatten().fold(f64::INFINITY, |m, a| m.min(*a));
+    let lowest = act
+        .iter()
+        .flat_map(|a| &a[..6])
+        .fold(f64::INFINITY, |m, a| m.min(*a));
     eprintln!("{tag}: lowest activation {lowest:.6}");
     assert!(
         lowest >= 0.01 - 1e-9,
         "{tag}: activation {lowest} below 0.01"
     );
+    if tag == "actuators" {
+        // the elbow motor's bound [-0.03, 0.03] holds and is reached
+        let i = p
+            .bundle_names
+            .iter()
+            .position(|b| b == "elbow_motor")
+            .unwrap();
+        let top = act.iter().fold(0.0f64, |m, a| m.max(a[i].abs()));
+        assert!(top <= 0.03 + 1e-9 && top > 0.029, "elbow_motor up to {top}");
+    }
     let (names, ra) = reference(&format!("{tag}_activation.csv"));
     let (fnames, rf) = reference(&format!("{tag}_force.csv"));
     assert_eq!(names, fnames);
-    assert_eq!(names.len(), 6);
+    assert_eq!(names.len(), columns);
+    assert_eq!(p.bundle_names, names);
     let (mut worst_a, mut worst_f) = (0.0f64, 0.0f64);
     for (c, name) in names.iter().enumerate() {
         let i = p.bundle_names.iter().position(|b| b == name).unwrap();
@@ -114,7 +139,7 @@ fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
         }
         assert!(n >= 119, "{name}: {n} common frames");
         let (ea, ef) = ((sa / n as f64).sqrt(), (sf / n as f64).sqrt());
-        eprintln!("{tag} {name}: RMS activation {ea:.2e}, force {ef:.3} N over {n} frames");
+        eprintln!("{tag} {name}: RMS activation {ea:.2e}, force {ef:.3} N (N·m) over {n} frames");
         assert!(ea <= 0.025, "{tag} {name}: activation RMS {ea}");
         assert!(ef <= 4.0, "{tag} {name}: force RMS {ef} N");
         worst_a = worst_a.max(ea);
@@ -131,6 +156,17 @@ fn min_control_floors_ideal_so_as_opensim() {
 #[test]
 fn min_control_floors_physiological_so_as_opensim() {
     check("physiological", ForceModel::Physiological);
+}
+
+/// The bounded model with an actuator file (a CoordinateActuator on the
+/// shoulder, a TorqueActuator about the elbow's axis bounded to ±0.03, a
+/// PointActuator at the hand) as OpenSim's `force_set_files`: muscles and
+/// actuators share `Σ a²` as in OpenSim's SO.
+#[test]
+fn actuators_from_a_file_share_so_as_opensim() {
+    if let Some((a, f)) = check("actuators", ForceModel::Physiological) {
+        eprintln!("worst column RMS: {a:.2e} activation, {f:.3} N");
+    }
 }
 
 #[test]

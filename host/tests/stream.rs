@@ -224,6 +224,7 @@ fn streamed_run_equals_whole_series_run() {
         cutoff_hz: Some(6.0),
         derivatives: Default::default(),
         external_loads: None,
+        actuators: None,
     })
     .unwrap();
     assert_eq!((s.frames, s.windows, s.interrupted), (701, 140, false));

@@ -80,6 +80,13 @@ pub struct Args {
     /// data file is found beside it.
     #[arg(long, value_name = "FILE")]
     external_loads: Option<PathBuf>,
+    /// An OpenSim actuator file (as OpenSim's `force_set_files`: a
+    /// `ForceSet` of CoordinateActuator, TorqueActuator and PointActuator)
+    /// whose actuators are added to the model's: one column each, control
+    /// in [min_control, max_control] (default unbounded), force = control ·
+    /// optimal_force, in Σ a² as a muscle's activation.
+    #[arg(long, value_name = "FILE")]
+    actuators: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -220,6 +227,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         cutoff_hz: a.cutoff_hz.0,
         derivatives: a.derivatives.into(),
         external_loads: a.external_loads,
+        actuators: a.actuators,
     })
 }
 

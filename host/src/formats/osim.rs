@@ -459,6 +459,16 @@ fn read_actuator(r: &Reader, f: Node) -> Result<OsimActuator, FileError> {
     if !(a.optimal_force > 0.0) {
         return Err(r.err(f, format!("{what}/optimal_force"), "must be positive"));
     }
+    let vector = match &a.actuation {
+        OsimActuation::Coordinate { .. } => None,
+        OsimActuation::Torque { axis, .. } => Some(("axis", axis)),
+        OsimActuation::Point { direction, .. } => Some(("direction", direction)),
+    };
+    if let Some((tag, v)) = vector {
+        if v.iter().all(|c| *c == 0.0) {
+            return Err(r.err(f, format!("{what}/{tag}"), "must not be zero"));
+        }
+    }
     let [lo, hi] = a.controls;
     if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
         return Err(r.err(
@@ -1029,6 +1039,190 @@ pub const MUSCLES: &[&str] = &[
     "Schutte1993Muscle_Deprecated",
     "Delp1990Muscle_Deprecated",
 ];
+
+/// An OpenSim actuator file, as OpenSim's tools' `force_set_files`: an
+/// `<OpenSimDocument>` holding a `<ForceSet>` of `CoordinateActuator`,
+/// `TorqueActuator` and `PointActuator` elements. Returns the actuators
+/// and what was ignored (`appliesForce` false).
+///
+/// # Errors
+/// Malformed XML, no `ForceSet`, another force class (all of them named
+/// together), or a bad actuator: each naming the file, line and element.
+pub fn parse_actuator_file(
+    text: &str,
+    file: &str,
+) -> Result<(Vec<OsimActuator>, Vec<String>), FileError> {
+    let doc = Document::parse(text).map_err(|e| FileError {
+        file: file.to_string(),
+        line: e.pos().row as usize,
+        field: "XML".into(),
+        message: e.to_string(),
+    })?;
+    let r = Reader {
+        file,
+        doc: &doc,
+        found: Default::default(),
+    };
+    let root = doc.root_element();
+    let set = if root.tag_name().name() == "ForceSet" {
+        root
+    } else if root.tag_name().name() == "OpenSimDocument" {
+        r.need(root, "ForceSet")?
+    } else {
+        return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
+    };
+    let (mut actuators, mut ignored) = (Vec::new(), Vec::new());
+    for f in r.objects(set) {
+        let applies = r
+            .child(f, "appliesForce")
+            .is_none_or(|n| Reader::text(n) != "false");
+        if !applies {
+            ignored.push(format!("{} (appliesForce false)", Reader::what(f)));
+        } else if ACTUATORS.contains(&f.tag_name().name()) {
+            if let Some(a) = r.tolerate(read_actuator(&r, f))? {
+                actuators.push(a);
+            }
+        } else {
+            r.unsupported(f, "force");
+        }
+    }
+    match r.report() {
+        Some(e) => Err(e),
+        None => Ok((actuators, ignored)),
+    }
+}
+
+/// Reads an actuator file ([`parse_actuator_file`]).
+///
+/// # Errors
+/// As [`parse_actuator_file`], or the file cannot be read.
+pub fn read_actuator_file(path: &Path) -> Result<(Vec<OsimActuator>, Vec<String>), FileError> {
+    let (file, text) = read_text(path, |e| e.to_string())?;
+    parse_actuator_file(&text, &file)
+}
+
+/// `actuators` (from an actuator file) as `[[actuator]]` tables of
+/// `model`: their bodies must be bodies of `model` (or `ground`; a body
+/// welded to its parent is merged into it on import and cannot be named),
+/// their coordinates its coordinates, their names new.
+///
+/// # Errors
+/// An unknown body or coordinate, or a name already used, naming the
+/// actuator file, line and element.
+pub fn actuator_specs(
+    actuators: &[OsimActuator],
+    model: &ModelFile,
+) -> Result<Vec<ActuatorSpec>, FileError> {
+    let bodies: Vec<&str> = model
+        .body
+        .iter()
+        .map(|b| b.name.get_ref().as_str())
+        .collect();
+    let coordinates: Vec<&str> = model
+        .joint
+        .iter()
+        .flat_map(|j| j.coordinates.get_ref())
+        .map(String::as_str)
+        .collect();
+    let mut used: Vec<String> = model
+        .muscle
+        .iter()
+        .flat_map(|m| &m.bundle)
+        .map(|b| b.name.get_ref().clone())
+        .chain(model.actuator.iter().map(|a| a.name.get_ref().clone()))
+        .collect();
+    let mut out = Vec::new();
+    for a in actuators {
+        let class = match a.actuation {
+            OsimActuation::Coordinate { .. } => "CoordinateActuator",
+            OsimActuation::Torque { .. } => "TorqueActuator",
+            OsimActuation::Point { .. } => "PointActuator",
+        };
+        let err = |field: &str, message: String| FileError {
+            file: a.file.clone(),
+            line: a.line,
+            field: format!("{class} `{}`/{field}", a.name),
+            message,
+        };
+        if used.contains(&a.name) {
+            return Err(err(
+                "name",
+                format!("`{}` is already a bundle or actuator of the model", a.name),
+            ));
+        }
+        used.push(a.name.clone());
+        let body = |field: &str, b: &str| {
+            if b == "ground" || bodies.contains(&b) {
+                Ok(sp(b.to_string()))
+            } else {
+                Err(err(
+                    field,
+                    format!("unknown body `{b}` (a body welded to its parent is merged into it on import: name that one)"),
+                ))
+            }
+        };
+        let mut spec = ActuatorSpec {
+            name: sp(a.name.clone()),
+            kind: sp(ActuatorKind::Coordinate),
+            optimal_force: Some(sp(a.optimal_force)),
+            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
+            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
+            coordinate: None,
+            body_a: None,
+            body_b: None,
+            axis: None,
+            torque_is_global: None,
+            body: None,
+            point: None,
+            point_is_global: None,
+            direction: None,
+            force_is_global: None,
+            source: Some(format!(
+                "OpenSim {class} `{}` ({}, line {})",
+                a.name, a.file, a.line
+            )),
+        };
+        match &a.actuation {
+            OsimActuation::Coordinate { coordinate } => {
+                if !coordinates.contains(&coordinate.as_str()) {
+                    return Err(err(
+                        "coordinate",
+                        format!("unknown coordinate `{coordinate}`"),
+                    ));
+                }
+                spec.coordinate = Some(sp(coordinate.clone()));
+            }
+            OsimActuation::Torque {
+                body_a,
+                body_b,
+                axis,
+                torque_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Torque);
+                spec.body_a = Some(body("bodyA", body_a)?);
+                spec.body_b = Some(body("bodyB", body_b)?);
+                spec.axis = Some(sp(*axis));
+                spec.torque_is_global = Some(*torque_is_global);
+            }
+            OsimActuation::Point {
+                body: b,
+                point,
+                point_is_global,
+                direction,
+                force_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Point);
+                spec.body = Some(body("body", b)?);
+                spec.point = Some(sp(*point));
+                spec.point_is_global = Some(*point_is_global);
+                spec.direction = Some(sp(*direction));
+                spec.force_is_global = Some(*force_is_global);
+            }
+        }
+        out.push(spec);
+    }
+    Ok(out)
+}
 
 /// Reads an `.osim` file.
 ///

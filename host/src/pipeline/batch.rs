@@ -365,6 +365,7 @@ mod tests {
                     cutoff_hz: Some(6.0),
                     derivatives: crate::pipeline::smoothing::Derivatives::Differences,
                     external_loads: None,
+                    actuators: None,
                 },
             })
             .collect()

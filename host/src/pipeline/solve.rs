@@ -80,6 +80,9 @@ pub struct SolveOptions {
     /// An OpenSim `ExternalLoads` file whose forces act on the bodies
     /// (`None`: none).
     pub external_loads: Option<PathBuf>,
+    /// An OpenSim actuator file (`force_set_files`) whose actuators are
+    /// added to the model's (`None`: none).
+    pub actuators: Option<PathBuf>,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -137,7 +140,21 @@ pub struct Summary {
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let input = locate(opts.model.as_deref(), opts.motion.as_deref(), false)?;
+    let mut input = locate(opts.model.as_deref(), opts.motion.as_deref(), false)?;
+    if let Some(path) = &opts.actuators {
+        let (actuators, ignored) =
+            crate::formats::osim::read_actuator_file(path).map_err(|e| e.to_string())?;
+        if !opts.quiet {
+            for i in &ignored {
+                eprintln!("{}: ignored {i}", path.display());
+            }
+        }
+        let specs = crate::formats::osim::actuator_specs(&actuators, &input.model)
+            .map_err(|e| e.to_string())?;
+        input.model.actuator.extend(specs);
+        crate::formats::model::validate_model(&input.model, &path.display().to_string())
+            .map_err(|e| e.to_string())?;
+    }
     let options = PrepareOptions {
         reserves: opts.reserves,
         force_model: opts.force_model,
@@ -192,6 +209,21 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
             "{}: --criterion j1 needs J1 weights in the model's [criterion]",
             input.model_name
         ));
+    }
+    if matches!(criterion, Criterion::J1 { .. }) {
+        // J1 is linear in the activations: a control below 0 would lower it
+        if let Some(a) = input
+            .model
+            .actuator
+            .iter()
+            .find(|a| a.control_bounds().0 < 0.0)
+        {
+            return Err(format!(
+                "{}: actuator `{}` may take negative controls, which the J1 criterion (linear in them) would reward; use --criterion sumsq or j2, or min_control >= 0",
+                input.model_name,
+                a.name.get_ref()
+            ));
+        }
     }
     let created = !opts.out.exists();
     std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
@@ -759,7 +791,7 @@ fn progress_bar(frames: usize, quiet: bool) -> indicatif::ProgressBar {
 
 /// `summary.json`: the run's [`Summary`] and the options that shaped it.
 fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serde_json::Value {
-    serde_json::json!({
+    let mut json = serde_json::json!({
         "method": summary.method,
         "criterion": summary.criterion,
         "activation_dynamics": summary.activation_dynamics,
@@ -783,5 +815,26 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,
         "motion": input.motion_name,
-    })
+    });
+    // only with actuators: runs without keep their summary as it was
+    if !input.model.actuator.is_empty() {
+        json["actuators"] = input
+            .model
+            .actuator
+            .iter()
+            .map(|a| {
+                let (lo, hi) = a.control_bounds();
+                serde_json::json!({
+                    "name": a.name.get_ref(),
+                    "kind": format!("{:?}", a.kind.get_ref()).to_lowercase(),
+                    "optimal_force": a.optimal_force(),
+                    "min_control": lo.is_finite().then_some(lo),
+                    "max_control": hi.is_finite().then_some(hi),
+                })
+            })
+            .collect();
+        json["actuators_file"] =
+            serde_json::json!(opts.actuators.as_ref().map(|p| p.display().to_string()));
+    }
+    json
 }
