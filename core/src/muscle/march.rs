@@ -582,3 +582,83 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         self.prev_valid = solved;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::muscle::{Frame, Glenoid, MuscleDims};
+
+    /// `min a1² + a2²` s.t. `10 a1 + 20 a2 = 6` is `a = (0.12, 0.24)`;
+    /// with `a1 >= 0.2` it is `(0.2, 0.2)`, with `a2 <= 0.1` `(0.4, 0.1)`,
+    /// and `a1` may go negative when its bounds allow (`-6 = 10 a1 + 20
+    /// a2`: `(-0.12, -0.24)` only with negative bounds).
+    #[test]
+    fn activation_bounds_hold() {
+        let dims = MuscleDims {
+            reactions: 0,
+            bundles: 2,
+            equations: 1,
+        };
+        let model = Model {
+            dims,
+            volume: &[1e-4, 2e-4],
+            pcsa: &[1e-3, 2e-3],
+            weight: &[1.0, 1.0],
+            nonnegative: &[],
+            gh: None,
+        };
+        let glenoid = Glenoid {
+            normal: [1.0, 0.0, 0.0],
+            directions: [[0.0; 3]; 4],
+        };
+        let inf = f64::INFINITY;
+        for (lower, upper, rhs, want) in [
+            ([0.2, 0.0], [1.0, 1.0], 6.0, [0.2, 0.2]),
+            ([0.0, 0.0], [1.0, 0.1], 6.0, [0.4, 0.1]),
+            ([-inf, -inf], [inf, inf], -6.0, [-0.12, -0.24]),
+        ] {
+            let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
+            let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+            let mut m = Marcher::new(
+                model,
+                Criterion::SumSquares,
+                Method::so(),
+                Settings::default(),
+                1,
+                &mut ws,
+                &mut idx,
+            )
+            .unwrap()
+            .with_activation_bounds(&lower, &upper)
+            .unwrap();
+            let mut got = [f64::NAN; 2];
+            let mut sink = |r: &FrameResult<'_>| got.copy_from_slice(r.activations);
+            let frame = Frame {
+                time: 0.0,
+                eom_mat: &[10.0, 20.0],
+                eom_rhs: &[rhs],
+                active_force: &[100.0, 200.0],
+                passive_force: &[0.0, 0.0],
+                glenoid,
+            };
+            m.push(&frame, &mut sink).unwrap();
+            m.finish(&mut sink);
+            for k in 0..2 {
+                assert!((got[k] - want[k]).abs() < 1e-7, "{got:?} vs {want:?}");
+            }
+        }
+        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
+        let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+        let m = Marcher::new(
+            model,
+            Criterion::SumSquares,
+            Method::so(),
+            Settings::default(),
+            1,
+            &mut ws,
+            &mut idx,
+        )
+        .unwrap();
+        assert!(m.with_activation_bounds(&[0.5, 0.0], &[0.4, 1.0]).is_err());
+    }
+}
