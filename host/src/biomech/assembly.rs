@@ -22,7 +22,14 @@
 //! activation per bundle, in model order. A bundle's column is the wrench
 //! its path applies to every body per unit activation (`F0·f_L·f_V·cos α`
 //! times the unit directions from [`crate::biomech::path`]); its passive force is
-//! known and moves to the right-hand side.
+//! known and moves to the right-hand side. After the bundles, one column
+//! per `[[actuator]]` (control `a` in `[min_control, max_control]`, force
+//! `a · optimal_force`): a CoordinateActuator is a generalized force in
+//! its coordinate's generalized-force row (the coordinate's joint gets the
+//! general reactions, as for a locked or coupled coordinate, whatever its
+//! kind); a TorqueActuator its couple on `body_a` and the opposite on
+//! `body_b`; a PointActuator its force at its point. Then the reserves'
+//! columns ([`Assembler::with_reserves`]).
 
 use std::fmt;
 
@@ -410,7 +417,7 @@ impl Equations<'_> {
     }
 }
 
-/// Per activation column (bundles, then reserves): the active and passive
+/// Per activation column (bundles, actuators, then reserves): the active and passive
 /// force (N per unit activation, N), musculotendon length and speed.
 struct BundleColumns {
     active_force: Vec<f64>,

@@ -18,7 +18,14 @@
 //! `Millard2012EquilibriumMuscle` likewise, with its four curves'
 //! properties and the settings that shape them ([`MillardShape`]),
 //! `DeGrooteFregly2016Muscle` with its settings ([`DeGrooteShape`]); the
-//! other muscle classes of [`MUSCLES`] for their paths.
+//! other muscle classes of [`MUSCLES`] for their paths; a muscle's
+//! `min_control`/`max_control` (default 0 and 1) become its activation
+//! bounds. `CoordinateActuator`, `TorqueActuator` and `PointActuator`
+//! ([`OsimActuator`], optimal force and control bounds, default ±∞) become
+//! `[[actuator]]` tables; an actuator file as OpenSim's `force_set_files`
+//! is read by [`read_actuator_file`] and added by [`actuator_specs`]. A
+//! force with `appliesForce` false, of any class, is listed in
+//! [`OsimModel::ignored`].
 //!
 //! Anything else that could change the mechanics (another joint, force,
 //! path-point or function type, another constraint, a prescribed
