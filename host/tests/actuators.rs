@@ -436,3 +436,48 @@ fn cli_adds_an_actuator_file() {
     );
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+/// A pendulum held still at θ = −0.5 rad by a CoordinateActuator (a
+/// constant negative control, `−m g l sin 0.5 / 5`) with WMIDO and
+/// activation dynamics: the actuator has no rate rows (a muscle's would
+/// let a negative activation only rise), every frame is solved with it.
+#[test]
+fn actuators_hold_negative_controls_under_activation_dynamics() {
+    use wmido::formats::motion::read_motion;
+    use wmido::pipeline::prepare::{prepare, PrepareOptions};
+    let model = pendulum(
+        "[[actuator]]\nname = \"drive\"\nkind = \"coordinate\"\ncoordinate = \"theta\"\noptimal_force = 5.0\n",
+    );
+    let dir = std::env::temp_dir().join(format!("wmido-act-ad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut text = String::from(
+        "still\nversion=1\nnRows=50\nnColumns=2\ninDegrees=no\nendheader\ntime\ttheta\n",
+    );
+    for k in 0..50 {
+        text.push_str(&format!("{}\t-0.5\n", k as f64 * 0.01));
+    }
+    let path = dir.join("still.mot");
+    std::fs::write(&path, text).unwrap();
+    let motion = read_motion(&path).unwrap();
+    let p = prepare(&model, &motion, &PrepareOptions::default()).unwrap();
+    let method = Method::wmido(10, 5, Some(Default::default()));
+    let mut ws = p.workspace(&method);
+    let mut m = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
+    let want = -M * G * L * 0.5f64.sin() / 5.0;
+    let mut n = 0;
+    let mut sink = |r: &FrameResult<'_>| {
+        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
+        assert!(
+            (r.activations[0] - want).abs() < 1e-6,
+            "{:?} vs {want}",
+            r.activations
+        );
+        n += 1;
+    };
+    for t in 0..p.frames.len() {
+        m.push(&p.frame(t), &mut sink).unwrap();
+    }
+    m.finish(&mut sink);
+    assert_eq!(n, 50);
+    let _ = std::fs::remove_dir_all(&dir);
+}

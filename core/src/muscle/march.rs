@@ -194,6 +194,8 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     method: Method,
     /// Per-bundle activation bounds, see [`Marcher::with_activation_bounds`].
     bounds: Option<(&'m [f64], &'m [f64])>,
+    /// Bundle columns without rate rows, see [`Marcher::without_rate_rows`].
+    rate_free: core::ops::Range<usize>,
     /// Window dimensions; `max_frames` is the capacity.
     dims: Dims,
     solver: S,
@@ -312,6 +314,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             criterion,
             method,
             bounds: None,
+            rate_free: 0..0,
             dims,
             solver,
             ring,
@@ -354,6 +357,21 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             return Err(Error::InvalidModel { field: "bounds" });
         }
         self.bounds = Some((lower, upper));
+        Ok(self)
+    }
+
+    /// Leaves the bundle columns `columns` out of the activation dynamics'
+    /// rate rows (actuators' controls, which may be negative and have no
+    /// activation dynamics); every column has them by default. Set before
+    /// the first frame is pushed.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] (`"rate_free"`) for a range past `na`.
+    pub fn without_rate_rows(mut self, columns: core::ops::Range<usize>) -> Result<Self, Error> {
+        if columns.end > self.model.dims.bundles || columns.start > columns.end {
+            return Err(Error::InvalidModel { field: "rate_free" });
+        }
+        self.rate_free = columns;
         Ok(self)
     }
 
@@ -458,6 +476,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             ad,
             use_prev,
             bounds: self.bounds,
+            rate_free: self.rate_free.clone(),
         };
         // without rate rows only the saved frames are solved (below), so
         // only they are built

@@ -57,6 +57,8 @@ pub(crate) struct Recipe<'a, 'm> {
     pub(crate) use_prev: bool,
     /// Per-bundle activation bounds `(lower, upper)`; `[0, 1]` when absent.
     pub(crate) bounds: Option<(&'m [f64], &'m [f64])>,
+    /// Bundle columns without rate rows (actuators' controls).
+    pub(crate) rate_free: core::ops::Range<usize>,
 }
 
 impl WindowBuffers<'_> {
@@ -188,8 +190,14 @@ impl WindowBuffers<'_> {
             (Some(ad), Some(pt)) if i > 0 || recipe.use_prev => {
                 let [up, down] = ad.rate_rows(time - pt);
                 for b in 0..na {
-                    (ce[b], cd[b], cf[b]) = up;
-                    (ce[na + b], cd[na + b], cf[na + b]) = down;
+                    if recipe.rate_free.contains(&b) {
+                        // an inactive row, as without a previous frame
+                        (ce[b], cd[b], cf[b]) = (0.0, 0.0, f64::INFINITY);
+                        (ce[na + b], cd[na + b], cf[na + b]) = (0.0, 0.0, f64::INFINITY);
+                    } else {
+                        (ce[b], cd[b], cf[b]) = up;
+                        (ce[na + b], cd[na + b], cf[na + b]) = down;
+                    }
                 }
             }
             _ => {

@@ -1170,6 +1170,12 @@ impl Assembler {
             .unzip()
     }
 
+    /// The `[[actuator]]` columns among the bundle columns (after the
+    /// muscles', before the reserves').
+    pub fn actuator_columns(&self) -> std::ops::Range<usize> {
+        self.bundles.len()..self.bundles.len() + self.actuators.len()
+    }
+
     /// Number of reserve-actuator columns (the last columns of the bundles).
     pub fn reserve_columns(&self) -> usize {
         2 * self.reserves.len()

@@ -175,6 +175,9 @@ pub struct Problem {
     /// Activation bounds per bundle column `(lower, upper)`
     /// ([`Assembler::activation_bounds`]); `None` when all are `[0, 1]`.
     pub bounds: Option<(Vec<f64>, Vec<f64>)>,
+    /// The actuator columns ([`Assembler::actuator_columns`]): no
+    /// activation dynamics' rate rows.
+    pub actuator_columns: std::ops::Range<usize>,
     /// GH stability, when the model has a glenoid.
     pub gh: Option<GhModel>,
     /// The model's default criterion (Σ a² when it names none).
@@ -234,14 +237,20 @@ impl Problem {
         .map_err(|e| e.to_string())
     }
 
-    /// `m` with this recording's activation bounds, if any.
+    /// `m` with this recording's activation bounds, if any, and its
+    /// actuator columns out of the rate rows.
     fn bounded<'m, 'w, S: WindowSolver>(
         &'m self,
         m: Marcher<'m, 'w, S>,
     ) -> Result<Marcher<'m, 'w, S>, wmido_core::Error> {
-        match &self.bounds {
-            Some((l, u)) => m.with_activation_bounds(l, u),
-            None => Ok(m),
+        let m = match &self.bounds {
+            Some((l, u)) => m.with_activation_bounds(l, u)?,
+            None => m,
+        };
+        if self.actuator_columns.is_empty() {
+            Ok(m)
+        } else {
+            m.without_rate_rows(self.actuator_columns.clone())
         }
     }
 
@@ -1006,6 +1015,7 @@ impl Problem {
             bounds: Some(asm.activation_bounds())
                 .filter(|(l, u)| l.iter().any(|v| *v != 0.0) || u.iter().any(|v| *v != 1.0)),
             gh: asm.gh_model(),
+            actuator_columns: asm.actuator_columns(),
             criterion,
             reserve_columns: asm.reserve_columns(),
             reaction_labels: asm.reaction_labels(),
