@@ -323,7 +323,8 @@ fn opensim_actuators_are_read_from_the_force_set() {
         r#"<CoordinateActuator name="drive"><coordinate>theta</coordinate><optimal_force>5</optimal_force><min_control>-Inf</min_control><max_control>Inf</max_control></CoordinateActuator>
 <TorqueActuator name="motor"><bodyA>rod</bodyA><bodyB>ground</bodyB><axis>0 0 1</axis><optimal_force>2</optimal_force><min_control>-1</min_control><max_control>1</max_control></TorqueActuator>
 <PointActuator name="push"><appliesForce>false</appliesForce><body>rod</body></PointActuator>
-<ExpressionBasedCoordinateForce name="spring"><appliesForce>false</appliesForce></ExpressionBasedCoordinateForce>"#,
+<ExpressionBasedCoordinateForce name="spring"><appliesForce>false</appliesForce></ExpressionBasedCoordinateForce>
+<Thelen2003Muscle name="off"><appliesForce>false</appliesForce></Thelen2003Muscle>"#,
     );
     let o = parse_osim(&text, "pendulum.osim").unwrap();
     assert_eq!(o.actuators.len(), 2);
@@ -335,6 +336,11 @@ fn opensim_actuators_are_read_from_the_force_set() {
         .ignored
         .iter()
         .any(|s| s.contains("spring") && s.contains("appliesForce false")));
+    assert!(o
+        .ignored
+        .iter()
+        .any(|s| s.contains("Thelen2003Muscle `off`") && s.contains("appliesForce false")));
+    assert!(o.muscles.is_empty());
     let model = to_model_file(&o, "pendulum.osim").unwrap();
     assert_eq!(model.actuator.len(), 2);
     let asm = Assembler::new(&model, Default::default()).unwrap();
