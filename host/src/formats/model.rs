@@ -47,6 +47,8 @@
 //! pennation_deg = 15.0
 //! volume = 3.0e-4                     # m³
 //! pcsa = 3.0e-3                       # m²
+//! min_control = 0.0                   # activation bounds (OpenSim's
+//! max_control = 1.0                   # min/max_control), default 0 and 1
 //! points = [
 //!   { body = "ground", position = [0.03, 0.06, 0.0] },
 //!   { body = "humerus", position = [0.02, -0.12, 0.0] },
