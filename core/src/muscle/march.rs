@@ -192,6 +192,10 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     model: Model<'m>,
     criterion: Criterion,
     method: Method,
+    /// Per-bundle activation bounds, see [`Marcher::with_activation_bounds`].
+    bounds: Option<(&'m [f64], &'m [f64])>,
+    /// Bundle columns without rate rows, see [`Marcher::without_rate_rows`].
+    rate_free: core::ops::Range<usize>,
     /// Window dimensions; `max_frames` is the capacity.
     dims: Dims,
     solver: S,
@@ -309,6 +313,8 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             model,
             criterion,
             method,
+            bounds: None,
+            rate_free: 0..0,
             dims,
             solver,
             ring,
@@ -324,6 +330,49 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             obj_scale: None,
             stats: MarchStats::default(),
         }
+    }
+
+    /// Bounds the activations of bundle `b` to `[lower[b], upper[b]]`
+    /// (dimensionless; the default is `[0, 1]` for every bundle): OpenSim's
+    /// `min_control`/`max_control`, or unbounded actuators (`±inf`). Set
+    /// before the first frame is pushed.
+    ///
+    /// # Errors
+    /// [`Error::DataLength`] unless both have `na` entries,
+    /// [`Error::InvalidModel`] (`"bounds"`) for a NaN or `lower > upper`.
+    pub fn with_activation_bounds(
+        mut self,
+        lower: &'m [f64],
+        upper: &'m [f64],
+    ) -> Result<Self, Error> {
+        let na = self.model.dims.bundles;
+        if lower.len() != na || upper.len() != na {
+            return Err(Error::DataLength { field: "bounds" });
+        }
+        if lower
+            .iter()
+            .zip(upper)
+            .any(|(l, u)| l.is_nan() || u.is_nan() || l > u)
+        {
+            return Err(Error::InvalidModel { field: "bounds" });
+        }
+        self.bounds = Some((lower, upper));
+        Ok(self)
+    }
+
+    /// Leaves the bundle columns `columns` out of the activation dynamics'
+    /// rate rows (actuators' controls, which may be negative and have no
+    /// activation dynamics); every column has them by default. Set before
+    /// the first frame is pushed.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] (`"rate_free"`) for a range past `na`.
+    pub fn without_rate_rows(mut self, columns: core::ops::Range<usize>) -> Result<Self, Error> {
+        if columns.end > self.model.dims.bundles || columns.start > columns.end {
+            return Err(Error::InvalidModel { field: "rate_free" });
+        }
+        self.rate_free = columns;
+        Ok(self)
     }
 
     /// Totals so far.
@@ -426,6 +475,8 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             criterion: self.criterion,
             ad,
             use_prev,
+            bounds: self.bounds,
+            rate_free: self.rate_free.clone(),
         };
         // without rate rows only the saved frames are solved (below), so
         // only they are built
@@ -548,5 +599,85 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         self.prev_time = Some(f.time);
         // a failed window's activations do not seed the next one
         self.prev_valid = solved;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::muscle::{Frame, Glenoid, MuscleDims};
+
+    /// `min a1² + a2²` s.t. `10 a1 + 20 a2 = 6` is `a = (0.12, 0.24)`;
+    /// with `a1 >= 0.2` it is `(0.2, 0.2)`, with `a2 <= 0.1` `(0.4, 0.1)`,
+    /// and `a1` may go negative when its bounds allow (`-6 = 10 a1 + 20
+    /// a2`: `(-0.12, -0.24)` only with negative bounds).
+    #[test]
+    fn activation_bounds_hold() {
+        let dims = MuscleDims {
+            reactions: 0,
+            bundles: 2,
+            equations: 1,
+        };
+        let model = Model {
+            dims,
+            volume: &[1e-4, 2e-4],
+            pcsa: &[1e-3, 2e-3],
+            weight: &[1.0, 1.0],
+            nonnegative: &[],
+            gh: None,
+        };
+        let glenoid = Glenoid {
+            normal: [1.0, 0.0, 0.0],
+            directions: [[0.0; 3]; 4],
+        };
+        let inf = f64::INFINITY;
+        for (lower, upper, rhs, want) in [
+            ([0.2, 0.0], [1.0, 1.0], 6.0, [0.2, 0.2]),
+            ([0.0, 0.0], [1.0, 0.1], 6.0, [0.4, 0.1]),
+            ([-inf, -inf], [inf, inf], -6.0, [-0.12, -0.24]),
+        ] {
+            let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
+            let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+            let mut m = Marcher::new(
+                model,
+                Criterion::SumSquares,
+                Method::so(),
+                Settings::default(),
+                1,
+                &mut ws,
+                &mut idx,
+            )
+            .unwrap()
+            .with_activation_bounds(&lower, &upper)
+            .unwrap();
+            let mut got = [f64::NAN; 2];
+            let mut sink = |r: &FrameResult<'_>| got.copy_from_slice(r.activations);
+            let frame = Frame {
+                time: 0.0,
+                eom_mat: &[10.0, 20.0],
+                eom_rhs: &[rhs],
+                active_force: &[100.0, 200.0],
+                passive_force: &[0.0, 0.0],
+                glenoid,
+            };
+            m.push(&frame, &mut sink).unwrap();
+            m.finish(&mut sink);
+            for k in 0..2 {
+                assert!((got[k] - want[k]).abs() < 1e-7, "{got:?} vs {want:?}");
+            }
+        }
+        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
+        let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+        let m = Marcher::new(
+            model,
+            Criterion::SumSquares,
+            Method::so(),
+            Settings::default(),
+            1,
+            &mut ws,
+            &mut idx,
+        )
+        .unwrap();
+        assert!(m.with_activation_bounds(&[0.5, 0.0], &[0.4, 1.0]).is_err());
     }
 }

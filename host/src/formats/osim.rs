@@ -18,7 +18,14 @@
 //! `Millard2012EquilibriumMuscle` likewise, with its four curves'
 //! properties and the settings that shape them ([`MillardShape`]),
 //! `DeGrooteFregly2016Muscle` with its settings ([`DeGrooteShape`]); the
-//! other muscle classes of [`MUSCLES`] for their paths.
+//! other muscle classes of [`MUSCLES`] for their paths; a muscle's
+//! `min_control`/`max_control` (default 0 and 1) become its activation
+//! bounds. `CoordinateActuator`, `TorqueActuator` and `PointActuator`
+//! ([`OsimActuator`], optimal force and control bounds, default ±∞) become
+//! `[[actuator]]` tables; an actuator file as OpenSim's `force_set_files`
+//! is read by [`read_actuator_file`] and added by [`actuator_specs`]. A
+//! force with `appliesForce` false, of any class, is listed in
+//! [`OsimModel::ignored`].
 //!
 //! Anything else that could change the mechanics (another joint, force,
 //! path-point or function type, another constraint, a prescribed
@@ -40,11 +47,11 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    ActiveRange, Body, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape,
-    Joint, JointKind, MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity,
-    ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
-    PointConstraintSpec, ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WeldConstraintSpec,
-    WrapMethod, WrapObject, WrapObjectKind,
+    ActiveRange, ActuatorKind, ActuatorSpec, Body, CoordinateSpec, CouplerSpec, CriterionKind,
+    CriterionSpec, DeGrooteShape, Joint, JointKind, MillardActive, MillardFiber, MillardShape,
+    MillardTendon, MillardVelocity, ModelFile, ModelHeader, MovingPoint, Muscle, Num,
+    PathPointSpec, PathWrapSpec, PointConstraintSpec, ScapulothoracicSpec, ThelenShape,
+    TransformAxisSpec, WeldConstraintSpec, WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -331,12 +338,153 @@ pub struct OsimMuscle {
     pub millard: Option<MillardShape>,
     /// `DeGrooteFregly2016Muscle`'s settings; `None` for other classes.
     pub degroote: Option<DeGrooteShape>,
+    /// Activation bounds `[min_control, max_control]` (OpenSim's defaults
+    /// for a muscle: 0 and 1).
+    pub controls: [f64; 2],
     /// Path points in order.
     pub points: Vec<OsimPathPoint>,
     /// Path wraps in order.
     pub wraps: Vec<OsimPathWrap>,
     /// Line in the file.
     pub line: usize,
+}
+
+/// What an [`OsimActuator`] drives, with OpenSim's properties (bodies by
+/// name; vectors as written, not normalized).
+#[derive(Clone, Debug, PartialEq)]
+pub enum OsimActuation {
+    /// `CoordinateActuator`: a generalized force on `coordinate`.
+    Coordinate {
+        /// The coordinate's name.
+        coordinate: String,
+    },
+    /// `TorqueActuator`: `+T` on `body_a`, `−T` on `body_b`.
+    Torque {
+        /// `bodyA`.
+        body_a: String,
+        /// `bodyB` (`ground` when empty, as OpenSim).
+        body_b: String,
+        /// `axis` (default `[0, 0, 1]`).
+        axis: [f64; 3],
+        /// `torque_is_global` (default true): axis in ground, else in
+        /// `body_a`.
+        torque_is_global: bool,
+    },
+    /// `PointActuator`: a force on `body` at `point`.
+    Point {
+        /// `body`.
+        body: String,
+        /// `point`, m (default origin).
+        point: [f64; 3],
+        /// `point_is_global` (default false).
+        point_is_global: bool,
+        /// `direction` (default `[1, 0, 0]`).
+        direction: [f64; 3],
+        /// `force_is_global` (default false).
+        force_is_global: bool,
+    },
+}
+
+/// An OpenSim actuator of a `ForceSet` (the model's or an actuator file's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimActuator {
+    /// Its name.
+    pub name: String,
+    /// What it drives.
+    pub actuation: OsimActuation,
+    /// `optimal_force` (default 1), N·m or N per unit control.
+    pub optimal_force: f64,
+    /// `[min_control, max_control]` (default `[−∞, +∞]`).
+    pub controls: [f64; 2],
+    /// The file it was read from.
+    pub file: String,
+    /// Line in that file.
+    pub line: usize,
+}
+
+/// The actuator classes read from a `ForceSet`.
+const ACTUATORS: [&str; 3] = ["CoordinateActuator", "TorqueActuator", "PointActuator"];
+
+/// An actuator of class [`ACTUATORS`] from its element `f`.
+fn read_actuator(r: &Reader, f: Node) -> Result<OsimActuator, FileError> {
+    let what = Reader::what(f);
+    let name = r.name(f)?;
+    let body = |tag: &str, default: Option<&str>| -> Result<String, FileError> {
+        match r.child(f, tag).map(Reader::text) {
+            Some(t) if !t.is_empty() => Ok(socket_name(t).to_string()),
+            _ => default
+                .map(str::to_string)
+                .ok_or_else(|| r.err(f, format!("{what}/{tag}"), "missing body")),
+        }
+    };
+    let actuation = match f.tag_name().name() {
+        "CoordinateActuator" => OsimActuation::Coordinate {
+            coordinate: match r.child(f, "coordinate").map(Reader::text) {
+                Some(t) if !t.is_empty() => t.to_string(),
+                _ => return Err(r.err(f, format!("{what}/coordinate"), "missing coordinate")),
+            },
+        },
+        "TorqueActuator" => OsimActuation::Torque {
+            body_a: body("bodyA", None)?,
+            body_b: body("bodyB", Some("ground"))?,
+            axis: r.fixed_or(f, "axis", [0.0, 0.0, 1.0])?,
+            torque_is_global: flag_or(r, f, "torque_is_global", true)?,
+        },
+        _ => OsimActuation::Point {
+            body: body("body", None)?,
+            point: r.fixed_or(f, "point", [0.0; 3])?,
+            point_is_global: flag_or(r, f, "point_is_global", false)?,
+            direction: r.fixed_or(f, "direction", [1.0, 0.0, 0.0])?,
+            force_is_global: flag_or(r, f, "force_is_global", false)?,
+        },
+    };
+    let control = |tag: &str, default: f64| -> Result<f64, FileError> {
+        match r.child(f, tag) {
+            None => Ok(default),
+            Some(n) => {
+                let t = Reader::text(n);
+                t.parse::<f64>()
+                    .ok()
+                    .filter(|v| !v.is_nan())
+                    .ok_or_else(|| {
+                        r.err(n, format!("{what}/{tag}"), format!("`{t}` is not a number"))
+                    })
+            }
+        }
+    };
+    let a = OsimActuator {
+        name,
+        actuation,
+        optimal_force: r.scalar_or(f, "optimal_force", 1.0)?,
+        controls: [
+            control("min_control", f64::NEG_INFINITY)?,
+            control("max_control", f64::INFINITY)?,
+        ],
+        file: r.file.to_string(),
+        line: r.line(f),
+    };
+    if !(a.optimal_force > 0.0) {
+        return Err(r.err(f, format!("{what}/optimal_force"), "must be positive"));
+    }
+    let vector = match &a.actuation {
+        OsimActuation::Coordinate { .. } => None,
+        OsimActuation::Torque { axis, .. } => Some(("axis", axis)),
+        OsimActuation::Point { direction, .. } => Some(("direction", direction)),
+    };
+    if let Some((tag, v)) = vector {
+        if v.iter().all(|c| *c == 0.0) {
+            return Err(r.err(f, format!("{what}/{tag}"), "must not be zero"));
+        }
+    }
+    let [lo, hi] = a.controls;
+    if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+        return Err(r.err(
+            f,
+            format!("{what}/min_control"),
+            format!("[min_control, max_control] = [{lo}, {hi}] must have min <= max"),
+        ));
+    }
+    Ok(a)
 }
 
 /// An OpenSim model, as read.
@@ -360,6 +508,9 @@ pub struct OsimModel {
     pub point_constraints: Vec<OsimPointConstraint>,
     /// Enforced weld constraints in file order.
     pub weld_constraints: Vec<OsimWeldConstraint>,
+    /// `CoordinateActuator`, `TorqueActuator` and `PointActuator` forces
+    /// in file order.
+    pub actuators: Vec<OsimActuator>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -770,6 +921,7 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
         couplers: Vec::new(),
         point_constraints: Vec::new(),
         weld_constraints: Vec::new(),
+        actuators: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -793,17 +945,25 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
             "ForceSet" => {
                 let mut others = 0;
                 for f in r.objects(part) {
-                    if !MUSCLES.contains(&f.tag_name().name()) {
+                    let class = f.tag_name().name();
+                    let applies = r
+                        .child(f, "appliesForce")
+                        .is_none_or(|n| Reader::text(n) != "false");
+                    if !MUSCLES.contains(&class) {
                         if skeleton_only {
                             others += 1;
+                        } else if !applies {
+                            out.ignored
+                                .push(format!("{} (appliesForce false)", Reader::what(f)));
+                        } else if ACTUATORS.contains(&class) {
+                            if let Some(a) = r.tolerate(read_actuator(&r, f))? {
+                                out.actuators.push(a);
+                            }
                         } else {
                             r.unsupported(f, "force");
                         }
                         continue;
                     }
-                    let applies = r
-                        .child(f, "appliesForce")
-                        .is_none_or(|n| Reader::text(n) != "false");
                     if !applies {
                         out.ignored
                             .push(format!("{} (appliesForce false)", Reader::what(f)));
@@ -886,6 +1046,190 @@ pub const MUSCLES: &[&str] = &[
     "Schutte1993Muscle_Deprecated",
     "Delp1990Muscle_Deprecated",
 ];
+
+/// An OpenSim actuator file, as OpenSim's tools' `force_set_files`: an
+/// `<OpenSimDocument>` holding a `<ForceSet>` of `CoordinateActuator`,
+/// `TorqueActuator` and `PointActuator` elements. Returns the actuators
+/// and what was ignored (`appliesForce` false).
+///
+/// # Errors
+/// Malformed XML, no `ForceSet`, another force class (all of them named
+/// together), or a bad actuator: each naming the file, line and element.
+pub fn parse_actuator_file(
+    text: &str,
+    file: &str,
+) -> Result<(Vec<OsimActuator>, Vec<String>), FileError> {
+    let doc = Document::parse(text).map_err(|e| FileError {
+        file: file.to_string(),
+        line: e.pos().row as usize,
+        field: "XML".into(),
+        message: e.to_string(),
+    })?;
+    let r = Reader {
+        file,
+        doc: &doc,
+        found: Default::default(),
+    };
+    let root = doc.root_element();
+    let set = if root.tag_name().name() == "ForceSet" {
+        root
+    } else if root.tag_name().name() == "OpenSimDocument" {
+        r.need(root, "ForceSet")?
+    } else {
+        return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
+    };
+    let (mut actuators, mut ignored) = (Vec::new(), Vec::new());
+    for f in r.objects(set) {
+        let applies = r
+            .child(f, "appliesForce")
+            .is_none_or(|n| Reader::text(n) != "false");
+        if !applies {
+            ignored.push(format!("{} (appliesForce false)", Reader::what(f)));
+        } else if ACTUATORS.contains(&f.tag_name().name()) {
+            if let Some(a) = r.tolerate(read_actuator(&r, f))? {
+                actuators.push(a);
+            }
+        } else {
+            r.unsupported(f, "force");
+        }
+    }
+    match r.report() {
+        Some(e) => Err(e),
+        None => Ok((actuators, ignored)),
+    }
+}
+
+/// Reads an actuator file ([`parse_actuator_file`]).
+///
+/// # Errors
+/// As [`parse_actuator_file`], or the file cannot be read.
+pub fn read_actuator_file(path: &Path) -> Result<(Vec<OsimActuator>, Vec<String>), FileError> {
+    let (file, text) = read_text(path, |e| e.to_string())?;
+    parse_actuator_file(&text, &file)
+}
+
+/// `actuators` (from an actuator file) as `[[actuator]]` tables of
+/// `model`: their bodies must be bodies of `model` (or `ground`; a body
+/// welded to its parent is merged into it on import and cannot be named),
+/// their coordinates its coordinates, their names new.
+///
+/// # Errors
+/// An unknown body or coordinate, or a name already used, naming the
+/// actuator file, line and element.
+pub fn actuator_specs(
+    actuators: &[OsimActuator],
+    model: &ModelFile,
+) -> Result<Vec<ActuatorSpec>, FileError> {
+    let bodies: Vec<&str> = model
+        .body
+        .iter()
+        .map(|b| b.name.get_ref().as_str())
+        .collect();
+    let coordinates: Vec<&str> = model
+        .joint
+        .iter()
+        .flat_map(|j| j.coordinates.get_ref())
+        .map(String::as_str)
+        .collect();
+    let mut used: Vec<String> = model
+        .muscle
+        .iter()
+        .flat_map(|m| &m.bundle)
+        .map(|b| b.name.get_ref().clone())
+        .chain(model.actuator.iter().map(|a| a.name.get_ref().clone()))
+        .collect();
+    let mut out = Vec::new();
+    for a in actuators {
+        let class = match a.actuation {
+            OsimActuation::Coordinate { .. } => "CoordinateActuator",
+            OsimActuation::Torque { .. } => "TorqueActuator",
+            OsimActuation::Point { .. } => "PointActuator",
+        };
+        let err = |field: &str, message: String| FileError {
+            file: a.file.clone(),
+            line: a.line,
+            field: format!("{class} `{}`/{field}", a.name),
+            message,
+        };
+        if used.contains(&a.name) {
+            return Err(err(
+                "name",
+                format!("`{}` is already a bundle or actuator of the model", a.name),
+            ));
+        }
+        used.push(a.name.clone());
+        let body = |field: &str, b: &str| {
+            if b == "ground" || bodies.contains(&b) {
+                Ok(sp(b.to_string()))
+            } else {
+                Err(err(
+                    field,
+                    format!("unknown body `{b}` (a body welded to its parent is merged into it on import: name that one)"),
+                ))
+            }
+        };
+        let mut spec = ActuatorSpec {
+            name: sp(a.name.clone()),
+            kind: sp(ActuatorKind::Coordinate),
+            optimal_force: Some(sp(a.optimal_force)),
+            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
+            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
+            coordinate: None,
+            body_a: None,
+            body_b: None,
+            axis: None,
+            torque_is_global: None,
+            body: None,
+            point: None,
+            point_is_global: None,
+            direction: None,
+            force_is_global: None,
+            source: Some(format!(
+                "OpenSim {class} `{}` ({}, line {})",
+                a.name, a.file, a.line
+            )),
+        };
+        match &a.actuation {
+            OsimActuation::Coordinate { coordinate } => {
+                if !coordinates.contains(&coordinate.as_str()) {
+                    return Err(err(
+                        "coordinate",
+                        format!("unknown coordinate `{coordinate}`"),
+                    ));
+                }
+                spec.coordinate = Some(sp(coordinate.clone()));
+            }
+            OsimActuation::Torque {
+                body_a,
+                body_b,
+                axis,
+                torque_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Torque);
+                spec.body_a = Some(body("bodyA", body_a)?);
+                spec.body_b = Some(body("bodyB", body_b)?);
+                spec.axis = Some(sp(*axis));
+                spec.torque_is_global = Some(*torque_is_global);
+            }
+            OsimActuation::Point {
+                body: b,
+                point,
+                point_is_global,
+                direction,
+                force_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Point);
+                spec.body = Some(body("body", b)?);
+                spec.point = Some(sp(*point));
+                spec.point_is_global = Some(*point_is_global);
+                spec.direction = Some(sp(*direction));
+                spec.force_is_global = Some(*force_is_global);
+            }
+        }
+        out.push(spec);
+    }
+    Ok(out)
+}
 
 /// Reads an `.osim` file.
 ///
@@ -1789,6 +2133,10 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
         } else {
             None
         },
+        controls: [
+            r.scalar_or(m, "min_control", 0.0)?,
+            r.scalar_or(m, "max_control", 1.0)?,
+        ],
         points,
         wraps,
         line: r.line(m),
@@ -1804,6 +2152,14 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     }
     if !(muscle.tendon_slack_length >= 0.0) {
         return Err(r.err(m, format!("{what}/tendon_slack_length"), "must be >= 0"));
+    }
+    let [lo, hi] = muscle.controls;
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+        return Err(r.err(
+            m,
+            format!("{what}/min_control"),
+            format!("activation bounds [min_control, max_control] = [{lo}, {hi}] must be finite with 0 <= min <= max"),
+        ));
     }
     if !(0.0..std::f64::consts::FRAC_PI_2).contains(&muscle.pennation_angle_at_optimal) {
         return Err(r.err(
@@ -1964,6 +2320,10 @@ pub fn to_model_file(
     for c in &osim.weld_constraints {
         weld_constraint.extend(keep(import.weld_constraint(c), &mut problems));
     }
+    let mut actuator = Vec::new();
+    for a in &osim.actuators {
+        actuator.extend(keep(import.actuator(a), &mut problems));
+    }
     if !problems.is_empty() {
         return Err(one_report(file, problems));
     }
@@ -1989,6 +2349,7 @@ pub fn to_model_file(
         coupler,
         point_constraint,
         weld_constraint,
+        actuator,
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,
@@ -2413,6 +2774,99 @@ impl<'o> Import<'o> {
         })
     }
 
+    /// A direction `d` of `body`'s frame in the frame of the body it is
+    /// merged into.
+    fn placed_direction(&self, body: &str, d: [f64; 3]) -> [f64; 3] {
+        match self.place.get(body).and_then(|p| p.rotation) {
+            Some(r) => mat_vec(&r, d),
+            None => d,
+        }
+    }
+
+    /// An actuator on the kept bodies: a body-fixed point or direction of
+    /// a merged body moved into the body it is merged into; global ones
+    /// kept.
+    fn actuator(&self, a: &OsimActuator) -> Result<ActuatorSpec, FileError> {
+        let what = format!("actuator `{}`", a.name);
+        let err = |field: &str, message: String| FileError {
+            file: a.file.clone(),
+            line: a.line,
+            field: format!("{what}/{field}"),
+            message,
+        };
+        let placed = |body: &str, x: [f64; 3]| {
+            self.placed(body, x, a.line, &what)
+                .map_err(|e| err("body", e.message))
+        };
+        let mut spec = ActuatorSpec {
+            name: sp(a.name.clone()),
+            kind: sp(ActuatorKind::Coordinate),
+            optimal_force: Some(sp(a.optimal_force)),
+            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
+            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
+            coordinate: None,
+            body_a: None,
+            body_b: None,
+            axis: None,
+            torque_is_global: None,
+            body: None,
+            point: None,
+            point_is_global: None,
+            direction: None,
+            force_is_global: None,
+            source: Some(format!("OpenSim {what} ({}, line {})", a.file, a.line)),
+        };
+        match &a.actuation {
+            OsimActuation::Coordinate { coordinate } => {
+                spec.coordinate = Some(sp(coordinate.clone()));
+            }
+            OsimActuation::Torque {
+                body_a,
+                body_b,
+                axis,
+                torque_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Torque);
+                let (ta, _) = placed(body_a, [0.0; 3])?;
+                let (tb, _) = placed(body_b, [0.0; 3])?;
+                if ta == tb {
+                    return Err(err(
+                        "bodyB",
+                        format!("`{body_a}` and `{body_b}` are one rigid body here (welded): the couples cancel"),
+                    ));
+                }
+                spec.axis = Some(sp(if *torque_is_global {
+                    *axis
+                } else {
+                    self.placed_direction(body_a, *axis)
+                }));
+                spec.body_a = Some(sp(ta));
+                spec.body_b = Some(sp(tb));
+                spec.torque_is_global = Some(*torque_is_global);
+            }
+            OsimActuation::Point {
+                body,
+                point,
+                point_is_global,
+                direction,
+                force_is_global,
+            } => {
+                spec.kind = sp(ActuatorKind::Point);
+                let (tb, p) = placed(body, *point)?;
+                spec.point = Some(sp(if *point_is_global { *point } else { p }));
+                spec.direction = Some(sp(if *force_is_global {
+                    *direction
+                } else {
+                    self.placed_direction(body, *direction)
+                }));
+                spec.body = Some(sp(tb));
+                spec.point_is_global = Some(*point_is_global);
+                spec.force_is_global = Some(*force_is_global);
+            }
+        }
+        Ok(spec)
+    }
+
     /// A weld constraint, its frames on the kept bodies.
     fn weld_constraint(&self, c: &OsimWeldConstraint) -> Result<WeldConstraintSpec, FileError> {
         let what = format!("WeldConstraint `{}`", c.name);
@@ -2615,6 +3069,8 @@ impl<'o> Import<'o> {
                 millard: m.millard,
                 degroote: m.degroote,
                 opensim_muscle: (!modelled).then(|| sp(m.class.clone())),
+                min_control: (m.controls[0] != 0.0).then(|| sp(m.controls[0])),
+                max_control: (m.controls[1] != 1.0).then(|| sp(m.controls[1])),
                 source: self.src(&what),
             }],
             source: None,

@@ -8,7 +8,7 @@
 use std::fmt;
 
 use wmido_core::{
-    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings,
+    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, WindowSolver,
 };
 
 use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
@@ -172,6 +172,12 @@ pub struct Problem {
     pub weight: Vec<f64>,
     /// Contact forces that must be `>= 0`.
     pub nonnegative: Vec<usize>,
+    /// Activation bounds per bundle column `(lower, upper)`
+    /// ([`Assembler::activation_bounds`]); `None` when all are `[0, 1]`.
+    pub bounds: Option<(Vec<f64>, Vec<f64>)>,
+    /// The actuator columns ([`Assembler::actuator_columns`]): no
+    /// activation dynamics' rate rows.
+    pub actuator_columns: std::ops::Range<usize>,
     /// GH stability, when the model has a glenoid.
     pub gh: Option<GhModel>,
     /// The model's default criterion (Σ a² when it names none).
@@ -227,7 +233,25 @@ impl Problem {
             &mut ws.reals,
             &mut ws.indices,
         )
+        .and_then(|m| self.bounded(m))
         .map_err(|e| e.to_string())
+    }
+
+    /// `m` with this recording's activation bounds, if any, and its
+    /// actuator columns out of the rate rows.
+    fn bounded<'m, 'w, S: WindowSolver>(
+        &'m self,
+        m: Marcher<'m, 'w, S>,
+    ) -> Result<Marcher<'m, 'w, S>, wmido_core::Error> {
+        let m = match &self.bounds {
+            Some((l, u)) => m.with_activation_bounds(l, u)?,
+            None => m,
+        };
+        if self.actuator_columns.is_empty() {
+            Ok(m)
+        } else {
+            m.without_rate_rows(self.actuator_columns.clone())
+        }
     }
 
     /// A marcher over this recording like [`Problem::marcher`] that solves
@@ -249,6 +273,7 @@ impl Problem {
         );
         let solver = ClarabelWindows::new(1e-8);
         Marcher::with_solver(self.model(), criterion, method, k, solver, ws)
+            .and_then(|m| self.bounded(m))
             .map_err(|e| e.to_string())
     }
 
@@ -987,7 +1012,10 @@ impl Problem {
                 })
                 .collect(),
             nonnegative: asm.nonnegative(),
+            bounds: Some(asm.activation_bounds())
+                .filter(|(l, u)| l.iter().any(|v| *v != 0.0) || u.iter().any(|v| *v != 1.0)),
             gh: asm.gh_model(),
+            actuator_columns: asm.actuator_columns(),
             criterion,
             reserve_columns: asm.reserve_columns(),
             reaction_labels: asm.reaction_labels(),
