@@ -130,28 +130,7 @@ fn arm26(data: &Path) -> Arm26 {
     let o = read_osim(&path).expect("arm26 reads");
     let model = to_model_file(&o, &path.display().to_string()).expect("arm26 converts");
     let asm = Assembler::new(&model, Default::default()).unwrap();
-    let coords = Table::read(&reference_dir("arm26").join("coordinates.csv"));
-    check_model_hash(&coords, &path);
-    let sk = asm.skeleton();
-    assert_eq!(sk.n_q(), coords.columns.len() - 1, "{:?}", coords.columns);
-    // wmido's coordinate j is the reference's column map[j]
-    let map: Vec<usize> = sk
-        .coordinate_names()
-        .iter()
-        .map(|n| {
-            coords
-                .columns
-                .iter()
-                .position(|c| c == n)
-                .unwrap_or_else(|| panic!("coordinate {n} not in the references"))
-        })
-        .collect();
-    let q = (0..coords.rows.len())
-        .map(|r| {
-            assert_eq!(coords.rows[r][0], r.to_string(), "frames in order");
-            map.iter().map(|&c| coords.num(r, c)).collect()
-        })
-        .collect();
+    let q = reference_frames("arm26", &path, asm.skeleton());
     Arm26 { model, asm, q }
 }
 
@@ -366,17 +345,12 @@ fn arm26_muscle_lengths_and_moment_arms_match_opensim() {
     assert!(wrapped_frames >= 20, "{wrapped_frames}");
 }
 
-/// A model read as a skeleton (its forces and non-coupler constraints are
-/// not read) and the reference coordinates of every frame, in the
-/// skeleton's order.
-fn skeleton_and_frames(data: &Path, model: &str, file: &str) -> (Skeleton, Vec<Vec<f64>>) {
-    let path = data.join(file);
-    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{model} reads: {e}"));
-    let m = to_model_file(&o, &path.display().to_string())
-        .unwrap_or_else(|e| panic!("{model} converts: {e}"));
-    let sk = Skeleton::new(&m).unwrap_or_else(|e| panic!("{model}: {e}"));
+/// The reference coordinates of every frame of `model` (its
+/// coordinates.csv, whose header must name the model file at `path`), in
+/// the order of `sk`'s coordinates.
+fn reference_frames(model: &str, path: &Path, sk: &Skeleton) -> Vec<Vec<f64>> {
     let coords = Table::read(&reference_dir(model).join("coordinates.csv"));
-    check_model_hash(&coords, &path);
+    check_model_hash(&coords, path);
     assert_eq!(sk.n_q(), coords.columns.len() - 1, "{:?}", coords.columns);
     let map: Vec<usize> = sk
         .coordinate_names()
@@ -389,12 +363,27 @@ fn skeleton_and_frames(data: &Path, model: &str, file: &str) -> (Skeleton, Vec<V
                 .unwrap_or_else(|| panic!("coordinate {n} not in the references"))
         })
         .collect();
-    let q = (0..coords.rows.len())
+    (0..coords.rows.len())
         .map(|r| {
             assert_eq!(coords.rows[r][0], r.to_string(), "frames in order");
             map.iter().map(|&c| coords.num(r, c)).collect()
         })
-        .collect();
+        .collect()
+}
+
+/// A model read as its skeleton and paths (its other forces are not read).
+fn imported(data: &Path, model: &str, file: &str) -> ModelFile {
+    let path = data.join(file);
+    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{model} reads: {e}"));
+    to_model_file(&o, &path.display().to_string())
+        .unwrap_or_else(|e| panic!("{model} converts: {e}"))
+}
+
+/// A model's skeleton and the reference coordinates of every frame, in
+/// the skeleton's order.
+fn skeleton_and_frames(data: &Path, model: &str, file: &str) -> (Skeleton, Vec<Vec<f64>>) {
+    let sk = Skeleton::new(&imported(data, model, file)).unwrap_or_else(|e| panic!("{model}: {e}"));
+    let q = reference_frames(model, &data.join(file), &sk);
     (sk, q)
 }
 
@@ -742,12 +731,9 @@ fn check_paths(model: &str, file: &str) -> (usize, f64, f64) {
     let Some(data) = data() else {
         return (0, 0.0, 0.0);
     };
-    let path = data.join(file);
-    let o = read_osim_skeleton(&path).unwrap_or_else(|e| panic!("{model} reads: {e}"));
-    let m = to_model_file(&o, &path.display().to_string())
-        .unwrap_or_else(|e| panic!("{model} converts: {e}"));
-    let asm = Assembler::new(&m, Default::default()).unwrap_or_else(|e| panic!("{model}: {e}"));
-    let (_, q) = skeleton_and_frames(&data, model, file);
+    let asm = Assembler::new(&imported(&data, model, file), Default::default())
+        .unwrap_or_else(|e| panic!("{model}: {e}"));
+    let q = reference_frames(model, &data.join(file), asm.skeleton());
     let table = Table::read(&reference_dir(model).join("muscles.csv"));
     let names: Vec<String> = asm.bundles().into_iter().map(|(n, _, _)| n).collect();
     let sk = asm.skeleton();
@@ -1009,10 +995,8 @@ fn rajagopal_moment_arms_match_opensim() {
     let Some(data) = data() else { return };
     let file = "rajagopal/Rajagopal2016.osim";
     let path = data.join(file);
-    let o = read_osim_skeleton(&path).unwrap();
-    let m = to_model_file(&o, &path.display().to_string()).unwrap();
-    let asm = Assembler::new(&m, Default::default()).unwrap();
-    let (_, q) = skeleton_and_frames(&data, "rajagopal", file);
+    let asm = Assembler::new(&imported(&data, "rajagopal", file), Default::default()).unwrap();
+    let q = reference_frames("rajagopal", &path, asm.skeleton());
     let table = Table::read(&reference_dir("rajagopal").join("moment_arms.csv"));
     check_model_hash(&table, &path);
     let muscles: Vec<String> = asm.bundles().into_iter().map(|(n, _, _)| n).collect();

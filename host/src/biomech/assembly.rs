@@ -457,6 +457,10 @@ pub struct AssembledFrame {
     /// arm hanging. When the model has a glenoid, a body distal to it and
     /// non-zero gravity.
     pub elevation_deg: Option<f64>,
+    /// Per point or weld constraint (in [`Assembler::constraint_names`]'s
+    /// order): how far the frame is from it, `[distance of its points (m),
+    /// angle between its frames (rad, 0 for a point constraint)]`.
+    pub constraint_gaps: Vec<[f64; 2]>,
 }
 
 /// A model ready to turn coordinates into equations of motion.
@@ -1235,11 +1239,6 @@ impl Assembler {
         labels
     }
 
-    /// Whether the model has point or weld constraints.
-    pub fn has_constraints(&self) -> bool {
-        !self.constraints.is_empty()
-    }
-
     /// The point and weld constraints' velocity errors at the bodies'
     /// `states` (ground axes): per point constraint the velocity of its
     /// second point less that of its first (3, m/s), per weld that of its
@@ -1263,15 +1262,18 @@ impl Assembler {
         out
     }
 
-    /// How far coordinates `q` are from satisfying each point and weld
-    /// constraint: `(name, distance between its points or frame origins
-    /// (m), angle between a weld's frames (rad, 0 for a point
-    /// constraint))`. wmido does not assemble a motion (OpenSim's analyses
-    /// move the coordinates onto the constraints first): the equations of
-    /// motion hold the constraint forces where the bodies are.
+    /// The point and weld constraints' names, in their columns' order.
+    pub fn constraint_names(&self) -> impl Iterator<Item = &str> {
+        self.constraints.iter().map(|c| c.name.as_str())
+    }
+
+    /// How far coordinates `q` are from each point or weld constraint:
+    /// `(name, distance of its points (m), angle between its frames (rad,
+    /// 0 for a point constraint))` ([`AssembledFrame::constraint_gaps`]
+    /// gives the same for an assembled frame).
     ///
     /// # Errors
-    /// From the kinematics (bad coordinates).
+    /// As [`Skeleton::state`].
     pub fn constraint_gaps(&self, q: &[f64]) -> Result<Vec<(String, f64, f64)>, KinematicsError> {
         if self.constraints.is_empty() {
             return Ok(Vec::new());
@@ -1279,7 +1281,15 @@ impl Assembler {
         let zero = vec![0.0; q.len()];
         let states = self.skeleton.state(q, &zero, &zero)?;
         Ok(self
-            .constraints
+            .constraint_names()
+            .zip(self.gaps(&states))
+            .map(|(n, [d, angle])| (n.to_string(), d, angle))
+            .collect())
+    }
+
+    /// Per point or weld constraint, `[distance, angle]` at `states`.
+    fn gaps(&self, states: &[BodyState]) -> Vec<[f64; 2]> {
+        self.constraints
             .iter()
             .map(|c| {
                 let state = |side: usize| c.bodies[side].map_or(BodyState::GROUND, |i| states[i]);
@@ -1292,9 +1302,9 @@ impl Assembler {
                     .map(|k| (0..3).map(|i| r1[i][k] * r2[i][k]).sum::<f64>())
                     .sum();
                 let angle = ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
-                (c.name.clone(), d, if c.weld { angle } else { 0.0 })
+                [d, if c.weld { angle } else { 0.0 }]
             })
-            .collect())
+            .collect()
     }
 
     /// Indices in `λ` of the contact normal forces (must be `>= 0`).
@@ -1491,6 +1501,7 @@ impl Assembler {
             speeds: columns.speeds,
             glenoid: self.glenoid_axes(&states),
             elevation_deg: self.elevation_deg(&states),
+            constraint_gaps: self.gaps(&states),
         })
     }
 

@@ -1140,11 +1140,7 @@ pub fn actuator_specs(
         .collect();
     let mut out = Vec::new();
     for a in actuators {
-        let class = match a.actuation {
-            OsimActuation::Coordinate { .. } => "CoordinateActuator",
-            OsimActuation::Torque { .. } => "TorqueActuator",
-            OsimActuation::Point { .. } => "PointActuator",
-        };
+        let class = actuator_class(&a.actuation);
         let err = |field: &str, message: String| FileError {
             file: a.file.clone(),
             line: a.line,
@@ -1158,77 +1154,121 @@ pub fn actuator_specs(
             ));
         }
         used.push(a.name.clone());
-        let body = |field: &str, b: &str| {
-            if b == "ground" || bodies.contains(&b) {
-                Ok(sp(b.to_string()))
-            } else {
-                Err(err(
-                    field,
-                    format!("unknown body `{b}` (a body welded to its parent is merged into it on import: name that one)"),
-                ))
-            }
-        };
-        let mut spec = ActuatorSpec {
-            name: sp(a.name.clone()),
-            kind: sp(ActuatorKind::Coordinate),
-            optimal_force: Some(sp(a.optimal_force)),
-            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
-            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
-            coordinate: None,
-            body_a: None,
-            body_b: None,
-            axis: None,
-            torque_is_global: None,
-            body: None,
-            point: None,
-            point_is_global: None,
-            direction: None,
-            force_is_global: None,
-            source: Some(format!(
-                "OpenSim {class} `{}` ({}, line {})",
-                a.name, a.file, a.line
-            )),
-        };
-        match &a.actuation {
-            OsimActuation::Coordinate { coordinate } => {
-                if !coordinates.contains(&coordinate.as_str()) {
-                    return Err(err(
-                        "coordinate",
-                        format!("unknown coordinate `{coordinate}`"),
-                    ));
-                }
-                spec.coordinate = Some(sp(coordinate.clone()));
-            }
-            OsimActuation::Torque {
-                body_a,
-                body_b,
-                axis,
-                torque_is_global,
-            } => {
-                spec.kind = sp(ActuatorKind::Torque);
-                spec.body_a = Some(body("bodyA", body_a)?);
-                spec.body_b = Some(body("bodyB", body_b)?);
-                spec.axis = Some(sp(*axis));
-                spec.torque_is_global = Some(*torque_is_global);
-            }
-            OsimActuation::Point {
-                body: b,
-                point,
-                point_is_global,
-                direction,
-                force_is_global,
-            } => {
-                spec.kind = sp(ActuatorKind::Point);
-                spec.body = Some(body("body", b)?);
-                spec.point = Some(sp(*point));
-                spec.point_is_global = Some(*point_is_global);
-                spec.direction = Some(sp(*direction));
-                spec.force_is_global = Some(*force_is_global);
+        if let OsimActuation::Coordinate { coordinate } = &a.actuation {
+            if !coordinates.contains(&coordinate.as_str()) {
+                return Err(err(
+                    "coordinate",
+                    format!("unknown coordinate `{coordinate}`"),
+                ));
             }
         }
+        // bodies as named (a body welded to its parent has no place here),
+        // points and directions as given
+        let spec = actuator_spec(
+            a,
+            |field, b, x| {
+                if b == "ground" || bodies.contains(&b) {
+                    Ok((b.to_string(), x))
+                } else {
+                    Err(err(
+                        field,
+                        format!("unknown body `{b}` (a body welded to its parent is merged into it on import: name that one)"),
+                    ))
+                }
+            },
+            |_, d| d,
+        )?;
         out.push(spec);
     }
     Ok(out)
+}
+
+/// The OpenSim class of an actuation.
+fn actuator_class(a: &OsimActuation) -> &'static str {
+    match a {
+        OsimActuation::Coordinate { .. } => "CoordinateActuator",
+        OsimActuation::Torque { .. } => "TorqueActuator",
+        OsimActuation::Point { .. } => "PointActuator",
+    }
+}
+
+/// `a` as an `[[actuator]]` table: its bodies and body-fixed points where
+/// `place(field, body, point)` puts them (the body they are on, the point
+/// there), its body-fixed directions turned by `turn(body, direction)`;
+/// global points and directions as given. What the model file and an
+/// actuator file share; each says where bodies are.
+fn actuator_spec(
+    a: &OsimActuator,
+    place: impl Fn(&str, &str, [f64; 3]) -> Result<(String, [f64; 3]), FileError>,
+    turn: impl Fn(&str, [f64; 3]) -> [f64; 3],
+) -> Result<ActuatorSpec, FileError> {
+    let mut spec = ActuatorSpec {
+        name: sp(a.name.clone()),
+        kind: sp(ActuatorKind::Coordinate),
+        optimal_force: Some(sp(a.optimal_force)),
+        min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
+        max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
+        coordinate: None,
+        body_a: None,
+        body_b: None,
+        axis: None,
+        torque_is_global: None,
+        body: None,
+        point: None,
+        point_is_global: None,
+        direction: None,
+        force_is_global: None,
+        source: Some(format!(
+            "OpenSim {} `{}` ({}, line {})",
+            actuator_class(&a.actuation),
+            a.name,
+            a.file,
+            a.line
+        )),
+    };
+    match &a.actuation {
+        OsimActuation::Coordinate { coordinate } => {
+            spec.coordinate = Some(sp(coordinate.clone()));
+        }
+        OsimActuation::Torque {
+            body_a,
+            body_b,
+            axis,
+            torque_is_global,
+        } => {
+            spec.kind = sp(ActuatorKind::Torque);
+            let (ta, _) = place("bodyA", body_a, [0.0; 3])?;
+            let (tb, _) = place("bodyB", body_b, [0.0; 3])?;
+            spec.axis = Some(sp(if *torque_is_global {
+                *axis
+            } else {
+                turn(body_a, *axis)
+            }));
+            spec.body_a = Some(sp(ta));
+            spec.body_b = Some(sp(tb));
+            spec.torque_is_global = Some(*torque_is_global);
+        }
+        OsimActuation::Point {
+            body,
+            point,
+            point_is_global,
+            direction,
+            force_is_global,
+        } => {
+            spec.kind = sp(ActuatorKind::Point);
+            let (tb, p) = place("body", body, *point)?;
+            spec.point = Some(sp(if *point_is_global { *point } else { p }));
+            spec.direction = Some(sp(if *force_is_global {
+                *direction
+            } else {
+                turn(body, *direction)
+            }));
+            spec.body = Some(sp(tb));
+            spec.point_is_global = Some(*point_is_global);
+            spec.force_is_global = Some(*force_is_global);
+        }
+    }
+    Ok(spec)
 }
 
 /// Reads an `.osim` file.
@@ -2794,74 +2834,23 @@ impl<'o> Import<'o> {
             field: format!("{what}/{field}"),
             message,
         };
-        let placed = |body: &str, x: [f64; 3]| {
-            self.placed(body, x, a.line, &what)
-                .map_err(|e| err("body", e.message))
-        };
-        let mut spec = ActuatorSpec {
-            name: sp(a.name.clone()),
-            kind: sp(ActuatorKind::Coordinate),
-            optimal_force: Some(sp(a.optimal_force)),
-            min_control: a.controls[0].is_finite().then(|| sp(a.controls[0])),
-            max_control: a.controls[1].is_finite().then(|| sp(a.controls[1])),
-            coordinate: None,
-            body_a: None,
-            body_b: None,
-            axis: None,
-            torque_is_global: None,
-            body: None,
-            point: None,
-            point_is_global: None,
-            direction: None,
-            force_is_global: None,
-            source: Some(format!("OpenSim {what} ({}, line {})", a.file, a.line)),
-        };
-        match &a.actuation {
-            OsimActuation::Coordinate { coordinate } => {
-                spec.coordinate = Some(sp(coordinate.clone()));
-            }
-            OsimActuation::Torque {
-                body_a,
-                body_b,
-                axis,
-                torque_is_global,
-            } => {
-                spec.kind = sp(ActuatorKind::Torque);
-                let (ta, _) = placed(body_a, [0.0; 3])?;
-                let (tb, _) = placed(body_b, [0.0; 3])?;
-                if ta == tb {
-                    return Err(err(
-                        "bodyB",
-                        format!("`{body_a}` and `{body_b}` are one rigid body here (welded): the couples cancel"),
-                    ));
-                }
-                spec.axis = Some(sp(if *torque_is_global {
-                    *axis
-                } else {
-                    self.placed_direction(body_a, *axis)
-                }));
-                spec.body_a = Some(sp(ta));
-                spec.body_b = Some(sp(tb));
-                spec.torque_is_global = Some(*torque_is_global);
-            }
-            OsimActuation::Point {
-                body,
-                point,
-                point_is_global,
-                direction,
-                force_is_global,
-            } => {
-                spec.kind = sp(ActuatorKind::Point);
-                let (tb, p) = placed(body, *point)?;
-                spec.point = Some(sp(if *point_is_global { *point } else { p }));
-                spec.direction = Some(sp(if *force_is_global {
-                    *direction
-                } else {
-                    self.placed_direction(body, *direction)
-                }));
-                spec.body = Some(sp(tb));
-                spec.point_is_global = Some(*point_is_global);
-                spec.force_is_global = Some(*force_is_global);
+        let spec = actuator_spec(
+            a,
+            |_, body, x| {
+                self.placed(body, x, a.line, &what)
+                    .map_err(|e| err("body", e.message))
+            },
+            |body, d| self.placed_direction(body, d),
+        )?;
+        if let (Some(ta), Some(tb)) = (&spec.body_a, &spec.body_b) {
+            if ta.get_ref() == tb.get_ref() {
+                let OsimActuation::Torque { body_a, body_b, .. } = &a.actuation else {
+                    unreachable!("only a torque actuator has two bodies")
+                };
+                return Err(err(
+                    "bodyB",
+                    format!("`{body_a}` and `{body_b}` are one rigid body here (welded): the couples cancel"),
+                ));
             }
         }
         Ok(spec)

@@ -42,56 +42,18 @@ pub fn lengths_and_moment_arms(
     lengths: &mut [f64],
     arms: &mut [f64],
 ) -> Result<(), String> {
-    if asm.has_constraints() || !asm.skeleton().couplers().is_empty() {
-        return coupled_lengths_and_moment_arms(asm, q, lengths, arms);
-    }
-    let sk = asm.skeleton();
-    let n_q = sk.n_q();
-    let zero = vec![0.0; n_q];
-    // the path at rest, then its lengthening speed at q̇ = e_j: −∂l/∂q_j
-    // (a moving point's motion on its body included)
-    let states = sk.state(q, &zero, &zero).map_err(|e| e.to_string())?;
-    for (b, length) in lengths.iter_mut().enumerate() {
-        *length = asm
-            .bundle_path(&states, q, &zero, b)
-            .map_err(|e| format!("muscle {b}: {e:?}"))?
-            .length;
-    }
-    let mut unit = zero.clone();
-    for j in 0..n_q {
-        unit[j] = 1.0;
-        let moving = sk.state(q, &unit, &zero).map_err(|e| e.to_string())?;
-        for b in 0..lengths.len() {
-            let path = asm
-                .bundle_path(&moving, q, &unit, b)
-                .map_err(|e| format!("muscle {b}: {e:?}"))?;
-            arms[b * n_q + j] = -path.speed;
-        }
-        unit[j] = 0.0;
-    }
-    Ok(())
-}
-
-/// Singular values below this, relative to the largest, count as zero in
-/// the constraints' velocity Jacobian (Simbody's `projectU` drops a
-/// constraint at `m · √ε` in its QTZ factorization, `m` the equations).
-fn rank_tolerance(equations: usize) -> f64 {
-    equations as f64 * f64::EPSILON.sqrt()
-}
-
-/// [`lengths_and_moment_arms`] with the constraints: `r_j = cᵀ f` (see
-/// the module docs).
-fn coupled_lengths_and_moment_arms(
-    asm: &Assembler,
-    q: &[f64],
-    lengths: &mut [f64],
-    arms: &mut [f64],
-) -> Result<(), String> {
     // every speed free, a locked coordinate at its lock (its default), so
-    // that f has a locked coordinate's component too
+    // that f has a locked coordinate's component too (OpenSim unlocks the
+    // coordinate whose moment arm it takes)
     let locked = asm.skeleton();
-    let sk = locked.unlocked();
     let info = locked.coordinate_info();
+    let unlocked;
+    let sk = if info.iter().any(|i| i.locked) {
+        unlocked = locked.unlocked();
+        &unlocked
+    } else {
+        locked
+    };
     let q: Vec<f64> = q
         .iter()
         .zip(info)
@@ -106,8 +68,9 @@ fn coupled_lengths_and_moment_arms(
             .map_err(|e| format!("muscle {b}: {e:?}"))?
             .length;
     }
-    // f (n_q × n_b, in `arms` order transposed) and the point and weld
-    // constraints' velocity Jacobian, column by column
+    // f (n_q × n_b, in `arms` order transposed): minus the lengthening
+    // speed at u = e_k; and the point and weld constraints' velocity
+    // Jacobian, column by column
     let mut f = vec![0.0; n_q * n_b];
     let mut rates: Vec<Vec<f64>> = Vec::with_capacity(n_q);
     let mut unit = zero.clone();
@@ -124,6 +87,15 @@ fn coupled_lengths_and_moment_arms(
         unit[k] = 0.0;
     }
     let m_c = rates.first().map_or(0, Vec::len);
+    if m_c == 0 && sk.couplers().is_empty() {
+        // nothing couples the speeds (locks alone leave e_j as it is)
+        for j in 0..n_q {
+            for b in 0..n_b {
+                arms[b * n_q + j] = f[j * n_b + b];
+            }
+        }
+        return Ok(());
+    }
     for j in 0..n_q {
         // G: the locks but j's, the couplers, the point and weld constraints
         let mut rows: Vec<Vec<f64>> = Vec::new();
@@ -145,18 +117,16 @@ fn coupled_lengths_and_moment_arms(
         }
         let mut c = nalgebra::DVector::<f64>::zeros(n_q);
         c[j] = 1.0;
-        if !rows.is_empty() {
-            let g = nalgebra::DMatrix::from_fn(rows.len(), n_q, |r, k| rows[r][k]);
-            let svd = g.svd(false, true);
-            let v_t = svd.v_t.expect("asked for V");
-            let largest = svd.singular_values.max();
-            let tol = largest * rank_tolerance(rows.len());
-            for (r, &sigma) in svd.singular_values.iter().enumerate() {
-                if sigma > tol {
-                    let v = v_t.row(r).transpose();
-                    let along = v[j];
-                    c -= v * along;
-                }
+        let g = nalgebra::DMatrix::from_fn(rows.len(), n_q, |r, k| rows[r][k]);
+        let svd = g.svd(false, true);
+        let v_t = svd.v_t.expect("asked for V");
+        let largest = svd.singular_values.max();
+        let tol = largest * rank_tolerance(rows.len());
+        for (r, &sigma) in svd.singular_values.iter().enumerate() {
+            if sigma > tol {
+                let v = v_t.row(r).transpose();
+                let along = v[j];
+                c -= v * along;
             }
         }
         let cj = c[j];
@@ -169,6 +139,13 @@ fn coupled_lengths_and_moment_arms(
         }
     }
     Ok(())
+}
+
+/// Singular values below this, relative to the largest, count as zero in
+/// the constraints' velocity Jacobian (Simbody's `projectU` drops a
+/// constraint at `m · √ε` in its QTZ factorization, `m` the equations).
+fn rank_tolerance(equations: usize) -> f64 {
+    equations as f64 * f64::EPSILON.sqrt()
 }
 
 /// What [`run`] wrote: the coordinates and muscles, and the frames.

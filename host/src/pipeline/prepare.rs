@@ -519,19 +519,24 @@ impl FrameStream {
                 );
             }
         }
+        let frame =
+            self.asm
+                .frame_at(time, q, qd, qdd)
+                .map_err(|error| PrepareError::Assembly {
+                    frame: self.next,
+                    time,
+                    error,
+                })?;
         // a motion off a point or weld constraint: one warning each (wmido
         // does not assemble the motion onto its constraints, OpenSim's
         // analyses do)
         let nq = q.len();
-        let gaps = self
+        for (k, (name, &[d, angle])) in self
             .asm
-            .constraint_gaps(q)
-            .map_err(|error| PrepareError::Assembly {
-                frame: self.next,
-                time,
-                error: crate::biomech::assembly::AssemblyError::Kinematics(error),
-            })?;
-        for (k, (name, d, angle)) in gaps.into_iter().enumerate() {
+            .constraint_names()
+            .zip(&frame.constraint_gaps)
+            .enumerate()
+        {
             if (d > CONSTRAINT_GAP || angle > CONSTRAINT_GAP)
                 && !std::mem::replace(&mut self.warned[nq + k], true)
             {
@@ -546,14 +551,6 @@ impl FrameStream {
                 );
             }
         }
-        let frame =
-            self.asm
-                .frame_at(time, q, qd, qdd)
-                .map_err(|error| PrepareError::Assembly {
-                    frame: self.next,
-                    time,
-                    error,
-                })?;
         self.next += 1;
         Ok(Some((time, frame)))
     }
