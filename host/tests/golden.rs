@@ -4,7 +4,9 @@
 //! bit"). The hashes were recorded from main at commit 8a20ef7, before the
 //! redesign, and the two reaction tables' again when their columns got
 //! names (issue #16: `lambda_<i>` became `<joint>_on_<child>_in_ground_fx`
-//! and so on; the rows unchanged); summary.json is hashed without its two wall-time lines
+//! and so on; the rows unchanged), and summary.json's when it said what the
+//! muscles were (issue #17: `tendon`, `passive_force`, `muscles`; its
+//! other lines unchanged); summary.json is hashed without its two wall-time lines
 //! (`wall_seconds`, `realtime_factor`), the only values that differ between
 //! runs.
 //!

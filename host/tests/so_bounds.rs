@@ -21,6 +21,13 @@ use wmido_core::{Criterion, Method};
 /// arm26 with `<min_control>` (and `<max_control>` when given) inserted
 /// into every muscle.
 fn bounded_arm26(dir: &Path, min: &str, max: Option<&str>) -> Result<ModelFile, String> {
+    let out = bounded_arm26_text(dir, min, max);
+    let o = parse_osim(&out, "arm26_bounds.osim").map_err(|e| e.to_string())?;
+    to_model_file(&o, "arm26_bounds.osim").map_err(|e| e.to_string())
+}
+
+/// The text of [`bounded_arm26`]'s model.
+fn bounded_arm26_text(dir: &Path, min: &str, max: Option<&str>) -> String {
     let text = std::fs::read_to_string(dir.join("arm26.osim")).unwrap();
     let mut out = String::new();
     for line in text.lines() {
@@ -33,8 +40,7 @@ fn bounded_arm26(dir: &Path, min: &str, max: Option<&str>) -> Result<ModelFile, 
             }
         }
     }
-    let o = parse_osim(&out, "arm26_bounds.osim").map_err(|e| e.to_string())?;
-    to_model_file(&o, "arm26_bounds.osim").map_err(|e| e.to_string())
+    out
 }
 
 /// A reference CSV of `opensim_ref/so_bounds`: its column names (after
@@ -181,4 +187,73 @@ fn bad_control_bounds_are_errors_naming_the_muscle() {
         let e = bounded_arm26(&dir, min, max).unwrap_err();
         assert!(e.contains(what) && e.contains("TRIlong"), "{e}");
     }
+}
+
+/// The CLI says what it solved (issue #17 item 4): the force model, the
+/// curves each muscle took, the tendon, the activation bounds and the
+/// actuators, in the one-line summary and in summary.json.
+#[test]
+fn the_summary_says_muscles_tendon_bounds_and_actuators() {
+    let Some(dir) = common::arm26_dir() else {
+        return;
+    };
+    let work = std::env::temp_dir().join(format!("wmido-so-bounds-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&work).unwrap();
+    let model = work.join("arm26_bounds.osim");
+    std::fs::write(&model, bounded_arm26_text(&dir, "0.01", None)).unwrap();
+    let actuators = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref/so_bounds/arm26_actuators.xml");
+    let run = |muscle_model: &str| {
+        let out = work.join(muscle_model);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+            .args([
+                "solve",
+                "--method",
+                "so",
+                "--criterion",
+                "sumsq",
+                "--plots",
+                "off",
+            ])
+            .args(["--muscle-model", muscle_model, "--model"])
+            .arg(&model)
+            .arg("--motion")
+            .arg(dir.join("arm26_InverseKinematics.mot"))
+            .arg("--actuators")
+            .arg(&actuators)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let line = String::from_utf8(o.stdout).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (line, json)
+    };
+    let (line, json) = run("physiological");
+    assert!(
+        line.contains("; 6 bundles (physiological, thelen2003 6; rigid tendon, no passive force; activation in [0.01, 1]), 3 actuators (coordinate 1, point 1, torque 1)"),
+        "{line}"
+    );
+    assert_eq!(json["muscle_model"], "physiological");
+    assert_eq!(json["tendon"], "rigid");
+    assert_eq!(json["passive_force"], false);
+    assert_eq!(json["muscles"]["count"], 6);
+    assert_eq!(json["muscles"]["curves"]["thelen2003"], 6);
+    assert_eq!(json["muscles"]["bounded"], 6);
+    assert_eq!(json["muscles"]["min_activation"], 0.01);
+    assert_eq!(json["muscles"]["max_activation"], 1.0);
+    assert_eq!(json["actuators"].as_array().unwrap().len(), 3);
+    // under the hill model arm26's Thelen muscles take De Groote's curves
+    // (wmido's hill model), with the passive force: said as such
+    let (line, json) = run("hill");
+    assert!(
+        line.contains("; 6 bundles (hill, degroote2016 6; rigid tendon, passive force;"),
+        "{line}"
+    );
+    assert_eq!(json["muscles"]["curves"]["degroote2016"], 6);
+    assert_eq!(json["passive_force"], true);
+    std::fs::remove_dir_all(&work).unwrap();
 }

@@ -5,7 +5,9 @@ use std::sync::atomic::Ordering;
 
 use clap::ValueEnum;
 use wmido::biomech::assembly::ForceModel;
-use wmido::pipeline::solve::{run as run_solve, MethodKind, SolveOptions, Summary, INTERRUPT};
+use wmido::pipeline::solve::{
+    run as run_solve, ForceReport, MethodKind, SolveOptions, Summary, INTERRUPT,
+};
 use wmido_core::Criterion;
 
 use crate::args::{note_ignored, parse_cutoff, Cutoff, DerivativesArg, Input};
@@ -234,7 +236,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
 /// The one line a run prints on stdout.
 fn summary_line(s: &Summary) -> String {
     format!(
-        "{} ({}, k = {}, l = {}, activation dynamics {}): {} frames in {} windows, total cost {:.6e}, max iterations {}, infeasible frames {}, {:.2} s wall, {:.1}x real time{}",
+        "{} ({}, k = {}, l = {}, activation dynamics {}): {} frames in {} windows, total cost {:.6e}, max iterations {}, infeasible frames {}, {:.2} s wall, {:.1}x real time{}{}",
         s.method,
         s.criterion,
         s.window,
@@ -251,6 +253,43 @@ fn summary_line(s: &Summary) -> String {
             format!(", peak GH force {:.1} N", s.peak_gh_force_n)
         } else {
             String::new()
-        }
+        },
+        forces_line(&s.forces),
     )
+}
+
+/// The muscles and actuators as solved, for the one-line summary:
+/// `; 74 bundles (hill, degroote2016 74; rigid tendon, passive force;
+/// activation in [0, 1]), 3 actuators (coordinate 2, point 1)`.
+fn forces_line(f: &ForceReport) -> String {
+    let list = |l: &[(&str, usize)]| {
+        l.iter()
+            .map(|(n, k)| format!("{n} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    // the ideal model's curves are "ideal": not said twice
+    let curves = match f.curves.as_slice() {
+        [("ideal", _)] => String::new(),
+        c => format!(", {}", list(c)),
+    };
+    let mut line = format!(
+        "; {} bundles ({}{}; {} tendon, {}; activation in [{}, {}])",
+        f.muscles,
+        f.muscle_model,
+        curves,
+        f.tendon,
+        if f.passive_force {
+            "passive force"
+        } else {
+            "no passive force"
+        },
+        f.activation_range.0,
+        f.activation_range.1,
+    );
+    if !f.actuators.is_empty() {
+        let n: usize = f.actuators.iter().map(|(_, k)| k).sum();
+        line += &format!(", {n} actuators ({})", list(&f.actuators));
+    }
+    line
 }

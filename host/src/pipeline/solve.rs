@@ -21,6 +21,7 @@ use wmido_core::{
     ActivationDynamics, Criterion, Frame, FrameResult, MarchStats, Marcher, Method, SolveStatus,
 };
 
+use crate::biomech::assembly::ForceModel;
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
 use crate::pipeline::input::{frame_stream, locate, prepare_message, Located};
@@ -72,7 +73,7 @@ pub struct SolveOptions {
     /// per rotational degree of freedom; `None`: none.
     pub reserves: Option<f64>,
     /// How bundle forces follow from activations.
-    pub force_model: crate::biomech::assembly::ForceModel,
+    pub force_model: ForceModel,
     /// Low-pass cut-off of the coordinates, Hz (`None`: unfiltered).
     pub cutoff_hz: Option<f64>,
     /// How speeds and accelerations are taken.
@@ -128,6 +129,94 @@ pub struct Summary {
     pub frames_using_reserves: usize,
     /// Largest reserve torque over the recording, N·m (0 without reserves).
     pub peak_reserve_torque_nm: f64,
+    /// What the muscles and actuators were, as solved.
+    pub forces: ForceReport,
+}
+
+/// What a run's muscles and actuators were, as it solved them (issue #17
+/// item 4): summary.json's `muscles` and the one-line summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceReport {
+    /// The force model (`hill`, `ideal`, `physiological`).
+    pub muscle_model: String,
+    /// Muscle bundles (an OpenSim muscle is one).
+    pub muscles: usize,
+    /// The curves the force model used, and how many muscles each, by
+    /// name: `degroote2016`, `millard2012`, `thelen2003`, or `ideal`
+    /// (F = a·F0, no curves).
+    pub curves: Vec<(&'static str, usize)>,
+    /// The tendon assumption: `rigid` (wmido's only one, as OpenSim's
+    /// static optimization).
+    pub tendon: &'static str,
+    /// Whether the passive fibre force enters (the hill model only).
+    pub passive_force: bool,
+    /// The lowest `min_control` and highest `max_control` of the muscles:
+    /// the range their activations were held in.
+    pub activation_range: (f64, f64),
+    /// Muscles whose bounds are not the default `[0, 1]`.
+    pub bounded_muscles: usize,
+    /// Actuators (model and `--actuators` file) by kind (`coordinate`,
+    /// `torque`, `point`), and how many of each.
+    pub actuators: Vec<(&'static str, usize)>,
+}
+
+impl ForceReport {
+    /// The report of `model` solved with `force_model` (generic bundles
+    /// under [`ForceModel::Hill`] take De Groote 2016's curves, as
+    /// [`PrepareOptions`]' default).
+    pub fn new(model: &crate::formats::model::ModelFile, force_model: ForceModel) -> Self {
+        use crate::formats::model::ActuatorKind;
+        let mut curves: Vec<(&'static str, usize)> = Vec::new();
+        let count = |list: &mut Vec<(&'static str, usize)>, name| match list
+            .iter_mut()
+            .find(|(n, _)| *n == name)
+        {
+            Some((_, k)) => *k += 1,
+            None => list.push((name, 1)),
+        };
+        let (mut lo, mut hi, mut bounded) = (f64::INFINITY, f64::NEG_INFINITY, 0);
+        let bundles = || model.muscle.iter().flat_map(|m| &m.bundle);
+        for b in bundles() {
+            let name = match force_model {
+                ForceModel::Ideal => "ideal",
+                _ if b.millard.is_some() => "millard2012",
+                _ if b.degroote.is_some() => "degroote2016",
+                ForceModel::Hill => "degroote2016",
+                ForceModel::Physiological => "thelen2003",
+            };
+            count(&mut curves, name);
+            let (l, h) = b.control_bounds();
+            (lo, hi) = (lo.min(l), hi.max(h));
+            bounded += usize::from((l, h) != (0.0, 1.0));
+        }
+        curves.sort();
+        let mut actuators = Vec::new();
+        for a in &model.actuator {
+            count(
+                &mut actuators,
+                match a.kind.get_ref() {
+                    ActuatorKind::Coordinate => "coordinate",
+                    ActuatorKind::Torque => "torque",
+                    ActuatorKind::Point => "point",
+                },
+            );
+        }
+        actuators.sort();
+        ForceReport {
+            muscle_model: format!("{force_model:?}").to_lowercase(),
+            muscles: bundles().count(),
+            curves,
+            tendon: "rigid",
+            passive_force: force_model == ForceModel::Hill,
+            activation_range: if bundles().next().is_none() {
+                (0.0, 1.0)
+            } else {
+                (lo, hi)
+            },
+            bounded_muscles: bounded,
+            actuators,
+        }
+    }
 }
 
 /// Runs the whole pipeline, streaming (see the [module docs](self)), and
@@ -756,6 +845,7 @@ fn march(
         interrupted,
         frames_using_reserves: sink.frames_using_reserves,
         peak_reserve_torque_nm: sink.peak_reserve,
+        forces: ForceReport::new(&input.model, opts.force_model),
     };
     sink.write(opts, input, problem, &summary)?;
     Ok(summary)
@@ -808,7 +898,16 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         "interrupted": summary.interrupted,
         "solver": if opts.clarabel { "clarabel" } else { "core" },
         "reserves_nm": opts.reserves,
-        "muscle_model": format!("{:?}", opts.force_model).to_lowercase(),
+        "muscle_model": summary.forces.muscle_model,
+        "tendon": summary.forces.tendon,
+        "passive_force": summary.forces.passive_force,
+        "muscles": {
+            "count": summary.forces.muscles,
+            "curves": summary.forces.curves.iter().map(|(n, k)| (n.to_string(), serde_json::json!(k))).collect::<serde_json::Map<_, _>>(),
+            "min_activation": summary.forces.activation_range.0,
+            "max_activation": summary.forces.activation_range.1,
+            "bounded": summary.forces.bounded_muscles,
+        },
         "cutoff_hz": opts.cutoff_hz,
         "derivatives": format!("{:?}", opts.derivatives).to_lowercase(),
         "frames_using_reserves": summary.frames_using_reserves,
