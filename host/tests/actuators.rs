@@ -487,3 +487,41 @@ fn actuators_hold_negative_controls_under_activation_dynamics() {
     assert_eq!(n, 50);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A CoordinateActuator on a locked coordinate (Rajagopal2016's four wrist
+/// actuators) enters no equation, as in OpenSim's SO, whose equations
+/// leave locked coordinates out: its column is zero, every other
+/// actuator's is not (it was a panic).
+#[test]
+fn an_actuator_on_a_locked_coordinate_enters_no_equation() {
+    let Some(dir) = common::opensim_data() else {
+        return;
+    };
+    let path = dir.join("rajagopal/Rajagopal2016.osim");
+    let o = wmido::formats::osim::read_osim(&path).unwrap();
+    let model = to_model_file(&o, &path.display().to_string()).unwrap();
+    let asm = Assembler::new(&model, Default::default()).unwrap();
+    let n = asm.skeleton().n_q();
+    let f = asm
+        .frame(&vec![0.0; n], &vec![0.0; n], &vec![0.0; n])
+        .unwrap();
+    let m = f.eom_rhs.len();
+    let columns = f.eom_mat.len() / m;
+    let nr = columns - asm.actuator_columns().end - asm.reserve_columns();
+    let zero: Vec<&str> = asm
+        .actuator_columns()
+        .filter(|&c| (0..m).all(|r| f.eom_mat[r * columns + nr + c] == 0.0))
+        .map(|c| {
+            model.actuator[c - asm.actuator_columns().start]
+                .name
+                .get_ref()
+                .as_str()
+        })
+        .collect();
+    assert_eq!(asm.actuator_columns().len(), model.actuator.len());
+    assert!(model.actuator.len() > 4);
+    assert_eq!(
+        zero,
+        ["wrist_flex_r", "wrist_dev_r", "wrist_flex_l", "wrist_dev_l"]
+    );
+}

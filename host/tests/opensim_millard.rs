@@ -10,7 +10,11 @@
 //!   `calcInextensibleTendonActiveFiberForce` and the active and passive
 //!   elastic fibre forces along the tendon of a rigid-tendon muscle;
 //! - end to end, gait10dof18musc's bundle forces from wmido's own paths at
-//!   those poses under `ForceModel::Physiological` and `ForceModel::Hill`.
+//!   those poses under `ForceModel::Physiological` and `ForceModel::Hill`;
+//! - compliant tendons in static equilibrium (`--tendon equilibrium`,
+//!   `opensim/ref_millard_equilibrium.py`: OpenSim's `equilibrateMuscles`):
+//!   fibre, pennation, tendon and tendon force, then bundle forces from
+//!   wmido's own paths, then the CLI.
 
 mod common;
 
@@ -18,7 +22,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use wmido::biomech::assembly::{Assembler, ForceModel};
-use wmido::biomech::millard::{factors, rigid_tendon_state, MillardCurves};
+use wmido::biomech::millard::{equilibrium_state, factors, rigid_tendon_state, MillardCurves};
 use wmido::formats::model::{
     MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity,
 };
@@ -309,4 +313,242 @@ fn refused_curves_and_unmodelled_classes_are_named() {
         .to_string();
     assert!(e.contains("RigidTendonMuscle"), "{e}");
     assert!(frame(&other, ForceModel::Ideal).is_ok());
+}
+
+/// A compliant tendon in static equilibrium (`--tendon equilibrium`,
+/// issue #17 item 1): every Millard muscle with a compliant tendon of the
+/// thoracoscapular model and Rajagopal2016 at five poses and three
+/// activations (`ref_millard_equilibrium.py`: OpenSim's
+/// `equilibrateMuscles` at zero speed), from OpenSim's musculotendon
+/// length: fibre length, pennation, tendon length and tendon force.
+#[test]
+fn compliant_tendon_equilibrium_matches_opensim() {
+    let Some(dir) = common::opensim_data() else {
+        return;
+    };
+    let muscles = muscles(&dir);
+    let rows = common::reference_rows("millard_equilibrium", "equilibrium.csv");
+    // 16 thoracoscapular and 46 Rajagopal muscles, 5 poses, 3 activations
+    assert_eq!(rows.len(), (16 + 46) * 5 * 3);
+    let mut worst = [0.0f64; 4];
+    let mut stretched = 0;
+    for r in &rows {
+        let m = &muscles[&(r[0].clone(), r[1].clone())];
+        let shape = m.millard.unwrap();
+        assert!(!shape.ignore_tendon_compliance);
+        let c = MillardCurves::new(&shape).unwrap();
+        let (a, l_mt) = (common::num(&r[3]), common::num(&r[4]));
+        let f = equilibrium_state(
+            &shape,
+            &c,
+            m.optimal_fiber_length,
+            m.tendon_slack_length,
+            m.pennation_angle_at_optimal,
+            l_mt,
+            0.0,
+            a,
+        )
+        .unwrap();
+        let l_t = l_mt - f.l_m * f.cos_alpha;
+        let f_t = m.max_isometric_force * c.tendon.eval(l_t / m.tendon_slack_length)[0];
+        let theirs = [5, 6, 7, 8].map(|k| common::num(&r[k]));
+        // lengths in m, the angle in rad, the force per F0
+        let errors = [
+            (f.l_m - theirs[0]).abs(),
+            (f.cos_alpha.acos() - theirs[1]).abs(),
+            (l_t - theirs[2]).abs(),
+            (f_t - theirs[3]).abs() / m.max_isometric_force,
+        ];
+        for (w, e) in worst.iter_mut().zip(errors) {
+            *w = w.max(e);
+        }
+        stretched += usize::from(l_t > m.tendon_slack_length * (1.0 + 1e-3));
+        // OpenSim's equilibrium stops at a force residual of 1e-8 F0
+        // (computeInitialFiberEquilibrium); wmido's bisection runs to the
+        // last bit. In a tendon's toe region (semimem_r: a 17.6 mm fibre at
+        // 80° pennation) that force tolerance is 1e-6 m of tendon.
+        assert!(
+            errors[0] <= 1e-6 && errors[1] <= 1e-4 && errors[2] <= 1e-5 && errors[3] <= 2e-8,
+            "{} {} pose {} a = {a}: ours l_m {}, α {}, l_t {l_t}, f_t {f_t}; OpenSim {:?} ({errors:?})",
+            r[0],
+            r[1],
+            r[2],
+            f.l_m,
+            f.cos_alpha.acos(),
+            theirs
+        );
+    }
+    // the tendons are stretched (the case differs from a rigid tendon)
+    assert!(stretched > rows.len() / 2, "{stretched} of {}", rows.len());
+    eprintln!(
+        "largest errors (l_m m, α rad, l_t m, f_t per F0): {worst:?}; {stretched} of {} tendons stretched",
+        rows.len()
+    );
+}
+
+/// End to end with wmido's own paths: under `Tendon::Equilibrium` and the
+/// hill model, a compliant Millard bundle's force at its
+/// `default_activation`, `a·active + passive` at zero speed, is OpenSim's
+/// tendon force in equilibrium at that activation (the thoracoscapular
+/// model and Rajagopal2016 at the poses of `equilibrium.csv`: the default
+/// pose and references.py's combined poses, whose coordinates are the
+/// first and the last four frames of each model's `coordinates.csv`); the
+/// rigid bundles keep their rigid-tendon force.
+#[test]
+fn equilibrium_bundle_forces_from_our_paths_match_opensim() {
+    use wmido::biomech::assembly::Tendon;
+    let Some(dir) = common::opensim_data() else {
+        return;
+    };
+    let reference = common::reference_rows("millard_equilibrium", "equilibrium.csv");
+    let mut worst = 0.0f64;
+    let mut checked = 0;
+    for (name, file) in [
+        ("thoracoscapular", MODELS[1].1),
+        ("rajagopal", "rajagopal/Rajagopal2016.osim"),
+    ] {
+        let path = dir.join(file);
+        let o = read_osim(&path).unwrap();
+        let model = to_model_file(&o, &path.display().to_string()).unwrap();
+        let asm = Assembler::new(&model, Default::default())
+            .unwrap()
+            .with_force_model(ForceModel::Hill)
+            .with_tendon(Tendon::Equilibrium);
+        let rigid = Assembler::new(&model, Default::default())
+            .unwrap()
+            .with_force_model(ForceModel::Hill);
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/opensim_ref")
+                .join(name)
+                .join("coordinates.csv"),
+        )
+        .unwrap();
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let labels: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let frames: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(common::num).collect())
+            .collect();
+        let poses: Vec<&Vec<f64>> = std::iter::once(&frames[0])
+            .chain(&frames[frames.len() - 4..])
+            .collect();
+        let names = asm.skeleton().coordinate_names().to_vec();
+        for (p, frame) in poses.iter().enumerate() {
+            let q: Vec<f64> = names
+                .iter()
+                .map(|n| frame[labels.iter().position(|l| l == n).unwrap()])
+                .collect();
+            let zero = vec![0.0; q.len()];
+            let f = asm.frame(&q, &zero, &zero).unwrap();
+            let r = rigid.frame(&q, &zero, &zero).unwrap();
+            for (i, m) in o.muscles.iter().enumerate() {
+                let shape = m.millard.unwrap();
+                if shape.ignore_tendon_compliance {
+                    assert_eq!(
+                        (f.active_force[i], f.passive_force[i]),
+                        (r.active_force[i], r.passive_force[i]),
+                        "{name} {}",
+                        m.name
+                    );
+                    continue;
+                }
+                let row = reference
+                    .iter()
+                    .find(|row| {
+                        row[0] == name
+                            && row[1] == m.name
+                            && row[2] == p.to_string()
+                            && common::num(&row[3]) == shape.default_activation
+                    })
+                    .unwrap_or_else(|| panic!("{name} {} pose {p}", m.name));
+                let ours = shape.default_activation * f.active_force[i] + f.passive_force[i];
+                let e = (ours - common::num(&row[8])).abs() / m.max_isometric_force;
+                worst = worst.max(e);
+                checked += 1;
+                assert!(
+                    e <= 2e-8,
+                    "{name} {} pose {p}: ours {ours} N, OpenSim {} N",
+                    m.name,
+                    row[8]
+                );
+            }
+        }
+    }
+    assert_eq!(checked, (16 + 46) * 5);
+    eprintln!("{checked} bundle forces, largest error {worst:e} F0");
+}
+
+/// `wmido solve --tendon equilibrium` end to end on the thoracoscapular
+/// abduction (SO, hill model): the run says which tendons were in
+/// equilibrium (the 16 compliant ones) in its line and summary.json,
+/// solves every frame, and its forces differ from the rigid run's.
+#[test]
+fn tendon_equilibrium_runs_and_says_so() {
+    let Some(dir) = common::opensim_data() else {
+        return;
+    };
+    let motion = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/opensim_ref/thoracoscapular_motions/abduction.csv");
+    let work = std::env::temp_dir().join(format!("wmido-tendon-{}", std::process::id()));
+    let run = |tendon: &str| {
+        let out = work.join(tendon);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+            .args([
+                "solve",
+                "--method",
+                "so",
+                "--criterion",
+                "sumsq",
+                "--reserves",
+                "100",
+            ])
+            .args(["--plots", "off", "--tendon", tendon, "--model"])
+            .arg(dir.join(MODELS[1].1))
+            .arg("--motion")
+            .arg(&motion)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let forces = std::fs::read_to_string(out.join("muscle_forces.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = forces
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(|l| l.split(',').map(common::num).collect())
+            .collect();
+        (String::from_utf8(o.stdout).unwrap(), json, rows)
+    };
+    let (line, json, equilibrium) = run("equilibrium");
+    assert!(
+        line.contains("; 33 bundles (hill, millard2012 33; 16 tendons in equilibrium, 17 rigid, passive force;"),
+        "{line}"
+    );
+    assert_eq!(json["tendon"], "equilibrium");
+    assert_eq!(json["muscles"]["equilibrium_tendons"], 16);
+    assert_eq!(
+        (json["frames"].as_u64(), json["infeasible_frames"].as_u64()),
+        (Some(201), Some(0))
+    );
+    let (line, json, rigid) = run("rigid");
+    assert!(
+        line.contains("; 33 bundles (hill, millard2012 33; rigid tendon, passive force;"),
+        "{line}"
+    );
+    assert_eq!(json["muscles"]["equilibrium_tendons"], 0);
+    let largest = equilibrium
+        .iter()
+        .zip(&rigid)
+        .flat_map(|(a, b)| a.iter().zip(b).skip(1).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(
+        largest > 1.0,
+        "equilibrium and rigid forces differ by {largest} N at most"
+    );
+    eprintln!("largest force difference equilibrium vs rigid: {largest:.1} N");
+    std::fs::remove_dir_all(&work).unwrap();
 }

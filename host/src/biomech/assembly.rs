@@ -141,24 +141,41 @@ struct BundleSpec {
 /// OpenSim's static optimization (`F0 f_L f_V cos φ′`, no passive force),
 /// [`ForceModel::Hill`] with the true pennation and the passive fibre
 /// force ([`millard::factors`]).
+///
+/// With [`Tendon::Equilibrium`] a bundle whose tendon is compliant
+/// (`ignore_tendon_compliance` false) takes its fibre in equilibrium at its
+/// `default_activation` instead ([`millard::equilibrium_state`]).
 fn millard_factors(
     spec: &BundleSpec,
     shape: &MillardShape,
     curves: &Result<MillardCurves, MillardError>,
-    force_model: ForceModel,
+    (force_model, tendon): (ForceModel, Tendon),
     l_mt: f64,
     v_mt: f64,
 ) -> Result<HillFactors, MillardError> {
     let curves = curves.as_ref().map_err(|e| *e)?;
     let p = &spec.params;
-    let fibre = millard::rigid_tendon_state(
-        shape,
-        p.l_opt,
-        p.l_tendon_slack,
-        p.pennation_opt_rad,
-        l_mt,
-        v_mt,
-    )?;
+    let fibre = if tendon == Tendon::Equilibrium && !shape.ignore_tendon_compliance {
+        millard::equilibrium_state(
+            shape,
+            curves,
+            p.l_opt,
+            p.l_tendon_slack,
+            p.pennation_opt_rad,
+            l_mt,
+            v_mt,
+            shape.default_activation,
+        )?
+    } else {
+        millard::rigid_tendon_state(
+            shape,
+            p.l_opt,
+            p.l_tendon_slack,
+            p.pennation_opt_rad,
+            l_mt,
+            v_mt,
+        )?
+    };
     Ok(millard::factors(
         curves,
         p.f0,
@@ -278,6 +295,21 @@ pub enum ForceModel {
     Physiological,
 }
 
+/// The tendon of a bundle whose model says it is compliant.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tendon {
+    /// Rigid (`l_T = l_ts`), every bundle: OpenSim's static optimization,
+    /// and what `ignore_tendon_compliance` asks. The default.
+    #[default]
+    Rigid,
+    /// A Millard bundle with a compliant tendon (`ignore_tendon_compliance`
+    /// false) takes the fibre length of its static equilibrium at its
+    /// `default_activation`, a state that does not depend on the solved
+    /// activation, so its force stays linear in activation
+    /// ([`millard::equilibrium_state`]); every other bundle stays rigid.
+    Equilibrium,
+}
+
 /// A reserve actuator of `strength` (N·m or N per unit activation), in two
 /// columns (positive, negative): a couple about `axis` (unit, in the parent
 /// body's frame, or ground's) between skeleton body `body` and its parent
@@ -297,6 +329,11 @@ struct ReserveSpec {
 enum Actuation {
     /// A generalized force on the coordinate of generalized-force row `row`.
     Row(usize),
+    /// A generalized force on a locked coordinate: the lock takes it, as
+    /// in OpenSim's static optimization (its equations leave locked
+    /// coordinates out), so it enters no equation and its control is 0
+    /// at the optimum (Rajagopal2016's wrist actuators).
+    Locked,
     /// The couple `axis` (N·m) on `body_a`, its opposite on `body_b`
     /// (skeleton bodies, `None` the ground); `axis` in ground axes when
     /// `frame` is `None`, else in skeleton body `frame`'s.
@@ -478,6 +515,7 @@ pub struct Assembler {
     actuators: Vec<ActuatorColumn>,
     wrap_objects: Vec<WrapObjectSpec>,
     force_model: ForceModel,
+    tendon: Tendon,
     /// Per skeleton body, whether its joint's reactions are general
     /// ([`general_joints`]).
     general: Vec<bool>,
@@ -864,11 +902,11 @@ fn actuator_columns(
                 let c = skeleton
                     .coordinate_index(name)
                     .expect("checked by actuated_coordinates");
-                let row = rows
-                    .iter()
-                    .position(|&(_, rc)| rc == c)
-                    .expect("an actuated coordinate has a row");
-                Actuation::Row(row)
+                match rows.iter().position(|&(_, rc)| rc == c) {
+                    Some(row) => Actuation::Row(row),
+                    None if skeleton.coordinate_info()[c].locked => Actuation::Locked,
+                    None => unreachable!("an unlocked actuated coordinate has a row"),
+                }
             }
             ActuatorKind::Torque => {
                 let body_a = body(&a.body_a, "ground")?;
@@ -1051,6 +1089,7 @@ impl Assembler {
             actuators,
             wrap_objects,
             force_model: ForceModel::Hill,
+            tendon: Tendon::Rigid,
             general,
             rows,
             coupler_start,
@@ -1075,6 +1114,13 @@ impl Assembler {
     /// Uses `model` for the bundles' forces (default [`ForceModel::Hill`]).
     pub fn with_force_model(mut self, model: ForceModel) -> Self {
         self.force_model = model;
+        self
+    }
+
+    /// Uses `tendon` for the bundles whose tendon is compliant (default
+    /// [`Tendon::Rigid`]).
+    pub fn with_tendon(mut self, tendon: Tendon) -> Self {
+        self.tendon = tendon;
         self
     }
 
@@ -1845,12 +1891,13 @@ impl Assembler {
         if let (Some((shape, curves)), false) =
             (&spec.millard, self.force_model == ForceModel::Ideal)
         {
-            return millard_factors(spec, shape, curves, self.force_model, l_mt, v_mt).map_err(
-                |error| AssemblyError::Millard {
+            let models = (self.force_model, self.tendon);
+            return millard_factors(spec, shape, curves, models, l_mt, v_mt).map_err(|error| {
+                AssemblyError::Millard {
                     bundle: spec.name.clone(),
                     error,
-                },
-            );
+                }
+            });
         }
         if let (Some(shape), false) = (&spec.degroote, self.force_model == ForceModel::Ideal) {
             let p = &spec.params;
@@ -1918,6 +1965,7 @@ impl Assembler {
             let col = self.reactions + self.bundles.len() + ai;
             match a.actuation {
                 Actuation::Row(row) => eq.a[(m0 + row) * n + col] -= a.optimal_force,
+                Actuation::Locked => {}
                 Actuation::Couple {
                     body_a,
                     body_b,

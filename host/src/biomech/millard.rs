@@ -513,12 +513,7 @@ pub fn rigid_tendon_state(
         return Err(MillardError::Input { l_mt, v_mt });
     }
     let alpha_max = shape.maximum_pennation_angle;
-    let h = l_opt * alpha_opt.sin();
-    let l_min_pennation = if alpha_max > 1e-14 {
-        h / alpha_max.sin()
-    } else {
-        0.01 * l_opt
-    };
+    let (h, l_min_pennation) = pennation_limits(shape, l_opt, alpha_opt);
     let along = l_mt - l_ts;
     let l_m = if along >= l_min_pennation * alpha_max.cos() {
         (h * h + along * along).sqrt()
@@ -536,6 +531,125 @@ pub fn rigid_tendon_state(
         l_m,
         cos_alpha: alpha.cos(),
         cos_alpha_so: phi.cos(),
+        v_m,
+        l_norm,
+        v_norm: v_m / (shape.max_contraction_velocity * l_opt),
+        at_minimum: l_m <= l_min_muscle,
+    })
+}
+
+/// The fixed-width pennation model's height `h = l_opt sin α_opt` (m) and
+/// its shortest fibre `h / sin α_max` (m; `0.01 l_opt` without a
+/// pennation limit), as OpenSim's `MuscleFixedWidthPennationModel`.
+fn pennation_limits(shape: &MillardShape, l_opt: f64, alpha_opt: f64) -> (f64, f64) {
+    let alpha_max = shape.maximum_pennation_angle;
+    let h = l_opt * alpha_opt.sin();
+    let l_min_pennation = if alpha_max > 1e-14 {
+        h / alpha_max.sin()
+    } else {
+        0.01 * l_opt
+    };
+    (h, l_min_pennation)
+}
+
+/// The fibre of a Millard bundle whose tendon is compliant, in static
+/// equilibrium at activation `activation` (dimensionless): the fibre length
+/// `l_M` at which the tendon force equals the fibre force along the
+/// tendon with the fibre at rest (`f_V(0) = 1`, no damping),
+///
+/// ```text
+/// f_T((l_MT − l_M cos α) / l_ts) = (a f_L(l_M/l_opt) + f_PE(l_M/l_opt)) cos α,
+/// l_M sin α = h (fixed width, α ≤ α_max),
+/// ```
+///
+/// what OpenSim's `computeInitialFiberEquilibrium` solves at zero speed
+/// (wmido's `--tendon equilibrium` at the muscle's `default_activation`).
+/// Found by bisection between the shortest fibre and the rigid tendon's
+/// (tendon at slack: there the tendon pulls nothing), to the last bits;
+/// a fibre that the tendon cannot stretch even at its shortest stays
+/// there ([`MillardFibre::at_minimum`]). The fibre velocity follows from
+/// the equilibrium's derivative along the musculotendon length (implicit
+/// function theorem, exact for a quasi-static fibre): `v_M = cos α ·
+/// (∂x/∂l_MT) v_MT` with `x = l_M cos α`, the rigid tendon's `v_MT cos α`
+/// where the tendon is slack. [`MillardFibre::cos_alpha_so`] is the true
+/// `cos α` here (OpenSim's SO quirk belongs to its rigid-tendon force).
+///
+/// # Errors
+/// [`MillardError::Input`] if `l_mt`, `v_mt` or `activation` is not
+/// finite.
+#[allow(clippy::too_many_arguments)]
+pub fn equilibrium_state(
+    shape: &MillardShape,
+    curves: &MillardCurves,
+    l_opt: f64,
+    l_ts: f64,
+    alpha_opt: f64,
+    l_mt: f64,
+    v_mt: f64,
+    activation: f64,
+) -> Result<MillardFibre, MillardError> {
+    if !(l_mt.is_finite() && v_mt.is_finite() && activation.is_finite()) {
+        return Err(MillardError::Input { l_mt, v_mt });
+    }
+    let alpha_max = shape.maximum_pennation_angle;
+    let (h, l_min_pennation) = pennation_limits(shape, l_opt, alpha_opt);
+    let l_min_muscle = (1e-14f64)
+        .max(shape.active_force_length.min_norm_active_fiber_length * l_opt)
+        .max(l_min_pennation);
+    // x = l_M cos α, the fibre's projection on the tendon
+    let x_min = (l_min_muscle * l_min_muscle - h * h).max(0.0).sqrt();
+    let fibre_of = |x: f64| (h * h + x * x).sqrt();
+    // tendon force minus fibre force along the tendon, per F0: decreasing
+    // in x where it matters (a longer fibre, a shorter tendon)
+    let residual = |x: f64| {
+        let l_m = fibre_of(x);
+        let l_norm = l_m / l_opt;
+        let fibre = activation * curves.active.eval(l_norm)[0] + curves.fiber.eval(l_norm)[0];
+        curves.tendon.eval((l_mt - x) / l_ts)[0] - fibre * x / l_m
+    };
+    let x_rigid = l_mt - l_ts;
+    let x = if x_rigid <= x_min || residual(x_min) <= 0.0 {
+        x_min
+    } else if residual(x_rigid) >= 0.0 {
+        x_rigid
+    } else {
+        let (mut lo, mut hi) = (x_min, x_rigid);
+        loop {
+            let mid = 0.5 * (lo + hi);
+            if !(lo < mid && mid < hi) {
+                break lo;
+            }
+            if residual(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    };
+    let l_m = fibre_of(x);
+    let alpha = pennation(h, l_m, l_min_pennation, alpha_opt, alpha_max);
+    let l_norm = l_m / l_opt;
+    let cos = if l_m > 0.0 { x / l_m } else { 1.0 };
+    // ∂x/∂l_MT from ∂r/∂l_MT + ∂r/∂x ∂x/∂l_MT = 0
+    let k_t = curves.tendon.eval((l_mt - x) / l_ts)[1] / l_ts;
+    let dx = if x > x_min && k_t > 0.0 {
+        let f_a = curves.active.eval(l_norm);
+        let f_p = curves.fiber.eval(l_norm);
+        let fibre = activation * f_a[0] + f_p[0];
+        let slope = (activation * f_a[1] + f_p[1]) / l_opt;
+        // d(fibre · x/l_M)/dx, with dl_M/dx = x/l_M and d(x/l_M)/dx = h²/l_M³
+        let d_fibre = slope * cos * cos + fibre * h * h / (l_m * l_m * l_m);
+        k_t / (k_t + d_fibre)
+    } else if x > x_min {
+        1.0
+    } else {
+        0.0
+    };
+    let v_m = cos * dx * v_mt;
+    Ok(MillardFibre {
+        l_m,
+        cos_alpha: alpha.cos(),
+        cos_alpha_so: alpha.cos(),
         v_m,
         l_norm,
         v_norm: v_m / (shape.max_contraction_velocity * l_opt),
@@ -629,6 +743,42 @@ impl std::error::Error for MillardError {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The equilibrium's fibre velocity is the derivative of its fibre
+    /// length along the path (central differences of the bisection's
+    /// lengths), at activations 0.05, 0.5 and 1 over a stretch that takes
+    /// the tendon from slack through its toe region; with the tendon slack
+    /// and the fibre force zero the fibre is the rigid tendon's.
+    #[test]
+    fn equilibrium_velocity_is_the_derivative_of_its_length() {
+        let shape = MillardShape::default();
+        let c = MillardCurves::new(&shape).unwrap();
+        let (l_opt, l_ts, alpha) = (0.1, 0.2, 0.3);
+        let at = |l_mt: f64, v: f64, a: f64| {
+            equilibrium_state(&shape, &c, l_opt, l_ts, alpha, l_mt, v, a).unwrap()
+        };
+        for a in [0.05, 0.5, 1.0] {
+            for k in 0..20 {
+                let l_mt = 0.27 + 0.005 * k as f64;
+                let h = 1e-6;
+                let dl = (at(l_mt + h, 0.0, a).l_m - at(l_mt - h, 0.0, a).l_m) / (2.0 * h);
+                let f = at(l_mt, 0.7, a);
+                assert!(
+                    (f.v_m - 0.7 * dl).abs() <= 1e-6,
+                    "a {a} l_mt {l_mt}: v_m {} vs {}",
+                    f.v_m,
+                    0.7 * dl
+                );
+            }
+        }
+        // a short path: tendon slack, fibre slack, at rest: the rigid fibre
+        let rigid = rigid_tendon_state(&shape, l_opt, l_ts, alpha, 0.27, 0.4).unwrap();
+        let f = at(0.27, 0.4, 0.0);
+        assert_eq!(
+            (f.l_m, f.v_m, f.cos_alpha),
+            (rigid.l_m, rigid.v_m, rigid.cos_alpha)
+        );
+    }
 
     /// Values from OpenSim 4.6 (`../shared/research/opensim-muscles.md`
     /// §2.5, 6 decimals) for the default curves of a damped muscle.

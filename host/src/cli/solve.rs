@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
 use clap::ValueEnum;
-use wmido::biomech::assembly::ForceModel;
+use wmido::biomech::assembly::{ForceModel, Tendon};
 use wmido::pipeline::solve::{
     run as run_solve, ForceReport, MethodKind, SolveOptions, Summary, INTERRUPT,
 };
@@ -89,6 +89,21 @@ pub struct Args {
     /// optimal_force, in Σ a² as a muscle's activation.
     #[arg(long, value_name = "FILE")]
     actuators: Option<PathBuf>,
+    /// Tendons: rigid (OpenSim's static optimization), or equilibrium: a
+    /// Millard muscle whose tendon the model says is compliant takes, at
+    /// each frame, the fibre length of its static equilibrium at its
+    /// default_activation (a state independent of the solved activation,
+    /// so the force stays linear in it); the others stay rigid.
+    #[arg(long, value_enum, default_value = "rigid")]
+    tendon: TendonArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TendonArg {
+    /// Every tendon rigid.
+    Rigid,
+    /// Compliant Millard tendons in equilibrium at default_activation.
+    Equilibrium,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -230,6 +245,10 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         derivatives: a.derivatives.into(),
         external_loads: a.external_loads,
         actuators: a.actuators,
+        tendon: match a.tendon {
+            TendonArg::Rigid => Tendon::Rigid,
+            TendonArg::Equilibrium => Tendon::Equilibrium,
+        },
     })
 }
 
@@ -273,12 +292,20 @@ fn forces_line(f: &ForceReport) -> String {
         [("ideal", _)] => String::new(),
         c => format!(", {}", list(c)),
     };
+    let tendon = match f.tendon {
+        "equilibrium" => format!(
+            "{} tendons in equilibrium, {} rigid",
+            f.equilibrium_tendons,
+            f.muscles - f.equilibrium_tendons
+        ),
+        t => format!("{t} tendon"),
+    };
     let mut line = format!(
-        "; {} bundles ({}{}; {} tendon, {}; activation in [{}, {}])",
+        "; {} bundles ({}{}; {}, {}; activation in [{}, {}])",
         f.muscles,
         f.muscle_model,
         curves,
-        f.tendon,
+        tendon,
         if f.passive_force {
             "passive force"
         } else {

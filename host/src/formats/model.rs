@@ -712,6 +712,10 @@ pub struct MillardShape {
     /// `max_contraction_velocity`, optimal fibre lengths per second
     /// (default 10).
     pub max_contraction_velocity: f64,
+    /// `default_activation` (dimensionless, default 0.05): the activation
+    /// at which `--tendon equilibrium` puts a compliant tendon in
+    /// equilibrium ([`crate::biomech::millard::equilibrium_state`]).
+    pub default_activation: f64,
 }
 
 impl Default for MillardShape {
@@ -725,6 +729,7 @@ impl Default for MillardShape {
             fiber_damping: 0.1,
             maximum_pennation_angle: 0.1f64.acos(),
             max_contraction_velocity: 10.0,
+            default_activation: 0.05,
         }
     }
 }
@@ -2190,13 +2195,14 @@ fn check_bundle(
             && m.maximum_pennation_angle <= std::f64::consts::FRAC_PI_2
             && m.max_contraction_velocity.is_finite()
             && m.max_contraction_velocity > 0.0
+            && (0.0..=1.0).contains(&m.default_activation)
             && triple(&optional[..3])
             && triple(&optional[3..]);
         if !ok || b.thelen.is_some() {
             return Err(ck.err(
                 b.name.span(),
                 at("millard"),
-                "expected finite numbers, maximum_pennation_angle in (0, π/2] rad, positive max_contraction_velocity, each curve's optional stiffness/curviness all given or all absent, and no `thelen` beside it",
+                "expected finite numbers, maximum_pennation_angle in (0, π/2] rad, positive max_contraction_velocity, default_activation in [0, 1], each curve's optional stiffness/curviness all given or all absent, and no `thelen` beside it",
             ));
         }
     }

@@ -2042,6 +2042,7 @@ fn read_millard(r: &Reader, m: Node) -> Result<MillardShape, FileError> {
             "max_contraction_velocity",
             d.max_contraction_velocity,
         )?,
+        default_activation: r.scalar_or(m, "default_activation", d.default_activation)?,
     };
     let what = Reader::what(m);
     for (node, tags) in [

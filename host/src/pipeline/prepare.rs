@@ -11,7 +11,7 @@ use wmido_core::{
     Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, WindowSolver,
 };
 
-use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel};
+use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel, Tendon};
 use crate::biomech::hill::Curves;
 use crate::biomech::kinematics::KinematicsError;
 use crate::formats::model::{CriterionKind, ModelFile};
@@ -42,6 +42,9 @@ pub struct PrepareOptions {
     /// How speeds and accelerations are taken (default finite differences;
     /// OpenSim's quintic splines).
     pub derivatives: Derivatives,
+    /// The tendon of bundles whose model says it is compliant (default
+    /// rigid).
+    pub tendon: Tendon,
 }
 
 impl Default for PrepareOptions {
@@ -52,6 +55,7 @@ impl Default for PrepareOptions {
             reserves: None,
             force_model: ForceModel::Hill,
             derivatives: Derivatives::Differences,
+            tendon: Tendon::Rigid,
         }
     }
 }
@@ -432,7 +436,8 @@ impl FrameStream {
     ) -> Result<(Problem, FrameStream), PrepareError> {
         let mut asm = Assembler::new(model, options.curves)
             .map_err(PrepareError::Kinematics)?
-            .with_force_model(options.force_model);
+            .with_force_model(options.force_model)
+            .with_tendon(options.tendon);
         if let Some(strength) = options.reserves {
             asm = asm.with_reserves(strength);
         }

@@ -21,7 +21,7 @@ use wmido_core::{
     ActivationDynamics, Criterion, Frame, FrameResult, MarchStats, Marcher, Method, SolveStatus,
 };
 
-use crate::biomech::assembly::ForceModel;
+use crate::biomech::assembly::{ForceModel, Tendon};
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
 use crate::pipeline::input::{frame_stream, locate, prepare_message, Located};
@@ -84,6 +84,8 @@ pub struct SolveOptions {
     /// An OpenSim actuator file (`force_set_files`) whose actuators are
     /// added to the model's (`None`: none).
     pub actuators: Option<PathBuf>,
+    /// The tendon of bundles whose model says it is compliant.
+    pub tendon: Tendon,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -145,9 +147,13 @@ pub struct ForceReport {
     /// name: `degroote2016`, `millard2012`, `thelen2003`, or `ideal`
     /// (F = a·F0, no curves).
     pub curves: Vec<(&'static str, usize)>,
-    /// The tendon assumption: `rigid` (wmido's only one, as OpenSim's
-    /// static optimization).
+    /// The tendon assumption: `rigid` (OpenSim's static optimization), or
+    /// `equilibrium` (`--tendon equilibrium`, see [`Tendon`]).
     pub tendon: &'static str,
+    /// Bundles whose fibre is in equilibrium with a compliant tendon
+    /// (Millard bundles with `ignore_tendon_compliance` false, under
+    /// `--tendon equilibrium`); the others' tendons are rigid.
+    pub equilibrium_tendons: usize,
     /// Whether the passive fibre force enters (the hill model only).
     pub passive_force: bool,
     /// The lowest `min_control` and highest `max_control` of the muscles:
@@ -164,7 +170,11 @@ impl ForceReport {
     /// The report of `model` solved with `force_model` (generic bundles
     /// under [`ForceModel::Hill`] take De Groote 2016's curves, as
     /// [`PrepareOptions`]' default).
-    pub fn new(model: &crate::formats::model::ModelFile, force_model: ForceModel) -> Self {
+    pub fn new(
+        model: &crate::formats::model::ModelFile,
+        force_model: ForceModel,
+        tendon: Tendon,
+    ) -> Self {
         use crate::formats::model::ActuatorKind;
         let mut curves: Vec<(&'static str, usize)> = Vec::new();
         let count = |list: &mut Vec<(&'static str, usize)>, name| match list
@@ -175,6 +185,7 @@ impl ForceReport {
             None => list.push((name, 1)),
         };
         let (mut lo, mut hi, mut bounded) = (f64::INFINITY, f64::NEG_INFINITY, 0);
+        let mut equilibrium = 0;
         let bundles = || model.muscle.iter().flat_map(|m| &m.bundle);
         for b in bundles() {
             let name = match force_model {
@@ -185,6 +196,11 @@ impl ForceReport {
                 ForceModel::Physiological => "thelen2003",
             };
             count(&mut curves, name);
+            equilibrium += usize::from(
+                tendon == Tendon::Equilibrium
+                    && force_model != ForceModel::Ideal
+                    && b.millard.is_some_and(|m| !m.ignore_tendon_compliance),
+            );
             let (l, h) = b.control_bounds();
             (lo, hi) = (lo.min(l), hi.max(h));
             bounded += usize::from((l, h) != (0.0, 1.0));
@@ -206,7 +222,11 @@ impl ForceReport {
             muscle_model: format!("{force_model:?}").to_lowercase(),
             muscles: bundles().count(),
             curves,
-            tendon: "rigid",
+            tendon: match tendon {
+                Tendon::Rigid => "rigid",
+                Tendon::Equilibrium => "equilibrium",
+            },
+            equilibrium_tendons: equilibrium,
             passive_force: force_model == ForceModel::Hill,
             activation_range: if bundles().next().is_none() {
                 (0.0, 1.0)
@@ -249,6 +269,7 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         force_model: opts.force_model,
         cutoff_hz: opts.cutoff_hz,
         derivatives: opts.derivatives,
+        tendon: opts.tendon,
         ..PrepareOptions::default()
     };
     if let Some(r) = opts.reserves {
@@ -845,7 +866,7 @@ fn march(
         interrupted,
         frames_using_reserves: sink.frames_using_reserves,
         peak_reserve_torque_nm: sink.peak_reserve,
-        forces: ForceReport::new(&input.model, opts.force_model),
+        forces: ForceReport::new(&input.model, opts.force_model, opts.tendon),
     };
     sink.write(opts, input, problem, &summary)?;
     Ok(summary)
@@ -907,6 +928,7 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
             "min_activation": summary.forces.activation_range.0,
             "max_activation": summary.forces.activation_range.1,
             "bounded": summary.forces.bounded_muscles,
+            "equilibrium_tendons": summary.forces.equilibrium_tendons,
         },
         "cutoff_hz": opts.cutoff_hz,
         "derivatives": format!("{:?}", opts.derivatives).to_lowercase(),
