@@ -84,6 +84,7 @@ fn mso_peak(dir: &std::path::Path, frames: usize, plots: bool) -> usize {
         derivatives: Default::default(),
         external_loads: None,
         actuators: None,
+        glenoid: None,
     };
     let peak = peak_of(|| {
         let s = run(&opts).unwrap();

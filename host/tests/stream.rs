@@ -225,6 +225,7 @@ fn streamed_run_equals_whole_series_run() {
         derivatives: Default::default(),
         external_loads: None,
         actuators: None,
+        glenoid: None,
     })
     .unwrap();
     assert_eq!((s.frames, s.windows, s.interrupted), (701, 140, false));

@@ -383,7 +383,15 @@ struct GlenoidFrameSpec {
     superior: [f64; 3],
     anterior: [f64; 3],
     thresholds: [f64; 4],
+    /// `[glenoid.elevation]`: the reference body (`None` the ground), its
+    /// downward axis (body frame) and the humerus' long axis (the GH joint
+    /// child's frame; `None`: GH centre to the distal joint's centre).
+    elevation: Option<ElevationRef>,
 }
+
+/// `[glenoid.elevation]` resolved: reference body (`None` the ground), its
+/// downward axis, the humerus' long axis (or `None`).
+type ElevationRef = (Option<usize>, [f64; 3], Option<[f64; 3]>);
 
 struct ObstacleSpec {
     kind: ObstacleKind,
@@ -994,6 +1002,14 @@ fn glenoid_spec(
                     body: "(the glenoid's joint)".into(),
                 })?;
             let t = &g.thresholds;
+            let elevation = match &g.elevation {
+                None => None,
+                Some(e) => Some((
+                    skeleton.resolve_body(e.body.get_ref())?,
+                    *e.down.get_ref(),
+                    e.humerus_axis.as_ref().map(|a| *a.get_ref()),
+                )),
+            };
             Some(GlenoidFrameSpec {
                 joint_body,
                 parent: skeleton.bodies()[joint_body].joint.parent,
@@ -1010,6 +1026,7 @@ fn glenoid_spec(
                     t.superior.value(),
                     t.inferior.value(),
                 ],
+                elevation,
             })
         }
     })
@@ -1670,10 +1687,32 @@ impl Assembler {
     }
 
     /// Humeral elevation, deg: the angle between the humerus (GH centre to
-    /// elbow) and gravity, when the glenoid names a distal body.
+    /// elbow) and gravity, when the glenoid names a distal body; with
+    /// `[glenoid.elevation]`, between its humerus axis and its reference
+    /// body's downward axis.
     fn elevation_deg(&self, states: &[BodyState]) -> Option<f64> {
         let bodies = self.skeleton.bodies();
         self.glenoid.as_ref().and_then(|g| {
+            if let Some((body, down, axis)) = g.elevation {
+                let down = body
+                    .map_or(BodyState::GROUND, |i| states[i])
+                    .direction_to_ground(down);
+                let hb = &bodies[g.joint_body];
+                let v = match axis {
+                    Some(a) => states[g.joint_body].direction_to_ground(a),
+                    None => {
+                        let db = &bodies[g.distal?];
+                        sub(
+                            states[g.joint_body].to_ground(db.joint.parent_location),
+                            states[g.joint_body].to_ground(hb.joint.child_location),
+                        )
+                    }
+                };
+                let c = dot(v, down) / (norm(v) * norm(down));
+                return c
+                    .is_finite()
+                    .then(|| c.clamp(-1.0, 1.0).acos().to_degrees());
+            }
             let d = g.distal?;
             let gn = norm(self.gravity);
             let (hb, db) = (&bodies[g.joint_body], &bodies[d]);

@@ -87,6 +87,13 @@ pub struct Args {
     /// optimal_force, in Σ a² as a muscle's activation.
     #[arg(long, value_name = "FILE")]
     actuators: Option<PathBuf>,
+    /// A glenoid sidecar (TOML: the GH joint, the glenoid axes in the
+    /// scapula's body frame, the joint's parent frame or an ISB frame of
+    /// .osim markers, four rim thresholds; see models/thoracoscapular/)
+    /// giving the model GH stability rows and outputs, in place of its own
+    /// [glenoid] if it has one.
+    #[arg(long, value_name = "FILE")]
+    glenoid: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -228,6 +235,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         derivatives: a.derivatives.into(),
         external_loads: a.external_loads,
         actuators: a.actuators,
+        glenoid: a.glenoid,
     })
 }
 

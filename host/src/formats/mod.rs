@@ -5,6 +5,7 @@ pub mod default_model;
 pub mod external_loads;
 pub mod file_error;
 pub mod function;
+pub mod glenoid;
 pub mod model;
 pub mod motion;
 pub mod osim;

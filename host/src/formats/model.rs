@@ -1065,9 +1065,30 @@ pub struct GlenoidSpec {
     pub anterior: Spanned<[f64; 3]>,
     /// The four limits (`inf` for none).
     pub thresholds: GhThresholds,
+    /// How the humeral elevation of the outputs is measured (none: the
+    /// line from the GH centre to the next joint's centre against gravity).
+    #[serde(default)]
+    pub elevation: Option<ElevationSpec>,
     /// Source of the table's plain numbers.
     #[serde(default)]
     pub source: Option<String>,
+}
+
+/// `[glenoid.elevation]`: humeral elevation as the angle between the
+/// humerus' long axis and a reference body's downward axis (e.g. the
+/// thorax's `-y`: thoracohumeral elevation), 0 with the arm hanging along it.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElevationSpec {
+    /// The reference body (or `ground`).
+    pub body: Spanned<String>,
+    /// The reference direction in that body's frame (elevation 0 along it).
+    pub down: Spanned<[f64; 3]>,
+    /// The humerus' long axis in the frame of the body the glenoid's joint
+    /// moves, pointing distally (none: from the GH centre to the next
+    /// joint's centre).
+    #[serde(default)]
+    pub humerus_axis: Option<Spanned<[f64; 3]>>,
 }
 
 /// `[criterion]`: the default criterion of the model.
@@ -2296,6 +2317,23 @@ fn glenoid(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), Mod
                     format!("glenoid.{name}"),
                     "expected a non-zero finite vector",
                 ));
+            }
+        }
+        if let Some(e) = &g.elevation {
+            names.body_ref(ck, &e.body, "glenoid.elevation.body".into())?;
+            for (name, v) in [
+                ("down", Some(&e.down)),
+                ("humerus_axis", e.humerus_axis.as_ref()),
+            ] {
+                let Some(v) = v else { continue };
+                let x = v.get_ref();
+                if !(x.iter().all(|c| c.is_finite()) && x.iter().any(|c| *c != 0.0)) {
+                    return Err(ck.err(
+                        v.span(),
+                        format!("glenoid.elevation.{name}"),
+                        "expected a non-zero finite vector",
+                    ));
+                }
             }
         }
         let t = &g.thresholds;

@@ -366,6 +366,7 @@ mod tests {
                     derivatives: crate::pipeline::smoothing::Derivatives::Differences,
                     external_loads: None,
                     actuators: None,
+                    glenoid: None,
                 },
             })
             .collect()

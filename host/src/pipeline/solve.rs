@@ -83,6 +83,10 @@ pub struct SolveOptions {
     /// An OpenSim actuator file (`force_set_files`) whose actuators are
     /// added to the model's (`None`: none).
     pub actuators: Option<PathBuf>,
+    /// A glenoid sidecar ([`crate::formats::glenoid`]) giving the model
+    /// GH stability, in place of its own `[glenoid]` if it has one
+    /// (`None`: the model's own, if any).
+    pub glenoid: Option<PathBuf>,
 }
 
 /// Set (by the binary's Ctrl-C handler) to stop a run between windows:
@@ -130,6 +134,42 @@ pub struct Summary {
     pub peak_reserve_torque_nm: f64,
 }
 
+/// Gives the located model the glenoid of the sidecar at `path` (the
+/// markers, if it uses them, from the `.osim` model's file), noting on
+/// stderr (unless `quiet`) when it replaces the model's own `[glenoid]`.
+fn apply_glenoid(input: &mut Located, path: &Path, quiet: bool) -> Result<(), String> {
+    let sidecar = crate::formats::glenoid::read_glenoid_sidecar(path).map_err(|e| e.to_string())?;
+    let osim = Path::new(&input.model_name)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
+    let markers = if osim
+        && matches!(
+            sidecar.frame,
+            crate::formats::glenoid::AxesFrame::Markers(_)
+        ) {
+        let (file, text) =
+            crate::formats::file_error::read_text(Path::new(&input.model_name), |e| {
+                format!("cannot read the model for its markers: {e}")
+            })
+            .map_err(|e| e.to_string())?;
+        Some(crate::formats::glenoid::osim_markers(&text, &file).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let spec = sidecar
+        .resolve(&input.model, markers.as_deref())
+        .map_err(|e| e.to_string())?;
+    if input.model.glenoid.is_some() && !quiet {
+        eprintln!(
+            "{}: replaces the [glenoid] of {}",
+            path.display(),
+            input.model_name
+        );
+    }
+    input.model.glenoid = Some(spec);
+    Ok(())
+}
+
 /// Runs the whole pipeline, streaming (see the [module docs](self)), and
 /// writes every output file: each table under a temporary name as its
 /// rows come, renamed over its final name at the end; on an error nothing
@@ -154,6 +194,9 @@ pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
         input.model.actuator.extend(specs);
         crate::formats::model::validate_model(&input.model, &path.display().to_string())
             .map_err(|e| e.to_string())?;
+    }
+    if let Some(path) = &opts.glenoid {
+        apply_glenoid(&mut input, path, opts.quiet)?;
     }
     let options = PrepareOptions {
         reserves: opts.reserves,
@@ -816,6 +859,10 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         "model": input.model_name,
         "motion": input.motion_name,
     });
+    // only with a sidecar: runs without keep their summary as it was
+    if let Some(p) = &opts.glenoid {
+        json["glenoid_file"] = serde_json::json!(p.display().to_string());
+    }
     // only with actuators: runs without keep their summary as it was
     if !input.model.actuator.is_empty() {
         json["actuators"] = input
