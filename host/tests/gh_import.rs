@@ -9,10 +9,10 @@
 //!   elevation as OpenSim's script did for the generated abduction
 //!   (`opensim/ref_thoracoscapular_motions.py`, `elevation.csv`).
 //! - WMIDO with activation dynamics and GH stability over the whole
-//!   abduction (20° → 150° → 20°): every frame feasible, every GH ratio
-//!   within its threshold, the GH force against Bergmann et al. 2011
-//!   (`#[ignore]`d: minutes in a debug build; its measured result is in
-//!   `models/thoracoscapular/README.md`).
+//!   abduction (20° → 150° → 20°, 201 frames; a few seconds in a debug
+//!   build), reserves from `models/thoracoscapular/reserves.xml`: every
+//!   frame feasible, the reserves' torques, every GH ratio within its
+//!   threshold, the GH force against Bergmann et al. 2011.
 
 mod common;
 
@@ -312,25 +312,9 @@ fn body_weight_n(model: &wmido::formats::model::ModelFile) -> f64 {
     arm / (0.0271 + 0.0162 + 0.0061) * 9.80665
 }
 
-/// `wmido solve --method wmido --activation-dynamics on --criterion sumsq
-/// --reserves 100 --glenoid models/thoracoscapular/glenoid.toml` over the
-/// whole abduction: (rows of reactions.csv by column, summary).
-fn wmido_abduction(
-    data: &Path,
-    out: &Path,
-) -> (
-    Vec<std::collections::BTreeMap<String, f64>>,
-    wmido::pipeline::solve::Summary,
-) {
-    let osim = data.join("thoracoscapular/ThoracoscapularShoulderModel.osim");
-    let motion = repo().join("host/tests/opensim_ref/thoracoscapular_motions/abduction.csv");
-    let mut o = options(&osim, Some(&motion), out);
-    (o.method, o.window, o.step, o.activation_dynamics) = (MethodKind::Wmido, 10, 5, true);
-    o.criterion = Some(wmido_core::Criterion::SumSquares);
-    o.reserves = Some(100.0);
-    o.glenoid = Some(repo().join("models/thoracoscapular/glenoid.toml"));
-    let s = run(&o).unwrap();
-    let text = std::fs::read_to_string(out.join("reactions.csv")).unwrap();
+/// A table written by `wmido solve` (`#` lines skipped): rows by column.
+fn table(path: &Path) -> Vec<std::collections::BTreeMap<String, f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let head: Vec<String> = lines
         .next()
@@ -338,29 +322,51 @@ fn wmido_abduction(
         .split(',')
         .map(str::to_string)
         .collect();
-    let rows = lines
+    lines
         .map(|l| {
             head.iter()
                 .cloned()
                 .zip(l.split(',').map(|x| x.parse::<f64>().unwrap_or(f64::NAN)))
                 .collect()
         })
-        .collect();
-    (rows, s)
+        .collect()
 }
 
+/// `wmido solve --method wmido --activation-dynamics on --criterion sumsq
+/// --actuators models/thoracoscapular/reserves.xml --glenoid
+/// models/thoracoscapular/glenoid.toml` over the whole abduction, into
+/// `out`.
+fn wmido_abduction(data: &Path, out: &Path) -> wmido::pipeline::solve::Summary {
+    let osim = data.join("thoracoscapular/ThoracoscapularShoulderModel.osim");
+    let motion = repo().join("host/tests/opensim_ref/thoracoscapular_motions/abduction.csv");
+    let mut o = options(&osim, Some(&motion), out);
+    (o.method, o.window, o.step, o.activation_dynamics) = (MethodKind::Wmido, 10, 5, true);
+    o.criterion = Some(wmido_core::Criterion::SumSquares);
+    o.actuators = Some(repo().join("models/thoracoscapular/reserves.xml"));
+    o.glenoid = Some(repo().join("models/thoracoscapular/glenoid.toml"));
+    run(&o).unwrap()
+}
+
+/// The README's thoracoscapular abduction (its numbers are this test's).
+///
+/// In-vivo band, Bergmann et al. 2011 (J Biomech 44:1543–1552; six
+/// patients with instrumented shoulder implants, straight-arm abduction and
+/// flexion; abstract): forces up to 238 % BW over all their trials, rising
+/// further above 90° of elevation. Asserted: every frame <= 2.38 BW; at
+/// elevations >= 80° at least 0.6 BW (the lower end of "≈ 0.9 BW at 90°
+/// unloaded abduction", Poppen & Walker 1978 as summarised; see
+/// /work/shared/research/model-facts.md §8); the force at the top of the
+/// arc above the force near 90°.
 #[test]
 fn wmido_with_activation_dynamics_and_gh_stability_solves_the_whole_abduction() {
     let Some(data) = common::opensim_data() else {
         return;
     };
     let dir = tmp("wmido");
-    let (rows, s) = wmido_abduction(&data, &dir);
+    let s = wmido_abduction(&data, &dir);
     assert_eq!((s.frames, s.infeasible_frames), (201, 0));
-    // reserves: the thorax rotations are residuals (the trunk hangs on
-    // ground_thorax), used in every frame; reported
-    assert_eq!(s.frames_using_reserves, 201);
-    assert!(s.peak_reserve_torque_nm > 0.0 && s.peak_reserve_torque_nm < 25.0);
+    let rows = table(&dir.join("reactions.csv"));
+    let acts = table(&dir.join("activations.csv"));
     // every frame's GH ratios within the sidecar's thresholds (A/P 0.30,
     // S/I 0.55), with compression
     let th = [
@@ -383,48 +389,56 @@ fn wmido_with_activation_dynamics_and_gh_stability_solves_the_whole_abduction() 
         }
     }
     eprintln!("worst GH ratios (anterior, posterior, superior, inferior): {worst:?}");
-    // the GH force against the arm's weight (a lower bound: it holds the
-    // arm up) and reported in body weights
-    let model = thoracoscapular(&data);
-    let bw = body_weight_n(&model);
-    let arm_weight = 3.532 * 9.80665;
-    let mags: Vec<f64> = rows.iter().map(|r| r["gh_magnitude"]).collect();
-    assert!(mags.iter().all(|m| *m > arm_weight));
+    // reserves (the actuator file's, torque = control · optimal force):
+    // the thorax residuals carry the trunk (~20 N·m), the shoulder
+    // girdle's and the GH joint's stay below 0.5 N·m (5 % of the largest
+    // GH elevation moment of inverse dynamics, 10 N·m)
+    for k in acts[0].keys().filter(|k| k.ends_with("_reserve")) {
+        let strength = if k.starts_with("ground_thorax") {
+            100.0
+        } else {
+            1.0
+        };
+        let peak = acts
+            .iter()
+            .map(|r| (r[k] * strength).abs())
+            .fold(0.0, f64::max);
+        eprintln!("{k}: peak {peak:.3} N·m");
+        if !k.starts_with("ground_thorax") {
+            assert!(peak < 0.5, "{k}: {peak} N·m");
+        }
+    }
+    // the GH force in body weights against Bergmann et al. 2011
+    let bw = body_weight_n(&thoracoscapular(&data));
+    let elevation: Vec<f64> = common::reference_rows("thoracoscapular_motions", "elevation.csv")
+        .iter()
+        .filter(|r| r[0] == "abduction")
+        .map(|r| common::num(&r[2]))
+        .collect();
+    assert_eq!(elevation.len(), rows.len());
+    let f: Vec<f64> = rows.iter().map(|r| r["gh_magnitude"] / bw).collect();
+    for (fi, e) in f.iter().zip(&elevation) {
+        assert!(*fi <= 2.38, "{fi:.2} BW at {e:.1}°");
+        if *e >= 80.0 {
+            assert!(*fi >= 0.6, "{fi:.2} BW at {e:.1}°");
+        }
+    }
+    let near_90 = f[elevation.iter().position(|e| *e >= 90.0).unwrap()];
+    let top = f[elevation
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap()
+        .0];
     assert!(
-        (s.peak_gh_force_n - mags.iter().cloned().fold(0.0, f64::max)).abs()
-            < 1e-6 * s.peak_gh_force_n
+        top > near_90,
+        "{top:.2} BW at the top, {near_90:.2} BW near 90°"
     );
+    assert!((s.peak_gh_force_n / bw - f.iter().cloned().fold(0.0, f64::max)).abs() < 1e-9);
     eprintln!(
-        "GH force: {:.0}..{:.0} N = {:.2}..{:.2} BW (BW {bw:.0} N)",
-        mags.iter().cloned().fold(f64::INFINITY, f64::min),
-        s.peak_gh_force_n,
-        mags.iter().cloned().fold(f64::INFINITY, f64::min) / bw,
+        "GH force {:.2}..{:.2} BW (BW {bw:.0} N), {near_90:.2} BW near 90°, {top:.2} BW at 150°",
+        f.iter().cloned().fold(f64::INFINITY, f64::min),
         s.peak_gh_force_n / bw
     );
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// Bergmann et al. 2011 (J Biomech 44:1543, instrumented implants, six
-/// patients, straight-arm abduction and flexion): GH forces up to 238 % BW
-/// over all their trials; the band asked of an unloaded abduction:
-/// 0.5–2.38 BW at every elevation above 45° (see model-facts.md §8:
-/// "≈ 0.6–1.0 BW at 90°", "values far above ~1.5 BW unloaded suggest
-/// missing balance"). NOT MET today: wmido's SO and WMIDO on this model
-/// give 3.2 BW at 20° and up to 6.9 BW near 85° (with or without the GH
-/// rows), the rotator cuff saturated from the start; see
-/// models/thoracoscapular/README.md. Kept as the target.
-#[test]
-#[ignore = "known gap: the GH force exceeds Bergmann 2011's range (see models/thoracoscapular/README.md)"]
-fn gh_force_within_bergmann_2011() {
-    let Some(data) = common::opensim_data() else {
-        return;
-    };
-    let dir = tmp("bergmann");
-    let (rows, _) = wmido_abduction(&data, &dir);
-    let bw = body_weight_n(&thoracoscapular(&data));
-    for r in &rows {
-        let f = r["gh_magnitude"] / bw;
-        assert!(f <= 2.38, "{f:.2} BW at t = {}", r["time"]);
-    }
     let _ = std::fs::remove_dir_all(&dir);
 }

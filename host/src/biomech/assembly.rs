@@ -463,7 +463,8 @@ pub struct AssembledFrame {
     /// Humeral elevation, degrees: the angle between gravity and the line
     /// from the GH centre to the next joint's centre (the elbow); 0 with the
     /// arm hanging. When the model has a glenoid, a body distal to it and
-    /// non-zero gravity.
+    /// non-zero gravity; with `[glenoid.elevation]`, the angle between its
+    /// humerus axis and its reference body's downward axis.
     pub elevation_deg: Option<f64>,
     /// Per point or weld constraint (in [`Assembler::constraint_names`]'s
     /// order): how far the frame is from it, `[distance of its points (m),
