@@ -251,11 +251,36 @@ fn thoracoscapular(data: &Path) -> wmido::formats::model::ModelFile {
 }
 
 #[test]
-fn thoracoscapular_elevation_is_opensims_thoracohumeral_elevation() {
+fn thoracoscapular_glenoid_frame_and_elevation() {
     let Some(data) = common::opensim_data() else {
         return;
     };
     let model = thoracoscapular(&data);
+    // the ISB frame of the markers: the normal (z) along TS -> AA, the
+    // anterior axis (x) normal to the AI-AA-TS plane
+    let path = data.join("thoracoscapular/ThoracoscapularShoulderModel.osim");
+    let markers = osim_markers(&std::fs::read_to_string(&path).unwrap(), "m").unwrap();
+    let at = |n: &str| markers.iter().find(|m| m.0 == n).unwrap().2;
+    let (aa, ts, ai) = (at("aa"), at("ts"), at("ai"));
+    let d = [aa[0] - ts[0], aa[1] - ts[1], aa[2] - ts[2]];
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let g = model.glenoid.as_ref().unwrap();
+    for k in 0..3 {
+        assert!((g.normal.get_ref()[k] - d[k] / len).abs() < 1e-15);
+    }
+    let (u, v) = (
+        [ai[0] - aa[0], ai[1] - aa[1], ai[2] - aa[2]],
+        [ts[0] - aa[0], ts[1] - aa[1], ts[2] - aa[2]],
+    );
+    let x = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let a = g.anterior.get_ref();
+    let cos = (a[0] * x[0] + a[1] * x[1] + a[2] * x[2])
+        / (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    assert!((cos - 1.0).abs() < 1e-15, "{cos}");
     let asm = Assembler::new(&model, Default::default()).unwrap();
     let names = asm.skeleton().coordinate_names().to_vec();
     let motion = common::reference_rows("thoracoscapular_motions", "abduction.csv");

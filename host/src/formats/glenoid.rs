@@ -486,6 +486,48 @@ mod tests {
         );
     }
 
+    /// `joint_parent`: the axes turned by the joint's `parent_orientation`
+    /// into the parent body's frame; `body`: as written, bit for bit.
+    #[test]
+    fn joint_parent_axes_are_turned_into_the_body_frame() {
+        use crate::formats::model::{parse_model, tests_support::GOOD};
+        let text = GOOD.replace(
+            "child_location = [0.0, 0.0, 0.0]\naxis",
+            "child_location = [0.0, 0.0, 0.0]\nparent_orientation = [0.0, 0.0, 1.5707963267948966]\naxis",
+        );
+        let model = parse_model(&text, "m.toml").unwrap();
+        assert!(model.joint[0].parent_orientation.is_some());
+        let sidecar = |frame: &str| {
+            format!("joint = \"shoulder\"\nframe = \"{frame}\"\nnormal = [1.0, 0.0, 0.0]\nsuperior = [0.0, 1.0, 0.0]\nanterior = [0.0, 0.0, 1.0]\nthresholds = {{ anterior = 0.3, posterior = 0.3, superior = 0.5, inferior = 0.5 }}\n")
+        };
+        let g = parse_glenoid_sidecar(&sidecar("joint_parent"), "g.toml")
+            .unwrap()
+            .resolve(&model, None)
+            .unwrap();
+        // R_z(90°): x -> y, y -> -x, z stays
+        let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-15);
+        assert!(
+            close(*g.normal.get_ref(), [0.0, 1.0, 0.0]),
+            "{:?}",
+            g.normal
+        );
+        assert!(
+            close(*g.superior.get_ref(), [-1.0, 0.0, 0.0]),
+            "{:?}",
+            g.superior
+        );
+        assert!(
+            close(*g.anterior.get_ref(), [0.0, 0.0, 1.0]),
+            "{:?}",
+            g.anterior
+        );
+        let g = parse_glenoid_sidecar(&sidecar("body"), "g.toml")
+            .unwrap()
+            .resolve(&model, None)
+            .unwrap();
+        assert_eq!(*g.normal.get_ref(), [1.0, 0.0, 0.0]);
+    }
+
     #[test]
     fn sidecar_syntax_errors_name_line_and_field() {
         let good = "joint = \"gh\"\nframe = \"body\"\nnormal = [1.0, 0.0, 0.0]\nsuperior = [0.0, 1.0, 0.0]\nanterior = [0.0, 0.0, 1.0]\nthresholds = { anterior = 0.3, posterior = 0.3, superior = 0.5, inferior = 0.5 }\n";
