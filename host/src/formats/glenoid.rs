@@ -207,12 +207,19 @@ impl GlenoidSidecar {
                 ));
             }
         }
-        // the given axes, into the parent body's frame
-        let to_body: Box<dyn Fn([f64; 3]) -> [f64; 3]> = match &self.frame {
-            AxesFrame::Body => Box::new(|v| v),
+        // the frame's x, y, z axes in the parent body's frame (`None`: the
+        // body's own, the axes kept bit for bit)
+        let basis: Option<[[f64; 3]; 3]> = match &self.frame {
+            AxesFrame::Body => None,
             AxesFrame::JointParent => {
-                let o = joint.parent_orientation.as_ref().map(|o| o.value());
-                Box::new(move |v| o.map_or(v, |o| rotate_xyz(o, v)))
+                joint
+                    .parent_orientation
+                    .as_ref()
+                    .map(|o| o.value())
+                    .map(|o| {
+                        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                            .map(|e| rotate_xyz(o, e))
+                    })
             }
             AxesFrame::Markers(m) => {
                 let parent = joint.parent.get_ref();
@@ -256,9 +263,13 @@ impl GlenoidSidecar {
                         "the three markers are in a line (or coincide): no frame",
                     ));
                 };
-                let y = cross(z, x);
-                Box::new(move |v| [0, 1, 2].map(|k| x[k] * v[0] + y[k] * v[1] + z[k] * v[2]))
+                Some([x, cross(z, x), z])
             }
+        };
+        let to_body = |v: [f64; 3]| {
+            basis.map_or(v, |b| {
+                [0, 1, 2].map(|k| b[0][k] * v[0] + b[1][k] * v[1] + b[2][k] * v[2])
+            })
         };
         let (n, s, a) = (
             to_body(*r.normal.get_ref()),
@@ -267,16 +278,22 @@ impl GlenoidSidecar {
         );
         // degenerate axes: what the assembly makes orthogonal must be left
         // with a direction (relative tolerance 1e-6)
-        let nu = unit(n).expect("checked non-zero");
+        let Some(nu) = unit(n) else {
+            return Err(self.err(
+                r.normal.span(),
+                "normal",
+                "expected a non-zero finite vector",
+            ));
+        };
         let s_perp = sub(s, nu.map(|c| c * dot(s, nu)));
-        if dot(s_perp, s_perp).sqrt() <= 1e-6 * dot(s, s).sqrt() {
+        let su = unit(s_perp).filter(|_| dot(s_perp, s_perp).sqrt() > 1e-6 * dot(s, s).sqrt());
+        let Some(su) = su else {
             return Err(self.err(
                 r.superior.span(),
                 "superior",
                 "parallel to `normal`: the axes do not span a frame",
             ));
-        }
-        let su = unit(s_perp).expect("non-zero");
+        };
         let a_perp = sub(
             sub(a, nu.map(|c| c * dot(a, nu))),
             su.map(|c| c * dot(a, su)),
