@@ -467,3 +467,30 @@ fn wmido_with_activation_dynamics_and_gh_stability_solves_the_whole_abduction() 
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// On the command line: `wmido solve --glenoid` with a bad sidecar exits
+/// with status 2 and one line naming the sidecar, its line and field.
+#[test]
+fn cli_reports_a_bad_sidecar_in_one_line() {
+    let dir = tmp("cli");
+    let sidecar = dir.join("g.toml");
+    std::fs::write(
+        &sidecar,
+        upper_limb_sidecar().replace("\"gh\"", "\"elbow_x\""),
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+        .args(["solve", "--method", "so", "--plots", "off", "--glenoid"])
+        .arg(&sidecar)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let line = format!("{}:1: joint: unknown joint `elbow_x`", sidecar.display());
+    assert!(err.contains(&line), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
