@@ -85,6 +85,7 @@ fn mso_peak(dir: &std::path::Path, frames: usize, plots: bool) -> usize {
         external_loads: None,
         actuators: None,
         tendon: Default::default(),
+        glenoid: None,
     };
     let peak = peak_of(|| {
         let s = run(&opts).unwrap();

@@ -226,6 +226,7 @@ fn streamed_run_equals_whole_series_run() {
         external_loads: None,
         actuators: None,
         tendon: Default::default(),
+        glenoid: None,
     })
     .unwrap();
     assert_eq!((s.frames, s.windows, s.interrupted), (701, 140, false));

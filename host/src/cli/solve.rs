@@ -96,6 +96,13 @@ pub struct Args {
     /// so the force stays linear in it); the others stay rigid.
     #[arg(long, value_enum, default_value = "rigid")]
     tendon: TendonArg,
+    /// A glenoid sidecar (TOML: the GH joint, the glenoid axes in the
+    /// scapula's body frame, the joint's parent frame or an ISB frame of
+    /// .osim markers, four rim thresholds; see models/thoracoscapular/)
+    /// giving the model GH stability rows and outputs, in place of its own
+    /// [glenoid] if it has one.
+    #[arg(long, value_name = "FILE")]
+    glenoid: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -249,6 +256,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
             TendonArg::Rigid => Tendon::Rigid,
             TendonArg::Equilibrium => Tendon::Equilibrium,
         },
+        glenoid: a.glenoid,
     })
 }
 

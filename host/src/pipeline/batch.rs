@@ -367,6 +367,7 @@ mod tests {
                     external_loads: None,
                     actuators: None,
                     tendon: Default::default(),
+                    glenoid: None,
                 },
             })
             .collect()
