@@ -83,6 +83,7 @@ EXTRA = [
     "ref_degroote",
     "ref_coupled_moment_arms",
     "ref_so_bounds",
+    "ref_so_gait",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

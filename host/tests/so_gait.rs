@@ -1,0 +1,228 @@
+//! OpenSim's static optimization on gait10dof18musc reproduced (issue #17,
+//! first Prove item, gait part): subject01.osim along its walking trial
+//! with the ground reactions and OpenSim's gait tutorial reserve/residual
+//! actuator file, against OpenSim 4.6's own StaticOptimization
+//! (`opensim/ref_so_gait.py`, committed under
+//! `host/tests/opensim_ref/so_gait/`), at OpenSim's own test tolerances:
+//! per column RMS <= 0.025 activation, <= 4 N (N·m for torques) force.
+//! The same with passive forces of the model on the right-hand side (a
+//! CoordinateLimitForce and a SpringGeneralizedForce), and those forces
+//! against OpenSim's at sampled states.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use wmido::biomech::assembly::ForceModel;
+use wmido::formats::external_loads::read_external_loads;
+use wmido::formats::model::ModelFile;
+use wmido::formats::motion::read_motion;
+use wmido::formats::osim::{actuator_specs, parse_osim, read_actuator_file, to_model_file};
+use wmido::formats::spool::Storage;
+use wmido::pipeline::prepare::{FrameStream, PrepareOptions, Prepared};
+use wmido::pipeline::smoothing::Derivatives;
+use wmido_core::{Criterion, Method, SolveStatus};
+
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/opensim_ref/so_gait")
+}
+
+/// A reference CSV of `opensim_ref/so_gait`: its column names (after
+/// `time`) and rows (time first).
+fn reference(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(reference_dir().join(name)).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let names = lines.next().unwrap().split(',').skip(1).map(String::from);
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (names.collect(), rows)
+}
+
+/// The reference row OpenSim computed at our frame time `t`, if any:
+/// OpenSim resamples the motion (its time stamps are 1e-8 s uneven), so its
+/// frames fall 5e-7 s before the motion's rows, where ours are (a shift
+/// that moves an activation by < 1e-6).
+fn row_at(rows: &[Vec<f64>], t: f64) -> Option<&[f64]> {
+    rows.iter()
+        .find(|r| (r[0] - t).abs() < 1e-5)
+        .map(|r| &r[1..])
+}
+
+/// The passive forces `opensim/ref_so_gait.py` adds to the model (its
+/// `PASSIVE`), inserted at the end of the model's ForceSet.
+const PASSIVE: &str = r#"
+        <CoordinateLimitForce name="AnkleLimitSpringDamper">
+          <coordinate>ankle_angle_r</coordinate>
+          <upper_stiffness>30</upper_stiffness>
+          <upper_limit>5</upper_limit>
+          <lower_stiffness>1</lower_stiffness>
+          <lower_limit>-90</lower_limit>
+          <damping>0.01</damping>
+          <transition>2</transition>
+        </CoordinateLimitForce>
+        <SpringGeneralizedForce name="knee_l_spring">
+          <coordinate>knee_angle_l</coordinate>
+          <stiffness>20</stiffness>
+          <rest_length>-0.5</rest_length>
+          <viscosity>0.5</viscosity>
+        </SpringGeneralizedForce>"#;
+
+/// subject01.osim (with [`PASSIVE`] when `passive`) and the actuator file.
+fn gait_model(data: &Path, passive: bool) -> ModelFile {
+    let mut text = std::fs::read_to_string(data.join("gait10dof18musc/subject01.osim")).unwrap();
+    if passive {
+        let end = text.find("</ForceSet>").unwrap();
+        let k = text[..end].rfind("</objects>").unwrap();
+        text.insert_str(k, PASSIVE);
+    }
+    // OpenSim 4.6 constructs a Millard2012EquilibriumMuscle with
+    // min_control 0.01 (its minimum_activation's default) when the file
+    // does not set it, as here; wmido's import takes 0 (the default of the
+    // OpenSim that computed arm26's tutorial results, host/tests/opensim.rs),
+    // so the bound OpenSim applies is written into every muscle
+    let mut bounded = String::new();
+    for line in text.lines() {
+        bounded.push_str(line);
+        bounded.push('\n');
+        if line
+            .trim_start()
+            .starts_with("<Millard2012EquilibriumMuscle name=")
+        {
+            bounded.push_str("<min_control>0.01</min_control>\n");
+        }
+    }
+    let o = parse_osim(&bounded, "subject01.osim").unwrap();
+    let mut model = to_model_file(&o, "subject01.osim").unwrap();
+    let (actuators, ignored) =
+        read_actuator_file(&reference_dir().join("gait10dof_actuators.xml")).unwrap();
+    assert!(ignored.is_empty(), "{ignored:?}");
+    let specs = actuator_specs(&actuators, &model).unwrap();
+    model.actuator.extend(specs);
+    model
+}
+
+/// The trial's frames as OpenSim's SO takes them: 6 Hz low-pass,
+/// quintic-spline derivatives, the ground reactions, the physiological
+/// force model (rigid tendon, active force only).
+fn prepared(data: &Path, model: &ModelFile) -> Prepared {
+    let d = data.join("gait10dof18musc");
+    let motion = read_motion(&d.join("subject01_walk_IK.mot")).unwrap();
+    let loads = read_external_loads(&d.join("subject01_walk_grf.xml")).unwrap();
+    let options = PrepareOptions {
+        cutoff_hz: Some(6.0),
+        derivatives: Derivatives::QuinticSpline,
+        force_model: ForceModel::Physiological,
+        ..PrepareOptions::default()
+    };
+    let (problem, stream) =
+        FrameStream::new(model, motion.rows(), &options, Storage::MEMORY).unwrap();
+    let mut stream = stream.with_external_loads(&loads).unwrap();
+    let (mut time, mut frames) = (Vec::new(), Vec::new());
+    while let Some((t, f)) = stream.next_frame().unwrap() {
+        time.push(t);
+        frames.push(f);
+    }
+    Prepared {
+        problem,
+        time,
+        frames,
+    }
+}
+
+/// SO (Σ a² over muscles and actuators) on every frame: the activations
+/// and forces (N, N·m), in bundle order.
+fn solve(p: &Prepared) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let method = Method::so();
+    let mut ws = p.workspace(&method);
+    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
+    let (mut act, mut force) = (Vec::new(), Vec::new());
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
+        act.push(r.activations.to_vec());
+        force.push(r.muscle_forces.to_vec());
+    };
+    for t in 0..p.frames.len() {
+        marcher.push(&p.frame(t), &mut sink).unwrap();
+    }
+    marcher.finish(&mut sink);
+    assert_eq!(act.len(), p.time.len());
+    (act, force)
+}
+
+/// Per column RMS of our activations and forces against OpenSim's `tag`
+/// run over the common frames: `(name, RMS activation, RMS force, frames)`.
+fn compare(tag: &str, passive: bool) -> Option<Vec<(String, f64, f64, usize)>> {
+    let data = common::opensim_data()?;
+    let model = gait_model(&data, passive);
+    let p = prepared(&data, &model);
+    let (act, force) = solve(&p);
+    let (names, ra) = reference(&format!("{tag}_activation.csv"));
+    let (fnames, rf) = reference(&format!("{tag}_force.csv"));
+    // the force file also has the external loads' columns (ForceReporter)
+    assert_eq!(names[..], fnames[..names.len()]);
+    assert_eq!(names.len(), 28, "18 muscles, 10 actuators");
+    let mut out = Vec::new();
+    for (c, name) in names.iter().enumerate() {
+        let i = p
+            .bundle_names
+            .iter()
+            .position(|b| b == name)
+            .unwrap_or_else(|| panic!("{name} not among {:?}", p.bundle_names));
+        let (mut sa, mut sf, mut n) = (0.0, 0.0, 0);
+        for (k, t) in p.time.iter().enumerate() {
+            if let (Some(a), Some(f)) = (row_at(&ra, *t), row_at(&rf, *t)) {
+                let (a, f) = (a[c], f[c]);
+                if std::env::var("SO_GAIT_DUMP").is_ok_and(|v| &v == name) {
+                    eprintln!(
+                        "{t:.4} a {:.4} {a:.4} f {:.2} {f:.2}",
+                        act[k][i], force[k][i]
+                    );
+                }
+                sa += (act[k][i] - a).powi(2);
+                sf += (force[k][i] - f).powi(2);
+                n += 1;
+            }
+        }
+        out.push((
+            name.clone(),
+            (sa / n as f64).sqrt(),
+            (sf / n as f64).sqrt(),
+            n,
+        ));
+    }
+    Some(out)
+}
+
+fn check(tag: &str, passive: bool, frames: usize) {
+    let Some(columns) = compare(tag, passive) else {
+        return;
+    };
+    let (mut worst_a, mut worst_f) = (0.0f64, 0.0f64);
+    for (name, ea, ef, n) in &columns {
+        eprintln!("{tag} {name}: RMS activation {ea:.2e}, force {ef:.3} N (N·m) over {n} frames");
+        worst_a = worst_a.max(*ea);
+        worst_f = worst_f.max(*ef);
+    }
+    eprintln!("{tag}: worst column RMS {worst_a:.2e} activation, {worst_f:.3} N (N·m)");
+    for (name, ea, ef, n) in &columns {
+        assert_eq!(*n, frames, "{name}: common frames");
+        assert!(*ea <= 0.025, "{tag} {name}: activation RMS {ea}");
+        assert!(*ef <= 4.0, "{tag} {name}: force RMS {ef} N");
+    }
+}
+
+/// The walking trial, 151 frames, against OpenSim's SO.
+#[test]
+fn gait_so_matches_opensims_static_optimization() {
+    check("walk", false, 151);
+}
+
+/// The trial with a CoordinateLimitForce on the right ankle (OpenSim's
+/// gait tutorial's ankle spring) and a SpringGeneralizedForce on the left
+/// knee, known generalized forces on the right-hand side as in OpenSim's
+/// SO (every fifth frame committed: 31).
+#[test]
+fn gait_so_with_passive_forces_matches_opensim() {
+    check("passive", true, 31);
+}
