@@ -33,6 +33,10 @@ model's forces). Writes, under host/tests/opensim_ref/so_gait/:
       SpringGeneralizedForce on knee_angle_l (ours: stiffness 20 N·m/rad,
       rest length -0.5 rad, viscosity 0.5 N·m·s/rad), which OpenSim's SO
       puts on the right-hand side.
+  passive_id.csv
+      time (s), then every coordinate's generalized force (N·m, N) from
+      OpenSim's InverseDynamicsTool on the model with PASSIVE (muscles
+      excluded, the ground reactions, 6 Hz, 0-2.5 s), every fifth frame.
   passive_samples.csv
       force, q (rad), u (rad/s), the force's generalized force (N·m) as
       OpenSim computes it (getRecordValues at a state realized to
@@ -204,6 +208,25 @@ def samples(model_file):
     return out
 
 
+def inverse_dynamics(model_file, work):
+    """OpenSim's ID of the trial on `model_file`: the storage it wrote."""
+    tool = osim.InverseDynamicsTool()
+    model = osim.Model(model_file)  # kept alive while the tool runs
+    tool.setModel(model)
+    tool.setCoordinatesFileName(os.path.join(R.DATA, "gait10dof18musc", "subject01_walk_IK.mot"))
+    tool.setExternalLoadsFileName(loads_copy(work))
+    tool.setLowpassCutoffFrequency(CUTOFF)
+    tool.setStartTime(T0)
+    tool.setEndTime(T1)
+    exclude = osim.ArrayStr()
+    exclude.append("Muscles")
+    tool.setExcludedForces(exclude)
+    tool.setResultsDir(work)
+    tool.setOutputGenForceFileName("passive_id.sto")
+    assert tool.run()
+    return os.path.join(work, "passive_id.sto")
+
+
 def compute(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(R.DATA, REL)
@@ -237,6 +260,11 @@ def compute(out_dir):
                 with open(os.path.join(out_dir, name), "w") as f:
                     f.write("\n".join(head + note + rows(storage, every)) + "\n")
                 files.append(name)
+        with open(os.path.join(out_dir, "passive_id.csv"), "w") as f:
+            f.write("\n".join(head[:3] + ["# InverseDynamicsTool on the model with ref_so_gait.PASSIVE,"
+                                          " subject01_walk_grf.xml, 6 Hz, Muscles excluded; every fifth frame"]
+                              + rows(inverse_dynamics(passive_model, work), 5)) + "\n")
+        files.append("passive_id.csv")
         with open(os.path.join(out_dir, "passive_samples.csv"), "w") as f:
             f.write("\n".join(head[:3] + ["# ref_so_gait.PASSIVE's forces: getRecordValues at (q, u)"]
                               + samples(passive_model)) + "\n")

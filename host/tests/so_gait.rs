@@ -159,8 +159,8 @@ fn compare(tag: &str, passive: bool) -> Option<Vec<(String, f64, f64, usize)>> {
     let (act, force) = solve(&p);
     let (names, ra) = reference(&format!("{tag}_activation.csv"));
     let (fnames, rf) = reference(&format!("{tag}_force.csv"));
-    // the force file also has the external loads' columns (ForceReporter)
-    assert_eq!(names[..], fnames[..names.len()]);
+    // the force file (ForceReporter) also has the passive forces' and the
+    // external loads' columns: taken by name
     assert_eq!(names.len(), 28, "18 muscles, 10 actuators");
     let mut out = Vec::new();
     for (c, name) in names.iter().enumerate() {
@@ -169,10 +169,11 @@ fn compare(tag: &str, passive: bool) -> Option<Vec<(String, f64, f64, usize)>> {
             .iter()
             .position(|b| b == name)
             .unwrap_or_else(|| panic!("{name} not among {:?}", p.bundle_names));
+        let fc = fnames.iter().position(|f| f == name).unwrap();
         let (mut sa, mut sf, mut n) = (0.0, 0.0, 0);
         for (k, t) in p.time.iter().enumerate() {
             if let (Some(a), Some(f)) = (row_at(&ra, *t), row_at(&rf, *t)) {
-                let (a, f) = (a[c], f[c]);
+                let (a, f) = (a[c], f[fc]);
                 if std::env::var("SO_GAIT_DUMP").is_ok_and(|v| &v == name) {
                     eprintln!(
                         "{t:.4} a {:.4} {a:.4} f {:.2} {f:.2}",
@@ -225,4 +226,140 @@ fn gait_so_matches_opensims_static_optimization() {
 #[test]
 fn gait_so_with_passive_forces_matches_opensim() {
     check("passive", true, 31);
+    // the forces matter: without them the same comparison misses
+    let Some(without) = compare("passive", false) else {
+        return;
+    };
+    let worst = without.iter().fold(0.0f64, |m, c| m.max(c.2));
+    eprintln!("passive run without the passive forces: worst force RMS {worst:.1} N");
+    assert!(worst > 4.0, "{worst}");
+}
+
+/// The CoordinateLimitForce (degrees, its quintic onsets, its damping where
+/// a stiffness acts) and the SpringGeneralizedForce of [`PASSIVE`], read
+/// from the model, against OpenSim's generalized forces at sampled states
+/// (`passive_samples.csv`: q, u, the force's `getRecordValues`).
+#[test]
+fn passive_generalized_forces_match_opensim_at_sampled_states() {
+    use wmido::biomech::dynamics::coordinate_forces;
+    use wmido::biomech::kinematics::Skeleton;
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let model = gait_model(&data, true);
+    assert_eq!(model.coordinate_force.len(), 2);
+    let sk = Skeleton::new(&model).unwrap();
+    let laws = coordinate_forces(&model, &sk).unwrap();
+    let rows = common::reference_rows("so_gait", "passive_samples.csv");
+    assert_eq!(rows.len(), 36 + 12);
+    let mut worst = 0.0f64;
+    for r in &rows {
+        let k = model
+            .coordinate_force
+            .iter()
+            .position(|c| c.name.get_ref() == &r[0])
+            .unwrap();
+        let (q, u, want) = (common::num(&r[1]), common::num(&r[2]), common::num(&r[3]));
+        let got = laws[k].1.value(q, u);
+        let e = (got - want).abs();
+        assert!(
+            e <= 1e-12 * want.abs().max(1.0),
+            "{} at q {q}, u {u}: {got} vs OpenSim's {want}",
+            r[0]
+        );
+        worst = worst.max(e);
+    }
+    eprintln!(
+        "passive forces at {} states: worst |difference| {worst:.1e} N·m",
+        rows.len()
+    );
+}
+
+/// A passive force with a mechanical effect that is not modelled is an
+/// error naming the element, never silently dropped; a bad limit force's
+/// properties are errors naming the property.
+#[test]
+fn unmodelled_or_bad_passive_forces_are_errors() {
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let text = std::fs::read_to_string(data.join("gait10dof18musc/subject01.osim")).unwrap();
+    let with = |xml: &str| {
+        let end = text.find("</ForceSet>").unwrap();
+        let k = text[..end].rfind("</objects>").unwrap();
+        let mut t = text.clone();
+        t.insert_str(k, xml);
+        parse_osim(&t, "subject01.osim")
+            .and_then(|o| to_model_file(&o, "subject01.osim"))
+            .map_err(|e| e.to_string())
+    };
+    let e = with(r#"<ExpressionBasedCoordinateForce name="ebcf"><coordinate>knee_angle_l</coordinate><expression>-q</expression></ExpressionBasedCoordinateForce>"#).unwrap_err();
+    assert!(
+        e.contains("ExpressionBasedCoordinateForce") && e.contains("ebcf"),
+        "{e}"
+    );
+    let e = with(r#"<CoordinateLimitForce name="lim"><coordinate>knee_angle_l</coordinate><upper_stiffness>0</upper_stiffness></CoordinateLimitForce>"#).unwrap_err();
+    assert!(e.contains("lim") && e.contains("upper_stiffness"), "{e}");
+    let e = with(r#"<SpringGeneralizedForce name="spr"><coordinate>knee_angle_l</coordinate><stiffness>x</stiffness></SpringGeneralizedForce>"#).unwrap_err();
+    assert!(e.contains("spr") && e.contains("stiffness"), "{e}");
+    let e = with(r#"<SpringGeneralizedForce name="spr"><coordinate>nope</coordinate></SpringGeneralizedForce>"#).unwrap();
+    let err = wmido::biomech::kinematics::Skeleton::new(&e)
+        .map_err(|e| e.to_string())
+        .and_then(|sk| {
+            wmido::biomech::dynamics::coordinate_forces(&e, &sk)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        })
+        .unwrap_err();
+    assert!(err.contains("spr") && err.contains("nope"), "{err}");
+}
+
+/// Inverse dynamics of the trial on the model with [`PASSIVE`] against
+/// OpenSim's InverseDynamicsTool on the same model (muscles excluded, the
+/// ground reactions, 6 Hz; every fifth frame committed): the passive
+/// generalized forces count as OpenSim counts them.
+#[test]
+fn inverse_dynamics_with_passive_forces_matches_opensim() {
+    use wmido::pipeline::inverse_dynamics::inverse_dynamics;
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let d = data.join("gait10dof18musc");
+    let motion = read_motion(&d.join("subject01_walk_IK.mot")).unwrap();
+    let loads = read_external_loads(&d.join("subject01_walk_grf.xml")).unwrap();
+    let options = PrepareOptions {
+        cutoff_hz: Some(6.0),
+        derivatives: Derivatives::QuinticSpline,
+        ..PrepareOptions::default()
+    };
+    let (names, want) = reference("passive_id.csv");
+    let mut worst = [0.0f64; 2];
+    for (w, passive) in worst.iter_mut().zip([true, false]) {
+        let id =
+            inverse_dynamics(&gait_model(&data, passive), &motion, &options, Some(&loads)).unwrap();
+        let table = id.table();
+        for (c, name) in names.iter().enumerate() {
+            let j = table.labels.iter().position(|l| l == name).unwrap();
+            let (mut se, mut n) = (0.0, 0);
+            for (k, t) in id.time.iter().enumerate() {
+                if let Some(r) = row_at(&want, *t) {
+                    se += (id.moments[k][j] - r[c]).powi(2);
+                    n += 1;
+                }
+            }
+            assert_eq!(n, 31, "{name}: common frames");
+            let rms = (se / n as f64).sqrt();
+            if passive {
+                eprintln!("passive ID {name}: RMS {rms:.2e}");
+                assert!(rms <= 1e-2, "{name}: RMS {rms} N·m");
+            }
+            *w = w.max(rms);
+        }
+    }
+    eprintln!(
+        "ID with the passive forces: worst column RMS {:.2e} N·m; without them {:.2} N·m",
+        worst[0], worst[1]
+    );
+    // the forces matter: leaving them out misses OpenSim's ID by far more
+    assert!(worst[1] > 1.0, "without the passive forces: {}", worst[1]);
 }

@@ -34,7 +34,7 @@
 use std::fmt;
 
 use crate::biomech::degroote;
-use crate::biomech::dynamics::AppliedLoads;
+use crate::biomech::dynamics::{coordinate_forces, AppliedLoads, CoordinateForceLaw};
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
@@ -492,6 +492,9 @@ pub struct Assembler {
     constraint_start: usize,
     /// External loads on the bodies' rows (none by default).
     loads: Option<AppliedLoads>,
+    /// The model's passive generalized forces (`[[coordinate_force]]`):
+    /// each one's generalized-force row and law, on the right-hand side.
+    coordinate_forces: Vec<(usize, usize, CoordinateForceLaw)>,
     /// Reaction layout: first component of each joint, then the couplers'
     /// forces, the point and weld constraints' forces, then the contact
     /// forces; and the total.
@@ -1027,9 +1030,21 @@ impl Assembler {
         let (obstacles, obstacle_index) = obstacle_specs(model, &skeleton)?;
         let (wrap_objects, wrap_object_index) = wrap_object_specs(model, &skeleton)?;
         let bundles = bundle_specs(model, &skeleton, &obstacle_index, &wrap_object_index)?;
-        let actuated = actuated_coordinates(model, &skeleton)?;
+        let mut actuated = actuated_coordinates(model, &skeleton)?;
+        let passive = coordinate_forces(model, &skeleton)?;
+        actuated.extend(passive.iter().map(|(c, _)| *c));
         let general = general_joints(&skeleton, &bundles, &actuated);
         let rows = generalized_rows(&skeleton, &general);
+        let coordinate_forces = passive
+            .into_iter()
+            .map(|(c, law)| {
+                let row = rows
+                    .iter()
+                    .position(|&(_, rc)| rc == c)
+                    .expect("a coordinate with a passive force has a row");
+                (row, c, law)
+            })
+            .collect();
         let actuators = actuator_columns(model, &skeleton, &rows)?;
         let (reaction_start, coupler_start) = reaction_starts(&skeleton, &general);
         let constraints = constraint_specs(model, &skeleton)?;
@@ -1057,6 +1072,7 @@ impl Assembler {
             constraints,
             constraint_start,
             loads: None,
+            coordinate_forces,
             reaction_start,
             contact_start,
             reactions,
@@ -1470,6 +1486,11 @@ impl Assembler {
         self.body_rows(&mut eq);
         let twists = self.joint_twists(q, &states)?;
         self.generalized_rows(&mut eq, &twists, q);
+        // known generalized forces Q on a coordinate: H_jᵀ W − τ_act = Q
+        let m0 = 6 * self.skeleton.n_bodies();
+        for (row, c, law) in &self.coordinate_forces {
+            eq.b[m0 + row] += law.value(q[*c], qd[*c]);
+        }
         if let Some(loads) = &self.loads {
             // applied: m (a − g) − F = reactions + muscles, likewise the
             // moments about the COM

@@ -26,6 +26,7 @@ use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skelet
 use crate::formats::external_loads::{ExternalForce, ExternalLoads};
 use crate::formats::file_error::FileError;
 use crate::formats::function::Function;
+use crate::formats::model::{CoordinateForceKind, CoordinateForceSpec, ModelFile};
 
 /// A load on one body at one instant, everything in ground coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +39,128 @@ pub struct BodyLoad {
     pub force: V3,
     /// A free torque on the body, N·m.
     pub torque: V3,
+}
+
+/// A passive generalized force on one coordinate (`[[coordinate_force]]`),
+/// in SI units: its value `Q(q, q̇)` (N·m or N) at the coordinate's value
+/// `q` (rad or m) and rate `q̇`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CoordinateForceLaw {
+    /// OpenSim's `CoordinateLimitForce`: `Q = −K_u(q) (q − q_u) + K_l(q)
+    /// (q_l − q) − c (K_u(q)/k_u + K_l(q)/k_l) q̇`, the stiffness `K_u`
+    /// rising from 0 at `q_u` to `k_u` at `q_u + w` and `K_l` falling from
+    /// `k_l` at `q_l − w` to 0 at `q_l`, each by the quintic step
+    /// `s(t) = t³ (10 − 15 t + 6 t²)`.
+    Limit {
+        /// `q_u`, rad or m.
+        upper: f64,
+        /// `k_u`, N·m/rad or N/m.
+        upper_stiffness: f64,
+        /// `q_l`, rad or m.
+        lower: f64,
+        /// `k_l`, N·m/rad or N/m.
+        lower_stiffness: f64,
+        /// `c`, N·m·s/rad or N·s/m.
+        damping: f64,
+        /// `w`, rad or m (> 0).
+        transition: f64,
+    },
+    /// OpenSim's `SpringGeneralizedForce`: `Q = −k (q − q_0) − c q̇`.
+    Spring {
+        /// `k`, N·m/rad or N/m.
+        stiffness: f64,
+        /// `q_0`, rad or m.
+        rest: f64,
+        /// `c`, N·m·s/rad or N·s/m.
+        viscosity: f64,
+    },
+}
+
+/// The model's `[[coordinate_force]]`s on `skeleton`: each one's
+/// coordinate (index into the skeleton's coordinates) and law.
+///
+/// # Errors
+/// A coordinate the skeleton does not have, naming the force.
+pub fn coordinate_forces(
+    model: &ModelFile,
+    skeleton: &Skeleton,
+) -> Result<Vec<(usize, CoordinateForceLaw)>, KinematicsError> {
+    let motion = motion_types(skeleton);
+    model
+        .coordinate_force
+        .iter()
+        .map(|c| {
+            let name = c.coordinate.get_ref();
+            let i = skeleton.coordinate_index(name).ok_or_else(|| {
+                KinematicsError::UnknownCoordinate {
+                    user: format!("coordinate force `{}`", c.name.get_ref()),
+                    coordinate: name.clone(),
+                }
+            })?;
+            Ok((i, CoordinateForceLaw::new(c, motion[i])))
+        })
+        .collect()
+}
+
+/// The quintic step from 0 at `x0` to 1 at `x1` (flat outside).
+fn quintic_step(x: f64, x0: f64, x1: f64) -> f64 {
+    let t = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
+    t * t * t * (10.0 + t * (6.0 * t - 15.0))
+}
+
+impl CoordinateForceLaw {
+    /// The law of `spec` on a coordinate of `motion` type: a limit force's
+    /// properties are in degrees on a rotational coordinate (converted
+    /// here, as OpenSim does), as given on any other.
+    pub fn new(spec: &CoordinateForceSpec, motion: MotionType) -> Self {
+        let v: Vec<f64> = spec.values().into_iter().map(|(_, x)| x).collect();
+        match spec.kind.get_ref() {
+            CoordinateForceKind::Limit => {
+                let w = if motion == MotionType::Rotational {
+                    std::f64::consts::PI / 180.0
+                } else {
+                    1.0
+                };
+                CoordinateForceLaw::Limit {
+                    upper_stiffness: v[0] / w,
+                    upper: v[1] * w,
+                    lower_stiffness: v[2] / w,
+                    lower: v[3] * w,
+                    damping: v[4] / w,
+                    transition: v[5] * w,
+                }
+            }
+            CoordinateForceKind::Spring => CoordinateForceLaw::Spring {
+                stiffness: v[0],
+                rest: v[1],
+                viscosity: v[2],
+            },
+        }
+    }
+
+    /// `Q(q, q̇)`, N·m or N.
+    pub fn value(&self, q: f64, qd: f64) -> f64 {
+        match *self {
+            CoordinateForceLaw::Limit {
+                upper,
+                upper_stiffness,
+                lower,
+                lower_stiffness,
+                damping,
+                transition,
+            } => {
+                let ku = upper_stiffness * quintic_step(q, upper, upper + transition);
+                let kl = lower_stiffness * (1.0 - quintic_step(q, lower - transition, lower));
+                -ku * (q - upper) + kl * (lower - q)
+                    - damping * (ku / upper_stiffness + kl / lower_stiffness) * qd
+            }
+            CoordinateForceLaw::Spring {
+                stiffness,
+                rest,
+                viscosity,
+            } => -stiffness * (q - rest) - viscosity * qd,
+        }
+    }
 }
 
 /// OpenSim's external loads bound to a skeleton's bodies, to be evaluated

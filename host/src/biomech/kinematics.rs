@@ -1490,6 +1490,7 @@ mod tests {
             point_constraint: Vec::new(),
             actuator: Vec::new(),
             weld_constraint: Vec::new(),
+            coordinate_force: Vec::new(),
         }
     }
 

@@ -1147,6 +1147,154 @@ pub struct ModelFile {
     /// `[[actuator]]`.
     #[serde(default)]
     pub actuator: Vec<ActuatorSpec>,
+    /// `[[coordinate_force]]`.
+    #[serde(default)]
+    pub coordinate_force: Vec<CoordinateForceSpec>,
+}
+
+/// The kind of a `[[coordinate_force]]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CoordinateForceKind {
+    /// OpenSim's `CoordinateLimitForce`: stiffnesses beyond the upper and
+    /// lower limits, each blended in over `transition` by a quintic step,
+    /// and a damping that acts where they do.
+    Limit,
+    /// OpenSim's `SpringGeneralizedForce`: `−stiffness (q − rest_length) −
+    /// viscosity q̇`.
+    Spring,
+}
+
+/// `[[coordinate_force]]`: a passive generalized force (N·m or N) on one
+/// coordinate, a function of its value `q` and rate `q̇`, known at each
+/// frame and so put on the right-hand side of that coordinate's row (as
+/// OpenSim's SO and inverse dynamics count the model's non-actuator
+/// forces). The fields are OpenSim's properties of the class, with its
+/// defaults and its units: for `limit` on a rotational coordinate the
+/// limits and transition in degrees, stiffnesses in N·m/deg, damping in
+/// N·m/(deg/s) (m, N/m, N/(m/s) on a translational one); for `spring`
+/// rad or m, N·m/rad or N/m, N·m·s/rad or N·s/m. The fields a kind does
+/// not use must be absent.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CoordinateForceSpec {
+    /// Its name.
+    pub name: Spanned<String>,
+    /// `limit` or `spring`.
+    pub kind: Spanned<CoordinateForceKind>,
+    /// The coordinate it acts on.
+    pub coordinate: Spanned<String>,
+    /// `limit`: stiffness above `upper_limit` (default 1), nonzero.
+    #[serde(default)]
+    pub upper_stiffness: Option<f64>,
+    /// `limit`: where the upper stiffness starts (default 0).
+    #[serde(default)]
+    pub upper_limit: Option<f64>,
+    /// `limit`: stiffness below `lower_limit` (default 1), nonzero.
+    #[serde(default)]
+    pub lower_stiffness: Option<f64>,
+    /// `limit`: where the lower stiffness starts (default 0),
+    /// `<= upper_limit`.
+    #[serde(default)]
+    pub lower_limit: Option<f64>,
+    /// `limit`: damping at full stiffness (default 0.001), >= 0.
+    #[serde(default)]
+    pub damping: Option<f64>,
+    /// `limit`: the width of the stiffnesses' quintic onset (default 0.1),
+    /// > 0.
+    #[serde(default)]
+    pub transition: Option<f64>,
+    /// `spring`: stiffness (default 0).
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+    /// `spring`: rest value of the coordinate (default 0).
+    #[serde(default)]
+    pub rest_length: Option<f64>,
+    /// `spring`: viscosity (default 0).
+    #[serde(default)]
+    pub viscosity: Option<f64>,
+    /// Where it came from.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+impl CoordinateForceSpec {
+    /// What is wrong with it, if anything: the field and why. The fields
+    /// of its kind and no other, finite; for `limit` nonzero stiffnesses
+    /// (OpenSim divides its damping by them), `lower_limit <=
+    /// upper_limit`, a positive transition and a damping >= 0.
+    pub fn problem(&self) -> Option<(&'static str, String)> {
+        let kind = *self.kind.get_ref();
+        let limit = kind == CoordinateForceKind::Limit;
+        for (field, given, of_limit) in [
+            ("upper_stiffness", self.upper_stiffness.is_some(), true),
+            ("upper_limit", self.upper_limit.is_some(), true),
+            ("lower_stiffness", self.lower_stiffness.is_some(), true),
+            ("lower_limit", self.lower_limit.is_some(), true),
+            ("damping", self.damping.is_some(), true),
+            ("transition", self.transition.is_some(), true),
+            ("stiffness", self.stiffness.is_some(), false),
+            ("rest_length", self.rest_length.is_some(), false),
+            ("viscosity", self.viscosity.is_some(), false),
+        ] {
+            if given && of_limit != limit {
+                return Some((
+                    field,
+                    format!("`{field}` is not a field of a {kind:?} coordinate force"),
+                ));
+            }
+        }
+        let v = self.values();
+        if let Some((field, x)) = v.iter().find(|(_, x)| !x.is_finite()) {
+            return Some((field, format!("expected a finite number, got {x}")));
+        }
+        if !limit {
+            return None;
+        }
+        let (field, message) = if v[0].1 == 0.0 {
+            (
+                "upper_stiffness",
+                "must be nonzero (OpenSim divides the damping by it)",
+            )
+        } else if v[2].1 == 0.0 {
+            (
+                "lower_stiffness",
+                "must be nonzero (OpenSim divides the damping by it)",
+            )
+        } else if v[3].1 > v[1].1 {
+            ("lower_limit", "must be <= upper_limit")
+        } else if !(v[5].1 > 0.0) {
+            ("transition", "must be positive")
+        } else if v[4].1 < 0.0 {
+            ("damping", "must be >= 0")
+        } else {
+            return None;
+        };
+        Some((field, message.to_string()))
+    }
+
+    /// The fields of its kind, in order, each with OpenSim's default when
+    /// absent: `limit` `[upper_stiffness, upper_limit, lower_stiffness,
+    /// lower_limit, damping, transition]`, `spring` `[stiffness,
+    /// rest_length, viscosity]`.
+    pub fn values(&self) -> Vec<(&'static str, f64)> {
+        let v = |x: Option<f64>, d: f64| x.unwrap_or(d);
+        match self.kind.get_ref() {
+            CoordinateForceKind::Limit => vec![
+                ("upper_stiffness", v(self.upper_stiffness, 1.0)),
+                ("upper_limit", v(self.upper_limit, 0.0)),
+                ("lower_stiffness", v(self.lower_stiffness, 1.0)),
+                ("lower_limit", v(self.lower_limit, 0.0)),
+                ("damping", v(self.damping, 0.001)),
+                ("transition", v(self.transition, 0.1)),
+            ],
+            CoordinateForceKind::Spring => vec![
+                ("stiffness", v(self.stiffness, 0.0)),
+                ("rest_length", v(self.rest_length, 0.0)),
+                ("viscosity", v(self.viscosity, 0.0)),
+            ],
+        }
+    }
 }
 
 /// The kind of an `[[actuator]]`.
@@ -1395,6 +1543,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     constraints(ck, m, &names)?;
     muscles(ck, m, &names)?;
     actuators(ck, m, &names)?;
+    coordinate_forces(ck, m)?;
     contacts(ck, m, &names)?;
     glenoid(ck, m, &names)?;
     if let Some(c) = &m.criterion {
@@ -1875,6 +2024,21 @@ fn constraints(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(),
             ));
         }
         *i += 1;
+    }
+    Ok(())
+}
+
+/// `[[coordinate_force]]`: each [`CoordinateForceSpec::problem`]-free.
+/// The coordinate is resolved by the assembly.
+fn coordinate_forces(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
+    for (i, c) in m.coordinate_force.iter().enumerate() {
+        if let Some((field, message)) = c.problem() {
+            return Err(ck.err(
+                c.name.span(),
+                format!("coordinate_force[{i}].{field}"),
+                message,
+            ));
+        }
     }
     Ok(())
 }

@@ -47,11 +47,12 @@ use crate::formats::file_error::{read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    ActiveRange, ActuatorKind, ActuatorSpec, Body, CoordinateSpec, CouplerSpec, CriterionKind,
-    CriterionSpec, DeGrooteShape, Joint, JointKind, MillardActive, MillardFiber, MillardShape,
-    MillardTendon, MillardVelocity, ModelFile, ModelHeader, MovingPoint, Muscle, Num,
-    PathPointSpec, PathWrapSpec, PointConstraintSpec, ScapulothoracicSpec, ThelenShape,
-    TransformAxisSpec, WeldConstraintSpec, WrapMethod, WrapObject, WrapObjectKind,
+    ActiveRange, ActuatorKind, ActuatorSpec, Body, CoordinateForceKind, CoordinateForceSpec,
+    CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape, Joint, JointKind,
+    MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity, ModelFile,
+    ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, PointConstraintSpec,
+    ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WeldConstraintSpec, WrapMethod,
+    WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -487,6 +488,60 @@ fn read_actuator(r: &Reader, f: Node) -> Result<OsimActuator, FileError> {
     Ok(a)
 }
 
+/// The passive generalized-force classes read from a `ForceSet`.
+const COORDINATE_FORCES: [&str; 2] = ["CoordinateLimitForce", "SpringGeneralizedForce"];
+
+/// A force of class [`COORDINATE_FORCES`] from its element `f`, with
+/// OpenSim's properties (and defaults) as a `[[coordinate_force]]`.
+fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, FileError> {
+    let what = Reader::what(f);
+    let coordinate = match r.child(f, "coordinate").map(Reader::text) {
+        Some(t) if !t.is_empty() => t.to_string(),
+        _ => return Err(r.err(f, format!("{what}/coordinate"), "missing coordinate")),
+    };
+    let value = |tag: &str| -> Result<Option<f64>, FileError> {
+        match r.child(f, tag) {
+            None => Ok(None),
+            Some(_) => r.scalar_or(f, tag, 0.0).map(Some),
+        }
+    };
+    let limit = f.tag_name().name() == "CoordinateLimitForce";
+    let lim = |tag: &str, of_limit: bool| -> Result<Option<f64>, FileError> {
+        if of_limit == limit {
+            value(tag)
+        } else {
+            Ok(None)
+        }
+    };
+    let spec = CoordinateForceSpec {
+        name: sp(r.name(f)?),
+        kind: sp(if limit {
+            CoordinateForceKind::Limit
+        } else {
+            CoordinateForceKind::Spring
+        }),
+        coordinate: sp(coordinate),
+        upper_stiffness: lim("upper_stiffness", true)?,
+        upper_limit: lim("upper_limit", true)?,
+        lower_stiffness: lim("lower_stiffness", true)?,
+        lower_limit: lim("lower_limit", true)?,
+        damping: lim("damping", true)?,
+        transition: lim("transition", true)?,
+        stiffness: lim("stiffness", false)?,
+        rest_length: lim("rest_length", false)?,
+        viscosity: lim("viscosity", false)?,
+        source: Some(format!(
+            "OpenSim model {}, line {}: {what}",
+            r.file,
+            r.line(f)
+        )),
+    };
+    if let Some((field, message)) = spec.problem() {
+        return Err(r.err(f, format!("{what}/{field}"), message));
+    }
+    Ok(spec)
+}
+
 /// An OpenSim model, as read.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OsimModel {
@@ -511,6 +566,9 @@ pub struct OsimModel {
     /// `CoordinateActuator`, `TorqueActuator` and `PointActuator` forces
     /// in file order.
     pub actuators: Vec<OsimActuator>,
+    /// `CoordinateLimitForce` and `SpringGeneralizedForce` forces in file
+    /// order, as `[[coordinate_force]]` tables.
+    pub coordinate_forces: Vec<CoordinateForceSpec>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -922,6 +980,7 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
         point_constraints: Vec::new(),
         weld_constraints: Vec::new(),
         actuators: Vec::new(),
+        coordinate_forces: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -958,6 +1017,10 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                         } else if ACTUATORS.contains(&class) {
                             if let Some(a) = r.tolerate(read_actuator(&r, f))? {
                                 out.actuators.push(a);
+                            }
+                        } else if COORDINATE_FORCES.contains(&class) {
+                            if let Some(c) = r.tolerate(read_coordinate_force(&r, f))? {
+                                out.coordinate_forces.push(c);
                             }
                         } else {
                             r.unsupported(f, "force");
@@ -2390,6 +2453,7 @@ pub fn to_model_file(
         point_constraint,
         weld_constraint,
         actuator,
+        coordinate_force: osim.coordinate_forces.clone(),
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,

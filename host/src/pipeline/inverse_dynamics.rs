@@ -11,7 +11,9 @@
 
 use std::path::Path;
 
-use crate::biomech::dynamics::{generalized_forces, motion_types, AppliedLoads, MotionType};
+use crate::biomech::dynamics::{
+    coordinate_forces, generalized_forces, motion_types, AppliedLoads, MotionType,
+};
 use crate::biomech::kinematics::Skeleton;
 use crate::formats::external_loads::{read_external_loads, ExternalLoads};
 use crate::formats::model::ModelFile;
@@ -78,8 +80,10 @@ pub fn joint_moments(
     inverse_dynamics(model, motion, preprocessing, None)
 }
 
-/// The generalized forces of `model` along `motion` with gravity and
-/// `loads`, the coordinates smoothed and differentiated as `preprocessing`
+/// The generalized forces of `model` along `motion` with gravity, `loads`
+/// and the model's passive generalized forces (`[[coordinate_force]]`, at
+/// the smoothed `q`, `q̇`, as OpenSim's ID counts every force it does not
+/// exclude), the coordinates smoothed and differentiated as `preprocessing`
 /// says (its reserves and force model are not used).
 ///
 /// # Errors
@@ -104,6 +108,9 @@ pub fn inverse_dynamics(
         .map_err(|e| e.to_string())?;
     let order = tree_order(&skeleton, model);
     let gravity = model.model.gravity.value();
+    // the model's passive generalized forces act as OpenSim's ID counts them
+    let passive =
+        coordinate_forces(model, &skeleton).map_err(|e| PrepareError::Kinematics(e).to_string())?;
     let (mut time, mut moments) = (Vec::new(), Vec::new());
     let mut warned = vec![false; skeleton.n_q()];
     while let Some((t, q, qd, qdd)) = stream.next_frame().map_err(|e| e.to_string())? {
@@ -118,10 +125,13 @@ pub fn inverse_dynamics(
                 );
             }
         }
-        let tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
+        let mut tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
             applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states))
         })
         .map_err(|e| format!("frame {} (t = {t} s): {e}", time.len()))?;
+        for (c, law) in &passive {
+            tau[*c] -= law.value(q[*c], qd[*c]);
+        }
         time.push(t);
         moments.push(order.iter().map(|&(i, _)| tau[i]).collect());
     }
