@@ -363,3 +363,93 @@ fn inverse_dynamics_with_passive_forces_matches_opensim() {
     // the forces matter: leaving them out misses OpenSim's ID by far more
     assert!(worst[1] > 1.0, "without the passive forces: {}", worst[1]);
 }
+
+/// `wmido inverse-dynamics` on the .osim with [`PASSIVE`] (its skeleton
+/// reading keeps the passive generalized forces) gives OpenSim's ID of
+/// that model; `wmido solve` lists them in summary.json.
+#[test]
+fn cli_counts_passive_forces() {
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let d = data.join("gait10dof18musc");
+    let dir = std::env::temp_dir().join(format!("wmido-so-gait-id-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut text = std::fs::read_to_string(d.join("subject01.osim")).unwrap();
+    let end = text.find("</ForceSet>").unwrap();
+    let k = text[..end].rfind("</objects>").unwrap();
+    text.insert_str(k, PASSIVE);
+    std::fs::write(dir.join("passive.osim"), text).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+        .args([
+            "inverse-dynamics",
+            "--derivatives",
+            "spline",
+            "--external-loads",
+        ])
+        .arg(d.join("subject01_walk_grf.xml"))
+        .arg("--model")
+        .arg(dir.join("passive.osim"))
+        .arg("--motion")
+        .arg(d.join("subject01_walk_IK.mot"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let written = read_motion(&dir.join("out/inverse_dynamics.sto")).unwrap();
+    // `wmido solve` on it says which passive forces it put on the
+    // right-hand side
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wmido"))
+        .args(["solve", "--method", "so", "--criterion", "sumsq"])
+        .args(["--muscle-model", "physiological", "--derivatives", "spline"])
+        .args(["--plots", "off", "--quiet", "--external-loads"])
+        .arg(d.join("subject01_walk_grf.xml"))
+        .arg("--actuators")
+        .arg(reference_dir().join("gait10dof_actuators.xml"))
+        .arg("--model")
+        .arg(dir.join("passive.osim"))
+        .arg("--motion")
+        .arg(d.join("subject01_walk_IK.mot"))
+        .arg("--out")
+        .arg(dir.join("so"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("so/summary.json")).unwrap())
+            .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(summary["frames"], 151);
+    assert_eq!(summary["infeasible_frames"], 0);
+    assert_eq!(
+        summary["coordinate_forces"],
+        serde_json::json!([
+            {"name": "AnkleLimitSpringDamper", "kind": "limit", "coordinate": "ankle_angle_r"},
+            {"name": "knee_l_spring", "kind": "spring", "coordinate": "knee_angle_l"},
+        ])
+    );
+    let (names, want) = reference("passive_id.csv");
+    let time = written.column("time").unwrap();
+    for (c, name) in names.iter().enumerate() {
+        let got = written.column(name).unwrap();
+        let (mut se, mut n) = (0.0, 0);
+        for (k, t) in time.iter().enumerate() {
+            if let Some(r) = row_at(&want, *t) {
+                se += (got[k] - r[c]).powi(2);
+                n += 1;
+            }
+        }
+        assert_eq!(n, 31, "{name}");
+        let rms = (se / n as f64).sqrt();
+        assert!(rms <= 1e-2, "{name}: RMS {rms} N·m");
+    }
+}

@@ -921,9 +921,11 @@ pub fn parse_osim(text: &str, file: &str) -> Result<OsimModel, FileError> {
 
 /// Parses the skeleton of an `.osim` file and its muscles' paths: bodies,
 /// joints, coordinates, coordinate couplers, point and weld constraints
-/// (kinematic: muscle analysis projects its moment arms onto them) and
-/// muscles, as [`parse_osim`] reads them; the other forces and constraints
-/// are not read and are
+/// (kinematic: muscle analysis projects its moment arms onto them),
+/// muscles and the passive generalized forces (`CoordinateLimitForce`,
+/// `SpringGeneralizedForce`: inverse dynamics counts them), as
+/// [`parse_osim`] reads them; the other forces and constraints are not
+/// read and are
 /// listed in [`OsimModel::ignored`] as such (a kinematic model: the
 /// coordinates must satisfy those constraints already, as an OpenSim
 /// motion does).
@@ -1009,7 +1011,9 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                         .child(f, "appliesForce")
                         .is_none_or(|n| Reader::text(n) != "false");
                     if !MUSCLES.contains(&class) {
-                        if skeleton_only {
+                        // a skeleton's inverse dynamics counts the passive
+                        // generalized forces, as OpenSim's does
+                        if skeleton_only && !(applies && COORDINATE_FORCES.contains(&class)) {
                             others += 1;
                         } else if !applies {
                             out.ignored

@@ -836,5 +836,20 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         json["actuators_file"] =
             serde_json::json!(opts.actuators.as_ref().map(|p| p.display().to_string()));
     }
+    // only with passive generalized forces (on the right-hand side)
+    if !input.model.coordinate_force.is_empty() {
+        json["coordinate_forces"] = input
+            .model
+            .coordinate_force
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "name": c.name.get_ref(),
+                    "kind": format!("{:?}", c.kind.get_ref()).to_lowercase(),
+                    "coordinate": c.coordinate.get_ref(),
+                })
+            })
+            .collect();
+    }
     json
 }
