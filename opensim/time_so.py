@@ -19,8 +19,9 @@ in one process, REPS times each:
   wmido WMIDO_ac: the same with --method wmido (k 10, l 5, activation
       dynamics on, the defaults).
 
-Prints frames, seconds (median and the three), ms per frame and the ratio
-to OpenSim's median. Usage (from the repository, after `cargo build
+Prints frames, wall seconds (median and the three), ms per frame and the
+ratio to OpenSim's median, the same for CPU seconds (user + system: on a
+shared machine the fairer measure), and where the wall time went. Usage (from the repository, after `cargo build
 --release -p wmido`; WMIDO_BIN overrides the binary's path):
 
   target/opensim-venv/bin/python opensim/time_so.py
@@ -116,22 +117,22 @@ def main():
         os.chdir(cwd)
         shutil.rmtree(work, ignore_errors=True)
     print("OpenSim %s; %s; gait10dof18musc walking trial, %d runs each" % (osim.GetVersion(), binary, REPS))
+    cpus = list(CPU.values())
     base = statistics.median(results[0][2])
-    print("| run | frames | s (median) | s (each) | ms/frame | OpenSim / this |")
-    print("|---|---|---|---|---|---|")
-    for name, frames, seconds in results:
+    base_cpu = statistics.median(cpus[0])
+    print("| run | frames | wall s (median; each) | wall ms/frame | OpenSim / this, wall"
+          " | CPU s (median) | CPU ms/frame | OpenSim / this, CPU |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (name, frames, seconds), cpu in zip(results, cpus):
         if frames is None:
-            print("| %s | did not solve: %s | | | | |" % (name, seconds))
+            print("| %s | did not solve: %s | | | | | | |" % (name, seconds))
             continue
-        m = statistics.median(seconds)
-        print("| %s | %d | %.3f | %s | %.3f | %.1f× |" % (
-            name, frames, m, ", ".join("%.3f" % s for s in seconds), 1e3 * m / frames, base / m))
+        m, c = statistics.median(seconds), statistics.median(cpu)
+        print("| %s | %d | %.3f; %s | %.2f | %.1f× | %.3f | %.3f | %.1f× |" % (
+            name, frames, m, ", ".join("%.3f" % x for x in seconds), 1e3 * m / frames, base / m,
+            c, 1e3 * c / frames, base_cpu / c))
     for name, parts in PARTS.items():
         print("%s: %s" % (name, "; ".join(parts)))
-    for name, cpu in CPU.items():
-        print("%s: CPU %s s (median %.3f s, %.3f ms/frame)" % (
-            name, ", ".join("%.3f" % c for c in cpu), statistics.median(cpu),
-            1e3 * statistics.median(cpu) / results[0][1]))
     return 0
 
 
