@@ -487,3 +487,88 @@ fn actuators_hold_negative_controls_under_activation_dynamics() {
     assert_eq!(n, 50);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `[[coordinate_force]]` on the right-hand side: with a spring (`Q = −k
+/// (θ − θ₀) − c θ̇`) or a limit force beyond its transition (`Q = −k_u
+/// (θ − θ_u) − c θ̇`, OpenSim's degree-based properties converted), the
+/// actuator carries the inverse-dynamics moment minus `Q`.
+#[test]
+fn coordinate_forces_take_their_share_of_the_moment() {
+    let drive = r#"
+[[actuator]]
+name = "drive"
+kind = "coordinate"
+coordinate = "theta"
+optimal_force = 5.0
+"#;
+    let deg = std::f64::consts::PI / 180.0;
+    let spring = format!(
+        "{drive}\n[[coordinate_force]]\nname = \"spring\"\nkind = \"spring\"\ncoordinate = \"theta\"\nstiffness = 3.0\nrest_length = 0.2\nviscosity = 0.5\n"
+    );
+    // upper limit 10°, stiffness 0.5 N·m/deg from 12°; lower far away
+    let limit = format!(
+        "{drive}\n[[coordinate_force]]\nname = \"stop\"\nkind = \"limit\"\ncoordinate = \"theta\"\nupper_stiffness = 0.5\nupper_limit = 10.0\nlower_limit = -170.0\ndamping = 0.02\ntransition = 2.0\n"
+    );
+    let cases: [(&str, &dyn Fn(f64, f64) -> f64, &[(f64, f64, f64)]); 2] = [
+        (&spring, &|th, thd| -3.0 * (th - 0.2) - 0.5 * thd, &POSES),
+        (
+            &limit,
+            &|th, thd| -0.5 / deg * (th - 10.0 * deg) - 0.02 / deg * thd,
+            &[(0.3, 1.2, -2.0), (2.0, 0.0, 0.0), (0.5, -0.7, 1.5)],
+        ),
+    ];
+    for (text, q, poses) in cases {
+        let model = pendulum(text);
+        for &(th, thd, thdd) in poses {
+            let (status, a) = solve(&model, th, thd, thdd);
+            assert_eq!(status, SolveStatus::Solved);
+            let want = moment(th, thdd) - q(th, thd);
+            assert!(
+                (a[0] * 5.0 - want).abs() < 1e-6 * want.abs().max(1.0),
+                "{a:?}·5 vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_coordinate_force_tables_are_errors_naming_the_field() {
+    for (table, field) in [
+        (
+            "kind = \"limit\"\ntransition = 0.0",
+            "coordinate_force[0].transition",
+        ),
+        (
+            "kind = \"limit\"\nlower_stiffness = 0.0",
+            "coordinate_force[0].lower_stiffness",
+        ),
+        (
+            "kind = \"limit\"\nupper_limit = -1.0\nlower_limit = 1.0",
+            "coordinate_force[0].lower_limit",
+        ),
+        (
+            "kind = \"spring\"\ndamping = 1.0",
+            "coordinate_force[0].damping",
+        ),
+        (
+            "kind = \"limit\"\nviscosity = 1.0",
+            "coordinate_force[0].viscosity",
+        ),
+    ] {
+        let text = format!(
+            "{PENDULUM}\n[[coordinate_force]]\nname = \"f\"\ncoordinate = \"theta\"\n{table}\n"
+        );
+        let e = parse_model(&text, "pendulum.toml").unwrap_err().to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    let model =
+        pendulum("[[coordinate_force]]\nname = \"f\"\nkind = \"spring\"\ncoordinate = \"phi\"\n");
+    let e = Assembler::new(&model, Default::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("coordinate force `f`") && e.contains("phi"),
+        "{e}"
+    );
+}
