@@ -509,7 +509,9 @@ optimal_force = 5.0
     let limit = format!(
         "{drive}\n[[coordinate_force]]\nname = \"stop\"\nkind = \"limit\"\ncoordinate = \"theta\"\nupper_stiffness = 0.5\nupper_limit = 10.0\nlower_limit = -170.0\ndamping = 0.02\ntransition = 2.0\n"
     );
-    let cases: [(&str, &dyn Fn(f64, f64) -> f64, &[(f64, f64, f64)]); 2] = [
+    // (model text, Q(θ, θ̇), poses)
+    type Case<'a> = (&'a str, &'a dyn Fn(f64, f64) -> f64, &'a [(f64, f64, f64)]);
+    let cases: [Case<'_>; 2] = [
         (&spring, &|th, thd| -3.0 * (th - 0.2) - 0.5 * thd, &POSES),
         (
             &limit,
