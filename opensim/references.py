@@ -85,6 +85,7 @@ EXTRA = [
     "ref_so_bounds",
     "ref_thoracoscapular_motions",
     "ref_millard_equilibrium",
+    "ref_so_gait",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
