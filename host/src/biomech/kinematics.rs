@@ -1252,6 +1252,53 @@ impl Skeleton {
         fill_coupled(&self.couplers, given, q, qd, qdd);
     }
 
+    /// The speeds `u` and their rates `u̇` ([`Skeleton::state`]'s `qd`,
+    /// `qdd`) of coordinates' rates `q̇`, `q̈` (per s, per s²): `u = q̇`
+    /// except for the rotations of ball and free joints and the first
+    /// three coordinates of scapulothoracic joints, whose `u` is the
+    /// angular velocity of M in F (`R = R_x(a) R_y(b) R_z(c)`): `ω = ȧ x̂ +
+    /// ḃ R_x ŷ + ċ R_x R_y ẑ` (Simbody's `u = N(q)⁻¹ q̇`), and `ω̇` its time
+    /// derivative. `q`, `qd`, `qdd` have [`Skeleton::n_q`] entries; `qd`
+    /// and `qdd` are overwritten. A joint with one of those three locked
+    /// keeps its rates (its lock holds them at 0 anyway).
+    ///
+    /// # Panics
+    /// If a slice is shorter than [`Skeleton::n_q`].
+    pub fn speeds_of_rates(&self, q: &[f64], qd: &mut [f64], qdd: &mut [f64]) {
+        for sb in &self.bodies {
+            let j = &sb.joint;
+            if !matches!(
+                j.motion,
+                JointMotion::Ball | JointMotion::Free | JointMotion::Scapulothoracic { .. }
+            ) {
+                continue;
+            }
+            let c = j.coordinates.start;
+            if (c..c + 3).any(|k| self.info[k].locked) {
+                continue;
+            }
+            let (sa, ca) = q[c].sin_cos();
+            let (sb_, cb) = q[c + 1].sin_cos();
+            let (ad, bd, cd) = (qd[c], qd[c + 1], qd[c + 2]);
+            let e1 = [1.0, 0.0, 0.0];
+            let e2 = [0.0, ca, sa];
+            let e3 = [sb_, -sa * cb, ca * cb];
+            let w12 = add(scale(ad, e1), scale(bd, e2));
+            let w = add(w12, scale(cd, e3));
+            let e2d = scale(ad, [0.0, -sa, ca]);
+            let e3d = cross(w12, e3);
+            let wd = add(
+                add(
+                    add(scale(qdd[c], e1), scale(qdd[c + 1], e2)),
+                    scale(qdd[c + 2], e3),
+                ),
+                add(scale(bd, e2d), scale(cd, e3d)),
+            );
+            qd[c..c + 3].copy_from_slice(&w);
+            qdd[c..c + 3].copy_from_slice(&wd);
+        }
+    }
+
     /// The coordinates of `q` outside their clamped range, as
     /// `(index, value, [min, max])`, for a warning (wmido does not clamp,
     /// as OpenSim's inverse dynamics and analyses do not).

@@ -42,6 +42,16 @@ pub struct PrepareOptions {
     /// How speeds and accelerations are taken (default finite differences;
     /// OpenSim's quintic splines).
     pub derivatives: Derivatives,
+    /// Speeds as the mobilizers have them ([`Skeleton::speeds_of_rates`]:
+    /// the angular velocity for ball and free joints' rotations and the
+    /// scapulothoracic joint's first three coordinates, `u = N(q)⁻¹ q̇`),
+    /// instead of the coordinates' rates taken as the speeds (the default,
+    /// what OpenSim's tools do with a coordinates file). With a
+    /// scapulothoracic joint and a point constraint on the scapula only
+    /// the mobilizers' speeds meet the constraint's velocity equation.
+    ///
+    /// [`Skeleton::speeds_of_rates`]: crate::biomech::kinematics::Skeleton::speeds_of_rates
+    pub mobility_speeds: bool,
 }
 
 impl Default for PrepareOptions {
@@ -52,6 +62,7 @@ impl Default for PrepareOptions {
             reserves: None,
             force_model: ForceModel::Hill,
             derivatives: Derivatives::Differences,
+            mobility_speeds: false,
         }
     }
 }
@@ -411,6 +422,8 @@ pub struct FrameStream {
     /// per point and weld constraint, whether the motion's not meeting it
     /// was.
     warned: Vec<bool>,
+    /// [`PrepareOptions::mobility_speeds`].
+    mobility_speeds: bool,
 }
 
 impl FrameStream {
@@ -444,6 +457,7 @@ impl FrameStream {
             coords,
             next: 0,
             warned: vec![false; nq + model.point_constraint.len() + model.weld_constraint.len()],
+            mobility_speeds: options.mobility_speeds,
         };
         Ok((problem, stream))
     }
@@ -519,6 +533,15 @@ impl FrameStream {
                 );
             }
         }
+        let speeds;
+        let (qd, qdd) = if self.mobility_speeds {
+            let (mut u, mut ud) = (qd.to_vec(), qdd.to_vec());
+            self.asm.skeleton().speeds_of_rates(q, &mut u, &mut ud);
+            speeds = (u, ud);
+            (&speeds.0[..], &speeds.1[..])
+        } else {
+            (qd, qdd)
+        };
         let frame =
             self.asm
                 .frame_at(time, q, qd, qdd)
