@@ -84,6 +84,7 @@ EXTRA = [
     "ref_coupled_moment_arms",
     "ref_so_bounds",
     "ref_thoracoscapular_motions",
+    "ref_so_thoracoscapular",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
