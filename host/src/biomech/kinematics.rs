@@ -407,6 +407,28 @@ fn body_fixed_xyz(q: &[f64]) -> M3 {
     )
 }
 
+/// The angular velocity `ω` (in the parent's axes) of `R_x(a) R_y(b)
+/// R_z(c)` ([`body_fixed_xyz`]) at angles `q` with rates `qd`, `qdd`:
+/// `ω = ȧ x̂ + ḃ e₂ + ċ e₃` with `e₂ = R_x ŷ`, `e₃ = R_x R_y ẑ`, and
+/// `ω̇ = ä x̂ + b̈ e₂ + c̈ e₃ + ḃ ė₂ + ċ ė₃`, `ė₂ = ȧ x̂ × e₂`, `ė₃ = (ȧ x̂
+/// + ḃ e₂) × e₃` (rad/s, rad/s²).
+fn xyz_angular_velocity(q: V3, qd: V3, qdd: V3) -> (V3, V3) {
+    let (sa, ca) = q[0].sin_cos();
+    let (sb, cb) = q[1].sin_cos();
+    let e1 = [1.0, 0.0, 0.0];
+    let e2 = [0.0, ca, sa];
+    let e3 = [sb, -sa * cb, ca * cb];
+    let w12 = add(scale(qd[0], e1), scale(qd[1], e2));
+    let w = add(w12, scale(qd[2], e3));
+    let e2d = scale(qd[0], cross(e1, e2));
+    let e3d = cross(w12, e3);
+    let wd = add(
+        add(add(scale(qdd[0], e1), scale(qdd[1], e2)), scale(qdd[2], e3)),
+        add(scale(qd[1], e2d), scale(qd[2], e3d)),
+    );
+    (w, wd)
+}
+
 /// Simbody's FunctionBased mobilizer (see [`JointMotion::Custom`]).
 fn custom_across(axes: &[CustomAxis; 6], q: &[f64], u: &[f64], ud: &[f64]) -> Across {
     let n = q.len();
@@ -1277,22 +1299,10 @@ impl Skeleton {
             if (c..c + 3).any(|k| self.info[k].locked) {
                 continue;
             }
-            let (sa, ca) = q[c].sin_cos();
-            let (sb_, cb) = q[c + 1].sin_cos();
-            let (ad, bd, cd) = (qd[c], qd[c + 1], qd[c + 2]);
-            let e1 = [1.0, 0.0, 0.0];
-            let e2 = [0.0, ca, sa];
-            let e3 = [sb_, -sa * cb, ca * cb];
-            let w12 = add(scale(ad, e1), scale(bd, e2));
-            let w = add(w12, scale(cd, e3));
-            let e2d = scale(ad, [0.0, -sa, ca]);
-            let e3d = cross(w12, e3);
-            let wd = add(
-                add(
-                    add(scale(qdd[c], e1), scale(qdd[c + 1], e2)),
-                    scale(qdd[c + 2], e3),
-                ),
-                add(scale(bd, e2d), scale(cd, e3d)),
+            let (w, wd) = xyz_angular_velocity(
+                [q[c], q[c + 1], q[c + 2]],
+                [qd[c], qd[c + 1], qd[c + 2]],
+                [qdd[c], qdd[c + 1], qdd[c + 2]],
             );
             qd[c..c + 3].copy_from_slice(&w);
             qdd[c..c + 3].copy_from_slice(&wd);
@@ -1483,6 +1493,52 @@ mod tests {
 
     fn sp<T>(v: T) -> Spanned<T> {
         Spanned::new(0..0, v)
+    }
+
+    /// `xyz_angular_velocity` against central differences of the rotation
+    /// along `q(t) = (0.3 + 0.7 t², −0.4 + 0.9 t − 0.2 t³, 1.1 sin t)`:
+    /// `[ω]× = Ṙ Rᵀ`, then `ω̇` by differences of `ω` (error O(h²)).
+    #[test]
+    fn xyz_angular_velocity_is_the_rotation_rate() {
+        let q = |t: f64| {
+            [
+                0.3 + 0.7 * t * t,
+                -0.4 + 0.9 * t - 0.2 * t.powi(3),
+                1.1 * t.sin(),
+            ]
+        };
+        let qd = |t: f64| [1.4 * t, 0.9 - 0.6 * t * t, 1.1 * t.cos()];
+        let qdd = |t: f64| [1.4, -1.2 * t, -1.1 * t.sin()];
+        let h = 1e-5;
+        let omega_fd = |t: f64| {
+            let (rp, rm, r) = (
+                body_fixed_xyz(&q(t + h)),
+                body_fixed_xyz(&q(t - h)),
+                body_fixed_xyz(&q(t)),
+            );
+            let mut rd = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    rd[i][j] = (rp[i][j] - rm[i][j]) / (2.0 * h);
+                }
+            }
+            let w = mat_mul(&rd, &transpose(&r));
+            [w[2][1], w[0][2], w[1][0]]
+        };
+        for t in [0.0, 0.4, 1.3] {
+            let (w, wd) = xyz_angular_velocity(q(t), qd(t), qdd(t));
+            let (wp, _) = xyz_angular_velocity(q(t + h), qd(t + h), qdd(t + h));
+            let (wm, _) = xyz_angular_velocity(q(t - h), qd(t - h), qdd(t - h));
+            let fd = omega_fd(t);
+            for k in 0..3 {
+                assert!((w[k] - fd[k]).abs() < 1e-8, "t {t}: ω {w:?} vs {fd:?}");
+                let wd_fd = (wp[k] - wm[k]) / (2.0 * h);
+                assert!(
+                    (wd[k] - wd_fd).abs() < 1e-7,
+                    "t {t}: ω̇ {wd:?}, differences {wd_fd}"
+                );
+            }
+        }
     }
 
     fn body(name: &str, com: V3) -> Body {
