@@ -9,7 +9,9 @@ host/tests/opensim_ref/so_thoracoscapular/thoracoscapular_reserves.xml,
 no filter, spline derivatives, use_muscle_physiology true, Σ a², every
 frame (step_interval 1), as ref_so_thoracoscapular.py sets them up.
 
-Timed, wall clock, REPS repetitions each (the best and the median printed):
+Timed, wall clock and CPU time (user + system: the machine is shared, and
+CPU time is what load changes least), REPS repetitions each (the best and
+the median printed):
 - OpenSim "states": AnalyzeTool.run() with StaticOptimization on the states
   file of q and the mobilizers' speeds (the reference run: SO meets its
   constraints), model loading and the tool's setup included;
@@ -28,6 +30,7 @@ cargo build --release -p wmido).
 """
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -57,9 +60,9 @@ def opensim_so(work, source, kind, actuators, tag):
     t.getAnalysisSet().cloneAndAppend(so)
     setup = os.path.join(work, tag + "_setup.xml")
     t.printToXML(setup)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     osim.AnalyzeTool(setup).run()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def wmido(work, method, actuators, model, motion):
@@ -67,9 +70,13 @@ def wmido(work, method, actuators, model, motion):
     cmd = [WMIDO, "solve", "--model", model, "--motion", motion, "--method", method,
            "--criterion", "sumsq", "--muscle-model", "physiological", "--cutoff-hz", "off",
            "--derivatives", "spline", "--actuators", actuators, "--plots", "off", "--quiet", "--out", out]
-    start = time.perf_counter()
+    def children():
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+
+    start, cpu = time.perf_counter(), children()
     subprocess.run(cmd, check=True)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, children() - cpu
 
 
 def main(argv):
@@ -96,13 +103,16 @@ def main(argv):
         times[name] = [run() for _ in range(reps)]
     print("thoracoscapular %s, %d frames, %d repetitions (OpenSim %s, %s)" % (
         MOTION, frames, reps, osim.GetVersion(), WMIDO))
-    print("%-40s %10s %10s %12s" % ("run", "best s", "median s", "ms/frame"))
+    print("%-40s %9s %9s %11s %9s %11s" % ("run", "best s", "median s", "ms/frame", "CPU s", "CPU ms/fr"))
+    med = {}
     for name, ts in times.items():
-        med = statistics.median(ts)
-        print("%-40s %10.3f %10.3f %12.3f" % (name, min(ts), med, 1e3 * med / frames))
-    so = statistics.median(times["wmido solve --method so"])
+        wall, cpu = statistics.median(t[0] for t in ts), statistics.median(t[1] for t in ts)
+        med[name] = (wall, cpu)
+        print("%-40s %9.3f %9.3f %11.3f %9.3f %11.3f" % (
+            name, min(t[0] for t in ts), wall, 1e3 * wall / frames, cpu, 1e3 * cpu / frames))
+    so = med["wmido solve --method so"]
     for name in ["OpenSim SO tool, states", "OpenSim SO tool, coordinates"]:
-        print("ratio %s / wmido SO: %.0f×" % (name, statistics.median(times[name]) / so))
+        print("ratio %s / wmido SO: %.0f× wall, %.0f× CPU" % (name, med[name][0] / so[0], med[name][1] / so[1]))
     return 0
 
 
