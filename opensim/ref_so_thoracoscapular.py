@@ -16,7 +16,8 @@ Two ways of giving OpenSim the motion:
   speeds are angular velocities; a states file of q and u is the
   AnalyzeTool's states_file. SO's targets are then d/dt of its spline of
   these u, consistent with the AC constraint: OpenSim's SO meets its
-  constraints (violation ~1e-8).
+  constraints (violation <= 3.2e-5 rad/s² at the first and last frames,
+  ~1e-8 between).
 - "coordinates" (what an OpenSim user gets from the coordinates file):
   AnalyzeTool puts the coordinates' spline rates q̇ into u as they are, so
   the scapula's speeds are Euler-angle rates taken for angular velocities;
@@ -24,9 +25,12 @@ Two ways of giving OpenSim the motion:
   SO's acceleration targets are inconsistent with it: IPOPT stops at its
   iteration limit at every frame with violations ~0.2-0.4 rad/s². Written
   as <motion>_coordinates_violation.csv and _activation.csv at every 20th
-  frame, to show what differs. StaticOptimization: use_muscle_physiology true (rigid
-tendon, active fibre force only, as OpenSim's SO always does), activation
-exponent 2, step_interval 1, OpenSim's default IPOPT settings
+  frame, to show what differs.
+
+StaticOptimization: use_muscle_physiology true (rigid tendon, active fibre
+force only, as OpenSim's SO always does), activation exponent 2,
+step_interval STEP below (2 for states: every 2nd frame keeps the files
+near 400 KB), OpenSim's default IPOPT settings
 (convergence criterion 1e-4, 100 iterations). The model's forces plus the
 reserve actuator file below as force_set_files (appended, as OpenSim users
 add reserves): a CoordinateActuator on every free coordinate (the three
@@ -44,7 +48,7 @@ frame's origin, expressed in ground.
 Writes, under host/tests/opensim_ref/so_thoracoscapular/:
 
   thoracoscapular_reserves.xml
-      the actuator file (RESERVES below), the runs' force_set_files and the
+      the actuator file (reserves_xml below), the runs' force_set_files and the
       tests' --actuators.
   <motion>_activation.csv, <motion>_force.csv   (motion: abduction, flexion)
       "states": time (s), then every muscle's and reserve's control
