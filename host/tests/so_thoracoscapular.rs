@@ -15,6 +15,10 @@
 //! the coordinates file alone it takes the scapula's Euler-angle rates for
 //! its angular velocities, and its SO then misses the AC constraint at
 //! every frame (`coordinates_differ_where_opensim_misses_its_constraints`).
+//! wmido is given the same speeds (`PrepareOptions::mobility_speeds`);
+//! with the coordinates' rates as speeds (its default, as OpenSim's tools)
+//! the GH reaction moves by more than 1e-3 of |F|
+//! (`coordinate_rates_as_speeds_move_the_gh_reaction`).
 
 mod common;
 
