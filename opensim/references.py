@@ -86,6 +86,7 @@ EXTRA = [
     "ref_thoracoscapular_motions",
     "ref_millard_equilibrium",
     "ref_so_gait",
+    "ref_so_thoracoscapular",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

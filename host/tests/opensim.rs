@@ -29,6 +29,18 @@ fn arm26(dir: &Path) -> wmido::formats::model::ModelFile {
     to_model_file(&o, &path.display().to_string()).expect("arm26 converts")
 }
 
+/// arm26 as the OpenSim that made the shipped StaticOptimization results
+/// had it: its muscles' activations floored at 0 (OpenSim 4.6's
+/// Thelen2003Muscle, and wmido reading a file without `min_control`,
+/// floor them at 0.01; see `ref_so_bounds.py` for OpenSim 4.6's own SO).
+fn arm26_as_shipped(dir: &Path) -> wmido::formats::model::ModelFile {
+    let mut model = arm26(dir);
+    for b in model.muscle.iter_mut().flat_map(|m| &mut m.bundle) {
+        b.min_control = Some(toml::Spanned::new(0..0, 0.0));
+    }
+    model
+}
+
 /// OpenSim's tools' preprocessing: 3rd-order Butterworth at `cutoff_hz`
 /// forward and backward after odd padding, quintic-spline derivatives.
 fn opensim_preprocessing(cutoff_hz: Option<f64>) -> PrepareOptions {
@@ -123,7 +135,7 @@ fn so(dir: &Path, force_model: ForceModel) -> SoRun {
         force_model,
         ..opensim_preprocessing(Some(6.0))
     };
-    let p = prepare(&arm26(dir), &motion(dir), &options).unwrap();
+    let p = prepare(&arm26_as_shipped(dir), &motion(dir), &options).unwrap();
     let method = Method::so();
     let mut ws = p.workspace(&method);
     let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
@@ -421,10 +433,13 @@ fn cli_solves_arm26_with_every_method() {
         costs.push(s["total_cost"].as_f64().unwrap());
     }
     // SO is the least Σ a² (no rate limits); MSO, EID and WMIDO with
-    // activation dynamics pay a little for them
+    // activation dynamics pay a little for them (or nothing, where the
+    // rate limits are not reached: then equal within the solvers'
+    // tolerance, which with the activations floored at OpenSim's 0.01 is
+    // 6e-8 of the cost for MSO)
     for (m, c) in ["mso", "eid", "wmido"].iter().zip(&costs[1..]) {
         assert!(
-            *c >= costs[0] * (1.0 - 1e-9) && *c < costs[0] * 1.05,
+            *c >= costs[0] * (1.0 - 1e-6) && *c < costs[0] * 1.05,
             "{m}: {c} vs SO {}",
             costs[0]
         );

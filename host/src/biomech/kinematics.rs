@@ -407,6 +407,28 @@ fn body_fixed_xyz(q: &[f64]) -> M3 {
     )
 }
 
+/// The angular velocity `ω` (in the parent's axes) of `R_x(a) R_y(b)
+/// R_z(c)` ([`body_fixed_xyz`]) at angles `q` with rates `qd`, `qdd`:
+/// `ω = ȧ x̂ + ḃ e₂ + ċ e₃` with `e₂ = R_x ŷ`, `e₃ = R_x R_y ẑ`, and
+/// `ω̇ = ä x̂ + b̈ e₂ + c̈ e₃ + ḃ ė₂ + ċ ė₃`, `ė₂ = ȧ x̂ × e₂`, `ė₃ = (ȧ x̂
+/// + ḃ e₂) × e₃` (rad/s, rad/s²).
+fn xyz_angular_velocity(q: V3, qd: V3, qdd: V3) -> (V3, V3) {
+    let (sa, ca) = q[0].sin_cos();
+    let (sb, cb) = q[1].sin_cos();
+    let e1 = [1.0, 0.0, 0.0];
+    let e2 = [0.0, ca, sa];
+    let e3 = [sb, -sa * cb, ca * cb];
+    let w12 = add(scale(qd[0], e1), scale(qd[1], e2));
+    let w = add(w12, scale(qd[2], e3));
+    let e2d = scale(qd[0], cross(e1, e2));
+    let e3d = cross(w12, e3);
+    let wd = add(
+        add(add(scale(qdd[0], e1), scale(qdd[1], e2)), scale(qdd[2], e3)),
+        add(scale(qd[1], e2d), scale(qd[2], e3d)),
+    );
+    (w, wd)
+}
+
 /// Simbody's FunctionBased mobilizer (see [`JointMotion::Custom`]).
 fn custom_across(axes: &[CustomAxis; 6], q: &[f64], u: &[f64], ud: &[f64]) -> Across {
     let n = q.len();
@@ -1252,6 +1274,41 @@ impl Skeleton {
         fill_coupled(&self.couplers, given, q, qd, qdd);
     }
 
+    /// The speeds `u` and their rates `u̇` ([`Skeleton::state`]'s `qd`,
+    /// `qdd`) of coordinates' rates `q̇`, `q̈` (per s, per s²): `u = q̇`
+    /// except for the rotations of ball and free joints and the first
+    /// three coordinates of scapulothoracic joints, whose `u` is the
+    /// angular velocity of M in F (`R = R_x(a) R_y(b) R_z(c)`): `ω = ȧ x̂ +
+    /// ḃ R_x ŷ + ċ R_x R_y ẑ` (Simbody's `u = N(q)⁻¹ q̇`), and `ω̇` its time
+    /// derivative. `q`, `qd`, `qdd` have [`Skeleton::n_q`] entries; `qd`
+    /// and `qdd` are overwritten. A joint with one of those three locked
+    /// keeps its rates (its lock holds them at 0 anyway).
+    ///
+    /// # Panics
+    /// If a slice is shorter than [`Skeleton::n_q`].
+    pub fn speeds_of_rates(&self, q: &[f64], qd: &mut [f64], qdd: &mut [f64]) {
+        for sb in &self.bodies {
+            let j = &sb.joint;
+            if !matches!(
+                j.motion,
+                JointMotion::Ball | JointMotion::Free | JointMotion::Scapulothoracic { .. }
+            ) {
+                continue;
+            }
+            let c = j.coordinates.start;
+            if (c..c + 3).any(|k| self.info[k].locked) {
+                continue;
+            }
+            let (w, wd) = xyz_angular_velocity(
+                [q[c], q[c + 1], q[c + 2]],
+                [qd[c], qd[c + 1], qd[c + 2]],
+                [qdd[c], qdd[c + 1], qdd[c + 2]],
+            );
+            qd[c..c + 3].copy_from_slice(&w);
+            qdd[c..c + 3].copy_from_slice(&wd);
+        }
+    }
+
     /// The coordinates of `q` outside their clamped range, as
     /// `(index, value, [min, max])`, for a warning (wmido does not clamp,
     /// as OpenSim's inverse dynamics and analyses do not).
@@ -1436,6 +1493,52 @@ mod tests {
 
     fn sp<T>(v: T) -> Spanned<T> {
         Spanned::new(0..0, v)
+    }
+
+    /// `xyz_angular_velocity` against central differences of the rotation
+    /// along `q(t) = (0.3 + 0.7 t², −0.4 + 0.9 t − 0.2 t³, 1.1 sin t)`:
+    /// `[ω]× = Ṙ Rᵀ`, then `ω̇` by differences of `ω` (error O(h²)).
+    #[test]
+    fn xyz_angular_velocity_is_the_rotation_rate() {
+        let q = |t: f64| {
+            [
+                0.3 + 0.7 * t * t,
+                -0.4 + 0.9 * t - 0.2 * t.powi(3),
+                1.1 * t.sin(),
+            ]
+        };
+        let qd = |t: f64| [1.4 * t, 0.9 - 0.6 * t * t, 1.1 * t.cos()];
+        let qdd = |t: f64| [1.4, -1.2 * t, -1.1 * t.sin()];
+        let h = 1e-5;
+        let omega_fd = |t: f64| {
+            let (rp, rm, r) = (
+                body_fixed_xyz(&q(t + h)),
+                body_fixed_xyz(&q(t - h)),
+                body_fixed_xyz(&q(t)),
+            );
+            let mut rd = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    rd[i][j] = (rp[i][j] - rm[i][j]) / (2.0 * h);
+                }
+            }
+            let w = mat_mul(&rd, &transpose(&r));
+            [w[2][1], w[0][2], w[1][0]]
+        };
+        for t in [0.0, 0.4, 1.3] {
+            let (w, wd) = xyz_angular_velocity(q(t), qd(t), qdd(t));
+            let (wp, _) = xyz_angular_velocity(q(t + h), qd(t + h), qdd(t + h));
+            let (wm, _) = xyz_angular_velocity(q(t - h), qd(t - h), qdd(t - h));
+            let fd = omega_fd(t);
+            for k in 0..3 {
+                assert!((w[k] - fd[k]).abs() < 1e-8, "t {t}: ω {w:?} vs {fd:?}");
+                let wd_fd = (wp[k] - wm[k]) / (2.0 * h);
+                assert!(
+                    (wd[k] - wd_fd).abs() < 1e-7,
+                    "t {t}: ω̇ {wd:?}, differences {wd_fd}"
+                );
+            }
+        }
     }
 
     fn body(name: &str, com: V3) -> Body {

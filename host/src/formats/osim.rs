@@ -19,7 +19,8 @@
 //! properties and the settings that shape them ([`MillardShape`]),
 //! `DeGrooteFregly2016Muscle` with its settings ([`DeGrooteShape`]); the
 //! other muscle classes of [`MUSCLES`] for their paths; a muscle's
-//! `min_control`/`max_control` (default 0 and 1) become its activation
+//! `min_control`/`max_control` (default 0 and 1; `min_control` 0.01 for
+//! Millard and Thelen muscles, as OpenSim 4.6 constructs them) become its activation
 //! bounds. `CoordinateActuator`, `TorqueActuator` and `PointActuator`
 //! ([`OsimActuator`], optimal force and control bounds, default ±∞) become
 //! `[[actuator]]` tables; an actuator file as OpenSim's `force_set_files`
@@ -340,7 +341,8 @@ pub struct OsimMuscle {
     /// `DeGrooteFregly2016Muscle`'s settings; `None` for other classes.
     pub degroote: Option<DeGrooteShape>,
     /// Activation bounds `[min_control, max_control]` (OpenSim's defaults
-    /// for a muscle: 0 and 1).
+    /// for a muscle: 0 and 1; `min_control` 0.01 for Millard and Thelen
+    /// muscles, their default `minimum_activation`).
     pub controls: [f64; 2],
     /// Path points in order.
     pub points: Vec<OsimPathPoint>,
@@ -2147,6 +2149,21 @@ fn read_millard(r: &Reader, m: Node) -> Result<MillardShape, FileError> {
     Ok(shape)
 }
 
+/// A muscle's `min_control` when its file gives none, as OpenSim 4.6
+/// constructs the class: Millard2012EquilibriumMuscle and Thelen2003Muscle
+/// set it to their default `minimum_activation`, 0.01 (OpenSim 4.6 reports
+/// `getMinControl()` 0.01 for the thoracoscapular, gait10dof18musc and
+/// arm26 muscles, and its SO floors them there); every other class keeps
+/// `Muscle`'s 0. (arm26's StaticOptimization results shipped with the
+/// OpenSim models were made by an older OpenSim whose floor was 0: the
+/// tests that compare with them say so.)
+fn default_min_control(class: &str) -> f64 {
+    match class {
+        "Millard2012EquilibriumMuscle" | "Thelen2003Muscle" => 0.01,
+        _ => 0.0,
+    }
+}
+
 fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
     let name = r.name(m)?;
     let what = Reader::what(m);
@@ -2242,7 +2259,7 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
             None
         },
         controls: [
-            r.scalar_or(m, "min_control", 0.0)?,
+            r.scalar_or(m, "min_control", default_min_control(m.tag_name().name()))?,
             r.scalar_or(m, "max_control", 1.0)?,
         ],
         points,

@@ -45,6 +45,16 @@ pub struct PrepareOptions {
     /// The tendon of bundles whose model says it is compliant (default
     /// rigid).
     pub tendon: Tendon,
+    /// Speeds as the mobilizers have them ([`Skeleton::speeds_of_rates`]:
+    /// the angular velocity for ball and free joints' rotations and the
+    /// scapulothoracic joint's first three coordinates, `u = N(q)⁻¹ q̇`),
+    /// instead of the coordinates' rates taken as the speeds (the default,
+    /// what OpenSim's tools do with a coordinates file). With a
+    /// scapulothoracic joint and a point constraint on the scapula only
+    /// the mobilizers' speeds meet the constraint's velocity equation.
+    ///
+    /// [`Skeleton::speeds_of_rates`]: crate::biomech::kinematics::Skeleton::speeds_of_rates
+    pub mobility_speeds: bool,
 }
 
 impl Default for PrepareOptions {
@@ -56,6 +66,7 @@ impl Default for PrepareOptions {
             force_model: ForceModel::Hill,
             derivatives: Derivatives::Differences,
             tendon: Tendon::Rigid,
+            mobility_speeds: false,
         }
     }
 }
@@ -415,6 +426,8 @@ pub struct FrameStream {
     /// per point and weld constraint, whether the motion's not meeting it
     /// was.
     warned: Vec<bool>,
+    /// [`PrepareOptions::mobility_speeds`].
+    mobility_speeds: bool,
 }
 
 impl FrameStream {
@@ -449,6 +462,7 @@ impl FrameStream {
             coords,
             next: 0,
             warned: vec![false; nq + model.point_constraint.len() + model.weld_constraint.len()],
+            mobility_speeds: options.mobility_speeds,
         };
         Ok((problem, stream))
     }
@@ -524,6 +538,15 @@ impl FrameStream {
                 );
             }
         }
+        let speeds;
+        let (qd, qdd) = if self.mobility_speeds {
+            let (mut u, mut ud) = (qd.to_vec(), qdd.to_vec());
+            self.asm.skeleton().speeds_of_rates(q, &mut u, &mut ud);
+            speeds = (u, ud);
+            (&speeds.0[..], &speeds.1[..])
+        } else {
+            (qd, qdd)
+        };
         let frame =
             self.asm
                 .frame_at(time, q, qd, qdd)
