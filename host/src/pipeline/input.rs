@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::formats::model::{read_model, ModelFile};
-use crate::formats::motion::{open_motion, read_motion, Motion};
+use crate::formats::motion::{open_motion, read_motion, Motion, MotionReader};
 use crate::formats::spool::Storage;
 use crate::pipeline::prepare::{prepare, FrameStream, PrepareError, PrepareOptions, Problem};
 
@@ -46,10 +46,13 @@ pub struct Input {
 }
 
 /// A model read, and where its motion is: a file, or (`None`) the
-/// embedded default.
+/// embedded default, unless `text` holds it.
 pub(crate) struct Located {
     pub(crate) model: ModelFile,
     pub(crate) motion: Option<PathBuf>,
+    /// The motion as the text of a `.mot`/`.sto`/CSV file, named
+    /// `motion_name` in messages; read instead of `motion` when given.
+    pub(crate) text: Option<String>,
     pub(crate) model_name: String,
     pub(crate) motion_name: String,
 }
@@ -68,6 +71,7 @@ pub(crate) fn locate(
         return Ok(Located {
             model: m,
             motion: motion.map(Path::to_path_buf),
+            text: None,
             model_name: crate::formats::default_model::MODEL_NAME.to_string(),
             motion_name: match motion {
                 Some(p) => p.display().to_string(),
@@ -119,12 +123,14 @@ pub(crate) fn locate(
         model: m,
         motion_name: motion_path.display().to_string(),
         motion: Some(motion_path),
+        text: None,
         model_name: model_path.display().to_string(),
     })
 }
 
 /// The located model's motion streamed into a [`FrameStream`] (spools in
-/// temporary files): the motion file's rows, or the embedded default's.
+/// temporary files): the rows of its text, of the motion file, or of the
+/// embedded default.
 ///
 /// # Errors
 /// The motion's own error (file, line, field), or the preparation's,
@@ -133,12 +139,17 @@ pub(crate) fn frame_stream(
     input: &Located,
     options: &PrepareOptions,
 ) -> Result<(Problem, FrameStream), String> {
-    let streamed = match &input.motion {
-        Some(p) => {
+    let streamed = match (&input.text, &input.motion) {
+        (Some(text), _) => {
+            let rows =
+                MotionReader::from_text(text, &input.motion_name).map_err(|e| e.to_string())?;
+            FrameStream::new(&input.model, rows, options, Storage::TEMP_FILE)
+        }
+        (None, Some(p)) => {
             let rows = open_motion(p).map_err(|e| e.to_string())?;
             FrameStream::new(&input.model, rows, options, Storage::TEMP_FILE)
         }
-        None => FrameStream::new(
+        (None, None) => FrameStream::new(
             &input.model,
             crate::formats::default_model::motion_reader()?,
             options,

@@ -140,7 +140,28 @@ pub struct Summary {
 /// # Errors
 /// A one-line message naming the file or frame and the problem.
 pub fn run(opts: &SolveOptions) -> Result<Summary, String> {
-    let mut input = locate(opts.model.as_deref(), opts.motion.as_deref(), false)?;
+    run_with(opts, None)
+}
+
+/// [`run`] with the motion given as the text of a motion file (`.mot`,
+/// `.sto` or CSV, told apart by the content as
+/// [`crate::formats::motion::parse_motion`] does) instead of
+/// `opts.motion`; `name` stands for its file in messages and in
+/// `summary.json`. Bit for bit [`run`] on a file of that text.
+///
+/// # Errors
+/// As [`run`], a problem of the text naming `name` and its line.
+pub fn run_text(opts: &SolveOptions, name: &str, text: &str) -> Result<Summary, String> {
+    run_with(opts, Some((name, text)))
+}
+
+fn run_with(opts: &SolveOptions, text: Option<(&str, &str)>) -> Result<Summary, String> {
+    let motion = text.map_or(opts.motion.as_deref(), |(name, _)| Some(Path::new(name)));
+    let mut input = locate(opts.model.as_deref(), motion, false)?;
+    if let Some((name, text)) = text {
+        input.text = Some(text.to_owned());
+        input.motion_name = name.to_owned();
+    }
     if let Some(path) = &opts.actuators {
         let (actuators, ignored) =
             crate::formats::osim::read_actuator_file(path).map_err(|e| e.to_string())?;
