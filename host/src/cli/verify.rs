@@ -3,20 +3,10 @@
 use std::path::PathBuf;
 
 use wmido::pipeline::input::prepare_default;
-use wmido::pipeline::verify::{compare_run, verify_windows, VerifyRow};
+use wmido::pipeline::verify::{compare_run, verify_windows, VerifyRow, SYNTHETIC_CASES};
 
 use crate::args::note_ignored;
 use crate::{out, Error};
-
-/// The synthetic windows: (frames k, activation-dynamics coupling).
-const CASES: [(usize, bool); 6] = [
-    (1, false),
-    (4, false),
-    (4, true),
-    (10, false),
-    (10, true),
-    (20, true),
-];
 
 /// Check the core against clarabel 0.11.
 ///
@@ -83,9 +73,9 @@ fn verify_model(model: PathBuf) -> Result<(), Error> {
     }
 }
 
-/// The seeded synthetic windows of [`CASES`], one table row each.
+/// The seeded synthetic windows of [`SYNTHETIC_CASES`], one table row each.
 fn verify_synthetic(seed: u64, repeats: usize) -> Result<(), Error> {
-    let rows = verify_windows(seed, &CASES, repeats);
+    let rows = verify_windows(seed, &SYNTHETIC_CASES, repeats);
     out!("window   coupling  backend  core it  clarabel it  |Δf|/|f|   max |Δx|/(1+|x|)  core ms  clarabel ms  ratio");
     for r in &rows {
         out!("{}", table_row(r));

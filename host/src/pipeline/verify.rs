@@ -8,6 +8,17 @@ use wmido_core::{Settings, SolveStatus, Solver};
 use crate::reference::clarabel::{reference_settings, ReferenceSolver};
 use crate::reference::synthetic::{random_window, Shape};
 
+/// The synthetic windows `wmido verify` solves: (frames k,
+/// activation-dynamics coupling).
+pub const SYNTHETIC_CASES: [(usize, bool); 6] = [
+    (1, false),
+    (4, false),
+    (4, true),
+    (10, false),
+    (10, true),
+    (20, true),
+];
+
 /// One line of the comparison.
 #[derive(Clone, Debug)]
 pub struct VerifyRow {
