@@ -426,6 +426,16 @@ impl Run {
     }
 }
 
+/// Whether `out` holds a complete run of these options, as `wmido batch`
+/// decides it (`pipeline::batch::complete`: a summary.json of a finished
+/// run with the same options).
+#[pyfunction]
+fn complete(options: &Options, out: PathBuf) -> bool {
+    let mut opts = options.0.clone();
+    opts.out = out;
+    wmido::pipeline::batch::complete(&opts).is_some()
+}
+
 /// `wmido verify`: with `model`, the core against clarabel on every window
 /// of a WMIDO run (k = 10, l = 5, activation dynamics on) of its default
 /// motion; without, on the seeded synthetic windows. JSON text.
@@ -540,6 +550,7 @@ fn _wmido(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(options, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(motion_text, m)?)?;
+    m.add_function(wrap_pyfunction!(complete, m)?)?;
     m.add_function(wrap_pyfunction!(verify, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
