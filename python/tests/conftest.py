@@ -15,7 +15,7 @@ ARM2D = REPO / "models" / "arm2d"
 def _binary():
     env = os.environ.get("WMIDO_BIN")
     if env:
-        return Path(env)
+        return Path(env).resolve()
     roots = [Path(os.environ["CARGO_TARGET_DIR"])] if os.environ.get("CARGO_TARGET_DIR") else []
     roots.append(REPO / "target")
     for root in roots:

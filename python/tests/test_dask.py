@@ -57,7 +57,7 @@ MANIFEST = """# a cohort
 model,motion,method,window,step,criterion,plots,cutoff_hz,out
 {arm2d},,so,,,sumsq,off,off,out/so
 {arm2d},,wmido,8,4,,off,,out/wmido
-,,mso,,,,off,,out/default-mso
+{arm2d},,mso,,,j2,off,,out/mso-j2
 
 {arm2d},,eid,,,,off,,out/eid
 """
@@ -102,5 +102,5 @@ def test_slurm_array_shards_are_the_whole(tmp_path, wmido_bin):
         assert r.returncode == 0, r.stdout + r.stderr
         assert (tmp_path / f"batch_summary.{task + 1}-of-2.csv").is_file()
     # shard 1 has lines 3 and 5, shard 2 lines 4 and 7: together all four
-    for name in ("so", "wmido", "default-mso", "eid"):
+    for name in ("so", "wmido", "mso-j2", "eid"):
         assert (tmp_path / "out" / name / "summary.json").is_file(), name
