@@ -95,24 +95,28 @@ def main():
 
     runs = {"wmido batch --jobs 1": lambda: batch(1), "wmido batch --jobs 2": lambda: batch(2),
             "Python, serial (run_serial)": serial, "Dask, 2 worker processes": dask2}
+    def workers_cpu():
+        return sum(sum(t[:2]) for t in client.run(os.times).values())
+
     walls = {k: [] for k in runs}
     cpu = {k: [] for k in runs}
     for _ in range(repeats):
         for name, f in runs.items():
+            w0 = workers_cpu()
             c0, t0 = os.times(), time.perf_counter()
             f()
             t1, c1 = time.perf_counter(), os.times()
             walls[name].append(t1 - t0)
-            cpu[name].append(sum(c1[:4]) - sum(c0[:4]))
+            # this process and its waited-for children, and the workers
+            cpu[name].append(sum(c1[:4]) - sum(c0[:4]) + workers_cpu() - w0)
     print(f"Dask LocalCluster start (2 processes, wmido imported): {startup:.2f} s")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
-    print("| run | wall, s | trials / min | CPU of this process and children, s |")
+    print("| run | wall, s | trials / min | CPU (user + sys), s |")
     print("|---|---|---|---|")
     for name in runs:
         w = statistics.median(walls[name])
-        # the Dask workers are not this process's waited-for children
-        c = "—" if name.startswith("Dask") else f"{statistics.median(cpu[name]):.2f}"
-        print(f"| {name} | {', '.join(f'{x:.2f}' for x in walls[name])} | {16 / w * 60:.0f} | {c} |")
+        c = statistics.median(cpu[name])
+        print(f"| {name} | {', '.join(f'{x:.2f}' for x in walls[name])} | {16 / w * 60:.0f} | {c:.2f} |")
     client.close()
     cluster.close()
     shutil.rmtree(work)

@@ -37,8 +37,10 @@ def test_local_cluster_equals_serial(tmp_path):
             distributed.Client(cluster) as client:
         outcomes = wmido.dask.run(_trials(tmp_path / "dask"), client)
         assert [o["status"] for o in outcomes] == ["solved"] * 8, outcomes
-        # on two processes: not all in this one
-        assert len({o["summary"]["frames"] for o in outcomes}) == 2  # 701 and 301
+        # two worker processes, neither this one
+        pids = set(client.run(os.getpid).values())
+        assert len(pids) == 2 and os.getpid() not in pids
+        assert [o["summary"]["frames"] for o in outcomes] == [701] + [301] * 7
         again = wmido.dask.run(_trials(tmp_path / "dask"), client)
         assert [o["status"] for o in again] == ["skipped"] * 8
     for k in range(8):
