@@ -82,7 +82,11 @@ def test_array_and_dataframe_motion_equal_the_file(tmp_path):
     wmido.solve(motion=df, motion_name=str(MOTION), **kw).write(tmp_path / "df")
     # time as the index
     wmido.solve(motion=df.set_index("time"), motion_name=str(MOTION), **kw).write(tmp_path / "index")
-    for other in ("arrays", "df", "index"):
+    # a structured array, as numpy.genfromtxt(names=True) reads the file
+    rec = np.genfromtxt(MOTION, delimiter=",", names=True, skip_header=1)
+    assert rec.dtype.names == ("time", "shoulder_elevation", "elbow_flexion")
+    wmido.solve(motion=rec, motion_name=str(MOTION), **kw).write(tmp_path / "rec")
+    for other in ("arrays", "df", "index", "rec"):
         assert_same_folders(tmp_path / "file", tmp_path / other)
     # the text an array motion is read from gives back the arrays' bits
     text = wmido.motion_text(arrays)

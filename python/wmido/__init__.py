@@ -180,10 +180,13 @@ def _motion_arrays(motion: Any, in_degrees: bool, name: str):
             cols = {"time": motion.index.to_numpy(), **cols}
     elif isinstance(motion, Mapping):
         cols = {str(k): v for k, v in motion.items()}
+    elif isinstance(motion, np.ndarray) and motion.dtype.names:
+        cols = {n: motion[n] for n in motion.dtype.names}
     else:
         raise TypeError(
-            "motion: a file path, a pandas DataFrame, or a mapping of column "
-            f"names to 1-D arrays (with 'time'), not {type(motion).__name__}"
+            "motion: a file path, a pandas DataFrame, a mapping of column names "
+            "to 1-D arrays or a structured numpy array (with 'time'), not "
+            f"{type(motion).__name__}"
         )
     if "time" not in cols:
         raise WmidoError(f"{name}: no `time` column")
@@ -245,8 +248,9 @@ def solve(
         motion: ``None`` (the model's own motion), a motion file (``.mot``,
             ``.sto``, ``.csv``), or a motion in memory: a pandas DataFrame
             (a ``time`` column, or an index named ``time``, and one column
-            per coordinate, named as in a ``.mot``) or a mapping of column
-            names to 1-D arrays (``"time"`` among them). An array motion is
+            per coordinate, named as in a ``.mot``), a mapping of column
+            names to 1-D arrays (``"time"`` among them) or a structured numpy
+            array of such fields (``numpy.genfromtxt(..., names=True)``). An array motion is
             written as the text of a CSV motion (every value in the shortest
             decimal that reads back to its own bits) and read by the file
             reader itself, in memory: the result equals that of a file of
