@@ -51,17 +51,29 @@ def test_ctrl_c_stops_a_solve(tmp_path):
     assert r.returncode == 0 and r.stdout.split() == ["301", "False"], r.stdout + r.stderr
 
 
-# a solve whose notes would go to stderr (quiet off), its answer on the fd
-# given as the second argument
+# a solve that prints a note on stderr (the .mot has no inDegrees line),
+# its frame count on the fd given as the third argument
 SOLVE = (
     "import os, sys, wmido\n"
     "CLOSE\n"
-    f"r = wmido.solve(r'{ARM2D}', method='mso', out=sys.argv[1])\n"
-    "os.write(int(sys.argv[2]), f\"{r.summary['frames']}\\n\".encode())\n"
+    f"r = wmido.solve(r'{ARM2D}', sys.argv[2], method='mso', out=sys.argv[1])\n"
+    "os.write(int(sys.argv[3]), f\"{r.summary['frames']}\\n\".encode())\n"
 )
 
 
+def _mot_without_in_degrees(path):
+    """arm2d's motion as OpenSim storage without an inDegrees line."""
+    rows = [l for l in (ARM2D / "abduction.csv").read_text().splitlines() if not l.startswith("#")]
+    head = ["arm2d", "version=1", f"nRows={len(rows) - 1}", "nColumns=3", "endheader"]
+    path.write_text("\n".join(head + [r.replace(",", "\t") for r in rows]) + "\n")
+
+
 def test_closed_stdout_and_stderr(tmp_path):
+    mot = tmp_path / "abduction.mot"
+    _mot_without_in_degrees(mot)
+    r = subprocess.run([sys.executable, "-c", SOLVE.replace("CLOSE", ""), str(tmp_path / "o"),
+                        str(mot), "1"], capture_output=True, text=True, timeout=120)
+    assert r.stdout.strip() == "301" and "no inDegrees line" in r.stderr, r.stdout + r.stderr
     for k, (close, popen) in enumerate([
         ("os.close(1)", {}),
         ("os.close(1); os.close(2)", {}),
@@ -69,10 +81,9 @@ def test_closed_stdout_and_stderr(tmp_path):
     ]):
         d = tmp_path / str(k)
         d.mkdir()
-        src = SOLVE.replace("CLOSE", close)
         r_fd, w_fd = os.pipe()
-        p = subprocess.Popen([sys.executable, "-c", src, str(d / "out"), str(w_fd)],
-                             pass_fds=(w_fd,), **popen)
+        p = subprocess.Popen([sys.executable, "-c", SOLVE.replace("CLOSE", close),
+                              str(d / "out"), str(mot), str(w_fd)], pass_fds=(w_fd,), **popen)
         os.close(w_fd)
         if popen:
             # the reader goes away at once: writes to stdout/stderr fail
@@ -82,3 +93,24 @@ def test_closed_stdout_and_stderr(tmp_path):
         with os.fdopen(r_fd) as f:
             assert f.read().strip() == "301", close
         assert (d / "out" / "summary.json").is_file()
+
+
+def test_a_panic_is_a_wmido_error(tmp_path):
+    """Without the stderr guard the host's note panics on the broken pipe:
+    a WmidoError, not a crash."""
+    mot = tmp_path / "abduction.mot"
+    _mot_without_in_degrees(mot)
+    code = (
+        "import sys, wmido\n"
+        "wmido._guard_stderr = lambda: None\n"
+        "try:\n"
+        f"    wmido.solve(r'{ARM2D}', r'{mot}', method='so', plots=False)\n"
+        "except wmido.WmidoError as e:\n"
+        "    open(sys.argv[1], 'w').write(str(e))\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "e")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    p.stderr.close()
+    assert p.wait(timeout=120) == 0
+    assert (tmp_path / "e").read_text().startswith("internal error (a panic): failed printing to stderr")
