@@ -62,7 +62,8 @@ class Result:
 
     The arrays are the values of the CSV tables the solve wrote (as
     ``wmido solve`` writes them: time to 8 decimals, every other value to 11
-    significant digits), parsed; ``n`` is the number of frames.
+    significant digits), parsed, read-only (copy to change them); ``n`` is
+    the number of frames.
 
     Attributes:
         time: ``(n,)`` frame times, s.

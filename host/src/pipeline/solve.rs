@@ -85,7 +85,8 @@ pub struct SolveOptions {
     pub actuators: Option<PathBuf>,
 }
 
-/// Set (by the binary's Ctrl-C handler) to stop a run between windows:
+/// Set (by the binary's Ctrl-C handler, or the Python package's signal
+/// check) to stop a run between windows:
 /// the frames saved so far are then written, completely, and
 /// [`Summary::interrupted`] says so.
 pub static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
