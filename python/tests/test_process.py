@@ -1,5 +1,6 @@
-"""A solve in a subprocess: Ctrl-C stops it with KeyboardInterrupt and
-nothing written; a closed stdout or stderr does not break it."""
+"""Processes and threads: Ctrl-C stops a solve with KeyboardInterrupt and
+nothing written; a closed stdout or stderr does not break it; the GIL is
+released while solving."""
 
 import os
 import signal
@@ -114,3 +115,42 @@ def test_a_panic_is_a_wmido_error(tmp_path):
     p.stderr.close()
     assert p.wait(timeout=120) == 0
     assert (tmp_path / "e").read_text().startswith("internal error (a panic): failed printing to stderr")
+
+
+def test_the_gil_is_released_while_solving():
+    """Python runs while a solve works on another thread, and solves on two
+    threads at once give the serial results."""
+    import threading
+
+    import numpy as np
+
+    import wmido
+
+    done = threading.Event()
+    results = {}
+
+    def solve(key, **kw):
+        results[key] = wmido.solve(ARM2D, plots=False, quiet=True, **kw)
+
+    t = threading.Thread(target=lambda: (solve("a", method="wmido"), done.set()))
+    t.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    # the solve takes a few hundred ms: the loop ran all along (with the GIL
+    # held it would not have run at all until the end)
+    assert ticks > 20, ticks
+    threads = [threading.Thread(target=solve, args=(k,), kwargs=dict(method=m))
+               for k, m in (("b", "wmido"), ("c", "mso"))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    # summary.json holds the wall time
+    assert all(results["b"].files[n] == results["a"].files[n]
+               for n in results["a"].files if n != "summary.json")
+    serial = wmido.solve(ARM2D, method="mso", plots=False, quiet=True)
+    assert np.array_equal(results["c"].muscle_forces, serial.muscle_forces)
+    assert all(results["c"].files[n] == serial.files[n] for n in serial.files if n != "summary.json")
