@@ -26,7 +26,7 @@ use std::time::Duration;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use wmido::biomech::assembly::ForceModel;
+use wmido::biomech::assembly::{ForceModel, Tendon};
 use wmido::formats::output::{write_atomic, write_atomic_bytes};
 use wmido::pipeline::smoothing::Derivatives;
 use wmido::pipeline::solve::{run, run_text, MethodKind, SolveOptions, INTERRUPT};
@@ -125,7 +125,7 @@ fn bad(option: &str, value: &str, possible: &str) -> PyErr {
 /// (`wmido/__init__.py` documents each).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators))]
+#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid))]
 fn options(
     model: Option<PathBuf>,
     motion: Option<PathBuf>,
@@ -143,6 +143,8 @@ fn options(
     quiet: bool,
     external_loads: Option<PathBuf>,
     actuators: Option<PathBuf>,
+    tendon: &str,
+    glenoid: Option<PathBuf>,
 ) -> PyResult<Options> {
     let method = method(method_name)?;
     // wmido solve's defaults (cli/solve.rs)
@@ -199,6 +201,12 @@ fn options(
         },
         external_loads,
         actuators,
+        tendon: match tendon {
+            "rigid" => Tendon::Rigid,
+            "equilibrium" => Tendon::Equilibrium,
+            t => return Err(bad("tendon", t, "rigid, equilibrium")),
+        },
+        glenoid,
     }))
 }
 

@@ -255,6 +255,8 @@ def solve(
     derivatives: str = "differences",
     external_loads: Optional[PathLike] = None,
     actuators: Optional[PathLike] = None,
+    tendon: str = "rigid",
+    glenoid: Optional[PathLike] = None,
     quiet: bool = False,
     in_degrees: bool = False,
     motion_name: str = "<array>",
@@ -294,6 +296,11 @@ def solve(
         derivatives: ``"differences"`` or ``"spline"``.
         external_loads: an OpenSim ExternalLoads file (.xml).
         actuators: an OpenSim actuator file (a ForceSet).
+        tendon: ``"rigid"`` (OpenSim's SO), or ``"equilibrium"``: a Millard
+            muscle whose tendon the model says is compliant takes the fibre
+            length of its static equilibrium at its default_activation.
+        glenoid: a glenoid sidecar (TOML) giving the model GH stability
+            (see ``models/thoracoscapular/glenoid.toml``).
         quiet: no notes on stderr (what an ``.osim`` import ignores, the
             units a motion file was read in).
         in_degrees: an array motion's angles are in degrees.
@@ -338,6 +345,8 @@ def solve(
         quiet,
         _path(external_loads),
         _path(actuators),
+        tendon,
+        _path(glenoid),
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
     _guard_stderr()

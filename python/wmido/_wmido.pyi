@@ -33,6 +33,8 @@ def options(
     quiet: bool,
     external_loads: Optional[str],
     actuators: Optional[str],
+    tendon: str,
+    glenoid: Optional[str],
 ) -> Options: ...
 def solve(
     options: Options,

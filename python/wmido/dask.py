@@ -49,6 +49,9 @@ _COLUMNS = {
     "cutoff-hz": "cutoff",
     "derivatives": "str",
     "external-loads": "path",
+    "actuators": "path",
+    "tendon": "str",
+    "glenoid": "path",
 }
 
 
@@ -162,6 +165,8 @@ def _options(trial: Dict[str, Any]):
         True,
         kw.get("external_loads"),
         kw.get("actuators"),
+        kw.get("tendon", "rigid"),
+        kw.get("glenoid"),
     )
 
 
