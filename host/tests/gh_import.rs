@@ -35,21 +35,10 @@ fn options(model: &Path, motion: Option<&Path>, out: &Path) -> SolveOptions {
         method: MethodKind::So,
         window: 1,
         step: 1,
-        criterion: None,
-        want_j1: false,
         activation_dynamics: false,
-        out: out.to_path_buf(),
         quiet: true,
         plots: false,
-        clarabel: false,
-        reserves: None,
-        force_model: Default::default(),
-        cutoff_hz: Some(6.0),
-        derivatives: Default::default(),
-        external_loads: None,
-        actuators: None,
-        tendon: Default::default(),
-        glenoid: None,
+        ..SolveOptions::new(out.to_path_buf())
     }
 }
 
@@ -370,6 +359,10 @@ fn wmido_abduction(data: &Path, out: &Path) -> wmido::pipeline::solve::Summary {
     o.criterion = Some(wmido_core::Criterion::SumSquares);
     o.actuators = Some(repo().join("models/thoracoscapular/reserves.xml"));
     o.glenoid = Some(repo().join("models/thoracoscapular/glenoid.toml"));
+    // no activation floor: OpenSim's 0.01 for Millard muscles is what its
+    // forward simulations with elastic tendons need, not physiology; with
+    // it the 33 muscles' co-contraction adds ~340 N at the top of the arc
+    o.min_activation = Some(0.0);
     run(&o).unwrap()
 }
 

@@ -69,23 +69,9 @@ fn mso_peak(dir: &std::path::Path, frames: usize, plots: bool) -> usize {
         model: Some(models),
         motion: Some(motion),
         method: MethodKind::Mso,
-        window: 10,
-        step: 5,
-        criterion: None,
-        want_j1: false,
-        activation_dynamics: true,
-        out: dir.join(format!("out{frames}-{plots}")),
         quiet: true,
         plots,
-        clarabel: false,
-        reserves: None,
-        force_model: Default::default(),
-        cutoff_hz: Some(6.0),
-        derivatives: Default::default(),
-        external_loads: None,
-        actuators: None,
-        tendon: Default::default(),
-        glenoid: None,
+        ..SolveOptions::new(dir.join(format!("out{frames}-{plots}")))
     };
     let peak = peak_of(|| {
         let s = run(&opts).unwrap();

@@ -4,8 +4,6 @@
 
 use std::path::{Path, PathBuf};
 
-use wmido::biomech::assembly::ForceModel;
-use wmido::pipeline::smoothing::Derivatives;
 use wmido::pipeline::solve::{run, run_text, MethodKind, SolveOptions};
 
 fn arm2d() -> PathBuf {
@@ -21,23 +19,10 @@ fn fresh(tag: &str) -> PathBuf {
 fn options(out: PathBuf) -> SolveOptions {
     SolveOptions {
         model: Some(arm2d()),
-        motion: None,
         method: MethodKind::Mso,
-        window: 10,
-        step: 5,
-        criterion: None,
-        want_j1: false,
-        activation_dynamics: true,
-        out,
         quiet: true,
         plots: false,
-        clarabel: false,
-        reserves: None,
-        force_model: ForceModel::Hill,
-        cutoff_hz: Some(6.0),
-        derivatives: Derivatives::Differences,
-        external_loads: None,
-        actuators: None,
+        ..SolveOptions::new(out)
     }
 }
 

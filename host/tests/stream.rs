@@ -16,7 +16,7 @@ use wmido::formats::output::Table;
 use wmido::formats::plot::{heatmap, lines, Line};
 use wmido::pipeline::prepare::{prepare, PrepareOptions, Problem};
 use wmido::pipeline::smoothing::smooth_and_differentiate;
-use wmido::pipeline::solve::{run, MethodKind, SolveOptions, FRAME_COLUMNS, GH_COLUMNS};
+use wmido::pipeline::solve::{run, SolveOptions, FRAME_COLUMNS, GH_COLUMNS};
 use wmido_core::{ActivationDynamics, FrameResult, Method, SolveStatus};
 
 fn models() -> PathBuf {
@@ -207,26 +207,8 @@ fn whole_series_files() -> Vec<(String, Vec<u8>)> {
 fn streamed_run_equals_whole_series_run() {
     let out = out_dir("default");
     let s = run(&SolveOptions {
-        model: None,
-        motion: None,
-        method: MethodKind::Wmido,
-        window: 10,
-        step: 5,
-        criterion: None,
-        want_j1: false,
-        activation_dynamics: true,
-        out: out.clone(),
         quiet: true,
-        plots: true,
-        clarabel: false,
-        reserves: None,
-        force_model: Default::default(),
-        cutoff_hz: Some(6.0),
-        derivatives: Default::default(),
-        external_loads: None,
-        actuators: None,
-        tendon: Default::default(),
-        glenoid: None,
+        ..SolveOptions::new(out.clone())
     })
     .unwrap();
     assert_eq!((s.frames, s.windows, s.interrupted), (701, 140, false));

@@ -125,7 +125,7 @@ fn bad(option: &str, value: &str, possible: &str) -> PyErr {
 /// (`wmido/__init__.py` documents each).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid))]
+#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid, min_activation))]
 fn options(
     model: Option<PathBuf>,
     motion: Option<PathBuf>,
@@ -145,6 +145,7 @@ fn options(
     actuators: Option<PathBuf>,
     tendon: &str,
     glenoid: Option<PathBuf>,
+    min_activation: Option<f64>,
 ) -> PyResult<Options> {
     let method = method(method_name)?;
     // wmido solve's defaults (cli/solve.rs)
@@ -207,6 +208,7 @@ fn options(
             t => return Err(bad("tendon", t, "rigid, equilibrium")),
         },
         glenoid,
+        min_activation,
     }))
 }
 

@@ -257,6 +257,7 @@ def solve(
     actuators: Optional[PathLike] = None,
     tendon: str = "rigid",
     glenoid: Optional[PathLike] = None,
+    min_activation: Optional[float] = None,
     quiet: bool = False,
     in_degrees: bool = False,
     motion_name: str = "<array>",
@@ -301,6 +302,8 @@ def solve(
             length of its static equilibrium at its default_activation.
         glenoid: a glenoid sidecar (TOML) giving the model GH stability
             (see ``models/thoracoscapular/glenoid.toml``).
+        min_activation: every muscle's lower activation bound, in place of
+            its min_control [each muscle's].
         quiet: no notes on stderr (what an ``.osim`` import ignores, the
             units a motion file was read in).
         in_degrees: an array motion's angles are in degrees.
@@ -347,6 +350,7 @@ def solve(
         _path(actuators),
         tendon,
         _path(glenoid),
+        min_activation,
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
     _guard_stderr()

@@ -35,6 +35,7 @@ def options(
     actuators: Optional[str],
     tendon: str,
     glenoid: Optional[str],
+    min_activation: Optional[float],
 ) -> Options: ...
 def solve(
     options: Options,

@@ -52,6 +52,7 @@ _COLUMNS = {
     "actuators": "path",
     "tendon": "str",
     "glenoid": "path",
+    "min-activation": "float",
 }
 
 
@@ -167,6 +168,7 @@ def _options(trial: Dict[str, Any]):
         kw.get("actuators"),
         kw.get("tendon", "rigid"),
         kw.get("glenoid"),
+        kw.get("min_activation"),
     )
 
 

@@ -6,17 +6,13 @@ use std::sync::atomic::Ordering;
 use clap::ValueEnum;
 use wmido::biomech::assembly::{ForceModel, Tendon};
 use wmido::pipeline::solve::{
-    run as run_solve, ForceReport, MethodKind, SolveOptions, Summary, INTERRUPT,
+    run as run_solve, ForceReport, MethodKind, SolveOptions, Summary, DEFAULT_STEP, DEFAULT_WINDOW,
+    INTERRUPT,
 };
 use wmido_core::Criterion;
 
 use crate::args::{note_ignored, parse_cutoff, Cutoff, DerivativesArg, Input};
 use crate::{out, Error};
-
-/// WMIDO's window length k when `--window` is not given.
-const WINDOW: usize = 10;
-/// WMIDO's step l when `--step` is not given.
-const STEP: usize = 5;
 
 /// Solve a recording for muscle and joint reaction forces (WMIDO, SO, MSO or
 /// EID).
@@ -103,6 +99,12 @@ pub struct Args {
     /// [glenoid] if it has one.
     #[arg(long, value_name = "FILE")]
     glenoid: Option<PathBuf>,
+    /// Every muscle's lower activation bound, in [0, 1], in place of its
+    /// min_control (OpenSim 4.6 gives Millard and Thelen muscles without
+    /// one 0.01, the floor its forward simulations with elastic tendons
+    /// need; wmido's inverse methods need none) [default: each muscle's].
+    #[arg(long, value_name = "A")]
+    min_activation: Option<f64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -202,7 +204,10 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         MethodArg::Eid => MethodKind::Eid,
         MethodArg::Wmido => MethodKind::Wmido,
     };
-    let (window, step) = (a.window.unwrap_or(WINDOW), a.step.unwrap_or(STEP));
+    let (window, step) = (
+        a.window.unwrap_or(DEFAULT_WINDOW),
+        a.step.unwrap_or(DEFAULT_STEP),
+    );
     let name = format!("{method:?}").to_lowercase();
     if method == MethodKind::Wmido && (step == 0 || window == 0 || step > window) {
         return Err(Error::usage(format!(
@@ -257,6 +262,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
             TendonArg::Equilibrium => Tendon::Equilibrium,
         },
         glenoid: a.glenoid,
+        min_activation: a.min_activation,
     })
 }
 

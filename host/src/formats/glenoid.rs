@@ -416,21 +416,12 @@ pub fn parse_glenoid_sidecar(text: &str, file: &str) -> Result<GlenoidSidecar, F
             return Err(sc.err(v.span(), name, "expected a non-zero finite vector"));
         }
     }
-    let t = r.thresholds.get_ref();
-    for (name, v) in [
-        ("thresholds.anterior", &t.anterior),
-        ("thresholds.posterior", &t.posterior),
-        ("thresholds.superior", &t.superior),
-        ("thresholds.inferior", &t.inferior),
-    ] {
-        let x = v.value();
-        if x.is_nan() || x < 0.0 {
-            return Err(sc.err(
-                r.thresholds.span(),
-                name,
-                format!("expected a ratio >= 0 (or inf), got {x}"),
-            ));
-        }
+    if let Some((name, x)) = r.thresholds.get_ref().first_invalid() {
+        return Err(sc.err(
+            r.thresholds.span(),
+            &format!("thresholds.{name}"),
+            format!("expected a ratio >= 0 (or inf), got {x}"),
+        ));
     }
     sc.frame = frame;
     Ok(sc)

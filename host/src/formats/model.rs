@@ -1020,6 +1020,22 @@ pub struct GhThresholds {
     pub inferior: Num<f64>,
 }
 
+impl GhThresholds {
+    /// The first limit that is not a ratio `>= 0` (or `inf`): its name
+    /// (`anterior`, …) and value; `None` when all four are.
+    pub fn first_invalid(&self) -> Option<(&'static str, f64)> {
+        [
+            ("anterior", &self.anterior),
+            ("posterior", &self.posterior),
+            ("superior", &self.superior),
+            ("inferior", &self.inferior),
+        ]
+        .into_iter()
+        .map(|(name, v)| (name, v.value()))
+        .find(|(_, x)| x.is_nan() || *x < 0.0)
+    }
+}
+
 /// A side constraint: the path must pass where coordinate `axis` of the
 /// object's frame has the sign `sign`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -2506,21 +2522,12 @@ fn glenoid(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), Mod
                 }
             }
         }
-        let t = &g.thresholds;
-        for (name, v) in [
-            ("anterior", &t.anterior),
-            ("posterior", &t.posterior),
-            ("superior", &t.superior),
-            ("inferior", &t.inferior),
-        ] {
-            let x = v.value();
-            if x.is_nan() || x < 0.0 {
-                return Err(ck.err(
-                    g.joint.span(),
-                    format!("glenoid.thresholds.{name}"),
-                    format!("expected a ratio >= 0 (or inf), got {x}"),
-                ));
-            }
+        if let Some((name, x)) = g.thresholds.first_invalid() {
+            return Err(ck.err(
+                g.joint.span(),
+                format!("glenoid.thresholds.{name}"),
+                format!("expected a ratio >= 0 (or inf), got {x}"),
+            ));
         }
     }
     Ok(())

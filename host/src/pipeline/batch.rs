@@ -348,26 +348,10 @@ mod tests {
             .map(|k| Trial {
                 line: k + 2,
                 opts: SolveOptions {
-                    model: None,
-                    motion: None,
                     method: MethodKind::So,
-                    window: 10,
-                    step: 5,
-                    criterion: None,
-                    want_j1: false,
-                    activation_dynamics: true,
-                    out: PathBuf::from(format!("t{k}")),
                     quiet: true,
                     plots: false,
-                    clarabel: false,
-                    reserves: None,
-                    force_model: crate::biomech::assembly::ForceModel::Hill,
-                    cutoff_hz: Some(6.0),
-                    derivatives: crate::pipeline::smoothing::Derivatives::Differences,
-                    external_loads: None,
-                    actuators: None,
-                    tendon: Default::default(),
-                    glenoid: None,
+                    ..SolveOptions::new(PathBuf::from(format!("t{k}")))
                 },
             })
             .collect()

@@ -90,6 +90,48 @@ pub struct SolveOptions {
     /// GH stability, in place of its own `[glenoid]` if it has one
     /// (`None`: the model's own, if any).
     pub glenoid: Option<PathBuf>,
+    /// Every muscle's lower activation bound (its `min_control`) set to
+    /// this, in `[0, max_control]` (`None`: each muscle's own).
+    pub min_activation: Option<f64>,
+}
+
+/// WMIDO's window length k when none is given (`wmido solve`'s default).
+pub const DEFAULT_WINDOW: usize = 10;
+/// WMIDO's step l when none is given (`wmido solve`'s default).
+pub const DEFAULT_STEP: usize = 5;
+
+impl SolveOptions {
+    /// `wmido solve`'s defaults, writing into `out`: the embedded default
+    /// model and its motion, WMIDO with k = [`DEFAULT_WINDOW`], l =
+    /// [`DEFAULT_STEP`] and activation dynamics, the model's criterion,
+    /// the core, plots, the hill force model with rigid tendons, a 6 Hz
+    /// low-pass and finite differences; no reserves, loads, actuators or
+    /// glenoid sidecar. Change fields with struct update syntax.
+    pub fn new(out: PathBuf) -> Self {
+        SolveOptions {
+            model: None,
+            motion: None,
+            method: MethodKind::Wmido,
+            window: DEFAULT_WINDOW,
+            step: DEFAULT_STEP,
+            criterion: None,
+            want_j1: false,
+            activation_dynamics: true,
+            out,
+            quiet: false,
+            plots: true,
+            clarabel: false,
+            reserves: None,
+            force_model: ForceModel::Hill,
+            cutoff_hz: Some(6.0),
+            derivatives: crate::pipeline::smoothing::Derivatives::Differences,
+            external_loads: None,
+            actuators: None,
+            tendon: Tendon::Rigid,
+            glenoid: None,
+            min_activation: None,
+        }
+    }
 }
 
 /// Set (by the binary's Ctrl-C handler, or the Python package's signal
@@ -308,6 +350,9 @@ pub fn run_text(opts: &SolveOptions, name: &str, text: &str) -> Result<Summary, 
 fn run_with(opts: &SolveOptions, text: Option<(&str, &str)>) -> Result<Summary, String> {
     let motion = text.map_or(opts.motion.as_deref(), |(name, _)| Some(Path::new(name)));
     let mut input = locate(opts.model.as_deref(), motion, false)?;
+    if let Some(a) = opts.min_activation {
+        set_min_activation(&mut input.model, a)?;
+    }
     if let Some((name, text)) = text {
         input.text = Some(text.to_owned());
         input.motion_name = name.to_owned();
@@ -937,6 +982,27 @@ fn march(
     Ok(summary)
 }
 
+/// Sets every muscle's lower activation bound to `a` (`--min-activation`).
+///
+/// # Errors
+/// `a` is not in `[0, 1]`, or above a muscle's upper bound.
+fn set_min_activation(model: &mut crate::formats::model::ModelFile, a: f64) -> Result<(), String> {
+    if !(0.0..=1.0).contains(&a) {
+        return Err(format!("--min-activation must be in [0, 1], got {a}"));
+    }
+    for b in model.muscle.iter_mut().flat_map(|m| &mut m.bundle) {
+        let (_, hi) = b.control_bounds();
+        if a > hi {
+            return Err(format!(
+                "--min-activation {a} is above bundle `{}`'s max_control {hi}",
+                b.name.get_ref()
+            ));
+        }
+        b.min_control = Some(toml::Spanned::new(0..0, a));
+    }
+    Ok(())
+}
+
 /// The criterion's name in the summary.
 fn criterion_name(criterion: Criterion) -> &'static str {
     match criterion {
@@ -1042,4 +1108,34 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
             .collect();
     }
     json
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--min-activation` sets every bundle's lower bound, and refuses a
+    /// value outside [0, 1] or above a bundle's upper bound, naming it.
+    #[test]
+    fn min_activation_sets_every_lower_bound_or_says_why_not() {
+        let (mut model, _) = crate::formats::default_model::load().unwrap();
+        set_min_activation(&mut model, 0.02).unwrap();
+        let bounds: Vec<(f64, f64)> = model
+            .muscle
+            .iter()
+            .flat_map(|m| &m.bundle)
+            .map(|b| b.control_bounds())
+            .collect();
+        assert_eq!(bounds.len(), 74);
+        assert!(bounds.iter().all(|&b| b == (0.02, 1.0)));
+        for bad in [-0.1, 1.5, f64::NAN] {
+            let e = set_min_activation(&mut model, bad).unwrap_err();
+            assert!(e.contains("--min-activation must be in [0, 1]"), "{e}");
+        }
+        let first = &mut model.muscle[0].bundle[0];
+        first.max_control = Some(toml::Spanned::new(0..0, 0.5));
+        let name = first.name.get_ref().clone();
+        let e = set_min_activation(&mut model, 0.6).unwrap_err();
+        assert!(e.contains(&name) && e.contains("max_control 0.5"), "{e}");
+    }
 }
