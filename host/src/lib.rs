@@ -26,6 +26,16 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+/// A note on stderr, like `eprintln!` but never a panic: a stderr whose
+/// reader has gone (a closed pipe) loses the note, not the run.
+#[macro_export]
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 pub mod biomech;
 pub mod formats;
 pub mod pipeline;

@@ -504,3 +504,34 @@ fn muscle_analysis_writes_every_table_or_nothing() {
     );
     assert!(!out.join("MuscleAnalysis_Length.sto").exists());
 }
+
+/// A stderr whose reader has gone (a closed pipe) loses the notes, not the
+/// run: `wmido solve` with a note to print (an ignored option) still solves
+/// and writes every table.
+#[test]
+fn a_closed_stderr_loses_the_notes_not_the_run() {
+    let out = out_dir("closed-stderr");
+    // the shell waits so that the pipe is closed before wmido writes
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg("sleep 0.5; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_wmido"))
+        .args([
+            "solve", "--method", "so", "--window", "5", "--plots", "off", "--model",
+        ])
+        .arg(arm2d())
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status}");
+    assert_eq!(summary(&out)["frames"], 301);
+    for t in ["activations", "excitations", "muscle_forces", "reactions"] {
+        assert!(out.join(format!("{t}.csv")).is_file(), "{t}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

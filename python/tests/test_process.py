@@ -96,27 +96,6 @@ def test_closed_stdout_and_stderr(tmp_path):
         assert (d / "out" / "summary.json").is_file()
 
 
-def test_a_panic_is_a_wmido_error(tmp_path):
-    """Without the stderr guard the host's note panics on the broken pipe:
-    a WmidoError, not a crash."""
-    mot = tmp_path / "abduction.mot"
-    _mot_without_in_degrees(mot)
-    code = (
-        "import sys, wmido\n"
-        "wmido._guard_stderr = lambda: None\n"
-        "try:\n"
-        f"    wmido.solve(r'{ARM2D}', r'{mot}', method='so', plots=False)\n"
-        "except wmido.WmidoError as e:\n"
-        "    open(sys.argv[1], 'w').write(str(e))\n"
-    )
-    p = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "e")],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    p.stdout.close()
-    p.stderr.close()
-    assert p.wait(timeout=120) == 0
-    assert (tmp_path / "e").read_text().startswith("internal error (a panic): failed printing to stderr")
-
-
 def test_the_gil_is_released_while_solving():
     """Python runs while a solve works on another thread, and solves on two
     threads at once give the serial results."""

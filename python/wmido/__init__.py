@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import warnings
 from collections.abc import Mapping
 from typing import Any, Dict, List, Optional, Union
@@ -208,26 +207,6 @@ def _motion_arrays(motion: Any, in_degrees: bool, name: str):
     return (name, names, time.tolist(), values.ravel().tolist(), bool(in_degrees))
 
 
-def _guard_stderr() -> None:
-    """Points fd 2 at the null device when it is a pipe whose reader is gone
-    (poll says POLLERR): the host prints its notes with Rust's ``eprintln!``,
-    which panics on a broken pipe and would end the run; writes to such a
-    pipe can only fail, so nothing is lost. A closed fd 2 needs nothing
-    (Rust skips writes to it)."""
-    if not hasattr(select, "poll"):  # pragma: no cover - not on Windows
-        return
-    try:
-        p = select.poll()
-        p.register(2, select.POLLOUT)
-        broken = any(e & select.POLLERR for _, e in p.poll(0))
-    except (OSError, ValueError):  # pragma: no cover
-        return
-    if broken:
-        null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(null, 2)
-        os.close(null)
-
-
 def _cutoff(cutoff_hz: Union[float, str, None]) -> Optional[float]:
     if cutoff_hz is None or (isinstance(cutoff_hz, str) and cutoff_hz.lower() == "off"):
         return None
@@ -353,7 +332,6 @@ def solve(
         min_activation,
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
-    _guard_stderr()
     result = Result(_wmido.solve(options, arrays))
     if out is not None:
         result.write(out)
@@ -383,7 +361,6 @@ def verify(model: Optional[PathLike] = None, *, seed: int = 1, repeats: int = 3)
     (every window solved, objectives to 1e-6). Disagreement is reported in
     ``agree``, not raised (the command line exits with status 1).
     """
-    _guard_stderr()
     return json.loads(_wmido.verify(_path(model), seed, repeats))
 
 
@@ -398,5 +375,4 @@ def compare(model: Optional[PathLike] = None, *, out: Optional[PathLike] = None)
     ``failed``, ``max_activation_step``). With ``out``, the command line's
     files (``fig4.csv``, ``fig7.csv``, the charts) are written there.
     """
-    _guard_stderr()
     return json.loads(_wmido.compare(_path(model), _path(out)))

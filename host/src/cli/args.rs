@@ -61,7 +61,7 @@ pub fn note_ignored(subcommand: &str, flags: &[(bool, &str)], why: &str) {
         .filter_map(|&(given, flag)| given.then_some(flag))
         .collect();
     if !ignored.is_empty() {
-        eprintln!(
+        wmido::note!(
             "wmido {subcommand}: note: {} ignored: {why}",
             ignored.join(", ")
         );

@@ -122,12 +122,12 @@ pub fn run(a: Args) -> Result<(), Error> {
         None => dir.join("batch_summary.csv"),
     });
     if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::Relaxed)) {
-        eprintln!(
+        wmido::note!(
             "wmido batch: cannot handle Ctrl-C ({e}); an interrupt will lose the running trials"
         );
     }
     if !a.quiet {
-        eprintln!(
+        wmido::note!(
             "wmido batch: {} trials{} on {jobs} threads",
             trials.len(),
             a.shard.map_or(String::new(), |(i, n)| format!(
@@ -139,7 +139,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let done = |o: &Outcome| {
         bar.inc(1);
         if let Status::Failed(e) = &o.status {
-            bar.suspend(|| eprintln!("wmido batch: line {}: {e}", o.line));
+            bar.suspend(|| wmido::note!("wmido batch: line {}: {e}", o.line));
         }
     };
     let outcomes = batch::run(&trials, jobs, &done);
@@ -348,7 +348,7 @@ fn note_ignored(file: &str, line: usize, args: &[[String; 2]]) {
         .map(|c| c.trim_start_matches("--"))
         .collect();
     if !ignored.is_empty() {
-        eprintln!(
+        wmido::note!(
             "wmido batch: note: {file}: line {line}: {} ignored: method {method} does not use it",
             ignored.join(", ")
         );

@@ -70,7 +70,7 @@ impl Error {
 
     /// Prints `<prefix>: <message>` on stderr and returns the exit status.
     pub fn report(&self, prefix: &str) -> ExitCode {
-        eprintln!("{prefix}: {}", self.message);
+        wmido::note!("{prefix}: {}", self.message);
         ExitCode::from(self.code)
     }
 }

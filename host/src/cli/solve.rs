@@ -173,7 +173,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     // Ctrl-C stops the march between windows; what was solved is then
     // written completely (a second Ctrl-C changes nothing)
     if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::Relaxed)) {
-        eprintln!("wmido solve: cannot handle Ctrl-C ({e}); an interrupt will lose the run");
+        wmido::note!("wmido solve: cannot handle Ctrl-C ({e}); an interrupt will lose the run");
     }
     let s = run_solve(&opts).map_err(|e| {
         if INTERRUPT.load(Ordering::Relaxed) {

@@ -317,7 +317,7 @@ pub fn open_motion(path: &Path) -> Result<MotionReader<BufReader<File>>, MotionE
     };
     let reader = MotionReader::new(open()?, &name, format)?;
     if let Some(note) = reader.note() {
-        eprintln!("{note}");
+        crate::note!("{note}");
     }
     Ok(reader)
 }
@@ -970,7 +970,7 @@ mod tests {
                 dir.display()
             );
         }
-        eprintln!(
+        crate::note!(
             "note: skipping, OpenSim example data not found at {} (set WMIDO_OPENSIM_DATA)",
             dir.display()
         );

@@ -103,7 +103,7 @@ pub(crate) fn locate(
             "no effect on inverse methods"
         };
         for note in &o.ignored {
-            eprintln!("{file}: ignored ({why}): {note}");
+            crate::note!("{file}: ignored ({why}): {note}");
         }
         crate::formats::osim::to_model_file(&o, &file).map_err(|e| e.to_string())?
     } else {

@@ -118,7 +118,7 @@ pub fn inverse_dynamics(
         // range (neither OpenSim's inverse dynamics nor wmido clamps)
         for (i, x, [lo, hi]) in skeleton.range_violations(q) {
             if !std::mem::replace(&mut warned[i], true) {
-                eprintln!(
+                crate::note!(
                     "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {t} s): {x}",
                     skeleton.coordinate_names()[i],
                     time.len()
@@ -186,7 +186,7 @@ pub fn run(
         .transpose()
         .map_err(|e| e.to_string())?;
     for n in loads.iter().flat_map(|l| &l.notes) {
-        eprintln!("{n}");
+        crate::note!("{n}");
     }
     let id = inverse_dynamics(&input.model, &input.motion, preprocessing, loads.as_ref())
         .map_err(|e| format!("{}: {e}", input.model_name))?;

@@ -531,7 +531,7 @@ impl FrameStream {
         // like OpenSim's inverse dynamics and analyses, does not clamp)
         for (i, x, [lo, hi]) in self.asm.skeleton().range_violations(q) {
             if !std::mem::replace(&mut self.warned[i], true) {
-                eprintln!(
+                crate::note!(
                     "warning: coordinate `{}` leaves its clamped range [{lo}, {hi}] at frame {} (t = {time} s): {x}",
                     self.asm.skeleton().coordinate_names()[i],
                     self.next
@@ -573,7 +573,7 @@ impl FrameStream {
                 } else {
                     String::new()
                 };
-                eprintln!(
+                crate::note!(
                     "warning: the motion does not meet constraint `{name}` at frame {} (t = {time} s): its points {d:.3e} m apart{frames} (wmido does not assemble the motion: the constraint's force acts where the bodies are)",
                     self.next
                 );
@@ -721,7 +721,7 @@ fn smoothed_coordinates(
         .map(|c| names[c].as_str())
         .collect();
     if !left_out.is_empty() {
-        eprintln!(
+        crate::note!(
             "{}: note: no column for {} (coupled: computed from the coupler; locked: held at the default)",
             if rows.file().is_empty() { "motion" } else { rows.file() },
             left_out.join(", ")
@@ -730,7 +730,7 @@ fn smoothed_coordinates(
     // a missing optional coordinate reads as zeros, replaced frame by frame
     let cols = columns.cols.clone();
     if !columns.speeds.is_empty() {
-        eprintln!(
+        crate::note!(
             "{}: ignored: {} speed column{} ({} …): wmido differentiates the coordinates",
             if rows.file().is_empty() {
                 "motion"

@@ -312,7 +312,7 @@ fn apply_glenoid(input: &mut Located, path: &Path, quiet: bool) -> Result<(), St
         .resolve(&input.model, markers.as_deref())
         .map_err(|e| e.to_string())?;
     if input.model.glenoid.is_some() && !quiet {
-        eprintln!(
+        crate::note!(
             "{}: replaces the [glenoid] of {}",
             path.display(),
             input.model_name
@@ -362,7 +362,7 @@ fn run_with(opts: &SolveOptions, text: Option<(&str, &str)>) -> Result<Summary, 
             crate::formats::osim::read_actuator_file(path).map_err(|e| e.to_string())?;
         if !opts.quiet {
             for i in &ignored {
-                eprintln!("{}: ignored {i}", path.display());
+                crate::note!("{}: ignored {i}", path.display());
             }
         }
         let specs = crate::formats::osim::actuator_specs(&actuators, &input.model)
@@ -397,7 +397,7 @@ fn run_with(opts: &SolveOptions, text: Option<(&str, &str)>) -> Result<Summary, 
                 .map_err(|e| e.to_string())?;
             if !opts.quiet {
                 for n in &loads.notes {
-                    eprintln!("{n}");
+                    crate::note!("{n}");
                 }
             }
             stream
