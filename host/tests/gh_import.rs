@@ -488,3 +488,44 @@ fn cli_reports_a_bad_sidecar_in_one_line() {
     assert!(!dir.join("out").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--speeds mobilizers` reaches the pipeline: on the thoracoscapular
+/// abduction (SO) the summary says which speeds, and the GH reaction
+/// moves (the scapulothoracic joint's speeds are not its coordinates'
+/// rates; `so_thoracoscapular.rs` shows only the mobilizers' meet the AC
+/// constraint's velocity equation and OpenSim's JointReaction).
+#[test]
+fn speeds_mobilizers_reach_the_solve() {
+    let Some(data) = common::opensim_data() else {
+        return;
+    };
+    let osim = data.join("thoracoscapular/ThoracoscapularShoulderModel.osim");
+    let motion = repo().join("host/tests/opensim_ref/thoracoscapular_motions/abduction.csv");
+    let run_with = |mobilizers: bool| {
+        let dir = tmp(if mobilizers { "mobilizers" } else { "rates" });
+        let mut o = options(&osim, Some(&motion), &dir);
+        o.criterion = Some(wmido_core::Criterion::SumSquares);
+        o.actuators = Some(repo().join("models/thoracoscapular/reserves.xml"));
+        o.glenoid = Some(repo().join("models/thoracoscapular/glenoid.toml"));
+        o.mobility_speeds = mobilizers;
+        let s = run(&o).unwrap();
+        assert_eq!((s.frames, s.infeasible_frames), (201, 0));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        (json["speeds"].clone(), table(&dir.join("reactions.csv")))
+    };
+    let (speeds_r, rates) = run_with(false);
+    let (speeds_m, mobilizers) = run_with(true);
+    assert_eq!(
+        (speeds_r.as_str(), speeds_m.as_str()),
+        (Some("rates"), Some("mobilizers"))
+    );
+    let moved = rates
+        .iter()
+        .zip(&mobilizers)
+        .map(|(a, b)| (a["gh_magnitude"] - b["gh_magnitude"]).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-3, "the GH force moved by {moved} N at most");
+    eprintln!("GH force, mobilizers' speeds against the rates: up to {moved:.3} N apart");
+}

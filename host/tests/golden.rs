@@ -6,7 +6,8 @@
 //! names (issue #16: `lambda_<i>` became `<joint>_on_<child>_in_ground_fx`
 //! and so on; the rows unchanged), and summary.json's when it said what the
 //! muscles were (issue #17: `tendon`, `passive_force`, `muscles` with
-//! `equilibrium_tendons`; its other lines unchanged); summary.json is
+//! `equilibrium_tendons`) and which speeds it took (`speeds`), its other
+//! lines unchanged; summary.json is
 //! hashed without its two wall-time lines
 //! (`wall_seconds`, `realtime_factor`), the only values that differ between
 //! runs.

@@ -125,7 +125,7 @@ fn bad(option: &str, value: &str, possible: &str) -> PyErr {
 /// (`wmido/__init__.py` documents each).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid, min_activation))]
+#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid, min_activation, speeds))]
 fn options(
     model: Option<PathBuf>,
     motion: Option<PathBuf>,
@@ -146,6 +146,7 @@ fn options(
     tendon: &str,
     glenoid: Option<PathBuf>,
     min_activation: Option<f64>,
+    speeds: &str,
 ) -> PyResult<Options> {
     let method = method(method_name)?;
     // wmido solve's defaults (cli/solve.rs)
@@ -209,6 +210,11 @@ fn options(
         },
         glenoid,
         min_activation,
+        mobility_speeds: match speeds {
+            "rates" => false,
+            "mobilizers" => true,
+            s => return Err(bad("speeds", s, "rates, mobilizers")),
+        },
     }))
 }
 

@@ -237,6 +237,7 @@ def solve(
     tendon: str = "rigid",
     glenoid: Optional[PathLike] = None,
     min_activation: Optional[float] = None,
+    speeds: str = "rates",
     quiet: bool = False,
     in_degrees: bool = False,
     motion_name: str = "<array>",
@@ -283,6 +284,9 @@ def solve(
             (see ``models/thoracoscapular/glenoid.toml``).
         min_activation: every muscle's lower activation bound, in place of
             its min_control [each muscle's].
+        speeds: ``"rates"`` (the coordinates' rates, as OpenSim's tools) or
+            ``"mobilizers"`` (u = N(q)⁻¹ q̇ for ball, free and
+            scapulothoracic joints).
         quiet: no notes on stderr (what an ``.osim`` import ignores, the
             units a motion file was read in).
         in_degrees: an array motion's angles are in degrees.
@@ -330,6 +334,7 @@ def solve(
         tendon,
         _path(glenoid),
         min_activation,
+        speeds,
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
     result = Result(_wmido.solve(options, arrays))

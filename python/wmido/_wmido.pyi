@@ -36,6 +36,7 @@ def options(
     tendon: str,
     glenoid: Optional[str],
     min_activation: Optional[float],
+    speeds: str,
 ) -> Options: ...
 def solve(
     options: Options,

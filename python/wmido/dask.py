@@ -53,6 +53,7 @@ _COLUMNS = {
     "tendon": "str",
     "glenoid": "path",
     "min-activation": "float",
+    "speeds": "str",
 }
 
 
@@ -169,6 +170,7 @@ def _options(trial: Dict[str, Any]):
         kw.get("tendon", "rigid"),
         kw.get("glenoid"),
         kw.get("min_activation"),
+        kw.get("speeds", "rates"),
     )
 
 

@@ -105,6 +105,21 @@ pub struct Args {
     /// need; wmido's inverse methods need none) [default: each muscle's].
     #[arg(long, value_name = "A")]
     min_activation: Option<f64>,
+    /// Speeds: the coordinates' rates (what OpenSim's tools take from a
+    /// coordinates file), or the mobilizers' speeds (angular velocities of
+    /// ball and free joints and of the scapulothoracic joint's ellipsoid
+    /// motion, u = N(q)⁻¹ q̇: with the thoracoscapular model's AC
+    /// constraint only these meet the constraint's velocity equation).
+    #[arg(long, value_enum, default_value = "rates")]
+    speeds: SpeedsArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SpeedsArg {
+    /// The coordinates' rates q̇.
+    Rates,
+    /// The mobilizers' speeds u = N(q)⁻¹ q̇.
+    Mobilizers,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -263,6 +278,7 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         },
         glenoid: a.glenoid,
         min_activation: a.min_activation,
+        mobility_speeds: a.speeds == SpeedsArg::Mobilizers,
     })
 }
 

@@ -93,6 +93,10 @@ pub struct SolveOptions {
     /// Every muscle's lower activation bound (its `min_control`) set to
     /// this, in `[0, max_control]` (`None`: each muscle's own).
     pub min_activation: Option<f64>,
+    /// Speeds as the mobilizers have them
+    /// ([`PrepareOptions::mobility_speeds`]) instead of the coordinates'
+    /// rates.
+    pub mobility_speeds: bool,
 }
 
 /// WMIDO's window length k when none is given (`wmido solve`'s default).
@@ -130,6 +134,7 @@ impl SolveOptions {
             tendon: Tendon::Rigid,
             glenoid: None,
             min_activation: None,
+            mobility_speeds: false,
         }
     }
 }
@@ -380,6 +385,7 @@ fn run_with(opts: &SolveOptions, text: Option<(&str, &str)>) -> Result<Summary, 
         cutoff_hz: opts.cutoff_hz,
         derivatives: opts.derivatives,
         tendon: opts.tendon,
+        mobility_speeds: opts.mobility_speeds,
         ..PrepareOptions::default()
     };
     if let Some(r) = opts.reserves {
@@ -1063,6 +1069,7 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         },
         "cutoff_hz": opts.cutoff_hz,
         "derivatives": format!("{:?}", opts.derivatives).to_lowercase(),
+        "speeds": if opts.mobility_speeds { "mobilizers" } else { "rates" },
         "frames_using_reserves": summary.frames_using_reserves,
         "peak_reserve_torque_nm": summary.peak_reserve_torque_nm,
         "model": input.model_name,
