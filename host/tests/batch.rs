@@ -526,3 +526,36 @@ fn a_bad_manifest_names_file_line_and_field_and_runs_nothing() {
     assert!(left.is_empty(), "{left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The manifest takes every `wmido solve` option, those of #17 too
+/// (`tendon`, `min-activation`, `speeds`, `actuators`, `glenoid`): a trial
+/// with them is solved as `wmido solve` with the same options says.
+#[test]
+fn the_manifest_takes_the_newer_solve_options() {
+    let dir = fresh("newer-options");
+    let m = dir.join("m.csv");
+    std::fs::write(
+        &m,
+        format!(
+            "model,method,plots,tendon,min_activation,speeds,out\n{},so,off,equilibrium,0.05,mobilizers,t\n",
+            arm2d().display()
+        ),
+    )
+    .unwrap();
+    let o = wmido()
+        .arg("batch")
+        .arg(&m)
+        .arg("--jobs")
+        .arg("1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("t/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["tendon"], "equilibrium");
+    assert_eq!(s["speeds"], "mobilizers");
+    assert_eq!(s["muscles"]["min_activation"], 0.05);
+    assert_eq!(s["muscles"]["bounded"], 8);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -13,7 +13,7 @@ use crate::{out, Error};
 
 /// The manifest's columns: `wmido solve`'s options without the dashes
 /// (`--quiet` is the batch's own); `_` may stand for `-`.
-const COLUMNS: [&str; 15] = [
+const COLUMNS: [&str; 20] = [
     "model",
     "motion",
     "method",
@@ -29,10 +29,22 @@ const COLUMNS: [&str; 15] = [
     "cutoff-hz",
     "derivatives",
     "external-loads",
+    "actuators",
+    "tendon",
+    "glenoid",
+    "min-activation",
+    "speeds",
 ];
 
 /// The columns holding paths, taken relative to the manifest's folder.
-const PATHS: [&str; 4] = ["model", "motion", "out", "external-loads"];
+const PATHS: [&str; 6] = [
+    "model",
+    "motion",
+    "out",
+    "external-loads",
+    "actuators",
+    "glenoid",
+];
 
 /// Solve many trials listed in a CSV manifest, on all cores, resumably.
 ///
@@ -40,8 +52,9 @@ const PATHS: [&str; 4] = ["model", "motion", "out", "external-loads"];
 /// line. The columns are `wmido solve`'s options without the leading
 /// dashes, with the same values and defaults: model, motion, method,
 /// window, step, criterion, activation-dynamics, out, plots, solver,
-/// reserves, muscle-model, cutoff-hz, derivatives, external-loads (`_`
-/// may stand for `-`). `out` is required and distinct per trial; every
+/// reserves, muscle-model, cutoff-hz, derivatives, external-loads,
+/// actuators, tendon, glenoid, min-activation, speeds (`_` may stand for
+/// `-`). `out` is required and distinct per trial; every
 /// other column may be left out or left empty (then `wmido solve`'s
 /// default: e.g. no model is the embedded upper-limb model). Relative
 /// paths are relative to the manifest's folder. Blank lines and lines
