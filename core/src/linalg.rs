@@ -12,20 +12,26 @@ pub(crate) fn sqrt(x: f64) -> f64 {
 }
 
 /// `Σ a_i b_i` in a fixed, target-independent order.
+///
+/// Written over exact chunks (no index bounds checks in the loop); the
+/// operations and their order are those of the indexed form: four partial
+/// sums over the full chunks, the tail into the first, then
+/// `(s0 + s1) + (s2 + s3)`.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
+    let b = &b[..a.len()];
     let mut s = [0.0f64; 4];
-    let chunks = a.len() / 4;
-    for c in 0..chunks {
-        let i = 4 * c;
-        s[0] += a[i] * b[i];
-        s[1] += a[i + 1] * b[i + 1];
-        s[2] += a[i + 2] * b[i + 2];
-        s[3] += a[i + 3] * b[i + 3];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ta, tb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
     }
-    for i in 4 * chunks..a.len() {
-        s[0] += a[i] * b[i];
+    for (x, y) in ta.iter().zip(tb) {
+        s[0] += x * y;
     }
     (s[0] + s[1]) + (s[2] + s[3])
 }

@@ -721,6 +721,11 @@ impl<'w> Solver<'w> {
         found
     }
 
+    /// `true` when `v` is a ray of unbounded descent (see
+    /// [`Self::is_unbounded_ray`]). The descent `−g̃ᵀv/‖v‖` is summed first
+    /// and the test ends as soon as its answer is known (no descent, or one
+    /// residual already above the bound): the answer is that of the full
+    /// test. Overwrites the scratch `ex` and `cv`.
     fn is_ray(&mut self, v: &[f64], nc: usize, mr: usize) -> bool {
         let k = self.frames;
         let nd = norm_inf(v);
@@ -728,10 +733,18 @@ impl<'w> Solver<'w> {
             return false;
         }
         let mut descent = 0.0;
+        for t in 0..k {
+            descent -= dot(self.reduced.gc.at(t), &v[t * nc..(t + 1) * nc]) / nd;
+        }
+        if !(descent > 0.0) {
+            return false;
+        }
+        // `worst` only grows (a NaN leaves it as it is), so once it exceeds
+        // the bound the answer is no
+        let bound = sqrt(self.settings.tol_infeas) * descent;
         let mut worst = 0.0f64;
         for t in 0..k {
             let dx = &v[t * nc..(t + 1) * nc];
-            descent -= dot(self.reduced.gc.at(t), dx) / nd;
             let ex = self.kkt.vec.ex.at_mut(t);
             ex.fill(0.0);
             self.reduced.add_hessian(t, dx, ex);
@@ -742,6 +755,9 @@ impl<'w> Solver<'w> {
             let em = self.reduced.emat.at(t);
             for r in 0..mr {
                 worst = worst.max((dot(&em[r * nc..(r + 1) * nc], dx) / nd).abs());
+            }
+            if worst > bound {
+                return false;
             }
         }
         {
@@ -756,6 +772,6 @@ impl<'w> Solver<'w> {
                 worst = worst.max(*c / nd);
             }
         }
-        descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
+        worst <= bound
     }
 }

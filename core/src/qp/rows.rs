@@ -131,8 +131,9 @@ impl<'a> Rows<'a> {
             out[rs.hi_c + j] = if mask[rs.hi_c + j] != 0.0 { vt[j] } else { 0.0 };
         }
         let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
+        // row l acts on variable l % nc: j cycles through 0..nc
+        let mut j = 0;
         for l in 0..d.q() {
-            let j = l % nc;
             out[rs.cpl + l] = if mask[rs.cpl + l] != 0.0 {
                 let mut val = cd[l] * vt[j];
                 if t > 0 {
@@ -142,6 +143,7 @@ impl<'a> Rows<'a> {
             } else {
                 0.0
             };
+            j = if j + 1 == nc { 0 } else { j + 1 };
         }
     }
 
@@ -179,19 +181,24 @@ impl<'a> Rows<'a> {
         for j in 0..nc {
             out[j] += mask[rs.hi_c + j] * wt[rs.hi_c + j] - mask[rs.lo_c + j] * wt[rs.lo_c + j];
         }
+        // row l acts on variable l % nc: j cycles through 0..nc
         let cd = self.cpd.at(t);
+        let mut j = 0;
         for l in 0..q {
             if mask[rs.cpl + l] != 0.0 {
-                out[l % nc] += cd[l] * wt[rs.cpl + l];
+                out[j] += cd[l] * wt[rs.cpl + l];
             }
+            j = if j + 1 == nc { 0 } else { j + 1 };
         }
         if t + 1 < frames {
             let (mn, ce) = (self.mask.at(t + 1), self.cpe.at(t + 1));
             let wn = &w[(t + 1) * r..(t + 2) * r];
+            let mut j = 0;
             for l in 0..q {
                 if mn[rs.cpl + l] != 0.0 {
-                    out[l % nc] += ce[l] * wn[rs.cpl + l];
+                    out[j] += ce[l] * wn[rs.cpl + l];
                 }
+                j = if j + 1 == nc { 0 } else { j + 1 };
             }
         }
     }

@@ -65,6 +65,9 @@ pub(crate) struct Kkt<'w> {
     pub(crate) backend: KktBackend,
     /// Whether the current window has any coupling row.
     couples_any: bool,
+    /// Whether the Schur backend's `J` blocks hold the current window's
+    /// (reset by [`Kkt::choose`], once per solve).
+    j_ready: bool,
 }
 
 impl<'w> Kkt<'w> {
@@ -77,6 +80,7 @@ impl<'w> Kkt<'w> {
             schur: Schur::carve(rest, s),
             backend: KktBackend::Riccati,
             couples_any: false,
+            j_ready: false,
         }
     }
 
@@ -88,6 +92,7 @@ impl<'w> Kkt<'w> {
             (0..kd.frames).any(|t| kd.red.mask.at(t)[oc..].iter().any(|m| *m != 0.0));
         let (applies, cheaper) = Schur::fits(kd, self.couples_any);
         let backend = factorization.choose(applies, cheaper);
+        self.j_ready = false;
         if backend != self.backend {
             match backend {
                 KktBackend::Schur => self.schur.borrow_from(&mut self.riccati),
@@ -117,7 +122,10 @@ impl Kkt<'_> {
     pub(crate) fn factor(&mut self, kd: &KktData<'_>) -> Result<(), KktError> {
         match self.backend {
             KktBackend::Riccati => self.riccati.factor(kd, &self.weights),
-            KktBackend::Schur => self.schur.factor(kd, &self.weights, self.couples_any),
+            KktBackend::Schur => {
+                self.schur
+                    .factor(kd, &self.weights, self.couples_any, &mut self.j_ready)
+            }
         }
     }
 

@@ -234,14 +234,23 @@ impl Schur<'_> {
     /// Factors the Newton system on this backend: the per-variable
     /// tridiagonals, `J`, then `M` (per frame without coupling rows, else
     /// for the whole window through `G_j = Φ_j⁻¹`).
+    ///
+    /// `J` depends only on the reduced problem and its masks (its rows are
+    /// the reduced equalities and the dense rows that exist), not on the
+    /// iterate: it is built when `*j_ready` is false (the first factor of a
+    /// solve), which then becomes true.
     pub(crate) fn factor(
         &mut self,
         kd: &KktData<'_>,
         wt: &Weights<'_>,
         couples: bool,
+        j_ready: &mut bool,
     ) -> Result<(), KktError> {
         self.tridiagonals(kd, wt, couples)?;
-        self.j_blocks(kd, wt);
+        if !*j_ready {
+            self.j_blocks(kd, wt);
+            *j_ready = true;
+        }
         if !couples {
             return self.m_per_frame(kd, wt);
         }
@@ -348,15 +357,33 @@ impl Schur<'_> {
             let jf = self.j.at(t);
             let mf = &mut self.m.at_mut(t)[..na * na];
             mf.fill(0.0);
-            for j in 0..nc {
-                let jj = &jf[j * na..(j + 1) * na];
-                let inv = 1.0 / dd[j];
-                for b in 0..na {
-                    let f = jj[b] * inv;
-                    if f != 0.0 {
-                        axpy(f, &jj[b..], &mut mf[b * na + b..(b + 1) * na]);
-                    }
+            // four variables per pass over a column, in order: every entry
+            // sees the terms of variables 0, 1, … one after the other (a zero
+            // term leaves a finite entry as it is)
+            let mut j0 = 0;
+            while j0 < nc {
+                let jb = (nc - j0).min(4);
+                let jj = |c: usize| j0 + c.min(jb - 1);
+                let mut inv = [0.0f64; 4];
+                for c in 0..jb {
+                    inv[c] = 1.0 / dd[j0 + c];
                 }
+                for b in 0..na {
+                    let mut f = [0.0f64; 4];
+                    for c in 0..jb {
+                        f[c] = jf[(j0 + c) * na + b] * inv[c];
+                    }
+                    if f.iter().all(|v| *v == 0.0) {
+                        continue;
+                    }
+                    let x = |c: usize| &jf[jj(c) * na + b..(jj(c) + 1) * na];
+                    axpy4(
+                        f,
+                        [x(0), x(1), x(2), x(3)],
+                        &mut mf[b * na + b..(b + 1) * na],
+                    );
+                }
+                j0 += jb;
             }
             self.finish_m_block(kd, wt, t, 0, na, true);
             cholesky(&mut self.m.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
