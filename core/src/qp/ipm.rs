@@ -153,6 +153,14 @@ impl<'w> Solver<'w> {
         let factorization = self.settings.factorization;
         let (kd, kkt, _) = self.kkt_parts();
         self.info.backend = kkt.choose(&kd, factorization);
+        // the row loops below visit only `live_spans`; the entries of the
+        // others stay 0 in these vectors (a previous window may have had
+        // rows there)
+        let k = self.frames;
+        self.res.ri.window_mut(k).fill(0.0);
+        self.res.qv.window_mut(k).fill(0.0);
+        self.dir.ds.window_mut(k).fill(0.0);
+        self.dir.dz.window_mut(k).fill(0.0);
         if self.initial_point().is_err() {
             return SolveStatus::NumericalError;
         }
@@ -267,12 +275,11 @@ impl<'w> Solver<'w> {
 
     /// Number of active inequality rows in the window.
     fn active_rows(&self) -> usize {
+        let mask = self.reduced.mask.window(self.frames);
         self.reduced
-            .mask
-            .window(self.frames)
-            .iter()
-            .filter(|m| **m != 0.0)
-            .count()
+            .live_spans(&self.dims, self.frames)
+            .map(|span| mask[span].iter().filter(|m| **m != 0.0).count())
+            .sum()
     }
 
     /// The starting point of CVXOPT's `coneqp`: the least-squares point of
@@ -473,18 +480,20 @@ impl<'w> Solver<'w> {
         let mut sz = 0.0;
         let mut count = 0usize;
         let (mut ri_n, mut rhs_n, mut s_n, mut z_n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                ri[i] = cv[i] + s[i] - rhs[i];
-                hz += rhs[i] * z[i];
-                sz += s[i] * z[i];
-                count += 1;
-                ri_n = ri_n.max(ri[i].abs());
-                rhs_n = rhs_n.max(rhs[i].abs());
-                s_n = s_n.max(s[i].abs());
-                z_n = z_n.max(z[i].abs());
-            } else {
-                ri[i] = 0.0;
+        for span in self.reduced.live_spans(&self.dims, k) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    ri[i] = cv[i] + s[i] - rhs[i];
+                    hz += rhs[i] * z[i];
+                    sz += s[i] * z[i];
+                    count += 1;
+                    ri_n = ri_n.max(ri[i].abs());
+                    rhs_n = rhs_n.max(rhs[i].abs());
+                    s_n = s_n.max(s[i].abs());
+                    z_n = z_n.max(z[i].abs());
+                } else {
+                    ri[i] = 0.0;
+                }
             }
         }
         RowSums {
@@ -526,12 +535,14 @@ impl<'w> Solver<'w> {
             let (aug, ri) = (self.kkt.weights.aug.window(k), self.res.ri.window(k));
             let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
             let qv = self.res.qv.window_mut(k);
-            for i in 0..mask.len() {
-                qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
-                    (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
-                } else {
-                    0.0
-                };
+            for span in self.reduced.live_spans(&d, k) {
+                for i in span {
+                    qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
+                        (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
+                    } else {
+                        0.0
+                    };
+                }
             }
         }
         for (v, r) in self
@@ -592,13 +603,15 @@ impl<'w> Solver<'w> {
             self.res.qv.window(k),
         );
         let (ds, dz) = (self.dir.ds.window_mut(k), self.dir.dz.window_mut(k));
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                ds[i] = -ri[i] - cv[i];
-                dz[i] = w[i] * cv[i] + qv[i];
-            } else {
-                ds[i] = 0.0;
-                dz[i] = 0.0;
+        for span in self.reduced.live_spans(&self.dims, k) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    ds[i] = -ri[i] - cv[i];
+                    dz[i] = w[i] * cv[i] + qv[i];
+                } else {
+                    ds[i] = 0.0;
+                    dz[i] = 0.0;
+                }
             }
         }
         for t in 0..k {
@@ -672,13 +685,15 @@ impl<'w> Solver<'w> {
             self.dir.dz.window(self.frames),
         );
         let mut alpha = f64::INFINITY;
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                if ds[i] < 0.0 {
-                    alpha = alpha.min(-s[i] / ds[i]);
-                }
-                if dz[i] < 0.0 {
-                    alpha = alpha.min(-z[i] / dz[i]);
+        for span in self.reduced.live_spans(&self.dims, self.frames) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    if ds[i] < 0.0 {
+                        alpha = alpha.min(-s[i] / ds[i]);
+                    }
+                    if dz[i] < 0.0 {
+                        alpha = alpha.min(-z[i] / dz[i]);
+                    }
                 }
             }
         }
@@ -693,9 +708,11 @@ impl<'w> Solver<'w> {
             self.dir.dz.window(self.frames),
         );
         let mut sum = 0.0;
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                sum += (s[i] + alpha * ds[i]) * (z[i] + alpha * dz[i]);
+        for span in self.reduced.live_spans(&self.dims, self.frames) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    sum += (s[i] + alpha * ds[i]) * (z[i] + alpha * dz[i]);
+                }
             }
         }
         sum

@@ -57,6 +57,9 @@ storage! {
         tscale: frames(s.nu),
         /// Row scales: `p` general rows, then `mr` reduced equalities.
         gscale: frames(s.p + s.mr),
+        /// Per frame: how many of its coupling rows exist (0 lets the row
+        /// operators skip the block: SO and windows without rate rows).
+        cpl_count: indices(s.k),
     }
 }
 
@@ -203,6 +206,22 @@ fn unit_scale(mx: f64) -> f64 {
 }
 
 impl Reduced<'_> {
+    /// Per frame, the window positions (frame `t`'s row `i` at `t·R + i`)
+    /// of the rows that may exist: every row of the frame, except its
+    /// coupling rows when none of them exists. The rows left out have
+    /// `mask = 0`.
+    pub(crate) fn live_spans(
+        &self,
+        d: &Dims,
+        frames: usize,
+    ) -> impl Iterator<Item = core::ops::Range<usize>> + '_ {
+        let (r, cpl) = (d.rows(), d.coupling_rows().start);
+        (0..frames).map(move |t| {
+            let end = if self.cpl_count[t] > 0 { r } else { cpl };
+            t * r..t * r + end
+        })
+    }
+
     /// `out += H̃_t v` for frame `t` ([`add_reduced_hessian`]).
     #[inline]
     pub(crate) fn add_hessian(&self, t: usize, v: &[f64], out: &mut [f64]) {
@@ -425,6 +444,7 @@ impl Reduced<'_> {
         self.cpd
             .at_mut(t)
             .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+        let mut count = 0;
         for l in 0..q {
             let f = qp.cpl_rhs[t * q + l];
             let (active, val) = if !f.is_finite() {
@@ -438,7 +458,9 @@ impl Reduced<'_> {
             };
             mask[rows.start + l] = if active { 1.0 } else { 0.0 };
             rhs[rows.start + l] = val;
+            count += u32::from(active);
         }
+        self.cpl_count[t] = count;
     }
 
     /// Writes the solution in original coordinates: `x`, and the

@@ -31,6 +31,8 @@ pub(crate) struct Rows<'a> {
     /// Per frame: the scale of each uncoupled-bound row pair (`nu`), see
     /// [`Reduced::reduce`].
     tscale: &'a PerFrame<'a>,
+    /// Per frame: the number of coupling rows that exist.
+    cpl_count: &'a [u32],
 }
 
 /// Coefficients of one row on the window's coupled variables.
@@ -53,6 +55,7 @@ impl<'a> Rows<'a> {
             cpd: &red.cpd,
             aug,
             tscale: &red.tscale,
+            cpl_count: &red.cpl_count[..],
         }
     }
 
@@ -61,7 +64,17 @@ impl<'a> Rows<'a> {
     /// then the selected coupling rows.
     pub(crate) fn complicating(&self, t: usize) -> impl Iterator<Item = usize> + 'a {
         let aug = self.aug.at(t);
-        (0..aug.len()).filter(move |r| aug[*r] != 0.0)
+        // the coupled bounds between the dense and the coupling rows are
+        // never complicating; the coupling rows only where some exist
+        let (dense, cpl) = (self.dims.dense_rows().end, self.dims.coupling_rows());
+        let cpl_end = if self.cpl_count[t] > 0 {
+            cpl.end
+        } else {
+            cpl.start
+        };
+        (0..dense)
+            .chain(cpl.start..cpl_end)
+            .filter(move |r| aug[*r] != 0.0)
     }
 
     /// Coefficients of row `row` of frame `t`.
@@ -130,6 +143,10 @@ impl<'a> Rows<'a> {
             };
             out[rs.hi_c + j] = if mask[rs.hi_c + j] != 0.0 { vt[j] } else { 0.0 };
         }
+        if self.cpl_count[t] == 0 {
+            out[rs.cpl..rs.cpl + d.q()].fill(0.0);
+            return;
+        }
         let (ce, cd) = (self.cpe.at(t), self.cpd.at(t));
         // row l acts on variable l % nc: j cycles through 0..nc
         let mut j = 0;
@@ -184,13 +201,13 @@ impl<'a> Rows<'a> {
         // row l acts on variable l % nc: j cycles through 0..nc
         let cd = self.cpd.at(t);
         let mut j = 0;
-        for l in 0..q {
+        for l in 0..if self.cpl_count[t] > 0 { q } else { 0 } {
             if mask[rs.cpl + l] != 0.0 {
                 out[j] += cd[l] * wt[rs.cpl + l];
             }
             j = if j + 1 == nc { 0 } else { j + 1 };
         }
-        if t + 1 < frames {
+        if t + 1 < frames && self.cpl_count[t + 1] > 0 {
             let (mn, ce) = (self.mask.at(t + 1), self.cpe.at(t + 1));
             let wn = &w[(t + 1) * r..(t + 2) * r];
             let mut j = 0;

@@ -93,6 +93,10 @@ impl<'w> Kkt<'w> {
         let (applies, cheaper) = Schur::fits(kd, self.couples_any);
         let backend = factorization.choose(applies, cheaper);
         self.j_ready = false;
+        // `Weights::update` leaves the coupling block of a frame without
+        // coupling rows alone: it must be 0 from here
+        self.weights.w.window_mut(kd.frames).fill(0.0);
+        self.weights.aug.window_mut(kd.frames).fill(0.0);
         if backend != self.backend {
             match backend {
                 KktBackend::Schur => self.schur.borrow_from(&mut self.riccati),

@@ -110,7 +110,14 @@ impl Weights<'_> {
             let (s, z, mask) = (kd.s.at(t), kd.z.at(t), kd.red.mask.at(t));
             let w = self.w.at_mut(t);
             let aug = self.aug.at_mut(t);
-            for i in 0..w.len() {
+            // without coupling rows in the frame, its coupling block stays
+            // as `Kkt::choose` left it: 0
+            let end = if kd.red.cpl_count[t] > 0 {
+                w.len()
+            } else {
+                rs.cpl
+            };
+            for i in 0..end {
                 let active = mask[i] != 0.0;
                 aug[i] = if active && i < first_diag { 1.0 } else { 0.0 };
                 w[i] = if active && i >= first_diag {
