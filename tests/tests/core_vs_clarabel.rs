@@ -183,7 +183,12 @@ fn riccati_and_schur_agree() {
 /// must meet its KKT conditions on every one, and match clarabel's
 /// objective to 1e-7 wherever clarabel (at 1e-10) reports `Solved` (on
 /// the larger coupled windows clarabel often ends `NumericalError` there).
-fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize) {
+///
+/// `warm`: the solver has `warm_start` on and first solves another window
+/// of the same shape (the next seed), so the checked window starts from
+/// that window's solution: a far harder warm start than a march's
+/// neighbouring frames.
+fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize, warm: bool) {
     let mut rng = wmido_tests::Rng::new(seed);
     let mut draw = |hi: usize| (rng.uniform() * hi as f64) as usize;
     let mut failures = Vec::new();
@@ -206,7 +211,15 @@ fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize) {
         let (dims, qp) = (shape.dims(k), w.qp());
         let mut ws = vec![0.0; dims.workspace_len()];
         let mut ws_idx = vec![0; dims.index_len()];
-        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
+        let settings = Settings {
+            warm_start: warm,
+            ..Settings::default()
+        };
+        let mut solver = Solver::new(dims, settings, &mut ws, &mut ws_idx).unwrap();
+        if warm {
+            let before = random_window(window_seed + 1, shape, k, coupled, prev);
+            solver.solve(&before.qp()).unwrap();
+        }
         let info = solver.solve(&qp).unwrap();
         let kkt = kkt_of(&dims, &qp, &solver);
         let r = solve_reference(&dims, &qp, 1e-10).unwrap();
@@ -240,7 +253,7 @@ fn stress_small_random_windows() {
         p: 3,
         reaction_cost: true,
     };
-    stress(20_261_213, 3000, max, 8);
+    stress(20_261_213, 3000, max, 8, false);
 }
 
 /// 1,200 random windows up to 110 variables, 40 equations and 20 frames.
@@ -255,5 +268,50 @@ fn stress_large_random_windows() {
         p: 6,
         reaction_cost: true,
     };
-    stress(20_261_214, 1200, max, 20);
+    stress(20_261_214, 1200, max, 20, false);
+}
+
+/// The 3,000 small windows of [`stress_small_random_windows`], each solved
+/// with `warm_start` on, starting from the solution of another window of
+/// its shape. On demand (about 6 s in release).
+#[test]
+#[ignore = "stress run, on demand"]
+fn stress_small_random_windows_warm() {
+    let max = Shape {
+        nu: 5,
+        nc: 13,
+        m: 8,
+        p: 3,
+        reaction_cost: true,
+    };
+    stress(20_261_213, 3000, max, 8, true);
+}
+
+/// The 1,200 windows of [`stress_large_random_windows`] with `warm_start`
+/// on, as [`stress_small_random_windows_warm`]. On demand.
+#[test]
+#[ignore = "stress run, on demand"]
+fn stress_large_random_windows_warm() {
+    let max = Shape {
+        nu: 29,
+        nc: 81,
+        m: 39,
+        p: 6,
+        reaction_cost: true,
+    };
+    stress(20_261_214, 1200, max, 20, true);
+}
+
+/// 300 small windows warm (always run): as
+/// [`stress_small_random_windows_warm`], on a seed of their own.
+#[test]
+fn random_windows_warm() {
+    let max = Shape {
+        nu: 5,
+        nc: 13,
+        m: 8,
+        p: 3,
+        reaction_cost: true,
+    };
+    stress(20_261_215, 300, max, 8, true);
 }

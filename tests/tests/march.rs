@@ -523,3 +523,27 @@ fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
         assert_eq!(m.stats().failed_frames, bad.len());
     }
 }
+
+/// SO with `warm_start` (each frame from the previous frame's solution)
+/// solves the same problems as cold SO: every frame `Solved`, the same cost
+/// to 1e-9 and the same activations to 1e-6, both at tolerance 1e-11 (at
+/// the default 1e-8 the activations are only fixed to ~1e-4 on this arm,
+/// either way).
+#[test]
+fn so_warm_started_solves_the_same_frames() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    for criterion in [J1, Criterion::J2] {
+        let cold = run_with(arm.model(), criterion, Method::so(), &frames, tight());
+        let warm_settings = Settings {
+            warm_start: true,
+            ..tight()
+        };
+        let warm = run_with(arm.model(), criterion, Method::so(), &frames, warm_settings);
+        assert!(warm.status.iter().all(|s| *s == SolveStatus::Solved));
+        let rel = (warm.cost - cold.cost).abs() / cold.cost;
+        assert!(rel <= 1e-9, "{criterion:?}: cost rel {rel:e}");
+        let d = max_diff(&cold, &warm);
+        assert!(d <= 1e-6, "{criterion:?}: activations differ by {d:e}");
+    }
+}

@@ -96,6 +96,9 @@ impl<'w> Solver<'w> {
     /// [`WindowQp::check`].
     pub fn solve(&mut self, qp: &WindowQp<'_>) -> Result<Info, Error> {
         qp.check(&self.dims)?;
+        let warm = self.settings.warm_start
+            && self.info.status == SolveStatus::Solved
+            && self.frames == qp.frames;
         self.frames = qp.frames;
         let early = if !qp.values_ok() {
             Some(SolveStatus::InvalidInput)
@@ -107,7 +110,7 @@ impl<'w> Solver<'w> {
             self.sol.fill_nan(qp.frames);
             return Ok(self.info);
         }
-        let status = self.iterate();
+        let status = self.iterate(warm);
         self.info.status = status;
         self.info.objective =
             self.reduced
@@ -149,7 +152,9 @@ impl<'w> Solver<'w> {
         self.info.kkt_error = kkt_error;
     }
 
-    fn iterate(&mut self) -> SolveStatus {
+    /// The Mehrotra loop from the least-squares point, or (`warm`) from the
+    /// previous solve's point ([`Self::warm_point`]).
+    fn iterate(&mut self, warm: bool) -> SolveStatus {
         let factorization = self.settings.factorization;
         let (kd, kkt, _) = self.kkt_parts();
         self.info.backend = kkt.choose(&kd, factorization);
@@ -161,7 +166,7 @@ impl<'w> Solver<'w> {
         self.res.qv.window_mut(k).fill(0.0);
         self.dir.ds.window_mut(k).fill(0.0);
         self.dir.dz.window_mut(k).fill(0.0);
-        if self.initial_point().is_err() {
+        if !(warm && self.warm_point()) && self.initial_point().is_err() {
             return SolveStatus::NumericalError;
         }
         let set = self.settings;
@@ -311,6 +316,43 @@ impl<'w> Solver<'w> {
         }
         self.shift_into_orthant();
         Ok(())
+    }
+
+    /// The warm starting point: `x` and `y` of the previous solve (still in
+    /// the iterate), `s = h − C x` for the new rows, `z` of the previous
+    /// solve, both raised to at least [`Settings::warm_floor`] on the rows
+    /// that exist (1 and 0 on the others). Returns whether it is taken:
+    /// its relative primal and dual residuals are both at most
+    /// [`Settings::warm_radius`] (else the caller starts cold, and nothing
+    /// of this point is used).
+    ///
+    /// [`Settings::warm_floor`]: crate::Settings::warm_floor
+    /// [`Settings::warm_radius`]: crate::Settings::warm_radius
+    fn warm_point(&mut self) -> bool {
+        let k = self.frames;
+        {
+            let rows = rows!(self);
+            for t in 0..k {
+                rows.apply(t, self.iterate.x.window(k), self.res.cv.at_mut(t));
+            }
+        }
+        let floor = self.settings.warm_floor;
+        let mask = self.reduced.mask.window(k);
+        let (rhs, cv) = (self.reduced.rhs.window(k), self.res.cv.window(k));
+        let s = self.iterate.s.window_mut(k);
+        let z = self.iterate.z.window_mut(k);
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                s[i] = (rhs[i] - cv[i]).max(floor);
+                z[i] = z[i].max(floor);
+            } else {
+                s[i] = 1.0;
+                z[i] = 0.0;
+            }
+        }
+        let m = self.measure();
+        let radius = self.settings.warm_radius;
+        m.r_prim <= radius && m.r_dual <= radius
     }
 
     /// The right-hand side of the least-squares point: `kx = −g̃ + Σ c h`

@@ -43,6 +43,22 @@ pub struct Settings {
     pub refine_steps: usize,
     /// Which factorization of the Newton system. Default [`Factorization::Auto`].
     pub factorization: Factorization,
+    /// Start from the previous solve's point instead of the least-squares
+    /// point, when the previous solve of this solver ended `Solved` on a
+    /// window of as many frames (consecutive SO frames): its `x` and
+    /// multipliers, the slacks of the new rows at that `x`, each slack and
+    /// multiplier raised to at least `warm_floor`, if that point is within
+    /// `warm_radius`. The iteration limit and the statuses are those of a
+    /// cold start. Default `false` (results
+    /// bit-identical to earlier versions).
+    pub warm_start: bool,
+    /// Least slack and multiplier of a warm start (`warm_start`), in the
+    /// scaled rows' units (each row has unit ∞-norm), `> 0`. Default 1e-2.
+    pub warm_floor: f64,
+    /// Largest relative primal and dual residual (as in [`crate::qp::Info`])
+    /// of the warm point for it to be taken; a farther one starts cold.
+    /// `> 0`. Default 0.1.
+    pub warm_radius: f64,
 }
 
 impl Default for Settings {
@@ -57,6 +73,9 @@ impl Default for Settings {
             static_reg: 1e-12,
             refine_steps: 10,
             factorization: Factorization::Auto,
+            warm_start: false,
+            warm_floor: 1e-2,
+            warm_radius: 0.1,
         }
     }
 }
@@ -97,6 +116,16 @@ impl Settings {
         if !(self.static_reg.is_finite() && self.static_reg >= 0.0 && self.static_reg < 1e-2) {
             return Err(Error::InvalidSettings {
                 field: "static_reg",
+            });
+        }
+        if !pos(self.warm_floor) {
+            return Err(Error::InvalidSettings {
+                field: "warm_floor",
+            });
+        }
+        if !pos(self.warm_radius) {
+            return Err(Error::InvalidSettings {
+                field: "warm_radius",
             });
         }
         if self.refine_steps > 50 {
