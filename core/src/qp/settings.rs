@@ -48,9 +48,10 @@ pub struct Settings {
     /// window of as many frames (consecutive SO frames): its `x` and
     /// multipliers, the slacks of the new rows at that `x`, each slack and
     /// multiplier raised to at least `warm_floor`, if that point is within
-    /// `warm_radius`. The iteration limit and the statuses are those of a
-    /// cold start. Default `false` (results
-    /// bit-identical to earlier versions).
+    /// `warm_radius`. Frame `t` starts from the previous window's frame `t`:
+    /// overlapping windows are not shifted onto each other (made for k = 1).
+    /// The iteration limit and the statuses are those of a cold start.
+    /// Default `false` (results bit-identical to earlier versions).
     pub warm_start: bool,
     /// Least slack and multiplier of a warm start (`warm_start`), in the
     /// scaled rows' units (each row has unit ∞-norm), `> 0`. Default 1e-2.
