@@ -217,6 +217,14 @@ fn settings_are_validated() {
             refine_steps: 51,
             ..Settings::default()
         },
+        Settings {
+            warm_floor: 0.0,
+            ..Settings::default()
+        },
+        Settings {
+            warm_radius: f64::INFINITY,
+            ..Settings::default()
+        },
     ];
     let dims = SMALL.dims(1);
     let mut ws = vec![0.0; dims.workspace_len()];
