@@ -96,6 +96,9 @@ impl<'w> Solver<'w> {
     /// [`WindowQp::check`].
     pub fn solve(&mut self, qp: &WindowQp<'_>) -> Result<Info, Error> {
         qp.check(&self.dims)?;
+        let warm = self.settings.warm_start
+            && self.info.status == SolveStatus::Solved
+            && self.frames == qp.frames;
         self.frames = qp.frames;
         let early = if !qp.values_ok() {
             Some(SolveStatus::InvalidInput)
@@ -107,7 +110,7 @@ impl<'w> Solver<'w> {
             self.sol.fill_nan(qp.frames);
             return Ok(self.info);
         }
-        let status = self.iterate();
+        let status = self.iterate(warm);
         self.info.status = status;
         self.info.objective =
             self.reduced
@@ -149,11 +152,21 @@ impl<'w> Solver<'w> {
         self.info.kkt_error = kkt_error;
     }
 
-    fn iterate(&mut self) -> SolveStatus {
+    /// The Mehrotra loop from the least-squares point, or (`warm`) from the
+    /// previous solve's point ([`Self::warm_point`]).
+    fn iterate(&mut self, warm: bool) -> SolveStatus {
         let factorization = self.settings.factorization;
         let (kd, kkt, _) = self.kkt_parts();
         self.info.backend = kkt.choose(&kd, factorization);
-        if self.initial_point().is_err() {
+        // the row loops below visit only `live_spans`; the entries of the
+        // others stay 0 in these vectors (a previous window may have had
+        // rows there)
+        let k = self.frames;
+        self.res.ri.window_mut(k).fill(0.0);
+        self.res.qv.window_mut(k).fill(0.0);
+        self.dir.ds.window_mut(k).fill(0.0);
+        self.dir.dz.window_mut(k).fill(0.0);
+        if !(warm && self.warm_point()) && self.initial_point().is_err() {
             return SolveStatus::NumericalError;
         }
         let set = self.settings;
@@ -267,12 +280,11 @@ impl<'w> Solver<'w> {
 
     /// Number of active inequality rows in the window.
     fn active_rows(&self) -> usize {
+        let mask = self.reduced.mask.window(self.frames);
         self.reduced
-            .mask
-            .window(self.frames)
-            .iter()
-            .filter(|m| **m != 0.0)
-            .count()
+            .live_spans(&self.dims, self.frames)
+            .map(|span| mask[span].iter().filter(|m| **m != 0.0).count())
+            .sum()
     }
 
     /// The starting point of CVXOPT's `coneqp`: the least-squares point of
@@ -304,6 +316,43 @@ impl<'w> Solver<'w> {
         }
         self.shift_into_orthant();
         Ok(())
+    }
+
+    /// The warm starting point: `x` and `y` of the previous solve (still in
+    /// the iterate), `s = h − C x` for the new rows, `z` of the previous
+    /// solve, both raised to at least [`Settings::warm_floor`] on the rows
+    /// that exist (1 and 0 on the others). Returns whether it is taken:
+    /// its relative primal and dual residuals are both at most
+    /// [`Settings::warm_radius`] (else the caller starts cold, and nothing
+    /// of this point is used).
+    ///
+    /// [`Settings::warm_floor`]: crate::Settings::warm_floor
+    /// [`Settings::warm_radius`]: crate::Settings::warm_radius
+    fn warm_point(&mut self) -> bool {
+        let k = self.frames;
+        {
+            let rows = rows!(self);
+            for t in 0..k {
+                rows.apply(t, self.iterate.x.window(k), self.res.cv.at_mut(t));
+            }
+        }
+        let floor = self.settings.warm_floor;
+        let mask = self.reduced.mask.window(k);
+        let (rhs, cv) = (self.reduced.rhs.window(k), self.res.cv.window(k));
+        let s = self.iterate.s.window_mut(k);
+        let z = self.iterate.z.window_mut(k);
+        for i in 0..mask.len() {
+            if mask[i] != 0.0 {
+                s[i] = (rhs[i] - cv[i]).max(floor);
+                z[i] = z[i].max(floor);
+            } else {
+                s[i] = 1.0;
+                z[i] = 0.0;
+            }
+        }
+        let m = self.measure();
+        let radius = self.settings.warm_radius;
+        m.r_prim <= radius && m.r_dual <= radius
     }
 
     /// The right-hand side of the least-squares point: `kx = −g̃ + Σ c h`
@@ -473,18 +522,20 @@ impl<'w> Solver<'w> {
         let mut sz = 0.0;
         let mut count = 0usize;
         let (mut ri_n, mut rhs_n, mut s_n, mut z_n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                ri[i] = cv[i] + s[i] - rhs[i];
-                hz += rhs[i] * z[i];
-                sz += s[i] * z[i];
-                count += 1;
-                ri_n = ri_n.max(ri[i].abs());
-                rhs_n = rhs_n.max(rhs[i].abs());
-                s_n = s_n.max(s[i].abs());
-                z_n = z_n.max(z[i].abs());
-            } else {
-                ri[i] = 0.0;
+        for span in self.reduced.live_spans(&self.dims, k) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    ri[i] = cv[i] + s[i] - rhs[i];
+                    hz += rhs[i] * z[i];
+                    sz += s[i] * z[i];
+                    count += 1;
+                    ri_n = ri_n.max(ri[i].abs());
+                    rhs_n = rhs_n.max(rhs[i].abs());
+                    s_n = s_n.max(s[i].abs());
+                    z_n = z_n.max(z[i].abs());
+                } else {
+                    ri[i] = 0.0;
+                }
             }
         }
         RowSums {
@@ -526,12 +577,14 @@ impl<'w> Solver<'w> {
             let (aug, ri) = (self.kkt.weights.aug.window(k), self.res.ri.window(k));
             let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
             let qv = self.res.qv.window_mut(k);
-            for i in 0..mask.len() {
-                qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
-                    (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
-                } else {
-                    0.0
-                };
+            for span in self.reduced.live_spans(&d, k) {
+                for i in span {
+                    qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
+                        (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
+                    } else {
+                        0.0
+                    };
+                }
             }
         }
         for (v, r) in self
@@ -592,13 +645,15 @@ impl<'w> Solver<'w> {
             self.res.qv.window(k),
         );
         let (ds, dz) = (self.dir.ds.window_mut(k), self.dir.dz.window_mut(k));
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                ds[i] = -ri[i] - cv[i];
-                dz[i] = w[i] * cv[i] + qv[i];
-            } else {
-                ds[i] = 0.0;
-                dz[i] = 0.0;
+        for span in self.reduced.live_spans(&self.dims, k) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    ds[i] = -ri[i] - cv[i];
+                    dz[i] = w[i] * cv[i] + qv[i];
+                } else {
+                    ds[i] = 0.0;
+                    dz[i] = 0.0;
+                }
             }
         }
         for t in 0..k {
@@ -672,13 +727,15 @@ impl<'w> Solver<'w> {
             self.dir.dz.window(self.frames),
         );
         let mut alpha = f64::INFINITY;
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                if ds[i] < 0.0 {
-                    alpha = alpha.min(-s[i] / ds[i]);
-                }
-                if dz[i] < 0.0 {
-                    alpha = alpha.min(-z[i] / dz[i]);
+        for span in self.reduced.live_spans(&self.dims, self.frames) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    if ds[i] < 0.0 {
+                        alpha = alpha.min(-s[i] / ds[i]);
+                    }
+                    if dz[i] < 0.0 {
+                        alpha = alpha.min(-z[i] / dz[i]);
+                    }
                 }
             }
         }
@@ -693,9 +750,11 @@ impl<'w> Solver<'w> {
             self.dir.dz.window(self.frames),
         );
         let mut sum = 0.0;
-        for i in 0..mask.len() {
-            if mask[i] != 0.0 {
-                sum += (s[i] + alpha * ds[i]) * (z[i] + alpha * dz[i]);
+        for span in self.reduced.live_spans(&self.dims, self.frames) {
+            for i in span {
+                if mask[i] != 0.0 {
+                    sum += (s[i] + alpha * ds[i]) * (z[i] + alpha * dz[i]);
+                }
             }
         }
         sum
@@ -721,6 +780,11 @@ impl<'w> Solver<'w> {
         found
     }
 
+    /// `true` when `v` is a ray of unbounded descent (see
+    /// [`Self::is_unbounded_ray`]). The descent `−g̃ᵀv/‖v‖` is summed first
+    /// and the test ends as soon as its answer is known (no descent, or one
+    /// residual already above the bound): the answer is that of the full
+    /// test. Overwrites the scratch `ex` and `cv`.
     fn is_ray(&mut self, v: &[f64], nc: usize, mr: usize) -> bool {
         let k = self.frames;
         let nd = norm_inf(v);
@@ -728,10 +792,18 @@ impl<'w> Solver<'w> {
             return false;
         }
         let mut descent = 0.0;
+        for t in 0..k {
+            descent -= dot(self.reduced.gc.at(t), &v[t * nc..(t + 1) * nc]) / nd;
+        }
+        if !(descent > 0.0) {
+            return false;
+        }
+        // `worst` only grows (a NaN leaves it as it is), so once it exceeds
+        // the bound the answer is no
+        let bound = sqrt(self.settings.tol_infeas) * descent;
         let mut worst = 0.0f64;
         for t in 0..k {
             let dx = &v[t * nc..(t + 1) * nc];
-            descent -= dot(self.reduced.gc.at(t), dx) / nd;
             let ex = self.kkt.vec.ex.at_mut(t);
             ex.fill(0.0);
             self.reduced.add_hessian(t, dx, ex);
@@ -742,6 +814,9 @@ impl<'w> Solver<'w> {
             let em = self.reduced.emat.at(t);
             for r in 0..mr {
                 worst = worst.max((dot(&em[r * nc..(r + 1) * nc], dx) / nd).abs());
+            }
+            if worst > bound {
+                return false;
             }
         }
         {
@@ -756,6 +831,6 @@ impl<'w> Solver<'w> {
                 worst = worst.max(*c / nd);
             }
         }
-        descent > 0.0 && worst <= sqrt(self.settings.tol_infeas) * descent
+        worst <= bound
     }
 }
