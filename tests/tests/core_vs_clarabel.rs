@@ -241,18 +241,31 @@ fn stress(seed: u64, cases: usize, max: Shape, max_frames: usize, warm: bool) {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The largest shape of the small stress windows.
+const STRESS_SMALL: Shape = Shape {
+    nu: 5,
+    nc: 13,
+    m: 8,
+    p: 3,
+    reaction_cost: true,
+};
+
+/// The largest shape of the large stress windows (110 variables, 40
+/// equations).
+const STRESS_LARGE: Shape = Shape {
+    nu: 29,
+    nc: 81,
+    m: 39,
+    p: 6,
+    reaction_cost: true,
+};
+
 /// 3,000 small random windows. On demand (`cargo test --release -p
 /// wmido-tests --test core_vs_clarabel -- --ignored`, about 4 s).
 #[test]
 #[ignore = "stress run, on demand"]
 fn stress_small_random_windows() {
-    let max = Shape {
-        nu: 5,
-        nc: 13,
-        m: 8,
-        p: 3,
-        reaction_cost: true,
-    };
+    let max = STRESS_SMALL;
     stress(20_261_213, 3000, max, 8, false);
 }
 
@@ -261,13 +274,7 @@ fn stress_small_random_windows() {
 #[test]
 #[ignore = "stress run, on demand"]
 fn stress_large_random_windows() {
-    let max = Shape {
-        nu: 29,
-        nc: 81,
-        m: 39,
-        p: 6,
-        reaction_cost: true,
-    };
+    let max = STRESS_LARGE;
     stress(20_261_214, 1200, max, 20, false);
 }
 
@@ -277,13 +284,7 @@ fn stress_large_random_windows() {
 #[test]
 #[ignore = "stress run, on demand"]
 fn stress_small_random_windows_warm() {
-    let max = Shape {
-        nu: 5,
-        nc: 13,
-        m: 8,
-        p: 3,
-        reaction_cost: true,
-    };
+    let max = STRESS_SMALL;
     stress(20_261_213, 3000, max, 8, true);
 }
 
@@ -292,13 +293,7 @@ fn stress_small_random_windows_warm() {
 #[test]
 #[ignore = "stress run, on demand"]
 fn stress_large_random_windows_warm() {
-    let max = Shape {
-        nu: 29,
-        nc: 81,
-        m: 39,
-        p: 6,
-        reaction_cost: true,
-    };
+    let max = STRESS_LARGE;
     stress(20_261_214, 1200, max, 20, true);
 }
 
@@ -306,12 +301,6 @@ fn stress_large_random_windows_warm() {
 /// [`stress_small_random_windows_warm`], on a seed of their own.
 #[test]
 fn random_windows_warm() {
-    let max = Shape {
-        nu: 5,
-        nc: 13,
-        m: 8,
-        p: 3,
-        reaction_cost: true,
-    };
+    let max = STRESS_SMALL;
     stress(20_261_215, 300, max, 8, true);
 }
