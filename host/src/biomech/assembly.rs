@@ -970,35 +970,32 @@ fn constraint_specs(
     model: &ModelFile,
     skeleton: &Skeleton,
 ) -> Result<Vec<ConstraintSpec>, KinematicsError> {
-    let mut out = Vec::new();
-    for c in &model.point_constraint {
-        out.push(ConstraintSpec {
-            name: c.name.get_ref().clone(),
+    let spec = |name: &toml::Spanned<String>,
+                bodies: [&toml::Spanned<String>; 2],
+                points: [[f64; 3]; 2],
+                orientations: [[f64; 3]; 2],
+                weld: bool| {
+        Ok(ConstraintSpec {
+            name: name.get_ref().clone(),
             bodies: [
-                skeleton.resolve_body(c.body_1.get_ref())?,
-                skeleton.resolve_body(c.body_2.get_ref())?,
+                skeleton.resolve_body(bodies[0].get_ref())?,
+                skeleton.resolve_body(bodies[1].get_ref())?,
             ],
-            points: [c.location_1.value(), c.location_2.value()],
-            rotations: [xyz_body_rotation([0.0; 3]); 2],
-            weld: false,
-        });
-    }
-    for c in &model.weld_constraint {
-        out.push(ConstraintSpec {
-            name: c.name.get_ref().clone(),
-            bodies: [
-                skeleton.resolve_body(c.body_1.get_ref())?,
-                skeleton.resolve_body(c.body_2.get_ref())?,
-            ],
-            points: [c.location_1.value(), c.location_2.value()],
-            rotations: [
-                xyz_body_rotation(c.orientation_1.value()),
-                xyz_body_rotation(c.orientation_2.value()),
-            ],
-            weld: true,
-        });
-    }
-    Ok(out)
+            points,
+            rotations: orientations.map(xyz_body_rotation),
+            weld,
+        })
+    };
+    let points = model.point_constraint.iter().map(|c| {
+        let at = [c.location_1.value(), c.location_2.value()];
+        spec(&c.name, [&c.body_1, &c.body_2], at, [[0.0; 3]; 2], false)
+    });
+    let welds = model.weld_constraint.iter().map(|c| {
+        let at = [c.location_1.value(), c.location_2.value()];
+        let turned = [c.orientation_1.value(), c.orientation_2.value()];
+        spec(&c.name, [&c.body_1, &c.body_2], at, turned, true)
+    });
+    points.chain(welds).collect()
 }
 
 /// The model's contacts (their bodies must move).

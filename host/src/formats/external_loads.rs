@@ -30,7 +30,7 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::formats::file_error::{read_text, FileError};
+use crate::formats::file_error::{parse_xml, read_text, FileError};
 use crate::formats::function::Function;
 use crate::formats::motion::read_motion;
 
@@ -182,12 +182,7 @@ pub fn parse_external_loads(
     file: &str,
     data: impl FnOnce(&str) -> Result<(String, crate::formats::motion::Motion), FileError>,
 ) -> Result<ExternalLoads, FileError> {
-    let doc = Document::parse(text).map_err(|e| FileError {
-        file: file.into(),
-        line: e.pos().row as usize,
-        field: "XML".into(),
-        message: e.to_string(),
-    })?;
+    let doc = parse_xml(text, file)?;
     let r = Reader { file, doc: &doc };
     let root = doc.root_element();
     let loads = if root.tag_name().name() == "OpenSimDocument" {

@@ -50,3 +50,16 @@ pub fn read_text(
         }),
     }
 }
+
+/// Parses `text` (the contents of `file`) as XML.
+///
+/// # Errors
+/// Malformed XML: a [`FileError`] naming `file`, the line and field `XML`.
+pub fn parse_xml<'t>(text: &'t str, file: &str) -> Result<roxmltree::Document<'t>, FileError> {
+    roxmltree::Document::parse(text).map_err(|e| FileError {
+        file: file.to_string(),
+        line: e.pos().row as usize,
+        field: "XML".into(),
+        message: e.to_string(),
+    })
+}

@@ -44,7 +44,7 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::formats::file_error::{read_text, FileError};
+use crate::formats::file_error::{parse_xml, read_text, FileError};
 use crate::formats::model::{ElevationSpec, GhThresholds, GlenoidSpec, JointKind, ModelFile};
 
 /// The three marker names of `frame = "markers"`.
@@ -434,12 +434,7 @@ pub fn parse_glenoid_sidecar(text: &str, file: &str) -> Result<GlenoidSidecar, F
 /// The text is not XML, or a marker has no parent or no three-number
 /// `location` (naming `file`, the line and the marker).
 pub fn osim_markers(text: &str, file: &str) -> Result<Vec<OsimMarker>, FileError> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| FileError {
-        file: file.to_string(),
-        line: e.pos().row as usize,
-        field: "xml".into(),
-        message: e.to_string(),
-    })?;
+    let doc = parse_xml(text, file)?;
     let mut out = Vec::new();
     for m in doc.descendants().filter(|n| n.has_tag_name("Marker")) {
         let name = m.attribute("name").unwrap_or("").to_string();

@@ -44,7 +44,7 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::formats::file_error::{read_text, FileError};
+use crate::formats::file_error::{parse_xml, read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
@@ -601,6 +601,18 @@ struct Unsupported {
 }
 
 impl<'a> Reader<'a> {
+    fn new(file: &'a str, doc: &'a Document<'a>) -> Self {
+        Reader {
+            file,
+            doc,
+            found: Default::default(),
+        }
+    }
+    /// Whether force `f` applies (`appliesForce` absent or not `false`).
+    fn applies(&self, f: Node) -> bool {
+        self.child(f, "appliesForce")
+            .is_none_or(|n| Reader::text(n) != "false")
+    }
     fn line(&self, n: Node) -> usize {
         self.doc.text_pos_at(n.range().start).row as usize
     }
@@ -948,17 +960,8 @@ pub fn read_osim_skeleton(path: &Path) -> Result<OsimModel, FileError> {
 }
 
 fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileError> {
-    let doc = Document::parse(text).map_err(|e| FileError {
-        file: file.to_string(),
-        line: e.pos().row as usize,
-        field: "XML".into(),
-        message: e.to_string(),
-    })?;
-    let r = Reader {
-        file,
-        doc: &doc,
-        found: Default::default(),
-    };
+    let doc = parse_xml(text, file)?;
+    let r = Reader::new(file, &doc);
     let root = doc.root_element();
     if root.tag_name().name() != "OpenSimDocument" {
         return Err(r.err(root, "OpenSimDocument", "not an OpenSim document"));
@@ -1009,9 +1012,7 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                 let mut others = 0;
                 for f in r.objects(part) {
                     let class = f.tag_name().name();
-                    let applies = r
-                        .child(f, "appliesForce")
-                        .is_none_or(|n| Reader::text(n) != "false");
+                    let applies = r.applies(f);
                     if !MUSCLES.contains(&class) {
                         // a skeleton's inverse dynamics counts the passive
                         // generalized forces, as OpenSim's does
@@ -1128,17 +1129,8 @@ pub fn parse_actuator_file(
     text: &str,
     file: &str,
 ) -> Result<(Vec<OsimActuator>, Vec<String>), FileError> {
-    let doc = Document::parse(text).map_err(|e| FileError {
-        file: file.to_string(),
-        line: e.pos().row as usize,
-        field: "XML".into(),
-        message: e.to_string(),
-    })?;
-    let r = Reader {
-        file,
-        doc: &doc,
-        found: Default::default(),
-    };
+    let doc = parse_xml(text, file)?;
+    let r = Reader::new(file, &doc);
     let root = doc.root_element();
     let set = if root.tag_name().name() == "ForceSet" {
         root
@@ -1149,10 +1141,7 @@ pub fn parse_actuator_file(
     };
     let (mut actuators, mut ignored) = (Vec::new(), Vec::new());
     for f in r.objects(set) {
-        let applies = r
-            .child(f, "appliesForce")
-            .is_none_or(|n| Reader::text(n) != "false");
-        if !applies {
+        if !r.applies(f) {
             ignored.push(format!("{} (appliesForce false)", Reader::what(f)));
         } else if ACTUATORS.contains(&f.tag_name().name()) {
             if let Some(a) = r.tolerate(read_actuator(&r, f))? {
