@@ -2,6 +2,7 @@
 //! numbers mean beyond checking them.
 
 pub mod default_model;
+pub mod expression;
 pub mod external_loads;
 pub mod file_error;
 pub mod function;
