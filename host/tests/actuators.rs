@@ -357,11 +357,7 @@ fn opensim_actuators_are_read_from_the_force_set() {
         "{a:?}"
     );
     // an unsupported force is still refused, by name and line
-    let e = parse_osim(
-        &osim_pendulum("<ExpressionBasedCoordinateForce name=\"spring\"/>"),
-        "p.osim",
-    )
-    .unwrap_err();
+    let e = parse_osim(&osim_pendulum("<BushingForce name=\"spring\"/>"), "p.osim").unwrap_err();
     assert!(e.to_string().contains("spring") && e.line > 0, "{e}");
     // a bad actuator is an error naming file, line and element
     let e = parse_osim(
@@ -547,10 +543,19 @@ optimal_force = 5.0
     let limit = format!(
         "{drive}\n[[coordinate_force]]\nname = \"stop\"\nkind = \"limit\"\ncoordinate = \"theta\"\nupper_stiffness = 0.5\nupper_limit = 10.0\nlower_limit = -170.0\ndamping = 0.02\ntransition = 2.0\n"
     );
+    // SI units, no degree conversion
+    let expression = format!(
+        "{drive}\n[[coordinate_force]]\nname = \"law\"\nkind = \"expression\"\ncoordinate = \"theta\"\nexpression = \"-2*(q - 0.1)^3 - max(-1, min(1, 0.4*qdot))\"\n"
+    );
     // (model text, Q(θ, θ̇), poses)
     type Case<'a> = (&'a str, &'a dyn Fn(f64, f64) -> f64, &'a [(f64, f64, f64)]);
-    let cases: [Case<'_>; 2] = [
+    let cases: [Case<'_>; 3] = [
         (&spring, &|th, thd| -3.0 * (th - 0.2) - 0.5 * thd, &POSES),
+        (
+            &expression,
+            &|th, thd| -2.0 * (th - 0.1f64).powi(3) - (0.4 * thd).clamp(-1.0, 1.0),
+            &[(0.3, 1.2, -2.0), (2.0, 0.0, 0.0), (0.5, -7.0, 1.5)],
+        ),
         (
             &limit,
             &|th, thd| -0.5 / deg * (th - 10.0 * deg) - 0.02 / deg * thd,
@@ -593,6 +598,22 @@ fn bad_coordinate_force_tables_are_errors_naming_the_field() {
         (
             "kind = \"limit\"\nviscosity = 1.0",
             "coordinate_force[0].viscosity",
+        ),
+        (
+            "kind = \"spring\"\nexpression = \"q\"",
+            "coordinate_force[0].expression",
+        ),
+        (
+            "kind = \"expression\"\nstiffness = 1.0",
+            "coordinate_force[0].stiffness",
+        ),
+        (
+            "kind = \"expression\"\nexpression = \"-q*\"",
+            "coordinate_force[0].expression: `-q*`: at byte 3: expected a number",
+        ),
+        (
+            "kind = \"expression\"\nexpression = \"-k*q\"",
+            "coordinate_force[0].expression: `-k*q`: at byte 1: expected the variable `q` or `qdot`",
         ),
     ] {
         let text = format!(

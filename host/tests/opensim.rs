@@ -320,15 +320,12 @@ fn unsupported_elements_are_named() {
         )
     };
     let e = parse_osim(
-        &doc("<ForceSet><objects>\n<ExpressionBasedCoordinateForce name=\"r\"/></objects></ForceSet>"),
+        &doc("<ForceSet><objects>\n<BushingForce name=\"r\"/></objects></ForceSet>"),
         "m.osim",
     )
     .unwrap_err();
     assert_eq!((e.file.as_str(), e.line), ("m.osim", 6));
-    assert!(
-        e.field.contains("ExpressionBasedCoordinateForce `r`"),
-        "{e}"
-    );
+    assert!(e.field.contains("BushingForce `r`"), "{e}");
     assert!(e.message.contains("unsupported force"), "{e}");
     let e = parse_osim(
         &doc("<JointSet><objects>\n<EllipsoidJoint name=\"b\"/></objects></JointSet>"),

@@ -293,11 +293,8 @@ fn unmodelled_or_bad_passive_forces_are_errors() {
             .and_then(|o| to_model_file(&o, "subject01.osim"))
             .map_err(|e| e.to_string())
     };
-    let e = with(r#"<ExpressionBasedCoordinateForce name="ebcf"><coordinate>knee_angle_l</coordinate><expression>-q</expression></ExpressionBasedCoordinateForce>"#).unwrap_err();
-    assert!(
-        e.contains("ExpressionBasedCoordinateForce") && e.contains("ebcf"),
-        "{e}"
-    );
+    let e = with(r#"<BushingForce name="bush"><socket_frame1>/bodyset/pelvis</socket_frame1></BushingForce>"#).unwrap_err();
+    assert!(e.contains("BushingForce") && e.contains("bush"), "{e}");
     let e = with(r#"<CoordinateLimitForce name="lim"><coordinate>knee_angle_l</coordinate><upper_stiffness>0</upper_stiffness></CoordinateLimitForce>"#).unwrap_err();
     assert!(e.contains("lim") && e.contains("upper_stiffness"), "{e}");
     let e = with(r#"<SpringGeneralizedForce name="spr"><coordinate>knee_angle_l</coordinate><stiffness>x</stiffness></SpringGeneralizedForce>"#).unwrap_err();

@@ -23,6 +23,7 @@
 
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, M3, V3};
 use crate::biomech::kinematics::{BodyState, JointMotion, KinematicsError, Skeleton, SkeletonBody};
+use crate::formats::expression::{Expression, ExpressionError};
 use crate::formats::external_loads::{ExternalForce, ExternalLoads};
 use crate::formats::file_error::FileError;
 use crate::formats::function::Function;
@@ -74,13 +75,18 @@ pub enum CoordinateForceLaw {
         /// `c`, N·m·s/rad or N·s/m.
         viscosity: f64,
     },
+    /// OpenSim's `ExpressionBasedCoordinateForce`: `Q = f(q, q̇)`, a Lepton
+    /// expression in SI units (`q` rad or m, `qdot` rad/s or m/s, `Q` N·m
+    /// or N; no degrees), evaluated as OpenSim evaluates it.
+    Expression(Expression),
 }
 
 /// The model's `[[coordinate_force]]`s on `skeleton`: each one's
 /// coordinate (index into the skeleton's coordinates) and law.
 ///
 /// # Errors
-/// A coordinate the skeleton does not have, naming the force.
+/// A coordinate the skeleton does not have, naming the force; an
+/// expression that does not parse (which the model check refuses first).
 pub fn coordinate_forces(
     model: &ModelFile,
     skeleton: &Skeleton,
@@ -97,7 +103,13 @@ pub fn coordinate_forces(
                     coordinate: name.clone(),
                 }
             })?;
-            Ok((i, CoordinateForceLaw::new(c, motion[i])))
+            let law = CoordinateForceLaw::new(c, motion[i]).map_err(|e| {
+                KinematicsError::BadExpression {
+                    force: c.name.get_ref().clone(),
+                    message: e.to_string(),
+                }
+            })?;
+            Ok((i, law))
         })
         .collect()
 }
@@ -111,10 +123,14 @@ fn quintic_step(x: f64, x0: f64, x1: f64) -> f64 {
 impl CoordinateForceLaw {
     /// The law of `spec` on a coordinate of `motion` type: a limit force's
     /// properties are in degrees on a rotational coordinate (converted
-    /// here, as OpenSim does), as given on any other.
-    pub fn new(spec: &CoordinateForceSpec, motion: MotionType) -> Self {
+    /// here, as OpenSim does), as given on any other; an expression is in
+    /// SI units on any coordinate.
+    ///
+    /// # Errors
+    /// An expression that does not parse.
+    pub fn new(spec: &CoordinateForceSpec, motion: MotionType) -> Result<Self, ExpressionError> {
         let v: Vec<f64> = spec.values().into_iter().map(|(_, x)| x).collect();
-        match spec.kind.get_ref() {
+        Ok(match spec.kind.get_ref() {
             CoordinateForceKind::Limit => {
                 let w = if motion == MotionType::Rotational {
                     std::f64::consts::PI / 180.0
@@ -135,13 +151,16 @@ impl CoordinateForceLaw {
                 rest: v[1],
                 viscosity: v[2],
             },
-        }
+            CoordinateForceKind::Expression => {
+                CoordinateForceLaw::Expression(spec.parsed_expression()?)
+            }
+        })
     }
 
     /// `Q(q, q̇)`, N·m or N.
     pub fn value(&self, q: f64, qd: f64) -> f64 {
-        match *self {
-            CoordinateForceLaw::Limit {
+        match self {
+            &CoordinateForceLaw::Limit {
                 upper,
                 upper_stiffness,
                 lower,
@@ -154,11 +173,12 @@ impl CoordinateForceLaw {
                 -ku * (q - upper) + kl * (lower - q)
                     - damping * (ku / upper_stiffness + kl / lower_stiffness) * qd
             }
-            CoordinateForceLaw::Spring {
+            &CoordinateForceLaw::Spring {
                 stiffness,
                 rest,
                 viscosity,
             } => -stiffness * (q - rest) - viscosity * qd,
+            CoordinateForceLaw::Expression(e) => e.eval(q, qd),
         }
     }
 }

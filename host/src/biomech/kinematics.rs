@@ -251,6 +251,14 @@ pub enum KinematicsError {
         /// The name.
         coordinate: String,
     },
+    /// A `[[coordinate_force]]` of kind `expression` whose expression does
+    /// not parse (the model check refuses it first).
+    BadExpression {
+        /// The force.
+        force: String,
+        /// The parser's message.
+        message: String,
+    },
 }
 
 impl fmt::Display for KinematicsError {
@@ -299,6 +307,9 @@ impl fmt::Display for KinematicsError {
             }
             Self::UnknownCoordinate { user, coordinate } => {
                 write!(f, "{user} names an unknown coordinate `{coordinate}`")
+            }
+            Self::BadExpression { force, message } => {
+                write!(f, "coordinate force `{force}`: expression {message}")
             }
         }
     }

@@ -184,6 +184,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::formats::expression::{Expression, ExpressionError};
 use crate::formats::file_error::read_text;
 pub use crate::formats::file_error::FileError;
 pub use crate::formats::function::Function;
@@ -1205,6 +1206,9 @@ pub enum CoordinateForceKind {
     /// OpenSim's `SpringGeneralizedForce`: `−stiffness (q − rest_length) −
     /// viscosity q̇`.
     Spring,
+    /// OpenSim's `ExpressionBasedCoordinateForce`: `expression`, a Lepton
+    /// expression in `q` and `qdot` (see [`crate::formats::expression`]).
+    Expression,
 }
 
 /// `[[coordinate_force]]`: a passive generalized force (N·m or N) on one
@@ -1215,14 +1219,16 @@ pub enum CoordinateForceKind {
 /// defaults and its units: for `limit` on a rotational coordinate the
 /// limits and transition in degrees, stiffnesses in N·m/deg, damping in
 /// N·m/(deg/s) (m, N/m, N/(m/s) on a translational one); for `spring`
-/// rad or m, N·m/rad or N/m, N·m·s/rad or N·s/m. The fields a kind does
-/// not use must be absent.
+/// rad or m, N·m/rad or N/m, N·m·s/rad or N·s/m; for `expression` SI
+/// throughout, `q` in rad or m, `qdot` in rad/s or m/s and the value in
+/// N·m or N (OpenSim converts no degrees for that class). The fields a
+/// kind does not use must be absent.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CoordinateForceSpec {
     /// Its name.
     pub name: Spanned<String>,
-    /// `limit` or `spring`.
+    /// `limit`, `spring` or `expression`.
     pub kind: Spanned<CoordinateForceKind>,
     /// The coordinate it acts on.
     pub coordinate: Spanned<String>,
@@ -1255,6 +1261,11 @@ pub struct CoordinateForceSpec {
     /// `spring`: viscosity (default 0).
     #[serde(default)]
     pub viscosity: Option<f64>,
+    /// `expression`: `Q(q, qdot)` as OpenSim's Lepton writes it, e.g.
+    /// `-10*(q-0.5) - 0.1*qdot` (default `0.0`, OpenSim's); `q` in rad or
+    /// m, `qdot` in rad/s or m/s, the value in N·m or N.
+    #[serde(default)]
+    pub expression: Option<String>,
     /// Where it came from.
     #[serde(default)]
     pub source: Option<String>,
@@ -1264,27 +1275,36 @@ impl CoordinateForceSpec {
     /// What is wrong with it, if anything: the field and why. The fields
     /// of its kind and no other, finite; for `limit` nonzero stiffnesses
     /// (OpenSim divides its damping by them), `lower_limit <=
-    /// upper_limit`, a positive transition and a damping >= 0.
+    /// upper_limit`, a positive transition and a damping >= 0; for
+    /// `expression` an expression that parses (the parser's message).
     pub fn problem(&self) -> Option<(&'static str, String)> {
+        use CoordinateForceKind::{Expression, Limit, Spring};
         let kind = *self.kind.get_ref();
-        let limit = kind == CoordinateForceKind::Limit;
-        for (field, given, of_limit) in [
-            ("upper_stiffness", self.upper_stiffness.is_some(), true),
-            ("upper_limit", self.upper_limit.is_some(), true),
-            ("lower_stiffness", self.lower_stiffness.is_some(), true),
-            ("lower_limit", self.lower_limit.is_some(), true),
-            ("damping", self.damping.is_some(), true),
-            ("transition", self.transition.is_some(), true),
-            ("stiffness", self.stiffness.is_some(), false),
-            ("rest_length", self.rest_length.is_some(), false),
-            ("viscosity", self.viscosity.is_some(), false),
+        let limit = kind == Limit;
+        for (field, given, of) in [
+            ("upper_stiffness", self.upper_stiffness.is_some(), Limit),
+            ("upper_limit", self.upper_limit.is_some(), Limit),
+            ("lower_stiffness", self.lower_stiffness.is_some(), Limit),
+            ("lower_limit", self.lower_limit.is_some(), Limit),
+            ("damping", self.damping.is_some(), Limit),
+            ("transition", self.transition.is_some(), Limit),
+            ("stiffness", self.stiffness.is_some(), Spring),
+            ("rest_length", self.rest_length.is_some(), Spring),
+            ("viscosity", self.viscosity.is_some(), Spring),
+            ("expression", self.expression.is_some(), Expression),
         ] {
-            if given && of_limit != limit {
+            if given && of != kind {
                 return Some((
                     field,
                     format!("`{field}` is not a field of a {kind:?} coordinate force"),
                 ));
             }
+        }
+        if kind == Expression {
+            return self
+                .parsed_expression()
+                .err()
+                .map(|e| ("expression", format!("`{}`: {e}", self.expression_text())));
         }
         let v = self.values();
         if let Some((field, x)) = v.iter().find(|(_, x)| !x.is_finite()) {
@@ -1315,10 +1335,10 @@ impl CoordinateForceSpec {
         Some((field, message.to_string()))
     }
 
-    /// The fields of its kind, in order, each with OpenSim's default when
-    /// absent: `limit` `[upper_stiffness, upper_limit, lower_stiffness,
-    /// lower_limit, damping, transition]`, `spring` `[stiffness,
-    /// rest_length, viscosity]`.
+    /// The numeric fields of its kind, in order, each with OpenSim's
+    /// default when absent: `limit` `[upper_stiffness, upper_limit,
+    /// lower_stiffness, lower_limit, damping, transition]`, `spring`
+    /// `[stiffness, rest_length, viscosity]`, `expression` none.
     pub fn values(&self) -> Vec<(&'static str, f64)> {
         let v = |x: Option<f64>, d: f64| x.unwrap_or(d);
         match self.kind.get_ref() {
@@ -1335,7 +1355,21 @@ impl CoordinateForceSpec {
                 ("rest_length", v(self.rest_length, 0.0)),
                 ("viscosity", v(self.viscosity, 0.0)),
             ],
+            CoordinateForceKind::Expression => Vec::new(),
         }
+    }
+
+    /// `expression`'s text, OpenSim's default `0.0` when absent.
+    pub fn expression_text(&self) -> &str {
+        self.expression.as_deref().unwrap_or("0.0")
+    }
+
+    /// [`CoordinateForceSpec::expression_text`] parsed.
+    ///
+    /// # Errors
+    /// The parser's, when it does not parse.
+    pub fn parsed_expression(&self) -> Result<Expression, ExpressionError> {
+        Expression::parse(self.expression_text())
     }
 }
 

@@ -24,7 +24,11 @@
 //! bounds. `CoordinateActuator`, `TorqueActuator` and `PointActuator`
 //! ([`OsimActuator`], optimal force and control bounds, default ±∞) become
 //! `[[actuator]]` tables; an actuator file as OpenSim's `force_set_files`
-//! is read by [`read_actuator_file`] and added by [`actuator_specs`]. A
+//! is read by [`read_actuator_file`] and added by [`actuator_specs`].
+//! `CoordinateLimitForce`, `SpringGeneralizedForce` and
+//! `ExpressionBasedCoordinateForce` (its Lepton `expression` in `q` and
+//! `qdot`, SI units, [`crate::formats::expression`]) become
+//! `[[coordinate_force]]` tables, generalized forces known at each frame. A
 //! force with `appliesForce` false, of any class, is listed in
 //! [`OsimModel::ignored`].
 //!
@@ -491,7 +495,11 @@ fn read_actuator(r: &Reader, f: Node) -> Result<OsimActuator, FileError> {
 }
 
 /// The passive generalized-force classes read from a `ForceSet`.
-const COORDINATE_FORCES: [&str; 2] = ["CoordinateLimitForce", "SpringGeneralizedForce"];
+const COORDINATE_FORCES: [&str; 3] = [
+    "CoordinateLimitForce",
+    "SpringGeneralizedForce",
+    "ExpressionBasedCoordinateForce",
+];
 
 /// A force of class [`COORDINATE_FORCES`] from its element `f`, with
 /// OpenSim's properties (and defaults) as a `[[coordinate_force]]`.
@@ -507,31 +515,37 @@ fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, Fil
             Some(_) => r.scalar_or(f, tag, 0.0).map(Some),
         }
     };
-    let limit = f.tag_name().name() == "CoordinateLimitForce";
-    let lim = |tag: &str, of_limit: bool| -> Result<Option<f64>, FileError> {
-        if of_limit == limit {
+    let kind = match f.tag_name().name() {
+        "CoordinateLimitForce" => CoordinateForceKind::Limit,
+        "SpringGeneralizedForce" => CoordinateForceKind::Spring,
+        _ => CoordinateForceKind::Expression,
+    };
+    let of = |tag: &str, of: CoordinateForceKind| -> Result<Option<f64>, FileError> {
+        if of == kind {
             value(tag)
         } else {
             Ok(None)
         }
     };
+    use CoordinateForceKind::{Limit, Spring};
+    // OpenSim's default expression is `0.0` (kept as absent)
+    let expression = r.child(f, "expression");
     let spec = CoordinateForceSpec {
         name: sp(r.name(f)?),
-        kind: sp(if limit {
-            CoordinateForceKind::Limit
-        } else {
-            CoordinateForceKind::Spring
-        }),
+        kind: sp(kind),
         coordinate: sp(coordinate),
-        upper_stiffness: lim("upper_stiffness", true)?,
-        upper_limit: lim("upper_limit", true)?,
-        lower_stiffness: lim("lower_stiffness", true)?,
-        lower_limit: lim("lower_limit", true)?,
-        damping: lim("damping", true)?,
-        transition: lim("transition", true)?,
-        stiffness: lim("stiffness", false)?,
-        rest_length: lim("rest_length", false)?,
-        viscosity: lim("viscosity", false)?,
+        upper_stiffness: of("upper_stiffness", Limit)?,
+        upper_limit: of("upper_limit", Limit)?,
+        lower_stiffness: of("lower_stiffness", Limit)?,
+        lower_limit: of("lower_limit", Limit)?,
+        damping: of("damping", Limit)?,
+        transition: of("transition", Limit)?,
+        stiffness: of("stiffness", Spring)?,
+        rest_length: of("rest_length", Spring)?,
+        viscosity: of("viscosity", Spring)?,
+        expression: expression
+            .filter(|_| kind == CoordinateForceKind::Expression)
+            .map(|e| Reader::text(e).to_string()),
         source: Some(format!(
             "OpenSim model {}, line {}: {what}",
             r.file,
@@ -539,7 +553,9 @@ fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, Fil
         )),
     };
     if let Some((field, message)) = spec.problem() {
-        return Err(r.err(f, format!("{what}/{field}"), message));
+        // an expression's error at its own element's line
+        let at = expression.filter(|_| field == "expression").unwrap_or(f);
+        return Err(r.err(at, format!("{what}/{field}"), message));
     }
     Ok(spec)
 }
