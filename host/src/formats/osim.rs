@@ -504,6 +504,7 @@ const COORDINATE_FORCES: [&str; 3] = [
 /// A force of class [`COORDINATE_FORCES`] from its element `f`, with
 /// OpenSim's properties (and defaults) as a `[[coordinate_force]]`.
 fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, FileError> {
+    use CoordinateForceKind::{Expression, Limit, Spring};
     let what = Reader::what(f);
     let coordinate = match r.child(f, "coordinate").map(Reader::text) {
         Some(t) if !t.is_empty() => t.to_string(),
@@ -516,20 +517,20 @@ fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, Fil
         }
     };
     let kind = match f.tag_name().name() {
-        "CoordinateLimitForce" => CoordinateForceKind::Limit,
-        "SpringGeneralizedForce" => CoordinateForceKind::Spring,
-        _ => CoordinateForceKind::Expression,
+        "CoordinateLimitForce" => Limit,
+        "SpringGeneralizedForce" => Spring,
+        _ => Expression,
     };
-    let of = |tag: &str, of: CoordinateForceKind| -> Result<Option<f64>, FileError> {
-        if of == kind {
+    // a numeric property of the class `of`, read only for that class
+    let of = |tag: &str, class: CoordinateForceKind| -> Result<Option<f64>, FileError> {
+        if class == kind {
             value(tag)
         } else {
             Ok(None)
         }
     };
-    use CoordinateForceKind::{Limit, Spring};
     // OpenSim's default expression is `0.0` (kept as absent)
-    let expression = r.child(f, "expression");
+    let expression = r.child(f, "expression").filter(|_| kind == Expression);
     let spec = CoordinateForceSpec {
         name: sp(r.name(f)?),
         kind: sp(kind),
@@ -543,9 +544,7 @@ fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, Fil
         stiffness: of("stiffness", Spring)?,
         rest_length: of("rest_length", Spring)?,
         viscosity: of("viscosity", Spring)?,
-        expression: expression
-            .filter(|_| kind == CoordinateForceKind::Expression)
-            .map(|e| Reader::text(e).to_string()),
+        expression: expression.map(|e| Reader::text(e).to_string()),
         source: Some(format!(
             "OpenSim model {}, line {}: {what}",
             r.file,
