@@ -39,6 +39,9 @@
 //!   integral constant powers are repeated multiplications. All of that
 //!   is reproduced, so values agree with OpenSim's to the last bit or
 //!   nearly (the elementary functions are the platform's, as OpenSim's).
+//! - **Size**: at most [`MAX_NODES`] nodes (a subexpression counted at each
+//!   use), so that no text can exhaust the stack or the memory; Lepton
+//!   sets no limit.
 
 use std::fmt;
 
@@ -269,6 +272,9 @@ pub enum Expected {
     Variable(String),
     /// `name = expression` after a `;`.
     Subexpression,
+    /// At most [`MAX_NODES`] operations and operands, subexpressions
+    /// counted where they are used (and as deeply nested).
+    Smaller,
 }
 
 /// A parse error: where (a byte offset into the text as given) and what
@@ -313,6 +319,10 @@ impl fmt::Display for ExpressionError {
                 "expected the variable `q` or `qdot` (all an ExpressionBasedCoordinateForce binds), found `{x}`"
             ),
             Expected::Subexpression => write!(f, "expected `name = expression` after `;`"),
+            Expected::Smaller => write!(
+                f,
+                "expected at most {MAX_NODES} operations and operands (subexpressions counted where used)"
+            ),
         }
     }
 }
@@ -346,6 +356,12 @@ fn is_space(b: u8) -> bool {
 }
 
 const OPERATORS: &[u8] = b"+-*/^";
+
+/// The most nodes an expression's tree may have (a subexpression counted
+/// at each use), which bounds its depth too: evaluating and simplifying
+/// recurse over the tree (Lepton sets no limit; its expressions are a few
+/// dozen nodes).
+pub const MAX_NODES: usize = 2000;
 
 /// The text being parsed: the bytes without whitespace and, for each, its
 /// offset in the text as given.
@@ -499,7 +515,11 @@ struct Parser<'t> {
     pos: usize,
     /// Where the tokens end, for errors at the end.
     end: usize,
-    subexpressions: &'t [(Vec<u8>, Node)],
+    /// The definitions so far: name, tree and its number of nodes.
+    subexpressions: &'t [(Vec<u8>, Node, usize)],
+    /// Nodes made so far, and the nesting of [`Parser::parse`].
+    nodes: usize,
+    depth: usize,
 }
 
 impl Parser<'_> {
@@ -511,18 +531,36 @@ impl Parser<'_> {
         self.peek().map_or(self.end, |t| t.start)
     }
 
+    /// `k` more nodes, made at `at`, within [`MAX_NODES`].
+    fn count(&mut self, k: usize, at: usize) -> Result<(), ExpressionError> {
+        self.nodes += k;
+        if self.nodes > MAX_NODES {
+            return Err(self.text.err(at, Expected::Smaller));
+        }
+        Ok(())
+    }
+
     /// An operand and the binary operators after it that bind at least as
     /// tightly as `min`.
     fn parse(&mut self, min: u8) -> Result<Node, ExpressionError> {
         let Some(token) = self.peek() else {
             return Err(self.text.err(self.end, Expected::Operand(None)));
         };
+        self.depth += 1;
+        if self.depth > MAX_NODES {
+            return Err(self.text.err(token.start, Expected::Smaller));
+        }
         self.pos += 1;
+        // the operand's own node (a subexpression counts its size)
+        self.count(1, token.start)?;
         let mut result = match token.kind {
             Kind::Number => Node::Constant(number(&self.text.bytes[token.start..token.end])),
             Kind::Name => {
                 let name = &self.text.bytes[token.start..token.end];
-                if let Some((_, n)) = self.subexpressions.iter().rev().find(|(k, _)| k == name) {
+                if let Some((_, n, size)) =
+                    self.subexpressions.iter().rev().find(|(k, _, _)| k == name)
+                {
+                    self.count(size - 1, token.start)?;
                     n.clone()
                 } else {
                     match name {
@@ -577,10 +615,13 @@ impl Parser<'_> {
             if p < min {
                 break;
             }
+            let at = self.at();
             self.pos += 1;
+            self.count(1, at)?;
             let rhs = self.parse(if left { p + 1 } else { p })?;
             result = Node::Binary(operator(op), Box::new(result), Box::new(rhs));
         }
+        self.depth -= 1;
         Ok(result)
     }
 
@@ -596,11 +637,11 @@ impl Parser<'_> {
         }
     }
 
-    /// The whole token list as one expression.
-    fn all(mut self) -> Result<Node, ExpressionError> {
+    /// The whole token list as one expression, and its number of nodes.
+    fn all(mut self) -> Result<(Node, usize), ExpressionError> {
         let node = self.parse(0)?;
         match self.peek() {
-            None => Ok(node),
+            None => Ok((node, self.nodes)),
             Some(t) => Err(self
                 .text
                 .err(t.start, Expected::OperatorOrEnd(self.text.str(t)))),
@@ -630,7 +671,7 @@ impl Expression {
         }
         // the subexpressions, split off from the last `;` back
         let mut primary = t.bytes.len();
-        let mut defs: Vec<(Vec<u8>, Node)> = Vec::new();
+        let mut defs: Vec<(Vec<u8>, Node, usize)> = Vec::new();
         while let Some(k) = t.bytes[..primary].iter().rposition(|&b| b == b';') {
             let (from, to) = (k + 1, primary);
             primary = k;
@@ -650,9 +691,11 @@ impl Expression {
                 pos: 0,
                 end: to,
                 subexpressions: &defs,
+                nodes: 0,
+                depth: 0,
             }
             .all()?;
-            defs.push((name, node));
+            defs.push((name, node.0, node.1));
         }
         let tree = Parser {
             text: &t,
@@ -660,8 +703,11 @@ impl Expression {
             pos: 0,
             end: primary,
             subexpressions: &defs,
+            nodes: 0,
+            depth: 0,
         }
-        .all()?;
+        .all()?
+        .0;
         let program = optimize(&tree);
         Ok(Expression { tree, program })
     }
@@ -1268,6 +1314,26 @@ mod tests {
         // without its blank, `q (1)` is a call of a function `q`
         e("q (1)", 0, Expected::Function("q".into()));
         e("q*2 (1)", 4, Expected::OperatorOrEnd("(".into()));
+        // trees beyond MAX_NODES, nested, long or grown by subexpressions
+        let deep = format!("{}q{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert_eq!(err(&deep).expected, Expected::Smaller);
+        assert_eq!(err(&"-".repeat(100_000)).expected, Expected::Smaller);
+        assert_eq!(
+            err(&format!("{}q", "q+".repeat(1000))).expected,
+            Expected::Smaller
+        );
+        assert_eq!(v(&format!("{}q", "q+".repeat(999)), 1.0, 0.0), 1000.0);
+        // as deep as allowed, without exhausting a test thread's stack
+        assert_eq!(v(&format!("{}q", "-".repeat(1998)), 1.5, 0.0), 1.5);
+        assert_eq!(v(&format!("{}q", "1^".repeat(999)), 1.5, 0.0), 1.0);
+        assert_eq!(v(&format!("{}q", "q^".repeat(999)), 1.0, 0.0), 1.0);
+        let doubling: String = (0..12)
+            .map(|i| format!("; a{i} = a{}*a{}", i + 1, i + 1))
+            .collect();
+        assert_eq!(
+            err(&format!("a0{doubling}; a12 = q")).expected,
+            Expected::Smaller
+        );
         let msg = err("-10 * theta").to_string();
         assert!(
             msg.contains("byte 6") && msg.contains("theta") && msg.contains("qdot"),
