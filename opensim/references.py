@@ -87,6 +87,7 @@ EXTRA = [
     "ref_millard_equilibrium",
     "ref_so_gait",
     "ref_so_thoracoscapular",
+    "ref_passive_forces",
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding

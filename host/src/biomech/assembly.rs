@@ -33,8 +33,9 @@
 
 use std::fmt;
 
+use crate::biomech::bushing::{BushingError, Bushings};
 use crate::biomech::degroote;
-use crate::biomech::dynamics::{coordinate_forces, AppliedLoads, CoordinateForceLaw};
+use crate::biomech::dynamics::{coordinate_forces, AppliedLoads, BodyLoad, CoordinateForceLaw};
 use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
@@ -47,6 +48,7 @@ use crate::biomech::millard::{self, MillardCurves, MillardError};
 use crate::biomech::path::{
     bundle_path, Obstacle, PathError, PathPoint, RigidMotion, Surface, WrapSide,
 };
+use crate::biomech::path_force::{PathForceError, PathForces};
 use crate::biomech::path_wrap::{wrapped_path, PathWrap, Shape, WrapObject};
 use crate::formats::function::Function;
 use crate::formats::model::Quadrant;
@@ -82,6 +84,10 @@ pub enum AssemblyError {
         /// Why.
         error: MillardError,
     },
+    /// A ligament's or point spring's path could not be built.
+    PathForce(PathForceError),
+    /// A bushing is at a singular rotation.
+    Bushing(BushingError),
     /// The model has parts the equations of motion do not represent yet.
     Unsupported {
         /// What, and why.
@@ -93,6 +99,8 @@ impl fmt::Display for AssemblyError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             AssemblyError::Kinematics(e) => write!(f, "kinematics: {e}"),
+            AssemblyError::PathForce(e) => write!(f, "path force {e}"),
+            AssemblyError::Bushing(e) => write!(f, "{e}"),
             AssemblyError::Path { bundle, error } => {
                 write!(f, "bundle `{bundle}`: path: {error:?}")
             }
@@ -184,9 +192,161 @@ fn millard_factors(
     ))
 }
 
+/// A path's geometry: its points, its OpenSim-style wraps (over
+/// `wrap_objects`) or its obstacle wraps (`(segment, index into
+/// obstacles)`).
+pub(crate) struct PathGeometry<'a> {
+    pub(crate) points: &'a [PointSpec],
+    pub(crate) path_wraps: &'a [PathWrap],
+    pub(crate) wraps: &'a [(usize, usize)],
+    pub(crate) wrap_objects: &'a [WrapObjectSpec],
+    pub(crate) obstacles: &'a [ObstacleSpec],
+}
+
+impl PathGeometry<'_> {
+    /// The path at one instant (ground frame): the bodies' `states`,
+    /// coordinates `q` and rates `qd`.
+    ///
+    /// # Errors
+    /// As [`crate::biomech::path::bundle_path`].
+    pub(crate) fn path(
+        &self,
+        states: &[BodyState],
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<crate::biomech::path::BundlePath, PathError> {
+        let (points_spec, path_wraps, wraps) = (self.points, self.path_wraps, self.wraps);
+        let (wrap_objects, obstacles) = (self.wrap_objects, self.obstacles);
+        let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
+        let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
+        // the points in the path now, and each one's index among all
+        let mut points = Vec::with_capacity(points_spec.len());
+        let mut placed = Vec::with_capacity(points_spec.len());
+        for (k, p) in points_spec.iter().enumerate() {
+            if let Some(x) = p.place(states, q, qd) {
+                points.push(x);
+                placed.push(k);
+            }
+        }
+        if !path_wraps.is_empty() {
+            // pose only this bundle's objects; wrap j uses object j
+            let objects: Vec<WrapObject> = path_wraps
+                .iter()
+                .map(|w| {
+                    let o = &wrap_objects[w.object];
+                    let s = state(o.body);
+                    let origin = s.to_ground(o.translation);
+                    WrapObject {
+                        body: id(o.body),
+                        origin,
+                        rotation: mat_mul(&s.rotation, &o.rotation),
+                        shape: o.shape,
+                        quadrant: o.quadrant,
+                        motion: RigidMotion {
+                            linear: s.velocity_of(origin),
+                            angular: s.omega,
+                        },
+                    }
+                })
+                .collect();
+            // a wrap's range over the points in the path, as OpenSim's
+            // GeometryPath::applyWrapObjects takes it: from the first point
+            // in the path at or after `first` to the last at or before
+            // `last`; a wrap with one point there has no segment to wrap,
+            // and one with none ends the wrapping (OpenSim returns there,
+            // skipping the wraps after it too)
+            let mut wraps: Vec<PathWrap> = Vec::with_capacity(path_wraps.len());
+            for (j, w) in path_wraps.iter().enumerate() {
+                let first = placed.iter().position(|&k| k >= w.first && k <= w.last);
+                let last = placed.iter().rposition(|&k| k <= w.last && k >= w.first);
+                let (Some(first), Some(last)) = (first, last) else {
+                    break;
+                };
+                if first < last {
+                    wraps.push(PathWrap {
+                        object: j,
+                        first,
+                        last,
+                        method: w.method,
+                    });
+                }
+            }
+            return wrapped_path(&points, &objects, &wraps);
+        }
+        let posed: Vec<Obstacle> = wraps
+            .iter()
+            .map(|&(segment, oi)| {
+                let o = &obstacles[oi];
+                let s = state(o.body);
+                let centre = s.to_ground(o.centre);
+                let surface = match o.kind {
+                    ObstacleKind::Sphere => Surface::Sphere {
+                        body: id(o.body),
+                        centre,
+                        radius: o.radius,
+                    },
+                    ObstacleKind::Cylinder => Surface::Cylinder {
+                        body: id(o.body),
+                        centre,
+                        axis: s.direction_to_ground(o.axis),
+                        radius: o.radius,
+                        side: o.side.map_or(WrapSide::Positive, |v| {
+                            WrapSide::Toward(s.direction_to_ground(v))
+                        }),
+                    },
+                };
+                Obstacle {
+                    segment,
+                    surface,
+                    motion: RigidMotion {
+                        linear: s.velocity_of(centre),
+                        angular: s.omega,
+                    },
+                }
+            })
+            .collect();
+        bundle_path(&points, &posed)
+    }
+
+    /// Per unit tension along `path` (this geometry's, at `states`, `q`,
+    /// `qd`), the generalized force each moving point's motion on its body
+    /// puts on its coordinate, `d·R f'(q)` (OpenSim's `getdPointdQ`): `(coordinate, value)`.
+    pub(crate) fn moving_point_terms(
+        &self,
+        path: &crate::biomech::path::BundlePath,
+        states: &[BodyState],
+        q: &[f64],
+        qd: &[f64],
+    ) -> Vec<(usize, f64)> {
+        let mut terms = Vec::new();
+        for p in self.points {
+            let PointSpec::Moving {
+                body: Some(b),
+                coordinate,
+                functions,
+                ..
+            } = p
+            else {
+                continue;
+            };
+            let Some(x) = p.place(states, q, qd) else {
+                continue;
+            };
+            let d: [f64; 3] = path
+                .forces
+                .iter()
+                .filter(|f| f.body == b + 1 && f.point == x.position)
+                .fold([0.0; 3], |acc, f| add(acc, f.direction));
+            let df = [0, 1, 2].map(|k| functions[k].eval(q[*coordinate])[1]);
+            terms.push((*coordinate, dot(d, states[*b].direction_to_ground(df))));
+        }
+        terms
+    }
+}
+
 /// A path point: on a body (skeleton index, `None` the ground), fixed,
 /// conditional or moving (see [`crate::formats::model::PathPointSpec`]).
-enum PointSpec {
+pub(crate) enum PointSpec {
     /// Fixed at `local` (body frame, m).
     Fixed {
         body: Option<usize>,
@@ -261,7 +421,7 @@ impl PointSpec {
 }
 
 /// A `[[wrap_object]]` in its body's frame.
-struct WrapObjectSpec {
+pub(crate) struct WrapObjectSpec {
     body: Option<usize>,
     translation: [f64; 3],
     /// Object-to-body rotation.
@@ -430,7 +590,7 @@ struct GlenoidFrameSpec {
 /// downward axis, the humerus' long axis (or `None`).
 type ElevationRef = (Option<usize>, [f64; 3], Option<[f64; 3]>);
 
-struct ObstacleSpec {
+pub(crate) struct ObstacleSpec {
     kind: ObstacleKind,
     body: Option<usize>,
     centre: [f64; 3],
@@ -450,6 +610,21 @@ struct Equations<'s> {
 }
 
 impl Equations<'_> {
+    /// Moves known loads on the bodies to the right-hand side: each force
+    /// at its point and its free torque, about the body's centre of mass.
+    fn subtract_loads(&mut self, loads: &[BodyLoad]) {
+        for l in loads {
+            let mo = add(
+                cross(sub(l.point, self.states[l.body].com), l.force),
+                l.torque,
+            );
+            for k in 0..3 {
+                self.b[6 * l.body + k] -= l.force[k];
+                self.b[6 * l.body + 3 + k] -= mo[k];
+            }
+        }
+    }
+
     /// Adds force `f` at ground point `p` on body `i` to column `col`.
     fn add_force(&mut self, i: usize, col: usize, p: [f64; 3], f: [f64; 3]) {
         let n = self.n;
@@ -542,6 +717,10 @@ pub struct Assembler {
     /// The model's passive generalized forces (`[[coordinate_force]]`):
     /// each one's generalized-force row and law, on the right-hand side.
     coordinate_forces: Vec<(usize, usize, CoordinateForceLaw)>,
+    /// The model's ligaments and point springs, on the right-hand side.
+    path_forces: PathForces,
+    /// The model's bushings, on the right-hand side.
+    bushings: Bushings,
     /// Reaction layout: first component of each joint, then the couplers'
     /// forces, the point and weld constraints' forces, then the contact
     /// forces; and the total.
@@ -578,7 +757,7 @@ fn perpendiculars(a: [f64; 3]) -> [[f64; 3]; 2] {
 }
 
 /// Names to indices, for the bundles' references.
-type Index = std::collections::BTreeMap<String, usize>;
+pub(crate) type Index = std::collections::BTreeMap<String, usize>;
 
 /// `spec` of every item, and the items' indices by name.
 fn specs<I, T>(
@@ -617,7 +796,7 @@ fn obstacle_specs(
 }
 
 /// The model's OpenSim wrap objects, and their indices by name.
-fn wrap_object_specs(
+pub(crate) fn wrap_object_specs(
     model: &ModelFile,
     skeleton: &Skeleton,
 ) -> Result<(Vec<WrapObjectSpec>, Index), KinematicsError> {
@@ -723,7 +902,7 @@ fn bundle_specs(
 }
 
 /// A path point of the model file on the skeleton.
-fn point_spec(
+pub(crate) fn point_spec(
     p: &PathPointSpec,
     skeleton: &Skeleton,
     user: impl Fn() -> String,
@@ -1086,6 +1265,9 @@ impl Assembler {
         let mut actuated = actuated_coordinates(model, &skeleton)?;
         let passive = coordinate_forces(model, &skeleton)?;
         actuated.extend(passive.iter().map(|(c, _)| *c));
+        let path_forces = PathForces::new(model, &skeleton)?;
+        let bushings = Bushings::new(model, &skeleton)?;
+        actuated.extend(path_forces.moving_coordinates());
         let general = general_joints(&skeleton, &bundles, &actuated);
         let rows = generalized_rows(&skeleton, &general);
         let coordinate_forces = passive
@@ -1127,6 +1309,8 @@ impl Assembler {
             constraint_start,
             loads: None,
             coordinate_forces,
+            path_forces,
+            bushings,
             reaction_start,
             contact_start,
             reactions,
@@ -1411,98 +1595,18 @@ impl Assembler {
         qd: &[f64],
         b: usize,
     ) -> Result<crate::biomech::path::BundlePath, PathError> {
-        let spec = &self.bundles[b];
-        let id = |body: Option<usize>| body.map_or(0, |i| i + 1);
-        let state = |body: Option<usize>| body.map_or(BodyState::GROUND, |i| states[i]);
-        // the points in the path now, and each one's index among all
-        let mut points = Vec::with_capacity(spec.points.len());
-        let mut placed = Vec::with_capacity(spec.points.len());
-        for (k, p) in spec.points.iter().enumerate() {
-            if let Some(x) = p.place(states, q, qd) {
-                points.push(x);
-                placed.push(k);
-            }
+        self.geometry(&self.bundles[b]).path(states, q, qd)
+    }
+
+    /// A bundle's path geometry on this model's wrap objects and obstacles.
+    fn geometry<'a>(&'a self, spec: &'a BundleSpec) -> PathGeometry<'a> {
+        PathGeometry {
+            points: &spec.points,
+            path_wraps: &spec.path_wraps,
+            wraps: &spec.wraps,
+            wrap_objects: &self.wrap_objects,
+            obstacles: &self.obstacles,
         }
-        if !spec.path_wraps.is_empty() {
-            // pose only this bundle's objects; wrap j uses object j
-            let objects: Vec<WrapObject> = spec
-                .path_wraps
-                .iter()
-                .map(|w| {
-                    let o = &self.wrap_objects[w.object];
-                    let s = state(o.body);
-                    let origin = s.to_ground(o.translation);
-                    WrapObject {
-                        body: id(o.body),
-                        origin,
-                        rotation: mat_mul(&s.rotation, &o.rotation),
-                        shape: o.shape,
-                        quadrant: o.quadrant,
-                        motion: RigidMotion {
-                            linear: s.velocity_of(origin),
-                            angular: s.omega,
-                        },
-                    }
-                })
-                .collect();
-            // a wrap's range over the points in the path, as OpenSim's
-            // GeometryPath::applyWrapObjects takes it: from the first point
-            // in the path at or after `first` to the last at or before
-            // `last`; a wrap with one point there has no segment to wrap,
-            // and one with none ends the wrapping (OpenSim returns there,
-            // skipping the wraps after it too)
-            let mut wraps: Vec<PathWrap> = Vec::with_capacity(spec.path_wraps.len());
-            for (j, w) in spec.path_wraps.iter().enumerate() {
-                let first = placed.iter().position(|&k| k >= w.first && k <= w.last);
-                let last = placed.iter().rposition(|&k| k <= w.last && k >= w.first);
-                let (Some(first), Some(last)) = (first, last) else {
-                    break;
-                };
-                if first < last {
-                    wraps.push(PathWrap {
-                        object: j,
-                        first,
-                        last,
-                        method: w.method,
-                    });
-                }
-            }
-            return wrapped_path(&points, &objects, &wraps);
-        }
-        let obstacles: Vec<Obstacle> = spec
-            .wraps
-            .iter()
-            .map(|&(segment, oi)| {
-                let o = &self.obstacles[oi];
-                let s = state(o.body);
-                let centre = s.to_ground(o.centre);
-                let surface = match o.kind {
-                    ObstacleKind::Sphere => Surface::Sphere {
-                        body: id(o.body),
-                        centre,
-                        radius: o.radius,
-                    },
-                    ObstacleKind::Cylinder => Surface::Cylinder {
-                        body: id(o.body),
-                        centre,
-                        axis: s.direction_to_ground(o.axis),
-                        radius: o.radius,
-                        side: o.side.map_or(WrapSide::Positive, |v| {
-                            WrapSide::Toward(s.direction_to_ground(v))
-                        }),
-                    },
-                };
-                Obstacle {
-                    segment,
-                    surface,
-                    motion: RigidMotion {
-                        linear: s.velocity_of(centre),
-                        angular: s.omega,
-                    },
-                }
-            })
-            .collect();
-        bundle_path(&points, &obstacles)
     }
 
     /// Assembles the equations at coordinates `q` (rad), rates `qd` and
@@ -1551,6 +1655,24 @@ impl Assembler {
         let m0 = 6 * self.skeleton.n_bodies();
         for (row, c, law) in &self.coordinate_forces {
             eq.b[m0 + row] += law.value(q[*c], qd[*c]);
+        }
+        // ligaments, point springs and bushings: known loads, as the
+        // external ones
+        if !self.path_forces.is_empty() {
+            let applied = self
+                .path_forces
+                .at(&states, q, qd)
+                .map_err(AssemblyError::PathForce)?;
+            eq.subtract_loads(&applied.loads);
+            for &(c, value) in &applied.generalized {
+                if let Some(r) = self.row_of(c) {
+                    eq.b[m0 + r] += value;
+                }
+            }
+        }
+        if !self.bushings.is_empty() {
+            let (loads, _) = self.bushings.at(&states).map_err(AssemblyError::Bushing)?;
+            eq.subtract_loads(&loads);
         }
         if let Some(loads) = &self.loads {
             // applied: m (a − g) − F = reactions + muscles, likewise the
@@ -1905,31 +2027,11 @@ impl Assembler {
             // T d·R f'(q) on its coordinate (OpenSim's getdPointdQ), in the
             // coordinate's row (a locked coordinate has none: its lock
             // takes it)
-            for p in &spec.points {
-                let PointSpec::Moving {
-                    body: Some(b),
-                    coordinate,
-                    functions,
-                    ..
-                } = p
-                else {
-                    continue;
-                };
-                let Some(r) = self.row_of(*coordinate) else {
-                    continue;
-                };
-                let Some(x) = p.place(states, q, qd) else {
-                    continue;
-                };
-                let d: [f64; 3] = path
-                    .forces
-                    .iter()
-                    .filter(|f| f.body == b + 1 && f.point == x.position)
-                    .fold([0.0; 3], |acc, f| add(acc, f.direction));
-                let df = [0, 1, 2].map(|k| functions[k].eval(q[*coordinate])[1]);
-                let g = dot(d, states[*b].direction_to_ground(df));
-                eq.a[(m0 + r) * n + col] -= hf.active * g;
-                eq.b[m0 + r] += hf.passive * g;
+            for (c, g) in self.geometry(spec).moving_point_terms(&path, states, q, qd) {
+                if let Some(r) = self.row_of(c) {
+                    eq.a[(m0 + r) * n + col] -= hf.active * g;
+                    eq.b[m0 + r] += hf.passive * g;
+                }
             }
             out.push(hf.active, hf.passive, path.length, path.speed);
         }

@@ -1594,6 +1594,9 @@ mod tests {
             actuator: Vec::new(),
             weld_constraint: Vec::new(),
             coordinate_force: Vec::new(),
+            ligament: Vec::new(),
+            point_spring: Vec::new(),
+            bushing: Vec::new(),
         }
     }
 

@@ -1192,6 +1192,139 @@ pub struct ModelFile {
     /// `[[coordinate_force]]`.
     #[serde(default)]
     pub coordinate_force: Vec<CoordinateForceSpec>,
+    /// `[[ligament]]`.
+    #[serde(default)]
+    pub ligament: Vec<LigamentSpec>,
+    /// `[[point_spring]]`.
+    #[serde(default)]
+    pub point_spring: Vec<PointSpringSpec>,
+    /// `[[bushing]]`.
+    #[serde(default)]
+    pub bushing: Vec<BushingSpec>,
+}
+
+/// `[[bushing]]`: OpenSim's `BushingForce`, a linear spring and damper on
+/// the six deflections of frame 2 (on `body_2`) in frame 1 (on `body_1`):
+/// the body-fixed X-Y-Z angles of its rotation and its origin's position
+/// in frame 1 (see [`crate::biomech::bushing`]). Known at each frame from
+/// the pose and the speeds, on the right-hand side as a ligament. Every
+/// stiffness and damping defaults to 0 (OpenSim's).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BushingSpec {
+    /// Unique name (among ligaments, point springs and bushings).
+    pub name: Spanned<String>,
+    /// Frame 1's body (or `ground`).
+    pub body_1: Spanned<String>,
+    /// Frame 1's origin in `body_1`'s frame, m.
+    pub location_1: [f64; 3],
+    /// Frame 1's orientation in `body_1`, rad, body-fixed X-Y-Z.
+    #[serde(default)]
+    pub orientation_1: [f64; 3],
+    /// Frame 2's body (or `ground`).
+    pub body_2: Spanned<String>,
+    /// Frame 2's origin in `body_2`'s frame, m.
+    pub location_2: [f64; 3],
+    /// Frame 2's orientation in `body_2`, rad, body-fixed X-Y-Z.
+    #[serde(default)]
+    pub orientation_2: [f64; 3],
+    /// About frame 1's x, y, z deflection angles, N·m/rad.
+    #[serde(default)]
+    pub rotational_stiffness: [f64; 3],
+    /// Along frame 1's axes, N/m.
+    #[serde(default)]
+    pub translational_stiffness: [f64; 3],
+    /// N·m·s/rad.
+    #[serde(default)]
+    pub rotational_damping: [f64; 3],
+    /// N·s/m.
+    #[serde(default)]
+    pub translational_damping: [f64; 3],
+    /// Where its numbers come from.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// `[[ligament]]`: OpenSim's `Ligament`, a passive tension along a path
+/// (points and wrap objects as a bundle's): `T = pcsa_force ·
+/// force_length_curve(L / resting_length)` while the path's length `L`
+/// exceeds `resting_length`, 0 otherwise (OpenSim's `Ligament::getTension`).
+/// Known at each frame from the pose alone, so it goes on the right-hand
+/// side of the equations of motion as OpenSim's SO and inverse dynamics
+/// count it.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LigamentSpec {
+    /// Unique name (among ligaments and point springs).
+    pub name: Spanned<String>,
+    /// Length below which it is slack, m, > 0.
+    pub resting_length: Spanned<f64>,
+    /// Tension at a normalized force of 1, N, >= 0.
+    pub pcsa_force: Spanned<f64>,
+    /// Normalized tension (dimensionless) of the normalized length `L /
+    /// resting_length`; without it, OpenSim's default `SimmSpline`
+    /// ([`LigamentSpec::DEFAULT_CURVE`]).
+    #[serde(default)]
+    pub force_length_curve: Option<Function>,
+    /// Origin, via points, insertion (at least two), as a bundle's.
+    pub points: Spanned<Vec<PathPointSpec>>,
+    /// OpenSim-style wrap objects (`[[wrap_object]]`), applied in order.
+    #[serde(default)]
+    pub path_wrap: Vec<PathWrapSpec>,
+    /// Where its numbers come from.
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+impl LigamentSpec {
+    /// OpenSim's default force–length curve of a `Ligament` (a
+    /// `SimmSpline` through these points, `Ligament::constructProperties`,
+    /// OpenSim 4.6): normalized length, normalized tension.
+    pub const DEFAULT_CURVE: ([f64; 13], [f64; 13]) = (
+        [
+            -5.0, 0.998, 0.999, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.601, 1.602, 5.0,
+        ],
+        [
+            0.0, 0.0, 0.0, 0.0, 0.035, 0.12, 0.26, 0.55, 1.17, 2.0, 2.0, 2.0, 2.0,
+        ],
+    );
+
+    /// Its force–length curve: the given one or [`Self::DEFAULT_CURVE`].
+    pub fn curve(&self) -> Function {
+        self.force_length_curve.clone().unwrap_or_else(|| {
+            let (x, y) = Self::DEFAULT_CURVE;
+            Function::simm_spline(x.to_vec(), y.to_vec())
+                .expect("the default ligament curve is a valid spline")
+        })
+    }
+}
+
+/// `[[point_spring]]`: OpenSim's `PointToPointSpring`, a linear spring
+/// between a point of one body and a point of another: tension `T =
+/// stiffness · (L − rest_length)` along the line from one point to the
+/// other (`T < 0` pushes them apart), `L` their distance (Simbody's
+/// `TwoPointLinearSpring`). Known at each frame from the pose, so on the
+/// right-hand side as a ligament.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpringSpec {
+    /// Unique name (among ligaments and point springs).
+    pub name: Spanned<String>,
+    /// The first point's body (or `ground`).
+    pub body1: Spanned<String>,
+    /// The first point in `body1`'s frame, m.
+    pub point1: [f64; 3],
+    /// The second point's body (or `ground`).
+    pub body2: Spanned<String>,
+    /// The second point in `body2`'s frame, m.
+    pub point2: [f64; 3],
+    /// N/m, finite.
+    pub stiffness: f64,
+    /// m, >= 0.
+    pub rest_length: f64,
+    /// Where its numbers come from.
+    #[serde(default)]
+    pub source: Option<String>,
 }
 
 /// The kind of a `[[coordinate_force]]`.
@@ -1586,6 +1719,7 @@ fn validate(ck: &Checker<'_>, m: &ModelFile) -> Result<(), ModelError> {
     muscles(ck, m, &names)?;
     actuators(ck, m, &names)?;
     coordinate_forces(ck, m)?;
+    path_forces(ck, m, &names)?;
     contacts(ck, m, &names)?;
     glenoid(ck, m, &names)?;
     if let Some(c) = &m.criterion {
@@ -2275,84 +2409,13 @@ fn check_bundle(
             format!("expected degrees in [0, 90), got {pen} (radians given as degrees?)"),
         ));
     }
-    let pts = b.points.get_ref();
-    if pts.len() < 2 {
-        return Err(ck.err(
-            b.points.span(),
-            at("points"),
-            format!("a path needs at least two points, got {}", pts.len()),
-        ));
-    }
-    for (pi, p) in pts.iter().enumerate() {
-        names.body_ref(ck, &p.body, at(&format!("points[{pi}].body")))?;
-        let problem = match (&p.position, &p.moving, &p.active) {
-            (None, None, _) => Some("a point needs `position` (or `moving`)"),
-            (Some(_), Some(_), _) => Some("`position` and `moving` exclude each other"),
-            (None, Some(_), Some(_)) => Some("a moving point cannot also be conditional"),
-            (Some(x), None, _) if !x.value().iter().all(|v| v.is_finite()) => {
-                Some("`position`: expected three finite numbers")
-            }
-            (None, Some(m), None) if !(m.clamp[0] <= m.clamp[1]) => {
-                Some("`moving.clamp`: expected [least, largest]")
-            }
-            (_, _, Some(a)) if !(a.range[0] <= a.range[1]) => {
-                Some("`active.range`: expected [least, largest]")
-            }
-            _ => None,
-        };
-        if let Some(message) = problem {
-            return Err(ck.err(p.body.span(), at(&format!("points[{pi}]")), message));
-        }
-    }
-    for (wi, w) in b.wrap.iter().enumerate() {
-        let o = w.obstacle.get_ref().as_str();
-        if !names.obstacles.contains_key(o) {
-            return Err(ck.err(
-                w.obstacle.span(),
-                at(&format!("wrap[{wi}].obstacle")),
-                format!("unknown obstacle `{o}`"),
-            ));
-        }
-        let s = *w.segment.get_ref();
-        if s + 1 >= pts.len() {
-            return Err(ck.err(
-                w.segment.span(),
-                at(&format!("wrap[{wi}].segment")),
-                format!(
-                    "segment {s} does not exist: the path has {} segments",
-                    pts.len() - 1
-                ),
-            ));
-        }
-    }
+    check_path(ck, names, (&b.points, &b.wrap, &b.path_wrap), at)?;
     if !b.wrap.is_empty() && !b.path_wrap.is_empty() {
         return Err(ck.err(
             b.name.span(),
             at("path_wrap"),
             "a bundle uses either `wrap` (obstacles) or `path_wrap` (wrap objects), not both",
         ));
-    }
-    for (wi, w) in b.path_wrap.iter().enumerate() {
-        let o = w.object.get_ref().as_str();
-        if !names.wrap_objects.contains_key(o) {
-            return Err(ck.err(
-                w.object.span(),
-                at(&format!("path_wrap[{wi}].object")),
-                format!("unknown wrap object `{o}`"),
-            ));
-        }
-        let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
-        let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
-        if !(first < last && last < pts.len()) {
-            return Err(ck.err(
-                w.object.span(),
-                at(&format!("path_wrap[{wi}].first")),
-                format!(
-                    "range {first}..={last} is not within the {} path points (first < last)",
-                    pts.len()
-                ),
-            ));
-        }
     }
     if let Some(m) = &b.millard {
         let a = &m.active_force_length;
@@ -2434,6 +2497,181 @@ fn check_bundle(
                 at("thelen"),
                 "expected positive kshape_active, af, max_contraction_velocity and flen > 1",
             ));
+        }
+    }
+    Ok(())
+}
+
+/// A path: at least two points on known bodies, each either fixed (finite
+/// `position`), moving or conditional as [`PathPointSpec`] allows, wraps
+/// over known obstacles on existing segments and over known wrap objects
+/// on point ranges within it.
+fn check_path(
+    ck: &Checker<'_>,
+    names: &Names<'_>,
+    (points, wrap, path_wrap): (&Spanned<Vec<PathPointSpec>>, &[WrapSpec], &[PathWrapSpec]),
+    at: &dyn Fn(&str) -> String,
+) -> Result<(), ModelError> {
+    let pts = points.get_ref();
+    if pts.len() < 2 {
+        return Err(ck.err(
+            points.span(),
+            at("points"),
+            format!("a path needs at least two points, got {}", pts.len()),
+        ));
+    }
+    for (pi, p) in pts.iter().enumerate() {
+        names.body_ref(ck, &p.body, at(&format!("points[{pi}].body")))?;
+        let problem = match (&p.position, &p.moving, &p.active) {
+            (None, None, _) => Some("a point needs `position` (or `moving`)"),
+            (Some(_), Some(_), _) => Some("`position` and `moving` exclude each other"),
+            (None, Some(_), Some(_)) => Some("a moving point cannot also be conditional"),
+            (Some(x), None, _) if !x.value().iter().all(|v| v.is_finite()) => {
+                Some("`position`: expected three finite numbers")
+            }
+            (None, Some(m), None) if !(m.clamp[0] <= m.clamp[1]) => {
+                Some("`moving.clamp`: expected [least, largest]")
+            }
+            (_, _, Some(a)) if !(a.range[0] <= a.range[1]) => {
+                Some("`active.range`: expected [least, largest]")
+            }
+            _ => None,
+        };
+        if let Some(message) = problem {
+            return Err(ck.err(p.body.span(), at(&format!("points[{pi}]")), message));
+        }
+    }
+    for (wi, w) in wrap.iter().enumerate() {
+        let o = w.obstacle.get_ref().as_str();
+        if !names.obstacles.contains_key(o) {
+            return Err(ck.err(
+                w.obstacle.span(),
+                at(&format!("wrap[{wi}].obstacle")),
+                format!("unknown obstacle `{o}`"),
+            ));
+        }
+        let s = *w.segment.get_ref();
+        if s + 1 >= pts.len() {
+            return Err(ck.err(
+                w.segment.span(),
+                at(&format!("wrap[{wi}].segment")),
+                format!(
+                    "segment {s} does not exist: the path has {} segments",
+                    pts.len() - 1
+                ),
+            ));
+        }
+    }
+    for (wi, w) in path_wrap.iter().enumerate() {
+        let o = w.object.get_ref().as_str();
+        if !names.wrap_objects.contains_key(o) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].object")),
+                format!("unknown wrap object `{o}`"),
+            ));
+        }
+        let first = w.first.as_ref().map_or(0, |f| *f.get_ref());
+        let last = w.last.as_ref().map_or(pts.len() - 1, |l| *l.get_ref());
+        if !(first < last && last < pts.len()) {
+            return Err(ck.err(
+                w.object.span(),
+                at(&format!("path_wrap[{wi}].first")),
+                format!(
+                    "range {first}..={last} is not within the {} path points (first < last)",
+                    pts.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `[[ligament]]`, `[[point_spring]]` and `[[bushing]]`: unique names
+/// among them; a positive finite resting length, a finite pcsa force >= 0
+/// and a valid path ([`check_path`]); known bodies, finite points, a
+/// finite stiffness and a finite rest length >= 0; known bodies and finite
+/// frames, stiffnesses and dampings.
+fn path_forces(ck: &Checker<'_>, m: &ModelFile, names: &Names<'_>) -> Result<(), ModelError> {
+    let mut seen: BTreeMap<String, ()> = BTreeMap::new();
+    let mut unique = |s: &Spanned<String>, field: String| {
+        let name = s.get_ref();
+        if seen.insert(name.clone(), ()).is_some() {
+            Err(ck.err(s.span(), field, format!("duplicate name `{name}`")))
+        } else {
+            Ok(())
+        }
+    };
+    for (i, l) in m.ligament.iter().enumerate() {
+        let at = |f: &str| format!("ligament[{i}].{f}");
+        unique(&l.name, at("name"))?;
+        let rest = *l.resting_length.get_ref();
+        if !(rest.is_finite() && rest > 0.0) {
+            return Err(ck.err(
+                l.resting_length.span(),
+                at("resting_length"),
+                format!("expected a positive finite length (m), got {rest}"),
+            ));
+        }
+        let force = *l.pcsa_force.get_ref();
+        if !(force.is_finite() && force >= 0.0) {
+            return Err(ck.err(
+                l.pcsa_force.span(),
+                at("pcsa_force"),
+                format!("expected a finite force >= 0 (N), got {force}"),
+            ));
+        }
+        check_path(ck, names, (&l.points, &[], &l.path_wrap), &at)?;
+    }
+    for (i, p) in m.point_spring.iter().enumerate() {
+        let at = |f: &str| format!("point_spring[{i}].{f}");
+        unique(&p.name, at("name"))?;
+        names.body_ref(ck, &p.body1, at("body1"))?;
+        names.body_ref(ck, &p.body2, at("body2"))?;
+        let problem = if !p.point1.iter().chain(&p.point2).all(|x| x.is_finite()) {
+            Some((
+                "point1",
+                "expected three finite numbers per point".to_string(),
+            ))
+        } else if !p.stiffness.is_finite() {
+            Some((
+                "stiffness",
+                format!("expected a finite number, got {}", p.stiffness),
+            ))
+        } else if !(p.rest_length.is_finite() && p.rest_length >= 0.0) {
+            Some((
+                "rest_length",
+                format!("expected a finite length >= 0 (m), got {}", p.rest_length),
+            ))
+        } else {
+            None
+        };
+        if let Some((field, message)) = problem {
+            return Err(ck.err(p.name.span(), at(field), message));
+        }
+    }
+    for (i, b) in m.bushing.iter().enumerate() {
+        let at = |f: &str| format!("bushing[{i}].{f}");
+        unique(&b.name, at("name"))?;
+        names.body_ref(ck, &b.body_1, at("body_1"))?;
+        names.body_ref(ck, &b.body_2, at("body_2"))?;
+        for (field, v) in [
+            ("location_1", b.location_1),
+            ("orientation_1", b.orientation_1),
+            ("location_2", b.location_2),
+            ("orientation_2", b.orientation_2),
+            ("rotational_stiffness", b.rotational_stiffness),
+            ("translational_stiffness", b.translational_stiffness),
+            ("rotational_damping", b.rotational_damping),
+            ("translational_damping", b.translational_damping),
+        ] {
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(ck.err(
+                    b.name.span(),
+                    at(field),
+                    format!("expected three finite numbers, got {v:?}"),
+                ));
+            }
         }
     }
     Ok(())

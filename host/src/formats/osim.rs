@@ -24,7 +24,12 @@
 //! bounds. `CoordinateActuator`, `TorqueActuator` and `PointActuator`
 //! ([`OsimActuator`], optimal force and control bounds, default ±∞) become
 //! `[[actuator]]` tables; an actuator file as OpenSim's `force_set_files`
-//! is read by [`read_actuator_file`] and added by [`actuator_specs`]. A
+//! is read by [`read_actuator_file`] and added by [`actuator_specs`].
+//! `CoordinateLimitForce` and `SpringGeneralizedForce` become
+//! `[[coordinate_force]]` tables, `Ligament` (its `GeometryPath` as a
+//! muscle's, `resting_length`, `pcsa_force`, `force_length_curve`)
+//! `[[ligament]]`, `PointToPointSpring` `[[point_spring]]` and
+//! `BushingForce` (its two frames and four properties) `[[bushing]]`. A
 //! force with `appliesForce` false, of any class, is listed in
 //! [`OsimModel::ignored`].
 //!
@@ -34,8 +39,9 @@
 //! is dropped silently. Parts without mechanical effect on inverse methods
 //! (display geometry, markers, controllers, probes) and constraints that
 //! are not enforced are listed in [`OsimModel::ignored`].
-//! [`parse_osim_skeleton`] reads the kinematic part only and lists the
-//! forces and the other constraints there instead.
+//! [`parse_osim_skeleton`] reads the kinematic part and the passive forces
+//! only (inverse dynamics counts them) and lists the other forces and
+//! constraints there instead.
 //!
 //! Units are OpenSim's: SI, angles in radians.
 
@@ -48,12 +54,12 @@ use crate::formats::file_error::{parse_xml, read_text, FileError};
 use crate::formats::function::Function;
 pub use crate::formats::model::Quadrant;
 use crate::formats::model::{
-    ActiveRange, ActuatorKind, ActuatorSpec, Body, CoordinateForceKind, CoordinateForceSpec,
-    CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape, Joint, JointKind,
-    MillardActive, MillardFiber, MillardShape, MillardTendon, MillardVelocity, ModelFile,
-    ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec, PointConstraintSpec,
-    ScapulothoracicSpec, ThelenShape, TransformAxisSpec, WeldConstraintSpec, WrapMethod,
-    WrapObject, WrapObjectKind,
+    ActiveRange, ActuatorKind, ActuatorSpec, Body, BushingSpec, CoordinateForceKind,
+    CoordinateForceSpec, CoordinateSpec, CouplerSpec, CriterionKind, CriterionSpec, DeGrooteShape,
+    Joint, JointKind, LigamentSpec, MillardActive, MillardFiber, MillardShape, MillardTendon,
+    MillardVelocity, ModelFile, ModelHeader, MovingPoint, Muscle, Num, PathPointSpec, PathWrapSpec,
+    PointConstraintSpec, PointSpringSpec, ScapulothoracicSpec, ThelenShape, TransformAxisSpec,
+    WeldConstraintSpec, WrapMethod, WrapObject, WrapObjectKind,
 };
 
 /// The shape of a wrap object.
@@ -544,6 +550,151 @@ fn read_coordinate_force(r: &Reader, f: Node) -> Result<CoordinateForceSpec, Fil
     Ok(spec)
 }
 
+/// The passive force classes on bodies read from a `ForceSet`.
+const PATH_FORCES: [&str; 3] = ["Ligament", "PointToPointSpring", "BushingForce"];
+
+/// A `Ligament`, as read (OpenSim's properties).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimLigament {
+    /// Its name.
+    pub name: String,
+    /// m.
+    pub resting_length: f64,
+    /// N.
+    pub pcsa_force: f64,
+    /// Its `force_length_curve`, `None` for OpenSim's default.
+    pub curve: Option<Function>,
+    /// Path points in order.
+    pub points: Vec<OsimPathPoint>,
+    /// Path wraps in order.
+    pub wraps: Vec<OsimPathWrap>,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A `PointToPointSpring`, as read (OpenSim's properties).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimPointSpring {
+    /// Its name.
+    pub name: String,
+    /// `[body1, body2]`: a body, the ground or a joint's frame.
+    pub bodies: [String; 2],
+    /// `[point1, point2]`, m, each in its body's frame.
+    pub points: [[f64; 3]; 2],
+    /// N/m.
+    pub stiffness: f64,
+    /// m.
+    pub rest_length: f64,
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A `Ligament` from its element `f`: `resting_length` and `pcsa_force`
+/// (OpenSim's defaults 0, which are refused: a ligament with no resting
+/// length has no tension law), its path and its `force_length_curve`.
+fn read_ligament(r: &Reader, f: Node) -> Result<OsimLigament, FileError> {
+    let what = Reader::what(f);
+    let (points, wraps) = read_geometry_path(r, f)?;
+    let curve = match r.child(f, "force_length_curve") {
+        None => None,
+        Some(c) => {
+            let inner = c
+                .children()
+                .find(|n| n.is_element())
+                .ok_or_else(|| r.err(c, format!("{what}/force_length_curve"), "no function"))?;
+            Some(read_function(
+                r,
+                inner,
+                &format!("{what}/force_length_curve"),
+            )?)
+        }
+    };
+    let ligament = OsimLigament {
+        name: r.name(f)?,
+        resting_length: r.scalar_or(f, "resting_length", 0.0)?,
+        pcsa_force: r.scalar_or(f, "pcsa_force", 0.0)?,
+        curve,
+        points,
+        wraps,
+        line: r.line(f),
+    };
+    if !(ligament.resting_length > 0.0 && ligament.resting_length.is_finite()) {
+        return Err(r.err(
+            f,
+            format!("{what}/resting_length"),
+            format!(
+                "must be a positive length (m), got {} (OpenSim divides the path length by it)",
+                ligament.resting_length
+            ),
+        ));
+    }
+    if !(ligament.pcsa_force >= 0.0 && ligament.pcsa_force.is_finite()) {
+        return Err(r.err(
+            f,
+            format!("{what}/pcsa_force"),
+            "must be a finite force >= 0 (N)",
+        ));
+    }
+    Ok(ligament)
+}
+
+/// A `BushingForce`, as read (OpenSim's properties).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OsimBushing {
+    /// Its name.
+    pub name: String,
+    /// Its two frames, each in its base body.
+    pub frames: [OffsetFrame; 2],
+    /// `[rotational, translational]` stiffness, N·m/rad and N/m.
+    pub stiffness: [[f64; 3]; 2],
+    /// `[rotational, translational]` damping, N·m·s/rad and N·s/m.
+    pub damping: [[f64; 3]; 2],
+    /// Line in the file.
+    pub line: usize,
+}
+
+/// A `BushingForce` from its element `f` in `model`: its two frames (its
+/// own offset frames, a joint's or a body) and its four properties
+/// (OpenSim's defaults 0).
+fn read_bushing(r: &Reader, f: Node, model: Node) -> Result<OsimBushing, FileError> {
+    let v = |tag: &str| r.fixed_or::<3>(f, tag, [0.0; 3]);
+    Ok(OsimBushing {
+        name: r.name(f)?,
+        frames: [
+            constraint_frame(r, f, model, "socket_frame1")?,
+            constraint_frame(r, f, model, "socket_frame2")?,
+        ],
+        stiffness: [v("rotational_stiffness")?, v("translational_stiffness")?],
+        damping: [v("rotational_damping")?, v("translational_damping")?],
+        line: r.line(f),
+    })
+}
+
+/// A `PointToPointSpring` from its element `f` (OpenSim's defaults:
+/// stiffness 1 N/m, rest length 0).
+fn read_point_spring(r: &Reader, f: Node) -> Result<OsimPointSpring, FileError> {
+    let what = Reader::what(f);
+    let body = |tag: &str| match r.child(f, tag).map(Reader::text) {
+        Some(t) if !t.is_empty() => Ok(socket_name(t).to_string()),
+        _ => Err(r.err(f, format!("{what}/{tag}"), "missing body")),
+    };
+    let spring = OsimPointSpring {
+        name: r.name(f)?,
+        bodies: [body("socket_body1")?, body("socket_body2")?],
+        points: [
+            r.bound(f, "point1", r.fixed_or(f, "point1", [0.0; 3])?, &LENGTH)?,
+            r.bound(f, "point2", r.fixed_or(f, "point2", [0.0; 3])?, &LENGTH)?,
+        ],
+        stiffness: r.scalar_or(f, "stiffness", 1.0)?,
+        rest_length: r.scalar_or(f, "rest_length", 0.0)?,
+        line: r.line(f),
+    };
+    if !(spring.rest_length >= 0.0) {
+        return Err(r.err(f, format!("{what}/rest_length"), "must be >= 0 (m)"));
+    }
+    Ok(spring)
+}
+
 /// An OpenSim model, as read.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OsimModel {
@@ -571,6 +722,12 @@ pub struct OsimModel {
     /// `CoordinateLimitForce` and `SpringGeneralizedForce` forces in file
     /// order, as `[[coordinate_force]]` tables.
     pub coordinate_forces: Vec<CoordinateForceSpec>,
+    /// `Ligament` forces in file order.
+    pub ligaments: Vec<OsimLigament>,
+    /// `PointToPointSpring` forces in file order.
+    pub point_springs: Vec<OsimPointSpring>,
+    /// `BushingForce` forces in file order.
+    pub bushings: Vec<OsimBushing>,
     /// What was read but has no effect on inverse dynamics or static
     /// optimization (`"MarkerSet (4 markers)"`, …).
     pub ignored: Vec<String>,
@@ -988,6 +1145,9 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
         weld_constraints: Vec::new(),
         actuators: Vec::new(),
         coordinate_forces: Vec::new(),
+        ligaments: Vec::new(),
+        point_springs: Vec::new(),
+        bushings: Vec::new(),
         ignored: Vec::new(),
     };
     for part in model.children().filter(|c| c.is_element()) {
@@ -1015,8 +1175,10 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                     let applies = r.applies(f);
                     if !MUSCLES.contains(&class) {
                         // a skeleton's inverse dynamics counts the passive
-                        // generalized forces, as OpenSim's does
-                        if skeleton_only && !(applies && COORDINATE_FORCES.contains(&class)) {
+                        // forces, as OpenSim's does
+                        let passive =
+                            COORDINATE_FORCES.contains(&class) || PATH_FORCES.contains(&class);
+                        if skeleton_only && !(applies && passive) {
                             others += 1;
                         } else if !applies {
                             out.ignored
@@ -1028,6 +1190,18 @@ fn parse(text: &str, file: &str, skeleton_only: bool) -> Result<OsimModel, FileE
                         } else if COORDINATE_FORCES.contains(&class) {
                             if let Some(c) = r.tolerate(read_coordinate_force(&r, f))? {
                                 out.coordinate_forces.push(c);
+                            }
+                        } else if class == "Ligament" {
+                            if let Some(l) = r.tolerate(read_ligament(&r, f))? {
+                                out.ligaments.push(l);
+                            }
+                        } else if class == "PointToPointSpring" {
+                            if let Some(p) = r.tolerate(read_point_spring(&r, f))? {
+                                out.point_springs.push(p);
+                            }
+                        } else if class == "BushingForce" {
+                            if let Some(b) = r.tolerate(read_bushing(&r, f, model))? {
+                                out.bushings.push(b);
                             }
                         } else {
                             r.unsupported(f, "force");
@@ -2153,10 +2327,15 @@ fn default_min_control(class: &str) -> f64 {
     }
 }
 
-fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
-    let name = r.name(m)?;
-    let what = Reader::what(m);
-    let path = r.need(m, "GeometryPath")?;
+/// The points and wraps of `owner`'s `GeometryPath` (a muscle's or a
+/// ligament's): at least two points, each of a kind
+/// [`read_path_point`] reads, and `PathWrap`s.
+fn read_geometry_path(
+    r: &Reader,
+    owner: Node,
+) -> Result<(Vec<OsimPathPoint>, Vec<OsimPathWrap>), FileError> {
+    let what = Reader::what(owner);
+    let path = r.need(owner, "GeometryPath")?;
     let mut unsupported: Option<FileError> = None;
     let mut points = Vec::new();
     if let Some(set) = r.child(path, "PathPointSet") {
@@ -2207,6 +2386,13 @@ fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
             });
         }
     }
+    Ok((points, wraps))
+}
+
+fn read_muscle(r: &Reader, m: Node) -> Result<OsimMuscle, FileError> {
+    let name = r.name(m)?;
+    let what = Reader::what(m);
+    let (points, wraps) = read_geometry_path(r, m)?;
     let get = |tag: &str, limit: &Limit| {
         Ok::<_, FileError>(r.bound(m, tag, [r.scalar(m, tag)?], limit)?[0])
     };
@@ -2438,6 +2624,18 @@ pub fn to_model_file(
     for a in &osim.actuators {
         actuator.extend(keep(import.actuator(a), &mut problems));
     }
+    let mut ligament = Vec::new();
+    for l in &osim.ligaments {
+        ligament.extend(keep(import.ligament(l), &mut problems));
+    }
+    let mut point_spring = Vec::new();
+    for p in &osim.point_springs {
+        point_spring.extend(keep(import.point_spring(p), &mut problems));
+    }
+    let mut bushing = Vec::new();
+    for b in &osim.bushings {
+        bushing.extend(keep(import.bushing(b), &mut problems));
+    }
     if !problems.is_empty() {
         return Err(one_report(file, problems));
     }
@@ -2465,6 +2663,9 @@ pub fn to_model_file(
         weld_constraint,
         actuator,
         coordinate_force: osim.coordinate_forces.clone(),
+        ligament,
+        point_spring,
+        bushing,
         criterion: Some(CriterionSpec {
             kind: CriterionKind::Sumsq,
             c1: None,
@@ -2994,13 +3195,78 @@ impl<'o> Import<'o> {
     /// A muscle as a muscle of one bundle (its class kept when it is not a
     /// `Thelen2003Muscle`, `Millard2012EquilibriumMuscle` or
     /// `DeGrooteFregly2016Muscle`: wmido does not model its force yet).
-    fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
-        let what = format!("{} `{}`", m.class, m.name);
-        let mut points = Vec::new();
-        for point in &m.points {
-            points.push(match point {
+    fn ligament(&self, l: &OsimLigament) -> Result<LigamentSpec, FileError> {
+        let what = format!("Ligament `{}`", l.name);
+        let (points, path_wrap) = self.path((&l.points, &l.wraps), l.line, &what)?;
+        Ok(LigamentSpec {
+            name: sp(l.name.clone()),
+            resting_length: sp(l.resting_length),
+            pcsa_force: sp(l.pcsa_force),
+            force_length_curve: l.curve.clone(),
+            points: sp(points),
+            path_wrap,
+            source: self.src(&what),
+        })
+    }
+
+    fn bushing(&self, b: &OsimBushing) -> Result<BushingSpec, FileError> {
+        let what = format!("BushingForce `{}`", b.name);
+        let frame = |f: &OffsetFrame| -> Result<(String, [f64; 3], [f64; 3]), FileError> {
+            let (body, location) = self.placed(&f.body, f.translation, b.line, &what)?;
+            Ok((
+                body,
+                location,
+                self.placed_orientation(&f.body, f.orientation),
+            ))
+        };
+        let (body_1, location_1, orientation_1) = frame(&b.frames[0])?;
+        let (body_2, location_2, orientation_2) = frame(&b.frames[1])?;
+        Ok(BushingSpec {
+            name: sp(b.name.clone()),
+            body_1: sp(body_1),
+            location_1,
+            orientation_1,
+            body_2: sp(body_2),
+            location_2,
+            orientation_2,
+            rotational_stiffness: b.stiffness[0],
+            translational_stiffness: b.stiffness[1],
+            rotational_damping: b.damping[0],
+            translational_damping: b.damping[1],
+            source: self.src(&what),
+        })
+    }
+
+    fn point_spring(&self, p: &OsimPointSpring) -> Result<PointSpringSpec, FileError> {
+        let what = format!("PointToPointSpring `{}`", p.name);
+        let (body1, point1) = self.placed(&p.bodies[0], p.points[0], p.line, &what)?;
+        let (body2, point2) = self.placed(&p.bodies[1], p.points[1], p.line, &what)?;
+        Ok(PointSpringSpec {
+            name: sp(p.name.clone()),
+            body1: sp(body1),
+            point1,
+            body2: sp(body2),
+            point2,
+            stiffness: p.stiffness,
+            rest_length: p.rest_length,
+            source: self.src(&what),
+        })
+    }
+
+    /// A `GeometryPath`'s points and wraps (of `what`, at `line`) as a
+    /// bundle's or a ligament's `points` and `path_wrap`, on the bodies
+    /// they are merged into.
+    fn path(
+        &self,
+        (points, wraps): (&[OsimPathPoint], &[OsimPathWrap]),
+        line: usize,
+        what: &str,
+    ) -> Result<(Vec<PathPointSpec>, Vec<PathWrapSpec>), FileError> {
+        let mut specs = Vec::new();
+        for point in points {
+            specs.push(match point {
                 OsimPathPoint::Fixed { body, location } => {
-                    let (b, p) = self.placed(body, *location, m.line, &what)?;
+                    let (b, p) = self.placed(body, *location, line, what)?;
                     PathPointSpec {
                         body: sp(b),
                         position: Some(Num::Plain(p)),
@@ -3014,7 +3280,7 @@ impl<'o> Import<'o> {
                     coordinate,
                     range,
                 } => {
-                    let (b, p) = self.placed(body, *location, m.line, &what)?;
+                    let (b, p) = self.placed(body, *location, line, what)?;
                     PathPointSpec {
                         body: sp(b),
                         position: Some(Num::Plain(p)),
@@ -3031,7 +3297,7 @@ impl<'o> Import<'o> {
                     functions,
                     clamp,
                 } => {
-                    let (b, offset) = self.placed(body, [0.0; 3], m.line, &what)?;
+                    let (b, offset) = self.placed(body, [0.0; 3], line, what)?;
                     let [x, y, z] = (**functions).clone();
                     match coordinate {
                         Some(c) if offset == [0.0; 3] => PathPointSpec {
@@ -3048,7 +3314,7 @@ impl<'o> Import<'o> {
                         },
                         Some(_) => {
                             return Err(self.err(
-                                m.line,
+                                line,
                                 format!("{what}/MovingPathPoint"),
                                 format!("a moving path point on `{body}`, which is merged into `{b}` at an offset, is not supported"),
                             ))
@@ -3067,12 +3333,12 @@ impl<'o> Import<'o> {
                 }
             });
         }
-        let n = points.len();
+        let n = specs.len();
         let mut path_wrap = Vec::new();
-        for w in &m.wraps {
+        for w in wraps {
             if !self.osim.wrap_objects.iter().any(|o| o.name == w.object) {
                 return Err(self.err(
-                    m.line,
+                    line,
                     format!("{what}/PathWrap"),
                     format!("unknown wrap object `{}`", w.object),
                 ));
@@ -3089,7 +3355,7 @@ impl<'o> Import<'o> {
             };
             let Some(method) = WrapMethod::parse(&w.method) else {
                 return Err(self.err(
-                    m.line,
+                    line,
                     format!("{what}/PathWrap/method"),
                     format!("unknown method `{}` (hybrid, midpoint or axial)", w.method),
                 ));
@@ -3101,6 +3367,12 @@ impl<'o> Import<'o> {
                 method,
             });
         }
+        Ok((specs, path_wrap))
+    }
+
+    fn muscle(&self, m: &OsimMuscle) -> Result<Muscle, FileError> {
+        let what = format!("{} `{}`", m.class, m.name);
+        let (points, path_wrap) = self.path((&m.points, &m.wraps), m.line, &what)?;
         let thelen = m.class == "Thelen2003Muscle";
         let modelled = thelen || m.millard.is_some() || m.degroote.is_some();
         let pcsa = m.max_isometric_force / SPECIFIC_TENSION_PA;

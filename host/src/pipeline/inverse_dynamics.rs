@@ -11,10 +11,12 @@
 
 use std::path::Path;
 
+use crate::biomech::bushing::Bushings;
 use crate::biomech::dynamics::{
     coordinate_forces, generalized_forces, motion_types, AppliedLoads, MotionType,
 };
 use crate::biomech::kinematics::Skeleton;
+use crate::biomech::path_force::{PathForces, PathLoads};
 use crate::formats::external_loads::{read_external_loads, ExternalLoads};
 use crate::formats::model::ModelFile;
 use crate::formats::motion::Motion;
@@ -81,9 +83,9 @@ pub fn joint_moments(
 }
 
 /// The generalized forces of `model` along `motion` with gravity, `loads`
-/// and the model's passive generalized forces (`[[coordinate_force]]`, at
-/// the smoothed `q`, `q̇`, as OpenSim's ID counts every force it does not
-/// exclude), the coordinates smoothed and differentiated as `preprocessing`
+/// and the model's passive forces (`[[coordinate_force]]`, `[[ligament]]`,
+/// `[[point_spring]]` and `[[bushing]]`, at the smoothed `q`, `q̇`, as OpenSim's ID
+/// counts every force it does not exclude), the coordinates smoothed and differentiated as `preprocessing`
 /// says (its reserves and force model are not used).
 ///
 /// # Errors
@@ -111,6 +113,10 @@ pub fn inverse_dynamics(
     // the model's passive generalized forces act as OpenSim's ID counts them
     let passive =
         coordinate_forces(model, &skeleton).map_err(|e| PrepareError::Kinematics(e).to_string())?;
+    let path_forces =
+        PathForces::new(model, &skeleton).map_err(|e| PrepareError::Kinematics(e).to_string())?;
+    let bushings =
+        Bushings::new(model, &skeleton).map_err(|e| PrepareError::Kinematics(e).to_string())?;
     let (mut time, mut moments) = (Vec::new(), Vec::new());
     let mut warned = vec![false; skeleton.n_q()];
     while let Some((t, q, qd, qdd)) = stream.next_frame().map_err(|e| e.to_string())? {
@@ -125,12 +131,35 @@ pub fn inverse_dynamics(
                 );
             }
         }
+        // the ligaments and point springs: loads on the bodies, and on a
+        // coordinate that moves a path point of theirs
+        let mut along_paths = Ok(PathLoads::default());
         let mut tau = generalized_forces(&skeleton, gravity, q, qd, qdd, |states| {
-            applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states))
+            let mut loads = applied.as_ref().map_or_else(Vec::new, |a| a.at(t, states));
+            if !path_forces.is_empty() {
+                along_paths = path_forces
+                    .at(states, q, qd)
+                    .map_err(|e| format!("path force {e}"));
+                if let Ok(p) = &along_paths {
+                    loads.extend_from_slice(&p.loads);
+                }
+            }
+            if !bushings.is_empty() {
+                match bushings.at(states) {
+                    Ok((b, _)) => loads.extend_from_slice(&b),
+                    Err(e) => along_paths = Err(e.to_string()),
+                }
+            }
+            loads
         })
         .map_err(|e| format!("frame {} (t = {t} s): {e}", time.len()))?;
+        let along_paths =
+            along_paths.map_err(|e| format!("frame {} (t = {t} s): {e}", time.len()))?;
         for (c, law) in &passive {
             tau[*c] -= law.value(q[*c], qd[*c]);
+        }
+        for &(c, value) in &along_paths.generalized {
+            tau[c] -= value;
         }
         time.push(t);
         moments.push(order.iter().map(|&(i, _)| tau[i]).collect());

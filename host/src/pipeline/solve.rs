@@ -1114,6 +1114,22 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
             })
             .collect();
     }
+    // only with ligaments, point springs or bushings (on the right-hand side)
+    let m = &input.model;
+    if !m.ligament.is_empty() || !m.point_spring.is_empty() || !m.bushing.is_empty() {
+        let named = |name: &String, kind: &str| serde_json::json!({"name": name, "kind": kind});
+        json["path_forces"] = m
+            .ligament
+            .iter()
+            .map(|l| named(l.name.get_ref(), "ligament"))
+            .chain(
+                m.point_spring
+                    .iter()
+                    .map(|p| named(p.name.get_ref(), "point_spring")),
+            )
+            .chain(m.bushing.iter().map(|b| named(b.name.get_ref(), "bushing")))
+            .collect();
+    }
     json
 }
 
