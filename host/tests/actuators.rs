@@ -68,8 +68,8 @@ fn solve(model: &ModelFile, th: f64, thd: f64, thdd: f64) -> (SolveStatus, Vec<f
         gh: None,
     };
     let method = Method::so();
-    let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
-    let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &method, 1)];
+    let mut idx = vec![0; Marcher::index_len(&dims, false, &method, 1)];
     let mut m = Marcher::new(
         model,
         Criterion::SumSquares,

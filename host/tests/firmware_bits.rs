@@ -6,11 +6,15 @@
 //! `wmido::pipeline::export::export_frames_rust` writes, byte for byte
 //! (`WMIDO_REGENERATE=1` rewrites them), and the native WMIDO run of the
 //! same frames gives one stable hash each, printed as `host hash <set>
-//! 0x…` for `tests/firmware/run.sh` to compare with the firmware's on QEMU.
+//! 0x…` for `tests/firmware/run.sh` to compare with the firmware's on QEMU
+//! (and `upper-limb-so`: SO over the upper-limb frames, the firmware's
+//! `--features so` build in 512 KiB of RAM).
 
 use std::path::PathBuf;
 
-use wmido::pipeline::export::{export_frames_rust, fnv1a_f64, march_bits, FNV_OFFSET};
+use wmido::pipeline::export::{
+    export_frames_rust, fnv1a_f64, march_bits, march_bits_with, FNV_OFFSET,
+};
 use wmido::pipeline::input::prepare_default;
 use wmido::pipeline::prepare::Prepared;
 
@@ -126,4 +130,15 @@ fn host_hashes_are_stable() {
         );
         println!("host hash {} 0x{:016x}", set.name, a.hash);
     }
+    // the firmware's `--features so` build: SO over the upper-limb frames,
+    // in 512 KiB of RAM
+    let set = &SETS[1];
+    let p = prepared(set);
+    let so = wmido_core::Method::so();
+    let a = march_bits_with(&p, so, set.first, set.count).expect("march");
+    let b = march_bits_with(&p, so, set.first, set.count).expect("march");
+    assert_eq!(a, b, "upper-limb SO: two native runs differ");
+    assert_eq!((a.frames, a.windows.len()), (set.count, set.count));
+    assert!(a.all_solved(), "upper-limb SO: {:?}", a.windows);
+    println!("host hash upper-limb-so 0x{:016x}", a.hash);
 }

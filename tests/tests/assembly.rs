@@ -223,8 +223,8 @@ fn arm2d_solutions_satisfy_the_assembled_equations() {
     };
     let n = dims.reactions + dims.bundles;
     for method in [Method::so(), Method::wmido(10, 5, Some(Default::default()))] {
-        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, method.window)];
-        let mut ws_idx = vec![0; Marcher::index_len(&dims, false, method.window)];
+        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &method, method.window)];
+        let mut ws_idx = vec![0; Marcher::index_len(&dims, false, &method, method.window)];
         let mut m = Marcher::new(
             core_model,
             Criterion::SumSquares,

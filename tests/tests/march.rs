@@ -41,8 +41,8 @@ fn run_with(
 ) -> Run {
     let capacity = method.window;
     let gh = model.gh.is_some();
-    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, gh, capacity)];
-    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, gh, capacity)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, gh, &method, capacity)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, gh, &method, capacity)];
     let mut m = Marcher::new(
         model,
         criterion,
@@ -127,8 +127,8 @@ fn eid_matches_clarabel_on_the_whole_recording() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
     let frames = recording(301, 0.01, 0.0);
     for method in [Method::eid(301, ad())] {
-        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 301)];
-        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, 301)];
+        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, &method, 301)];
+        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, &method, 301)];
         let mut m =
             Marcher::new(arm.model(), J1, method, tight(), 301, &mut ws, &mut ws_idx).unwrap();
         let mut objective_core = 0.0;
@@ -239,8 +239,8 @@ fn the_papers_sweeps_run() {
 #[test]
 fn bad_methods_are_rejected() {
     let arm = ArmModel::new(None);
-    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
-    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, 10)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, &Method::wmido(10, 5, ad()), 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, &Method::wmido(10, 5, ad()), 10)];
     for (method, what) in [
         (Method::wmido(5, 6, None), "step must not exceed the window"),
         (Method::wmido(5, 0, None), "step must be >= 1"),
@@ -307,8 +307,8 @@ fn every_frame_is_saved_once_and_in_order() {
 fn time_must_increase() {
     let arm = ArmModel::new(None);
     let frames = recording(3, 0.01, 0.0);
-    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, 10)];
-    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, 10)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, false, &Method::wmido(10, 5, ad()), 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, false, &Method::wmido(10, 5, ad()), 10)];
     let mut m = Marcher::new(
         arm.model(),
         J1,
@@ -480,8 +480,8 @@ fn an_infeasible_window_is_reported_and_does_not_spoil_later_ones() {
     }
     for method in [Method::so(), Method::wmido(10, 5, ad())] {
         let capacity = method.window;
-        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, capacity)];
-        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, capacity)];
+        let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, &method, capacity)];
+        let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, &method, capacity)];
         let mut m = Marcher::new(
             arm.model(),
             J1,

@@ -22,8 +22,8 @@ fn streaming_100k_frames_allocates_nothing() {
         c2: 100.0,
         c3: 1000.0,
     };
-    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, 10)];
-    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, 10)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&DIMS, true, &method, 10)];
+    let mut ws_idx = vec![0; Marcher::index_len(&DIMS, true, &method, 10)];
     let mut m = Marcher::new(
         arm.model(),
         criterion,

@@ -113,14 +113,28 @@ const fn own_lens(wd: &Dims) -> Lens {
         .add(Carried::lens(&s))
 }
 
+/// The core solver's dimensions for a marcher's windows `wd` under
+/// `method`: without activation dynamics every window is solved frame by
+/// frame ([`Marcher::push`]), so its solver needs room for one frame only.
+const fn solver_dims(wd: Dims, method: &Method) -> Result<Dims, Error> {
+    if method.activation_dynamics.is_some() {
+        Ok(wd)
+    } else {
+        wd.with_max_frames(1)
+    }
+}
+
 /// Storage of a core solver for a marcher's windows, and of the rest of
 /// the marcher; nothing for invalid sizes.
-const fn marcher_lens(d: &MuscleDims, gh: bool, capacity: usize) -> (Lens, Lens) {
-    match window_dims(d, gh, capacity) {
-        Ok(wd) => {
-            let solver = Lens::reals(wd.workspace_len()).add(Lens::indices(wd.index_len()));
-            (solver, own_lens(&wd))
-        }
+const fn marcher_lens(d: &MuscleDims, gh: bool, method: &Method, capacity: usize) -> (Lens, Lens) {
+    match window_dims(d, gh, method.activation_dynamics.is_some(), capacity) {
+        Ok(wd) => match solver_dims(wd, method) {
+            Ok(sd) => {
+                let solver = Lens::reals(sd.workspace_len()).add(Lens::indices(sd.index_len()));
+                (solver, own_lens(&wd))
+            }
+            Err(_) => (Lens::ZERO, Lens::ZERO),
+        },
         Err(_) => (Lens::ZERO, Lens::ZERO),
     }
 }
@@ -150,7 +164,12 @@ fn check(
         });
     }
     method.check(capacity)?;
-    window_dims(&model.dims, model.gh.is_some(), capacity)
+    window_dims(
+        &model.dims,
+        model.gh.is_some(),
+        method.activation_dynamics.is_some(),
+        capacity,
+    )
 }
 
 /// A streaming WMIDO solver over one recording, in a caller-provided
@@ -168,8 +187,8 @@ fn check(
 ///     nonnegative: &[], gh: None,
 /// };
 /// let method = Method::wmido(2, 1, Some(ActivationDynamics::default()));
-/// let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 2)];
-/// let mut idx = vec![0; Marcher::index_len(&dims, false, 2)];
+/// let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &method, 2)];
+/// let mut idx = vec![0; Marcher::index_len(&dims, false, &method, 2)];
 /// let mut m = Marcher::new(model, Criterion::SumSquares, method, Settings::default(), 2, &mut ws, &mut idx).unwrap();
 /// let glenoid = Glenoid { normal: [1.0, 0.0, 0.0], directions: [[0.0; 3]; 4] };
 /// let mut saved = Vec::new();
@@ -218,16 +237,25 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
 }
 
 impl<'m, 'w> Marcher<'m, 'w> {
-    /// `f64` a marcher with the core solver for windows of up to
-    /// `capacity` frames needs (0 for invalid sizes).
-    pub const fn workspace_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, capacity);
+    /// `f64` a marcher with the core solver for `method`'s windows of up
+    /// to `capacity` frames needs (0 for invalid sizes): a method without
+    /// activation dynamics has no rate rows and solves its windows frame by
+    /// frame, so it needs less (the default model's SO 52,113 f64, 0.61 of
+    /// what MSO needs; `benches/examples/workspace_sizes.rs`).
+    pub const fn workspace_len(
+        dims: &MuscleDims,
+        gh: bool,
+        method: &Method,
+        capacity: usize,
+    ) -> usize {
+        let (solver, own) = marcher_lens(dims, gh, method, capacity);
         solver.reals + own.reals
     }
 
-    /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]).
-    pub const fn index_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, capacity);
+    /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]),
+    /// as [`Marcher::workspace_len`] for `method`.
+    pub const fn index_len(dims: &MuscleDims, gh: bool, method: &Method, capacity: usize) -> usize {
+        let (solver, own) = marcher_lens(dims, gh, method, capacity);
         solver.indices + own.indices
     }
 
@@ -248,18 +276,24 @@ impl<'m, 'w> Marcher<'m, 'w> {
         indices: &'w mut [u32],
     ) -> Result<Self, Error> {
         let wd = check(&model, &criterion, &method, capacity)?;
-        let needed = wd.workspace_len() + own_lens(&wd).reals;
+        let sd = solver_dims(wd, &method)?;
+        let needed = sd.workspace_len() + own_lens(&wd).reals;
         fits(workspace, needed)?;
-        let (solver_ws, own) = workspace[..needed].split_at_mut(wd.workspace_len());
-        let solver = Solver::new(wd, settings, solver_ws, indices)?;
+        let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
+        let solver = Solver::new(sd, settings, solver_ws, indices)?;
         Ok(Self::assemble(model, criterion, method, wd, solver, own))
     }
 }
 
 impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// `f64` a marcher with its own `S` needs (everything but a core solver).
-    pub const fn own_workspace_len(dims: &MuscleDims, gh: bool, capacity: usize) -> usize {
-        marcher_lens(dims, gh, capacity).1.reals
+    pub const fn own_workspace_len(
+        dims: &MuscleDims,
+        gh: bool,
+        method: &Method,
+        capacity: usize,
+    ) -> usize {
+        marcher_lens(dims, gh, method, capacity).1.reals
     }
 
     /// Makes a marcher that solves its windows with `solver`; the marcher
@@ -636,8 +670,8 @@ mod tests {
             ([0.0, 0.0], [1.0, 0.1], 6.0, [0.4, 0.1]),
             ([-inf, -inf], [inf, inf], -6.0, [-0.12, -0.24]),
         ] {
-            let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
-            let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+            let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &Method::so(), 1)];
+            let mut idx = vec![0; Marcher::index_len(&dims, false, &Method::so(), 1)];
             let mut m = Marcher::new(
                 model,
                 Criterion::SumSquares,
@@ -666,8 +700,8 @@ mod tests {
                 assert!((got[k] - want[k]).abs() < 1e-7, "{got:?} vs {want:?}");
             }
         }
-        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
-        let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+        let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &Method::so(), 1)];
+        let mut idx = vec![0; Marcher::index_len(&dims, false, &Method::so(), 1)];
         let m = Marcher::new(
             model,
             Criterion::SumSquares,

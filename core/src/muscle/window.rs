@@ -11,14 +11,21 @@ use crate::qp::layout::storage;
 use crate::qp::{Dims, Error, WindowQp};
 
 /// The window-QP dimensions of a muscle problem: variables `[λ; a]`, the
-/// equations of motion, the GH rows (when `gh`), two rate rows per bundle,
-/// the activations coupled; windows of up to `capacity` frames.
-pub const fn window_dims(d: &MuscleDims, gh: bool, capacity: usize) -> Result<Dims, Error> {
+/// equations of motion, the GH rows (when `gh`), two rate rows per bundle
+/// when `rate_rows` (a method with activation dynamics; none without, so
+/// that SO, EID and WMIDO without them need no storage for rows they never
+/// use), the activations coupled; windows of up to `capacity` frames.
+pub const fn window_dims(
+    d: &MuscleDims,
+    gh: bool,
+    rate_rows: bool,
+    capacity: usize,
+) -> Result<Dims, Error> {
     Dims::new(
         d.n(),
         d.equations,
         if gh { GH_ROWS } else { 0 },
-        2 * d.bundles,
+        if rate_rows { 2 * d.bundles } else { 0 },
         d.reactions,
         d.bundles,
         capacity,

@@ -89,9 +89,23 @@ pub fn march_bits(
     count: usize,
     window: usize,
 ) -> Result<MarchBits, String> {
-    check_range(prepared, first, count, window)?;
-    let mut ws = prepared.workspace(&method(window));
-    let mut marcher = prepared.marcher(prepared.criterion, method(window), &mut ws)?;
+    march_bits_with(prepared, method(window), first, count)
+}
+
+/// [`march_bits`] with another method (the firmware's SO build marches
+/// `Method::so()`).
+///
+/// # Errors
+/// As [`march_bits`].
+pub fn march_bits_with(
+    prepared: &Prepared,
+    method: Method,
+    first: usize,
+    count: usize,
+) -> Result<MarchBits, String> {
+    check_range(prepared, first, count, method.window)?;
+    let mut ws = prepared.workspace(&method);
+    let mut marcher = prepared.marcher(prepared.criterion, method, &mut ws)?;
     let mut out = MarchBits {
         windows: Vec::new(),
         frames: 0,

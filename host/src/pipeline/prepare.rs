@@ -222,8 +222,8 @@ impl Problem {
     pub fn workspace(&self, method: &Method) -> Workspace {
         let (gh, k) = (self.gh.is_some(), method.window);
         Workspace {
-            reals: vec![0.0; Marcher::workspace_len(&self.dims, gh, k)],
-            indices: vec![0; Marcher::index_len(&self.dims, gh, k)],
+            reals: vec![0.0; Marcher::workspace_len(&self.dims, gh, method, k)],
+            indices: vec![0; Marcher::index_len(&self.dims, gh, method, k)],
         }
     }
 
@@ -283,7 +283,7 @@ impl Problem {
     ) -> Result<Marcher<'m, 'w, ClarabelWindows>, String> {
         let (gh, k) = (self.gh.is_some(), method.window);
         ws.resize(
-            Marcher::<ClarabelWindows>::own_workspace_len(&self.dims, gh, k),
+            Marcher::<ClarabelWindows>::own_workspace_len(&self.dims, gh, &method, k),
             0.0,
         );
         let solver = ClarabelWindows::new(1e-8);

@@ -6,6 +6,8 @@
 //! RAM), one semihosting line per window, then an FNV-1a 64 hash of
 //! the bits of every saved frame's activations and reactions, which
 //! `run.sh` compares with the host's (`host/tests/firmware_bits.rs`).
+//! With `--features so`, SO (k = 1) over the upper-limb frames in 512 KiB
+//! of RAM.
 //! Exits through semihosting: success only when every window is `Solved`.
 //!
 //! The target's FPU is single precision (fpv4-sp-d16), so every `f64`
@@ -33,10 +35,17 @@ use wmido_core::{Frame, FrameResult, Marcher, Model, Settings, SolveStatus};
 
 use frames::*;
 
+// `--features so`: SO over the upper-limb frames (these shadow the frames
+// file's WMIDO method and window)
+#[cfg(feature = "so")]
+const METHOD: wmido_core::Method = wmido_core::Method::so();
+#[cfg(feature = "so")]
+const WINDOW: usize = 1;
+
 /// `f64`s the marcher needs (a compile-time constant).
-const WS_LEN: usize = Marcher::workspace_len(&DIMS, GH.is_some(), WINDOW);
+const WS_LEN: usize = Marcher::workspace_len(&DIMS, GH.is_some(), &METHOD, WINDOW);
 /// `u32`s the marcher needs (a compile-time constant).
-const IDX_LEN: usize = Marcher::index_len(&DIMS, GH.is_some(), WINDOW);
+const IDX_LEN: usize = Marcher::index_len(&DIMS, GH.is_some(), &METHOD, WINDOW);
 
 /// The marcher's workspace, in `.bss` (zeroed by cortex-m-rt at reset, so
 /// it is never built on the stack). Handed out once as `&'static mut` by
@@ -114,8 +123,9 @@ fn fail(what: &str) -> ! {
 
 /// Bytes below `main`'s stack pointer painted with [`PAINT`] before the run
 /// (the RAM has 4 MiB; .bss takes ~0.3 MiB for arm2d, ~3.7 MiB for the
-/// upper-limb model, at its bottom; the stack starts at its top).
-const PAINTED: usize = 128 * 1024;
+/// upper-limb model, at its bottom; the stack starts at its top; the SO
+/// build's RAM is 512 KiB, its .bss ~0.41 MiB, so it paints less).
+const PAINTED: usize = if cfg!(feature = "so") { 64 } else { 128 } * 1024;
 /// Bytes just below the stack pointer left alone while painting (the
 /// frame of `paint_stack` itself).
 const PAINT_GAP: usize = 256;

@@ -1,0 +1,58 @@
+//! The marcher's workspace for the default upper-limb model's dimensions
+//! (21 reactions, 74 bundles, 30 equations, GH rows) and for arm2d's, per
+//! method and window: `Marcher::workspace_len` f64 and `Marcher::index_len`
+//! u32, in bytes and against a 512 KiB and a 2 MiB part.
+//!
+//! ```sh
+//! cargo run --release -p wmido-benches --example workspace_sizes
+//! ```
+
+use wmido_core::{ActivationDynamics, Marcher, Method, MuscleDims};
+
+fn main() {
+    let tc = ActivationDynamics::default();
+    let ad = Some(tc);
+    let models = [
+        (
+            "upper-limb",
+            MuscleDims {
+                reactions: 21,
+                bundles: 74,
+                equations: 30,
+            },
+            true,
+        ),
+        (
+            "arm2d",
+            MuscleDims {
+                reactions: 10,
+                bundles: 8,
+                equations: 12,
+            },
+            false,
+        ),
+    ];
+    println!("| model | method | window | f64 | u32 | bytes | KiB | fits 512 KiB | fits 2 MiB |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (name, dims, gh) in models {
+        for (label, method, k) in [
+            ("SO", Method::so(), 1),
+            ("MSO", Method::mso(tc), 1),
+            ("WMIDO_c (10, 5)", Method::wmido(10, 5, None), 10),
+            ("WMIDO_ac (10, 5)", Method::wmido(10, 5, ad), 10),
+            ("WMIDO_ac (4, 2)", Method::wmido(4, 2, ad), 4),
+            ("EID_c, 701 frames", Method::eid(701, None), 701),
+            ("EID_ac, 701 frames", Method::eid(701, ad), 701),
+        ] {
+            let reals = Marcher::workspace_len(&dims, gh, &method, k);
+            let indices = Marcher::index_len(&dims, gh, &method, k);
+            let bytes = 8 * reals + 4 * indices;
+            println!(
+                "| {name} | {label} | {k} | {reals} | {indices} | {bytes} | {:.1} | {} | {} |",
+                bytes as f64 / 1024.0,
+                if bytes <= 512 << 10 { "yes" } else { "no" },
+                if bytes <= 2 << 20 { "yes" } else { "no" },
+            );
+        }
+    }
+}
