@@ -68,8 +68,8 @@ fn solve(model: &ModelFile, th: f64, thd: f64, thdd: f64) -> (SolveStatus, Vec<f
         gh: None,
     };
     let method = Method::so();
-    let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, 1)];
-    let mut idx = vec![0; Marcher::index_len(&dims, false, 1)];
+    let mut ws = vec![0.0; Marcher::workspace_len(&dims, false, &method, 1)];
+    let mut idx = vec![0; Marcher::index_len(&dims, false, &method, 1)];
     let mut m = Marcher::new(
         model,
         Criterion::SumSquares,
@@ -357,7 +357,11 @@ fn opensim_actuators_are_read_from_the_force_set() {
         "{a:?}"
     );
     // an unsupported force is still refused, by name and line
-    let e = parse_osim(&osim_pendulum("<BushingForce name=\"spring\"/>"), "p.osim").unwrap_err();
+    let e = parse_osim(
+        &osim_pendulum("<ElasticFoundationForce name=\"spring\"/>"),
+        "p.osim",
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("spring") && e.line > 0, "{e}");
     // a bad actuator is an error naming file, line and element
     let e = parse_osim(

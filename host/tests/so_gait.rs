@@ -293,8 +293,11 @@ fn unmodelled_or_bad_passive_forces_are_errors() {
             .and_then(|o| to_model_file(&o, "subject01.osim"))
             .map_err(|e| e.to_string())
     };
-    let e = with(r#"<BushingForce name="bush"><socket_frame1>/bodyset/pelvis</socket_frame1></BushingForce>"#).unwrap_err();
-    assert!(e.contains("BushingForce") && e.contains("bush"), "{e}");
+    let e = with(r#"<ElasticFoundationForce name="contact"><transition_velocity>0.1</transition_velocity></ElasticFoundationForce>"#).unwrap_err();
+    assert!(
+        e.contains("ElasticFoundationForce") && e.contains("contact"),
+        "{e}"
+    );
     let e = with(r#"<CoordinateLimitForce name="lim"><coordinate>knee_angle_l</coordinate><upper_stiffness>0</upper_stiffness></CoordinateLimitForce>"#).unwrap_err();
     assert!(e.contains("lim") && e.contains("upper_stiffness"), "{e}");
     let e = with(r#"<SpringGeneralizedForce name="spr"><coordinate>knee_angle_l</coordinate><stiffness>x</stiffness></SpringGeneralizedForce>"#).unwrap_err();

@@ -1605,6 +1605,9 @@ mod tests {
             actuator: Vec::new(),
             weld_constraint: Vec::new(),
             coordinate_force: Vec::new(),
+            ligament: Vec::new(),
+            point_spring: Vec::new(),
+            bushing: Vec::new(),
         }
     }
 
