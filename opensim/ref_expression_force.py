@@ -126,50 +126,6 @@ def samples(model_file, forces, grid=None):
     return out
 
 
-def rows(sto):
-    """The labels and rows of the .sto file OpenSim wrote (17 digits)."""
-    with open(sto) as f:
-        lines = f.read().splitlines()
-    start = lines.index("endheader") + 1
-    out = [",".join(lines[start].split())]
-    for line in lines[start + 1:]:
-        if line.strip():
-            out.append(",".join(R.fmt(float(v)) for v in line.split()))
-    return out
-
-
-def inverse_dynamics(model_file, work):
-    """OpenSim's ID of the motion on `model_file`: the storage it wrote."""
-    tool = osim.InverseDynamicsTool()
-    model = osim.Model(model_file)  # kept alive while the tool runs
-    tool.setModel(model)
-    tool.setCoordinatesFileName(os.path.join(R.DATA, MOTION))
-    tool.setLowpassCutoffFrequency(CUTOFF)
-    tool.setStartTime(0.0)
-    tool.setEndTime(1.0)
-    exclude = osim.ArrayStr()
-    exclude.append("Muscles")
-    tool.setExcludedForces(exclude)
-    tool.setResultsDir(work)
-    tool.setOutputGenForceFileName("expression_id.sto")
-    assert tool.run()
-    return os.path.join(work, "expression_id.sto")
-
-
-def static_optimization(model_file, work):
-    """OpenSim's SO (arm26's setup) on `model_file`: its two storages."""
-    setup = osim.AnalyzeTool(os.path.join(R.DATA, SETUP), False)
-    setup.setModelFilename(model_file)
-    setup.setCoordinatesFileName(os.path.join(R.DATA, MOTION))
-    setup.setResultsDir(work)
-    setup.setOutputPrecision(17)
-    setup_file = os.path.join(work, "setup.xml")
-    setup.printToXML(setup_file)
-    tool = osim.AnalyzeTool(setup_file)
-    tool.run()
-    return [os.path.join(work, "arm26_StaticOptimization_%s.sto" % k) for k in ["activation", "force"]]
-
-
 def compute(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     head = R.header(REL, R.sha256(os.path.join(R.DATA, REL)))
@@ -194,14 +150,14 @@ def compute(out_dir):
         files.append("samples.csv")
         with open(os.path.join(out_dir, "id.csv"), "w") as f:
             f.write("\n".join(head + [note + "; InverseDynamicsTool, %s, %g Hz, Muscles excluded" % (MOTION, CUTOFF)]
-                              + rows(inverse_dynamics(model_file, work))) + "\n")
+                              + R.sto_rows(R.arm26_inverse_dynamics(model_file, work, 'expression_id.sto'))) + "\n")
         files.append("id.csv")
-        act, force = static_optimization(model_file, work)
+        act, force = R.arm26_static_optimization(model_file, work)
         for kind, storage in [("activation", act), ("force", force)]:
             name = "so_%s.csv" % kind
             with open(os.path.join(out_dir, name), "w") as f:
                 f.write("\n".join(head + [note + "; AnalyzeTool with ../shared/opensim/%s" % SETUP]
-                                  + rows(storage)) + "\n")
+                                  + R.sto_rows(storage)) + "\n")
             files.append(name)
     finally:
         os.chdir(cwd)

@@ -209,50 +209,6 @@ def samples(model_file):
     return out
 
 
-def inverse_dynamics(model_file, work):
-    """OpenSim's ID of arm26's motion on `model_file`: the storage it wrote."""
-    tool = osim.InverseDynamicsTool()
-    model = osim.Model(model_file)  # kept alive while the tool runs
-    tool.setModel(model)
-    tool.setCoordinatesFileName(os.path.join(R.DATA, "arm26", "arm26_InverseKinematics.mot"))
-    tool.setLowpassCutoffFrequency(6.0)
-    tool.setStartTime(0.0)
-    tool.setEndTime(1.0)
-    exclude = osim.ArrayStr()
-    exclude.append("Muscles")
-    tool.setExcludedForces(exclude)
-    tool.setResultsDir(work)
-    tool.setOutputGenForceFileName("passive_forces_id.sto")
-    assert tool.run()
-    return os.path.join(work, "passive_forces_id.sto")
-
-
-def static_optimization(model_file, work):
-    """OpenSim's SO of arm26's motion on `model_file`: its two storages."""
-    setup = osim.AnalyzeTool(os.path.join(R.DATA, SETUP), False)
-    setup.setModelFilename(model_file)
-    setup.setCoordinatesFileName(os.path.join(R.DATA, "arm26", "arm26_InverseKinematics.mot"))
-    setup.setResultsDir(work)
-    setup.setOutputPrecision(17)
-    setup_file = os.path.join(work, "setup.xml")
-    setup.printToXML(setup_file)
-    tool = osim.AnalyzeTool(setup_file)
-    tool.run()
-    return [os.path.join(work, "arm26_StaticOptimization_%s.sto" % k) for k in ["activation", "force"]]
-
-
-def rows(sto):
-    """The labels and rows of the .sto file OpenSim wrote."""
-    with open(sto) as f:
-        lines = f.read().splitlines()
-    start = lines.index("endheader") + 1
-    out = [",".join(lines[start].split())]
-    for line in lines[start + 1:]:
-        if line.strip():
-            out.append(",".join(R.fmt(float(v)) for v in line.split()))
-    return out
-
-
 def compute(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(R.DATA, REL)
@@ -275,12 +231,12 @@ def compute(out_dir):
             ("samples.csv", ["# each force alone, gravity off: length, tension, the InverseDynamicsSolver residual without it minus with it"],
              samples(model_file)),
             ("id.csv", ["# InverseDynamicsTool, arm26_InverseKinematics.mot, 0-1 s, 6 Hz, Muscles excluded"],
-             rows(inverse_dynamics(model_file, work))),
+             R.sto_rows(R.arm26_inverse_dynamics(model_file, work, 'passive_forces_id.sto'))),
         ]
-        act, force = static_optimization(model_file, work)
+        act, force = R.arm26_static_optimization(model_file, work)
         for kind, storage in [("activation", act), ("force", force)]:
             tables.append(("so_%s.csv" % kind, ["# AnalyzeTool + StaticOptimization of ../shared/opensim/%s" % SETUP],
-                           rows(storage)))
+                           R.sto_rows(storage)))
         for name, extra, body in tables:
             with open(os.path.join(out_dir, name), "w") as f:
                 f.write("\n".join(head + [note] + extra + body) + "\n")

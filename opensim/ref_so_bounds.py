@@ -99,18 +99,6 @@ def run(physiological, work, actuators=None):
     return [os.path.join(work, "arm26_StaticOptimization_%s.sto" % k) for k in ["activation", "force"]]
 
 
-def rows(sto):
-    """The labels and rows of the .sto file OpenSim wrote (17 digits)."""
-    with open(sto) as f:
-        lines = f.read().splitlines()
-    start = lines.index("endheader") + 1
-    out = [",".join(lines[start].split())]
-    for line in lines[start + 1:]:
-        if line.strip():
-            out.append(",".join(R.fmt(float(v)) for v in line.split()))
-    return out
-
-
 def compute(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     head = R.header(REL, R.sha256(os.path.join(R.DATA, REL)))
@@ -133,7 +121,7 @@ def compute(out_dir):
             for kind, storage in [("activation", act), ("force", force)]:
                 name = "%s_%s.csv" % (tag, kind)
                 with open(os.path.join(out_dir, name), "w") as f:
-                    f.write("\n".join(head + ["# use_muscle_physiology %s%s" % (str(physiological).lower(), ", force_set_files arm26_actuators.xml" if extra else "")] + rows(storage)) + "\n")
+                    f.write("\n".join(head + ["# use_muscle_physiology %s%s" % (str(physiological).lower(), ", force_set_files arm26_actuators.xml" if extra else "")] + R.sto_rows(storage)) + "\n")
                 files.append(name)
     finally:
         os.chdir(cwd)

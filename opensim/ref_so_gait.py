@@ -179,18 +179,6 @@ def run(model_file, actuators, work, name):
     return [os.path.join(work, "%s_StaticOptimization_%s.sto" % (name, k)) for k in ["activation", "force"]]
 
 
-def rows(sto, every=1):
-    """The labels and every `every`-th row of the .sto file OpenSim wrote."""
-    with open(sto) as f:
-        lines = f.read().splitlines()
-    start = lines.index("endheader") + 1
-    out = [",".join(lines[start].split())]
-    data = [line for line in lines[start + 1:] if line.strip()]
-    for line in data[::every]:
-        out.append(",".join(R.fmt(float(v)) for v in line.split()))
-    return out
-
-
 def samples(model_file):
     """PASSIVE's generalized forces at SAMPLES."""
     model = osim.Model(model_file)
@@ -258,12 +246,12 @@ def compute(out_dir):
             for kind, storage in [("activation", act), ("force", force)]:
                 name = "%s_%s.csv" % (tag, kind)
                 with open(os.path.join(out_dir, name), "w") as f:
-                    f.write("\n".join(head + note + rows(storage, every)) + "\n")
+                    f.write("\n".join(head + note + R.sto_rows(storage, every)) + "\n")
                 files.append(name)
         with open(os.path.join(out_dir, "passive_id.csv"), "w") as f:
             f.write("\n".join(head[:3] + ["# InverseDynamicsTool on the model with ref_so_gait.PASSIVE,"
                                           " subject01_walk_grf.xml, 6 Hz, Muscles excluded; every fifth frame"]
-                              + rows(inverse_dynamics(passive_model, work), 5)) + "\n")
+                              + R.sto_rows(inverse_dynamics(passive_model, work), 5)) + "\n")
         files.append("passive_id.csv")
         with open(os.path.join(out_dir, "passive_samples.csv"), "w") as f:
             f.write("\n".join(head[:3] + ["# ref_so_gait.PASSIVE's forces: getRecordValues at (q, u)"]

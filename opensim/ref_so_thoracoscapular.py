@@ -241,18 +241,6 @@ def run_reaction(work, name, source, actuators, forces):
     return os.path.join(work, "%s_JointReaction_ReactionLoads.sto" % name)
 
 
-def rows(sto):
-    """The labels and rows of the .sto file OpenSim wrote (17 digits)."""
-    with open(sto) as f:
-        lines = f.read().splitlines()
-    start = lines.index("endheader") + 1
-    out = [",".join(lines[start].split())]
-    for line in lines[start + 1:]:
-        if line.strip():
-            out.append(",".join(R.fmt(float(v)) for v in line.split()))
-    return out
-
-
 def violation_rows(perf):
     return (["# from OpenSim's SO log (printPerformance): Σ a² and the 2-norm of target minus achieved "
              "accelerations of the unconstrained coordinates (rad/s²)", "time,performance,constraint_violation"]
@@ -287,16 +275,16 @@ def compute(out_dir):
             what = "# %s (thoracoscapular_motions/%s.csv) as states q, u = N⁻¹ q̇; %s, step_interval %d" % (
                 motion, motion, common, STEP["states"])
             (act, force), perf = run_so(work, motion, states, "states", actuators)
-            write("%s_activation.csv" % motion, [what] + rows(act))
-            write("%s_force.csv" % motion, [what] + rows(force))
+            write("%s_activation.csv" % motion, [what] + R.sto_rows(act))
+            write("%s_force.csv" % motion, [what] + R.sto_rows(force))
             write("%s_violation.csv" % motion, [what] + violation_rows(perf))
             reaction = run_reaction(work, motion, states, actuators, force)
             write("%s_gh_reaction.csv" % motion, [what, "# JointReaction GlenoHumeral, on child, in ground, "
-                                                  "forces_file = OpenSim's SO forces above"] + rows(reaction))
+                                                  "forces_file = OpenSim's SO forces above"] + R.sto_rows(reaction))
             what = "# %s (thoracoscapular_motions/%s.csv) as coordinates (u = q̇); %s, step_interval %d" % (
                 motion, motion, common, STEP["coordinates"])
             (act, _), perf = run_so(work, motion + "_coordinates", mot, "coordinates", actuators)
-            write("%s_coordinates_activation.csv" % motion, [what] + rows(act))
+            write("%s_coordinates_activation.csv" % motion, [what] + R.sto_rows(act))
             write("%s_coordinates_violation.csv" % motion, [what] + violation_rows(perf))
     finally:
         os.chdir(cwd)

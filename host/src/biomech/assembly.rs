@@ -36,7 +36,9 @@ use std::fmt;
 use crate::biomech::bushing::{BushingError, Bushings};
 use crate::biomech::degroote;
 use crate::biomech::dynamics::{coordinate_forces, AppliedLoads, BodyLoad, CoordinateForceLaw};
-use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub};
+use crate::biomech::geometry::{
+    add, cross, dot, mat_mul, mat_t_vec, mat_vec, norm, scale, sub, xyz_body_rotation,
+};
 use crate::biomech::hill::{
     factors, rigid_tendon_state, thelen_force_length, thelen_force_velocity_shaped, Curves,
     FibreState, HillError, HillFactors, MuscleParams,
@@ -727,17 +729,6 @@ pub struct Assembler {
     reaction_start: Vec<usize>,
     contact_start: usize,
     reactions: usize,
-}
-
-/// OpenSim's body-fixed x-y-z rotation `R_x(a) R_y(b) R_z(c)` (rad).
-fn xyz_body_rotation(r: [f64; 3]) -> [[f64; 3]; 3] {
-    let (s0, c0) = r[0].sin_cos();
-    let (s1, c1) = r[1].sin_cos();
-    let (s2, c2) = r[2].sin_cos();
-    let rx = [[1.0, 0.0, 0.0], [0.0, c0, -s0], [0.0, s0, c0]];
-    let ry = [[c1, 0.0, s1], [0.0, 1.0, 0.0], [-s1, 0.0, c1]];
-    let rz = [[c2, -s2, 0.0], [s2, c2, 0.0], [0.0, 0.0, 1.0]];
-    mat_mul(&mat_mul(&rx, &ry), &rz)
 }
 
 fn unit(v: [f64; 3]) -> [f64; 3] {

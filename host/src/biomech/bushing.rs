@@ -17,11 +17,11 @@
 use std::fmt;
 
 use crate::biomech::dynamics::BodyLoad;
-use crate::biomech::geometry::{cross, mat_mul, mat_t_vec, mat_vec, scale, sub};
+use crate::biomech::geometry::{
+    cross, mat_mul, mat_t_vec, mat_vec, scale, sub, transpose, xyz_body_rotation, M3,
+};
 use crate::biomech::kinematics::{BodyState, KinematicsError, Skeleton};
 use crate::formats::model::ModelFile;
-
-type M3 = [[f64; 3]; 3];
 
 /// A frame fixed to a body: its body (skeleton index, `None` the ground),
 /// origin in the body (m) and frame-to-body rotation.
@@ -84,17 +84,6 @@ pub struct Bushings {
     specs: Vec<Bushing>,
 }
 
-/// OpenSim's body-fixed x-y-z rotation `R_x(a) R_y(b) R_z(c)` (rad).
-fn xyz_rotation(r: [f64; 3]) -> M3 {
-    let (s0, c0) = r[0].sin_cos();
-    let (s1, c1) = r[1].sin_cos();
-    let (s2, c2) = r[2].sin_cos();
-    let rx = [[1.0, 0.0, 0.0], [0.0, c0, -s0], [0.0, s0, c0]];
-    let ry = [[c1, 0.0, s1], [0.0, 1.0, 0.0], [-s1, 0.0, c1]];
-    let rz = [[c2, -s2, 0.0], [s2, c2, 0.0], [0.0, 0.0, 1.0]];
-    mat_mul(&mat_mul(&rx, &ry), &rz)
-}
-
 /// The body-fixed X-Y-Z angles of `r` (`r = R_x R_y R_z`), the middle one
 /// in [−π/2, π/2] from all four elements that carry it (as Simbody takes
 /// them, well conditioned near ±π/2).
@@ -122,10 +111,6 @@ fn n_matrix(theta: [f64; 3]) -> M3 {
     ]
 }
 
-fn transpose(m: &M3) -> M3 {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[j][i]))
-}
-
 impl Bushings {
     /// The `[[bushing]]` tables of `model` on `skeleton`.
     ///
@@ -138,7 +123,7 @@ impl Bushings {
                 Ok::<_, KinematicsError>(FrameSpec {
                     body: skeleton.resolve_body(body.get_ref())?,
                     location,
-                    rotation: xyz_rotation(o),
+                    rotation: xyz_body_rotation(o),
                 })
             };
             let [kr, kt, cr, ct] = [
@@ -261,9 +246,9 @@ mod tests {
         let theta = [0.3, -0.7, 1.1];
         let rate = [0.4, -1.3, 0.9];
         let h = 1e-7;
-        let plus = xyz_rotation(std::array::from_fn(|k| theta[k] + h * rate[k]));
-        let minus = xyz_rotation(std::array::from_fn(|k| theta[k] - h * rate[k]));
-        let r = xyz_rotation(theta);
+        let plus = xyz_body_rotation(std::array::from_fn(|k| theta[k] + h * rate[k]));
+        let minus = xyz_body_rotation(std::array::from_fn(|k| theta[k] - h * rate[k]));
+        let r = xyz_body_rotation(theta);
         // Rᵀ Ṙ = [ω_M]×
         let rd: M3 = std::array::from_fn(|i| {
             std::array::from_fn(|j| (plus[i][j] - minus[i][j]) / (2.0 * h))

@@ -68,6 +68,23 @@ pub fn mat_t_vec(m: &M3, v: V3) -> V3 {
     ]
 }
 
+/// `Aᵀ`.
+pub fn transpose(m: &M3) -> M3 {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[j][i]))
+}
+
+/// OpenSim's body-fixed x-y-z rotation `R_x(a) R_y(b) R_z(c)` (rad), as
+/// a model's frame orientations give it.
+pub fn xyz_body_rotation(r: V3) -> M3 {
+    let (s0, c0) = r[0].sin_cos();
+    let (s1, c1) = r[1].sin_cos();
+    let (s2, c2) = r[2].sin_cos();
+    let rx = [[1.0, 0.0, 0.0], [0.0, c0, -s0], [0.0, s0, c0]];
+    let ry = [[c1, 0.0, s1], [0.0, 1.0, 0.0], [-s1, 0.0, c1]];
+    let rz = [[c2, -s2, 0.0], [s2, c2, 0.0], [0.0, 0.0, 1.0]];
+    mat_mul(&mat_mul(&rx, &ry), &rz)
+}
+
 /// `A B`.
 pub fn mat_mul(a: &M3, b: &M3) -> M3 {
     let mut c = [[0.0; 3]; 3];

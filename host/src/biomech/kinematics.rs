@@ -111,7 +111,9 @@ use std::ops::Range;
 use crate::formats::function::Function;
 use crate::formats::model::{Joint, JointKind, ModelFile};
 
-use crate::biomech::geometry::{add, cross, dot, mat_mul, mat_vec, scale, sub, IDENTITY, M3, V3};
+use crate::biomech::geometry::{
+    add, cross, dot, mat_mul, mat_vec, scale, sub, transpose, IDENTITY, M3, V3,
+};
 
 fn unit_vector(k: usize) -> V3 {
     let mut e = [0.0; 3];
@@ -651,10 +653,6 @@ fn across(f: &BodyState, m: &Across) -> BodyState {
         ),
         ..*f
     }
-}
-
-fn transpose(m: &M3) -> M3 {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[j][i]))
 }
 
 /// A coordinate set by a coupler: `q_dependent = scale · f(q_independent)`.
