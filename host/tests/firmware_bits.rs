@@ -132,13 +132,25 @@ fn host_hashes_are_stable() {
     }
     // the firmware's `--features so` build: SO over the upper-limb frames,
     // in 512 KiB of RAM
+    // (cold, and with `--features warm` the warm start)
     let set = &SETS[1];
     let p = prepared(set);
     let so = wmido_core::Method::so();
-    let a = march_bits_with(&p, so, set.first, set.count).expect("march");
-    let b = march_bits_with(&p, so, set.first, set.count).expect("march");
-    assert_eq!(a, b, "upper-limb SO: two native runs differ");
-    assert_eq!((a.frames, a.windows.len()), (set.count, set.count));
-    assert!(a.all_solved(), "upper-limb SO: {:?}", a.windows);
-    println!("host hash upper-limb-so 0x{:016x}", a.hash);
+    for (name, warm_start) in [("upper-limb-so", false), ("upper-limb-so-warm", true)] {
+        let settings = wmido_core::Settings {
+            warm_start,
+            ..Default::default()
+        };
+        let a = march_bits_with(&p, so, settings, set.first, set.count).expect("march");
+        let b = march_bits_with(&p, so, settings, set.first, set.count).expect("march");
+        assert_eq!(a, b, "{name}: two native runs differ");
+        assert_eq!((a.frames, a.windows.len()), (set.count, set.count));
+        assert!(a.all_solved(), "{name}: {:?}", a.windows);
+        let iterations: usize = a.windows.iter().map(|w| w.iterations).sum();
+        println!(
+            "host {name}: {iterations} iterations over {} frames",
+            a.frames
+        );
+        println!("host hash {name} 0x{:016x}", a.hash);
+    }
 }

@@ -21,7 +21,8 @@
 #   ul, ul-m7  generic and m7 with `--features upper-limb`, run on
 #            mps2-an386 and mps2-an500;
 #   ul-so, ul-so-m7  the same with `--features so`: SO (k = 1) over the
-#            upper-limb frames, linked into 512 KiB of RAM (issue #18).
+#            upper-limb frames, linked into 512 KiB of RAM (issue #18);
+#   ul-so-warm-m7  m7 with `--features warm`: the same SO warm-started.
 # QEMU runs with -icount shift=0 (one instruction = 1 ns of virtual time),
 # so the SysTick count the firmware prints (core clock 25 MHz) gives the
 # instruction count: clocks × 40.
@@ -65,7 +66,8 @@ host_hash() {
 arm2d_hash="$(host_hash arm2d)"
 ul_hash="$(host_hash upper-limb)"
 ul_so_hash="$(host_hash upper-limb-so)"
-echo "firmware: host (x86_64, std): arm2d hash $arm2d_hash, upper-limb hash $ul_hash, upper-limb SO hash $ul_so_hash"
+ul_so_warm_hash="$(host_hash upper-limb-so-warm)"
+echo "firmware: host (x86_64, std): arm2d hash $arm2d_hash, upper-limb hash $ul_hash, upper-limb SO hash $ul_so_hash (warm $ul_so_warm_hash)"
 
 build=(build --release -Zbuild-std=core --target "$target")
 dcargo "$here" "${build[@]}" --target-dir target
@@ -81,6 +83,8 @@ dcargo "$here" "${build[@]}" --target-dir target/ul-m7 --features upper-limb \
 dcargo "$here" "${build[@]}" --target-dir target/ul-so --features so
 dcargo "$here" "${build[@]}" --target-dir target/ul-so-m7 --features so \
     --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
+dcargo "$here" "${build[@]}" --target-dir target/ul-so-warm-m7 --features warm \
+    --config "target.$target.rustflags=[\"-C\", \"target-cpu=cortex-m7\"]"
 generic="$here/target/$target/release/wmido-firmware"
 m7="$here/target/m7/$target/release/wmido-firmware"
 with_defmt="$here/target/defmt/$target/release/wmido-firmware"
@@ -88,13 +92,14 @@ ul="$here/target/ul/$target/release/wmido-firmware"
 ul_m7="$here/target/ul-m7/$target/release/wmido-firmware"
 ul_so="$here/target/ul-so/$target/release/wmido-firmware"
 ul_so_m7="$here/target/ul-so-m7/$target/release/wmido-firmware"
+ul_so_warm_m7="$here/target/ul-so-warm-m7/$target/release/wmido-firmware"
 if ! grep -aq '"wmido window {=usize}' "$with_defmt"; then
     echo "firmware: the defmt build has no per-window log string" >&2
     exit 1
 fi
 
 if command -v size >/dev/null; then
-    for elf in "$generic" "$m7" "$with_defmt" "$ul" "$ul_m7" "$ul_so" "$ul_so_m7"; do
+    for elf in "$generic" "$m7" "$with_defmt" "$ul" "$ul_m7" "$ul_so" "$ul_so_m7" "$ul_so_warm_m7"; do
         echo "firmware: size ${elf#"$here"/}: $(size "$elf" | awk 'NR == 2 { printf "text %d, data %d, bss %d bytes", $1, $2, $3 }')"
     done
 fi
@@ -136,4 +141,5 @@ run mps2-an386 cortex-m4 "upper-limb k = 9, Cortex-M4F, soft f64" "$ul" "$ul_has
 run mps2-an500 cortex-m7 "upper-limb k = 9, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_m7" "$ul_hash"
 run mps2-an386 cortex-m4 "upper-limb SO in 512 KiB, Cortex-M4F, soft f64" "$ul_so" "$ul_so_hash"
 run mps2-an500 cortex-m7 "upper-limb SO in 512 KiB, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_so_m7" "$ul_so_hash"
+run mps2-an500 cortex-m7 "upper-limb SO in 512 KiB, warm start, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_so_warm_m7" "$ul_so_warm_hash"
 exit "$status"

@@ -10,7 +10,7 @@
 
 use std::fmt::Write as _;
 
-use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
+use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, Settings, SolveStatus};
 
 use crate::pipeline::prepare::Prepared;
 
@@ -89,23 +89,24 @@ pub fn march_bits(
     count: usize,
     window: usize,
 ) -> Result<MarchBits, String> {
-    march_bits_with(prepared, method(window), first, count)
+    march_bits_with(prepared, method(window), Settings::default(), first, count)
 }
 
-/// [`march_bits`] with another method (the firmware's SO build marches
-/// `Method::so()`).
+/// [`march_bits`] with another method and settings (the firmware's SO
+/// builds march `Method::so()`, cold or with the warm start).
 ///
 /// # Errors
-/// As [`march_bits`].
+/// As [`march_bits`], or invalid settings.
 pub fn march_bits_with(
     prepared: &Prepared,
     method: Method,
+    settings: Settings,
     first: usize,
     count: usize,
 ) -> Result<MarchBits, String> {
     check_range(prepared, first, count, method.window)?;
     let mut ws = prepared.workspace(&method);
-    let mut marcher = prepared.marcher(prepared.criterion, method, &mut ws)?;
+    let mut marcher = prepared.marcher_with(prepared.criterion, method, settings, &mut ws)?;
     let mut out = MarchBits {
         windows: Vec::new(),
         frames: 0,

@@ -239,11 +239,25 @@ impl Problem {
         method: Method,
         ws: &'w mut Workspace,
     ) -> Result<Marcher<'m, 'w>, String> {
+        self.marcher_with(criterion, method, Settings::default(), ws)
+    }
+
+    /// [`Prepared::marcher`] with the core's `settings`.
+    ///
+    /// # Errors
+    /// As [`Prepared::marcher`], or invalid settings.
+    pub fn marcher_with<'m, 'w>(
+        &'m self,
+        criterion: Criterion,
+        method: Method,
+        settings: Settings,
+        ws: &'w mut Workspace,
+    ) -> Result<Marcher<'m, 'w>, String> {
         Marcher::new(
             self.model(),
             criterion,
             method,
-            Settings::default(),
+            settings,
             method.window,
             &mut ws.reals,
             &mut ws.indices,

@@ -7,7 +7,8 @@
 //! the bits of every saved frame's activations and reactions, which
 //! `run.sh` compares with the host's (`host/tests/firmware_bits.rs`).
 //! With `--features so`, SO (k = 1) over the upper-limb frames in 512 KiB
-//! of RAM.
+//! of RAM; with `--features warm` too, warm-started from each previous
+//! frame.
 //! Exits through semihosting: success only when every window is `Solved`.
 //!
 //! The target's FPU is single precision (fpv4-sp-d16), so every `f64`
@@ -180,11 +181,16 @@ fn main() -> ! {
         nonnegative: &NONNEGATIVE,
         gh: GH,
     };
+    // `--features warm`: SO warm-started from the previous frame
+    let settings = Settings {
+        warm_start: cfg!(feature = "warm"),
+        ..Settings::default()
+    };
     let mut marcher = match Marcher::new(
         model,
         CRITERION,
         METHOD,
-        Settings::default(),
+        settings,
         WINDOW,
         &mut ws[..],
         &mut idx[..],
