@@ -34,11 +34,14 @@ Usage (in a virtual environment with opensim/requirements.txt installed):
   python3 opensim/references.py --check    recompute into a temporary folder
                                            and exit 1 naming the first
                                            difference (values 1e-12 relative,
+                                           what OpenSim's optimizers computed
+                                           to their accuracy: OPTIMIZED;
                                            headers exactly)
 Environment: WMIDO_OPENSIM_DATA, the data folder (default ../shared/opensim
 beside the checkout).
 """
 
+import fnmatch
 import hashlib
 import importlib
 import os
@@ -93,6 +96,34 @@ EXTRA = [
 ]
 REL = 1e-12
 ABS = 1e-15  # floor for values that are zero up to rounding
+# What an optimizer inside OpenSim computed is reproducible only to that
+# optimizer's accuracy from one machine to the next: its iterates follow
+# the linear-algebra kernels of the CPU (the references were made on an
+# Intel Xeon; rerun on an AMD EPYC, every deterministic file agreed to
+# 1e-12, and these moved as their entry says). They are checked the way
+# the results of such an optimizer are compared: (folder, file pattern,
+# check, why), the check ("value", rel, abs) per value, ("rms", limit) per
+# column over the rows, or ("shape",) labels and row count only. A file
+# takes the first entry it matches; the headers (OpenSim's version, the
+# model's sha256, the command) stay exact, and every other file is checked
+# to REL and ABS per value.
+OPTIMIZED = [
+    ("thoracoscapular_motions", "*.csv", ("value", 1e-6, 1e-8),
+     "assembled by OpenSim's Assembler: moved by 2.8e-8 relative, 9e-10 absolute"),
+    ("so_thoracoscapular", "*_coordinates_*.csv", ("shape",),
+     "IPOPT stops at its iteration limit at every frame (OpenSim's SO fails there), and where it "
+     "stops depends on the machine's arithmetic: activations moved by up to 0.30"),
+    ("*", "*activation.csv", ("rms", 0.025),
+     "IPOPT (convergence 1e-4): values moved by up to 8.5e-3, column RMS by up to 2e-3; "
+     "OpenSim's own SO test tolerance"),
+    ("*", "*force.csv", ("rms", 4.0),
+     "IPOPT's forces (N, N m): values moved by up to 20 N (tib_ant_l), column RMS by up to 3.3 N; "
+     "OpenSim's own SO test tolerance"),
+    ("so_thoracoscapular", "*_gh_reaction.csv", ("rms", 4.0),
+     "JointReaction of IPOPT's forces, N: values moved by up to 0.64"),
+    ("so_thoracoscapular", "*_violation.csv", ("rms", 1e-3),
+     "IPOPT's constraint violations at its solution: values moved by up to 2.7e-5"),
+]
 
 
 def fmt(x):
@@ -291,22 +322,38 @@ def compute(name, rel_model, samples, muscles, sparse, out_dir):
     return sorted(files)
 
 
-def same(a, b):
+def same(a, b, rel=REL, tiny=ABS):
+    """Whether two values are equal to `rel` relative plus `tiny`, NaN to
+    NaN; text exactly."""
     try:
         x, y = float(a), float(b)
     except ValueError:
         return a == b
-    return abs(x - y) <= REL * max(abs(x), abs(y)) + ABS
+    if x != x or y != y:
+        return x != x and y != y
+    return abs(x - y) <= rel * max(abs(x), abs(y)) + tiny
 
 
-def compare(committed, fresh):
-    """None, or the first difference in words."""
+def tolerance(folder, fname):
+    """How a reference file's values are checked (see OPTIMIZED)."""
+    for f, pattern, check, _why in OPTIMIZED:
+        if fnmatch.fnmatch(folder, f) and fnmatch.fnmatch(fname, pattern):
+            return check
+    return ("value", REL, ABS)
+
+
+def compare(committed, fresh, check=("value", REL, ABS)):
+    """None, or the first difference in words (values as `check` says:
+    see OPTIMIZED)."""
     if not os.path.isfile(committed):
         return "%s: missing (run %s)" % (committed, COMMAND)
     with open(committed) as f:
         a = f.read().splitlines()
     with open(fresh) as f:
         b = f.read().splitlines()
+    if len(a) != len(b):
+        return "%s: %d lines, computed %d" % (committed, len(a), len(b))
+    squares, rows = {}, 0
     for n, (la, lb) in enumerate(zip(a, b), start=1):
         if la.startswith("#") or lb.startswith("#") or n == 4:
             if la != lb and " sha256 " in la + lb:
@@ -318,11 +365,26 @@ def compare(committed, fresh):
         ca, cb = la.split(","), lb.split(",")
         if len(ca) != len(cb):
             return "%s:%d: %d values, computed %d" % (committed, n, len(ca), len(cb))
+        numbers = True
         for k, (x, y) in enumerate(zip(ca, cb)):
-            if not same(x, y):
+            try:
+                fx, fy = float(x), float(y)
+            except ValueError:
+                numbers = False
+                if x != y:
+                    return "%s:%d: column %d: committed %s, computed %s" % (committed, n, k + 1, x, y)
+                continue
+            if check[0] == "value" and not same(x, y, check[1], check[2]):
                 return "%s:%d: column %d: committed %s, computed %s" % (committed, n, k + 1, x, y)
-    if len(a) != len(b):
-        return "%s: %d lines, computed %d" % (committed, len(a), len(b))
+            if check[0] == "rms" and k > 0:
+                squares[k] = squares.get(k, 0.0) + (fx - fy) ** 2
+        rows += numbers
+    if check[0] == "rms" and rows:
+        for k, sq in sorted(squares.items()):
+            rms = (sq / rows) ** 0.5
+            if not rms <= check[1]:
+                return "%s: column %d: RMS difference %.3g over %d rows (limit %g)" % (
+                    committed, k + 1, rms, rows, check[1])
     return None
 
 
@@ -343,7 +405,7 @@ def main(argv):
         files = job(out)
         for fname in files:
             if check:
-                d = compare(os.path.join(OUT, name, fname), os.path.join(out, fname))
+                d = compare(os.path.join(OUT, name, fname), os.path.join(out, fname), tolerance(name, fname))
                 if d:
                     failures.append(d)
                     print("FAIL " + d)
