@@ -7,7 +7,10 @@
 //! and so on; the rows unchanged), and summary.json's when it said what the
 //! muscles were (issue #17: `tendon`, `passive_force`, `muscles` with
 //! `equilibrium_tendons`) and which speeds it took (`speeds`), its other
-//! lines unchanged; summary.json is
+//! lines unchanged; the default run's bundle-force plot when its SO curve
+//! came from the active-set method (issue #18: the exact optimum of each
+//! frame instead of the interior-point method's, within its 1e-8; the
+//! WMIDO outputs unchanged); summary.json is
 //! hashed without its two wall-time lines
 //! (`wall_seconds`, `realtime_factor`), the only values that differ between
 //! runs.

@@ -20,6 +20,7 @@ struct Run {
     gh_normal: Vec<f64>,
     cost: f64,
     windows: usize,
+    active_set_windows: usize,
 }
 
 const J1: Criterion = Criterion::J1 {
@@ -71,6 +72,7 @@ fn run_with(
     m.finish(&mut sink);
     out.cost = m.stats().cost;
     out.windows = m.stats().windows;
+    out.active_set_windows = m.stats().active_set_windows;
     assert_eq!(m.stats().failed_frames, 0, "{method:?}: failed frames");
     out
 }
@@ -116,6 +118,46 @@ fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
         assert_eq!(so.windows, 301);
         assert_eq!(eid.windows, 1);
         assert_eq!(wm.windows, 60, "windows of 5 frames, the last of 6");
+    }
+}
+
+/// SO by the active-set method (the default: every frame after the first
+/// starts from the working set of the frame before) against the
+/// interior-point method alone at 1e-11: at least 98 % of the frames by the
+/// active set (the first frame and one other here go to the interior-point
+/// method), the same activations to 1e-7 and
+/// the same cost to 1e-9 relative (the interior-point run stops at its
+/// tolerance), on the arm with GH stability rows.
+#[test]
+fn so_by_the_active_set_is_so_by_the_interior_point_method() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    for criterion in [J1, Criterion::J2] {
+        let fast = run(arm.model(), criterion, Method::so(), &frames);
+        let ipm = run_with(
+            arm.model(),
+            criterion,
+            Method::so(),
+            &frames,
+            Settings {
+                active_set: false,
+                ..tight()
+            },
+        );
+        assert_eq!(ipm.active_set_windows, 0);
+        assert!(
+            fast.active_set_windows >= 295,
+            "{criterion:?}: {} of 301 frames by the active set",
+            fast.active_set_windows
+        );
+        let diff = max_diff(&fast, &ipm);
+        assert!(
+            diff <= 1e-7,
+            "{criterion:?}: activations differ by {diff:e}"
+        );
+        let rel = (fast.cost - ipm.cost).abs() / ipm.cost;
+        assert!(rel <= 1e-9, "{criterion:?}: cost rel {rel:e}");
+        assert!(fast.status.iter().all(|s| *s == SolveStatus::Solved));
     }
 }
 

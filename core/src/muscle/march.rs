@@ -86,8 +86,11 @@ pub struct MarchStats {
     pub frames: usize,
     /// Windows solved.
     pub windows: usize,
-    /// Largest iteration count of a window.
+    /// Largest iteration count of a window ([`crate::Info::iterations`]).
     pub max_iterations: usize,
+    /// Windows the active-set method solved ([`crate::Settings::active_set`]);
+    /// the interior-point method solved the others.
+    pub active_set_windows: usize,
     /// Frames whose window did not end `Solved`.
     pub failed_frames: usize,
     /// Sum of the saved frames' criterion values.
@@ -572,6 +575,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         #[cfg(not(feature = "defmt"))]
         let _ = window;
         self.stats.max_iterations = self.stats.max_iterations.max(info.iterations);
+        self.stats.active_set_windows += usize::from(info.active_set);
         info
     }
 

@@ -39,12 +39,12 @@ macro_rules! rows {
 
 /// Scalars measured at one iterate.
 #[derive(Clone, Copy, Debug)]
-struct Measure {
-    r_prim: f64,
-    r_dual: f64,
-    gap_abs: f64,
-    gap_rel: f64,
-    pobj: f64,
+pub(super) struct Measure {
+    pub(super) r_prim: f64,
+    pub(super) r_dual: f64,
+    pub(super) gap_abs: f64,
+    pub(super) gap_rel: f64,
+    pub(super) pobj: f64,
     mu: f64,
     /// `eᵀy + hᵀz`: negative with a small `‖Eᵀy + Cᵀz‖` certifies infeasibility.
     farkas_obj: f64,
@@ -110,8 +110,18 @@ impl<'w> Solver<'w> {
             self.sol.fill_nan(qp.frames);
             return Ok(self.info);
         }
-        let status = self.iterate(warm);
+        let by_active_set = self.active_set();
+        let status = if by_active_set {
+            SolveStatus::Solved
+        } else {
+            let status = self.iterate(warm);
+            if status == SolveStatus::Solved {
+                self.keep_working_set();
+            }
+            status
+        };
         self.info.status = status;
+        self.info.active_set = by_active_set;
         self.info.objective =
             self.reduced
                 .recover(self.dims, qp, &self.iterate, &mut self.qr, &mut self.sol);
@@ -425,7 +435,7 @@ impl<'w> Solver<'w> {
     }
 
     /// Residuals `rd`, `rp`, `ri`, and the scalars of [`Measure`].
-    fn measure(&mut self) -> Measure {
+    pub(super) fn measure(&mut self) -> Measure {
         let k = self.frames;
         let (x_hx, gx, ey, konst) = self.equality_and_dual_residuals();
         let r = self.inequality_residuals();

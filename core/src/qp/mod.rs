@@ -20,8 +20,11 @@
 //! `reduce` (elimination of the uncoupled variables and recovery); `rows`
 //! (the inequality operators `C v`, `Cᵀ w`); `kkt` (the Newton system with
 //! its two backends, `kkt/riccati.rs` and `kkt/schur.rs`); `solver` (the
-//! [`Solver`] and its storage); `ipm` (the Mehrotra loop).
+//! [`Solver`] and its storage); `ipm` (the Mehrotra loop); `active_set`
+//! (the active-set method tried first on one-frame windows with a diagonal
+//! reduced Hessian).
 
+mod active_set;
 mod dims;
 mod error;
 mod ipm;

@@ -70,8 +70,11 @@ storage! {
         qr: reals(s.m * s.nu),
         /// First entries of the reflectors, `nu`.
         v0: reals(s.nu),
-        /// `Qᵀ A_c`, column-major `m × nc`.
+        /// `Qᵀ A_c`, row-major `m × nc`.
         qac: reals(s.m * s.nc),
+        /// Four partial sums and the factor of each column of `qac` for one
+        /// reflector ([`reflect_rows`]), `5·nc`.
+        acc: reals(5 * s.nc),
         /// `Qᵀ b`, `m`.
         qb: reals(s.m),
     }
@@ -139,11 +142,18 @@ fn gather_uncoupled(d: &Dims, a: &[f64], qr: &mut [f64]) {
 /// on return the upper triangle holds `R`, the strict lower part of column
 /// `j` holds `v_j[1..]` and `v0[j]` holds `v_j[0]`, with
 /// `H_j = I − 2 v vᵀ / (vᵀv)`. Each reflector is also applied to the
-/// columns of `other` (column-major, `m` rows) as it is made.
+/// `nc` columns of `other` (row-major `m × nc`) as it is made, with `acc`
+/// (`5·nc`) as scratch ([`reflect_rows`]).
 ///
 /// Returns false when a column is (numerically) dependent on the ones
 /// before it.
-fn householder_qr(qr: &mut [f64], v0: &mut [f64], m: usize, nu: usize, other: &mut [f64]) -> bool {
+fn householder_qr(
+    qr: &mut [f64],
+    v0: &mut [f64],
+    (m, nu): (usize, usize),
+    (other, nc): (&mut [f64], usize),
+    acc: &mut [f64],
+) -> bool {
     let mut scale = 0.0f64;
     for j in 0..nu {
         let c = &qr[j * m..(j + 1) * m];
@@ -173,13 +183,45 @@ fn householder_qr(qr: &mut [f64], v0: &mut [f64], m: usize, nu: usize, other: &m
         for cc in right.chunks_exact_mut(m) {
             reflect(&mut cc[j..]);
         }
-        for cc in other.chunks_exact_mut(m) {
-            reflect(&mut cc[j..]);
+        if nc > 0 {
+            reflect_rows(v, vtv, &mut other[j * nc..m * nc], nc, acc);
         }
         v0[j] = x[0];
         col[j] = beta;
     }
     true
+}
+
+/// Applies `H = I − 2 v vᵀ / vtv` to every column of the row-major
+/// `v.len() × nc` matrix `y`, all columns in one pass per row (contiguous
+/// memory), `acc` (`5·nc`) holding each column's four partial sums and
+/// factor. Every column sees the operations of `f = 2·dot(v, y)/vtv`,
+/// `y += (−f)·v` (skipped for `f = 0`) in their order, [`dot`]'s four
+/// partial sums included, so the bits are those of one column at a time.
+fn reflect_rows(v: &[f64], vtv: f64, y: &mut [f64], nc: usize, acc: &mut [f64]) {
+    let len = v.len();
+    let (sums, rest) = acc.split_at_mut(4 * nc);
+    let f = &mut rest[..nc];
+    sums.fill(0.0);
+    let full = len / 4 * 4;
+    for (i, vi) in v.iter().enumerate() {
+        let part = if i < full { i % 4 } else { 0 };
+        let sk = &mut sums[part * nc..(part + 1) * nc];
+        for (s, yc) in sk.iter_mut().zip(&y[i * nc..(i + 1) * nc]) {
+            *s += vi * yc;
+        }
+    }
+    for (c, fc) in f.iter_mut().enumerate() {
+        let d = (sums[c] + sums[nc + c]) + (sums[2 * nc + c] + sums[3 * nc + c]);
+        *fc = 2.0 * d / vtv;
+    }
+    for (i, vi) in v.iter().enumerate() {
+        for (yc, fc) in y[i * nc..(i + 1) * nc].iter_mut().zip(f.iter()) {
+            // a select, not a branch, so that the loop vectorizes
+            let updated = *yc + -fc * vi;
+            *yc = if *fc != 0.0 { updated } else { *yc };
+        }
+    }
 }
 
 /// Solves `R w = w` in place, `R` the upper triangle of column-major `qr`
@@ -191,6 +233,27 @@ fn solve_upper(qr: &[f64], m: usize, nu: usize, w: &mut [f64]) {
             s -= qr[l * m + i] * w[l];
         }
         w[i] = s / qr[i * m + i];
+    }
+}
+
+/// Solves `R W = W` in place for the row-major `nu × nc` matrix `W`
+/// (`tm`), `R` the upper triangle of column-major `qr` (`m` rows): row by
+/// row from the last, each row one pass per term over contiguous memory.
+/// Every element sees the operations of [`solve_upper`] on its column, in
+/// its order (`w_i − R_il w_l` for `l` rising, then `/ R_ii`), so the bits
+/// are the same.
+fn solve_upper_rows(qr: &[f64], m: usize, nu: usize, tm: &mut [f64], nc: usize) {
+    for i in (0..nu).rev() {
+        let (head, tail) = tm.split_at_mut((i + 1) * nc);
+        let row = &mut head[i * nc..];
+        for l in (i + 1)..nu {
+            let r = qr[l * m + i];
+            axpy(-r, &tail[(l - i - 1) * nc..(l - i) * nc], row);
+        }
+        let d = qr[i * m + i];
+        for v in row.iter_mut() {
+            *v /= d;
+        }
     }
 }
 
@@ -272,30 +335,20 @@ impl Reduced<'_> {
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
         let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
         gather_uncoupled(d, a, sc.qr);
-        for j in 0..nc {
-            for r in 0..m {
-                sc.qac[j * m + r] = a[r * n + c0 + j];
-            }
+        for r in 0..m {
+            sc.qac[r * nc..(r + 1) * nc].copy_from_slice(&a[r * n + c0..r * n + c0 + nc]);
         }
         sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
-        if !householder_qr(sc.qr, sc.v0, m, nu, sc.qac) {
+        if !householder_qr(sc.qr, sc.v0, (m, nu), (sc.qac, nc), sc.acc) {
             return Err(SolveStatus::InvalidInput);
         }
         householder_qr_apply(sc.qr, sc.v0, m, nu, sc.qb);
         let tm = self.tmat.at_mut(t);
-        for j in 0..nc {
-            let col = &mut sc.qac[j * m..(j + 1) * m];
-            solve_upper(sc.qr, m, nu, &mut col[..nu]);
-            for i in 0..nu {
-                tm[i * nc + j] = col[i];
-            }
-        }
-        let em = self.emat.at_mut(t);
-        for r in 0..mr {
-            for j in 0..nc {
-                em[r * nc + j] = sc.qac[j * m + nu + r];
-            }
-        }
+        tm.copy_from_slice(&sc.qac[..nu * nc]);
+        solve_upper_rows(sc.qr, m, nu, tm, nc);
+        self.emat
+            .at_mut(t)
+            .copy_from_slice(&sc.qac[nu * nc..(nu + mr) * nc]);
         solve_upper(sc.qr, m, nu, &mut sc.qb[..nu]);
         self.ubar.at_mut(t).copy_from_slice(&sc.qb[..nu]);
         self.erhs.at_mut(t).copy_from_slice(&sc.qb[nu..]);
@@ -534,7 +587,7 @@ impl Reduced<'_> {
         let (n, m, p, nu) = (d.n(), d.m(), d.p(), d.uncoupled_len());
         gather_uncoupled(d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
         // the QR of this frame succeeded in `reduce`, so it succeeds again
-        let _ = householder_qr(sc.qr, sc.v0, m, nu, &mut []);
+        let _ = householder_qr(sc.qr, sc.v0, (m, nu), (&mut [], 0), &mut []);
         let h = &qp.hess[t * n..(t + 1) * n];
         let g = &qp.lin[t * n..(t + 1) * n];
         let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];

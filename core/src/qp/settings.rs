@@ -60,6 +60,17 @@ pub struct Settings {
     /// of the warm point for it to be taken; a farther one starts cold.
     /// `> 0`. Default 0.1.
     pub warm_radius: f64,
+    /// Try the active-set method (`qp/active_set.rs`) first on a one-frame
+    /// window without coupling rows whose reduced Hessian is diagonal and
+    /// positive (SO; the frames of windows without rate rows), starting from
+    /// the working set of the previous window it solved; the interior-point
+    /// method takes the window when it does not apply or does not end on a
+    /// point that passes the termination test. Default `true`.
+    pub active_set: bool,
+    /// Most working sets the active-set method solves on one window, `>= 1`;
+    /// each is one Cholesky factorization of at most `mr + p + nu` rows.
+    /// Default 12.
+    pub active_set_iter: usize,
 }
 
 impl Default for Settings {
@@ -77,6 +88,8 @@ impl Default for Settings {
             warm_start: false,
             warm_floor: 1e-2,
             warm_radius: 0.1,
+            active_set: true,
+            active_set_iter: 12,
         }
     }
 }
@@ -127,6 +140,11 @@ impl Settings {
         if !pos(self.warm_radius) {
             return Err(Error::InvalidSettings {
                 field: "warm_radius",
+            });
+        }
+        if self.active_set_iter == 0 {
+            return Err(Error::InvalidSettings {
+                field: "active_set_iter",
             });
         }
         if self.refine_steps > 50 {

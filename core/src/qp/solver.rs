@@ -1,6 +1,7 @@
 //! The solver and its storage, carved from the caller's two slices
 //! (`layout.rs`).
 
+use super::active_set::ActiveSet;
 use super::dims::Dims;
 use super::error::{Error, SolveStatus};
 use super::iterate::{Direction, Iterate, Residuals};
@@ -18,7 +19,9 @@ use super::settings::Settings;
 pub struct Info {
     /// How the solve ended.
     pub status: SolveStatus,
-    /// Interior-point iterations done.
+    /// Iterations of the method that gave the answer: the active-set
+    /// method's working sets when `active_set`, else the interior-point
+    /// iterations.
     pub iterations: usize,
     /// Relative primal residual.
     pub r_prim: f64,
@@ -32,8 +35,13 @@ pub struct Info {
     /// refinement (`‖rhs − K d‖ / ‖rhs‖`), a diagnostic of linear-algebra
     /// accuracy.
     pub kkt_error: f64,
-    /// The factorization used.
+    /// The factorization of the interior-point method's last run (not
+    /// used when `active_set`).
     pub backend: KktBackend,
+    /// True when the active-set method solved the window
+    /// ([`Settings::active_set`]); the residuals above are then those of
+    /// its point.
+    pub active_set: bool,
 }
 
 impl Info {
@@ -50,6 +58,7 @@ impl Info {
             objective: f64::NAN,
             kkt_error: 0.0,
             backend: KktBackend::Riccati,
+            active_set: false,
         }
     }
 }
@@ -86,6 +95,7 @@ pub struct Solver<'w> {
     pub(crate) dir: Direction<'w>,
     pub(crate) kkt: Kkt<'w>,
     pub(crate) sol: Solution<'w>,
+    pub(crate) active: ActiveSet<'w>,
     pub(crate) info: Info,
 }
 
@@ -98,6 +108,7 @@ const fn lens(s: &Sizes) -> Lens {
         .add(Direction::lens(s))
         .add(Kkt::lens(s))
         .add(Solution::lens(s))
+        .add(ActiveSet::lens(s))
 }
 
 impl Dims {
@@ -181,6 +192,7 @@ impl<'w> Solver<'w> {
             dir: Direction::carve(&mut rest, &sizes),
             kkt: Kkt::carve(&mut rest, &sizes),
             sol: Solution::carve(&mut rest, &sizes),
+            active: ActiveSet::carve(&mut rest, &sizes),
             info: Info::empty(SolveStatus::InvalidInput),
         };
         debug_assert!(rest.reals.is_empty() && rest.indices.is_empty());

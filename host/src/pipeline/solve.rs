@@ -166,6 +166,9 @@ pub struct Summary {
     pub total_cost: f64,
     /// Largest iteration count of a window.
     pub max_iterations: usize,
+    /// Windows the core's active-set method solved (one-frame windows
+    /// without rate rows); the interior-point method solved the others.
+    pub active_set_windows: usize,
     /// Frames whose window did not end solved.
     pub infeasible_frames: usize,
     /// Wall time of the march, s: the windows' solves and the rows written
@@ -971,6 +974,7 @@ fn march(
         windows: stats.windows,
         total_cost: stats.cost,
         max_iterations: stats.max_iterations,
+        active_set_windows: stats.active_set_windows,
         infeasible_frames: stats.failed_frames,
         wall_seconds: wall,
         realtime_factor: if wall > 0.0 {
@@ -1075,6 +1079,11 @@ fn summary_json(opts: &SolveOptions, input: &Located, summary: &Summary) -> serd
         "model": input.model_name,
         "motion": input.motion_name,
     });
+    // only where the active-set method ran: the other runs keep their
+    // summary as it was
+    if summary.active_set_windows > 0 {
+        json["active_set_windows"] = serde_json::json!(summary.active_set_windows);
+    }
     // only with a sidecar: runs without keep their summary as it was
     if let Some(p) = &opts.glenoid {
         json["glenoid_file"] = serde_json::json!(p.display().to_string());

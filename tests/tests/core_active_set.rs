@@ -1,0 +1,142 @@
+//! The active-set method of the core (`qp/active_set.rs`, issue #18) on
+//! seeded random one-frame windows without rate rows or reaction costs,
+//! the windows it is made for: a second solve of a window starts from the
+//! working set of the first (whether the active-set or the interior-point
+//! method solved that one), must be taken by the active-set method in one
+//! working set, and must give clarabel's optimum (objective 1e-9 relative
+//! against clarabel at 1e-12, `x` 1e-6·(1 + |x|), the original problem's KKT
+//! residuals <= 1e-9; the interior-point method at its defaults stops at
+//! 1e-8). Windows it does not apply to (reaction costs, more than one frame,
+//! rate rows) never take it.
+
+use clarabel::solver::SolverStatus;
+use wmido::reference::clarabel::solve_reference;
+use wmido_core::{Settings, SolveStatus, Solver};
+use wmido_tests::{kkt_of, random_window, Shape};
+
+fn shapes() -> [Shape; 3] {
+    [
+        Shape {
+            nu: 3,
+            nc: 8,
+            m: 5,
+            p: 2,
+            reaction_cost: false,
+        },
+        Shape {
+            nu: 10,
+            nc: 40,
+            m: 16,
+            p: 4,
+            reaction_cost: false,
+        },
+        // the default model's size: 21 reactions, 74 bundles, 30 equations
+        Shape {
+            nu: 21,
+            nc: 74,
+            m: 30,
+            p: 6,
+            reaction_cost: false,
+        },
+    ]
+}
+
+#[test]
+fn a_repeated_window_is_solved_exactly_from_its_working_set() {
+    let mut first_by_active_set = 0;
+    let mut cases = 0;
+    for shape in shapes() {
+        let dims = shape.dims(1);
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut idx = vec![0; dims.index_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+        for seed in 0..40u64 {
+            let win = random_window(1000 + seed, shape, 1, false, false);
+            let qp = win.qp();
+            let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+            if reference.status != SolverStatus::Solved {
+                continue;
+            }
+            cases += 1;
+            let tag = format!("seed {seed} {shape:?}");
+            let first = solver.solve(&qp).unwrap();
+            assert_eq!(first.status, SolveStatus::Solved, "{tag}: {first:?}");
+            first_by_active_set += usize::from(first.active_set);
+            let again = solver.solve(&qp).unwrap();
+            assert!(again.active_set, "{tag}: {again:?}");
+            assert_eq!(again.status, SolveStatus::Solved, "{tag}");
+            assert_eq!(
+                again.iterations, 1,
+                "{tag}: the first solve's set is optimal"
+            );
+            let rel =
+                (again.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
+            assert!(rel <= 1e-9, "{tag}: objective rel {rel:e}");
+            let kkt = kkt_of(&dims, &qp, &solver);
+            assert!(
+                kkt.primal <= 1e-9 && kkt.dual <= 1e-9 && kkt.complementarity <= 1e-9,
+                "{tag}: {kkt:?}"
+            );
+            let worst = solver
+                .x(0)
+                .iter()
+                .zip(&reference.x)
+                .map(|(a, b)| (a - b).abs() / (1.0 + b.abs()))
+                .fold(0.0, f64::max);
+            assert!(worst <= 1e-6, "{tag}: x differs by {worst:e}");
+        }
+    }
+    assert!(cases >= 100, "{cases} solvable cases");
+    // the windows follow each other unrelated: a cold or a far warm start
+    // may fail and leave the window to the interior-point method; what it
+    // does take is right (above)
+    eprintln!("{first_by_active_set} of {cases} unrelated windows by the active set");
+}
+
+#[test]
+fn windows_it_does_not_apply_to_go_to_the_interior_point_method() {
+    for (shape, frames, coupled) in [
+        (
+            Shape {
+                reaction_cost: true,
+                ..shapes()[1]
+            },
+            1,
+            false,
+        ),
+        (shapes()[1], 3, false),
+        (shapes()[1], 1, true),
+    ] {
+        let dims = shape.dims(frames);
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut idx = vec![0; dims.index_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+        for seed in 0..5u64 {
+            let win = random_window(seed, shape, frames, coupled, true);
+            for _ in 0..2 {
+                let info = solver.solve(&win.qp()).unwrap();
+                assert!(!info.active_set, "{shape:?} k {frames} coupled {coupled}");
+                assert!(info.iterations > 1);
+            }
+        }
+    }
+}
+
+#[test]
+fn off_it_never_runs() {
+    let shape = shapes()[1];
+    let dims = shape.dims(1);
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut idx = vec![0; dims.index_len()];
+    let settings = Settings {
+        active_set: false,
+        ..Settings::default()
+    };
+    let mut solver = Solver::new(dims, settings, &mut ws, &mut idx).unwrap();
+    let win = random_window(7, shape, 1, false, false);
+    for _ in 0..2 {
+        let info = solver.solve(&win.qp()).unwrap();
+        assert!(!info.active_set);
+        assert_eq!(info.status, SolveStatus::Solved);
+    }
+}
