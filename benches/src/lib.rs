@@ -11,7 +11,9 @@ use wmido::reference::clarabel::ReferenceSolver;
 use wmido::reference::synthetic::OwnedWindow;
 use wmido_core::{ActivationDynamics, Dims, Method, Solver, WindowQp};
 
-/// Times one window `qp` under `label`: `core` (the core as given),
+/// Times one window `qp` under `label`: `core` (the core as given, each
+/// solve after a solve of the same window), `core_cold` (each solve after
+/// [`Solver::forget`]: as on a new solver),
 /// `clarabel_fresh` (built per solve with `fresh()`) and `clarabel_reused`
 /// (`reused`, updated through clarabel's data-update calls). The caller has
 /// checked the solvers agree.
@@ -27,6 +29,14 @@ pub fn bench_solvers(
     let k = qp.frames;
     group.bench_function(BenchmarkId::new("core", label), |b| {
         b.iter(|| black_box(core.solve(black_box(qp)).unwrap()))
+    });
+    // each solve as on a new solver: without the working sets the
+    // active-set method keeps from the solve before (of the same window)
+    group.bench_function(BenchmarkId::new("core_cold", label), |b| {
+        b.iter(|| {
+            core.forget();
+            black_box(core.solve(black_box(qp)).unwrap())
+        })
     });
     group.bench_function(BenchmarkId::new("clarabel_fresh", label), |b| {
         b.iter(|| {

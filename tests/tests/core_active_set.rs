@@ -6,8 +6,9 @@
 //! working set, and must give clarabel's optimum (objective 1e-9 relative
 //! against clarabel at 1e-12, `x` 1e-6·(1 + |x|), the original problem's KKT
 //! residuals <= 1e-9; the interior-point method at its defaults stops at
-//! 1e-8). Windows it does not apply to (reaction costs, more than one frame,
-//! rate rows) never take it.
+//! 1e-8); so must a window of several frames without rate rows, which it
+//! solves frame by frame. Windows it does not apply to (reaction costs, rate
+//! rows) never take it.
 
 use clarabel::solver::SolverStatus;
 use wmido::reference::clarabel::solve_reference;
@@ -104,8 +105,8 @@ fn windows_it_does_not_apply_to_go_to_the_interior_point_method() {
             1,
             false,
         ),
-        (shapes()[1], 3, false),
         (shapes()[1], 1, true),
+        (shapes()[1], 3, true),
     ] {
         let dims = shape.dims(frames);
         let mut ws = vec![0.0; dims.workspace_len()];
@@ -119,6 +120,64 @@ fn windows_it_does_not_apply_to_go_to_the_interior_point_method() {
                 assert!(info.iterations > 1);
             }
         }
+    }
+}
+
+#[test]
+fn a_window_of_separate_frames_is_solved_frame_by_frame() {
+    let shape = shapes()[2];
+    for frames in [2, 5, 10] {
+        let dims = shape.dims(frames);
+        let mut ws = vec![0.0; dims.workspace_len()];
+        let mut idx = vec![0; dims.index_len()];
+        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+        for seed in 0..4u64 {
+            let win = random_window(50 + seed, shape, frames, false, true);
+            let qp = win.qp();
+            let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+            if reference.status != SolverStatus::Solved {
+                continue;
+            }
+            let tag = format!("seed {seed} k {frames}");
+            solver.solve(&qp).unwrap();
+            let again = solver.solve(&qp).unwrap();
+            assert!(again.active_set, "{tag}: {again:?}");
+            assert_eq!(again.status, SolveStatus::Solved);
+            let rel =
+                (again.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
+            assert!(rel <= 1e-9, "{tag}: objective rel {rel:e}");
+            let kkt = kkt_of(&dims, &qp, &solver);
+            assert!(
+                kkt.primal <= 1e-9 && kkt.dual <= 1e-9 && kkt.complementarity <= 1e-9,
+                "{tag}: {kkt:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn forget_gives_the_bits_of_a_new_solver() {
+    let shape = shapes()[2];
+    let dims = shape.dims(1);
+    let (a, b) = (
+        random_window(3, shape, 1, false, false),
+        random_window(4, shape, 1, false, false),
+    );
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut idx = vec![0; dims.index_len()];
+    let mut used = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+    used.solve(&a.qp()).unwrap();
+    used.forget();
+    let info = used.solve(&b.qp()).unwrap();
+    let mut ws2 = vec![0.0; dims.workspace_len()];
+    let mut idx2 = vec![0; dims.index_len()];
+    let mut new = Solver::new(dims, Settings::default(), &mut ws2, &mut idx2).unwrap();
+    let fresh = new.solve(&b.qp()).unwrap();
+    assert_eq!(info.status, SolveStatus::Solved);
+    assert_eq!(info.iterations, fresh.iterations);
+    assert_eq!(info.active_set, fresh.active_set);
+    for (x, y) in used.x(0).iter().zip(new.x(0)) {
+        assert_eq!(x.to_bits(), y.to_bits());
     }
 }
 

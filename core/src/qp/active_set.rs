@@ -1,6 +1,8 @@
-//! A primal–dual active-set method for the one-frame windows whose reduced
-//! Hessian is diagonal and positive: static optimization, and every frame
-//! of a window without rate rows (the marcher solves those frame by frame).
+//! A primal–dual active-set method for the windows without coupling rows
+//! whose reduced Hessian is diagonal and positive: static optimization, and
+//! every window without rate rows (the marcher solves those frame by frame;
+//! a window of several frames is solved here frame by frame too, each frame
+//! starting from the set the frame before ended on).
 //!
 //! The reduced problem of such a frame is
 //!
@@ -74,11 +76,11 @@ storage! {
         held: indices(s.p + 2 * s.nu),
         /// The held dense rows in increasing order, `p + nu`.
         list: indices(s.p + s.nu),
-        /// The working set of the last window solved here (`state`, then
-        /// `held`), `nc + p + 2·nu`.
-        saved: indices(s.nc + s.p + 2 * s.nu),
-        /// 1 when `saved` holds a working set.
-        valid: indices(1),
+        /// Per frame, the working set of that frame of the last window solved
+        /// (`state`, then `held`), `nc + p + 2·nu`.
+        saved: index_frames(s.nc + s.p + 2 * s.nu),
+        /// Per frame, 1 when `saved` holds a working set.
+        valid: indices(s.k),
     }
 }
 
@@ -147,49 +149,72 @@ fn factor_dropping(s: &mut [f64], n: usize, w: &mut [f64]) {
 }
 
 impl<'w> Solver<'w> {
-    /// Solves the current one-frame window by the active-set method when it
-    /// applies; true when its point passed the termination test (the
-    /// iterate then holds it and `info` its measures).
+    /// Solves the current window by the active-set method when it applies;
+    /// true when its point passed the termination test (the iterate then
+    /// holds it, `info` its measures and, as `iterations`, the most working
+    /// sets a frame took).
     pub(super) fn active_set(&mut self) -> bool {
         if !self.applies() {
-            self.active.valid[0] = 0;
+            self.active.valid.fill(0);
             return false;
         }
         let nc = self.dims.coupled_len();
-        if self.active.valid[0] == 0 {
-            self.active.state.fill(FREE);
-            self.active.held.fill(0);
-        } else {
-            let (state, held) = self.active.saved.split_at(nc);
-            self.active.state.copy_from_slice(state);
-            self.active.held.copy_from_slice(held);
-        }
-        // a held row or a fixed bound that no longer exists is let go
-        self.drop_absent();
-        for iter in 1..=self.settings.active_set_iter {
-            if !self.solve_working_set() {
+        self.info.iterations = 0;
+        // frame by frame (the frames of a window without rate rows are
+        // separate problems), each from its frame's set in the last window
+        // solved, else from the set of the frame before, else cold
+        for t in 0..self.frames {
+            if self.active.valid[t] != 0 {
+                let (state, held) = self.active.saved.at(t).split_at(nc);
+                self.active.state.copy_from_slice(state);
+                self.active.held.copy_from_slice(held);
+            } else if t == 0 {
+                self.active.state.fill(FREE);
+                self.active.held.fill(0);
+            }
+            if !self.solve_frame(t) {
                 return false;
             }
-            if !self.change_working_set() {
-                self.info.iterations = iter;
-                self.write_iterate();
-                let m = self.measure();
-                self.info.r_prim = m.r_prim;
-                self.info.r_dual = m.r_dual;
-                self.info.gap = m.gap_abs;
-                self.info.objective = m.pobj;
-                self.info.kkt_error = 0.0;
-                let set = self.settings;
-                let solved = m.r_prim <= set.tol_feas
-                    && m.r_dual <= set.tol_feas
-                    && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel);
-                if solved {
-                    let (state, held) = self.active.saved.split_at_mut(nc);
-                    state.copy_from_slice(self.active.state);
-                    held.copy_from_slice(self.active.held);
-                    self.active.valid[0] = 1;
-                }
-                return solved;
+            let (state, held) = self.active.saved.at_mut(t).split_at_mut(nc);
+            state.copy_from_slice(self.active.state);
+            held.copy_from_slice(self.active.held);
+        }
+        let m = self.measure();
+        self.info.r_prim = m.r_prim;
+        self.info.r_dual = m.r_dual;
+        self.info.gap = m.gap_abs;
+        self.info.objective = m.pobj;
+        self.info.kkt_error = 0.0;
+        let set = self.settings;
+        let solved = m.r_prim <= set.tol_feas
+            && m.r_dual <= set.tol_feas
+            && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel);
+        let frames = self.frames;
+        // the sets of a window that failed are kept where valid ones were
+        // (a frame's set is a start, not a claim)
+        for v in &mut self.active.valid[..frames] {
+            *v |= u32::from(solved);
+        }
+        solved
+    }
+
+    /// Runs the active-set iterations on frame `t` from the working set in
+    /// `state` and `held`, and writes its answer into the iterate; false
+    /// when the set still changes after [`Settings::active_set_iter`]
+    /// working sets or holds more rows than the storage takes.
+    ///
+    /// [`Settings::active_set_iter`]: crate::Settings::active_set_iter
+    fn solve_frame(&mut self, t: usize) -> bool {
+        // a held row or a fixed bound that no longer exists is let go
+        self.drop_absent(t);
+        for iter in 1..=self.settings.active_set_iter {
+            if !self.solve_working_set(t) {
+                return false;
+            }
+            if !self.change_working_set(t) {
+                self.info.iterations = self.info.iterations.max(iter);
+                self.write_iterate(t);
+                return true;
             }
         }
         false
@@ -205,43 +230,46 @@ impl<'w> Solver<'w> {
         }
         let d = self.dims;
         let rs = d.row_starts();
-        let (mask, s, z) = (
-            self.reduced.mask.at(0),
-            self.iterate.s.at(0),
-            self.iterate.z.at(0),
-        );
-        let active = |r: usize| mask[r] != 0.0 && z[r] > s[r];
         let nc = d.coupled_len();
-        let (state, held) = self.active.saved.split_at_mut(nc);
-        for (j, st) in state.iter_mut().enumerate() {
-            *st = if active(rs.lo_c + j) {
-                AT_LOWER
-            } else if active(rs.hi_c + j) {
-                AT_UPPER
-            } else {
-                FREE
-            };
+        for t in 0..self.frames {
+            let (mask, s, z) = (
+                self.reduced.mask.at(t),
+                self.iterate.s.at(t),
+                self.iterate.z.at(t),
+            );
+            let active = |r: usize| mask[r] != 0.0 && z[r] > s[r];
+            let (state, held) = self.active.saved.at_mut(t).split_at_mut(nc);
+            for (j, st) in state.iter_mut().enumerate() {
+                *st = if active(rs.lo_c + j) {
+                    AT_LOWER
+                } else if active(rs.hi_c + j) {
+                    AT_UPPER
+                } else {
+                    FREE
+                };
+            }
+            for (r, h) in held.iter_mut().enumerate() {
+                *h = u32::from(active(r));
+            }
+            self.active.valid[t] = 1;
         }
-        for (r, h) in held.iter_mut().enumerate() {
-            *h = u32::from(active(r));
-        }
-        self.active.valid[0] = 1;
     }
 
-    /// One frame, no coupling rows, `H̃` diagonal and positive.
+    /// No coupling rows, `H̃` diagonal and positive, in every frame.
     fn applies(&self) -> bool {
         let red = &self.reduced;
         self.settings.active_set
-            && self.frames == 1
-            && red.cpl_count[0] == 0
-            && red.hc.at(0).iter().all(|h| *h > 0.0)
-            && red.hu.at(0).iter().all(|h| *h == 0.0)
+            && (0..self.frames).all(|t| {
+                red.cpl_count[t] == 0
+                    && red.hc.at(t).iter().all(|h| *h > 0.0)
+                    && red.hu.at(t).iter().all(|h| *h == 0.0)
+            })
     }
 
     /// Lets go of held rows and fixed bounds that this window does not have.
-    fn drop_absent(&mut self) {
+    fn drop_absent(&mut self, t: usize) {
         let d = self.dims;
-        let mask = self.reduced.mask.at(0);
+        let mask = self.reduced.mask.at(t);
         let rs = d.row_starts();
         for (r, h) in self.active.held.iter_mut().enumerate() {
             if mask[r] == 0.0 {
@@ -261,9 +289,9 @@ impl<'w> Solver<'w> {
     }
 
     /// Bounds of coupled variable `j`: `(lo, hi)`, `±∞` where absent.
-    fn bounds(&self, j: usize) -> (f64, f64) {
+    fn bounds(&self, t: usize, j: usize) -> (f64, f64) {
         let rs = self.dims.row_starts();
-        let (mask, rhs) = (self.reduced.mask.at(0), self.reduced.rhs.at(0));
+        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
         let lo = if mask[rs.lo_c + j] != 0.0 {
             -rhs[rs.lo_c + j]
         } else {
@@ -280,7 +308,7 @@ impl<'w> Solver<'w> {
     /// Solves the equality-constrained QP of the working set into
     /// `xt` (the answer), `lam` and `atl`; false when more rows are held
     /// than the storage takes (`mr + p + nu`).
-    fn solve_working_set(&mut self) -> bool {
+    fn solve_working_set(&mut self, t: usize) -> bool {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         // the held rows, in increasing order
@@ -296,9 +324,9 @@ impl<'w> Solver<'w> {
         }
         let ra = mr + nw;
         // t and the weights of the free variables
-        let (hc, gc) = (self.reduced.hc.at(0), self.reduced.gc.at(0));
+        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
         for j in 0..nc {
-            let (lo, hi) = self.bounds(j);
+            let (lo, hi) = self.bounds(t, j);
             let (t, w) = match self.active.state[j] {
                 AT_LOWER => (lo, 0.0),
                 AT_UPPER => (hi, 0.0),
@@ -308,8 +336,8 @@ impl<'w> Solver<'w> {
             self.active.winv[j] = w;
         }
         let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
-        let (emat, erhs) = (self.reduced.emat.at(0), self.reduced.erhs.at(0));
-        let rhs = self.reduced.rhs.at(0);
+        let (emat, erhs) = (self.reduced.emat.at(t), self.reduced.erhs.at(t));
+        let rhs = self.reduced.rhs.at(t);
         let list = &self.active.list[..nw];
         let row = |a: usize| -> Row<'_> {
             if a < mr {
@@ -320,7 +348,7 @@ impl<'w> Solver<'w> {
                 }
             } else {
                 let r = list[a - mr] as usize;
-                match rows.coef(0, r) {
+                match rows.coef(t, r) {
                     Coef::Dense(vec, sign) => Row {
                         vec,
                         sign,
@@ -376,13 +404,13 @@ impl<'w> Solver<'w> {
 
     /// Changes the working set where the working set's answer breaks a
     /// condition of optimality; false when nothing changed.
-    fn change_working_set(&mut self) -> bool {
+    fn change_working_set(&mut self, t: usize) -> bool {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let mut changed = false;
-        let (hc, gc) = (self.reduced.hc.at(0), self.reduced.gc.at(0));
+        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
         for j in 0..nc {
-            let (lo, hi) = self.bounds(j);
+            let (lo, hi) = self.bounds(t, j);
             let x = self.active.xt[j];
             let grad = hc[j] * x + gc[j] + self.active.atl[j];
             let scale = 1.0 + (hc[j] * x).abs() + gc[j].abs() + self.active.atl[j].abs();
@@ -410,12 +438,12 @@ impl<'w> Solver<'w> {
             }
         }
         let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
-        let (mask, rhs) = (self.reduced.mask.at(0), self.reduced.rhs.at(0));
+        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
         for r in d.dense_rows() {
             if mask[r] == 0.0 || self.active.held[r] != 0 {
                 continue;
             }
-            if let Coef::Dense(vec, sign) = rows.coef(0, r) {
+            if let Coef::Dense(vec, sign) = rows.coef(t, r) {
                 let v = sign * dot(vec, self.active.xt);
                 if v > rhs[r] + ZERO * (1.0 + rhs[r].abs()) {
                     self.active.held[r] = 1;
@@ -429,22 +457,22 @@ impl<'w> Solver<'w> {
     /// Writes the working set's answer as an interior-point iterate:
     /// `x`, `y = λ_E`, `z` the multipliers of the held rows and fixed
     /// bounds (0 elsewhere), `s = max(h − Cx, 0)` on the rows that exist.
-    fn write_iterate(&mut self) {
+    fn write_iterate(&mut self, t: usize) {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let rs = d.row_starts();
-        self.iterate.x.at_mut(0).copy_from_slice(self.active.xt);
+        self.iterate.x.at_mut(t).copy_from_slice(self.active.xt);
         self.iterate
             .y
-            .at_mut(0)
+            .at_mut(t)
             .copy_from_slice(&self.active.lam[..mr]);
-        let z = self.iterate.z.at_mut(0);
+        let z = self.iterate.z.at_mut(t);
         z.fill(0.0);
         let nw = self.active.held.iter().filter(|h| **h != 0).count();
         for a in 0..nw {
             z[self.active.list[a] as usize] = self.active.lam[mr + a];
         }
-        let (hc, gc) = (self.reduced.hc.at(0), self.reduced.gc.at(0));
+        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
         for j in 0..nc {
             let grad = hc[j] * self.active.xt[j] + gc[j] + self.active.atl[j];
             match self.active.state[j] {
@@ -455,11 +483,11 @@ impl<'w> Solver<'w> {
         }
         {
             let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
-            rows.apply(0, self.iterate.x.at(0), self.res.cv.at_mut(0));
+            rows.apply(t, self.iterate.x.window(self.frames), self.res.cv.at_mut(t));
         }
-        let (mask, rhs) = (self.reduced.mask.at(0), self.reduced.rhs.at(0));
-        let cv = self.res.cv.at(0);
-        let s = self.iterate.s.at_mut(0);
+        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
+        let cv = self.res.cv.at(t);
+        let s = self.iterate.s.at_mut(t);
         for i in 0..mask.len() {
             s[i] = if mask[i] != 0.0 {
                 (rhs[i] - cv[i]).max(0.0)

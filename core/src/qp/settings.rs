@@ -60,14 +60,14 @@ pub struct Settings {
     /// of the warm point for it to be taken; a farther one starts cold.
     /// `> 0`. Default 0.1.
     pub warm_radius: f64,
-    /// Try the active-set method (`qp/active_set.rs`) first on a one-frame
-    /// window without coupling rows whose reduced Hessian is diagonal and
-    /// positive (SO; the frames of windows without rate rows), starting from
-    /// the working set of the previous window it solved; the interior-point
-    /// method takes the window when it does not apply or does not end on a
-    /// point that passes the termination test. Default `true`.
+    /// Try the active-set method (`qp/active_set.rs`) first on a window
+    /// without coupling rows whose reduced Hessian is diagonal and positive
+    /// (SO; windows without rate rows), frame by frame, starting from the
+    /// working set of the last window solved; the interior-point method
+    /// takes the window when it does not apply or does not end on a point
+    /// that passes the termination test. Default `true`.
     pub active_set: bool,
-    /// Most working sets the active-set method solves on one window, `>= 1`;
+    /// Most working sets the active-set method solves on one frame, `>= 1`;
     /// each is one Cholesky factorization of at most `mr + p + nu` rows.
     /// Default 12.
     pub active_set_iter: usize,

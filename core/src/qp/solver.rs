@@ -19,9 +19,9 @@ use super::settings::Settings;
 pub struct Info {
     /// How the solve ended.
     pub status: SolveStatus,
-    /// Iterations of the method that gave the answer: the active-set
-    /// method's working sets when `active_set`, else the interior-point
-    /// iterations.
+    /// Iterations of the method that gave the answer: when `active_set`,
+    /// the most working sets the active-set method solved on one frame; else
+    /// the interior-point iterations.
     pub iterations: usize,
     /// Relative primal residual.
     pub r_prim: f64,
@@ -218,6 +218,15 @@ impl<'w> Solver<'w> {
         settings.validate()?;
         self.settings = settings;
         Ok(())
+    }
+
+    /// Forgets what earlier solves leave for the next one: the point of an
+    /// interior-point warm start ([`Settings::warm_start`]) and the working
+    /// sets of the active-set method ([`Settings::active_set`]). The next
+    /// solve starts cold, as on a new solver, with the same bits.
+    pub fn forget(&mut self) {
+        self.info = Info::empty(SolveStatus::InvalidInput);
+        self.active.valid.fill(0);
     }
 
     /// Summary of the last solve.
