@@ -29,9 +29,15 @@ fn windows(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for k in [4usize, 10, 20] {
         let (dims, coupled) = recording_window(&p, k, 190);
-        for (tag, w) in [
-            ("coupled", coupled.clone()),
-            ("uncoupled", coupled.without_coupling()),
+        // the window the marcher solved before this one (l = k / 2 earlier)
+        let (_, before) = recording_window(&p, k, 190 - (k / 2).max(1));
+        for (tag, w, prev) in [
+            ("coupled", coupled.clone(), before.clone()),
+            (
+                "uncoupled",
+                coupled.without_coupling(),
+                before.without_coupling(),
+            ),
         ] {
             let label = format!("k{k}_{tag}");
             let qp = w.qp();
@@ -65,6 +71,21 @@ fn windows(c: &mut Criterion) {
                 || model_run_settings(1e-8),
                 &mut reused,
             );
+            // as in a march: each solve after a cold solve of the window
+            // before it (not timed), whose working sets it starts from
+            let prev_qp = prev.qp();
+            let core = std::cell::RefCell::new(core);
+            group.bench_function(BenchmarkId::new("core_after_previous", &label), |b| {
+                b.iter_batched(
+                    || {
+                        let mut c = core.borrow_mut();
+                        c.forget();
+                        c.solve(&prev_qp).unwrap();
+                    },
+                    |_| black_box(core.borrow_mut().solve(black_box(&qp)).unwrap()),
+                    criterion::BatchSize::PerIteration,
+                )
+            });
         }
     }
     group.finish();
