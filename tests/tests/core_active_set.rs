@@ -12,7 +12,7 @@
 
 use clarabel::solver::SolverStatus;
 use wmido::reference::clarabel::solve_reference;
-use wmido_core::{Settings, SolveStatus, Solver};
+use wmido_core::{Dims, Info, Settings, SolveStatus, Solver, WindowQp};
 use wmido_tests::{kkt_of, random_window, Shape};
 
 fn shapes() -> [Shape; 3] {
@@ -42,6 +42,28 @@ fn shapes() -> [Shape; 3] {
     ]
 }
 
+/// The solve that gave `info` was the active set's, `Solved`, with
+/// clarabel's objective to 1e-9 and the original problem's KKT residuals
+/// <= 1e-9.
+fn exact_by_the_active_set(
+    tag: &str,
+    dims: &Dims,
+    qp: &WindowQp<'_>,
+    solver: &Solver<'_>,
+    info: &Info,
+    reference_objective: f64,
+) {
+    assert!(info.active_set, "{tag}: {info:?}");
+    assert_eq!(info.status, SolveStatus::Solved, "{tag}");
+    let rel = (info.objective - reference_objective).abs() / reference_objective.abs().max(1.0);
+    assert!(rel <= 1e-9, "{tag}: objective rel {rel:e}");
+    let kkt = kkt_of(dims, qp, solver);
+    assert!(
+        kkt.primal <= 1e-9 && kkt.dual <= 1e-9 && kkt.complementarity <= 1e-9,
+        "{tag}: {kkt:?}"
+    );
+}
+
 #[test]
 fn a_repeated_window_is_solved_exactly_from_its_working_set() {
     let mut first_by_active_set = 0;
@@ -64,19 +86,10 @@ fn a_repeated_window_is_solved_exactly_from_its_working_set() {
             assert_eq!(first.status, SolveStatus::Solved, "{tag}: {first:?}");
             first_by_active_set += usize::from(first.active_set);
             let again = solver.solve(&qp).unwrap();
-            assert!(again.active_set, "{tag}: {again:?}");
-            assert_eq!(again.status, SolveStatus::Solved, "{tag}");
+            exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
             assert_eq!(
                 again.iterations, 1,
                 "{tag}: the first solve's set is optimal"
-            );
-            let rel =
-                (again.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
-            assert!(rel <= 1e-9, "{tag}: objective rel {rel:e}");
-            let kkt = kkt_of(&dims, &qp, &solver);
-            assert!(
-                kkt.primal <= 1e-9 && kkt.dual <= 1e-9 && kkt.complementarity <= 1e-9,
-                "{tag}: {kkt:?}"
             );
             let worst = solver
                 .x(0)
@@ -141,16 +154,7 @@ fn a_window_of_separate_frames_is_solved_frame_by_frame() {
             let tag = format!("seed {seed} k {frames}");
             solver.solve(&qp).unwrap();
             let again = solver.solve(&qp).unwrap();
-            assert!(again.active_set, "{tag}: {again:?}");
-            assert_eq!(again.status, SolveStatus::Solved);
-            let rel =
-                (again.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
-            assert!(rel <= 1e-9, "{tag}: objective rel {rel:e}");
-            let kkt = kkt_of(&dims, &qp, &solver);
-            assert!(
-                kkt.primal <= 1e-9 && kkt.dual <= 1e-9 && kkt.complementarity <= 1e-9,
-                "{tag}: {kkt:?}"
-            );
+            exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
         }
     }
 }
