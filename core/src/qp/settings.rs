@@ -51,7 +51,9 @@ pub struct Settings {
     /// `warm_radius`. Frame `t` starts from the previous window's frame `t`:
     /// overlapping windows are not shifted onto each other (made for k = 1).
     /// The iteration limit and the statuses are those of a cold start.
-    /// Default `false` (results bit-identical to earlier versions).
+    /// Default `false`. With the active-set method on ([`Settings::active_set`])
+    /// it touches only the windows that method leaves to the interior-point
+    /// method.
     pub warm_start: bool,
     /// Least slack and multiplier of a warm start (`warm_start`), in the
     /// scaled rows' units (each row has unit ∞-norm), `> 0`. Default 1e-2.
