@@ -51,7 +51,7 @@
 //! [`Settings::active_set_iter`]: crate::Settings::active_set_iter
 
 use super::layout::storage;
-use super::rows::{Coef, Rows};
+use super::rows::Rows;
 use super::solver::Solver;
 use crate::linalg::{dot, norm_inf, solve_lower, solve_lower_t, sqrt};
 
@@ -149,15 +149,11 @@ fn factor_dropping(s: &mut [f64], n: usize, w: &mut [f64]) {
 }
 
 impl<'w> Solver<'w> {
-    /// Solves the current window by the active-set method when it applies;
-    /// true when its point passed the termination test (the iterate then
+    /// Solves the current window, one [`Solver::active_set_applies`] to, by
+    /// the active-set method; true when its point passed the termination test (the iterate then
     /// holds it, `info` its measures and, as `iterations`, the most working
     /// sets a frame took).
     pub(super) fn active_set(&mut self) -> bool {
-        if !self.applies() {
-            self.active.valid.fill(0);
-            return false;
-        }
         let nc = self.dims.coupled_len();
         self.info.iterations = 0;
         // frame by frame (the frames of a window without rate rows are
@@ -180,15 +176,9 @@ impl<'w> Solver<'w> {
             held.copy_from_slice(self.active.held);
         }
         let m = self.measure();
-        self.info.r_prim = m.r_prim;
-        self.info.r_dual = m.r_dual;
-        self.info.gap = m.gap_abs;
-        self.info.objective = m.pobj;
+        self.info.record(&m);
         self.info.kkt_error = 0.0;
-        let set = self.settings;
-        let solved = m.r_prim <= set.tol_feas
-            && m.r_dual <= set.tol_feas
-            && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel);
+        let solved = m.meets(&self.settings);
         let frames = self.frames;
         // the sets of a window that failed are kept where valid ones were
         // (a frame's set is a start, not a claim)
@@ -208,12 +198,12 @@ impl<'w> Solver<'w> {
         // a held row or a fixed bound that no longer exists is let go
         self.drop_absent(t);
         for iter in 1..=self.settings.active_set_iter {
-            if !self.solve_working_set(t) {
+            let Some(held) = self.solve_working_set(t) else {
                 return false;
-            }
-            if !self.change_working_set(t) {
+            };
+            if !self.change_working_set(t, held) {
                 self.info.iterations = self.info.iterations.max(iter);
-                self.write_iterate(t);
+                self.write_iterate(t, held);
                 return true;
             }
         }
@@ -225,9 +215,6 @@ impl<'w> Solver<'w> {
     /// bound fixed, where the multiplier exceeds the slack) for the next
     /// window to start from.
     pub(super) fn keep_working_set(&mut self) {
-        if !self.applies() {
-            return;
-        }
         let d = self.dims;
         let rs = d.row_starts();
         let nc = d.coupled_len();
@@ -255,15 +242,22 @@ impl<'w> Solver<'w> {
         }
     }
 
-    /// No coupling rows, `H̃` diagonal and positive, in every frame.
-    fn applies(&self) -> bool {
+    /// Whether the active-set method takes the current (reduced) window: it
+    /// is on, and every frame has no coupling rows and `H̃` diagonal and
+    /// positive. When not, the working sets kept are forgotten (the next
+    /// window it takes would not follow this one).
+    pub(super) fn active_set_applies(&mut self) -> bool {
         let red = &self.reduced;
-        self.settings.active_set
+        let applies = self.settings.active_set
             && (0..self.frames).all(|t| {
                 red.cpl_count[t] == 0
                     && red.hc.at(t).iter().all(|h| *h > 0.0)
                     && red.hu.at(t).iter().all(|h| *h == 0.0)
-            })
+            });
+        if !applies {
+            self.active.valid.fill(0);
+        }
+        applies
     }
 
     /// Lets go of held rows and fixed bounds that this window does not have.
@@ -306,9 +300,10 @@ impl<'w> Solver<'w> {
     }
 
     /// Solves the equality-constrained QP of the working set into
-    /// `xt` (the answer), `lam` and `atl`; false when more rows are held
-    /// than the storage takes (`mr + p + nu`).
-    fn solve_working_set(&mut self, t: usize) -> bool {
+    /// `xt` (the answer), `lam` and `atl`, the held rows listed in `list`;
+    /// returns how many rows are held, `None` when more than the storage
+    /// takes (`p + nu`).
+    fn solve_working_set(&mut self, t: usize) -> Option<usize> {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         // the held rows, in increasing order
@@ -316,7 +311,7 @@ impl<'w> Solver<'w> {
         for r in d.dense_rows() {
             if self.active.held[r] != 0 {
                 if nw == self.active.list.len() {
-                    return false;
+                    return None;
                 }
                 self.active.list[nw] = r as u32;
                 nw += 1;
@@ -348,18 +343,11 @@ impl<'w> Solver<'w> {
                 }
             } else {
                 let r = list[a - mr] as usize;
-                match rows.coef(t, r) {
-                    Coef::Dense(vec, sign) => Row {
-                        vec,
-                        sign,
-                        rhs: rhs[r],
-                    },
-                    // dense rows are dense
-                    Coef::Coupling { .. } => Row {
-                        vec: &[],
-                        sign: 0.0,
-                        rhs: 0.0,
-                    },
+                let (vec, sign) = rows.dense(t, r);
+                Row {
+                    vec,
+                    sign,
+                    rhs: rhs[r],
                 }
             }
         };
@@ -399,12 +387,12 @@ impl<'w> Solver<'w> {
         for j in 0..nc {
             xt[j] -= self.active.winv[j] * atl[j];
         }
-        true
+        Some(nw)
     }
 
-    /// Changes the working set where the working set's answer breaks a
-    /// condition of optimality; false when nothing changed.
-    fn change_working_set(&mut self, t: usize) -> bool {
+    /// Changes the working set (with `nw` rows held) where its answer
+    /// breaks a condition of optimality; false when nothing changed.
+    fn change_working_set(&mut self, t: usize, nw: usize) -> bool {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let mut changed = false;
@@ -428,7 +416,6 @@ impl<'w> Solver<'w> {
         }
         // the held rows: in `list` order, their multipliers after the mr
         // equalities
-        let nw = self.active.held.iter().filter(|h| **h != 0).count();
         let lam_n = norm_inf(&self.active.lam[mr..mr + nw]);
         for a in 0..nw {
             let r = self.active.list[a] as usize;
@@ -443,21 +430,20 @@ impl<'w> Solver<'w> {
             if mask[r] == 0.0 || self.active.held[r] != 0 {
                 continue;
             }
-            if let Coef::Dense(vec, sign) = rows.coef(t, r) {
-                let v = sign * dot(vec, self.active.xt);
-                if v > rhs[r] + ZERO * (1.0 + rhs[r].abs()) {
-                    self.active.held[r] = 1;
-                    changed = true;
-                }
+            let (vec, sign) = rows.dense(t, r);
+            if sign * dot(vec, self.active.xt) > rhs[r] + ZERO * (1.0 + rhs[r].abs()) {
+                self.active.held[r] = 1;
+                changed = true;
             }
         }
         changed
     }
 
-    /// Writes the working set's answer as an interior-point iterate:
-    /// `x`, `y = λ_E`, `z` the multipliers of the held rows and fixed
-    /// bounds (0 elsewhere), `s = max(h − Cx, 0)` on the rows that exist.
-    fn write_iterate(&mut self, t: usize) {
+    /// Writes the working set's answer (with `nw` rows held) as an
+    /// interior-point iterate: `x`, `y = λ_E`, `z` the multipliers of the
+    /// held rows and fixed bounds (0 elsewhere), `s = max(h − Cx, 0)` on
+    /// the rows that exist.
+    fn write_iterate(&mut self, t: usize, nw: usize) {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let rs = d.row_starts();
@@ -468,7 +454,6 @@ impl<'w> Solver<'w> {
             .copy_from_slice(&self.active.lam[..mr]);
         let z = self.iterate.z.at_mut(t);
         z.fill(0.0);
-        let nw = self.active.held.iter().filter(|h| **h != 0).count();
         for a in 0..nw {
             z[self.active.list[a] as usize] = self.active.lam[mr + a];
         }

@@ -15,6 +15,7 @@ use super::kkt::{Kkt, KktData, KktError, NO_PICK};
 use super::layout::PerFrame;
 use super::problem::WindowQp;
 use super::rows::{diagonal_coef, Rows};
+use super::settings::Settings;
 use super::solver::{Info, Solver};
 use crate::linalg::{axpy, dot, norm_inf, sqrt};
 
@@ -40,15 +41,35 @@ macro_rules! rows {
 /// Scalars measured at one iterate.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Measure {
-    pub(super) r_prim: f64,
-    pub(super) r_dual: f64,
-    pub(super) gap_abs: f64,
-    pub(super) gap_rel: f64,
-    pub(super) pobj: f64,
+    r_prim: f64,
+    r_dual: f64,
+    gap_abs: f64,
+    gap_rel: f64,
+    pobj: f64,
     mu: f64,
     /// `eᵀy + hᵀz`: negative with a small `‖Eᵀy + Cᵀz‖` certifies infeasibility.
     farkas_obj: f64,
     farkas_res: f64,
+}
+
+impl Measure {
+    /// The termination test: relative primal and dual residuals within
+    /// `tol_feas`, the gap within `tol_gap_abs` or `tol_gap_rel`.
+    pub(super) fn meets(&self, set: &Settings) -> bool {
+        self.r_prim <= set.tol_feas
+            && self.r_dual <= set.tol_feas
+            && (self.gap_abs <= set.tol_gap_abs || self.gap_rel <= set.tol_gap_rel)
+    }
+}
+
+impl Info {
+    /// Takes the residuals, gap and objective of `m`.
+    pub(super) fn record(&mut self, m: &Measure) {
+        self.r_prim = m.r_prim;
+        self.r_dual = m.r_dual;
+        self.gap = m.gap_abs;
+        self.objective = m.pobj;
+    }
 }
 
 /// Sums over the rows that exist at one iterate: `hᵀz`, `sᵀz`, their
@@ -110,12 +131,13 @@ impl<'w> Solver<'w> {
             self.sol.fill_nan(qp.frames);
             return Ok(self.info);
         }
-        let by_active_set = self.active_set();
+        let applies = self.active_set_applies();
+        let by_active_set = applies && self.active_set();
         let status = if by_active_set {
             SolveStatus::Solved
         } else {
             let status = self.iterate(warm);
-            if status == SolveStatus::Solved {
+            if applies && status == SolveStatus::Solved {
                 self.keep_working_set();
             }
             status
@@ -184,20 +206,14 @@ impl<'w> Solver<'w> {
         for iter in 0..=set.max_iter {
             self.info.iterations = iter;
             let m = self.measure();
-            self.info.r_prim = m.r_prim;
-            self.info.r_dual = m.r_dual;
-            self.info.gap = m.gap_abs;
-            self.info.objective = m.pobj;
+            self.info.record(&m);
             if !(m.r_prim.is_finite() && m.r_dual.is_finite() && m.gap_abs.is_finite()) {
                 return SolveStatus::NumericalError;
             }
             if self.is_unbounded_ray(Ray::Iterate) {
                 return SolveStatus::DualInfeasible;
             }
-            if m.r_prim <= set.tol_feas
-                && m.r_dual <= set.tol_feas
-                && (m.gap_abs <= set.tol_gap_abs || m.gap_rel <= set.tol_gap_rel)
-            {
+            if m.meets(&set) {
                 return SolveStatus::Solved;
             }
             if m.r_prim > set.tol_feas

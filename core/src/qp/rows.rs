@@ -77,21 +77,34 @@ impl<'a> Rows<'a> {
             .filter(move |r| aug[*r] != 0.0)
     }
 
-    /// Coefficients of row `row` of frame `t`.
-    pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
+    /// Coefficients `(vec, sign)` of dense row `row` of frame `t` (a
+    /// general row or an uncoupled bound, `row < dense_rows().end`): the row
+    /// is `sign · vec · x_t`.
+    pub(crate) fn dense(&self, t: usize, row: usize) -> (&'a [f64], f64) {
         let d = &self.dims;
         let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
-        let (dense, lo_u) = (d.dense_rows(), d.uncoupled_lower_rows());
-        let oc = d.coupling_rows().start;
+        let lo_u = d.uncoupled_lower_rows();
+        debug_assert!(row < d.dense_rows().end);
         if row < lo_u.start {
-            Coef::Dense(&self.gmat.at(t)[row * nc..(row + 1) * nc], 1.0)
-        } else if row < dense.end {
+            (&self.gmat.at(t)[row * nc..(row + 1) * nc], 1.0)
+        } else {
             let i = (row - lo_u.start) % nu;
             let sign = if row < lo_u.end { 1.0 } else { -1.0 };
-            Coef::Dense(
+            (
                 &self.tmat.at(t)[i * nc..(i + 1) * nc],
                 sign * self.tscale.at(t)[i],
             )
+        }
+    }
+
+    /// Coefficients of row `row` of frame `t`.
+    pub(crate) fn coef(&self, t: usize, row: usize) -> Coef<'a> {
+        let d = &self.dims;
+        let nc = d.coupled_len();
+        let oc = d.coupling_rows().start;
+        if row < d.dense_rows().end {
+            let (vec, sign) = self.dense(t, row);
+            Coef::Dense(vec, sign)
         } else if row >= oc {
             let l = row - oc;
             Coef::Coupling {
