@@ -23,7 +23,6 @@ use wmido::formats::osim::{parse_osim, to_model_file};
 use wmido::pipeline::inverse_dynamics::inverse_dynamics;
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method, SolveStatus};
 
 fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/opensim_ref/expression_force")
@@ -198,19 +197,7 @@ fn so_rms(data: &Path, with: bool) -> Vec<(String, f64, f64, usize)> {
     let model = arm26(data, &forces);
     let motion = read_motion(&data.join("arm26/arm26_InverseKinematics.mot")).unwrap();
     let p = prepare(&model, &motion, &options(ForceModel::Physiological)).unwrap();
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let (mut act, mut force) = (Vec::new(), Vec::new());
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
-        act.push(r.activations.to_vec());
-        force.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
+    let (act, force) = common::so_march(&p);
     let (names, ra) = reference("so_activation.csv");
     let (fnames, rf) = reference("so_force.csv");
     assert_eq!(names.len(), 6);

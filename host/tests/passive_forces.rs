@@ -25,7 +25,6 @@ use wmido::formats::motion::read_motion;
 use wmido::formats::osim::{parse_osim, to_model_file};
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method, SolveStatus};
 
 fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/opensim_ref/passive_forces")
@@ -234,13 +233,6 @@ fn inverse_dynamics_with_passive_forces_matches_opensim() {
     assert!(worst[1] > 1.0, "without the passive forces: {}", worst[1]);
 }
 
-/// Linear interpolation of column `c` of `rows` at `t`.
-fn at(rows: &[Vec<f64>], c: usize, t: f64) -> Option<f64> {
-    let k = rows.windows(2).position(|w| w[0][0] <= t && t <= w[1][0])?;
-    let w = (t - rows[k][0]) / (rows[k + 1][0] - rows[k][0]);
-    Some(rows[k][c] * (1.0 - w) + rows[k + 1][c] * w)
-}
-
 /// SO (Σ a², OpenSim's physiological force model) on the model with (or
 /// without) the forces: the largest per-column RMS of activation and force
 /// against OpenSim's SO of the model with them.
@@ -254,19 +246,7 @@ fn so_against_opensim(dir: &Path, with: bool) -> (f64, f64) {
         ..PrepareOptions::default()
     };
     let p = prepare(&model, &motion, &options).unwrap();
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let (mut act, mut force) = (Vec::new(), Vec::new());
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
-        act.push(r.activations.to_vec());
-        force.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
+    let (act, force) = common::so_march(&p);
     let (anames, ra) = reference("so_activation.csv");
     let (fnames, rf) = reference("so_force.csv");
     assert_eq!(anames.len(), 6, "{anames:?}");
@@ -276,7 +256,10 @@ fn so_against_opensim(dir: &Path, with: bool) -> (f64, f64) {
         let fc = fnames.iter().position(|f| f == name).unwrap();
         let (mut sa, mut sf, mut n) = (0.0, 0.0, 0);
         for (k, t) in p.time.iter().enumerate() {
-            if let (Some(a), Some(f)) = (at(&ra, c + 1, *t), at(&rf, fc + 1, *t)) {
+            if let (Some(a), Some(f)) = (
+                common::interpolate(&ra, c + 1, *t),
+                common::interpolate(&rf, fc + 1, *t),
+            ) {
                 sa += (act[k][i] - a).powi(2);
                 sf += (force[k][i] - f).powi(2);
                 n += 1;

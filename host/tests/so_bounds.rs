@@ -16,7 +16,6 @@ use wmido::formats::motion::read_motion;
 use wmido::formats::osim::{actuator_specs, parse_osim, read_actuator_file, to_model_file};
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method};
 
 /// arm26 with `<min_control>` (and `<max_control>` when given) inserted
 /// into every muscle.
@@ -58,13 +57,6 @@ fn reference(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     (names.collect(), rows)
 }
 
-/// Linear interpolation of column `c` (1-based after time) at `t`.
-fn at(rows: &[Vec<f64>], c: usize, t: f64) -> Option<f64> {
-    let k = rows.windows(2).position(|w| w[0][0] <= t && t <= w[1][0])?;
-    let w = (t - rows[k][0]) / (rows[k + 1][0] - rows[k][0]);
-    Some(rows[k][c] * (1.0 - w) + rows[k + 1][c] * w)
-}
-
 /// SO (Σ a²) on bounded arm26 with `force_model`, against OpenSim's
 /// `tag` run; returns the largest per-column RMS of activation and force.
 fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
@@ -89,25 +81,7 @@ fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
         ..PrepareOptions::default()
     };
     let p = prepare(&model, &motion, &options).unwrap();
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let (mut act, mut force) = (Vec::new(), Vec::new());
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(
-            r.status,
-            wmido_core::SolveStatus::Solved,
-            "frame {}",
-            r.index
-        );
-        act.push(r.activations.to_vec());
-        force.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
-    assert_eq!(act.len(), p.time.len());
+    let (act, force) = common::so_march(&p);
     let lowest = act
         .iter()
         .flat_map(|a| &a[..6])
@@ -137,7 +111,10 @@ fn check(tag: &str, force_model: ForceModel) -> Option<(f64, f64)> {
         let i = p.bundle_names.iter().position(|b| b == name).unwrap();
         let (mut sa, mut sf, mut n) = (0.0, 0.0, 0);
         for (k, t) in p.time.iter().enumerate() {
-            if let (Some(a), Some(f)) = (at(&ra, c + 1, *t), at(&rf, c + 1, *t)) {
+            if let (Some(a), Some(f)) = (
+                common::interpolate(&ra, c + 1, *t),
+                common::interpolate(&rf, c + 1, *t),
+            ) {
                 sa += (act[k][i] - a).powi(2);
                 sf += (force[k][i] - f).powi(2);
                 n += 1;

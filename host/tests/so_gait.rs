@@ -21,7 +21,6 @@ use wmido::formats::osim::{actuator_specs, parse_osim, read_actuator_file, to_mo
 use wmido::formats::spool::Storage;
 use wmido::pipeline::prepare::{FrameStream, PrepareOptions, Prepared};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method, SolveStatus};
 
 fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/opensim_ref/so_gait")
@@ -130,33 +129,13 @@ fn prepared(data: &Path, model: &ModelFile) -> Prepared {
     }
 }
 
-/// SO (Σ a² over muscles and actuators) on every frame: the activations
-/// and forces (N, N·m), in bundle order.
-fn solve(p: &Prepared) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let (mut act, mut force) = (Vec::new(), Vec::new());
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
-        act.push(r.activations.to_vec());
-        force.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
-    assert_eq!(act.len(), p.time.len());
-    (act, force)
-}
-
 /// Per column RMS of our activations and forces against OpenSim's `tag`
 /// run over the common frames: `(name, RMS activation, RMS force, frames)`.
 fn compare(tag: &str, passive: bool) -> Option<Vec<(String, f64, f64, usize)>> {
     let data = common::opensim_data()?;
     let model = gait_model(&data, passive);
     let p = prepared(&data, &model);
-    let (act, force) = solve(&p);
+    let (act, force) = common::so_march(&p);
     let (names, ra) = reference(&format!("{tag}_activation.csv"));
     let (fnames, rf) = reference(&format!("{tag}_force.csv"));
     // the force file (ForceReporter) also has the passive forces' and the

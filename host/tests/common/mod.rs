@@ -58,3 +58,40 @@ pub fn num(s: &str) -> f64 {
 pub fn err(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1.0)
 }
+
+/// SO (Σ a² over muscles and actuators) on every frame of `p`, each frame
+/// `Solved`: the activations and forces (N, N·m) per frame, in bundle order.
+#[allow(dead_code)] // not every test file uses it
+pub fn so_march(p: &wmido::pipeline::prepare::Prepared) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let method = wmido_core::Method::so();
+    let mut ws = p.workspace(&method);
+    let mut marcher = p
+        .marcher(wmido_core::Criterion::SumSquares, method, &mut ws)
+        .unwrap();
+    let (mut act, mut force) = (Vec::new(), Vec::new());
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        assert_eq!(
+            r.status,
+            wmido_core::SolveStatus::Solved,
+            "frame {}",
+            r.index
+        );
+        act.push(r.activations.to_vec());
+        force.push(r.muscle_forces.to_vec());
+    };
+    for t in 0..p.frames.len() {
+        marcher.push(&p.frame(t), &mut sink).unwrap();
+    }
+    marcher.finish(&mut sink);
+    assert_eq!(act.len(), p.time.len());
+    (act, force)
+}
+
+/// Linear interpolation of column `c` of `rows` (time in column 0) at `t`;
+/// `None` outside their time span.
+#[allow(dead_code)] // not every test file uses it
+pub fn interpolate(rows: &[Vec<f64>], c: usize, t: f64) -> Option<f64> {
+    let k = rows.windows(2).position(|w| w[0][0] <= t && t <= w[1][0])?;
+    let w = (t - rows[k][0]) / (rows[k + 1][0] - rows[k][0]);
+    Some(rows[k][c] * (1.0 - w) + rows[k + 1][c] * w)
+}
