@@ -298,7 +298,7 @@ fn sigint_writes_the_frames_done_completely() {
 /// the wall-clock fields of summary.json differ.
 #[test]
 fn two_runs_write_identical_files() {
-    let dirs = [out_dir("det-a"), out_dir("det-b")];
+    let dirs = [out_dir("det-files-a"), out_dir("det-files-b")];
     for d in &dirs {
         let o = wmido()
             .args(["solve", "--quiet", "--model"])
