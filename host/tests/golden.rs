@@ -10,7 +10,11 @@
 //! lines unchanged; the default run's bundle-force plot when its SO curve
 //! came from the active-set method (issue #18: the exact optimum of each
 //! frame instead of the interior-point method's, within its 1e-8; the
-//! WMIDO outputs unchanged); summary.json is
+//! WMIDO outputs unchanged), and both runs' tables, plots and summaries
+//! when the active-set method took the windows with rate rows too (issue
+//! #18: 132 of the default run's 140 WMIDO windows; activations within
+//! 9.0e-5, muscle forces 0.013 N, reactions 0.0073 N and the total cost
+//! 1.3e-8 relative of the interior-point method's); summary.json is
 //! hashed without its two wall-time lines
 //! (`wall_seconds`, `realtime_factor`), the only values that differ between
 //! runs.

@@ -108,19 +108,40 @@ fn a_repeated_window_is_solved_exactly_from_its_working_set() {
 }
 
 #[test]
-fn windows_it_does_not_apply_to_go_to_the_interior_point_method() {
-    for (shape, frames, coupled) in [
-        (
-            Shape {
-                reaction_cost: true,
-                ..shapes()[1]
-            },
-            1,
-            false,
-        ),
-        (shapes()[1], 1, true),
-        (shapes()[1], 3, true),
-    ] {
+fn a_repeated_coupled_window_is_solved_exactly_from_its_working_set() {
+    let mut cases = 0;
+    for shape in shapes() {
+        for frames in [1usize, 3, 10] {
+            let dims = shape.dims(frames);
+            let mut ws = vec![0.0; dims.workspace_len()];
+            let mut idx = vec![0; dims.index_len()];
+            let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+            for seed in 0..6u64 {
+                let win = random_window(300 + seed, shape, frames, true, true);
+                let qp = win.qp();
+                let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+                if reference.status != SolverStatus::Solved {
+                    continue;
+                }
+                cases += 1;
+                let tag = format!("seed {seed} k {frames} {shape:?}");
+                let first = solver.solve(&qp).unwrap();
+                assert_eq!(first.status, SolveStatus::Solved, "{tag}: {first:?}");
+                let again = solver.solve(&qp).unwrap();
+                exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
+            }
+        }
+    }
+    assert!(cases >= 30, "{cases} solvable cases");
+}
+
+#[test]
+fn windows_with_reaction_costs_go_to_the_interior_point_method() {
+    let shape = Shape {
+        reaction_cost: true,
+        ..shapes()[1]
+    };
+    for (frames, coupled) in [(1, false), (3, true)] {
         let dims = shape.dims(frames);
         let mut ws = vec![0.0; dims.workspace_len()];
         let mut idx = vec![0; dims.index_len()];

@@ -129,6 +129,42 @@ fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
 /// the same cost to 1e-9 relative (the interior-point run stops at its
 /// tolerance), on the arm with GH stability rows.
 #[test]
+fn wmido_ac_by_the_active_set_is_wmido_ac_by_the_interior_point_method() {
+    let arm = ArmModel::new(Some(GH_THRESHOLD));
+    let frames = recording(301, 0.01, 0.0);
+    let tc = ActivationDynamics::default();
+    for method in [Method::wmido(10, 5, Some(tc)), Method::mso(tc)] {
+        let fast = run(arm.model(), J1, method, &frames);
+        let ipm = run_with(
+            arm.model(),
+            J1,
+            method,
+            &frames,
+            Settings {
+                active_set: false,
+                ..tight()
+            },
+        );
+        assert_eq!(ipm.active_set_windows, 0);
+        let windows = fast.status.len().div_ceil(method.step);
+        assert!(
+            fast.active_set_windows * 10 >= windows * 9,
+            "{method:?}: {} of {windows} windows by the active set",
+            fast.active_set_windows
+        );
+        let diff = max_diff(&fast, &ipm);
+        let rel = (fast.cost - ipm.cost).abs() / ipm.cost;
+        eprintln!(
+            "{method:?}: {} of {windows} windows by the active set, activations {diff:e}, cost {rel:e}",
+            fast.active_set_windows
+        );
+        assert!(diff <= 1e-6, "{method:?}: activations differ by {diff:e}");
+        assert!(rel <= 1e-9, "{method:?}: cost rel {rel:e}");
+        assert!(fast.status.iter().all(|s| *s == SolveStatus::Solved));
+    }
+}
+
+#[test]
 fn so_by_the_active_set_is_so_by_the_interior_point_method() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
     let frames = recording(301, 0.01, 0.0);

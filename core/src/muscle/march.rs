@@ -30,6 +30,12 @@ pub trait WindowSolver {
     fn solve(&mut self, dims: &Dims, qp: &WindowQp<'_>) -> Info;
     /// Frame `t` of the last solve's `x` (`dims.n()` values: `[λ; a]`).
     fn x(&self, t: usize) -> &[f64];
+    /// The next window starts `frames` frames after the last one's first
+    /// (a hint for a solver that keeps something per frame; by default
+    /// nothing).
+    fn slide(&mut self, frames: usize) {
+        let _ = frames;
+    }
 }
 
 /// The core solver, made for the marcher's window dimensions (so `dims` is
@@ -44,6 +50,9 @@ impl WindowSolver for Solver<'_> {
     }
     fn x(&self, t: usize) -> &[f64] {
         Solver::x(self, t)
+    }
+    fn slide(&mut self, frames: usize) {
+        Solver::slide(self, frames);
     }
 }
 
@@ -551,6 +560,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             for i in 0..save {
                 self.emit(i, i, &info, window, sink);
             }
+            self.solver.slide(save);
         }
         self.ring.pop(save);
     }

@@ -1,86 +1,108 @@
-//! A primal–dual active-set method for the windows without coupling rows
-//! whose reduced Hessian is diagonal and positive: static optimization, and
-//! every window without rate rows (the marcher solves those frame by frame;
-//! a window of several frames is solved here frame by frame too, each frame
-//! starting from the set the frame before ended on).
+//! A primal–dual active-set method for the windows whose reduced Hessian
+//! is diagonal and positive: static optimization, the windows without rate
+//! rows, and the windows with them (activation dynamics), whose rate rows
+//! couple a variable to itself in the frame before.
 //!
-//! The reduced problem of such a frame is
+//! The reduced problem of such a window is
 //!
 //! ```text
-//! min ½ xᵀDx + gᵀx   s.t.  E x = e,  aᵣᵀx <= hᵣ (dense rows),  lo <= x <= hi
+//! min ½ xᵀDx + gᵀx   s.t.  E_t x_t = e_t,  aᵣᵀx_t <= hᵣ (dense rows),
+//!                          e_l x_{t−1,j} + d_l x_{t,j} <= f_l (rate rows),
+//!                          lo <= x <= hi
 //! ```
 //!
-//! with `D` diagonal and positive. A *working set* names the dense rows held
-//! as equalities and, per variable, whether it is free or fixed at a bound.
-//! On a working set the equality-constrained QP is solved in range-space
-//! form: with `A` the equalities and the held rows, `F` the free variables
-//! and `t` the point with no multipliers (`−g_j/D_j` free, the bound fixed),
+//! with `D` diagonal and positive. A *working set* names, per frame, the
+//! dense and rate rows held as equalities and, per variable, whether it is
+//! free or fixed at a bound. On a working set the equality-constrained QP
+//! is solved in range-space form: with `A` the equalities and the held
+//! rows, `F` the free variables and `t` the point with no multipliers
+//! (`−g_j/D_j` free, the bound fixed),
 //!
 //! ```text
 //! S λ = −(b − A t),   S = A_F D_F⁻¹ A_Fᵀ,   x_F = t_F − D_F⁻¹ A_Fᵀ λ
 //! ```
 //!
+//! Ordered by frame (frame `t`'s equalities, its held dense rows, then its
+//! held rate rows), `S` is block-tridiagonal: only a rate row reaches into
+//! the frame before. It is factored block by block,
+//! `L_t L_tᵀ = S_tt − C_t C_tᵀ` with `C_t = S_{t,t−1} L_{t−1}⁻ᵀ` (rows of
+//! the rate rows only), in `O(k b³)` for blocks of `b` rows; a window
+//! without held rate rows factors frame by frame. A row of `S` that depends
+//! on the rows before it (an equation whose variables are all fixed) is
+//! taken out with a zero multiplier.
+//!
 //! Then the set changes wherever the answer breaks a condition of
 //! optimality (a free variable beyond its bound, a row not held that is
 //! violated, a held row or a fixed bound with a negative multiplier: the
 //! rule of Hintermüller, Ito & Kunisch 2002, all changes at once), until
-//! nothing changes. Each iteration is one `S` of at most `mr + p + nu`
-//! rows, so the work is bounded by [`Settings::active_set_iter`] of them.
-//! A row of `S` that depends on the rows before it (an equation whose
-//! variables are all fixed) is taken out with a zero multiplier.
+//! nothing changes, at most [`Settings::active_set_iter`] working sets, each
+//! one block factorization: the work is bounded.
 //!
-//! The search starts from the working set of the last window solved, here
+//! The search starts from the working sets of the last window solved, here
 //! or by the interior-point method (whose point shows its set: a bound or
-//! row is active where its multiplier exceeds its slack); consecutive frames
-//! change little, so the default recording's SO takes 1.18 working sets a
-//! frame. Before any window is solved it starts from every variable free
-//! and no row held.
+//! row is active where its multiplier exceeds its slack), moved with their
+//! frames when the window slides ([`Solver::slide`]); a frame without one
+//! takes the set of the frame before; the first frame of a solver starts
+//! from every variable free and no row held. Consecutive frames change
+//! little: the default recording's SO takes 1.18 working sets a frame.
 //!
 //! The point found is written into the interior-point iterate (`s = h − Cx`,
 //! zero multipliers off the working set) and judged by the interior-point
 //! method's own termination test. A window it does not apply to, a set that
-//! still changes after the limit, or a point that fails the test (a
-//! constraint taken out did not hold) goes to the interior-point method,
-//! from its usual start: the statuses are those of the interior-point
-//! method.
+//! still changes after the limit or holds more rows than the storage takes,
+//! or a point that fails the test (a constraint taken out did not hold)
+//! goes to the interior-point method, from its usual start: the statuses are
+//! those of the interior-point method.
 //!
 //! The answer depends on the final working set alone, not on the path to
-//! it: the same frame gives the same bits from a warm or a cold start
+//! it: the same window gives the same bits from a warm or a cold start
 //! whenever the two end on the same set.
 //!
+//! Storage: the working sets, the block rows and the vectors are the
+//! method's own; the blocks `L_t` and `C_t` live in two of the Newton
+//! system's factor blocks, lent for the solve ([`Kkt::lend`]), whose size
+//! bounds a block at `na` rows and a `C_t` at `nc²` entries (beyond, the
+//! window goes to the interior-point method).
+//!
 //! [`Settings::active_set_iter`]: crate::Settings::active_set_iter
+//! [`Kkt::lend`]: super::kkt::Kkt::lend
 
+use super::dims::{Dims, RowStarts};
 use super::layout::storage;
+use super::reduce::Reduced;
 use super::rows::Rows;
 use super::solver::Solver;
 use crate::linalg::{dot, norm_inf, solve_lower, solve_lower_t, sqrt};
 
 storage! {
-    /// The active-set method's working set (kept from one solve to the
-    /// next) and scratch.
+    /// The active-set method's working sets (kept from one solve to the
+    /// next), the rows of its blocks, and the two lent blocks.
     pub(crate) struct ActiveSet<'w> |s| {
-        /// `S`, then its Cholesky factor, column-major, `ra × ra` with
-        /// `ra <= mr + p + nu`.
-        smat: reals((s.mr + s.p + s.nu) * (s.mr + s.p + s.nu)),
-        /// Multipliers `λ` of the equalities and the held rows, `ra`.
-        lam: reals(s.mr + s.p + s.nu),
-        /// `Aᵀλ`, `nc`.
-        atl: reals(s.nc),
-        /// `1/D_j` on the free variables, 0 on the fixed ones, `nc`.
-        winv: reals(s.nc),
-        /// The point with no multipliers, `t`, then the answer `x`, `nc`.
-        xt: reals(s.nc),
-        /// Per variable: [`FREE`], [`AT_LOWER`] or [`AT_UPPER`], `nc`.
-        state: indices(s.nc),
-        /// Per dense row: 1 when held, `p + 2·nu`.
-        held: indices(s.p + 2 * s.nu),
-        /// The held dense rows in increasing order, `p + nu`.
-        list: indices(s.p + s.nu),
-        /// Per frame, the working set of that frame of the last window solved
-        /// (`state`, then `held`), `nc + p + 2·nu`.
-        saved: index_frames(s.nc + s.p + 2 * s.nu),
+        /// Per frame, the working set of that frame of the last window:
+        /// per coupled variable [`FREE`], [`AT_LOWER`] or [`AT_UPPER`]
+        /// (`nc`), then per dense row and per coupling row 1 when held
+        /// (`p + 2·nu + q`). The current window's set while it is solved.
+        saved: index_frames(s.nc + s.p + 2 * s.nu + s.q),
         /// Per frame, 1 when `saved` holds a working set.
         valid: indices(s.k),
+        /// Per frame, the rows of its block of `S` in order: equality `a`
+        /// as `a`, inequality row `r` as `mr + r`; [`DROPPED`] marks a row
+        /// taken out. At most `mr + p + nu + nc`.
+        list: index_frames(s.mr + s.p + s.nu + s.nc),
+        /// Per frame, the rows of its block and, of them, the held coupling
+        /// rows (the last ones).
+        size: indices(s.k),
+        coupled: indices(s.k),
+        /// Per frame: `t`, then the answer `x` (`nc`); `1/D_j` on the free
+        /// variables, 0 on the fixed ones (`nc`); `Aᵀλ` (`nc`); the
+        /// right-hand side, then `λ`, of the block's rows, and `S`'s
+        /// diagonal on them (a list's length each).
+        vecs: frames(3 * s.nc + 2 * (s.mr + s.p + s.nu + s.nc)),
+        /// Lent, per frame: `L_t`, column-major `b × b` (`b² <= na²`).
+        mats: lent(s.na * s.na),
+        /// Lent, per frame: `C_t`, row-major, a row per held coupling row
+        /// over the frame before's block (`<= nc²` entries).
+        cmat: lent(s.nc * s.nc),
     }
 }
 
@@ -91,49 +113,117 @@ const AT_LOWER: u32 = 1;
 /// A variable fixed at its upper bound.
 const AT_UPPER: u32 = 2;
 
+/// Marks a row of a block taken out as dependent.
+const DROPPED: u32 = 1 << 31;
+
 /// A violation below this (relative to `1 + |bound|`, in the scaled rows'
 /// units) or a multiplier above `−ZERO` (relative to the terms it is made
 /// of) does not change the working set: rounding must not make it cycle.
 /// Far below the interior-point tolerances that then judge the point.
 const ZERO: f64 = 1e-12;
 
-/// One row of the working-set system: coefficients `sign · vec` on the
-/// coupled variables, right-hand side `rhs`.
-#[derive(Clone, Copy)]
-struct Row<'a> {
-    vec: &'a [f64],
-    sign: f64,
-    rhs: f64,
-}
-
 /// A pivot of `S` that keeps at most this fraction of its row's own
 /// weight marks the row as dependent on the rows before it.
 const DEPENDENT: f64 = 1e-10;
 
-/// Cholesky factor `S = L Lᵀ` in place (column-major `n × n`, both
-/// triangles of `S` given; `L` in the lower one) of the rows that are
-/// independent of the rows before them: a dependent row (its pivot at most
-/// [`DEPENDENT`] of its diagonal, e.g. an equation of motion whose
-/// variables are all fixed or absent) is taken out, its row and column of
-/// `L` zero but for a unit diagonal and its entry of `w` zero, so that the
-/// solves with `L` give it a zero multiplier. Whether the constraints
-/// left out hold is for the termination test to say.
-fn factor_dropping(s: &mut [f64], n: usize, w: &mut [f64]) {
+/// One row of the working-set system.
+#[derive(Clone, Copy)]
+enum Row<'a> {
+    /// `sign · vec · x_t`, right-hand side `rhs` (an equality or a dense row).
+    Dense { vec: &'a [f64], sign: f64, rhs: f64 },
+    /// `e x_{t−1,j} + d x_{t,j}` (`e = 0` in frame 0: `x_prev` is in `rhs`).
+    Coupling { j: usize, e: f64, d: f64, rhs: f64 },
+}
+
+impl Row<'_> {
+    fn rhs(&self) -> f64 {
+        match *self {
+            Row::Dense { rhs, .. } | Row::Coupling { rhs, .. } => rhs,
+        }
+    }
+    /// The row's value at `x_t` (and `x_{t−1}`, when the frame has one).
+    fn value(&self, x: &[f64], x_prev: Option<&[f64]>) -> f64 {
+        match *self {
+            Row::Dense { vec, sign, .. } => sign * dot(vec, x),
+            Row::Coupling { j, e, d, .. } => d * x[j] + x_prev.map_or(0.0, |xp| e * xp[j]),
+        }
+    }
+    /// Coefficient on `x_{t,j}`.
+    fn on(&self, j: usize) -> f64 {
+        match *self {
+            Row::Dense { vec, sign, .. } => sign * vec[j],
+            Row::Coupling { j: c, d, .. } => {
+                if c == j {
+                    d
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// The rows of a window as the method sees them.
+struct WindowRows<'a> {
+    dims: Dims,
+    red: &'a Reduced<'a>,
+    rows: Rows<'a>,
+}
+
+impl<'a> WindowRows<'a> {
+    /// Row `entry` of frame `t`'s block ([`ActiveSet::list`]'s encoding).
+    fn row(&self, t: usize, entry: u32) -> Row<'a> {
+        let d = &self.dims;
+        let (nc, mr) = (d.coupled_len(), d.reduced_m());
+        let a = (entry & !DROPPED) as usize;
+        if a < mr {
+            return Row::Dense {
+                vec: &self.red.emat.at(t)[a * nc..(a + 1) * nc],
+                sign: 1.0,
+                rhs: self.red.erhs.at(t)[a],
+            };
+        }
+        let r = a - mr;
+        let rhs = self.red.rhs.at(t)[r];
+        if r < d.dense_rows().end {
+            let (vec, sign) = self.rows.dense(t, r);
+            Row::Dense { vec, sign, rhs }
+        } else {
+            let l = r - d.coupling_rows().start;
+            Row::Coupling {
+                j: l % nc,
+                e: if t > 0 { self.red.cpe.at(t)[l] } else { 0.0 },
+                d: self.red.cpd.at(t)[l],
+                rhs,
+            }
+        }
+    }
+}
+
+/// Cholesky factor `S = L Lᵀ` in place (column-major `n × n`; the lower
+/// triangle of `S` given, `L` in it) of the rows that are independent of
+/// the rows before them: a row whose pivot is at most [`DEPENDENT`] of its
+/// own weight `own` (its diagonal before any update, e.g. an equation of
+/// motion whose variables are all fixed or absent) is taken out, marked
+/// [`DROPPED`] in `list`, its row and column of `L` zero but for a unit
+/// diagonal, so that the solves with `L` give it a zero multiplier when its
+/// right-hand side is zeroed. Whether the constraints left out hold is for
+/// the termination test to say.
+fn factor_dropping(s: &mut [f64], n: usize, own: &[f64], list: &mut [u32]) {
     for j in 0..n {
-        let ajj = s[j * n + j];
-        let mut d = ajj;
+        let mut d = s[j * n + j];
         for k in 0..j {
             let l = s[k * n + j];
             d -= l * l;
         }
-        if !(d > DEPENDENT * ajj) {
+        if !(d > DEPENDENT * own[j]) {
             for k in 0..j {
                 s[k * n + j] = 0.0;
             }
             let col = &mut s[j * n..(j + 1) * n];
             col[j..].fill(0.0);
             col[j] = 1.0;
-            w[j] = 0.0;
+            list[j] |= DROPPED;
             continue;
         }
         let ljj = sqrt(d);
@@ -148,66 +238,107 @@ fn factor_dropping(s: &mut [f64], n: usize, w: &mut [f64]) {
     }
 }
 
+/// Zeroes the entries of `w` whose rows `list` marks [`DROPPED`].
+fn zero_dropped(list: &[u32], w: &mut [f64]) {
+    for (v, e) in w.iter_mut().zip(list) {
+        if e & DROPPED != 0 {
+            *v = 0.0;
+        }
+    }
+}
+
+/// Index into a frame's `held` flags of inequality row `r` (a dense or a
+/// coupling row).
+fn held_slot(d: &Dims, r: usize) -> usize {
+    let dense = d.dense_rows().end;
+    if r < dense {
+        r
+    } else {
+        dense + r - d.coupling_rows().start
+    }
+}
+
+impl ActiveSet<'_> {
+    /// Most rows of a block: what the list and the lent `L_t` take.
+    fn block_cap(&self) -> usize {
+        let mut cap = self.list.stride;
+        while cap * cap > self.mats.stride {
+            cap -= 1;
+        }
+        cap
+    }
+}
+
 impl<'w> Solver<'w> {
     /// Solves the current window, one [`Solver::active_set_applies`] to, by
-    /// the active-set method; true when its point passed the termination test (the iterate then
-    /// holds it, `info` its measures and, as `iterations`, the most working
-    /// sets a frame took).
+    /// the active-set method; true when its point passed the termination
+    /// test (the iterate then holds it, `info` its measures and, as
+    /// `iterations`, the working sets solved).
     pub(super) fn active_set(&mut self) -> bool {
-        let nc = self.dims.coupled_len();
-        self.info.iterations = 0;
-        // frame by frame (the frames of a window without rate rows are
-        // separate problems), each from its frame's set in the last window
-        // solved, else from the set of the frame before, else cold
-        for t in 0..self.frames {
-            if self.active.valid[t] != 0 {
-                let (state, held) = self.active.saved.at(t).split_at(nc);
-                self.active.state.copy_from_slice(state);
-                self.active.held.copy_from_slice(held);
-            } else if t == 0 {
-                self.active.state.fill(FREE);
-                self.active.held.fill(0);
-            }
-            if !self.solve_frame(t) {
-                return false;
-            }
-            let (state, held) = self.active.saved.at_mut(t).split_at_mut(nc);
-            state.copy_from_slice(self.active.state);
-            held.copy_from_slice(self.active.held);
-        }
-        let m = self.measure();
-        self.info.record(&m);
-        self.info.kkt_error = 0.0;
-        let solved = m.meets(&self.settings);
-        let frames = self.frames;
-        // the sets of a window that failed are kept where valid ones were
-        // (a frame's set is a start, not a claim)
-        for v in &mut self.active.valid[..frames] {
-            *v |= u32::from(solved);
-        }
+        self.kkt.lend(&mut self.active);
+        let solved = self.search();
+        self.kkt.take_back(&mut self.active);
         solved
     }
 
-    /// Runs the active-set iterations on frame `t` from the working set in
-    /// `state` and `held`, and writes its answer into the iterate; false
-    /// when the set still changes after [`Settings::active_set_iter`]
-    /// working sets or holds more rows than the storage takes.
-    ///
-    /// [`Settings::active_set_iter`]: crate::Settings::active_set_iter
-    fn solve_frame(&mut self, t: usize) -> bool {
-        // a held row or a fixed bound that no longer exists is let go
-        self.drop_absent(t);
+    /// The iterations of [`Solver::active_set`], with the blocks lent.
+    fn search(&mut self) -> bool {
+        let stride = self.active.saved.stride;
+        for t in 0..self.frames {
+            if self.active.valid[t] == 0 {
+                if t == 0 {
+                    self.active.saved.at_mut(0).fill(FREE);
+                } else {
+                    let data = &mut self.active.saved.data;
+                    data.copy_within((t - 1) * stride..t * stride, t * stride);
+                }
+            }
+            // a held row or a fixed bound that no longer exists is let go
+            self.drop_absent(t);
+        }
+        self.info.iterations = 0;
         for iter in 1..=self.settings.active_set_iter {
-            let Some(held) = self.solve_working_set(t) else {
+            if !self.solve_working_set() {
                 return false;
-            };
-            if !self.change_working_set(t, held) {
-                self.info.iterations = self.info.iterations.max(iter);
-                self.write_iterate(t, held);
-                return true;
+            }
+            if !self.change_working_set() {
+                self.info.iterations = iter;
+                self.write_iterate();
+                let m = self.measure();
+                self.info.record(&m);
+                self.info.kkt_error = 0.0;
+                let solved = m.meets(&self.settings);
+                // the sets of a window that failed stay starts where valid
+                // ones were (a frame's set is a start, not a claim)
+                for v in &mut self.active.valid[..self.frames] {
+                    *v |= u32::from(solved);
+                }
+                return solved;
             }
         }
         false
+    }
+
+    /// The next window starts `frames` frames after the current one's
+    /// first: the working sets kept by the active-set method
+    /// ([`crate::Settings::active_set`]) move with their frames (frame `t`
+    /// takes frame `t + frames`'s, the frames beyond the last take the
+    /// last one's). A hint: without it each frame starts from the same
+    /// frame of the window before.
+    pub fn slide(&mut self, frames: usize) {
+        let k = self.frames;
+        if frames == 0 || k == 0 {
+            return;
+        }
+        let stride = self.active.saved.stride;
+        for t in 0..k {
+            let from = (t + frames).min(k - 1);
+            if from != t {
+                let data = &mut self.active.saved.data;
+                data.copy_within(from * stride..(from + 1) * stride, t * stride);
+                self.active.valid[t] = self.active.valid[from];
+            }
+        }
     }
 
     /// After the interior-point method solved a window the active-set method
@@ -235,24 +366,22 @@ impl<'w> Solver<'w> {
                     FREE
                 };
             }
-            for (r, h) in held.iter_mut().enumerate() {
-                *h = u32::from(active(r));
+            for r in d.dense_rows().chain(d.coupling_rows()) {
+                held[held_slot(&d, r)] = u32::from(active(r));
             }
             self.active.valid[t] = 1;
         }
     }
 
     /// Whether the active-set method takes the current (reduced) window: it
-    /// is on, and every frame has no coupling rows and `H̃` diagonal and
-    /// positive. When not, the working sets kept are forgotten (the next
-    /// window it takes would not follow this one).
+    /// is on, and every frame has `H̃` diagonal and positive. When not, the
+    /// working sets kept are forgotten (the next window it takes would not
+    /// follow this one).
     pub(super) fn active_set_applies(&mut self) -> bool {
         let red = &self.reduced;
         let applies = self.settings.active_set
             && (0..self.frames).all(|t| {
-                red.cpl_count[t] == 0
-                    && red.hc.at(t).iter().all(|h| *h > 0.0)
-                    && red.hu.at(t).iter().all(|h| *h == 0.0)
+                red.hc.at(t).iter().all(|h| *h > 0.0) && red.hu.at(t).iter().all(|h| *h == 0.0)
             });
         if !applies {
             self.active.valid.fill(0);
@@ -260,17 +389,19 @@ impl<'w> Solver<'w> {
         applies
     }
 
-    /// Lets go of held rows and fixed bounds that this window does not have.
+    /// Lets go of held rows and fixed bounds that frame `t` does not have.
     fn drop_absent(&mut self, t: usize) {
         let d = self.dims;
+        let nc = d.coupled_len();
         let mask = self.reduced.mask.at(t);
         let rs = d.row_starts();
-        for (r, h) in self.active.held.iter_mut().enumerate() {
+        let (state, held) = self.active.saved.at_mut(t).split_at_mut(nc);
+        for r in d.dense_rows().chain(d.coupling_rows()) {
             if mask[r] == 0.0 {
-                *h = 0;
+                held[held_slot(&d, r)] = 0;
             }
         }
-        for (j, st) in self.active.state.iter_mut().enumerate() {
+        for (j, st) in state.iter_mut().enumerate() {
             let row = match *st {
                 AT_LOWER => rs.lo_c + j,
                 AT_UPPER => rs.hi_c + j,
@@ -282,203 +413,437 @@ impl<'w> Solver<'w> {
         }
     }
 
-    /// Bounds of coupled variable `j`: `(lo, hi)`, `±∞` where absent.
-    fn bounds(&self, t: usize, j: usize) -> (f64, f64) {
-        let rs = self.dims.row_starts();
-        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
-        let lo = if mask[rs.lo_c + j] != 0.0 {
-            -rhs[rs.lo_c + j]
-        } else {
-            f64::NEG_INFINITY
-        };
-        let hi = if mask[rs.hi_c + j] != 0.0 {
-            rhs[rs.hi_c + j]
-        } else {
-            f64::INFINITY
-        };
-        (lo, hi)
-    }
-
-    /// Solves the equality-constrained QP of the working set into
-    /// `xt` (the answer), `lam` and `atl`, the held rows listed in `list`;
-    /// returns how many rows are held, `None` when more than the storage
-    /// takes (`p + nu`).
-    fn solve_working_set(&mut self, t: usize) -> Option<usize> {
+    /// Solves the equality-constrained QP of the working set: per frame
+    /// the answer `x`, `λ` and `Aᵀλ` (in `vecs`), the rows of its block in
+    /// `list`; false when a block holds more rows than the storage takes.
+    fn solve_working_set(&mut self) -> bool {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
-        // the held rows, in increasing order
-        let mut nw = 0;
-        for r in d.dense_rows() {
-            if self.active.held[r] != 0 {
-                if nw == self.active.list.len() {
-                    return None;
-                }
-                self.active.list[nw] = r as u32;
-                nw += 1;
-            }
+        let (k, rs) = (self.frames, d.row_starts());
+        let cap = self.active.block_cap();
+        if mr > cap {
+            return false;
         }
-        let ra = mr + nw;
-        // t and the weights of the free variables
-        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
-        for j in 0..nc {
-            let (lo, hi) = self.bounds(t, j);
-            let (t, w) = match self.active.state[j] {
-                AT_LOWER => (lo, 0.0),
-                AT_UPPER => (hi, 0.0),
-                _ => (-gc[j] / hc[j], 1.0 / hc[j]),
+        let Solver {
+            reduced,
+            active,
+            kkt,
+            ..
+        } = self;
+        let wr = WindowRows {
+            dims: d,
+            red: reduced,
+            rows: Rows::new(d, reduced, &kkt.weights.aug),
+        };
+        let dense = d.dense_rows().end;
+        // per frame: t, the weights of the free variables, the block's rows
+        for t in 0..k {
+            let (state, held) = active.saved.at(t).split_at(nc);
+            let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
+            let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
+            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            for j in 0..nc {
+                let (x, w) = match state[j] {
+                    AT_LOWER if mask[rs.lo_c + j] != 0.0 => (-rhs[rs.lo_c + j], 0.0),
+                    AT_UPPER if mask[rs.hi_c + j] != 0.0 => (rhs[rs.hi_c + j], 0.0),
+                    _ => (-gc[j] / hc[j], 1.0 / hc[j]),
+                };
+                v.x[j] = x;
+                v.winv[j] = w;
+            }
+            let list = active.list.at_mut(t);
+            for (a, e) in list[..mr].iter_mut().enumerate() {
+                *e = a as u32;
+            }
+            let (mut b, mut nh) = (mr, 0);
+            for r in d.dense_rows().chain(d.coupling_rows()) {
+                if held[held_slot(&d, r)] != 0 {
+                    if b == cap {
+                        return false;
+                    }
+                    list[b] = (mr + r) as u32;
+                    b += 1;
+                    nh += usize::from(r >= dense);
+                }
+            }
+            active.size[t] = b as u32;
+            active.coupled[t] = nh as u32;
+        }
+        // the blocks in frame order: S_tt − C_t C_tᵀ = L_t L_tᵀ, and the
+        // forward solve L y = −(b − A t)
+        for t in 0..k {
+            let (b, nh) = (active.size[t] as usize, active.coupled[t] as usize);
+            let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
+            let (p_prev, p_t) = frame_and_before(&mut active.mats, t);
+            let prev = v_prev.map(|v| Vecs::of(v, nc, cap));
+            let v = Vecs::of(v_t, nc, cap);
+            let lmat = &mut p_t[..b * b];
+            let cmat = active.cmat.at_mut(t);
+            let list = active.list.at(t);
+            let (x_prev, w_prev) = match &prev {
+                Some(p) => (Some(&*p.x), Some(&*p.winv)),
+                None => (None, None),
             };
-            self.active.xt[j] = t;
-            self.active.winv[j] = w;
-        }
-        let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
-        let (emat, erhs) = (self.reduced.emat.at(t), self.reduced.erhs.at(t));
-        let rhs = self.reduced.rhs.at(t);
-        let list = &self.active.list[..nw];
-        let row = |a: usize| -> Row<'_> {
-            if a < mr {
-                Row {
-                    vec: &emat[a * nc..(a + 1) * nc],
-                    sign: 1.0,
-                    rhs: erhs[a],
+            for a in 0..b {
+                let ra = wr.row(t, list[a]);
+                v.lam[a] = -(ra.rhs() - ra.value(v.x, x_prev));
+                for c in a..b {
+                    let rc = wr.row(t, list[c]);
+                    lmat[a * b + c] = weighted(&ra, &rc, v.winv, w_prev);
                 }
-            } else {
-                let r = list[a - mr] as usize;
-                let (vec, sign) = rows.dense(t, r);
-                Row {
-                    vec,
-                    sign,
-                    rhs: rhs[r],
+                v.own[a] = lmat[a * b + a];
+            }
+            if let (Some(p), Some(p_mats), true) = (&prev, p_prev, nh > 0) {
+                let bp = active.size[t - 1] as usize;
+                if nh * bp > cmat.len() {
+                    return false;
+                }
+                let list_p = active.list.at(t - 1);
+                let l_prev = &p_mats[..bp * bp];
+                for i in 0..nh {
+                    let a = b - nh + i;
+                    let crow = &mut cmat[i * bp..(i + 1) * bp];
+                    if let Row::Coupling { j, e, .. } = wr.row(t, list[a]) {
+                        let f = e * p.winv[j];
+                        for (c, out) in crow.iter_mut().enumerate() {
+                            *out = f * wr.row(t - 1, list_p[c]).on(j);
+                        }
+                    }
+                    zero_dropped(list_p, crow);
+                    solve_lower(l_prev, bp, crow);
+                    v.lam[a] -= dot(crow, &p.lam[..bp]);
+                }
+                for i in 0..nh {
+                    for c in i..nh {
+                        let s = dot(&cmat[i * bp..(i + 1) * bp], &cmat[c * bp..(c + 1) * bp]);
+                        lmat[(b - nh + i) * b + b - nh + c] -= s;
+                    }
                 }
             }
-        };
-        let (winv, xt) = (&self.active.winv[..], &self.active.xt[..]);
-        let s = &mut self.active.smat[..ra * ra];
-        let lam = &mut self.active.lam[..ra];
-        for a in 0..ra {
-            let ra_ = row(a);
-            lam[a] = -(ra_.rhs - ra_.sign * dot(ra_.vec, xt));
-            for b in a..ra {
-                let rb = row(b);
-                let mut v = 0.0;
-                for j in 0..nc {
-                    v += ra_.vec[j] * winv[j] * rb.vec[j];
-                }
-                let v = ra_.sign * rb.sign * v;
-                s[a * ra + b] = v;
-                s[b * ra + a] = v;
-            }
+            let list = active.list.at_mut(t);
+            factor_dropping(lmat, b, v.own, &mut list[..b]);
+            zero_dropped(&list[..b], v.lam);
+            solve_lower(lmat, b, &mut v.lam[..b]);
         }
-        factor_dropping(s, ra, lam);
-        solve_lower(s, ra, lam);
-        solve_lower_t(s, ra, lam);
-        // x_F = t_F − D_F⁻¹ Aᵀλ
-        let atl = &mut self.active.atl[..];
-        atl.fill(0.0);
-        for (a, l) in lam.iter().enumerate() {
-            let r = row(a);
-            let f = r.sign * l;
-            if f != 0.0 {
-                for j in 0..nc {
-                    atl[j] += f * r.vec[j];
+        // the backward solve Lᵀ λ = y
+        for t in (0..k).rev() {
+            let b = active.size[t] as usize;
+            if t + 1 < k && active.coupled[t + 1] > 0 {
+                let (bn, nhn) = (active.size[t + 1] as usize, active.coupled[t + 1] as usize);
+                let (v_t, v_next) = active.vecs.pair_mut(t + 1);
+                let (v, next) = (Vecs::of(v_t, nc, cap), Vecs::of(v_next, nc, cap));
+                let cmat = active.cmat.at(t + 1);
+                for i in 0..nhn {
+                    let f = next.lam[bn - nhn + i];
+                    for (c, out) in v.lam[..b].iter_mut().enumerate() {
+                        *out -= cmat[i * b + c] * f;
+                    }
                 }
             }
+            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            let list = &active.list.at(t)[..b];
+            zero_dropped(list, v.lam);
+            solve_lower_t(&active.mats.at(t)[..b * b], b, &mut v.lam[..b]);
         }
-        let xt = &mut self.active.xt[..];
-        for j in 0..nc {
-            xt[j] -= self.active.winv[j] * atl[j];
+        // Aᵀλ, then x_F = t_F − D_F⁻¹ Aᵀλ
+        for t in 0..k {
+            Vecs::of(active.vecs.at_mut(t), nc, cap).atl.fill(0.0);
         }
-        Some(nw)
+        for t in 0..k {
+            let b = active.size[t] as usize;
+            let list = active.list.at(t);
+            let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
+            let mut prev = v_prev.map(|v| Vecs::of(v, nc, cap));
+            let v = Vecs::of(v_t, nc, cap);
+            for a in 0..b {
+                let l = v.lam[a];
+                match wr.row(t, list[a]) {
+                    Row::Dense { vec, sign, .. } => {
+                        let f = sign * l;
+                        if f != 0.0 {
+                            for j in 0..nc {
+                                v.atl[j] += f * vec[j];
+                            }
+                        }
+                    }
+                    Row::Coupling { j, e, d, .. } => {
+                        v.atl[j] += d * l;
+                        if let Some(p) = prev.as_mut() {
+                            p.atl[j] += e * l;
+                        }
+                    }
+                }
+            }
+        }
+        for t in 0..k {
+            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            for j in 0..nc {
+                v.x[j] -= v.winv[j] * v.atl[j];
+            }
+        }
+        true
     }
 
-    /// Changes the working set (with `nw` rows held) where its answer
-    /// breaks a condition of optimality; false when nothing changed.
-    fn change_working_set(&mut self, t: usize, nw: usize) -> bool {
+    /// Changes the working set where its answer breaks a condition of
+    /// optimality; false when nothing changed.
+    ///
+    /// Frame by frame in order, so that a rate row can decide its frame's
+    /// variable before the next frame is looked at: where a rate row is
+    /// violated by a variable fixed at a bound (or is held but taken out as
+    /// dependent on that bound), the bound contradicts it, the variable is
+    /// freed and its value taken from the row. An activation that decays
+    /// at the largest rate through a window (most muscles that are off)
+    /// thus enters the working set in one change, not one frame a change.
+    fn change_working_set(&mut self) -> bool {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
+        let cap = self.active.block_cap();
+        let rs = d.row_starts();
+        let Solver {
+            reduced,
+            active,
+            kkt,
+            ..
+        } = self;
+        let wr = WindowRows {
+            dims: d,
+            red: reduced,
+            rows: Rows::new(d, reduced, &kkt.weights.aug),
+        };
         let mut changed = false;
-        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
-        for j in 0..nc {
-            let (lo, hi) = self.bounds(t, j);
-            let x = self.active.xt[j];
-            let grad = hc[j] * x + gc[j] + self.active.atl[j];
-            let scale = 1.0 + (hc[j] * x).abs() + gc[j].abs() + self.active.atl[j].abs();
-            let st = &mut self.active.state[j];
-            let next = match *st {
-                // z_lo = grad, z_hi = −grad
-                AT_LOWER if grad < -ZERO * scale => FREE,
-                AT_UPPER if -grad < -ZERO * scale => FREE,
-                FREE if x < lo - ZERO * (1.0 + lo.abs()) => AT_LOWER,
-                FREE if x > hi + ZERO * (1.0 + hi.abs()) => AT_UPPER,
-                other => other,
-            };
-            changed |= next != *st;
-            *st = next;
-        }
-        // the held rows: in `list` order, their multipliers after the mr
-        // equalities
-        let lam_n = norm_inf(&self.active.lam[mr..mr + nw]);
-        for a in 0..nw {
-            let r = self.active.list[a] as usize;
-            if self.active.lam[mr + a] < -ZERO * (1.0 + lam_n) {
-                self.active.held[r] = 0;
-                changed = true;
+        for t in 0..self.frames {
+            let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
+            let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
+            let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
+            let x_prev = v_prev.map(|v| &v[..nc]);
+            let v = Vecs::of(v_t, nc, cap);
+            let (state, held) = active.saved.at_mut(t).split_at_mut(nc);
+            for j in 0..nc {
+                let (lo, hi) = bounds(&rs, mask, rhs, j);
+                let (x, atl) = (v.x[j], v.atl[j]);
+                let grad = hc[j] * x + gc[j] + atl;
+                let scale = 1.0 + (hc[j] * x).abs() + gc[j].abs() + atl.abs();
+                let next = match state[j] {
+                    // z_lo = grad, z_hi = −grad
+                    AT_LOWER if grad < -ZERO * scale => FREE,
+                    AT_UPPER if -grad < -ZERO * scale => FREE,
+                    FREE if x < lo - ZERO * (1.0 + lo.abs()) => AT_LOWER,
+                    FREE if x > hi + ZERO * (1.0 + hi.abs()) => AT_UPPER,
+                    other => other,
+                };
+                changed |= next != state[j];
+                state[j] = next;
             }
-        }
-        let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
-        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
-        for r in d.dense_rows() {
-            if mask[r] == 0.0 || self.active.held[r] != 0 {
-                continue;
+            // the held rows: their multipliers after the mr equalities; one
+            // taken out as dependent is let go where it holds
+            let b = active.size[t] as usize;
+            let lam_n = norm_inf(&v.lam[mr..b]);
+            for a in mr..b {
+                let e = active.list.at(t)[a];
+                let slot = held_slot(&d, (e & !DROPPED) as usize - mr);
+                if e & DROPPED != 0 {
+                    let row = wr.row(t, e);
+                    if violated(&row, v.x, x_prev) {
+                        if let Row::Coupling { .. } = row {
+                            row_decides(&row, state, v.x, x_prev);
+                        }
+                    } else {
+                        held[slot] = 0;
+                    }
+                    changed = true;
+                } else if v.lam[a] < -ZERO * (1.0 + lam_n) {
+                    held[slot] = 0;
+                    changed = true;
+                }
             }
-            let (vec, sign) = rows.dense(t, r);
-            if sign * dot(vec, self.active.xt) > rhs[r] + ZERO * (1.0 + rhs[r].abs()) {
-                self.active.held[r] = 1;
-                changed = true;
+            for r in d.dense_rows().chain(d.coupling_rows()) {
+                let slot = held_slot(&d, r);
+                if mask[r] == 0.0 || held[slot] != 0 {
+                    continue;
+                }
+                let row = wr.row(t, (mr + r) as u32);
+                if violated(&row, v.x, x_prev) {
+                    held[slot] = 1;
+                    changed = true;
+                    if let Row::Coupling { j, .. } = row {
+                        // one rate row of a variable at a time
+                        let dense = d.dense_rows().end;
+                        for other in (j..d.q()).step_by(nc) {
+                            if dense + other != slot {
+                                held[dense + other] = 0;
+                            }
+                        }
+                        if state[j] != FREE {
+                            row_decides(&row, state, v.x, x_prev);
+                        }
+                    }
+                }
             }
         }
         changed
     }
 
-    /// Writes the working set's answer (with `nw` rows held) as an
-    /// interior-point iterate: `x`, `y = λ_E`, `z` the multipliers of the
-    /// held rows and fixed bounds (0 elsewhere), `s = max(h − Cx, 0)` on
-    /// the rows that exist.
-    fn write_iterate(&mut self, t: usize, nw: usize) {
+    /// Writes the working set's answer as an interior-point iterate: `x`,
+    /// `y = λ_E`, `z` the multipliers of the held rows and fixed bounds (0
+    /// elsewhere), `s = max(h − Cx, 0)` on the rows that exist.
+    fn write_iterate(&mut self) {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let rs = d.row_starts();
-        self.iterate.x.at_mut(t).copy_from_slice(self.active.xt);
-        self.iterate
-            .y
-            .at_mut(t)
-            .copy_from_slice(&self.active.lam[..mr]);
-        let z = self.iterate.z.at_mut(t);
-        z.fill(0.0);
-        for a in 0..nw {
-            z[self.active.list[a] as usize] = self.active.lam[mr + a];
-        }
-        let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
-        for j in 0..nc {
-            let grad = hc[j] * self.active.xt[j] + gc[j] + self.active.atl[j];
-            match self.active.state[j] {
-                AT_LOWER => z[rs.lo_c + j] = grad,
-                AT_UPPER => z[rs.hi_c + j] = -grad,
-                _ => {}
+        let cap = self.active.block_cap();
+        for t in 0..self.frames {
+            let v = self.active.vecs.at(t);
+            let (x, atl, lam) = (&v[..nc], &v[2 * nc..3 * nc], &v[3 * nc..3 * nc + cap]);
+            self.iterate.x.at_mut(t).copy_from_slice(x);
+            self.iterate.y.at_mut(t).copy_from_slice(&lam[..mr]);
+            let z = self.iterate.z.at_mut(t);
+            z.fill(0.0);
+            let b = self.active.size[t] as usize;
+            for (a, e) in self.active.list.at(t)[..b].iter().enumerate().skip(mr) {
+                z[(e & !DROPPED) as usize - mr] = lam[a];
+            }
+            let (hc, gc) = (self.reduced.hc.at(t), self.reduced.gc.at(t));
+            let state = &self.active.saved.at(t)[..nc];
+            for j in 0..nc {
+                let grad = hc[j] * x[j] + gc[j] + atl[j];
+                match state[j] {
+                    AT_LOWER => z[rs.lo_c + j] = grad,
+                    AT_UPPER => z[rs.hi_c + j] = -grad,
+                    _ => {}
+                }
             }
         }
-        {
-            let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
+        let rows = Rows::new(d, &self.reduced, &self.kkt.weights.aug);
+        for t in 0..self.frames {
             rows.apply(t, self.iterate.x.window(self.frames), self.res.cv.at_mut(t));
+            let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
+            let cv = self.res.cv.at(t);
+            let s = self.iterate.s.at_mut(t);
+            for i in 0..mask.len() {
+                s[i] = if mask[i] != 0.0 {
+                    (rhs[i] - cv[i]).max(0.0)
+                } else {
+                    1.0
+                };
+            }
         }
-        let (mask, rhs) = (self.reduced.mask.at(t), self.reduced.rhs.at(t));
-        let cv = self.res.cv.at(t);
-        let s = self.iterate.s.at_mut(t);
-        for i in 0..mask.len() {
-            s[i] = if mask[i] != 0.0 {
-                (rhs[i] - cv[i]).max(0.0)
+    }
+}
+
+/// `Σ_v a_v w_v c_v` of two rows of one block: `w` the weights of the
+/// frame's variables, `w_prev` those of the frame before (which only two
+/// coupling rows of the same variable share).
+fn weighted(a: &Row<'_>, c: &Row<'_>, w: &[f64], w_prev: Option<&[f64]>) -> f64 {
+    match (*a, *c) {
+        (
+            Row::Dense {
+                vec: va, sign: sa, ..
+            },
+            Row::Dense {
+                vec: vc, sign: sc, ..
+            },
+        ) => {
+            let mut v = 0.0;
+            for j in 0..w.len() {
+                v += va[j] * w[j] * vc[j];
+            }
+            sa * sc * v
+        }
+        (Row::Dense { vec, sign, .. }, Row::Coupling { j, d, .. })
+        | (Row::Coupling { j, d, .. }, Row::Dense { vec, sign, .. }) => sign * vec[j] * w[j] * d,
+        (
+            Row::Coupling {
+                j: ja,
+                e: ea,
+                d: da,
+                ..
+            },
+            Row::Coupling {
+                j: jc,
+                e: ec,
+                d: dc,
+                ..
+            },
+        ) => {
+            if ja != jc {
+                0.0
             } else {
-                1.0
-            };
+                da * dc * w[ja] + w_prev.map_or(0.0, |wp| ea * ec * wp[ja])
+            }
+        }
+    }
+}
+
+/// Bounds of coupled variable `j` of a frame (its `mask` and `rhs`):
+/// `(lo, hi)`, `±∞` where absent.
+fn bounds(rs: &RowStarts, mask: &[f64], rhs: &[f64], j: usize) -> (f64, f64) {
+    let lo = if mask[rs.lo_c + j] != 0.0 {
+        -rhs[rs.lo_c + j]
+    } else {
+        f64::NEG_INFINITY
+    };
+    let hi = if mask[rs.hi_c + j] != 0.0 {
+        rhs[rs.hi_c + j]
+    } else {
+        f64::INFINITY
+    };
+    (lo, hi)
+}
+
+/// Whether `row` is violated at `x` (and `x_prev`) beyond rounding.
+fn violated(row: &Row<'_>, x: &[f64], x_prev: Option<&[f64]>) -> bool {
+    let rhs = row.rhs();
+    row.value(x, x_prev) > rhs + ZERO * (1.0 + rhs.abs())
+}
+
+/// A rate row that a bound of its frame's variable contradicts decides
+/// it: the variable is freed, its value the row's.
+fn row_decides(row: &Row<'_>, state: &mut [u32], x: &mut [f64], x_prev: Option<&[f64]>) {
+    if let Row::Coupling { j, e, d, rhs } = *row {
+        state[j] = FREE;
+        x[j] = (rhs - x_prev.map_or(0.0, |xp| e * xp[j])) / d;
+    }
+}
+
+/// Frame `t − 1` (none for `t = 0`) and frame `t` of `pf`, both mutable.
+fn frame_and_before<'a>(
+    pf: &'a mut super::layout::PerFrame<'_>,
+    t: usize,
+) -> (Option<&'a mut [f64]>, &'a mut [f64]) {
+    if t == 0 {
+        (None, pf.at_mut(0))
+    } else {
+        let (p, c) = pf.pair_mut(t);
+        (Some(p), c)
+    }
+}
+
+/// One frame's part of the lent `vecs`.
+struct Vecs<'a> {
+    /// `t`, then the answer `x`, `nc`.
+    x: &'a mut [f64],
+    /// `1/D_j` on the free variables, 0 on the fixed ones, `nc`.
+    winv: &'a mut [f64],
+    /// `Aᵀλ` on this frame's variables, `nc`.
+    atl: &'a mut [f64],
+    /// The right-hand side, then `λ`, of the block's rows, `cap`.
+    lam: &'a mut [f64],
+    /// `S`'s diagonal on the block's rows, `cap`.
+    own: &'a mut [f64],
+}
+
+impl<'a> Vecs<'a> {
+    fn of(v: &'a mut [f64], nc: usize, cap: usize) -> Vecs<'a> {
+        let (x, v) = v.split_at_mut(nc);
+        let (winv, v) = v.split_at_mut(nc);
+        let (atl, v) = v.split_at_mut(nc);
+        let (lam, v) = v.split_at_mut(cap);
+        Vecs {
+            x,
+            winv,
+            atl,
+            lam,
+            own: &mut v[..cap],
         }
     }
 }

@@ -28,6 +28,15 @@ impl<T> PerFrame<'_, T> {
     pub(crate) fn at_mut(&mut self, t: usize) -> &mut [T] {
         &mut self.data[t * self.stride..(t + 1) * self.stride]
     }
+    /// Frames `t − 1` and `t` (`t >= 1`), both mutable.
+    #[inline]
+    pub(crate) fn pair_mut(&mut self, t: usize) -> (&mut [T], &mut [T]) {
+        let (before, from) = self.data.split_at_mut(t * self.stride);
+        (
+            &mut before[(t - 1) * self.stride..],
+            &mut from[..self.stride],
+        )
+    }
     /// Frames `start .. start + count` as one slice.
     #[inline]
     pub(crate) fn frames(&self, start: usize, count: usize) -> &[T] {

@@ -21,8 +21,8 @@
 //! (the inequality operators `C v`, `Cᵀ w`); `kkt` (the Newton system with
 //! its two backends, `kkt/riccati.rs` and `kkt/schur.rs`); `solver` (the
 //! [`Solver`] and its storage); `ipm` (the Mehrotra loop); `active_set`
-//! (the active-set method tried first on windows without coupling rows
-//! and with a diagonal reduced Hessian).
+//! (the active-set method tried first on windows with a diagonal reduced
+//! Hessian, with or without rate rows).
 
 mod active_set;
 mod dims;

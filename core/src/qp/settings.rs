@@ -63,15 +63,15 @@ pub struct Settings {
     /// `> 0`. Default 0.1.
     pub warm_radius: f64,
     /// Try the active-set method (`qp/active_set.rs`) first on a window
-    /// without coupling rows whose reduced Hessian is diagonal and positive
-    /// (SO; windows without rate rows), frame by frame, starting from the
-    /// working set of the last window solved; the interior-point method
-    /// takes the window when it does not apply or does not end on a point
-    /// that passes the termination test. Default `true`.
+    /// whose reduced Hessian is diagonal and positive (SO, WMIDO and EID
+    /// without reaction costs, with or without rate rows), starting from
+    /// the working sets of the last window solved; the interior-point
+    /// method takes the window when it does not apply or does not end on a
+    /// point that passes the termination test. Default `true`.
     pub active_set: bool,
-    /// Most working sets the active-set method solves on one frame, `>= 1`;
-    /// each is one Cholesky factorization of at most `mr + p + nu` rows.
-    /// Default 12.
+    /// Most working sets the active-set method solves on one window,
+    /// `>= 1`; each is one block-tridiagonal Cholesky factorization of
+    /// the window's equalities and held rows. Default 12.
     pub active_set_iter: usize,
 }
 

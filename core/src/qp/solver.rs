@@ -20,8 +20,8 @@ pub struct Info {
     /// How the solve ended.
     pub status: SolveStatus,
     /// Iterations of the method that gave the answer: when `active_set`,
-    /// the most working sets the active-set method solved on one frame; else
-    /// the interior-point iterations.
+    /// the working sets the active-set method solved; else the
+    /// interior-point iterations.
     pub iterations: usize,
     /// Relative primal residual.
     pub r_prim: f64,

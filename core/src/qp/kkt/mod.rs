@@ -26,7 +26,8 @@
 //! windows with a diagonal reduced Hessian; `system.rs` holds what both read
 //! and the barrier weights. Only one runs per solve, so they share their
 //! large factor blocks: the Riccati backend owns them and lends them to the
-//! Schur backend for the solves that use it.
+//! Schur backend for the solves that use it; the active-set method
+//! (`active_set.rs`), which runs before them, borrows two of them too.
 
 mod riccati;
 mod schur;
@@ -36,6 +37,7 @@ use self::riccati::Riccati;
 use self::schur::Schur;
 pub use self::system::KktBackend;
 pub(crate) use self::system::{KktData, KktError, Weights, NO_PICK};
+use super::active_set::ActiveSet;
 use super::layout::{storage, Lens, PerFrame, Rest, Sizes};
 use super::rows::Coef;
 use super::settings::Factorization;
@@ -105,6 +107,32 @@ impl<'w> Kkt<'w> {
             self.backend = backend;
         }
         backend
+    }
+}
+
+impl<'w> Kkt<'w> {
+    /// Lends the factor blocks `L_M` and `L` (the Schur backend's `M` and
+    /// `G` while it holds them) to the active-set method, as its `mats` and
+    /// `cmat`: their contents are dead between solves.
+    pub(crate) fn lend(&mut self, to: &mut ActiveSet<'w>) {
+        let (lm, l) = self.factor_blocks();
+        to.mats.data = core::mem::take(&mut lm.data);
+        to.cmat.data = core::mem::take(&mut l.data);
+    }
+
+    /// Takes the blocks of [`Kkt::lend`] back.
+    pub(crate) fn take_back(&mut self, from: &mut ActiveSet<'w>) {
+        let (lm, l) = self.factor_blocks();
+        lm.data = core::mem::take(&mut from.mats.data);
+        l.data = core::mem::take(&mut from.cmat.data);
+    }
+
+    /// The two blocks [`Kkt::lend`] lends, from the backend holding them.
+    fn factor_blocks(&mut self) -> (&mut PerFrame<'w>, &mut PerFrame<'w>) {
+        match self.backend {
+            KktBackend::Riccati => (&mut self.riccati.lm, &mut self.riccati.l),
+            KktBackend::Schur => (&mut self.schur.m, &mut self.schur.g),
+        }
     }
 }
 
