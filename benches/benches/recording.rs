@@ -72,8 +72,10 @@ fn windows(c: &mut Criterion) {
                 &mut reused,
             );
             // as in a march: each solve after a cold solve of the window
-            // before it (not timed), whose working sets it starts from
+            // before it (not timed), whose working sets it starts from,
+            // moved by the slide of l = k / 2 frames
             let prev_qp = prev.qp();
+            let slide = (k / 2).max(1);
             let core = std::cell::RefCell::new(core);
             group.bench_function(BenchmarkId::new("core_after_previous", &label), |b| {
                 b.iter_batched(
@@ -81,6 +83,7 @@ fn windows(c: &mut Criterion) {
                         let mut c = core.borrow_mut();
                         c.forget();
                         c.solve(&prev_qp).unwrap();
+                        c.slide(slide);
                     },
                     |_| black_box(core.borrow_mut().solve(black_box(&qp)).unwrap()),
                     criterion::BatchSize::PerIteration,
