@@ -68,7 +68,7 @@
 //! [`Kkt::lend`]: super::kkt::Kkt::lend
 
 use super::dims::{Dims, RowStarts};
-use super::layout::storage;
+use super::layout::{storage, PerFrame};
 use super::reduce::Reduced;
 use super::rows::Rows;
 use super::solver::Solver;
@@ -171,6 +171,14 @@ struct WindowRows<'a> {
 }
 
 impl<'a> WindowRows<'a> {
+    fn new(dims: Dims, red: &'a Reduced<'a>, aug: &'a PerFrame<'a>) -> WindowRows<'a> {
+        WindowRows {
+            dims,
+            red,
+            rows: Rows::new(dims, red, aug),
+        }
+    }
+
     /// Row `entry` of frame `t`'s block ([`ActiveSet::list`]'s encoding).
     fn row(&self, t: usize, entry: u32) -> Row<'a> {
         let d = &self.dims;
@@ -287,6 +295,7 @@ impl<'w> Solver<'w> {
         for t in 0..self.frames {
             if self.active.valid[t] == 0 {
                 if t == 0 {
+                    // every variable free, no row held
                     self.active.saved.at_mut(0).fill(FREE);
                 } else {
                     let data = &mut self.active.saved.data;
@@ -430,11 +439,7 @@ impl<'w> Solver<'w> {
             kkt,
             ..
         } = self;
-        let wr = WindowRows {
-            dims: d,
-            red: reduced,
-            rows: Rows::new(d, reduced, &kkt.weights.aug),
-        };
+        let wr = WindowRows::new(d, reduced, &kkt.weights.aug);
         let dense = d.dense_rows().end;
         // per frame: t, the weights of the free variables, the block's rows
         for t in 0..k {
@@ -605,11 +610,7 @@ impl<'w> Solver<'w> {
             kkt,
             ..
         } = self;
-        let wr = WindowRows {
-            dims: d,
-            red: reduced,
-            rows: Rows::new(d, reduced, &kkt.weights.aug),
-        };
+        let wr = WindowRows::new(d, reduced, &kkt.weights.aug);
         let mut changed = false;
         for t in 0..self.frames {
             let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
@@ -807,7 +808,7 @@ fn row_decides(row: &Row<'_>, state: &mut [u32], x: &mut [f64], x_prev: Option<&
 
 /// Frame `t − 1` (none for `t = 0`) and frame `t` of `pf`, both mutable.
 fn frame_and_before<'a>(
-    pf: &'a mut super::layout::PerFrame<'_>,
+    pf: &'a mut PerFrame<'_>,
     t: usize,
 ) -> (Option<&'a mut [f64]>, &'a mut [f64]) {
     if t == 0 {
