@@ -93,6 +93,9 @@ storage! {
         /// rows (the last ones).
         size: indices(s.k),
         coupled: indices(s.k),
+        /// Per frame and coupled variable, the place in the block of its
+        /// held coupling row ([`NONE`] without one; one at a time).
+        pos: index_frames(s.nc),
         /// Per frame: `t`, then the answer `x` (`nc`); `1/D_j` on the free
         /// variables, 0 on the fixed ones (`nc`); `Aᵀλ` (`nc`); the
         /// right-hand side, then `λ`, of the block's rows, and `S`'s
@@ -112,6 +115,9 @@ const FREE: u32 = 0;
 const AT_LOWER: u32 = 1;
 /// A variable fixed at its upper bound.
 const AT_UPPER: u32 = 2;
+
+/// No held coupling row ([`ActiveSet::pos`]).
+const NONE: u32 = u32::MAX;
 
 /// Marks a row of a block taken out as dependent.
 const DROPPED: u32 = 1 << 31;
@@ -443,7 +449,7 @@ impl<'w> Solver<'w> {
         let dense = d.dense_rows().end;
         // per frame: t, the weights of the free variables, the block's rows
         for t in 0..k {
-            let (state, held) = active.saved.at(t).split_at(nc);
+            let (state, held) = active.saved.at_mut(t).split_at_mut(nc);
             let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
             let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
             let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
@@ -460,16 +466,30 @@ impl<'w> Solver<'w> {
             for (a, e) in list[..mr].iter_mut().enumerate() {
                 *e = a as u32;
             }
+            let pos = active.pos.at_mut(t);
+            pos.fill(NONE);
             let (mut b, mut nh) = (mr, 0);
             for r in d.dense_rows().chain(d.coupling_rows()) {
-                if held[held_slot(&d, r)] != 0 {
-                    if b == cap {
-                        return false;
-                    }
-                    list[b] = (mr + r) as u32;
-                    b += 1;
-                    nh += usize::from(r >= dense);
+                let slot = held_slot(&d, r);
+                if held[slot] == 0 {
+                    continue;
                 }
+                if r >= dense {
+                    // one rate row of a variable at a time (a second, as
+                    // an interior-point set may show, is let go)
+                    let j = (r - d.coupling_rows().start) % nc;
+                    if pos[j] != NONE {
+                        held[slot] = 0;
+                        continue;
+                    }
+                    pos[j] = b as u32;
+                    nh += 1;
+                }
+                if b == cap {
+                    return false;
+                }
+                list[b] = (mr + r) as u32;
+                b += 1;
             }
             active.size[t] = b as u32;
             active.coupled[t] = nh as u32;
@@ -489,12 +509,20 @@ impl<'w> Solver<'w> {
                 Some(p) => (Some(&*p.x), Some(&*p.winv)),
                 None => (None, None),
             };
+            // the rate rows (the last nh) share no variable with one
+            // another: their block of S_tt is diagonal
+            let nd = b - nh;
             for a in 0..b {
                 let ra = wr.row(t, list[a]);
                 v.lam[a] = -(ra.rhs() - ra.value(v.x, x_prev));
-                for c in a..b {
-                    let rc = wr.row(t, list[c]);
-                    lmat[a * b + c] = weighted(&ra, &rc, v.winv, w_prev);
+                if a < nd {
+                    for c in a..b {
+                        let rc = wr.row(t, list[c]);
+                        lmat[a * b + c] = weighted(&ra, &rc, v.winv, w_prev);
+                    }
+                } else {
+                    lmat[a * b + a] = weighted(&ra, &ra, v.winv, w_prev);
+                    lmat[a * b + a + 1..(a + 1) * b].fill(0.0);
                 }
                 v.own[a] = lmat[a * b + a];
             }
@@ -504,14 +532,22 @@ impl<'w> Solver<'w> {
                     return false;
                 }
                 let list_p = active.list.at(t - 1);
+                let (pos_p, nd_p) = (active.pos.at(t - 1), bp - active.coupled[t - 1] as usize);
                 let l_prev = &p_mats[..bp * bp];
                 for i in 0..nh {
                     let a = b - nh + i;
                     let crow = &mut cmat[i * bp..(i + 1) * bp];
+                    crow.fill(0.0);
                     if let Row::Coupling { j, e, .. } = wr.row(t, list[a]) {
+                        // x_{t−1,j}'s coefficients in the block before: its
+                        // dense rows', and its own rate row's
                         let f = e * p.winv[j];
-                        for (c, out) in crow.iter_mut().enumerate() {
-                            *out = f * wr.row(t - 1, list_p[c]).on(j);
+                        for c in 0..nd_p {
+                            crow[c] = f * wr.row(t - 1, list_p[c]).on(j);
+                        }
+                        if pos_p[j] != NONE {
+                            let c = pos_p[j] as usize;
+                            crow[c] = f * wr.row(t - 1, list_p[c]).on(j);
                         }
                     }
                     zero_dropped(list_p, crow);
