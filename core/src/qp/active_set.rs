@@ -679,15 +679,20 @@ impl<'w> Solver<'w> {
                 let e = active.list.at(t)[a];
                 let slot = held_slot(&d, (e & !DROPPED) as usize - mr);
                 if e & DROPPED != 0 {
+                    // (a dense row that does not hold changes nothing: the
+                    // point then fails the termination test)
                     let row = wr.row(t, e);
-                    if violated(&row, v.x, x_prev) {
-                        if let Row::Coupling { .. } = row {
+                    match (violated(&row, v.x, x_prev), row) {
+                        (true, Row::Coupling { .. }) => {
                             row_decides(&row, state, v.x, x_prev);
+                            changed = true;
                         }
-                    } else {
-                        held[slot] = 0;
+                        (true, Row::Dense { .. }) => {}
+                        (false, _) => {
+                            held[slot] = 0;
+                            changed = true;
+                        }
                     }
-                    changed = true;
                 } else if v.lam[a] < -ZERO * (1.0 + lam_n) {
                     held[slot] = 0;
                     changed = true;
