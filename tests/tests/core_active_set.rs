@@ -1,14 +1,15 @@
 //! The active-set method of the core (`qp/active_set.rs`, issue #18) on
-//! seeded random one-frame windows without rate rows or reaction costs,
-//! the windows it is made for: a second solve of a window starts from the
-//! working set of the first (whether the active-set or the interior-point
-//! method solved that one), must be taken by the active-set method in one
-//! working set, and must give clarabel's optimum (objective 1e-9 relative
-//! against clarabel at 1e-12, `x` 1e-6·(1 + |x|), the original problem's KKT
-//! residuals <= 1e-9; the interior-point method at its defaults stops at
-//! 1e-8); so must a window of several frames without rate rows, which it
-//! solves frame by frame. Windows it does not apply to (reaction costs, rate
-//! rows) never take it.
+//! seeded random windows without reaction costs, the windows it is made
+//! for: a second solve of a window starts from the working set of the first
+//! (whether the active-set or the interior-point method solved that one)
+//! and must be taken by the active-set method at clarabel's optimum
+//! (objective 1e-9 relative against clarabel at 1e-12, `x` 1e-6·(1 + |x|),
+//! the original problem's KKT residuals <= 1e-9; the interior-point method
+//! at its defaults stops at 1e-8): one-frame windows in one working set,
+//! windows of several frames without rate rows, and windows of 1, 3 and 10
+//! frames with rate rows (the block-tridiagonal working-set system); a
+//! slide of the working sets ([`Solver::slide`]) changes the start, never
+//! the answer. Windows with reaction costs never take it.
 
 use clarabel::solver::SolverStatus;
 use wmido::reference::clarabel::solve_reference;
@@ -133,6 +134,44 @@ fn a_repeated_coupled_window_is_solved_exactly_from_its_working_set() {
         }
     }
     assert!(cases >= 30, "{cases} solvable cases");
+}
+
+/// However far the working sets were slid ([`Solver::slide`]) before it,
+/// a coupled window ends `Solved` at clarabel's optimum (by either
+/// method); slid by nothing, it is the active set's.
+#[test]
+fn a_slide_changes_the_start_not_the_answer() {
+    let shape = shapes()[1];
+    let frames = 6;
+    let dims = shape.dims(frames);
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+    let mut cases = 0;
+    for seed in 0..6u64 {
+        let win = random_window(700 + seed, shape, frames, true, true);
+        let qp = win.qp();
+        let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+        if reference.status != SolverStatus::Solved {
+            continue;
+        }
+        cases += 1;
+        for slide in [0, 1, 3, frames] {
+            let tag = format!("seed {seed} slide {slide}");
+            solver.forget();
+            solver.solve(&qp).unwrap();
+            solver.slide(slide);
+            let info = solver.solve(&qp).unwrap();
+            assert_eq!(info.status, SolveStatus::Solved, "{tag}: {info:?}");
+            let rel =
+                (info.objective - reference.objective).abs() / reference.objective.abs().max(1.0);
+            assert!(rel <= 1e-7, "{tag}: objective rel {rel:e}");
+            if slide == 0 {
+                exact_by_the_active_set(&tag, &dims, &qp, &solver, &info, reference.objective);
+            }
+        }
+    }
+    assert!(cases >= 4, "{cases} solvable cases");
 }
 
 #[test]
