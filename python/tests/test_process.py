@@ -10,14 +10,16 @@ import time
 
 from conftest import ARM2D, REPO
 
-# the default model's WMIDO run: about 9 s on the CI machine
+# the default model's WMIDO run on the reference solver (clarabel, ~0.17 s
+# a window, ~25 s in all): long enough to be stopped in the march (the
+# core's own run, ~1 s since #18's active set, may end before the signal)
 LONG = """
 import sys, time, wmido
 out = sys.argv[1]
 print("started", flush=True)
 t = time.time()
 try:
-    wmido.solve(method="wmido", plots=False, out=out)
+    wmido.solve(method="wmido", solver="clarabel", plots=False, out=out)
 except KeyboardInterrupt:
     print(f"interrupted after {time.time() - t:.2f} s", flush=True)
     sys.exit(130)
@@ -44,7 +46,8 @@ def test_ctrl_c_stops_a_solve(tmp_path):
     again = (
         "import signal, threading, wmido\n"
         "threading.Timer(0.5, lambda: signal.raise_signal(signal.SIGINT)).start()\n"
-        "try:\n    wmido.solve(method='wmido', plots=False)\nexcept KeyboardInterrupt:\n    pass\n"
+        "try:\n    wmido.solve(method='wmido', solver='clarabel', plots=False)\n"
+        "except KeyboardInterrupt:\n    pass\n"
         f"r = wmido.solve(r'{ARM2D}', method='so', plots=False)\n"
         "print(r.summary['frames'], r.summary['interrupted'])\n"
     )
