@@ -128,6 +128,13 @@ const DROPPED: u32 = 1 << 31;
 /// Far below the interior-point tolerances that then judge the point.
 const ZERO: f64 = 1e-12;
 
+/// From the third working set on, more changes than this and than at the
+/// working set before stop the search: it diverges (our choice, from the
+/// default recording's WMIDO_ac windows: from their third working set on,
+/// those that settle change fewer rows and bounds each time, those that do
+/// not grow past 100 within a few working sets).
+const DIVERGING: usize = 50;
+
 /// A pivot of `S` that keeps at most this fraction of its row's own
 /// weight marks the row as dependent on the rows before it.
 const DEPENDENT: f64 = 1e-10;
@@ -312,11 +319,18 @@ impl<'w> Solver<'w> {
             self.drop_absent(t);
         }
         self.info.iterations = 0;
+        let mut changes_before = usize::MAX;
         for iter in 1..=self.settings.active_set_iter {
             if !self.solve_working_set() {
                 return false;
             }
-            if !self.change_working_set() {
+            let changes = self.change_working_set();
+            if iter >= 3 && changes > DIVERGING && changes > changes_before {
+                // the changes grow: the search diverges
+                return false;
+            }
+            changes_before = changes;
+            if changes == 0 {
                 self.info.iterations = iter;
                 self.write_iterate();
                 let m = self.measure();
@@ -626,7 +640,7 @@ impl<'w> Solver<'w> {
     }
 
     /// Changes the working set where its answer breaks a condition of
-    /// optimality; false when nothing changed.
+    /// optimality; returns how many changes it made (0: the set is optimal).
     ///
     /// Frame by frame in order, so that a rate row can decide its frame's
     /// variable before the next frame is looked at: where a rate row is
@@ -635,7 +649,7 @@ impl<'w> Solver<'w> {
     /// freed and its value taken from the row. An activation that decays
     /// at the largest rate through a window (most muscles that are off)
     /// thus enters the working set in one change, not one frame a change.
-    fn change_working_set(&mut self) -> bool {
+    fn change_working_set(&mut self) -> usize {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let cap = self.active.block_cap();
@@ -647,7 +661,7 @@ impl<'w> Solver<'w> {
             ..
         } = self;
         let wr = WindowRows::new(d, reduced, &kkt.weights.aug);
-        let mut changed = false;
+        let mut changed = 0;
         for t in 0..self.frames {
             let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
             let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
@@ -668,7 +682,7 @@ impl<'w> Solver<'w> {
                     FREE if x > hi + ZERO * (1.0 + hi.abs()) => AT_UPPER,
                     other => other,
                 };
-                changed |= next != state[j];
+                changed += usize::from(next != state[j]);
                 state[j] = next;
             }
             // the held rows: their multipliers after the mr equalities; one
@@ -685,17 +699,17 @@ impl<'w> Solver<'w> {
                     match (violated(&row, v.x, x_prev), row) {
                         (true, Row::Coupling { .. }) => {
                             row_decides(&row, state, v.x, x_prev);
-                            changed = true;
+                            changed += 1;
                         }
                         (true, Row::Dense { .. }) => {}
                         (false, _) => {
                             held[slot] = 0;
-                            changed = true;
+                            changed += 1;
                         }
                     }
                 } else if v.lam[a] < -ZERO * (1.0 + lam_n) {
                     held[slot] = 0;
-                    changed = true;
+                    changed += 1;
                 }
             }
             for r in d.dense_rows().chain(d.coupling_rows()) {
@@ -706,7 +720,7 @@ impl<'w> Solver<'w> {
                 let row = wr.row(t, (mr + r) as u32);
                 if violated(&row, v.x, x_prev) {
                     held[slot] = 1;
-                    changed = true;
+                    changed += 1;
                     if let Row::Coupling { j, .. } = row {
                         // one rate row of a variable at a time
                         let dense = d.dense_rows().end;
