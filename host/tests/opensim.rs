@@ -17,7 +17,6 @@ use wmido::formats::osim::{parse_osim, read_osim, to_model_file};
 use wmido::pipeline::inverse_dynamics::joint_moments;
 use wmido::pipeline::prepare::{prepare, PrepareOptions};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method};
 
 fn data() -> Option<PathBuf> {
     common::arm26_dir()
@@ -136,26 +135,7 @@ fn so(dir: &Path, force_model: ForceModel) -> SoRun {
         ..opensim_preprocessing(Some(6.0))
     };
     let p = prepare(&arm26_as_shipped(dir), &motion(dir), &options).unwrap();
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let mut act = Vec::new();
-    let mut force = Vec::new();
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(
-            r.status,
-            wmido_core::SolveStatus::Solved,
-            "frame {}",
-            r.index
-        );
-        act.push(r.activations.to_vec());
-        force.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
-    assert_eq!(act.len(), p.frames.len());
+    let (act, force) = common::so_march(&p);
     (p.bundle_names.clone(), p.time.clone(), act, force)
 }
 

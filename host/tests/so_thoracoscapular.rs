@@ -30,7 +30,6 @@ use wmido::formats::osim::{actuator_specs, read_actuator_file};
 use wmido::pipeline::input::load;
 use wmido::pipeline::prepare::{prepare, PrepareOptions, Prepared};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido_core::{Criterion, Method, SolveStatus};
 
 const FOLDER: &str = "so_thoracoscapular";
 /// OpenSim's SO meets its constraints at a frame when its log's
@@ -96,20 +95,7 @@ struct Solved {
 
 /// wmido's SO (`Σ a²`) at every frame; every frame must solve.
 fn so(p: &Prepared) -> Solved {
-    let method = Method::so();
-    let mut ws = p.workspace(&method);
-    let mut marcher = p.marcher(Criterion::SumSquares, method, &mut ws).unwrap();
-    let (mut activations, mut forces) = (Vec::new(), Vec::new());
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        assert_eq!(r.status, SolveStatus::Solved, "frame {}", r.index);
-        activations.push(r.activations.to_vec());
-        forces.push(r.muscle_forces.to_vec());
-    };
-    for t in 0..p.frames.len() {
-        marcher.push(&p.frame(t), &mut sink).unwrap();
-    }
-    marcher.finish(&mut sink);
-    assert_eq!(activations.len(), p.time.len());
+    let (activations, forces) = common::so_march(p);
     Solved {
         activations,
         forces,
