@@ -70,7 +70,7 @@
 use super::dims::{Dims, RowStarts};
 use super::layout::{storage, PerFrame};
 use super::reduce::Reduced;
-use super::rows::Rows;
+use super::rows::{Coef, Rows};
 use super::solver::Solver;
 use crate::linalg::{dot, norm_inf, solve_lower, solve_lower_t, sqrt};
 
@@ -139,33 +139,28 @@ const DIVERGING: usize = 50;
 /// weight marks the row as dependent on the rows before it.
 const DEPENDENT: f64 = 1e-10;
 
-/// One row of the working-set system.
+/// One row of the working-set system: its coefficients ([`Rows::coef`];
+/// a coupling row's `e` is not read in frame 0, where `x_prev` is in
+/// `rhs`) and right-hand side.
 #[derive(Clone, Copy)]
-enum Row<'a> {
-    /// `sign · vec · x_t`, right-hand side `rhs` (an equality or a dense row).
-    Dense { vec: &'a [f64], sign: f64, rhs: f64 },
-    /// `e x_{t−1,j} + d x_{t,j}` (`e = 0` in frame 0: `x_prev` is in `rhs`).
-    Coupling { j: usize, e: f64, d: f64, rhs: f64 },
+struct Row<'a> {
+    coef: Coef<'a>,
+    rhs: f64,
 }
 
 impl Row<'_> {
-    fn rhs(&self) -> f64 {
-        match *self {
-            Row::Dense { rhs, .. } | Row::Coupling { rhs, .. } => rhs,
-        }
-    }
     /// The row's value at `x_t` (and `x_{t−1}`, when the frame has one).
     fn value(&self, x: &[f64], x_prev: Option<&[f64]>) -> f64 {
-        match *self {
-            Row::Dense { vec, sign, .. } => sign * dot(vec, x),
-            Row::Coupling { j, e, d, .. } => d * x[j] + x_prev.map_or(0.0, |xp| e * xp[j]),
+        match self.coef {
+            Coef::Dense(vec, sign) => sign * dot(vec, x),
+            Coef::Coupling { j, e, d } => d * x[j] + x_prev.map_or(0.0, |xp| e * xp[j]),
         }
     }
     /// Coefficient on `x_{t,j}`.
     fn on(&self, j: usize) -> f64 {
-        match *self {
-            Row::Dense { vec, sign, .. } => sign * vec[j],
-            Row::Coupling { j: c, d, .. } => {
+        match self.coef {
+            Coef::Dense(vec, sign) => sign * vec[j],
+            Coef::Coupling { j: c, d, .. } => {
                 if c == j {
                     d
                 } else {
@@ -184,38 +179,19 @@ struct WindowRows<'a> {
 }
 
 impl<'a> WindowRows<'a> {
-    fn new(dims: Dims, red: &'a Reduced<'a>, aug: &'a PerFrame<'a>) -> WindowRows<'a> {
-        WindowRows {
-            dims,
-            red,
-            rows: Rows::new(dims, red, aug),
-        }
-    }
-
     /// Row `entry` of frame `t`'s block ([`ActiveSet::list`]'s encoding).
     fn row(&self, t: usize, entry: u32) -> Row<'a> {
-        let d = &self.dims;
-        let (nc, mr) = (d.coupled_len(), d.reduced_m());
+        let (nc, mr) = (self.dims.coupled_len(), self.dims.reduced_m());
         let a = (entry & !DROPPED) as usize;
         if a < mr {
-            return Row::Dense {
-                vec: &self.red.emat.at(t)[a * nc..(a + 1) * nc],
-                sign: 1.0,
+            Row {
+                coef: Coef::Dense(&self.red.emat.at(t)[a * nc..(a + 1) * nc], 1.0),
                 rhs: self.red.erhs.at(t)[a],
-            };
-        }
-        let r = a - mr;
-        let rhs = self.red.rhs.at(t)[r];
-        if r < d.dense_rows().end {
-            let (vec, sign) = self.rows.dense(t, r);
-            Row::Dense { vec, sign, rhs }
+            }
         } else {
-            let l = r - d.coupling_rows().start;
-            Row::Coupling {
-                j: l % nc,
-                e: if t > 0 { self.red.cpe.at(t)[l] } else { 0.0 },
-                d: self.red.cpd.at(t)[l],
-                rhs,
+            Row {
+                coef: self.rows.coef(t, a - mr),
+                rhs: self.red.rhs.at(t)[a - mr],
             }
         }
     }
@@ -291,6 +267,17 @@ impl ActiveSet<'_> {
 }
 
 impl<'w> Solver<'w> {
+    /// The window's rows as the method sees them and its storage
+    /// (disjoint borrows).
+    fn active_parts(&mut self) -> (WindowRows<'_>, &mut ActiveSet<'w>) {
+        let wr = WindowRows {
+            dims: self.dims,
+            red: &self.reduced,
+            rows: Rows::new(self.dims, &self.reduced, &self.kkt.weights.aug),
+        };
+        (wr, &mut self.active)
+    }
+
     /// Solves the current window, one [`Solver::active_set_applies`] to, by
     /// the active-set method; true when its point passed the termination
     /// test (the iterate then holds it, `info` its measures and, as
@@ -453,20 +440,15 @@ impl<'w> Solver<'w> {
         if mr > cap {
             return false;
         }
-        let Solver {
-            reduced,
-            active,
-            kkt,
-            ..
-        } = self;
-        let wr = WindowRows::new(d, reduced, &kkt.weights.aug);
+        let (wr, active) = self.active_parts();
+        let reduced = wr.red;
         let dense = d.dense_rows().end;
         // per frame: t, the weights of the free variables, the block's rows
         for t in 0..k {
             let (state, held) = active.saved.at_mut(t).split_at_mut(nc);
             let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
             let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
-            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            let v = Vecs::of(active.vecs.at_mut(t), nc);
             for j in 0..nc {
                 let (x, w) = match state[j] {
                     AT_LOWER if mask[rs.lo_c + j] != 0.0 => (-rhs[rs.lo_c + j], 0.0),
@@ -514,8 +496,8 @@ impl<'w> Solver<'w> {
             let (b, nh) = (active.size[t] as usize, active.coupled[t] as usize);
             let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
             let (p_prev, p_t) = frame_and_before(&mut active.mats, t);
-            let prev = v_prev.map(|v| Vecs::of(v, nc, cap));
-            let v = Vecs::of(v_t, nc, cap);
+            let prev = v_prev.map(|v| Vecs::of(v, nc));
+            let v = Vecs::of(v_t, nc);
             let lmat = &mut p_t[..b * b];
             let cmat = active.cmat.at_mut(t);
             let list = active.list.at(t);
@@ -528,7 +510,7 @@ impl<'w> Solver<'w> {
             let nd = b - nh;
             for a in 0..b {
                 let ra = wr.row(t, list[a]);
-                v.lam[a] = -(ra.rhs() - ra.value(v.x, x_prev));
+                v.lam[a] = -(ra.rhs - ra.value(v.x, x_prev));
                 if a < nd {
                     for c in a..b {
                         let rc = wr.row(t, list[c]);
@@ -552,7 +534,7 @@ impl<'w> Solver<'w> {
                     let a = b - nh + i;
                     let crow = &mut cmat[i * bp..(i + 1) * bp];
                     crow.fill(0.0);
-                    if let Row::Coupling { j, e, .. } = wr.row(t, list[a]) {
+                    if let Coef::Coupling { j, e, .. } = wr.row(t, list[a]).coef {
                         // x_{t−1,j}'s coefficients in the block before: its
                         // dense rows', and its own rate row's
                         let f = e * p.winv[j];
@@ -586,7 +568,7 @@ impl<'w> Solver<'w> {
             if t + 1 < k && active.coupled[t + 1] > 0 {
                 let (bn, nhn) = (active.size[t + 1] as usize, active.coupled[t + 1] as usize);
                 let (v_t, v_next) = active.vecs.pair_mut(t + 1);
-                let (v, next) = (Vecs::of(v_t, nc, cap), Vecs::of(v_next, nc, cap));
+                let (v, next) = (Vecs::of(v_t, nc), Vecs::of(v_next, nc));
                 let cmat = active.cmat.at(t + 1);
                 for i in 0..nhn {
                     let f = next.lam[bn - nhn + i];
@@ -595,25 +577,25 @@ impl<'w> Solver<'w> {
                     }
                 }
             }
-            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            let v = Vecs::of(active.vecs.at_mut(t), nc);
             let list = &active.list.at(t)[..b];
             zero_dropped(list, v.lam);
             solve_lower_t(&active.mats.at(t)[..b * b], b, &mut v.lam[..b]);
         }
         // Aᵀλ, then x_F = t_F − D_F⁻¹ Aᵀλ
         for t in 0..k {
-            Vecs::of(active.vecs.at_mut(t), nc, cap).atl.fill(0.0);
+            Vecs::of(active.vecs.at_mut(t), nc).atl.fill(0.0);
         }
         for t in 0..k {
             let b = active.size[t] as usize;
             let list = active.list.at(t);
             let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
-            let mut prev = v_prev.map(|v| Vecs::of(v, nc, cap));
-            let v = Vecs::of(v_t, nc, cap);
+            let mut prev = v_prev.map(|v| Vecs::of(v, nc));
+            let v = Vecs::of(v_t, nc);
             for a in 0..b {
                 let l = v.lam[a];
-                match wr.row(t, list[a]) {
-                    Row::Dense { vec, sign, .. } => {
+                match wr.row(t, list[a]).coef {
+                    Coef::Dense(vec, sign) => {
                         let f = sign * l;
                         if f != 0.0 {
                             for j in 0..nc {
@@ -621,7 +603,7 @@ impl<'w> Solver<'w> {
                             }
                         }
                     }
-                    Row::Coupling { j, e, d, .. } => {
+                    Coef::Coupling { j, e, d } => {
                         v.atl[j] += d * l;
                         if let Some(p) = prev.as_mut() {
                             p.atl[j] += e * l;
@@ -631,7 +613,7 @@ impl<'w> Solver<'w> {
             }
         }
         for t in 0..k {
-            let v = Vecs::of(active.vecs.at_mut(t), nc, cap);
+            let v = Vecs::of(active.vecs.at_mut(t), nc);
             for j in 0..nc {
                 v.x[j] -= v.winv[j] * v.atl[j];
             }
@@ -652,22 +634,16 @@ impl<'w> Solver<'w> {
     fn change_working_set(&mut self) -> usize {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
-        let cap = self.active.block_cap();
-        let rs = d.row_starts();
-        let Solver {
-            reduced,
-            active,
-            kkt,
-            ..
-        } = self;
-        let wr = WindowRows::new(d, reduced, &kkt.weights.aug);
+        let (k, rs) = (self.frames, d.row_starts());
+        let (wr, active) = self.active_parts();
+        let reduced = wr.red;
         let mut changed = 0;
-        for t in 0..self.frames {
+        for t in 0..k {
             let (hc, gc) = (reduced.hc.at(t), reduced.gc.at(t));
             let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
             let (v_prev, v_t) = frame_and_before(&mut active.vecs, t);
             let x_prev = v_prev.map(|v| &v[..nc]);
-            let v = Vecs::of(v_t, nc, cap);
+            let v = Vecs::of(v_t, nc);
             let (state, held) = active.saved.at_mut(t).split_at_mut(nc);
             for j in 0..nc {
                 let (lo, hi) = bounds(&rs, mask, rhs, j);
@@ -696,12 +672,12 @@ impl<'w> Solver<'w> {
                     // (a dense row that does not hold changes nothing: the
                     // point then fails the termination test)
                     let row = wr.row(t, e);
-                    match (violated(&row, v.x, x_prev), row) {
-                        (true, Row::Coupling { .. }) => {
+                    match (violated(&row, v.x, x_prev), row.coef) {
+                        (true, Coef::Coupling { .. }) => {
                             row_decides(&row, state, v.x, x_prev);
                             changed += 1;
                         }
-                        (true, Row::Dense { .. }) => {}
+                        (true, Coef::Dense(..)) => {}
                         (false, _) => {
                             held[slot] = 0;
                             changed += 1;
@@ -721,7 +697,7 @@ impl<'w> Solver<'w> {
                 if violated(&row, v.x, x_prev) {
                     held[slot] = 1;
                     changed += 1;
-                    if let Row::Coupling { j, .. } = row {
+                    if let Coef::Coupling { j, .. } = row.coef {
                         // one rate row of a variable at a time
                         let dense = d.dense_rows().end;
                         for other in (j..d.q()).step_by(nc) {
@@ -746,10 +722,9 @@ impl<'w> Solver<'w> {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let rs = d.row_starts();
-        let cap = self.active.block_cap();
         for t in 0..self.frames {
-            let v = self.active.vecs.at(t);
-            let (x, atl, lam) = (&v[..nc], &v[2 * nc..3 * nc], &v[3 * nc..3 * nc + cap]);
+            let v = Vecs::of(self.active.vecs.at_mut(t), nc);
+            let (x, atl, lam) = (&*v.x, &*v.atl, &*v.lam);
             self.iterate.x.at_mut(t).copy_from_slice(x);
             self.iterate.y.at_mut(t).copy_from_slice(&lam[..mr]);
             let z = self.iterate.z.at_mut(t);
@@ -790,35 +765,26 @@ impl<'w> Solver<'w> {
 /// frame's variables, `w_prev` those of the frame before (which only two
 /// coupling rows of the same variable share).
 fn weighted(a: &Row<'_>, c: &Row<'_>, w: &[f64], w_prev: Option<&[f64]>) -> f64 {
-    match (*a, *c) {
-        (
-            Row::Dense {
-                vec: va, sign: sa, ..
-            },
-            Row::Dense {
-                vec: vc, sign: sc, ..
-            },
-        ) => {
+    match (a.coef, c.coef) {
+        (Coef::Dense(va, sa), Coef::Dense(vc, sc)) => {
             let mut v = 0.0;
             for j in 0..w.len() {
                 v += va[j] * w[j] * vc[j];
             }
             sa * sc * v
         }
-        (Row::Dense { vec, sign, .. }, Row::Coupling { j, d, .. })
-        | (Row::Coupling { j, d, .. }, Row::Dense { vec, sign, .. }) => sign * vec[j] * w[j] * d,
+        (Coef::Dense(vec, sign), Coef::Coupling { j, d, .. })
+        | (Coef::Coupling { j, d, .. }, Coef::Dense(vec, sign)) => sign * vec[j] * w[j] * d,
         (
-            Row::Coupling {
+            Coef::Coupling {
                 j: ja,
                 e: ea,
                 d: da,
-                ..
             },
-            Row::Coupling {
+            Coef::Coupling {
                 j: jc,
                 e: ec,
                 d: dc,
-                ..
             },
         ) => {
             if ja != jc {
@@ -848,16 +814,15 @@ fn bounds(rs: &RowStarts, mask: &[f64], rhs: &[f64], j: usize) -> (f64, f64) {
 
 /// Whether `row` is violated at `x` (and `x_prev`) beyond rounding.
 fn violated(row: &Row<'_>, x: &[f64], x_prev: Option<&[f64]>) -> bool {
-    let rhs = row.rhs();
-    row.value(x, x_prev) > rhs + ZERO * (1.0 + rhs.abs())
+    row.value(x, x_prev) > row.rhs + ZERO * (1.0 + row.rhs.abs())
 }
 
 /// A rate row that a bound of its frame's variable contradicts decides
 /// it: the variable is freed, its value the row's.
 fn row_decides(row: &Row<'_>, state: &mut [u32], x: &mut [f64], x_prev: Option<&[f64]>) {
-    if let Row::Coupling { j, e, d, rhs } = *row {
+    if let Coef::Coupling { j, e, d } = row.coef {
         state[j] = FREE;
-        x[j] = (rhs - x_prev.map_or(0.0, |xp| e * xp[j])) / d;
+        x[j] = (row.rhs - x_prev.map_or(0.0, |xp| e * xp[j])) / d;
     }
 }
 
@@ -874,7 +839,7 @@ fn frame_and_before<'a>(
     }
 }
 
-/// One frame's part of the lent `vecs`.
+/// One frame's part of [`ActiveSet::vecs`].
 struct Vecs<'a> {
     /// `t`, then the answer `x`, `nc`.
     x: &'a mut [f64],
@@ -882,24 +847,26 @@ struct Vecs<'a> {
     winv: &'a mut [f64],
     /// `Aᵀλ` on this frame's variables, `nc`.
     atl: &'a mut [f64],
-    /// The right-hand side, then `λ`, of the block's rows, `cap`.
+    /// The right-hand side, then `λ`, of the block's rows (a list's length).
     lam: &'a mut [f64],
-    /// `S`'s diagonal on the block's rows, `cap`.
+    /// `S`'s diagonal on the block's rows (a list's length).
     own: &'a mut [f64],
 }
 
 impl<'a> Vecs<'a> {
-    fn of(v: &'a mut [f64], nc: usize, cap: usize) -> Vecs<'a> {
+    /// Frame `v` of `vecs` cut into its parts (`lam` and `own` take half
+    /// of what follows the three `nc` parts each).
+    fn of(v: &'a mut [f64], nc: usize) -> Vecs<'a> {
         let (x, v) = v.split_at_mut(nc);
         let (winv, v) = v.split_at_mut(nc);
         let (atl, v) = v.split_at_mut(nc);
-        let (lam, v) = v.split_at_mut(cap);
+        let (lam, own) = v.split_at_mut(v.len() / 2);
         Vecs {
             x,
             winv,
             atl,
             lam,
-            own: &mut v[..cap],
+            own,
         }
     }
 }

@@ -36,6 +36,7 @@ pub(crate) struct Rows<'a> {
 }
 
 /// Coefficients of one row on the window's coupled variables.
+#[derive(Clone, Copy)]
 pub(crate) enum Coef<'a> {
     /// `sign · vec · x_t`.
     Dense(&'a [f64], f64),
