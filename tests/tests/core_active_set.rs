@@ -108,29 +108,43 @@ fn a_repeated_window_is_solved_exactly_from_its_working_set() {
     eprintln!("{first_by_active_set} of {cases} unrelated windows by the active set");
 }
 
+/// Solves each solvable window of `seeds` (`frames` frames, with rate rows
+/// or not) twice on one solver: the second solve must be the active set's
+/// exact optimum ([`exact_by_the_active_set`]). Returns the solvable cases.
+fn second_solves_exact(
+    shape: Shape,
+    frames: usize,
+    seeds: std::ops::Range<u64>,
+    coupled: bool,
+) -> usize {
+    let dims = shape.dims(frames);
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut idx = vec![0; dims.index_len()];
+    let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
+    let mut cases = 0;
+    for seed in seeds {
+        let win = random_window(seed, shape, frames, coupled, true);
+        let qp = win.qp();
+        let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
+        if reference.status != SolverStatus::Solved {
+            continue;
+        }
+        cases += 1;
+        let tag = format!("seed {seed} k {frames} coupled {coupled} {shape:?}");
+        let first = solver.solve(&qp).unwrap();
+        assert_eq!(first.status, SolveStatus::Solved, "{tag}: {first:?}");
+        let again = solver.solve(&qp).unwrap();
+        exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
+    }
+    cases
+}
+
 #[test]
 fn a_repeated_coupled_window_is_solved_exactly_from_its_working_set() {
     let mut cases = 0;
     for shape in shapes() {
         for frames in [1usize, 3, 10] {
-            let dims = shape.dims(frames);
-            let mut ws = vec![0.0; dims.workspace_len()];
-            let mut idx = vec![0; dims.index_len()];
-            let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
-            for seed in 0..6u64 {
-                let win = random_window(300 + seed, shape, frames, true, true);
-                let qp = win.qp();
-                let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
-                if reference.status != SolverStatus::Solved {
-                    continue;
-                }
-                cases += 1;
-                let tag = format!("seed {seed} k {frames} {shape:?}");
-                let first = solver.solve(&qp).unwrap();
-                assert_eq!(first.status, SolveStatus::Solved, "{tag}: {first:?}");
-                let again = solver.solve(&qp).unwrap();
-                exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
-            }
+            cases += second_solves_exact(shape, frames, 300..306, true);
         }
     }
     assert!(cases >= 30, "{cases} solvable cases");
@@ -198,24 +212,8 @@ fn windows_with_reaction_costs_go_to_the_interior_point_method() {
 
 #[test]
 fn a_window_of_separate_frames_is_solved_frame_by_frame() {
-    let shape = shapes()[2];
     for frames in [2, 5, 10] {
-        let dims = shape.dims(frames);
-        let mut ws = vec![0.0; dims.workspace_len()];
-        let mut idx = vec![0; dims.index_len()];
-        let mut solver = Solver::new(dims, Settings::default(), &mut ws, &mut idx).unwrap();
-        for seed in 0..4u64 {
-            let win = random_window(50 + seed, shape, frames, false, true);
-            let qp = win.qp();
-            let reference = solve_reference(&dims, &qp, 1e-12).unwrap();
-            if reference.status != SolverStatus::Solved {
-                continue;
-            }
-            let tag = format!("seed {seed} k {frames}");
-            solver.solve(&qp).unwrap();
-            let again = solver.solve(&qp).unwrap();
-            exact_by_the_active_set(&tag, &dims, &qp, &solver, &again, reference.objective);
-        }
+        second_solves_exact(shapes()[2], frames, 50..54, false);
     }
 }
 
