@@ -5,9 +5,9 @@
 # The firmware (this folder) marches the 60 arm2d frames of src/frames.rs
 # with WMIDO (k = 10, l = 5, activation dynamics on), or with
 # `--features upper-limb` 15 frames of the default upper-limb model
-# (src/frames_upper_limb.rs, k = 9, l = 5: the largest window that fits the
-# 4 MiB of RAM), and prints an FNV-1a 64 hash of the bits of every saved
-# frame's activations and reactions; the host test
+# (src/frames_upper_limb.rs, k = 10, l = 5: the paper's window, whose
+# workspace fits the 4 MiB of RAM), and prints an FNV-1a 64 hash of the
+# bits of every saved frame's activations and reactions; the host test
 # host/tests/firmware_bits.rs checks that both frame files are up to date
 # and prints the same hashes of the same runs natively. ELFs:
 #   generic  thumbv7em-none-eabihf as is (fpv4-sp-d16: every f64 operation
@@ -137,8 +137,8 @@ run mps2-an386 cortex-m4 "arm2d, Cortex-M4F, soft f64" "$generic" "$arm2d_hash"
 run mps2-an500 cortex-m7 "arm2d, Cortex-M7, soft f64" "$generic" "$arm2d_hash"
 run mps2-an500 cortex-m7 "arm2d, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$m7" "$arm2d_hash"
 run mps2-an386 cortex-m4 "arm2d, Cortex-M4F, defmt log on" "$with_defmt" "$arm2d_hash"
-run mps2-an386 cortex-m4 "upper-limb k = 9, Cortex-M4F, soft f64" "$ul" "$ul_hash"
-run mps2-an500 cortex-m7 "upper-limb k = 9, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_m7" "$ul_hash"
+run mps2-an386 cortex-m4 "upper-limb k = 10, Cortex-M4F, soft f64" "$ul" "$ul_hash"
+run mps2-an500 cortex-m7 "upper-limb k = 10, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_m7" "$ul_hash"
 run mps2-an386 cortex-m4 "upper-limb SO in 512 KiB, Cortex-M4F, soft f64" "$ul_so" "$ul_so_hash"
 run mps2-an500 cortex-m7 "upper-limb SO in 512 KiB, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_so_m7" "$ul_so_hash"
 run mps2-an500 cortex-m7 "upper-limb SO in 512 KiB, warm start, Cortex-M7, target-cpu=cortex-m7, hardware f64" "$ul_so_warm_m7" "$ul_so_warm_hash"

@@ -27,6 +27,7 @@ pub const DIMS: MuscleDims = MuscleDims {
     reactions: 6,
     bundles: 8,
     equations: 8,
+    nonnegative: 0,
 };
 
 /// Bundle attachments: `(origin body, origin local, insertion body,

@@ -275,3 +275,46 @@ fn an_equation_without_coefficients() {
     w.eq_rhs[0] = 1.0;
     assert_eq!(solve(s.dims(1), &w).0, SolveStatus::PrimalInfeasible);
 }
+
+#[test]
+fn declared_uncoupled_bounds_size_the_workspace_and_are_checked() {
+    // the random windows bound one uncoupled variable (x0 <= 2000) a frame
+    for (k, coupled) in [(1, false), (4, true)] {
+        let w = random_window(5, SMALL, k, coupled, true);
+        let all = SMALL.dims(k);
+        let one = all.with_uncoupled_bounds(1).unwrap();
+        assert_eq!(all.uncoupled_bounds(), 2 * SMALL.nu);
+        assert_eq!(
+            all.complicating_rows() - one.complicating_rows(),
+            2 * SMALL.nu - 1
+        );
+        assert!(one.workspace_len() < all.workspace_len());
+        let run = |dims: Dims| {
+            let mut ws = vec![0.0; dims.workspace_len()];
+            let mut ws_idx = vec![0; dims.index_len()];
+            let mut s = Solver::new(dims, Settings::default(), &mut ws, &mut ws_idx).unwrap();
+            let info = s.solve(&w.qp()).unwrap();
+            let x: Vec<u64> = (0..k)
+                .flat_map(|t| s.x(t).to_vec())
+                .map(f64::to_bits)
+                .collect();
+            (info.status, info.iterations, x)
+        };
+        let (status, iterations, x) = run(all);
+        assert_eq!(status, SolveStatus::Solved, "k {k}");
+        // the same arithmetic in less storage: the same bits
+        assert_eq!(run(one), (status, iterations, x), "k {k}");
+        // a frame with more finite bounds than declared is refused
+        let (status, iterations, x) = run(all.with_uncoupled_bounds(0).unwrap());
+        assert_eq!(
+            (status, iterations),
+            (SolveStatus::InvalidInput, 0),
+            "k {k}"
+        );
+        assert!(x.iter().all(|b| f64::from_bits(*b).is_nan()), "k {k}");
+    }
+    assert_eq!(
+        SMALL.dims(1).with_uncoupled_bounds(2 * SMALL.nu + 1),
+        Err(Error::InvalidDims)
+    );
+}

@@ -121,13 +121,11 @@ fn without_dynamics_so_eid_and_wmido_are_the_same_problem() {
     }
 }
 
-/// SO by the active-set method (the default: every frame after the first
-/// starts from the working set of the frame before) against the
-/// interior-point method alone at 1e-11: at least 98 % of the frames by the
-/// active set (the first frame and one other here go to the interior-point
-/// method), the same activations to 1e-7 and
-/// the same cost to 1e-9 relative (the interior-point run stops at its
-/// tolerance), on the arm with GH stability rows.
+/// WMIDO_ac (10, 5) and MSO by the active-set method over windows with
+/// rate rows (the default) against the interior-point method alone at
+/// 1e-11, on the arm with GH stability rows: at least 90 % of the windows
+/// by the active set, every frame Solved, the same activations to 1e-6 and
+/// the same cost to 1e-9 relative.
 #[test]
 fn wmido_ac_by_the_active_set_is_wmido_ac_by_the_interior_point_method() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
@@ -164,6 +162,13 @@ fn wmido_ac_by_the_active_set_is_wmido_ac_by_the_interior_point_method() {
     }
 }
 
+/// SO by the active-set method (the default: every frame after the first
+/// starts from the working set of the frame before) against the
+/// interior-point method alone at 1e-11: at least 98 % of the frames by the
+/// active set (the first frame and one other here go to the interior-point
+/// method), the same activations to 1e-7 and
+/// the same cost to 1e-9 relative (the interior-point run stops at its
+/// tolerance), on the arm with GH stability rows.
 #[test]
 fn so_by_the_active_set_is_so_by_the_interior_point_method() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));

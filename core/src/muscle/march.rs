@@ -193,7 +193,7 @@ fn check(
 /// use wmido_core::*;
 /// // one joint, no reactions, two muscles with moment arms × F0 of 10 and
 /// // 20 N·m per unit activation; the joint needs 6 N·m at every frame
-/// let dims = MuscleDims { reactions: 0, bundles: 2, equations: 1 };
+/// let dims = MuscleDims { reactions: 0, bundles: 2, equations: 1, nonnegative: 0 };
 /// let model = Model {
 ///     dims, volume: &[1e-4, 2e-4], pcsa: &[1e-3, 2e-3], weight: &[1.0, 1.0],
 ///     nonnegative: &[], gh: None,
@@ -665,6 +665,7 @@ mod tests {
             reactions: 0,
             bundles: 2,
             equations: 1,
+            nonnegative: 0,
         };
         let model = Model {
             dims,

@@ -18,6 +18,10 @@ pub struct MuscleDims {
     /// Rows of the equations of motion `m` (6 per moving body in 3D); the
     /// reaction columns must have full column rank (`nr <= m`).
     pub equations: usize,
+    /// Reaction components bounded below (`Model::nonnegative`, the
+    /// contact normal forces); the others are free. The workspace is sized
+    /// for this many bound rows of the reactions.
+    pub nonnegative: usize,
 }
 
 impl MuscleDims {
@@ -94,7 +98,9 @@ impl Model<'_> {
         if !self.weight.iter().all(|v| v.is_finite() && *v >= 0.0) {
             return Err(Error::InvalidModel { field: "weight" });
         }
-        if self.nonnegative.iter().any(|i| *i >= d.reactions) {
+        if self.nonnegative.len() != d.nonnegative
+            || self.nonnegative.iter().any(|i| *i >= d.reactions)
+        {
             return Err(Error::InvalidModel {
                 field: "nonnegative",
             });
@@ -162,5 +168,37 @@ impl Frame<'_> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The workspace is sized by `dims.nonnegative`: a list of another
+    /// length is refused, not solved in storage sized for fewer rows.
+    #[test]
+    fn nonnegative_count_must_match_the_dims() {
+        let model = |count: usize, list: &'static [usize]| Model {
+            dims: MuscleDims {
+                reactions: 2,
+                bundles: 1,
+                equations: 3,
+                nonnegative: count,
+            },
+            volume: &[1e-4],
+            pcsa: &[1e-3],
+            weight: &[1.0],
+            nonnegative: list,
+            gh: None,
+        };
+        assert_eq!(model(1, &[1]).check(), Ok(()));
+        assert_eq!(model(0, &[]).check(), Ok(()));
+        let refused = Err(Error::InvalidModel {
+            field: "nonnegative",
+        });
+        assert_eq!(model(0, &[1]).check(), refused);
+        assert_eq!(model(2, &[1]).check(), refused);
+        assert_eq!(model(1, &[2]).check(), refused);
     }
 }

@@ -10,18 +10,20 @@ use super::ring::Stored;
 use crate::qp::layout::storage;
 use crate::qp::{Dims, Error, WindowQp};
 
-/// The window-QP dimensions of a muscle problem: variables `[λ; a]`, the
-/// equations of motion, the GH rows (when `gh`), two rate rows per bundle
-/// when `rate_rows` (a method with activation dynamics; none without, so
-/// that SO, EID and WMIDO without them need no storage for rows they never
-/// use), the activations coupled; windows of up to `capacity` frames.
+/// The window-QP dimensions of a muscle problem: variables `[λ; a]` (the
+/// reactions `λ` free but for `d.nonnegative` lower bounds,
+/// [`Dims::with_uncoupled_bounds`]), the equations of motion, the GH rows
+/// (when `gh`), two rate rows per bundle when `rate_rows` (a method with
+/// activation dynamics; none without, so that SO, EID and WMIDO without
+/// them need no storage for rows they never use), the activations coupled;
+/// windows of up to `capacity` frames.
 pub const fn window_dims(
     d: &MuscleDims,
     gh: bool,
     rate_rows: bool,
     capacity: usize,
 ) -> Result<Dims, Error> {
-    Dims::new(
+    match Dims::new(
         d.n(),
         d.equations,
         if gh { GH_ROWS } else { 0 },
@@ -29,7 +31,10 @@ pub const fn window_dims(
         d.reactions,
         d.bundles,
         capacity,
-    )
+    ) {
+        Ok(dims) => dims.with_uncoupled_bounds(d.nonnegative),
+        Err(e) => Err(e),
+    }
 }
 
 storage! {

@@ -60,9 +60,11 @@
 //!
 //! Storage: the working sets, the block rows and the vectors are the
 //! method's own; the blocks `L_t` and `C_t` live in two of the Newton
-//! system's factor blocks, lent for the solve ([`Kkt::lend`]), whose size
-//! bounds a block at `na` rows and a `C_t` at `nc²` entries (beyond, the
-//! window goes to the interior-point method).
+//! system's factor blocks, lent for the solve ([`Kkt::lend`]). A block
+//! holds at most the equalities, the general rows, one bound per bounded
+//! uncoupled variable and one rate row per variable (the lists' size; no
+//! more than the lent `L_t` takes), a `C_t` at most `nc·na` entries
+//! (beyond either, the window goes to the interior-point method).
 //!
 //! [`Settings::active_set_iter`]: crate::Settings::active_set_iter
 //! [`Kkt::lend`]: super::kkt::Kkt::lend
@@ -72,7 +74,7 @@ use super::layout::{storage, PerFrame};
 use super::reduce::Reduced;
 use super::rows::{Coef, Rows};
 use super::solver::Solver;
-use crate::linalg::{dot, norm_inf, solve_lower, solve_lower_t, sqrt};
+use crate::linalg::{axpy, dot, norm_inf, solve_lower, solve_lower_t, sqrt, Tri};
 
 storage! {
     /// The active-set method's working sets (kept from one solve to the
@@ -87,8 +89,8 @@ storage! {
         valid: indices(s.k),
         /// Per frame, the rows of its block of `S` in order: equality `a`
         /// as `a`, inequality row `r` as `mr + r`; [`DROPPED`] marks a row
-        /// taken out. At most `mr + p + nu + nc`.
-        list: index_frames(s.mr + s.p + s.nu + s.nc),
+        /// taken out. At most `block` (`layout::Sizes`).
+        list: index_frames(s.block),
         /// Per frame, the rows of its block and, of them, the held coupling
         /// rows (the last ones).
         size: indices(s.k),
@@ -100,12 +102,13 @@ storage! {
         /// variables, 0 on the fixed ones (`nc`); `Aᵀλ` (`nc`); the
         /// right-hand side, then `λ`, of the block's rows, and `S`'s
         /// diagonal on them (a list's length each).
-        vecs: frames(3 * s.nc + 2 * (s.mr + s.p + s.nu + s.nc)),
-        /// Lent, per frame: `L_t`, column-major `b × b` (`b² <= na²`).
-        mats: lent(s.na * s.na),
+        vecs: frames(3 * s.nc + 2 * s.block),
+        /// Lent, per frame: `L_t`, `b × b` packed lower ([`Tri::packed`],
+        /// `b <= block <= na`).
+        mats: lent(Tri::packed(s.na).len()),
         /// Lent, per frame: `C_t`, row-major, a row per held coupling row
-        /// over the frame before's block (`<= nc²` entries).
-        cmat: lent(s.nc * s.nc),
+        /// over the frame before's block (`<= nc·na` entries).
+        cmat: lent(s.nc * s.na),
     }
 }
 
@@ -197,7 +200,7 @@ impl<'a> WindowRows<'a> {
     }
 }
 
-/// Cholesky factor `S = L Lᵀ` in place (column-major `n × n`; the lower
+/// Cholesky factor `S = L Lᵀ` in place (laid out as `t`; the lower
 /// triangle of `S` given, `L` in it) of the rows that are independent of
 /// the rows before them: a row whose pivot is at most [`DEPENDENT`] of its
 /// own weight `own` (its diagonal before any update, e.g. an equation of
@@ -206,32 +209,45 @@ impl<'a> WindowRows<'a> {
 /// diagonal, so that the solves with `L` give it a zero multiplier when its
 /// right-hand side is zeroed. Whether the constraints left out hold is for
 /// the termination test to say.
-fn factor_dropping(s: &mut [f64], n: usize, own: &[f64], list: &mut [u32]) {
+fn factor_dropping(s: &mut [f64], t: Tri, own: &[f64], list: &mut [u32]) {
+    // right-looking, a column at a time over contiguous column segments:
+    // every entry sees the updates of columns 0, 1, … in order, as in the
+    // row-wise (left-looking) form (an update by a zero entry is skipped)
+    let n = t.n;
+    let mut dj = 0;
     for j in 0..n {
-        let mut d = s[j * n + j];
-        for k in 0..j {
-            let l = s[k * n + j];
-            d -= l * l;
-        }
-        if !(d > DEPENDENT * own[j]) {
+        let next = t.next_diag(dj, j);
+        if !(s[dj] > DEPENDENT * own[j]) {
+            // row j of the columns before, and column j
+            let mut dk = 0;
             for k in 0..j {
-                s[k * n + j] = 0.0;
+                s[dk + j - k] = 0.0;
+                dk = t.next_diag(dk, k);
             }
-            let col = &mut s[j * n..(j + 1) * n];
-            col[j..].fill(0.0);
-            col[j] = 1.0;
+            s[dj..dj + n - j].fill(0.0);
+            s[dj] = 1.0;
             list[j] |= DROPPED;
+            dj = next;
             continue;
         }
-        let ljj = sqrt(d);
-        s[j * n + j] = ljj;
-        for i in j + 1..n {
-            let mut v = s[j * n + i];
-            for k in 0..j {
-                v -= s[k * n + i] * s[k * n + j];
-            }
-            s[j * n + i] = v / ljj;
+        let ljj = sqrt(s[dj]);
+        s[dj] = ljj;
+        for v in &mut s[dj + 1..dj + n - j] {
+            *v /= ljj;
         }
+        let base = t.start(j + 1);
+        let (left, right) = s.split_at_mut(base);
+        let col = &left[dj..dj + n - j];
+        // `dc`: the diagonal entry of column c
+        let mut dc = next;
+        for c in j + 1..n {
+            let l = col[c - j];
+            if l != 0.0 {
+                axpy(-l, &col[c - j..], &mut right[dc - base..dc - base + n - c]);
+            }
+            dc = t.next_diag(dc, c);
+        }
+        dj = next;
     }
 }
 
@@ -252,17 +268,6 @@ fn held_slot(d: &Dims, r: usize) -> usize {
         r
     } else {
         dense + r - d.coupling_rows().start
-    }
-}
-
-impl ActiveSet<'_> {
-    /// Most rows of a block: what the list and the lent `L_t` take.
-    fn block_cap(&self) -> usize {
-        let mut cap = self.list.stride;
-        while cap * cap > self.mats.stride {
-            cap -= 1;
-        }
-        cap
     }
 }
 
@@ -436,11 +441,9 @@ impl<'w> Solver<'w> {
         let d = self.dims;
         let (nc, mr) = (d.coupled_len(), d.reduced_m());
         let (k, rs) = (self.frames, d.row_starts());
-        let cap = self.active.block_cap();
-        if mr > cap {
-            return false;
-        }
         let (wr, active) = self.active_parts();
+        // most rows of a block (the lent `L_t` holds that many: block <= na)
+        let cap = active.list.stride;
         let reduced = wr.red;
         let dense = d.dense_rows().end;
         // per frame: t, the weights of the free variables, the block's rows
@@ -450,9 +453,10 @@ impl<'w> Solver<'w> {
             let (mask, rhs) = (reduced.mask.at(t), reduced.rhs.at(t));
             let v = Vecs::of(active.vecs.at_mut(t), nc);
             for j in 0..nc {
+                let (lo, hi) = bounds(&rs, mask, rhs, j);
                 let (x, w) = match state[j] {
-                    AT_LOWER if mask[rs.lo_c + j] != 0.0 => (-rhs[rs.lo_c + j], 0.0),
-                    AT_UPPER if mask[rs.hi_c + j] != 0.0 => (rhs[rs.hi_c + j], 0.0),
+                    AT_LOWER if lo.is_finite() => (lo, 0.0),
+                    AT_UPPER if hi.is_finite() => (hi, 0.0),
                     _ => (-gc[j] / hc[j], 1.0 / hc[j]),
                 };
                 v.x[j] = x;
@@ -498,7 +502,8 @@ impl<'w> Solver<'w> {
             let (p_prev, p_t) = frame_and_before(&mut active.mats, t);
             let prev = v_prev.map(|v| Vecs::of(v, nc));
             let v = Vecs::of(v_t, nc);
-            let lmat = &mut p_t[..b * b];
+            let tb = Tri::packed(b);
+            let lmat = &mut p_t[..tb.len()];
             let cmat = active.cmat.at_mut(t);
             let list = active.list.at(t);
             let (x_prev, w_prev) = match &prev {
@@ -514,13 +519,14 @@ impl<'w> Solver<'w> {
                 if a < nd {
                     for c in a..b {
                         let rc = wr.row(t, list[c]);
-                        lmat[a * b + c] = weighted(&ra, &rc, v.winv, w_prev);
+                        lmat[tb.at(c, a)] = weighted(&ra, &rc, v.winv, w_prev);
                     }
                 } else {
-                    lmat[a * b + a] = weighted(&ra, &ra, v.winv, w_prev);
-                    lmat[a * b + a + 1..(a + 1) * b].fill(0.0);
+                    let col = tb.col(a, a);
+                    lmat[col.start] = weighted(&ra, &ra, v.winv, w_prev);
+                    lmat[col.start + 1..col.end].fill(0.0);
                 }
-                v.own[a] = lmat[a * b + a];
+                v.own[a] = lmat[tb.at(a, a)];
             }
             if let (Some(p), Some(p_mats), true) = (&prev, p_prev, nh > 0) {
                 let bp = active.size[t - 1] as usize;
@@ -529,7 +535,8 @@ impl<'w> Solver<'w> {
                 }
                 let list_p = active.list.at(t - 1);
                 let (pos_p, nd_p) = (active.pos.at(t - 1), bp - active.coupled[t - 1] as usize);
-                let l_prev = &p_mats[..bp * bp];
+                let tp = Tri::packed(bp);
+                let l_prev = &p_mats[..tp.len()];
                 for i in 0..nh {
                     let a = b - nh + i;
                     let crow = &mut cmat[i * bp..(i + 1) * bp];
@@ -547,20 +554,20 @@ impl<'w> Solver<'w> {
                         }
                     }
                     zero_dropped(list_p, crow);
-                    solve_lower(l_prev, bp, crow);
+                    solve_lower(l_prev, tp, crow);
                     v.lam[a] -= dot(crow, &p.lam[..bp]);
                 }
                 for i in 0..nh {
                     for c in i..nh {
                         let s = dot(&cmat[i * bp..(i + 1) * bp], &cmat[c * bp..(c + 1) * bp]);
-                        lmat[(b - nh + i) * b + b - nh + c] -= s;
+                        lmat[tb.at(b - nh + c, b - nh + i)] -= s;
                     }
                 }
             }
             let list = active.list.at_mut(t);
-            factor_dropping(lmat, b, v.own, &mut list[..b]);
+            factor_dropping(lmat, tb, v.own, &mut list[..b]);
             zero_dropped(&list[..b], v.lam);
-            solve_lower(lmat, b, &mut v.lam[..b]);
+            solve_lower(lmat, tb, &mut v.lam[..b]);
         }
         // the backward solve Lᵀ λ = y
         for t in (0..k).rev() {
@@ -580,7 +587,8 @@ impl<'w> Solver<'w> {
             let v = Vecs::of(active.vecs.at_mut(t), nc);
             let list = &active.list.at(t)[..b];
             zero_dropped(list, v.lam);
-            solve_lower_t(&active.mats.at(t)[..b * b], b, &mut v.lam[..b]);
+            let tb = Tri::packed(b);
+            solve_lower_t(&active.mats.at(t)[..tb.len()], tb, &mut v.lam[..b]);
         }
         // Aᵀλ, then x_F = t_F − D_F⁻¹ Aᵀλ
         for t in 0..k {
@@ -598,9 +606,7 @@ impl<'w> Solver<'w> {
                     Coef::Dense(vec, sign) => {
                         let f = sign * l;
                         if f != 0.0 {
-                            for j in 0..nc {
-                                v.atl[j] += f * vec[j];
-                            }
+                            axpy(f, vec, v.atl);
                         }
                     }
                     Coef::Coupling { j, e, d } => {

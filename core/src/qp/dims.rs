@@ -8,6 +8,11 @@
 //! reactions); the solver eliminates them exactly through the equalities, so
 //! the equality columns of the uncoupled variables must have full column rank
 //! (`n - coupled_len <= m`).
+//!
+//! Few of the uncoupled variables may have bounds (the joint reactions of
+//! the muscle problem are free but for the contact forces):
+//! [`Dims::with_uncoupled_bounds`] says how many can be finite in a frame,
+//! and the workspace is sized for no more of their rows.
 
 use core::ops::Range;
 
@@ -41,6 +46,8 @@ pub struct Dims {
     coupled_start: usize,
     coupled_len: usize,
     max_frames: usize,
+    /// Most finite bounds of the uncoupled variables in a frame.
+    uncoupled_bounds: usize,
 }
 
 impl Dims {
@@ -87,7 +94,41 @@ impl Dims {
             coupled_start,
             coupled_len,
             max_frames,
+            uncoupled_bounds: 2 * (n - coupled_len),
         })
+    }
+
+    /// The same shape with at most `rows` of the `2 (n − coupled_len)`
+    /// bounds of the uncoupled variables finite in any frame (0: they are
+    /// free, as the joint reactions of the muscle problem, whose
+    /// non-negative contact forces take one each). A frame with more makes
+    /// the solve [`crate::SolveStatus::InvalidInput`]. Only that many bound
+    /// rows can be complicating, so [`Dims::complicating_rows`] and the
+    /// workspace count no more.
+    ///
+    /// # Errors
+    /// [`Error::InvalidDims`] when `rows > 2 (n − coupled_len)`.
+    ///
+    /// ```
+    /// # use wmido_core::Dims;
+    /// let dims = Dims::new(95, 30, 6, 148, 21, 74, 10).unwrap();
+    /// assert_eq!(dims.complicating_rows(), 131);
+    /// assert_eq!(dims.with_uncoupled_bounds(2).unwrap().complicating_rows(), 91);
+    /// ```
+    pub const fn with_uncoupled_bounds(self, rows: usize) -> Result<Dims, Error> {
+        if rows > 2 * self.uncoupled_len() {
+            return Err(Error::InvalidDims);
+        }
+        Ok(Dims {
+            uncoupled_bounds: rows,
+            ..self
+        })
+    }
+
+    /// Most finite bounds of the uncoupled variables in a frame:
+    /// `2 (n − coupled_len)` unless [`Dims::with_uncoupled_bounds`] said less.
+    pub const fn uncoupled_bounds(&self) -> usize {
+        self.uncoupled_bounds
     }
 
     /// Variables per frame.
@@ -145,17 +186,19 @@ impl Dims {
     /// equalities, the dense inequality rows (general rows and the bounds of
     /// the uncoupled variables) and at most one coupling row per coupled
     /// variable, which the KKT factorization keeps in range-space form.
+    /// Of the uncoupled variables' bounds only [`Dims::uncoupled_bounds`]
+    /// count.
     pub const fn complicating_rows(&self) -> usize {
         self.reduced_m()
             + self.p
-            + 2 * self.uncoupled_len()
+            + self.uncoupled_bounds
             + if self.q > 0 { self.coupled_len } else { 0 }
     }
 
     /// Multiplier slots of a frame in the Newton step: the reduced
-    /// equalities, the dense rows and the coupling rows.
+    /// equalities, the dense rows that can exist and the coupling rows.
     pub(crate) const fn slots(&self) -> usize {
-        self.reduced_m() + self.p + 2 * self.uncoupled_len() + self.q
+        self.reduced_m() + self.p + self.uncoupled_bounds + self.q
     }
 
     /// The general rows `G̃` among a frame's [`Dims::rows`] inequality rows.
@@ -200,16 +243,15 @@ impl Dims {
         self.p + 2 * self.n..self.p + 2 * self.n + self.q
     }
 
-    /// The same shape with another window capacity.
+    /// The same shape (and [`Dims::uncoupled_bounds`]) with another window
+    /// capacity.
+    ///
+    /// # Errors
+    /// [`Error::InvalidDims`] when `max_frames` is zero.
     pub const fn with_max_frames(self, max_frames: usize) -> Result<Dims, Error> {
-        Dims::new(
-            self.n,
-            self.m,
-            self.p,
-            self.q,
-            self.coupled_start,
-            self.coupled_len,
-            max_frames,
-        )
+        if max_frames == 0 {
+            return Err(Error::InvalidDims);
+        }
+        Ok(Dims { max_frames, ..self })
     }
 }

@@ -118,8 +118,9 @@ pub enum SolveStatus {
     /// A factorization failed or the iterates stopped making progress.
     NumericalError,
     /// The data hold NaN, an infinity where none is allowed, `lower > upper`,
-    /// a negative Hessian entry, or equality columns of the uncoupled
-    /// variables that are rank deficient.
+    /// a negative Hessian entry, more finite bounds on the uncoupled
+    /// variables of a frame than [`crate::Dims::uncoupled_bounds`], or
+    /// equality columns of the uncoupled variables that are rank deficient.
     InvalidInput,
 }
 

@@ -121,7 +121,7 @@ impl<'w> Solver<'w> {
             && self.info.status == SolveStatus::Solved
             && self.frames == qp.frames;
         self.frames = qp.frames;
-        let early = if !qp.values_ok() {
+        let early = if !qp.values_ok(&self.dims) {
             Some(SolveStatus::InvalidInput)
         } else {
             self.reduced.reduce(self.dims, &mut self.qr, qp).err()

@@ -68,6 +68,11 @@ pub(crate) struct Sizes {
     pub(crate) nc: usize,
     pub(crate) nu: usize,
     pub(crate) mr: usize,
+    /// Most rows of an active-set block: the reduced equalities, the general
+    /// rows, one bound per uncoupled variable (no more than
+    /// [`Dims::uncoupled_bounds`] exist) and, with coupling rows, one per
+    /// coupled variable; at most `na`.
+    pub(crate) block: usize,
     /// Most complicating rows of a frame ([`Dims::complicating_rows`]).
     pub(crate) na: usize,
     /// Inequality rows of the reduced problem ([`Dims::rows`]).
@@ -88,6 +93,14 @@ impl Sizes {
             nc: d.coupled_len(),
             nu: d.uncoupled_len(),
             mr: d.reduced_m(),
+            block: d.reduced_m()
+                + d.p()
+                + if d.uncoupled_bounds() < d.uncoupled_len() {
+                    d.uncoupled_bounds()
+                } else {
+                    d.uncoupled_len()
+                }
+                + if d.q() > 0 { d.coupled_len() } else { 0 },
             na: d.complicating_rows(),
             r: d.rows(),
             slots: d.slots(),

@@ -95,8 +95,9 @@ impl WindowQp<'_> {
 
     /// True when every number is allowed: finite, except bounds (`-∞` below,
     /// `+∞` above) and right-hand sides of absent rows (`+∞`); Hessian
-    /// entries `>= 0`; `lower <= upper`.
-    pub(crate) fn values_ok(&self) -> bool {
+    /// entries `>= 0`; `lower <= upper`; no more finite bounds on the
+    /// uncoupled variables of a frame than [`Dims::uncoupled_bounds`].
+    pub(crate) fn values_ok(&self, dims: &Dims) -> bool {
         let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
         let no_nan_or_neg_inf =
             |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
@@ -120,5 +121,25 @@ impl WindowQp<'_> {
             && finite(self.cpl_cur)
             && no_nan_or_neg_inf(self.cpl_rhs)
             && self.x_prev.is_none_or(finite)
+            && self.uncoupled_bounds_fit(dims)
+    }
+
+    /// True when no frame has more finite bounds on its uncoupled variables
+    /// than [`Dims::uncoupled_bounds`].
+    fn uncoupled_bounds_fit(&self, dims: &Dims) -> bool {
+        let n = dims.n();
+        if dims.uncoupled_bounds() == 2 * dims.uncoupled_len() {
+            return true;
+        }
+        (0..self.frames).all(|t| {
+            let finite = (0..dims.uncoupled_len())
+                .map(|i| {
+                    let col = t * n + dims.uncoupled_index(i);
+                    usize::from(self.lower[col].is_finite())
+                        + usize::from(self.upper[col].is_finite())
+                })
+                .sum::<usize>();
+            finite <= dims.uncoupled_bounds()
+        })
     }
 }

@@ -1391,6 +1391,7 @@ impl Assembler {
             reactions: self.reactions,
             bundles: self.bundles.len() + self.actuators.len() + 2 * self.reserves.len(),
             equations: 6 * self.skeleton.n_bodies() + self.rows.len(),
+            nonnegative: self.reactions - self.contact_start,
         }
     }
 

@@ -225,7 +225,7 @@ pub fn export_frames_rust(
         panic!("export_frames_rust: {e}");
     }
     let d = prepared.dims;
-    let (nr, na, m) = (d.reactions, d.bundles, d.equations);
+    let (nr, na, m, nn) = (d.reactions, d.bundles, d.equations, d.nonnegative);
     let n = nr + na;
     let mut o = String::new();
     let _ = writeln!(
@@ -244,7 +244,7 @@ pub fn export_frames_rust(
     );
     let _ = writeln!(
         o,
-        "/// Problem sizes.\npub const DIMS: MuscleDims = MuscleDims {{ reactions: {nr}, bundles: {na}, equations: {m} }};"
+        "/// Problem sizes.\npub const DIMS: MuscleDims = MuscleDims {{ reactions: {nr}, bundles: {na}, equations: {m}, nonnegative: {nn} }};"
     );
     let _ = writeln!(
         o,

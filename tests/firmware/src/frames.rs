@@ -8,7 +8,7 @@
 use wmido_core::{ActivationDynamics, Criterion, GhModel, Glenoid, Method, MuscleDims};
 
 /// Problem sizes.
-pub const DIMS: MuscleDims = MuscleDims { reactions: 10, bundles: 8, equations: 12 };
+pub const DIMS: MuscleDims = MuscleDims { reactions: 10, bundles: 8, equations: 12, nonnegative: 0 };
 /// Joint-reaction components.
 pub const NR: usize = 10;
 /// Bundles.

@@ -8,7 +8,7 @@
 use wmido_core::{ActivationDynamics, Criterion, GhModel, Glenoid, Method, MuscleDims};
 
 /// Problem sizes.
-pub const DIMS: MuscleDims = MuscleDims { reactions: 21, bundles: 74, equations: 30 };
+pub const DIMS: MuscleDims = MuscleDims { reactions: 21, bundles: 74, equations: 30, nonnegative: 2 };
 /// Joint-reaction components.
 pub const NR: usize = 21;
 /// Bundles.
@@ -35,10 +35,10 @@ pub const GH: Option<GhModel> = Some(GhModel { index: [6, 7, 8], threshold: [0.3
 /// The model's criterion.
 pub const CRITERION: Criterion = Criterion::J1 { c1: 0.001111, c2: 1000.0, c3: 6667.0 };
 /// WMIDO window k.
-pub const WINDOW: usize = 9;
+pub const WINDOW: usize = 10;
 /// WMIDO step l.
 pub const STEP: usize = 5;
-/// WMIDO k = 9, l = 5, activation dynamics on.
+/// WMIDO k = 10, l = 5, activation dynamics on.
 pub const METHOD: Method = Method::wmido(WINDOW, STEP, Some(ActivationDynamics { tau_act: 0.01, tau_deact: 0.05 }));
 
 /// Time stamps, s.

@@ -111,27 +111,29 @@ impl<'w> Kkt<'w> {
 }
 
 impl<'w> Kkt<'w> {
-    /// Lends the factor blocks `L_M` and `L` (the Schur backend's `M` and
-    /// `G` while it holds them) to the active-set method, as its `mats` and
+    /// Lends the factor blocks `L_M` and `Y` (the Schur backend's `M` and
+    /// `J` while it holds them) to the active-set method, as its `mats` and
     /// `cmat`: their contents are dead between solves.
     pub(crate) fn lend(&mut self, to: &mut ActiveSet<'w>) {
-        let (lm, l) = self.factor_blocks();
+        let (lm, y) = self.factor_blocks();
+        // a lent block is cut into frames with the borrower's stride
+        debug_assert_eq!([to.mats.stride, to.cmat.stride], [lm.stride, y.stride]);
         to.mats.data = core::mem::take(&mut lm.data);
-        to.cmat.data = core::mem::take(&mut l.data);
+        to.cmat.data = core::mem::take(&mut y.data);
     }
 
     /// Takes the blocks of [`Kkt::lend`] back.
     pub(crate) fn take_back(&mut self, from: &mut ActiveSet<'w>) {
-        let (lm, l) = self.factor_blocks();
+        let (lm, y) = self.factor_blocks();
         lm.data = core::mem::take(&mut from.mats.data);
-        l.data = core::mem::take(&mut from.cmat.data);
+        y.data = core::mem::take(&mut from.cmat.data);
     }
 
     /// The two blocks [`Kkt::lend`] lends, from the backend holding them.
     fn factor_blocks(&mut self) -> (&mut PerFrame<'w>, &mut PerFrame<'w>) {
         match self.backend {
-            KktBackend::Riccati => (&mut self.riccati.lm, &mut self.riccati.l),
-            KktBackend::Schur => (&mut self.schur.m, &mut self.schur.g),
+            KktBackend::Riccati => (&mut self.riccati.lm, &mut self.riccati.y),
+            KktBackend::Schur => (&mut self.schur.m, &mut self.schur.j),
         }
     }
 }

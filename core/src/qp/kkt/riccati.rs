@@ -17,7 +17,9 @@
 //! the unregularized operator removes its effect.
 
 use super::system::{KktData, KktError, Weights};
-use crate::linalg::{axpy, cholesky, dot, lower_inverse, solve_lower, solve_lower_t};
+use crate::linalg::{
+    axpy, cholesky, dot, lower_inverse, rank1_lower, solve_lower, solve_lower_t, Tri,
+};
 use crate::qp::dims::Dims;
 use crate::qp::layout::storage;
 use crate::qp::rows::Coef;
@@ -27,18 +29,18 @@ storage! {
     /// [`super::schur::Schur`] while that backend runs (they are the only
     /// large blocks, and only one backend runs per solve).
     pub(crate) struct Riccati<'w> |s| {
-        /// `L` of `Φ̂_t = L Lᵀ`, column-major `nc × nc` (lower).
-        l: frames(s.nc * s.nc),
+        /// `L` of `Φ̂_t = L Lᵀ`, packed lower ([`Tri::packed`]).
+        l: frames(Tri::packed(s.nc).len()),
         /// `Y = L⁻¹ Ĵᵀ`, column `a` of `nc` values per complicating row.
         y: frames(s.nc * s.na),
-        /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, column-major `na × na` (lower).
-        lm: frames(s.na * s.na),
+        /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, packed lower ([`Tri::packed`]).
+        lm: frames(Tri::packed(s.na).len()),
         /// `Ω_t`: the diagonal block coupling frame `t − 1` to `t`, `nc`.
         omega: frames(s.nc),
-        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, column-major `nc × nc` (lower).
-        x_prev: reals(s.nc * s.nc),
-        /// `L⁻¹`, column-major `nc × nc` (lower).
-        l_inv: reals(s.nc * s.nc),
+        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, packed lower (symmetric).
+        x_prev: reals(Tri::packed(s.nc).len()),
+        /// `L⁻¹`, packed lower.
+        l_inv: reals(Tri::packed(s.nc).len()),
         /// `V = L_M⁻¹ Yᵀ` and `U = V L⁻¹`, row `r` of `nc` values each.
         v: reals(s.na * s.nc),
         u: reals(s.na * s.nc),
@@ -47,28 +49,8 @@ storage! {
     }
 }
 
-/// `a += alpha · v vᵀ` on the lower triangle of column-major `a` (`n × n`).
-fn rank1_lower(a: &mut [f64], n: usize, alpha: f64, v: &[f64]) {
-    for c in 0..n {
-        let f = alpha * v[c];
-        if f != 0.0 {
-            axpy(f, &v[c..], &mut a[c * n + c..(c + 1) * n]);
-        }
-    }
-}
-
-/// Entry `(i, j)` of a symmetric matrix stored as its lower triangle.
-#[inline]
-fn sym(a: &[f64], n: usize, i: usize, j: usize) -> f64 {
-    if i >= j {
-        a[j * n + i]
-    } else {
-        a[i * n + j]
-    }
-}
-
-/// One frame's factor: `l` (`nc × nc`), `y` (`nc × na` column-major),
-/// `lm` (`na × na`).
+/// One frame's factor: `l` (`nc × nc`) and `lm` (`na × na`), packed;
+/// `y` (`nc × na` column-major).
 struct Factor<'a> {
     l: &'a [f64],
     y: &'a [f64],
@@ -81,21 +63,21 @@ impl Factor<'_> {
     /// `[r1; r2] = S⁻¹ [r1; r2]`.
     fn solve(&self, r1: &mut [f64], r2: &mut [f64]) {
         let (nc, na) = (self.nc, self.na);
-        solve_lower(self.l, nc, r1);
+        solve_lower(self.l, Tri::packed(nc), r1);
         if na > 0 {
             let r2 = &mut r2[..na];
             for r in 0..na {
                 r2[r] = dot(&self.y[r * nc..(r + 1) * nc], r1) - r2[r];
             }
-            solve_lower(self.lm, na, r2);
-            solve_lower_t(self.lm, na, r2);
+            solve_lower(self.lm, Tri::packed(na), r2);
+            solve_lower_t(self.lm, Tri::packed(na), r2);
             for r in 0..na {
                 if r2[r] != 0.0 {
                     axpy(-r2[r], &self.y[r * nc..(r + 1) * nc], r1);
                 }
             }
         }
-        solve_lower_t(self.l, nc, r1);
+        solve_lower_t(self.l, Tri::packed(nc), r1);
     }
 }
 
@@ -104,7 +86,7 @@ impl Riccati<'_> {
     /// the Schur backend borrows.
     pub(crate) const fn factor_capacity(d: &Dims) -> (usize, usize) {
         let (k, nc, na) = (d.max_frames(), d.coupled_len(), d.complicating_rows());
-        (k * na * na, k * nc * nc)
+        (k * Tri::packed(na).len(), k * Tri::packed(nc).len())
     }
 
     /// True when frame `t` (`t >= 1`) couples to frame `t − 1` this iteration.
@@ -119,7 +101,7 @@ impl Riccati<'_> {
         Factor {
             l: self.l.at(t),
             y: &self.y.at(t)[..nc * na],
-            lm: &self.lm.at(t)[..na * na],
+            lm: &self.lm.at(t)[..Tri::packed(na).len()],
             nc,
             na,
         }
@@ -176,39 +158,40 @@ impl Riccati<'_> {
         let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
         let rs = d.row_starts();
         let w = wt.w.at(t);
+        let tc = Tri::packed(nc);
         let lf = self.l.at_mut(t);
         lf.fill(0.0);
         let hc = kd.red.hc.at(t);
         for j in 0..nc {
-            lf[j * nc + j] = hc[j];
+            lf[tc.at(j, j)] = hc[j];
         }
         let tm = kd.red.tmat.at(t);
         let hu = kd.red.hu.at(t);
         for i in 0..nu {
             if hu[i] != 0.0 {
-                rank1_lower(lf, nc, hu[i], &tm[i * nc..(i + 1) * nc]);
+                rank1_lower(lf, tc, hu[i], &tm[i * nc..(i + 1) * nc]);
             }
         }
         for j in 0..nc {
-            lf[j * nc + j] += w[rs.lo_c + j] + w[rs.hi_c + j];
+            lf[tc.at(j, j)] += w[rs.lo_c + j] + w[rs.hi_c + j];
         }
         let cd = kd.red.cpd.at(t);
         for l in 0..q {
             let j = l % nc;
-            lf[j * nc + j] += cd[l] * cd[l] * w[rs.cpl + l];
+            lf[tc.at(j, j)] += cd[l] * cd[l] * w[rs.cpl + l];
         }
         if t + 1 < k {
             let (wn, ce) = (wt.w.at(t + 1), kd.red.cpe.at(t + 1));
             for l in 0..q {
                 let j = l % nc;
-                lf[j * nc + j] += ce[l] * ce[l] * wn[rs.cpl + l];
+                lf[tc.at(j, j)] += ce[l] * ce[l] * wn[rs.cpl + l];
             }
         }
         // relative to each pivot (a harmless rescaling), with an absolute
         // floor for variables that have neither cost nor bounds
         let reg = kd.static_reg;
         for j in 0..nc {
-            lf[j * nc + j] += reg * (lf[j * nc + j] + 1.0);
+            lf[tc.at(j, j)] += reg * (lf[tc.at(j, j)] + 1.0);
         }
         let om = self.omega.at(t);
         if have_x {
@@ -217,11 +200,11 @@ impl Riccati<'_> {
                     continue;
                 }
                 for r in c..nc {
-                    lf[c * nc + r] -= om[r] * self.x_prev[c * nc + r] * om[c];
+                    lf[tc.at(r, c)] -= om[r] * self.x_prev[tc.at(r, c)] * om[c];
                 }
             }
         }
-        cholesky(lf, nc).map_err(|_| KktError)?;
+        cholesky(lf, tc).map_err(|_| KktError)?;
         Ok(())
     }
 
@@ -242,11 +225,12 @@ impl Riccati<'_> {
         let em = kd.red.emat.at(t);
         let (s, z) = (kd.s.at(t), kd.z.at(t));
         let yf = self.y.at_mut(t);
+        let tc = Tri::packed(nc);
         let mut na = 0;
         for r in 0..mr {
             let col = &mut yf[na * nc..(na + 1) * nc];
             col.copy_from_slice(&em[r * nc..(r + 1) * nc]);
-            solve_lower(lf, nc, col);
+            solve_lower(lf, tc, col);
             na += 1;
         }
         for row in rows.complicating(t) {
@@ -263,44 +247,46 @@ impl Riccati<'_> {
                     if t > 0 && have_x {
                         // − e (X Ω)_{j,:}
                         for c in 0..nc {
-                            col[c] -= e * sym(self.x_prev, nc, j, c) * om[c];
+                            col[c] -= e * tc.sym(self.x_prev, j, c) * om[c];
                         }
                     }
                 }
             }
-            solve_lower(lf, nc, col);
+            solve_lower(lf, tc, col);
             na += 1;
         }
         let yf = &self.y.at(t)[..na * nc];
-        let mf = &mut self.lm.at_mut(t)[..na * na];
+        let tm = Tri::packed(na);
+        let mf = &mut self.lm.at_mut(t)[..tm.len()];
         let mut mmax = 0.0f64;
         for c in 0..na {
             for r in c..na {
-                mf[c * na + r] = dot(&yf[r * nc..(r + 1) * nc], &yf[c * nc..(c + 1) * nc]);
+                mf[tm.at(r, c)] = dot(&yf[r * nc..(r + 1) * nc], &yf[c * nc..(c + 1) * nc]);
             }
-            mmax = mmax.max(mf[c * na + c]);
+            mmax = mmax.max(mf[tm.at(c, c)]);
         }
         // D̂ = D + Ẽ X Ẽᵀ
         for (a, row) in rows.complicating(t).enumerate() {
             let c = mr + a;
-            mf[c * na + c] += s[row] / z[row];
+            mf[tm.at(c, c)] += s[row] / z[row];
             if let (true, Coef::Coupling { j, e, .. }) = (t > 0 && have_x, rows.coef(t, row)) {
                 for (b, row2) in rows.complicating(t).enumerate().skip(a) {
                     if let Coef::Coupling { j: j2, e: e2, .. } = rows.coef(t, row2) {
-                        mf[c * na + mr + b] += e * sym(self.x_prev, nc, j, j2) * e2;
+                        mf[tm.at(mr + b, c)] += e * tc.sym(self.x_prev, j, j2) * e2;
                     }
                 }
             }
         }
         for c in 0..mr {
-            mf[c * na + c] += 1e-13 * mmax;
+            let cc = tm.at(c, c);
+            mf[cc] += 1e-13 * mmax;
             // an equation with no coefficients (0 = b): its multiplier
             // decouples; a non-zero b then shows up as infeasibility
-            if mf[c * na + c] <= 0.0 {
-                mf[c * na + c] = 1.0;
+            if mf[cc] <= 0.0 {
+                mf[cc] = 1.0;
             }
         }
-        cholesky(mf, na).map_err(|_| KktError)?;
+        cholesky(mf, tm).map_err(|_| KktError)?;
         Ok(na)
     }
 
@@ -308,8 +294,9 @@ impl Riccati<'_> {
     /// `t + 1` (`na` complicating rows in frame `t`).
     fn next_x(&mut self, nc: usize, t: usize, na: usize) {
         let (lf, yf) = (self.l.at(t), &self.y.at(t)[..na * nc]);
-        let mf = &self.lm.at(t)[..na * na];
-        lower_inverse(lf, nc, self.l_inv);
+        let (tm, tc) = (Tri::packed(na), Tri::packed(nc));
+        let mf = &self.lm.at(t)[..tm.len()];
+        lower_inverse(lf, tc, self.l_inv, tc);
         let jm: &[f64] = self.l_inv;
         // V = L_M⁻¹ Yᵀ, row r contiguous
         for r in 0..na {
@@ -317,12 +304,12 @@ impl Riccati<'_> {
             let vr = &mut cur[..nc];
             vr.copy_from_slice(&yf[r * nc..(r + 1) * nc]);
             for s in 0..r {
-                let c = mf[s * na + r];
+                let c = mf[tm.at(r, s)];
                 if c != 0.0 {
                     axpy(-c, &done[s * nc..(s + 1) * nc], vr);
                 }
             }
-            let inv = 1.0 / mf[r * na + r];
+            let inv = 1.0 / mf[tm.at(r, r)];
             for v in vr.iter_mut() {
                 *v *= inv;
             }
@@ -332,19 +319,18 @@ impl Riccati<'_> {
             let vr = &self.v[r * nc..(r + 1) * nc];
             let ur = &mut self.u[r * nc..(r + 1) * nc];
             for a in 0..nc {
-                ur[a] = dot(&jm[a * nc + a..(a + 1) * nc], &vr[a..]);
+                ur[a] = dot(&jm[tc.col(a, a)], &vr[a..]);
             }
         }
         // X = L⁻ᵀL⁻¹ − UᵀU (lower)
         for b in 0..nc {
-            let jb = &jm[b * nc..(b + 1) * nc];
             for a in b..nc {
-                self.x_prev[b * nc + a] = dot(&jm[a * nc + a..(a + 1) * nc], &jb[a..]);
+                self.x_prev[tc.at(a, b)] = dot(&jm[tc.col(a, a)], &jm[tc.col(b, a)]);
             }
         }
         for r in 0..na {
             let ur = &self.u[r * nc..(r + 1) * nc];
-            rank1_lower(self.x_prev, nc, -1.0, ur);
+            rank1_lower(self.x_prev, tc, -1.0, ur);
         }
     }
 

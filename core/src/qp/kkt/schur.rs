@@ -25,7 +25,7 @@
 
 use super::riccati::Riccati;
 use super::system::{KktData, KktError, Weights};
-use crate::linalg::{axpy, axpy4, cholesky, dot, solve_lower, solve_lower_t};
+use crate::linalg::{axpy, axpy4, cholesky, dot, solve_lower, solve_lower_t, Tri};
 use crate::qp::layout::storage;
 use crate::qp::rows::Coef;
 
@@ -35,14 +35,15 @@ storage! {
     /// ([`Schur::borrow_from`]).
     pub(crate) struct Schur<'w> |s| {
         /// `G_j = Φ_j⁻¹`, all `k × k` entries per variable, `[t][s][j]`
-        /// (`t >= s`); needs `k² nc` of the lent `k nc²`.
-        g: lent(s.nc * s.nc),
+        /// (`t >= s`); needs `k² nc` of the lent `k nc (nc + 1) / 2`.
+        g: lent(Tri::packed(s.nc).len()),
         /// `J` per frame, variable-major: `J[j·na + a]` is the coefficient
         /// of `x_{t,j}` in row `a`.
         j: lent(s.nc * s.na),
         /// `M = J Φ⁻¹ Jᵀ + D`: per frame (a window without coupling rows),
-        /// else one `n_tot × n_tot` matrix from the start (column-major lower).
-        m: lent(s.na * s.na),
+        /// else one `n_tot × n_tot` matrix from the start (packed lower,
+        /// [`Tri::packed`]).
+        m: lent(Tri::packed(s.na).len()),
         /// Multipliers `ℓ_t` of the tridiagonal `Φ_j = L D Lᵀ`, `nc`.
         ell: lent(s.nc),
         /// Full pivots `D` of `Φ_j = L D Lᵀ`, `nc`.
@@ -89,7 +90,7 @@ impl VarRows {
                     self.e[r] * self.e[c] / pbar + if r == c { self.sig[r] } else { 0.0 };
             }
         }
-        cholesky(&mut q[..n * n], n).map_err(|_| KktError)?;
+        cholesky(&mut q[..n * n], Tri::full(n)).map_err(|_| KktError)?;
         Ok(q)
     }
 }
@@ -134,6 +135,11 @@ impl<'w> Schur<'w> {
     /// Takes the Riccati backend's factor blocks for the solves on this
     /// backend.
     pub(crate) fn borrow_from(&mut self, r: &mut Riccati<'w>) {
+        // a lent block is cut into frames with the borrower's stride
+        debug_assert_eq!(
+            [self.g.stride, self.j.stride, self.m.stride, self.ell.stride],
+            [r.l.stride, r.y.stride, r.lm.stride, r.omega.stride]
+        );
         self.g.data = core::mem::take(&mut r.l.data);
         self.j.data = core::mem::take(&mut r.y.data);
         self.m.data = core::mem::take(&mut r.lm.data);
@@ -166,7 +172,11 @@ impl Schur<'_> {
         }
         let n_tot = schur_size_from_masks(kd);
         let separable = !couples;
-        let m_need = if separable { 0 } else { n_tot * n_tot };
+        let m_need = if separable {
+            0
+        } else {
+            Tri::packed(n_tot).len()
+        };
         let (m_capacity, g_capacity) = Riccati::factor_capacity(&d);
         if m_need > m_capacity || k * k * nc > g_capacity {
             return (false, false);
@@ -295,7 +305,7 @@ impl Schur<'_> {
                     let pbar = self.pbar.at(t - 1)[j];
                     let qf = rows.q_factor(pbar)?;
                     let mut v = rows.d;
-                    solve_lower(&qf[..rows.n * rows.n], rows.n, &mut v[..rows.n]);
+                    solve_lower(&qf[..rows.n * rows.n], Tri::full(rows.n), &mut v[..rows.n]);
                     let delta = dot(&v[..rows.n], &v[..rows.n]);
                     let (mut num, mut den) = (0.0, pbar);
                     for r in 0..rows.n {
@@ -348,14 +358,15 @@ impl Schur<'_> {
 
     /// `M_t = J_t Φ⁻¹ J_tᵀ + D_t` per frame of a window without coupling
     /// rows (`Φ` diagonal), one rank-1 update per variable, and its
-    /// Cholesky factor (column-major lower triangle, columns contiguous).
+    /// Cholesky factor (packed lower triangle).
     fn m_per_frame(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
         let (k, nc) = (kd.frames, kd.dims.coupled_len());
         for t in 0..k {
             let na = j_count(wt, t);
             let dd = self.pivot.at(t);
             let jf = self.j.at(t);
-            let mf = &mut self.m.at_mut(t)[..na * na];
+            let tm = Tri::packed(na);
+            let mf = &mut self.m.at_mut(t)[..tm.len()];
             mf.fill(0.0);
             // four variables per pass over a column, in order: every entry
             // sees the terms of variables 0, 1, … one after the other (a zero
@@ -377,16 +388,12 @@ impl Schur<'_> {
                         continue;
                     }
                     let x = |c: usize| &jf[jj(c) * na + b..(jj(c) + 1) * na];
-                    axpy4(
-                        f,
-                        [x(0), x(1), x(2), x(3)],
-                        &mut mf[b * na + b..(b + 1) * na],
-                    );
+                    axpy4(f, [x(0), x(1), x(2), x(3)], &mut mf[tm.col(b, b)]);
                 }
                 j0 += jb;
             }
             self.finish_m_block(kd, wt, t, 0, na, true);
-            cholesky(&mut self.m.at_mut(t)[..na * na], na).map_err(|_| KktError)?;
+            cholesky(&mut self.m.at_mut(t)[..tm.len()], tm).map_err(|_| KktError)?;
         }
         Ok(())
     }
@@ -425,7 +432,8 @@ impl Schur<'_> {
     fn m_window(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
         let (k, nc) = (kd.frames, kd.dims.coupled_len());
         let n_tot = schur_size(kd, wt);
-        self.m.data[..n_tot * n_tot].fill(0.0);
+        let tm = Tri::packed(n_tot);
+        self.m.data[..tm.len()].fill(0.0);
         let mut off_t = 0;
         for t in 0..k {
             let na_t = j_count(wt, t);
@@ -434,7 +442,7 @@ impl Schur<'_> {
                 let na_s = j_count(wt, s);
                 let gts = &self.g.data[t * k * nc + s * nc..t * k * nc + (s + 1) * nc];
                 let (jt, js) = (self.j.at(t), self.j.at(s));
-                let mf = &mut self.m.data[..n_tot * n_tot];
+                let mf = &mut self.m.data[..tm.len()];
                 // column (s, b), rows (t, a): lower triangle since t >= s;
                 // four variables per pass, in order
                 let mut j0 = 0;
@@ -449,10 +457,14 @@ impl Schur<'_> {
                         if f.iter().all(|v| *v == 0.0) {
                             continue;
                         }
-                        let col = (off_s + b) * n_tot + off_t;
                         let a0 = if s == t { b } else { 0 };
+                        let start = tm.at(off_t + a0, off_s + b);
                         let x = |c: usize| &jt[jj(c) * na_t + a0..(jj(c) + 1) * na_t];
-                        axpy4(f, [x(0), x(1), x(2), x(3)], &mut mf[col + a0..col + na_t]);
+                        axpy4(
+                            f,
+                            [x(0), x(1), x(2), x(3)],
+                            &mut mf[start..start + na_t - a0],
+                        );
                     }
                     j0 += jb;
                 }
@@ -465,7 +477,7 @@ impl Schur<'_> {
             self.finish_m_block(kd, wt, t, off, n_tot, false);
             off += j_count(wt, t);
         }
-        cholesky(&mut self.m.data[..n_tot * n_tot], n_tot).map_err(|_| KktError)
+        cholesky(&mut self.m.data[..tm.len()], tm).map_err(|_| KktError)
     }
 
     /// Adds `D` (`s/z` of the dense rows, and a tiny dual regularization of
@@ -486,28 +498,29 @@ impl Schur<'_> {
         let dense = d.dense_rows().end;
         let na = j_count(wt, t);
         let (s, z, mask) = (kd.s.at(t), kd.z.at(t), kd.red.mask.at(t));
-        let n = if own { na } else { n };
+        let tm = Tri::packed(if own { na } else { n });
         let mf = if own {
-            &mut self.m.at_mut(t)[..na * na]
+            &mut self.m.at_mut(t)[..tm.len()]
         } else {
-            &mut self.m.data[..n * n]
+            &mut self.m.data[..tm.len()]
         };
+        let diag = |a: usize| tm.at(off + a, off + a);
         let mut mmax = 0.0f64;
         for a in 0..na {
-            mmax = mmax.max(mf[(off + a) * n + off + a]);
+            mmax = mmax.max(mf[diag(a)]);
         }
         for a in 0..mr {
-            mf[(off + a) * n + off + a] += 1e-13 * mmax;
+            mf[diag(a)] += 1e-13 * mmax;
             // an equation with no coefficients (0 = b): its multiplier
             // decouples; a non-zero b then shows up as infeasibility
-            if mf[(off + a) * n + off + a] <= 0.0 {
-                mf[(off + a) * n + off + a] = 1.0;
+            if mf[diag(a)] <= 0.0 {
+                mf[diag(a)] = 1.0;
             }
         }
-        let mut c = off + mr;
+        let mut c = mr;
         for row in 0..dense {
             if mask[row] != 0.0 {
-                mf[c * n + c] += s[row] / z[row];
+                mf[diag(c)] += s[row] / z[row];
                 c += 1;
             }
         }
@@ -578,8 +591,8 @@ impl Schur<'_> {
                     for r in 0..n {
                         v[r] = gt[rows.slot[r]] - rows.e[r] * bprev / pbar;
                     }
-                    solve_lower(&qf[..n * n], n, &mut v[..n]);
-                    solve_lower_t(&qf[..n * n], n, &mut v[..n]);
+                    solve_lower(&qf[..n * n], Tri::full(n), &mut v[..n]);
+                    solve_lower_t(&qf[..n * n], Tri::full(n), &mut v[..n]);
                     b + dot(&rows.d[..n], &v[..n])
                 };
                 self.beta.at_mut(t)[j] = beta;
@@ -647,8 +660,8 @@ impl Schur<'_> {
                     for r in 0..n {
                         v[r] = rows.d[r] * xt - gt[rows.slot[r]] + rows.e[r] * bprev / pbar;
                     }
-                    solve_lower(&qf[..n * n], n, &mut v[..n]);
-                    solve_lower_t(&qf[..n * n], n, &mut v[..n]);
+                    solve_lower(&qf[..n * n], Tri::full(n), &mut v[..n]);
+                    solve_lower_t(&qf[..n * n], Tri::full(n), &mut v[..n]);
                     let mut ev = 0.0;
                     for r in 0..n {
                         gt[rows.slot[r]] = v[r];
@@ -700,19 +713,21 @@ impl Schur<'_> {
                 }
             }
             if separable {
-                let mf = &self.m.at(t)[..na * na];
-                solve_lower(mf, na, yt);
-                solve_lower_t(mf, na, yt);
+                let tm = Tri::packed(na);
+                let mf = &self.m.at(t)[..tm.len()];
+                solve_lower(mf, tm, yt);
+                solve_lower_t(mf, tm, yt);
             } else {
                 self.packed.data[off..off + na].copy_from_slice(yt);
             }
             off += na;
         }
         if !separable {
-            let mf = &self.m.data[..n_tot * n_tot];
+            let tm = Tri::packed(n_tot);
+            let mf = &self.m.data[..tm.len()];
             let nu = &mut self.packed.data[..n_tot];
-            solve_lower(mf, n_tot, nu);
-            solve_lower_t(mf, n_tot, nu);
+            solve_lower(mf, tm, nu);
+            solve_lower_t(mf, tm, nu);
             let mut off = 0;
             for t in 0..k {
                 let na = j_count(wt, t);
