@@ -9,7 +9,7 @@
 //!
 //! Frames go in one at a time ([`Marcher::push`]); solved frames come out in
 //! order, through a callback, as soon as their window is done. Memory is
-//! fixed by `k` (a ring of `k + 1` frames: one frame of look-ahead gives the
+//! fixed by `k` (a queue of `k + 1` frames: one frame of look-ahead gives the
 //! trapezoid weight of J2 at a window's end), whatever the recording's
 //! length. EID is the same code with a workspace sized for `n` frames.
 
@@ -17,7 +17,7 @@ use super::criterion::Criterion;
 use super::glenoid::GhForce;
 use super::method::Method;
 use super::model::{Frame, Model, MuscleDims};
-use super::ring::FrameRing;
+use super::queue::FrameQueue;
 use super::window::{window_dims, Recipe, WindowBuffers};
 use crate::qp::layout::{storage, Lens, Rest, Sizes};
 use crate::qp::{Dims, Error, Info, Settings, SolveStatus, Solver, WindowQp};
@@ -120,7 +120,7 @@ storage! {
 /// Storage of a marcher besides its solver's, for window dimensions `wd`.
 const fn own_lens(wd: &Dims) -> Lens {
     let s = Sizes::of(wd);
-    Lens::reals(FrameRing::storage_len(&s))
+    Lens::reals(FrameQueue::storage_len(&s))
         .add(WindowBuffers::lens(&s))
         .add(Carried::lens(&s))
 }
@@ -230,7 +230,7 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     /// Window dimensions; `max_frames` is the capacity.
     dims: Dims,
     solver: S,
-    ring: FrameRing<'w>,
+    queue: FrameQueue<'w>,
     window: WindowBuffers<'w>,
     carried: Carried<'w>,
     /// Time stamp of the last frame pushed.
@@ -238,9 +238,11 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     /// Time stamp of the last saved frame, and whether its window was solved.
     prev_time: Option<f64>,
     prev_valid: bool,
-    /// The last window solved: first frame in the buffers, frames, whether
-    /// it used `x_prev`, and the solver's summary.
+    /// The last window solved: first frame in the buffers and its slot in
+    /// the queue, frames, whether it used `x_prev`, and the solver's
+    /// summary.
     last_start: usize,
+    last_slot: usize,
     last_frames: usize,
     last_had_prev: bool,
     last_info: Info,
@@ -351,7 +353,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             reals: own,
             indices: &mut [],
         };
-        let ring = FrameRing::carve(&mut rest.reals, &s);
+        let queue = FrameQueue::carve(&mut rest.reals, &s);
         let window = WindowBuffers::carve(&mut rest, &s);
         let carried = Carried::carve(&mut rest, &s);
         debug_assert!(rest.reals.is_empty());
@@ -363,13 +365,14 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             rate_free: 0..0,
             dims,
             solver,
-            ring,
+            queue,
             window,
             carried,
             last_time: f64::NEG_INFINITY,
             prev_time: None,
             prev_valid: false,
             last_start: 0,
+            last_slot: 0,
             last_frames: 0,
             last_had_prev: false,
             last_info: Info::empty(SolveStatus::InvalidInput),
@@ -448,10 +451,15 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
 
     /// The window QP of the last window solved, as the solver saw it: for
     /// checking the core against a reference solver on the same problem.
+    /// Read it before the next [`Marcher::push`], which may move the
+    /// waiting frames' equations of motion it points to.
     pub fn last_window(&self) -> (Dims, WindowQp<'_>) {
-        let qp = self
-            .window
-            .qp(self.last_start, self.last_frames, self.last_had_prev);
+        let qp = self.window.qp(
+            self.last_start,
+            self.last_frames,
+            self.last_had_prev,
+            self.queue.equations(self.last_slot, self.last_frames),
+        );
         (self.dims, qp)
     }
 
@@ -473,9 +481,9 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             });
         }
         self.last_time = frame.time;
-        self.ring.push(frame);
+        self.queue.push(frame);
         self.stats.pushed += 1;
-        if self.ring.len() > self.method.window {
+        if self.queue.len() > self.method.window {
             self.solve_full_window(sink);
         }
         Ok(())
@@ -484,10 +492,10 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// Solves what remains (the last window keeps all its frames). The
     /// marcher can then start a new recording.
     pub fn finish(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
-        while self.ring.len() > self.method.window {
+        while self.queue.len() > self.method.window {
             self.solve_full_window(sink);
         }
-        let rest = self.ring.len();
+        let rest = self.queue.len();
         if rest > 0 {
             self.solve_window(rest, rest, None, sink);
         }
@@ -501,7 +509,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// frame after it as look-ahead, and saves its first `l`.
     fn solve_full_window(&mut self, sink: &mut impl FnMut(&FrameResult<'_>)) {
         let (k, l) = (self.method.window, self.method.step);
-        let next = self.ring.time(k);
+        let next = self.queue.time(k);
         self.solve_window(k, l, Some(next), sink);
     }
 
@@ -531,14 +539,14 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             let prev = if i == 0 {
                 self.prev_time
             } else {
-                Some(self.ring.time(i - 1))
+                Some(self.queue.time(i - 1))
             };
             let next = if i + 1 < frames {
-                Some(self.ring.time(i + 1))
+                Some(self.queue.time(i + 1))
             } else {
                 next_time
             };
-            let f = self.ring.get(i);
+            let f = self.queue.get(i);
             self.window
                 .build_frame(i, &f, (prev, next), &recipe, &mut self.obj_scale);
         }
@@ -562,14 +570,19 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             }
             self.solver.slide(save);
         }
-        self.ring.pop(save);
+        self.queue.pop(save);
     }
 
-    /// Solves frames `start..start + k` of the window buffers.
+    /// Solves frames `start..start + k` of the window buffers (waiting
+    /// frames `start..start + k` of the queue).
     fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
-        let qp = self.window.qp(start, k, use_prev);
+        let slot = self.queue.slot_of(start);
+        let qp = self
+            .window
+            .qp(start, k, use_prev, self.queue.equations(slot, k));
         let info = self.solver.solve(&self.dims, &qp);
         self.last_start = start;
+        self.last_slot = slot;
         self.last_frames = k;
         self.last_had_prev = use_prev;
         self.last_info = info;
@@ -602,7 +615,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         let (nr, na) = (d.reactions, d.bundles);
         let solved = info.status == SolveStatus::Solved;
         let tc = self.method.activation_dynamics.unwrap_or_default();
-        let f = self.ring.get(i);
+        let f = self.queue.get(i);
         let x = self.solver.x(t);
         let (lam, a) = x.split_at(nr);
         let c = &mut self.carried;

@@ -5,7 +5,7 @@
 //! (sizes, model constants, the glenoid axes, a frame); `criterion` (J1, J2,
 //! `Σ a²`, Eq. 7); `activation` (activation dynamics as rate rows, Eq. 4–6);
 //! `glenoid` (the GH stability rows, Eq. 3d); `method` (SO, MSO, EID,
-//! WMIDO); `ring` (the frames waiting for a window); `window` (building a
+//! WMIDO); `queue` (the frames waiting for a window); `window` (building a
 //! window QP from them); `march` (the [`Marcher`] and the [`WindowSolver`]
 //! trait it is generic over).
 
@@ -15,7 +15,7 @@ mod glenoid;
 mod march;
 mod method;
 mod model;
-mod ring;
+mod queue;
 mod window;
 
 pub use activation::ActivationDynamics;

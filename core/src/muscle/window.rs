@@ -6,7 +6,7 @@ use super::activation::ActivationDynamics;
 use super::criterion::{trapezoid_weight, Criterion};
 use super::glenoid::{gh_rows, GH_ROWS};
 use super::model::{Model, MuscleDims};
-use super::ring::Stored;
+use super::queue::Stored;
 use crate::qp::layout::storage;
 use crate::qp::{Dims, Error, WindowQp};
 
@@ -39,12 +39,11 @@ pub const fn window_dims(
 
 storage! {
     /// The window QP's data, frame-major as [`WindowQp`] lays it out, for
-    /// the marcher's capacity.
+    /// the marcher's capacity; all but the equations of motion, which the
+    /// QP reads where the frame queue holds them (`queue.rs`).
     pub(crate) struct WindowBuffers<'w> |s| {
         hess: frames(s.n),
         lin: frames(s.n),
-        eq_mat: frames(s.m * s.n),
-        eq_rhs: frames(s.m),
         ineq_mat: frames(s.p * s.n),
         ineq_rhs: frames(s.p),
         lower: frames(s.n),
@@ -75,14 +74,21 @@ pub(crate) struct Recipe<'a, 'm> {
 
 impl WindowBuffers<'_> {
     /// The window QP of frames `start .. start + frames`, with `x_prev`
-    /// when `with_prev`.
-    pub(crate) fn qp(&self, start: usize, frames: usize, with_prev: bool) -> WindowQp<'_> {
+    /// when `with_prev`, and the equations of motion `(eq_mat, eq_rhs)` of
+    /// the same frames.
+    pub(crate) fn qp<'a>(
+        &'a self,
+        start: usize,
+        frames: usize,
+        with_prev: bool,
+        (eq_mat, eq_rhs): (&'a [f64], &'a [f64]),
+    ) -> WindowQp<'a> {
         WindowQp {
             frames,
             hess: self.hess.frames(start, frames),
             lin: self.lin.frames(start, frames),
-            eq_mat: self.eq_mat.frames(start, frames),
-            eq_rhs: self.eq_rhs.frames(start, frames),
+            eq_mat,
+            eq_rhs,
             ineq_mat: self.ineq_mat.frames(start, frames),
             ineq_rhs: self.ineq_rhs.frames(start, frames),
             lower: self.lower.frames(start, frames),
@@ -113,8 +119,6 @@ impl WindowBuffers<'_> {
         let w = trapezoid_weight(prev, f.time, next);
         self.dt_weight.at_mut(i)[0] = w;
         self.costs(i, f, w, recipe, obj_scale);
-        self.eq_mat.at_mut(i).copy_from_slice(f.eom_mat);
-        self.eq_rhs.at_mut(i).copy_from_slice(f.eom_rhs);
         if let Some(gh) = recipe.model.gh {
             let rows = self.ineq_mat.at_mut(i);
             rows.fill(0.0);
