@@ -37,13 +37,12 @@ storage! {
         lm: frames(Tri::packed(s.na).len()),
         /// `Ω_t`: the diagonal block coupling frame `t − 1` to `t`, `nc`.
         omega: frames(s.nc),
-        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, packed lower (symmetric).
+        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, packed lower (symmetric); `L⁻¹`
+        /// while [`Riccati::next_x`] builds it.
         x_prev: reals(Tri::packed(s.nc).len()),
-        /// `L⁻¹`, packed lower.
-        l_inv: reals(Tri::packed(s.nc).len()),
-        /// `V = L_M⁻¹ Yᵀ` and `U = V L⁻¹`, row `r` of `nc` values each.
+        /// `V = L_M⁻¹ Yᵀ`, then `U = V L⁻¹` in place, row `r` of `nc`
+        /// values.
         v: reals(s.na * s.nc),
-        u: reals(s.na * s.nc),
         /// One frame's right-hand side `[x; ν]` in the backward sweep.
         tvec: reals(s.nc + s.na),
     }
@@ -291,13 +290,15 @@ impl Riccati<'_> {
     }
 
     /// `X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹` into `x_prev`, for frame
-    /// `t + 1` (`na` complicating rows in frame `t`).
+    /// `t + 1` (`na` complicating rows in frame `t`): `L⁻¹` first, in
+    /// `x_prev`; `U` over `V`, and `L⁻ᵀL⁻¹` over `L⁻¹`, each entry written
+    /// after the last read of the one it replaces.
     fn next_x(&mut self, nc: usize, t: usize, na: usize) {
         let (lf, yf) = (self.l.at(t), &self.y.at(t)[..na * nc]);
         let (tm, tc) = (Tri::packed(na), Tri::packed(nc));
         let mf = &self.lm.at(t)[..tm.len()];
-        lower_inverse(lf, tc, self.l_inv, tc);
-        let jm: &[f64] = self.l_inv;
+        lower_inverse(lf, tc, self.x_prev, tc);
+        let jm: &mut [f64] = self.x_prev;
         // V = L_M⁻¹ Yᵀ, row r contiguous
         for r in 0..na {
             let (done, cur) = self.v.split_at_mut(r * nc);
@@ -314,23 +315,24 @@ impl Riccati<'_> {
                 *v *= inv;
             }
         }
-        // U = V L⁻¹, row r contiguous
+        // U = V L⁻¹, row r contiguous: u_a reads v_a.. only
         for r in 0..na {
-            let vr = &self.v[r * nc..(r + 1) * nc];
-            let ur = &mut self.u[r * nc..(r + 1) * nc];
+            let vr = &mut self.v[r * nc..(r + 1) * nc];
             for a in 0..nc {
-                ur[a] = dot(&jm[tc.col(a, a)], &vr[a..]);
+                vr[a] = dot(&jm[tc.col(a, a)], &vr[a..]);
             }
         }
-        // X = L⁻ᵀL⁻¹ − UᵀU (lower)
+        // X = L⁻ᵀL⁻¹ − UᵀU (lower): X_ab reads columns a and b of L⁻¹
+        // from row a on, so column by column, top down, overwrites only
+        // what no later entry reads
         for b in 0..nc {
             for a in b..nc {
-                self.x_prev[tc.at(a, b)] = dot(&jm[tc.col(a, a)], &jm[tc.col(b, a)]);
+                jm[tc.at(a, b)] = dot(&jm[tc.col(a, a)], &jm[tc.col(b, a)]);
             }
         }
         for r in 0..na {
-            let ur = &self.u[r * nc..(r + 1) * nc];
-            rank1_lower(self.x_prev, tc, -1.0, ur);
+            let ur = &self.v[r * nc..(r + 1) * nc];
+            rank1_lower(jm, tc, -1.0, ur);
         }
     }
 
