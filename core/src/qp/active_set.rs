@@ -27,7 +27,9 @@
 //! the frame before. It is factored block by block,
 //! `L_t L_tᵀ = S_tt − C_t C_tᵀ` with `C_t = S_{t,t−1} L_{t−1}⁻ᵀ` (rows of
 //! the rate rows only), in `O(k b³)` for blocks of `b` rows; a window
-//! without held rate rows factors frame by frame. A row of `S` that depends
+//! without held rate rows factors frame by frame. `C_t` is formed for its
+//! frame alone: the backward solve applies `C_{t+1}ᵀ` as `L_t⁻¹` times the
+//! rate rows' `S_{t+1,t}` entries, which come from the rows' coefficients. A row of `S` that depends
 //! on the rows before it (an equation whose variables are all fixed) is
 //! taken out with a zero multiplier.
 //!
@@ -59,12 +61,13 @@
 //! whenever the two end on the same set.
 //!
 //! Storage: the working sets, the block rows and the vectors are the
-//! method's own; the blocks `L_t` and `C_t` live in two of the Newton
-//! system's factor blocks, lent for the solve ([`Kkt::lend`]). A block
-//! holds at most the equalities, the general rows, one bound per bounded
-//! uncoupled variable and one rate row per variable (the lists' size; no
-//! more than the lent `L_t` takes), a `C_t` at most `nc·na` entries
-//! (beyond either, the window goes to the interior-point method).
+//! method's own; the blocks `L_t` live in the Newton system's `L_M`
+//! block and the one `C_t` of the frame being factored in the Riccati
+//! backend's one-frame scratch, both lent for the solve ([`Kkt::lend`]).
+//! A block holds at most the equalities, the general rows, one bound per
+//! bounded uncoupled variable and one rate row per variable (the lists'
+//! size; no more than the lent `L_t` takes), a `C_t` at most `nc·na`
+//! entries (beyond either, the window goes to the interior-point method).
 //!
 //! [`Settings::active_set_iter`]: crate::Settings::active_set_iter
 //! [`Kkt::lend`]: super::kkt::Kkt::lend
@@ -106,8 +109,9 @@ storage! {
         /// Lent, per frame: `L_t`, `b × b` packed lower ([`Tri::packed`],
         /// `b <= block <= na`).
         mats: lent(Tri::packed(s.na).len()),
-        /// Lent, per frame: `C_t`, row-major, a row per held coupling row
-        /// over the frame before's block (`<= nc·na` entries).
+        /// Lent, one frame's: `C_t`, row-major, a row per held coupling
+        /// row over the frame before's block (`<= nc·na` entries), while
+        /// `L_t` is formed.
         cmat: lent(s.nc * s.na),
     }
 }
@@ -196,6 +200,32 @@ impl<'a> WindowRows<'a> {
                 coef: self.rows.coef(t, a - mr),
                 rhs: self.red.rhs.at(t)[a - mr],
             }
+        }
+    }
+}
+
+/// Adds `f` times the row of `S_{t,t−1}` of frame `t`'s held rate row
+/// `entry` into `out` (over the frame before's block: its rows `list`, the
+/// first `nd` not rate rows, `pos` the place of each variable's held rate
+/// row): `x_{t−1,j}`'s coefficients in that block, its dense rows' and its
+/// own rate row's, times `e · D_j⁻¹` (`winv` the frame before's).
+fn coupling_row(
+    wr: &WindowRows<'_>,
+    t: usize,
+    entry: u32,
+    winv: &[f64],
+    (list, pos, nd): (&[u32], &[u32], usize),
+    f: f64,
+    out: &mut [f64],
+) {
+    if let Coef::Coupling { j, e, .. } = wr.row(t, entry).coef {
+        let fe = f * e * winv[j];
+        for c in 0..nd {
+            out[c] += fe * wr.row(t - 1, list[c]).on(j);
+        }
+        if pos[j] != NONE {
+            let c = pos[j] as usize;
+            out[c] += fe * wr.row(t - 1, list[c]).on(j);
         }
     }
 }
@@ -504,7 +534,7 @@ impl<'w> Solver<'w> {
             let v = Vecs::of(v_t, nc);
             let tb = Tri::packed(b);
             let lmat = &mut p_t[..tb.len()];
-            let cmat = active.cmat.at_mut(t);
+            let cmat = &mut *active.cmat.data;
             let list = active.list.at(t);
             let (x_prev, w_prev) = match &prev {
                 Some(p) => (Some(&*p.x), Some(&*p.winv)),
@@ -541,18 +571,7 @@ impl<'w> Solver<'w> {
                     let a = b - nh + i;
                     let crow = &mut cmat[i * bp..(i + 1) * bp];
                     crow.fill(0.0);
-                    if let Coef::Coupling { j, e, .. } = wr.row(t, list[a]).coef {
-                        // x_{t−1,j}'s coefficients in the block before: its
-                        // dense rows', and its own rate row's
-                        let f = e * p.winv[j];
-                        for c in 0..nd_p {
-                            crow[c] = f * wr.row(t - 1, list_p[c]).on(j);
-                        }
-                        if pos_p[j] != NONE {
-                            let c = pos_p[j] as usize;
-                            crow[c] = f * wr.row(t - 1, list_p[c]).on(j);
-                        }
-                    }
+                    coupling_row(&wr, t, list[a], p.winv, (list_p, pos_p, nd_p), 1.0, crow);
                     zero_dropped(list_p, crow);
                     solve_lower(l_prev, tp, crow);
                     v.lam[a] -= dot(crow, &p.lam[..bp]);
@@ -569,20 +588,29 @@ impl<'w> Solver<'w> {
             zero_dropped(&list[..b], v.lam);
             solve_lower(lmat, tb, &mut v.lam[..b]);
         }
-        // the backward solve Lᵀ λ = y
+        // the backward solve Lᵀ λ = y: λ_t −= C_{t+1}ᵀ λ_{t+1} =
+        // L_t⁻¹ Σ_i λ_{t+1,i} s_i over the held rate rows i of frame t + 1
+        // (`C_{t+1}` itself was one frame's scratch); `own`, dead since
+        // the factorization, holds the sum
         for t in (0..k).rev() {
             let b = active.size[t] as usize;
             if t + 1 < k && active.coupled[t + 1] > 0 {
                 let (bn, nhn) = (active.size[t + 1] as usize, active.coupled[t + 1] as usize);
                 let (v_t, v_next) = active.vecs.pair_mut(t + 1);
                 let (v, next) = (Vecs::of(v_t, nc), Vecs::of(v_next, nc));
-                let cmat = active.cmat.at(t + 1);
+                let (list, list_n) = (active.list.at(t), active.list.at(t + 1));
+                let (pos, nd) = (active.pos.at(t), b - active.coupled[t] as usize);
+                let sum = &mut v.own[..b];
+                sum.fill(0.0);
                 for i in 0..nhn {
-                    let f = next.lam[bn - nhn + i];
-                    for (c, out) in v.lam[..b].iter_mut().enumerate() {
-                        *out -= cmat[i * b + c] * f;
-                    }
+                    let a = bn - nhn + i;
+                    let f = next.lam[a];
+                    coupling_row(&wr, t + 1, list_n[a], v.winv, (list, pos, nd), f, sum);
                 }
+                zero_dropped(list, sum);
+                let tb = Tri::packed(b);
+                solve_lower(&active.mats.at(t)[..tb.len()], tb, sum);
+                axpy(-1.0, sum, &mut v.lam[..b]);
             }
             let v = Vecs::of(active.vecs.at_mut(t), nc);
             let list = &active.list.at(t)[..b];

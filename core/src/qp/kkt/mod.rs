@@ -27,7 +27,8 @@
 //! and the barrier weights. Only one runs per solve, so they share their
 //! large factor blocks: the Riccati backend owns them and lends them to the
 //! Schur backend for the solves that use it; the active-set method
-//! (`active_set.rs`), which runs before them, borrows two of them too.
+//! (`active_set.rs`), which runs before them, borrows `L_M`'s block and
+//! the Riccati backend's one-frame scratch.
 
 mod riccati;
 mod schur;
@@ -111,29 +112,29 @@ impl<'w> Kkt<'w> {
 }
 
 impl<'w> Kkt<'w> {
-    /// Lends the factor blocks `L_M` and `Y` (the Schur backend's `M` and
-    /// `J` while it holds them) to the active-set method, as its `mats` and
-    /// `cmat`: their contents are dead between solves.
+    /// Lends the factor block `L_M` (the Schur backend's `M` while it
+    /// holds it) and the Riccati backend's one-frame scratch `V` to the
+    /// active-set method, as its `mats` and `cmat`: their contents are dead
+    /// between solves.
     pub(crate) fn lend(&mut self, to: &mut ActiveSet<'w>) {
-        let (lm, y) = self.factor_blocks();
+        let lm = self.lm_block();
         // a lent block is cut into frames with the borrower's stride
-        debug_assert_eq!([to.mats.stride, to.cmat.stride], [lm.stride, y.stride]);
+        debug_assert_eq!(to.mats.stride, lm.stride);
         to.mats.data = core::mem::take(&mut lm.data);
-        to.cmat.data = core::mem::take(&mut y.data);
+        to.cmat.data = core::mem::take(&mut self.riccati.v);
     }
 
     /// Takes the blocks of [`Kkt::lend`] back.
     pub(crate) fn take_back(&mut self, from: &mut ActiveSet<'w>) {
-        let (lm, y) = self.factor_blocks();
-        lm.data = core::mem::take(&mut from.mats.data);
-        y.data = core::mem::take(&mut from.cmat.data);
+        self.lm_block().data = core::mem::take(&mut from.mats.data);
+        self.riccati.v = core::mem::take(&mut from.cmat.data);
     }
 
-    /// The two blocks [`Kkt::lend`] lends, from the backend holding them.
-    fn factor_blocks(&mut self) -> (&mut PerFrame<'w>, &mut PerFrame<'w>) {
+    /// The block `L_M`, from the backend holding it.
+    fn lm_block(&mut self) -> &mut PerFrame<'w> {
         match self.backend {
-            KktBackend::Riccati => (&mut self.riccati.lm, &mut self.riccati.y),
-            KktBackend::Schur => (&mut self.schur.m, &mut self.schur.j),
+            KktBackend::Riccati => &mut self.riccati.lm,
+            KktBackend::Schur => &mut self.schur.m,
         }
     }
 }

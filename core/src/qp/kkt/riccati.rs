@@ -11,6 +11,12 @@
 //! Y = L⁻¹ Ĵᵀ,   YᵀY + D̂ = L_M L_Mᵀ,   X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹.
 //! ```
 //!
+//! Kept per frame for the sweeps of the solves: `L`, `L_M` and `X_{t−1}`
+//! (packed triangles). `Y` is formed one frame at a time for `L_M` and
+//! `X_t` only; the solves apply it as `L⁻¹ Ĵᵀ`, with `Ĵ` from the rows'
+//! coefficients, `Ω_t` and `X_{t−1}` (`nc (nc + 1) / 2` values a frame
+//! instead of `Y`'s `nc·na`).
+//!
 //! Cost per frame `O(nc³)`: linear in the window length. Frames that do not
 //! couple to the next skip `X` (the separable fast path). A small static
 //! regularization keeps `Φ̂` positive definite; iterative refinement against
@@ -31,52 +37,21 @@ storage! {
     pub(crate) struct Riccati<'w> |s| {
         /// `L` of `Φ̂_t = L Lᵀ`, packed lower ([`Tri::packed`]).
         l: frames(Tri::packed(s.nc).len()),
-        /// `Y = L⁻¹ Ĵᵀ`, column `a` of `nc` values per complicating row.
-        y: frames(s.nc * s.na),
         /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, packed lower ([`Tri::packed`]).
         lm: frames(Tri::packed(s.na).len()),
         /// `Ω_t`: the diagonal block coupling frame `t − 1` to `t`, `nc`.
         omega: frames(s.nc),
-        /// `X_{t−1} = (S_{t−1}⁻¹)_xx`, packed lower (symmetric); `L⁻¹`
-        /// while [`Riccati::next_x`] builds it.
-        x_prev: reals(Tri::packed(s.nc).len()),
-        /// `V = L_M⁻¹ Yᵀ`, then `U = V L⁻¹` in place, row `r` of `nc`
-        /// values.
+        /// At frame `t`: `X_{t−1} = (S_{t−1}⁻¹)_xx` when frame `t` couples
+        /// to `t − 1`, packed lower (symmetric); `L_{t−1}⁻¹` while
+        /// [`Riccati::next_x`] builds it.
+        x: frames(Tri::packed(s.nc).len()),
+        /// The frame being factored: `Y = L⁻¹ Ĵᵀ`, then `V = L_M⁻¹ Yᵀ`,
+        /// then `U = V L⁻¹`, in place, row `r` of `nc` values.
         v: reals(s.na * s.nc),
         /// One frame's right-hand side `[x; ν]` in the backward sweep.
         tvec: reals(s.nc + s.na),
-    }
-}
-
-/// One frame's factor: `l` (`nc × nc`) and `lm` (`na × na`), packed;
-/// `y` (`nc × na` column-major).
-struct Factor<'a> {
-    l: &'a [f64],
-    y: &'a [f64],
-    lm: &'a [f64],
-    nc: usize,
-    na: usize,
-}
-
-impl Factor<'_> {
-    /// `[r1; r2] = S⁻¹ [r1; r2]`.
-    fn solve(&self, r1: &mut [f64], r2: &mut [f64]) {
-        let (nc, na) = (self.nc, self.na);
-        solve_lower(self.l, Tri::packed(nc), r1);
-        if na > 0 {
-            let r2 = &mut r2[..na];
-            for r in 0..na {
-                r2[r] = dot(&self.y[r * nc..(r + 1) * nc], r1) - r2[r];
-            }
-            solve_lower(self.lm, Tri::packed(na), r2);
-            solve_lower_t(self.lm, Tri::packed(na), r2);
-            for r in 0..na {
-                if r2[r] != 0.0 {
-                    axpy(-r2[r], &self.y[r * nc..(r + 1) * nc], r1);
-                }
-            }
-        }
-        solve_lower_t(self.l, Tri::packed(nc), r1);
+        /// Four `nc` vectors of a frame's solve.
+        svec: reals(4 * s.nc),
     }
 }
 
@@ -94,16 +69,48 @@ impl Riccati<'_> {
         self.omega.at(t).iter().any(|v| *v != 0.0) || wt.aug.at(t)[oc..].iter().any(|v| *v != 0.0)
     }
 
-    fn factor_of(&self, kd: &KktData<'_>, wt: &Weights<'_>, t: usize) -> Factor<'_> {
-        let na = wt.complicating[t] as usize;
+    /// `[r1; r2] = S_t⁻¹ [r1; r2]` for frame `t` (`t >= 1` couples to
+    /// `t − 1` when `have_x`), with `Y = L⁻¹ Ĵᵀ` applied through `Ĵ`:
+    /// `u = Φ̂⁻¹ r1`, `r2 = L_M⁻ᵀ L_M⁻¹ (Ĵ u − r2)`,
+    /// `r1 = Φ̂⁻¹ (r1 − Ĵᵀ r2)`.
+    fn frame_solve(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        t: usize,
+        have_x: bool,
+        r1: &mut [f64],
+        r2: &mut [f64],
+    ) {
         let nc = kd.dims.coupled_len();
-        Factor {
-            l: self.l.at(t),
-            y: &self.y.at(t)[..nc * na],
-            lm: &self.lm.at(t)[..Tri::packed(na).len()],
-            nc,
-            na,
+        let na = wt.complicating[t] as usize;
+        let tc = Tri::packed(nc);
+        let l = self.l.at(t);
+        solve_lower(l, tc, r1);
+        if na > 0 {
+            let r2 = &mut r2[..na];
+            let (u, rest) = self.svec.split_at_mut(nc);
+            let (g, rest) = rest.split_at_mut(nc);
+            let (w, p) = rest.split_at_mut(nc);
+            u.copy_from_slice(r1);
+            solve_lower_t(l, tc, u);
+            let jhat = Jhat {
+                kd,
+                wt,
+                t,
+                x: have_x.then(|| self.x.at(t)),
+                omega: self.omega.at(t),
+            };
+            jhat.times(u, [w, p], r2);
+            let tm = Tri::packed(na);
+            let lm = &self.lm.at(t)[..tm.len()];
+            solve_lower(lm, tm, r2);
+            solve_lower_t(lm, tm, r2);
+            jhat.transposed_times(r2, [w, p], g);
+            solve_lower(l, tc, g);
+            axpy(-1.0, g, r1);
         }
+        solve_lower_t(l, tc, r1);
     }
 
     /// Factors the Newton system for the current iterate and weights,
@@ -112,7 +119,7 @@ impl Riccati<'_> {
     pub(crate) fn factor(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
         let k = kd.frames;
         self.couplings(kd, wt);
-        // `x_prev` holds X_{t−1} (lower) when `have_x`
+        // `x` of frame t holds X_{t−1} (lower) when `have_x`
         let mut have_x = false;
         for t in 0..k {
             let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
@@ -194,12 +201,13 @@ impl Riccati<'_> {
         }
         let om = self.omega.at(t);
         if have_x {
+            let xp = self.x.at(t);
             for c in 0..nc {
                 if om[c] == 0.0 {
                     continue;
                 }
                 for r in c..nc {
-                    lf[tc.at(r, c)] -= om[r] * self.x_prev[tc.at(r, c)] * om[c];
+                    lf[tc.at(r, c)] -= om[r] * xp[tc.at(r, c)] * om[c];
                 }
             }
         }
@@ -223,7 +231,8 @@ impl Riccati<'_> {
         let lf = self.l.at(t);
         let em = kd.red.emat.at(t);
         let (s, z) = (kd.s.at(t), kd.z.at(t));
-        let yf = self.y.at_mut(t);
+        let xp = self.x.at(t);
+        let yf = &mut *self.v;
         let tc = Tri::packed(nc);
         let mut na = 0;
         for r in 0..mr {
@@ -246,7 +255,7 @@ impl Riccati<'_> {
                     if t > 0 && have_x {
                         // − e (X Ω)_{j,:}
                         for c in 0..nc {
-                            col[c] -= e * tc.sym(self.x_prev, j, c) * om[c];
+                            col[c] -= e * tc.sym(xp, j, c) * om[c];
                         }
                     }
                 }
@@ -254,7 +263,7 @@ impl Riccati<'_> {
             solve_lower(lf, tc, col);
             na += 1;
         }
-        let yf = &self.y.at(t)[..na * nc];
+        let yf = &self.v[..na * nc];
         let tm = Tri::packed(na);
         let mf = &mut self.lm.at_mut(t)[..tm.len()];
         let mut mmax = 0.0f64;
@@ -271,7 +280,7 @@ impl Riccati<'_> {
             if let (true, Coef::Coupling { j, e, .. }) = (t > 0 && have_x, rows.coef(t, row)) {
                 for (b, row2) in rows.complicating(t).enumerate().skip(a) {
                     if let Coef::Coupling { j: j2, e: e2, .. } = rows.coef(t, row2) {
-                        mf[tm.at(mr + b, c)] += e * tc.sym(self.x_prev, j, j2) * e2;
+                        mf[tm.at(mr + b, c)] += e * tc.sym(xp, j, j2) * e2;
                     }
                 }
             }
@@ -289,21 +298,20 @@ impl Riccati<'_> {
         Ok(na)
     }
 
-    /// `X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹` into `x_prev`, for frame
-    /// `t + 1` (`na` complicating rows in frame `t`): `L⁻¹` first, in
-    /// `x_prev`; `U` over `V`, and `L⁻ᵀL⁻¹` over `L⁻¹`, each entry written
-    /// after the last read of the one it replaces.
+    /// `X_t = L⁻ᵀ(I − Y (YᵀY + D̂)⁻¹ Yᵀ) L⁻¹` into frame `t + 1`'s `x`
+    /// (`na` complicating rows in frame `t`, `Y` in `v`): `L⁻¹` first, in
+    /// that `x`; `V` over `Y`, `U` over `V`, and `L⁻ᵀL⁻¹` over `L⁻¹`, each
+    /// entry written after the last read of the one it replaces.
     fn next_x(&mut self, nc: usize, t: usize, na: usize) {
-        let (lf, yf) = (self.l.at(t), &self.y.at(t)[..na * nc]);
+        let lf = self.l.at(t);
         let (tm, tc) = (Tri::packed(na), Tri::packed(nc));
         let mf = &self.lm.at(t)[..tm.len()];
-        lower_inverse(lf, tc, self.x_prev, tc);
-        let jm: &mut [f64] = self.x_prev;
+        let jm = self.x.at_mut(t + 1);
+        lower_inverse(lf, tc, jm, tc);
         // V = L_M⁻¹ Yᵀ, row r contiguous
         for r in 0..na {
             let (done, cur) = self.v.split_at_mut(r * nc);
             let vr = &mut cur[..nc];
-            vr.copy_from_slice(&yf[r * nc..(r + 1) * nc]);
             for s in 0..r {
                 let c = mf[tm.at(r, s)];
                 if c != 0.0 {
@@ -367,7 +375,8 @@ impl Riccati<'_> {
         let k = kd.frames;
         let nc = kd.dims.coupled_len();
         for t in 0..k {
-            if t > 0 && self.couples(kd, wt, t) {
+            let have_x = t > 0 && self.couples(kd, wt, t);
+            if have_x {
                 let (prev, cur) = bx.split_at_mut(t * sx);
                 // [wx; wν] −= B_t v: what frame t − 1's coupled variables v
                 // contribute to the equations of frame t
@@ -381,8 +390,14 @@ impl Riccati<'_> {
                     wnu[slot] -= e * v[j];
                 }
             }
-            self.factor_of(kd, wt, t)
-                .solve(&mut bx[t * sx..(t + 1) * sx], &mut by[t * sy..(t + 1) * sy]);
+            self.frame_solve(
+                kd,
+                wt,
+                t,
+                have_x,
+                &mut bx[t * sx..(t + 1) * sx],
+                &mut by[t * sy..(t + 1) * sy],
+            );
         }
         let tvec = core::mem::take(&mut self.tvec);
         for t in (0..k.saturating_sub(1)).rev() {
@@ -403,10 +418,101 @@ impl Riccati<'_> {
             for (slot, j, e) in Self::strong_coupling(kd, wt, t + 1) {
                 tx[j] += e * vnu[slot];
             }
-            self.factor_of(kd, wt, t).solve(tx, ty);
+            let have_x = t > 0 && self.couples(kd, wt, t);
+            self.frame_solve(kd, wt, t, have_x, tx, ty);
             axpy(-1.0, tx, &mut bx[t * sx..(t + 1) * sx]);
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
         }
         self.tvec = tvec;
+    }
+}
+
+/// Frame `t`'s `Ĵ = J_t − Ẽ X Ω` (rows: the reduced equalities, then the
+/// complicating rows in order; a coupling row on `x_j` is `d e_jᵀ −
+/// e (X Ω)_{j,:}`, its second term only when `x` is `X_{t−1}`).
+struct Jhat<'a> {
+    kd: &'a KktData<'a>,
+    wt: &'a Weights<'a>,
+    t: usize,
+    x: Option<&'a [f64]>,
+    omega: &'a [f64],
+}
+
+impl Jhat<'_> {
+    /// `out = Ĵ u − out`; `w` and `p` are scratch (`nc`).
+    fn times(&self, u: &[f64], [w, p]: [&mut [f64]; 2], out: &mut [f64]) {
+        let (kd, t) = (self.kd, self.t);
+        let (nc, mr) = (kd.dims.coupled_len(), kd.dims.reduced_m());
+        let em = kd.red.emat.at(t);
+        for r in 0..mr {
+            out[r] = dot(&em[r * nc..(r + 1) * nc], u) - out[r];
+        }
+        // p = X (Ω ∘ u), when some coupling row needs it
+        if let Some(x) = self.x {
+            for (wj, (o, uj)) in w.iter_mut().zip(self.omega.iter().zip(u)) {
+                *wj = o * uj;
+            }
+            sym_times(x, Tri::packed(nc), w, p);
+        }
+        let rows = kd.rows(&self.wt.aug);
+        for (a, row) in rows.complicating(t).enumerate() {
+            let o = &mut out[mr + a];
+            *o = match rows.coef(t, row) {
+                Coef::Dense(v, sign) => sign * dot(v, u),
+                Coef::Coupling { j, e, d } => match self.x {
+                    Some(_) => d * u[j] - e * p[j],
+                    None => d * u[j],
+                },
+            } - *o;
+        }
+    }
+
+    /// `g = Ĵᵀ r`; `h` and `p` are scratch (`nc`).
+    fn transposed_times(&self, r: &[f64], [h, p]: [&mut [f64]; 2], g: &mut [f64]) {
+        let (kd, t) = (self.kd, self.t);
+        let (nc, mr) = (kd.dims.coupled_len(), kd.dims.reduced_m());
+        let em = kd.red.emat.at(t);
+        g.fill(0.0);
+        for a in 0..mr {
+            if r[a] != 0.0 {
+                axpy(r[a], &em[a * nc..(a + 1) * nc], g);
+            }
+        }
+        // h_j = Σ e r over the coupling rows on x_j
+        h.fill(0.0);
+        let rows = kd.rows(&self.wt.aug);
+        for (a, row) in rows.complicating(t).enumerate() {
+            let ra = r[mr + a];
+            match rows.coef(t, row) {
+                Coef::Dense(v, sign) => {
+                    if ra != 0.0 {
+                        axpy(sign * ra, v, g);
+                    }
+                }
+                Coef::Coupling { j, e, d } => {
+                    g[j] += d * ra;
+                    h[j] += e * ra;
+                }
+            }
+        }
+        if let Some(x) = self.x {
+            sym_times(x, Tri::packed(nc), h, p);
+            for (gj, (o, pj)) in g.iter_mut().zip(self.omega.iter().zip(p.iter())) {
+                *gj -= o * pj;
+            }
+        }
+    }
+}
+
+/// `out = X w` for a symmetric `X` stored as its packed lower triangle,
+/// column by column.
+fn sym_times(x: &[f64], tc: Tri, w: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for c in 0..tc.n {
+        let col = &x[tc.col(c, c)];
+        out[c] += col[0] * w[c] + dot(&col[1..], &w[c + 1..]);
+        if w[c] != 0.0 {
+            axpy(w[c], &col[1..], &mut out[c + 1..]);
+        }
     }
 }

@@ -31,15 +31,17 @@ use crate::qp::rows::Coef;
 
 storage! {
     /// The Schur backend's storage. `g`, `j`, `m` and `ell` are the Riccati
-    /// backend's factor blocks, lent for the solves that use this backend
-    /// ([`Schur::borrow_from`]).
+    /// backend's blocks `l`, `x`, `lm` and `omega`, lent for the solves that
+    /// use this backend ([`Schur::borrow_from`]).
     pub(crate) struct Schur<'w> |s| {
         /// `G_j = Φ_j⁻¹`, all `k × k` entries per variable, `[t][s][j]`
         /// (`t >= s`); needs `k² nc` of the lent `k nc (nc + 1) / 2`.
         g: lent(Tri::packed(s.nc).len()),
         /// `J` per frame, variable-major: `J[j·na + a]` is the coefficient
-        /// of `x_{t,j}` in row `a`.
-        j: lent(s.nc * s.na),
+        /// of `x_{t,j}` in row `a` (`na` the frame's `J` rows: its reduced
+        /// equalities and dense rows); needs `nc·na` of the lent
+        /// `nc (nc + 1) / 2`.
+        j: lent(Tri::packed(s.nc).len()),
         /// `M = J Φ⁻¹ Jᵀ + D`: per frame (a window without coupling rows),
         /// else one `n_tot × n_tot` matrix from the start (packed lower,
         /// [`Tri::packed`]).
@@ -107,8 +109,9 @@ fn schur_size(kd: &KktData<'_>, wt: &Weights<'_>) -> usize {
     (0..kd.frames).map(|t| j_count(wt, t)).sum()
 }
 
-/// [`schur_size`] from the masks, before the counts are set.
-fn schur_size_from_masks(kd: &KktData<'_>) -> usize {
+/// [`schur_size`] from the masks, before the counts are set, and the most
+/// [`j_count`] of a frame.
+fn schur_size_from_masks(kd: &KktData<'_>) -> (usize, usize) {
     let d = kd.dims;
     let dense = d.dense_rows().end;
     (0..kd.frames)
@@ -119,7 +122,7 @@ fn schur_size_from_masks(kd: &KktData<'_>) -> usize {
                     .filter(|m| **m != 0.0)
                     .count()
         })
-        .sum()
+        .fold((0, 0), |(sum, most), rows| (sum + rows, most.max(rows)))
 }
 
 /// The own diagonal of `x_{t,j}`: cost, bound weights, regularization.
@@ -138,10 +141,10 @@ impl<'w> Schur<'w> {
         // a lent block is cut into frames with the borrower's stride
         debug_assert_eq!(
             [self.g.stride, self.j.stride, self.m.stride, self.ell.stride],
-            [r.l.stride, r.y.stride, r.lm.stride, r.omega.stride]
+            [r.l.stride, r.x.stride, r.lm.stride, r.omega.stride]
         );
         self.g.data = core::mem::take(&mut r.l.data);
-        self.j.data = core::mem::take(&mut r.y.data);
+        self.j.data = core::mem::take(&mut r.x.data);
         self.m.data = core::mem::take(&mut r.lm.data);
         self.ell.data = core::mem::take(&mut r.omega.data);
     }
@@ -149,7 +152,7 @@ impl<'w> Schur<'w> {
     /// Gives the blocks of [`Schur::borrow_from`] back.
     pub(crate) fn give_back(&mut self, r: &mut Riccati<'w>) {
         r.l.data = core::mem::take(&mut self.g.data);
-        r.y.data = core::mem::take(&mut self.j.data);
+        r.x.data = core::mem::take(&mut self.j.data);
         r.lm.data = core::mem::take(&mut self.m.data);
         r.omega.data = core::mem::take(&mut self.ell.data);
     }
@@ -158,8 +161,9 @@ impl<'w> Schur<'w> {
 impl Schur<'_> {
     /// `(applies, cheaper)`: whether the Schur backend can take the window
     /// of `kd` (no Hessian on the uncoupled variables, at most
-    /// [`MAX_ROWS_PER_VAR`] coupling rows per variable, `M` and the
-    /// tridiagonal inverses fit the factor blocks it borrows), and whether a
+    /// [`MAX_ROWS_PER_VAR`] coupling rows per variable, `M`, the
+    /// tridiagonal inverses and each frame's `J` fit the factor blocks it
+    /// borrows), and whether a
     /// flop estimate says it is cheaper. `couples`: the window has a
     /// coupling row.
     pub(crate) fn fits(kd: &KktData<'_>, couples: bool) -> (bool, bool) {
@@ -170,7 +174,7 @@ impl Schur<'_> {
         {
             return (false, false);
         }
-        let n_tot = schur_size_from_masks(kd);
+        let (n_tot, most) = schur_size_from_masks(kd);
         let separable = !couples;
         let m_need = if separable {
             0
@@ -178,7 +182,7 @@ impl Schur<'_> {
             Tri::packed(n_tot).len()
         };
         let (m_capacity, g_capacity) = Riccati::factor_capacity(&d);
-        if m_need > m_capacity || k * k * nc > g_capacity {
+        if m_need > m_capacity || k * k * nc > g_capacity || most * nc > Tri::packed(nc).len() {
             return (false, false);
         }
         let na = (n_tot as f64) / (k as f64);
