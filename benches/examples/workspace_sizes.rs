@@ -1,7 +1,9 @@
 //! The marcher's workspace for the default upper-limb model's dimensions
 //! (21 reactions, 74 bundles, 30 equations, GH rows) and for arm2d's, per
 //! method and window: `Marcher::workspace_len` f64 and `Marcher::index_len`
-//! u32, in bytes and against a 512 KiB and a 2 MiB part.
+//! u32, in bytes and against a 512 KiB and a 2 MiB part; then, per model,
+//! what WMIDO with activation dynamics adds a frame of window and the
+//! longest window (k, k / 2) that fits 512 KiB, 2 MiB and 4 MiB.
 //!
 //! ```sh
 //! cargo run --release -p wmido-benches --example workspace_sizes
@@ -36,7 +38,8 @@ fn main() {
     ];
     println!("| model | method | window | f64 | u32 | bytes | KiB | fits 512 KiB | fits 2 MiB |");
     println!("|---|---|---|---|---|---|---|---|---|");
-    for (name, dims, gh) in models {
+    for (name, dims, gh) in &models {
+        let (dims, gh) = (*dims, *gh);
         for (label, method, k) in [
             ("SO", Method::so(), 1),
             ("MSO", Method::mso(tc), 1),
@@ -56,5 +59,36 @@ fn main() {
                 if bytes <= 2 << 20 { "yes" } else { "no" },
             );
         }
+    }
+    println!();
+    println!("| model | WMIDO_ac f64 a frame | u32 a frame | longest k in 512 KiB | in 2 MiB | in 4 MiB |");
+    println!("|---|---|---|---|---|---|");
+    for (name, dims, gh) in &models {
+        let (dims, gh) = (*dims, *gh);
+        let size = |k: usize| {
+            let method = Method::wmido(k, (k / 2).max(1), ad);
+            (
+                Marcher::workspace_len(&dims, gh, &method, k),
+                Marcher::index_len(&dims, gh, &method, k),
+            )
+        };
+        let ((r10, i10), (r11, i11)) = (size(10), size(11));
+        let longest = |limit: usize| {
+            (2..=200)
+                .take_while(|&k| {
+                    let (r, i) = size(k);
+                    8 * r + 4 * i <= limit
+                })
+                .last()
+                .map_or("none".to_string(), |k| k.to_string())
+        };
+        println!(
+            "| {name} | {} | {} | {} | {} | {} |",
+            r11 - r10,
+            i11 - i10,
+            longest(512 << 10),
+            longest(2 << 20),
+            longest(4 << 20),
+        );
     }
 }

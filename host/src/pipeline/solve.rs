@@ -10,7 +10,7 @@
 //! rows go to the output files at once. Memory therefore does not grow
 //! with the recording for the methods whose window is bounded (SO, MSO,
 //! WMIDO). EID's window is the whole recording: it runs the same way, but
-//! the core's workspace and the marcher's ring of frames are sized for
+//! the core's workspace and the marcher's queue of frames are sized for
 //! every frame, so its memory grows with the recording all the same.
 
 use std::collections::{BTreeMap, VecDeque};
