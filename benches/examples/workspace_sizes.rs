@@ -38,8 +38,7 @@ fn main() {
     ];
     println!("| model | method | window | f64 | u32 | bytes | KiB | fits 512 KiB | fits 2 MiB |");
     println!("|---|---|---|---|---|---|---|---|---|");
-    for (name, dims, gh) in &models {
-        let (dims, gh) = (*dims, *gh);
+    for &(name, dims, gh) in &models {
         for (label, method, k) in [
             ("SO", Method::so(), 1),
             ("MSO", Method::mso(tc), 1),
@@ -63,8 +62,7 @@ fn main() {
     println!();
     println!("| model | WMIDO_ac f64 a frame | u32 a frame | longest k in 512 KiB | in 2 MiB | in 4 MiB |");
     println!("|---|---|---|---|---|---|");
-    for (name, dims, gh) in &models {
-        let (dims, gh) = (*dims, *gh);
+    for &(name, dims, gh) in &models {
         let size = |k: usize| {
             let method = Method::wmido(k, (k / 2).max(1), ad);
             (

@@ -1,8 +1,9 @@
 //! The firmware's frames and the host side of its bit-identity check
 //! (issue #9): `tests/firmware/src/frames.rs` (models/arm2d, 60 frames,
 //! k = 10) and `tests/firmware/src/frames_upper_limb.rs` (the default
-//! upper-limb model, 15 frames, k = 10: the paper's window, whose 2.8 MiB
-//! workspace fits the boards' 4 MiB of RAM) are what
+//! upper-limb model, 15 frames, k = 10: the paper's window, whose workspace
+//! fits the boards' 4 MiB of RAM; its size: README, "Running on a
+//! microcontroller") are what
 //! `wmido::pipeline::export::export_frames_rust` writes, byte for byte
 //! (`WMIDO_REGENERATE=1` rewrites them), and the native WMIDO run of the
 //! same frames gives one stable hash each, printed as `host hash <set>

@@ -2,10 +2,11 @@
 //! WMIDO (activation dynamics on) over the frames of `frames.rs` (60 arm2d
 //! frames, k = 10, l = 5) or, with `--features upper-limb`, of
 //! `frames_upper_limb.rs` (15 frames of the default upper-limb model,
-//! k = 10, l = 5: the paper's window, whose 2.8 MiB workspace fits the
-//! 4 MiB of RAM), one semihosting line per window, then an FNV-1a 64 hash of
-//! the bits of every saved frame's activations and reactions, which
-//! `run.sh` compares with the host's (`host/tests/firmware_bits.rs`).
+//! k = 10, l = 5: the paper's window, whose workspace fits the 4 MiB of
+//! RAM; its size: README, "Running on a microcontroller"), one
+//! semihosting line per window, then an FNV-1a 64 hash of the bits of
+//! every saved frame's activations and reactions, which `run.sh` compares
+//! with the host's (`host/tests/firmware_bits.rs`).
 //! With `--features so`, SO (k = 1) over the upper-limb frames in 512 KiB
 //! of RAM; with `--features warm` too, warm-started from each previous
 //! frame.

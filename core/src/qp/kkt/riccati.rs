@@ -400,8 +400,11 @@ impl Riccati<'_> {
             );
         }
         let tvec = core::mem::take(&mut self.tvec);
+        // whether frame t + 1 couples to t; frame t's own is the next one's
+        let mut next_couples = k > 1 && self.couples(kd, wt, k - 1);
         for t in (0..k.saturating_sub(1)).rev() {
-            if !self.couples(kd, wt, t + 1) {
+            let have_x = t > 0 && self.couples(kd, wt, t);
+            if !core::mem::replace(&mut next_couples, have_x) {
                 continue;
             }
             let (tx, ty) = tvec.split_at_mut(nc);
@@ -418,7 +421,6 @@ impl Riccati<'_> {
             for (slot, j, e) in Self::strong_coupling(kd, wt, t + 1) {
                 tx[j] += e * vnu[slot];
             }
-            let have_x = t > 0 && self.couples(kd, wt, t);
             self.frame_solve(kd, wt, t, have_x, tx, ty);
             axpy(-1.0, tx, &mut bx[t * sx..(t + 1) * sx]);
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
