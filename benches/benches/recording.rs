@@ -11,11 +11,13 @@
 //!
 //! `recording`: whole-recording runs (preprocessing excluded) of SO, EID_c,
 //! EID_ac, WMIDO_c and WMIDO_ac (k = 10, l = 5) for J1 and J2 (the paper's
-//! Fig. 4) and the Fig. 7 sweeps of WMIDO_ac.
+//! Fig. 4), EID_ac with its window store in a temporary file (J1, as
+//! `wmido solve --method eid` runs it) and the Fig. 7 sweeps of WMIDO_ac.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
+use wmido::formats::store_file::StoreFile;
 use wmido::reference::clarabel::{model_run_settings, ReferenceSolver};
 use wmido_benches::{bench_solvers, default_recording, recording_window};
 use wmido_core::{ActivationDynamics, Criterion as Crit, Method, Settings, SolveStatus, Solver};
@@ -113,6 +115,29 @@ fn march(
     m.stats().cost
 }
 
+/// [`march`] with EID's factors and window data in a temporary file
+/// (`wmido solve --method eid`, `--store disk`).
+fn march_stored(
+    p: &wmido::pipeline::prepare::Prepared,
+    criterion: Crit,
+    method: Method,
+    ws: &mut wmido::pipeline::prepare::Workspace,
+) -> f64 {
+    let mut file = StoreFile::new().unwrap();
+    let mut m = p.stored_marcher(criterion, method, ws, &mut file).unwrap();
+    let mut sink = |r: &wmido_core::FrameResult<'_>| {
+        debug_assert_eq!(r.status, SolveStatus::Solved);
+    };
+    for i in 0..p.frames.len() {
+        m.push(&p.frame(i), &mut sink).unwrap();
+    }
+    m.finish(&mut sink);
+    assert_eq!(m.stats().failed_frames, 0);
+    let cost = m.stats().cost;
+    assert!(file.error().is_none());
+    cost
+}
+
 fn recordings(c: &mut Criterion) {
     let p = default_recording();
     let n = p.frames.len();
@@ -137,6 +162,12 @@ fn recordings(c: &mut Criterion) {
             });
         }
     }
+    // EID_ac as `wmido solve` runs it: its store in a temporary file
+    let eid = Method::eid(n, ad);
+    let mut ws = p.stored_workspace(&eid);
+    group.bench_function(BenchmarkId::new("EID_ac_store", "J1"), |b| {
+        b.iter(|| black_box(march_stored(&p, p.criterion, eid, &mut ws)))
+    });
     for (k, l) in [(4, 2), (20, 10), (10, 1), (10, 10)] {
         let method = Method::wmido(k, l, ad);
         let mut ws = p.workspace(&method);

@@ -3,7 +3,9 @@
 //! method and window: `Marcher::workspace_len` f64 and `Marcher::index_len`
 //! u32, in bytes and against a 512 KiB and a 2 MiB part; then, per model,
 //! what WMIDO with activation dynamics adds a frame of window and the
-//! longest window (k, k / 2) that fits 512 KiB, 2 MiB and 4 MiB.
+//! longest window (k, k / 2) that fits 512 KiB, 2 MiB and 4 MiB; then
+//! EID_ac over 701 frames in memory and with a window store
+//! (`Marcher::stored_sizes`).
 //!
 //! ```sh
 //! cargo run --release -p wmido-benches --example workspace_sizes
@@ -87,6 +89,30 @@ fn main() {
             longest(512 << 10),
             longest(2 << 20),
             longest(4 << 20),
+        );
+    }
+    println!();
+    println!("| model | EID_ac, 701 frames | workspace f64 | u32 | store f64 | workspace MiB | store MiB |");
+    println!("|---|---|---|---|---|---|---|");
+    let mib = |f64s: usize, u32s: usize| (8 * f64s + 4 * u32s) as f64 / f64::from(1 << 20);
+    for &(name, dims, gh) in &models {
+        let eid = Method::eid(701, ad);
+        let (reals, indices) = (
+            Marcher::workspace_len(&dims, gh, &eid, 701),
+            Marcher::index_len(&dims, gh, &eid, 701),
+        );
+        let stored = Marcher::stored_sizes(&dims, gh, &eid, 701);
+        println!(
+            "| {name} | in memory | {reals} | {indices} | 0 | {:.1} | 0 |",
+            mib(reals, indices)
+        );
+        println!(
+            "| {name} | with a window store | {} | {} | {} | {:.1} | {:.1} |",
+            stored.workspace,
+            stored.indices,
+            stored.store,
+            mib(stored.workspace, stored.indices),
+            mib(stored.store, 0)
         );
     }
 }

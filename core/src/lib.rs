@@ -51,8 +51,9 @@ pub mod qp;
 
 pub use muscle::{
     window_dims, ActivationDynamics, Criterion, Frame, FrameResult, GhForce, GhModel, Glenoid,
-    MarchStats, Marcher, Method, Model, MuscleDims, WindowSolver,
+    MarchStats, Marcher, Method, Model, MuscleDims, StoredSizes, WindowSolver,
 };
 pub use qp::{
-    Dims, Error, Factorization, Info, KktBackend, Settings, SolveStatus, Solver, WindowQp,
+    Dims, Error, Factorization, Info, KktBackend, Settings, SliceStore, SolveStatus, Solver,
+    StoreError, WindowQp, WindowStore,
 };

@@ -198,6 +198,7 @@ fuzz_target!(|data: &[u8]| {
         cpl_cur: &cpl_cur,
         cpl_rhs: &cpl_rhs,
         x_prev: x_prev.as_deref(),
+        stored: None,
     };
 
     let settings = Settings {

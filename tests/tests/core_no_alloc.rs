@@ -51,3 +51,31 @@ fn solve_makes_no_heap_allocation() {
     }
     assert_eq!(paths.len(), 2, "both factorizations exercised: {paths:?}");
 }
+
+/// With a window store (its backing allocated before) the solves, the
+/// window's records read from the store or not, stay off the heap too.
+#[test]
+fn a_solve_with_a_store_makes_no_heap_allocation() {
+    let dims = Shape::PAPER.dims(12).with_window_store();
+    let mut backing = vec![0.0; dims.factor_store_len()];
+    let mut store = wmido_core::SliceStore(&mut backing);
+    let mut ws = vec![0.0; dims.workspace_len()];
+    let mut ws_idx = vec![0; dims.index_len()];
+    let mut solver =
+        Solver::with_window_store(dims, Settings::default(), &mut ws, &mut ws_idx, &mut store)
+            .unwrap();
+    for s in 0..3 {
+        let w = random_window(20 + s, Shape::PAPER, 12, true, s != 1);
+        let qp = w.qp();
+        let before = allocations();
+        let info = solver.solve(&qp).unwrap();
+        let after = allocations();
+        assert_eq!(info.status, SolveStatus::Solved);
+        assert_eq!(
+            after - before,
+            0,
+            "solve allocated {} times",
+            after - before
+        );
+    }
+}

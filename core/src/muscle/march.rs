@@ -20,7 +20,7 @@ use super::model::{Frame, Model, MuscleDims};
 use super::queue::FrameQueue;
 use super::window::{window_dims, Recipe, WindowBuffers};
 use crate::qp::layout::{storage, Lens, Rest, Sizes};
-use crate::qp::{Dims, Error, Info, Settings, SolveStatus, Solver, WindowQp};
+use crate::qp::{Dims, Error, Info, Settings, SolveStatus, Solver, WindowQp, WindowStore};
 
 /// A solver of the marcher's window QPs: the core's [`Solver`], or another
 /// (for example a reference solver on the host).
@@ -35,6 +35,11 @@ pub trait WindowSolver {
     /// nothing).
     fn slide(&mut self, frames: usize) {
         let _ = frames;
+    }
+    /// The solver's window store, if it has one (the core's
+    /// [`Solver::with_window_store`]; by default none).
+    fn store(&mut self) -> Option<&mut dyn WindowStore> {
+        None
     }
 }
 
@@ -53,6 +58,9 @@ impl WindowSolver for Solver<'_> {
     }
     fn slide(&mut self, frames: usize) {
         Solver::slide(self, frames);
+    }
+    fn store(&mut self) -> Option<&mut dyn WindowStore> {
+        Solver::store(self)
     }
 }
 
@@ -114,10 +122,17 @@ storage! {
         prev_a: reals(s.nc),
         excitations: reals(s.nc),
         forces: reals(s.nc),
+        /// With a window store: one frame's record, to move it in the store.
+        record: reals(if s.store {
+            s.m * s.n + s.m + s.p * s.n + s.p + 4 * s.n + 3 * s.q
+        } else {
+            0
+        }),
     }
 }
 
-/// Storage of a marcher besides its solver's, for window dimensions `wd`.
+/// Storage of a marcher besides its solver's, for window dimensions `wd`
+/// (with a window store: [`Dims::with_window_store`]).
 const fn own_lens(wd: &Dims) -> Lens {
     let s = Sizes::of(wd);
     Lens::reals(FrameQueue::storage_len(&s))
@@ -136,19 +151,53 @@ const fn solver_dims(wd: Dims, method: &Method) -> Result<Dims, Error> {
     }
 }
 
-/// Storage of a core solver for a marcher's windows, and of the rest of
-/// the marcher; nothing for invalid sizes.
-const fn marcher_lens(d: &MuscleDims, gh: bool, method: &Method, capacity: usize) -> (Lens, Lens) {
+/// [`solver_dims`], with the factors in a store when `store`.
+const fn solver_dims_with(wd: Dims, method: &Method, store: bool) -> Result<Dims, Error> {
+    match solver_dims(wd, method) {
+        Ok(sd) if store => Ok(sd.with_window_store()),
+        other => other,
+    }
+}
+
+/// Storage of a core solver for a marcher's windows (its factors in a
+/// store when `store`), of the rest of the marcher, and of the store;
+/// nothing for invalid sizes.
+const fn marcher_lens(
+    d: &MuscleDims,
+    gh: bool,
+    method: &Method,
+    capacity: usize,
+    store: bool,
+) -> (Lens, Lens, usize) {
     match window_dims(d, gh, method.activation_dynamics.is_some(), capacity) {
-        Ok(wd) => match solver_dims(wd, method) {
+        Ok(wd) => match solver_dims_with(wd, method, store) {
             Ok(sd) => {
                 let solver = Lens::reals(sd.workspace_len()).add(Lens::indices(sd.index_len()));
-                (solver, own_lens(&wd))
+                let (own, records) = if store {
+                    // the records of the queue's slots after the factors
+                    let wd = wd.with_window_store();
+                    (own_lens(&wd), (capacity + 1) * wd.qp_record_len())
+                } else {
+                    (own_lens(&wd), 0)
+                };
+                (solver, own, sd.factor_store_len() + records)
             }
-            Err(_) => (Lens::ZERO, Lens::ZERO),
+            Err(_) => (Lens::ZERO, Lens::ZERO, 0),
         },
-        Err(_) => (Lens::ZERO, Lens::ZERO),
+        Err(_) => (Lens::ZERO, Lens::ZERO, 0),
     }
+}
+
+/// The sizes of a marcher whose core solver keeps its Riccati factors in a
+/// caller's [`WindowStore`] ([`Marcher::with_window_store`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StoredSizes {
+    /// `f64` of the workspace.
+    pub workspace: usize,
+    /// `u32` of the index workspace.
+    pub indices: usize,
+    /// `f64` the store must hold.
+    pub store: usize,
 }
 
 /// [`Error::WorkspaceTooSmall`] unless `workspace` holds `needed` values.
@@ -248,6 +297,9 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     last_info: Info,
     obj_scale: Option<f64>,
     stats: MarchStats,
+    /// With a window store: where its window-QP records start (slot `s`'s
+    /// at `base + s·`[`Dims::qp_record_len`]).
+    store_base: Option<usize>,
 }
 
 impl<'m, 'w> Marcher<'m, 'w> {
@@ -262,15 +314,34 @@ impl<'m, 'w> Marcher<'m, 'w> {
         method: &Method,
         capacity: usize,
     ) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, method, capacity);
+        let (solver, own, _) = marcher_lens(dims, gh, method, capacity, false);
         solver.reals + own.reals
     }
 
     /// `u32` the same marcher needs (the core solver's [`Dims::index_len`]),
     /// as [`Marcher::workspace_len`] for `method`.
     pub const fn index_len(dims: &MuscleDims, gh: bool, method: &Method, capacity: usize) -> usize {
-        let (solver, own) = marcher_lens(dims, gh, method, capacity);
+        let (solver, own, _) = marcher_lens(dims, gh, method, capacity, false);
         solver.indices + own.indices
+    }
+
+    /// The sizes of [`Marcher::with_window_store`]'s workspace, index
+    /// workspace and store (0 each for invalid sizes). For the default
+    /// model's EID over 701 frames with activation dynamics, the workspace
+    /// goes from 16.9e6 to 10.1e6 `f64` and the store takes 6.8e6
+    /// (`benches/examples/workspace_sizes.rs`).
+    pub const fn stored_sizes(
+        dims: &MuscleDims,
+        gh: bool,
+        method: &Method,
+        capacity: usize,
+    ) -> StoredSizes {
+        let (solver, own, store) = marcher_lens(dims, gh, method, capacity, true);
+        StoredSizes {
+            workspace: solver.reals + own.reals,
+            indices: solver.indices + own.indices,
+            store,
+        }
     }
 
     /// Makes a marcher that solves its windows with the core [`Solver`].
@@ -295,7 +366,42 @@ impl<'m, 'w> Marcher<'m, 'w> {
         fits(workspace, needed)?;
         let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
         let solver = Solver::new(sd, settings, solver_ws, indices)?;
-        Ok(Self::assemble(model, criterion, method, wd, solver, own))
+        Ok(Self::assemble(
+            model, criterion, method, wd, solver, own, None,
+        ))
+    }
+
+    /// [`Marcher::new`] with the core solver's Riccati factors of all but
+    /// two frames in `store` (for EID over a long recording, whose factors
+    /// would not fit in memory; [`crate::Dims::with_window_store`]): the
+    /// sizes are [`Marcher::stored_sizes`]. The interior-point method with
+    /// the Riccati sweep solves every window: the same bits as
+    /// [`Marcher::new`] with `active_set: false` and
+    /// [`crate::Factorization::Riccati`].
+    ///
+    /// # Errors
+    /// As [`Marcher::new`], against [`Marcher::stored_sizes`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_window_store(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        settings: Settings,
+        capacity: usize,
+        workspace: &'w mut [f64],
+        indices: &'w mut [u32],
+        store: &'w mut dyn WindowStore,
+    ) -> Result<Self, Error> {
+        let wd = check(&model, &criterion, &method, capacity)?;
+        let sd = solver_dims_with(wd, &method, true)?;
+        let needed = sd.workspace_len() + own_lens(&wd.with_window_store()).reals;
+        fits(workspace, needed)?;
+        let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
+        let base = sd.factor_store_len();
+        let solver = Solver::with_window_store(sd, settings, solver_ws, indices, store)?;
+        let mut m = Self::assemble(model, criterion, method, wd, solver, own, Some(base));
+        m.store_base = Some(base);
+        Ok(m)
     }
 }
 
@@ -307,7 +413,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         method: &Method,
         capacity: usize,
     ) -> usize {
-        marcher_lens(dims, gh, method, capacity).1.reals
+        marcher_lens(dims, gh, method, capacity, false).1.reals
     }
 
     /// Makes a marcher that solves its windows with `solver`; the marcher
@@ -335,10 +441,12 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             wd,
             solver,
             &mut workspace[..needed],
+            None,
         ))
     }
 
-    /// The marcher's state, carved from `own` (zeroed here).
+    /// The marcher's state, carved from `own` (zeroed here); its window
+    /// QPs' records at `store_base` on in the solver's store, if given.
     fn assemble(
         model: Model<'m>,
         criterion: Criterion,
@@ -346,9 +454,14 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         dims: Dims,
         solver: S,
         own: &'w mut [f64],
+        store_base: Option<usize>,
     ) -> Self {
         own.fill(0.0);
-        let s = Sizes::of(&dims);
+        let s = if store_base.is_some() {
+            Sizes::of(&dims.with_window_store())
+        } else {
+            Sizes::of(&dims)
+        };
         let mut rest = Rest {
             reals: own,
             indices: &mut [],
@@ -378,6 +491,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             last_info: Info::empty(SolveStatus::InvalidInput),
             obj_scale: None,
             stats: MarchStats::default(),
+            store_base,
         }
     }
 
@@ -459,6 +573,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             self.last_frames,
             self.last_had_prev,
             self.queue.equations(self.last_slot, self.last_frames),
+            self.stored_at(self.last_slot),
         );
         (self.dims, qp)
     }
@@ -480,8 +595,18 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
                 frame: self.stats.pushed,
             });
         }
+        if let Some(moved) = self.queue.moves_on_push() {
+            self.move_records(moved)?;
+        }
+        let slot = self.queue.push(frame);
+        if let Some(at) = self.stored_at(slot) {
+            let store = self.solver.store().ok_or(Error::StoreFailed)?;
+            store
+                .write(at, frame.eom_mat)
+                .and_then(|()| store.write(at + frame.eom_mat.len(), frame.eom_rhs))
+                .map_err(|_| Error::StoreFailed)?;
+        }
         self.last_time = frame.time;
-        self.queue.push(frame);
         self.stats.pushed += 1;
         if self.queue.len() > self.method.window {
             self.solve_full_window(sink);
@@ -547,8 +672,12 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
                 next_time
             };
             let f = self.queue.get(i);
+            let staged = self.store_base.is_some();
             self.window
-                .build_frame(i, &f, (prev, next), &recipe, &mut self.obj_scale);
+                .build_frame(i, &f, (prev, next), &recipe, &mut self.obj_scale, staged);
+            if let Some(at) = self.stored_at(self.queue.slot_of(i)) {
+                Self::write_staged(&mut self.solver, &self.window, &self.dims, at);
+            }
         }
         if use_prev {
             self.window.x_prev.copy_from_slice(self.carried.prev_a);
@@ -573,13 +702,57 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         self.queue.pop(save);
     }
 
+    /// With a window store: the address of queue slot `slot`'s record.
+    fn stored_at(&self, slot: usize) -> Option<usize> {
+        let rec = self.dims.qp_record_len();
+        self.store_base.map(|base| base + slot * rec)
+    }
+
+    /// With a window store: moves the records of the queue's slots `from`
+    /// to the front, as [`FrameQueue::push`] moves the frames.
+    fn move_records(&mut self, from: core::ops::Range<usize>) -> Result<(), Error> {
+        for (to, slot) in from.enumerate() {
+            if let (Some(src), Some(dst)) = (self.stored_at(slot), self.stored_at(to)) {
+                let store = self.solver.store().ok_or(Error::StoreFailed)?;
+                let rec = &mut *self.carried.record;
+                store
+                    .read(src, rec)
+                    .and_then(|()| store.write(dst, rec))
+                    .map_err(|_| Error::StoreFailed)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// With a window store: writes the staged frame (all of its record
+    /// after `A` and `b`) to the record at `at`. A failing store leaves the
+    /// record as it was: the solve reading it ends `NumericalError`, or
+    /// `InvalidInput` on what it holds, and the store says why.
+    fn write_staged(solver: &mut S, window: &WindowBuffers<'_>, dims: &Dims, at: usize) {
+        let (m, n) = (dims.m(), dims.n());
+        let Some(store) = solver.store() else {
+            return;
+        };
+        let mut at = at + m * n + m;
+        for part in window.staged_parts() {
+            if store.write(at, part).is_err() {
+                return;
+            }
+            at += part.len();
+        }
+    }
+
     /// Solves frames `start..start + k` of the window buffers (waiting
     /// frames `start..start + k` of the queue).
     fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
         let slot = self.queue.slot_of(start);
-        let qp = self
-            .window
-            .qp(start, k, use_prev, self.queue.equations(slot, k));
+        let qp = self.window.qp(
+            start,
+            k,
+            use_prev,
+            self.queue.equations(slot, k),
+            self.stored_at(slot),
+        );
         let info = self.solver.solve(&self.dims, &qp);
         self.last_start = start;
         self.last_slot = slot;

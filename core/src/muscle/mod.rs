@@ -21,7 +21,7 @@ mod window;
 pub use activation::ActivationDynamics;
 pub use criterion::Criterion;
 pub use glenoid::GhForce;
-pub use march::{FrameResult, MarchStats, Marcher, WindowSolver};
+pub use march::{FrameResult, MarchStats, Marcher, StoredSizes, WindowSolver};
 pub use method::Method;
 pub use model::{Frame, GhModel, Glenoid, Model, MuscleDims};
 pub use window::window_dims;

@@ -75,7 +75,18 @@ pub(crate) struct FrameQueue<'w> {
 impl FrameQueue<'_> {
     /// `f64` a queue for windows of sizes `s` takes.
     pub(crate) const fn storage_len(s: &Sizes) -> usize {
-        (s.k + 1) * (s.m * s.n + s.m + SlotLayout { na: s.nc }.len())
+        let (mat, rhs) = Self::eom_strides(s);
+        (s.k + 1) * (mat + rhs + SlotLayout { na: s.nc }.len())
+    }
+
+    /// The slot strides of `A` and `b`: none with a window store, where
+    /// the marcher writes them instead.
+    const fn eom_strides(s: &Sizes) -> (usize, usize) {
+        if s.store {
+            (0, 0)
+        } else {
+            (s.m * s.n, s.m)
+        }
     }
 }
 
@@ -89,9 +100,10 @@ impl<'w> FrameQueue<'w> {
             data: take(rest, slots * stride),
             stride,
         };
+        let (mat, rhs) = Self::eom_strides(s);
         FrameQueue {
-            eom_mat: cut(s.m * s.n),
-            eom_rhs: cut(s.m),
+            eom_mat: cut(mat),
+            eom_rhs: cut(rhs),
             rest: cut(layout.len()),
             layout,
             slots,
@@ -105,10 +117,18 @@ impl<'w> FrameQueue<'w> {
         self.len
     }
 
+    /// The slots [`FrameQueue::push`] will move to the front before it
+    /// appends (`head .. head + len` to `0 .. len`), if it will.
+    pub(crate) fn moves_on_push(&self) -> Option<core::ops::Range<usize>> {
+        (self.head + self.len == self.slots).then_some(self.head..self.head + self.len)
+    }
+
     /// Appends `frame` (the caller keeps `len() < capacity + 1`), first
-    /// moving the waiting frames to the front when the last slot is taken.
-    pub(crate) fn push(&mut self, frame: &Frame<'_>) {
-        if self.head + self.len == self.slots {
+    /// moving the waiting frames to the front when the last slot is taken
+    /// ([`FrameQueue::moves_on_push`]); its equations of motion only where
+    /// the queue holds them (not with a window store). Returns its slot.
+    pub(crate) fn push(&mut self, frame: &Frame<'_>) -> usize {
+        if self.moves_on_push().is_some() {
             let (from, count) = (self.head, self.len);
             for field in [&mut self.eom_mat, &mut self.eom_rhs, &mut self.rest] {
                 let s = field.stride;
@@ -117,8 +137,10 @@ impl<'w> FrameQueue<'w> {
             self.head = 0;
         }
         let at = self.head + self.len;
-        self.eom_mat.at_mut(at).copy_from_slice(frame.eom_mat);
-        self.eom_rhs.at_mut(at).copy_from_slice(frame.eom_rhs);
+        if self.eom_mat.stride > 0 {
+            self.eom_mat.at_mut(at).copy_from_slice(frame.eom_mat);
+            self.eom_rhs.at_mut(at).copy_from_slice(frame.eom_rhs);
+        }
         let l = self.layout;
         let slot = self.rest.at_mut(at);
         slot[SlotLayout::TIME] = frame.time;
@@ -130,6 +152,7 @@ impl<'w> FrameQueue<'w> {
             g[3 + 3 * d..6 + 3 * d].copy_from_slice(&frame.glenoid.directions[d]);
         }
         self.len += 1;
+        at
     }
 
     /// Drops the `count` oldest frames. What is left stays where it is

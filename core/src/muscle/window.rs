@@ -40,17 +40,19 @@ pub const fn window_dims(
 storage! {
     /// The window QP's data, frame-major as [`WindowQp`] lays it out, for
     /// the marcher's capacity; all but the equations of motion, which the
-    /// QP reads where the frame queue holds them (`queue.rs`).
+    /// QP reads where the frame queue holds them (`queue.rs`). With a
+    /// window store the data go there, and these hold the frame being
+    /// built (`staged`).
     pub(crate) struct WindowBuffers<'w> |s| {
-        hess: frames(s.n),
-        lin: frames(s.n),
-        ineq_mat: frames(s.p * s.n),
-        ineq_rhs: frames(s.p),
-        lower: frames(s.n),
-        upper: frames(s.n),
-        cpl_prev: frames(s.q),
-        cpl_cur: frames(s.q),
-        cpl_rhs: frames(s.q),
+        hess: staged(s.n),
+        lin: staged(s.n),
+        ineq_mat: staged(s.p * s.n),
+        ineq_rhs: staged(s.p),
+        lower: staged(s.n),
+        upper: staged(s.n),
+        cpl_prev: staged(s.q),
+        cpl_cur: staged(s.q),
+        cpl_rhs: staged(s.q),
         /// Trapezoid weight of each frame, s.
         dt_weight: frames(1),
         /// Activations of the frame before the window, `na`.
@@ -75,14 +77,39 @@ pub(crate) struct Recipe<'a, 'm> {
 impl WindowBuffers<'_> {
     /// The window QP of frames `start .. start + frames`, with `x_prev`
     /// when `with_prev`, and the equations of motion `(eq_mat, eq_rhs)` of
-    /// the same frames.
+    /// the same frames; or, `stored`, the window whose records are in the
+    /// solver's store from that address on (every slice empty).
     pub(crate) fn qp<'a>(
         &'a self,
         start: usize,
         frames: usize,
         with_prev: bool,
         (eq_mat, eq_rhs): (&'a [f64], &'a [f64]),
+        stored: Option<usize>,
     ) -> WindowQp<'a> {
+        let x_prev = if with_prev {
+            Some(&self.x_prev[..])
+        } else {
+            None
+        };
+        if stored.is_some() {
+            return WindowQp {
+                frames,
+                hess: &[],
+                lin: &[],
+                eq_mat: &[],
+                eq_rhs: &[],
+                ineq_mat: &[],
+                ineq_rhs: &[],
+                lower: &[],
+                upper: &[],
+                cpl_prev: &[],
+                cpl_cur: &[],
+                cpl_rhs: &[],
+                x_prev,
+                stored,
+            };
+        }
         WindowQp {
             frames,
             hess: self.hess.frames(start, frames),
@@ -96,18 +123,32 @@ impl WindowBuffers<'_> {
             cpl_prev: self.cpl_prev.frames(start, frames),
             cpl_cur: self.cpl_cur.frames(start, frames),
             cpl_rhs: self.cpl_rhs.frames(start, frames),
-            x_prev: if with_prev {
-                Some(&self.x_prev[..])
-            } else {
-                None
-            },
+            x_prev,
+            stored: None,
         }
+    }
+
+    /// The parts of the staged frame's record after `A` and `b`, in record
+    /// order (`crate::qp` module documentation), for a window store.
+    pub(crate) fn staged_parts(&self) -> [&[f64]; 9] {
+        [
+            self.ineq_mat.at(0),
+            self.ineq_rhs.at(0),
+            self.hess.at(0),
+            self.lin.at(0),
+            self.lower.at(0),
+            self.upper.at(0),
+            self.cpl_prev.at(0),
+            self.cpl_cur.at(0),
+            self.cpl_rhs.at(0),
+        ]
     }
 
     /// Builds window frame `i` from the stored frame `f` with its
     /// neighbours' time stamps `prev` and `next` (None at a recording's
     /// ends). `obj_scale` is the recording's objective scale, set by its
-    /// first frame.
+    /// first frame. `staged`: into the one staged frame, for a window
+    /// store ([`WindowBuffers::staged_parts`]).
     pub(crate) fn build_frame(
         &mut self,
         i: usize,
@@ -115,21 +156,23 @@ impl WindowBuffers<'_> {
         (prev, next): (Option<f64>, Option<f64>),
         recipe: &Recipe<'_, '_>,
         obj_scale: &mut Option<f64>,
+        staged: bool,
     ) {
         let w = trapezoid_weight(prev, f.time, next);
         self.dt_weight.at_mut(i)[0] = w;
-        self.costs(i, f, w, recipe, obj_scale);
+        let b = if staged { 0 } else { i };
+        self.costs(b, f, w, recipe, obj_scale);
         if let Some(gh) = recipe.model.gh {
-            let rows = self.ineq_mat.at_mut(i);
+            let rows = self.ineq_mat.at_mut(b);
             rows.fill(0.0);
             let n = recipe.model.dims.n();
-            gh_rows(&gh, &f.glenoid, n, rows, self.ineq_rhs.at_mut(i));
+            gh_rows(&gh, &f.glenoid, n, rows, self.ineq_rhs.at_mut(b));
         }
-        self.bounds(i, recipe.model, recipe.bounds);
-        self.rate_rows(i, f.time, prev, recipe);
+        self.bounds(b, recipe.model, recipe.bounds);
+        self.rate_rows(i, b, f.time, prev, recipe);
     }
 
-    /// The criterion's terms of frame `i` (none on the reactions), scaled so
+    /// The criterion's terms of the frame in buffer `i` (none on the reactions), scaled so
     /// that the recording's first frame has terms of size ~1: the solver's
     /// gap tolerance is absolute below 1, and J2 (m³·s) is ~1e-7 per frame
     /// in SI units. The same scale for the whole recording; costs are
@@ -170,7 +213,7 @@ impl WindowBuffers<'_> {
         }
     }
 
-    /// Bounds of frame `i`: free reactions except the non-negative contact
+    /// Bounds of the frame in buffer `i`: free reactions except the non-negative contact
     /// forces, activations in `bounds` (`[0, 1]` when absent).
     fn bounds(&mut self, i: usize, model: &Model<'_>, bounds: Option<(&[f64], &[f64])>) {
         let nr = model.dims.reactions;
@@ -192,15 +235,23 @@ impl WindowBuffers<'_> {
         }
     }
 
-    /// The activation rate rows of frame `i` at `time` (Eq. 4–6), absent
-    /// without activation dynamics, without a previous frame, or for the
-    /// window's first frame when the frame before it is not used.
-    fn rate_rows(&mut self, i: usize, time: f64, prev: Option<f64>, recipe: &Recipe<'_, '_>) {
+    /// The activation rate rows of window frame `i` at `time` (Eq. 4–6)
+    /// into buffer `buf`, absent without activation dynamics, without a
+    /// previous frame, or for the window's first frame when the frame
+    /// before it is not used.
+    fn rate_rows(
+        &mut self,
+        i: usize,
+        buf: usize,
+        time: f64,
+        prev: Option<f64>,
+        recipe: &Recipe<'_, '_>,
+    ) {
         let na = recipe.model.dims.bundles;
         let (ce, cd, cf) = (
-            self.cpl_prev.at_mut(i),
-            self.cpl_cur.at_mut(i),
-            self.cpl_rhs.at_mut(i),
+            self.cpl_prev.at_mut(buf),
+            self.cpl_cur.at_mut(buf),
+            self.cpl_rhs.at_mut(buf),
         );
         match (recipe.ad, prev) {
             (Some(ad), Some(pt)) if i > 0 || recipe.use_prev => {

@@ -378,7 +378,8 @@ impl<'w> Solver<'w> {
     /// frame of the window before.
     pub fn slide(&mut self, frames: usize) {
         let k = self.frames;
-        if frames == 0 || k == 0 {
+        // with a factor store there are no working sets
+        if frames == 0 || k == 0 || self.dims.window_store() {
             return;
         }
         let stride = self.active.saved.stride;
@@ -430,7 +431,9 @@ impl<'w> Solver<'w> {
     /// follow this one).
     pub(super) fn active_set_applies(&mut self) -> bool {
         let red = &self.reduced;
+        // with a factor store its blocks are not sized (`Sizes::all_factors`)
         let applies = self.settings.active_set
+            && !self.dims.window_store()
             && (0..self.frames).all(|t| {
                 red.hc.at(t).iter().all(|h| *h > 0.0) && red.hu.at(t).iter().all(|h| *h == 0.0)
             });
@@ -932,6 +935,7 @@ mod tests {
                 cpl_cur: &[],
                 cpl_rhs: &[],
                 x_prev: None,
+                stored: None,
             };
             let info = solver.solve(&qp).unwrap();
             assert_eq!(info.status, SolveStatus::Solved);

@@ -48,6 +48,8 @@ pub struct Dims {
     max_frames: usize,
     /// Most finite bounds of the uncoupled variables in a frame.
     uncoupled_bounds: usize,
+    /// Whether the Riccati factors live in a caller's [`crate::WindowStore`].
+    window_store: bool,
 }
 
 impl Dims {
@@ -95,6 +97,7 @@ impl Dims {
             coupled_len,
             max_frames,
             uncoupled_bounds: 2 * (n - coupled_len),
+            window_store: false,
         })
     }
 
@@ -129,6 +132,61 @@ impl Dims {
     /// `2 (n − coupled_len)` unless [`Dims::with_uncoupled_bounds`] said less.
     pub const fn uncoupled_bounds(&self) -> usize {
         self.uncoupled_bounds
+    }
+
+    /// The same shape with the Riccati factors of every frame but
+    /// two in a caller's [`crate::WindowStore`] of
+    /// [`Dims::factor_store_len`] values ([`crate::Solver::with_window_store`]):
+    /// the workspace then grows by the factors of two frames, not of
+    /// `max_frames`. The Schur backend and the active-set method, which need
+    /// every frame's factors at once, are not sized and do not run; the
+    /// interior-point method with the Riccati sweep gives the same bits as
+    /// without a store under [`crate::Factorization::Riccati`] and
+    /// `active_set: false`.
+    ///
+    /// ```
+    /// # use wmido_core::Dims;
+    /// let dims = Dims::new(95, 30, 5, 148, 21, 74, 701).unwrap();
+    /// let stored = dims.with_window_store();
+    /// assert!(stored.workspace_len() < dims.workspace_len() / 2);
+    /// ```
+    pub const fn with_window_store(self) -> Dims {
+        Dims {
+            window_store: true,
+            ..self
+        }
+    }
+
+    /// Whether [`Dims::with_window_store`] made these dimensions.
+    pub const fn window_store(&self) -> bool {
+        self.window_store
+    }
+
+    /// `f64` a frame's record takes in a [`crate::WindowStore`]: `L_t` and
+    /// `X_{t−1}` (`nc (nc + 1) / 2` each) and `L_M,t` (`na (na + 1) / 2`,
+    /// `na` = [`Dims::complicating_rows`]).
+    pub(crate) const fn factor_record_len(&self) -> usize {
+        let (nc, na) = (self.coupled_len, self.complicating_rows());
+        nc * (nc + 1) + na * (na + 1) / 2
+    }
+
+    /// `f64` of a frame's record of window-QP data in a
+    /// [`crate::WindowStore`] ([`crate::WindowQp::stored`]): `m·n + m +
+    /// p·n + p + 4 n + 3 q`.
+    pub const fn qp_record_len(&self) -> usize {
+        let (n, m, p, q) = (self.n, self.m, self.p, self.q);
+        m * n + m + p * n + p + 4 * n + 3 * q
+    }
+
+    /// `f64` the [`crate::WindowStore`] of a solver with these dimensions
+    /// must hold: a record per frame of `max_frames` (0 without
+    /// [`Dims::with_window_store`]).
+    pub const fn factor_store_len(&self) -> usize {
+        if self.window_store {
+            self.max_frames * self.factor_record_len()
+        } else {
+            0
+        }
     }
 
     /// Variables per frame.

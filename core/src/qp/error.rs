@@ -60,6 +60,9 @@ pub enum Error {
         /// Index of the offending frame in the recording.
         frame: usize,
     },
+    /// The window store ([`crate::WindowStore`]) failed to keep a frame;
+    /// the store says why.
+    StoreFailed,
 }
 
 impl fmt::Display for Error {
@@ -91,6 +94,7 @@ impl fmt::Display for Error {
                     "frame {frame}: time stamp not after the previous frame's"
                 )
             }
+            Error::StoreFailed => write!(f, "the window store failed to keep a frame"),
         }
     }
 }

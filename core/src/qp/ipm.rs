@@ -124,7 +124,10 @@ impl<'w> Solver<'w> {
         let early = if !qp.values_ok(&self.dims) {
             Some(SolveStatus::InvalidInput)
         } else {
-            self.reduced.reduce(self.dims, &mut self.qr, qp).err()
+            let store = self.kkt.store.as_deref_mut();
+            self.reduced
+                .reduce(self.dims, &mut self.qr, &mut self.record, qp, store)
+                .err()
         };
         if let Some(status) = early {
             self.info = Info::empty(status);
@@ -144,9 +147,22 @@ impl<'w> Solver<'w> {
         };
         self.info.status = status;
         self.info.active_set = by_active_set;
-        self.info.objective =
-            self.reduced
-                .recover(self.dims, qp, &self.iterate, &mut self.qr, &mut self.sol);
+        let store = self.kkt.store.as_deref_mut();
+        match self.reduced.recover(
+            self.dims,
+            qp,
+            &self.iterate,
+            &mut self.qr,
+            &mut self.record,
+            store,
+            &mut self.sol,
+        ) {
+            Ok(objective) => self.info.objective = objective,
+            Err(status) => {
+                self.info = Info::empty(status);
+                self.sol.fill_nan(qp.frames);
+            }
+        }
         Ok(self.info)
     }
 
@@ -177,11 +193,11 @@ impl<'w> Solver<'w> {
     }
 
     /// Solves the Newton system for the right-hand side in `kkt.vec`.
-    fn kkt_solve(&mut self) {
+    fn kkt_solve(&mut self) -> Result<(), KktError> {
         let refine_steps = self.settings.refine_steps;
         let (kd, kkt, cv) = self.kkt_parts();
-        let kkt_error = kkt.solve(&kd, cv, refine_steps);
-        self.info.kkt_error = kkt_error;
+        self.info.kkt_error = kkt.solve(&kd, cv, refine_steps)?;
+        Ok(())
     }
 
     /// The Mehrotra loop from the least-squares point, or (`warm`) from the
@@ -242,12 +258,21 @@ impl<'w> Solver<'w> {
                 return SolveStatus::NumericalError;
             }
             // predictor
-            self.newton(Step::Affine);
+            if self.newton(Step::Affine).is_err() {
+                return SolveStatus::NumericalError;
+            }
             let alpha_aff = self.step_to_boundary().min(1.0);
             let k = self.frames;
             let dir = &mut self.dir;
-            dir.ds_aff.window_mut(k).copy_from_slice(dir.ds.window(k));
-            dir.dz_aff.window_mut(k).copy_from_slice(dir.dz.window(k));
+            for ((a, ds), dz) in dir
+                .aff
+                .window_mut(k)
+                .iter_mut()
+                .zip(dir.ds.window(k))
+                .zip(dir.dz.window(k))
+            {
+                *a = ds * dz;
+            }
             let (sigma, mu, mu_aff) = match self.active_rows() {
                 0 => (0.0, 0.0, 0.0),
                 count => {
@@ -257,9 +282,14 @@ impl<'w> Solver<'w> {
                 }
             };
             // corrector
-            self.newton(Step::Combined {
-                sigma_mu: sigma * mu,
-            });
+            if self
+                .newton(Step::Combined {
+                    sigma_mu: sigma * mu,
+                })
+                .is_err()
+            {
+                return SolveStatus::NumericalError;
+            }
             let mut alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
             // conditional correction (as HPIPM): when the second-order term
             // spoils the step (short, or worse than the predictor promised),
@@ -268,9 +298,14 @@ impl<'w> Solver<'w> {
             if count > 0 {
                 let mu_new = self.complementarity_after(alpha) / count as f64;
                 if alpha < 0.1 || mu_new > 2.0 * mu_aff.max(sigma * mu) {
-                    self.newton(Step::Centred {
-                        sigma_mu: sigma.max(0.1) * mu,
-                    });
+                    if self
+                        .newton(Step::Centred {
+                            sigma_mu: sigma.max(0.1) * mu,
+                        })
+                        .is_err()
+                    {
+                        return SolveStatus::NumericalError;
+                    }
                     alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
                 }
             }
@@ -333,7 +368,7 @@ impl<'w> Solver<'w> {
         self.update_weights();
         self.factor()?;
         self.least_squares_rhs();
-        self.kkt_solve();
+        self.kkt_solve()?;
         let mr = self.dims.reduced_m();
         let (it, v) = (&mut self.iterate, &self.kkt.vec);
         it.x.window_mut(k).copy_from_slice(v.dx.window(k));
@@ -579,12 +614,14 @@ impl<'w> Solver<'w> {
     ///
     /// Diagonal rows are eliminated (`dz = w·C dx + q`,
     /// `q = (z∘r_i − r_c)/s`); complicating rows keep `dz` as an unknown,
-    /// with the row equation `c·dx − (s/z) dz = −r_i + r_c/z`.
-    fn newton(&mut self, step: Step) {
+    /// with the row equation `c·dx − (s/z) dz = −r_i + r_c/z`. Fails
+    /// only when the factor store does.
+    fn newton(&mut self, step: Step) -> Result<(), KktError> {
         self.newton_rhs(step);
-        self.kkt_solve();
+        self.kkt_solve()?;
         self.slack_steps();
         self.duals_from_stationarity();
+        Ok(())
     }
 
     /// The Newton right-hand side for `step`: `q` of the diagonal rows,
@@ -593,20 +630,20 @@ impl<'w> Solver<'w> {
         let k = self.frames;
         let d = self.dims;
         let mr = d.reduced_m();
-        let rc_of = |i: usize, s: &[f64], z: &[f64], dsa: &[f64], dza: &[f64]| match step {
+        let rc_of = |i: usize, s: &[f64], z: &[f64], aff: &[f64]| match step {
             Step::Affine => s[i] * z[i],
-            Step::Combined { sigma_mu } => s[i] * z[i] + dsa[i] * dza[i] - sigma_mu,
+            Step::Combined { sigma_mu } => s[i] * z[i] + aff[i] - sigma_mu,
             Step::Centred { sigma_mu } => s[i] * z[i] - sigma_mu,
         };
         {
             let (mask, s, z) = slacks!(self);
             let (aug, ri) = (self.kkt.weights.aug.window(k), self.res.ri.window(k));
-            let (dsa, dza) = (self.dir.ds_aff.window(k), self.dir.dz_aff.window(k));
+            let aff = self.dir.aff.window(k);
             let qv = self.res.qv.window_mut(k);
             for span in self.reduced.live_spans(&d, k) {
                 for i in span {
                     qv[i] = if mask[i] != 0.0 && aug[i] == 0.0 {
-                        (z[i] * ri[i] - rc_of(i, s, z, dsa, dza)) / s[i]
+                        (z[i] * ri[i] - rc_of(i, s, z, aff)) / s[i]
                     } else {
                         0.0
                     };
@@ -645,9 +682,9 @@ impl<'w> Solver<'w> {
                 self.iterate.z.at(t),
                 self.res.ri.at(t),
             );
-            let (dsa, dza) = (self.dir.ds_aff.at(t), self.dir.dz_aff.at(t));
+            let aff = self.dir.aff.at(t);
             for (a, row) in rows.complicating(t).enumerate() {
-                ky[mr + a] = -ri[row] + rc_of(row, s, z, dsa, dza) / z[row];
+                ky[mr + a] = -ri[row] + rc_of(row, s, z, aff) / z[row];
             }
         }
     }

@@ -33,11 +33,11 @@ storage! {
 }
 
 storage! {
-    /// The step of `s` and `z`, and the predictor's, kept for the corrector.
+    /// The step of `s` and `z`, and what the corrector keeps of the
+    /// predictor's: `Δs_aff ∘ Δz_aff`, its second-order term.
     pub(crate) struct Direction<'w> |s| {
         ds: frames(s.r),
         dz: frames(s.r),
-        ds_aff: frames(s.r),
-        dz_aff: frames(s.r),
+        aff: frames(s.r),
     }
 }

@@ -79,6 +79,14 @@ pub(crate) struct Sizes {
     pub(crate) r: usize,
     /// Multiplier slots of a frame ([`Dims::slots`]).
     pub(crate) slots: usize,
+    /// Frames of Riccati factors the workspace holds: `k`, or
+    /// [`crate::qp::store::RESIDENT`] with a factor store.
+    pub(crate) resident: usize,
+    /// Whether the factors are in a store ([`Dims::with_window_store`]).
+    pub(crate) store: bool,
+    /// Frames of window-QP data a marcher holds: `k`, or one (the frame
+    /// being built) when they go to a store.
+    pub(crate) staged: usize,
 }
 
 impl Sizes {
@@ -104,6 +112,24 @@ impl Sizes {
             na: d.complicating_rows(),
             r: d.rows(),
             slots: d.slots(),
+            resident: if d.window_store() {
+                super::store::RESIDENT
+            } else {
+                d.max_frames()
+            },
+            store: d.window_store(),
+            staged: if d.window_store() { 1 } else { d.max_frames() },
+        }
+    }
+
+    /// The sizes of the groups that need every frame's factors at once
+    /// (the Schur backend, the active-set method): these, or none at all
+    /// (`k = 0`) with a factor store, where they do not run.
+    pub(crate) const fn all_factors(&self) -> Sizes {
+        if self.store {
+            Sizes { k: 0, ..*self }
+        } else {
+            *self
         }
     }
 }
@@ -190,6 +216,10 @@ impl<'w> Rest<'w> {
 /// binding named before the braces:
 ///
 /// * `frames(stride)`: a [`PerFrame`] of `k` frames of `stride` reals;
+/// * `resident(stride)`: the same for `resident` frames (the Riccati
+///   factors: frame `t` in slot `t % resident`);
+/// * `staged(stride)`: the same for `staged` frames (a marcher's window-QP
+///   data);
 /// * `reals(len)`: `len` reals;
 /// * `index_frames(stride)`, `indices(len)`: the same in the `u32` slice;
 /// * `lent(stride)`: a [`PerFrame`] that takes no storage of its own: it is
@@ -211,7 +241,7 @@ macro_rules! storage {
             #[allow(unused_variables)]
             pub(crate) const fn lens($s: &$crate::qp::layout::Sizes) -> $crate::qp::layout::Lens {
                 let lens = $crate::qp::layout::Lens::ZERO;
-                $( let lens = lens.add($crate::qp::layout::storage!(@len $kind, $s.k, $len)); )*
+                $( let lens = lens.add($crate::qp::layout::storage!(@len $kind, $s, $len)); )*
                 lens
             }
         }
@@ -223,27 +253,33 @@ macro_rules! storage {
                 $s: &$crate::qp::layout::Sizes,
             ) -> Self {
                 $name {
-                    $( $field: $crate::qp::layout::storage!(@carve $kind, rest, $s.k, $len), )*
+                    $( $field: $crate::qp::layout::storage!(@carve $kind, rest, $s, $len), )*
                 }
             }
         }
     };
     (@ty frames, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
     (@ty lent, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
+    (@ty resident, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
+    (@ty staged, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt> };
     (@ty reals, $lt:lifetime) => { &$lt mut [f64] };
     (@ty index_frames, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt, u32> };
     (@ty indices, $lt:lifetime) => { &$lt mut [u32] };
-    (@len frames, $k:expr, $len:expr) => { $crate::qp::layout::Lens::reals($k * $len) };
-    (@len lent, $k:expr, $len:expr) => { $crate::qp::layout::Lens::ZERO };
-    (@len reals, $k:expr, $len:expr) => { $crate::qp::layout::Lens::reals($len) };
-    (@len index_frames, $k:expr, $len:expr) => { $crate::qp::layout::Lens::indices($k * $len) };
-    (@len indices, $k:expr, $len:expr) => { $crate::qp::layout::Lens::indices($len) };
-    (@carve frames, $rest:ident, $k:expr, $len:expr) => { $rest.frames($k, $len) };
-    (@carve lent, $rest:ident, $k:expr, $len:expr) => {
+    (@len frames, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.k * $len) };
+    (@len resident, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.resident * $len) };
+    (@len staged, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.staged * $len) };
+    (@len lent, $s:ident, $len:expr) => { $crate::qp::layout::Lens::ZERO };
+    (@len reals, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($len) };
+    (@len index_frames, $s:ident, $len:expr) => { $crate::qp::layout::Lens::indices($s.k * $len) };
+    (@len indices, $s:ident, $len:expr) => { $crate::qp::layout::Lens::indices($len) };
+    (@carve frames, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.k, $len) };
+    (@carve resident, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.resident, $len) };
+    (@carve staged, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.staged, $len) };
+    (@carve lent, $rest:ident, $s:ident, $len:expr) => {
         $crate::qp::layout::PerFrame { data: &mut [], stride: $len }
     };
-    (@carve reals, $rest:ident, $k:expr, $len:expr) => { $rest.reals($len) };
-    (@carve index_frames, $rest:ident, $k:expr, $len:expr) => { $rest.index_frames($k, $len) };
-    (@carve indices, $rest:ident, $k:expr, $len:expr) => { $rest.indices($len) };
+    (@carve reals, $rest:ident, $s:ident, $len:expr) => { $rest.reals($len) };
+    (@carve index_frames, $rest:ident, $s:ident, $len:expr) => { $rest.index_frames($s.k, $len) };
+    (@carve indices, $rest:ident, $s:ident, $len:expr) => { $rest.indices($len) };
 }
 pub(crate) use storage;

@@ -22,7 +22,8 @@
 //! its two backends, `kkt/riccati.rs` and `kkt/schur.rs`); `solver` (the
 //! [`Solver`] and its storage); `ipm` (the Mehrotra loop); `active_set`
 //! (the active-set method tried first on windows with a diagonal reduced
-//! Hessian, with or without rate rows).
+//! Hessian, with or without rate rows); `store` (the caller's out-of-core
+//! storage of the Riccati factors of long windows).
 
 mod active_set;
 mod dims;
@@ -36,6 +37,7 @@ mod reduce;
 mod rows;
 mod settings;
 mod solver;
+mod store;
 
 pub use dims::Dims;
 pub use error::{Error, SolveStatus};
@@ -43,3 +45,4 @@ pub use kkt::KktBackend;
 pub use problem::WindowQp;
 pub use settings::{Factorization, Settings};
 pub use solver::{Info, Solver};
+pub use store::{SliceStore, StoreError, WindowStore};

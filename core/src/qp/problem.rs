@@ -17,6 +17,13 @@
 //! An inequality or coupling row whose right-hand side is `+∞` is absent.
 //! The coupling rows of frame 0 use `x_prev` (the coupled variables of the
 //! frame before the window) as a constant; without `x_prev` they are absent.
+//!
+//! A window too long for its data to stay in memory (EID over a long
+//! recording) may leave them in the solver's [`crate::WindowStore`]
+//! instead ([`WindowQp::stored`]): frame `t`'s *record* of
+//! [`Dims::qp_record_len`] values holds, in this order, its `A`, `b`, `G`,
+//! `h`, `hess`, `lin`, `lower`, `upper`, `cpl_prev`, `cpl_cur` and
+//! `cpl_rhs`, shaped as above for one frame.
 
 use super::dims::Dims;
 use super::error::Error;
@@ -50,6 +57,99 @@ pub struct WindowQp<'a> {
     pub cpl_rhs: &'a [f64],
     /// Coupled variables of the frame before the window, `coupled_len`.
     pub x_prev: Option<&'a [f64]>,
+    /// `Some(at)`: the per-frame data are not in the slices above (all
+    /// empty) but in the solver's [`crate::WindowStore`], frame `t`'s
+    /// record (module documentation) at `at + t·`[`Dims::qp_record_len`],
+    /// outside the solver's own [`Dims::factor_store_len`] values; only for
+    /// dimensions [`Dims::with_window_store`]. `None`: in the slices.
+    pub stored: Option<usize>,
+}
+
+/// One frame's data of a window QP (shapes as in the module documentation,
+/// for one frame).
+pub(crate) struct FrameQp<'a> {
+    pub(crate) eq_mat: &'a [f64],
+    pub(crate) eq_rhs: &'a [f64],
+    pub(crate) ineq_mat: &'a [f64],
+    pub(crate) ineq_rhs: &'a [f64],
+    pub(crate) hess: &'a [f64],
+    pub(crate) lin: &'a [f64],
+    pub(crate) lower: &'a [f64],
+    pub(crate) upper: &'a [f64],
+    pub(crate) cpl_prev: &'a [f64],
+    pub(crate) cpl_cur: &'a [f64],
+    pub(crate) cpl_rhs: &'a [f64],
+}
+
+impl<'a> FrameQp<'a> {
+    /// The frame laid out as a record ([`Dims::qp_record_len`] values).
+    pub(crate) fn from_record(d: &Dims, rec: &'a [f64]) -> FrameQp<'a> {
+        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
+        let mut rest = rec;
+        let mut cut = |len: usize| {
+            let (head, tail) = rest.split_at(len);
+            rest = tail;
+            head
+        };
+        FrameQp {
+            eq_mat: cut(m * n),
+            eq_rhs: cut(m),
+            ineq_mat: cut(p * n),
+            ineq_rhs: cut(p),
+            hess: cut(n),
+            lin: cut(n),
+            lower: cut(n),
+            upper: cut(n),
+            cpl_prev: cut(q),
+            cpl_cur: cut(q),
+            cpl_rhs: cut(q),
+        }
+    }
+
+    /// True when every number is allowed: finite, except bounds (`-∞` below,
+    /// `+∞` above) and right-hand sides of absent rows (`+∞`); Hessian
+    /// entries `>= 0`; `lower <= upper`; no more finite bounds on the
+    /// uncoupled variables than [`Dims::uncoupled_bounds`].
+    pub(crate) fn values_ok(&self, dims: &Dims) -> bool {
+        let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
+        let no_nan_or_neg_inf =
+            |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
+        finite(self.hess)
+            && self.hess.iter().all(|h| *h >= 0.0)
+            && finite(self.lin)
+            && finite(self.eq_mat)
+            && finite(self.eq_rhs)
+            && finite(self.ineq_mat)
+            && no_nan_or_neg_inf(self.ineq_rhs)
+            && self
+                .lower
+                .iter()
+                .all(|v| !v.is_nan() && *v != f64::INFINITY)
+            && self
+                .upper
+                .iter()
+                .all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
+            && self.lower.iter().zip(self.upper).all(|(l, u)| l <= u)
+            && finite(self.cpl_prev)
+            && finite(self.cpl_cur)
+            && no_nan_or_neg_inf(self.cpl_rhs)
+            && self.uncoupled_bounds_fit(dims)
+    }
+
+    /// True when the frame has no more finite bounds on its uncoupled
+    /// variables than [`Dims::uncoupled_bounds`].
+    fn uncoupled_bounds_fit(&self, dims: &Dims) -> bool {
+        if dims.uncoupled_bounds() == 2 * dims.uncoupled_len() {
+            return true;
+        }
+        let finite = (0..dims.uncoupled_len())
+            .map(|i| {
+                let col = dims.uncoupled_index(i);
+                usize::from(self.lower[col].is_finite()) + usize::from(self.upper[col].is_finite())
+            })
+            .sum::<usize>();
+        finite <= dims.uncoupled_bounds()
+    }
 }
 
 impl WindowQp<'_> {
@@ -57,7 +157,8 @@ impl WindowQp<'_> {
     ///
     /// # Errors
     /// [`Error::WindowTooLarge`] for `frames` outside `1 ..= max_frames`;
-    /// [`Error::DataLength`] naming the first slice of the wrong length.
+    /// [`Error::DataLength`] naming the first slice of the wrong length
+    /// (`"stored"` for [`WindowQp::stored`] without a window store).
     pub fn check(&self, dims: &Dims) -> Result<(), Error> {
         let k = self.frames;
         if k == 0 || k > dims.max_frames() {
@@ -66,6 +167,11 @@ impl WindowQp<'_> {
                 capacity: dims.max_frames(),
             });
         }
+        if self.stored.is_some() && !dims.window_store() {
+            return Err(Error::DataLength { field: "stored" });
+        }
+        // with the data in the store, the slices are empty
+        let k = if self.stored.is_some() { 0 } else { k };
         let (n, m, p, q) = (dims.n(), dims.m(), dims.p(), dims.q());
         let fields: [(&'static str, usize, usize); 11] = [
             ("hess", self.hess.len(), k * n),
@@ -93,53 +199,30 @@ impl WindowQp<'_> {
         Ok(())
     }
 
-    /// True when every number is allowed: finite, except bounds (`-∞` below,
-    /// `+∞` above) and right-hand sides of absent rows (`+∞`); Hessian
-    /// entries `>= 0`; `lower <= upper`; no more finite bounds on the
-    /// uncoupled variables of a frame than [`Dims::uncoupled_bounds`].
-    pub(crate) fn values_ok(&self, dims: &Dims) -> bool {
-        let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
-        let no_nan_or_neg_inf =
-            |s: &[f64]| s.iter().all(|v| !v.is_nan() && *v != f64::NEG_INFINITY);
-        finite(self.hess)
-            && self.hess.iter().all(|h| *h >= 0.0)
-            && finite(self.lin)
-            && finite(self.eq_mat)
-            && finite(self.eq_rhs)
-            && finite(self.ineq_mat)
-            && no_nan_or_neg_inf(self.ineq_rhs)
-            && self
-                .lower
-                .iter()
-                .all(|v| !v.is_nan() && *v != f64::INFINITY)
-            && self
-                .upper
-                .iter()
-                .all(|v| !v.is_nan() && *v != f64::NEG_INFINITY)
-            && self.lower.iter().zip(self.upper).all(|(l, u)| l <= u)
-            && finite(self.cpl_prev)
-            && finite(self.cpl_cur)
-            && no_nan_or_neg_inf(self.cpl_rhs)
-            && self.x_prev.is_none_or(finite)
-            && self.uncoupled_bounds_fit(dims)
+    /// Frame `t` of data in the slices ([`WindowQp::stored`] `None`).
+    pub(crate) fn frame(&self, d: &Dims, t: usize) -> FrameQp<'_> {
+        let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
+        FrameQp {
+            eq_mat: &self.eq_mat[t * m * n..(t + 1) * m * n],
+            eq_rhs: &self.eq_rhs[t * m..(t + 1) * m],
+            ineq_mat: &self.ineq_mat[t * p * n..(t + 1) * p * n],
+            ineq_rhs: &self.ineq_rhs[t * p..(t + 1) * p],
+            hess: &self.hess[t * n..(t + 1) * n],
+            lin: &self.lin[t * n..(t + 1) * n],
+            lower: &self.lower[t * n..(t + 1) * n],
+            upper: &self.upper[t * n..(t + 1) * n],
+            cpl_prev: &self.cpl_prev[t * q..(t + 1) * q],
+            cpl_cur: &self.cpl_cur[t * q..(t + 1) * q],
+            cpl_rhs: &self.cpl_rhs[t * q..(t + 1) * q],
+        }
     }
 
-    /// True when no frame has more finite bounds on its uncoupled variables
-    /// than [`Dims::uncoupled_bounds`].
-    fn uncoupled_bounds_fit(&self, dims: &Dims) -> bool {
-        let n = dims.n();
-        if dims.uncoupled_bounds() == 2 * dims.uncoupled_len() {
-            return true;
-        }
-        (0..self.frames).all(|t| {
-            let finite = (0..dims.uncoupled_len())
-                .map(|i| {
-                    let col = t * n + dims.uncoupled_index(i);
-                    usize::from(self.lower[col].is_finite())
-                        + usize::from(self.upper[col].is_finite())
-                })
-                .sum::<usize>();
-            finite <= dims.uncoupled_bounds()
-        })
+    /// True when `x_prev` is finite and every frame in the slices passes
+    /// [`FrameQp::values_ok`] (frames in the store are checked as they are
+    /// read).
+    pub(crate) fn values_ok(&self, dims: &Dims) -> bool {
+        self.x_prev.is_none_or(|x| x.iter().all(|v| v.is_finite()))
+            && (self.stored.is_some()
+                || (0..self.frames).all(|t| self.frame(dims, t).values_ok(dims)))
     }
 }

@@ -20,7 +20,8 @@ use super::dims::Dims;
 use super::error::SolveStatus;
 use super::iterate::Iterate;
 use super::layout::storage;
-use super::problem::WindowQp;
+use super::problem::{FrameQp, WindowQp};
+use super::store::Store;
 use crate::linalg::{axpy, dot, norm_inf, sqrt};
 
 storage! {
@@ -77,6 +78,43 @@ storage! {
         acc: reals(5 * s.nc),
         /// `Qᵀ b`, `m`.
         qb: reals(s.m),
+    }
+}
+
+storage! {
+    /// One frame's record of window-QP data read from the store
+    /// ([`WindowQp::stored`]); nothing without a store.
+    pub(crate) struct Record<'w> |s| {
+        buf: reals(if s.store {
+            s.m * s.n + s.m + s.p * s.n + s.p + 4 * s.n + 3 * s.q
+        } else {
+            0
+        }),
+    }
+}
+
+/// Frame `t` of `qp`: from its slices, or read from the store into `rec`
+/// and checked ([`FrameQp::values_ok`]; the slices' frames were checked
+/// before the reduction).
+fn frame_of<'a>(
+    d: &Dims,
+    qp: &'a WindowQp<'a>,
+    t: usize,
+    rec: &'a mut [f64],
+    store: &mut Store<'_, '_>,
+) -> Result<FrameQp<'a>, SolveStatus> {
+    let Some(at) = qp.stored else {
+        return Ok(qp.frame(d, t));
+    };
+    // `WindowQp::check` let `stored` through only for a solver with a store
+    let st = store.as_deref_mut().ok_or(SolveStatus::InvalidInput)?;
+    st.read(at + t * d.qp_record_len(), rec)
+        .map_err(|_| SolveStatus::NumericalError)?;
+    let f = FrameQp::from_record(d, rec);
+    if f.values_ok(d) {
+        Ok(f)
+    } else {
+        Err(SolveStatus::InvalidInput)
     }
 }
 
@@ -295,19 +333,24 @@ impl Reduced<'_> {
     /// Returns `InvalidInput` when the uncoupled equality columns of a frame
     /// are rank deficient or the reduction overflows, `PrimalInfeasible` for
     /// a reduced equation with no coefficients and a non-zero right-hand side.
+    /// Frames in the store ([`WindowQp::stored`]) are read one at a time
+    /// into `rec`; `NumericalError` when the store fails.
     pub(crate) fn reduce(
         &mut self,
         d: Dims,
         sc: &mut QrScratch<'_>,
+        rec: &mut Record<'_>,
         qp: &WindowQp<'_>,
+        mut store: Store<'_, '_>,
     ) -> Result<(), SolveStatus> {
         for t in 0..qp.frames {
-            self.eliminate(&d, t, sc, qp)?;
-            self.equilibrate_equalities(&d, t, qp)?;
-            self.costs(&d, t, qp);
-            self.general_rows(&d, t, qp);
-            self.bound_rows(&d, t, qp);
-            self.coupling_rows(&d, t, qp);
+            let f = frame_of(&d, qp, t, rec.buf, &mut store)?;
+            self.eliminate(&d, t, sc, &f)?;
+            self.equilibrate_equalities(&d, t, &f)?;
+            self.costs(&d, t, &f);
+            self.general_rows(&d, t, &f);
+            self.bound_rows(&d, t, &f);
+            self.coupling_rows(&d, t, &f, qp.x_prev);
             let all_finite = norm_inf(self.tmat.at(t)).is_finite()
                 && norm_inf(self.ubar.at(t)).is_finite()
                 && norm_inf(self.gc.at(t)).is_finite()
@@ -329,16 +372,16 @@ impl Reduced<'_> {
         d: &Dims,
         t: usize,
         sc: &mut QrScratch<'_>,
-        qp: &WindowQp<'_>,
+        f: &FrameQp<'_>,
     ) -> Result<(), SolveStatus> {
         let (n, m, c0) = (d.n(), d.m(), d.coupled_start());
         let (nc, nu, mr) = (d.coupled_len(), d.uncoupled_len(), d.reduced_m());
-        let a = &qp.eq_mat[t * m * n..(t + 1) * m * n];
+        let a = f.eq_mat;
         gather_uncoupled(d, a, sc.qr);
         for r in 0..m {
             sc.qac[r * nc..(r + 1) * nc].copy_from_slice(&a[r * n + c0..r * n + c0 + nc]);
         }
-        sc.qb.copy_from_slice(&qp.eq_rhs[t * m..(t + 1) * m]);
+        sc.qb.copy_from_slice(f.eq_rhs);
         if !householder_qr(sc.qr, sc.v0, (m, nu), (sc.qac, nc), sc.acc) {
             return Err(SolveStatus::InvalidInput);
         }
@@ -361,12 +404,12 @@ impl Reduced<'_> {
         &mut self,
         d: &Dims,
         t: usize,
-        qp: &WindowQp<'_>,
+        f: &FrameQp<'_>,
     ) -> Result<(), SolveStatus> {
-        let (m, p, nc) = (d.m(), d.p(), d.coupled_len());
+        let (p, nc) = (d.p(), d.coupled_len());
         let (em, er) = (self.emat.at_mut(t), self.erhs.at_mut(t));
         let gs = self.gscale.at_mut(t);
-        let b_scale = norm_inf(&qp.eq_rhs[t * m..(t + 1) * m]).max(1.0);
+        let b_scale = norm_inf(f.eq_rhs).max(1.0);
         for r in 0..d.reduced_m() {
             let row = &mut em[r * nc..(r + 1) * nc];
             let mx = norm_inf(row);
@@ -386,10 +429,9 @@ impl Reduced<'_> {
 
     /// Frame `t`'s costs in the coupled variables: `H_c`, `H_u`, `g_u`,
     /// `g̃ = g_c − Tᵀ(H_u ū + g_u)` and the constant from `ū`.
-    fn costs(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
-        let (n, c0, nc, nu) = (d.n(), d.coupled_start(), d.coupled_len(), d.uncoupled_len());
-        let h = &qp.hess[t * n..(t + 1) * n];
-        let g = &qp.lin[t * n..(t + 1) * n];
+    fn costs(&mut self, d: &Dims, t: usize, f: &FrameQp<'_>) {
+        let (c0, nc, nu) = (d.coupled_start(), d.coupled_len(), d.uncoupled_len());
+        let (h, g) = (f.hess, f.lin);
         let ub = self.ubar.at(t);
         let (hu, gu) = (self.hu.at_mut(t), self.gu.at_mut(t));
         let mut konst = 0.0;
@@ -414,18 +456,18 @@ impl Reduced<'_> {
 
     /// Frame `t`'s general rows `G̃ = G_c − G_u T`, `h − G_u ū`, each scaled
     /// to unit ∞-norm.
-    fn general_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
-        let (n, p, c0) = (d.n(), d.p(), d.coupled_start());
+    fn general_rows(&mut self, d: &Dims, t: usize, f: &FrameQp<'_>) {
+        let (n, c0) = (d.n(), d.coupled_start());
         let (nc, nu) = (d.coupled_len(), d.uncoupled_len());
         let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
         let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
         let gm = self.gmat.at_mut(t);
-        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        let gi = f.ineq_mat;
         for r in d.general_rows() {
             let grow = &gi[r * n..(r + 1) * n];
             let out = &mut gm[r * nc..(r + 1) * nc];
             out.copy_from_slice(&grow[c0..c0 + nc]);
-            let mut hr = qp.ineq_rhs[t * p + r];
+            let mut hr = f.ineq_rhs[r];
             for i in 0..nu {
                 let gv = grow[d.uncoupled_index(i)];
                 if gv != 0.0 {
@@ -433,7 +475,7 @@ impl Reduced<'_> {
                     hr -= gv * ub[i];
                 }
             }
-            let active = qp.ineq_rhs[t * p + r].is_finite();
+            let active = f.ineq_rhs[r].is_finite();
             let scale = unit_scale(norm_inf(out));
             for v in out.iter_mut() {
                 *v *= scale;
@@ -446,14 +488,13 @@ impl Reduced<'_> {
 
     /// Frame `t`'s bounds as rows: those of the uncoupled variables
     /// (`±σ_i T_i`, scaled) and of the coupled ones (`∓x_j`).
-    fn bound_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
-        let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
+    fn bound_rows(&mut self, d: &Dims, t: usize, f: &FrameQp<'_>) {
+        let (c0, nc) = (d.coupled_start(), d.coupled_len());
         let (lo_u, hi_u) = (d.uncoupled_lower_rows(), d.uncoupled_upper_rows());
         let (lo_c, hi_c) = (d.coupled_lower_rows(), d.coupled_upper_rows());
         let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
         let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
-        let lo = &qp.lower[t * n..(t + 1) * n];
-        let hi = &qp.upper[t * n..(t + 1) * n];
+        let (lo, hi) = (f.lower, f.upper);
         let ts = self.tscale.at_mut(t);
         for i in 0..d.uncoupled_len() {
             let col = d.uncoupled_index(i);
@@ -486,26 +527,22 @@ impl Reduced<'_> {
 
     /// Frame `t`'s coupling rows; frame 0's take `x_prev` as a constant, and
     /// are absent without it.
-    fn coupling_rows(&mut self, d: &Dims, t: usize, qp: &WindowQp<'_>) {
+    fn coupling_rows(&mut self, d: &Dims, t: usize, f: &FrameQp<'_>, x_prev: Option<&[f64]>) {
         let (q, nc) = (d.q(), d.coupled_len());
         let rows = d.coupling_rows();
         debug_assert_eq!(rows.end, d.rows());
         let (rhs, mask) = (self.rhs.at_mut(t), self.mask.at_mut(t));
-        self.cpe
-            .at_mut(t)
-            .copy_from_slice(&qp.cpl_prev[t * q..(t + 1) * q]);
-        self.cpd
-            .at_mut(t)
-            .copy_from_slice(&qp.cpl_cur[t * q..(t + 1) * q]);
+        self.cpe.at_mut(t).copy_from_slice(f.cpl_prev);
+        self.cpd.at_mut(t).copy_from_slice(f.cpl_cur);
         let mut count = 0;
         for l in 0..q {
-            let f = qp.cpl_rhs[t * q + l];
-            let (active, val) = if !f.is_finite() {
+            let rhs_l = f.cpl_rhs[l];
+            let (active, val) = if !rhs_l.is_finite() {
                 (false, 0.0)
             } else if t > 0 {
-                (true, f)
-            } else if let Some(xp) = qp.x_prev {
-                (true, f - qp.cpl_prev[l] * xp[l % nc])
+                (true, rhs_l)
+            } else if let Some(xp) = x_prev {
+                (true, rhs_l - f.cpl_prev[l] * xp[l % nc])
             } else {
                 (false, 0.0)
             };
@@ -518,18 +555,23 @@ impl Reduced<'_> {
 
     /// Writes the solution in original coordinates: `x`, and the
     /// multipliers `y`, `z_G`, `z_lower`, `z_upper`, `z_coupling`.
-    /// Returns the original objective.
+    /// Returns the original objective; frames in the store are read again
+    /// into `rec` (the store failing gives `NumericalError`).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn recover(
         &self,
         d: Dims,
         qp: &WindowQp<'_>,
         it: &Iterate<'_>,
         sc: &mut QrScratch<'_>,
+        rec: &mut Record<'_>,
+        mut store: Store<'_, '_>,
         sol: &mut Solution<'_>,
-    ) -> f64 {
+    ) -> Result<f64, SolveStatus> {
         let (n, c0, nc) = (d.n(), d.coupled_start(), d.coupled_len());
         let mut objective = 0.0;
         for t in 0..qp.frames {
+            let f = frame_of(&d, qp, t, rec.buf, &mut store)?;
             // x: the coupled variables, and u = ū − T c
             let xc = it.x.at(t);
             let (tm, ub) = (self.tmat.at(t), self.ubar.at(t));
@@ -538,15 +580,14 @@ impl Reduced<'_> {
             for i in 0..d.uncoupled_len() {
                 xo[d.uncoupled_index(i)] = ub[i] - dot(&tm[i * nc..(i + 1) * nc], xc);
             }
-            let h = &qp.hess[t * n..(t + 1) * n];
-            let g = &qp.lin[t * n..(t + 1) * n];
+            let (h, g) = (f.hess, f.lin);
             for j in 0..n {
                 objective += 0.5 * h[j] * xo[j] * xo[j] + g[j] * xo[j];
             }
             self.recover_z(&d, t, it, sol);
-            self.recover_y(&d, t, qp, it, sc, sol);
+            self.recover_y(&d, t, &f, it, sc, sol);
         }
-        objective
+        Ok(objective)
     }
 
     /// Frame `t`'s inequality multipliers; those of scaled rows are
@@ -579,18 +620,16 @@ impl Reduced<'_> {
         &self,
         d: &Dims,
         t: usize,
-        qp: &WindowQp<'_>,
+        f: &FrameQp<'_>,
         it: &Iterate<'_>,
         sc: &mut QrScratch<'_>,
         sol: &mut Solution<'_>,
     ) {
         let (n, m, p, nu) = (d.n(), d.m(), d.p(), d.uncoupled_len());
-        gather_uncoupled(d, &qp.eq_mat[t * m * n..(t + 1) * m * n], sc.qr);
+        gather_uncoupled(d, f.eq_mat, sc.qr);
         // the QR of this frame succeeded in `reduce`, so it succeeds again
         let _ = householder_qr(sc.qr, sc.v0, (m, nu), (&mut [], 0), &mut []);
-        let h = &qp.hess[t * n..(t + 1) * n];
-        let g = &qp.lin[t * n..(t + 1) * n];
-        let gi = &qp.ineq_mat[t * p * n..(t + 1) * p * n];
+        let (h, g, gi) = (f.hess, f.lin, f.ineq_mat);
         let (xo, zlo, zhi) = (sol.x.at(t), sol.z_lower.at(t), sol.z_upper.at(t));
         let zg = sol.z_ineq.at(t);
         let yt = sol.y.at_mut(t);

@@ -7,8 +7,9 @@ use super::error::{Error, SolveStatus};
 use super::iterate::{Direction, Iterate, Residuals};
 use super::kkt::{Kkt, KktBackend};
 use super::layout::{Lens, Rest, Sizes};
-use super::reduce::{QrScratch, Reduced, Solution};
+use super::reduce::{QrScratch, Record, Reduced, Solution};
 use super::settings::Settings;
+use super::store::WindowStore;
 
 /// Result summary of a solve. Residuals are ∞-norms relative as in clarabel:
 /// `r_prim = ‖primal residual‖ / max(1, ‖rhs‖ + ‖x‖ + ‖s‖)`,
@@ -77,7 +78,7 @@ impl Info {
 ///     frames: 1, hess: &[1.0, 1.0], lin: &[0.0, 0.0],
 ///     eq_mat: &[1.0, 1.0], eq_rhs: &[1.0], ineq_mat: &[], ineq_rhs: &[],
 ///     lower: &[0.0, 0.0], upper: &[1.0, 1.0],
-///     cpl_prev: &[], cpl_cur: &[], cpl_rhs: &[], x_prev: None,
+///     cpl_prev: &[], cpl_cur: &[], cpl_rhs: &[], x_prev: None, stored: None,
 /// };
 /// let info = solver.solve(&qp).unwrap();
 /// assert_eq!(info.status, SolveStatus::Solved);
@@ -90,6 +91,7 @@ pub struct Solver<'w> {
     pub(crate) frames: usize,
     pub(crate) reduced: Reduced<'w>,
     pub(crate) qr: QrScratch<'w>,
+    pub(crate) record: Record<'w>,
     pub(crate) iterate: Iterate<'w>,
     pub(crate) res: Residuals<'w>,
     pub(crate) dir: Direction<'w>,
@@ -103,12 +105,13 @@ pub struct Solver<'w> {
 const fn lens(s: &Sizes) -> Lens {
     Reduced::lens(s)
         .add(QrScratch::lens(s))
+        .add(Record::lens(s))
         .add(Iterate::lens(s))
         .add(Residuals::lens(s))
         .add(Direction::lens(s))
         .add(Kkt::lens(s))
         .add(Solution::lens(s))
-        .add(ActiveSet::lens(s))
+        .add(ActiveSet::lens(&s.all_factors()))
 }
 
 impl Dims {
@@ -161,6 +164,48 @@ impl<'w> Solver<'w> {
         workspace: &'w mut [f64],
         indices: &'w mut [u32],
     ) -> Result<Self, Error> {
+        if dims.window_store() {
+            return Err(Error::InvalidSettings {
+                field: "window_store",
+            });
+        }
+        Self::carve(dims, settings, workspace, indices)
+    }
+
+    /// [`Solver::new`] for dimensions [`Dims::with_window_store`]: the
+    /// Riccati factors of all frames but two go to `store` (at least
+    /// [`Dims::factor_store_len`] values), the workspace
+    /// ([`Dims::workspace_len`]) holds the rest. Only the interior-point
+    /// method with the Riccati sweep runs; a failing store ends a solve
+    /// [`SolveStatus::NumericalError`].
+    ///
+    /// # Errors
+    /// As [`Solver::new`]; [`Error::InvalidSettings`] (`"window_store"`)
+    /// for dimensions without a factor store.
+    pub fn with_window_store(
+        dims: Dims,
+        settings: Settings,
+        workspace: &'w mut [f64],
+        indices: &'w mut [u32],
+        store: &'w mut dyn WindowStore,
+    ) -> Result<Self, Error> {
+        if !dims.window_store() {
+            return Err(Error::InvalidSettings {
+                field: "window_store",
+            });
+        }
+        let mut solver = Self::carve(dims, settings, workspace, indices)?;
+        solver.kkt.store = Some(store);
+        Ok(solver)
+    }
+
+    /// The solver's storage carved from the caller's slices.
+    fn carve(
+        dims: Dims,
+        settings: Settings,
+        workspace: &'w mut [f64],
+        indices: &'w mut [u32],
+    ) -> Result<Self, Error> {
         settings.validate()?;
         let sizes = Sizes::of(&dims);
         let need = lens(&sizes);
@@ -187,16 +232,27 @@ impl<'w> Solver<'w> {
             frames: 0,
             reduced: Reduced::carve(&mut rest, &sizes),
             qr: QrScratch::carve(&mut rest, &sizes),
+            record: Record::carve(&mut rest, &sizes),
             iterate: Iterate::carve(&mut rest, &sizes),
             res: Residuals::carve(&mut rest, &sizes),
             dir: Direction::carve(&mut rest, &sizes),
             kkt: Kkt::carve(&mut rest, &sizes),
             sol: Solution::carve(&mut rest, &sizes),
-            active: ActiveSet::carve(&mut rest, &sizes),
+            active: ActiveSet::carve(&mut rest, &sizes.all_factors()),
             info: Info::empty(SolveStatus::InvalidInput),
         };
         debug_assert!(rest.reals.is_empty() && rest.indices.is_empty());
         Ok(solver)
+    }
+
+    /// The window store of [`Solver::with_window_store`], if any: a caller
+    /// writes its window QPs' records there ([`crate::WindowQp::stored`]) after
+    /// the solver's own [`Dims::factor_store_len`] values.
+    pub fn store(&mut self) -> Option<&mut dyn WindowStore> {
+        match &mut self.kkt.store {
+            Some(s) => Some(&mut **s),
+            None => None,
+        }
     }
 
     /// The dimensions the solver was made for.

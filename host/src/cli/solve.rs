@@ -6,8 +6,8 @@ use std::sync::atomic::Ordering;
 use clap::ValueEnum;
 use wmido::biomech::assembly::{ForceModel, Tendon};
 use wmido::pipeline::solve::{
-    run as run_solve, ForceReport, MethodKind, SolveOptions, Summary, DEFAULT_STEP, DEFAULT_WINDOW,
-    INTERRUPT,
+    run as run_solve, ForceReport, MethodKind, SolveOptions, StoreKind, Summary, DEFAULT_STEP,
+    DEFAULT_WINDOW, INTERRUPT,
 };
 use wmido_core::Criterion;
 
@@ -112,6 +112,22 @@ pub struct Args {
     /// constraint only these meet the constraint's velocity equation).
     #[arg(long, value_enum, default_value = "rates")]
     speeds: SpeedsArg,
+    /// Where EID with activation dynamics keeps the bulk of its one
+    /// window, the whole recording: the Riccati factors and the window
+    /// QP's per-frame data (107 KB a frame for the default model): an
+    /// anonymous temporary file (read back in order, so the page cache
+    /// serves it), or memory. The same results, bit for bit; the other
+    /// methods ignore it.
+    #[arg(long, value_enum, default_value = "disk")]
+    store: StoreArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum StoreArg {
+    /// An anonymous temporary file: memory does not grow with them.
+    Disk,
+    /// In memory.
+    Memory,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -279,6 +295,10 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         glenoid: a.glenoid,
         min_activation: a.min_activation,
         mobility_speeds: a.speeds == SpeedsArg::Mobilizers,
+        store: match a.store {
+            StoreArg::Disk => StoreKind::Disk,
+            StoreArg::Memory => StoreKind::Memory,
+        },
     })
 }
 

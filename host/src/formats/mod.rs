@@ -13,3 +13,4 @@ pub mod osim;
 pub mod output;
 pub mod plot;
 pub mod spool;
+pub mod store_file;

@@ -8,7 +8,8 @@
 use std::fmt;
 
 use wmido_core::{
-    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, WindowSolver,
+    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, StoredSizes,
+    WindowSolver, WindowStore,
 };
 
 use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel, Tendon};
@@ -225,6 +226,49 @@ impl Problem {
             reals: vec![0.0; Marcher::workspace_len(&self.dims, gh, method, k)],
             indices: vec![0; Marcher::index_len(&self.dims, gh, method, k)],
         }
+    }
+
+    /// A zeroed workspace for [`Problem::stored_marcher`]
+    /// (`Marcher::stored_sizes`: the Riccati factors of all but two frames
+    /// are in the store instead).
+    pub fn stored_workspace(&self, method: &Method) -> Workspace {
+        let sizes = self.stored_sizes(method);
+        Workspace {
+            reals: vec![0.0; sizes.workspace],
+            indices: vec![0; sizes.indices],
+        }
+    }
+
+    /// `Marcher::stored_sizes` of this recording's shape under `method`.
+    pub fn stored_sizes(&self, method: &Method) -> StoredSizes {
+        Marcher::stored_sizes(&self.dims, self.gh.is_some(), method, method.window)
+    }
+
+    /// A marcher like [`Problem::marcher`] whose core solver keeps its
+    /// Riccati factors in `store` (`Marcher::with_window_store`), in `ws`
+    /// from [`Problem::stored_workspace`].
+    ///
+    /// # Errors
+    /// As [`Problem::marcher`].
+    pub fn stored_marcher<'m, 'w>(
+        &'m self,
+        criterion: Criterion,
+        method: Method,
+        ws: &'w mut Workspace,
+        store: &'w mut dyn WindowStore,
+    ) -> Result<Marcher<'m, 'w>, String> {
+        Marcher::with_window_store(
+            self.model(),
+            criterion,
+            method,
+            Settings::default(),
+            method.window,
+            &mut ws.reals,
+            &mut ws.indices,
+            store,
+        )
+        .and_then(|m| self.bounded(m))
+        .map_err(|e| e.to_string())
     }
 
     /// A marcher over this recording (default settings, capacity

@@ -24,6 +24,7 @@ use wmido_core::{
 use crate::biomech::assembly::{ForceModel, Tendon};
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
+use crate::formats::store_file::StoreFile;
 use crate::pipeline::input::{frame_stream, locate, prepare_message, Located};
 use crate::pipeline::prepare::{FrameStream, PrepareOptions, Problem};
 use crate::reference::clarabel::ClarabelWindows;
@@ -39,6 +40,20 @@ pub enum MethodKind {
     Eid,
     /// Window moving inverse dynamics optimization.
     Wmido,
+}
+
+/// Where EID with activation dynamics keeps the bulk of its one window
+/// (the whole recording): the Riccati factors and the window QP's
+/// per-frame data, 107 KB a frame for the default model, most of its
+/// memory (`wmido_core::Marcher::with_window_store`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StoreKind {
+    /// In an anonymous temporary file
+    /// ([`crate::formats::store_file::StoreFile`]): memory does not grow
+    /// with them (the default).
+    Disk,
+    /// In memory, with the rest of the workspace.
+    Memory,
 }
 
 /// What to solve and where to write it.
@@ -97,6 +112,9 @@ pub struct SolveOptions {
     /// ([`PrepareOptions::mobility_speeds`]) instead of the coordinates'
     /// rates.
     pub mobility_speeds: bool,
+    /// Where EID with activation dynamics keeps its factors and window
+    /// data (the other methods and clarabel ignore it).
+    pub store: StoreKind,
 }
 
 /// WMIDO's window length k when none is given (`wmido solve`'s default).
@@ -135,6 +153,7 @@ impl SolveOptions {
             glenoid: None,
             min_activation: None,
             mobility_speeds: false,
+            store: StoreKind::Disk,
         }
     }
 }
@@ -876,15 +895,29 @@ fn march(
         .map(|(table, labels)| TableWriter::create(&opts.out, table, labels, n))
         .collect::<Result<Vec<_>, _>>()?;
     // the windows' solver: the core, or clarabel (the reference); only the
-    // one used is built
+    // one used is built. EID with activation dynamics keeps its factors
+    // and window data in a temporary file unless told otherwise
+    let on_disk = !opts.clarabel
+        && opts.method == MethodKind::Eid
+        && method.activation_dynamics.is_some()
+        && opts.store == StoreKind::Disk;
+    let mut store_file = if on_disk {
+        Some(StoreFile::new().map_err(|e| format!("EID's store (a temporary file): {e}"))?)
+    } else {
+        None
+    };
     let mut ws = if opts.clarabel {
         Default::default()
+    } else if on_disk {
+        problem.stored_workspace(&method)
     } else {
         problem.workspace(&method)
     };
     let mut reference_ws = Vec::new();
     let mut marcher = if opts.clarabel {
         Windows::Clarabel(problem.reference_marcher(criterion, method, &mut reference_ws)?)
+    } else if let Some(file) = store_file.as_mut() {
+        Windows::Core(problem.stored_marcher(criterion, method, &mut ws, file)?)
     } else {
         Windows::Core(problem.marcher(criterion, method, &mut ws)?)
     };
@@ -922,9 +955,19 @@ fn march(
         let frame = Problem::frame(time, &assembled);
         sink.elevations.push_back(assembled.elevation_deg);
         let t = Instant::now();
-        marcher
-            .push(&frame, &mut |r| sink.take(r))
-            .map_err(|e| format!("{}: frame {i}: {e}", input.motion_name))?;
+        let pushed = marcher.push(&frame, &mut |r| sink.take(r));
+        if let Err(e) = pushed {
+            if on_disk {
+                // the store's own error says more, once the marcher lets go
+                drop(marcher);
+                if let Some(e) = store_file.as_ref().and_then(StoreFile::error) {
+                    return Err(format!(
+                        "EID's store (a temporary file) failed: {e}; nothing written"
+                    ));
+                }
+            }
+            return Err(format!("{}: frame {i}: {e}", input.motion_name));
+        }
         solving += t.elapsed();
         if let Some(so) = so.as_mut() {
             so.push(&frame, &mut |r| {
@@ -960,6 +1003,18 @@ fn march(
     bar.finish_and_clear();
     let wall = solving.as_secs_f64();
     let stats = marcher.stats();
+    // the solvers' memory goes back before the plots are drawn, so that
+    // the two do not add up (EID's workspace is most of a run's peak)
+    drop((marcher, so));
+    drop((ws, so_ws, reference_ws));
+    // the store failing ends the window NumericalError (or a push with
+    // an error): say why, and write nothing
+    if let Some(e) = store_file.as_ref().and_then(StoreFile::error) {
+        return Err(format!(
+            "EID's store (a temporary file) failed: {e}; nothing written"
+        ));
+    }
+    drop(store_file);
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }

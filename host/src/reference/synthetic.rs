@@ -159,6 +159,7 @@ impl OwnedWindow {
             cpl_cur: &self.cpl_cur,
             cpl_rhs: &self.cpl_rhs,
             x_prev: self.x_prev.as_deref(),
+            stored: None,
         }
     }
 }

@@ -46,6 +46,7 @@ pub extern "C" fn _start() -> ! {
         cpl_cur: &cpl_cur,
         cpl_rhs: &cpl_rhs,
         x_prev: Some(&x_prev),
+        stored: None,
     };
     let _ = black_box(wmido_nostd_check::solve(dims, &mut ws, &mut idx, &qp));
     halt()

@@ -42,6 +42,7 @@ use super::active_set::ActiveSet;
 use super::layout::{storage, Lens, PerFrame, Rest, Sizes};
 use super::rows::Coef;
 use super::settings::Factorization;
+use super::store::WindowStore;
 use crate::linalg::{axpy, dot, norm_inf};
 
 storage! {
@@ -71,6 +72,9 @@ pub(crate) struct Kkt<'w> {
     /// Whether the Schur backend's `J` blocks hold the current window's
     /// (reset by [`Kkt::choose`], once per solve).
     j_ready: bool,
+    /// The caller's store of the Riccati factors
+    /// ([`crate::Dims::with_window_store`]).
+    pub(crate) store: Option<&'w mut dyn WindowStore>,
 }
 
 impl<'w> Kkt<'w> {
@@ -80,10 +84,11 @@ impl<'w> Kkt<'w> {
             weights: Weights::carve(rest, s),
             vec: Vectors::carve(rest, s),
             riccati: Riccati::carve(rest, s),
-            schur: Schur::carve(rest, s),
+            schur: Schur::carve(rest, &s.all_factors()),
             backend: KktBackend::Riccati,
             couples_any: false,
             j_ready: false,
+            store: None,
         }
     }
 
@@ -145,7 +150,7 @@ impl Kkt<'_> {
         Weights::lens(s)
             .add(Vectors::lens(s))
             .add(Riccati::lens(s))
-            .add(Schur::lens(s))
+            .add(Schur::lens(&s.all_factors()))
     }
 
     /// Sets the weights for the current iterate ([`Weights::update`]).
@@ -156,7 +161,10 @@ impl Kkt<'_> {
     /// Factors the Newton system for the current iterate.
     pub(crate) fn factor(&mut self, kd: &KktData<'_>) -> Result<(), KktError> {
         match self.backend {
-            KktBackend::Riccati => self.riccati.factor(kd, &self.weights),
+            KktBackend::Riccati => {
+                self.riccati
+                    .factor(kd, &self.weights, self.store.as_deref_mut())
+            }
             KktBackend::Schur => {
                 self.schur
                     .factor(kd, &self.weights, self.couples_any, &mut self.j_ready)
@@ -166,7 +174,7 @@ impl Kkt<'_> {
 
     /// Solves the factored system (the backend's factorization) in place on
     /// one pair of buffers.
-    fn tri_solve(&mut self, kd: &KktData<'_>, which: Buffers) {
+    fn tri_solve(&mut self, kd: &KktData<'_>, which: Buffers) -> Result<(), KktError> {
         let v = &mut self.vec;
         let (bx, by) = match which {
             Buffers::Step => (&mut v.dx, &mut v.dy),
@@ -176,11 +184,18 @@ impl Kkt<'_> {
         match self.backend {
             KktBackend::Schur => {
                 self.schur
-                    .solve(kd, &self.weights, self.couples_any, bx.data, by.data, sy)
+                    .solve(kd, &self.weights, self.couples_any, bx.data, by.data, sy);
+                Ok(())
             }
-            KktBackend::Riccati => self
-                .riccati
-                .solve(kd, &self.weights, bx.data, by.data, sx, sy),
+            KktBackend::Riccati => self.riccati.solve(
+                kd,
+                &self.weights,
+                bx.data,
+                by.data,
+                sx,
+                sy,
+                self.store.as_deref_mut(),
+            ),
         }
     }
 
@@ -259,7 +274,8 @@ impl Kkt<'_> {
     /// Solves `K (dx, ν) = (kx, ky)` (`vec`) with the current factorization and
     /// iterative refinement: at most `refine_steps` steps, taken while the
     /// residual exceeds `1e-13·‖(kx, ky)‖` and each step reduces it. Returns
-    /// the relative residual of the result (`Info::kkt_error`).
+    /// the relative residual of the result (`Info::kkt_error`), or the
+    /// factor store's failure.
     ///
     /// Near a degenerate vertex (more active rows on a frame than it has
     /// variables) the regularized factorization is a poor inverse and one
@@ -270,12 +286,12 @@ impl Kkt<'_> {
         kd: &KktData<'_>,
         cv: &mut PerFrame<'_>,
         refine_steps: usize,
-    ) -> f64 {
+    ) -> Result<f64, KktError> {
         let k = kd.frames;
         let v = &mut self.vec;
         v.dx.window_mut(k).copy_from_slice(v.kx.window(k));
         v.dy.window_mut(k).copy_from_slice(v.ky.window(k));
-        self.tri_solve(kd, Buffers::Step);
+        self.tri_solve(kd, Buffers::Step)?;
         let scale = norm_inf(self.vec.kx.window(k))
             .max(norm_inf(self.vec.ky.window(k)))
             .max(f64::MIN_POSITIVE);
@@ -288,11 +304,11 @@ impl Kkt<'_> {
             if step == refine_steps || !(res > 1e-13 * scale) || stalled {
                 break;
             }
-            self.tri_solve(kd, Buffers::Correction);
+            self.tri_solve(kd, Buffers::Correction)?;
             axpy(1.0, self.vec.ex.window(k), self.vec.dx.window_mut(k));
             axpy(1.0, self.vec.ey.window(k), self.vec.dy.window_mut(k));
         }
-        res / scale
+        Ok(res / scale)
     }
 }
 

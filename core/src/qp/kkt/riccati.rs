@@ -29,22 +29,35 @@ use crate::linalg::{
 use crate::qp::dims::Dims;
 use crate::qp::layout::storage;
 use crate::qp::rows::Coef;
+use crate::qp::store::{Store, WindowStore, RESIDENT};
+
+/// The slot of frame `t`'s factors: `t`, or `t % RESIDENT` with a factor
+/// store, whose records hold the others.
+#[inline]
+fn slot(d: &Dims, t: usize) -> usize {
+    if d.window_store() {
+        t % RESIDENT
+    } else {
+        t
+    }
+}
 
 storage! {
     /// The Riccati backend's storage. The per-frame factors are lent to
     /// [`super::schur::Schur`] while that backend runs (they are the only
     /// large blocks, and only one backend runs per solve).
     pub(crate) struct Riccati<'w> |s| {
-        /// `L` of `Φ̂_t = L Lᵀ`, packed lower ([`Tri::packed`]).
-        l: frames(Tri::packed(s.nc).len()),
+        /// `L` of `Φ̂_t = L Lᵀ`, packed lower ([`Tri::packed`]); frame `t`
+        /// in slot [`slot`]`(t)` (with a factor store, [`RESIDENT`] slots).
+        l: resident(Tri::packed(s.nc).len()),
         /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, packed lower ([`Tri::packed`]).
-        lm: frames(Tri::packed(s.na).len()),
+        lm: resident(Tri::packed(s.na).len()),
         /// `Ω_t`: the diagonal block coupling frame `t − 1` to `t`, `nc`.
         omega: frames(s.nc),
         /// At frame `t`: `X_{t−1} = (S_{t−1}⁻¹)_xx` when frame `t` couples
         /// to `t − 1`, packed lower (symmetric); `L_{t−1}⁻¹` while
         /// [`Riccati::next_x`] builds it.
-        x: frames(Tri::packed(s.nc).len()),
+        x: resident(Tri::packed(s.nc).len()),
         /// The frame being factored: `Y = L⁻¹ Ĵᵀ`, then `V = L_M⁻¹ Yᵀ`,
         /// then `U = V L⁻¹`, in place, row `r` of `nc` values.
         v: reals(s.na * s.nc),
@@ -85,7 +98,8 @@ impl Riccati<'_> {
         let nc = kd.dims.coupled_len();
         let na = wt.complicating[t] as usize;
         let tc = Tri::packed(nc);
-        let l = self.l.at(t);
+        let st = slot(&kd.dims, t);
+        let l = self.l.at(st);
         solve_lower(l, tc, r1);
         if na > 0 {
             let r2 = &mut r2[..na];
@@ -98,12 +112,12 @@ impl Riccati<'_> {
                 kd,
                 wt,
                 t,
-                x: have_x.then(|| self.x.at(t)),
+                x: have_x.then(|| self.x.at(st)),
                 omega: self.omega.at(t),
             };
             jhat.times(u, [w, p], r2);
             let tm = Tri::packed(na);
-            let lm = &self.lm.at(t)[..tm.len()];
+            let lm = &self.lm.at(st)[..tm.len()];
             solve_lower(lm, tm, r2);
             solve_lower_t(lm, tm, r2);
             jhat.transposed_times(r2, [w, p], g);
@@ -116,7 +130,15 @@ impl Riccati<'_> {
     /// Factors the Newton system for the current iterate and weights,
     /// frame by frame: `Φ̂_t = L Lᵀ`, then the range-space factor of the
     /// complicating rows, then `X_t` when frame `t + 1` couples to `t`.
-    pub(crate) fn factor(&mut self, kd: &KktData<'_>, wt: &Weights<'_>) -> Result<(), KktError> {
+    ///
+    /// With a `store`, frame `t`'s record goes to it once its `X_t` is
+    /// formed; the store failing fails the factorization.
+    pub(crate) fn factor(
+        &mut self,
+        kd: &KktData<'_>,
+        wt: &Weights<'_>,
+        mut store: Store<'_, '_>,
+    ) -> Result<(), KktError> {
         let k = kd.frames;
         self.couplings(kd, wt);
         // `x` of frame t holds X_{t−1} (lower) when `have_x`
@@ -125,12 +147,45 @@ impl Riccati<'_> {
             let next_couples = t + 1 < k && self.couples(kd, wt, t + 1);
             self.pivot_block(kd, wt, t, have_x)?;
             let na = self.range_space(kd, wt, t, have_x)?;
-            have_x = next_couples;
             if next_couples {
-                self.next_x(kd.dims.coupled_len(), t, na);
+                self.next_x(&kd.dims, t, na);
             }
+            if let Some(st) = store.as_deref_mut() {
+                self.record(&kd.dims, t, na, have_x, Transfer::Out(st))?;
+            }
+            have_x = next_couples;
         }
         Ok(())
+    }
+
+    /// Moves frame `t`'s record (`L`, `X_{t−1}` when `have_x`, `L_M` of its
+    /// `na` complicating rows) between its slot and the store, at
+    /// `t·`[`Dims::factor_record_len`]: `L`, then `X`, then `L_M`.
+    fn record(
+        &mut self,
+        d: &Dims,
+        t: usize,
+        na: usize,
+        have_x: bool,
+        dir: Transfer<'_, '_>,
+    ) -> Result<(), KktError> {
+        let (st, tc) = (slot(d, t), Tri::packed(d.coupled_len()).len());
+        let at = t * d.factor_record_len();
+        let lm = Tri::packed(na).len();
+        let parts: [(usize, &mut [f64]); 3] = [
+            (at, self.l.at_mut(st)),
+            (at + tc, if have_x { self.x.at_mut(st) } else { &mut [] }),
+            (at + 2 * tc, &mut self.lm.at_mut(st)[..lm]),
+        ];
+        let ok = match dir {
+            Transfer::Out(store) => parts.into_iter().all(|(a, v)| store.write(a, v).is_ok()),
+            Transfer::In(store) => parts.into_iter().all(|(a, v)| store.read(a, v).is_ok()),
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(KktError)
+        }
     }
 
     /// `Ω_t` of every frame: the diagonal coupling of frame `t − 1`'s
@@ -165,7 +220,8 @@ impl Riccati<'_> {
         let rs = d.row_starts();
         let w = wt.w.at(t);
         let tc = Tri::packed(nc);
-        let lf = self.l.at_mut(t);
+        let st = slot(&d, t);
+        let lf = self.l.at_mut(st);
         lf.fill(0.0);
         let hc = kd.red.hc.at(t);
         for j in 0..nc {
@@ -201,7 +257,7 @@ impl Riccati<'_> {
         }
         let om = self.omega.at(t);
         if have_x {
-            let xp = self.x.at(t);
+            let xp = self.x.at(st);
             for c in 0..nc {
                 if om[c] == 0.0 {
                     continue;
@@ -228,10 +284,11 @@ impl Riccati<'_> {
         let om = self.omega.at(t);
         // range-space factor of the complicating rows: Y = L⁻¹ Ĵᵀ
         let rows = kd.rows(&wt.aug);
-        let lf = self.l.at(t);
+        let st = slot(&kd.dims, t);
+        let lf = self.l.at(st);
         let em = kd.red.emat.at(t);
         let (s, z) = (kd.s.at(t), kd.z.at(t));
-        let xp = self.x.at(t);
+        let xp = self.x.at(st);
         let yf = &mut *self.v;
         let tc = Tri::packed(nc);
         let mut na = 0;
@@ -265,7 +322,7 @@ impl Riccati<'_> {
         }
         let yf = &self.v[..na * nc];
         let tm = Tri::packed(na);
-        let mf = &mut self.lm.at_mut(t)[..tm.len()];
+        let mf = &mut self.lm.at_mut(st)[..tm.len()];
         let mut mmax = 0.0f64;
         for c in 0..na {
             for r in c..na {
@@ -302,11 +359,13 @@ impl Riccati<'_> {
     /// (`na` complicating rows in frame `t`, `Y` in `v`): `L⁻¹` first, in
     /// that `x`; `V` over `Y`, `U` over `V`, and `L⁻ᵀL⁻¹` over `L⁻¹`, each
     /// entry written after the last read of the one it replaces.
-    fn next_x(&mut self, nc: usize, t: usize, na: usize) {
-        let lf = self.l.at(t);
+    fn next_x(&mut self, d: &Dims, t: usize, na: usize) {
+        let nc = d.coupled_len();
+        let (st, next) = (slot(d, t), slot(d, t + 1));
+        let lf = self.l.at(st);
         let (tm, tc) = (Tri::packed(na), Tri::packed(nc));
-        let mf = &self.lm.at(t)[..tm.len()];
-        let jm = self.x.at_mut(t + 1);
+        let mf = &self.lm.at(st)[..tm.len()];
+        let jm = self.x.at_mut(next);
         lower_inverse(lf, tc, jm, tc);
         // V = L_M⁻¹ Yᵀ, row r contiguous
         for r in 0..na {
@@ -362,7 +421,10 @@ impl Riccati<'_> {
     }
 
     /// The forward and backward sweeps over the frames, in
-    /// place on `bx` (frame stride `sx`) and `by` (stride `sy`).
+    /// place on `bx` (frame stride `sx`) and `by` (stride `sy`); with a
+    /// `store`, each frame's record is read back before its step of each
+    /// sweep, and the store failing fails the solve.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve(
         &mut self,
         kd: &KktData<'_>,
@@ -371,11 +433,16 @@ impl Riccati<'_> {
         by: &mut [f64],
         sx: usize,
         sy: usize,
-    ) {
+        mut store: Store<'_, '_>,
+    ) -> Result<(), KktError> {
         let k = kd.frames;
         let nc = kd.dims.coupled_len();
         for t in 0..k {
             let have_x = t > 0 && self.couples(kd, wt, t);
+            if let Some(st) = store.as_deref_mut() {
+                let na = wt.complicating[t] as usize;
+                self.record(&kd.dims, t, na, have_x, Transfer::In(st))?;
+            }
             if have_x {
                 let (prev, cur) = bx.split_at_mut(t * sx);
                 // [wx; wν] −= B_t v: what frame t − 1's coupled variables v
@@ -407,6 +474,13 @@ impl Riccati<'_> {
             if !core::mem::replace(&mut next_couples, have_x) {
                 continue;
             }
+            if let Some(st) = store.as_deref_mut() {
+                let na = wt.complicating[t] as usize;
+                if let Err(e) = self.record(&kd.dims, t, na, have_x, Transfer::In(st)) {
+                    self.tvec = tvec;
+                    return Err(e);
+                }
+            }
             let (tx, ty) = tvec.split_at_mut(nc);
             tx.fill(0.0);
             ty.fill(0.0);
@@ -426,7 +500,16 @@ impl Riccati<'_> {
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
         }
         self.tvec = tvec;
+        Ok(())
     }
+}
+
+/// Which way [`Riccati::record`] moves a record.
+enum Transfer<'a, 's> {
+    /// From the slot to the store.
+    Out(&'a mut (dyn WindowStore + 's)),
+    /// From the store to the slot.
+    In(&'a mut (dyn WindowStore + 's)),
 }
 
 /// Frame `t`'s `Ĵ = J_t − Ẽ X Ω` (rows: the reduced equalities, then the

@@ -170,7 +170,11 @@ impl Schur<'_> {
         let d = kd.dims;
         let k = kd.frames;
         let nc = d.coupled_len();
-        if nc == 0 || kd.red.hu.window(k).iter().any(|h| *h != 0.0) || d.q() > MAX_ROWS_PER_VAR * nc
+        // with a factor store its blocks (the lent factors) are not there
+        if d.window_store()
+            || nc == 0
+            || kd.red.hu.window(k).iter().any(|h| *h != 0.0)
+            || d.q() > MAX_ROWS_PER_VAR * nc
         {
             return (false, false);
         }
