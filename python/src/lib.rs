@@ -29,7 +29,7 @@ use pyo3::types::PyBytes;
 use wmido::biomech::assembly::{ForceModel, Tendon};
 use wmido::formats::output::{write_atomic, write_atomic_bytes};
 use wmido::pipeline::smoothing::Derivatives;
-use wmido::pipeline::solve::{run, run_text, MethodKind, SolveOptions, INTERRUPT};
+use wmido::pipeline::solve::{run, run_text, MethodKind, SolveOptions, StoreKind, INTERRUPT};
 use wmido_core::Criterion;
 
 pyo3::create_exception!(
@@ -125,7 +125,7 @@ fn bad(option: &str, value: &str, possible: &str) -> PyErr {
 /// (`wmido/__init__.py` documents each).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid, min_activation, speeds))]
+#[pyo3(signature = (model, motion, method_name, window, step, criterion, activation_dynamics, plots, solver, reserves, muscle_model, cutoff_hz, derivatives, quiet, external_loads, actuators, tendon, glenoid, min_activation, speeds, store))]
 fn options(
     model: Option<PathBuf>,
     motion: Option<PathBuf>,
@@ -147,6 +147,7 @@ fn options(
     glenoid: Option<PathBuf>,
     min_activation: Option<f64>,
     speeds: &str,
+    store: &str,
 ) -> PyResult<Options> {
     let method = method(method_name)?;
     // wmido solve's defaults (cli/solve.rs)
@@ -214,6 +215,11 @@ fn options(
             "rates" => false,
             "mobilizers" => true,
             s => return Err(bad("speeds", s, "rates, mobilizers")),
+        },
+        store: match store {
+            "disk" => StoreKind::Disk,
+            "memory" => StoreKind::Memory,
+            s => return Err(bad("store", s, "disk, memory")),
         },
     }))
 }

@@ -22,6 +22,10 @@ CASES = {
                           dict(model=ARM2D, window=8, step=4)),
     "default-so-sumsq": (["--method", "so", "--criterion", "sumsq", "--plots", "off"],
                          dict(method="so", criterion="sumsq", plots=False)),
+    # EID_ac with its window store in memory against the CLI's default
+    # (a temporary file): the same files (issue #18)
+    "arm2d-eid-store": (["--model", ARM2D, "--method", "eid", "--plots", "off"],
+                        dict(model=ARM2D, method="eid", plots=False, store="memory")),
 }
 
 
@@ -126,6 +130,8 @@ def test_bad_options_are_errors():
         wmido.solve(ARM2D, window=4, step=5)
     with pytest.raises(wmido.WmidoError, match="invalid value 'fast' for method"):
         wmido.solve(ARM2D, method="fast")
+    with pytest.raises(wmido.WmidoError, match="invalid value 'tape' for store"):
+        wmido.solve(ARM2D, method="eid", store="tape")
     with pytest.raises(wmido.WmidoError, match="no such model file or folder"):
         wmido.solve("no/such/model")
     with pytest.warns(UserWarning, match="window ignored: method so does not use it"):

@@ -238,6 +238,7 @@ def solve(
     glenoid: Optional[PathLike] = None,
     min_activation: Optional[float] = None,
     speeds: str = "rates",
+    store: str = "disk",
     quiet: bool = False,
     in_degrees: bool = False,
     motion_name: str = "<array>",
@@ -287,6 +288,10 @@ def solve(
         speeds: ``"rates"`` (the coordinates' rates, as OpenSim's tools) or
             ``"mobilizers"`` (u = N(q)⁻¹ q̇ for ball, free and
             scapulothoracic joints).
+        store: where EID with activation dynamics keeps its Riccati
+            factors and window data, the bulk of its memory: ``"disk"`` (an
+            anonymous temporary file) or ``"memory"``; the same results, bit
+            for bit (the other methods ignore it).
         quiet: no notes on stderr (what an ``.osim`` import ignores, the
             units a motion file was read in).
         in_degrees: an array motion's angles are in degrees.
@@ -335,6 +340,7 @@ def solve(
         _path(glenoid),
         min_activation,
         speeds,
+        store,
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
     result = Result(_wmido.solve(options, arrays))

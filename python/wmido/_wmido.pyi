@@ -37,6 +37,7 @@ def options(
     glenoid: Optional[str],
     min_activation: Optional[float],
     speeds: str,
+    store: str,
 ) -> Options: ...
 def solve(
     options: Options,

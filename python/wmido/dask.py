@@ -54,6 +54,7 @@ _COLUMNS = {
     "glenoid": "path",
     "min-activation": "float",
     "speeds": "str",
+    "store": "str",
 }
 
 
@@ -171,6 +172,7 @@ def _options(trial: Dict[str, Any]):
         kw.get("glenoid"),
         kw.get("min_activation"),
         kw.get("speeds", "rates"),
+        kw.get("store", "disk"),
     )
 
 

@@ -309,7 +309,8 @@ fn march(
 /// On the planar arm with GH rows: EID_ac over 301 frames, and WMIDO_ac
 /// (6, 3) whose frame queue moves its frames (and so the store its
 /// records) every other window, give the same bits with a store as
-/// without; a store too short fails a push with `StoreFailed`.
+/// without; a store too short fails a push with `StoreFailed`, refuses
+/// the later ones and leaves the waiting frames `InvalidInput`, NaN.
 #[test]
 fn a_marcher_with_a_store_gives_the_same_bits() {
     let arm = ArmModel::new(Some(GH_THRESHOLD));
@@ -342,9 +343,29 @@ fn a_marcher_with_a_store_gives_the_same_bits() {
         &mut store,
     )
     .unwrap();
-    let failed = frames
+    let pushed: Vec<_> = frames
         .iter()
         .map(|f| m.push(&f.frame(), &mut |_| {}))
-        .find_map(Result::err);
-    assert_eq!(failed, Some(Error::StoreFailed));
+        .collect();
+    let first = pushed
+        .iter()
+        .position(Result::is_err)
+        .expect("the store fills up");
+    // the frames whose records fit go in; from the first failure on, none
+    assert!(first > 0 && pushed[..first].iter().all(Result::is_ok));
+    assert!(pushed[first..]
+        .iter()
+        .all(|r| *r == Err(Error::StoreFailed)));
+    // what is waiting is not solved from records the store did not keep
+    let mut out = Vec::new();
+    m.finish(&mut |r| out.push((r.status, r.activations[0])));
+    assert_eq!(
+        out.len(),
+        first + 1,
+        "the frames pushed, the failed one too"
+    );
+    assert!(out
+        .iter()
+        .all(|(s, a)| *s == SolveStatus::InvalidInput && a.is_nan()));
+    assert_eq!(m.stats().failed_frames, first + 1);
 }

@@ -300,13 +300,16 @@ pub struct Marcher<'m, 'w, S: WindowSolver = Solver<'w>> {
     /// With a window store: where its window-QP records start (slot `s`'s
     /// at `base + s·`[`Dims::qp_record_len`]).
     store_base: Option<usize>,
+    /// The store failed to keep a record: no window is solved from it
+    /// again (each ends `InvalidInput`, NaN), and pushes are refused.
+    store_failed: bool,
 }
 
 impl<'m, 'w> Marcher<'m, 'w> {
     /// `f64` a marcher with the core solver for `method`'s windows of up
     /// to `capacity` frames needs (0 for invalid sizes): a method without
     /// activation dynamics has no rate rows and solves its windows frame by
-    /// frame, so it needs less (the default model's SO 52,113 f64, 0.61 of
+    /// frame, so it needs less (the default model's SO 24,592 f64, 0.65 of
     /// what MSO needs; `benches/examples/workspace_sizes.rs`).
     pub const fn workspace_len(
         dims: &MuscleDims,
@@ -328,7 +331,7 @@ impl<'m, 'w> Marcher<'m, 'w> {
     /// The sizes of [`Marcher::with_window_store`]'s workspace, index
     /// workspace and store (0 each for invalid sizes). For the default
     /// model's EID over 701 frames with activation dynamics, the workspace
-    /// goes from 16.9e6 to 10.1e6 `f64` and the store takes 6.8e6
+    /// goes from 16.6e6 to 6.3e6 `f64` and the store takes 9.7e6
     /// (`benches/examples/workspace_sizes.rs`).
     pub const fn stored_sizes(
         dims: &MuscleDims,
@@ -399,9 +402,15 @@ impl<'m, 'w> Marcher<'m, 'w> {
         let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
         let base = sd.factor_store_len();
         let solver = Solver::with_window_store(sd, settings, solver_ws, indices, store)?;
-        let mut m = Self::assemble(model, criterion, method, wd, solver, own, Some(base));
-        m.store_base = Some(base);
-        Ok(m)
+        Ok(Self::assemble(
+            model,
+            criterion,
+            method,
+            wd,
+            solver,
+            own,
+            Some(base),
+        ))
     }
 }
 
@@ -492,6 +501,7 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             obj_scale: None,
             stats: MarchStats::default(),
             store_base,
+            store_failed: false,
         }
     }
 
@@ -583,7 +593,10 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     ///
     /// # Errors
     /// Wrong slice lengths, or a time stamp not after the previous one. The
-    /// frame is not added; the marcher stays usable.
+    /// frame is not added; the marcher stays usable. With a window store,
+    /// [`Error::StoreFailed`] when the store fails to keep the frame: from
+    /// then on every push is refused and every window still waiting ends
+    /// `InvalidInput` (NaN outputs; the store says why).
     pub fn push(
         &mut self,
         frame: &Frame<'_>,
@@ -595,16 +608,22 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
                 frame: self.stats.pushed,
             });
         }
+        if self.store_failed {
+            return Err(Error::StoreFailed);
+        }
         if let Some(moved) = self.queue.moves_on_push() {
             self.move_records(moved)?;
         }
         let slot = self.queue.push(frame);
         if let Some(at) = self.stored_at(slot) {
-            let store = self.solver.store().ok_or(Error::StoreFailed)?;
-            store
-                .write(at, frame.eom_mat)
-                .and_then(|()| store.write(at + frame.eom_mat.len(), frame.eom_rhs))
-                .map_err(|_| Error::StoreFailed)?;
+            let kept = self.solver.store().is_some_and(|store| {
+                store.write(at, frame.eom_mat).is_ok()
+                    && store.write(at + frame.eom_mat.len(), frame.eom_rhs).is_ok()
+            });
+            if !kept {
+                self.store_failed = true;
+                return Err(Error::StoreFailed);
+            }
         }
         self.last_time = frame.time;
         self.stats.pushed += 1;
@@ -676,7 +695,9 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
             self.window
                 .build_frame(i, &f, (prev, next), &recipe, &mut self.obj_scale, staged);
             if let Some(at) = self.stored_at(self.queue.slot_of(i)) {
-                Self::write_staged(&mut self.solver, &self.window, &self.dims, at);
+                if !Self::write_staged(&mut self.solver, &self.window, &self.dims, at) {
+                    self.store_failed = true;
+                }
             }
         }
         if use_prev {
@@ -713,39 +734,49 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     fn move_records(&mut self, from: core::ops::Range<usize>) -> Result<(), Error> {
         for (to, slot) in from.enumerate() {
             if let (Some(src), Some(dst)) = (self.stored_at(slot), self.stored_at(to)) {
-                let store = self.solver.store().ok_or(Error::StoreFailed)?;
                 let rec = &mut *self.carried.record;
-                store
-                    .read(src, rec)
-                    .and_then(|()| store.write(dst, rec))
-                    .map_err(|_| Error::StoreFailed)?;
+                let moved = self.solver.store().is_some_and(|store| {
+                    store.read(src, rec).is_ok() && store.write(dst, rec).is_ok()
+                });
+                if !moved {
+                    self.store_failed = true;
+                    return Err(Error::StoreFailed);
+                }
             }
         }
         Ok(())
     }
 
     /// With a window store: writes the staged frame (all of its record
-    /// after `A` and `b`) to the record at `at`. A failing store leaves the
-    /// record as it was: the solve reading it ends `NumericalError`, or
-    /// `InvalidInput` on what it holds, and the store says why.
-    fn write_staged(solver: &mut S, window: &WindowBuffers<'_>, dims: &Dims, at: usize) {
+    /// after `A` and `b`) to the record at `at`; false when the store
+    /// fails.
+    fn write_staged(solver: &mut S, window: &WindowBuffers<'_>, dims: &Dims, at: usize) -> bool {
         let (m, n) = (dims.m(), dims.n());
         let Some(store) = solver.store() else {
-            return;
+            return false;
         };
         let mut at = at + m * n + m;
         for part in window.staged_parts() {
             if store.write(at, part).is_err() {
-                return;
+                return false;
             }
             at += part.len();
         }
+        true
     }
 
     /// Solves frames `start..start + k` of the window buffers (waiting
     /// frames `start..start + k` of the queue).
     fn solve_range(&mut self, start: usize, k: usize, use_prev: bool, window: usize) -> Info {
         let slot = self.queue.slot_of(start);
+        // a record the store did not keep is not read: a NaN `x_prev`
+        // makes the window `InvalidInput`, its outputs NaN
+        let use_prev = if self.store_failed {
+            self.window.x_prev.fill(f64::NAN);
+            true
+        } else {
+            use_prev
+        };
         let qp = self.window.qp(
             start,
             k,

@@ -13,7 +13,7 @@ use crate::{out, Error};
 
 /// The manifest's columns: `wmido solve`'s options without the dashes
 /// (`--quiet` is the batch's own); `_` may stand for `-`.
-const COLUMNS: [&str; 20] = [
+const COLUMNS: [&str; 21] = [
     "model",
     "motion",
     "method",
@@ -34,6 +34,7 @@ const COLUMNS: [&str; 20] = [
     "glenoid",
     "min-activation",
     "speeds",
+    "store",
 ];
 
 /// The columns holding paths, taken relative to the manifest's folder.
@@ -53,8 +54,8 @@ const PATHS: [&str; 6] = [
 /// dashes, with the same values and defaults: model, motion, method,
 /// window, step, criterion, activation-dynamics, out, plots, solver,
 /// reserves, muscle-model, cutoff-hz, derivatives, external-loads,
-/// actuators, tendon, glenoid, min-activation, speeds (`_` may stand for
-/// `-`). `out` is required and distinct per trial; every
+/// actuators, tendon, glenoid, min-activation, speeds, store (`_` may
+/// stand for `-`). `out` is required and distinct per trial; every
 /// other column may be left out or left empty (then `wmido solve`'s
 /// default: e.g. no model is the embedded upper-limb model). Relative
 /// paths are relative to the manifest's folder. Blank lines and lines

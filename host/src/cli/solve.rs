@@ -114,7 +114,7 @@ pub struct Args {
     speeds: SpeedsArg,
     /// Where EID with activation dynamics keeps the bulk of its one
     /// window, the whole recording: the Riccati factors and the window
-    /// QP's per-frame data (107 KB a frame for the default model): an
+    /// QP's per-frame data (111 KB a frame for the default model): an
     /// anonymous temporary file (read back in order, so the page cache
     /// serves it), or memory. The same results, bit for bit; the other
     /// methods ignore it.

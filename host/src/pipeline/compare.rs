@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
+use crate::formats::store_file::StoreFile;
 use crate::pipeline::prepare::Prepared;
 
 /// One method's run.
@@ -41,8 +42,23 @@ pub fn run_method(
     method: Method,
     label: &str,
 ) -> Result<Row, String> {
-    let mut ws = p.workspace(&method);
-    let mut m = p.marcher(criterion, method, &mut ws)?;
+    // EID with activation dynamics as `wmido solve` runs it: its window
+    // store in a temporary file
+    let eid_ac = method.activation_dynamics.is_some() && method.window == p.frames.len();
+    let mut file = if eid_ac {
+        Some(StoreFile::new().map_err(|e| format!("EID's store (a temporary file): {e}"))?)
+    } else {
+        None
+    };
+    let mut ws = if eid_ac {
+        p.stored_workspace(&method)
+    } else {
+        p.workspace(&method)
+    };
+    let mut m = match file.as_mut() {
+        Some(f) => p.stored_marcher(criterion, method, &mut ws, f)?,
+        None => p.marcher(criterion, method, &mut ws)?,
+    };
     let mut prev: Option<Vec<f64>> = None;
     let mut max_step = 0.0f64;
     let mut failed = 0;
@@ -63,6 +79,10 @@ pub fn run_method(
     }
     m.finish(&mut sink);
     let seconds = t0.elapsed().as_secs_f64();
+    let cost = m.stats().cost;
+    if let Some(e) = file.as_ref().and_then(StoreFile::error) {
+        return Err(format!("EID's store (a temporary file) failed: {e}"));
+    }
     Ok(Row {
         label: label.to_string(),
         criterion: match criterion {
@@ -74,7 +94,7 @@ pub fn run_method(
         window: method.window,
         step: method.step,
         activation_dynamics: method.activation_dynamics.is_some(),
-        cost: m.stats().cost,
+        cost,
         seconds,
         failed,
         max_activation_step: max_step,

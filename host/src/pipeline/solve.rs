@@ -44,7 +44,7 @@ pub enum MethodKind {
 
 /// Where EID with activation dynamics keeps the bulk of its one window
 /// (the whole recording): the Riccati factors and the window QP's
-/// per-frame data, 107 KB a frame for the default model, most of its
+/// per-frame data, 111 KB a frame for the default model, most of its
 /// memory (`wmido_core::Marcher::with_window_store`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StoreKind {
