@@ -96,14 +96,8 @@ fn windows(c: &mut Criterion) {
     group.finish();
 }
 
-/// Marches the whole recording; returns the total cost.
-fn march(
-    p: &wmido::pipeline::prepare::Prepared,
-    criterion: Crit,
-    method: Method,
-    ws: &mut wmido::pipeline::prepare::Workspace,
-) -> f64 {
-    let mut m = p.marcher(criterion, method, ws).unwrap();
+/// The whole recording through `m`; the total cost.
+fn drive(p: &wmido::pipeline::prepare::Prepared, m: &mut wmido_core::Marcher<'_, '_>) -> f64 {
     let mut sink = |r: &wmido_core::FrameResult<'_>| {
         debug_assert_eq!(r.status, SolveStatus::Solved);
     };
@@ -115,6 +109,16 @@ fn march(
     m.stats().cost
 }
 
+/// One run of `method` over the recording, in `ws`.
+fn march(
+    p: &wmido::pipeline::prepare::Prepared,
+    criterion: Crit,
+    method: Method,
+    ws: &mut wmido::pipeline::prepare::Workspace,
+) -> f64 {
+    drive(p, &mut p.marcher(criterion, method, ws).unwrap())
+}
+
 /// [`march`] with EID's factors and window data in a temporary file
 /// (`wmido solve --method eid`, `--store disk`).
 fn march_stored(
@@ -124,16 +128,10 @@ fn march_stored(
     ws: &mut wmido::pipeline::prepare::Workspace,
 ) -> f64 {
     let mut file = StoreFile::new().unwrap();
-    let mut m = p.stored_marcher(criterion, method, ws, &mut file).unwrap();
-    let mut sink = |r: &wmido_core::FrameResult<'_>| {
-        debug_assert_eq!(r.status, SolveStatus::Solved);
-    };
-    for i in 0..p.frames.len() {
-        m.push(&p.frame(i), &mut sink).unwrap();
-    }
-    m.finish(&mut sink);
-    assert_eq!(m.stats().failed_frames, 0);
-    let cost = m.stats().cost;
+    let cost = drive(
+        p,
+        &mut p.stored_marcher(criterion, method, ws, &mut file).unwrap(),
+    );
     assert!(file.error().is_none());
     cost
 }

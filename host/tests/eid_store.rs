@@ -5,75 +5,20 @@
 //! live heap bytes (this binary holds this one test, so nothing else runs
 //! beside it).
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
+use common::files;
+use common::peak::{peak_of, Peak};
 use wmido::pipeline::solve::{run, MethodKind, SolveOptions, StoreKind};
 use wmido_core::{ActivationDynamics, Marcher, Method, MuscleDims};
 
-/// Forwards to the system allocator and keeps the live and the peak byte
-/// counts.
-struct Peak;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(by: usize) {
-    let live = LIVE.fetch_add(by, Ordering::Relaxed) + by;
-    PEAK.fetch_max(live, Ordering::Relaxed);
-}
-
-// SAFETY: every call goes to the system allocator unchanged; the counters
-// are updated on the side.
-unsafe impl GlobalAlloc for Peak {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        grew(layout.size());
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if new_size >= layout.size() {
-            grew(new_size - layout.size());
-        } else {
-            LIVE.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
 
 #[global_allocator]
 static GLOBAL: Peak = Peak;
 
 fn arm2d() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d")
-}
-
-/// The files of a folder, sorted; summary.json without its wall-time lines.
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            let mut bytes = std::fs::read(&p).unwrap();
-            if name == "summary.json" {
-                let text = String::from_utf8(bytes).unwrap();
-                bytes = text
-                    .lines()
-                    .filter(|l| !l.contains("wall_seconds") && !l.contains("realtime_factor"))
-                    .collect::<Vec<_>>()
-                    .join("\n")
-                    .into_bytes();
-            }
-            (name, bytes)
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 /// Runs EID_ac on arm2d with the store `kind`; its peak heap, bytes.
@@ -86,11 +31,10 @@ fn eid_peak(out: &Path, kind: StoreKind) -> usize {
         store: kind,
         ..SolveOptions::new(out.to_path_buf())
     };
-    let start = LIVE.load(Ordering::Relaxed);
-    PEAK.store(start, Ordering::Relaxed);
-    let s = run(&opts).unwrap();
-    assert_eq!((s.windows, s.infeasible_frames), (1, 0));
-    PEAK.load(Ordering::Relaxed) - start
+    peak_of(|| {
+        let s = run(&opts).unwrap();
+        assert_eq!((s.windows, s.infeasible_frames), (1, 0));
+    })
 }
 
 #[test]

@@ -3,56 +3,16 @@
 //! live heap bytes (this binary holds this one test, so nothing else runs
 //! beside it).
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
+use common::peak::{peak_of, Peak};
 use wmido::formats::motion::{read_motion, write_repeated};
 use wmido::pipeline::solve::{run, MethodKind, SolveOptions};
 
-/// Forwards to the system allocator and keeps the live and the peak byte
-/// counts.
-struct Peak;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(by: usize) {
-    let live = LIVE.fetch_add(by, Ordering::Relaxed) + by;
-    PEAK.fetch_max(live, Ordering::Relaxed);
-}
-
-// SAFETY: every call goes to the system allocator unchanged; the counters
-// are updated on the side.
-unsafe impl GlobalAlloc for Peak {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        grew(layout.size());
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if new_size >= layout.size() {
-            grew(new_size - layout.size());
-        } else {
-            LIVE.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
 
 #[global_allocator]
 static GLOBAL: Peak = Peak;
-
-/// Peak live heap bytes above the start while `f` runs.
-fn peak_of(f: impl FnOnce()) -> usize {
-    let start = LIVE.load(Ordering::Relaxed);
-    PEAK.store(start, Ordering::Relaxed);
-    f();
-    PEAK.load(Ordering::Relaxed) - start
-}
 
 /// A run of MSO (frame by frame with activation dynamics: the plots
 /// solve SO alongside) on arm2d's abduction repeated to `frames` frames;

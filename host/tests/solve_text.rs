@@ -4,7 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
+use common::files;
 use wmido::pipeline::solve::{run, run_text, MethodKind, SolveOptions};
+
+mod common;
 
 fn arm2d() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm2d")
@@ -24,30 +27,6 @@ fn options(out: PathBuf) -> SolveOptions {
         plots: false,
         ..SolveOptions::new(out)
     }
-}
-
-/// The files of a folder, sorted; summary.json without its wall-time lines.
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            let mut bytes = std::fs::read(&p).unwrap();
-            if name == "summary.json" {
-                let text = String::from_utf8(bytes).unwrap();
-                bytes = text
-                    .lines()
-                    .filter(|l| !l.contains("wall_seconds") && !l.contains("realtime_factor"))
-                    .collect::<Vec<_>>()
-                    .join("\n")
-                    .into_bytes();
-            }
-            (name, bytes)
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]

@@ -67,21 +67,7 @@ fn write_records(store: &mut dyn WindowStore, d: &Dims, w: &OwnedWindow, at: usi
 
 /// The same window without its slices: its records in the store.
 fn stored_view(qp: WindowQp<'_>, at: usize) -> WindowQp<'_> {
-    WindowQp {
-        hess: &[],
-        lin: &[],
-        eq_mat: &[],
-        eq_rhs: &[],
-        ineq_mat: &[],
-        ineq_rhs: &[],
-        lower: &[],
-        upper: &[],
-        cpl_prev: &[],
-        cpl_cur: &[],
-        cpl_rhs: &[],
-        stored: Some(at),
-        ..qp
-    }
+    WindowQp::in_store(qp.frames, qp.x_prev, at)
 }
 
 /// Random windows of the paper's shape with rate rows (k = 3, 12, 40; with

@@ -188,8 +188,9 @@ const fn marcher_lens(
     }
 }
 
-/// The sizes of a marcher whose core solver keeps its Riccati factors in a
-/// caller's [`WindowStore`] ([`Marcher::with_window_store`]).
+/// The sizes of a marcher whose core solver keeps its Riccati factors, and
+/// its window QPs' per-frame data, in a caller's [`WindowStore`]
+/// ([`Marcher::with_window_store`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StoredSizes {
     /// `f64` of the workspace.
@@ -363,21 +364,17 @@ impl<'m, 'w> Marcher<'m, 'w> {
         workspace: &'w mut [f64],
         indices: &'w mut [u32],
     ) -> Result<Self, Error> {
-        let wd = check(&model, &criterion, &method, capacity)?;
-        let sd = solver_dims(wd, &method)?;
-        let needed = sd.workspace_len() + own_lens(&wd).reals;
-        fits(workspace, needed)?;
-        let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
-        let solver = Solver::new(sd, settings, solver_ws, indices)?;
-        Ok(Self::assemble(
-            model, criterion, method, wd, solver, own, None,
-        ))
+        Self::with_core(
+            model, criterion, method, settings, capacity, workspace, indices, None,
+        )
     }
 
     /// [`Marcher::new`] with the core solver's Riccati factors of all but
-    /// two frames in `store` (for EID over a long recording, whose factors
-    /// would not fit in memory; [`crate::Dims::with_window_store`]): the
-    /// sizes are [`Marcher::stored_sizes`]. The interior-point method with
+    /// two frames in `store`, and the window QPs' per-frame data after them
+    /// (the frame queue and the window buffers then hold one frame of it),
+    /// for EID over a long recording, whose window would not fit in memory
+    /// ([`crate::Dims::with_window_store`]): the sizes are
+    /// [`Marcher::stored_sizes`]. The interior-point method with
     /// the Riccati sweep solves every window: the same bits as
     /// [`Marcher::new`] with `active_set: false` and
     /// [`crate::Factorization::Riccati`].
@@ -395,21 +392,49 @@ impl<'m, 'w> Marcher<'m, 'w> {
         indices: &'w mut [u32],
         store: &'w mut dyn WindowStore,
     ) -> Result<Self, Error> {
-        let wd = check(&model, &criterion, &method, capacity)?;
-        let sd = solver_dims_with(wd, &method, true)?;
-        let needed = sd.workspace_len() + own_lens(&wd.with_window_store()).reals;
-        fits(workspace, needed)?;
-        let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
-        let base = sd.factor_store_len();
-        let solver = Solver::with_window_store(sd, settings, solver_ws, indices, store)?;
-        Ok(Self::assemble(
+        Self::with_core(
             model,
             criterion,
             method,
-            wd,
-            solver,
-            own,
-            Some(base),
+            settings,
+            capacity,
+            workspace,
+            indices,
+            Some(store),
+        )
+    }
+
+    /// [`Marcher::new`], with a window store when `store` is given.
+    #[allow(clippy::too_many_arguments)]
+    fn with_core(
+        model: Model<'m>,
+        criterion: Criterion,
+        method: Method,
+        settings: Settings,
+        capacity: usize,
+        workspace: &'w mut [f64],
+        indices: &'w mut [u32],
+        store: Option<&'w mut dyn WindowStore>,
+    ) -> Result<Self, Error> {
+        let wd = check(&model, &criterion, &method, capacity)?;
+        let sd = solver_dims_with(wd, &method, store.is_some())?;
+        let own_dims = if store.is_some() {
+            wd.with_window_store()
+        } else {
+            wd
+        };
+        let needed = sd.workspace_len() + own_lens(&own_dims).reals;
+        fits(workspace, needed)?;
+        let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
+        let (solver, base) = match store {
+            Some(store) => (
+                Solver::with_window_store(sd, settings, solver_ws, indices, store)?,
+                Some(sd.factor_store_len()),
+            ),
+            None => (Solver::new(sd, settings, solver_ws, indices)?, None),
+        };
+        Ok(Self::assemble(
+            model, criterion, method, wd, solver, own, base,
         ))
     }
 }
@@ -574,7 +599,9 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     }
 
     /// The window QP of the last window solved, as the solver saw it: for
-    /// checking the core against a reference solver on the same problem.
+    /// checking the core against a reference solver on the same problem
+    /// (with a window store its data are in the store:
+    /// [`WindowQp::stored`]).
     /// Read it before the next [`Marcher::push`], which may move the
     /// waiting frames' equations of motion it points to.
     pub fn last_window(&self) -> (Dims, WindowQp<'_>) {

@@ -92,23 +92,8 @@ impl WindowBuffers<'_> {
         } else {
             None
         };
-        if stored.is_some() {
-            return WindowQp {
-                frames,
-                hess: &[],
-                lin: &[],
-                eq_mat: &[],
-                eq_rhs: &[],
-                ineq_mat: &[],
-                ineq_rhs: &[],
-                lower: &[],
-                upper: &[],
-                cpl_prev: &[],
-                cpl_cur: &[],
-                cpl_rhs: &[],
-                x_prev,
-                stored,
-            };
+        if let Some(at) = stored {
+            return WindowQp::in_store(frames, x_prev, at);
         }
         WindowQp {
             frames,

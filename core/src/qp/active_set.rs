@@ -378,7 +378,7 @@ impl<'w> Solver<'w> {
     /// frame of the window before.
     pub fn slide(&mut self, frames: usize) {
         let k = self.frames;
-        // with a factor store there are no working sets
+        // with a window store there are no working sets
         if frames == 0 || k == 0 || self.dims.window_store() {
             return;
         }
@@ -431,7 +431,7 @@ impl<'w> Solver<'w> {
     /// follow this one).
     pub(super) fn active_set_applies(&mut self) -> bool {
         let red = &self.reduced;
-        // with a factor store its blocks are not sized (`Sizes::all_factors`)
+        // with a window store its blocks are not sized (`Sizes::all_factors`)
         let applies = self.settings.active_set
             && !self.dims.window_store()
             && (0..self.frames).all(|t| {

@@ -138,11 +138,12 @@ impl Dims {
     /// two in a caller's [`crate::WindowStore`] of
     /// [`Dims::factor_store_len`] values ([`crate::Solver::with_window_store`]):
     /// the workspace then grows by the factors of two frames, not of
-    /// `max_frames`. The Schur backend and the active-set method, which need
-    /// every frame's factors at once, are not sized and do not run; the
-    /// interior-point method with the Riccati sweep gives the same bits as
-    /// without a store under [`crate::Factorization::Riccati`] and
-    /// `active_set: false`.
+    /// `max_frames`, and by a one-frame buffer for window QPs whose data
+    /// are in the store too ([`crate::WindowQp::stored`]). The Schur backend
+    /// and the active-set method, which need every frame's factors at once,
+    /// are not sized and do not run; the interior-point method with the
+    /// Riccati sweep gives the same bits as without a store under
+    /// [`crate::Factorization::Riccati`] and `active_set: false`.
     ///
     /// ```
     /// # use wmido_core::Dims;

@@ -253,90 +253,90 @@ impl<'w> Solver<'w> {
                 return SolveStatus::MaxIterations;
             }
 
-            self.update_weights();
-            if self.factor().is_err() {
-                return SolveStatus::NumericalError;
+            if let Err(status) = self.step(&m) {
+                return status;
             }
-            // predictor
-            if self.newton(Step::Affine).is_err() {
-                return SolveStatus::NumericalError;
-            }
-            let alpha_aff = self.step_to_boundary().min(1.0);
-            let k = self.frames;
-            let dir = &mut self.dir;
-            for ((a, ds), dz) in dir
-                .aff
-                .window_mut(k)
-                .iter_mut()
-                .zip(dir.ds.window(k))
-                .zip(dir.dz.window(k))
-            {
-                *a = ds * dz;
-            }
-            let (sigma, mu, mu_aff) = match self.active_rows() {
-                0 => (0.0, 0.0, 0.0),
-                count => {
-                    let mu_aff = self.complementarity_after(alpha_aff) / count as f64;
-                    let ratio = (mu_aff / m.mu).clamp(0.0, 1.0);
-                    (ratio * ratio * ratio, m.mu, mu_aff)
-                }
-            };
-            // corrector
-            if self
-                .newton(Step::Combined {
-                    sigma_mu: sigma * mu,
-                })
-                .is_err()
-            {
-                return SolveStatus::NumericalError;
-            }
-            let mut alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
-            // conditional correction (as HPIPM): when the second-order term
-            // spoils the step (short, or worse than the predictor promised),
-            // take the centred step without it
-            let count = self.active_rows();
-            if count > 0 {
-                let mu_new = self.complementarity_after(alpha) / count as f64;
-                if alpha < 0.1 || mu_new > 2.0 * mu_aff.max(sigma * mu) {
-                    if self
-                        .newton(Step::Centred {
-                            sigma_mu: sigma.max(0.1) * mu,
-                        })
-                        .is_err()
-                    {
-                        return SolveStatus::NumericalError;
-                    }
-                    alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
-                }
-            }
-            if !(alpha > 1e-12) {
-                // no progress: an infeasible problem often ends here, with a
-                // certificate that is not yet at full accuracy
-                let m = self.measure();
-                let loose = sqrt(set.tol_infeas);
-                if m.farkas_obj < 0.0 && m.farkas_res <= loose * -m.farkas_obj {
-                    return SolveStatus::PrimalInfeasible;
-                }
-                return SolveStatus::NumericalError;
-            }
-            axpy(
-                alpha,
-                self.kkt.vec.dx.window(k),
-                self.iterate.x.window_mut(k),
-            );
-            let mr = self.dims.reduced_m();
-            for t in 0..k {
-                axpy(
-                    alpha,
-                    &self.kkt.vec.dy.at(t)[..mr],
-                    self.iterate.y.at_mut(t),
-                );
-            }
-            axpy(alpha, self.dir.ds.window(k), self.iterate.s.window_mut(k));
-            axpy(alpha, self.dir.dz.window(k), self.iterate.z.window_mut(k));
             have_step = true;
         }
         SolveStatus::MaxIterations
+    }
+
+    /// One Mehrotra step from the iterate measured as `m`: the predictor,
+    /// the corrector (or the centred step when the corrector spoils it),
+    /// the step `max_step_fraction` of the way to the boundary. `Err` with the status that ends
+    /// the solve: no progress (`PrimalInfeasible` with a loose
+    /// certificate, else `NumericalError`), a factorization that fails or
+    /// a window store that does (`NumericalError`).
+    fn step(&mut self, m: &Measure) -> Result<(), SolveStatus> {
+        let set = self.settings;
+        let numerical = |_: KktError| SolveStatus::NumericalError;
+        self.update_weights();
+        self.factor().map_err(numerical)?;
+        // predictor
+        self.newton(Step::Affine).map_err(numerical)?;
+        let alpha_aff = self.step_to_boundary().min(1.0);
+        let k = self.frames;
+        let dir = &mut self.dir;
+        for ((a, ds), dz) in dir
+            .aff
+            .window_mut(k)
+            .iter_mut()
+            .zip(dir.ds.window(k))
+            .zip(dir.dz.window(k))
+        {
+            *a = ds * dz;
+        }
+        let (sigma, mu, mu_aff) = match self.active_rows() {
+            0 => (0.0, 0.0, 0.0),
+            count => {
+                let mu_aff = self.complementarity_after(alpha_aff) / count as f64;
+                let ratio = (mu_aff / m.mu).clamp(0.0, 1.0);
+                (ratio * ratio * ratio, m.mu, mu_aff)
+            }
+        };
+        // corrector
+        let sigma_mu = sigma * mu;
+        self.newton(Step::Combined { sigma_mu })
+            .map_err(numerical)?;
+        let mut alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+        // conditional correction (as HPIPM): when the second-order term
+        // spoils the step (short, or worse than the predictor promised),
+        // take the centred step without it
+        let count = self.active_rows();
+        if count > 0 {
+            let mu_new = self.complementarity_after(alpha) / count as f64;
+            if alpha < 0.1 || mu_new > 2.0 * mu_aff.max(sigma * mu) {
+                let sigma_mu = sigma.max(0.1) * mu;
+                self.newton(Step::Centred { sigma_mu }).map_err(numerical)?;
+                alpha = (set.max_step_fraction * self.step_to_boundary()).min(1.0);
+            }
+        }
+        if !(alpha > 1e-12) {
+            // no progress: an infeasible problem often ends here, with a
+            // certificate that is not yet at full accuracy
+            let m = self.measure();
+            let loose = sqrt(set.tol_infeas);
+            if m.farkas_obj < 0.0 && m.farkas_res <= loose * -m.farkas_obj {
+                return Err(SolveStatus::PrimalInfeasible);
+            }
+            return Err(SolveStatus::NumericalError);
+        }
+        axpy(
+            alpha,
+            self.kkt.vec.dx.window(k),
+            self.iterate.x.window_mut(k),
+        );
+        let mr = self.dims.reduced_m();
+        for t in 0..k {
+            axpy(
+                alpha,
+                &self.kkt.vec.dy.at(t)[..mr],
+                self.iterate.y.at_mut(t),
+            );
+        }
+        axpy(alpha, self.dir.ds.window(k), self.iterate.s.window_mut(k));
+        axpy(alpha, self.dir.dz.window(k), self.iterate.z.window_mut(k));
+        Ok(())
     }
 
     /// Number of active inequality rows in the window.
@@ -615,7 +615,7 @@ impl<'w> Solver<'w> {
     /// Diagonal rows are eliminated (`dz = w·C dx + q`,
     /// `q = (z∘r_i − r_c)/s`); complicating rows keep `dz` as an unknown,
     /// with the row equation `c·dx − (s/z) dz = −r_i + r_c/z`. Fails
-    /// only when the factor store does.
+    /// only when the window store does.
     fn newton(&mut self, step: Step) -> Result<(), KktError> {
         self.newton_rhs(step);
         self.kkt_solve()?;

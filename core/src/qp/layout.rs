@@ -80,7 +80,7 @@ pub(crate) struct Sizes {
     /// Multiplier slots of a frame ([`Dims::slots`]).
     pub(crate) slots: usize,
     /// Frames of Riccati factors the workspace holds: `k`, or
-    /// [`crate::qp::store::RESIDENT`] with a factor store.
+    /// [`crate::qp::store::RESIDENT`] with a window store.
     pub(crate) resident: usize,
     /// Whether the factors are in a store ([`Dims::with_window_store`]).
     pub(crate) store: bool,
@@ -124,7 +124,7 @@ impl Sizes {
 
     /// The sizes of the groups that need every frame's factors at once
     /// (the Schur backend, the active-set method): these, or none at all
-    /// (`k = 0`) with a factor store, where they do not run.
+    /// (`k = 0`) with a window store, where they do not run.
     pub(crate) const fn all_factors(&self) -> Sizes {
         if self.store {
             Sizes { k: 0, ..*self }

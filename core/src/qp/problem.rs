@@ -152,6 +152,30 @@ impl<'a> FrameQp<'a> {
     }
 }
 
+impl<'a> WindowQp<'a> {
+    /// A window of `frames` frames whose data are in the solver's
+    /// [`crate::WindowStore`], frame `t`'s record at `at +
+    /// t·`[`Dims::qp_record_len`] ([`WindowQp::stored`]), with `x_prev`.
+    pub const fn in_store(frames: usize, x_prev: Option<&'a [f64]>, at: usize) -> WindowQp<'a> {
+        WindowQp {
+            frames,
+            hess: &[],
+            lin: &[],
+            eq_mat: &[],
+            eq_rhs: &[],
+            ineq_mat: &[],
+            ineq_rhs: &[],
+            lower: &[],
+            upper: &[],
+            cpl_prev: &[],
+            cpl_cur: &[],
+            cpl_rhs: &[],
+            x_prev,
+            stored: Some(at),
+        }
+    }
+}
+
 impl WindowQp<'_> {
     /// Checks every slice length against `dims`.
     ///

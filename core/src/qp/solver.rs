@@ -181,7 +181,7 @@ impl<'w> Solver<'w> {
     ///
     /// # Errors
     /// As [`Solver::new`]; [`Error::InvalidSettings`] (`"window_store"`)
-    /// for dimensions without a factor store.
+    /// for dimensions without a window store.
     pub fn with_window_store(
         dims: Dims,
         settings: Settings,

@@ -1,23 +1,29 @@
-//! Out-of-core storage of the Riccati factors: for a window too long for
-//! its factors to stay in the workspace (EID over a whole recording), the
-//! caller provides a [`WindowStore`] and the workspace keeps the factors
-//! of [`RESIDENT`] frames only.
+//! Out-of-core storage of a long window: for a window too long for its
+//! bulk to stay in memory (EID over a whole recording), the caller provides
+//! a [`WindowStore`], an array of `f64` outside the workspace. It holds:
 //!
-//! The Riccati sweep writes frame `t`'s record (`L_t`, `X_{t−1}`, `L_M,t`)
-//! once per factorization, in frame order, and reads it back once per
-//! sweep of each solve (forward, then backward): sequential access, which
-//! a file serves well. The values go out and come back bit for bit, so a
-//! solve with a store gives the same bits as one without (with the
-//! active-set method and the Schur backend off: neither runs with a
-//! store, [`crate::Dims::with_window_store`]).
+//! * the Riccati factors, from address 0 ([`crate::Dims::factor_store_len`]
+//!   values): the workspace keeps those of [`RESIDENT`] frames only. The
+//!   sweep writes frame `t`'s record (`L_t`, `X_{t−1}`, `L_M,t`) once per
+//!   factorization, in frame order, and reads it back before frame `t`'s
+//!   step of each sweep of each solve (forward, then backward);
+//! * after them, where the caller puts them, the window QP's per-frame
+//!   records ([`crate::WindowQp::stored`]), read once by the reduction and
+//!   once by the recovery.
+//!
+//! Sequential access, which a file serves well. The values go out and come
+//! back bit for bit, so a solve with a store gives the same bits as one
+//! without (with the active-set method and the Schur backend off: neither
+//! runs with a store, [`crate::Dims::with_window_store`]).
 
 /// Frames of factors the workspace holds with a store: the frame being
 /// factored or solved, and the next frame's `X_t` while it is formed.
 pub(crate) const RESIDENT: usize = 2;
 
 /// A caller's array of `f64` outside the workspace, addressed from 0, of
-/// at least [`crate::Dims::factor_store_len`] values. What was written at
-/// an address must read back unchanged.
+/// at least [`crate::Dims::factor_store_len`] values (and the window
+/// records the caller puts after them). What was written at an address
+/// must read back unchanged.
 pub trait WindowStore {
     /// Copies `data` to addresses `at .. at + data.len()`.
     ///
@@ -37,7 +43,7 @@ pub trait WindowStore {
 pub struct StoreError;
 
 /// A store in memory: a caller's slice (for tests, and for a target whose
-/// factors fit a second memory, such as external RAM).
+/// long windows fit a second memory, such as external RAM).
 pub struct SliceStore<'s>(pub &'s mut [f64]);
 
 impl WindowStore for SliceStore<'_> {

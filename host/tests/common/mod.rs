@@ -1,6 +1,10 @@
-//! What the OpenSim test files share: where the OpenSim data are.
+//! What the host's test files share: where the OpenSim data are, the
+//! files of an output folder, a heap-peak allocator (`peak`).
 
 use std::path::{Path, PathBuf};
+
+#[allow(dead_code)] // only the memory tests install it
+pub mod peak;
 
 /// The OpenSim data folder (`$WMIDO_OPENSIM_DATA`, default
 /// `../shared/opensim` beside the checkout), when it holds arm26. Without
@@ -94,4 +98,29 @@ pub fn interpolate(rows: &[Vec<f64>], c: usize, t: f64) -> Option<f64> {
     let k = rows.windows(2).position(|w| w[0][0] <= t && t <= w[1][0])?;
     let w = (t - rows[k][0]) / (rows[k + 1][0] - rows[k][0]);
     Some(rows[k][c] * (1.0 - w) + rows[k + 1][c] * w)
+}
+
+/// The files of a folder, sorted; summary.json without its wall-time lines.
+#[allow(dead_code)] // not every test file uses it
+pub fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let mut bytes = std::fs::read(&p).unwrap();
+            if name == "summary.json" {
+                let text = String::from_utf8(bytes).unwrap();
+                bytes = text
+                    .lines()
+                    .filter(|l| !l.contains("wall_seconds") && !l.contains("realtime_factor"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes();
+            }
+            (name, bytes)
+        })
+        .collect();
+    v.sort();
+    v
 }

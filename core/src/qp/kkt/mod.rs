@@ -275,7 +275,7 @@ impl Kkt<'_> {
     /// iterative refinement: at most `refine_steps` steps, taken while the
     /// residual exceeds `1e-13·‖(kx, ky)‖` and each step reduces it. Returns
     /// the relative residual of the result (`Info::kkt_error`), or the
-    /// factor store's failure.
+    /// window store's failure.
     ///
     /// Near a degenerate vertex (more active rows on a frame than it has
     /// variables) the regularized factorization is a poor inverse and one

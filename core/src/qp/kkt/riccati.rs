@@ -48,7 +48,7 @@ storage! {
     /// large blocks, and only one backend runs per solve).
     pub(crate) struct Riccati<'w> |s| {
         /// `L` of `Φ̂_t = L Lᵀ`, packed lower ([`Tri::packed`]); frame `t`
-        /// in slot [`slot`]`(t)` (with a factor store, [`RESIDENT`] slots).
+        /// in slot [`slot`]`(t)` (with a window store, [`RESIDENT`] slots).
         l: resident(Tri::packed(s.nc).len()),
         /// `L_M` of `YᵀY + D̂ = L_M L_Mᵀ`, packed lower ([`Tri::packed`]).
         lm: resident(Tri::packed(s.na).len()),

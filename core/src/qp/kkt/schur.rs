@@ -170,7 +170,7 @@ impl Schur<'_> {
         let d = kd.dims;
         let k = kd.frames;
         let nc = d.coupled_len();
-        // with a factor store its blocks (the lent factors) are not there
+        // with a window store its blocks (the lent factors) are not there
         if d.window_store()
             || nc == 0
             || kd.red.hu.window(k).iter().any(|h| *h != 0.0)
