@@ -407,6 +407,57 @@ fn window_and_step_with_method_so_are_noted_and_ignored() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `--store` applies to EID with activation dynamics on the core: elsewhere
+/// it is noted on stderr and ignored; a bad value is a usage error.
+#[test]
+fn store_is_noted_where_it_does_nothing() {
+    let out = out_dir("store-notes");
+    let run = |args: &[&str]| {
+        let o = wmido()
+            .arg("solve")
+            .args(args)
+            .args(["--plots", "off", "--model"])
+            .arg(arm2d())
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        (
+            o.status.success(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (ok, stderr) = run(&["--method", "so", "--store", "memory"]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("note: --store ignored: --method so does not use it"),
+        "{stderr}"
+    );
+    let (ok, stderr) = run(&[
+        "--method",
+        "eid",
+        "--activation-dynamics",
+        "off",
+        "--store",
+        "disk",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("note: --store ignored: EID without activation dynamics"),
+        "{stderr}"
+    );
+    let (ok, stderr) = run(&["--method", "eid", "--store", "memory"]);
+    assert!(ok, "{stderr}");
+    assert!(!stderr.contains("ignored"), "{stderr}");
+    let (ok, stderr) = run(&["--method", "eid", "--store", "tape"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("invalid value 'tape' for '--store"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// The help says what the tool does, and each subcommand's help is its own.
 #[test]
 fn help_texts_describe_the_tool_and_each_subcommand() {

@@ -136,6 +136,8 @@ def test_bad_options_are_errors():
         wmido.solve("no/such/model")
     with pytest.warns(UserWarning, match="window ignored: method so does not use it"):
         wmido.solve(ARM2D, method="so", window=3, plots=False)
+    with pytest.warns(UserWarning, match="store ignored: method mso does not use it"):
+        wmido.solve(ARM2D, method="mso", store="memory", plots=False)
 
 
 def test_verify_and_compare(tmp_path):

@@ -238,7 +238,7 @@ def solve(
     glenoid: Optional[PathLike] = None,
     min_activation: Optional[float] = None,
     speeds: str = "rates",
-    store: str = "disk",
+    store: Optional[str] = None,
     quiet: bool = False,
     in_degrees: bool = False,
     motion_name: str = "<array>",
@@ -291,7 +291,7 @@ def solve(
         store: where EID with activation dynamics keeps its Riccati
             factors and window data, the bulk of its memory: ``"disk"`` (an
             anonymous temporary file) or ``"memory"``; the same results, bit
-            for bit (the other methods ignore it).
+            for bit (the other methods ignore it) [disk].
         quiet: no notes on stderr (what an ``.osim`` import ignores, the
             units a motion file was read in).
         in_degrees: an array motion's angles are in degrees.
@@ -313,6 +313,8 @@ def solve(
             ignored += [n for n, v in (("window", window), ("step", step)) if v is not None]
         if method in ("so", "mso") and activation_dynamics is not None:
             ignored.append("activation_dynamics")
+        if method != "eid" and store is not None:
+            ignored.append("store")
         if ignored:
             warnings.warn(
                 f"{', '.join(ignored)} ignored: method {method} does not use it",
@@ -340,7 +342,7 @@ def solve(
         _path(glenoid),
         min_activation,
         speeds,
-        store,
+        "disk" if store is None else store,
     )
     arrays = _motion_arrays(motion, in_degrees, motion_name) if in_memory else None
     result = Result(_wmido.solve(options, arrays))

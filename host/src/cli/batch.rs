@@ -351,9 +351,9 @@ fn note_ignored(file: &str, line: usize, args: &[[String; 2]]) {
         .find(|[c, _]| c == "--method")
         .map_or("wmido", |[_, v]| v.as_str());
     let unused: &[&str] = match method {
-        "so" | "mso" => &["--window", "--step", "--activation-dynamics"],
+        "so" | "mso" => &["--window", "--step", "--activation-dynamics", "--store"],
         "eid" => &["--window", "--step"],
-        _ => &[],
+        _ => &["--store"],
     };
     let ignored: Vec<&str> = args
         .iter()

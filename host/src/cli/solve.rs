@@ -118,8 +118,9 @@ pub struct Args {
     /// anonymous temporary file (read back in order, so the page cache
     /// serves it), or memory. The same results, bit for bit; the other
     /// methods ignore it.
-    #[arg(long, value_enum, default_value = "disk")]
-    store: StoreArg,
+    /// [default: disk]
+    #[arg(long, value_enum)]
+    store: Option<StoreArg>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -257,9 +258,22 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
                     frame_by_frame && a.activation_dynamics.is_some(),
                     "--activation-dynamics",
                 ),
+                (method != MethodKind::Eid && a.store.is_some(), "--store"),
             ],
             &format!("--method {name} does not use it"),
         );
+        if method == MethodKind::Eid && a.store.is_some() {
+            let why = if a.activation_dynamics == Some(OnOff::Off) {
+                Some("EID without activation dynamics solves frame by frame")
+            } else if matches!(a.solver, SolverArg::Clarabel) {
+                Some("--solver clarabel keeps its own data")
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                note_ignored("solve", &[(true, "--store")], why);
+            }
+        }
     }
     Ok(SolveOptions {
         model: a.input.model,
@@ -296,8 +310,8 @@ pub(crate) fn options(a: Args) -> Result<SolveOptions, Error> {
         min_activation: a.min_activation,
         mobility_speeds: a.speeds == SpeedsArg::Mobilizers,
         store: match a.store {
-            StoreArg::Disk => StoreKind::Disk,
-            StoreArg::Memory => StoreKind::Memory,
+            Some(StoreArg::Disk) | None => StoreKind::Disk,
+            Some(StoreArg::Memory) => StoreKind::Memory,
         },
     })
 }
