@@ -17,7 +17,6 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use wmido::formats::store_file::StoreFile;
 use wmido::reference::clarabel::{model_run_settings, ReferenceSolver};
 use wmido_benches::{bench_solvers, default_recording, recording_window};
 use wmido_core::{ActivationDynamics, Criterion as Crit, Method, Settings, SolveStatus, Solver};
@@ -120,19 +119,15 @@ fn march(
 }
 
 /// [`march`] with EID's factors and window data in a temporary file
-/// (`wmido solve --method eid`, `--store disk`).
+/// (`wmido solve --method eid`, `--store disk`), in `st`.
 fn march_stored(
     p: &wmido::pipeline::prepare::Prepared,
     criterion: Crit,
     method: Method,
-    ws: &mut wmido::pipeline::prepare::Workspace,
+    st: &mut wmido::pipeline::prepare::MarchStorage,
 ) -> f64 {
-    let mut file = StoreFile::new().unwrap();
-    let cost = drive(
-        p,
-        &mut p.stored_marcher(criterion, method, ws, &mut file).unwrap(),
-    );
-    assert!(file.error().is_none());
+    let cost = drive(p, &mut p.storage_marcher(criterion, method, st).unwrap());
+    st.check().unwrap();
     cost
 }
 
@@ -162,9 +157,9 @@ fn recordings(c: &mut Criterion) {
     }
     // EID_ac as `wmido solve` runs it: its store in a temporary file
     let eid = Method::eid(n, ad);
-    let mut ws = p.stored_workspace(&eid);
+    let mut st = p.march_storage(&eid, true).unwrap();
     group.bench_function(BenchmarkId::new("EID_ac_store", "J1"), |b| {
-        b.iter(|| black_box(march_stored(&p, p.criterion, eid, &mut ws)))
+        b.iter(|| black_box(march_stored(&p, p.criterion, eid, &mut st)))
     });
     for (k, l) in [(4, 2), (20, 10), (10, 1), (10, 10)] {
         let method = Method::wmido(k, l, ad);

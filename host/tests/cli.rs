@@ -381,21 +381,31 @@ fn clarabel_solver_gives_the_cores_results() {
     }
 }
 
+/// `wmido solve` of arm2d with `args`, plots off, into `out`: whether it
+/// succeeded, and its stderr.
+fn solve_arm2d(args: &[&str], out: &Path) -> (bool, String) {
+    let o = wmido()
+        .arg("solve")
+        .args(args)
+        .args(["--plots", "off", "--model"])
+        .arg(arm2d())
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 /// `--window` and `--step` apply to WMIDO only: with `--method so` they are
 /// accepted, noted on stderr and ignored (SO solves one frame at a time).
 #[test]
 fn window_and_step_with_method_so_are_noted_and_ignored() {
     let out = out_dir("so-window");
-    let o = wmido()
-        .args(["solve", "--method", "so", "--window", "3", "--step", "5"])
-        .args(["--plots", "off", "--model"])
-        .arg(arm2d())
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{stderr}");
+    let (ok, stderr) = solve_arm2d(&["--method", "so", "--window", "3", "--step", "5"], &out);
+    assert!(ok, "{stderr}");
     assert!(
         stderr.contains("note: --window, --step ignored: --method so"),
         "{stderr}"
@@ -412,21 +422,7 @@ fn window_and_step_with_method_so_are_noted_and_ignored() {
 #[test]
 fn store_is_noted_where_it_does_nothing() {
     let out = out_dir("store-notes");
-    let run = |args: &[&str]| {
-        let o = wmido()
-            .arg("solve")
-            .args(args)
-            .args(["--plots", "off", "--model"])
-            .arg(arm2d())
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        (
-            o.status.success(),
-            String::from_utf8_lossy(&o.stderr).into_owned(),
-        )
-    };
+    let run = |args: &[&str]| solve_arm2d(args, &out);
     let (ok, stderr) = run(&["--method", "so", "--store", "memory"]);
     assert!(ok, "{stderr}");
     assert!(

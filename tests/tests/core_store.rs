@@ -6,11 +6,11 @@
 //! a failing store ends a solve with a status, never a panic.
 
 use wmido_core::{
-    ActivationDynamics, Criterion, Dims, Error, Factorization, FrameResult, Marcher, Method, Model,
+    ActivationDynamics, Criterion, Error, Factorization, FrameResult, Marcher, Method, Model,
     Settings, SliceStore, SolveStatus, Solver, StoreError, WindowQp, WindowStore,
 };
 use wmido_tests::arm::{recording, ArmFrame, ArmModel, DIMS, GH_THRESHOLD};
-use wmido_tests::{random_window, OwnedWindow, Shape};
+use wmido_tests::{random_window, Shape};
 
 /// What a run without a store must use to give the same bits.
 fn plain() -> Settings {
@@ -37,32 +37,6 @@ fn outputs(s: &Solver<'_>, frames: usize) -> Vec<u64> {
         }
     }
     v
-}
-
-/// `w`'s frames as records (`WindowQp::stored`), from address `at` on.
-fn write_records(store: &mut dyn WindowStore, d: &Dims, w: &OwnedWindow, at: usize) {
-    let (n, m, p, q) = (d.n(), d.m(), d.p(), d.q());
-    for t in 0..w.frames {
-        let parts: [&[f64]; 11] = [
-            &w.eq_mat[t * m * n..(t + 1) * m * n],
-            &w.eq_rhs[t * m..(t + 1) * m],
-            &w.ineq_mat[t * p * n..(t + 1) * p * n],
-            &w.ineq_rhs[t * p..(t + 1) * p],
-            &w.hess[t * n..(t + 1) * n],
-            &w.lin[t * n..(t + 1) * n],
-            &w.lower[t * n..(t + 1) * n],
-            &w.upper[t * n..(t + 1) * n],
-            &w.cpl_prev[t * q..(t + 1) * q],
-            &w.cpl_cur[t * q..(t + 1) * q],
-            &w.cpl_rhs[t * q..(t + 1) * q],
-        ];
-        let mut a = at + t * d.qp_record_len();
-        for part in parts {
-            store.write(a, part).unwrap();
-            a += part.len();
-        }
-        assert_eq!(a, at + (t + 1) * d.qp_record_len());
-    }
 }
 
 /// The same window without its slices: its records in the store.
@@ -101,7 +75,7 @@ fn a_store_gives_the_same_bits() {
         let base = sd.factor_store_len();
         let mut backing = vec![0.0; base + k_max * sd.qp_record_len()];
         let mut store = SliceStore(&mut backing);
-        write_records(&mut store, &sd, &w, base);
+        w.qp().write_records(&sd, &mut store, base).unwrap();
         let mut ws2 = vec![0.0; sd.workspace_len()];
         let mut idx2 = vec![0; sd.index_len()];
         let mut stored =
@@ -143,8 +117,12 @@ fn the_store_takes_the_factors_out_of_the_workspace() {
         assert_eq!(dims.factor_store_len(), 0);
         assert!(sd.index_len() < dims.index_len());
     }
-    // the default model's EID_ac: at most 13,829 f64 a frame in the store
-    // (factors and window data) and a workspace under 64 MiB
+    // the default model's EID_ac: per frame in the store its factors (`L`
+    // and `X`, packed 74 × 74, and `L_M` over 90 complicating rows: 9
+    // reduced equalities, 5 GH rows, 2 contact-force bounds, 74 rate rows)
+    // and, per queue slot (702), its window data (A and b of 30 equations
+    // over 95 variables, 5 GH rows, 4 per-variable vectors, 3 of the 148
+    // rate rows); and a workspace under 56 MiB
     let ad = Some(ActivationDynamics::default());
     let upper_limb = wmido_core::MuscleDims {
         reactions: 21,
@@ -155,7 +133,10 @@ fn the_store_takes_the_factors_out_of_the_workspace() {
     let eid = Method::eid(701, ad);
     let sizes = Marcher::stored_sizes(&upper_limb, true, &eid, 701);
     let full = Marcher::workspace_len(&upper_limb, true, &eid, 701);
-    assert_eq!(sizes.store, 701 * 9645 + 702 * 4184);
+    let (nc, na, n, m, p, q) = (74, 9 + 5 + 2 + 74, 95, 30, 5, 148);
+    let factors = nc * (nc + 1) + na * (na + 1) / 2;
+    let window = m * n + m + p * n + p + 4 * n + 3 * q;
+    assert_eq!(sizes.store, 701 * factors + 702 * window);
     assert!(8 * sizes.workspace + 4 * sizes.indices < 56 << 20);
     assert!(sizes.workspace < full / 2);
 }
@@ -180,7 +161,8 @@ impl WindowStore for Failing<'_> {
 /// A store failing at any point of a solve (factorization, sweeps, the
 /// window's records) ends it `NumericalError` (with NaN outputs when the
 /// records are in the store); a store too short the same; `stored`
-/// without a store is a structural error.
+/// without a store is a structural error; a NaN in a stored record is
+/// `InvalidInput`.
 #[test]
 fn a_failing_store_ends_the_solve_with_a_status() {
     let dims = Shape::PAPER.dims(12);
@@ -188,7 +170,9 @@ fn a_failing_store_ends_the_solve_with_a_status() {
     let sd = dims.with_window_store();
     let base = sd.factor_store_len();
     let mut backing = vec![0.0; base + 12 * sd.qp_record_len()];
-    write_records(&mut SliceStore(&mut backing), &sd, &w, base);
+    w.qp()
+        .write_records(&sd, &mut SliceStore(&mut backing), base)
+        .unwrap();
     let mut ws = vec![0.0; sd.workspace_len()];
     let mut idx = vec![0; sd.index_len()];
     for ok in [0, 5, 40, 200, 2000] {
@@ -233,6 +217,17 @@ fn a_failing_store_ends_the_solve_with_a_status() {
         Solver::new(sd, plain(), &mut ws3, &mut idx3),
         Err(Error::InvalidSettings { .. })
     ));
+    // a NaN in a frame's record in the store: InvalidInput, NaN outputs
+    let mut bad = w.clone();
+    bad.lin[7 * sd.n() + 3] = f64::NAN;
+    let mut backing = vec![0.0; base + 12 * sd.qp_record_len()];
+    let mut store = SliceStore(&mut backing);
+    bad.qp().write_records(&sd, &mut store, base).unwrap();
+    let mut s =
+        Solver::with_window_store(sd, Settings::default(), &mut ws, &mut idx, &mut store).unwrap();
+    let info = s.solve(&stored_view(bad.qp(), base)).unwrap();
+    assert_eq!(info.status, SolveStatus::InvalidInput);
+    assert!(s.x(11).iter().all(|v| v.is_nan()));
 }
 
 /// A marcher run's outputs, as bits, and its statuses.

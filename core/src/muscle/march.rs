@@ -123,11 +123,7 @@ storage! {
         excitations: reals(s.nc),
         forces: reals(s.nc),
         /// With a window store: one frame's record, to move it in the store.
-        record: reals(if s.store {
-            s.m * s.n + s.m + s.p * s.n + s.p + 4 * s.n + 3 * s.q
-        } else {
-            0
-        }),
+        record: reals(s.qp_record),
     }
 }
 
@@ -151,11 +147,14 @@ const fn solver_dims(wd: Dims, method: &Method) -> Result<Dims, Error> {
     }
 }
 
-/// [`solver_dims`], with the factors in a store when `store`.
-const fn solver_dims_with(wd: Dims, method: &Method, store: bool) -> Result<Dims, Error> {
-    match solver_dims(wd, method) {
-        Ok(sd) if store => Ok(sd.with_window_store()),
-        other => other,
+/// A marcher's window dimensions `wd`, flagged for a window store when
+/// `store` ([`Dims::with_window_store`]: its own buffers and its solver's
+/// then size for the store).
+const fn stored_if(wd: Dims, store: bool) -> Dims {
+    if store {
+        wd.with_window_store()
+    } else {
+        wd
     }
 }
 
@@ -170,16 +169,16 @@ const fn marcher_lens(
     store: bool,
 ) -> (Lens, Lens, usize) {
     match window_dims(d, gh, method.activation_dynamics.is_some(), capacity) {
-        Ok(wd) => match solver_dims_with(wd, method, store) {
+        Ok(wd) => match solver_dims(stored_if(wd, store), method) {
             Ok(sd) => {
                 let solver = Lens::reals(sd.workspace_len()).add(Lens::indices(sd.index_len()));
-                let (own, records) = if store {
-                    // the records of the queue's slots after the factors
-                    let wd = wd.with_window_store();
-                    (own_lens(&wd), (capacity + 1) * wd.qp_record_len())
+                // the records of the queue's slots after the factors
+                let records = if store {
+                    (capacity + 1) * wd.qp_record_len()
                 } else {
-                    (own_lens(&wd), 0)
+                    0
                 };
+                let own = own_lens(&stored_if(wd, store));
                 (solver, own, sd.factor_store_len() + records)
             }
             Err(_) => (Lens::ZERO, Lens::ZERO, 0),
@@ -416,14 +415,12 @@ impl<'m, 'w> Marcher<'m, 'w> {
         indices: &'w mut [u32],
         store: Option<&'w mut dyn WindowStore>,
     ) -> Result<Self, Error> {
-        let wd = check(&model, &criterion, &method, capacity)?;
-        let sd = solver_dims_with(wd, &method, store.is_some())?;
-        let own_dims = if store.is_some() {
-            wd.with_window_store()
-        } else {
-            wd
-        };
-        let needed = sd.workspace_len() + own_lens(&own_dims).reals;
+        let wd = stored_if(
+            check(&model, &criterion, &method, capacity)?,
+            store.is_some(),
+        );
+        let sd = solver_dims(wd, &method)?;
+        let needed = sd.workspace_len() + own_lens(&wd).reals;
         fits(workspace, needed)?;
         let (solver_ws, own) = workspace[..needed].split_at_mut(sd.workspace_len());
         let (solver, base) = match store {
@@ -480,7 +477,8 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     }
 
     /// The marcher's state, carved from `own` (zeroed here); its window
-    /// QPs' records at `store_base` on in the solver's store, if given.
+    /// QPs' records at `store_base` on in the solver's store, if given
+    /// (`dims` then [`Dims::with_window_store`]).
     fn assemble(
         model: Model<'m>,
         criterion: Criterion,
@@ -491,11 +489,8 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
         store_base: Option<usize>,
     ) -> Self {
         own.fill(0.0);
-        let s = if store_base.is_some() {
-            Sizes::of(&dims.with_window_store())
-        } else {
-            Sizes::of(&dims)
-        };
+        debug_assert_eq!(store_base.is_some(), dims.window_store());
+        let s = Sizes::of(&dims);
         let mut rest = Rest {
             reals: own,
             indices: &mut [],
@@ -778,18 +773,10 @@ impl<'m, 'w, S: WindowSolver> Marcher<'m, 'w, S> {
     /// after `A` and `b`) to the record at `at`; false when the store
     /// fails.
     fn write_staged(solver: &mut S, window: &WindowBuffers<'_>, dims: &Dims, at: usize) -> bool {
-        let (m, n) = (dims.m(), dims.n());
-        let Some(store) = solver.store() else {
-            return false;
-        };
-        let mut at = at + m * n + m;
-        for part in window.staged_parts() {
-            if store.write(at, part).is_err() {
-                return false;
-            }
-            at += part.len();
-        }
-        true
+        let past_eom = at + dims.m() * dims.n() + dims.m();
+        solver
+            .store()
+            .is_some_and(|store| window.staged().write_parts(2, store, past_eom).is_ok())
     }
 
     /// Solves frames `start..start + k` of the window buffers (waiting

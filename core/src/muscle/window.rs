@@ -8,7 +8,7 @@ use super::glenoid::{gh_rows, GH_ROWS};
 use super::model::{Model, MuscleDims};
 use super::queue::Stored;
 use crate::qp::layout::storage;
-use crate::qp::{Dims, Error, WindowQp};
+use crate::qp::{Dims, Error, FrameQp, WindowQp};
 
 /// The window-QP dimensions of a muscle problem: variables `[λ; a]` (the
 /// reactions `λ` free but for `d.nonnegative` lower bounds,
@@ -113,27 +113,29 @@ impl WindowBuffers<'_> {
         }
     }
 
-    /// The parts of the staged frame's record after `A` and `b`, in record
-    /// order (`crate::qp` module documentation), for a window store.
-    pub(crate) fn staged_parts(&self) -> [&[f64]; 9] {
-        [
-            self.ineq_mat.at(0),
-            self.ineq_rhs.at(0),
-            self.hess.at(0),
-            self.lin.at(0),
-            self.lower.at(0),
-            self.upper.at(0),
-            self.cpl_prev.at(0),
-            self.cpl_cur.at(0),
-            self.cpl_rhs.at(0),
-        ]
+    /// The staged frame ([`WindowBuffers::build_frame`] with `staged`),
+    /// without its equations of motion (empty), for a window store.
+    pub(crate) fn staged(&self) -> FrameQp<'_> {
+        FrameQp {
+            eq_mat: &[],
+            eq_rhs: &[],
+            ineq_mat: self.ineq_mat.at(0),
+            ineq_rhs: self.ineq_rhs.at(0),
+            hess: self.hess.at(0),
+            lin: self.lin.at(0),
+            lower: self.lower.at(0),
+            upper: self.upper.at(0),
+            cpl_prev: self.cpl_prev.at(0),
+            cpl_cur: self.cpl_cur.at(0),
+            cpl_rhs: self.cpl_rhs.at(0),
+        }
     }
 
     /// Builds window frame `i` from the stored frame `f` with its
     /// neighbours' time stamps `prev` and `next` (None at a recording's
     /// ends). `obj_scale` is the recording's objective scale, set by its
     /// first frame. `staged`: into the one staged frame, for a window
-    /// store ([`WindowBuffers::staged_parts`]).
+    /// store ([`WindowBuffers::staged`]).
     pub(crate) fn build_frame(
         &mut self,
         i: usize,

@@ -79,14 +79,12 @@ pub(crate) struct Sizes {
     pub(crate) r: usize,
     /// Multiplier slots of a frame ([`Dims::slots`]).
     pub(crate) slots: usize,
-    /// Frames of Riccati factors the workspace holds: `k`, or
-    /// [`crate::qp::store::RESIDENT`] with a window store.
-    pub(crate) resident: usize,
-    /// Whether the factors are in a store ([`Dims::with_window_store`]).
+    /// Whether there is a window store ([`Dims::with_window_store`]).
     pub(crate) store: bool,
-    /// Frames of window-QP data a marcher holds: `k`, or one (the frame
-    /// being built) when they go to a store.
-    pub(crate) staged: usize,
+    /// A frame's record of window-QP data in the store
+    /// ([`Dims::qp_record_len`]); 0 without a store, where no buffer for
+    /// one is needed.
+    pub(crate) qp_record: usize,
 }
 
 impl Sizes {
@@ -112,13 +110,32 @@ impl Sizes {
             na: d.complicating_rows(),
             r: d.rows(),
             slots: d.slots(),
-            resident: if d.window_store() {
-                super::store::RESIDENT
-            } else {
-                d.max_frames()
-            },
             store: d.window_store(),
-            staged: if d.window_store() { 1 } else { d.max_frames() },
+            qp_record: if d.window_store() {
+                d.qp_record_len()
+            } else {
+                0
+            },
+        }
+    }
+
+    /// Frames of Riccati factors the workspace holds: `k`, or
+    /// [`crate::qp::store::RESIDENT`] with a window store.
+    pub(crate) const fn resident(&self) -> usize {
+        if self.store {
+            super::store::RESIDENT
+        } else {
+            self.k
+        }
+    }
+
+    /// Frames of window-QP data a marcher holds: `k`, or one (the frame
+    /// being built) when they go to a store.
+    pub(crate) const fn staged(&self) -> usize {
+        if self.store {
+            1
+        } else {
+            self.k
         }
     }
 
@@ -216,10 +233,10 @@ impl<'w> Rest<'w> {
 /// binding named before the braces:
 ///
 /// * `frames(stride)`: a [`PerFrame`] of `k` frames of `stride` reals;
-/// * `resident(stride)`: the same for `resident` frames (the Riccati
-///   factors: frame `t` in slot `t % resident`);
-/// * `staged(stride)`: the same for `staged` frames (a marcher's window-QP
-///   data);
+/// * `resident(stride)`: the same for [`Sizes::resident`] frames (the
+///   Riccati factors: frame `t` in slot `t % resident`);
+/// * `staged(stride)`: the same for [`Sizes::staged`] frames (a marcher's
+///   window-QP data);
 /// * `reals(len)`: `len` reals;
 /// * `index_frames(stride)`, `indices(len)`: the same in the `u32` slice;
 /// * `lent(stride)`: a [`PerFrame`] that takes no storage of its own: it is
@@ -266,15 +283,15 @@ macro_rules! storage {
     (@ty index_frames, $lt:lifetime) => { $crate::qp::layout::PerFrame<$lt, u32> };
     (@ty indices, $lt:lifetime) => { &$lt mut [u32] };
     (@len frames, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.k * $len) };
-    (@len resident, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.resident * $len) };
-    (@len staged, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.staged * $len) };
+    (@len resident, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.resident() * $len) };
+    (@len staged, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($s.staged() * $len) };
     (@len lent, $s:ident, $len:expr) => { $crate::qp::layout::Lens::ZERO };
     (@len reals, $s:ident, $len:expr) => { $crate::qp::layout::Lens::reals($len) };
     (@len index_frames, $s:ident, $len:expr) => { $crate::qp::layout::Lens::indices($s.k * $len) };
     (@len indices, $s:ident, $len:expr) => { $crate::qp::layout::Lens::indices($len) };
     (@carve frames, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.k, $len) };
-    (@carve resident, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.resident, $len) };
-    (@carve staged, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.staged, $len) };
+    (@carve resident, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.resident(), $len) };
+    (@carve staged, $rest:ident, $s:ident, $len:expr) => { $rest.frames($s.staged(), $len) };
     (@carve lent, $rest:ident, $s:ident, $len:expr) => {
         $crate::qp::layout::PerFrame { data: &mut [], stride: $len }
     };

@@ -42,6 +42,7 @@ mod store;
 pub use dims::Dims;
 pub use error::{Error, SolveStatus};
 pub use kkt::KktBackend;
+pub(crate) use problem::FrameQp;
 pub use problem::WindowQp;
 pub use settings::{Factorization, Settings};
 pub use solver::{Info, Solver};

@@ -27,6 +27,7 @@
 
 use super::dims::Dims;
 use super::error::Error;
+use super::store::{StoreError, WindowStore};
 
 /// Borrowed data of one window QP. Shapes are in the module documentation.
 #[derive(Clone, Copy, Debug)]
@@ -104,6 +105,40 @@ impl<'a> FrameQp<'a> {
             cpl_cur: cut(q),
             cpl_rhs: cut(q),
         }
+    }
+
+    /// The frame's parts in record order ([`FrameQp::from_record`]).
+    pub(crate) fn parts(&self) -> [&'a [f64]; 11] {
+        [
+            self.eq_mat,
+            self.eq_rhs,
+            self.ineq_mat,
+            self.ineq_rhs,
+            self.hess,
+            self.lin,
+            self.lower,
+            self.upper,
+            self.cpl_prev,
+            self.cpl_cur,
+            self.cpl_rhs,
+        ]
+    }
+
+    /// Writes the parts from `first` on to `store` from `at` on, in record
+    /// order (`first` = 2: all but `A` and `b`, which the record holds
+    /// first).
+    pub(crate) fn write_parts(
+        &self,
+        first: usize,
+        store: &mut dyn WindowStore,
+        at: usize,
+    ) -> Result<(), StoreError> {
+        let mut at = at;
+        for part in &self.parts()[first..] {
+            store.write(at, part)?;
+            at += part.len();
+        }
+        Ok(())
     }
 
     /// True when every number is allowed: finite, except bounds (`-∞` below,
@@ -219,6 +254,26 @@ impl WindowQp<'_> {
             if xp.len() != dims.coupled_len() {
                 return Err(Error::DataLength { field: "x_prev" });
             }
+        }
+        Ok(())
+    }
+
+    /// Writes the window's data as records to `store`, frame `t`'s at `at +
+    /// t·`[`Dims::qp_record_len`]: what [`WindowQp::stored`] reads (for a
+    /// caller that builds its windows itself; the marcher writes its own).
+    /// The data must be in the slices.
+    ///
+    /// # Errors
+    /// [`StoreError`] from the store.
+    pub fn write_records(
+        &self,
+        dims: &Dims,
+        store: &mut dyn WindowStore,
+        at: usize,
+    ) -> Result<(), StoreError> {
+        for t in 0..self.frames {
+            self.frame(dims, t)
+                .write_parts(0, store, at + t * dims.qp_record_len())?;
         }
         Ok(())
     }

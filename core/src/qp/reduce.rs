@@ -85,17 +85,12 @@ storage! {
     /// One frame's record of window-QP data read from the store
     /// ([`WindowQp::stored`]); nothing without a store.
     pub(crate) struct Record<'w> |s| {
-        buf: reals(if s.store {
-            s.m * s.n + s.m + s.p * s.n + s.p + 4 * s.n + 3 * s.q
-        } else {
-            0
-        }),
+        buf: reals(s.qp_record),
     }
 }
 
 /// Frame `t` of `qp`: from its slices, or read from the store into `rec`
-/// and checked ([`FrameQp::values_ok`]; the slices' frames were checked
-/// before the reduction).
+/// (`NumericalError` when the store fails).
 fn frame_of<'a>(
     d: &Dims,
     qp: &'a WindowQp<'a>,
@@ -110,12 +105,7 @@ fn frame_of<'a>(
     let st = store.as_deref_mut().ok_or(SolveStatus::InvalidInput)?;
     st.read(at + t * d.qp_record_len(), rec)
         .map_err(|_| SolveStatus::NumericalError)?;
-    let f = FrameQp::from_record(d, rec);
-    if f.values_ok(d) {
-        Ok(f)
-    } else {
-        Err(SolveStatus::InvalidInput)
-    }
+    Ok(FrameQp::from_record(d, rec))
 }
 
 storage! {
@@ -345,6 +335,11 @@ impl Reduced<'_> {
     ) -> Result<(), SolveStatus> {
         for t in 0..qp.frames {
             let f = frame_of(&d, qp, t, rec.buf, &mut store)?;
+            // the slices' frames were checked before the reduction, the
+            // store's are checked as they come
+            if qp.stored.is_some() && !f.values_ok(&d) {
+                return Err(SolveStatus::InvalidInput);
+            }
             self.eliminate(&d, t, sc, &f)?;
             self.equilibrate_equalities(&d, t, &f)?;
             self.costs(&d, t, &f);

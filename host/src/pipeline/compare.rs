@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use wmido_core::{ActivationDynamics, Criterion, FrameResult, Method, SolveStatus};
 
-use crate::formats::store_file::StoreFile;
 use crate::pipeline::prepare::Prepared;
 
 /// One method's run.
@@ -45,20 +44,8 @@ pub fn run_method(
     // EID with activation dynamics as `wmido solve` runs it: its window
     // store in a temporary file
     let eid_ac = method.activation_dynamics.is_some() && method.window == p.frames.len();
-    let mut file = if eid_ac {
-        Some(StoreFile::new().map_err(|e| format!("EID's store (a temporary file): {e}"))?)
-    } else {
-        None
-    };
-    let mut ws = if eid_ac {
-        p.stored_workspace(&method)
-    } else {
-        p.workspace(&method)
-    };
-    let mut m = match file.as_mut() {
-        Some(f) => p.stored_marcher(criterion, method, &mut ws, f)?,
-        None => p.marcher(criterion, method, &mut ws)?,
-    };
+    let mut storage = p.march_storage(&method, eid_ac)?;
+    let mut m = p.storage_marcher(criterion, method, &mut storage)?;
     let mut prev: Option<Vec<f64>> = None;
     let mut max_step = 0.0f64;
     let mut failed = 0;
@@ -80,9 +67,7 @@ pub fn run_method(
     m.finish(&mut sink);
     let seconds = t0.elapsed().as_secs_f64();
     let cost = m.stats().cost;
-    if let Some(e) = file.as_ref().and_then(StoreFile::error) {
-        return Err(format!("EID's store (a temporary file) failed: {e}"));
-    }
+    storage.check()?;
     Ok(Row {
         label: label.to_string(),
         criterion: match criterion {

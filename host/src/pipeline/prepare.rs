@@ -8,8 +8,7 @@
 use std::fmt;
 
 use wmido_core::{
-    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, StoredSizes,
-    WindowSolver, WindowStore,
+    Criterion, Frame, GhModel, Glenoid, Marcher, Method, Model, MuscleDims, Settings, WindowSolver,
 };
 
 use crate::biomech::assembly::{AssembledFrame, Assembler, AssemblyError, ForceModel, Tendon};
@@ -18,6 +17,7 @@ use crate::biomech::kinematics::KinematicsError;
 use crate::formats::model::{CriterionKind, ModelFile};
 use crate::formats::motion::{Motion, MotionError, MotionRows};
 use crate::formats::spool::{Direction, Spool, Storage};
+use crate::formats::store_file::StoreFile;
 use crate::pipeline::smoothing::{
     smooth_and_differentiate_with, smoothing_pad, Coeffs, Derivatives, SmoothedStream,
     SmoothingError, UniformSampling,
@@ -173,6 +173,31 @@ pub struct Workspace {
     pub indices: Vec<u32>,
 }
 
+/// What a run's core marcher works in: its workspace, and with EID's window
+/// store on disk the store's file ([`Problem::march_storage`]).
+#[derive(Default)]
+pub struct MarchStorage {
+    /// The workspace.
+    pub ws: Workspace,
+    /// The window store, when there is one.
+    pub file: Option<StoreFile>,
+}
+
+impl MarchStorage {
+    /// The store's first I/O error, worded for the user (`Ok` without a
+    /// store or an error). A failing store ends the windows `NumericalError`
+    /// or a push `StoreFailed`: this says why.
+    ///
+    /// # Errors
+    /// The store's error.
+    pub fn check(&self) -> Result<(), String> {
+        match self.file.as_ref().and_then(StoreFile::error) {
+            Some(e) => Err(format!("EID's store (a temporary file) failed: {e}")),
+            None => Ok(()),
+        }
+    }
+}
+
 /// The model side of a recording: the sizes and constants the core needs
 /// (no frames).
 pub struct Problem {
@@ -228,44 +253,57 @@ impl Problem {
         }
     }
 
-    /// A zeroed workspace for [`Problem::stored_marcher`]
-    /// (`Marcher::stored_sizes`: the Riccati factors of all but two frames
-    /// are in the store instead).
-    pub fn stored_workspace(&self, method: &Method) -> Workspace {
-        let sizes = self.stored_sizes(method);
-        Workspace {
-            reals: vec![0.0; sizes.workspace],
-            indices: vec![0; sizes.indices],
+    /// The storage of a marcher for `method`: with `on_disk` (EID with
+    /// activation dynamics, as `wmido solve` and `wmido compare` run it) a
+    /// workspace of `Marcher::stored_sizes` and an anonymous temporary file
+    /// for the window store (its Riccati factors and window data), else
+    /// [`Problem::workspace`].
+    ///
+    /// # Errors
+    /// The temporary file could not be created.
+    pub fn march_storage(&self, method: &Method, on_disk: bool) -> Result<MarchStorage, String> {
+        if !on_disk {
+            return Ok(MarchStorage {
+                ws: self.workspace(method),
+                file: None,
+            });
         }
+        let sizes = Marcher::stored_sizes(&self.dims, self.gh.is_some(), method, method.window);
+        let file = StoreFile::new().map_err(|e| format!("EID's store (a temporary file): {e}"))?;
+        Ok(MarchStorage {
+            ws: Workspace {
+                reals: vec![0.0; sizes.workspace],
+                indices: vec![0; sizes.indices],
+            },
+            file: Some(file),
+        })
     }
 
-    /// `Marcher::stored_sizes` of this recording's shape under `method`.
-    pub fn stored_sizes(&self, method: &Method) -> StoredSizes {
-        Marcher::stored_sizes(&self.dims, self.gh.is_some(), method, method.window)
-    }
-
-    /// A marcher like [`Problem::marcher`] whose core solver keeps its
-    /// Riccati factors in `store` (`Marcher::with_window_store`), in `ws`
-    /// from [`Problem::stored_workspace`].
+    /// A marcher like [`Problem::marcher`] in `st` from
+    /// [`Problem::march_storage`]: with its store file, one whose core
+    /// solver keeps its Riccati factors and window data there
+    /// (`Marcher::with_window_store`).
     ///
     /// # Errors
     /// As [`Problem::marcher`].
-    pub fn stored_marcher<'m, 'w>(
+    pub fn storage_marcher<'m, 'w>(
         &'m self,
         criterion: Criterion,
         method: Method,
-        ws: &'w mut Workspace,
-        store: &'w mut dyn WindowStore,
+        st: &'w mut MarchStorage,
     ) -> Result<Marcher<'m, 'w>, String> {
+        let Some(file) = st.file.as_mut() else {
+            return self.marcher(criterion, method, &mut st.ws);
+        };
         Marcher::with_window_store(
             self.model(),
             criterion,
             method,
             Settings::default(),
             method.window,
-            &mut ws.reals,
-            &mut ws.indices,
-            store,
+            &mut st.ws.reals,
+            &mut st.ws.indices,
+            file,
         )
         .and_then(|m| self.bounded(m))
         .map_err(|e| e.to_string())

@@ -24,9 +24,8 @@ use wmido_core::{
 use crate::biomech::assembly::{ForceModel, Tendon};
 use crate::formats::output::{write_atomic, TableWriter};
 use crate::formats::plot::{Envelope, HeatmapBins, Trace};
-use crate::formats::store_file::StoreFile;
 use crate::pipeline::input::{frame_stream, locate, prepare_message, Located};
-use crate::pipeline::prepare::{FrameStream, PrepareOptions, Problem};
+use crate::pipeline::prepare::{FrameStream, MarchStorage, PrepareOptions, Problem};
 use crate::reference::clarabel::ClarabelWindows;
 
 /// Which method.
@@ -880,6 +879,11 @@ impl PlotData {
     }
 }
 
+/// `e`, and that the run wrote nothing.
+fn nothing_written(e: String) -> String {
+    format!("{e}; nothing written")
+}
+
 /// The march of [`run`] into `opts.out` (which exists).
 fn march(
     opts: &SolveOptions,
@@ -901,25 +905,16 @@ fn march(
         && opts.method == MethodKind::Eid
         && method.activation_dynamics.is_some()
         && opts.store == StoreKind::Disk;
-    let mut store_file = if on_disk {
-        Some(StoreFile::new().map_err(|e| format!("EID's store (a temporary file): {e}"))?)
+    let mut storage = if opts.clarabel {
+        MarchStorage::default()
     } else {
-        None
-    };
-    let mut ws = if opts.clarabel {
-        Default::default()
-    } else if on_disk {
-        problem.stored_workspace(&method)
-    } else {
-        problem.workspace(&method)
+        problem.march_storage(&method, on_disk)?
     };
     let mut reference_ws = Vec::new();
     let mut marcher = if opts.clarabel {
         Windows::Clarabel(problem.reference_marcher(criterion, method, &mut reference_ws)?)
-    } else if let Some(file) = store_file.as_mut() {
-        Windows::Core(problem.stored_marcher(criterion, method, &mut ws, file)?)
     } else {
-        Windows::Core(problem.marcher(criterion, method, &mut ws)?)
+        Windows::Core(problem.storage_marcher(criterion, method, &mut storage)?)
     };
     // the plots compare with SO (the same optimum as any method without
     // activation dynamics), solved alongside on the same frames
@@ -955,17 +950,10 @@ fn march(
         let frame = Problem::frame(time, &assembled);
         sink.elevations.push_back(assembled.elevation_deg);
         let t = Instant::now();
-        let pushed = marcher.push(&frame, &mut |r| sink.take(r));
-        if let Err(e) = pushed {
-            if on_disk {
-                // the store's own error says more, once the marcher lets go
-                drop(marcher);
-                if let Some(e) = store_file.as_ref().and_then(StoreFile::error) {
-                    return Err(format!(
-                        "EID's store (a temporary file) failed: {e}; nothing written"
-                    ));
-                }
-            }
+        if let Err(e) = marcher.push(&frame, &mut |r| sink.take(r)) {
+            // the store's own error says more, once the marcher lets go
+            drop(marcher);
+            storage.check().map_err(nothing_written)?;
             return Err(format!("{}: frame {i}: {e}", input.motion_name));
         }
         solving += t.elapsed();
@@ -1006,15 +994,10 @@ fn march(
     // the solvers' memory goes back before the plots are drawn, so that
     // the two do not add up (EID's workspace is most of a run's peak)
     drop((marcher, so));
-    drop((ws, so_ws, reference_ws));
-    // the store failing ends the window NumericalError (or a push with
-    // an error): say why, and write nothing
-    if let Some(e) = store_file.as_ref().and_then(StoreFile::error) {
-        return Err(format!(
-            "EID's store (a temporary file) failed: {e}; nothing written"
-        ));
-    }
-    drop(store_file);
+    // a failing store ends its windows NumericalError: say why, and write
+    // nothing
+    storage.check().map_err(nothing_written)?;
+    drop((storage, so_ws, reference_ws));
     if stats.frames == 0 {
         return Err("interrupted before the first window was solved; nothing written".into());
     }

@@ -31,7 +31,7 @@ use crate::qp::layout::storage;
 use crate::qp::rows::Coef;
 use crate::qp::store::{Store, WindowStore, RESIDENT};
 
-/// The slot of frame `t`'s factors: `t`, or `t % RESIDENT` with a factor
+/// The slot of frame `t`'s factors: `t`, or `t % RESIDENT` with a window
 /// store, whose records hold the others.
 #[inline]
 fn slot(d: &Dims, t: usize) -> usize {
@@ -181,11 +181,7 @@ impl Riccati<'_> {
             Transfer::Out(store) => parts.into_iter().all(|(a, v)| store.write(a, v).is_ok()),
             Transfer::In(store) => parts.into_iter().all(|(a, v)| store.read(a, v).is_ok()),
         };
-        if ok {
-            Ok(())
-        } else {
-            Err(KktError)
-        }
+        ok.then_some(()).ok_or(KktError)
     }
 
     /// `Ω_t` of every frame: the diagonal coupling of frame `t − 1`'s
@@ -467,6 +463,7 @@ impl Riccati<'_> {
             );
         }
         let tvec = core::mem::take(&mut self.tvec);
+        let mut read = Ok(());
         // whether frame t + 1 couples to t; frame t's own is the next one's
         let mut next_couples = k > 1 && self.couples(kd, wt, k - 1);
         for t in (0..k.saturating_sub(1)).rev() {
@@ -476,9 +473,9 @@ impl Riccati<'_> {
             }
             if let Some(st) = store.as_deref_mut() {
                 let na = wt.complicating[t] as usize;
-                if let Err(e) = self.record(&kd.dims, t, na, have_x, Transfer::In(st)) {
-                    self.tvec = tvec;
-                    return Err(e);
+                read = self.record(&kd.dims, t, na, have_x, Transfer::In(st));
+                if read.is_err() {
+                    break;
                 }
             }
             let (tx, ty) = tvec.split_at_mut(nc);
@@ -500,7 +497,7 @@ impl Riccati<'_> {
             axpy(-1.0, ty, &mut by[t * sy..t * sy + ty.len()]);
         }
         self.tvec = tvec;
-        Ok(())
+        read
     }
 }
 
